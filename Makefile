@@ -1,0 +1,57 @@
+# pegvib_opt — every target that runs code first makes .venv and installs the
+# package with its dev extra, so each works as the first command on a fresh clone.
+.DEFAULT_GOAL := help
+SHELL := /bin/bash
+
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed-stamp
+PYTEST_ARGS ?= -n 2
+
+.PHONY: help venv test test-all lint bench study-frequency-ratio study-impact \
+        optimise-placement study-engagement studies clean
+
+help: ## list the targets
+	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
+	  awk 'BEGIN {FS = ":.*?## "}; {printf "  make %-24s %s\n", $$1, $$2}'
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+venv: $(STAMP) ## create .venv and install the package with its dev extra
+
+test: $(STAMP) ## fast test suite (slow tests excluded)
+	$(PY) -m pytest $(PYTEST_ARGS) -q
+
+test-all: $(STAMP) ## every test, slow ones included
+	$(PY) -m pytest $(PYTEST_ARGS) -q -m ''
+
+lint: $(STAMP) ## ruff
+	$(PY) -m ruff check pegvib_opt studies tests
+
+bench: $(STAMP) ## speed benchmarks, printed as ratios measured in one run
+	$(PY) studies/bench_vibration.py
+	$(PY) studies/bench_impact.py
+	$(PY) studies/bench_engagement.py
+
+study-frequency-ratio: $(STAMP) ## chapter 3: k-theta maps, Optuna search, reproduction table -> results/frequency_ratio/
+	$(PY) studies/frequency_ratio.py --config studies/frequency_ratio.toml --out results/frequency_ratio
+
+study-impact: $(STAMP) ## chapter 2: impulse and departure-angle studies, claims table -> results/impact/
+	$(PY) studies/impact.py --config studies/impact.toml --out results/impact
+
+optimise-placement: $(STAMP) ## chapter 2: IPOPT configuration/chamfer/placement optimisation -> results/placement/
+	$(PY) studies/placement.py --config studies/placement.toml --out results/placement
+
+study-engagement: $(STAMP) ## chapter 4: simulated bench, force-based strategy -> results/engagement/
+	$(PY) studies/engagement.py --config studies/engagement.toml --out results/engagement
+
+studies: study-frequency-ratio study-impact optimise-placement study-engagement ## every study
+
+clean: ## remove generated results and caches (keeps .venv)
+	find results -mindepth 1 -not -name README.md -exec rm -rf {} +
+	rm -rf .pytest_cache .ruff_cache .hypothesis

@@ -1,0 +1,44 @@
+"""Study configuration files (TOML) under ``studies/``.
+
+A study file is a small TOML document a user can copy and edit. Loading checks
+that every key is known, so a typo is an error naming the key rather than a
+silently ignored setting.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from .errors import ParameterError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["load_toml", "check_keys"]
+
+
+def load_toml(path: str | Path) -> dict[str, Any]:
+    """Read a TOML study file; a missing or malformed file is a ParameterError."""
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(f"config file {str(p)!r} does not exist")
+    try:
+        with p.open("rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"config file {str(p)!r} is not valid TOML: {exc}") from None
+
+
+def check_keys(section: str, table: Mapping[str, Any], allowed: Iterable[str]) -> None:
+    """Reject keys of ``table`` not in ``allowed`` (message names section and key)."""
+    allowed = set(allowed)
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise ParameterError(
+            f"unknown key(s) {unknown} in [{section}]; allowed: {sorted(allowed)}"
+        )

@@ -1,0 +1,11 @@
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+from hypothesis import settings  # noqa: E402
+
+settings.register_profile("ci", max_examples=50, deadline=None)
+settings.register_profile("dev", max_examples=25, deadline=None)
+settings.load_profile("ci" if os.environ.get("CI") else "dev")
