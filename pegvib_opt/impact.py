@@ -237,7 +237,7 @@ class ImpactModel:
         return {
             "Pn": -Pn_paper, "Pt": -mu * Pn_paper, "Ptp": -mup * Pn_paper, "qd_post": qd_post,
             "vn_pre": vn, "vt_pre": vt, "vtp_pre": vtp, "vn_post": vn2, "vt_post": vt2,
-            "vtp_post": vtp2, "gamma": ca.atan2(-vn2, vt2),
+            "vtp_post": vtp2, "gamma": ca.atan2(e * vn, vt2),  # -v_n' = e v_n exactly (Eq 2.11)
             "K_pre": 0.5 * ca.dot(qd, M @ qd), "K_post": 0.5 * ca.dot(qd_post, M @ qd_post),
             "den": den, "den0": den0, "manip": manip, "A": A, "b": b, "x": x, "M": M, "Jc": Jc,
         }
