@@ -14,9 +14,11 @@ natural reading (lines at −A + i·Tx, plus +A when 2A/Tx is not an integer; it
 gives n = int[2A/Tx] + 1 and does not match the printed count).
 
 The boundary values y_{i,0} and y_{i,m+1} ("y_min(x = x_i)", "y_max(x = x_i)")
-are read as the bottom and top of that same 2A × 2B rectangle, −B and +B
-(``boundary="path"``, default). ``boundary="uncertainty"`` reads them as the
-edges of U, ∓(B + Ty/2).
+are read as the bottom and top of U, ∓(B + Ty/2) (``boundary="uncertainty"``,
+default). The other reading, the bottom and top of the 2A × 2B rectangle, ∓B
+(``boundary="path"``), is degenerate: whenever 2B ≤ Ty (uncertainty/tolerance
+ratio ≤ 2) its gap test holds with no crossing at all and the sweep time is 0,
+although U is larger than T. Both are reported by the study.
 
 The criterion: at time t, for every line, the sorted y values of the path's
 crossings of that line so far, together with the two boundary values, have
@@ -58,7 +60,7 @@ class PaperReading:
     """Which reading of Section 3.5 to use (see the module docstring)."""
 
     layout: Layout = "centered"
-    boundary: Boundary = "path"
+    boundary: Boundary = "uncertainty"
 
     def __post_init__(self) -> None:
         if self.layout not in ("centered", "aligned"):
@@ -170,10 +172,12 @@ def paper_sweep_time_map(
     th = _v.finite_array("theta_rad", theta_rad)
     kk, th = np.broadcast_arrays(kk, th)
     shape = kk.shape
+    if path.a_m == 0.0 and path.b_m == 0.0:
+        return np.zeros(shape)  # T already contains U (Eq 3.3 gives A = B = 0): no sweep
     if path.a_m == 0.0 or path.b_m == 0.0:
         raise ParameterError(
             "the paper criterion needs a_m > 0 and b_m > 0 (its lines are undefined for a "
-            "zero amplitude); use coverage_time for degenerate paths"
+            "single zero amplitude); use coverage_time for such paths"
         )
     tau_max = path.omega_rad_s * t_max
     tau, offsets, n_lines = _crossings(path, tolerance, reading, tau_max)
@@ -201,7 +205,7 @@ def paper_sweep_time(
     t = float(paper_sweep_time_map(path, tolerance, np.array([path.k]),
                                    np.array([path.theta_rad]), t_max_s=t_max_s,
                                    reading=reading)[0])
-    n_lines = len(paper_lines(path.a_m, tolerance.tx_m, reading.layout))
+    n_lines = len(paper_lines(path.a_m, tolerance.tx_m, reading.layout)) if path.a_m > 0 else 0
     return SweepResult(t, math.isfinite(t), float(t_max_s), f"paper[{reading.label}]", n_lines)
 
 
