@@ -386,6 +386,17 @@ def _fmt(x: float, unit: str = "", nd: int = 3) -> str:
     return f"{x:.{nd}f}{(' ' + unit) if unit else ''}"
 
 
+def _verdict(paper: float, decimals: int, ours: float) -> str:
+    """The one rule used for every quoted number: "reproduced" if ours rounds to the
+    paper's value at the paper's precision (|Δ| ≤ half a unit of its last digit),
+    "close" if within 2 %, else "differs"."""
+    if not math.isfinite(ours):
+        return "differs"
+    if abs(ours - paper) <= 0.5 * 10.0 ** (-decimals) + 1e-12:
+        return "reproduced"
+    return "close" if abs(ours - paper) <= 0.02 * abs(paper) else "differs"
+
+
 def _symmetry(info: dict[str, Any]) -> tuple[float, float]:
     """Share of cells of the wide map whose mirror (k → 2 − k; θ → 180° − θ) has a sweep
     time within 10 % (both uncovered counts as agreeing)."""
@@ -417,22 +428,20 @@ def _reproduction(ctx: _Ctx, examples: pd.DataFrame, maps: dict[str, Any],
 
     d_t1 = ctx.parts.tolerance_circle_diameter_m * 1e3
     add("Table 3.1: T1 diameter 2(2.2 + 0.05)", "4.5 mm", _fmt(d_t1, "mm", 4),
-        "reproduced" if abs(d_t1 - 4.5) < 1e-9 else "differs", "direct from Table 3.1")
+        _verdict(4.5, 1, d_t1), "direct from Table 3.1")
     tx = ctx.tol.tx_m * 1e3
     add("T2 inscribed square Tx = Ty", "3.18 mm", _fmt(tx, "mm", 4),
-        "reproduced" if abs(tx - 3.18) < 0.005 else "differs", "4.5/√2 = 3.1820 (paper rounds)")
+        _verdict(3.18, 2, tx), "4.5/√2 = 3.1820 (paper rounds)")
     ex1 = examples[examples.example == "example1"].iloc[0]
     add("Example 1 amplitudes A = B (Eq 3.3, U = 5.59 mm)", "4 mm", _fmt(ex1.a_mm, "mm", 4),
-        "reproduced" if abs(ex1.a_mm - 4.0) < 0.005 else "differs",
+        _verdict(4.0, 0, ex1.a_mm),
         "5.59 − 3.182/2; the paper rounds Tx to 3.18 first")
     lim = frequency_limits(a_m=4e-3, b_m=4e-3, k=1.1, delay_s=0.19, insertion_speed_m_s=0.05,
                            chamfer_angle_rad=math.radians(45), peg_hole=ctx.parts)
     add("Eq 3.7 delay limit (t_d 0.19 s, A = B = 4 mm, k 1.1)", "≈ 4 rad/s",
-        _fmt(lim.delay_rad_s, "rad/s"), "reproduced" if abs(lim.delay_rad_s - 4) < 0.1 else
-        "differs", "closed form")
+        _fmt(lim.delay_rad_s, "rad/s"), _verdict(4.0, 0, lim.delay_rad_s), "closed form")
     add("Eq 3.9 chamfer-escape limit (v_i 50 mm/s, α 45°)", "8.4 rad/s",
-        _fmt(lim.chamfer_rad_s, "rad/s"), "reproduced" if abs(lim.chamfer_rad_s - 8.4) < 0.05
-        else "differs", "closed form")
+        _fmt(lim.chamfer_rad_s, "rad/s"), _verdict(8.4, 1, lim.chamfer_rad_s), "closed form")
     e1 = examples[(examples.example == "example1")]
     default = e1[(e1.criterion == "paper") & (e1.reading == ctx.reading.label)].iloc[0]
     others = "; ".join(f"{r.reading}: {_fmt(r.sweep_time_s, 's', 2)}"
@@ -444,7 +453,7 @@ def _reproduction(ctx: _Ctx, examples: pd.DataFrame, maps: dict[str, Any],
     t_def = default.sweep_time_s
     add("Example 1 sweep time (ω 4 rad/s, k 1.1, θ 0)", "4.71 s",
         f"{_fmt(t_def, 's', 2)} ({ctx.reading.label}); other readings {others}; {cov}",
-        "reproduced" if abs(t_def - 4.71) <= 0.05 else "differs",
+        _verdict(4.71, 2, t_def),
         "every reading of Section 3.5 we could defend gives a later time; 4.71 s = 6π/ω is "
         "the crossing of the centre line x = 0 at ωt = 6π, so the paper's lines or boundary "
         "values must differ from ours in a way the text does not specify")
@@ -513,7 +522,7 @@ def _reproduction(ctx: _Ctx, examples: pd.DataFrame, maps: dict[str, Any],
         add("Fig 3.12: robust k when the ratio is unknown", "≈ 1.1",
             f"minimax regret k = {rk.k_minimax:.3f} (worst regret {rk.worst_regret_minimax:.2f}); "
             f"mean regret k = {rk.k_mean:.3f}; regret at k = 1.1: {ratio['regret_at_1_1']:.2f}",
-            "reproduced" if abs(rk.k_minimax - 1.1) <= 0.02 else "differs",
+            _verdict(1.1, 1, rk.k_minimax),
             "criterion: minimise over k the worst ratio t(k, ρ)/t*(ρ) over the configured "
             "ratios, θ = 0, k in robust_k_range")
     if paths is not None:
@@ -525,15 +534,18 @@ def _reproduction(ctx: _Ctx, examples: pd.DataFrame, maps: dict[str, Any],
                 "θ = 0, A = B: x = y for all t")
         rep = paths[np.isfinite(paths.repeat_time_s)]
         listed = ", ".join(f"k = {r.k:g}: {r.repeat_time_s:.2f} s" for r in rep.itertuples())
-        near = []
-        for target in (2.92, 1.58):
-            d = np.abs(rep.repeat_time_s - target) if len(rep) else np.array([])
-            near.append(len(rep) and float(d.min()) <= 0.02)
-        add("Fig 3.13(e), (f): patterns repeat after 2.92 s and 1.58 s", "2.92 s and 1.58 s",
-            f"repeat times (ω = {ctx.omega:g} rad/s): {listed}",
-            "reproduced" if all(near) else ("partly" if any(near) else "differs"),
-            "a path with k = p/q repeats after 2πq/ω; the figure's k values are lost, so the "
-            "comparison is with the k values configured in [paths]")
+        for fig, target in (("e", 2.92), ("f", 1.58)):
+            if len(rep):
+                best_i = (rep.repeat_time_s - target).abs().idxmin()
+                nearest, k_near = float(rep.repeat_time_s[best_i]), float(rep.k[best_i])
+                verdict = _verdict(target, 2, nearest)
+                ours = f"nearest: k = {k_near:g} repeats after {nearest:.3f} s ({listed})"
+            else:
+                verdict, ours = "differs", "no configured k repeats"
+            add(f"Fig 3.13({fig}): pattern repeats after {target} s", f"{target} s", ours,
+                verdict, "a path with k = p/q repeats after 2πq/ω (A = B = 4 mm, ω = 4 rad/s); "
+                "the figure's k values are lost, so the comparison is with the nearest "
+                "configured k in [paths]")
     df = pd.DataFrame(rows)
     write_csv(df, ctx.out, "reproduction", markdown=True)
     return df
