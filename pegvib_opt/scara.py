@@ -219,12 +219,14 @@ def scara_impact_model(*, singularity_tol: float = 1e-6) -> ImpactModel:
 
 @dataclass(frozen=True)
 class ScaraImpact:
-    """Convenience front end: one SCARA impact with named inputs (radians and SI)."""
+    """Convenience front end: one SCARA impact with named inputs (radians and SI).
+    Defaults: chamfer α = 45° (the bench of chapter 4), contact location φ = 45° (not in
+    the paper; a generic, non-symmetric point), e = 0.3, μ = μ' = 0.2, d_x = d_y = 0."""
 
     params: ScaraParameters = ScaraParameters()
     state: ScaraState = ScaraState()
     alpha_rad: float = math.radians(45.0)
-    phi_rad: float = 0.0
+    phi_rad: float = math.radians(45.0)
     e: float = 0.3
     mu: float = 0.2
     mu_prime: float | None = None
