@@ -5,6 +5,7 @@ Lengths are shown in mm and angles in degrees, as in the paper's figures.
 
 from __future__ import annotations
 
+import matplotlib
 import numpy as np
 from matplotlib import colors
 from matplotlib.patches import Rectangle
@@ -25,10 +26,7 @@ def plot_kt_map(k, theta_deg, times_s, *, t_max_s: float, ax, title: str = "",
                 mark_best: bool = True):
     """Sweep time (s) over k × θ; cells not covered within ``t_max_s`` are grey."""
     t = _masked_times(times_s)
-    cmap = colors.ListedColormap(
-        __import__("matplotlib").colormaps["viridis"](np.linspace(0, 1, 256))
-    )
-    cmap.set_bad("0.75")
+    cmap = matplotlib.colormaps["viridis"].with_extremes(bad="0.75")
     lo = float(t.min()) if t.count() else 1.0
     norm = colors.LogNorm(vmin=max(min(lo, t_max_s / 2), 1e-3), vmax=t_max_s)
     mesh = ax.pcolormesh(np.asarray(k), np.asarray(theta_deg), t.T, shading="nearest",
@@ -52,8 +50,7 @@ def plot_kt_map(k, theta_deg, times_s, *, t_max_s: float, ax, title: str = "",
 def plot_ratio_map(k, ratios, times_s, *, t_max_s: float, ax, title: str = ""):
     """Sweep time (s) over k × uncertainty/tolerance ratio (Fig 3.12 analogue)."""
     t = _masked_times(times_s)
-    cmap = __import__("matplotlib").colormaps["magma"].copy()
-    cmap.set_bad("0.75")
+    cmap = matplotlib.colormaps["magma"].with_extremes(bad="0.75")
     lo = float(t[t > 0].min()) if (t > 0).any() else 1e-2
     mesh = ax.pcolormesh(np.asarray(k), np.asarray(ratios), t.T, shading="nearest", cmap=cmap,
                          norm=colors.LogNorm(vmin=max(1e-2, lo), vmax=t_max_s), rasterized=True)

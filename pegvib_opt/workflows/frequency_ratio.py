@@ -430,7 +430,7 @@ def _reproduction(ctx: _Ctx, examples: pd.DataFrame, maps: dict[str, Any],
     add("Table 3.1: T1 diameter 2(2.2 + 0.05)", "4.5 mm", _fmt(d_t1, "mm", 4),
         _verdict(4.5, 1, d_t1), "direct from Table 3.1")
     tx = ctx.tol.tx_m * 1e3
-    add("T2 inscribed square Tx = Ty", "3.18 mm", _fmt(tx, "mm", 4),
+    add("T2 inscribed square Tx = Ty = 3.18 mm", "3.18 mm", _fmt(tx, "mm", 4),
         _verdict(3.18, 2, tx), "4.5/√2 = 3.1820 (paper rounds)")
     ex1 = examples[examples.example == "example1"].iloc[0]
     add("Example 1 amplitudes A = B (Eq 3.3, U = 5.59 mm)", "4 mm", _fmt(ex1.a_mm, "mm", 4),
@@ -472,7 +472,7 @@ def _reproduction(ctx: _Ctx, examples: pd.DataFrame, maps: dict[str, Any],
         if m.get("best"):
             b = m["best"]
             add("Fig 3.8 best point of the wide map", "(not stated)",
-                f"k = {b[0]:.3f}, θ = {b[1]:g}°, {b[2]:.2f} s", "n/a", "for reference")
+                f"k = {b[0]:.3f}, θ = {b[1]:g}°, {b[2]:.2f} s", "reference", "the paper states no number for this")
     for name, paper_range in (("fig3_9", "0.805–0.82 or 1.18–1.195"),
                               ("fig3_10", "1.18–1.195")):
         if name in maps and maps[name].get("best"):
