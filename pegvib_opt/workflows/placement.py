@@ -1,0 +1,218 @@
+"""Workflow of ``make optimise-placement``: IPOPT configuration / chamfer optimisation,
+Pareto fronts of Pn against γ, and min–max hole placement with workspace maps.
+
+Every optimum is written beside the best point of a dense grid of the same objective
+(column ``nlp_no_worse_than_grid``); the placement optimum's worst case is also
+re-evaluated over a fine φ sampling (``check_n_phi``) because the epigraph only sees
+the ``n_phi`` samples.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .. import _validate as _v
+from .._figures import new_figure, save_figure
+from .._tables import write_csv
+from ..config import check_keys, load_toml
+from ..errors import ModelError, ParameterError
+from ..placement import (
+    ConfigurationBounds, ImpactConditions, PlacementProblem, _worst, configuration_grid,
+    optimise_configuration, optimise_placement, pareto_front, placement_grid,
+)
+from ..plot_impact import plot_pareto, plot_workspace_map
+from ..provenance import Provenance, write_provenance
+from ..scara import ScaraParameters
+
+__all__ = ["run", "main", "DEFAULT_CONFIG"]
+
+DEG = math.pi / 180
+
+DEFAULT_CONFIG: dict[str, Any] = {
+    "conditions": {"e": 0.3, "mu": 0.2, "mu_prime": None, "phi_deg": 45.0, "alpha_deg": 45.0,
+                   "insertion_speed_m_s": 0.05, "dx_m": 0.0, "dy_m": 0.0},
+    "robot": {},
+    "configuration": {"theta2_deg": [15.0, 165.0], "theta4_deg": [-180.0, 180.0],
+                      "alpha_deg": [15.0, 75.0], "objectives": ["Pn", "gamma", "weighted"],
+                      "weight": 0.5, "Pn_ref_Ns": 0.6, "gamma_ref_deg": 45.0, "n_starts": 6,
+                      "seed": 0, "pareto_points": 12, "pareto_fixed_alpha_deg": 45.0, "grid_n": 25},
+    "placement": {"x_range_m": [0.2, 0.85], "y_range_m": [-0.6, 0.6], "theta2_min_deg": 15.0,
+                  "n_phi": 24, "objectives": ["Pn", "gamma"], "n_starts": 6, "seed": 0,
+                  "map_n_xy": 41, "map_n_theta4": 24, "check_n_phi": 720},
+    "scenarios": {"on_axis": {"dx_m": 0.0, "dy_m": 0.0}, "offset_30mm": {"dx_m": 0.03, "dy_m": 0.0}},
+}
+
+
+def _merge(cfg: Mapping[str, Any]) -> dict[str, Any]:
+    check_keys("optimise-placement", cfg, DEFAULT_CONFIG)
+    out = {k: dict(v) for k, v in DEFAULT_CONFIG.items()}
+    for sec, table in cfg.items():
+        if not isinstance(table, Mapping):
+            raise ParameterError(f"[{sec}] must be a table")
+        if sec == "robot":
+            ScaraParameters().replace(**table)
+        elif sec == "scenarios":
+            out["scenarios"] = {}
+            for name, sc in table.items():
+                if not isinstance(sc, Mapping):
+                    raise ParameterError(f"[scenarios.{name}] must be a table")
+                check_keys(f"scenarios.{name}", sc, DEFAULT_CONFIG["conditions"])
+            out["scenarios"] = {k: dict(v) for k, v in table.items()}
+            continue
+        else:
+            check_keys(sec, table, DEFAULT_CONFIG[sec])
+        out[sec].update(table)
+    if not out["scenarios"]:
+        raise ParameterError("[scenarios] must define at least one scenario")
+    return out
+
+
+def _conditions(c: Mapping[str, Any], robot: Mapping[str, Any]) -> ImpactConditions:
+    return ImpactConditions(e=c["e"], mu=c["mu"], mu_prime=c["mu_prime"], phi_rad=c["phi_deg"] * DEG,
+                            dx_m=c["dx_m"], dy_m=c["dy_m"], insertion_speed_m_s=c["insertion_speed_m_s"],
+                            alpha_rad=_v.in_range("conditions.alpha_deg", c["alpha_deg"], 0, 90,
+                                                  lo_open=True, hi_open=True) * DEG,
+                            params=ScaraParameters().replace(**robot))
+
+
+def configuration_study(cfg, cond, out: Path, progress: bool):
+    from tqdm.auto import tqdm
+
+    c = cfg["configuration"]
+    bounds = ConfigurationBounds(tuple(c["theta2_deg"]), tuple(c["theta4_deg"]), tuple(c["alpha_deg"]))
+    grid = configuration_grid(cond, bounds, n=_v.positive_int("grid_n", c["grid_n"]))
+    gref = c["gamma_ref_deg"] * DEG
+    rows = []
+    for obj in tqdm(c["objectives"], desc="configuration NLPs", disable=not progress):
+        o = optimise_configuration(cond, bounds, objective=obj, weight=c["weight"], n_starts=c["n_starts"],
+                                   seed=c["seed"], Pn_ref_Ns=c["Pn_ref_Ns"], gamma_ref_rad=gref)
+        vals = {"Pn": grid.Pn_Ns, "gamma": grid.gamma_deg * DEG,
+                "weighted": c["weight"] * grid.Pn_Ns / c["Pn_ref_Ns"] + (1 - c["weight"]) * grid.gamma_deg * DEG / gref}[obj]
+        i = int(np.argmin(vals.to_numpy()))
+        rows.append({"objective": obj, **o.to_dict(), "grid_best": float(vals.iloc[i]),
+                     "grid_best_theta2_deg": grid.theta2_deg.iloc[i], "grid_best_theta4_deg": grid.theta4_deg.iloc[i],
+                     "grid_best_alpha_deg": grid.alpha_deg.iloc[i], "grid_points": len(grid),
+                     "nlp_no_worse_than_grid": bool(o.objective_value <= float(vals.iloc[i]) * (1 + 1e-9))})
+    optima = pd.DataFrame(rows)
+    write_csv(optima, out, "configuration_optima", markdown=True)
+    fronts = []
+    fa = c["pareto_fixed_alpha_deg"]
+    specs = [("free_alpha", bounds)]
+    if fa is not None:
+        specs.append((f"alpha_{fa:g}deg", ConfigurationBounds(bounds.theta2_deg, bounds.theta4_deg, (fa - 1e-6, fa + 1e-6))))
+    for name, b in specs:
+        f = pareto_front(cond, b, n_points=c["pareto_points"], n_starts=max(2, c["n_starts"] // 2), seed=c["seed"])
+        f.insert(0, "front", name)
+        fronts.append(f)
+    fronts = pd.concat(fronts, ignore_index=True)
+    write_csv(fronts, out, "pareto_front", markdown=True)
+    fig, ax = new_figure(1, len(specs), size=(5.0 * len(specs), 3.8))
+    axes = np.atleast_1d(ax)
+    for a, (name, b) in zip(axes, specs):
+        g = configuration_grid(cond, b, n=c["grid_n"]) if name != "free_alpha" else grid
+        f = fronts[fronts.front == name]
+        plot_pareto(f.Pn_Ns, f.gamma_deg, ax=a, grid_pn=g.Pn_Ns, grid_gamma_deg=g.gamma_deg,
+                    title=f"Pn vs γ, {name.replace('_', ' ')} ({len(f)} non-dominated point(s))")
+    save_figure(fig, out, "pareto_front")
+    return optima, fronts
+
+
+def placement_study(cfg, base_cond, out: Path, progress: bool):
+    from tqdm.auto import tqdm
+
+    p = cfg["placement"]
+    rows, starts = [], []
+    for scen, over in tqdm(cfg["scenarios"].items(), desc="placement scenarios", disable=not progress):
+        cc = dict(cfg["conditions"])
+        cc.update(over)
+        cond = _conditions(cc, cfg["robot"])
+        base = PlacementProblem(cond=cond, x_range_m=tuple(p["x_range_m"]), y_range_m=tuple(p["y_range_m"]),
+                                theta2_min_deg=p["theta2_min_deg"], n_phi=p["n_phi"])
+        grid = placement_grid(base, n_xy=p["map_n_xy"], n_theta4=p["map_n_theta4"])
+        write_csv(grid, out, f"placement_grid_{scen}")
+        prm = cond.params
+        for obj in p["objectives"]:
+            prob = PlacementProblem(cond=cond, x_range_m=base.x_range_m, y_range_m=base.y_range_m,
+                                    theta2_min_deg=base.theta2_min_deg, n_phi=base.n_phi, objective=obj)
+            opt = optimise_placement(prob, n_starts=p["n_starts"], seed=p["seed"])
+            col = {"Pn": "worst_Pn_Ns", "gamma": "worst_gamma_deg"}.get(obj)
+            if col is None:
+                raise ParameterError(f"placement.objectives: only 'Pn' and 'gamma' have maps (got {obj!r})")
+            scale = 1.0 if obj == "Pn" else DEG
+            gbest = grid.loc[grid[col].idxmin()]
+            fine = PlacementProblem(cond=cond, n_phi=_v.positive_int("check_n_phi", p["check_n_phi"]), objective=obj)
+            wf, wPf, wgf = _worst(fine, np.array([opt.theta2_rad]), np.array([opt.theta4_rad]))
+            rows.append({"scenario": scen, "objective": obj, "dx_m": cond.dx_m, "dy_m": cond.dy_m,
+                         **opt.to_dict(), f"worst_over_{fine.n_phi}_phi": float(wf[0]),
+                         "grid_best": float(gbest[col]) * scale, "grid_best_x_m": gbest.x_m,
+                         "grid_best_y_m": gbest.y_m, "grid_best_theta4_deg": gbest.theta4_deg,
+                         "grid_best_branch": int(gbest.branch),
+                         "nlp_no_worse_than_grid": bool(opt.worst_objective <= float(gbest[col]) * scale * (1 + 1e-9))})
+            s = opt.starts.copy()
+            s.insert(0, "objective", obj)
+            s.insert(0, "scenario", scen)
+            starts.append(s)
+            # map: best achievable (over θ4 and branch) worst case at each hole position
+            best = grid.groupby(["x_m", "y_m"])[col].min().reset_index()
+            xs, ys = np.unique(grid.x_m), np.unique(grid.y_m)
+            Z = np.full((ys.size, xs.size), np.nan)
+            ix, iy = np.searchsorted(xs, best.x_m), np.searchsorted(ys, best.y_m)
+            Z[iy, ix] = best[col]
+            fig, ax = new_figure(size=(5.2, 4.4))
+            label = "worst-case Pn over φ (N s)" if obj == "Pn" else "worst-case γ over φ (deg)"
+            plot_workspace_map(xs, ys, Z, optimum=(opt.x_m, opt.y_m), ax=ax, r_in=abs(prm.a1_m - prm.a2_m),
+                               r_out=prm.a1_m + prm.a2_m, zlabel=label,
+                               title=f"{scen}: best over θ4 and elbow branch")
+            save_figure(fig, out, f"placement_map_{scen}_{obj}")
+    optima = pd.DataFrame(rows)
+    write_csv(optima, out, "placement_optima", markdown=True)
+    write_csv(pd.concat(starts, ignore_index=True), out, "placement_starts")
+    return optima
+
+
+def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
+    """Run the optimisation study; returns the optima tables and the wall time."""
+    t0 = time.perf_counter()
+    cfg = _merge(config)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    cond = _conditions(cfg["conditions"], cfg["robot"])
+    conf, fronts = configuration_study(cfg, cond, out, progress)
+    place = placement_study(cfg, cond, out, progress)
+    wall = time.perf_counter() - t0
+    write_provenance(out, Provenance.stamp("optimise-placement", cfg,
+                                           seeds={"configuration": int(cfg["configuration"]["seed"]),
+                                                  "placement": int(cfg["placement"]["seed"])},
+                                           wall_time_s=wall))
+    return {"configuration": conf, "pareto": fronts, "placement": place, "wall_time_s": wall}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``studies/placement.py`` and ``pegvib-opt optimise-placement``."""
+    import argparse
+    import sys
+
+    p = argparse.ArgumentParser(description="Chapter-2 optimisation: configuration, chamfer, hole placement (IPOPT).")
+    p.add_argument("--config", default="studies/placement.toml", help="study TOML file")
+    p.add_argument("--out", default="results/placement", help="output folder")
+    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
+    args = p.parse_args(argv)
+    try:
+        res = run(load_toml(args.config), args.out, progress=not args.no_progress)
+    except (ParameterError, ModelError) as exc:
+        print(f"optimise-placement: error: {exc}", file=sys.stderr)
+        return 2
+    with pd.option_context("display.width", 200, "display.max_columns", 30):
+        print(res["configuration"][["objective", "theta2_deg", "theta4_deg", "alpha_deg", "Pn_Ns", "gamma_deg",
+                                    "grid_best", "nlp_no_worse_than_grid"]].to_string(index=False))
+        print(res["placement"][["scenario", "objective", "x_m", "y_m", "theta2_deg", "theta4_deg", "worst_objective",
+                                "grid_best", "nlp_no_worse_than_grid", "solve_time_s"]].to_string(index=False))
+    print(f"wrote {args.out} in {res['wall_time_s']:.1f} s")
+    return 0
