@@ -21,6 +21,12 @@ What is modelled (quasi-static, SI units inside)
   ``contact_stiffness_n_m`` in series with the mount. Coulomb friction μ f_z acts
   along the table's velocity (regularised below ``friction_smoothing_m_s``);
   friction vanishes when the table stands still (static friction not modelled).
+  Validity: a single contact point is right while the mount's load-induced tilt,
+  ≈ c44 r f_z, stays below the relative angle of face and surface (about 0.4° with
+  the defaults, i.e. f_z ≲ 300 N). Beyond that a real peg would settle flat on the
+  surface (distributed contact); here the contact point flips between rim points
+  and forces are only indicative (it happens only in the no-move-up ablation,
+  whose forces run away anyway).
 * **Table**: executes the sweep path c(τ) (a :class:`~pegvib_opt.path.LissajousPath`)
   on its own clock τ, which advances only while it moves. The peg's position error
   ``p`` is measured from the sweep centre, so the tip's offset from the hole centre
