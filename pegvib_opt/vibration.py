@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 from . import _validate as _v
+from .errors import ParameterError
 from .geometry import PegHole, ToleranceBox, Uncertainty
 
 __all__ = ["Amplitudes", "FrequencyLimits", "amplitudes", "frequency_limits", "max_lateral_speed"]
@@ -31,6 +32,12 @@ def amplitudes(
     sign. The path is centred on C_t (x0 = y0 = 0) as in the paper. When T ⊇ U
     along an axis the amplitude along it is 0 (no motion needed).
     """
+    if not isinstance(uncertainty, Uncertainty):
+        raise ParameterError(
+            f"uncertainty must be an Uncertainty (got {type(uncertainty).__name__})"
+        )
+    if not isinstance(tolerance, ToleranceBox):
+        raise ParameterError(f"tolerance must be a ToleranceBox (got {type(tolerance).__name__})")
     s = _v.in_range("safety_factor", safety_factor, 1.0, 10.0)
     a = max(uncertainty.ux1_m, uncertainty.ux2_m) - tolerance.tx_m / 2.0
     b = max(uncertainty.uy1_m, uncertainty.uy2_m) - tolerance.ty_m / 2.0

@@ -104,3 +104,10 @@ def test_peg_must_be_smaller_than_hole():
 def test_safety_factor_range():
     with pytest.raises(ParameterError, match=r"safety_factor must be in \[1, 10\]"):
         amplitudes(Uncertainty.symmetric_mm(5), ToleranceBox.from_mm(3), safety_factor=0.5)
+
+
+def test_amplitudes_type_errors():
+    with pytest.raises(ParameterError, match="uncertainty must be"):
+        amplitudes(5.59, ToleranceBox.from_mm(3))
+    with pytest.raises(ParameterError, match="tolerance must be"):
+        amplitudes(Uncertainty.symmetric_mm(5.59), 3.18)

@@ -265,7 +265,8 @@ def _section_ratio(ctx: _Ctx) -> dict[str, Any]:
     write_csv(rob, ctx.out, "robust_k")
     fig, ax = new_figure()
     plot_regret(k, rk_all.regret, ax=ax, k_best=rk.k_minimax,
-                title="Robust k: worst regret over ratios " + rob["ratios"][0])
+                title=f"Robust k (θ = {math.degrees(th):g}°): worst regret over "
+                      f"{int(sel_r.sum())} ratios, ρ = {min(rc['ratios']):g}–{max(rc['ratios']):g}")
     save_figure(fig, ctx.out, "robust_k")
     regret_11 = float(rk_all.regret[np.argmin(np.abs(k - 1.1))])
     return {"robust": rk, "robust_all": rk_all, "regret_at_1_1": regret_11}
