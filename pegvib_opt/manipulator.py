@@ -172,7 +172,7 @@ class SymbolicManipulator:
     def link_transforms(self, q) -> list:
         """The relative transforms ``A_i(q_i)``."""
         out = []
-        for i, (kind, (al, a, d, th)) in enumerate(zip(self.kinds, self.dh)):
+        for i, (kind, (al, a, d, th)) in enumerate(zip(self.kinds, self.dh, strict=False)):
             if kind == "R":
                 out.append(dh_matrix(al, a, d, th + q[i]))
             else:

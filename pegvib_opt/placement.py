@@ -138,7 +138,7 @@ def _sym_outputs(q, alpha, phi, cond: ImpactConditions):
     m = scara_impact_model()
     res = m.function(q, cond.qd, alpha, phi, cond.dx_m, cond.dy_m, cond.e, cond.mu, cond.mup,
                      cond.params.vector())
-    out = dict(zip(m.output_names, res))
+    out = dict(zip(m.output_names, res, strict=False))
     return out["Pn"], out["gamma"], out["den"]
 
 
@@ -146,7 +146,7 @@ def _eval(q_rows, alpha, phi, cond: ImpactConditions):
     m = scara_impact_model()
     return m.evaluate_batch(q_rows, cond.qd, alpha_rad=alpha, phi_rad=phi, e=cond.e, mu=cond.mu,
                             mu_prime=cond.mup, dx_m=cond.dx_m, dy_m=cond.dy_m,
-                            params=dict(zip(m.param_names, cond.params.vector())), on_invalid="mask")
+                            params=dict(zip(m.param_names, cond.params.vector(), strict=False)), on_invalid="mask")
 
 
 def configuration_grid(cond: ImpactConditions = ImpactConditions(), bounds: ConfigurationBounds = ConfigurationBounds(),
@@ -243,12 +243,13 @@ def pareto_front(cond: ImpactConditions = ImpactConditions(), bounds: Configurat
 
 
 # ---------------------------------------------------------------------------- placement
-def inverse_kinematics(x_m, y_m, params: ScaraParameters = ScaraParameters(), *, branch: int = 1):
+def inverse_kinematics(x_m, y_m, params: ScaraParameters | None = None, *, branch: int = 1):
     """SCARA planar IK for the tool axis at (x, y) in the base frame: (θ1, θ2) with
     ``θ2 = branch · acos((x² + y² − a1² − a2²) / (2 a1 a2))``. Raises ParameterError
     outside the reachable annulus."""
     if branch not in (1, -1):
         raise ParameterError(f"branch must be +1 or -1 (got {branch!r})")
+    params = params or ScaraParameters()
     x, y = np.asarray(x_m, float), np.asarray(y_m, float)
     a1, a2 = params.a1_m, params.a2_m
     c = (x * x + y * y - a1 * a1 - a2 * a2) / (2 * a1 * a2)
@@ -390,7 +391,6 @@ def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_star
     m = scara_impact_model()
     Fmap = m.function.map(problem.n_phi)
     rows, best = [], None
-    t_all = time.perf_counter()
     for branch in (1, -1):
         t2 = branch * ca.acos(ca.fmin(ca.fmax(c, -1 + 1e-12), 1 - 1e-12))
         t1 = ca.atan2(Y, X) - ca.atan2(a2 * ca.sin(t2), a1 + a2 * ca.cos(t2))
@@ -398,7 +398,7 @@ def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_star
         res = Fmap(ca.repmat(q, 1, problem.n_phi), ca.repmat(ca.DM(cond.qd), 1, problem.n_phi),
                    cond.alpha_rad, ca.DM(problem.phis).T, cond.dx_m, cond.dy_m, cond.e, cond.mu, cond.mup,
                    ca.repmat(ca.DM(prm.vector()), 1, problem.n_phi))
-        out = dict(zip(m.output_names, res))
+        out = dict(zip(m.output_names, res, strict=False))
         f = problem.combine(out["Pn"], out["gamma"])
         g = ca.vertcat(c, (f - S).T, out["den"].T)
         K = problem.n_phi

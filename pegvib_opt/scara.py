@@ -187,7 +187,7 @@ def scara_manipulator(params: ScaraParameters | None = None) -> SerialManipulato
     """The SCARA as a numeric :class:`SerialManipulator` (e.g. for Pinocchio)."""
     prm = params or ScaraParameters()
     vals = prm.vector()
-    P = dict(zip(PARAMETER_NAMES, vals))
+    P = dict(zip(PARAMETER_NAMES, vals, strict=False))
     J = [link12_pseudo_inertia(P["a1_m"], P["r1_m"], P["h1_m"], P["m11_kg"], P["m12_kg"], P["m13_kg"]),
          link12_pseudo_inertia(P["a2_m"], P["r2_m"], P["h2_m"], P["m21_kg"], P["m22_kg"], P["m23_kg"]),
          cylinder_pseudo_inertia(P["m3_kg"], P["r3_m"], P["a3_m"]),

@@ -269,4 +269,4 @@ def paper_sweep_time_stepping(
 
 def _gaps_ok(ys: list[float], lo: float, hi: float, ty: float) -> bool:
     pts = sorted([lo, hi, *ys])
-    return all(b - a <= ty for a, b in zip(pts[:-1], pts[1:]))
+    return all(b - a <= ty for a, b in zip(pts[:-1], pts[1:], strict=True))

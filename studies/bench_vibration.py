@@ -29,7 +29,7 @@ def main() -> None:
     rng = np.random.default_rng(0)
     ks = rng.uniform(0.5, 1.5, 200)
     ths = rng.uniform(0, math.pi, 200)
-    paths = [LissajousPath(4e-3, 4e-3, 4.0, k, th) for k, th in zip(ks, ths)]
+    paths = [LissajousPath(4e-3, 4e-3, 4.0, k, th) for k, th in zip(ks, ths, strict=True)]
     paper_sweep_time(paths[0], T)  # compile the kernels
     coverage_time(paths[0], T, U, target_fraction=0.999, bracket=False)
     print(f"pegvib_opt chapter-3 benchmark  (cores: {os.cpu_count()})")
@@ -43,7 +43,7 @@ def main() -> None:
     exact = [paper_sweep_time(p, T, t_max_s=60.0) for p in paths[:n_cmp]]
     t_exact = (time.perf_counter() - t0) / n_cmp
     agree = all((math.isinf(a.time_s) and math.isinf(b.time_s))
-                or abs(a.time_s - b.time_s) <= 1e-3 + 1e-9 for a, b in zip(exact, step))
+                or abs(a.time_s - b.time_s) <= 1e-3 + 1e-9 for a, b in zip(exact, step, strict=True))
     print(f"[1] paper criterion, analytic vs Δt=1 ms stepping: {t_step / t_exact:8.0f}x faster "
           f"per evaluation (target >= 100x); same answers within Δt: {agree}")
 

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from test_manipulator import random_robot
 
 from pegvib_opt.errors import ModelError, ParameterError
 from pegvib_opt.impact import ImpactModel, impact_frame
 from pegvib_opt.scara import ScaraParameters, ScaraState, scara_impact_model, scara_manipulator
-from test_manipulator import random_robot
 
 pin = pytest.importorskip("pinocchio")
 
@@ -218,16 +218,16 @@ def test_gradients_match_finite_differences(out):
 
     for i in range(4):
         ei = np.eye(4)[i]
-        assert math.isclose(g["q"][i], _fd(lambda h: val(q=q + h * ei), 0, 1e-6), rel_tol=1e-5, abs_tol=1e-8)
-        assert math.isclose(g["qd"][i], _fd(lambda h: val(qd=qd + h * ei), 0, 1e-6), rel_tol=1e-5, abs_tol=1e-8)
+        assert math.isclose(g["q"][i], _fd(lambda h, ei=ei: val(q=q + h * ei), 0, 1e-6), rel_tol=1e-5, abs_tol=1e-8)
+        assert math.isclose(g["qd"][i], _fd(lambda h, ei=ei: val(qd=qd + h * ei), 0, 1e-6), rel_tol=1e-5, abs_tol=1e-8)
     for k, key in [("alpha", "alpha_rad"), ("phi", "phi_rad"), ("e", "e"), ("mu", "mu"),
                    ("mu_prime", "mu_prime"), ("dx", "dx_m"), ("dy", "dy_m")]:
-        fd = _fd(lambda h: val(**{key: kw[key] + h}), 0, 1e-6)
+        fd = _fd(lambda h, key=key: val(**{key: kw[key] + h}), 0, 1e-6)
         assert math.isclose(g[k][0], fd, rel_tol=1e-5, abs_tol=1e-8), k
     pv = ScaraParameters().vector()
     for i in (0, 1, 5, 9, 13, 15):
         ei = np.eye(pv.size)[i]
-        fd = _fd(lambda h: val(params=pv + h * ei), 0, 1e-6)
+        fd = _fd(lambda h, ei=ei: val(params=pv + h * ei), 0, 1e-6)
         assert math.isclose(g["p"][i], fd, rel_tol=1e-5, abs_tol=1e-8)
 
 
@@ -281,3 +281,20 @@ def test_no_approach_and_excess_friction_are_model_errors():
     assert list(out["status"]) == [1, 0] and np.isnan(out["Pn"][0]) and np.isfinite(out["Pn"][1])
     with pytest.raises(ModelError, match="at point 0"):
         m.evaluate_batch(np.array([[0, 0.0, 0.2, 0], [0, 1.0, 0.2, 0]]), S.qd, alpha_rad=45 * DEG)
+
+
+def test_compiled_backend_equals_sx(tmp_path):
+    import shutil
+
+    if shutil.which("gcc") is None:
+        pytest.skip("no C compiler")
+    m = ImpactModel.from_manipulator(scara_manipulator())
+    rng = np.random.default_rng(2)
+    N = 50
+    q = np.column_stack([np.zeros(N), rng.uniform(0.3, 2.8, N), np.full(N, 0.2), rng.uniform(-2, 2, N)])
+    phi = rng.uniform(0, 6, N)
+    ref = m.evaluate_batch(q, S.qd, alpha_rad=0.7, phi_rad=phi, e=0.4, mu=0.1)
+    assert m.backend == "sx" and m.compile(directory=str(tmp_path)) and m.backend == "c"
+    out = m.evaluate_batch(q, S.qd, alpha_rad=0.7, phi_rad=phi, e=0.4, mu=0.1)
+    for k in ("Pn", "gamma", "qd_post", "den"):
+        assert np.allclose(out[k], ref[k], rtol=1e-13, atol=1e-15)

@@ -15,8 +15,8 @@ pin = pytest.importorskip("pinocchio")
 def _rand_inertia(rng):
     R, _ = np.linalg.qr(rng.normal(size=(3, 3)))
     p = rng.uniform(0.05, 1.0, 3)
-    I = R @ np.diag([p[1] + p[2], p[0] + p[2], p[0] + p[1]]) @ R.T
-    return LinkInertia(rng.uniform(0.3, 8.0), tuple(rng.normal(size=3) * 0.3), tuple(map(tuple, I)))
+    inertia = R @ np.diag([p[1] + p[2], p[0] + p[2], p[0] + p[1]]) @ R.T
+    return LinkInertia(rng.uniform(0.3, 8.0), tuple(rng.normal(size=3) * 0.3), tuple(map(tuple, inertia)))
 
 
 def random_robot(rng, n, kinds=None):

@@ -8,8 +8,15 @@ import pytest
 
 from pegvib_opt.errors import ModelError, ParameterError
 from pegvib_opt.placement import (
-    ConfigurationBounds, ImpactConditions, PlacementProblem, configuration_grid, inverse_kinematics,
-    optimise_configuration, optimise_placement, pareto_front, placement_grid,
+    ConfigurationBounds,
+    ImpactConditions,
+    PlacementProblem,
+    configuration_grid,
+    inverse_kinematics,
+    optimise_configuration,
+    optimise_placement,
+    pareto_front,
+    placement_grid,
 )
 from pegvib_opt.scara import ScaraParameters, scara_manipulator
 

@@ -8,8 +8,13 @@ import pytest
 
 from pegvib_opt.errors import ParameterError
 from pegvib_opt.scara import (
-    ScaraImpact, ScaraParameters, ScaraState, cylinder_pseudo_inertia, link12_pseudo_inertia,
-    scara_impact_model, scara_manipulator,
+    ScaraImpact,
+    ScaraParameters,
+    ScaraState,
+    cylinder_pseudo_inertia,
+    link12_pseudo_inertia,
+    scara_impact_model,
+    scara_manipulator,
 )
 
 DEG = math.pi / 180

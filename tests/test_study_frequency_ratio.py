@@ -109,3 +109,14 @@ def test_cli_single_evaluation_json_and_errors():
     r = subprocess.run([sys.executable, "-m", "pegvib_opt.cli", "vibration-params", "--json"],
                        capture_output=True, text=True, cwd=ROOT)
     assert json.loads(r.stdout)["binding_limit"].startswith("delay")
+
+
+@pytest.mark.slow
+def test_default_study_file_runs_end_to_end(tmp_path):
+    """The full default study (what `make study-frequency-ratio` runs)."""
+    res = run(load_toml(ROOT / "studies" / "frequency_ratio.toml"), tmp_path, progress=False)
+    rep = res["reproduction"]
+    assert len(rep) >= 15
+    assert (tmp_path / "optuna.db").exists()
+    opt = res["optuna"]
+    assert (opt.optuna_time_s >= opt.grid_time_s * 0.5).all()  # real evaluations, not stubs

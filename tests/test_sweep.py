@@ -111,7 +111,7 @@ def test_gap_criterion_holds_at_the_reported_time_and_not_just_before():
             m = t <= t_end
             if i in (0, len(xs) - 1):  # tangency: local extrema of x
                 xm = x[m]
-                idx = np.nonzero((np.abs(xm - xi) < 1e-9))[0]
+                idx = np.nonzero(np.abs(xm - xi) < 1e-9)[0]
                 ys = y[m][idx]
             else:
                 s = np.sign(x[m] - xi)

@@ -30,7 +30,6 @@ from ..frequency_search import (
     grid_sweep_times,
     optimise_k_theta,
     robust_k,
-    uncertainty_for_ratio,
 )
 from ..geometry import PegHole, Uncertainty
 from ..plot_sweep import (
@@ -283,9 +282,8 @@ def _section_optuna(ctx: _Ctx) -> pd.DataFrame:
     thg = axis("optuna.grid_theta", [math.degrees(th_range[0]), math.degrees(th_range[1]),
                                      oc.get("grid_theta_step_deg", 2.0)])
     rows = []
-    from optuna.trial import TrialState
-
     import optuna
+    from optuna.trial import TrialState
 
     for rho in oc.get("ratios", []):
         prob = ctx.problem(1.0).with_ratio(float(rho))

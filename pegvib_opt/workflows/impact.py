@@ -147,7 +147,7 @@ def sweep(cfg: Mapping[str, Any], xvar: str, yvar: str, *, n: int | None = None)
     ys = np.linspace(*_range(cfg, yvar), n)
     X, Y = np.meshgrid(xs, ys)
     kw = nominal_point(cfg)
-    params = {k: np.full(X.size, v) for k, v in zip(PARAMETER_NAMES, base.vector())}
+    params = {k: np.full(X.size, v) for k, v in zip(PARAMETER_NAMES, base.vector(), strict=False)}
     _apply(xvar, X.ravel(), kw, params, base)
     _apply(yvar, Y.ravel(), kw, params, base)
     q, qd = kw.pop("q"), kw.pop("qd")
@@ -205,7 +205,7 @@ def _line(cfg, var, n=61, **over):
     base = ScaraParameters().replace(**c["robot"])
     xs = np.linspace(lo, hi, n)
     kw = nominal_point(c)
-    params = {k: np.full(n, v) for k, v in zip(PARAMETER_NAMES, base.vector())}
+    params = {k: np.full(n, v) for k, v in zip(PARAMETER_NAMES, base.vector(), strict=False)}
     _apply(var, xs, kw, params, base)
     q, qd = kw.pop("q"), kw.pop("qd")
     out = model.evaluate_batch(q, qd, params=params, **kw)
@@ -229,7 +229,7 @@ def _random_fd(cfg, var, rng, n_rand) -> tuple[float, float]:
     for sgn in (-1, 1):
         kw = dict(kw0)
         kw["q"], kw["qd"] = q.copy(), qd.copy()
-        params = {k: np.full(N, v) for k, v in zip(PARAMETER_NAMES, base.vector())}
+        params = {k: np.full(N, v) for k, v in zip(PARAMETER_NAMES, base.vector(), strict=False)}
         if var == "e":
             kw["e"] = kw0["e"] + sgn * 0.01
         elif var == "alpha_deg":
@@ -297,11 +297,11 @@ def claims_table(cfg: Mapping[str, Any], grids: Mapping[str, pd.DataFrame]) -> p
     base = ScaraParameters().replace(**cfg["robot"]).vector()
     o = model.evaluate_batch(kw["q"], qd4, alpha_rad=kw["alpha_rad"], phi_rad=kw["phi_rad"], e=kw["e"],
                              mu=kw["mu"], mu_prime=kw["mu_prime"], dx_m=kw["dx_m"], dy_m=kw["dy_m"],
-                             params=dict(zip(PARAMETER_NAMES, base)))
+                             params=dict(zip(PARAMETER_NAMES, base, strict=False)))
     v4 = max(_relvar(o["Pn"]), float(np.ptp(o["gamma"] / DEG)))
     o2 = model.evaluate_batch(kw["q"], qd4, alpha_rad=kw["alpha_rad"], phi_rad=kw["phi_rad"], e=kw["e"],
                               mu=kw["mu"], mu_prime=kw["mu_prime"], dx_m=off, dy_m=0.0,
-                              params=dict(zip(PARAMETER_NAMES, base)))
+                              params=dict(zip(PARAMETER_NAMES, base, strict=False)))
     exact = max(v1, v3, v4) < 1e-9
     add("θ1, d3 and θ̇4 affect neither Pn nor γ", "holds" if exact else "contradicted",
         f"largest relative change of Pn (or change of γ in deg) over θ1 in [-180, 180] deg: {v1:.1e}; "
@@ -423,7 +423,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     cfg = _merge(config)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    scara_impact_model()
+    backend = "c" if scara_impact_model().compile() else "sx"  # generated C when a compiler works
     grids: dict[str, pd.DataFrame] = {}
     for stem, (xv, yv) in tqdm(FIGURES.items(), desc="impact sweeps", disable=not progress):
         df = sweep(cfg, xv, yv)
@@ -442,9 +442,9 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     claims = claims_table(cfg, grids)
     write_csv(claims, out, "claims", markdown=True)
     wall = time.perf_counter() - t0
-    write_provenance(out, Provenance.stamp("study-impact", cfg, seeds={"claims": int(cfg["claims"]["seed"])},
-                                           wall_time_s=wall))
-    return {"claims": claims, "grids": grids, "wall_time_s": wall}
+    write_provenance(out, Provenance.stamp("study-impact", cfg | {"backend": backend},
+                                           seeds={"claims": int(cfg["claims"]["seed"])}, wall_time_s=wall))
+    return {"claims": claims, "grids": grids, "wall_time_s": wall, "backend": backend}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -24,12 +24,19 @@ from .._tables import write_csv
 from ..config import check_keys, load_toml
 from ..errors import ModelError, ParameterError
 from ..placement import (
-    ConfigurationBounds, ImpactConditions, PlacementProblem, _worst, configuration_grid,
-    optimise_configuration, optimise_placement, pareto_front, placement_grid,
+    ConfigurationBounds,
+    ImpactConditions,
+    PlacementProblem,
+    _worst,
+    configuration_grid,
+    optimise_configuration,
+    optimise_placement,
+    pareto_front,
+    placement_grid,
 )
 from ..plot_impact import plot_pareto, plot_workspace_map
 from ..provenance import Provenance, write_provenance
-from ..scara import ScaraParameters
+from ..scara import ScaraParameters, scara_impact_model
 
 __all__ = ["run", "main", "DEFAULT_CONFIG"]
 
@@ -115,7 +122,7 @@ def configuration_study(cfg, cond, out: Path, progress: bool):
     write_csv(fronts, out, "pareto_front", markdown=True)
     fig, ax = new_figure(1, len(specs), size=(5.0 * len(specs), 3.8))
     axes = np.atleast_1d(ax)
-    for a, (name, b) in zip(axes, specs):
+    for a, (name, b) in zip(axes, specs, strict=False):
         g = configuration_grid(cond, b, n=c["grid_n"]) if name != "free_alpha" else grid
         f = fronts[fronts.front == name]
         plot_pareto(f.Pn_Ns, f.gamma_deg, ax=a, grid_pn=g.Pn_Ns, grid_gamma_deg=g.gamma_deg,
@@ -184,10 +191,11 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     cond = _conditions(cfg["conditions"], cfg["robot"])
+    backend = "c" if scara_impact_model().compile() else "sx"  # grids; the NLPs use the SX graph
     conf, fronts = configuration_study(cfg, cond, out, progress)
     place = placement_study(cfg, cond, out, progress)
     wall = time.perf_counter() - t0
-    write_provenance(out, Provenance.stamp("optimise-placement", cfg,
+    write_provenance(out, Provenance.stamp("optimise-placement", cfg | {"backend": backend},
                                            seeds={"configuration": int(cfg["configuration"]["seed"]),
                                                   "placement": int(cfg["placement"]["seed"])},
                                            wall_time_s=wall))

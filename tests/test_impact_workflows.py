@@ -1,0 +1,70 @@
+"""Studies and CLI of the impact area: small but complete runs."""
+
+import json
+import math
+
+import pandas as pd
+import pytest
+
+from pegvib_opt.cli import main as cli_main
+from pegvib_opt.errors import ParameterError
+from pegvib_opt.workflows import impact as wi
+from pegvib_opt.workflows import placement as wp
+
+
+def test_impact_study_small_run(tmp_path):
+    res = wi.run({"grid": {"n": 5}, "claims": {"n_random": 20}}, tmp_path, progress=False)
+    for stem in wi.FIGURES:
+        assert (tmp_path / f"{stem}.csv").is_file()
+    for num in range(9, 27):
+        kind = "Pn" if num % 2 else "gamma"
+        assert (tmp_path / f"fig2_{num:02d}_{kind}.png").is_file()
+        assert (tmp_path / f"fig2_{num:02d}_{kind}.pdf").is_file()
+    claims = pd.read_csv(tmp_path / "claims.csv")
+    assert list(claims.columns) == ["claim", "verdict", "evidence"]
+    assert len(claims) == 14 and (tmp_path / "claims.md").is_file() and (tmp_path / "provenance.json").is_file()
+    v = dict(zip(claims.claim, claims.verdict, strict=False))
+    # analytic facts of the model (Pn ∝ 1+e, ∝ ḋ3; θ1, d3, a3 do not enter): these must hold
+    assert v["Pn is linear in e"] == "holds"
+    assert v["Pn is linear in the insertion speed"] == "holds"
+    assert v["θ1, d3 and θ̇4 affect neither Pn nor γ"] == "holds"
+    assert all(any(ch.isdigit() for ch in ev) for ev in claims.evidence)
+    df = res["grids"]["fig2_09_10"]
+    e1 = df[(df.e == 1.0)].sort_values("alpha_deg").Pn_Ns.to_numpy()
+    e0 = df[(df.e == 0.0)].sort_values("alpha_deg").Pn_Ns.to_numpy()
+    assert e1 == pytest.approx(2 * e0, rel=1e-12)
+
+
+def test_impact_study_rejects_unknown_keys(tmp_path):
+    with pytest.raises(ParameterError, match="unknown key"):
+        wi.run({"nominal": {"thetaX_deg": 1.0}}, tmp_path, progress=False)
+    with pytest.raises(ParameterError, match="unknown SCARA parameter"):
+        wi.run({"robot": {"m9_kg": 1.0}}, tmp_path, progress=False)
+    with pytest.raises(ParameterError, match="ranges.e"):
+        wi.run({"ranges": {"e": [1.0, 0.0]}}, tmp_path, progress=False)
+
+
+def test_placement_study_small_run(tmp_path):
+    cfg = {"configuration": {"grid_n": 7, "n_starts": 2, "pareto_points": 3},
+           "placement": {"n_phi": 8, "n_starts": 2, "map_n_xy": 9, "map_n_theta4": 6, "check_n_phi": 36}}
+    res = wp.run(cfg, tmp_path, progress=False)
+    assert res["configuration"].nlp_no_worse_than_grid.all()
+    assert res["placement"].nlp_no_worse_than_grid.all()
+    for f in ("configuration_optima.csv", "pareto_front.csv", "pareto_front.png", "placement_optima.csv",
+              "placement_map_on_axis_Pn.png", "placement_map_offset_30mm_gamma.pdf", "provenance.json"):
+        assert (tmp_path / f).is_file(), f
+
+
+def test_cli_impact_json_and_errors(capsys):
+    assert cli_main(["impact", "--json", "--alpha-deg", "30", "--e", "0.5", "--mu", "0"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["vn_post_m_s"] == pytest.approx(-0.5 * out["vn_pre_m_s"])
+    assert out["vn_pre_m_s"] == pytest.approx(0.05 * math.cos(math.radians(30)))
+    assert cli_main(["impact", "--gradient", "--set", "m3_kg=7"]) == 0
+    assert "dPn_Ns_dm3_kg" in capsys.readouterr().out
+    for argv, word in ((["impact", "--e", "2"], "restitution"), (["impact", "--theta2-deg", "180"], "theta2"),
+                       (["impact", "--alpha-deg", "0"], "alpha"), (["impact", "--set", "m3_kg=-1"], "m3_kg"),
+                       (["impact", "--mu", "-1"], "mu"), (["impact", "--set", "m3_kg"], "NAME=VALUE")):
+        assert cli_main(argv) == 2
+        err = capsys.readouterr().err
+        assert word in err and "Traceback" not in err and err.count("\n") == 1
