@@ -185,6 +185,9 @@ def test_eq_2_9_and_2_15_and_friction(e, alpha, phi, th2, mu, mup, dx):
     assert math.isclose(r.Ptp_Ns, mup * r.Pn_Ns, rel_tol=1e-12, abs_tol=1e-300)
     assert math.isclose(r.vn_post_m_s, -e * r.vn_pre_m_s, rel_tol=1e-9, abs_tol=1e-14)
     assert 0 <= r.gamma_rad <= math.pi
+    # Eq 2.22: γ = atan(-v_n'/v_t'), the angle of the post-impact tip velocity to the chamfer
+    if e > 1e-6:
+        assert math.isclose(math.tan(r.gamma_rad), -r.vn_post_m_s / r.vt_post_m_s, rel_tol=1e-6)
 
 
 def test_literal_system_solution():

@@ -22,7 +22,7 @@ def test_impact_study_small_run(tmp_path):
         assert (tmp_path / f"fig2_{num:02d}_{kind}.pdf").is_file()
     claims = pd.read_csv(tmp_path / "claims.csv")
     assert list(claims.columns) == ["claim", "verdict", "evidence"]
-    assert len(claims) == 14 and (tmp_path / "claims.md").is_file() and (tmp_path / "provenance.json").is_file()
+    assert len(claims) == 15 and (tmp_path / "claims.md").is_file() and (tmp_path / "provenance.json").is_file()
     v = dict(zip(claims.claim, claims.verdict, strict=False))
     # analytic facts of the model (Pn ∝ 1+e, ∝ ḋ3; θ1, d3, a3 do not enter): these must hold
     assert v["Pn is linear in e"] == "holds"

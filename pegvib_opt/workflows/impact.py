@@ -411,6 +411,28 @@ def claims_table(cfg: Mapping[str, Any], grids: Mapping[str, pd.DataFrame]) -> p
         f"({'linear' if lin else ('not exactly linear, ' + ('concave' if np.mean(np.diff(P, 2)) < 0 else 'convex') + ': Pn = (1+e) v_n m_eff with m_eff the series combination of peg and arm')}); γ from "
         f"{g[0]:.2f} to {g[-1]:.2f} deg, falling at {100 * fg:.0f}% of steps. At {n_rand} random "
         f"configurations Pn rises with m3 at {100 * rP:.0f}%, γ falls at {100 * (1 - rg):.0f}%")
+    # model check (not a paper claim): energy balance with the paper's friction law
+    N = max(n_rand, 1000)
+    th2 = rng.uniform(10, 170, N) * DEG * rng.choice([-1, 1], N)
+    q = np.column_stack([np.zeros(N), th2, np.full(N, 0.2), rng.uniform(-math.pi, math.pi, N)])
+    kwr = {"alpha_rad": rng.uniform(5, 85, N) * DEG, "phi_rad": rng.uniform(0, 2 * math.pi, N),
+           "e": rng.uniform(0, 1, N), "dx_m": nom["dx_m"], "dy_m": nom["dy_m"],
+           "params": dict(zip(PARAMETER_NAMES, ScaraParameters().replace(**cfg["robot"]).vector(), strict=True))}
+    qd = np.array([0.0, 0.0, nom["insertion_speed_m_s"], 0.0])
+    gains = {}
+    for mu in (0.0, float(nom["mu"])):
+        o = model.evaluate_batch(q, qd, mu=mu, mu_prime=mu, on_invalid="mask", **kwr)
+        ok = o["status"] == 0
+        rel = (o["K_post"][ok] - o["K_pre"][ok]) / o["K_pre"][ok]
+        gains[mu] = (float(np.mean(rel > 1e-12)), float(rel.max()), float(np.mean(o["vt_post"][ok] < 0)))
+    g0, g1 = gains[0.0], gains[float(nom["mu"])]
+    add("(model check, not a paper claim) kinetic energy never increases for 0 <= e <= 1",
+        "holds" if g1[0] == 0 else "holds for μ = 0 only",
+        f"{N} random configurations (θ2, θ4, φ, α, e): with μ = 0 the energy rises at {100 * g0[0]:.1f}% "
+        f"(largest relative change {g0[1]:+.1e}); with μ = μ' = {nom['mu']:g} it rises at {100 * g1[0]:.1f}% "
+        f"(largest gain {100 * g1[1]:+.1f}%). The fixed-direction friction of Eqs 2.12-2.13 can do positive "
+        f"work: along t' there is no sliding to oppose, and along t it reverses the sliding at {100 * g1[2]:.0f}% "
+        "of the points")
     return pd.DataFrame(rows)
 
 
