@@ -132,3 +132,28 @@ def test_front_end_defaults():
     assert r.Pn_Ns > 0 and 0 < r.gamma_deg < 90
     with pytest.raises(ParameterError, match="finite"):
         ScaraState(theta2_rad=float("nan"))
+
+
+def test_against_printed_a11_a12_a22_of_eq_2_14():
+    """The printed a11 (its duplicated '2 m3 a2²' read once) equals our M11 at the nominal
+    values; the printed a12 and a22 count only one of the two masses m3 at the tip (links 3
+    and 4), so they fall short of ours by exactly m3 a2² (Pinocchio agrees with ours)."""
+    p = ScaraParameters()
+    pi = math.pi
+    a1, a2, r1, r2, r3 = p.a1_m, p.a2_m, p.r1_m, p.r2_m, p.r3_m
+    m11, m12, m13, m21, m22, m23, m3 = (p.m11_kg, p.m12_kg, p.m13_kg, p.m21_kg, p.m22_kg, p.m23_kg, p.m3_kg)
+    robot = scara_manipulator(p)
+    for th2 in (0.4, 1.0, math.pi / 2, 2.6):
+        c = math.cos(th2)
+        a22 = (m21 * a2 ** 2 / 3 + m21 * r2 ** 2 / 3 + m23 * a2 ** 2 + m3 * a2 ** 2 + 8 * m23 * a2 * r2 / (3 * pi)
+               + m3 * r3 ** 2 + m22 * r2 ** 2 / 2 + m23 * r2 ** 2 / 2)
+        a12 = a22 + 0.5 * (m21 + m22 + m23) * a1 * a2 * c + 2 * m3 * a1 * a2 * c
+        a11 = (m11 * a1 ** 2 / 3 + m21 * a2 ** 2 / 3 + 8 * a1 * m13 * r1 / (3 * pi) + m11 * r1 ** 2 / 3
+               + m12 * r1 ** 2 / 2 + m13 * r1 ** 2 / 2 + m22 * r2 ** 2 / 2 + 8 * a2 * m23 * r2 / (3 * pi)
+               + m21 * r2 ** 2 / 3 + m13 * a1 ** 2 + m22 * a1 ** 2 + m21 * a1 ** 2 + 2 * m3 * a2 ** 2
+               + m23 * a1 ** 2 + m23 * a2 ** 2 + 2 * m3 * a1 ** 2 + m3 * r3 ** 2
+               + (m21 + m22 + m23) * a1 * a2 * c + m23 * r2 ** 2 / 2 + 4 * m3 * a1 * a2 * c)
+        M = robot.mass_matrix([0.0, th2, 0.2, 0.0])
+        assert math.isclose(M[0, 0], a11, rel_tol=1e-12)
+        assert math.isclose(M[0, 1] - a12, m3 * a2 ** 2, rel_tol=1e-12)
+        assert math.isclose(M[1, 1] - a22, m3 * a2 ** 2, rel_tol=1e-12)
