@@ -4,7 +4,6 @@ end-to-end run, seeding independent of n_jobs, and the CLI."""
 import json
 import math
 
-import numpy as np
 import pandas as pd
 import pytest
 
@@ -24,6 +23,8 @@ SMALL = {
     "contact_force": {"amplitudes_mm": [4.0, 8.0], "omegas_rad_s": [4.0, 6.0],
                       "duration_s": 8.0},
     "monte_carlo": {"n_trials": 6, "n_ablation_trials": 3, "batch": 3},
+    "sensitivity": {"n_trials": 2, "angular_error_max_deg": [0.75], "safety_factor": [0.2],
+                    "omega_scale": [0.5]},
 }
 
 
@@ -92,6 +93,9 @@ def test_small_end_to_end_run_writes_the_tables(tmp_path):
     assert len(cf) == 4
     abl = pd.read_csv(tmp_path / "ablation.csv")
     assert set(abl["variant"]) == {"full", "no_move_up", "no_h2_check", "neither"}
+    sens = pd.read_csv(tmp_path / "sensitivity.csv")
+    assert len(sens) == 2 and sens["omega_rad_s"].iloc[1] == pytest.approx(
+        0.5 * sens["omega_rad_s"].iloc[0])
     prov = json.loads((tmp_path / "provenance.json").read_text())
     assert prov["parameters"]["derived"]["c33_identified_m_per_n"] > 0
     assert res["monte_carlo"]["n_trials"] == 6

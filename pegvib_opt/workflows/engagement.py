@@ -19,13 +19,16 @@ Steps (each writes tidy CSV with units in column names, figures as PNG + PDF):
 6. Monte Carlo of the full strategy (offsets uniform in U, sensor noise, joblib) →
    ``monte_carlo_trials.csv``, ``monte_carlo_summary.csv``/``.md``,
    ``monte_carlo_search_time.png``, ``monte_carlo_offsets.png``.
-7. ``reproduction.csv``/``.md`` and ``provenance.json``.
+7. Sensitivity of the full strategy to the unstated choices (γ_max behind h2, the
+   safety factor s) and to ω below the Eq 3.11 value → ``sensitivity.csv``/``.md``.
+8. ``reproduction.csv``/``.md`` and ``provenance.json``.
 
 Units in the TOML file: mm, N, s, rad/s, degrees (converted to SI here).
 """
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from collections.abc import Mapping
@@ -85,6 +88,8 @@ DEFAULTS: dict[str, dict[str, Any]] = {
     "contact_force": {"amplitudes_mm": [4.0, 8.0], "omegas_rad_s": [4.0, 5.0, 6.0],
                       "depth_mm": 0.2, "duration_s": 10.0},
     "monte_carlo": {"n_trials": 1000, "n_ablation_trials": 300, "batch": 25},
+    "sensitivity": {"n_trials": 100, "angular_error_max_deg": [0.5, 0.75, 1.0],
+                    "safety_factor": [0.1, 0.2, 0.5], "omega_scale": [0.5, 0.75, 1.0]},
 }
 
 PAPER = {
@@ -372,6 +377,35 @@ def _points(s: Setup, strategy: StrategyParams, predicted: float, out: Path | No
     return pd.DataFrame(rows), results
 
 
+def _sensitivity(s: Setup, strategy: StrategyParams, pred: float) -> pd.DataFrame:
+    """Monte Carlo of the full strategy over γ_max × s, and over ω scaled below Eq 3.11
+    (the same seed for every setting: common random numbers)."""
+    sc = s.cfg["sensitivity"]
+    n = _v.positive_int("sensitivity n_trials", sc["n_trials"])
+    batch = s.cfg["monte_carlo"]["batch"]
+    rows = []
+    for g in sc["angular_error_max_deg"]:
+        for sf in sc["safety_factor"]:
+            sp = strategy.replace(angular_error_max_rad=math.radians(
+                _v.positive("angular_error_max_deg", g)), safety_factor=sf)
+            df = monte_carlo(s, sp, n, seed=s.seed + 200, batch=batch,
+                             desc=f"sensitivity gamma={g} s={sf}")
+            rows.append({"angular_error_max_deg": g, "h2_mm": sp.h2_m / _MM,
+                         "safety_factor": sf, "omega_rad_s": s.path.omega_rad_s,
+                         **summarise(df, "full")})
+    for f in sc["omega_scale"]:
+        f = _v.in_range("omega_scale", f, 0.0, 1.0, lo_open=True)
+        sub = copy.copy(s)
+        sub.path = s.path.with_omega(s.path.omega_rad_s * f)
+        df = monte_carlo(sub, strategy, n, seed=s.seed + 200, batch=batch,
+                         desc=f"sensitivity omega x{f}")
+        rows.append({"angular_error_max_deg": math.degrees(strategy.angular_error_max_rad),
+                     "h2_mm": strategy.h2_m / _MM, "safety_factor": strategy.safety_factor,
+                     "omega_rad_s": sub.path.omega_rad_s, **summarise(df, "full")})
+    df = pd.DataFrame(rows).drop(columns=["variant"])
+    return df
+
+
 def _verdict(paper: float, ours: float, tol: float = 0.15) -> str:
     if not (math.isfinite(ours) and math.isfinite(paper)):
         return "not reproduced"
@@ -474,8 +508,12 @@ def run(config: Mapping[str, Any], out_dir: str | Path) -> dict[str, Any]:
     ax.legend(loc="upper right", fontsize=7)
     save_figure(fig, out, "monte_carlo_offsets")
 
+    # ---- sensitivity of the full strategy
+    sens = _sensitivity(s, strategy, pred)
+    write_csv(sens, out, "sensitivity", markdown=True)
+
     # ---- reproduction table
-    rep = _reproduction(s, predicted, comp, cf, pts_df, abl, summ, fzs)
+    rep = _reproduction(s, predicted, comp, cf, pts_df, abl, summ, fzs, sens)
     write_csv(rep, out, "reproduction", markdown=True)
     wall = time.perf_counter() - t0
     params = {sec: dict(v) for sec, v in cfg.items()}
@@ -488,7 +526,16 @@ def run(config: Mapping[str, Any], out_dir: str | Path) -> dict[str, Any]:
             "monte_carlo": summ, "contact_force": cf, "wall_time_s": wall}
 
 
-def _reproduction(s, predicted, comp, cf, pts, abl, summ, fzs) -> pd.DataFrame:
+def _sens_note(sens: pd.DataFrame, col: str, fmt: str) -> str:
+    """One clause per sensitivity row: 'gamma 0.5 deg, s 0.2, omega 3.98: <value>'."""
+    parts = []
+    for _, r in sens.iterrows():
+        parts.append(f"gamma {r['angular_error_max_deg']:g} deg/s {r['safety_factor']:g}/"
+                     f"omega {r['omega_rad_s']:.2f}: {format(r[col], fmt)}")
+    return "; ".join(parts)
+
+
+def _reproduction(s, predicted, comp, cf, pts, abl, summ, fzs, sens) -> pd.DataFrame:
     lim = s.limits
     rows = []
 
@@ -582,8 +629,9 @@ def _reproduction(s, predicted, comp, cf, pts, abl, summ, fzs) -> pd.DataFrame:
     add("vertical force stays below 280 N during the search (ch. 5)", 280.0,
         round(summ["peak_force_n_max"], 1),
         "reproduced" if summ["peak_force_n_max"] <= 280.0 else "differs",
-        "largest true contact force over all Monte Carlo trials (includes the brief force "
-        "after the h2 move-down)")
+        "largest true contact force over all Monte Carlo trials: brief peaks after the h2 "
+        "move-down of a false detection (no shutdown: it needs ~5 s above 280 N); largest "
+        "force by setting: " + _sens_note(sens, "peak_force_n_max", ".0f"))
     add("identified c33 fed to Eq 4.3 (m/N)", "c33", f"{comp['estimate'].c33_m_per_n:.4g}",
         "input", f"true {comp['c33_true']:.4g}; whole-matrix scaled error "
         f"{comp['error']:.3%}")
