@@ -531,7 +531,8 @@ def _reproduction(ctx: _Ctx, examples: pd.DataFrame, maps: dict[str, Any],
                 "not covered within t_max" if not bool(k1.covered.iloc[0]) else "covered",
                 "reproduced" if not bool(k1.covered.iloc[0]) else "differs",
                 "θ = 0, A = B: x = y for all t")
-        rep = paths[np.isfinite(paths.repeat_time_s)]
+        # k = 1 is the straight line of (a); it "repeats" trivially and is not a pattern
+        rep = paths[np.isfinite(paths.repeat_time_s) & ~np.isclose(paths.k, 1.0)]
         listed = ", ".join(f"k = {r.k:g}: {r.repeat_time_s:.2f} s" for r in rep.itertuples())
         for fig, target in (("e", 2.92), ("f", 1.58)):
             if len(rep):
