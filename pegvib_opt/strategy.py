@@ -66,7 +66,9 @@ class StrategyParams:
       is high enough that a drop of the surface by (1 − s)F_z,s/k ≈ 0.08 mm along the
       sweep does not lift the peg off (start points are mid-range, so the sweep sees at
       most about half the 0.1 mm height span below them), and low enough that the
-      largest force during the search, ≈ (2 − s) F_z,s, is a quarter of 280 N.
+      largest force during the search, ≈ (2 − s) F_z,s, is a quarter of 280 N. (On the
+      bench Eq 4.3 with the mount's c33 alone lifts only c33/(c33 + r²c44 + 1/k_c) ≈ 80 %
+      of the way, so the force after the lift is ≈ 50–60 N rather than 34 N.)
     * ``c33_m_per_n``: the mount's c33 (the workflow feeds the identified value).
     * ``angular_error_max_rad`` 1°: bound on the angle between the peg's bottom face
       and the top surface: surface tilt (≈ 0.43°) + peg misalignment (0.1°) + mount

@@ -187,7 +187,7 @@ def eight_points(a_m: float, b_m: float) -> np.ndarray:
     θ = 0 the table starts along (+A, +kB)), as the paper says of its point 5; its
     0.172 s search time is only possible for a point about (A, B) (the hole is within
     w + cR of it after ≈ 0.15 s), not for the U corner (5.59, 5.59) mm, which the path
-    never brings within 2.25 mm in its first second."""
+    never brings within w + cR = 2.25 mm (closest approach 2.26 mm in 60 s)."""
     a, b = a_m, b_m
     return np.array([(-a, -b), (0, -b), (a, -b), (a, 0), (a, b), (0, b), (-a, b), (-a, 0)],
                     float)
