@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping
+from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -49,7 +50,8 @@ _SECTIONS = {
     "parts": {"hole_radius_mm", "peg_radius_mm", "chamfer_width_mm", "chamfer_height_mm"},
     "sweep": {"omega_rad_s", "t_max_s", "criterion", "layout", "boundary", "target_fraction",
               "resolution_div", "safety_factor"},
-    "examples": {"example1_half_mm", "example2_half_mm", "k", "theta_deg"},
+    "examples": {"example1_half_mm", "example2_half_mm", "k", "theta_deg",
+                 "exact_safety_factor"},
     "maps": None,
     "coverage_map": {"enabled", "half_mm", "k", "theta_deg"},
     "ratio": {"ratios", "ratio_step", "k", "theta_deg", "robust_k_range"},
@@ -207,10 +209,15 @@ def _section_examples(ctx: _Ctx) -> pd.DataFrame:
                 rows.append({**base, "criterion": "paper", "reading": f"{lay}/{bd}",
                              "n_lines": r.n_lines, "sweep_time_s": r.time_s,
                              "time_lower_s": r.time_s, "time_upper_s": r.time_s})
-        for q in (1.0, 0.999, 0.99):
-            c = coverage_time(path, ctx.tol, prob.uncertainty, t_max_s=ctx.t_max,
+        sf = ex.get("exact_safety_factor", 1.05)
+        for q, factor in ((1.0, 1.0), (0.999, 1.0), (0.99, 1.0), (1.0, sf), (0.999, sf)):
+            pr = replace(prob, safety_factor=factor) if factor != prob.safety_factor else prob
+            c = coverage_time(pr.path(k, th), ctx.tol, prob.uncertainty, t_max_s=ctx.t_max,
                               target_fraction=q, resolution_m=ctx.res)
-            rows.append({**base, "criterion": "coverage", "reading": f"q={q:g}",
+            a_mm = pr.amplitudes_m[0] * 1e3
+            rows.append({**base, "a_mm": a_mm, "b_mm": pr.amplitudes_m[1] * 1e3,
+                         "criterion": "coverage",
+                         "reading": f"q={q:g}" + (f", safety {factor:g}" if factor != 1 else ""),
                          "n_lines": 0, "sweep_time_s": c.estimate_s,
                          "time_lower_s": c.time_lower_s, "time_upper_s": c.time_s})
     df = pd.DataFrame(rows)
