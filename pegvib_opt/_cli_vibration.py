@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 
-from .cli import emit
+from .cli import add_study_command, emit
 
 
 def _common(p) -> None:
@@ -81,15 +81,6 @@ def _cmd_sweep(args) -> int:
     return 0
 
 
-def _cmd_study(args) -> int:
-    from .workflows.frequency_ratio import main
-
-    argv = ["--config", args.config, "--out", args.out]
-    if args.no_progress:
-        argv.append("--no-progress")
-    return main(argv)
-
-
 def register(sub) -> None:
     """Add this area's subcommands to the ``pegvib-opt`` parser."""
     p = sub.add_parser("vibration-params", help="amplitudes (Eq 3.3) and frequency limits "
@@ -120,9 +111,8 @@ def register(sub) -> None:
                    help="exact criterion cell size (mm); default min(Tx, Ty)/40")
     p.set_defaults(func=_cmd_sweep)
 
-    p = sub.add_parser("study-frequency-ratio", help="chapter-3 study (Figs 3.8-3.13, Optuna, "
-                       "reproduction table)", description="Run the frequency-ratio study.")
-    p.add_argument("--config", default="studies/frequency_ratio.toml", help="study TOML file")
-    p.add_argument("--out", default="results/frequency_ratio", help="output folder")
-    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
-    p.set_defaults(func=_cmd_study)
+    add_study_command(sub, "study-frequency-ratio",
+                      main="pegvib_opt.workflows.frequency_ratio:main",
+                      help="chapter-3 study (Figs 3.8-3.13, Optuna, reproduction table)",
+                      default_config="studies/frequency_ratio.toml",
+                      default_out="results/frequency_ratio")

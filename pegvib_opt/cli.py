@@ -16,7 +16,7 @@ from typing import Any
 
 from .errors import ModelError, ParameterError
 
-__all__ = ["main", "build_parser", "emit"]
+__all__ = ["main", "build_parser", "emit", "add_study_command"]
 
 
 def emit(result: dict[str, Any], as_json: bool) -> None:
@@ -29,6 +29,27 @@ def emit(result: dict[str, Any], as_json: bool) -> None:
         if isinstance(v, float):
             v = f"{v:.6g}"
         print(f"{k:<{width}}  {v}")
+
+
+def add_study_command(sub, name: str, *, help: str, main: str, default_config: str,
+                      default_out: str) -> None:
+    """Register ``pegvib-opt <name>`` running a study's ``main(argv)`` (given as
+    ``"module:function"``, imported only when the command runs) with
+    ``--config``/``--out``/``--no-progress``."""
+    p = sub.add_parser(name, help=help, description=help)
+    p.add_argument("--config", default=default_config, help="study TOML file")
+    p.add_argument("--out", default=default_out, help="output folder")
+    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
+
+    def _run(args) -> int:
+        import importlib
+
+        mod, func = main.split(":")
+        argv = ["--config", args.config, "--out", args.out]
+        return getattr(importlib.import_module(mod), func)(
+            argv + (["--no-progress"] if args.no_progress else []))
+
+    p.set_defaults(func=_run)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -23,7 +23,7 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
-from ..config import check_keys, load_toml
+from ..config import check_keys
 from ..coverage import coverage_time, engagement_time_stats, first_hit_times
 from ..errors import ParameterError
 from ..frequency_search import (
@@ -581,25 +581,12 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``studies/frequency_ratio.py`` and ``pegvib-opt study-frequency-ratio``."""
-    import argparse
-    import sys
+    from ._entry import study_main
 
-    from ..errors import ModelError
-
-    p = argparse.ArgumentParser(description="Chapter-3 frequency-ratio study (Figs 3.8-3.13).")
-    p.add_argument("--config", default="studies/frequency_ratio.toml", help="study TOML file")
-    p.add_argument("--out", default="results/frequency_ratio", help="output folder")
-    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
-    args = p.parse_args(argv)
-    try:
-        res = run(load_toml(args.config), args.out, progress=not args.no_progress)
-    except (ParameterError, ModelError) as exc:
-        print(f"study-frequency-ratio: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("study-frequency-ratio: interrupted; finished parts are cached, rerun to resume",
-              file=sys.stderr)
-        return 130
-    print(res["reproduction"].to_string(index=False, max_colwidth=70))
-    print(f"wrote {args.out} in {res['wall_time_s']:.1f} s")
-    return 0
+    return study_main(
+        argv, name="study-frequency-ratio",
+        description="Chapter-3 frequency-ratio study (Figs 3.8-3.13, Optuna, reproduction table).",
+        default_config="studies/frequency_ratio.toml", default_out="results/frequency_ratio",
+        run=run,
+        summary=lambda res: res["reproduction"][["claim", "verdict"]].to_string(index=False),
+    )
