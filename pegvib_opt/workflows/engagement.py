@@ -412,10 +412,14 @@ def _verdict(paper: float, ours: float, tol: float = 0.15) -> str:
     return "reproduced" if abs(ours - paper) <= tol * abs(paper) else "differs"
 
 
-def run(config: Mapping[str, Any], out_dir: str | Path) -> dict[str, Any]:
-    """Run the whole study; return the main tables and the wall time."""
+def run(config: Mapping[str, Any], out_dir: str | Path, *,
+        progress: bool | None = None) -> dict[str, Any]:
+    """Run the whole study; return the main tables and the wall time.
+    ``progress`` (when given) overrides ``[run] progress``."""
     t0 = time.perf_counter()
     cfg = _merge(config)
+    if progress is not None:
+        cfg["run"]["progress"] = bool(progress)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     s = Setup(cfg)
@@ -651,10 +655,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-progress", action="store_true", help="hide progress bars")
     args = p.parse_args(argv)
     try:
-        cfg = load_toml(args.config)
-        if args.no_progress:
-            cfg = {**cfg, "run": {**cfg.get("run", {}), "progress": False}}
-        res = run(cfg, args.out)
+        res = run(load_toml(args.config), args.out,
+                  progress=False if args.no_progress else None)
     except (ParameterError, ModelError) as exc:
         print(f"study-engagement: error: {exc}", file=sys.stderr)
         return 2
