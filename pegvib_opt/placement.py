@@ -41,6 +41,7 @@ __all__ = [
     "pareto_front",
     "configuration_grid",
     "optimise_placement",
+    "refine_placement",
     "placement_grid",
     "inverse_kinematics",
 ]
@@ -321,6 +322,7 @@ class PlacementOptimum:
     mean_solve_time_s: float
     n_solves: int
     starts: pd.DataFrame = field(repr=False, compare=False, default=None)
+    n_phi_used: int = 0
 
     def to_dict(self) -> dict:
         return {"x_m": self.x_m, "y_m": self.y_m, "theta1_deg": self.theta1_rad / DEG,
@@ -328,16 +330,17 @@ class PlacementOptimum:
                 "branch": self.branch, "worst_objective": self.worst_objective,
                 "worst_Pn_Ns": self.worst_Pn_Ns, "worst_gamma_deg": self.worst_gamma_rad / DEG,
                 "solve_time_s": self.solve_time_s, "mean_solve_time_s": self.mean_solve_time_s,
-                "n_solves": self.n_solves}
+                "n_solves": self.n_solves, "n_phi_used": self.n_phi_used}
 
 
-def _worst(problem: PlacementProblem, t2, t4):
+def _worst(problem: PlacementProblem, t2, t4, phis=None):
     """Worst case over the φ samples at arrays of (θ2, θ4): (objective, Pn, γ) maxima."""
     cond = problem.cond
-    N, K = t2.size, problem.n_phi
+    phis = problem.phis if phis is None else np.asarray(phis, float)
+    N, K = t2.size, phis.size
     q = np.column_stack([np.zeros(N), t2, np.full(N, 0.2), t4])
     qq = np.repeat(q, K, axis=0)
-    ph = np.tile(problem.phis, N)
+    ph = np.tile(phis, N)
     out = _eval(qq, cond.alpha_rad, ph, cond)
     ok = (out["status"] == 0).reshape(N, K).all(axis=1)
     Pn, g = out["Pn"].reshape(N, K), out["gamma"].reshape(N, K)
@@ -374,39 +377,68 @@ def placement_grid(problem: PlacementProblem = PlacementProblem(), *, n_xy: int 
     return df[np.isfinite(df.worst_objective)].reset_index(drop=True)
 
 
-def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_starts: int = 6,
-                       seed: int = 0) -> PlacementOptimum:
-    """Min–max placement by IPOPT: variables (x, y, θ4, s), minimise s subject to
-    f(x, y, θ4; φ_k) ≤ s for every φ sample, |cos θ2| ≤ cos(θ2_min) (reachable, away from
-    singularities) and the table rectangle; θ2 from IK on each elbow branch. ``n_starts``
-    seeded random starts per branch; returns the best converged solution."""
-    n_starts = _v.positive_int("n_starts", n_starts)
+def _placement_solver(problem: PlacementProblem, branch: int, phis: np.ndarray):
+    """IPOPT solver of the epigraph NLP on one elbow branch for the given φ samples."""
     cond, prm = problem.cond, problem.cond.params
     a1, a2 = prm.a1_m, prm.a2_m
     cmax = math.cos(problem.theta2_min_deg * DEG)
     z = ca.SX.sym("z", 4)  # x, y, θ4, s
     X, Y, T4, S = z[0], z[1], z[2], z[3]
     c = (X * X + Y * Y - a1 * a1 - a2 * a2) / (2 * a1 * a2)
-    rng = np.random.default_rng(seed)
     m = scara_impact_model()
-    Fmap = m.function.map(problem.n_phi)
+    K = phis.size
+    t2 = branch * ca.acos(ca.fmin(ca.fmax(c, -1 + 1e-12), 1 - 1e-12))
+    t1 = ca.atan2(Y, X) - ca.atan2(a2 * ca.sin(t2), a1 + a2 * ca.cos(t2))
+    q = ca.vertcat(t1, t2, 0.2, T4)
+    res = m.function.map(K)(ca.repmat(q, 1, K), ca.repmat(ca.DM(cond.qd), 1, K), cond.alpha_rad,
+                            ca.DM(phis).T, cond.dx_m, cond.dy_m, cond.e, cond.mu, cond.mup,
+                            ca.repmat(ca.DM(prm.vector()), 1, K))
+    out = dict(zip(m.output_names, res, strict=True))
+    f = problem.combine(out["Pn"], out["gamma"])
+    g = ca.vertcat(c, (f - S).T, out["den"].T)
+    lbg = [-cmax] + [-ca.inf] * K + [1e-12] * K
+    ubg = [cmax] + [0.0] * K + [ca.inf] * K
+    solver = ca.nlpsol("place", "ipopt", {"x": z, "f": S, "g": g}, _IPOPT)
+    lbx = [problem.x_range_m[0], problem.y_range_m[0], -2 * math.pi, -ca.inf]
+    ubx = [problem.x_range_m[1], problem.y_range_m[1], 2 * math.pi, ca.inf]
+
+    def solve(z0):
+        t0 = time.perf_counter()
+        r = solver(x0=z0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        dt = time.perf_counter() - t0
+        st = solver.stats()
+        zv = np.array(r["x"]).ravel()
+        zv[:2] = np.clip(zv[:2], lbx[:2], ubx[:2])  # IPOPT relaxes bounds by ~1e-8
+        return zv, bool(st["success"]), st["return_status"], int(st["iter_count"]), dt
+
+    return solve
+
+
+def _optimum(problem, zv, branch, phis, dt, starts, n_phi_used):
+    prm = problem.cond.params
+    t1, t2 = inverse_kinematics(zv[0], zv[1], prm, branch=branch)
+    t4 = (zv[2] + math.pi) % (2 * math.pi) - math.pi
+    w, wP, wg = _worst(problem, np.array([float(t2)]), np.array([t4]), phis)
+    return PlacementOptimum(float(zv[0]), float(zv[1]), float(t1), float(t2), t4, int(branch),
+                            float(w[0]), float(wP[0]), float(wg[0]), dt, float(starts.solve_time_s.mean()),
+                            len(starts), starts, n_phi_used)
+
+
+def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_starts: int = 6,
+                       seed: int = 0) -> PlacementOptimum:
+    """Min–max placement by IPOPT: variables (x, y, θ4, s), minimise s subject to
+    f(x, y, θ4; φ_k) ≤ s for every φ sample, |cos θ2| ≤ cos(θ2_min) (reachable, away from
+    singularities) and the table rectangle; θ2 from IK on each elbow branch. ``n_starts``
+    seeded random starts per branch; returns the best converged solution (worst case over
+    the ``n_phi`` samples; see :func:`refine_placement` for the continuous φ)."""
+    n_starts = _v.positive_int("n_starts", n_starts)
+    prm = problem.cond.params
+    a1, a2 = prm.a1_m, prm.a2_m
+    cmax = math.cos(problem.theta2_min_deg * DEG)
+    rng = np.random.default_rng(seed)
     rows, best = [], None
     for branch in (1, -1):
-        t2 = branch * ca.acos(ca.fmin(ca.fmax(c, -1 + 1e-12), 1 - 1e-12))
-        t1 = ca.atan2(Y, X) - ca.atan2(a2 * ca.sin(t2), a1 + a2 * ca.cos(t2))
-        q = ca.vertcat(t1, t2, 0.2, T4)
-        res = Fmap(ca.repmat(q, 1, problem.n_phi), ca.repmat(ca.DM(cond.qd), 1, problem.n_phi),
-                   cond.alpha_rad, ca.DM(problem.phis).T, cond.dx_m, cond.dy_m, cond.e, cond.mu, cond.mup,
-                   ca.repmat(ca.DM(prm.vector()), 1, problem.n_phi))
-        out = dict(zip(m.output_names, res, strict=False))
-        f = problem.combine(out["Pn"], out["gamma"])
-        g = ca.vertcat(c, (f - S).T, out["den"].T)
-        K = problem.n_phi
-        lbg = [-cmax] + [-ca.inf] * K + [1e-12] * K
-        ubg = [cmax] + [0.0] * K + [ca.inf] * K
-        solver = ca.nlpsol("place", "ipopt", {"x": z, "f": S, "g": g}, _IPOPT)
-        lbx = [problem.x_range_m[0], problem.y_range_m[0], -2 * math.pi, -ca.inf]
-        ubx = [problem.x_range_m[1], problem.y_range_m[1], 2 * math.pi, ca.inf]
+        solve = _placement_solver(problem, branch, problem.phis)
         n_done = 0
         while n_done < n_starts:
             x0, y0 = rng.uniform(*problem.x_range_m), rng.uniform(*problem.y_range_m)
@@ -418,29 +450,56 @@ def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_star
             w0, _, _ = _worst(problem, np.array([t20]), np.array([t40]))
             if not np.isfinite(w0[0]):
                 continue
-            t0 = time.perf_counter()
-            r = solver(x0=[x0, y0, t40, float(w0[0])], lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-            dt = time.perf_counter() - t0
-            st = solver.stats()
-            zv = np.array(r["x"]).ravel()
-            zv[:2] = np.clip(zv[:2], lbx[:2], ubx[:2])  # IPOPT relaxes bounds by ~1e-8
+            zv, ok, status, iters, dt = solve([x0, y0, t40, float(w0[0])])
             n_done += 1
             rows.append({"branch": branch, "x0_m": x0, "y0_m": y0, "theta4_0_deg": t40 / DEG,
                          "x_m": zv[0], "y_m": zv[1], "theta4_deg": zv[2] / DEG, "s": zv[3],
-                         "success": bool(st["success"]), "status": st["return_status"],
-                         "iterations": int(st["iter_count"]), "solve_time_s": dt})
-            if st["success"] and (best is None or zv[3] < best[0] - 1e-12):
+                         "success": ok, "status": status, "iterations": iters, "solve_time_s": dt})
+            if ok and (best is None or zv[3] < best[0] - 1e-12):
                 best = (zv[3], branch, zv, dt)
     starts = pd.DataFrame(rows)
     if best is None:
         raise ModelError("placement optimisation: IPOPT converged from no start")
     _, branch, zv, dt = best
-    t1, t2 = inverse_kinematics(zv[0], zv[1], prm, branch=branch)
-    t4 = (zv[2] + math.pi) % (2 * math.pi) - math.pi
-    w, wP, wg = _worst(problem, np.array([float(t2)]), np.array([t4]))
-    return PlacementOptimum(float(zv[0]), float(zv[1]), float(t1), float(t2), t4, int(branch),
-                            float(w[0]), float(wP[0]), float(wg[0]), dt, float(starts.solve_time_s.mean()),
-                            len(starts), starts)
+    return _optimum(problem, zv, branch, problem.phis, dt, starts, problem.n_phi)
+
+
+def refine_placement(problem: PlacementProblem, optimum: PlacementOptimum, *, n_check: int = 720,
+                     max_iter: int = 10, rtol: float = 1e-6) -> PlacementOptimum:
+    """Exchange (cutting-plane) refinement of a sampled min–max optimum towards the
+    continuous worst case over φ: evaluate the optimum on ``n_check`` values of φ, add
+    the worst one to the samples and re-solve from the current optimum on its branch,
+    until the dense worst case is within ``rtol`` of the epigraph value. The returned
+    worst case is over the dense check plus the samples used."""
+    n_check = _v.positive_int("n_check", n_check)
+    max_iter = _v.positive_int("max_iter", max_iter)
+    dense = np.arange(n_check) * 2 * math.pi / n_check
+    phis = problem.phis.copy()
+    zv = np.array([optimum.x_m, optimum.y_m, optimum.theta4_rad, optimum.worst_objective])
+    branch, rows = optimum.branch, [optimum.starts] if optimum.starts is not None else []
+    prm = problem.cond.params
+    for _ in range(max_iter):
+        _, t2 = inverse_kinematics(zv[0], zv[1], prm, branch=branch)
+        q = np.column_stack([[0.0], [float(t2)], [0.2], [zv[2]]])
+        out = _eval(np.repeat(q, n_check, axis=0), problem.cond.alpha_rad, dense, problem.cond)
+        fd = problem.combine(out["Pn"], out["gamma"])
+        k = int(np.nanargmax(fd))
+        ws, _, _ = _worst(problem, np.array([float(t2)]), np.array([zv[2]]), phis)
+        if fd[k] <= ws[0] * (1 + rtol):
+            break
+        phis = np.append(phis, dense[k])
+        solve = _placement_solver(problem, branch, phis)
+        zn, ok, status, iters, dt = solve([zv[0], zv[1], zv[2], float(fd[k])])
+        rows.append(pd.DataFrame([{"branch": branch, "x0_m": zv[0], "y0_m": zv[1], "theta4_0_deg": zv[2] / DEG,
+                                   "x_m": zn[0], "y_m": zn[1], "theta4_deg": zn[2] / DEG, "s": zn[3],
+                                   "success": ok, "status": f"refine {phis.size} phi: {status}",
+                                   "iterations": iters, "solve_time_s": dt}]))
+        if not ok:
+            break
+        zv = zn
+    starts = pd.concat(rows, ignore_index=True)
+    return _optimum(problem, zv, branch, np.concatenate([dense, phis]), float(starts.solve_time_s.iloc[-1]),
+                    starts, phis.size)
 
 
 def with_conditions(problem: PlacementProblem, **kw) -> PlacementProblem:

@@ -81,6 +81,20 @@ def test_placement_optimum_no_worse_than_dense_grid(dx, objective):
     assert 15 * DEG - 1e-7 <= abs(opt.theta2_rad) <= 165 * DEG + 1e-7
 
 
+def test_refinement_lowers_the_continuous_worst_case():
+    from pegvib_opt.placement import _worst, refine_placement
+
+    prob = PlacementProblem(cond=ImpactConditions(dx_m=0.03), n_phi=8, objective="gamma")
+    opt = optimise_placement(prob, n_starts=2, seed=0)
+    dense = np.arange(180) * 2 * math.pi / 180
+    before, _, _ = _worst(prob, np.array([opt.theta2_rad]), np.array([opt.theta4_rad]), dense)
+    ref = refine_placement(prob, opt, n_check=180)
+    after, _, _ = _worst(prob, np.array([ref.theta2_rad]), np.array([ref.theta4_rad]), dense)
+    assert ref.n_phi_used > 8
+    assert after[0] <= before[0] * (1 + 1e-9)
+    assert opt.worst_objective <= before[0]  # sampling underestimates the continuous worst case
+
+
 def test_on_axis_worst_case_depends_only_on_radius():
     """d_x = d_y = 0: Pn depends on φ only through φ - θ4 + const, so the worst case over
     the φ samples is unchanged by θ1 and by θ4 shifts of one sample spacing, and over a

@@ -4,7 +4,8 @@ Pareto fronts of Pn against γ, and min–max hole placement with workspace maps
 Every optimum is written beside the best point of a dense grid of the same objective
 (column ``nlp_no_worse_than_grid``); the placement optimum's worst case is also
 re-evaluated over a fine φ sampling (``check_n_phi``) because the epigraph only sees
-the ``n_phi`` samples.
+the ``n_phi`` samples, and (``refine = true``) refined by the exchange method of
+:func:`~pegvib_opt.placement.refine_placement` towards the continuous worst case.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ from ..placement import (
     optimise_placement,
     pareto_front,
     placement_grid,
+    refine_placement,
 )
 from ..plot_impact import plot_pareto, plot_workspace_map
 from ..provenance import Provenance, write_provenance
@@ -52,7 +54,8 @@ DEFAULT_CONFIG: dict[str, Any] = {
                       "seed": 0, "pareto_points": 12, "pareto_fixed_alpha_deg": 45.0, "grid_n": 25},
     "placement": {"x_range_m": [0.2, 0.85], "y_range_m": [-0.6, 0.6], "theta2_min_deg": 15.0,
                   "n_phi": 24, "objectives": ["Pn", "gamma"], "n_starts": 6, "seed": 0,
-                  "map_n_xy": 41, "map_n_theta4": 24, "check_n_phi": 720},
+                  "map_n_xy": 41, "map_n_theta4": 24, "check_n_phi": 720,
+                  "refine": True},
     "scenarios": {"on_axis": {"dx_m": 0.0, "dy_m": 0.0}, "offset_30mm": {"dx_m": 0.03, "dy_m": 0.0}},
 }
 
@@ -156,8 +159,14 @@ def placement_study(cfg, base_cond, out: Path, progress: bool):
             gbest = grid.loc[grid[col].idxmin()]
             fine = PlacementProblem(cond=cond, n_phi=_v.positive_int("check_n_phi", p["check_n_phi"]), objective=obj)
             wf, wPf, wgf = _worst(fine, np.array([opt.theta2_rad]), np.array([opt.theta4_rad]))
+            ref = {}
+            if p["refine"]:
+                r = refine_placement(prob, opt, n_check=fine.n_phi)
+                ref = {"refined_x_m": r.x_m, "refined_y_m": r.y_m, "refined_theta2_deg": r.theta2_rad / DEG,
+                       "refined_theta4_deg": r.theta4_rad / DEG, "refined_branch": r.branch,
+                       f"refined_worst_over_{fine.n_phi}_phi": r.worst_objective, "refined_n_phi": r.n_phi_used}
             rows.append({"scenario": scen, "objective": obj, "dx_m": cond.dx_m, "dy_m": cond.dy_m,
-                         **opt.to_dict(), f"worst_over_{fine.n_phi}_phi": float(wf[0]),
+                         **opt.to_dict(), f"worst_over_{fine.n_phi}_phi": float(wf[0]), **ref,
                          "grid_best": float(gbest[col]) * scale, "grid_best_x_m": gbest.x_m,
                          "grid_best_y_m": gbest.y_m, "grid_best_theta4_deg": gbest.theta4_deg,
                          "grid_best_branch": int(gbest.branch),
