@@ -30,7 +30,37 @@ from .frequency_search import (
     uncertainty_for_ratio,
 )
 from .geometry import PegHole, ToleranceBox, Uncertainty
+from .impact import ImpactModel, ImpactResult, impact_frame
+from .manipulator import (
+    DHJoint,
+    LinkInertia,
+    SerialManipulator,
+    SymbolicManipulator,
+    dh_matrix,
+    pseudo_inertia,
+)
 from .path import LissajousPath, SampledPath
+from .placement import (
+    ConfigurationBounds,
+    ConfigurationOptimum,
+    ImpactConditions,
+    PlacementOptimum,
+    PlacementProblem,
+    configuration_grid,
+    inverse_kinematics,
+    optimise_configuration,
+    optimise_placement,
+    pareto_front,
+    placement_grid,
+    refine_placement,
+)
+from .scara import (
+    ScaraImpact,
+    ScaraParameters,
+    ScaraState,
+    scara_impact_model,
+    scara_manipulator,
+)
 from .sweep import (
     PaperReading,
     SweepResult,
@@ -81,4 +111,31 @@ __all__ = [
     "optimise_k_theta",
     "robust_k",
     "uncertainty_for_ratio",
+    # chapter 2: manipulator, impact model, SCARA, optimisation
+    "LinkInertia",
+    "DHJoint",
+    "SerialManipulator",
+    "SymbolicManipulator",
+    "dh_matrix",
+    "pseudo_inertia",
+    "ImpactModel",
+    "ImpactResult",
+    "impact_frame",
+    "ScaraParameters",
+    "ScaraState",
+    "ScaraImpact",
+    "scara_manipulator",
+    "scara_impact_model",
+    "ImpactConditions",
+    "ConfigurationBounds",
+    "ConfigurationOptimum",
+    "PlacementProblem",
+    "PlacementOptimum",
+    "optimise_configuration",
+    "pareto_front",
+    "configuration_grid",
+    "optimise_placement",
+    "refine_placement",
+    "placement_grid",
+    "inverse_kinematics",
 ]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from .cli import emit
+from .cli import add_study_command, emit
 from .errors import ParameterError
 
 
@@ -59,18 +59,6 @@ def _cmd_impact(args) -> int:
     return 0
 
 
-def _cmd_study(args) -> int:
-    from .workflows.impact import main
-
-    return main(["--config", args.config, "--out", args.out] + (["--no-progress"] if args.no_progress else []))
-
-
-def _cmd_place(args) -> int:
-    from .workflows.placement import main
-
-    return main(["--config", args.config, "--out", args.out] + (["--no-progress"] if args.no_progress else []))
-
-
 def register(sub) -> None:
     """Add this area's subcommands to the pegvib-opt parser."""
     p = sub.add_parser("impact", help="one SCARA impact: normal/tangential impulses, post-impact "
@@ -97,16 +85,10 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_impact)
 
-    p = sub.add_parser("study-impact", help="chapter-2 study (Figs 2.9-2.26 analogues, claims table)",
-                       description="Run the impact study.")
-    p.add_argument("--config", default="studies/impact.toml", help="study TOML file")
-    p.add_argument("--out", default="results/impact", help="output folder")
-    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
-    p.set_defaults(func=_cmd_study)
-
-    p = sub.add_parser("optimise-placement", help="IPOPT: configuration, chamfer angle, Pareto "
-                       "front, min-max hole placement", description="Run the placement optimisation.")
-    p.add_argument("--config", default="studies/placement.toml", help="study TOML file")
-    p.add_argument("--out", default="results/placement", help="output folder")
-    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
-    p.set_defaults(func=_cmd_place)
+    add_study_command(sub, "study-impact", main="pegvib_opt.workflows.impact:main",
+                      help="chapter-2 study (Figs 2.9-2.26 analogues, claims table)",
+                      default_config="studies/impact.toml", default_out="results/impact")
+    add_study_command(sub, "optimise-placement", main="pegvib_opt.workflows.placement:main",
+                      help="IPOPT: configuration, chamfer angle, Pareto front, min-max hole "
+                           "placement",
+                      default_config="studies/placement.toml", default_out="results/placement")

@@ -6,6 +6,6 @@ matplotlib.use("Agg")
 
 from hypothesis import settings  # noqa: E402
 
-settings.register_profile("ci", max_examples=50, deadline=None)
+settings.register_profile("ci", max_examples=50, deadline=None, derandomize=True, print_blob=True)
 settings.register_profile("dev", max_examples=25, deadline=None)
 settings.load_profile("ci" if os.environ.get("CI") else "dev")

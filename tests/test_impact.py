@@ -145,7 +145,9 @@ def test_restitution_and_energy_mu_zero(e, alpha, phi, th2, th4, w1, w2, w4):
     assert r.kinetic_energy_post_J <= r.kinetic_energy_pre_J * (1 + 1e-12)
     # energy lost is exactly the normal impulse's work: ΔK = P·(v+v')/2 = -Pn (1-e) vn / 2
     dK = r.kinetic_energy_post_J - r.kinetic_energy_pre_J
-    assert math.isclose(dK, -r.Pn_Ns * (1 - e) * r.vn_pre_m_s / 2, rel_tol=1e-7, abs_tol=1e-15)
+    # rounding of K itself is ~1e-16 K_pre, so the absolute tolerance scales with K_pre
+    assert math.isclose(dK, -r.Pn_Ns * (1 - e) * r.vn_pre_m_s / 2, rel_tol=1e-7,
+                        abs_tol=1e-12 * max(1.0, r.kinetic_energy_pre_J))
 
 
 @given(e=st.floats(0, 1), alpha=st.floats(5, 85), phi=st.floats(0, 6.283), th2=st.floats(0.2, 2.9),

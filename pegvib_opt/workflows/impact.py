@@ -21,7 +21,7 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
-from ..config import check_keys, load_toml
+from ..config import check_keys
 from ..errors import ParameterError
 from ..plot_impact import plot_map
 from ..provenance import Provenance, write_provenance
@@ -471,22 +471,15 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``studies/impact.py`` and ``pegvib-opt study-impact``."""
-    import argparse
-    import sys
+    from ._entry import study_main
 
-    from ..errors import ModelError
+    def summary(res) -> str:
+        with pd.option_context("display.max_colwidth", 90, "display.width", 200):
+            return res["claims"][["claim", "verdict"]].to_string(index=False)
 
-    p = argparse.ArgumentParser(description="Chapter-2 impact study (Figs 2.9-2.26, claims of Section 2.5).")
-    p.add_argument("--config", default="studies/impact.toml", help="study TOML file")
-    p.add_argument("--out", default="results/impact", help="output folder")
-    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
-    args = p.parse_args(argv)
-    try:
-        res = run(load_toml(args.config), args.out, progress=not args.no_progress)
-    except (ParameterError, ModelError) as exc:
-        print(f"study-impact: error: {exc}", file=sys.stderr)
-        return 2
-    with pd.option_context("display.max_colwidth", 90, "display.width", 200):
-        print(res["claims"][["claim", "verdict"]].to_string(index=False))
-    print(f"wrote {args.out} in {res['wall_time_s']:.1f} s")
-    return 0
+    return study_main(
+        argv, name="study-impact",
+        description="Chapter-2 impact study (Figs 2.9-2.26, claims of Section 2.5).",
+        default_config="studies/impact.toml", default_out="results/impact", run=run,
+        summary=summary,
+    )

@@ -22,8 +22,8 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
-from ..config import check_keys, load_toml
-from ..errors import ModelError, ParameterError
+from ..config import check_keys
+from ..errors import ParameterError
 from ..placement import (
     ConfigurationBounds,
     ImpactConditions,
@@ -213,23 +213,21 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``studies/placement.py`` and ``pegvib-opt optimise-placement``."""
-    import argparse
-    import sys
+    from ._entry import study_main
 
-    p = argparse.ArgumentParser(description="Chapter-2 optimisation: configuration, chamfer, hole placement (IPOPT).")
-    p.add_argument("--config", default="studies/placement.toml", help="study TOML file")
-    p.add_argument("--out", default="results/placement", help="output folder")
-    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
-    args = p.parse_args(argv)
-    try:
-        res = run(load_toml(args.config), args.out, progress=not args.no_progress)
-    except (ParameterError, ModelError) as exc:
-        print(f"optimise-placement: error: {exc}", file=sys.stderr)
-        return 2
-    with pd.option_context("display.width", 200, "display.max_columns", 30):
-        print(res["configuration"][["objective", "theta2_deg", "theta4_deg", "alpha_deg", "Pn_Ns", "gamma_deg",
-                                    "grid_best", "nlp_no_worse_than_grid"]].to_string(index=False))
-        print(res["placement"][["scenario", "objective", "x_m", "y_m", "theta2_deg", "theta4_deg", "worst_objective",
-                                "grid_best", "nlp_no_worse_than_grid", "solve_time_s"]].to_string(index=False))
-    print(f"wrote {args.out} in {res['wall_time_s']:.1f} s")
-    return 0
+    def summary(res) -> str:
+        with pd.option_context("display.width", 200, "display.max_columns", 30):
+            conf = res["configuration"][["objective", "theta2_deg", "theta4_deg", "alpha_deg",
+                                         "Pn_Ns", "gamma_deg", "grid_best",
+                                         "nlp_no_worse_than_grid"]].to_string(index=False)
+            place = res["placement"][["scenario", "objective", "x_m", "y_m", "theta2_deg",
+                                      "theta4_deg", "worst_objective", "grid_best",
+                                      "nlp_no_worse_than_grid", "solve_time_s"]].to_string(index=False)
+        return conf + "\n" + place
+
+    return study_main(
+        argv, name="optimise-placement",
+        description="Chapter-2 optimisation: configuration, chamfer, hole placement (IPOPT).",
+        default_config="studies/placement.toml", default_out="results/placement", run=run,
+        summary=summary,
+    )
