@@ -98,6 +98,9 @@ def test_small_end_to_end_run_writes_the_tables(tmp_path):
         0.5 * sens["omega_rad_s"].iloc[0])
     prov = json.loads((tmp_path / "provenance.json").read_text())
     assert prov["parameters"]["derived"]["c33_identified_m_per_n"] > 0
+    # F_z,s is the largest sensed peak-to-valley at the study amplitude (4 mm), not 8 mm
+    assert prov["parameters"]["derived"]["f_zs_n"] == pytest.approx(
+        cf.loc[cf["amplitude_mm"] == 4.0, "ptv_fz_n"].max())
     assert res["monte_carlo"]["n_trials"] == 6
 
 

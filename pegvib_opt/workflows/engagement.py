@@ -430,9 +430,15 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     c33_id = comp["estimate"].c33_m_per_n
     cf = _contact_force(s, out)
     a_mm = s.a_m / _MM
-    at_a = cf[np.isclose(cf["amplitude_mm"], a_mm)]
-    fzs_measured = float(at_a["ptv_fz_n"].max()) if len(at_a) else float(cf["ptv_fz_n"].max())
+    # F_z,s as the paper took it: the largest sensed peak-to-valley at the study's own
+    # amplitude (A = 3.999 mm here; the experiment's 4 mm row is the nearest)
+    at_a = cf[np.abs(cf["amplitude_mm"] - a_mm) <= 0.05]
     st_cfg = cfg["strategy"]
+    if st_cfg["f_zs_n"] == "measured" and not len(at_a):
+        raise ParameterError(f"[contact_force] amplitudes_mm must include the study amplitude "
+                             f"{a_mm:.3f} mm (within 0.05 mm) when [strategy] f_zs_n = "
+                             f"'measured'; or give f_zs_n in N")
+    fzs_measured = float(at_a["ptv_fz_n"].max()) if len(at_a) else math.nan
     fzs = fzs_measured if st_cfg["f_zs_n"] == "measured" else _v.positive("f_zs_n",
                                                                            st_cfg["f_zs_n"])
     c33 = c33_id if st_cfg["c33"] == "identified" else _v.positive("c33", st_cfg["c33"])
@@ -629,7 +635,11 @@ def _reproduction(s, predicted, comp, cf, pts, abl, summ, fzs, sens) -> pd.DataF
         _verdict(1.0, summ["fraction_search_below_predicted"], 0.02),
         f"Monte Carlo n = {summ['n_trials']}: success {summ['success_rate']:.3f} "
         f"[{summ['success_ci95_lo']:.3f}, {summ['success_ci95_hi']:.3f}], search time mean "
-        f"{summ['search_time_s_mean']:.2f} s, P95 {summ['search_time_s_p95']:.2f} s")
+        f"{summ['search_time_s_mean']:.2f} s, P95 {summ['search_time_s_p95']:.2f} s; failures "
+        f"are timeouts near the edges of U where the table carries the peg out of the "
+        f"mouth during t_d each time (overshoots per trial "
+        f"{summ['overshoots_per_trial']:.2f}); success rate by setting: "
+        + _sens_note(sens, "success_rate", ".3f"))
     add("vertical force stays below 280 N during the search (ch. 5)", 280.0,
         round(summ["peak_force_n_max"], 1),
         "reproduced" if summ["peak_force_n_max"] <= 280.0 else "differs",
