@@ -92,6 +92,10 @@ def _conditions(c: Mapping[str, Any], robot: Mapping[str, Any]) -> ImpactConditi
                             params=ScaraParameters().replace(**robot))
 
 
+# objective_value, worst_objective and grid_best are in the objective's own unit
+_OBJECTIVE_UNIT = {"Pn": "N s", "gamma": "rad", "weighted": "1 (Pn/Pn_ref and γ/γ_ref blend)"}
+
+
 def configuration_study(cfg, cond, out: Path, progress: bool):
     from tqdm.auto import tqdm
 
@@ -106,7 +110,8 @@ def configuration_study(cfg, cond, out: Path, progress: bool):
         vals = {"Pn": grid.Pn_Ns, "gamma": grid.gamma_deg * DEG,
                 "weighted": c["weight"] * grid.Pn_Ns / c["Pn_ref_Ns"] + (1 - c["weight"]) * grid.gamma_deg * DEG / gref}[obj]
         i = int(np.argmin(vals.to_numpy()))
-        rows.append({"objective": obj, **o.to_dict(), "grid_best": float(vals.iloc[i]),
+        rows.append({"objective": obj, "objective_unit": _OBJECTIVE_UNIT[obj], **o.to_dict(),
+                     "grid_best": float(vals.iloc[i]),
                      "grid_best_theta2_deg": grid.theta2_deg.iloc[i], "grid_best_theta4_deg": grid.theta4_deg.iloc[i],
                      "grid_best_alpha_deg": grid.alpha_deg.iloc[i], "grid_points": len(grid),
                      "nlp_no_worse_than_grid": bool(o.objective_value <= float(vals.iloc[i]) * (1 + 1e-9))})
@@ -165,7 +170,8 @@ def placement_study(cfg, base_cond, out: Path, progress: bool):
                 ref = {"refined_x_m": r.x_m, "refined_y_m": r.y_m, "refined_theta2_deg": r.theta2_rad / DEG,
                        "refined_theta4_deg": r.theta4_rad / DEG, "refined_branch": r.branch,
                        f"refined_worst_over_{fine.n_phi}_phi": r.worst_objective, "refined_n_phi": r.n_phi_used}
-            rows.append({"scenario": scen, "objective": obj, "dx_m": cond.dx_m, "dy_m": cond.dy_m,
+            rows.append({"scenario": scen, "objective": obj, "objective_unit": _OBJECTIVE_UNIT[obj],
+                         "dx_m": cond.dx_m, "dy_m": cond.dy_m,
                          **opt.to_dict(), f"worst_over_{fine.n_phi}_phi": float(wf[0]), **ref,
                          "grid_best": float(gbest[col]) * scale, "grid_best_x_m": gbest.x_m,
                          "grid_best_y_m": gbest.y_m, "grid_best_theta4_deg": gbest.theta4_deg,
