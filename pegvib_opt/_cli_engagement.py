@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 
-from .cli import emit
+from .cli import add_study_command, emit
 
 
 def _cmd_engage(args) -> int:
@@ -44,15 +44,6 @@ def _cmd_engage(args) -> int:
     return 0
 
 
-def _cmd_study(args) -> int:
-    from .workflows.engagement import main
-
-    argv = ["--config", args.config, "--out", args.out]
-    if args.no_progress:
-        argv.append("--no-progress")
-    return main(argv)
-
-
 def register(sub) -> None:
     """Add this area's subcommands to the pegvib-opt parser."""
     p = sub.add_parser("engage", help="one simulated engagement trial (Fig 4.4 strategy on "
@@ -81,10 +72,8 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_engage)
 
-    p = sub.add_parser("study-engagement", help="chapter-4 study on the simulated bench "
-                       "(8 points, contact force, ablations, Monte Carlo, reproduction table)",
-                       description="Run the engagement study.")
-    p.add_argument("--config", default="studies/engagement.toml", help="study TOML file")
-    p.add_argument("--out", default="results/engagement", help="output folder")
-    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
-    p.set_defaults(func=_cmd_study)
+    add_study_command(sub, "study-engagement",
+                      help="chapter-4 study on the simulated bench (8 points, contact force, "
+                      "ablations, Monte Carlo, reproduction table)",
+                      main="pegvib_opt.workflows.engagement:main",
+                      default_config="studies/engagement.toml", default_out="results/engagement")

@@ -112,3 +112,12 @@ def test_cli_engage_json_and_bad_input(capsys):
     err = capsys.readouterr().err
     assert "sample_rate_hz must be > 0" in err and len(err.strip().splitlines()) == 1
     assert cli_main(["engage", "--delay-s", "nan"]) == 2
+
+
+def test_cli_study_engagement_bad_config_is_one_line_exit_2(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[bench]\nsample_rate_hz = -25.0\n")
+    assert cli_main(["study-engagement", "--config", str(bad), "--out",
+                     str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "sample_rate_hz must be > 0" in err and len(err.splitlines()) == 1

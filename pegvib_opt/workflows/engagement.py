@@ -42,7 +42,7 @@ from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
 from ..compliance import identify_compliance, scaled_error
-from ..config import check_keys, load_toml
+from ..config import check_keys
 from ..errors import ParameterError
 from ..geometry import PegHole, Uncertainty
 from ..path import LissajousPath
@@ -654,25 +654,10 @@ def _reproduction(s, predicted, comp, cf, pts, abl, summ, fzs, sens) -> pd.DataF
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``studies/engagement.py`` and ``pegvib-opt study-engagement``."""
-    import argparse
-    import sys
+    from ._entry import study_main
 
-    from ..errors import ModelError
-
-    p = argparse.ArgumentParser(description="Chapter-4 engagement study on the simulated bench.")
-    p.add_argument("--config", default="studies/engagement.toml", help="study TOML file")
-    p.add_argument("--out", default="results/engagement", help="output folder")
-    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
-    args = p.parse_args(argv)
-    try:
-        res = run(load_toml(args.config), args.out,
-                  progress=False if args.no_progress else None)
-    except (ParameterError, ModelError) as exc:
-        print(f"study-engagement: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("study-engagement: interrupted", file=sys.stderr)
-        return 130
-    print(res["reproduction"].to_string(index=False, max_colwidth=60))
-    print(f"wrote {args.out} in {res['wall_time_s']:.1f} s")
-    return 0
+    return study_main(
+        argv, name="study-engagement",
+        description="Chapter-4 engagement study on the simulated bench.",
+        default_config="studies/engagement.toml", default_out="results/engagement", run=run,
+        summary=lambda res: res["reproduction"].to_string(index=False, max_colwidth=60))
