@@ -11,6 +11,7 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
+from .compliance import ComplianceEstimate, identify_compliance, scaled_error
 from .coverage import (
     CoverageResult,
     EngagementTimeStats,
@@ -61,6 +62,7 @@ from .scara import (
     scara_impact_model,
     scara_manipulator,
 )
+from .strategy import ForceStrategy, StrategyParams, move_up_h1, verification_depth_h2
 from .sweep import (
     PaperReading,
     SweepResult,
@@ -68,6 +70,18 @@ from .sweep import (
     paper_sweep_time,
     paper_sweep_time_map,
     paper_sweep_time_stepping,
+)
+from .testbench import (
+    BenchParams,
+    Command,
+    ContactForceRecord,
+    Observation,
+    SimulatedBench,
+    Surface,
+    TrialResult,
+    calibrate_slope,
+    check_compliance,
+    mount_compliance,
 )
 from .vibration import (
     Amplitudes,
@@ -138,4 +152,22 @@ __all__ = [
     "refine_placement",
     "placement_grid",
     "inverse_kinematics",
+    # chapter 4: simulated bench, force-based strategy, compliance identification
+    "SimulatedBench",
+    "BenchParams",
+    "Surface",
+    "mount_compliance",
+    "check_compliance",
+    "calibrate_slope",
+    "TrialResult",
+    "Observation",
+    "Command",
+    "ContactForceRecord",
+    "ForceStrategy",
+    "StrategyParams",
+    "move_up_h1",
+    "verification_depth_h2",
+    "identify_compliance",
+    "ComplianceEstimate",
+    "scaled_error",
 ]
