@@ -174,3 +174,69 @@ def polyline_events(t, x, y, cols, half_tx):
             n += 1
         counts[c] = n
     return ts, te, ys, ye, counts
+
+
+@njit(cache=True)
+def _first_passage(u0, level, rising):
+    """First u >= u0 with sin(u) = level (|level| <= 1), reached from below if rising."""
+    if level > 1.0:
+        level = 1.0
+    elif level < -1.0:
+        level = -1.0
+    s = np.arcsin(level)
+    base = s if rising else np.pi - s
+    m = np.ceil((u0 - base) / (2.0 * np.pi) - 1e-12)
+    return base + 2.0 * np.pi * m
+
+
+@njit(cache=True)
+def lissajous_first_hit(t0, t1, counts, b, k, theta, y0, rows, tol_y):
+    """First-hit phase at every (column, row) for the Lissajous y-motion y0 + b sin(k tau + theta)
+    during the column events [t0, t1] (time order); inf where never hit.
+
+    Per event the y range is found in closed form; a row is first hit during the first
+    event whose range, grown by tol_y, contains it, at the first passage of the sinusoid
+    into [row - tol_y, row + tol_y].
+    """
+    ncol, nev = t0.shape
+    nrow = rows.shape[0]
+    out = np.full((ncol, nrow), np.inf)
+    two_pi = 2.0 * np.pi
+    lo = np.empty(nev)
+    hi = np.empty(nev)
+    for c in range(ncol):
+        n = counts[c]
+        for j in range(n):
+            u0 = k * t0[c, j] + theta
+            u1 = k * t1[c, j] + theta
+            s0 = np.sin(u0)
+            s1 = np.sin(u1)
+            smax = max(s0, s1)
+            smin = min(s0, s1)
+            if np.ceil((u0 - 0.5 * np.pi) / two_pi) <= np.floor((u1 - 0.5 * np.pi) / two_pi):
+                smax = 1.0
+            if np.ceil((u0 + 0.5 * np.pi) / two_pi) <= np.floor((u1 + 0.5 * np.pi) / two_pi):
+                smin = -1.0
+            lo[j] = y0 + b * smin - tol_y
+            hi[j] = y0 + b * smax + tol_y
+        for r in range(nrow):
+            py = rows[r]
+            for j in range(n):
+                if lo[j] <= py and py <= hi[j]:
+                    tau0 = t0[c, j]
+                    u0 = k * tau0 + theta
+                    yv = y0 + b * np.sin(u0)
+                    if b == 0.0 or abs(yv - py) <= tol_y:
+                        out[c, r] = tau0
+                    else:
+                        below = yv < py - tol_y
+                        level = (py - tol_y - y0) / b if below else (py + tol_y - y0) / b
+                        u = _first_passage(u0, level, below)
+                        tau = (u - theta) / k
+                        if tau < tau0:
+                            tau = tau0
+                        if tau > t1[c, j]:
+                            tau = t1[c, j]
+                        out[c, r] = tau
+                    break
+    return out

@@ -128,18 +128,6 @@ def _grid(uncertainty: Uncertainty, resolution_m: float) -> _Grid:
 # --- events of the Lissajous path -------------------------------------------------------
 
 
-def _sin_range(b: float, k: float, theta: float, tau0: np.ndarray, tau1: np.ndarray):
-    """Min and max of b*sin(k*tau + theta) over [tau0, tau1] (elementwise)."""
-    u0 = k * tau0 + theta
-    u1 = k * tau1 + theta
-    s0, s1 = np.sin(u0), np.sin(u1)
-    has_max = np.ceil((u0 - math.pi / 2) / _TWO_PI) <= np.floor((u1 - math.pi / 2) / _TWO_PI)
-    has_min = np.ceil((u0 + math.pi / 2) / _TWO_PI) <= np.floor((u1 + math.pi / 2) / _TWO_PI)
-    ymax = np.where(has_max, 1.0, np.maximum(s0, s1)) * b
-    ymin = np.where(has_min, -1.0, np.minimum(s0, s1)) * b
-    return ymin, ymax
-
-
 def _lissajous_events(path: LissajousPath, cols: np.ndarray, half_tx: float, tau_max: float):
     """Per column: phase intervals [tau0, tau1] with |x(tau) - col| <= half_tx (time order)."""
     a = path.a_m
@@ -186,46 +174,13 @@ def _lissajous_events(path: LissajousPath, cols: np.ndarray, half_tx: float, tau
     return starts, ends, counts
 
 
-def _first_passage_sin(u0, level, rising):
-    """First u >= u0 with sin(u) = level, approached from below (rising) or above."""
-    s = np.arcsin(np.clip(level, -1.0, 1.0))
-    # rising crossings of a level: u = s + 2 pi m ; falling: u = pi - s + 2 pi m
-    base = np.where(rising, s, math.pi - s)
-    m = np.ceil((u0 - base) / _TWO_PI - 1e-12)
-    return base + _TWO_PI * m
-
-
 def _lissajous_first_hit(path, tol_x, tol_y, grid, tau_max):
     """F (phase units) at the grid's cell centres for box half-widths tol_x, tol_y."""
     t0, t1, counts = _lissajous_events(path, grid.xs, tol_x, tau_max)
-    ymin, ymax = _sin_range(path.b_m, path.k, path.theta_rad, t0, t1)
-    ymin = ymin + path.y0_m
-    ymax = ymax + path.y0_m
-    idx = _kernels.first_event_per_point(
-        np.ascontiguousarray(ymin - tol_y), np.ascontiguousarray(ymax + tol_y), counts, grid.ys
+    return _kernels.lissajous_first_hit(
+        np.ascontiguousarray(t0), np.ascontiguousarray(t1), counts, path.b_m, path.k,
+        path.theta_rad, path.y0_m, grid.ys, tol_y,
     )
-    hit = idx >= 0
-    ci, ri = np.nonzero(hit)
-    ev = idx[ci, ri]
-    tau0 = t0[ci, ev]
-    py = grid.ys[ri]
-    out = np.full(idx.shape, np.inf)
-    if path.b_m == 0.0:
-        out[ci, ri] = tau0
-        return out
-    u0 = path.k * tau0 + path.theta_rad
-    y0 = path.y0_m + path.b_m * np.sin(u0)
-    below = y0 < py - tol_y
-    above = y0 > py + tol_y
-    tau_hit = tau0.copy()
-    if np.any(below | above):
-        level = np.where(below, py - tol_y, py + tol_y)
-        u = _first_passage_sin(u0, (level - path.y0_m) / path.b_m, below)
-        t_cross = (u - path.theta_rad) / path.k
-        t_end = t1[ci, ev]
-        tau_hit = np.where(below | above, np.clip(t_cross, tau0, t_end), tau0)
-    out[ci, ri] = tau_hit
-    return out
 
 
 def _sampled_first_hit(path: SampledPath, tol_x, tol_y, grid, t_max):
@@ -314,9 +269,10 @@ def _first_hit(path, tolerance, grid, t_max, grow_m=(0.0, 0.0)):
 
 
 def _quantile_time(f: np.ndarray, q: float) -> float:
-    flat = np.sort(f.ravel())
+    """The ceil(q N)-th smallest of the N cell times (the time at which that many cells are hit)."""
+    flat = f.ravel()
     i = max(0, math.ceil(q * flat.size - 1e-9) - 1)
-    return float(flat[i])
+    return float(np.partition(flat, i)[i])
 
 
 def coverage_time(
