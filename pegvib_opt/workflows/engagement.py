@@ -56,6 +56,7 @@ from ..plot_engagement import (
 )
 from ..provenance import Provenance, write_provenance
 from ..strategy import ForceStrategy, StrategyParams
+from ..sweep import PaperReading
 from ..testbench import BenchParams, SimulatedBench, Surface, calibrate_slope
 from ..vibration import amplitudes, frequency_limits
 
@@ -406,10 +407,13 @@ def _sensitivity(s: Setup, strategy: StrategyParams, pred: float) -> pd.DataFram
     return df
 
 
-def _verdict(paper: float, ours: float, tol: float = 0.15) -> str:
+def _verdict(paper: float, ours: float, tol: float = 0.15) -> tuple[str, str]:
+    """Verdict for a number measured on the paper's real bench against our simulated one:
+    "reproduced" within ±tol of the paper's value (the rule is appended to the reason)."""
+    rule = f"rule: reproduced if within ±{tol:.0%} of the paper's value"
     if not (math.isfinite(ours) and math.isfinite(paper)):
-        return "not reproduced"
-    return "reproduced" if abs(ours - paper) <= tol * abs(paper) else "differs"
+        return "differs", rule
+    return ("reproduced" if abs(ours - paper) <= tol * abs(paper) else "differs"), rule
 
 
 def run(config: Mapping[str, Any], out_dir: str | Path, *,
@@ -550,6 +554,9 @@ def _reproduction(s, predicted, comp, cf, pts, abl, summ, fzs, sens) -> pd.DataF
     rows = []
 
     def add(claim, paper, ours, verdict, reason):
+        if isinstance(verdict, tuple):  # from _verdict: (verdict, rule)
+            verdict, rule = verdict
+            reason = f"{reason} [{rule}]"
         rows.append({"claim": claim, "paper": paper, "ours": ours, "verdict": verdict,
                      "reason": reason})
 
@@ -564,7 +571,8 @@ def _reproduction(s, predicted, comp, cf, pts, abl, summ, fzs, sens) -> pd.DataF
         f"Eq 3.11, binding limit: {lim.binding}; we use the unrounded value")
     add("predicted sweep time (s)", 4.71, round(predicted["at_omega"], 3),
         _verdict(4.71, predicted["at_omega"], 0.05),
-        f"pegvib_opt.sweep.paper_sweep_time (centered/path reading) at the omega used; "
+        f"pegvib_opt.sweep.paper_sweep_time (default reading {PaperReading().label}) at the "
+        f"omega used; "
         f"{predicted['at_4']:.3f} s at 4 rad/s; the sweep engine's reading of 3.5 gives "
         "more than the paper's number")
     add("0.1 mm deeper gives about 42 N", 42.0,
