@@ -69,3 +69,20 @@ def test_console_script_runs_without_traceback():
     assert out.returncode == 2
     assert "Traceback" not in out.stderr
     assert len(out.stderr.strip().splitlines()) == 1
+
+
+def test_merge_defaults_overlays_checks_and_replaces_free_sections():
+    from pegvib_opt.config import merge_defaults
+
+    defaults = {"run": {"n_jobs": 2, "seed": 0}, "robot": {}, "scenarios": {"a": {"dx_m": 0.0}}}
+    out = merge_defaults("demo", {"run": {"seed": 5}, "scenarios": {"b": {"dx_m": 0.1}}}, defaults,
+                         free_sections=("robot", "scenarios"))
+    assert out["run"] == {"n_jobs": 2, "seed": 5}
+    assert out["scenarios"] == {"b": {"dx_m": 0.1}}
+    assert defaults["run"]["seed"] == 0  # defaults untouched
+    with pytest.raises(ParameterError, match="n_job"):
+        merge_defaults("demo", {"run": {"n_job": 1}}, defaults)
+    with pytest.raises(ParameterError, match="must be a table"):
+        merge_defaults("demo", {"run": 3}, defaults)
+    with pytest.raises(ParameterError, match="unknown key"):
+        merge_defaults("demo", {"bogus": {}}, defaults)

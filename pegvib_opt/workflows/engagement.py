@@ -42,7 +42,7 @@ from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
 from ..compliance import identify_compliance, scaled_error
-from ..config import check_keys
+from ..config import merge_defaults
 from ..errors import ParameterError
 from ..geometry import PegHole, Uncertainty
 from ..path import LissajousPath
@@ -101,15 +101,7 @@ PAPER = {
 
 
 def _merge(cfg: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
-    check_keys("engagement study", cfg, DEFAULTS)
-    out = {}
-    for sec, d in DEFAULTS.items():
-        given = cfg.get(sec, {})
-        if not isinstance(given, Mapping):
-            raise ParameterError(f"[{sec}] must be a table")
-        check_keys(sec, given, d)
-        out[sec] = {**d, **given}
-    return out
+    return merge_defaults("engagement study", cfg, DEFAULTS)
 
 
 # ---------------------------------------------------------------------------- setup

@@ -21,7 +21,7 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
-from ..config import check_keys
+from ..config import merge_defaults
 from ..errors import ParameterError
 from ..plot_impact import plot_map
 from ..provenance import Provenance, write_provenance
@@ -72,16 +72,8 @@ _LABELS = {
 
 
 def _merge(cfg: Mapping[str, Any]) -> dict[str, Any]:
-    check_keys("study-impact", cfg, DEFAULT_CONFIG)
-    out = {k: dict(v) for k, v in DEFAULT_CONFIG.items()}
-    for sec, table in cfg.items():
-        if not isinstance(table, Mapping):
-            raise ParameterError(f"[{sec}] must be a table")
-        if sec == "robot":
-            ScaraParameters().replace(**table)  # names and values checked
-        else:
-            check_keys(sec, table, DEFAULT_CONFIG[sec])
-        out[sec].update(table)
+    out = merge_defaults("study-impact", cfg, DEFAULT_CONFIG, free_sections=("robot",))
+    ScaraParameters().replace(**out["robot"])  # names and values checked
     out["grid"]["n"] = _v.positive_int("grid.n", out["grid"]["n"])
     if out["grid"]["n"] < 3 or out["grid"]["n"] > 401:
         raise ParameterError(f"grid.n must be in [3, 401] (got {out['grid']['n']})")

@@ -22,7 +22,7 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
-from ..config import check_keys
+from ..config import check_keys, merge_defaults
 from ..errors import ParameterError
 from ..placement import (
     ConfigurationBounds,
@@ -61,24 +61,13 @@ DEFAULT_CONFIG: dict[str, Any] = {
 
 
 def _merge(cfg: Mapping[str, Any]) -> dict[str, Any]:
-    check_keys("optimise-placement", cfg, DEFAULT_CONFIG)
-    out = {k: dict(v) for k, v in DEFAULT_CONFIG.items()}
-    for sec, table in cfg.items():
-        if not isinstance(table, Mapping):
-            raise ParameterError(f"[{sec}] must be a table")
-        if sec == "robot":
-            ScaraParameters().replace(**table)
-        elif sec == "scenarios":
-            out["scenarios"] = {}
-            for name, sc in table.items():
-                if not isinstance(sc, Mapping):
-                    raise ParameterError(f"[scenarios.{name}] must be a table")
-                check_keys(f"scenarios.{name}", sc, DEFAULT_CONFIG["conditions"])
-            out["scenarios"] = {k: dict(v) for k, v in table.items()}
-            continue
-        else:
-            check_keys(sec, table, DEFAULT_CONFIG[sec])
-        out[sec].update(table)
+    out = merge_defaults("optimise-placement", cfg, DEFAULT_CONFIG,
+                         free_sections=("robot", "scenarios"))
+    ScaraParameters().replace(**out["robot"])  # names and values checked
+    for name, sc in out["scenarios"].items():
+        if not isinstance(sc, Mapping):
+            raise ParameterError(f"[scenarios.{name}] must be a table")
+        check_keys(f"scenarios.{name}", sc, DEFAULT_CONFIG["conditions"])
     if not out["scenarios"]:
         raise ParameterError("[scenarios] must define at least one scenario")
     return out
