@@ -505,6 +505,14 @@ def _reproduction(ctx: _Ctx, examples: pd.DataFrame, maps: dict[str, Any],
         add("Fig 3.10: θ = 0 gives the smallest sweep time at the best k", "θ = 0",
             f"at k = {k[i]:.3f}: best θ = {th[j]:g}° ({t[i, j]:.2f} s), θ = 0: {_fmt(at0, 's', 2)}",
             "reproduced" if at0 <= t[i, j] * 1.001 else "differs", "same map")
+    if "fig3_10_coverage" in maps and maps["fig3_10_coverage"].get("best"):
+        m = maps["fig3_10_coverage"]
+        kb, thb, tb = m["best"]
+        lo_k, hi_k = _near_optimal_k(m["k"], m["times"])
+        add("Fig 3.10 region under the exact criterion (99.9 % of U covered): best k", "1.18–1.195",
+            f"k = {kb:.3f}, θ = {thb:g}°, {tb:.2f} s; k within 2 % of best: {lo_k:.3f}–{hi_k:.3f}",
+            "reproduced" if 1.18 - 1e-9 <= kb <= 1.195 + 1e-9 else "differs",
+            "same k range as Fig 3.10 with our exact coverage criterion instead of Section 3.5's")
     if "fig3_11" in maps and maps["fig3_11"].get("best"):
         m = maps["fig3_11"]
         parts = []
