@@ -33,31 +33,28 @@ def _mark_events(ax, events, keys=("step 5", "step 7", "step 10")):
                 ax.axvline(t, color=color, lw=0.6, ls=":")
 
 
-def plot_forces(samples: np.ndarray, *, events=(), title: str = "", ax=None):
-    """Sensor forces fx, fy, fz (N) against time; dotted lines: table start (green),
-    stop command (red), insertion (black)."""
+def _plot_channels(samples, cols, names, ylabel, events, title, ax):
     ax = _ax(ax)
-    for col, name in zip((1, 2, 3), ("fx", "fy", "fz"), strict=True):
+    for col, name in zip(cols, names, strict=True):
         ax.plot(samples[:, 0], samples[:, col], lw=0.9, label=name, marker=".", ms=2)
     _mark_events(ax, events)
     ax.set_xlabel("time (s)")
-    ax.set_ylabel("force (N)")
+    ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.legend(loc="upper right")
     return ax
+
+
+def plot_forces(samples: np.ndarray, *, events=(), title: str = "", ax=None):
+    """Sensor forces fx, fy, fz (N) against time; dotted lines: table start (green),
+    stop command (red), insertion (black)."""
+    return _plot_channels(samples, (1, 2, 3), ("fx", "fy", "fz"), "force (N)", events, title, ax)
 
 
 def plot_moments(samples: np.ndarray, *, events=(), title: str = "", ax=None):
     """Sensor moments mx, my, mz (N·m) against time."""
-    ax = _ax(ax)
-    for col, name in zip((4, 5, 6), ("mx", "my", "mz"), strict=True):
-        ax.plot(samples[:, 0], samples[:, col], lw=0.9, label=name, marker=".", ms=2)
-    _mark_events(ax, events)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("moment (N·m)")
-    ax.set_title(title)
-    ax.legend(loc="upper right")
-    return ax
+    return _plot_channels(samples, (4, 5, 6), ("mx", "my", "mz"), "moment (N·m)", events, title,
+                          ax)
 
 
 def plot_contact_force(samples: np.ndarray, *, title: str = "", ax=None):

@@ -22,17 +22,24 @@ def _masked_times(times: np.ndarray) -> np.ma.MaskedArray:
     return np.ma.masked_invalid(np.where(np.isinf(t), np.nan, t))
 
 
+def _time_mesh(ax, x, y, times_s, t_max_s: float, cmap_name: str):
+    """Log-scaled map of sweep times (s) over x × y with a colour bar; uncovered cells grey."""
+    t = _masked_times(times_s)
+    cmap = matplotlib.colormaps[cmap_name].with_extremes(bad="0.75")
+    positive = t[t > 0]
+    lo = float(positive.min()) if positive.count() else 1.0
+    norm = colors.LogNorm(vmin=max(min(lo, t_max_s / 2), 1e-3), vmax=t_max_s)
+    mesh = ax.pcolormesh(np.asarray(x), np.asarray(y), t.T, shading="nearest", cmap=cmap,
+                         norm=norm, rasterized=True)
+    cb = ax.figure.colorbar(mesh, ax=ax)
+    cb.set_label(f"sweep time (s, log); grey = not covered in {t_max_s:g} s")
+    return mesh
+
+
 def plot_kt_map(k, theta_deg, times_s, *, t_max_s: float, ax, title: str = "",
                 mark_best: bool = True):
     """Sweep time (s) over k × θ; cells not covered within ``t_max_s`` are grey."""
-    t = _masked_times(times_s)
-    cmap = matplotlib.colormaps["viridis"].with_extremes(bad="0.75")
-    lo = float(t.min()) if t.count() else 1.0
-    norm = colors.LogNorm(vmin=max(min(lo, t_max_s / 2), 1e-3), vmax=t_max_s)
-    mesh = ax.pcolormesh(np.asarray(k), np.asarray(theta_deg), t.T, shading="nearest",
-                         cmap=cmap, norm=norm, rasterized=True)
-    cb = ax.figure.colorbar(mesh, ax=ax)
-    cb.set_label(f"sweep time (s, log); grey = not covered in {t_max_s:g} s")
+    _time_mesh(ax, k, theta_deg, times_s, t_max_s, "viridis")
     if mark_best and np.isfinite(np.asarray(times_s)).any():
         arr = np.asarray(times_s, dtype=float)
         i, j = np.unravel_index(np.nanargmin(np.where(np.isinf(arr), np.nan, arr)), arr.shape)
@@ -49,13 +56,7 @@ def plot_kt_map(k, theta_deg, times_s, *, t_max_s: float, ax, title: str = "",
 
 def plot_ratio_map(k, ratios, times_s, *, t_max_s: float, ax, title: str = ""):
     """Sweep time (s) over k × uncertainty/tolerance ratio (Fig 3.12 analogue)."""
-    t = _masked_times(times_s)
-    cmap = matplotlib.colormaps["magma"].with_extremes(bad="0.75")
-    lo = float(t[t > 0].min()) if (t > 0).any() else 1e-2
-    mesh = ax.pcolormesh(np.asarray(k), np.asarray(ratios), t.T, shading="nearest", cmap=cmap,
-                         norm=colors.LogNorm(vmin=max(1e-2, lo), vmax=t_max_s), rasterized=True)
-    cb = ax.figure.colorbar(mesh, ax=ax)
-    cb.set_label(f"sweep time (s, log); grey = not covered in {t_max_s:g} s")
+    _time_mesh(ax, k, ratios, times_s, t_max_s, "magma")
     ax.set_xlabel("frequency ratio k")
     ax.set_ylabel("uncertainty / tolerance ratio")
     ax.grid(False)
