@@ -18,6 +18,7 @@ from .coverage import (
     coverage_time,
     engagement_time_stats,
     first_hit_times,
+    summarise_engagement_times,
 )
 from .errors import ModelError, ParameterError
 from .frequency_search import (
@@ -117,6 +118,7 @@ __all__ = [
     "coverage_time",
     "engagement_time_stats",
     "first_hit_times",
+    "summarise_engagement_times",
     "SweepProblem",
     "SweepTimeObjective",
     "KThetaOptimum",

@@ -53,6 +53,7 @@ __all__ = [
     "coverage_time",
     "engagement_time_stats",
     "first_hit_times",
+    "summarise_engagement_times",
 ]
 
 _TWO_PI = 2.0 * math.pi
@@ -326,6 +327,16 @@ def engagement_time_stats(
     over the cell centres; the times at the centres are exact)."""
     _, _, f = first_hit_times(path, tolerance, uncertainty, t_max_s=t_max_s,
                               resolution_m=resolution_m)
+    return summarise_engagement_times(f, t_max_s=t_max_s)
+
+
+def summarise_engagement_times(f: np.ndarray, *, t_max_s: float) -> EngagementTimeStats:
+    """Statistics of first-hit times ``f`` (s, ``inf`` = not engaged by ``t_max_s``), e.g. the
+    field returned by :func:`first_hit_times`, so a caller that also needs the field
+    computes it once."""
+    f = np.asarray(f, dtype=float)
+    if f.size == 0 or np.isnan(f).any():
+        raise ParameterError("f must be a non-empty array of times (inf allowed, NaN not)")
     flat = f.ravel()
     engaged = np.isfinite(flat)
     frac = float(engaged.mean())

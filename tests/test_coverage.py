@@ -134,3 +134,15 @@ def test_sampled_path_bad_input():
         SampledPath(np.array([0.0, 1.0]), np.array([0.0, np.nan]), np.zeros(2))
     with pytest.raises(ParameterError, match="path"):
         coverage_time("lissajous", T, U)
+
+
+def test_summarise_engagement_times_on_a_hand_made_field():
+    from pegvib_opt.coverage import summarise_engagement_times
+
+    s = summarise_engagement_times(np.array([[0.0, 1.0, 2.0], [3.0, np.inf, 1.0]]), t_max_s=10.0)
+    assert s.fraction_engaged == pytest.approx(5 / 6)
+    assert math.isinf(s.mean_s) and math.isinf(s.worst_s)
+    assert s.mean_engaged_s == pytest.approx(7 / 5)
+    assert s.median_s == 1.0  # the 3rd smallest of 6 (half the cells engaged by then)
+    with pytest.raises(ParameterError, match="NaN"):
+        summarise_engagement_times(np.array([np.nan]), t_max_s=1.0)

@@ -24,7 +24,7 @@ from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
 from ..config import check_keys
-from ..coverage import coverage_time, engagement_time_stats, first_hit_times
+from ..coverage import coverage_time, first_hit_times, summarise_engagement_times
 from ..errors import ParameterError
 from ..frequency_search import (
     SweepProblem,
@@ -232,15 +232,12 @@ def _section_ratio(ctx: _Ctx) -> dict[str, Any]:
     ratios_dense = axis("ratio.ratios", [min(rc["ratios"]), max(rc["ratios"]),
                                          rc.get("ratio_step", 0.05)])
     ratios = np.unique(np.concatenate((ratios_dense, rc["ratios"])))
-    cols = []
-    for rho in ratios:
-        prob = ctx.problem(1.0).with_ratio(float(rho))
-        cols.append(grid_sweep_times(prob, k, np.array([th]), n_jobs=1, memory=ctx.memory,
-                                     desc=f"ratio {rho:g}")[:, 0])
-    times = np.stack(cols, axis=1)  # (k, ratio)
+    problems = [ctx.problem(1.0).with_ratio(float(rho)) for rho in ratios]
+    times = np.stack([grid_sweep_times(prob, k, np.array([th]), n_jobs=1, memory=ctx.memory,
+                                       desc=f"ratio {rho:g}")[:, 0]
+                      for rho, prob in zip(ratios, problems, strict=True)], axis=1)  # (k, ratio)
     rows = []
-    for j, rho in enumerate(ratios):
-        prob = ctx.problem(1.0).with_ratio(float(rho))
+    for j, (rho, prob) in enumerate(zip(ratios, problems, strict=True)):
         rows.append(pd.DataFrame({"figure": "fig3_12", **ctx.base_columns(prob),
                                   "ratio_u_over_t": rho, "k": k, "theta_deg": math.degrees(th),
                                   "sweep_time_s": times[:, j]}))
@@ -367,10 +364,9 @@ def _section_engagement(ctx: _Ctx, maps: dict[str, Any]) -> pd.DataFrame:
     fig, ax = new_figure()
     for label, k, th_deg in cases:
         path = prob.path(float(k), math.radians(th_deg))
-        s = engagement_time_stats(path, ctx.tol, prob.uncertainty, t_max_s=ctx.t_max,
-                                  resolution_m=ctx.res)
         _, _, f = first_hit_times(path, ctx.tol, prob.uncertainty, t_max_s=ctx.t_max,
                                   resolution_m=ctx.res)
+        s = summarise_engagement_times(f, t_max_s=ctx.t_max)
         plot_engagement_cdf(f, ax=ax, label=label)
         rows.append({**ctx.base_columns(prob), "case": label, "k": k, "theta_deg": th_deg,
                      "criterion": "first hit", "reading": "uniform offset over U",
