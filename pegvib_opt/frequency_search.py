@@ -207,7 +207,7 @@ def _recover_interrupted(study) -> int:
 
     stale = study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
     for tr in stale:
-        study._storage.set_trial_state_values(tr._trial_id, TrialState.FAIL)
+        study.tell(tr.number, state=TrialState.FAIL)
         if tr.params:
             study.enqueue_trial(tr.params, skip_if_exists=False)
     return len(stale)
@@ -243,13 +243,15 @@ def optimise_k_theta(
         raise ParameterError(f"seed must be an integer (got {seed!r})")
     objective = SweepTimeObjective(problem, k_range=k_range, theta_range_rad=theta_range_rad)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    probe = optuna.create_study(study_name=study_name, storage=storage, direction="minimize",
-                                load_if_exists=True)
+    # one storage object for both handles, so an in-memory study is shared too
+    storage_obj = optuna.storages.get_storage(storage)
+    probe = optuna.create_study(study_name=study_name, storage=storage_obj,
+                                direction="minimize", load_if_exists=True)
     _recover_interrupted(probe)
     done = len(probe.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
     sampler = optuna.samplers.TPESampler(seed=int(seed) + done, n_startup_trials=n_startup_trials,
                                          multivariate=True)
-    study = optuna.load_study(study_name=study_name, storage=probe._storage, sampler=sampler)
+    study = optuna.load_study(study_name=study_name, storage=storage_obj, sampler=sampler)
     remaining = n - done
     if remaining > 0:
         study.optimize(objective, n_trials=remaining, show_progress_bar=progress,
