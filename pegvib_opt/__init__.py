@@ -2,94 +2,45 @@
 robotic peg-in-hole assembly, after H.-T. Liao, *Vibration as an aid in robotic
 peg-in-hole assembly* (NJIT, 1995).
 
+Layout: one subpackage per chapter — :mod:`.impact` (chapter 2), :mod:`.search`
+(chapter 3), :mod:`.engagement` (chapter 4) — plus :mod:`.cli` and
+:mod:`.workflows`; shared pieces (errors, units, validation, config, provenance,
+claims, geometry and paths used by chapters 3 and 4) sit at the top.
+
 Units: SI inside (m, s, rad, kg, N). Millimetres appear only at the edges where
 the paper uses them (CLI options, study files and CSV columns whose names end in
 ``_mm``).
+
+The public names below are loaded on first use (``lazy_loader``), so
+``import pegvib_opt`` stays light; ``from pegvib_opt import X`` works for each.
 """
 
 from __future__ import annotations
 
+import lazy_loader as _lazy
+
 __version__ = "0.1.0"
 
-from .compliance import ComplianceEstimate, identify_compliance, scaled_error
-from .coverage import (
-    CoverageResult,
-    EngagementTimeStats,
-    coverage_time,
-    engagement_time_stats,
-    first_hit_times,
-    summarise_engagement_times,
-)
-from .errors import ModelError, ParameterError
-from .frequency_search import (
-    KThetaOptimum,
-    RobustK,
-    SweepProblem,
-    SweepTimeObjective,
-    grid_sweep_times,
-    optimise_k_theta,
-    robust_k,
-    uncertainty_for_ratio,
-)
-from .geometry import PegHole, ToleranceBox, Uncertainty
-from .impact import ImpactModel, ImpactResult, impact_frame
-from .manipulator import (
-    DHJoint,
-    LinkInertia,
-    SerialManipulator,
-    SymbolicManipulator,
-    dh_matrix,
-    pseudo_inertia,
-)
-from .path import LissajousPath, SampledPath
-from .placement import (
-    ConfigurationBounds,
-    ConfigurationOptimum,
-    ImpactConditions,
-    PlacementOptimum,
-    PlacementProblem,
-    configuration_grid,
-    inverse_kinematics,
-    optimise_configuration,
-    optimise_placement,
-    pareto_front,
-    placement_grid,
-    refine_placement,
-)
-from .scara import (
-    ScaraImpact,
-    ScaraParameters,
-    ScaraState,
-    scara_impact_model,
-    scara_manipulator,
-)
-from .strategy import ForceStrategy, StrategyParams, move_up_h1, verification_depth_h2
-from .sweep import (
-    PaperReading,
-    SweepResult,
-    paper_lines,
-    paper_sweep_time,
-    paper_sweep_time_map,
-    paper_sweep_time_stepping,
-)
-from .testbench import (
-    BenchParams,
-    Command,
-    ContactForceRecord,
-    Observation,
-    SimulatedBench,
-    Surface,
-    TrialResult,
-    calibrate_slope,
-    check_compliance,
-    mount_compliance,
-)
-from .vibration import (
-    Amplitudes,
-    FrequencyLimits,
-    amplitudes,
-    frequency_limits,
-    max_lateral_speed,
+__getattr__, __dir__, _all = _lazy.attach(
+    __name__,
+    submodules=["impact", "search", "engagement", "cli", "workflows"],
+    submod_attrs={
+        "engagement.bench": ["BenchParams", "Command", "ContactForceRecord", "Observation", "SimulatedBench", "Surface", "TrialResult", "calibrate_slope", "check_compliance", "mount_compliance"],
+        "engagement.compliance": ["ComplianceEstimate", "identify_compliance", "scaled_error"],
+        "engagement.strategy": ["ForceStrategy", "StrategyParams", "move_up_h1", "verification_depth_h2"],
+        "errors": ["ModelError", "ParameterError"],
+        "geometry": ["PegHole", "ToleranceBox", "Uncertainty"],
+        "impact.manipulator": ["DHJoint", "LinkInertia", "SerialManipulator", "SymbolicManipulator", "dh_matrix", "pseudo_inertia"],
+        "impact.model": ["ImpactModel", "ImpactResult", "impact_frame"],
+        "impact.placement": ["ConfigurationBounds", "ConfigurationOptimum", "ImpactConditions", "PlacementOptimum", "PlacementProblem", "configuration_grid", "inverse_kinematics", "optimise_configuration", "optimise_placement", "pareto_front", "placement_grid", "refine_placement"],
+        "impact.scara": ["ScaraImpact", "ScaraParameters", "ScaraState", "scara_impact_model", "scara_manipulator"],
+        "path": ["LissajousPath", "SampledPath"],
+        "search.coverage": ["CoverageResult", "EngagementTimeStats", "coverage_time", "engagement_time_stats", "first_hit_times", "summarise_engagement_times"],
+        "search.frequency_search": ["RobustK", "SweepProblem", "grid_sweep_times", "robust_k", "uncertainty_for_ratio"],
+        "search.optuna_search": ["KThetaOptimum", "SweepTimeObjective", "optimise_k_theta"],
+        "search.sweep": ["PaperReading", "SweepResult", "paper_lines", "paper_sweep_time", "paper_sweep_time_map", "paper_sweep_time_stepping"],
+        "search.vibration": ["Amplitudes", "FrequencyLimits", "amplitudes", "frequency_limits", "max_lateral_speed"],
+    },
 )
 
 __all__ = [

@@ -11,10 +11,10 @@ from dataclasses import dataclass
 
 from . import _validate as _v
 from .errors import ParameterError
+from .units import MM as _MM
 
 __all__ = ["PegHole", "ToleranceBox", "Uncertainty"]
 
-_MM = 1e-3
 
 
 @dataclass(frozen=True)

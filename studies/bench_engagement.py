@@ -11,10 +11,10 @@ import time
 
 import numpy as np
 
+from pegvib_opt.engagement.bench import SimulatedBench
+from pegvib_opt.engagement.strategy import ForceStrategy
 from pegvib_opt.path import LissajousPath
-from pegvib_opt.strategy import ForceStrategy
-from pegvib_opt.testbench import SimulatedBench
-from pegvib_opt.vibration import frequency_limits
+from pegvib_opt.search.vibration import frequency_limits
 
 
 def _time(fn, repeat: int) -> float:

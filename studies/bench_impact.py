@@ -20,9 +20,9 @@ import time
 
 import numpy as np
 
-from pegvib_opt.impact import ImpactModel
-from pegvib_opt.placement import PlacementProblem, optimise_placement
-from pegvib_opt.scara import ScaraParameters, scara_impact_model, scara_manipulator
+from pegvib_opt.impact.model import ImpactModel
+from pegvib_opt.impact.placement import PlacementProblem, optimise_placement
+from pegvib_opt.impact.scara import ScaraParameters, scara_impact_model, scara_manipulator
 
 
 def _points(N, seed=0):

@@ -9,11 +9,12 @@ import time
 
 import numpy as np
 
-from pegvib_opt.coverage import coverage_time
-from pegvib_opt.frequency_search import SweepProblem, grid_sweep_times, optimise_k_theta
 from pegvib_opt.geometry import PegHole, Uncertainty
 from pegvib_opt.path import LissajousPath
-from pegvib_opt.sweep import paper_sweep_time, paper_sweep_time_stepping
+from pegvib_opt.search.coverage import coverage_time
+from pegvib_opt.search.frequency_search import SweepProblem, grid_sweep_times
+from pegvib_opt.search.optuna_search import optimise_k_theta
+from pegvib_opt.search.sweep import paper_sweep_time, paper_sweep_time_stepping
 
 
 def _rate(fn, n):

@@ -41,12 +41,10 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
-from ..compliance import identify_compliance, scaled_error
 from ..config import merge_defaults
-from ..errors import ParameterError
-from ..geometry import PegHole, Uncertainty
-from ..path import LissajousPath
-from ..plot_engagement import (
+from ..engagement.bench import BenchParams, SimulatedBench, Surface, calibrate_slope
+from ..engagement.compliance import identify_compliance, scaled_error
+from ..engagement.plots import (
     plot_contact_force,
     plot_forces,
     plot_moments,
@@ -54,11 +52,14 @@ from ..plot_engagement import (
     plot_points,
     plot_search_times,
 )
+from ..engagement.strategy import ForceStrategy, StrategyParams
+from ..errors import ParameterError
+from ..geometry import PegHole, Uncertainty
+from ..path import LissajousPath
 from ..provenance import Provenance, write_provenance
-from ..strategy import ForceStrategy, StrategyParams
-from ..sweep import PaperReading
-from ..testbench import BenchParams, SimulatedBench, Surface, calibrate_slope
-from ..vibration import amplitudes, frequency_limits
+from ..search.sweep import PaperReading
+from ..search.vibration import amplitudes, frequency_limits
+from ..units import MM as _MM
 
 __all__ = [
     "run",
@@ -72,7 +73,6 @@ __all__ = [
     "summarise",
 ]
 
-_MM = 1e-3
 
 #: Every key of the study file with its default (the TOML in studies/ repeats them).
 DEFAULTS: dict[str, dict[str, Any]] = {
@@ -281,7 +281,7 @@ def _setup_table(s: Setup, predicted: dict[str, float]) -> pd.DataFrame:
 
 def _predicted(s: Setup) -> dict[str, float]:
     try:
-        from ..sweep import paper_sweep_time
+        from ..search.sweep import paper_sweep_time
     except ImportError:  # pragma: no cover - sweep engine missing
         return {"at_omega": math.nan, "at_4": math.nan}
     return {

@@ -24,25 +24,25 @@ from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
 from ..config import check_keys
-from ..coverage import coverage_time, first_hit_times, summarise_engagement_times
 from ..errors import ParameterError
-from ..frequency_search import (
+from ..geometry import PegHole, Uncertainty
+from ..provenance import Provenance, write_provenance
+from ..search.coverage import coverage_time, first_hit_times, summarise_engagement_times
+from ..search.frequency_search import (
     SweepProblem,
     grid_sweep_times,
-    optimise_k_theta,
     robust_k,
 )
-from ..geometry import PegHole, Uncertainty
-from ..plot_sweep import (
+from ..search.optuna_search import optimise_k_theta
+from ..search.plots import (
     plot_engagement_cdf,
     plot_kt_map,
     plot_ratio_map,
     plot_regret,
     plot_sweep_path,
 )
-from ..provenance import Provenance, write_provenance
-from ..sweep import PaperReading, paper_sweep_time
-from ..vibration import frequency_limits
+from ..search.sweep import PaperReading, paper_sweep_time
+from ..search.vibration import frequency_limits
 
 __all__ = ["run", "main", "axis"]
 

@@ -23,13 +23,13 @@ from .._figures import new_figure, save_figure
 from .._tables import write_csv
 from ..config import merge_defaults
 from ..errors import ParameterError
-from ..plot_impact import plot_map
+from ..impact.plots import plot_map
+from ..impact.scara import PARAMETER_NAMES, ScaraParameters, scara_impact_model
 from ..provenance import Provenance, write_provenance
-from ..scara import PARAMETER_NAMES, ScaraParameters, scara_impact_model
+from ..units import DEG
 
 __all__ = ["run", "main", "DEFAULT_CONFIG", "nominal_point", "FIGURES"]
 
-DEG = math.pi / 180
 
 DEFAULT_CONFIG: dict[str, Any] = {
     "nominal": {

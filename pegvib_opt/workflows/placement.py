@@ -10,7 +10,6 @@ the ``n_phi`` samples, and (``refine = true``) refined by the exchange method of
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -24,7 +23,7 @@ from .._figures import new_figure, save_figure
 from .._tables import write_csv
 from ..config import check_keys, merge_defaults
 from ..errors import ParameterError
-from ..placement import (
+from ..impact.placement import (
     ConfigurationBounds,
     ImpactConditions,
     PlacementProblem,
@@ -36,13 +35,13 @@ from ..placement import (
     placement_grid,
     refine_placement,
 )
-from ..plot_impact import plot_pareto, plot_workspace_map
+from ..impact.plots import plot_pareto, plot_workspace_map
+from ..impact.scara import ScaraParameters, scara_impact_model
 from ..provenance import Provenance, write_provenance
-from ..scara import ScaraParameters, scara_impact_model
+from ..units import DEG
 
 __all__ = ["run", "main", "DEFAULT_CONFIG"]
 
-DEG = math.pi / 180
 
 DEFAULT_CONFIG: dict[str, Any] = {
     "conditions": {"e": 0.3, "mu": 0.2, "mu_prime": None, "phi_deg": 45.0, "alpha_deg": 45.0,

@@ -1,0 +1,54 @@
+"""The ``pegvib-opt`` console script: one subcommand per job.
+
+Each chapter registers its subcommands in a module of this package
+(:mod:`.search`, :mod:`.impact`, :mod:`.engagement`); the shared parser helpers
+are in :mod:`._common`, which imports none of them, so there is no import loop.
+Every subcommand has ``--help``; single evaluations take ``--json``. Bad input is
+one line on stderr and exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from ..errors import ModelError, ParameterError
+from ._common import Parser, add_study_command, emit
+
+__all__ = ["main", "build_parser", "emit", "add_study_command"]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .. import __version__
+    from . import engagement, impact, search
+
+    parser = Parser(
+        prog="pegvib-opt",
+        description="Vibration-assisted peg-in-hole assembly: impact model, sweep search, "
+        "force-based engagement (after Liao, NJIT 1995).",
+    )
+    parser.add_argument("--version", action="version", version=f"pegvib-opt {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    for mod in (search, impact, engagement):
+        mod.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 0
+    try:
+        return int(args.func(args) or 0)
+    except (ParameterError, ModelError) as exc:
+        print(f"pegvib-opt {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"pegvib-opt {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # output piped into e.g. `head`
+        sys.stderr.close()
+        return 0

@@ -1,0 +1,79 @@
+"""CLI subcommands for the force-based engagement (chapter 4), registered by
+:mod:`pegvib_opt.cli`. Options are in mm, N and degrees, as in the paper; the
+library works in SI.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ._common import add_study_command, emit
+
+
+def _cmd_engage(args) -> int:
+    import numpy as np
+
+    from ..engagement.bench import BenchParams, SimulatedBench
+    from ..engagement.strategy import ForceStrategy, StrategyParams
+    from ..geometry import PegHole, Uncertainty
+    from ..path import LissajousPath
+    from ..search.vibration import amplitudes, frequency_limits
+
+    ph = PegHole()
+    tol = ph.tolerance_box()
+    amp = amplitudes(Uncertainty.symmetric_mm(args.uncertainty_side_mm / 2.0), tol)
+    if args.omega_rad_s is None:
+        omega = frequency_limits(a_m=amp.a_m, b_m=amp.b_m, k=args.k, delay_s=args.delay_s,
+                                 insertion_speed_m_s=0.05,
+                                 chamfer_angle_rad=ph.chamfer_angle_rad).omega_rad_s
+    else:
+        omega = args.omega_rad_s
+    path = LissajousPath(amp.a_m, amp.b_m, omega, args.k, math.radians(args.theta_deg))
+    bench = SimulatedBench(BenchParams(
+        friction_coefficient=args.mu, stop_delay_s=args.delay_s,
+        sample_rate_hz=args.sample_rate_hz, force_noise_n=args.noise_n))
+    sp = StrategyParams(h_t_m=args.h_t_mm * 1e-3, f_zs_n=args.f_zs_n,
+                        safety_factor=args.safety_factor,
+                        move_up=not args.no_move_up, verify_h2=not args.no_h2_check)
+    res = bench.run_trial(ForceStrategy(sp), path, (args.x_mm * 1e-3, args.y_mm * 1e-3),
+                          rng=np.random.default_rng(args.seed), t_max_s=args.t_max_s)
+    out = {"omega_rad_s": omega, **res.summary()}
+    if args.events:
+        out["events"] = [f"{t:.3f} s: {note}" for t, note in res.events]
+    emit(out, args.json)
+    return 0
+
+
+def register(sub) -> None:
+    """Add this area's subcommands to the pegvib-opt parser."""
+    p = sub.add_parser("engage", help="one simulated engagement trial (Fig 4.4 strategy on "
+                       "the simulated bench)", description="One simulated engagement trial.")
+    p.add_argument("--x-mm", type=float, default=4.0,
+                   help="position error x of the peg from the sweep centre (mm)")
+    p.add_argument("--y-mm", type=float, default=4.0, help="position error y (mm)")
+    p.add_argument("--uncertainty-side-mm", type=float, default=11.18,
+                   help="side of the uncertainty square (mm), sets A = B by Eq 3.3")
+    p.add_argument("--k", type=float, default=1.1, help="frequency ratio k")
+    p.add_argument("--theta-deg", type=float, default=0.0, help="phase θ (deg)")
+    p.add_argument("--omega-rad-s", type=float, default=None,
+                   help="x frequency (rad/s); default from Eq 3.11")
+    p.add_argument("--delay-s", type=float, default=0.19, help="table stop delay t_d (s)")
+    p.add_argument("--sample-rate-hz", type=float, default=25.0, help="sensor sample rate")
+    p.add_argument("--noise-n", type=float, default=1.0, help="sensor force noise (N, 1σ)")
+    p.add_argument("--mu", type=float, default=0.2, help="friction coefficient")
+    p.add_argument("--h-t-mm", type=float, default=0.3, help="Step-1 depth h_t (mm, < 0.67)")
+    p.add_argument("--f-zs-n", type=float, default=42.0, help="safe value F_z,s (N)")
+    p.add_argument("--safety-factor", type=float, default=0.2, help="s of Eq 4.3, in [0, 1]")
+    p.add_argument("--no-move-up", action="store_true", help="ablation: skip Step 4")
+    p.add_argument("--no-h2-check", action="store_true", help="ablation: skip Steps 8-9")
+    p.add_argument("--t-max-s", type=float, default=60.0, help="timeout on the table clock (s)")
+    p.add_argument("--seed", type=int, default=0, help="sensor-noise seed")
+    p.add_argument("--events", action="store_true", help="include the event log")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_engage)
+
+    add_study_command(sub, "study-engagement",
+                      help="chapter-4 study on the simulated bench (8 points, contact force, "
+                      "ablations, Monte Carlo, reproduction table)",
+                      main="pegvib_opt.workflows.engagement:main",
+                      default_config="studies/engagement.toml", default_out="results/engagement")

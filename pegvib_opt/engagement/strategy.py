@@ -1,0 +1,188 @@
+"""The force-based engagement strategy of paper 4.4 (flowchart Fig 4.4) as a
+controller that sees only sensor samples (:class:`~pegvib_opt.testbench.Observation`).
+
+The ten steps, as implemented (one sensor sample at a time):
+
+1. Move the peg down to the preset target h_t below the nominal surface
+   (h_t < (280/42)·0.1 mm = 0.67 mm so that the force stays below 280 N).
+2. When the move is done, read f_z: if it is zero (below ``zero_force_n``) the
+   position error is within the tolerance → Step 10.
+3. If f_z > F_z,s (the peak-to-valley safe value) → Step 4, else → Step 5.
+4. Move up h1 = c33 [f_z − (1 − s) F_z,s] (Eq 4.3) to reduce the force (Problem 2).
+5. Start (or resume) the table's sweep — one "search movement".
+6. Monitor f_z each sample until it is zero.
+7. Stop the table (the stop takes effect t_d later; wait until it has stopped).
+8. Move down h2 = 2 r sin γ_max: the height difference between the lowest and
+   highest points of a bottom face tilted by the largest expected angular error
+   γ_max (Fig 4.5).
+9. Read f_z: zero → the peg is really inside the chamfer mouth → Step 10;
+   otherwise the detection was false (Problem 1) → back to Step 3.
+10. Insert (commit).
+
+Ablations: ``move_up=False`` skips Step 4 (the peg keeps the full Step-1 force
+during the search); ``verify_h2=False`` skips Steps 8–9 (every zero-force
+detection is trusted).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .. import _validate as _v
+from ..errors import ParameterError
+from ..units import MM as _MM
+from .bench import DEFAULT_COMPLIANCE, Command, Observation
+
+__all__ = ["StrategyParams", "ForceStrategy", "move_up_h1", "verification_depth_h2"]
+
+
+
+def move_up_h1(fz_n: float, f_zs_n: float, safety_factor: float, c33_m_per_n: float) -> float:
+    """Eq 4.3: h1 = c33 [f_z − (1 − s) F_z,s] (m), never negative."""
+    fz = _v.finite("fz_n", fz_n)
+    fzs = _v.positive("f_zs_n", f_zs_n)
+    s = _v.in_range("safety_factor", safety_factor, 0.0, 1.0)
+    c33 = _v.positive("c33_m_per_n", c33_m_per_n)
+    return max(0.0, c33 * (fz - (1.0 - s) * fzs))
+
+
+def verification_depth_h2(peg_radius_m: float, angular_error_rad: float) -> float:
+    """Fig 4.5: h2 = 2 r sin γ, the height span of a bottom face of radius r tilted by γ (m)."""
+    r = _v.positive("peg_radius_m", peg_radius_m)
+    g = _v.in_range("angular_error_rad", angular_error_rad, 0.0, math.pi / 4, unit="rad")
+    return 2.0 * r * math.sin(g)
+
+
+@dataclass(frozen=True)
+class StrategyParams:
+    """Controller settings (SI). Defaults and why:
+
+    * ``h_t_m`` 0.3 mm: below the 0.67 mm limit with room for the unlevel surface
+      (F_z,s/k ≈ 0.1 mm) and the search; about 126 N at first contact on a level spot.
+    * ``f_zs_n`` 42 N: the paper's safe value; the workflow replaces it by the value
+      measured on the bench with the contact-force experiment (as the paper did).
+    * ``safety_factor`` s = 0.2: the force after the move-up, (1 − s) F_z,s ≈ 34 N,
+      is high enough that a drop of the surface by (1 − s)F_z,s/k ≈ 0.08 mm along the
+      sweep does not lift the peg off (start points are mid-range, so the sweep sees at
+      most about half the 0.1 mm height span below them), and low enough that the
+      largest force during the search, ≈ (2 − s) F_z,s, is a quarter of 280 N. (On the
+      bench Eq 4.3 with the mount's c33 alone lifts only c33/(c33 + r²c44 + 1/k_c) ≈ 80 %
+      of the way, so the force after the lift is ≈ 50–60 N rather than 34 N.)
+    * ``c33_m_per_n``: the mount's c33 (the workflow feeds the identified value).
+    * ``angular_error_max_rad`` 1°: bound on the angle between the peg's bottom face
+      and the top surface: surface tilt (≈ 0.43°) + peg misalignment (0.1°) + mount
+      rotation under load (≲ 0.3°), with margin. h2 = 2 r sin 1° ≈ 0.44 mm.
+    * ``zero_force_n`` 5 N: "force equal to zero" with 1 N sensor noise (5σ).
+    """
+
+    h_t_m: float = 0.3e-3
+    f_zs_n: float = 42.0
+    safety_factor: float = 0.2
+    c33_m_per_n: float = float(DEFAULT_COMPLIANCE[2, 2])
+    angular_error_max_rad: float = math.radians(1.0)
+    peg_radius_m: float = 12.65e-3
+    zero_force_n: float = 5.0
+    move_up: bool = True
+    verify_h2: bool = True
+
+    def __post_init__(self) -> None:
+        h = _v.positive("h_t_m", self.h_t_m)
+        if h >= 0.67e-3:
+            raise ParameterError(f"h_t_m must be < 0.67 mm = (280/42)*0.1 mm (got {h / _MM:g} mm)")
+        object.__setattr__(self, "h_t_m", h)
+        object.__setattr__(self, "f_zs_n", _v.positive("f_zs_n", self.f_zs_n))
+        object.__setattr__(self, "safety_factor",
+                           _v.in_range("safety_factor", self.safety_factor, 0.0, 1.0))
+        object.__setattr__(self, "c33_m_per_n", _v.positive("c33_m_per_n", self.c33_m_per_n))
+        object.__setattr__(self, "angular_error_max_rad",
+                           _v.in_range("angular_error_max_rad", self.angular_error_max_rad,
+                                       0.0, math.pi / 4, unit="rad"))
+        object.__setattr__(self, "peg_radius_m", _v.positive("peg_radius_m", self.peg_radius_m))
+        object.__setattr__(self, "zero_force_n", _v.positive("zero_force_n", self.zero_force_n))
+        for name in ("move_up", "verify_h2"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParameterError(f"{name} must be true or false")
+
+    @property
+    def h2_m(self) -> float:
+        return verification_depth_h2(self.peg_radius_m, self.angular_error_max_rad)
+
+    def replace(self, **changes) -> StrategyParams:
+        kw = {f: getattr(self, f) for f in self.__dataclass_fields__}
+        kw.update(changes)
+        return StrategyParams(**kw)
+
+
+class ForceStrategy:
+    """The Fig 4.4 flowchart as a sample-driven state machine (one per trial)."""
+
+    def __init__(self, params: StrategyParams | None = None) -> None:
+        self.p = params or StrategyParams()
+        self.state = "start"
+        self.step_log: list[tuple[float, int]] = []
+
+    def _zero(self, obs: Observation) -> bool:
+        return obs.wrench[2] < self.p.zero_force_n
+
+    def _step3(self, obs: Observation, z_now: float) -> Command:
+        p = self.p
+        fz = float(obs.wrench[2])
+        if p.move_up and fz > p.f_zs_n:
+            h1 = move_up_h1(fz, p.f_zs_n, p.safety_factor, p.c33_m_per_n)
+            self.state = "lifting"
+            return Command(z_target_m=z_now + h1,
+                           note=f"step 4: move up h1 = {h1 / _MM:.3f} mm (fz = {fz:.1f} N)")
+        self.state = "searching"
+        return Command(table="start", note=f"step 5: start table (fz = {fz:.1f} N)")
+
+    def on_sample(self, obs: Observation) -> Command | None:
+        p = self.p
+        s = self.state
+        if s == "start":  # Step 1
+            self.state = "descending"
+            return Command(z_target_m=-p.h_t_m, note="step 1: move down to h_t")
+        if s == "descending":
+            if not obs.z_done:
+                return None
+            self.state = "settle1"
+            return None
+        if s == "settle1":  # Step 2 on the first sample after the move
+            if self._zero(obs):
+                self.state = "done"
+                return Command(insert=True, note="step 2: zero force at first contact -> step 10")
+            cmd = self._step3(obs, obs.z_m)
+            return Command(cmd.z_target_m, cmd.table, False,
+                           f"first contact fz = {obs.wrench[2]:.1f} N; " + cmd.note)
+        if s == "lifting":
+            if obs.z_done:
+                self.state = "searching"
+                return Command(table="start", note=f"step 5: start table (fz = {obs.wrench[2]:.1f} N)")
+            return None
+        if s == "searching":  # Step 6
+            if self._zero(obs):
+                self.state = "stopping"
+                return Command(table="stop", note="step 7: zero force -> stop table")
+            return None
+        if s == "stopping":
+            if obs.table_moving:
+                return None
+            if not p.verify_h2:
+                self.state = "done"
+                return Command(insert=True, note="step 10 (no h2 check)")
+            self.state = "verifying"
+            return Command(z_target_m=obs.z_m - p.h2_m,
+                           note=f"step 8: move down h2 = {p.h2_m / _MM:.3f} mm")
+        if s == "verifying":
+            if not obs.z_done:
+                return None
+            self.state = "settle9"
+            return None
+        if s == "settle9":  # Step 9
+            if self._zero(obs):
+                self.state = "done"
+                return Command(insert=True, note="step 9: zero force -> step 10")
+            cmd = self._step3(obs, obs.z_m)
+            return Command(cmd.z_target_m, cmd.table, False,
+                           f"step 9: false detection (fz = {obs.wrench[2]:.1f} N); " + cmd.note)
+        return None

@@ -1,0 +1,476 @@
+"""Impact of the peg on the chamfer for a general serial manipulator (paper 2.1–2.3,
+Eqs 2.1–2.6, 2.11–2.15, 2.22), symbolic in CasADi.
+
+Model
+-----
+* Impact frame ``ᵉT_p`` (Fig 2.4) from the end-effector frame to the impact frame
+  ``n-t-t'``, composed as the paper's own product ``P_x(d_x) · P_y(d_y) · R_z(−φ) ·
+  R_n(180° − α) · R_t(90°)``: the contact point sits at ``(d_x, d_y, 0)`` in the
+  end-effector frame (translations along the end-effector axes, steps 2–3), then the
+  three rotations about the moving axes (steps 1, 4, 5). This reproduces the
+  coefficients of Eq 2.10 and, unlike the printed matrix, is orthonormal.
+  ``n`` points from the peg into the chamfer, ``t`` lies in the chamfer surface, down
+  the slope when the end-effector ``z`` axis points down (as for the SCARA), ``t'`` is
+  horizontal.
+* Generalized impulse (Eq 2.5, point contact so ``G = 0``): ``H_j = (r_j × F)·u_j``
+  (revolute) or ``F·u_j`` (prismatic), with ``F = ⁰R_p P`` the impulse on the peg,
+  ``u_j = z_{j-1}`` and ``r_j`` from the origin of frame ``j-1`` to the contact point.
+* Impact equations (Eq 2.6): ``M(q)(q̇' − q̇) = H(P)``; restitution (Eq 2.11)
+  ``nᵀ J_c q̇' = −e nᵀ J_c q̇``; friction (Eqs 2.12–2.13) ``P_t = μ P_n``,
+  ``P_t' = μ' P_n`` — the (n+3)×(n+3) linear system of Eq 2.14, solved in closed form
+  by the Schur complement; :meth:`ImpactModel.system` returns the literal matrix.
+* Departure angle (Eq 2.22): ``γ = atan2(−v_n', v_t')`` — the angle between the tip's
+  post-impact velocity and the chamfer surface, in ``[0, π]``; below 90° the peg leaves
+  moving down the chamfer.
+
+Signs reported
+--------------
+The paper's ``P`` is the impulse on the peg in ``n-t-t'``; since ``n`` points into
+the chamfer its ``P_n`` is negative for a real impact. We report the *compressive*
+impulses ``Pn = −P·n``, ``Pt = −P·t``, ``Ptp = −P·t'`` (N s), positive for an impact, so
+``Pt = μ Pn`` and ``Ptp = μ' Pn`` as in Eqs 2.12–2.13. Velocities are reported along the
+paper's ``n, t, t'``: an approaching contact has ``vn_pre > 0`` and ``vn_post = −e vn_pre``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass
+
+import casadi as ca
+import numpy as np
+
+from .. import _validate as _v
+from ..errors import ModelError, ParameterError
+from .manipulator import SerialManipulator, SymbolicManipulator
+
+__all__ = [
+    "ImpactResult",
+    "ImpactModel",
+    "impact_frame",
+    "impact_frame_sx",
+    "generalized_impulse",
+    "SCALAR_OUTPUTS",
+]
+
+SCALAR_OUTPUTS = (
+    "Pn", "Pt", "Ptp", "vn_pre", "vt_pre", "vtp_pre", "vn_post", "vt_post", "vtp_post",
+    "gamma", "K_pre", "K_post",
+)
+_DIAG_OUTPUTS = ("den", "den0", "manip")
+_INPUTS = ("q", "qd", "alpha", "phi", "dx", "dy", "e", "mu", "mu_prime", "p")
+
+
+def _rot(axis: str, ang):
+    c, s = ca.cos(ang), ca.sin(ang)
+    R = ca.SX.eye(4)
+    i, j = {"x": (1, 2), "y": (2, 0), "z": (0, 1)}[axis]
+    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+    return R
+
+
+def _trans(x, y, z):
+    T = ca.SX.eye(4)
+    T[0, 3], T[1, 3], T[2, 3] = x, y, z
+    return T
+
+
+def impact_frame_sx(alpha, phi, dx=0.0, dy=0.0):
+    """``ᵉT_p`` (4×4 ``casadi.SX``) from the five steps of Fig 2.4 (see module notes)."""
+    return (_trans(dx, 0, 0) @ _trans(0, dy, 0) @ _rot("z", -phi)
+            @ _rot("x", math.pi - alpha) @ _rot("y", math.pi / 2))
+
+
+_FRAME_FN = None
+
+
+def impact_frame(alpha_rad: float, phi_rad: float, *, dx_m: float = 0.0, dy_m: float = 0.0) -> np.ndarray:
+    """Numeric ``ᵉT_p``; ``alpha_rad`` in (0, π/2), the others finite."""
+    global _FRAME_FN
+    a = _v.in_range("alpha_rad", alpha_rad, 0.0, math.pi / 2, lo_open=True, hi_open=True, unit="rad")
+    ph = _v.finite("phi_rad", phi_rad)
+    dx = _v.finite("dx_m", dx_m)
+    dy = _v.finite("dy_m", dy_m)
+    if _FRAME_FN is None:
+        s = ca.SX.sym("s", 4)
+        _FRAME_FN = ca.Function("eTp", [s], [impact_frame_sx(s[0], s[1], s[2], s[3])])
+    return np.array(_FRAME_FN([a, ph, dx, dy]))
+
+
+def _contact(sym: SymbolicManipulator, q, eTp):
+    T = sym.transforms(q)
+    Tc = T[-1] @ sym.tool @ eTp
+    return T, Tc[:3, 3], Tc[:3, :3]
+
+
+def generalized_impulse(sym: SymbolicManipulator, q, eTp, P):
+    """Eq 2.5: the generalized impulse ``H`` (n-vector, SX) of the impulse ``P`` (given
+    in ``n-t-t'``) applied at the contact point of ``eTp``. Point contact: ``G = 0``."""
+    T, pc, R0p = _contact(sym, q, eTp)
+    F = R0p @ ca.vertcat(*[P[i] for i in range(3)]) if not isinstance(P, ca.SX) else R0p @ P
+    frames = [ca.SX.eye(4)] + T[:-1]
+    H = []
+    for kind, Tj in zip(sym.kinds, frames, strict=False):
+        u = Tj[:3, 2]
+        if kind == "R":
+            H.append(ca.dot(ca.cross(pc - Tj[:3, 3], F), u))
+        else:
+            H.append(ca.dot(F, u))
+    return ca.vertcat(*H)
+
+
+@dataclass(frozen=True)
+class ImpactResult:
+    """One impact evaluation. Impulses in N s (compressive, positive), velocities in m/s
+    along the paper's ``n, t, t'`` axes, ``gamma_rad`` the departure angle (Eq 2.22),
+    ``qd_post`` the post-impact joint velocities, kinetic energies in J."""
+
+    Pn_Ns: float
+    Pt_Ns: float
+    Ptp_Ns: float
+    qd_post: tuple[float, ...]
+    vn_pre_m_s: float
+    vt_pre_m_s: float
+    vtp_pre_m_s: float
+    vn_post_m_s: float
+    vt_post_m_s: float
+    vtp_post_m_s: float
+    gamma_rad: float
+    kinetic_energy_pre_J: float
+    kinetic_energy_post_J: float
+
+    @property
+    def gamma_deg(self) -> float:
+        return math.degrees(self.gamma_rad)
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["qd_post"] = list(self.qd_post)
+        d["gamma_deg"] = self.gamma_deg
+        return d
+
+
+_STATUS = {0: "ok", 1: "kinematic singularity", 2: "no approach", 3: "singular impact system"}
+
+
+class ImpactModel:
+    """The impact model of one manipulator as CasADi functions.
+
+    ``sym`` is a :class:`SymbolicManipulator` whose constants may depend on the symbol
+    vector ``params`` (e.g. link masses and lengths, see :mod:`pegvib_opt.scara`);
+    ``param_values`` are its nominal values and ``param_names`` their names.
+
+    :attr:`function` is a ``casadi.Function`` with inputs ``q, qd, alpha, phi, dx, dy, e,
+    mu, mu_prime, p`` and outputs ``Pn, Pt, Ptp, qd_post, vn_pre, …, gamma, K_pre, K_post``
+    plus the diagnostics ``den`` (nᵀJ M⁻¹ W, 1/kg), ``den0`` (same with μ = μ' = 0) and
+    ``manip`` (det(JJᵀ)/(tr(JJᵀ)/3)³ of the contact Jacobian, 0 at a kinematic
+    singularity). Derivatives: :meth:`gradient` or CasADi's own AD on :attr:`function`.
+    """
+
+    def __init__(self, sym: SymbolicManipulator, *, params=None, param_values=(),
+                 param_names: Sequence[str] = (), singularity_tol: float = 1e-6,
+                 singularity_hint: str = ""):
+        self.sym = sym
+        n = self.n = sym.n
+        self.singularity_tol = _v.positive("singularity_tol", singularity_tol)
+        self.singularity_hint = singularity_hint
+        p = params if params is not None else ca.SX.sym("p", 0)
+        self.param_names = tuple(param_names)
+        self.param_values = np.asarray(param_values, float).reshape(-1)
+        if self.param_values.size != p.numel() or len(self.param_names) != p.numel():
+            raise ParameterError("param_values and param_names must match params")
+        q, qd = ca.SX.sym("q", n), ca.SX.sym("qd", n)
+        alpha, phi, dx, dy = (ca.SX.sym(s) for s in ("alpha", "phi", "dx", "dy"))
+        e, mu, mup = ca.SX.sym("e"), ca.SX.sym("mu"), ca.SX.sym("mu_prime")
+        self._sx_in = [q, qd, alpha, phi, dx, dy, e, mu, mup, p]
+        ex = self._expressions(*self._sx_in[:-1])
+        self._ex = ex
+        outs = [ex[k] for k in ("Pn", "Pt", "Ptp", "qd_post")] + [ex[k] for k in SCALAR_OUTPUTS[3:]] \
+            + [ex[k] for k in _DIAG_OUTPUTS]
+        self.output_names = ("Pn", "Pt", "Ptp", "qd_post") + SCALAR_OUTPUTS[3:] + _DIAG_OUTPUTS
+        self.function = ca.Function("impact", self._sx_in, outs, list(_INPUTS), list(self.output_names))
+        self._system = ca.Function("impact_system", self._sx_in, [ex["A"], ex["b"], ex["x"]],
+                                   list(_INPUTS), ["A", "b", "x"])
+        self._maps: dict[int, ca.Function] = {}
+        self._grads: dict = {}
+        self._compiled: ca.Function | None = None
+
+    @classmethod
+    def from_manipulator(cls, manipulator: SerialManipulator, **kw) -> ImpactModel:
+        """Impact model of a numeric :class:`SerialManipulator` (no geometry parameters)."""
+        return cls(manipulator.symbolic(), **kw)
+
+    # ------------------------------------------------------------------ symbolic core
+    def _expressions(self, q, qd, alpha, phi, dx, dy, e, mu, mup) -> dict:
+        sym, n = self.sym, self.n
+        eTp = impact_frame_sx(alpha, phi, dx, dy)
+        M = sym.mass_matrix(q)
+        _, pc, R0p = _contact(sym, q, eTp)
+        Jc = ca.jacobian(pc, q)
+        nh, th, tph = R0p[:, 0], R0p[:, 1], R0p[:, 2]
+        v = Jc @ qd
+        vn, vt, vtp = ca.dot(nh, v), ca.dot(th, v), ca.dot(tph, v)
+        # generalized impulse of unit impulse components (Eq 2.5 is linear in P)
+        Hmat = ca.horzcat(*[generalized_impulse(sym, q, eTp, ca.SX(np.eye(3)[:, k])) for k in range(3)])
+        W = Hmat @ ca.vertcat(1, mu, mup)  # per unit (paper-sign) P_n
+        MiW = ca.solve(M, W)
+        MiH = ca.solve(M, Hmat[:, 0])
+        nJ = (nh.T @ Jc).T
+        den = ca.dot(nJ, MiW)
+        den0 = ca.dot(nJ, MiH)
+        Pn_paper = -(1 + e) * vn / den
+        qd_post = qd + MiW * Pn_paper
+        v2 = Jc @ qd_post
+        vn2, vt2, vtp2 = ca.dot(nh, v2), ca.dot(th, v2), ca.dot(tph, v2)
+        G = Jc @ Jc.T if n >= 3 else Jc.T @ Jc
+        k = min(3, n)
+        manip = ca.det(G) / (ca.trace(G) / k) ** k
+        # literal (n+3)x(n+3) system of Eq 2.14 (unknowns q̇', P_n, P_t, P_t' in paper signs)
+        A = ca.SX.zeros(n + 3, n + 3)
+        A[:n, :n] = M
+        A[:n, n:] = -Hmat
+        A[n, :n] = nJ.T
+        A[n + 1, n], A[n + 1, n + 1] = mu, -1
+        A[n + 2, n], A[n + 2, n + 2] = mup, -1
+        b = ca.vertcat(M @ qd, -e * vn, 0, 0)
+        x = ca.vertcat(qd_post, Pn_paper, mu * Pn_paper, mup * Pn_paper)
+        return {
+            "Pn": -Pn_paper, "Pt": -mu * Pn_paper, "Ptp": -mup * Pn_paper, "qd_post": qd_post,
+            "vn_pre": vn, "vt_pre": vt, "vtp_pre": vtp, "vn_post": vn2, "vt_post": vt2,
+            "vtp_post": vtp2, "gamma": ca.atan2(e * vn, vt2),  # -v_n' = e v_n exactly (Eq 2.11)
+            "K_pre": 0.5 * ca.dot(qd, M @ qd), "K_post": 0.5 * ca.dot(qd_post, M @ qd_post),
+            "den": den, "den0": den0, "manip": manip, "A": A, "b": b, "x": x, "M": M, "Jc": Jc,
+        }
+
+    # ------------------------------------------------------------------ input handling
+    def _point(self, q, qd, alpha_rad, phi_rad, e, mu, mu_prime, dx_m, dy_m, params):
+        n = self.n
+        qa = _v.finite_array("q", q).reshape(-1)
+        qda = _v.finite_array("qd", qd).reshape(-1)
+        if qa.size != n or qda.size != n:
+            raise ParameterError(f"q and qd must have {n} entries (got {qa.size}, {qda.size})")
+        a = _v.in_range("alpha_rad (chamfer angle)", alpha_rad, 0.0, math.pi / 2,
+                        lo_open=True, hi_open=True, unit="rad")
+        ee = _v.in_range("e (coefficient of restitution)", e, 0.0, 1.0)
+        m = _v.nonnegative("mu (friction coefficient)", mu)
+        mp = m if mu_prime is None else _v.nonnegative("mu_prime (friction coefficient along t')", mu_prime)
+        p = self._params(params)
+        return [qa, qda, a, _v.finite("phi_rad", phi_rad), _v.finite("dx_m", dx_m),
+                _v.finite("dy_m", dy_m), ee, m, mp, p]
+
+    def _params(self, params) -> np.ndarray:
+        if params is None:
+            return self.param_values
+        if isinstance(params, Mapping):
+            unknown = set(params) - set(self.param_names)
+            if unknown:
+                raise ParameterError(f"unknown parameter(s) {sorted(unknown)}; known: {list(self.param_names)}")
+            vals = self.param_values.copy()
+            for k, val in params.items():
+                vals[self.param_names.index(k)] = _v.finite(k, val)
+            return vals
+        arr = _v.finite_array("params", params).reshape(-1)
+        if arr.size != self.param_values.size:
+            raise ParameterError(f"params must have {self.param_values.size} entries (got {arr.size})")
+        return arr
+
+    def _check(self, out: dict, where: str = "") -> None:
+        tag = f" {where}" if where else ""
+        if not out["manip"] > self.singularity_tol:
+            hint = f" ({self.singularity_hint})" if self.singularity_hint else ""
+            raise ModelError(
+                f"kinematic singularity{tag}{hint}: the contact-point Jacobian loses rank "
+                f"(manipulability ratio {out['manip']:.3g} <= {self.singularity_tol:g}); "
+                "the impact response is ill-conditioned")
+        if not out["den0"] > 0:
+            raise ModelError(f"singular impact system{tag}: the chamfer normal is not reachable by any joint motion")
+        if not out["vn_pre"] > 0:
+            raise ModelError(
+                f"no impact{tag}: the contact point does not approach the chamfer "
+                f"(normal speed v_n = {out['vn_pre']:.3g} m/s must be > 0)")
+        if not out["den"] > 1e-9 * out["den0"]:
+            raise ModelError(
+                f"singular impact system{tag}: with the fixed-direction friction of Eqs 2.12-2.13 "
+                "(mu, mu_prime) the normal impulse would not be positive; reduce mu or mu_prime")
+        bad = [k for k in SCALAR_OUTPUTS if not np.all(np.isfinite(out[k]))]
+        if bad or not np.all(np.isfinite(out["qd_post"])):
+            raise ModelError(f"impact model gave non-finite {bad or ['qd_post']}{tag}")
+
+    # ------------------------------------------------------------------ evaluation
+    def evaluate(self, q, qd, *, alpha_rad: float, phi_rad: float = 0.0, e: float = 0.3,
+                 mu: float = 0.2, mu_prime: float | None = None, dx_m: float = 0.0,
+                 dy_m: float = 0.0, params=None) -> ImpactResult:
+        """One impact. ``mu_prime`` defaults to ``mu`` (as the paper). ``params`` overrides
+        geometry parameters by name (mapping) or as a full vector. Raises
+        :class:`ParameterError` for bad input and :class:`ModelError` at a kinematic
+        singularity, when the contact does not approach the chamfer, or when the system is
+        singular."""
+        args = self._point(q, qd, alpha_rad, phi_rad, e, mu, mu_prime, dx_m, dy_m, params)
+        res = self.function(*args)
+        out = {k: np.array(v).reshape(-1) for k, v in zip(self.output_names, res, strict=False)}
+        out = {k: (float(v[0]) if k != "qd_post" else v) for k, v in out.items()}
+        self._check(out)
+        return ImpactResult(
+            out["Pn"], out["Pt"], out["Ptp"], tuple(float(x) for x in out["qd_post"]),
+            out["vn_pre"], out["vt_pre"], out["vtp_pre"], out["vn_post"], out["vt_post"],
+            out["vtp_post"], out["gamma"], out["K_pre"], out["K_post"])
+
+    def system(self, q, qd, *, alpha_rad, phi_rad=0.0, e=0.3, mu=0.2, mu_prime=None, dx_m=0.0,
+               dy_m=0.0, params=None):
+        """The literal (n+3)×(n+3) system ``A x = b`` of Eq 2.14 and its solution ``x =
+        (q̇', P_n, P_t, P_t')`` in the paper's signs (``P_n < 0`` for an impact)."""
+        args = self._point(q, qd, alpha_rad, phi_rad, e, mu, mu_prime, dx_m, dy_m, params)
+        A, b, x = self._system(*args)
+        return np.array(A), np.array(b).reshape(-1), np.array(x).reshape(-1)
+
+    def compile(self, *, directory: str | None = None, compiler: str = "gcc",
+                flags: Sequence[str] = ("-O2",)) -> bool:
+        """Generate C for :attr:`function` with CasADi, compile it to a shared library
+        and use it for :meth:`evaluate_batch` from now on (about 3-4x faster than the SX
+        virtual machine). Returns False, and keeps the SX backend, when no working
+        compiler is found. ``directory`` defaults to a fresh temporary folder."""
+        import os
+        import shutil
+        import subprocess
+        import tempfile
+
+        if self._compiled is not None:
+            return True
+        if shutil.which(compiler) is None:
+            return False
+        d = directory or tempfile.mkdtemp(prefix="pegvib_impact_")
+        name = f"pegvib_impact_{id(self)}"
+        try:
+            cg = ca.CodeGenerator(f"{name}.c")
+            cg.add(self.function)
+            cg.generate(d + os.sep)
+            lib = os.path.join(d, f"{name}.so")
+            subprocess.run([compiler, *flags, "-fPIC", "-shared", os.path.join(d, f"{name}.c"), "-o", lib],
+                           check=True, capture_output=True, timeout=600)
+            self._compiled = ca.external("impact", lib)
+        except (OSError, subprocess.SubprocessError, RuntimeError):
+            return False
+        self._maps.clear()
+        return True
+
+    @property
+    def backend(self) -> str:
+        """``"c"`` after a successful :meth:`compile`, else ``"sx"``."""
+        return "sx" if self._compiled is None else "c"
+
+    def mapped(self, n_points: int) -> ca.Function:
+        """``function.map(n_points)`` (serial, cached; the compiled C function after
+        :meth:`compile`): columns are points."""
+        n_points = _v.positive_int("n_points", n_points)
+        if n_points not in self._maps:
+            f = self.function if self._compiled is None else self._compiled
+            self._maps[n_points] = f.map(n_points)
+        return self._maps[n_points]
+
+    def evaluate_batch(self, q, qd, *, alpha_rad, phi_rad=0.0, e=0.3, mu=0.2, mu_prime=None,
+                       dx_m=0.0, dy_m=0.0, params=None, on_invalid: str = "raise",
+                       chunk: int = 4096) -> dict[str, np.ndarray]:
+        """Vectorised :meth:`evaluate` over N points (CasADi ``map``). ``q``/``qd`` are N×n
+        (or n, broadcast); scalars broadcast; ``params`` is a mapping of name → scalar or
+        N-array. Returns a dict of arrays (``qd_post`` N×n) plus ``status`` (0 ok,
+        1 kinematic singularity, 2 no approach, 3 singular system). ``on_invalid="raise"``
+        raises :class:`ModelError` naming the first bad point; ``"mask"`` sets its outputs
+        to NaN and keeps the status."""
+        if on_invalid not in ("raise", "mask"):
+            raise ParameterError(f"on_invalid must be 'raise' or 'mask' (got {on_invalid!r})")
+        n = self.n
+        qa = _v.finite_array("q", q)
+        qda = _v.finite_array("qd", qd)
+        qa = qa.reshape(-1, n) if qa.ndim > 1 else qa.reshape(1, n)
+        qda = qda.reshape(-1, n) if qda.ndim > 1 else qda.reshape(1, n)
+        scal = {"alpha": alpha_rad, "phi": phi_rad, "dx": dx_m, "dy": dy_m, "e": e, "mu": mu,
+                "mu_prime": mu if mu_prime is None else mu_prime}
+        arrs = {k: np.atleast_1d(_v.finite_array(k, val)).astype(float) for k, val in scal.items()}
+        P = np.tile(self.param_values, (1, 1))
+        pmap = {}
+        if params is not None:
+            if not isinstance(params, Mapping):
+                raise ParameterError("params must be a mapping name -> value(s) in evaluate_batch")
+            self._params({k: float(np.ravel(val)[0]) for k, val in params.items()})  # name check
+            pmap = {k: np.atleast_1d(_v.finite_array(k, val)) for k, val in params.items()}
+        N = max([qa.shape[0], qda.shape[0]] + [a.size for a in arrs.values()]
+                + [a.size for a in pmap.values()])
+        for name, arr in list(arrs.items()) + list(pmap.items()):
+            if arr.size not in (1, N):
+                raise ParameterError(f"{name} must be a scalar or have {N} entries (got {arr.size})")
+        if qa.shape[0] not in (1, N) or qda.shape[0] not in (1, N):
+            raise ParameterError(f"q and qd must have 1 or {N} rows")
+        a = np.broadcast_to(arrs["alpha"], N)
+        if np.any(a <= 0) or np.any(a >= math.pi / 2):
+            raise ParameterError("alpha_rad (chamfer angle) must be in (0, 1.5708) rad")
+        ev = np.broadcast_to(arrs["e"], N)
+        if np.any(ev < 0) or np.any(ev > 1):
+            raise ParameterError("e (coefficient of restitution) must be in [0, 1]")
+        if np.any(arrs["mu"] < 0) or np.any(arrs["mu_prime"] < 0):
+            raise ParameterError("mu and mu_prime (friction coefficients) must be >= 0")
+        P = np.tile(self.param_values.reshape(-1, 1), (1, N)).copy()
+        for k, val in pmap.items():
+            P[self.param_names.index(k)] = np.broadcast_to(val, N)
+        cols = [np.broadcast_to(qa, (N, n)).T, np.broadcast_to(qda, (N, n)).T] + [
+            np.broadcast_to(arrs[k], N).reshape(1, N) for k in ("alpha", "phi", "dx", "dy", "e", "mu", "mu_prime")
+        ] + [P]
+        chunk = min(_v.positive_int("chunk", chunk), N)
+        F = self.mapped(chunk)
+        pieces = []
+        for s in range(0, N, chunk):
+            sl = [c[:, s:s + chunk] for c in cols]
+            m = sl[0].shape[1]
+            if m < chunk:  # pad the last block
+                sl = [np.hstack([c, np.repeat(c[:, -1:], chunk - m, axis=1)]) for c in sl]
+            res = F(*[np.ascontiguousarray(c) for c in sl])
+            pieces.append([np.array(r)[:, :m] for r in res])
+        out = {}
+        for i, name in enumerate(self.output_names):
+            arr = np.hstack([pc[i] for pc in pieces])
+            out[name] = arr.T if name == "qd_post" else arr.reshape(-1)
+        status = np.zeros(N, int)
+        status[~(out["den"] > 1e-9 * out["den0"])] = 3
+        status[~(out["den0"] > 0)] = 3
+        status[~(out["vn_pre"] > 0)] = 2
+        status[~(out["manip"] > self.singularity_tol)] = 1
+        out["status"] = status
+        bad = status != 0
+        if bad.any():
+            if on_invalid == "raise":
+                i = int(np.argmax(bad))
+                single = {k: (out[k][i] if k != "qd_post" else out[k][i]) for k in self.output_names}
+                self._check(single, where=f"at point {i} ({int(bad.sum())} of {N} points invalid)")
+            for k in self.output_names:
+                out[k] = out[k].astype(float)
+                out[k][bad] = np.nan
+        return out
+
+    # ------------------------------------------------------------------ derivatives
+    def derivative_function(self, output: str) -> ca.Function:
+        """A ``casadi.Function`` with the same inputs returning the Jacobian of
+        ``output`` with respect to every input (``d<output>_d<input>``)."""
+        if output not in self.output_names:
+            raise ParameterError(f"output must be one of {list(self.output_names)} (got {output!r})")
+        if output not in self._grads:
+            y = self._ex[output]
+            outs = [ca.jacobian(y, x) for x in self._sx_in]
+            self._grads[output] = ca.Function(
+                f"d{output}", self._sx_in, outs, list(_INPUTS), [f"d{output}_d{x}" for x in _INPUTS])
+        return self._grads[output]
+
+    def gradient(self, output: str, q, qd, *, alpha_rad, phi_rad=0.0, e=0.3, mu=0.2,
+                 mu_prime=None, dx_m=0.0, dy_m=0.0, params=None) -> dict[str, np.ndarray]:
+        """Derivatives of one output at one point with respect to ``q, qd, alpha, phi, dx,
+        dy, e, mu, mu_prime`` and the geometry parameters ``p`` (dict of arrays; when
+        ``mu_prime`` is None the ``mu`` entry is the total derivative through both)."""
+        args = self._point(q, qd, alpha_rad, phi_rad, e, mu, mu_prime, dx_m, dy_m, params)
+        res = self.derivative_function(output)(*args)
+        out = {name: np.array(r).reshape(-1) if np.array(r).shape[0] == 1 else np.array(r)
+               for name, r in zip(_INPUTS, res, strict=False)}
+        if mu_prime is None:
+            out["mu"] = out["mu"] + out["mu_prime"]
+        return out
+
+    def status_name(self, code: int) -> str:
+        return _STATUS.get(int(code), "?")

@@ -1,0 +1,78 @@
+"""Plots for the impact model (paper Figs 2.9–2.26 analogues, Pareto front, workspace map).
+Each function takes ``ax=`` (a new figure when None) and returns the axes."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._figures import new_figure
+
+__all__ = ["plot_map", "plot_pareto", "plot_workspace_map", "plot_worst_case_phi"]
+
+
+def _ax(ax, size=(5.0, 3.8)):
+    if ax is None:
+        _, ax = new_figure(size=size)
+    return ax
+
+
+def plot_map(x, y, z, *, ax=None, xlabel="", ylabel="", zlabel="", title="", levels=20):
+    """Filled contour map ``z(x, y)`` on a regular grid (``z`` shaped (len(y), len(x)))
+    with labelled contour lines and a colour bar."""
+    ax = _ax(ax)
+    x, y, z = np.asarray(x), np.asarray(y), np.asarray(z)
+    cs = ax.contourf(x, y, z, levels=levels, cmap="viridis")
+    cl = ax.contour(x, y, z, levels=8, colors="k", linewidths=0.5)
+    ax.clabel(cl, fontsize=6, fmt="%.3g")
+    ax.figure.colorbar(cs, ax=ax, label=zlabel)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    return ax
+
+
+def plot_pareto(pn, gamma_deg, *, ax=None, grid_pn=None, grid_gamma_deg=None, title=""):
+    """Pareto front of normal impulse against departure angle (optionally over a cloud of
+    grid points)."""
+    ax = _ax(ax)
+    if grid_pn is not None:
+        ax.scatter(grid_gamma_deg, grid_pn, s=3, c="0.75", label="grid (θ2, θ4, α)", rasterized=True)
+    order = np.argsort(gamma_deg)
+    ax.plot(np.asarray(gamma_deg)[order], np.asarray(pn)[order], "o-", c="C3", ms=3, label="IPOPT ε-constraint")
+    ax.set_xlabel("departure angle γ (deg)")
+    ax.set_ylabel("normal impulse Pn (N s)")
+    ax.set_title(title)
+    ax.legend()
+    return ax
+
+
+def plot_workspace_map(x, y, z, *, optimum=None, ax=None, r_in=None, r_out=None, zlabel="",
+                       title=""):
+    """Worst case over φ on the reachable workspace (NaN outside), optimum marked."""
+    ax = _ax(ax, size=(5.0, 4.2))
+    cs = ax.pcolormesh(x, y, z, shading="auto", cmap="viridis")
+    ax.figure.colorbar(cs, ax=ax, label=zlabel)
+    th = np.linspace(0, 2 * np.pi, 400)
+    for r in (r_in, r_out):
+        if r:
+            ax.plot(r * np.cos(th), r * np.sin(th), "k--", lw=0.7)
+    ax.plot([0], [0], "k+", ms=8)
+    if optimum is not None:
+        ax.plot([optimum[0]], [optimum[1]], "r*", ms=14, mec="w", label="optimum (IPOPT)")
+        ax.legend(loc="upper left")
+    ax.set_aspect("equal")
+    ax.set_xlabel("hole x (m)")
+    ax.set_ylabel("hole y (m)")
+    ax.set_title(title)
+    return ax
+
+
+def plot_worst_case_phi(phi_deg, values, *, ax=None, label="", ylabel=""):
+    """An objective against the contact location φ (the inner max of the min–max)."""
+    ax = _ax(ax)
+    ax.plot(phi_deg, values, label=label)
+    ax.set_xlabel("contact location φ (deg)")
+    ax.set_ylabel(ylabel)
+    if label:
+        ax.legend()
+    return ax

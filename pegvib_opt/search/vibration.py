@@ -1,0 +1,112 @@
+"""Vibration amplitude and frequency selection (paper 3.3–3.4, Eqs 3.3–3.11)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .. import _validate as _v
+from ..errors import ParameterError
+from ..geometry import PegHole, ToleranceBox, Uncertainty
+
+__all__ = ["Amplitudes", "FrequencyLimits", "amplitudes", "frequency_limits", "max_lateral_speed"]
+
+
+@dataclass(frozen=True)
+class Amplitudes:
+    """Vibration amplitudes A (x) and B (y) in metres, and the path centre offset
+    (m) from C_t that makes an asymmetric U symmetric about the path."""
+
+    a_m: float
+    b_m: float
+    x0_m: float = 0.0
+    y0_m: float = 0.0
+
+
+def amplitudes(
+    uncertainty: Uncertainty, tolerance: ToleranceBox, *, safety_factor: float = 1.0
+) -> Amplitudes:
+    """Minimum amplitudes of Eq 3.3, times ``safety_factor`` (≥ 1).
+
+    Eq 3.3: A ≥ max(U¹ₓ − Tₓ/2, U²ₓ − Tₓ/2), B likewise; the paper takes the equal
+    sign. The path is centred on C_t (x0 = y0 = 0) as in the paper. When T ⊇ U
+    along an axis the amplitude along it is 0 (no motion needed).
+    """
+    if not isinstance(uncertainty, Uncertainty):
+        raise ParameterError(
+            f"uncertainty must be an Uncertainty (got {type(uncertainty).__name__})"
+        )
+    if not isinstance(tolerance, ToleranceBox):
+        raise ParameterError(f"tolerance must be a ToleranceBox (got {type(tolerance).__name__})")
+    s = _v.in_range("safety_factor", safety_factor, 1.0, 10.0)
+    a = max(uncertainty.ux1_m, uncertainty.ux2_m) - tolerance.tx_m / 2.0
+    b = max(uncertainty.uy1_m, uncertainty.uy2_m) - tolerance.ty_m / 2.0
+    return Amplitudes(max(a, 0.0) * s, max(b, 0.0) * s)
+
+
+def max_lateral_speed(a_m: float, b_m: float, omega_rad_s: float, k: float) -> float:
+    """Eq 3.5: v_l = ω √(A² + (kB)²) (m/s), the largest lateral speed of the sweep."""
+    a = _v.nonnegative("a_m", a_m)
+    b = _v.nonnegative("b_m", b_m)
+    w = _v.positive("omega_rad_s", omega_rad_s)
+    kk = _v.positive("k", k)
+    return w * math.hypot(a, kk * b)
+
+
+@dataclass(frozen=True)
+class FrequencyLimits:
+    """The three upper limits on the x-frequency ω (rad/s) and the choice of Eq 3.11.
+
+    ``delay_rad_s`` Eq 3.7 (motion during the stop delay t_d must stay within
+    2(w + cR)); ``chamfer_rad_s`` Eq 3.9 (no escape up the chamfer); ``resonance_rad_s``
+    Eq 3.10 (ω_n/2, ``inf`` when ω_n is not given); ``omega_rad_s`` their minimum;
+    ``binding`` names the limit that sets it.
+    """
+
+    delay_rad_s: float
+    chamfer_rad_s: float
+    resonance_rad_s: float
+    omega_rad_s: float
+    binding: str
+
+
+def frequency_limits(
+    *,
+    a_m: float,
+    b_m: float,
+    k: float,
+    delay_s: float,
+    insertion_speed_m_s: float,
+    chamfer_angle_rad: float,
+    peg_hole: PegHole | None = None,
+    natural_frequency_rad_s: float | None = None,
+) -> FrequencyLimits:
+    """Eqs 3.7, 3.9, 3.10 and 3.11.
+
+    Eq 3.7: ω ≤ 2(w + cR) / (t_d √(A² + (kB)²)).
+    Eq 3.9: ω < v_i tan α / √(A² + (kB)²) (from v_t = v_i sin α − v_l cos α ≥ 0,
+    Eq 3.8 as corrected in PAPER-GUIDE.md).
+    Eq 3.10: ω < ω_n / 2.
+    """
+    ph = peg_hole or PegHole()
+    a = _v.nonnegative("a_m", a_m)
+    b = _v.nonnegative("b_m", b_m)
+    kk = _v.positive("k", k)
+    td = _v.positive("delay_s", delay_s)
+    vi = _v.positive("insertion_speed_m_s", insertion_speed_m_s)
+    alpha = _v.in_range("chamfer_angle_rad", chamfer_angle_rad, 0.0, math.pi / 2,
+                        lo_open=True, hi_open=True, unit="rad")
+    if natural_frequency_rad_s is None:
+        res = math.inf
+    else:
+        res = _v.positive("natural_frequency_rad_s", natural_frequency_rad_s) / 2.0
+    norm = math.hypot(a, kk * b)
+    if norm == 0.0:
+        delay = chamfer = math.inf
+    else:
+        delay = 2.0 * (ph.chamfer_width_m + ph.clearance_m) / (td * norm)
+        chamfer = vi * math.tan(alpha) / norm
+    limits = {"delay (Eq 3.7)": delay, "chamfer escape (Eq 3.9)": chamfer,
+              "resonance (Eq 3.10)": res}
+    binding = min(limits, key=limits.get)
+    return FrequencyLimits(delay, chamfer, res, limits[binding], binding)

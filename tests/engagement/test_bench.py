@@ -1,0 +1,209 @@
+"""Simulated bench: contact mechanics against analytic oracles, the engagement rule,
+stop delay, shutdown, sensor noise, and rejection of non-physical parameters."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+from pegvib_opt import ParameterError
+from pegvib_opt.engagement.bench import (
+    BenchParams,
+    Command,
+    Observation,
+    SimulatedBench,
+    Surface,
+    check_compliance,
+    mount_compliance,
+)
+from pegvib_opt.engagement.strategy import ForceStrategy
+from pegvib_opt.path import LissajousPath
+
+R_PEG = 12.65e-3
+PATH = LissajousPath(3.999e-3, 3.999e-3, 3.984, 1.1, 0.0)
+FAR = (-(4e-3 + 30e-3), 0.0)  # bottom face entirely on the flat surface
+
+
+class Scripted:
+    """A controller replaying fixed commands: a list of (predicate(obs), Command)."""
+
+    def __init__(self, script):
+        self.script = list(script)
+        self.seen = []
+
+    def on_sample(self, obs):
+        self.seen.append(obs)
+        if self.script and self.script[0][0](obs):
+            return self.script.pop(0)[1]
+        return None
+
+
+def _quiet(**kw):
+    base = dict(force_noise_n=0.0, moment_noise_nm=0.0, friction_coefficient=0.0,
+                surface=Surface(waviness_amplitude_m=0.0), peg_tilt_rad=(0.0, 0.0))
+    base.update(kw)
+    return BenchParams(**base)
+
+
+# ------------------------------------------------------------------ compliance model
+def test_mount_compliance_matches_rigid_lever_oracle():
+    ct, cz, cr, crz, L = 2e-5, 2e-6, 3e-3, 5e-3, 0.04
+    c = mount_compliance(lateral_m_per_n=ct, axial_m_per_n=cz, rotational_rad_per_nm=cr,
+                         torsional_rad_per_nm=crz, center_height_m=L)
+    fx = 10.0
+    d = c @ np.array([fx, 0, 0, 0, 0, 0])
+    # a tip force fx is a force fx plus a moment -L fx about y at the centre; the
+    # centre rotates by -L cr fx about y, which moves the tip (L below) by +L^2 cr fx in x
+    assert d[0] == pytest.approx((ct + L * L * cr) * fx, rel=1e-12)
+    assert d[4] == pytest.approx(-L * cr * fx, rel=1e-12)
+    assert d[2] == 0.0 and d[3] == 0.0
+    assert np.allclose(c, c.T)
+    assert np.linalg.eigvalsh(c).min() > 0
+
+
+def test_rim_contact_gives_42_n_per_0p1_mm():
+    # on a tilted surface the level peg touches at its uphill rim point; pressing
+    # 0.1 mm further is resisted by contact spring + c33 + r^2 c44 in series
+    b = SimulatedBench(_quiet())
+    z0 = b.contact_height(FAR)
+    w, _ = b._contact(np.array([FAR]), np.array([z0 - 0.1e-3]), np.zeros((1, 2)),
+                      iterations=10)
+    k = b.p.rim_stiffness_n_m
+    assert k == pytest.approx(42.0 / 0.1e-3, rel=1e-9)
+    assert w[0, 2] == pytest.approx(42.0, rel=0.01)
+    # the moment is that of fz at the uphill rim point (+y): mx = r fz
+    assert w[0, 3] == pytest.approx(R_PEG * w[0, 2], rel=0.02)
+
+
+def test_contact_force_sweep_ptv_is_stiffness_times_height_span():
+    # frictionless, planar surface: fz follows the height of the uphill rim point,
+    # which the sweep moves over 2B in y -> ptv = k * slope * 2B, so 8 mm doubles it
+    slope = 0.005
+    b = SimulatedBench(_quiet(surface=Surface(slope_y=slope, waviness_amplitude_m=0.0)))
+    k = b.p.rim_stiffness_n_m
+    got = {}
+    for a in (4e-3, 8e-3):
+        rec = b.contact_force_sweep(LissajousPath(a, a, 4.0, 1.1, 0.0), duration_s=10.0)
+        assert not rec.lost_contact
+        got[a] = rec.ptv_true_fz_n
+        assert rec.ptv_true_fz_n == pytest.approx(k * slope * 2 * a, rel=0.05)
+    assert got[8e-3] / got[4e-3] == pytest.approx(2.0, rel=0.02)
+
+
+def test_default_surface_is_calibrated_to_42_n():
+    rec = SimulatedBench().contact_force_sweep(LissajousPath(4e-3, 4e-3, 4.0, 1.1, 0.0))
+    assert rec.ptv_true_fz_n == pytest.approx(42.0, abs=1.0)
+
+
+def test_sensor_noise_has_the_stated_sigma():
+    b = SimulatedBench(BenchParams(force_noise_n=2.0))
+    rec = b.contact_force_sweep(LissajousPath(4e-3, 4e-3, 4.0, 1.1, 0.0), duration_s=20.0,
+                                rng=np.random.default_rng(3))
+    resid = rec.samples[:, 3] - rec.true_fz_n
+    assert np.std(resid) == pytest.approx(2.0, rel=0.15)
+    assert abs(np.mean(resid)) < 0.5
+
+
+# ------------------------------------------------------------------ engagement rule
+@pytest.mark.parametrize("r_mm, expected", [(2.2, "engaged"), (2.3, "false_insert")])
+def test_engagement_rule_is_the_capture_circle(r_mm, expected):
+    b = SimulatedBench(_quiet())
+    ctl = Scripted([(lambda o: True, Command(insert=True))])
+    ang = 0.7
+    res = b.run_trial(ctl, PATH, (r_mm * 1e-3 * math.cos(ang), r_mm * 1e-3 * math.sin(ang)))
+    assert res.outcome == expected
+    assert b.p.capture_radius_m == pytest.approx(2.25e-3)
+
+
+def test_controller_sees_only_the_observation():
+    b = SimulatedBench()
+    ctl = Scripted([(lambda o: o.t_s > 0.2, Command(insert=True))])
+    b.run_trial(ctl, PATH, (1e-3, 0.0))
+    assert all(isinstance(o, Observation) for o in ctl.seen)
+    assert set(Observation.__dataclass_fields__) == {"t_s", "wrench", "z_m", "z_done",
+                                                      "table_moving"}
+    dts = np.diff([o.t_s for o in ctl.seen])
+    assert np.allclose(dts, 1 / 25.0)
+
+
+def test_bottom_face_inside_mouth_has_no_force():
+    b = SimulatedBench(_quiet())
+    for r, zero in ((2.0e-3, True), (2.6e-3, False)):
+        w, _ = b._contact(np.array([[r, 0.0]]), np.array([-0.3e-3]), np.zeros((1, 2)))
+        assert (w[0, 2] == 0.0) == zero
+
+
+# ------------------------------------------------------------- table, delay, shutdown
+def test_stop_takes_effect_after_the_delay():
+    b = SimulatedBench(_quiet(stop_delay_s=0.19))
+    ctl = Scripted([
+        (lambda o: True, Command(table="start")),
+        (lambda o: o.t_s >= 0.5, Command(table="stop")),
+        (lambda o: not o.table_moving, Command(insert=True)),
+    ])
+    res = b.run_trial(ctl, PATH, FAR, start_height_m=1e-3)
+    assert res.table_time_s - res.search_time_s == pytest.approx(0.19, abs=b.p.dt_max_s + 1e-9)
+    assert res.n_search_movements == 1
+
+
+def test_shutdown_after_force_above_limit_held_5_s():
+    # slope 0.02: the rim contact persists up to ~800 N (c44 r fz < slope), so the
+    # force is the rim stiffness times the depth
+    b = SimulatedBench(_quiet(surface=Surface(slope_y=0.02, waviness_amplitude_m=0.0)))
+    z0 = b.contact_height(FAR)
+    ctl = Scripted([(lambda o: True, Command(z_target_m=z0 - 0.8e-3))])  # ~336 N
+    res = b.run_trial(ctl, PATH, FAR, t_max_s=1.0)
+    assert res.outcome == "shutdown"
+    assert res.peak_force_n == pytest.approx(336.0, rel=0.02)
+    ctl = Scripted([(lambda o: True, Command(z_target_m=z0 - 0.6e-3))])  # ~252 N
+    res = b.run_trial(ctl, PATH, FAR, t_max_s=1.0)
+    assert res.outcome == "timeout"
+
+
+def test_one_default_trial_is_well_under_a_second():
+    b = SimulatedBench()
+    b.run_trial(ForceStrategy(), PATH, (4e-3, -4e-3))
+    t0 = time.perf_counter()
+    res = b.run_trial(ForceStrategy(), PATH, (4e-3, -4e-3))
+    assert time.perf_counter() - t0 < 0.5
+    assert res.table_time_s > 1.0  # a real multi-second search, not a trivial one
+
+
+# ---------------------------------------------------------------------- bad input
+@pytest.mark.parametrize("kw, match", [
+    ({"contact_stiffness_n_m": -1.0}, "contact_stiffness_n_m must be > 0"),
+    ({"stop_delay_s": -0.1}, "stop_delay_s must be >= 0"),
+    ({"sample_rate_hz": 0.0}, "sample_rate_hz must be > 0"),
+    ({"sample_rate_hz": -25.0}, "sample_rate_hz must be > 0"),
+    ({"force_noise_n": math.nan}, "force_noise_n must be a finite"),
+    ({"friction_coefficient": -0.1}, r"friction_coefficient must be in \[0, 2\]"),
+])
+def test_bench_rejects_non_physical_parameters(kw, match):
+    with pytest.raises(ParameterError, match=match):
+        BenchParams(**kw)
+
+
+def test_compliance_must_be_symmetric_psd_and_finite():
+    c = mount_compliance()
+    bad = c.copy()
+    bad[0, 0] = -1e-6
+    with pytest.raises(ParameterError, match="positive semidefinite"):
+        BenchParams(compliance=bad)
+    asym = c.copy()
+    asym[0, 1] += 1e-5
+    with pytest.raises(ParameterError, match="symmetric"):
+        check_compliance("compliance", asym)
+    # positive diagonal but an indefinite matrix
+    ind = np.diag([1.0, 1, 1, 1, 1, 1]) * 1e-6
+    ind[0, 1] = ind[1, 0] = 2e-6
+    with pytest.raises(ParameterError, match="smallest eigenvalue"):
+        check_compliance("compliance", ind)
+    nan = c.copy()
+    nan[2, 2] = math.nan
+    with pytest.raises(ParameterError, match="finite"):
+        check_compliance("compliance", nan)
+    with pytest.raises(ParameterError, match="6x6"):
+        check_compliance("compliance", np.eye(3))
+    with pytest.raises(ParameterError, match="lateral_m_per_n must be > 0"):
+        mount_compliance(lateral_m_per_n=-1e-5)

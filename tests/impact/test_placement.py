@@ -1,0 +1,131 @@
+"""Placement and configuration optimisation: each IPOPT optimum is no worse than the best
+point of a dense grid of the same objective, constraints hold, IK is consistent."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pegvib_opt.errors import ModelError, ParameterError
+from pegvib_opt.impact.placement import (
+    ConfigurationBounds,
+    ImpactConditions,
+    PlacementProblem,
+    configuration_grid,
+    inverse_kinematics,
+    optimise_configuration,
+    optimise_placement,
+    pareto_front,
+    placement_grid,
+)
+from pegvib_opt.impact.scara import ScaraParameters, scara_manipulator
+
+DEG = math.pi / 180
+
+
+def test_inverse_kinematics_both_branches_match_forward_kinematics():
+    robot = scara_manipulator()
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        r, th = rng.uniform(0.15, 0.85), rng.uniform(-math.pi, math.pi)
+        x, y = r * math.cos(th), r * math.sin(th)
+        for b in (1, -1):
+            t1, t2 = inverse_kinematics(x, y, branch=b)
+            T = robot.forward_kinematics([t1, t2, 0.2, 0.4])
+            assert np.allclose(T[:2, 3], [x, y], atol=1e-12)
+            assert np.sign(t2) == b
+    with pytest.raises(ParameterError, match="annulus"):
+        inverse_kinematics(1.0, 0.0)
+
+
+@pytest.mark.parametrize("objective", ["Pn", "gamma", "weighted"])
+def test_configuration_optimum_no_worse_than_dense_grid(objective):
+    cond = ImpactConditions(phi_rad=30 * DEG)
+    bounds = ConfigurationBounds(theta2_deg=(20, 160), alpha_deg=(20, 70))
+    opt = optimise_configuration(cond, bounds, objective=objective, weight=0.5, n_starts=4,
+                                 Pn_ref_Ns=0.6, gamma_ref_rad=0.8)
+    g = configuration_grid(cond, bounds, n=21)
+    vals = {"Pn": g.Pn_Ns, "gamma": g.gamma_deg * DEG,
+            "weighted": 0.5 * g.Pn_Ns / 0.6 + 0.5 * g.gamma_deg * DEG / 0.8}[objective]
+    assert opt.objective_value <= vals.min() * (1 + 1e-9)
+    assert 20 * DEG - 1e-9 <= abs(opt.theta2_rad) <= 160 * DEG + 1e-9
+    assert 20 * DEG - 1e-9 <= opt.alpha_rad <= 70 * DEG + 1e-9
+
+
+def test_epsilon_constraint_and_pareto_front():
+    cond = ImpactConditions(phi_rad=30 * DEG)
+    bounds = ConfigurationBounds(theta2_deg=(20, 160), alpha_deg=(20, 70))
+    g = configuration_grid(cond, bounds, n=15)
+    eps = float(np.quantile(g.gamma_deg, 0.3)) * DEG
+    o = optimise_configuration(cond, bounds, objective="Pn", gamma_max_rad=eps, n_starts=3)
+    assert o.gamma_rad <= eps + 1e-7
+    feas = g[g.gamma_deg * DEG <= eps]
+    assert o.Pn_Ns <= feas.Pn_Ns.min() * (1 + 1e-9)
+    gmin = optimise_configuration(cond, bounds, objective="gamma", n_starts=3)
+    with pytest.raises(ModelError, match="no feasible"):
+        optimise_configuration(cond, bounds, objective="Pn", gamma_max_rad=0.5 * gmin.gamma_rad, n_starts=2)
+    front = pareto_front(cond, bounds, n_points=5, n_starts=2)
+    assert len(front) >= 1
+    assert np.all(np.diff(front.gamma_deg) > 0) and np.all(np.diff(front.Pn_Ns) < 0)
+
+
+@pytest.mark.parametrize("dx,objective", [(0.0, "Pn"), (0.03, "Pn"), (0.03, "gamma")])
+def test_placement_optimum_no_worse_than_dense_grid(dx, objective):
+    prob = PlacementProblem(cond=ImpactConditions(dx_m=dx), n_phi=12, objective=objective)
+    opt = optimise_placement(prob, n_starts=3, seed=1)
+    grid = placement_grid(prob, n_xy=25, n_theta4=16)
+    assert opt.worst_objective <= grid.worst_objective.min() * (1 + 1e-9)
+    # the optimum is feasible: inside the rectangle, |θ2| within the margin
+    assert prob.x_range_m[0] - 1e-9 <= opt.x_m <= prob.x_range_m[1] + 1e-9
+    assert prob.y_range_m[0] - 1e-9 <= opt.y_m <= prob.y_range_m[1] + 1e-9
+    assert 15 * DEG - 1e-7 <= abs(opt.theta2_rad) <= 165 * DEG + 1e-7
+
+
+def test_refinement_lowers_the_continuous_worst_case():
+    from pegvib_opt.impact.placement import _worst, refine_placement
+
+    prob = PlacementProblem(cond=ImpactConditions(dx_m=0.03), n_phi=8, objective="gamma")
+    opt = optimise_placement(prob, n_starts=2, seed=0)
+    dense = np.arange(180) * 2 * math.pi / 180
+    before, _, _ = _worst(prob, np.array([opt.theta2_rad]), np.array([opt.theta4_rad]), dense)
+    ref = refine_placement(prob, opt, n_check=180)
+    after, _, _ = _worst(prob, np.array([ref.theta2_rad]), np.array([ref.theta4_rad]), dense)
+    assert ref.n_phi_used > 8
+    assert after[0] <= before[0] * (1 + 1e-9)
+    assert opt.worst_objective <= before[0]  # sampling underestimates the continuous worst case
+
+
+def test_on_axis_worst_case_depends_only_on_radius():
+    """d_x = d_y = 0: Pn depends on φ only through φ - θ4 + const, so the worst case over
+    the φ samples is unchanged by θ1 and by θ4 shifts of one sample spacing, and over a
+    fine φ sampling it hardly depends on θ4 at all."""
+    from pegvib_opt.impact.placement import _worst
+
+    prob = PlacementProblem(n_phi=12)
+    t2 = np.array([0.7, 0.7, 0.7])
+    t4 = np.array([0.1, 0.1 + 2 * math.pi / 12, 0.1 - 4 * math.pi / 12])
+    w, _, _ = _worst(prob, t2, t4)
+    assert np.ptp(w) < 1e-12 * w[0]
+    fine = PlacementProblem(n_phi=360)
+    wf, _, _ = _worst(fine, np.full(5, 0.7), np.linspace(0, 1, 5))
+    wc, _, _ = _worst(prob, np.full(5, 0.7), np.linspace(0, 1, 5))
+    assert np.ptp(wf) < 0.05 * np.ptp(wc)
+
+
+@pytest.mark.parametrize("kw,word", [({"objective": "foo"}, "objective"), ({"n_phi": 2}, "n_phi"),
+                                     ({"x_range_m": (1.0, 0.5)}, "x_range_m"),
+                                     ({"theta2_min_deg": 0.0}, "theta2_min_deg")])
+def test_bad_placement_problem(kw, word):
+    with pytest.raises(ParameterError, match=word):
+        PlacementProblem(**kw)
+
+
+def test_bad_conditions_and_bounds():
+    with pytest.raises(ParameterError, match="e"):
+        ImpactConditions(e=2.0)
+    with pytest.raises(ParameterError, match="alpha"):
+        ImpactConditions(alpha_rad=math.pi / 2)
+    with pytest.raises(ParameterError, match="theta2_deg"):
+        ConfigurationBounds(theta2_deg=(0.0, 90.0))
+    with pytest.raises(ParameterError, match="mu"):
+        ImpactConditions(mu=-0.1, params=ScaraParameters())

@@ -1,0 +1,122 @@
+"""The frequency-ratio study, run on a reduced version of the default study file."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from pegvib_opt.config import load_toml
+from pegvib_opt.errors import ParameterError
+from pegvib_opt.workflows.frequency_ratio import axis, run
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def reduced_config():
+    cfg = load_toml(ROOT / "studies" / "frequency_ratio.toml")
+    for m in cfg["maps"].values():
+        m["k"] = [m["k"][0], m["k"][1], 0.05]
+        m["theta_deg"] = [m["theta_deg"][0], m["theta_deg"][1], 30.0]
+    cfg["coverage_map"]["k"] = [1.1, 1.2, 0.05]
+    cfg["coverage_map"]["theta_deg"] = [0.0, 60.0, 30.0]
+    cfg["ratio"].update({"ratios": [2.5, 3.5], "ratio_step": 0.5, "k": [0.8, 1.3, 0.05]})
+    cfg["optuna"].update({"ratios": [3.0], "n_trials": 12, "grid_k_step": 0.1,
+                          "grid_theta_step_deg": 45.0})
+    cfg["sweep"]["resolution_div"] = 10
+    cfg["run"]["n_jobs"] = 1
+    return cfg
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    out = tmp_path_factory.mktemp("frequency_ratio")
+    res = run(reduced_config(), out, progress=False)
+    return out, res
+
+
+def test_outputs_exist_with_units_and_inputs(study):
+    out, _ = study
+    for stem in ("fig3_8", "fig3_9", "fig3_10", "fig3_11", "fig3_10_coverage", "fig3_12",
+                 "fig3_13_paths", "robust_k", "engagement_time_cdf"):
+        assert (out / f"{stem}.png").stat().st_size > 1000
+        assert (out / f"{stem}.pdf").stat().st_size > 1000
+    df = pd.read_csv(out / "fig3_8_map.csv")
+    for col in ("ux_half_mm", "tx_mm", "a_mm", "omega_rad_s", "t_max_s", "criterion", "reading",
+                "k", "theta_deg", "sweep_time_s", "covered"):
+        assert col in df.columns
+    assert len(df) == df[["k", "theta_deg"]].drop_duplicates().shape[0]
+
+
+def test_reproduction_table_covers_chapter_3_numbers(study):
+    out, _ = study
+    rep = pd.read_csv(out / "reproduction.csv")
+    assert list(rep.columns) == ["claim", "paper", "ours", "verdict", "reason"]
+    text = " ".join(rep.claim)
+    for needle in ("4.5", "3.18", "Example 1 sweep time", "Fig 3.8", "Fig 3.9", "Fig 3.10",
+                   "Example 2", "Fig 3.12", "Fig 3.13(a)", "2.92", "1.58", "Eq 3.7", "Eq 3.9"):
+        assert needle in text, needle
+    assert set(rep.verdict) <= {"reproduced", "close", "differs", "partly", "reference"}
+    assert (out / "reproduction.md").read_text().startswith("| claim")
+    # the paper's 4.71 s is reported beside ours, not replaced by it
+    row = rep[rep.claim.str.contains("Example 1 sweep time")].iloc[0]
+    assert row.paper == "4.71 s"
+
+
+def test_provenance(study):
+    out, _ = study
+    prov = json.loads((out / "provenance.json").read_text())
+    assert prov["seeds"]["optuna"] == 20261213
+    assert prov["git_commit"] and prov["wall_time_s"] > 0
+    assert prov["parameters"]["sweep"]["omega_rad_s"] == 4.0
+
+
+def test_rerun_resumes_from_cache_and_storage(study):
+    out, first = study
+    res = run(reduced_config(), out, progress=False)
+    assert res["wall_time_s"] < first["wall_time_s"]
+    pd.testing.assert_frame_equal(res["optuna"], first["optuna"])
+
+
+def test_unknown_key_is_rejected(tmp_path):
+    cfg = reduced_config()
+    cfg["sweep"]["omgea_rad_s"] = 4.0
+    with pytest.raises(ParameterError, match="omgea_rad_s"):
+        run(cfg, tmp_path, progress=False)
+
+
+def test_axis_spec():
+    assert list(axis("k", [1.0, 1.2, 0.1])) == [1.0, 1.1, 1.2]
+    with pytest.raises(ParameterError, match="k"):
+        axis("k", [1.0, 0.5, 0.1])
+
+
+def test_cli_single_evaluation_json_and_errors():
+    cmd = [sys.executable, "-m", "pegvib_opt.cli", "sweep-time", "--json", "--resolution-mm",
+           "0.3", "--t-max-s", "20"]
+    out = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert data["paper_covered"] and data["coverage_time_s"] > 0
+    for bad in (["--k", "0"], ["--omega-rad-s", "-4"], ["--uncertainty-mm", "nan"],
+                ["--t-max-s", "0"], ["--tolerance-mm", "-3"], ["--coverage", "1.5"]):
+        r = subprocess.run([sys.executable, "-m", "pegvib_opt.cli", "sweep-time", *bad],
+                           capture_output=True, text=True, cwd=ROOT)
+        assert r.returncode == 2, bad
+        assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    r = subprocess.run([sys.executable, "-m", "pegvib_opt.cli", "vibration-params", "--json"],
+                       capture_output=True, text=True, cwd=ROOT)
+    assert json.loads(r.stdout)["binding_limit"].startswith("delay")
+
+
+@pytest.mark.slow
+def test_default_study_file_runs_end_to_end(tmp_path):
+    """The full default study (what `make study-frequency-ratio` runs)."""
+    res = run(load_toml(ROOT / "studies" / "frequency_ratio.toml"), tmp_path, progress=False)
+    rep = res["reproduction"]
+    assert len(rep) >= 15
+    assert (tmp_path / "optuna.db").exists()
+    opt = res["optuna"]
+    assert (opt.optuna_time_s >= opt.grid_time_s * 0.5).all()  # real evaluations, not stubs
