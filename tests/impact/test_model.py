@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from .test_manipulator import random_robot
 
 from pegvib_opt.errors import ModelError, ParameterError
 from pegvib_opt.impact.model import ImpactModel, impact_frame
@@ -16,6 +15,8 @@ from pegvib_opt.impact.scara import (
     scara_impact_model,
     scara_manipulator,
 )
+
+from .test_manipulator import random_robot
 
 pin = pytest.importorskip("pinocchio")
 

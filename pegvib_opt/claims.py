@@ -1,0 +1,159 @@
+"""One vocabulary for every reproduction and claims table (chapters 2, 3 and 4).
+
+A row compares one statement of the paper with what this project finds. Every
+table has the same columns, in this order:
+
+``claim, paper, ours, verdict, rule, reason, paper_value, our_value, unit``
+
+- ``paper`` / ``ours``: the two sides as text, as a reader would quote them;
+- ``verdict``: one word of :data:`VERDICTS`;
+- ``rule``: the name of the rule that gave the verdict (:class:`Rule`), with its
+  parameter where it has one (``"relative(15%)"``);
+- ``reason``: the evidence or the explanation;
+- ``paper_value`` / ``our_value`` / ``unit``: the numbers where the claim is a
+  number (empty otherwise), so a script can compute with the table instead of
+  parsing ``paper``/``ours``. An uncovered or undefined value is an empty cell;
+  ``ours`` says why.
+
+Rules (named, so a reader can check each verdict):
+
+- ``paper_precision``: *reproduced* if ours rounds to the paper's value at the
+  paper's quoted precision (|Δ| ≤ half a unit of its last digit), *close* within
+  2 %, else *differs*.
+- ``relative(tol)``: *reproduced* within ±tol of the paper's value, else
+  *differs* (used for a simulated bench against the physical one).
+- ``qualitative``: a statement checked by evidence: *holds*, *partly*,
+  *contradicted* (the caller decides and says why in ``reason``).
+- ``input``: the row restates an input of the model (a number we put in), so it
+  cannot confirm anything: verdict *input*.
+- ``model``: the row restates a modelling choice (true by construction): verdict
+  *model*.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+
+import pandas as pd
+
+__all__ = [
+    "COLUMNS",
+    "VERDICTS",
+    "Rule",
+    "ClaimsTable",
+    "verdict_paper_precision",
+    "verdict_relative",
+]
+
+COLUMNS = ("claim", "paper", "ours", "verdict", "rule", "reason",
+           "paper_value", "our_value", "unit")
+
+VERDICTS = ("reproduced", "close", "differs", "holds", "partly", "contradicted",
+            "input", "model", "n/a")
+
+
+class Rule(str, Enum):
+    """The named verdict rules (see the module docstring)."""
+
+    PAPER_PRECISION = "paper_precision"
+    RELATIVE = "relative"
+    QUALITATIVE = "qualitative"
+    INPUT = "input"
+    MODEL = "model"
+
+
+def verdict_paper_precision(paper: float, decimals: int, ours: float) -> str:
+    """``paper_precision`` rule: "reproduced" if ``ours`` rounds to ``paper`` at
+    ``decimals`` decimal places, "close" within 2 %, else "differs" (also when
+    ``ours`` is not finite)."""
+    if not math.isfinite(ours):
+        return "differs"
+    if abs(ours - paper) <= 0.5 * 10.0 ** (-decimals) + 1e-12:
+        return "reproduced"
+    return "close" if abs(ours - paper) <= 0.02 * abs(paper) else "differs"
+
+
+def verdict_relative(paper: float, ours: float, tol: float) -> str:
+    """``relative(tol)`` rule: "reproduced" if |ours − paper| ≤ tol·|paper|."""
+    if not (math.isfinite(ours) and math.isfinite(paper)):
+        return "differs"
+    return "reproduced" if abs(ours - paper) <= tol * abs(paper) else "differs"
+
+
+def _num(x: float | None) -> float | None:
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+@dataclass
+class ClaimsTable:
+    """Rows collected in order; :meth:`frame` gives the table with :data:`COLUMNS`."""
+
+    rows: list[dict] | None = None
+
+    def __post_init__(self) -> None:
+        if self.rows is None:
+            self.rows = []
+
+    def _add(self, claim: str, paper: str, ours: str, verdict: str, rule: str, reason: str,
+             paper_value: float | None, our_value: float | None, unit: str | None) -> str:
+        if verdict.split(" ")[0].rstrip(",") not in VERDICTS:
+            raise ValueError(f"verdict must be one of {VERDICTS} (got {verdict!r})")
+        self.rows.append({"claim": claim, "paper": str(paper), "ours": str(ours),
+                          "verdict": verdict, "rule": rule, "reason": reason,
+                          "paper_value": _num(paper_value), "our_value": _num(our_value),
+                          "unit": unit or ""})
+        return verdict
+
+    def number(self, claim: str, *, paper_value: float, our_value: float, unit: str,
+               decimals: int | None = None, tol: float | None = None, reason: str = "",
+               paper: str | None = None, ours: str | None = None,
+               our_decimals: int = 4) -> str:
+        """A numeric claim judged by ``paper_precision`` (give ``decimals``, the
+        paper's quoted precision) or ``relative(tol)`` (give ``tol``); returns the
+        verdict. ``paper``/``ours`` default to the numbers with the unit; an
+        infinite ``our_value`` reads "not covered"."""
+        if (decimals is None) == (tol is None):
+            raise ValueError("give exactly one of decimals (paper_precision) or tol (relative)")
+        if decimals is not None:
+            verdict = verdict_paper_precision(paper_value, decimals, our_value)
+            rule = Rule.PAPER_PRECISION.value
+        else:
+            verdict = verdict_relative(paper_value, our_value, tol)
+            rule = f"{Rule.RELATIVE.value}({tol:.0%})"
+        u = f" {unit}" if unit else ""
+        if paper is None:
+            paper = f"{paper_value:g}{u}"
+        if ours is None:
+            ours = (f"{our_value:.{our_decimals}f}{u}" if math.isfinite(our_value)
+                    else "not covered" if math.isinf(our_value) else "undefined")
+        return self._add(claim, paper, ours, verdict, rule, reason, paper_value, our_value, unit)
+
+    def qualitative(self, claim: str, *, verdict: str, reason: str, paper: str = "",
+                    ours: str = "", paper_value: float | None = None,
+                    our_value: float | None = None, unit: str | None = None) -> str:
+        """A statement judged by evidence: the verdict is holds / partly / contradicted,
+        or a phrase starting with one of them ("holds at the nominal point, not in
+        general"), so the first word is always a :data:`VERDICTS` word."""
+        if verdict.split(" ")[0].rstrip(",") not in ("holds", "partly", "contradicted", "n/a"):
+            raise ValueError(f"qualitative verdict must be holds/partly/contradicted "
+                             f"(got {verdict!r})")
+        return self._add(claim, paper, ours, verdict, Rule.QUALITATIVE.value, reason,
+                         paper_value, our_value, unit)
+
+    def restated(self, claim: str, *, kind: str, reason: str, paper: str = "", ours: str = "",
+                 paper_value: float | None = None, our_value: float | None = None,
+                 unit: str | None = None) -> str:
+        """A row that restates an input (``kind="input"``) or a modelling choice
+        (``kind="model"``): it cannot confirm the paper, so it is never "reproduced"."""
+        if kind not in (Rule.INPUT.value, Rule.MODEL.value):
+            raise ValueError(f"kind must be 'input' or 'model' (got {kind!r})")
+        return self._add(claim, paper, ours, kind, kind, reason, paper_value, our_value, unit)
+
+    def frame(self) -> pd.DataFrame:
+        """The table, columns in :data:`COLUMNS` order."""
+        return pd.DataFrame(self.rows, columns=list(COLUMNS))
