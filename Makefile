@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.installed-stamp
 PYTEST_ARGS ?= -n 2
 
 .PHONY: help venv test test-all lint bench study-frequency-ratio study-impact \
-        optimise-placement study-engagement studies clean
+        optimise-placement study-engagement studies report clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
@@ -51,6 +51,9 @@ study-engagement: $(STAMP) ## chapter 4: simulated bench, force-based strategy -
 	$(PY) studies/engagement.py --config studies/engagement.toml --out results/engagement
 
 studies: study-frequency-ratio study-impact optimise-placement study-engagement ## every study
+
+report: $(STAMP) ## one self-contained page of every study's results -> results/report.html
+	$(PY) -m pegvib_opt.cli report --results results
 
 clean: ## remove generated results and caches (keeps .venv)
 	find results -mindepth 1 -not -name README.md -exec rm -rf {} +

@@ -1,0 +1,33 @@
+"""``pegvib-opt report``: one HTML page of every study's results."""
+
+from __future__ import annotations
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "report", help="write results/report.html: every study's tables, key figures and "
+        "provenance on one self-contained page",
+        description="Collect the results folder into one self-contained HTML page "
+        "(figures embedded, CSVs linked); missing, incomplete or stale studies are listed.")
+    p.add_argument("--results", default="results", help="results folder (default: results)")
+    p.add_argument("--out", default=None,
+                   help="output HTML file (default: <results>/report.html)")
+    p.set_defaults(func=_run)
+
+
+def _run(args) -> int:
+    from pathlib import Path
+
+    from ..errors import ParameterError
+    from ..report import collect, write_report
+
+    root = Path(args.results)
+    if not root.is_dir():
+        raise ParameterError(f"--results must be an existing folder (got {str(root)!r})")
+    path = write_report(root, args.out)
+    rep = collect(root)
+    for s in rep.studies:
+        extra = f" ({'; '.join(s.problems)})" if s.problems else ""
+        print(f"{s.info.folder:<16} {s.status}{extra}")
+    print(f"wrote {path}")
+    return 0

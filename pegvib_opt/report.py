@@ -1,0 +1,294 @@
+"""One self-contained HTML page of a whole run: ``results/report.html``.
+
+:func:`collect` reads the results folder (pure: it only reads files) and gives a
+:class:`Report`; :func:`render_html` turns it into one page with every study's
+reproduction/claims table, its key figures (embedded as data URIs, so the page
+needs no network and no other file to show them), the headline numbers, the
+provenance of each run and a link to every CSV (relative, so the folder can be
+moved as a whole). A study that is missing, incomplete (no ``manifest.json``, or
+files that differ from it) or stale (made by another commit or package version
+than the current one) is listed as such rather than failing the report.
+"""
+
+from __future__ import annotations
+
+import base64
+import hashlib
+import html
+import json
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+__all__ = ["STUDIES", "StudyInfo", "StudyReport", "Report", "collect", "render_html",
+           "write_report"]
+
+
+@dataclass(frozen=True)
+class StudyInfo:
+    """What the report shows of one study: its folder under ``results/``, a title,
+    the make target that builds it, its claims table and its key figures (stems)."""
+
+    folder: str
+    title: str
+    make_target: str
+    table: str
+    key_figures: tuple[str, ...]
+
+
+STUDIES: tuple[StudyInfo, ...] = (
+    StudyInfo("frequency_ratio", "Chapter 3 — frequency ratio k and phase θ",
+              "study-frequency-ratio", "reproduction.csv",
+              ("fig3_10", "fig3_12", "robust_k", "engagement_time_cdf")),
+    StudyInfo("impact", "Chapter 2 — normal impulse and departure angle",
+              "study-impact", "claims.csv", ("fig2_09_Pn", "fig2_10_gamma")),
+    StudyInfo("placement", "Chapter 2 — configuration, chamfer and placement optimisation",
+              "optimise-placement", "", ("pareto_front", "placement_map_on_axis_Pn")),
+    StudyInfo("engagement", "Chapter 4 — force-based engagement on the simulated bench",
+              "study-engagement", "reproduction.csv",
+              ("points", "ablation", "monte_carlo_search_time")),
+    StudyInfo("strategies", "Search strategies (Lissajous, spiral, raster, user path)",
+              "study-strategies", "reproduction.csv", ()),
+    StudyInfo("codesign", "Co-design of chamfer, vibration and placement",
+              "study-codesign", "claims.csv", ()),
+)
+
+_MAX_TABLE_ROWS = 60
+
+
+@dataclass(frozen=True)
+class StudyReport:
+    """One study's state and content. ``status`` is ``ok``, ``missing``,
+    ``incomplete`` or ``stale``; ``problems`` says why when it is not ``ok``."""
+
+    info: StudyInfo
+    status: str
+    problems: tuple[str, ...] = ()
+    provenance: dict = field(default_factory=dict)
+    table: pd.DataFrame | None = None
+    verdicts: dict = field(default_factory=dict)
+    figures: tuple[Path, ...] = ()
+    csvs: tuple[Path, ...] = ()
+
+
+@dataclass(frozen=True)
+class Report:
+    """Every study's :class:`StudyReport`, the results folder, and the current code
+    identity (commit and version) against which staleness was judged."""
+
+    root: Path
+    studies: tuple[StudyReport, ...]
+    current_commit: str
+    current_version: str
+    base: Path = Path(".")
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with path.open("rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _manifest_problems(folder: Path) -> list[str]:
+    """Check ``manifest.json`` (``{"files": {name: {"size", "sha256"}}}`` or a list
+    of ``{"path"|"name", "size", "sha256"}``) against the folder."""
+    mpath = folder / "manifest.json"
+    if not mpath.is_file():
+        return ["no manifest.json: the run did not finish (or predates manifests)"]
+    try:
+        man = json.loads(mpath.read_text())
+    except (OSError, ValueError) as exc:
+        return [f"manifest.json unreadable: {exc}"]
+    files = man.get("files", {})
+    if isinstance(files, list):
+        files = {f.get("path", f.get("name", "")): f for f in files}
+    bad = []
+    for name, meta in sorted(files.items()):
+        p = folder / name
+        if not p.is_file():
+            bad.append(f"{name} listed in the manifest is missing")
+        elif "size" in meta and p.stat().st_size != int(meta["size"]):
+            bad.append(f"{name} differs from the manifest (size)")
+        elif "sha256" in meta and _sha256(p) != meta["sha256"]:
+            bad.append(f"{name} differs from the manifest (sha256)")
+    return bad
+
+
+def _stale_problems(prov: dict, commit: str, version: str) -> list[str]:
+    out = []
+    made = str(prov.get("git_commit", ""))
+    if commit not in ("", "unknown") and made and made.split("-")[0] != commit.split("-")[0]:
+        out.append(f"made by commit {made[:12]}, current is {commit[:12]}")
+    if made.endswith("-dirty"):
+        out.append("made from a tree with uncommitted changes")
+    pv = prov.get("package_version")
+    if version and pv and pv != version:
+        out.append(f"made by version {pv}, current is {version}")
+    return out
+
+
+def _read_study(root: Path, info: StudyInfo, commit: str, version: str) -> StudyReport:
+    folder = root / info.folder
+    if not folder.is_dir() or not (folder / "provenance.json").is_file():
+        return StudyReport(info, "missing", (f"run `make {info.make_target}`",))
+    try:
+        prov = json.loads((folder / "provenance.json").read_text())
+    except (OSError, ValueError) as exc:
+        return StudyReport(info, "incomplete", (f"provenance.json unreadable: {exc}",))
+    incomplete = _manifest_problems(folder)
+    stale = _stale_problems(prov, commit, version)
+    status = "incomplete" if incomplete else "stale" if stale else "ok"
+    table, verdicts = None, {}
+    if info.table and (folder / info.table).is_file():
+        table = pd.read_csv(folder / info.table, keep_default_na=False)
+        if "verdict" in table.columns:
+            first = table["verdict"].astype(str).str.split(" ").str[0].str.rstrip(",")
+            verdicts = first.value_counts().to_dict()
+    pngs = sorted(folder.glob("*.png"))
+    chosen = [folder / f"{s}.png" for s in info.key_figures if (folder / f"{s}.png").is_file()]
+    figures = tuple(chosen or pngs[:4])
+    return StudyReport(info, status, tuple(incomplete + stale), prov, table, verdicts, figures,
+                       tuple(sorted(folder.glob("*.csv"))))
+
+
+def collect(root: str | Path = "results", *, studies: Sequence[StudyInfo] = STUDIES,
+            current_commit: str | None = None, current_version: str | None = None) -> Report:
+    """Read ``root`` (the results folder) into a :class:`Report`; never raises for a
+    missing or broken study (it is reported with its status)."""
+    from . import __version__
+    from .provenance import git_commit
+
+    root = Path(root)
+    commit = git_commit(Path(__file__).resolve().parent) if current_commit is None \
+        else current_commit
+    version = __version__ if current_version is None else current_version
+    return Report(root, tuple(_read_study(root, s, commit, version) for s in studies),
+                  commit, version)
+
+
+_CSS = """
+body{font-family:system-ui,-apple-system,'Segoe UI',Roboto,sans-serif;max-width:1100px;
+margin:2em auto;padding:0 1em;color:#222;line-height:1.4}
+h1{font-size:1.6em;margin-bottom:.2em} h2{border-bottom:1px solid #ccc;padding-bottom:.2em;
+margin-top:2em} table{border-collapse:collapse;font-size:.85em;margin:.5em 0}
+td,th{border:1px solid #ddd;padding:3px 6px;vertical-align:top;text-align:left}
+th{background:#f3f3f3} .ok{color:#1a7f37} .missing,.incomplete{color:#b42318}
+.stale{color:#b54708} .badge{font-weight:600} figure{display:inline-block;margin:.5em;
+max-width:48%} figure img{max-width:100%;border:1px solid #eee} figcaption{font-size:.8em;
+color:#555} details{margin:.5em 0} code{background:#f5f5f5;padding:0 3px}
+.verdict-reproduced,.verdict-holds{background:#e7f6ec} .verdict-close,.verdict-partly
+{background:#fff6e0} .verdict-differs,.verdict-contradicted{background:#fde8e8}
+.verdict-input,.verdict-model{background:#eef2f6}
+"""
+
+
+def _img_tag(path: Path) -> str:
+    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    alt = html.escape(path.stem)
+    return f'<img alt="{alt}" src="data:image/png;base64,{data}">'
+
+
+def _table_html(df: pd.DataFrame) -> str:
+    cols = [c for c in ("claim", "paper", "ours", "verdict", "rule", "reason") if c in df.columns]
+    cols = cols or list(df.columns)
+    rows = []
+    for _, r in df.head(_MAX_TABLE_ROWS).iterrows():
+        first = str(r.get("verdict", "")).split(" ")[0].rstrip(",")
+        cls = f' class="verdict-{html.escape(first)}"' if "verdict" in df.columns else ""
+        rows.append(f"<tr{cls}>" + "".join(f"<td>{html.escape(str(r[c]))}</td>" for c in cols)
+                    + "</tr>")
+    head = "".join(f"<th>{html.escape(c)}</th>" for c in cols)
+    more = (f"<p>… {len(df) - _MAX_TABLE_ROWS} more rows in the CSV.</p>"
+            if len(df) > _MAX_TABLE_ROWS else "")
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>{more}"
+
+
+def _study_html(rep: Report, s: StudyReport) -> str:
+    info = s.info
+    parts = [f'<h2 id="{info.folder}">{html.escape(info.title)} '
+             f'<span class="badge {s.status}">[{s.status}]</span></h2>']
+    if s.problems:
+        parts.append("<ul>" + "".join(f"<li>{html.escape(p)}</li>" for p in s.problems)
+                     + "</ul>")
+    if s.status == "missing":
+        return "\n".join(parts)
+    p = s.provenance
+    parts.append(
+        f"<p>Made {html.escape(str(p.get('created_utc', '?')))} by version "
+        f"{html.escape(str(p.get('package_version', '?')))}, commit "
+        f"<code>{html.escape(str(p.get('git_commit', '?'))[:12])}</code>, "
+        f"wall time {html.escape(str(p.get('wall_time_s', '?')))} s; seeds "
+        f"{html.escape(json.dumps(p.get('seeds', {})))}.</p>")
+    if s.verdicts:
+        parts.append("<p><b>Verdicts:</b> " + ", ".join(
+            f"{html.escape(str(k))} {v}" for k, v in sorted(s.verdicts.items())) + "</p>")
+    if s.table is not None:
+        parts.append(_table_html(s.table))
+    for f in s.figures:
+        parts.append(f"<figure>{_img_tag(f)}<figcaption>{html.escape(f.name)} "
+                     f"(<a href=\"{html.escape(_rel(rep, f.with_suffix('.pdf')))}\">PDF</a>)"
+                     f"</figcaption></figure>" if f.with_suffix(".pdf").is_file() else
+                     f"<figure>{_img_tag(f)}<figcaption>{html.escape(f.name)}</figcaption>"
+                     f"</figure>")
+    if s.csvs:
+        links = ", ".join(f'<a href="{html.escape(_rel(rep, c))}">{html.escape(c.name)}</a>'
+                          for c in s.csvs)
+        parts.append(f"<details><summary>{len(s.csvs)} CSV tables</summary><p>{links}</p>"
+                     "</details>")
+    return "\n".join(parts)
+
+
+def _rel(rep: Report, path: Path) -> str:
+    return Path(os.path.relpath(path, rep.base)).as_posix()
+
+
+def render_html(rep: Report, *, base: str | Path | None = None) -> str:
+    """The whole page as one string (no external resource). Links to CSVs and PDFs
+    are relative to ``base``, the folder the page will be written to (default: the
+    results folder)."""
+    from dataclasses import replace
+
+    rep = replace(rep, base=Path(base) if base is not None else rep.root)
+    counts = {}
+    for s in rep.studies:
+        counts[s.status] = counts.get(s.status, 0) + 1
+    summary_rows = "".join(
+        f'<tr><td><a href="#{s.info.folder}">{html.escape(s.info.title)}</a></td>'
+        f'<td class="{s.status}">{s.status}</td><td>'
+        + html.escape(", ".join(f"{k} {v}" for k, v in sorted(s.verdicts.items())))
+        + f"</td><td><code>make {s.info.make_target}</code></td></tr>"
+        for s in rep.studies)
+    body = "\n".join(_study_html(rep, s) for s in rep.studies)
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<title>pegvib_opt — report of a run</title><style>{_CSS}</style></head><body>
+<h1>pegvib_opt — report of a run</h1>
+<p>Reproduction and design studies after H.-T. Liao, <i>Vibration as an aid in robotic
+peg-in-hole assembly</i> (NJIT, 1995). Current code: version {html.escape(rep.current_version)},
+commit <code>{html.escape(rep.current_commit[:12])}</code>. Studies:
+{html.escape(", ".join(f"{v} {k}" for k, v in sorted(counts.items())))}.</p>
+<table><thead><tr><th>study</th><th>status</th><th>verdicts</th><th>rebuild</th></tr></thead>
+<tbody>{summary_rows}</tbody></table>
+<p>Verdict rules: <i>reproduced</i> / <i>close</i> / <i>differs</i> compare a number with the
+paper's (rule column); <i>holds</i> / <i>partly</i> / <i>contradicted</i> judge a statement
+by evidence; <i>input</i> and <i>model</i> mark rows that restate an input or a modelling
+choice and so confirm nothing.</p>
+{body}
+</body></html>
+"""
+
+
+def write_report(root: str | Path = "results", out: str | Path | None = None) -> Path:
+    """Collect ``root`` and write the page (default ``<root>/report.html``)."""
+    rep = collect(root)
+    path = Path(out) if out is not None else Path(root) / "report.html"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(render_html(rep, base=path.parent), encoding="utf-8")
+    tmp.replace(path)
+    return path
