@@ -1,4 +1,4 @@
-"""Table output helpers (private): tidy CSV plus a Markdown copy."""
+"""Table output helpers (private): tidy CSV plus a Markdown copy, written atomically."""
 
 from __future__ import annotations
 
@@ -6,13 +6,19 @@ from pathlib import Path
 
 import pandas as pd
 
+from . import _io
+
 
 def write_csv(df: pd.DataFrame, out_dir: str | Path, stem: str, *, markdown: bool = False) -> Path:
-    """Write ``<stem>.csv`` (and ``<stem>.md`` when asked); return the CSV path."""
+    """Write ``<stem>.csv`` (and ``<stem>.md`` when asked); return the CSV path.
+
+    Each file goes to a temporary file in ``out_dir`` first and is then moved into
+    place, so a kill never leaves a truncated table under its name.
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{stem}.csv"
-    df.to_csv(path, index=False)
+    _io.atomic_write(path, lambda tmp: df.to_csv(tmp, index=False))
     if markdown:
-        (out / f"{stem}.md").write_text(df.to_markdown(index=False, floatfmt=".6g") + "\n")
+        _io.write_text(out / f"{stem}.md", df.to_markdown(index=False, floatfmt=".6g") + "\n")
     return path

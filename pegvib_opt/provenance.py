@@ -49,6 +49,7 @@ class Provenance:
     seeds: Mapping[str, int] = field(default_factory=dict)
     wall_time_s: float = 0.0
     package_version: str = ""
+    code_version: str = ""
     git_commit: str = ""
     created_utc: str = ""
     versions: Mapping[str, str] = field(default_factory=dict)
@@ -64,6 +65,7 @@ class Provenance:
         wall_time_s: float = 0.0,
     ) -> Provenance:
         from . import __version__
+        from .identity import code_version
 
         return cls(
             study=study,
@@ -71,6 +73,7 @@ class Provenance:
             seeds=dict(seeds or {}),
             wall_time_s=float(wall_time_s),
             package_version=__version__,
+            code_version=code_version(),
             git_commit=git_commit(Path(__file__).resolve().parent),
             created_utc=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
             versions=_versions(),
@@ -81,6 +84,7 @@ class Provenance:
         return {
             "study": self.study,
             "package_version": self.package_version,
+            "code_version": self.code_version,
             "git_commit": self.git_commit,
             "created_utc": self.created_utc,
             "wall_time_s": round(self.wall_time_s, 3),
@@ -92,9 +96,10 @@ class Provenance:
 
 
 def write_provenance(out_dir: str | Path, prov: Provenance) -> Path:
-    """Write ``provenance.json`` into ``out_dir`` and return its path."""
+    """Write ``provenance.json`` into ``out_dir`` (atomically) and return its path."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    path = out / "provenance.json"
-    path.write_text(json.dumps(prov.to_dict(), indent=2, default=str) + "\n")
-    return path
+    from . import _io
+
+    return _io.write_text(out / "provenance.json",
+                          json.dumps(prov.to_dict(), indent=2, default=str) + "\n")

@@ -38,12 +38,20 @@ def add_study_command(sub, name: str, *, help: str, main: str, default_config: s
     p.add_argument("--config", default=default_config, help="study TOML file")
     p.add_argument("--out", default=default_out, help="output folder")
     p.add_argument("--no-progress", action="store_true", help="hide progress bars")
+    p.add_argument("--storage", default=None,
+                   help="Optuna storage (RDB URL or a path ending in .journal), for studies "
+                        "with Optuna searches")
+    p.add_argument("--dask-scheduler", default=None, metavar="ADDRESS",
+                   help="run grid chunks on this existing Dask cluster (tcp://host:8786)")
 
     def _run(args) -> int:
         import importlib
 
         mod, func = main.split(":")
         argv = ["--config", args.config, "--out", args.out]
+        for opt in ("storage", "dask_scheduler"):
+            if getattr(args, opt, None) is not None:
+                argv += [f"--{opt.replace('_', '-')}", getattr(args, opt)]
         return getattr(importlib.import_module(mod), func)(
             argv + (["--no-progress"] if args.no_progress else []))
 

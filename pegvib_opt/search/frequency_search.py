@@ -123,12 +123,15 @@ def grid_sweep_times(
 ) -> np.ndarray:
     """Sweep times on the grid k × θ, shape ``(len(k_values), len(theta_values_rad))``.
 
-    Rows of k are evaluated in chunks on ``n_jobs`` processes (joblib). With a
-    ``joblib.Memory`` as ``memory`` each finished chunk is cached on disk, so an
-    interrupted study loses nothing when rerun.
+    Rows of k are evaluated in chunks through :func:`pegvib_opt.parallel.run_chunks`
+    (``n_jobs`` local processes, or the Dask cluster of ``parallel.use_dask``). With
+    ``memory`` (a cache folder, or a ``joblib.Memory`` whose location is used) each
+    finished chunk is stored under a key of the full problem, its k and θ values and
+    the package's code hash, so an interrupted study loses nothing when rerun and a
+    rerun after any edit of the code or the problem recomputes instead of reusing.
+    Chunks do not depend on ``n_jobs`` or the backend, nor do the results.
     """
-    from joblib import Parallel, delayed
-    from tqdm.auto import tqdm
+    from ..parallel import run_chunks
 
     ks = _v.positive_array("k_values", k_values).ravel()
     ths = _v.finite_array("theta_values_rad", theta_values_rad).ravel()
@@ -139,15 +142,12 @@ def grid_sweep_times(
     if chunk_rows is None:
         target = 4000 // per_eval_cost  # evaluations per chunk
         chunk_rows = max(1, min(ks.size, target // max(1, ths.size)))
-    fn = memory.cache(_chunk_times) if memory is not None else _chunk_times
+    cache_dir = getattr(memory, "location", memory)
     chunks = [ks[i : i + chunk_rows] for i in range(0, ks.size, chunk_rows)]
-    tasks = (delayed(fn)(problem, c[:, None] * np.ones((1, ths.size)),
-                         np.broadcast_to(ths, (c.size, ths.size)).copy()) for c in chunks)
-    par = Parallel(n_jobs=jobs, return_as="generator")
-    rows = []
-    for res in tqdm(par(tasks), total=len(chunks), desc=desc, disable=not progress,
-                    leave=False):
-        rows.append(res)
+    args = [(problem, c[:, None] * np.ones((1, ths.size)),
+             np.broadcast_to(ths, (c.size, ths.size)).copy()) for c in chunks]
+    rows = run_chunks(_chunk_times, args, cache_dir=cache_dir, n_jobs=jobs,
+                      progress=progress, desc=desc)
     return np.vstack(rows)
 
 

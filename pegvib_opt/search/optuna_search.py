@@ -1,12 +1,39 @@
 """Optuna search of the frequency ratio k and phase θ (paper 3.6): the objective as a
-callable class, seeded samplers and resumable studies on any storage.
+callable class, trial-seeded samplers and resumable studies shared by many workers.
+
+Storage (:func:`make_storage`): ``None`` in memory; a path ending in ``.journal`` is
+Optuna's journal file (one machine, several processes); anything with ``://`` is an
+RDB URL (``sqlite:///f.db``, ``postgresql://user@host/db``) for several machines.
+Stale trials — their worker died — are found by heartbeat (every
+``HEARTBEAT_INTERVAL_S``; stale after ``GRACE_PERIOD_S`` without one), failed and
+retried once with the same parameters; running trials of live workers are never
+touched. Each study runs until exactly ``n_trials`` trials are COMPLETE, whatever the
+number of workers (a trial started beyond that by a race is marked FAIL with user
+attribute ``surplus`` before it is evaluated).
+
+Identity: the study name carries a hash of its definition (every SweepProblem field,
+the k and θ ranges, seed, sampler settings and the package's code hash), which is
+also stored in the study's user attributes; loading a study whose stored definition
+differs is a ParameterError naming the differing fields.
+
+Determinism: the sampler of each trial is seeded from (seed, slot, completed trials),
+where slot is the trial's place among the study's non-failed trials. One worker
+killed and resumed therefore ends with exactly the trials of an uninterrupted run
+(the killed trial is retried first, with its parameters). With several workers the
+set of trials depends on their timing; see the README.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+import threading
+import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -14,13 +41,24 @@ from .. import _validate as _v
 from ..errors import ParameterError
 from .frequency_search import SweepProblem
 
-__all__ = ["SweepTimeObjective", "KThetaOptimum", "optimise_k_theta"]
+__all__ = ["SweepTimeObjective", "KThetaOptimum", "optimise_k_theta", "make_storage",
+           "study_definition", "HEARTBEAT_INTERVAL_S", "GRACE_PERIOD_S"]
+
+#: seconds between heartbeats of a running trial (an integer, as Optuna's RDB wants)
+HEARTBEAT_INTERVAL_S = 2
+#: a running trial without a heartbeat for this long is stale: failed and retried
+GRACE_PERIOD_S = 10
+MAX_RETRY = 3
+_HB_ATTR = "pegvib_opt:heartbeat"
+_DEF_ATTR = "definition"
 
 
 @dataclass(frozen=True)
 class KThetaOptimum:
     """Best (k, θ) found: ``time_s`` (s), ``n_trials`` completed trials of the Optuna
-    study ``study_name``; ``penalty_s`` is what an uncovered trial scored."""
+    study ``study_name``; ``penalty_s`` is what an uncovered trial scored. ``trials``
+    is the study's history, one ``(number, k, theta_rad, value_s, state)`` per trial in
+    trial order (value ``nan`` for a failed one)."""
 
     k: float
     theta_rad: float
@@ -28,6 +66,7 @@ class KThetaOptimum:
     n_trials: int
     study_name: str
     penalty_s: float
+    trials: tuple[tuple[int, float, float, float, str], ...] = ()
 
 
 class SweepTimeObjective:
@@ -63,17 +102,311 @@ class SweepTimeObjective:
         return t if covered else self.problem.t_max_s
 
 
-def _recover_interrupted(study) -> int:
-    """Mark trials left RUNNING by an interrupted process as FAIL and re-enqueue their
-    parameters, so they are evaluated once (never lost, never counted twice)."""
+# ----------------------------------------------------------------------------- storage
+class _FlockLock:
+    """Journal-file lock on ``fcntl.flock``: the kernel releases it when its process
+    dies, so a SIGKILLed worker never blocks the others (Optuna's symlink lock waits
+    out a 30 s grace period instead)."""
+
+    def __init__(self, path: str) -> None:
+        self._path = path
+        self._local = threading.local()
+
+    def acquire(self) -> bool:
+        import fcntl
+
+        fd = os.open(self._path, os.O_CREAT | os.O_RDWR, 0o666)
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        self._local.fd = fd
+        return True
+
+    def release(self) -> None:
+        import fcntl
+
+        fd = self._local.fd
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        os.close(fd)
+
+
+def _retry_callback():
+    import optuna
+
+    cls = getattr(optuna.storages, "RetryHeartbeatStaleTrialCallback", None) or \
+        optuna.storages.RetryFailedTrialCallback
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return cls(max_retry=MAX_RETRY)
+
+
+def _repair_journal(path: str, lock: Any) -> None:
+    """Cut a last line left half-written by a killed process (Optuna cannot append after it)."""
+    if not os.path.isfile(path) or os.path.getsize(path) == 0:
+        return
+    with open(path, "rb") as fh:
+        fh.seek(-1, os.SEEK_END)
+        if fh.read(1) == b"\n":
+            return
+    lock.acquire()
+    try:
+        with open(path, "r+b") as fh:
+            data = fh.read()
+            fh.truncate(data.rfind(b"\n") + 1)
+    finally:
+        lock.release()
+
+
+def _journal_storage(path: str, interval: int, grace: int):
+    from optuna.storages import JournalStorage
+    from optuna.storages._heartbeat import BaseHeartbeat
     from optuna.trial import TrialState
 
-    stale = study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
-    for tr in stale:
-        study.tell(tr.number, state=TrialState.FAIL)
-        if tr.params:
-            study.enqueue_trial(tr.params, skip_if_exists=False)
-    return len(stale)
+    try:  # Optuna >= 4.0
+        from optuna.storages.journal import JournalFileBackend as _Backend
+        from optuna.storages.journal._file import get_lock_file
+    except ImportError:  # pragma: no cover - Optuna 3.x
+        from optuna.storages import JournalFileStorage as _Backend
+        from optuna.storages._journal.file import get_lock_file
+
+    class _FlushedBackend(_Backend):
+        """Optuna's journal file, each append flushed to the kernel but not fsynced
+        (Optuna fsyncs every write: ~4 ms each, most of a study's time). A killed
+        process loses nothing; a power cut can lose the last trials, which are rerun."""
+
+        def append_logs(self, logs) -> None:
+            import json
+
+            text = "\n".join(json.dumps(log, separators=(",", ":")) for log in logs) + "\n"
+            with get_lock_file(self._lock), open(self._file_path, "ab") as f:
+                f.write(text.encode("utf-8"))
+                f.flush()
+
+    class _HeartbeatJournalStorage(JournalStorage, BaseHeartbeat):
+        """Journal storage with Optuna's heartbeat protocol (the heartbeat is a trial
+        system attribute; a trial's start time counts as its first heartbeat)."""
+
+        def __init__(self, backend, interval_s: int, grace_s: int, callback) -> None:
+            super().__init__(backend)
+            self._interval, self._grace, self._callback = interval_s, grace_s, callback
+            self._started: set[int] = set()
+
+        def record_heartbeat(self, trial_id: int) -> None:
+            if trial_id not in self._started:  # the start time is the first heartbeat
+                self._started.add(trial_id)
+                return
+            try:
+                self.set_trial_system_attr(trial_id, _HB_ATTR, time.time())
+            except Exception:  # finished or failed as stale meanwhile: nothing to keep alive
+                pass
+
+        def _get_stale_trial_ids(self, study_id: int) -> list[int]:
+            now = time.time()
+            stale = []
+            for t in self.get_all_trials(study_id, deepcopy=False, states=(TrialState.RUNNING,)):
+                last = t.system_attrs.get(_HB_ATTR)
+                if last is None:
+                    last = t.datetime_start.timestamp() if t.datetime_start else now
+                if now - float(last) > self._grace:
+                    stale.append(t._trial_id)
+            return stale
+
+        def get_heartbeat_interval(self) -> int | None:
+            return self._interval
+
+        def get_heartbeat_stale_trial_callback(self):
+            return self._callback
+
+        def get_failed_trial_callback(self):  # Optuna < 4.9
+            return self._callback
+
+    lock = _FlockLock(path + ".lock")
+    _repair_journal(path, lock)
+    return _HeartbeatJournalStorage(_FlushedBackend(path, lock_obj=lock), interval, grace,
+                                    _retry_callback())
+
+
+def make_storage(storage: Any, *, heartbeat_interval_s: int | None = None,
+                 grace_period_s: int | None = None):
+    """An Optuna storage with heartbeats: ``None`` (in memory), a path ending in
+    ``.journal`` (journal file) or an RDB URL; a storage object is returned as is."""
+    import optuna
+
+    interval = int(heartbeat_interval_s or HEARTBEAT_INTERVAL_S)
+    grace = int(grace_period_s or GRACE_PERIOD_S)
+    if storage is None:
+        return optuna.storages.InMemoryStorage()
+    if not isinstance(storage, (str, os.PathLike)):
+        return storage
+    s = os.fspath(storage)
+    if "://" in s:
+        kw = {"heartbeat_interval": interval, "grace_period": grace}
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                return optuna.storages.RDBStorage(
+                    s, heartbeat_stale_trial_callback=_retry_callback(), **kw)
+            except TypeError:  # pragma: no cover - Optuna < 4.9
+                return optuna.storages.RDBStorage(s, failed_trial_callback=_retry_callback(),
+                                                  **kw)
+            except Exception as exc:  # bad URL, missing driver, unreachable server
+                raise ParameterError(f"storage {s!r} cannot be opened: {exc}") from None
+    if s.endswith(".journal"):
+        parent = os.path.dirname(os.path.abspath(s))
+        if not os.path.isdir(parent):
+            raise ParameterError(f"storage {s!r}: folder {parent!r} does not exist")
+        return _journal_storage(s, interval, grace)
+    raise ParameterError("storage must be an RDB URL (sqlite:///file.db, postgresql://...) or "
+                         f"the path of a journal file ending in .journal (got {s!r})")
+
+
+# ---------------------------------------------------------------- sampler and identity
+def _derived_seed(seed: int, *parts: int) -> int:
+    text = ":".join(str(int(p)) for p in (seed, *parts))
+    return int.from_bytes(hashlib.sha256(text.encode()).digest()[:4], "little")
+
+
+def _make_sampler(seed: int, n_startup_trials: int):
+    import optuna
+    from optuna.trial import TrialState
+
+    class _SlotSeededTPE(optuna.samplers.BaseSampler):
+        """TPE whose randomness for each trial comes from (seed, slot, completed), slot
+        being the trial's place among the study's non-failed trials: a resumed worker
+        draws exactly what an uninterrupted one would."""
+
+        def __init__(self) -> None:
+            self._per_trial: dict[int, optuna.samplers.BaseSampler] = {}
+
+        def _for(self, study, trial):
+            s = self._per_trial.get(trial._trial_id)
+            if s is None:
+                live = study.get_trials(deepcopy=False, states=(
+                    TrialState.COMPLETE, TrialState.RUNNING, TrialState.WAITING))
+                slot = sum(1 for t in live if t.number < trial.number)
+                done = sum(1 for t in live if t.state == TrialState.COMPLETE)
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    s = optuna.samplers.TPESampler(seed=_derived_seed(seed, slot, done),
+                                                   n_startup_trials=n_startup_trials,
+                                                   multivariate=True)
+                self._per_trial[trial._trial_id] = s
+            return s
+
+        def infer_relative_search_space(self, study, trial):
+            return self._for(study, trial).infer_relative_search_space(study, trial)
+
+        def sample_relative(self, study, trial, search_space):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                return self._for(study, trial).sample_relative(study, trial, search_space)
+
+        def sample_independent(self, study, trial, param_name, param_distribution):
+            return self._for(study, trial).sample_independent(study, trial, param_name,
+                                                              param_distribution)
+
+        def before_trial(self, study, trial) -> None:
+            self._for(study, trial).before_trial(study, trial)
+
+        def after_trial(self, study, trial, state, values) -> None:
+            s = self._per_trial.pop(trial._trial_id, None)
+            if s is not None:
+                s.after_trial(study, trial, state, values)
+
+        def reseed_rng(self) -> None:  # randomness is per trial, nothing to reseed
+            pass
+
+    return _SlotSeededTPE()
+
+
+def study_definition(problem: SweepProblem, *, k_range, theta_range_rad, seed: int,
+                     n_startup_trials: int) -> dict[str, Any]:
+    """Everything that determines a study's trials (recorded in its user attributes)."""
+    from ..identity import canonical, code_hash
+
+    return canonical({
+        "problem_type": f"{type(problem).__module__}.{type(problem).__qualname__}",
+        "problem": problem, "k_range": list(k_range), "theta_range_rad": list(theta_range_rad),
+        "seed": int(seed),
+        "sampler": {"name": "TPESampler", "multivariate": True,
+                    "n_startup_trials": int(n_startup_trials), "seeding": "seed,slot,completed"},
+        "objective": "SweepTimeObjective", "code_hash": code_hash(),
+    })
+
+
+class _Surplus(Exception):
+    """A trial started after the study already had its n_trials (a race between workers)."""
+
+
+class _SlotGuard:
+    def __init__(self, objective, n: int) -> None:
+        self.objective, self.n = objective, n
+
+    def __call__(self, trial) -> float:
+        from optuna.trial import TrialState
+
+        live = trial.study.get_trials(deepcopy=False, states=(
+            TrialState.COMPLETE, TrialState.RUNNING, TrialState.WAITING))
+        if sum(1 for t in live if t.number < trial.number) >= self.n:
+            trial.set_user_attr("surplus", True)
+            raise _Surplus(f"trial {trial.number}: the study already has its trials")
+        return self.objective(trial)
+
+
+def _open_study(storage_obj, name: str, definition: dict, where: str):
+    import optuna
+
+    from ..identity import flat_diff
+
+    study = optuna.create_study(study_name=name, storage=storage_obj, direction="minimize",
+                                load_if_exists=True)
+    stored = study.user_attrs.get(_DEF_ATTR)
+    if stored is None:
+        study.set_user_attr(_DEF_ATTR, definition)
+    elif stored != definition:
+        diffs = flat_diff(stored, definition)
+        raise ParameterError(
+            f"Optuna study {name!r} in {where} was made for a different problem: "
+            f"{'; '.join(diffs)}. Use another storage or study name")
+    return study
+
+
+def _run_until_complete(study, objective, n: int, callbacks, progress: bool) -> None:
+    """Run trials until exactly ``n`` are COMPLETE (other workers may help). Trials that
+    were running when this worker started are waited for (finished by their worker or
+    failed as stale by heartbeat and retried), never failed here."""
+    import optuna
+    from optuna.exceptions import UpdateFinishedTrialError
+    from optuna.trial import TrialState
+    from tqdm.auto import tqdm
+
+    guard = _SlotGuard(objective, n)
+    initial = {t.number for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))}
+    poll = min(1.0, HEARTBEAT_INTERVAL_S / 2)
+    bar = tqdm(total=n, desc=study.study_name, disable=not progress, leave=False)
+    try:
+        while True:
+            trials = study.get_trials(deepcopy=False)
+            states = [t.state for t in trials]
+            done = states.count(TrialState.COMPLETE)
+            bar.n = min(done, n)
+            bar.refresh()
+            if done >= n:
+                return
+            running = [t for t in trials if t.state == TrialState.RUNNING]
+            waiting = states.count(TrialState.WAITING)
+            if any(t.number in initial for t in running) or \
+                    (done + len(running) >= n and waiting == 0):
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    optuna.storages.fail_stale_trials(study)
+                time.sleep(poll)
+                continue
+            try:
+                study.optimize(guard, n_trials=1, catch=(_Surplus,), callbacks=list(callbacks),
+                               gc_after_trial=False)
+            except UpdateFinishedTrialError:  # failed as stale by another worker meanwhile
+                continue
+    finally:
+        bar.close()
 
 
 def optimise_k_theta(
@@ -81,7 +414,7 @@ def optimise_k_theta(
     *,
     n_trials: int = 300,
     seed: int = 0,
-    storage: str | None = None,
+    storage: Any = None,
     study_name: str = "k-theta",
     k_range: tuple[float, float] = (0.5, 1.5),
     theta_range_rad: tuple[float, float] = (0.0, math.pi),
@@ -89,14 +422,14 @@ def optimise_k_theta(
     progress: bool = False,
     callbacks: Sequence = (),
 ) -> KThetaOptimum:
-    """Minimise the sweep time over (k, θ) with a seeded TPE sampler.
+    """Minimise the sweep time over (k, θ) with a trial-seeded TPE sampler.
 
-    ``storage`` is any Optuna storage URL (``sqlite:///file.db``,
-    ``postgresql://…``): the study is created or loaded by ``study_name`` and run
-    until it holds ``n_trials`` completed trials, so rerunning after an interruption
-    resumes it (trials left running are re-evaluated, finished ones are kept).
-    The sampler seed is ``seed`` plus the number of finished trials, so a resumed
-    run is reproducible too. ``storage=None`` keeps the study in memory.
+    ``storage``: ``None`` (in memory), a journal file path ending in ``.journal``, an
+    RDB URL, or an Optuna storage object (see :func:`make_storage`). The study
+    ``<study_name>-<definition hash>`` is created or loaded and run until it holds
+    exactly ``n_trials`` COMPLETE trials, with any number of workers calling this
+    function (or ``pegvib-opt search-worker``) on the same storage; rerunning after a
+    kill resumes it, and a finished study is only read.
     """
     import optuna
     from optuna.trial import TrialState
@@ -104,23 +437,28 @@ def optimise_k_theta(
     n = _v.positive_int("n_trials", n_trials)
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
         raise ParameterError(f"seed must be an integer (got {seed!r})")
+    n_start = _v.positive_int("n_startup_trials", n_startup_trials)
     objective = SweepTimeObjective(problem, k_range=k_range, theta_range_rad=theta_range_rad)
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    # one storage object for both handles, so an in-memory study is shared too
-    storage_obj = optuna.storages.get_storage(storage)
-    probe = optuna.create_study(study_name=study_name, storage=storage_obj,
-                                direction="minimize", load_if_exists=True)
-    _recover_interrupted(probe)
-    done = len(probe.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
-    sampler = optuna.samplers.TPESampler(seed=int(seed) + done, n_startup_trials=n_startup_trials,
-                                         multivariate=True)
-    study = optuna.load_study(study_name=study_name, storage=storage_obj, sampler=sampler)
-    remaining = n - done
-    if remaining > 0:
-        study.optimize(objective, n_trials=remaining, show_progress_bar=progress,
-                       callbacks=list(callbacks), gc_after_trial=False)
-    complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    definition = study_definition(problem, k_range=objective.k_range,
+                                  theta_range_rad=objective.theta_range_rad, seed=int(seed),
+                                  n_startup_trials=n_start)
+    from ..identity import digest
+
+    name = f"{study_name}-{digest(definition)[:12]}"
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
+    storage_obj = make_storage(storage)
+    where = "memory" if storage is None else repr(os.fspath(storage)) \
+        if isinstance(storage, (str, os.PathLike)) else type(storage).__name__
+    study = _open_study(storage_obj, name, definition, where)
+    study.sampler = _make_sampler(int(seed), n_start)
+    _run_until_complete(study, objective, n, callbacks, progress)
+    trials = sorted(study.get_trials(deepcopy=False), key=lambda t: t.number)
+    complete = [t for t in trials if t.state == TrialState.COMPLETE]
     best = min(complete, key=lambda t: (t.value, t.number))
     t_best = best.value if best.user_attrs.get("covered", True) else math.inf
+    history = tuple((t.number, float(t.params.get("k", math.nan)),
+                     float(t.params.get("theta_rad", math.nan)),
+                     float(t.value) if t.value is not None else math.nan, t.state.name)
+                    for t in trials)
     return KThetaOptimum(best.params["k"], best.params["theta_rad"], float(t_best),
-                         len(complete), study_name, problem.t_max_s)
+                         len(complete), name, problem.t_max_s, history)
