@@ -15,9 +15,6 @@ from typing import Any
 
 import matplotlib
 
-matplotlib.use("Agg", force=False)
-import matplotlib.pyplot as plt  # noqa: E402
-
 STYLE = {
     "figure.dpi": 100,
     "savefig.dpi": 200,
@@ -32,10 +29,22 @@ STYLE = {
 
 
 def new_figure(nrows: int = 1, ncols: int = 1, *, size: tuple[float, float] = (5.0, 3.6), **kw):
-    """A figure and axes with the project's style."""
-    with plt.rc_context(STYLE):
-        fig, ax = plt.subplots(nrows, ncols, figsize=size, **kw)
+    """A figure and axes with the project's style (a bare ``Figure``, not registered
+    with pyplot, so pyplot and its GUI backends are never imported)."""
+    from matplotlib.figure import Figure
+
+    with matplotlib.rc_context(STYLE):
+        fig = Figure(figsize=size)
+        ax = fig.subplots(nrows, ncols, **kw)
     return fig, ax
+
+
+def _close(fig) -> None:
+    import sys
+
+    plt = sys.modules.get("matplotlib.pyplot")
+    if plt is not None:
+        plt.close(fig)
 
 
 _EXTS = ("png", "pdf")
@@ -86,13 +95,13 @@ def save_figure(fig, out_dir: str | Path, stem: str, *, data_key: Any = None) ->
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / f"{stem}.{ext}" for ext in _EXTS]
     if data_key is not None and figure_is_current(out, stem, data_key):
-        plt.close(fig)
+        _close(fig)
         return paths
-    with plt.rc_context(STYLE):
+    with matplotlib.rc_context(STYLE):
         for ext, p in zip(_EXTS, paths, strict=True):
             _io.atomic_write(p, lambda tmp, ext=ext: fig.savefig(tmp, format=ext,
                                                                  **_SAVE_KW[ext]))
-    plt.close(fig)
+    _close(fig)
     if data_key is not None:
         rec = {"key": _figure_key(stem, data_key),
                "sha256": {ext: _io.sha256(p) for ext, p in zip(_EXTS, paths, strict=True)}}

@@ -50,6 +50,7 @@ HEARTBEAT_INTERVAL_S = 2
 GRACE_PERIOD_S = 10
 MAX_RETRY = 3
 _HB_ATTR = "pegvib_opt:heartbeat"
+_JOURNALS: dict[tuple[str, int, int], Any] = {}
 _DEF_ATTR = "definition"
 
 
@@ -250,10 +251,14 @@ def make_storage(storage: Any, *, heartbeat_interval_s: int | None = None,
             except Exception as exc:  # bad URL, missing driver, unreachable server
                 raise ParameterError(f"storage {s!r} cannot be opened: {exc}") from None
     if s.endswith(".journal"):
-        parent = os.path.dirname(os.path.abspath(s))
-        if not os.path.isdir(parent):
-            raise ParameterError(f"storage {s!r}: folder {parent!r} does not exist")
-        return _journal_storage(s, interval, grace)
+        path = os.path.abspath(s)
+        if not os.path.isdir(os.path.dirname(path)):
+            raise ParameterError(f"storage {s!r}: folder {os.path.dirname(path)!r} does not exist")
+        k = (path, interval, grace)
+        st = _JOURNALS.get(k)
+        if st is None or not os.path.isfile(path):  # one replay of the file per process
+            st = _JOURNALS[k] = _journal_storage(path, interval, grace)
+        return st
     raise ParameterError("storage must be an RDB URL (sqlite:///file.db, postgresql://...) or "
                          f"the path of a journal file ending in .journal (got {s!r})")
 
@@ -446,6 +451,10 @@ def optimise_k_theta(
 
     name = f"{study_name}-{digest(definition)[:12]}"
     optuna.logging.set_verbosity(optuna.logging.ERROR)
+    done_path = _done_path(storage, name, n)
+    cached = _read_done(done_path)
+    if cached is not None:
+        return cached
     storage_obj = make_storage(storage)
     where = "memory" if storage is None else repr(os.fspath(storage)) \
         if isinstance(storage, (str, os.PathLike)) else type(storage).__name__
@@ -460,5 +469,52 @@ def optimise_k_theta(
                      float(t.params.get("theta_rad", math.nan)),
                      float(t.value) if t.value is not None else math.nan, t.state.name)
                     for t in trials)
-    return KThetaOptimum(best.params["k"], best.params["theta_rad"], float(t_best),
-                         len(complete), name, problem.t_max_s, history)
+    res = KThetaOptimum(best.params["k"], best.params["theta_rad"], float(t_best),
+                        len(complete), name, problem.t_max_s, history)
+    _write_done(done_path, res)
+    return res
+
+
+def _done_path(storage: Any, name: str, n: int) -> tuple[str, str] | None:
+    """(journal, record) where a finished study's result is kept beside its journal file:
+    a rerun reads it instead of replaying the journal while the journal is the same file
+    (device and inode) at least as long as then — a journal is only ever appended to, and
+    finished trials never change, so this only saves time."""
+    if not isinstance(storage, (str, os.PathLike)) or not os.fspath(storage).endswith(".journal"):
+        return None
+    j = os.path.abspath(os.fspath(storage))
+    return j, os.path.join(os.path.dirname(j), f".{os.path.basename(j)}.done", f"{name}-n{n}.json")
+
+
+def _read_done(paths: tuple[str, str] | None) -> KThetaOptimum | None:
+    import json
+
+    if paths is None or not os.path.isfile(paths[1]):
+        return None
+    try:
+        with open(paths[1]) as fh:
+            rec = json.load(fh)
+        st = os.stat(paths[0])
+        dev, ino, size = rec["journal"]
+        if (st.st_dev, st.st_ino) != (dev, ino) or st.st_size < size:
+            return None
+        r = rec["result"]
+        return KThetaOptimum(r["k"], r["theta_rad"], float(r["time_s"]), r["n_trials"],
+                             r["study_name"], r["penalty_s"], tuple(tuple(t) for t in r["trials"]))
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def _write_done(paths: tuple[str, str] | None, res: KThetaOptimum) -> None:
+    import dataclasses
+    import json
+
+    from .._io import atomic_write, unrecord
+
+    if paths is None:
+        return
+    st = os.stat(paths[0])
+    rec = {"journal": [st.st_dev, st.st_ino, st.st_size], "result": dataclasses.asdict(res)}
+    os.makedirs(os.path.dirname(paths[1]), exist_ok=True)
+    atomic_write(paths[1], lambda tmp: tmp.write_text(json.dumps(rec)))
+    unrecord(paths[1])

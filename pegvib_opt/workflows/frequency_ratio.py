@@ -175,7 +175,7 @@ def _section_maps(ctx: _Ctx) -> dict[str, dict[str, Any]]:
         plot_kt_map(k, th, times, t_max_s=ctx.t_max, ax=ax,
                     title=f"Fig {name[3:].replace('_', '.', 1).replace('_', ' ')} analogue: "
                           f"U = ±{spec['half_mm']} mm, ω = {ctx.omega:g} rad/s ({crit})")
-        save_figure(fig, ctx.out, name)
+        save_figure(fig, ctx.out, name, data_key=(k, th, times, prob, spec))
         i = _best(times)
         info[name] = {"k": k, "theta_deg": th, "times": times, "problem": prob,
                       "best": None if i is None else (k[i[0]], th[i[1]], times[i])}
@@ -247,7 +247,7 @@ def _section_ratio(ctx: _Ctx) -> dict[str, Any]:
     fig, ax = new_figure(size=(6.0, 4.2))
     plot_ratio_map(k, ratios, times, t_max_s=ctx.t_max, ax=ax,
                    title=f"Fig 3.12 analogue: θ = {math.degrees(th):g}°, ω = {ctx.omega:g} rad/s")
-    save_figure(fig, ctx.out, "fig3_12")
+    save_figure(fig, ctx.out, "fig3_12", data_key=(k, ratios, times, th, ctx.omega, ctx.t_max))
     # robust k over the configured ratios, within the configured k range
     lo, hi = rc.get("robust_k_range", [1.0, 1.5])
     sel_k = (k >= lo) & (k <= hi)
@@ -270,14 +270,14 @@ def _section_ratio(ctx: _Ctx) -> dict[str, Any]:
     plot_regret(k, rk_all.regret, ax=ax, k_best=rk.k_minimax,
                 title=f"Robust k (θ = {math.degrees(th):g}°): worst regret over "
                       f"{int(sel_r.sum())} ratios, ρ = {min(rc['ratios']):g}–{max(rc['ratios']):g}")
-    save_figure(fig, ctx.out, "robust_k")
+    save_figure(fig, ctx.out, "robust_k", data_key=(k, rk_all.regret, rk, rc, th))
     regret_11 = float(rk_all.regret[np.argmin(np.abs(k - 1.1))])
     return {"robust": rk, "robust_all": rk_all, "regret_at_1_1": regret_11}
 
 
 def _section_optuna(ctx: _Ctx) -> pd.DataFrame:
     oc = ctx.cfg.get("optuna", {})
-    storage = oc.get("storage") or f"sqlite:///{(ctx.out / 'optuna.db').resolve()}"
+    storage = oc.get("storage") or str(ctx.out / "optuna.journal")
     seed = int(oc.get("seed", 0))
     ctx.seeds["optuna"] = seed
     k_range = tuple(oc.get("k_range", [0.5, 1.5]))
@@ -286,9 +286,6 @@ def _section_optuna(ctx: _Ctx) -> pd.DataFrame:
     thg = axis("optuna.grid_theta", [math.degrees(th_range[0]), math.degrees(th_range[1]),
                                      oc.get("grid_theta_step_deg", 2.0)])
     rows = []
-    import optuna
-    from optuna.trial import TrialState
-
     for rho in oc.get("ratios", []):
         prob = ctx.problem(1.0).with_ratio(float(rho))
         grid = grid_sweep_times(prob, kg, np.radians(thg), n_jobs=ctx.n_jobs,
@@ -298,8 +295,7 @@ def _section_optuna(ctx: _Ctx) -> pd.DataFrame:
         opt = optimise_k_theta(prob, n_trials=int(oc.get("n_trials", 300)), seed=seed,
                                storage=storage, study_name=name, k_range=k_range,
                                theta_range_rad=th_range, progress=ctx.progress)
-        study = optuna.load_study(study_name=name, storage=storage)
-        vals = [t.value for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]
+        vals = [v for (_, _, _, v, state) in opt.trials if state == "COMPLETE"]
         run_best = np.minimum.accumulate(vals)
         g_best = grid[gi] if gi is not None else math.inf
         within = np.nonzero(run_best <= g_best * 1.01)[0]
@@ -347,7 +343,7 @@ def _section_paths(ctx: _Ctx) -> pd.DataFrame:
                      "sweep_time_s": r.time_s, "covered": r.covered})
     for j in range(n, nrows * ncols):
         axes[j // ncols][j % ncols].set_visible(False)
-    save_figure(fig, ctx.out, "fig3_13_paths")
+    save_figure(fig, ctx.out, "fig3_13_paths", data_key=(ks, prob, t_end))
     df = pd.DataFrame(rows)
     write_csv(df, ctx.out, "fig3_13_paths")
     return df
@@ -374,7 +370,7 @@ def _section_engagement(ctx: _Ctx, maps: dict[str, Any]) -> pd.DataFrame:
                      "worst_s": s.worst_s, "fraction_engaged": s.fraction_engaged,
                      "n_points": s.n_points})
     ax.set_title("Engagement time of a hole offset uniform over U (Example 1)")
-    save_figure(fig, ctx.out, "engagement_time_cdf")
+    save_figure(fig, ctx.out, "engagement_time_cdf", data_key=(cases, prob, ctx.res))
     df = pd.DataFrame(rows)
     write_csv(df, ctx.out, "engagement_time")
     return df
