@@ -1,0 +1,91 @@
+"""CLI subcommands for results you can trust: ``search-worker`` (one more worker on
+the Optuna searches of a study file) and ``verify-results`` (is a folder a complete run?).
+"""
+
+from __future__ import annotations
+
+import sys
+
+
+def optuna_searches(cfg, storage: str) -> list[dict]:
+    """The Optuna searches a frequency-ratio study file asks for, as keyword arguments of
+    :func:`~pegvib_opt.search.optuna_search.optimise_k_theta` (``problem`` included),
+    built exactly as the study builds them, so worker and study meet in one storage."""
+    import math
+    import tempfile
+    from pathlib import Path
+
+    from ..workflows import frequency_ratio as fr
+
+    fr._check(cfg)
+    oc = cfg.get("optuna", {})
+    with tempfile.TemporaryDirectory() as tmp:
+        ctx = fr._Ctx(cfg, Path(tmp), False)
+    seed = int(oc.get("seed", 0))
+    k_range = tuple(oc.get("k_range", [0.5, 1.5]))
+    th_range = tuple(math.radians(x) for x in oc.get("theta_deg_range", [0.0, 180.0]))
+    out = []
+    for rho in oc.get("ratios", []):
+        prob = ctx.problem(1.0).with_ratio(float(rho))
+        out.append({"problem": prob, "n_trials": int(oc.get("n_trials", 300)), "seed": seed,
+                    "storage": storage, "k_range": k_range, "theta_range_rad": th_range,
+                    "study_name": f"k-theta-ratio-{rho:g}-{prob.criterion}-seed{seed}"})
+    return out
+
+
+def _cmd_worker(args) -> int:
+    from ..config import load_toml
+    from ..errors import ParameterError
+    from ..search.optuna_search import optimise_k_theta
+
+    if not args.storage:
+        raise ParameterError("--storage is required: the RDB URL or .journal path the study "
+                             "command uses (e.g. --storage results/frequency_ratio/optuna.journal)")
+    jobs = optuna_searches(load_toml(args.config), args.storage)
+    if not jobs:
+        print("search-worker: the study file has no Optuna searches ([optuna] ratios)",
+              file=sys.stderr)
+        return 0
+    for job in jobs:
+        res = optimise_k_theta(**job, progress=not args.no_progress)
+        print(f"{res.study_name}: {res.n_trials} trials complete, best {res.time_s:.4g} s "
+              f"at k = {res.k:.4f}, θ = {res.theta_rad:.4f} rad", flush=True)
+    return 0
+
+
+def _cmd_verify(args) -> int:
+    from .. import _io
+
+    status = 0
+    for d in args.dirs:
+        bad = _io.verify(d)
+        if bad:
+            status = 1
+            print(f"{d}: INCOMPLETE")
+            for line in bad:
+                print(f"  {line}")
+        else:
+            print(f"{d}: complete")
+    return status
+
+
+def register(sub) -> None:
+    """Add ``search-worker`` and ``verify-results`` to the ``pegvib-opt`` parser."""
+    p = sub.add_parser(
+        "search-worker", help="one more worker on every Optuna search of a frequency-ratio "
+        "study file (start it on N processes or machines)",
+        description="Run trials of every Optuna search of the study file on a shared storage "
+        "until each has its n_trials COMPLETE trials; `pegvib-opt study-frequency-ratio "
+        "--storage S` with the same file and storage then collects the results.")
+    p.add_argument("--config", default="studies/frequency_ratio.toml", help="study TOML file")
+    p.add_argument("--storage", required=True,
+                   help="shared Optuna storage: an RDB URL (postgresql://user@host/db, "
+                        "sqlite:///f.db) or a path ending in .journal")
+    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
+    p.set_defaults(func=_cmd_worker)
+
+    p = sub.add_parser("verify-results", help="check that study output folders are complete "
+                       "runs (manifest.json present and every file matches it)",
+                       description="Exit status 0 when every folder is complete, 1 otherwise.")
+    p.add_argument("dirs", nargs="+", metavar="DIR", help="study output folder")
+    p.set_defaults(func=_cmd_verify)

@@ -1,0 +1,168 @@
+"""Many workers on one Optuna study: a journal file and a real PostgreSQL server.
+
+Three worker processes share a study; one is SIGKILLed in the middle of a trial. The
+study must end with exactly n_trials COMPLETE trials, no worker may crash, nothing may
+be evaluated twice except the killed trial, and that one must be retried only after
+its heartbeat lapsed (grace period 2 s in the worker script).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "tests" / "integrity_worker.py"
+N = 24
+GRACE_S = 2
+
+
+def _env():
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")])
+    return env
+
+
+def _start(storage: str, log: Path, n: int = N, seed: int = 7, sleep_s: float = 0.05):
+    return subprocess.Popen([sys.executable, str(SCRIPT), storage, str(log), str(n), str(seed),
+                             str(sleep_s)], env=_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def _log_lines(log: Path) -> list[tuple[str, int, str, str]]:
+    if not log.exists():
+        return []
+    out = []
+    for line in log.read_text().splitlines():
+        parts = line.split()
+        if len(parts) == 4:
+            out.append((parts[0], int(parts[1]), parts[2], parts[3]))
+    return out
+
+
+def _kill_one_mid_trial(procs, log: Path, timeout_s: float = 60.0):
+    """SIGKILL a worker that has started an evaluation and not ended it."""
+    pids = {p.pid: p for p in procs}
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout_s:
+        lines = _log_lines(log)
+        if sum(1 for ln in lines if ln[0] == "end") >= 4:
+            open_evals = Counter()
+            for kind, pid, k, th in lines:
+                open_evals[(pid, k, th)] += 1 if kind == "start" else -1
+            for (pid, k, th), c in open_evals.items():
+                if c > 0 and pid in pids:
+                    os.kill(pid, signal.SIGKILL)
+                    return pids[pid], (k, th)
+        time.sleep(0.005)
+    raise AssertionError("no worker was caught mid-trial")
+
+
+def _check_study(storage_obj, log: Path, killed_params):
+    import optuna
+    from optuna.trial import TrialState
+
+    (summary,) = optuna.get_all_study_summaries(storage_obj)
+    study = optuna.load_study(study_name=summary.study_name, storage=storage_obj)
+    trials = study.get_trials(deepcopy=False)
+    complete = [t for t in trials if t.state == TrialState.COMPLETE]
+    assert len(complete) == N
+    stale = [t for t in trials if t.state == TrialState.FAIL and not t.user_attrs.get("surplus")]
+    assert len(stale) == 1, [(t.number, t.state, t.user_attrs) for t in trials]
+    retry = [t for t in complete if t.system_attrs.get("failed_trial") == stale[0].number]
+    assert len(retry) == 1 and retry[0].params == stale[0].params
+    # retried only after the heartbeat lapsed: the retry starts >= grace after the kill
+    last_beat = max(stale[0].datetime_start.timestamp(),
+                    float(stale[0].system_attrs.get("pegvib_opt:heartbeat", 0.0)))
+    assert retry[0].datetime_start.timestamp() - last_beat >= GRACE_S - 0.5
+    lines = _log_lines(log)
+    starts = Counter((k, th) for kind, _, k, th in lines if kind == "start")
+    ends = Counter((k, th) for kind, _, k, th in lines if kind == "end")
+    # every evaluation once, except the killed one: started twice, finished once
+    assert sum(ends.values()) == N and all(c == 1 for c in ends.values())
+    twice = [p for p, c in starts.items() if c > 1]
+    assert twice == [killed_params] and starts[killed_params] == 2
+    assert sum(starts.values()) == N + 1
+
+
+def _run_three_and_kill(storage: str, log: Path):
+    procs = [_start(storage, log) for _ in range(3)]
+    try:
+        victim, params = _kill_one_mid_trial(procs, log)
+        for p in procs:
+            out, err = p.communicate(timeout=120)
+            if p is not victim:
+                assert p.returncode == 0, err[-2000:]
+                assert out.split()[-1] == str(N)
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+    return params
+
+
+def test_three_workers_on_a_journal_file(tmp_path):
+    from pegvib_opt.search.optuna_search import make_storage
+
+    journal = tmp_path / "study.journal"
+    log = tmp_path / "evals.log"
+    params = _run_three_and_kill(str(journal), log)
+    _check_study(make_storage(str(journal)), log, params)
+
+
+# ----------------------------------------------------------------------- PostgreSQL
+PG_BIN = Path("/usr/local/bin")
+
+
+def _pg_binaries_present() -> bool:
+    return all((PG_BIN / b).exists() for b in ("initdb", "pg_ctl", "postgres"))
+
+
+@pytest.fixture
+def postgres_url(tmp_path_factory):
+    """A throw-away PostgreSQL server on a Unix socket in a temporary folder (run as the
+    ``postgres`` user when we are root, since the server refuses to run as root)."""
+    if not _pg_binaries_present():
+        pytest.skip("no PostgreSQL binaries (initdb, pg_ctl, postgres) in /usr/local/bin")
+    pytest.importorskip("psycopg2", reason="the 'distributed' extra (psycopg2) is not installed")
+    base = Path(tmp_path_factory.mktemp("pg"))
+    data, sock = base / "data", base / "sock"
+    sock.mkdir()
+    prefix: list[str] = []
+    if os.geteuid() == 0:
+        runuser = shutil.which("runuser")
+        if runuser is None:
+            pytest.skip("running as root and no runuser to start PostgreSQL as 'postgres'")
+        prefix = [runuser, "-u", "postgres", "--"]
+        os.chmod(base, 0o777)
+        shutil.chown(sock, "postgres")
+        os.chmod(sock, 0o777)
+        for d in base.parents:  # the postgres user must be able to reach the folder
+            if str(d).startswith(str(Path(tmp_path_factory.getbasetemp()).parent)):
+                os.chmod(d, os.stat(d).st_mode | 0o011)
+    subprocess.run(prefix + [str(PG_BIN / "initdb"), "-D", str(data), "-A", "trust", "-U",
+                             "postgres", "--no-sync"], check=True, capture_output=True)
+    opts = f"-k {sock} -c listen_addresses='' -c fsync=off -p 5432"
+    subprocess.run(prefix + [str(PG_BIN / "pg_ctl"), "-D", str(data), "-o", opts, "-w", "-l",
+                             str(base / "pg.log"), "start"], check=True, capture_output=True)
+    try:
+        yield f"postgresql+psycopg2://postgres@/postgres?host={sock}&port=5432"
+    finally:
+        subprocess.run(prefix + [str(PG_BIN / "pg_ctl"), "-D", str(data), "-m", "immediate",
+                                 "stop"], capture_output=True)
+
+
+def test_three_workers_on_a_real_postgresql_server(postgres_url, tmp_path):
+    from pegvib_opt.search.optuna_search import make_storage
+
+    log = tmp_path / "evals.log"
+    params = _run_three_and_kill(postgres_url, log)
+    _check_study(make_storage(postgres_url), log, params)
