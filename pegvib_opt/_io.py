@@ -123,6 +123,7 @@ def _entries(out: Path, files: Iterable[Path]) -> tuple[dict, list[str]]:
             state.append(rel)
         else:
             outputs[rel] = {"size": p.stat().st_size, "sha256": sha256(p)}
+    state += [p.name for p in out.iterdir() if p.suffix in STATE_SUFFIXES and p.name not in state]
     return dict(sorted(outputs.items())), sorted(state)
 
 

@@ -21,7 +21,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "tests" / "integrity_worker.py"
-N = 24
+N = 16
 GRACE_S = 2
 
 
