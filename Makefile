@@ -19,7 +19,7 @@ help: ## list the targets
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev]'
+	$(PY) -m pip install --quiet -e '.[dev,distributed]'
 	touch $(STAMP)
 
 venv: $(STAMP) ## create .venv and install the package with its dev extra
@@ -37,6 +37,7 @@ bench: $(STAMP) ## speed benchmarks, printed as ratios measured in one run
 	$(PY) studies/bench_vibration.py
 	$(PY) studies/bench_impact.py
 	$(PY) studies/bench_engagement.py
+	$(PY) studies/bench_integrity.py
 
 study-frequency-ratio: $(STAMP) ## chapter 3: k-theta maps, Optuna search, reproduction table -> results/frequency_ratio/
 	$(PY) studies/frequency_ratio.py --config studies/frequency_ratio.toml --out results/frequency_ratio
