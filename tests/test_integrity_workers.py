@@ -166,3 +166,42 @@ def test_three_workers_on_a_real_postgresql_server(postgres_url, tmp_path):
     log = tmp_path / "evals.log"
     params = _run_three_and_kill(postgres_url, log)
     _check_study(make_storage(postgres_url), log, params)
+
+
+def test_search_workers_then_the_study_collects(tmp_path):
+    """Three `pegvib-opt search-worker` processes fill the study file's Optuna searches;
+    the study command with the same --storage only reads them."""
+    import optuna
+    import pandas as pd
+
+    from pegvib_opt.search.optuna_search import make_storage
+
+    sys.path.insert(0, str(ROOT / "tests"))
+    from integrity_study import tiny_config, write_config
+
+    cfg = tiny_config()
+    cfg["optuna"].update({"ratios": [2.0, 3.0], "n_trials": 12})
+    path = write_config(tmp_path / "study.toml", cfg)
+    journal = tmp_path / "shared.journal"
+    procs = [subprocess.Popen([sys.executable, "-m", "pegvib_opt.cli", "search-worker",
+                               "--config", str(path), "--storage", str(journal),
+                               "--no-progress"], env=_env(), stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for _ in range(3)]
+    for p in procs:
+        out, err = p.communicate(timeout=300)
+        assert p.returncode == 0, err[-2000:]
+        assert out.count("12 trials complete") == 2
+    st = make_storage(str(journal))
+    names = sorted(s.study_name for s in optuna.get_all_study_summaries(st))
+    assert len(names) == 2
+    counts = {n: len(optuna.load_study(study_name=n, storage=st).get_trials()) for n in names}
+    from pegvib_opt.workflows.frequency_ratio import main
+
+    assert main(["--config", str(path), "--out", str(tmp_path / "out"), "--no-progress",
+                 "--storage", str(journal)]) == 0
+    st = make_storage(str(journal))
+    assert sorted(s.study_name for s in optuna.get_all_study_summaries(st)) == names
+    assert {n: len(optuna.load_study(study_name=n, storage=st).get_trials())
+            for n in names} == counts  # collected, not extended
+    opt = pd.read_csv(tmp_path / "out" / "optuna.csv")
+    assert list(opt.n_trials) == [12, 12]
