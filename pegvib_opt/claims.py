@@ -28,6 +28,9 @@ Rules (named, so a reader can check each verdict):
   cannot confirm anything: verdict *input*.
 - ``model``: the row restates a modelling choice (true by construction): verdict
   *model*.
+- ``calibrated``: a model input fitted to the paper's number (it matches by
+  construction): verdict *calibrated*.
+- ``reference``: our number where the paper states none: verdict *reference*.
 """
 
 from __future__ import annotations
@@ -51,7 +54,7 @@ COLUMNS = ("claim", "paper", "ours", "verdict", "rule", "reason",
            "paper_value", "our_value", "unit")
 
 VERDICTS = ("reproduced", "close", "differs", "holds", "partly", "contradicted",
-            "input", "model", "n/a")
+            "input", "model", "calibrated", "reference", "n/a")
 
 
 class Rule(str, Enum):
@@ -62,6 +65,8 @@ class Rule(str, Enum):
     QUALITATIVE = "qualitative"
     INPUT = "input"
     MODEL = "model"
+    CALIBRATED = "calibrated"
+    REFERENCE = "reference"
 
 
 def verdict_paper_precision(paper: float, decimals: int, ours: float) -> str:
@@ -148,10 +153,14 @@ class ClaimsTable:
     def restated(self, claim: str, *, kind: str, reason: str, paper: str = "", ours: str = "",
                  paper_value: float | None = None, our_value: float | None = None,
                  unit: str | None = None) -> str:
-        """A row that restates an input (``kind="input"``) or a modelling choice
-        (``kind="model"``): it cannot confirm the paper, so it is never "reproduced"."""
-        if kind not in (Rule.INPUT.value, Rule.MODEL.value):
-            raise ValueError(f"kind must be 'input' or 'model' (got {kind!r})")
+        """A row that restates an input (``kind="input"``), a modelling choice
+        (``"model"``) or a calibration to the paper (``"calibrated"``), or gives our
+        number where the paper has none (``"reference"``): it cannot confirm the
+        paper, so it is never "reproduced"."""
+        if kind not in (Rule.INPUT.value, Rule.MODEL.value, Rule.CALIBRATED.value,
+                        Rule.REFERENCE.value):
+            raise ValueError(f"kind must be 'input', 'model', 'calibrated' or 'reference' "
+                             f"(got {kind!r})")
         return self._add(claim, paper, ours, kind, kind, reason, paper_value, our_value, unit)
 
     def frame(self) -> pd.DataFrame:
