@@ -15,18 +15,25 @@ def optuna_searches(cfg, storage: str) -> list[dict]:
     import tempfile
     from pathlib import Path
 
-    from ..workflows import frequency_ratio as fr
-
-    fr._check(cfg)
-    oc = cfg.get("optuna", {})
+    try:  # the study's own settings reader (defaults merged, every key checked)
+        from ..workflows._frequency_ratio_config import settings
+    except ImportError:
+        settings = None
     with tempfile.TemporaryDirectory() as tmp:
-        ctx = fr._Ctx(cfg, Path(tmp), False)
+        if settings is not None:
+            s = settings(cfg, Path(tmp), False)
+            oc, problem = s.cfg["optuna"], s.problem
+        else:
+            from ..workflows import frequency_ratio as fr
+
+            fr._check(cfg)
+            oc, problem = cfg.get("optuna", {}), fr._Ctx(cfg, Path(tmp), False).problem
     seed = int(oc.get("seed", 0))
     k_range = tuple(oc.get("k_range", [0.5, 1.5]))
     th_range = tuple(math.radians(x) for x in oc.get("theta_deg_range", [0.0, 180.0]))
     out = []
     for rho in oc.get("ratios", []):
-        prob = ctx.problem(1.0).with_ratio(float(rho))
+        prob = problem(1.0).with_ratio(float(rho))
         out.append({"problem": prob, "n_trials": int(oc.get("n_trials", 300)), "seed": seed,
                     "storage": storage, "k_range": k_range, "theta_range_rad": th_range,
                     "study_name": f"k-theta-ratio-{rho:g}-{prob.criterion}-seed{seed}"})

@@ -69,6 +69,11 @@ class KThetaOptimum:
     penalty_s: float
     trials: tuple[tuple[int, float, float, float, str], ...] = ()
 
+    @property
+    def trial_values(self) -> tuple[float, ...]:
+        """Objective values (s) of the COMPLETE trials, in trial order."""
+        return tuple(v for (_, _, _, v, state) in self.trials if state == "COMPLETE")
+
 
 class SweepTimeObjective:
     """Optuna objective: the sweep time of ``problem`` at the trial's (k, θ).
