@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 __all__ = ["atomic_write", "record", "start_recording", "recorded", "sha256", "write_manifest",
-           "verify", "remove_temporaries", "unrecord", "write_text", "MANIFEST", "STATE_SUFFIXES"]
+           "verify", "extras", "remove_temporaries", "unrecord", "write_text", "MANIFEST", "STATE_SUFFIXES"]
 
 MANIFEST = "manifest.json"
 #: files that hold resumable state rather than results (listed, not checksummed)
@@ -144,6 +144,19 @@ def write_manifest(out_dir: str | Path, *, files: Iterable[Path] | None = None,
     doc = {"format": 1, "complete": True, "code_version": code_version(), **(extra or {}),
            "files": outputs, "state_files": state, "provenance": prov}
     return write_text(out / MANIFEST, json.dumps(doc, indent=2, sort_keys=False) + "\n")
+
+
+def extras(out_dir: str | Path) -> list[str]:
+    """Visible files of ``out_dir`` that the manifest does not list (left by an earlier
+    run with another configuration, or added by hand); empty without a manifest."""
+    out = Path(out_dir)
+    try:
+        listed = set(json.loads((out / MANIFEST).read_text())["files"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return []
+    return sorted(p.name for p in out.iterdir() if p.is_file() and not p.name.startswith(".")
+                  and p.name != MANIFEST and p.suffix not in STATE_SUFFIXES
+                  and not p.name.endswith(".lock") and p.name not in listed)
 
 
 def verify(out_dir: str | Path) -> list[str]:

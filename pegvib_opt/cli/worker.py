@@ -73,6 +73,8 @@ def _cmd_verify(args) -> int:
                 print(f"  {line}")
         else:
             print(f"{d}: complete")
+        for name in _io.extras(d):
+            print(f"  note: {name} is not part of this run (left by an earlier one?)")
     return status
 
 
