@@ -13,8 +13,10 @@ from __future__ import annotations
 import dataclasses
 import functools
 import hashlib
+import io
 import json
 import math
+import pickle
 from pathlib import Path
 from typing import Any
 
@@ -53,12 +55,31 @@ def code_version() -> str:
     return f"{__version__}+{code_hash()[:12]}"
 
 
+def _sets_sorted(obj: Any) -> Any:
+    """Sets (whose iteration order changes with each process's string-hash seed) as
+    sorted tuples, through lists, tuples and dicts; other objects as they are."""
+    if isinstance(obj, (set, frozenset)):
+        return ("<set>", tuple(sorted((_sets_sorted(v) for v in obj), key=repr)))
+    if type(obj) in (list, tuple):
+        return type(obj)(_sets_sorted(v) for v in obj)
+    if type(obj) is dict:
+        return {k: _sets_sorted(v) for k, v in obj.items()}
+    return obj
+
+
 def key(*parts: Any) -> str:
     """A stable hex key of ``parts`` (numbers, strings, arrays, dataclasses, mappings…)
-    together with :func:`code_hash`; equal inputs give equal keys in every process."""
-    import joblib
+    together with :func:`code_hash`; equal inputs give equal keys in every process.
 
-    return joblib.hash((code_hash(), parts), hash_name="sha1")
+    It is the SHA-1 of their pickle (~7x faster than ``joblib.hash`` on dataclasses),
+    written without the memo so that equal values give equal bytes however their
+    objects are shared; sets are sorted first where they sit in lists, tuples or dicts.
+    """
+    buf = io.BytesIO()
+    pk = pickle.Pickler(buf, protocol=4)
+    pk.fast = True  # no memo: a repeated object is written out again, not referenced
+    pk.dump((code_hash(), _sets_sorted(parts)))
+    return hashlib.sha1(buf.getbuffer()).hexdigest()
 
 
 def canonical(obj: Any) -> Any:

@@ -22,9 +22,19 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _wall(cmd: list[str], env=None) -> float:
+    return _timed(cmd, env)[0]
+
+
+def _timed(cmd: list[str], env=None) -> tuple[float, float]:
+    """Wall time and CPU time (user + system, the child's) of one command."""
+    import resource
+
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, capture_output=True, env=env, cwd=ROOT)
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
 
 
 def _import_time(code: str, n: int = 5) -> float:
@@ -116,8 +126,10 @@ def main() -> None:
     print(f"pegvib_opt integrity benchmark  (cores: {os.cpu_count()}, {label} frequency-ratio study)")
     # warm the numba cache (and every other import) once, outside the measurements
     _wall(study + ["--out", str(tmp / "warmup")], env)
-    cold = _wall(study + ["--out", str(tmp / "cold")], env)
-    warm = statistics.median(_wall(study + ["--out", str(tmp / "cold")], env) for _ in range(3))
+    cold, cold_cpu = _timed(study + ["--out", str(tmp / "cold")], env)
+    warms = [_timed(study + ["--out", str(tmp / "cold")], env) for _ in range(3)]
+    warm = statistics.median(w for w, _ in warms)
+    warm_cpu = statistics.median(c for _, c in warms)
     wall_in, timer = _instrumented_warm_run(config, tmp / "cold")
     share = timer.total / wall_in
     imp = _import_time("import pegvib_opt")
@@ -127,8 +139,13 @@ def main() -> None:
         print(f"  {name:<58} {value:8.3f} {unit:<3} target {target:<10} "
               f"{'holds' if ok else 'DOES NOT HOLD'}")
 
+    load = os.getloadavg()[0]
+    print(f"  (load average {load:.1f} on {os.cpu_count()} cores: wall times grow with other "
+          "work on the machine; CPU times much less)")
     row("study cold: fresh output folder, warm numba cache", cold, "s", "<= 15 s", cold <= 15)
+    print(f"      CPU time (user + system, all processes of the run)     {cold_cpu:8.3f} s")
     row("study warm: rerun, nothing changed (median of 3)", warm, "s", "<= 3 s", warm <= 3)
+    print(f"      CPU time (user + system)                               {warm_cpu:8.3f} s")
     row("integrity overhead on the warm rerun (share of its time)", 100 * share, "%", "<= 5 %",
         share <= 0.05)
     for name, dt in sorted(timer.by_name.items()):
