@@ -230,6 +230,34 @@ def _journal_storage(path: str, interval: int, grace: int):
                                     _retry_callback())
 
 
+def _rdb_storage(url: str, interval: int, grace: int, attempts: int = 8):
+    """RDBStorage with heartbeats. Workers starting together race to create the schema
+    (PostgreSQL: a unique violation in its catalogue): such errors are retried."""
+    import random
+
+    import optuna
+
+    kw = {"heartbeat_interval": interval, "grace_period": grace}
+    for attempt in range(attempts):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                try:
+                    return optuna.storages.RDBStorage(
+                        url, heartbeat_stale_trial_callback=_retry_callback(), **kw)
+                except TypeError:  # pragma: no cover - Optuna < 4.9
+                    return optuna.storages.RDBStorage(
+                        url, failed_trial_callback=_retry_callback(), **kw)
+            except Exception as exc:  # bad URL, missing driver, unreachable server, a race
+                from sqlalchemy.exc import IntegrityError, ProgrammingError
+
+                if isinstance(exc, (IntegrityError, ProgrammingError)) and attempt < attempts - 1:
+                    time.sleep(random.uniform(0.05, 0.3))
+                    continue
+                raise ParameterError(f"storage {url!r} cannot be opened: {exc}") from None
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
 def make_storage(storage: Any, *, heartbeat_interval_s: int | None = None,
                  grace_period_s: int | None = None):
     """An Optuna storage with heartbeats: ``None`` (in memory), a path ending in
@@ -244,17 +272,7 @@ def make_storage(storage: Any, *, heartbeat_interval_s: int | None = None,
         return storage
     s = os.fspath(storage)
     if "://" in s:
-        kw = {"heartbeat_interval": interval, "grace_period": grace}
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            try:
-                return optuna.storages.RDBStorage(
-                    s, heartbeat_stale_trial_callback=_retry_callback(), **kw)
-            except TypeError:  # pragma: no cover - Optuna < 4.9
-                return optuna.storages.RDBStorage(s, failed_trial_callback=_retry_callback(),
-                                                  **kw)
-            except Exception as exc:  # bad URL, missing driver, unreachable server
-                raise ParameterError(f"storage {s!r} cannot be opened: {exc}") from None
+        return _rdb_storage(s, interval, grace)
     if s.endswith(".journal"):
         path = os.path.abspath(s)
         if not os.path.isdir(os.path.dirname(path)):
