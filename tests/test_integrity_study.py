@@ -235,3 +235,17 @@ def test_sigkill_at_random_moments_then_rerun_equals_uninterrupted(reference, tm
             assert final[name] == data, name
     assert _manifest_files(out) == _manifest_files(reference)
     assert _io.verify(out) == []
+
+
+@pytest.mark.parametrize("opt, value, needle", [
+    ("--storage", "results.db", "ending in .journal"),
+    ("--storage", "/no/such/folder/o.journal", "does not exist"),
+    ("--dask-scheduler", "localhost:8786", "tcp://host:8786"),
+])
+def test_bad_storage_or_scheduler_fails_before_any_work(tmp_path, capsys, opt, value, needle):
+    cfg_path = write_config(tmp_path / "study.toml", tiny_config())
+    out = tmp_path / "out"
+    assert main(["--config", str(cfg_path), "--out", str(out), "--no-progress", opt, value]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and needle in err
+    assert not out.exists() or not any(p for p in out.iterdir() if not p.name.startswith("."))

@@ -42,7 +42,7 @@ from ..errors import ParameterError
 from .frequency_search import SweepProblem
 
 __all__ = ["SweepTimeObjective", "KThetaOptimum", "optimise_k_theta", "make_storage",
-           "study_definition", "HEARTBEAT_INTERVAL_S", "GRACE_PERIOD_S"]
+           "study_definition", "check_storage", "HEARTBEAT_INTERVAL_S", "GRACE_PERIOD_S"]
 
 #: seconds between heartbeats of a running trial (an integer, as Optuna's RDB wants)
 HEARTBEAT_INTERVAL_S = 2
@@ -258,6 +258,22 @@ def _rdb_storage(url: str, interval: int, grace: int, attempts: int = 8):
     raise AssertionError("unreachable")  # pragma: no cover
 
 
+def check_storage(storage: Any) -> None:
+    """Reject a storage string that is neither an RDB URL nor a ``.journal`` path (cheap:
+    no connection is made), so a study fails before its work, not after it."""
+    if storage is None or not isinstance(storage, (str, os.PathLike)):
+        return
+    s = os.fspath(storage)
+    if "://" in s:
+        return
+    if not s.endswith(".journal"):
+        raise ParameterError("storage must be an RDB URL (sqlite:///file.db, postgresql://...) "
+                             f"or the path of a journal file ending in .journal (got {s!r})")
+    parent = os.path.dirname(os.path.abspath(s))
+    if not os.path.isdir(parent):
+        raise ParameterError(f"storage {s!r}: folder {parent!r} does not exist")
+
+
 def make_storage(storage: Any, *, heartbeat_interval_s: int | None = None,
                  grace_period_s: int | None = None):
     """An Optuna storage with heartbeats: ``None`` (in memory), a path ending in
@@ -273,17 +289,15 @@ def make_storage(storage: Any, *, heartbeat_interval_s: int | None = None,
     s = os.fspath(storage)
     if "://" in s:
         return _rdb_storage(s, interval, grace)
+    check_storage(s)
     if s.endswith(".journal"):
         path = os.path.abspath(s)
-        if not os.path.isdir(os.path.dirname(path)):
-            raise ParameterError(f"storage {s!r}: folder {os.path.dirname(path)!r} does not exist")
         k = (path, interval, grace)
         st = _JOURNALS.get(k)
         if st is None or not os.path.isfile(path):  # one replay of the file per process
             st = _JOURNALS[k] = _journal_storage(path, interval, grace)
         return st
-    raise ParameterError("storage must be an RDB URL (sqlite:///file.db, postgresql://...) or "
-                         f"the path of a journal file ending in .journal (got {s!r})")
+    raise AssertionError("unreachable")  # pragma: no cover
 
 
 # ---------------------------------------------------------------- sampler and identity

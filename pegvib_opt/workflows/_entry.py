@@ -28,6 +28,11 @@ def _apply_overrides(cfg: dict[str, Any], storage: str | None, dask: str | None)
     if storage is not None:
         opt = cfg.get("optuna")
         cfg["optuna"] = {**(opt if isinstance(opt, Mapping) else {}), "storage": storage}
+    opt = cfg.get("optuna")
+    if isinstance(opt, Mapping) and opt.get("storage"):
+        from ..search.optuna_search import check_storage
+
+        check_storage(opt["storage"])
     run_sec = cfg.get("run")
     if isinstance(run_sec, Mapping) and "dask_scheduler" in run_sec:
         run_sec = dict(run_sec)
