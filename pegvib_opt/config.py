@@ -1,4 +1,4 @@
-"""Study configuration files (TOML) under ``studies/``.
+"""Study configuration files (TOML; the defaults ship in ``pegvib_opt/configs/``).
 
 A study file is a small TOML document a user can copy and edit. Loading checks
 that every key is known, so a typo is an error naming the key rather than a
@@ -19,7 +19,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["load_toml", "check_keys", "merge_defaults"]
+__all__ = ["load_toml", "check_keys", "merge_defaults", "check_output_dir"]
 
 
 def load_toml(path: str | Path) -> dict[str, Any]:
@@ -30,8 +30,11 @@ def load_toml(path: str | Path) -> dict[str, Any]:
     try:
         with p.open("rb") as fh:
             return tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"config file {str(p)!r} is not valid TOML: {exc}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        msg = " ".join(str(exc).split())
+        raise ParameterError(f"config file {str(p)!r} is not valid TOML: {msg}") from None
+    except OSError as exc:
+        raise ParameterError(f"config file {str(p)!r} cannot be read: {exc.strerror}") from None
 
 
 def check_keys(section: str, table: Mapping[str, Any], allowed: Iterable[str]) -> None:
@@ -70,3 +73,37 @@ def merge_defaults(
             check_keys(sec, table, defaults[sec])
             out[sec].update(table)
     return out
+
+
+def check_output_dir(path: str | Path) -> Path:
+    """Make sure ``path`` is (or can become) a writable folder, before any work.
+
+    Creates it (with parents) and writes and removes a probe file, so a parent that
+    is a file, a read-only file system or a folder without write permission is one
+    :class:`ParameterError` line naming the folder and the cause.
+    """
+    import errno
+    import os
+    import tempfile
+
+    p = Path(path)
+    for anc in (p, *p.parents):
+        if anc.exists():
+            if not anc.is_dir():
+                what = "is" if anc == p else f"is inside {str(anc)!r}, which is"
+                raise ParameterError(f"output folder {str(p)!r} {what} a file, not a folder")
+            break
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".write-probe-", dir=p)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        cause = {errno.EROFS: "is on a read-only file system",
+                 errno.EACCES: "is not writable (permission denied)",
+                 errno.EPERM: "is not writable (operation not permitted)",
+                 errno.ENOSPC: "is on a full file system",
+                 errno.ENOTDIR: "has a file where a folder should be"}.get(
+                     exc.errno, f"cannot be written ({exc.strerror})")
+        raise ParameterError(f"output folder {str(p)!r} {cause}") from None
+    return p

@@ -3,8 +3,10 @@
 Each chapter registers its subcommands in a module of this package
 (:mod:`.search`, :mod:`.impact`, :mod:`.engagement`); the shared parser helpers
 are in :mod:`._common`, which imports none of them, so there is no import loop.
-Every subcommand has ``--help``; single evaluations take ``--json``. Bad input is
-one line on stderr and exit status 2, never a traceback.
+Every subcommand has ``--help`` (with every default); single evaluations take
+``--json`` (strict JSON). Bad input, a repeated option or a request over a stated
+work budget is one line on stderr and exit status 2, never a traceback.
+``check-config`` / ``init-config`` (:mod:`.configs`) handle study files.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ __all__ = ["main", "build_parser", "emit", "add_study_command"]
 
 def build_parser() -> argparse.ArgumentParser:
     from .. import __version__
-    from . import engagement, impact, search
+    from . import configs, engagement, impact, search
 
     parser = Parser(
         prog="pegvib-opt",
@@ -30,7 +32,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"pegvib-opt {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
-    for mod in (search, impact, engagement):
+    for mod in (search, impact, engagement, configs):
         mod.register(sub)
     return parser
 

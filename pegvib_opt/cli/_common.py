@@ -1,49 +1,217 @@
-"""Shared pieces of the command line (private): the one-line-error parser, the
-printer of single evaluations and the registration of a study command."""
+"""Shared pieces of the command line (private): the one-line-error parser (help shows
+defaults; a single-valued option given twice is an error), option types that go
+through :mod:`pegvib_opt._validate`, the strict-JSON printer of single evaluations
+and the registration of a study command."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+from collections.abc import Callable, Mapping
 from typing import Any
 
-__all__ = ["Parser", "emit", "add_study_command"]
+from .. import _validate as _v
+from ..errors import ParameterError
+
+__all__ = ["Parser", "emit", "add_study_command", "real", "integer", "seed", "strict_json",
+           "add_set_option"]
+
+SEED_LIMIT = 2**32
+
+
+class _StoreOnce(argparse._StoreAction):
+    """``store`` that refuses a second occurrence of the same option."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        seen = namespace.__dict__.setdefault("_given_once", set())
+        if self.dest in seen:
+            parser.error(f"argument {option_string}: given more than once")
+        seen.add(self.dest)
+        setattr(namespace, self.dest, values)
+
+
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows ``(default: …)`` for every option that has a default other than None/False."""
+
+    def _get_help_string(self, action):
+        h = action.help or ""
+        if action.default in (None, False, argparse.SUPPRESS) or "%(default)" in h:
+            return h
+        return h + " (default: %(default)s)"
 
 
 class Parser(argparse.ArgumentParser):
-    """An ``ArgumentParser`` whose errors are one line on stderr and exit status 2."""
+    """An ``ArgumentParser`` whose errors are one line on stderr and exit status 2,
+    whose ``--help`` shows every default, and where a single-valued option given
+    twice is an error."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", _HelpFormatter)
+        super().__init__(*args, **kwargs)
+        self.register("action", None, _StoreOnce)
+        self.register("action", "store", _StoreOnce)
 
     def error(self, message: str) -> None:  # one line, exit 2
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        self.exit(2, f"{self.prog}: error: {' '.join(message.split())}\n")
 
 
-def emit(result: dict[str, Any], as_json: bool) -> None:
-    """Print a single evaluation as JSON or as aligned ``key: value`` lines."""
+# ---------------------------------------------------------------------------- option types
+def _argtype(fn: Callable[[str], Any], name: str) -> Callable[[str], Any]:
+    def conv(text: str) -> Any:
+        try:
+            return fn(text)
+        except ParameterError as exc:
+            raise argparse.ArgumentTypeError(str(exc).removeprefix(f"{name} ")) from None
+
+    conv.__name__ = name  # argparse names the type in "invalid <name> value"
+    return conv
+
+
+def _number(name: str, text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise ParameterError(f"{name} must be a real number (got {text!r})") from None
+    return _v.finite(name, x)
+
+
+def real(name: str, lo: float | None = None, hi: float | None = None, *,
+         lo_open: bool = False, hi_open: bool = False, unit: str = ""):
+    """Option type: a finite float, optionally in a range (through ``_validate``)."""
+
+    def fn(text: str) -> float:
+        x = _number(name, text)
+        if lo is None and hi is None:
+            return x
+        return _v.in_range(name, x, -math.inf if lo is None else lo,
+                           math.inf if hi is None else hi, lo_open=lo_open, hi_open=hi_open,
+                           unit=unit)
+
+    return _argtype(fn, name)
+
+
+def integer(name: str, lo: int, hi: int, *, hi_open: bool = False):
+    """Option type: an integer in [lo, hi] (or [lo, hi)); ``1.5`` and ``1e3`` are refused."""
+    rb = ")" if hi_open else "]"
+    hi_text = "2**32" if hi == SEED_LIMIT else f"{hi}"
+
+    def fn(text: str) -> int:
+        try:
+            n = int(text.strip(), 10)
+        except ValueError:
+            raise ParameterError(f"{name} must be an integer in [{lo}, {hi_text}{rb} "
+                                 f"(got {text!r})") from None
+        if n < lo or (n >= hi if hi_open else n > hi):
+            raise ParameterError(f"{name} must be an integer in [{lo}, {hi_text}{rb} (got {n})")
+        return n
+
+    return _argtype(fn, name)
+
+
+def seed(name: str = "seed"):
+    """Option type: a seed, an integer in [0, 2**32)."""
+    return integer(name, 0, SEED_LIMIT, hi_open=True)
+
+
+def refuse_budget(what: str, estimate: float, budget: float, hint: str) -> None:
+    """Refuse a request whose work would exceed a stated budget (before any work)."""
+    if estimate > budget:
+        raise ParameterError(f"{what}: about {estimate:.3g}; the budget is {budget:.3g} "
+                             f"({hint})")
+
+
+# ---------------------------------------------------------------------------- output
+def strict_json(value: Any, reasons: Mapping[str, str] | None = None,
+                _key: str | None = None) -> Any:
+    """``value`` with numpy scalars made plain and every NaN/±inf replaced by ``None``;
+    a dict gains ``<key>_reason`` next to each such key (from ``reasons``, else a
+    generic reason), so the output is strict JSON that says why a value is missing."""
+    reasons = reasons or {}
+    if isinstance(value, Mapping):
+        out: dict[str, Any] = {}
+        for k, v in value.items():
+            sv = strict_json(v, reasons, k)
+            out[k] = sv
+            if sv is None and _nonfinite(v):
+                out[f"{k}_reason"] = reasons.get(k, _generic_reason(v))
+        return out
+    if isinstance(value, (list, tuple)):
+        return [strict_json(v, reasons) for v in value]
+    if hasattr(value, "item") and not isinstance(value, (str, bytes)):
+        try:
+            value = value.item()
+        except (ValueError, TypeError):
+            return str(value)
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _nonfinite(v: Any) -> bool:
+    try:
+        return isinstance(float(v), float) and not math.isfinite(float(v))
+    except (TypeError, ValueError):
+        return False
+
+
+def _generic_reason(v: Any) -> str:
+    x = float(v)
+    if math.isnan(x):
+        return "undefined (no value: the event did not happen)"
+    return "unbounded (+inf)" if x > 0 else "unbounded (-inf)"
+
+
+def emit(result: dict[str, Any], as_json: bool, reasons: Mapping[str, str] | None = None
+         ) -> None:
+    """Print a single evaluation as strict JSON (``allow_nan=False``; missing values are
+    ``null`` with a ``<key>_reason`` field) or as aligned ``key: value`` lines."""
+    clean = strict_json(result, reasons)
     if as_json:
-        print(json.dumps(result, indent=2, default=float))
+        print(json.dumps(clean, indent=2, allow_nan=False))
         return
-    width = max((len(k) for k in result), default=0)
-    for k, v in result.items():
+    width = max((len(k) for k in clean), default=0)
+    for k, v in clean.items():
         if isinstance(v, float):
             v = f"{v:.6g}"
+        elif v is None:
+            v = "null"
         print(f"{k:<{width}}  {v}")
 
 
-def add_study_command(sub, name: str, *, help: str, main: str, default_config: str,
+# ---------------------------------------------------------------------------- study commands
+def add_set_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   dest="overrides",
+                   help="override one key of the study file, e.g. --set sweep.t_max_s=30 "
+                        "(value read as TOML, typed through the schema; repeatable, a key "
+                        "at most once)")
+
+
+def add_study_command(sub, name: str, *, help: str, main: str, default_config: str | None = None,
                       default_out: str) -> None:
     """Register ``pegvib-opt <name>`` running a study's ``main(argv)`` (given as
     ``"module:function"``, imported only when the command runs) with
-    ``--config``/``--out``/``--no-progress``."""
+    ``--config``/``--out``/``--set``/``--no-progress``. The default ``--config`` is
+    the study file shipped inside the package (``default_config`` is ignored and kept
+    for compatibility), so the command works from any folder."""
     p = sub.add_parser(name, help=help, description=help)
-    p.add_argument("--config", default=default_config, help="study TOML file")
+    p.add_argument("--config", default=None,
+                   help="study TOML file (default: the packaged file; `pegvib-opt "
+                        "init-config` writes an editable copy)")
     p.add_argument("--out", default=default_out, help="output folder")
+    add_set_option(p)
     p.add_argument("--no-progress", action="store_true", help="hide progress bars")
 
     def _run(args) -> int:
         import importlib
 
         mod, func = main.split(":")
-        argv = ["--config", args.config, "--out", args.out]
+        argv = ["--out", args.out]
+        if args.config is not None:
+            argv += ["--config", args.config]
+        for s in args.overrides:
+            argv += ["--set", s]
         return getattr(importlib.import_module(mod), func)(
             argv + (["--no-progress"] if args.no_progress else []))
 

@@ -7,7 +7,14 @@ from __future__ import annotations
 
 import math
 
-from ._common import add_study_command, emit
+from ..schemas.engagement import MAX_SAMPLES_PER_TRIAL, trial_samples
+from ._common import add_study_command, emit, real, refuse_budget, seed
+
+_NOT_REACHED = {
+    "search_time_s": "the strategy did not reach the hole before the trial ended",
+    "engagement_time_s": "the peg did not engage before the trial ended",
+    "first_contact_fz_n": "no contact with the surface before the trial ended",
+}
 
 
 def _cmd_engage(args) -> int:
@@ -19,6 +26,8 @@ def _cmd_engage(args) -> int:
     from ..path import LissajousPath
     from ..search.vibration import amplitudes, frequency_limits
 
+    refuse_budget("sensor samples of the trial", trial_samples(args.t_max_s, args.sample_rate_hz),
+                  MAX_SAMPLES_PER_TRIAL, "reduce --sample-rate-hz or --t-max-s")
     ph = PegHole()
     tol = ph.tolerance_box()
     amp = amplitudes(Uncertainty.symmetric_mm(args.uncertainty_side_mm / 2.0), tol)
@@ -40,40 +49,58 @@ def _cmd_engage(args) -> int:
     out = {"omega_rad_s": omega, **res.summary()}
     if args.events:
         out["events"] = [f"{t:.3f} s: {note}" for t, note in res.events]
-    emit(out, args.json)
+    emit(out, args.json, _NOT_REACHED)
     return 0
 
 
 def register(sub) -> None:
     """Add this area's subcommands to the pegvib-opt parser."""
     p = sub.add_parser("engage", help="one simulated engagement trial (Fig 4.4 strategy on "
-                       "the simulated bench)", description="One simulated engagement trial.")
-    p.add_argument("--x-mm", type=float, default=4.0,
+                       "the simulated bench)",
+                       description="One simulated engagement trial. A trial of more than "
+                       f"{MAX_SAMPLES_PER_TRIAL} sensor samples ((t_max + 30 s) × sample "
+                       "rate) is refused up front.")
+    p.add_argument("--x-mm", type=real("x-mm", -100, 100, unit="mm"), default=4.0,
                    help="position error x of the peg from the sweep centre (mm)")
-    p.add_argument("--y-mm", type=float, default=4.0, help="position error y (mm)")
-    p.add_argument("--uncertainty-side-mm", type=float, default=11.18,
+    p.add_argument("--y-mm", type=real("y-mm", -100, 100, unit="mm"), default=4.0,
+                   help="position error y (mm)")
+    p.add_argument("--uncertainty-side-mm", type=real("uncertainty-side-mm", 0, 100,
+                                                      lo_open=True, unit="mm"), default=11.18,
                    help="side of the uncertainty square (mm), sets A = B by Eq 3.3")
-    p.add_argument("--k", type=float, default=1.1, help="frequency ratio k")
-    p.add_argument("--theta-deg", type=float, default=0.0, help="phase θ (deg)")
-    p.add_argument("--omega-rad-s", type=float, default=None,
-                   help="x frequency (rad/s); default from Eq 3.11")
-    p.add_argument("--delay-s", type=float, default=0.19, help="table stop delay t_d (s)")
-    p.add_argument("--sample-rate-hz", type=float, default=25.0, help="sensor sample rate")
-    p.add_argument("--noise-n", type=float, default=1.0, help="sensor force noise (N, 1σ)")
-    p.add_argument("--mu", type=float, default=0.2, help="friction coefficient")
-    p.add_argument("--h-t-mm", type=float, default=0.3, help="Step-1 depth h_t (mm, < 0.67)")
-    p.add_argument("--f-zs-n", type=float, default=42.0, help="safe value F_z,s (N)")
-    p.add_argument("--safety-factor", type=float, default=0.2, help="s of Eq 4.3, in [0, 1]")
+    p.add_argument("--k", type=real("k", 0, 10, lo_open=True), default=1.1,
+                   help="frequency ratio k, in (0, 10]")
+    p.add_argument("--theta-deg", type=real("theta-deg", -360, 360, unit="deg"), default=0.0,
+                   help="phase θ (deg)")
+    p.add_argument("--omega-rad-s", type=real("omega-rad-s", 0, 1000, lo_open=True,
+                                              unit="rad/s"), default=None,
+                   help="x frequency (rad/s), in (0, 1000]; default from Eq 3.11")
+    p.add_argument("--delay-s", type=real("delay-s", 0, 10, lo_open=True, unit="s"),
+                   default=0.19, help="table stop delay t_d (s)")
+    p.add_argument("--sample-rate-hz", type=real("sample-rate-hz", 0, 1000, lo_open=True,
+                                                 unit="Hz"), default=25.0,
+                   help="sensor sample rate (Hz), in (0, 1000]")
+    p.add_argument("--noise-n", type=real("noise-n", 0, 100, unit="N"), default=1.0,
+                   help="sensor force noise (N, 1σ)")
+    p.add_argument("--mu", type=real("mu", 0, 2), default=0.2,
+                   help="friction coefficient, in [0, 2]")
+    p.add_argument("--h-t-mm", type=real("h-t-mm", 0, 10, lo_open=True, unit="mm"), default=0.3,
+                   help="Step-1 depth h_t (mm, < 0.67)")
+    p.add_argument("--f-zs-n", type=real("f-zs-n", 0, 10_000, lo_open=True, unit="N"),
+                   default=42.0, help="safe value F_z,s (N)")
+    p.add_argument("--safety-factor", type=real("safety-factor", 0, 1), default=0.2,
+                   help="s of Eq 4.3, in [0, 1]")
     p.add_argument("--no-move-up", action="store_true", help="ablation: skip Step 4")
     p.add_argument("--no-h2-check", action="store_true", help="ablation: skip Steps 8-9")
-    p.add_argument("--t-max-s", type=float, default=60.0, help="timeout on the table clock (s)")
-    p.add_argument("--seed", type=int, default=0, help="sensor-noise seed")
+    p.add_argument("--t-max-s", type=real("t-max-s", 0, 600, lo_open=True, unit="s"),
+                   default=60.0, help="timeout on the table clock (s), in (0, 600]")
+    p.add_argument("--seed", type=seed("seed"), default=0,
+                   help="sensor-noise seed, an integer in [0, 2**32)")
     p.add_argument("--events", action="store_true", help="include the event log")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--json", action="store_true", help="print strict JSON")
     p.set_defaults(func=_cmd_engage)
 
     add_study_command(sub, "study-engagement",
                       help="chapter-4 study on the simulated bench (8 points, contact force, "
                       "ablations, Monte Carlo, reproduction table)",
                       main="pegvib_opt.workflows.engagement:main",
-                      default_config="studies/engagement.toml", default_out="results/engagement")
+                      default_out="results/engagement")

@@ -11,30 +11,31 @@ from __future__ import annotations
 import math
 
 from ..errors import ParameterError
-from ._common import add_study_command, emit
+from ._common import add_study_command, emit, real
 
 
 def _cmd_impact(args) -> int:
     from .. import _validate as _v
     from ..impact.scara import PARAMETER_NAMES, ScaraParameters, scara_impact_model
 
-    over = {}
+    over: dict[str, float] = {}
     for item in args.set or []:
         if "=" not in item:
             raise ParameterError(f"--set expects NAME=VALUE (got {item!r}); names: {', '.join(PARAMETER_NAMES)}")
-        k, v = item.split("=", 1)
+        k, v = (x.strip() for x in item.split("=", 1))
+        if k in over:
+            raise ParameterError(f"--set {k} given twice ({over[k]:g} and {v})")
+        if k not in PARAMETER_NAMES:
+            raise ParameterError(f"--set {k}: unknown robot parameter; names: {', '.join(PARAMETER_NAMES)}")
         try:
-            over[k.strip()] = float(v)
+            over[k] = _v.finite(f"--set {k}", float(v))
         except ValueError:
-            raise ParameterError(f"--set {k.strip()} must be a number (got {v!r})") from None
+            raise ParameterError(f"--set {k} must be a number (got {v!r})") from None
     params = ScaraParameters().replace(**over)
     deg = math.pi / 180
-    q = [_v.finite("theta1-deg", args.theta1_deg) * deg, _v.finite("theta2-deg", args.theta2_deg) * deg,
-         args.d3_m, _v.finite("theta4-deg", args.theta4_deg) * deg]
+    q = [args.theta1_deg * deg, args.theta2_deg * deg, args.d3_m, args.theta4_deg * deg]
     qd = [args.theta1_dot_rad_s, args.theta2_dot_rad_s, args.speed_m_s, args.theta4_dot_rad_s]
-    alpha = _v.in_range("alpha-deg (chamfer angle)", args.alpha_deg, 0.0, 90.0, lo_open=True, hi_open=True,
-                        unit="deg")
-    kw = dict(alpha_rad=alpha * deg, phi_rad=_v.finite("phi-deg", args.phi_deg) * deg,
+    kw = dict(alpha_rad=args.alpha_deg * deg, phi_rad=args.phi_deg * deg,
               e=args.e, mu=args.mu, mu_prime=args.mu_prime, dx_m=args.dx_m, dy_m=args.dy_m,
               params=params.vector())
     model = scara_impact_model()
@@ -64,31 +65,46 @@ def register(sub) -> None:
     p = sub.add_parser("impact", help="one SCARA impact: normal/tangential impulses, post-impact "
                        "velocities, departure angle (Eqs 2.14-2.22)",
                        description="One impact of the SCARA of Tables 2.1-2.2 on the chamfer.")
-    p.add_argument("--theta1-deg", type=float, default=0.0, help="joint 1 angle (deg)")
-    p.add_argument("--theta2-deg", type=float, default=90.0, help="joint 2 angle (deg); 0 or 180 is singular")
-    p.add_argument("--d3-m", type=float, default=0.2, help="joint 3 displacement (m)")
-    p.add_argument("--theta4-deg", type=float, default=0.0, help="joint 4 angle (deg)")
-    p.add_argument("--theta1-dot-rad-s", type=float, default=0.0, help="pre-impact joint 1 speed")
-    p.add_argument("--theta2-dot-rad-s", type=float, default=0.0, help="pre-impact joint 2 speed")
-    p.add_argument("--speed-m-s", type=float, default=0.05, help="pre-impact insertion speed ḋ3 (m/s)")
-    p.add_argument("--theta4-dot-rad-s", type=float, default=0.0, help="pre-impact joint 4 speed")
-    p.add_argument("--alpha-deg", type=float, default=45.0, help="chamfer angle α in (0, 90) deg")
-    p.add_argument("--phi-deg", type=float, default=45.0, help="contact location φ (deg)")
-    p.add_argument("--e", type=float, default=0.3, help="coefficient of restitution in [0, 1]")
-    p.add_argument("--mu", type=float, default=0.2, help="friction coefficient along t (>= 0)")
-    p.add_argument("--mu-prime", type=float, default=None, help="friction along t' (default: --mu)")
-    p.add_argument("--dx-m", type=float, default=0.0, help="contact offset d_x from the joint-4 axis (m)")
-    p.add_argument("--dy-m", type=float, default=0.0, help="contact offset d_y (m)")
+    p.add_argument("--theta1-deg", type=real("theta1-deg", -360, 360, unit="deg"), default=0.0,
+                   help="joint 1 angle (deg)")
+    p.add_argument("--theta2-deg", type=real("theta2-deg", -360, 360, unit="deg"), default=90.0,
+                   help="joint 2 angle (deg); 0 or 180 is singular")
+    p.add_argument("--d3-m", type=real("d3-m", -10, 10, unit="m"), default=0.2,
+                   help="joint 3 displacement (m)")
+    p.add_argument("--theta4-deg", type=real("theta4-deg", -360, 360, unit="deg"), default=0.0,
+                   help="joint 4 angle (deg)")
+    for j, unit in (("theta1-dot-rad-s", "rad/s"), ("theta2-dot-rad-s", "rad/s")):
+        p.add_argument(f"--{j}", type=real(j, -100, 100, unit=unit), default=0.0,
+                       help=f"pre-impact joint {j[5]} speed ({unit})")
+    p.add_argument("--speed-m-s", type=real("speed-m-s", -10, 10, unit="m/s"), default=0.05,
+                   help="pre-impact insertion speed ḋ3 (m/s); must approach the chamfer")
+    p.add_argument("--theta4-dot-rad-s", type=real("theta4-dot-rad-s", -100, 100, unit="rad/s"),
+                   default=0.0, help="pre-impact joint 4 speed (rad/s)")
+    p.add_argument("--alpha-deg", type=real("alpha-deg", 0, 90, lo_open=True, hi_open=True,
+                                            unit="deg"),
+                   default=45.0, help="chamfer angle α in (0, 90) deg")
+    p.add_argument("--phi-deg", type=real("phi-deg", -360, 360, unit="deg"), default=45.0,
+                   help="contact location φ (deg)")
+    p.add_argument("--e", type=real("e", 0, 1), default=0.3,
+                   help="coefficient of restitution in [0, 1]")
+    p.add_argument("--mu", type=real("mu", 0, 2), default=0.2,
+                   help="friction coefficient along t, in [0, 2]")
+    p.add_argument("--mu-prime", type=real("mu-prime", 0, 2), default=None,
+                   help="friction along t', in [0, 2] (default: --mu)")
+    p.add_argument("--dx-m", type=real("dx-m", -1, 1, unit="m"), default=0.0,
+                   help="contact offset d_x from the joint-4 axis (m)")
+    p.add_argument("--dy-m", type=real("dy-m", -1, 1, unit="m"), default=0.0,
+                   help="contact offset d_y (m)")
     p.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="override a robot parameter of Table 2.2, e.g. --set m3_kg=8 (repeatable)")
     p.add_argument("--gradient", action="store_true", help="add derivatives of Pn and γ")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--json", action="store_true", help="print strict JSON")
     p.set_defaults(func=_cmd_impact)
 
     add_study_command(sub, "study-impact", main="pegvib_opt.workflows.impact:main",
                       help="chapter-2 study (Figs 2.9-2.26 analogues, claims table)",
-                      default_config="studies/impact.toml", default_out="results/impact")
+                      default_out="results/impact")
     add_study_command(sub, "optimise-placement", main="pegvib_opt.workflows.placement:main",
                       help="IPOPT: configuration, chamfer angle, Pareto front, min-max hole "
                            "placement",
-                      default_config="studies/placement.toml", default_out="results/placement")
+                      default_out="results/placement")

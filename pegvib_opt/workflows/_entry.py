@@ -1,22 +1,57 @@
 """The one command-line entry shared by every study (private).
 
 ``studies/<name>.py`` and ``pegvib-opt study-<name>`` both end here: parse
-``--config``/``--out``/``--no-progress``, load the TOML, run, print a summary;
-bad input is one line on stderr and exit status 2, Ctrl-C exit status 130.
+``--config``/``--out``/``--set``/``--no-progress``; validate the whole study file
+through its schema (with the overrides) and check that the output folder can be
+written, both before any work; write ``effective_config.toml`` beside the results;
+run; print a summary. Bad input is one line on stderr and exit status 2, Ctrl-C
+exit status 130.
 """
 
 from __future__ import annotations
 
-import argparse
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..config import load_toml
+from ..config import check_output_dir, load_toml
 from ..errors import ModelError, ParameterError
 
 RunFn = Callable[..., Mapping[str, Any]]
+
+
+def _write_text(path: Path, text: str) -> None:
+    """Atomic when the integrity helper's writer exists, else a plain write."""
+    try:
+        from .. import _io  # type: ignore[attr-defined]
+    except ImportError:
+        _io = None
+    writer = None
+    if _io is not None:
+        writer = getattr(_io, "write_text_atomic", None) or getattr(_io, "atomic_write_text", None)
+    if writer is None:
+        path.write_text(text, encoding="utf-8")
+        return
+    writer(path, text)
+
+
+def prepare(name: str, config: str | None, overrides: Sequence[str], out: str | Path
+            ) -> tuple[dict[str, Any], Path]:
+    """Validate the study file with its overrides and the output folder (no work yet);
+    write ``effective_config.toml``; return the complete configuration and the folder."""
+    from ..schemas import apply_overrides, effective_config_toml, packaged_config, study_name
+
+    study = study_name(name)
+    path = Path(config) if config is not None else packaged_config(study)
+    cfg = apply_overrides(study, load_toml(path), overrides, source=str(path))
+    out_dir = check_output_dir(out)
+    header = (f"Effective configuration of {name}: {path}"
+              + "".join(f"\n  --set {s}" for s in overrides)
+              + "\nEvery key, defaults filled in; rerun with --config on this file.")
+    _write_text(out_dir / "effective_config.toml", effective_config_toml(study, cfg,
+                                                                          header=header))
+    return cfg, out_dir
 
 
 def study_main(
@@ -24,18 +59,26 @@ def study_main(
     *,
     name: str,
     description: str,
-    default_config: str,
+    default_config: str | None = None,
     default_out: str,
     run: RunFn,
     summary: Callable[[Mapping[str, Any]], str] | None = None,
 ) -> int:
-    p = argparse.ArgumentParser(prog=name, description=description)
-    p.add_argument("--config", default=default_config, help="study TOML file")
+    """``default_config`` is ignored (kept for compatibility): the default is the study
+    file shipped inside the package, so the command works from any folder."""
+    from ..cli._common import Parser, add_set_option
+
+    p = Parser(prog=name, description=description)
+    p.add_argument("--config", default=None,
+                   help="study TOML file (default: the packaged file; `pegvib-opt init-config` "
+                        "writes an editable copy)")
     p.add_argument("--out", default=default_out, help="output folder")
+    add_set_option(p)
     p.add_argument("--no-progress", action="store_true", help="hide progress bars")
     args = p.parse_args(argv)
     try:
-        res = run(load_toml(args.config), Path(args.out), progress=not args.no_progress)
+        cfg, out = prepare(name, args.config, args.overrides, args.out)
+        res = run(cfg, out, progress=not args.no_progress)
     except (ParameterError, ModelError) as exc:
         print(f"{name}: error: {exc}", file=sys.stderr)
         return 2

@@ -41,7 +41,6 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
-from ..config import merge_defaults
 from ..engagement.bench import BenchParams, SimulatedBench, Surface, calibrate_slope
 from ..engagement.compliance import identify_compliance, scaled_error
 from ..engagement.plots import (
@@ -57,6 +56,7 @@ from ..errors import ParameterError
 from ..geometry import PegHole, Uncertainty
 from ..path import LissajousPath
 from ..provenance import Provenance, write_provenance
+from ..schemas import load_study_config, study_defaults
 from ..search.sweep import PaperReading
 from ..search.vibration import amplitudes, frequency_limits
 from ..units import MM as _MM
@@ -74,24 +74,8 @@ __all__ = [
 ]
 
 
-#: Every key of the study file with its default (the TOML in studies/ repeats them).
-DEFAULTS: dict[str, dict[str, Any]] = {
-    "run": {"seed": 20261213, "n_jobs": 2, "progress": True},
-    "sweep": {"uncertainty_side_mm": 11.18, "k": 1.1, "theta_deg": 0.0,
-              "omega_rad_s": "eq3.11", "insertion_speed_mm_s": 50.0, "t_max_s": 60.0},
-    "bench": {"friction_coefficient": 0.2, "stop_delay_s": 0.19, "sample_rate_hz": 25.0,
-              "force_noise_n": 1.0, "moment_noise_nm": 0.02, "surface_slope_y": 0.00758,
-              "waviness_amplitude_mm": 0.003, "recalibrate_slope": False,
-              "target_ptv_n": 42.0, "peg_tilt_deg": [0.0, 0.1]},
-    "strategy": {"h_t_mm": 0.3, "safety_factor": 0.2, "angular_error_max_deg": 1.0,
-                 "zero_force_n": 5.0, "f_zs_n": "measured", "c33": "identified"},
-    "compliance": {"n_records": 60, "n_few": 4, "n_few_seeds": 20},
-    "contact_force": {"amplitudes_mm": [4.0, 8.0], "omegas_rad_s": [4.0, 5.0, 6.0],
-                      "depth_mm": 0.2, "duration_s": 10.0},
-    "monte_carlo": {"n_trials": 1000, "n_ablation_trials": 300, "batch": 25},
-    "sensitivity": {"n_trials": 100, "angular_error_max_deg": [0.5, 0.75, 1.0],
-                    "safety_factor": [0.1, 0.2, 0.5], "omega_scale": [0.5, 0.75, 1.0]},
-}
+#: Every key of the study file with its default (from the schema, pegvib_opt/schemas/).
+DEFAULTS: dict[str, dict[str, Any]] = study_defaults("engagement")
 
 PAPER = {
     "amplitude_mm": 4.0, "omega_eq37": 4.0, "omega_eq39": 8.4, "sweep_time_s": 4.71,
@@ -101,7 +85,7 @@ PAPER = {
 
 
 def _merge(cfg: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
-    return merge_defaults("engagement study", cfg, DEFAULTS)
+    return load_study_config("engagement", cfg)
 
 
 # ---------------------------------------------------------------------------- setup

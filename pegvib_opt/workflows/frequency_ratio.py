@@ -23,10 +23,10 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
-from ..config import check_keys
 from ..errors import ParameterError
 from ..geometry import PegHole, Uncertainty
 from ..provenance import Provenance, write_provenance
+from ..schemas import load_study_config
 from ..search.coverage import coverage_time, first_hit_times, summarise_engagement_times
 from ..search.frequency_search import (
     SweepProblem,
@@ -46,22 +46,6 @@ from ..search.vibration import frequency_limits
 
 __all__ = ["run", "main", "axis"]
 
-_SECTIONS = {
-    "parts": {"hole_radius_mm", "peg_radius_mm", "chamfer_width_mm", "chamfer_height_mm"},
-    "sweep": {"omega_rad_s", "t_max_s", "criterion", "layout", "boundary", "target_fraction",
-              "resolution_div", "safety_factor"},
-    "examples": {"example1_half_mm", "example2_half_mm", "k", "theta_deg",
-                 "exact_safety_factor"},
-    "maps": None,
-    "coverage_map": {"enabled", "half_mm", "k", "theta_deg"},
-    "ratio": {"ratios", "ratio_step", "k", "theta_deg", "robust_k_range"},
-    "optuna": {"ratios", "n_trials", "seed", "storage", "k_range", "theta_deg_range",
-               "grid_k_step", "grid_theta_step_deg"},
-    "paths": {"k", "half_mm", "t_end_s"},
-    "run": {"n_jobs"},
-}
-
-
 def axis(name: str, spec: Any) -> np.ndarray:
     """``[start, stop, step]`` → inclusive grid; a scalar → one value."""
     if isinstance(spec, (int, float)):
@@ -78,15 +62,6 @@ def axis(name: str, spec: Any) -> np.ndarray:
     return np.round(start + step * np.arange(n), 10)
 
 
-def _check(cfg: Mapping[str, Any]) -> None:
-    check_keys("study", cfg, _SECTIONS)
-    for sec, keys in _SECTIONS.items():
-        if sec in cfg and keys is not None:
-            check_keys(sec, cfg[sec], keys)
-    for name, m in cfg.get("maps", {}).items():
-        check_keys(f"maps.{name}", m, {"half_mm", "k", "theta_deg"})
-
-
 class _Ctx:
     """Everything the sections share (parsed once)."""
 
@@ -98,18 +73,17 @@ class _Ctx:
         import sys
 
         self.progress = progress and sys.stderr.isatty()
-        self.parts = PegHole.from_mm(**cfg.get("parts", {}))
+        self.parts = PegHole.from_mm(**cfg["parts"])
         self.tol = self.parts.tolerance_box()
-        sw = cfg.get("sweep", {})
-        self.omega = _v.positive("sweep.omega_rad_s", sw.get("omega_rad_s", 4.0))
-        self.t_max = _v.positive("sweep.t_max_s", sw.get("t_max_s", 60.0))
-        self.criterion = sw.get("criterion", "paper")
-        self.reading = PaperReading(sw.get("layout", "centered"),
-                                    sw.get("boundary", "uncertainty"))
-        self.q = sw.get("target_fraction", 0.999)
-        self.res = self.tol.tx_m / _v.positive("sweep.resolution_div", sw.get("resolution_div", 40))
-        self.safety = sw.get("safety_factor", 1.0)
-        self.n_jobs = int(cfg.get("run", {}).get("n_jobs", 2))
+        sw = cfg["sweep"]  # validated and complete (pegvib_opt/schemas/frequency_ratio.py)
+        self.omega = sw["omega_rad_s"]
+        self.t_max = sw["t_max_s"]
+        self.criterion = sw["criterion"]
+        self.reading = PaperReading(sw["layout"], sw["boundary"])
+        self.q = sw["target_fraction"]
+        self.res = self.tol.tx_m / sw["resolution_div"]
+        self.safety = sw["safety_factor"]
+        self.n_jobs = cfg["run"]["n_jobs"]
         self.memory = Memory(location=str(out / ".cache"), verbose=0)
         self.seeds: dict[str, int] = {}
 
@@ -565,15 +539,15 @@ def _reproduction(ctx: _Ctx, examples: pd.DataFrame, maps: dict[str, Any],
 def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
     """Run the study described by ``cfg`` (the parsed TOML) into ``out_dir``."""
     t0 = time.perf_counter()
-    _check(cfg)
+    cfg = load_study_config("frequency_ratio", cfg)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     ctx = _Ctx(cfg, out, progress)
     examples = _section_examples(ctx)
     maps = _section_maps(ctx)
-    ratio = _section_ratio(ctx) if "ratio" in cfg else None
-    paths = _section_paths(ctx) if "paths" in cfg else None
-    opt = _section_optuna(ctx) if cfg.get("optuna", {}).get("ratios") else None
+    ratio = _section_ratio(ctx) if cfg["ratio"]["enabled"] else None
+    paths = _section_paths(ctx) if cfg["paths"]["enabled"] else None
+    opt = _section_optuna(ctx) if cfg["optuna"]["ratios"] else None
     eng = _section_engagement(ctx, maps)
     repro = _reproduction(ctx, examples, maps, ratio, paths)
     wall = time.perf_counter() - t0

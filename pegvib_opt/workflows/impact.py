@@ -21,33 +21,18 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
-from ..config import merge_defaults
 from ..errors import ParameterError
 from ..impact.plots import plot_map
 from ..impact.scara import PARAMETER_NAMES, ScaraParameters, scara_impact_model
 from ..provenance import Provenance, write_provenance
+from ..schemas import load_study_config, study_defaults
 from ..units import DEG
 
 __all__ = ["run", "main", "DEFAULT_CONFIG", "nominal_point", "FIGURES"]
 
 
-DEFAULT_CONFIG: dict[str, Any] = {
-    "nominal": {
-        "theta1_deg": 0.0, "theta2_deg": 90.0, "d3_m": 0.2, "theta4_deg": 0.0,
-        "theta1_dot_rad_s": 0.0, "theta2_dot_rad_s": 0.0, "insertion_speed_m_s": 0.05,
-        "theta4_dot_rad_s": 0.0, "alpha_deg": 45.0, "phi_deg": 45.0, "e": 0.3, "mu": 0.2,
-        "mu_prime": None, "dx_m": 0.0, "dy_m": 0.0,
-    },
-    "robot": {},
-    "grid": {"n": 41},
-    "ranges": {
-        "alpha_deg": [5.0, 85.0], "e": [0.0, 1.0], "mu": [0.0, 1.0], "speed_m_s": [0.01, 0.2],
-        "theta1_deg": [-180.0, 180.0], "theta2_deg": [5.0, 175.0], "d3_m": [0.0, 0.3],
-        "theta4_deg": [-180.0, 180.0], "mass_scale": [0.25, 2.0], "length_scale": [0.5, 1.5],
-        "m3_kg": [1.0, 10.0], "r3_m": [0.01, 0.08],
-    },
-    "claims": {"n_random": 300, "seed": 1, "offset_m": 0.02, "theta1_dot_rad_s": 0.1},
-}
+#: Every key of the study file with its default (from the schema, pegvib_opt/schemas/).
+DEFAULT_CONFIG: dict[str, Any] = study_defaults("impact")
 
 # figure pair -> (x variable, y variable)
 FIGURES = {
@@ -72,16 +57,7 @@ _LABELS = {
 
 
 def _merge(cfg: Mapping[str, Any]) -> dict[str, Any]:
-    out = merge_defaults("study-impact", cfg, DEFAULT_CONFIG, free_sections=("robot",))
-    ScaraParameters().replace(**out["robot"])  # names and values checked
-    out["grid"]["n"] = _v.positive_int("grid.n", out["grid"]["n"])
-    if out["grid"]["n"] < 3 or out["grid"]["n"] > 401:
-        raise ParameterError(f"grid.n must be in [3, 401] (got {out['grid']['n']})")
-    for k, (lo, hi) in out["ranges"].items():
-        _v.finite(f"ranges.{k}[0]", lo)
-        if not _v.finite(f"ranges.{k}[1]", hi) > lo:
-            raise ParameterError(f"ranges.{k} must be [lo, hi] with hi > lo (got {[lo, hi]})")
-    return out
+    return load_study_config("impact", cfg)
 
 
 def nominal_point(cfg: Mapping[str, Any]) -> dict[str, Any]:

@@ -21,7 +21,6 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
-from ..config import check_keys, merge_defaults
 from ..errors import ParameterError
 from ..impact.placement import (
     ConfigurationBounds,
@@ -38,38 +37,18 @@ from ..impact.placement import (
 from ..impact.plots import plot_pareto, plot_workspace_map
 from ..impact.scara import ScaraParameters, scara_impact_model
 from ..provenance import Provenance, write_provenance
+from ..schemas import load_study_config, study_defaults
 from ..units import DEG
 
 __all__ = ["run", "main", "DEFAULT_CONFIG"]
 
 
-DEFAULT_CONFIG: dict[str, Any] = {
-    "conditions": {"e": 0.3, "mu": 0.2, "mu_prime": None, "phi_deg": 45.0, "alpha_deg": 45.0,
-                   "insertion_speed_m_s": 0.05, "dx_m": 0.0, "dy_m": 0.0},
-    "robot": {},
-    "configuration": {"theta2_deg": [15.0, 165.0], "theta4_deg": [-180.0, 180.0],
-                      "alpha_deg": [15.0, 75.0], "objectives": ["Pn", "gamma", "weighted"],
-                      "weight": 0.5, "Pn_ref_Ns": 0.6, "gamma_ref_deg": 45.0, "n_starts": 6,
-                      "seed": 0, "pareto_points": 12, "pareto_fixed_alpha_deg": 45.0, "grid_n": 25},
-    "placement": {"x_range_m": [0.2, 0.85], "y_range_m": [-0.6, 0.6], "theta2_min_deg": 15.0,
-                  "n_phi": 24, "objectives": ["Pn", "gamma"], "n_starts": 6, "seed": 0,
-                  "map_n_xy": 41, "map_n_theta4": 24, "check_n_phi": 720,
-                  "refine": True},
-    "scenarios": {"on_axis": {"dx_m": 0.0, "dy_m": 0.0}, "offset_30mm": {"dx_m": 0.03, "dy_m": 0.0}},
-}
+#: Every key of the study file with its default (from the schema, pegvib_opt/schemas/).
+DEFAULT_CONFIG: dict[str, Any] = study_defaults("placement")
 
 
 def _merge(cfg: Mapping[str, Any]) -> dict[str, Any]:
-    out = merge_defaults("optimise-placement", cfg, DEFAULT_CONFIG,
-                         free_sections=("robot", "scenarios"))
-    ScaraParameters().replace(**out["robot"])  # names and values checked
-    for name, sc in out["scenarios"].items():
-        if not isinstance(sc, Mapping):
-            raise ParameterError(f"[scenarios.{name}] must be a table")
-        check_keys(f"scenarios.{name}", sc, DEFAULT_CONFIG["conditions"])
-    if not out["scenarios"]:
-        raise ParameterError("[scenarios] must define at least one scenario")
-    return out
+    return load_study_config("placement", cfg)
 
 
 def _conditions(c: Mapping[str, Any], robot: Mapping[str, Any]) -> ImpactConditions:

@@ -1,0 +1,177 @@
+"""One pydantic schema per study file: the single source of every default.
+
+Each workflow gets its configuration through :func:`load_study_config`, which
+validates the whole file (every section, the Optuna one included) before any
+computation and returns the complete nested dict, defaults filled in::
+
+    cfg = load_study_config("engagement", config)
+
+A bad file is one :class:`~pegvib_opt.errors.ParameterError` line naming the file,
+the key path, the value and the valid range. The default files ship inside the
+package (``pegvib_opt/configs/<study>.toml``, see :func:`packaged_config`).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Mapping, Sequence
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, ValidationError
+
+from ..errors import ParameterError
+from ._base import format_validation_error
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["STUDIES", "study_name", "schema", "load_study_config", "study_defaults",
+           "packaged_config", "apply_overrides", "effective_config_toml", "infer_study"]
+
+#: study name -> "module:class" of its schema
+STUDIES = {
+    "frequency_ratio": "frequency_ratio:FrequencyRatioConfig",
+    "impact": "impact:ImpactConfig",
+    "placement": "placement:PlacementConfig",
+    "engagement": "engagement:EngagementConfig",
+}
+_ALIASES = {
+    "frequency-ratio": "frequency_ratio", "study-frequency-ratio": "frequency_ratio",
+    "study-impact": "impact", "optimise-placement": "placement",
+    "optimize-placement": "placement", "study-engagement": "engagement",
+}
+
+
+def study_name(name: str) -> str:
+    """Canonical study name (``frequency-ratio`` and the command names are accepted)."""
+    n = _ALIASES.get(name, name)
+    if n not in STUDIES:
+        raise ParameterError(f"study must be one of {', '.join(s.replace('_', '-') for s in STUDIES)}"
+                             f" (got {name!r})")
+    return n
+
+
+def schema(study: str) -> type[BaseModel]:
+    """The pydantic model of a study file."""
+    import importlib
+
+    mod, cls = STUDIES[study_name(study)].split(":")
+    return getattr(importlib.import_module(f".{mod}", __name__), cls)
+
+
+def _dump(model: BaseModel) -> dict[str, Any]:
+    to = getattr(model, "to_config", None)
+    return to() if to is not None else model.model_dump()
+
+
+def _read(path: str | Path) -> dict[str, Any]:
+    from ..config import load_toml
+
+    return load_toml(path)
+
+
+def load_study_config(study: str, config: Mapping[str, Any] | str | Path | None = None, *,
+                      source: str | None = None) -> dict[str, Any]:
+    """Validate a study configuration and return it complete (defaults filled in).
+
+    ``config`` is the parsed TOML (a mapping), a path to a TOML file, or ``None`` for
+    the packaged default file. ``source`` names the file in error messages.
+    """
+    cls = schema(study)
+    if config is None:
+        config = packaged_config(study)
+    if isinstance(config, (str, Path)):
+        source = source or str(config)
+        config = _read(config)
+    if not isinstance(config, Mapping):
+        raise ParameterError(f"{source or 'config'}: a study configuration must be a table "
+                             f"(got {type(config).__name__})")
+    try:
+        model = cls.model_validate(dict(config))
+    except ValidationError as exc:
+        raise ParameterError(format_validation_error(exc, cls, source or "config")) from None
+    except ParameterError as exc:  # raised by a library check inside a validator
+        raise ParameterError(f"{source or 'config'}: {exc}") from None
+    return _dump(model)
+
+
+def study_defaults(study: str) -> dict[str, Any]:
+    """The complete default configuration of a study (from its schema)."""
+    return _dump(schema(study)())
+
+
+def packaged_config(study: str) -> Path:
+    """Path of the default study file shipped inside the package."""
+    ref = resources.files("pegvib_opt") / "configs" / f"{study_name(study)}.toml"
+    return Path(str(ref))
+
+
+def infer_study(path: str | Path, table: Mapping[str, Any]) -> str:
+    """The study a file belongs to: from its name, else from its sections."""
+    stem = Path(path).stem.replace("-", "_")
+    if stem in STUDIES:
+        return stem
+    cands = [s for s in STUDIES if set(table) and set(table) <= set(schema(s).model_fields)]
+    if len(cands) == 1:
+        return cands[0]
+    raise ParameterError(f"cannot tell which study {str(path)!r} is for "
+                         f"(candidates: {', '.join(cands) or 'none'}); give --study")
+
+
+def _parse_value(text: str) -> Any:
+    """A TOML value (``4``, ``4.0``, ``true``, ``[1, 2]``, ``"x"``); a bare word is a string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def apply_overrides(study: str, config: Mapping[str, Any], sets: Sequence[str], *,
+                    source: str = "config") -> dict[str, Any]:
+    """Apply ``--set section.key=value`` overrides and validate the result.
+
+    The value is read as a TOML value and typed through the schema (``--set
+    sweep.omega_rad_s=abc`` is refused); a key given twice is an error.
+    """
+    cfg = load_study_config(study, config, source=source)
+    seen: set[str] = set()
+    for item in sets:
+        key, eq, text = item.partition("=")
+        key = key.strip()
+        if not eq or not key:
+            raise ParameterError(f"--set expects section.key=value (got {item!r})")
+        if key in seen:
+            raise ParameterError(f"--set {key} given twice")
+        seen.add(key)
+        parts = key.split(".")
+        if len(parts) < 2 or not all(parts):
+            raise ParameterError(f"--set expects section.key=value (got {item!r})")
+        node: Any = cfg
+        for p in parts[:-1]:
+            if not isinstance(node, dict):
+                raise ParameterError(f"--set {key}: {p!r} is not a table")
+            node = node.setdefault(p, {})
+        if not isinstance(node, dict):
+            raise ParameterError(f"--set {key}: {parts[-2]!r} is not a table")
+        node[parts[-1]] = _parse_value(text.strip())
+    return load_study_config(study, cfg, source=f"{source} with --set")
+
+
+def _drop_none(d: Any) -> Any:
+    if isinstance(d, Mapping):
+        return {k: _drop_none(v) for k, v in d.items() if v is not None}
+    if isinstance(d, (list, tuple)):
+        return [_drop_none(v) for v in d]
+    return d
+
+
+def effective_config_toml(study: str, cfg: Mapping[str, Any], *, header: str = "") -> str:
+    """The complete configuration as TOML text (keys whose value is "unset" omitted)."""
+    import tomli_w
+
+    head = "".join(f"# {line}\n" for line in header.splitlines())
+    return head + tomli_w.dumps(_drop_none(dict(cfg)))

@@ -1,0 +1,128 @@
+"""Schema of the chapter-4 engagement study file (``configs/engagement.toml``).
+
+Units: mm, N, s, rad/s, degrees (the library is SI inside). The work budget of a
+trial (sensor samples) and of the whole study is checked here, before any
+computation, and the error gives the estimate.
+"""
+
+from typing import Literal
+
+from pydantic import Field, StrictBool, StrictFloat, StrictInt, model_validator
+
+from ._base import Real, Section, choice, flag, integer, num, nums, seed
+
+#: sensor samples one trial may take: (t_max_s + 30 s of bench margin) × sample_rate_hz
+MAX_SAMPLES_PER_TRIAL = 200_000
+#: sensor samples the whole study may take (all trials of every experiment)
+MAX_STUDY_SAMPLES = 500_000_000
+
+
+def trial_samples(t_max_s: float, sample_rate_hz: float) -> int:
+    """Upper estimate of the sensor samples of one trial (the bench's own margin is
+    200 sample periods + 30 s past ``t_max_s``)."""
+    return int((t_max_s + 30.0) * sample_rate_hz) + 200
+
+
+class RunSection(Section):
+    seed: StrictInt = seed(20261213)
+    n_jobs: StrictInt = integer(2, ge=1, le=256)
+    progress: StrictBool = flag(True)
+
+
+class Sweep(Section):
+    uncertainty_side_mm: StrictFloat = num(11.18, gt=0, le=100, unit="mm")
+    k: StrictFloat = num(1.1, gt=0, le=10)
+    theta_deg: StrictFloat = num(0.0, ge=-360, le=360, unit="deg")
+    omega_rad_s: Literal["eq3.11"] | Real(gt=0, le=1000) = Field(
+        "eq3.11", description="\"eq3.11\" or a number in (0, 1000] rad/s")
+    insertion_speed_mm_s: StrictFloat = num(50.0, gt=0, le=1000, unit="mm/s")
+    t_max_s: StrictFloat = num(60.0, gt=0, le=600, unit="s")
+
+
+class Bench(Section):
+    friction_coefficient: StrictFloat = num(0.2, ge=0, le=2)
+    stop_delay_s: StrictFloat = num(0.19, gt=0, le=10, unit="s")
+    sample_rate_hz: StrictFloat = num(25.0, gt=0, le=1000, unit="Hz")
+    force_noise_n: StrictFloat = num(1.0, ge=0, le=100, unit="N")
+    moment_noise_nm: StrictFloat = num(0.02, ge=0, le=10, unit="N m")
+    surface_slope_y: StrictFloat = num(0.00758, ge=-0.2, le=0.2)
+    waviness_amplitude_mm: StrictFloat = num(0.003, ge=0, le=1, unit="mm")
+    recalibrate_slope: StrictBool = flag(False)
+    target_ptv_n: StrictFloat = num(42.0, gt=0, le=1000, unit="N")
+    peg_tilt_deg: list[Real(ge=-10, le=10)] = nums([0.0, 0.1], ge=-10, le=10, unit="deg",
+                                                  min_length=2, max_length=2)
+
+
+class Strategy(Section):
+    h_t_mm: StrictFloat = num(0.3, gt=0, le=10, unit="mm")
+    safety_factor: StrictFloat = num(0.2, ge=0, le=1)
+    angular_error_max_deg: StrictFloat = num(1.0, gt=0, le=10, unit="deg")
+    zero_force_n: StrictFloat = num(5.0, gt=0, le=1000, unit="N")
+    f_zs_n: Literal["measured"] | Real(gt=0, le=10000) = Field(
+        "measured", description="\"measured\" or a number in (0, 10000] N")
+    c33: Literal["identified"] | Real(gt=0, le=1) = Field(
+        "identified", description="\"identified\" or a number in (0, 1] m/N")
+
+
+class Compliance(Section):
+    n_records: StrictInt = integer(60, ge=6, le=100_000)
+    n_few: StrictInt = integer(4, ge=1, le=100_000)
+    n_few_seeds: StrictInt = integer(20, ge=1, le=10_000)
+
+
+class ContactForce(Section):
+    amplitudes_mm: list[Real(gt=0, le=100)] = nums([4.0, 8.0], gt=0, le=100, unit="mm",
+                                                  max_length=100)
+    omegas_rad_s: list[Real(gt=0, le=1000)] = nums([4.0, 5.0, 6.0], gt=0, le=1000,
+                                                  unit="rad/s", max_length=100)
+    depth_mm: StrictFloat = num(0.2, gt=0, le=10, unit="mm")
+    duration_s: StrictFloat = num(10.0, gt=0, le=600, unit="s")
+
+
+class MonteCarlo(Section):
+    n_trials: StrictInt = integer(1000, ge=1, le=1_000_000)
+    n_ablation_trials: StrictInt = integer(300, ge=1, le=1_000_000)
+    batch: StrictInt = integer(25, ge=1, le=100_000)
+
+
+class Sensitivity(Section):
+    n_trials: StrictInt = integer(100, ge=1, le=1_000_000)
+    angular_error_max_deg: list[Real(gt=0, le=10)] = nums([0.5, 0.75, 1.0], gt=0, le=10,
+                                                          unit="deg", max_length=100)
+    safety_factor: list[Real(ge=0, le=1)] = nums([0.1, 0.2, 0.5], ge=0, le=1, max_length=100)
+    omega_scale: list[Real(gt=0, le=1)] = nums([0.5, 0.75, 1.0], gt=0, le=1, max_length=100)
+
+
+class EngagementConfig(Section):
+    """The whole study file; every section and key optional."""
+
+    run: RunSection = Field(default_factory=RunSection, description="a table")
+    sweep: Sweep = Field(default_factory=Sweep, description="a table")
+    bench: Bench = Field(default_factory=Bench, description="a table")
+    strategy: Strategy = Field(default_factory=Strategy, description="a table")
+    compliance: Compliance = Field(default_factory=Compliance, description="a table")
+    contact_force: ContactForce = Field(default_factory=ContactForce, description="a table")
+    monte_carlo: MonteCarlo = Field(default_factory=MonteCarlo, description="a table")
+    sensitivity: Sensitivity = Field(default_factory=Sensitivity, description="a table")
+
+    @model_validator(mode="after")
+    def _budget(self):
+        per = trial_samples(self.sweep.t_max_s, self.bench.sample_rate_hz)
+        if per > MAX_SAMPLES_PER_TRIAL:
+            raise ValueError(f"sweep.t_max_s = {self.sweep.t_max_s:g} s at bench.sample_rate_hz"
+                             f" = {self.bench.sample_rate_hz:g} Hz gives up to {per} samples "
+                             f"per trial; must be <= {MAX_SAMPLES_PER_TRIAL}")
+        s = self.sensitivity
+        n_settings = (len(s.angular_error_max_deg) * len(s.safety_factor)
+                      + len(s.omega_scale))
+        trials = (8 + self.monte_carlo.n_trials + 4 * self.monte_carlo.n_ablation_trials
+                  + n_settings * s.n_trials)
+        total = trials * per
+        if total > MAX_STUDY_SAMPLES:
+            raise ValueError(f"the study runs about {trials} trials of up to {per} samples "
+                             f"= {total:.3g} samples; must be <= {MAX_STUDY_SAMPLES:.0e} "
+                             "(reduce monte_carlo / sensitivity n_trials or sweep.t_max_s)")
+        return self
+
+
+__all__ = ["EngagementConfig", "trial_samples", "MAX_SAMPLES_PER_TRIAL", "choice"]

@@ -1,0 +1,118 @@
+"""Schema of the chapter-2 impact study file (``configs/impact.toml``) and the pieces the
+placement schema shares (robot overrides, impact conditions).
+
+Angles in degrees; SI otherwise.
+"""
+
+from typing import Optional
+
+from pydantic import Field, StrictFloat, StrictInt, model_validator
+
+from ._base import PairOf, Real, Section, integer, num, pair, seed
+
+Opt = Optional  # noqa: UP045 - pydantic evaluates these annotations at runtime on py3.10
+
+
+def _opt(gt=None, ge=None, lt=None, le=None, unit: str = "") -> object:
+    return num(None, gt=gt, ge=ge, lt=lt, le=le, unit=unit)
+
+
+class Robot(Section):
+    """Overrides of Table 2.2 / ``ScaraParameters`` (a missing key keeps the table's value).
+
+    The keys must be the fields of :class:`~pegvib_opt.impact.scara.ScaraParameters`
+    (checked by a test)."""
+
+    a1_m: Opt[Real(gt=0, le=10)] = _opt(gt=0, le=10, unit="m")
+    a2_m: Opt[Real(gt=0, le=10)] = _opt(gt=0, le=10, unit="m")
+    a3_m: Opt[Real(gt=0, le=10)] = _opt(gt=0, le=10, unit="m")
+    r1_m: Opt[Real(gt=0, le=10)] = _opt(gt=0, le=10, unit="m")
+    r2_m: Opt[Real(gt=0, le=10)] = _opt(gt=0, le=10, unit="m")
+    r3_m: Opt[Real(gt=0, le=10)] = _opt(gt=0, le=10, unit="m")
+    d1_m: Opt[Real(ge=-10, le=10)] = _opt(ge=-10, le=10, unit="m")
+    h1_m: Opt[Real(gt=0, le=10)] = _opt(gt=0, le=10, unit="m")
+    h2_m: Opt[Real(gt=0, le=10)] = _opt(gt=0, le=10, unit="m")
+    m11_kg: Opt[Real(gt=0, le=1000)] = _opt(gt=0, le=1000, unit="kg")
+    m12_kg: Opt[Real(gt=0, le=1000)] = _opt(gt=0, le=1000, unit="kg")
+    m13_kg: Opt[Real(gt=0, le=1000)] = _opt(gt=0, le=1000, unit="kg")
+    m21_kg: Opt[Real(gt=0, le=1000)] = _opt(gt=0, le=1000, unit="kg")
+    m22_kg: Opt[Real(gt=0, le=1000)] = _opt(gt=0, le=1000, unit="kg")
+    m23_kg: Opt[Real(gt=0, le=1000)] = _opt(gt=0, le=1000, unit="kg")
+    m3_kg: Opt[Real(gt=0, le=1000)] = _opt(gt=0, le=1000, unit="kg")
+    I1_kgm2: Opt[Real(ge=0, le=1000)] = _opt(ge=0, le=1000, unit="kg m^2")
+    I2_kgm2: Opt[Real(ge=0, le=1000)] = _opt(ge=0, le=1000, unit="kg m^2")
+    I3_kg: Opt[Real(ge=0, le=1000)] = _opt(ge=0, le=1000, unit="kg")
+    I4_kgm2: Opt[Real(ge=0, le=1000)] = _opt(ge=0, le=1000, unit="kg m^2")
+    ag_m: Opt[Real(ge=-10, le=10)] = _opt(ge=-10, le=10, unit="m")
+
+
+class Nominal(Section):
+    theta1_deg: StrictFloat = num(0.0, ge=-360, le=360, unit="deg")
+    theta2_deg: StrictFloat = num(90.0, ge=-360, le=360, unit="deg")
+    d3_m: StrictFloat = num(0.2, ge=-10, le=10, unit="m")
+    theta4_deg: StrictFloat = num(0.0, ge=-360, le=360, unit="deg")
+    theta1_dot_rad_s: StrictFloat = num(0.0, ge=-100, le=100, unit="rad/s")
+    theta2_dot_rad_s: StrictFloat = num(0.0, ge=-100, le=100, unit="rad/s")
+    insertion_speed_m_s: StrictFloat = num(0.05, gt=0, le=10, unit="m/s")
+    theta4_dot_rad_s: StrictFloat = num(0.0, ge=-100, le=100, unit="rad/s")
+    alpha_deg: StrictFloat = num(45.0, gt=0, lt=90, unit="deg")
+    phi_deg: StrictFloat = num(45.0, ge=-360, le=360, unit="deg")
+    e: StrictFloat = num(0.3, ge=0, le=1)
+    mu: StrictFloat = num(0.2, ge=0, le=2)
+    mu_prime: Opt[Real(ge=0, le=2)] = Field(None, description="a number in [0, 2] "
+                                            "(omit it to use mu)")
+    dx_m: StrictFloat = num(0.0, ge=-1, le=1, unit="m")
+    dy_m: StrictFloat = num(0.0, ge=-1, le=1, unit="m")
+
+    @model_validator(mode="after")
+    def _not_singular(self):
+        if abs(self.theta2_deg) % 180.0 == 0.0:
+            raise ValueError(f"theta2_deg = {self.theta2_deg:g} is a stretched or folded arm "
+                             "(singular); use a value away from 0 and ±180")
+        return self
+
+
+class Grid(Section):
+    n: StrictInt = integer(41, ge=3, le=401)
+
+
+class Ranges(Section):
+    """[lo, hi] of every swept variable."""
+
+    alpha_deg: PairOf(gt=0, lt=90) = pair([5.0, 85.0], gt=0, lt=90, unit="deg")
+    e: PairOf(ge=0, le=1) = pair([0.0, 1.0], ge=0, le=1)
+    mu: PairOf(ge=0, le=2) = pair([0.0, 1.0], ge=0, le=2)
+    speed_m_s: PairOf(gt=0, le=10) = pair([0.01, 0.2], gt=0, le=10, unit="m/s")
+    theta1_deg: PairOf(ge=-360, le=360) = pair([-180.0, 180.0], ge=-360, le=360, unit="deg")
+    theta2_deg: PairOf(gt=0, lt=180) = pair([5.0, 175.0], gt=0, lt=180, unit="deg")
+    d3_m: PairOf(ge=-10, le=10) = pair([0.0, 0.3], ge=-10, le=10, unit="m")
+    theta4_deg: PairOf(ge=-360, le=360) = pair([-180.0, 180.0], ge=-360, le=360, unit="deg")
+    mass_scale: PairOf(gt=0, le=100) = pair([0.25, 2.0], gt=0, le=100)
+    length_scale: PairOf(gt=0, le=100) = pair([0.5, 1.5], gt=0, le=100)
+    m3_kg: PairOf(gt=0, le=1000) = pair([1.0, 10.0], gt=0, le=1000, unit="kg")
+    r3_m: PairOf(gt=0, le=10) = pair([0.01, 0.08], gt=0, le=10, unit="m")
+
+
+class Claims(Section):
+    n_random: StrictInt = integer(300, ge=1, le=100_000)
+    seed: StrictInt = seed(1)
+    offset_m: StrictFloat = num(0.02, ge=-1, le=1, unit="m")
+    theta1_dot_rad_s: StrictFloat = num(0.1, ge=-100, le=100, unit="rad/s")
+
+
+class ImpactConfig(Section):
+    """The whole study file; every section and key optional."""
+
+    nominal: Nominal = Field(default_factory=Nominal, description="a table")
+    robot: Robot = Field(default_factory=Robot, description="a table")
+    grid: Grid = Field(default_factory=Grid, description="a table")
+    ranges: Ranges = Field(default_factory=Ranges, description="a table")
+    claims: Claims = Field(default_factory=Claims, description="a table")
+
+    def to_config(self) -> dict:
+        out = self.model_dump()
+        out["robot"] = self.robot.model_dump(exclude_none=True)
+        return out
+
+
+__all__ = ["ImpactConfig", "Robot", "Nominal"]
