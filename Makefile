@@ -1,5 +1,8 @@
 # pegvib_opt — every target that runs code first makes .venv and installs the
 # package with its dev extra, so each works as the first command on a fresh clone.
+# The study targets use the default study files shipped in pegvib_opt/configs/
+# (studies/*.toml are copies to read; override one key with
+# `pegvib-opt study-... --set section.key=value`).
 .DEFAULT_GOAL := help
 SHELL := /bin/bash
 
@@ -39,16 +42,16 @@ bench: $(STAMP) ## speed benchmarks, printed as ratios measured in one run
 	$(PY) studies/bench_engagement.py
 
 study-frequency-ratio: $(STAMP) ## chapter 3: k-theta maps, Optuna search, reproduction table -> results/frequency_ratio/
-	$(PY) studies/frequency_ratio.py --config studies/frequency_ratio.toml --out results/frequency_ratio
+	$(PY) studies/frequency_ratio.py --out results/frequency_ratio
 
 study-impact: $(STAMP) ## chapter 2: impulse and departure-angle studies, claims table -> results/impact/
-	$(PY) studies/impact.py --config studies/impact.toml --out results/impact
+	$(PY) studies/impact.py --out results/impact
 
 optimise-placement: $(STAMP) ## chapter 2: IPOPT configuration/chamfer/placement optimisation -> results/placement/
-	$(PY) studies/placement.py --config studies/placement.toml --out results/placement
+	$(PY) studies/placement.py --out results/placement
 
 study-engagement: $(STAMP) ## chapter 4: simulated bench, force-based strategy -> results/engagement/
-	$(PY) studies/engagement.py --config studies/engagement.toml --out results/engagement
+	$(PY) studies/engagement.py --out results/engagement
 
 studies: study-frequency-ratio study-impact optimise-placement study-engagement ## every study
 

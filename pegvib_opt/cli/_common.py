@@ -117,7 +117,7 @@ def seed(name: str = "seed"):
 def refuse_budget(what: str, estimate: float, budget: float, hint: str) -> None:
     """Refuse a request whose work would exceed a stated budget (before any work)."""
     if estimate > budget:
-        raise ParameterError(f"{what}: about {estimate:.3g}; the budget is {budget:.3g} "
+        raise ParameterError(f"{what}: about {estimate:.3g}; the work budget is {budget:.3g} "
                              f"({hint})")
 
 

@@ -14,7 +14,7 @@ from ._base import Real, Section, choice, flag, integer, num, nums, seed
 #: sensor samples one trial may take: (t_max_s + 30 s of bench margin) × sample_rate_hz
 MAX_SAMPLES_PER_TRIAL = 200_000
 #: sensor samples the whole study may take (all trials of every experiment)
-MAX_STUDY_SAMPLES = 500_000_000
+MAX_STUDY_SAMPLES = 1_000_000_000
 
 
 def trial_samples(t_max_s: float, sample_rate_hz: float) -> int:
@@ -80,13 +80,13 @@ class ContactForce(Section):
 
 
 class MonteCarlo(Section):
-    n_trials: StrictInt = integer(1000, ge=1, le=1_000_000)
-    n_ablation_trials: StrictInt = integer(300, ge=1, le=1_000_000)
+    n_trials: StrictInt = integer(1000, ge=1, le=100_000)
+    n_ablation_trials: StrictInt = integer(300, ge=1, le=100_000)
     batch: StrictInt = integer(25, ge=1, le=100_000)
 
 
 class Sensitivity(Section):
-    n_trials: StrictInt = integer(100, ge=1, le=1_000_000)
+    n_trials: StrictInt = integer(100, ge=1, le=10_000)
     angular_error_max_deg: list[Real(gt=0, le=10)] = nums([0.5, 0.75, 1.0], gt=0, le=10,
                                                           unit="deg", max_length=100)
     safety_factor: list[Real(ge=0, le=1)] = nums([0.1, 0.2, 0.5], ge=0, le=1, max_length=100)
@@ -111,7 +111,7 @@ class EngagementConfig(Section):
         if per > MAX_SAMPLES_PER_TRIAL:
             raise ValueError(f"sweep.t_max_s = {self.sweep.t_max_s:g} s at bench.sample_rate_hz"
                              f" = {self.bench.sample_rate_hz:g} Hz gives up to {per} samples "
-                             f"per trial; must be <= {MAX_SAMPLES_PER_TRIAL}")
+                             f"per trial; the work budget is {MAX_SAMPLES_PER_TRIAL}")
         s = self.sensitivity
         n_settings = (len(s.angular_error_max_deg) * len(s.safety_factor)
                       + len(s.omega_scale))
@@ -120,7 +120,7 @@ class EngagementConfig(Section):
         total = trials * per
         if total > MAX_STUDY_SAMPLES:
             raise ValueError(f"the study runs about {trials} trials of up to {per} samples "
-                             f"= {total:.3g} samples; must be <= {MAX_STUDY_SAMPLES:.0e} "
+                             f"= {total:.3g} samples; the work budget is {MAX_STUDY_SAMPLES:.0e} "
                              "(reduce monte_carlo / sensitivity n_trials or sweep.t_max_s)")
         return self
 

@@ -110,7 +110,8 @@ class MapSpec(Section):
             raise ValueError(f"k must be > 0 (got {self.k})")
         n = axis_len(self.k) * axis_len(self.theta_deg)
         if n > MAX_MAP_CELLS:
-            raise ValueError(f"the (k, theta) grid has {n} cells; must have <= {MAX_MAP_CELLS}")
+            raise ValueError(f"the (k, theta) grid has {n} cells; the work budget is "
+                             f"{MAX_MAP_CELLS}")
         return self
 
 
@@ -145,7 +146,7 @@ class Ratio(Section):
         n_r = int(math.floor((hi - lo) / self.ratio_step + 1e-9)) + 1 + len(self.ratios)
         n = axis_len(self.k) * n_r
         if n > MAX_MAP_CELLS:
-            raise ValueError(f"the (k, ratio) grid has about {n} cells; must have <= "
+            raise ValueError(f"the (k, ratio) grid has about {n} cells; the work budget is "
                              f"{MAX_MAP_CELLS}")
         return self
 
@@ -167,7 +168,7 @@ class Optuna(Section):
         nk = axis_len([*self.k_range, self.grid_k_step])
         nt = axis_len([*self.theta_deg_range, self.grid_theta_step_deg])
         if nk * nt > MAX_MAP_CELLS:
-            raise ValueError(f"the comparison grid has {nk * nt} cells; must have <= "
+            raise ValueError(f"the comparison grid has {nk * nt} cells; the work budget is "
                              f"{MAX_MAP_CELLS}")
         return self
 
@@ -216,6 +217,6 @@ class FrequencyRatioConfig(Section):
             n = math.ceil(2 * h / res - 1e-9) ** 2
             if n > MAX_COVERAGE_CELLS:
                 raise ValueError(f"{key} = {h:g} with sweep.resolution_div = "
-                                 f"{self.sweep.resolution_div} gives {n} coverage cells; must "
-                                 f"give <= {MAX_COVERAGE_CELLS}")
+                                 f"{self.sweep.resolution_div} gives {n} coverage cells; the "
+                                 f"work budget is {MAX_COVERAGE_CELLS}")
         return self

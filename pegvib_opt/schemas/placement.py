@@ -79,7 +79,7 @@ class Placement(Section):
         n = self.map_n_xy**2 * self.map_n_theta4 * self.n_phi
         if n > MAX_PLACEMENT_EVALUATIONS:
             raise ValueError(f"the workspace map needs map_n_xy² × map_n_theta4 × n_phi = {n} "
-                             f"impact evaluations per scenario; must be <= "
+                             f"impact evaluations per scenario; the work budget is "
                              f"{MAX_PLACEMENT_EVALUATIONS}")
         return self
 
