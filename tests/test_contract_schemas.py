@@ -17,7 +17,6 @@ from pegvib_opt.schemas import (
     apply_overrides,
     load_study_config,
     packaged_config,
-    schema,
     study_defaults,
 )
 

@@ -36,6 +36,11 @@ class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
 
     def _get_help_string(self, action):
         h = action.help or ""
+        b = getattr(action.type, "bounds", None)
+        if b and b["lo"] is not None and "%(" not in h:
+            lb, rb = "(" if b["lo_open"] else "[", ")" if b["hi_open"] else "]"
+            hi = "2**32" if b["hi"] == SEED_LIMIT else f"{b['hi']:g}"
+            h += f"; valid {lb}{b['lo']:g}, {hi}{rb}"
         if action.default in (None, False, argparse.SUPPRESS) or "%(default)" in h:
             return h
         return h + " (default: %(default)s)"
@@ -57,7 +62,10 @@ class Parser(argparse.ArgumentParser):
 
 
 # ---------------------------------------------------------------------------- option types
-def _argtype(fn: Callable[[str], Any], name: str) -> Callable[[str], Any]:
+def _argtype(fn: Callable[[str], Any], name: str, **bounds: Any) -> Callable[[str], Any]:
+    """Wrap a ``_validate`` check as an argparse type; ``bounds`` (kind, lo, hi, lo_open,
+    hi_open) are kept on the function so tests and the fuzzer can find every range."""
+
     def conv(text: str) -> Any:
         try:
             return fn(text)
@@ -65,6 +73,7 @@ def _argtype(fn: Callable[[str], Any], name: str) -> Callable[[str], Any]:
             raise argparse.ArgumentTypeError(str(exc).removeprefix(f"{name} ")) from None
 
     conv.__name__ = name  # argparse names the type in "invalid <name> value"
+    conv.bounds = bounds  # type: ignore[attr-defined]
     return conv
 
 
@@ -88,7 +97,7 @@ def real(name: str, lo: float | None = None, hi: float | None = None, *,
                            math.inf if hi is None else hi, lo_open=lo_open, hi_open=hi_open,
                            unit=unit)
 
-    return _argtype(fn, name)
+    return _argtype(fn, name, kind="real", lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open)
 
 
 def integer(name: str, lo: int, hi: int, *, hi_open: bool = False):
@@ -106,7 +115,7 @@ def integer(name: str, lo: int, hi: int, *, hi_open: bool = False):
             raise ParameterError(f"{name} must be an integer in [{lo}, {hi_text}{rb} (got {n})")
         return n
 
-    return _argtype(fn, name)
+    return _argtype(fn, name, kind="int", lo=lo, hi=hi, lo_open=False, hi_open=hi_open)
 
 
 def seed(name: str = "seed"):

@@ -64,35 +64,34 @@ def register(sub) -> None:
                    help="position error x of the peg from the sweep centre (mm)")
     p.add_argument("--y-mm", type=real("y-mm", -100, 100, unit="mm"), default=4.0,
                    help="position error y (mm)")
-    p.add_argument("--uncertainty-side-mm", type=real("uncertainty-side-mm", 0, 100,
-                                                      lo_open=True, unit="mm"), default=11.18,
+    p.add_argument("--uncertainty-side-mm", type=real("uncertainty-side-mm", 1e-6, 100, unit="mm"), default=11.18,
                    help="side of the uncertainty square (mm), sets A = B by Eq 3.3")
-    p.add_argument("--k", type=real("k", 0, 10, lo_open=True), default=1.1,
-                   help="frequency ratio k, in (0, 10]")
+    p.add_argument("--k", type=real("k", 1e-3, 10), default=1.1,
+                   help="frequency ratio k")
     p.add_argument("--theta-deg", type=real("theta-deg", -360, 360, unit="deg"), default=0.0,
                    help="phase θ (deg)")
-    p.add_argument("--omega-rad-s", type=real("omega-rad-s", 0, 1000, lo_open=True,
+    p.add_argument("--omega-rad-s", type=real("omega-rad-s", 1e-6, 1000,
                                               unit="rad/s"), default=None,
-                   help="x frequency (rad/s), in (0, 1000]; default from Eq 3.11")
-    p.add_argument("--delay-s", type=real("delay-s", 0, 10, lo_open=True, unit="s"),
+                   help="x frequency (rad/s); default from Eq 3.11")
+    p.add_argument("--delay-s", type=real("delay-s", 1e-6, 10, unit="s"),
                    default=0.19, help="table stop delay t_d (s)")
-    p.add_argument("--sample-rate-hz", type=real("sample-rate-hz", 0, 1000, lo_open=True,
+    p.add_argument("--sample-rate-hz", type=real("sample-rate-hz", 1, 1000,
                                                  unit="Hz"), default=25.0,
-                   help="sensor sample rate (Hz), in (0, 1000]")
+                   help="sensor sample rate (Hz)")
     p.add_argument("--noise-n", type=real("noise-n", 0, 100, unit="N"), default=1.0,
                    help="sensor force noise (N, 1σ)")
     p.add_argument("--mu", type=real("mu", 0, 2), default=0.2,
                    help="friction coefficient, in [0, 2]")
-    p.add_argument("--h-t-mm", type=real("h-t-mm", 0, 10, lo_open=True, unit="mm"), default=0.3,
+    p.add_argument("--h-t-mm", type=real("h-t-mm", 1e-6, 10, unit="mm"), default=0.3,
                    help="Step-1 depth h_t (mm, < 0.67)")
-    p.add_argument("--f-zs-n", type=real("f-zs-n", 0, 10_000, lo_open=True, unit="N"),
+    p.add_argument("--f-zs-n", type=real("f-zs-n", 1e-6, 10_000, unit="N"),
                    default=42.0, help="safe value F_z,s (N)")
     p.add_argument("--safety-factor", type=real("safety-factor", 0, 1), default=0.2,
                    help="s of Eq 4.3, in [0, 1]")
     p.add_argument("--no-move-up", action="store_true", help="ablation: skip Step 4")
     p.add_argument("--no-h2-check", action="store_true", help="ablation: skip Steps 8-9")
-    p.add_argument("--t-max-s", type=real("t-max-s", 0, 600, lo_open=True, unit="s"),
-                   default=60.0, help="timeout on the table clock (s), in (0, 600]")
+    p.add_argument("--t-max-s", type=real("t-max-s", 1e-3, 600, unit="s"),
+                   default=60.0, help="timeout on the table clock (s)")
     p.add_argument("--seed", type=seed("seed"), default=0,
                    help="sensor-noise seed, an integer in [0, 2**32)")
     p.add_argument("--events", action="store_true", help="include the event log")

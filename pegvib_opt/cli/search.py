@@ -20,19 +20,19 @@ MAX_CELL_PERIODS = 2e8
 
 
 def _common(p) -> None:
-    p.add_argument("--uncertainty-mm", type=real("uncertainty-mm", 0, 1000, lo_open=True,
+    p.add_argument("--uncertainty-mm", type=real("uncertainty-mm", 1e-6, 1000,
                                                  unit="mm"), default=5.59,
                    help="half-width of the uncertainty box U each side of the centre (mm)")
-    p.add_argument("--uncertainty-y-mm", type=real("uncertainty-y-mm", 0, 1000, lo_open=True,
+    p.add_argument("--uncertainty-y-mm", type=real("uncertainty-y-mm", 1e-6, 1000,
                                                    unit="mm"), default=None,
                    help="half-height of U (mm); default: same as --uncertainty-mm")
-    p.add_argument("--tolerance-mm", type=real("tolerance-mm", 0, 100, lo_open=True, unit="mm"),
+    p.add_argument("--tolerance-mm", type=real("tolerance-mm", 1e-6, 100, unit="mm"),
                    default=None,
                    help="side of the tolerance box T (mm); default: from the Table 3.1 parts")
     p.add_argument("--safety-factor", type=real("safety-factor", 1, 10), default=1.0,
                    help="amplitude safety factor on Eq 3.3, in [1, 10]")
-    p.add_argument("--k", type=real("k", 0, 10, lo_open=True), default=1.1,
-                   help="frequency ratio k, in (0, 10]")
+    p.add_argument("--k", type=real("k", 1e-3, 10), default=1.1,
+                   help="frequency ratio k")
     p.add_argument("--json", action="store_true", help="print strict JSON")
 
 
@@ -143,16 +143,14 @@ def register(sub) -> None:
     p = sub.add_parser("vibration-params", help="amplitudes (Eq 3.3) and frequency limits "
                        "(Eqs 3.7-3.11)", description="Vibration amplitudes and frequency.")
     _common(p)
-    p.add_argument("--delay-s", type=real("delay-s", 0, 10, lo_open=True, unit="s"),
-                   default=0.19, help="stop delay t_d (s), in (0, 10]")
-    p.add_argument("--insertion-speed-mm-s", type=real("insertion-speed-mm-s", 0, 1000,
-                                                       lo_open=True, unit="mm/s"),
-                   default=50.0, help="insertion speed v_i (mm/s), in (0, 1000]")
-    p.add_argument("--chamfer-deg", type=real("chamfer-deg", 0, 90, lo_open=True, hi_open=True,
+    p.add_argument("--delay-s", type=real("delay-s", 1e-6, 10, unit="s"),
+                   default=0.19, help="stop delay t_d (s)")
+    p.add_argument("--insertion-speed-mm-s", type=real("insertion-speed-mm-s", 1e-6, 1000, unit="mm/s"),
+                   default=50.0, help="insertion speed v_i (mm/s)")
+    p.add_argument("--chamfer-deg", type=real("chamfer-deg", 1e-6, 90, hi_open=True,
                                               unit="deg"),
-                   default=45.0, help="chamfer angle α (deg), in (0, 90)")
-    p.add_argument("--natural-frequency-rad-s", type=real("natural-frequency-rad-s", 0, 1e6,
-                                                          lo_open=True, unit="rad/s"),
+                   default=45.0, help="chamfer angle α (deg)")
+    p.add_argument("--natural-frequency-rad-s", type=real("natural-frequency-rad-s", 1e-6, 1e6, unit="rad/s"),
                    default=None, help="first natural frequency ω_n (rad/s); omit if unknown")
     p.set_defaults(func=_cmd_params)
 
@@ -162,20 +160,20 @@ def register(sub) -> None:
                        f"({MAX_CROSSING_EVENTS:.0e} crossing events, {MAX_CELLS:.0e} cells, "
                        f"{MAX_CELL_PERIODS:.0e} cell-periods) are refused up front.")
     _common(p)
-    p.add_argument("--omega-rad-s", type=real("omega-rad-s", 0, 1000, lo_open=True,
+    p.add_argument("--omega-rad-s", type=real("omega-rad-s", 1e-6, 1000,
                                               unit="rad/s"),
-                   default=4.0, help="x frequency ω (rad/s), in (0, 1000]")
+                   default=4.0, help="x frequency ω (rad/s)")
     p.add_argument("--theta-deg", type=real("theta-deg", -360, 360, unit="deg"), default=0.0,
                    help="phase θ (deg)")
-    p.add_argument("--t-max-s", type=real("t-max-s", 0, 3600, lo_open=True, unit="s"),
-                   default=60.0, help="give up after this time (s), in (0, 3600]")
+    p.add_argument("--t-max-s", type=real("t-max-s", 1e-3, 3600, unit="s"),
+                   default=60.0, help="give up after this time (s)")
     p.add_argument("--layout", choices=["centered", "aligned"], default="centered",
                    help="reading of the paper's line layout")
     p.add_argument("--boundary", choices=["uncertainty", "path"], default="uncertainty",
                    help="reading of the paper's boundary values")
     p.add_argument("--coverage", type=real("coverage", 0, 1, lo_open=True), default=0.999,
-                   help="exact criterion: fraction of U to cover, in (0, 1]")
-    p.add_argument("--resolution-mm", type=real("resolution-mm", 0, 100, lo_open=True,
+                   help="exact criterion: fraction of U to cover")
+    p.add_argument("--resolution-mm", type=real("resolution-mm", 1e-6, 100,
                                                 unit="mm"), default=None,
                    help="exact criterion cell size (mm); default min(Tx, Ty)/40")
     p.set_defaults(func=_cmd_sweep)

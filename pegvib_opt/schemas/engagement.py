@@ -42,7 +42,7 @@ class Sweep(Section):
 class Bench(Section):
     friction_coefficient: StrictFloat = num(0.2, ge=0, le=2)
     stop_delay_s: StrictFloat = num(0.19, gt=0, le=10, unit="s")
-    sample_rate_hz: StrictFloat = num(25.0, gt=0, le=1000, unit="Hz")
+    sample_rate_hz: StrictFloat = num(25.0, ge=1, le=1000, unit="Hz")
     force_noise_n: StrictFloat = num(1.0, ge=0, le=100, unit="N")
     moment_noise_nm: StrictFloat = num(0.02, ge=0, le=10, unit="N m")
     surface_slope_y: StrictFloat = num(0.00758, ge=-0.2, le=0.2)
