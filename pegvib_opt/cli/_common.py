@@ -70,7 +70,10 @@ def _argtype(fn: Callable[[str], Any], name: str, **bounds: Any) -> Callable[[st
         try:
             return fn(text)
         except ParameterError as exc:
-            raise argparse.ArgumentTypeError(str(exc).removeprefix(f"{name} ")) from None
+            # "argument --x: must be ..." when the name is the option's; else keep the words
+            msg = str(exc).removeprefix(f"{name} ") if name.isidentifier() or " " not in name \
+                else str(exc)
+            raise argparse.ArgumentTypeError(msg) from None
 
     conv.__name__ = name  # argparse names the type in "invalid <name> value"
     conv.bounds = bounds  # type: ignore[attr-defined]

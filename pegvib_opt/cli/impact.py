@@ -85,7 +85,7 @@ def register(sub) -> None:
                    default=45.0, help="chamfer angle α in (0, 90) deg")
     p.add_argument("--phi-deg", type=real("phi-deg", -360, 360, unit="deg"), default=45.0,
                    help="contact location φ (deg)")
-    p.add_argument("--e", type=real("e", 0, 1), default=0.3,
+    p.add_argument("--e", type=real("coefficient of restitution", 0, 1), default=0.3,
                    help="coefficient of restitution in [0, 1]")
     p.add_argument("--mu", type=real("mu", 0, 2), default=0.2,
                    help="friction coefficient along t, in [0, 2]")

@@ -56,9 +56,9 @@ def test_setup_derives_paper_parameters():
 def test_config_rejects_unknown_keys_and_bad_values():
     with pytest.raises(ParameterError, match="typo"):
         build_setup({"bench": {"typo": 1}})
-    with pytest.raises(ParameterError, match="sample_rate_hz must be > 0"):
+    with pytest.raises(ParameterError, match="sample_rate_hz = 0: must be a number in"):
         build_setup({"bench": {"sample_rate_hz": 0}})
-    with pytest.raises(ParameterError, match="stop_delay_s must be > 0"):
+    with pytest.raises(ParameterError, match="stop_delay_s = -1: must be a number in"):
         build_setup({"bench": {"stop_delay_s": -1}})
 
 
@@ -110,7 +110,7 @@ def test_cli_engage_json_and_bad_input(capsys):
     assert out["outcome"] == "engaged" and out["n_search_movements"] == 1
     assert cli_main(["engage", "--sample-rate-hz", "0"]) == 2
     err = capsys.readouterr().err
-    assert "sample_rate_hz must be > 0" in err and len(err.strip().splitlines()) == 1
+    assert "--sample-rate-hz: must be in [1, 1000]" in err and len(err.strip().splitlines()) == 1
     assert cli_main(["engage", "--delay-s", "nan"]) == 2
 
 
@@ -120,4 +120,4 @@ def test_cli_study_engagement_bad_config_is_one_line_exit_2(tmp_path, capsys):
     assert cli_main(["study-engagement", "--config", str(bad), "--out",
                      str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
-    assert "sample_rate_hz must be > 0" in err and len(err.splitlines()) == 1
+    assert "sample_rate_hz = -25.0: must be a number in" in err and len(err.splitlines()) == 1

@@ -38,7 +38,7 @@ def test_impact_study_small_run(tmp_path):
 def test_impact_study_rejects_unknown_keys(tmp_path):
     with pytest.raises(ParameterError, match="unknown key"):
         wi.run({"nominal": {"thetaX_deg": 1.0}}, tmp_path, progress=False)
-    with pytest.raises(ParameterError, match="unknown SCARA parameter"):
+    with pytest.raises(ParameterError, match="unknown key 'robot.m9_kg'"):
         wi.run({"robot": {"m9_kg": 1.0}}, tmp_path, progress=False)
     with pytest.raises(ParameterError, match="ranges.e"):
         wi.run({"ranges": {"e": [1.0, 0.0]}}, tmp_path, progress=False)
