@@ -16,7 +16,7 @@ from .errors import ParameterError
 
 
 def _as_float(name: str, value: object) -> float:
-    if isinstance(value, bool):
+    if isinstance(value, (bool, str, bytes)):  # no string-as-number, no bool-as-number
         raise ParameterError(f"{name} must be a real number (got {value!r})")
     try:
         x = float(value)  # type: ignore[arg-type]

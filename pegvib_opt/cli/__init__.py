@@ -41,8 +41,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
-    except SystemExit as exc:  # --help, --version or a one-line usage error (exit 2)
-        return exc.code if isinstance(exc.code, int) else 0 if exc.code is None else 2
+    except SystemExit as exc:  # a one-line usage error returns 2; --help/--version exit
+        if exc.code in (0, None):
+            raise
+        return exc.code if isinstance(exc.code, int) else 2
     if not getattr(args, "func", None):
         parser.print_help()
         return 0

@@ -77,8 +77,10 @@ def study_main(
     p.add_argument("--no-progress", action="store_true", help="hide progress bars")
     try:
         args = p.parse_args(argv)
-    except SystemExit as exc:  # --help or a one-line usage error (exit 2)
-        return exc.code if isinstance(exc.code, int) else 0 if exc.code is None else 2
+    except SystemExit as exc:  # a one-line usage error returns 2; --help/--version exit
+        if exc.code in (0, None):
+            raise
+        return exc.code if isinstance(exc.code, int) else 2
     try:
         cfg, out = prepare(name, args.config, args.overrides, args.out)
         res = run(cfg, out, progress=not args.no_progress)
