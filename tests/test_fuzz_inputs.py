@@ -165,3 +165,50 @@ def test_valid_study_values_are_never_refused(data):
     for p in leaf.path[:-1]:
         node = node[p]
     assert node[leaf.path[-1]] == v
+
+
+STUDY_COMMANDS = {"frequency_ratio": "study-frequency-ratio", "impact": "study-impact",
+                  "placement": "optimise-placement", "engagement": "study-engagement"}
+
+
+def _toml_text(v):
+    import tomli_w
+
+    if isinstance(v, float) and not math.isfinite(v):
+        return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
+    return tomli_w.dumps({"v": v}).split("=", 1)[1].strip()
+
+
+@FAST
+@given(data=st.data())
+def test_study_commands_refuse_bad_set_values_before_any_work(data, tmp_path_factory):
+    """Every study command, driven through --set with a bad value of a random key."""
+    leaf = data.draw(st.sampled_from([lf for lf in LEAVES if lf.kind != "str"]), label="key")
+    value = data.draw(st.sampled_from([v for v in bad_study_values(leaf)
+                                       if not isinstance(v, dict)]), label="value")
+    out = tmp_path_factory.mktemp("o") / "out"
+    r = run_cli([STUDY_COMMANDS[leaf.study], "--out", str(out), "--no-progress",
+                 "--set", f"{leaf.key}={_toml_text(value)}"])
+    assert r.traceback is None, r.traceback
+    assert r.clean_error, r.stderr
+    assert leaf.path[-1] in r.stderr, r.stderr
+    assert not out.exists() and r.seconds < 10
+
+
+@pytest.mark.parametrize("command", list(STUDY_COMMANDS.values()))
+@pytest.mark.parametrize("fault", ["file", "file/sub", "/proc/pegvib_out", "/sys/pegvib_out"])
+def test_output_folder_faults_in_process(command, fault, tmp_path):
+    (tmp_path / "file").write_text("x")
+    out = fault if fault.startswith("/") else str(tmp_path / fault)
+    r = run_cli([command, "--out", out, "--no-progress"])
+    assert r.clean_error and "output folder" in r.stderr, r.stderr
+    assert r.seconds < 10
+
+
+@settings(max_examples=10, deadline=None, derandomize=True)
+@given(study=st.sampled_from(list(STUDY_COMMANDS)))
+def test_check_config_accepts_every_packaged_file_and_init_copies_it(study, tmp_path_factory):
+    d = tmp_path_factory.mktemp("cfg")
+    assert run_cli(["init-config", study, str(d / "x.toml")]).code == 0
+    r = run_cli(["check-config", str(d / "x.toml"), "--study", study])
+    assert r.code == 0 and "valid" in r.stdout
