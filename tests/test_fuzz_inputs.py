@@ -94,7 +94,7 @@ def _no_constants(name):
 @pytest.mark.parametrize("argv", [
     ["vibration-params", "--uncertainty-mm", "1", "--tolerance-mm", "10", "--json"],
     ["sweep-time", "--t-max-s", "0.5", "--json"],
-    ["engage", "--t-max-s", "0.5", "--json"],
+    ["engage", "--x-mm", "50", "--y-mm", "50", "--t-max-s", "1", "--json"],  # a timeout
 ])
 def test_json_is_strict_and_says_why_a_value_is_missing(argv):
     r = run_cli(argv)
@@ -105,6 +105,9 @@ def test_json_is_strict_and_says_why_a_value_is_missing(argv):
             assert isinstance(out.get(f"{k}_reason"), str), k
     if argv[0] == "vibration-params":
         assert out["omega_rad_s"] is None and "U fits inside T" in out["omega_rad_s_reason"]
+    if argv[0] == "engage":
+        assert out["outcome"] == "timeout" and out["engagement_time_s"] is None
+        assert "did not engage" in out["final_offset_mm_reason"]
 
 
 @pytest.mark.parametrize("argv", [

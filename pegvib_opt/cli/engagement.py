@@ -14,6 +14,7 @@ _NOT_REACHED = {
     "search_time_s": "the strategy did not reach the hole before the trial ended",
     "engagement_time_s": "the peg did not engage before the trial ended",
     "first_contact_fz_n": "no contact with the surface before the trial ended",
+    "final_offset_mm": "the peg did not engage, so there is no final offset",
 }
 
 

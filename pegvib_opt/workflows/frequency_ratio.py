@@ -131,9 +131,9 @@ def _near_optimal_k(k, times, tol_rel=0.02) -> tuple[float, float]:
 
 def _section_maps(ctx: _Ctx) -> dict[str, dict[str, Any]]:
     info: dict[str, dict[str, Any]] = {}
-    specs = dict(ctx.cfg.get("maps", {}))
-    cov = ctx.cfg.get("coverage_map", {})
-    if cov.get("enabled", False):
+    specs = dict(ctx.cfg["maps"])
+    cov = ctx.cfg["coverage_map"]
+    if cov["enabled"]:
         specs["fig3_10_coverage"] = {**cov, "criterion": "coverage"}
         specs["fig3_10_coverage"].pop("enabled", None)
     for name, spec in specs.items():
@@ -166,12 +166,12 @@ def _section_maps(ctx: _Ctx) -> dict[str, dict[str, Any]]:
 
 
 def _section_examples(ctx: _Ctx) -> pd.DataFrame:
-    ex = ctx.cfg.get("examples", {})
-    k = ex.get("k", 1.1)
-    th = math.radians(ex.get("theta_deg", 0.0))
+    ex = ctx.cfg["examples"]
+    k = ex["k"]
+    th = math.radians(ex["theta_deg"])
     rows = []
-    for label, half in (("example1", ex.get("example1_half_mm", 5.59)),
-                        ("example2", ex.get("example2_half_mm", 4.59))):
+    for label, half in (("example1", ex["example1_half_mm"]),
+                        ("example2", ex["example2_half_mm"])):
         prob = ctx.problem(half)
         path = prob.path(k, th)
         base = {"example": label, **ctx.base_columns(prob), "k": k,
@@ -183,7 +183,7 @@ def _section_examples(ctx: _Ctx) -> pd.DataFrame:
                 rows.append({**base, "criterion": "paper", "reading": f"{lay}/{bd}",
                              "n_lines": r.n_lines, "sweep_time_s": r.time_s,
                              "time_lower_s": r.time_s, "time_upper_s": r.time_s})
-        sf = ex.get("exact_safety_factor", 1.05)
+        sf = ex["exact_safety_factor"]
         for q, factor in ((1.0, 1.0), (0.999, 1.0), (0.99, 1.0), (1.0, sf), (0.999, sf)):
             pr = replace(prob, safety_factor=factor) if factor != prob.safety_factor else prob
             c = coverage_time(pr.path(k, th), ctx.tol, prob.uncertainty, t_max_s=ctx.t_max,
@@ -200,11 +200,11 @@ def _section_examples(ctx: _Ctx) -> pd.DataFrame:
 
 
 def _section_ratio(ctx: _Ctx) -> dict[str, Any]:
-    rc = ctx.cfg.get("ratio", {})
-    k = axis("ratio.k", rc.get("k", [0.5, 1.5, 0.005]))
-    th = math.radians(rc.get("theta_deg", 0.0))
+    rc = ctx.cfg["ratio"]
+    k = axis("ratio.k", rc["k"])
+    th = math.radians(rc["theta_deg"])
     ratios_dense = axis("ratio.ratios", [min(rc["ratios"]), max(rc["ratios"]),
-                                         rc.get("ratio_step", 0.05)])
+                                         rc["ratio_step"]])
     ratios = np.unique(np.concatenate((ratios_dense, rc["ratios"])))
     problems = [ctx.problem(1.0).with_ratio(float(rho)) for rho in ratios]
     times = np.stack([grid_sweep_times(prob, k, np.array([th]), n_jobs=1, memory=ctx.memory,
@@ -223,7 +223,7 @@ def _section_ratio(ctx: _Ctx) -> dict[str, Any]:
                    title=f"Fig 3.12 analogue: θ = {math.degrees(th):g}°, ω = {ctx.omega:g} rad/s")
     save_figure(fig, ctx.out, "fig3_12")
     # robust k over the configured ratios, within the configured k range
-    lo, hi = rc.get("robust_k_range", [1.0, 1.5])
+    lo, hi = rc["robust_k_range"]
     sel_k = (k >= lo) & (k <= hi)
     sel_r = np.isin(ratios, rc["ratios"])
     rk = robust_k(times[np.ix_(sel_k, sel_r)], k[sel_k], theta_rad=th)
@@ -250,26 +250,26 @@ def _section_ratio(ctx: _Ctx) -> dict[str, Any]:
 
 
 def _section_optuna(ctx: _Ctx) -> pd.DataFrame:
-    oc = ctx.cfg.get("optuna", {})
-    storage = oc.get("storage") or f"sqlite:///{(ctx.out / 'optuna.db').resolve()}"
-    seed = int(oc.get("seed", 0))
+    oc = ctx.cfg["optuna"]
+    storage = oc["storage"] or f"sqlite:///{(ctx.out / 'optuna.db').resolve()}"
+    seed = int(oc["seed"])
     ctx.seeds["optuna"] = seed
-    k_range = tuple(oc.get("k_range", [0.5, 1.5]))
-    th_range = tuple(math.radians(x) for x in oc.get("theta_deg_range", [0.0, 180.0]))
-    kg = axis("optuna.grid_k", [k_range[0], k_range[1], oc.get("grid_k_step", 0.005)])
+    k_range = tuple(oc["k_range"])
+    th_range = tuple(math.radians(x) for x in oc["theta_deg_range"])
+    kg = axis("optuna.grid_k", [k_range[0], k_range[1], oc["grid_k_step"]])
     thg = axis("optuna.grid_theta", [math.degrees(th_range[0]), math.degrees(th_range[1]),
-                                     oc.get("grid_theta_step_deg", 2.0)])
+                                     oc["grid_theta_step_deg"]])
     rows = []
     import optuna
     from optuna.trial import TrialState
 
-    for rho in oc.get("ratios", []):
+    for rho in oc["ratios"]:
         prob = ctx.problem(1.0).with_ratio(float(rho))
         grid = grid_sweep_times(prob, kg, np.radians(thg), n_jobs=ctx.n_jobs,
                                 memory=ctx.memory, progress=ctx.progress, desc=f"grid ρ={rho:g}")
         gi = _best(grid)
         name = f"k-theta-ratio-{rho:g}-{prob.criterion}-seed{seed}"
-        opt = optimise_k_theta(prob, n_trials=int(oc.get("n_trials", 300)), seed=seed,
+        opt = optimise_k_theta(prob, n_trials=int(oc["n_trials"]), seed=seed,
                                storage=storage, study_name=name, k_range=k_range,
                                theta_range_rad=th_range, progress=ctx.progress)
         study = optuna.load_study(study_name=name, storage=storage)
@@ -301,10 +301,10 @@ def _closure_time(k: float, omega: float, max_den: int = 50) -> float:
 
 
 def _section_paths(ctx: _Ctx) -> pd.DataFrame:
-    pc = ctx.cfg.get("paths", {})
-    ks = list(pc.get("k", [1.0, 1.1, 1.2, 0.8, 1.5, 2.0]))
-    prob = ctx.problem(pc.get("half_mm", 5.59))
-    t_end = _v.positive("paths.t_end_s", pc.get("t_end_s", 6.0))
+    pc = ctx.cfg["paths"]
+    ks = list(pc["k"])
+    prob = ctx.problem(pc["half_mm"])
+    t_end = _v.positive("paths.t_end_s", pc["t_end_s"])
     n = len(ks)
     ncols = 3
     nrows = int(math.ceil(n / ncols))
@@ -328,8 +328,8 @@ def _section_paths(ctx: _Ctx) -> pd.DataFrame:
 
 
 def _section_engagement(ctx: _Ctx, maps: dict[str, Any]) -> pd.DataFrame:
-    ex = ctx.cfg.get("examples", {})
-    prob = ctx.problem(ex.get("example1_half_mm", 5.59))
+    ex = ctx.cfg["examples"]
+    prob = ctx.problem(ex["example1_half_mm"])
     cases = [("k=1.1, θ=0 (paper's choice)", 1.1, 0.0)]
     best = maps.get("fig3_10", {}).get("best")
     if best is not None:
