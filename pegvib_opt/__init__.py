@@ -35,6 +35,7 @@ __getattr__, __dir__, _all = _lazy.attach(
         "impact.placement": ["ConfigurationBounds", "ConfigurationOptimum", "ImpactConditions", "PlacementOptimum", "PlacementProblem", "configuration_grid", "inverse_kinematics", "optimise_configuration", "optimise_placement", "pareto_front", "placement_grid", "refine_placement"],
         "impact.scara": ["ScaraImpact", "ScaraParameters", "ScaraState", "scara_impact_model", "scara_manipulator"],
         "path": ["LissajousPath", "SampledPath"],
+        "schemas": ["load_study_config", "study_defaults"],
         "search.coverage": ["CoverageResult", "EngagementTimeStats", "coverage_time", "engagement_time_stats", "first_hit_times", "summarise_engagement_times"],
         "search.frequency_search": ["RobustK", "SweepProblem", "grid_sweep_times", "robust_k", "uncertainty_for_ratio"],
         "search.optuna_search": ["KThetaOptimum", "SweepTimeObjective", "optimise_k_theta"],
@@ -47,6 +48,9 @@ __all__ = [
     "__version__",
     "ParameterError",
     "ModelError",
+    # study files: the validated, complete configuration of a study and its defaults
+    "load_study_config",
+    "study_defaults",
     # chapter 3: geometry, vibration parameters, paths, sweep criteria, search
     "PegHole",
     "ToleranceBox",
