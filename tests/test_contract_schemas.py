@@ -190,9 +190,9 @@ def _cli(args, cwd, timeout=120):
                           capture_output=True, text=True, timeout=timeout)
 
 
-@pytest.mark.parametrize("command", ["study-frequency-ratio", "study-impact",
-                                     "optimise-placement", "study-engagement"])
+@pytest.mark.parametrize("command", ["study-engagement"])  # all four: test_fuzz_inputs.py
 def test_study_output_folder_fault_is_exit_2_one_line(command, tmp_path):
+    """Through the real console (a subprocess): one line, exit status 2."""
     (tmp_path / "file").write_text("x")
     r = _cli([command, "--out", "file/out"], tmp_path)
     assert r.returncode == 2
