@@ -41,7 +41,7 @@ class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
             lb, rb = "(" if b["lo_open"] else "[", ")" if b["hi_open"] else "]"
             hi = "2**32" if b["hi"] == SEED_LIMIT else f"{b['hi']:g}"
             h += f"; valid {lb}{b['lo']:g}, {hi}{rb}"
-        if action.default in (None, False, argparse.SUPPRESS) or "default" in h:
+        if action.default in (None, False, [], argparse.SUPPRESS) or "default" in h:
             return h
         return h + " (default: %(default)s)"
 
