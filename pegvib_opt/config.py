@@ -25,6 +25,8 @@ __all__ = ["load_toml", "check_keys", "merge_defaults", "check_output_dir"]
 def load_toml(path: str | Path) -> dict[str, Any]:
     """Read a TOML study file; a missing or malformed file is a ParameterError."""
     p = Path(path)
+    if p.is_dir():
+        raise ParameterError(f"config file {str(p)!r} is a folder, not a file")
     if not p.is_file():
         raise ParameterError(f"config file {str(p)!r} does not exist")
     try:

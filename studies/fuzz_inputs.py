@@ -98,12 +98,44 @@ def fuzz_cli(t: Tally, timeout: float) -> None:
                  ["impact", "--set", "m3_kg=8", "--set", "m3_kg=9"],
                  ["impact", "--set", "m3_kg=-8"], ["impact", "--set", "m3_kg=nan"],
                  ["impact", "--set", "zz=1"], ["impact", "--theta2-deg", "0"],
+                 ["impact", "--set", "m3_kg=1e308"], ["impact", "--set", "a1_m=1e308"],
+                 ["impact", "--set", "a2_m=inf"], ["impact", "--set", "m3_kg"],
+                 ["impact", "--set", "I1_kgm2=-1"], ["impact", "--set", "r3_m=x"],
                  ["impact", "--speed-m-s", "0"], ["impact", "--mu", "3"],
                  ["study-impact", "--set", "robot.m3_kg=8", "--set", "robot.m3_kg=9"],
                  ["study-engagement", "--set", "run.seed=-1"],
                  ["study-frequency-ratio", "--set", "sweep.omega_rad_s=abc"],
                  ["check-config", "/nonexistent.toml"], ["init-config", "nope"]):
         _cli_case(t, "CLI", argv, timeout)
+
+
+_STUDY_COMMANDS = {"frequency_ratio": "study-frequency-ratio", "impact": "study-impact",
+                   "placement": "optimise-placement", "engagement": "study-engagement"}
+
+
+def _toml_text(v) -> str:
+    import tomli_w
+
+    if isinstance(v, float) and not math.isfinite(v):
+        return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
+    return tomli_w.dumps({"v": v}).split("=", 1)[1].strip()
+
+
+def fuzz_study_set(t: Tally, timeout: float, quick: bool) -> None:
+    """Every study command with ``--set key=<bad value>`` (counted with the CLI)."""
+    from pegvib_opt.schemas import STUDIES
+
+    with tempfile.TemporaryDirectory() as d:
+        for study in STUDIES:
+            for i, (leaf, value) in enumerate(iter_bad_study_cases(study)):
+                if isinstance(value, dict) or (quick and i % 4):
+                    continue
+                out = str(Path(d) / "out")
+                _cli_case(t, "CLI", [_STUDY_COMMANDS[study], "--out", out, "--no-progress",
+                                     "--set", f"{leaf.key}={_toml_text(value)}"], timeout,
+                          leaf.path[-1])
+                if Path(out).exists():
+                    t.add("CLI", f"{study} --set {leaf.key}", "wrong", "output folder written")
 
 
 def fuzz_study_files(t: Tally, timeout: float, quick: bool) -> None:
@@ -255,6 +287,7 @@ def main(argv=None) -> int:
     t = Tally()
     t0 = time.perf_counter()
     fuzz_cli(t, args.timeout)
+    fuzz_study_set(t, args.timeout, args.quick)
     fuzz_study_files(t, args.timeout, args.quick)
     fuzz_output_folder(t, args.timeout)
     fuzz_api(t, args.timeout)

@@ -14,6 +14,20 @@ from ..errors import ParameterError
 from ._common import add_study_command, emit, real
 
 
+def _robot_ranges(over: dict[str, float]) -> None:
+    """The robot overrides go through the study schema's ranges (lengths <= 10 m, masses
+    <= 1000 kg ...), the same as ``[robot]`` in a study file."""
+    from pydantic import ValidationError
+
+    from ..schemas._base import format_validation_error
+    from ..schemas.impact import Robot
+
+    try:
+        Robot.model_validate(over)
+    except ValidationError as exc:
+        raise ParameterError(format_validation_error(exc, Robot, "--set")) from None
+
+
 def _cmd_impact(args) -> int:
     from .. import _validate as _v
     from ..impact.scara import PARAMETER_NAMES, ScaraParameters, scara_impact_model
@@ -31,6 +45,7 @@ def _cmd_impact(args) -> int:
             over[k] = _v.finite(f"--set {k}", float(v))
         except ValueError:
             raise ParameterError(f"--set {k} must be a number (got {v!r})") from None
+    _robot_ranges(over)
     params = ScaraParameters().replace(**over)
     deg = math.pi / 180
     q = [args.theta1_deg * deg, args.theta2_deg * deg, args.d3_m, args.theta4_deg * deg]
