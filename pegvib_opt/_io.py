@@ -180,3 +180,6 @@ def verify(out_dir: str | Path) -> list[str]:
         elif sha256(p) != meta.get("sha256"):
             bad.append(f"{name}: sha256 differs from the manifest")
     return bad
+
+
+write_text_atomic = write_text  # the name workflows/_entry.py looks for

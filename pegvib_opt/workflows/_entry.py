@@ -1,33 +1,33 @@
 """The one command-line entry shared by every study (private).
 
 ``studies/<name>.py`` and ``pegvib-opt study-<name>`` both end here: parse
-``--config``/``--out``/``--no-progress`` (and ``--storage``/``--dask-scheduler``),
-load the TOML, lock the output folder, run, write ``manifest.json`` last, print a
-summary. Bad input is one line on stderr and exit status 2, a second run into a
-folder in use too; Ctrl-C exit status 130.
+``--config``/``--out``/``--set``/``--no-progress`` (and ``--storage``,
+``--dask-scheduler``); validate the whole study file through its schema (with the
+overrides) and check that the output folder can be written, both before any work;
+lock the folder (one run at a time: a second one is a one-line error, exit status 2,
+and the first is untouched); write ``effective_config.toml`` beside the results;
+run; write ``manifest.json`` last; print a summary. Bad input is one line on stderr
+and exit status 2, Ctrl-C exit status 130.
 """
 
 from __future__ import annotations
 
-import argparse
+import json
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..config import load_toml
+from ..config import check_output_dir, load_toml
 from ..errors import ModelError, ParameterError
 
 RunFn = Callable[..., Mapping[str, Any]]
 LOCK_NAME = ".lock"
 
 
-def _apply_overrides(cfg: dict[str, Any], storage: str | None, dask: str | None) -> str | None:
-    """Put ``--storage`` into ``[optuna]``; take ``dask_scheduler`` out of ``[run]`` (the
-    backend never changes a result, so the workflow does not see it)."""
-    if storage is not None:
-        opt = cfg.get("optuna")
-        cfg["optuna"] = {**(opt if isinstance(opt, Mapping) else {}), "storage": storage}
+def _take_dask(cfg: dict[str, Any]) -> str | None:
+    """Take ``[run] dask_scheduler`` out of the configuration (the backend never changes
+    a result, so the workflow does not see it); check ``[optuna] storage``."""
     opt = cfg.get("optuna")
     if isinstance(opt, Mapping) and opt.get("storage"):
         from ..search.optuna_search import check_storage
@@ -36,10 +36,10 @@ def _apply_overrides(cfg: dict[str, Any], storage: str | None, dask: str | None)
     run_sec = cfg.get("run")
     if isinstance(run_sec, Mapping) and "dask_scheduler" in run_sec:
         run_sec = dict(run_sec)
-        from_file = run_sec.pop("dask_scheduler") or None
+        address = run_sec.pop("dask_scheduler") or None
         cfg["run"] = run_sec
-        dask = dask or from_file
-    return dask
+        return address
+    return None
 
 
 def locked_run(out: Path, body: Callable[[], Mapping[str, Any]]) -> Mapping[str, Any]:
@@ -70,36 +70,95 @@ def locked_run(out: Path, body: Callable[[], Mapping[str, Any]]) -> Mapping[str,
         lock.release()
 
 
+def _write_text(path: Path, text: str) -> None:
+    """Atomic when the integrity helper's writer exists, else a plain write."""
+    try:
+        from .. import _io  # type: ignore[attr-defined]
+    except ImportError:
+        _io = None
+    writer = None
+    if _io is not None:
+        writer = getattr(_io, "write_text_atomic", None) or getattr(_io, "atomic_write_text", None)
+    if writer is None:
+        path.write_text(text, encoding="utf-8")
+        return
+    writer(path, text)
+
+
+def prepare(name: str, config: str | None, overrides: Sequence[str], out: str | Path
+            ) -> tuple[dict[str, Any], Path]:
+    """Validate the study file with its overrides and the output folder (no work yet);
+    write ``effective_config.toml``; return the complete configuration and the folder."""
+    from ..schemas import apply_overrides, effective_config_toml, packaged_config, study_name
+
+    study = study_name(name)
+    path = Path(config) if config is not None else packaged_config(study)
+    cfg = apply_overrides(study, load_toml(path), overrides, source=str(path))
+    out_dir = check_output_dir(out)
+    header = (f"Effective configuration of {name}: {path}"
+              + "".join(f"\n  --set {s}" for s in overrides)
+              + "\nEvery key, defaults filled in; rerun with --config on this file.")
+    _write_text(out_dir / "effective_config.toml", effective_config_toml(study, cfg,
+                                                                          header=header))
+    return cfg, out_dir
+
+
 def study_main(
     argv: Sequence[str] | None,
     *,
     name: str,
     description: str,
-    default_config: str,
+    default_config: str | None = None,
     default_out: str,
     run: RunFn,
     summary: Callable[[Mapping[str, Any]], str] | None = None,
 ) -> int:
-    from ..parallel import use_dask
+    """``default_config`` is ignored (kept for compatibility): the default is the study
+    file shipped inside the package, so the command works from any folder."""
+    from ..cli._common import Parser, add_set_option
 
-    p = argparse.ArgumentParser(prog=name, description=description)
-    p.add_argument("--config", default=default_config, help="study TOML file")
+    p = Parser(prog=name, description=description)
+    p.add_argument("--config", default=None,
+                   help="study TOML file (default: the packaged file; `pegvib-opt init-config` "
+                        "writes an editable copy)")
     p.add_argument("--out", default=default_out, help="output folder")
+    add_set_option(p)
     p.add_argument("--no-progress", action="store_true", help="hide progress bars")
     p.add_argument("--storage", default=None,
                    help="Optuna storage shared with `pegvib-opt search-worker`: an RDB URL "
                         "(sqlite:///f.db, postgresql://...) or a path ending in .journal "
-                        "(overrides [optuna] storage)")
+                        "(same as --set optuna.storage=...)")
     p.add_argument("--dask-scheduler", default=None, metavar="ADDRESS",
                    help="run grid chunks on this existing Dask cluster, e.g. "
                         "tcp://host:8786 (overrides [run] dask_scheduler)")
-    args = p.parse_args(argv)
-    out = Path(args.out)
     try:
-        cfg = dict(load_toml(args.config))
-        dask = _apply_overrides(cfg, args.storage, args.dask_scheduler)
-        with use_dask(dask):
-            res = locked_run(out, lambda: run(cfg, out, progress=not args.no_progress))
+        args = p.parse_args(argv)
+    except SystemExit as exc:  # a one-line usage error returns 2; --help/--version exit
+        if exc.code in (0, None):
+            raise
+        return exc.code if isinstance(exc.code, int) else 2
+    from ..parallel import use_dask
+
+    sets = list(args.overrides)
+    if args.storage is not None:
+        sets.append(f"optuna.storage={json.dumps(args.storage)}")
+    try:
+        from ..schemas import apply_overrides, packaged_config, study_name
+
+        study = study_name(name)  # validate everything before taking the folder
+        path = Path(args.config) if args.config is not None else packaged_config(study)
+        _take_dask(apply_overrides(study, load_toml(path), sets, source=str(path)))
+        out = check_output_dir(args.out)
+
+        def body():
+            cfg, _ = prepare(name, args.config, sets, out)
+            dask = args.dask_scheduler or _take_dask(cfg)
+            with use_dask(dask):
+                return run(cfg, out, progress=not args.no_progress)
+
+        with use_dask(args.dask_scheduler):  # checks the address before any work
+            pass
+        res = locked_run(out, body)
     except (ParameterError, ModelError) as exc:
         print(f"{name}: error: {exc}", file=sys.stderr)
         return 2
