@@ -29,10 +29,10 @@ def tiny_config() -> dict:
                           "grid_theta_step_deg": 90.0})
     cfg["sweep"]["resolution_div"] = 8
     cfg["run"]["n_jobs"] = 1
-    # few figures (drawing dominates a tiny study): two maps, no coverage map, no paths
+    # few figures (drawing dominates a tiny study): two maps, no coverage map, two paths
     cfg["maps"] = {name: cfg["maps"][name] for name in ("fig3_8", "fig3_10")}
     cfg["coverage_map"]["enabled"] = False
-    del cfg["paths"]
+    cfg["paths"]["k"] = [1.0, 1.1]
     return cfg
 
 
@@ -66,7 +66,7 @@ def write_config(path: Path, cfg: dict) -> Path:
     return path
 
 
-def _pause_at(n: int) -> None:
+def _pause_at(n: int, out: str) -> None:
     from pegvib_opt import _io
 
     orig = _io.atomic_write
@@ -75,7 +75,8 @@ def _pause_at(n: int) -> None:
     def atomic_write(path, write):
         def cut(tmp):
             write(tmp)
-            if Path(path).name.startswith(".") or Path(path).parent.name.startswith("."):
+            if Path(path).name.startswith(".") or \
+                    Path(path).parent.resolve() != Path(out).resolve():
                 return  # caches and sidecars: count only the study's outputs
             count["i"] += 1
             if count["i"] == n:
@@ -95,7 +96,7 @@ if __name__ == "__main__":
     optuna_search.HEARTBEAT_INTERVAL_S = 1
     optuna_search.GRACE_PERIOD_S = 2
     if len(sys.argv) > 3:
-        _pause_at(int(sys.argv[3]))
+        _pause_at(int(sys.argv[3]), sys.argv[2])
     from pegvib_opt.workflows.frequency_ratio import main
 
     raise SystemExit(main(["--config", sys.argv[1], "--out", sys.argv[2], "--no-progress"]))

@@ -52,9 +52,12 @@ def _studies(out: Path) -> list[str]:
                   optuna.get_all_study_summaries(make_storage(str(out / "optuna.journal"))))
 
 
+RUN_RECORDS = ("provenance.json", "effective_config.toml")  # time stamps, config path
+
+
 def _manifest_files(out: Path) -> dict:
     files = json.loads((out / "manifest.json").read_text())["files"]
-    return {k: v for k, v in files.items() if k != "provenance.json"}
+    return {k: v for k, v in files.items() if k not in RUN_RECORDS}
 
 
 @pytest.fixture(scope="module")
@@ -108,7 +111,8 @@ def test_one_parameter_changed_recomputes_exactly_that(reference, tmp_path):
     assert {"fig3_10_map.csv", "fig3_10.png", "fig3_10.pdf"} <= changed
     assert changed <= {"fig3_10_map.csv", "fig3_10.png", "fig3_10.pdf", "reproduction.csv",
                        "reproduction.md", "engagement_time.csv", "engagement_time_cdf.png",
-                       "engagement_time_cdf.pdf", "provenance.json", "manifest.json"}
+                       "engagement_time_cdf.pdf", "provenance.json", "manifest.json",
+                       "effective_config.toml"}
     mt1 = _mtimes(out)
     for name in ("fig3_8.png", "fig3_8_map.csv", "fig3_12.pdf", "optuna.csv", "robust_k.png"):
         assert mt1[name] == mt0[name], f"{name} was rewritten although its inputs did not change"
@@ -197,6 +201,10 @@ def _assert_nothing_partial(out: Path, ref: dict[str, bytes]) -> None:
     for name, data in _outputs(out).items():
         if name == "provenance.json":
             json.loads(data)
+        elif name == "effective_config.toml":
+            from pegvib_opt.config import tomllib
+
+            tomllib.loads(data.decode())
         elif name == "manifest.json":
             assert _io.verify(out) == []
         else:

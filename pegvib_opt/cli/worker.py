@@ -15,7 +15,11 @@ def optuna_searches(cfg, storage: str) -> list[dict]:
     import tempfile
     from pathlib import Path
 
-    try:  # the study's own settings reader (defaults merged, every key checked)
+    from ..schemas import load_study_config
+    from ..workflows import frequency_ratio as fr
+
+    cfg = load_study_config("frequency_ratio", cfg)  # complete, validated
+    try:  # the study's own settings reader, where it exists
         from ..workflows._frequency_ratio_config import settings
     except ImportError:
         settings = None
@@ -24,10 +28,7 @@ def optuna_searches(cfg, storage: str) -> list[dict]:
             s = settings(cfg, Path(tmp), False)
             oc, problem = s.cfg["optuna"], s.problem
         else:
-            from ..workflows import frequency_ratio as fr
-
-            fr._check(cfg)
-            oc, problem = cfg.get("optuna", {}), fr._Ctx(cfg, Path(tmp), False).problem
+            oc, problem = cfg["optuna"], fr._Ctx(cfg, Path(tmp), False).problem
     seed = int(oc.get("seed", 0))
     k_range = tuple(oc.get("k_range", [0.5, 1.5]))
     th_range = tuple(math.radians(x) for x in oc.get("theta_deg_range", [0.0, 180.0]))
