@@ -66,6 +66,7 @@ from ..search.vibration import amplitudes, frequency_limits
 from ..units import DEG, MM
 
 __all__ = [
+    "CONSTRAINT_NAMES",
     "FEASIBILITY_TOL",
     "STATISTICS",
     "CoDesignProblem",
@@ -82,6 +83,14 @@ __all__ = [
 
 FEASIBILITY_TOL = 1e-9
 """A constraint ``g`` counts as satisfied when ``g ≤ FEASIBILITY_TOL`` (rounding)."""
+
+CONSTRAINT_NAMES = (
+    "omega_over_limit_rel", "omega_below_robot_min_rel", "alpha_outside_range_deg",
+    "chamfer_width_outside_range_mm", "chamfer_height_over_max_mm", "gamma_over_escape_deg",
+    "offsets_not_engaged_fraction", "theta2_margin_cos", "hole_outside_table_m",
+    "impact_invalid_phi_samples",
+)
+"""Names of the constraints ``g ≤ 0`` of :meth:`DesignResult.constraints`, in order."""
 
 STATISTICS = {"p95": 0.95, "median": 0.5, "mean": 1.0, "worst": 1.0}
 """Engagement-time statistics and the share of U that must be engaged for each to be finite."""

@@ -1,0 +1,353 @@
+"""Solvers of the co-design problem: Optuna NSGA-II outside, closed form and IPOPT inside.
+
+Why this split
+--------------
+The design vector mixes pieces of very different character, and each gets the solver
+that fits it:
+
+* **(α, w, k, θ) — Optuna NSGA-II with constraints**, seeded, on a storage. The
+  engagement time is a quantile of a first-hit field over U: piecewise smooth at best
+  and, as a function of k, rugged (the maps of Figs 3.8–3.11 show narrow valleys), so
+  gradients are useless there and a global, derivative-free multi-objective search is
+  the right tool. α and w are sampled on a lattice (``alpha_step_deg``,
+  ``width_step_mm``: machining tolerances), so the inner solves below are shared.
+* **ω — closed form.** No objective but the time depends on ω, and for the Lissajous
+  path the time scales exactly as 1/ω (the first-hit field is computed in phase units
+  and divided by ω). The best feasible ω is therefore the upper limit
+  min(Eq 3.7, Eq 3.9, Eq 3.10, robot) × ``omega_fraction``; searching it would only
+  waste trials. (``omega_mode="search"`` lets Optuna sample ω too, as a check.)
+* **Placement (x, y, elbow, θ4) — CasADi/IPOPT**: Pn and γ are smooth functions of the
+  configuration with exact CasADi gradients, and the worst case over φ is an epigraph
+  NLP; :func:`~pegvib_opt.impact.placement.optimise_placement` solves it. It depends
+  only on α (not on w, k, θ or ω), so it is solved once per α lattice value
+  (:func:`placement_table`) and every candidate with that α uses it.
+
+The front is the non-dominated set of the feasible trials; when no trial is feasible,
+:class:`CoDesignRun` says so (``empty``) and its front is empty — never a front of
+infeasible points.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, replace
+
+import numpy as np
+import pandas as pd
+
+from .. import _validate as _v
+from ..errors import ModelError, ParameterError
+from ..impact.placement import PlacementProblem, optimise_placement
+from ..units import DEG, MM
+from .problem import CONSTRAINT_NAMES, FEASIBILITY_TOL, CoDesignProblem, Design, evaluate_design
+
+__all__ = [
+    "Placement",
+    "SolverSettings",
+    "CoDesignRun",
+    "alpha_lattice_deg",
+    "optimal_placement",
+    "placement_table",
+    "design_from_search",
+    "CoDesignObjective",
+    "optimise_codesign",
+    "pareto_mask",
+    "front_of",
+    "knee_designs",
+    "problem_digest",
+]
+
+
+@dataclass(frozen=True)
+class Placement:
+    """The IPOPT placement for one chamfer angle: hole position (m), elbow branch, θ4
+    (rad), the epigraph value over the placement's φ samples and the solve time (s)."""
+
+    alpha_rad: float
+    hole_x_m: float
+    hole_y_m: float
+    elbow: int
+    theta4_rad: float
+    worst_objective: float
+    solve_time_s: float
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """Optuna and inner-solver settings. ``n_trials`` completed trials in all (a resumed
+    study runs only the rest); ``omega_mode`` ``"max_feasible"`` (closed form) or
+    ``"search"``; placement by IPOPT minimising ``placement_objective`` ("Pn", "gamma"
+    or "weighted") over ``placement_n_phi`` φ samples, ``placement_n_starts`` per branch."""
+
+    n_trials: int = 600
+    population_size: int = 40
+    seed: int = 0
+    alpha_step_deg: float = 2.5
+    width_step_mm: float = 0.1
+    omega_mode: str = "max_feasible"
+    placement_objective: str = "Pn"
+    placement_n_phi: int = 24
+    placement_n_starts: int = 2
+    enqueue_paper: bool = True
+
+    def __post_init__(self):
+        _v.positive_int("n_trials", self.n_trials)
+        p = _v.positive_int("population_size", self.population_size)
+        if p < 2:
+            raise ParameterError(f"population_size must be >= 2 (got {p})")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
+            raise ParameterError(f"seed must be an integer (got {self.seed!r})")
+        _v.positive("alpha_step_deg", self.alpha_step_deg)
+        _v.positive("width_step_mm", self.width_step_mm)
+        if self.omega_mode not in ("max_feasible", "search"):
+            raise ParameterError(f"omega_mode must be 'max_feasible' or 'search' (got {self.omega_mode!r})")
+        if self.placement_objective not in ("Pn", "gamma", "weighted"):
+            raise ParameterError("placement_objective must be 'Pn', 'gamma' or 'weighted' "
+                                 f"(got {self.placement_objective!r})")
+        if _v.positive_int("placement_n_phi", self.placement_n_phi) < 4:
+            raise ParameterError(f"placement_n_phi must be >= 4 (got {self.placement_n_phi})")
+        _v.positive_int("placement_n_starts", self.placement_n_starts)
+
+
+def _lattice(name, lo, hi, step) -> np.ndarray:
+    n = int(math.floor((hi - lo) / step + 1e-9))
+    if n > 10_000:
+        raise ParameterError(f"{name}: step gives {n + 1} values; must give <= 10001")
+    return np.round(lo + step * np.arange(n + 1), 9)
+
+
+def alpha_lattice_deg(problem: CoDesignProblem, settings: SolverSettings) -> np.ndarray:
+    """The α values (deg) Optuna may sample: low, low + step, … ≤ high."""
+    lo, hi = (round(a / DEG, 9) for a in problem.alpha_range_rad)
+    return _lattice("alpha_step_deg", lo, hi, settings.alpha_step_deg)
+
+
+def optimal_placement(problem: CoDesignProblem, alpha_rad: float,
+                      settings: SolverSettings = SolverSettings()) -> Placement:
+    """Min–max hole placement for chamfer angle α by IPOPT
+    (:func:`~pegvib_opt.impact.placement.optimise_placement`) within the problem's table
+    rectangle and θ2 margin. Raises :class:`ModelError` when IPOPT converges from no start."""
+    cond = replace(problem.cond, alpha_rad=alpha_rad)
+    prob = PlacementProblem(cond=cond, x_range_m=problem.x_range_m, y_range_m=problem.y_range_m,
+                            theta2_min_deg=problem.theta2_min_deg, n_phi=settings.placement_n_phi,
+                            objective=settings.placement_objective, Pn_ref_Ns=0.6,
+                            gamma_ref_rad=45 * DEG)
+    opt = optimise_placement(prob, n_starts=settings.placement_n_starts, seed=settings.seed)
+    return Placement(float(alpha_rad), opt.x_m, opt.y_m, opt.branch, opt.theta4_rad,
+                     opt.worst_objective, opt.solve_time_s)
+
+
+def _placement_or_none(problem, alpha_deg, settings):
+    """A pure function of its arguments (for joblib): the placement, or None when IPOPT
+    finds none (then every design with this α is infeasible)."""
+    try:
+        return optimal_placement(problem, alpha_deg * DEG, settings)
+    except ModelError:
+        return None
+
+
+def placement_table(problem: CoDesignProblem, settings: SolverSettings, *, n_jobs: int = 1,
+                    memory=None) -> dict[float, Placement | None]:
+    """The IPOPT placement of every α of the lattice, keyed by α in degrees (rounded to
+    1e-9), on ``n_jobs`` processes (joblib), cached on disk with a ``joblib.Memory``."""
+    from joblib import Parallel, delayed
+
+    alphas = alpha_lattice_deg(problem, settings)
+    fn = memory.cache(_placement_or_none) if memory is not None else _placement_or_none
+    out = Parallel(n_jobs=n_jobs)(delayed(fn)(problem, float(a), settings) for a in alphas)
+    return {round(float(a), 9): p for a, p in zip(alphas, out, strict=True)}
+
+
+def design_from_search(problem: CoDesignProblem, placement: Placement, *, alpha_deg: float,
+                       chamfer_width_mm: float, k: float, theta_deg: float,
+                       omega_rad_s: float | None = None) -> Design:
+    """The full design of one outer candidate: its placement from the table and ω =
+    ``omega_rad_s`` or, when None, the largest feasible ω (resolved by evaluate_design)."""
+    return Design(alpha_deg * DEG, chamfer_width_mm * MM, omega_rad_s, k, theta_deg * DEG,
+                  placement.hole_x_m, placement.hole_y_m, placement.elbow, placement.theta4_rad)
+
+
+_PENALTY = {"Pn": 10.0, "gamma": 180.0}
+
+
+class CoDesignObjective:
+    """Optuna objective over (α, w, k, θ[, ω]): three objectives, the constraints through
+    ``trial.set_constraint`` (``g − FEASIBILITY_TOL``, feasible when all ≤ 0; NSGA-II
+    reads them) and the whole evaluated row in the user attribute ``row``. An empty ω range or a missing placement is
+    evaluated at the robot's minimum ω / marked infeasible, never raised."""
+
+    def __init__(self, problem: CoDesignProblem, placements: Mapping[float, Placement | None],
+                 settings: SolverSettings):
+        self.problem, self.placements, self.settings = problem, placements, settings
+        lo = round(problem.alpha_range_rad[0] / DEG, 9)
+        self.alpha = (lo, float(alpha_lattice_deg(problem, settings)[-1]))
+        wl, wh = (round(w / MM, 9) for w in problem.chamfer_width_range_m)
+        self.width = (wl, float(_lattice("width_step_mm", wl, wh, settings.width_step_mm)[-1]))
+
+    def __call__(self, trial) -> tuple[float, float, float]:
+        p, s = self.problem, self.settings
+        a = trial.suggest_float("alpha_deg", *self.alpha, step=s.alpha_step_deg)
+        w = trial.suggest_float("chamfer_width_mm", *self.width, step=s.width_step_mm)
+        k = trial.suggest_float("k", *p.k_range)
+        th = trial.suggest_float("theta_deg", *(t / DEG for t in p.theta_range_rad))
+        om = trial.suggest_float("omega_rad_s", *p.omega_range_rad_s) \
+            if s.omega_mode == "search" else None
+        pl = self.placements.get(round(a, 9))
+        if pl is None:
+            for name in CONSTRAINT_NAMES:
+                trial.set_constraint(name, 1.0)
+            trial.set_user_attr("row", {"feasible": False,
+                                        "violations": "no placement found by IPOPT"})
+            return p.t_max_s, _PENALTY["Pn"], _PENALTY["gamma"]
+        d = design_from_search(p, pl, alpha_deg=a, chamfer_width_mm=w, k=k, theta_deg=th,
+                               omega_rad_s=om)
+        try:
+            r = evaluate_design(p, d)
+        except ParameterError:  # empty ω range: evaluate at the robot minimum (infeasible)
+            r = evaluate_design(p, replace(d, omega_rad_s=p.omega_range_rad_s[0]))
+        for name, g in r.constraints:
+            trial.set_constraint(name, float(g) - FEASIBILITY_TOL)
+        trial.set_user_attr("row", r.to_row())
+        t, pn, g = r.objectives
+        return (min(t, p.t_max_s) if math.isfinite(t) else p.t_max_s,
+                pn if math.isfinite(pn) else _PENALTY["Pn"],
+                g if math.isfinite(g) else _PENALTY["gamma"])
+
+
+def problem_digest(problem: CoDesignProblem, settings: SolverSettings) -> str:
+    """A short hash of everything that defines the trials, so a study in a storage is
+    never resumed with a different problem."""
+    d = {"problem": asdict(problem), "settings": {k: v for k, v in asdict(settings).items()
+                                                  if k not in ("n_trials",)}}
+    return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:12]
+
+
+def _storage(storage):
+    import optuna
+
+    if storage is None:
+        return optuna.storages.InMemoryStorage()
+    if isinstance(storage, str) and "://" in storage:
+        return optuna.storages.get_storage(storage)
+    from optuna.storages.journal import JournalFileBackend
+
+    return optuna.storages.JournalStorage(JournalFileBackend(str(storage)))
+
+
+def _recover_interrupted(study) -> int:
+    """Trials left RUNNING by an interrupted process: FAIL them and re-enqueue their
+    parameters, so each is evaluated once."""
+    from optuna.trial import TrialState
+
+    stale = study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
+    for tr in stale:
+        study.tell(tr.number, state=TrialState.FAIL)
+        if tr.params:
+            study.enqueue_trial(tr.params, skip_if_exists=False)
+    return len(stale)
+
+
+@dataclass(frozen=True)
+class CoDesignRun:
+    """Every completed trial (``trials``, one row each, feasible or not), the
+    non-dominated feasible ones (``front``), ``empty`` when no trial is feasible."""
+
+    study_name: str
+    trials: pd.DataFrame = field(repr=False)
+    front: pd.DataFrame = field(repr=False)
+    n_feasible: int
+    empty: bool
+
+
+def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Placement | None],
+                      settings: SolverSettings = SolverSettings(), *, storage=None,
+                      study_name: str | None = None, progress: bool = False) -> CoDesignRun:
+    """NSGA-II over (α, w, k, θ[, ω]) with constraints, seeded, on ``storage`` (a journal
+    file path, an Optuna URL such as ``sqlite:///f.db``, or None for memory). The study is
+    created or loaded by name (default: from :func:`problem_digest` and the seed) and run
+    until it holds ``settings.n_trials`` completed trials, so rerunning resumes it. The
+    sampler seed is ``seed`` + completed trials, so a resumed run is reproducible too."""
+    import optuna
+    from optuna.trial import TrialState
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    name = study_name or f"codesign-{problem_digest(problem, settings)}-seed{settings.seed}"
+    st = _storage(storage)
+    probe = optuna.create_study(study_name=name, storage=st, directions=["minimize"] * 3,
+                                load_if_exists=True)
+    _recover_interrupted(probe)
+    done = len(probe.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
+    if done == 0 and settings.enqueue_paper and not probe.get_trials(deepcopy=False):
+        pa = {"alpha_deg": 45.0, "chamfer_width_mm": 2.2, "k": 1.1, "theta_deg": 0.0}
+        if settings.omega_mode == "search":
+            pa["omega_rad_s"] = 4.0
+        probe.enqueue_trial(pa)
+    sampler = optuna.samplers.NSGAIISampler(population_size=settings.population_size,
+                                            seed=int(settings.seed) + done)
+    study = optuna.load_study(study_name=name, storage=st, sampler=sampler)
+    if settings.n_trials > done:
+        study.optimize(CoDesignObjective(problem, placements, settings),
+                       n_trials=settings.n_trials - done, show_progress_bar=progress,
+                       gc_after_trial=False)
+    complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    rows = [{"trial": t.number, **t.user_attrs.get("row", {})} for t in complete]
+    trials = pd.DataFrame(rows)
+    if "feasible" not in trials:
+        trials["feasible"] = False
+    trials["feasible"] = trials["feasible"].fillna(False).astype(bool)
+    front = front_of(trials, problem.objective_columns)
+    n_feas = int(trials["feasible"].sum())
+    return CoDesignRun(name, trials, front, n_feas, n_feas == 0)
+
+
+def pareto_mask(F: np.ndarray) -> np.ndarray:
+    """Rows of ``F`` (n × m, minimised) not dominated by any other row (≤ everywhere,
+    < somewhere); of identical rows only the first is kept."""
+    F = np.asarray(F, float)
+    n = F.shape[0]
+    keep = np.ones(n, bool)
+    for i in range(n):
+        le = np.all(F <= F[i], axis=1)
+        lt = np.any(F < F[i], axis=1)
+        dom = le & lt
+        same = np.all(F == F[i], axis=1)
+        same[i:] = False
+        keep[i] = not (dom.any() or same.any())
+    return keep
+
+
+def front_of(trials: pd.DataFrame, columns) -> pd.DataFrame:
+    """The non-dominated feasible rows of ``trials`` on ``columns``, sorted by the first
+    column; empty (same columns) when no row is feasible."""
+    cols = list(columns)
+    feas = trials[trials["feasible"]] if "feasible" in trials else trials.iloc[:0]
+    if feas.empty:
+        return feas.reset_index(drop=True)
+    F = feas[cols].to_numpy(float)
+    ok = np.all(np.isfinite(F), axis=1)
+    feas, F = feas[ok], F[ok]
+    return feas[pareto_mask(F)].sort_values(cols).reset_index(drop=True)
+
+
+def knee_designs(front: pd.DataFrame, columns) -> pd.DataFrame:
+    """The knee — the front point closest (Euclidean) to the ideal point after scaling
+    each objective to [0, 1] over the front — and the best point of each objective.
+    Column ``role`` says which; ``distance_to_ideal`` is the scaled distance."""
+    cols = list(columns)
+    if front.empty:
+        return front.assign(role=[], distance_to_ideal=[])
+    F = front[cols].to_numpy(float)
+    lo, hi = F.min(axis=0), F.max(axis=0)
+    span = np.where(hi > lo, hi - lo, 1.0)
+    dist = np.sqrt((((F - lo) / span) ** 2).sum(axis=1))
+    picks = [("knee", int(np.argmin(dist)))] + [(f"best {c}", int(np.argmin(F[:, j])))
+                                                for j, c in enumerate(cols)]
+    out = []
+    for role, i in picks:
+        out.append(front.iloc[[i]].assign(role=role, distance_to_ideal=dist[i]))
+    df = pd.concat(out, ignore_index=True)
+    return df[["role", "distance_to_ideal"] + [c for c in df.columns
+                                                if c not in ("role", "distance_to_ideal")]]
