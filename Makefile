@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.installed-stamp
 PYTEST_ARGS ?= -n 2
 
 .PHONY: help venv test test-all lint bench study-frequency-ratio study-impact \
-        optimise-placement study-engagement studies report clean
+        optimise-placement study-engagement study-codesign studies report clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
@@ -49,6 +49,9 @@ optimise-placement: $(STAMP) ## chapter 2: IPOPT configuration/chamfer/placement
 
 study-engagement: $(STAMP) ## chapter 4: simulated bench, force-based strategy -> results/engagement/
 	$(PY) studies/engagement.py --config studies/engagement.toml --out results/engagement
+
+study-codesign: $(STAMP) ## chamfer + vibration + placement co-design: Pareto front, grid check, claims -> results/codesign/
+	$(PY) studies/codesign.py --config studies/codesign.toml --out results/codesign
 
 studies: study-frequency-ratio study-impact optimise-placement study-engagement ## every study
 

@@ -21,7 +21,7 @@ __all__ = ["main", "build_parser", "emit", "add_study_command"]
 
 def build_parser() -> argparse.ArgumentParser:
     from .. import __version__
-    from . import engagement, impact, report, search
+    from . import codesign, engagement, impact, report, search
 
     parser = Parser(
         prog="pegvib-opt",
@@ -30,7 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"pegvib-opt {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
-    for mod in (search, impact, engagement, report):
+    for mod in (search, impact, engagement, report, codesign):
         mod.register(sub)
     return parser
 

@@ -1,0 +1,95 @@
+"""CLI subcommands of the co-design problem (registered by :mod:`pegvib_opt.cli`).
+
+* ``codesign-eval`` — one design's objectives and constraints (``--json``: strict JSON,
+  ``inf``/``nan`` written as ``null`` with a ``<key>_reason`` beside it);
+* ``study-codesign`` — the co-design study (Pareto front, grid check, claims table).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+from ..errors import ParameterError
+from ._common import add_study_command, emit
+
+
+def _strict(row: dict) -> dict:
+    """Replace non-finite floats by None and add ``<key>_reason``."""
+    out = {}
+    for k, v in row.items():
+        if isinstance(v, bool) or not isinstance(v, float) or math.isfinite(v):
+            out[k] = v.item() if hasattr(v, "item") else v
+            continue
+        out[k] = None
+        out[f"{k}_reason"] = ("not limiting (no natural frequency given)" if "resonance" in k
+                              else "not engaged within t_max_s" if "engagement" in k
+                              else "infinite" if math.isinf(v) else "undefined (impact model invalid)")
+    return out
+
+
+def _cmd_eval(args) -> int:
+    from ..codesign.problem import Design, evaluate_design
+    from ..config import load_toml
+    from ..workflows.codesign import problem_from_config
+
+    cfg = load_toml(args.config) if args.config else {}
+    problem = problem_from_config(cfg)
+    if args.statistic:
+        problem = problem.replace(statistic=args.statistic)
+    hx, hy = args.hole_x_m, args.hole_y_m
+    if (hx is None) != (hy is None):
+        raise ParameterError("give both --hole-x-m and --hole-y-m, or neither (then IPOPT places the hole)")
+    d = Design.from_units(alpha_deg=args.alpha_deg, chamfer_width_mm=args.chamfer_width_mm,
+                          omega_rad_s=args.omega_rad_s, k=args.k, theta_deg=args.theta_deg,
+                          hole_x_m=0.5 if hx is None else hx, hole_y_m=0.4 if hy is None else hy,
+                          elbow=args.elbow, theta4_deg=args.theta4_deg)
+    placed = "given"
+    if hx is None:
+        from dataclasses import replace
+
+        from ..codesign.solve import SolverSettings, optimal_placement
+
+        pl = optimal_placement(problem, d.alpha_rad, SolverSettings())
+        d = replace(d, hole_x_m=pl.hole_x_m, hole_y_m=pl.hole_y_m, elbow=pl.elbow,
+                    theta4_rad=pl.theta4_rad)
+        placed = "IPOPT min-max placement"
+    r = evaluate_design(problem, d)
+    if args.strict and not r.feasible:
+        raise ParameterError("design violates " + "; ".join(r.violations))
+    row = {**r.to_row(), "placement": placed,
+           "objective_columns": ", ".join(problem.objective_columns)}
+    if args.json:
+        print(json.dumps(_strict(row), indent=2, allow_nan=False))
+    else:
+        emit(row, False)
+    return 0
+
+
+def register(sub) -> None:
+    """Add the co-design subcommands to the pegvib-opt parser."""
+    p = sub.add_parser("codesign-eval", help="one co-design: engagement time, worst-case Pn and "
+                       "γ over φ, ω limits (Eqs 3.7, 3.9, 3.10), every constraint",
+                       description="Evaluate one design of the co-design problem (issue 11).")
+    p.add_argument("--alpha-deg", type=float, default=45.0, help="chamfer angle α in (0, 90) deg")
+    p.add_argument("--chamfer-width-mm", type=float, default=2.2, help="chamfer width w > 0 (mm); h = w tan α")
+    p.add_argument("--omega-rad-s", type=float, default=None,
+                   help="x frequency ω (rad/s); default: the largest feasible")
+    p.add_argument("--k", type=float, default=1.1, help="frequency ratio k > 0")
+    p.add_argument("--theta-deg", type=float, default=0.0, help="phase θ (deg)")
+    p.add_argument("--hole-x-m", type=float, default=None,
+                   help="hole position x in the base frame (m); default: IPOPT placement")
+    p.add_argument("--hole-y-m", type=float, default=None, help="hole position y (m)")
+    p.add_argument("--elbow", type=int, default=1, choices=(1, -1), help="elbow branch")
+    p.add_argument("--theta4-deg", type=float, default=0.0, help="joint-4 angle (deg)")
+    p.add_argument("--statistic", choices=("p95", "mean", "median", "worst"), default=None,
+                   help="engagement-time objective (default: the study file's)")
+    p.add_argument("--config", default=None, help="study TOML for part limits etc. "
+                   "(default: the built-in defaults = studies/codesign.toml)")
+    p.add_argument("--strict", action="store_true", help="exit 2 if any constraint is violated")
+    p.add_argument("--json", action="store_true", help="print strict JSON")
+    p.set_defaults(func=_cmd_eval)
+    add_study_command(sub, "study-codesign", main="pegvib_opt.workflows.codesign:main",
+                      help="co-design of chamfer, vibration and placement: Pareto front, grid "
+                           "check, claims table",
+                      default_config="studies/codesign.toml", default_out="results/codesign")
