@@ -10,8 +10,9 @@ feasible time at that α can matter for dominance: the check is exhaustive over 
 whole product without enumerating it.
 
 Tolerance (stated): a grid point *dominates a front point f beyond* ``rtol`` when it is
-no worse in every objective (``g_i ≤ f_i (1 + 1e-9)``) and better by more than
-``rtol`` in at least one (``g_j ≤ f_j (1 − rtol)``). ``eps_rel`` is the multiplicative
+no worse in every objective up to ties (``g_i ≤ f_i (1 + tie_rtol)``; ``tie_rtol`` = 0.1 %
+by default, above the φ-sampling error of the worst case, which moves by ~0.04 % with
+θ4) and better by more than ``rtol`` in at least one (``g_j ≤ f_j (1 − rtol)``). ``eps_rel`` is the multiplicative
 ε-indicator, min over grid points of max_i (g_i − f_i)/f_i: negative means some grid
 point is better in *every* objective by at least −eps_rel.
 """
@@ -26,47 +27,76 @@ import pandas as pd
 from .. import _validate as _v
 from ..impact.placement import PlacementProblem, placement_grid
 from ..units import DEG, MM
-from .problem import FEASIBILITY_TOL, STATISTICS, CoDesignProblem, omega_limits, search_statistics
+from ..path import LissajousPath
+from ..search.coverage import first_hit_times, summarise_engagement_times
+from ..search.vibration import amplitudes
+from .problem import FEASIBILITY_TOL, STATISTICS, CoDesignProblem, omega_limits
 from .solve import pareto_mask
 
-__all__ = ["search_grid_chunk", "impact_grid_chunk", "dominance_check", "grid_front"]
-
-_NO_WORSE = 1e-9
+__all__ = ["search_grid_chunk", "impact_grid_chunk", "phase_field", "dominance_check", "grid_front"]
 
 
-def search_grid_chunk(problem: CoDesignProblem, alpha_deg: float, widths_mm, ks, thetas_deg
-                      ) -> pd.DataFrame:
-    """Feasible search designs at one α (a pure function of its arguments, for joblib):
-    every (w, k, θ) of the grid whose parts fit, whose ω range is not empty and whose
-    statistic is finite, with ω at its upper limit. Columns alpha_deg, chamfer_width_mm,
-    chamfer_height_mm, k, theta_deg, omega_rad_s, time_s."""
-    a = alpha_deg * DEG
+def search_grid_chunk(problem: CoDesignProblem, chamfer_width_mm: float, alphas_deg, ks,
+                      thetas_deg) -> pd.DataFrame:
+    """Feasible search designs of one chamfer width (a pure function of its arguments, for
+    joblib): every (α, k, θ) of the grid whose parts fit, whose ω range is not empty and
+    whose statistic is finite, with ω at its upper limit. Columns alpha_deg,
+    chamfer_width_mm, chamfer_height_mm, k, theta_deg, omega_rad_s, time_s.
+
+    T and the amplitudes depend on w only, and the first-hit field of a Lissajous path
+    scales exactly as 1/ω, so the field is computed once per (k, θ) in phase units (ω = 1,
+    horizon ω_top·t_max) and divided by each α's ω; offsets hit after ``t_max_s`` count as
+    not engaged, as in :func:`~pegvib_opt.codesign.problem.search_statistics` (tested
+    equal)."""
+    w = chamfer_width_mm * MM
     w_lo, w_hi = problem.chamfer_width_range_m
+    if max(w_lo - w, w - w_hi) / MM > FEASIBILITY_TOL:
+        return pd.DataFrame(columns=_SEARCH_COLUMNS)
     q = STATISTICS[problem.statistic]
+    alphas = [a for a in np.asarray(alphas_deg, float)
+              if (w * math.tan(a * DEG) - problem.chamfer_height_max_m) / MM <= FEASIBILITY_TOL]
     rows = []
-    for w_mm in np.asarray(widths_mm, float):
-        w = w_mm * MM
-        h = w * math.tan(a)
-        if (h - problem.chamfer_height_max_m) / MM > FEASIBILITY_TOL or \
-                max(w_lo - w, w - w_hi) / MM > FEASIBILITY_TOL:
+    for k in np.asarray(ks, float):
+        oms = {}
+        for a in alphas:
+            lim = omega_limits(problem, a * DEG, w, float(k))
+            if not lim.empty:
+                oms[a] = problem.omega_fraction * lim.upper_rad_s
+        if not oms:
             continue
-        for k in np.asarray(ks, float):
-            lim = omega_limits(problem, a, w, float(k))
-            if lim.empty:
-                continue
-            om = problem.omega_fraction * lim.upper_rad_s
-            for th in np.asarray(thetas_deg, float):
-                s = search_statistics(problem, a, w, om, float(k), th * DEG)
+        top = max(oms.values())
+        for th in np.asarray(thetas_deg, float):
+            tau = phase_field(problem, w, float(k), th * DEG, top * problem.t_max_s)
+            for a, om in oms.items():
+                f = tau / om
+                f[f > problem.t_max_s] = np.inf
+                s = summarise_engagement_times(f, t_max_s=problem.t_max_s)
                 short = (1 - s.fraction_engaged) - (1 - q) if q < 1 else 1 - s.fraction_engaged
                 t = {"p95": s.p95_s, "median": s.median_s, "mean": s.mean_s,
                      "worst": s.worst_s}[problem.statistic]
                 if short > FEASIBILITY_TOL or not math.isfinite(t):
                     continue
-                rows.append({"alpha_deg": alpha_deg, "chamfer_width_mm": w_mm,
-                             "chamfer_height_mm": h / MM, "k": float(k), "theta_deg": float(th),
-                             "omega_rad_s": om, "time_s": t})
-    return pd.DataFrame(rows, columns=["alpha_deg", "chamfer_width_mm", "chamfer_height_mm", "k",
-                                       "theta_deg", "omega_rad_s", "time_s"])
+                rows.append({"alpha_deg": a, "chamfer_width_mm": chamfer_width_mm,
+                             "chamfer_height_mm": w * math.tan(a * DEG) / MM, "k": float(k),
+                             "theta_deg": float(th), "omega_rad_s": om, "time_s": t})
+    return pd.DataFrame(rows, columns=_SEARCH_COLUMNS)
+
+
+_SEARCH_COLUMNS = ["alpha_deg", "chamfer_width_mm", "chamfer_height_mm", "k", "theta_deg",
+                   "omega_rad_s", "time_s"]
+
+
+def phase_field(problem: CoDesignProblem, chamfer_width_m: float, k: float, theta_rad: float,
+                horizon_rad: float) -> np.ndarray:
+    """First-hit field in phase units (rad of ωt; ``inf`` beyond ``horizon_rad``) of the
+    path of a chamfer width (α does not enter), at the problem's resolution."""
+    ph = problem.peg_hole(math.pi / 4, chamfer_width_m)
+    tol = ph.tolerance_box()
+    amp = amplitudes(problem.uncertainty, tol, safety_factor=problem.safety_factor)
+    path = LissajousPath(amp.a_m, amp.b_m, 1.0, k, theta_rad)
+    _, _, f = first_hit_times(path, tol, problem.uncertainty, t_max_s=horizon_rad,
+                              resolution_m=tol.tx_m / problem.resolution_div)
+    return f
 
 
 def impact_grid_chunk(problem: CoDesignProblem, alpha_deg: float, *, n_xy: int = 21,
@@ -97,11 +127,12 @@ def _per_alpha(search: pd.DataFrame, impact: pd.DataFrame):
 
 
 def dominance_check(front: pd.DataFrame, columns, search: pd.DataFrame, impact: pd.DataFrame,
-                    *, rtol: float = 0.02) -> pd.DataFrame:
+                    *, rtol: float = 0.02, tie_rtol: float = 1e-3) -> pd.DataFrame:
     """One row per front point: ``eps_rel`` (see the module docstring), whether a grid
     point dominates it beyond ``rtol``, and the grid point with the largest such
     improvement (its variables and objectives, ``grid_*``)."""
     rtol = _v.in_range("rtol", rtol, 0.0, 1.0)
+    tie = _v.in_range("tie_rtol", tie_rtol, 0.0, 1.0)
     cols = list(columns)
     groups = _per_alpha(search, impact)
     rows = []
@@ -112,13 +143,13 @@ def dominance_check(front: pd.DataFrame, columns, search: pd.DataFrame, impact: 
                                  im.worst_gamma_deg.to_numpy()])
             rel = (G - f) / np.abs(f)
             eps = min(eps, float(rel.max(axis=1).min()))
-            no_worse = np.all(G <= f * (1 + _NO_WORSE), axis=1)
+            no_worse = np.all(G <= f * (1 + tie), axis=1)
             gain = np.where(no_worse, (-rel).max(axis=1), -np.inf)
             j = int(np.argmax(gain))
             if gain[j] > rtol and (best is None or gain[j] > best[0]):
                 best = (float(gain[j]), a, srow, im.iloc[j], G[j])
         r = {"front_index": i, **{c: f[n] for n, c in enumerate(cols)}, "eps_rel": eps,
-             "rtol": rtol, "dominated_beyond_rtol": best is not None}
+             "rtol": rtol, "tie_rtol": tie, "dominated_beyond_rtol": best is not None}
         if best is not None:
             gain, a, srow, irow, G = best
             r.update({"grid_best_gain_rel": gain, "grid_alpha_deg": a,

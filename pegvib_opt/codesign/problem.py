@@ -51,6 +51,7 @@ is evaluated and reported infeasible, with the violated constraints named.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -313,7 +314,16 @@ class ImpactWorstCase:
 
 def worst_case_impact(problem: CoDesignProblem, alpha_rad: float, q) -> ImpactWorstCase:
     """Pn and γ of the SCARA impact at joint configuration ``q`` (4 values) for every φ
-    sample of ``problem`` and at the nominal φ (one batched CasADi evaluation)."""
+    sample of ``problem`` and at the nominal φ (one batched CasADi evaluation; memoised,
+    since a search evaluates many designs sharing one α and placement)."""
+    qa = tuple(float(x) for x in _v.finite_array("q", q).reshape(-1))
+    if len(qa) != 4:
+        raise ParameterError(f"q must have 4 entries (got {len(qa)})")
+    return _worst_case_impact(problem, float(alpha_rad), qa)
+
+
+@lru_cache(maxsize=4096)
+def _worst_case_impact(problem: CoDesignProblem, alpha_rad: float, q: tuple) -> ImpactWorstCase:
     m = scara_impact_model()
     c = problem.cond
     phis = np.append(problem.phis, problem.phi_nominal_rad)

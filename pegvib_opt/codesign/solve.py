@@ -22,7 +22,12 @@ that fits it:
   only on α (not on w, k, θ or ω), so it is solved once per α lattice value
   (:func:`placement_table`) and every candidate with that α uses it.
 
-The front is the non-dominated set of the feasible trials; when no trial is feasible,
+* **Polish — Optuna TPE per α.** Once the placement is fixed per α, Pn and γ depend on α
+  alone, so at one α the only front point is the fastest feasible (w, k, θ). After
+  NSGA-II, a short seeded TPE study per α (``polish_trials``, started from NSGA-II's best
+  at that α) minimises the time alone; it can only move front points towards the front.
+
+The front is the non-dominated set of the feasible trials of both stages; when no trial is feasible,
 :class:`CoDesignRun` says so (``empty``) and its front is empty — never a front of
 infeasible points.
 """
@@ -92,6 +97,7 @@ class SolverSettings:
     placement_n_phi: int = 24
     placement_n_starts: int = 2
     enqueue_paper: bool = True
+    polish_trials: int = 40
 
     def __post_init__(self):
         _v.positive_int("n_trials", self.n_trials)
@@ -110,6 +116,9 @@ class SolverSettings:
         if _v.positive_int("placement_n_phi", self.placement_n_phi) < 4:
             raise ParameterError(f"placement_n_phi must be >= 4 (got {self.placement_n_phi})")
         _v.positive_int("placement_n_starts", self.placement_n_starts)
+        if isinstance(self.polish_trials, bool) or not isinstance(self.polish_trials, int) \
+                or self.polish_trials < 0:
+            raise ParameterError(f"polish_trials must be an integer >= 0 (got {self.polish_trials!r})")
 
 
 def _lattice(name, lo, hi, step) -> np.ndarray:
@@ -293,7 +302,10 @@ def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Place
                        n_trials=settings.n_trials - done, show_progress_bar=progress,
                        gc_after_trial=False)
     complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-    rows = [{"trial": t.number, **t.user_attrs.get("row", {})} for t in complete]
+    rows = [{"stage": "nsga2", "trial": t.number, **t.user_attrs.get("row", {})}
+            for t in complete]
+    if settings.polish_trials:
+        rows += _polish(problem, placements, settings, st, name, rows, progress)
     trials = pd.DataFrame(rows)
     if "feasible" not in trials:
         trials["feasible"] = False
@@ -301,6 +313,63 @@ def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Place
     front = front_of(trials, problem.objective_columns)
     n_feas = int(trials["feasible"].sum())
     return CoDesignRun(name, trials, front, n_feas, n_feas == 0)
+
+
+def _polish_widths(problem, settings, alpha_deg) -> np.ndarray:
+    wl, wh = (round(w / MM, 9) for w in problem.chamfer_width_range_m)
+    ws = _lattice("width_step_mm", wl, wh, settings.width_step_mm)
+    h = ws * MM * math.tan(alpha_deg * DEG)
+    return ws[(h - problem.chamfer_height_max_m) / MM <= FEASIBILITY_TOL]
+
+
+def _polish(problem, placements, settings, storage, name, rows, progress) -> list[dict]:
+    """Single-objective TPE on the time per α (see the module docstring); returns rows."""
+    import optuna
+    from optuna.trial import TrialState
+
+    feas = pd.DataFrame([r for r in rows if r.get("feasible")])
+    out = []
+    for a, pl in placements.items():
+        ws = _polish_widths(problem, settings, a)
+        if pl is None or ws.size == 0 or feas.empty:
+            continue
+        at = feas[np.isclose(feas.alpha_deg, a)]
+        if at.empty:
+            continue
+        best = at.loc[at[problem.objective_columns[0]].idxmin()]
+        sname = f"{name}-polish-alpha{a:g}"
+        probe = optuna.create_study(study_name=sname, storage=storage, load_if_exists=True)
+        _recover_interrupted(probe)
+        done = len(probe.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
+        if not probe.get_trials(deepcopy=False):
+            probe.enqueue_trial({"chamfer_width_mm": float(min(ws, key=lambda w: abs(
+                w - best.chamfer_width_mm))), "k": float(best.k), "theta_deg": float(best.theta_deg)})
+        sampler = optuna.samplers.TPESampler(seed=int(settings.seed) + done, multivariate=True,
+                                             n_startup_trials=10)
+        study = optuna.load_study(study_name=sname, storage=storage, sampler=sampler)
+
+        def objective(trial, a=a, pl=pl, ws=ws):
+            w = trial.suggest_float("chamfer_width_mm", float(ws[0]), float(ws[-1]),
+                                    step=settings.width_step_mm)
+            k = trial.suggest_float("k", *problem.k_range)
+            th = trial.suggest_float("theta_deg", *(t / DEG for t in problem.theta_range_rad))
+            d = design_from_search(problem, pl, alpha_deg=a, chamfer_width_mm=w, k=k,
+                                   theta_deg=th)
+            try:
+                r = evaluate_design(problem, d)
+            except ParameterError:
+                trial.set_user_attr("row", {"feasible": False, "violations": "empty omega range"})
+                return 2 * problem.t_max_s
+            trial.set_user_attr("row", r.to_row())
+            t = r.objectives[0]
+            return t if r.feasible and math.isfinite(t) else 2 * problem.t_max_s
+
+        if settings.polish_trials > done:
+            study.optimize(objective, n_trials=settings.polish_trials - done,
+                           show_progress_bar=progress, gc_after_trial=False)
+        out += [{"stage": f"polish alpha={a:g}", "trial": t.number, **t.user_attrs.get("row", {})}
+                for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]
+    return out
 
 
 def pareto_mask(F: np.ndarray) -> np.ndarray:

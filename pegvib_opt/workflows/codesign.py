@@ -53,10 +53,11 @@ DEFAULT_CONFIG: dict[str, Any] = {
     "placement": {"x_range_m": [0.2, 0.85], "y_range_m": [-0.6, 0.6], "theta2_min_deg": 15.0,
                   "objective": "Pn", "n_phi": 24, "n_starts": 2},
     "optuna": {"n_trials": 600, "population_size": 40, "seed": 0, "alpha_step_deg": 5.0,
-               "width_step_mm": 0.1, "omega_mode": "max_feasible", "storage": ""},
+               "width_step_mm": 0.1, "omega_mode": "max_feasible", "polish_trials": 40,
+               "storage": ""},
     "grid": {"alpha_deg": [15.0, 75.0, 5.0], "chamfer_width_mm": [0.5, 4.0, 0.5],
              "k": [0.5, 1.5, 0.1], "theta_deg": [0.0, 180.0, 30.0], "n_xy": 21, "n_theta4": 4,
-             "rtol": 0.02},
+             "rtol": 0.02, "tie_rtol": 0.001},
     "paper": {"alpha_deg": 45.0, "chamfer_width_mm": 2.2, "omega_rad_s": 4.0, "k": 1.1,
               "theta_deg": 0.0, "hole_x_m": 0.5, "hole_y_m": 0.4, "elbow": 1, "theta4_deg": 0.0},
     "run": {"n_jobs": 2},
@@ -126,7 +127,7 @@ def settings_from_config(cfg: Mapping[str, Any]) -> SolverSettings:
                           seed=o["seed"], alpha_step_deg=o["alpha_step_deg"],
                           width_step_mm=o["width_step_mm"], omega_mode=o["omega_mode"],
                           placement_objective=pl["objective"], placement_n_phi=pl["n_phi"],
-                          placement_n_starts=pl["n_starts"])
+                          placement_n_starts=pl["n_starts"], polish_trials=o["polish_trials"])
 
 
 def paper_design_from_config(cfg: Mapping[str, Any]) -> Design:
@@ -143,12 +144,13 @@ def _grid(cfg, problem, out: Path, n_jobs: int, memory):
     ks = _axis("grid.k", g["k"])
     ths = _axis("grid.theta_deg", g["theta_deg"])
     sfn, ifn = memory.cache(search_grid_chunk), memory.cache(impact_grid_chunk)
-    search = pd.concat(Parallel(n_jobs=n_jobs)(delayed(sfn)(problem, float(a), widths, ks, ths)
-                                               for a in alphas), ignore_index=True)
+    search = pd.concat(Parallel(n_jobs=n_jobs)(delayed(sfn)(problem, float(w), alphas, ks, ths)
+                                               for w in widths), ignore_index=True)
     impact = pd.concat(Parallel(n_jobs=n_jobs)(delayed(ifn)(problem, float(a), n_xy=g["n_xy"],
                                                             n_theta4=g["n_theta4"])
                                                for a in alphas), ignore_index=True)
-    return search, impact, float(g["rtol"]), int(len(alphas) * len(widths) * len(ks) * len(ths))
+    return (search, impact, (float(g["rtol"]), float(g["tie_rtol"])),
+            int(len(alphas) * len(widths) * len(ks) * len(ths)))
 
 
 def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
@@ -187,7 +189,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     search, impact, rtol, n_grid = _grid(cfg, problem, out, n_jobs, memory)
     gfront = grid_front(search, impact, cols)
     write_csv(gfront, out, "grid_front")
-    check = dominance_check(res.front, cols, search, impact, rtol=rtol)
+    check = dominance_check(res.front, cols, search, impact, rtol=rtol[0], tie_rtol=rtol[1])
     write_csv(check, out, "grid_check", markdown=True)
     if not res.empty:
         for name, fn in (("front_2d", plot_front_2d), ("front_pairwise", plot_front_pairwise)):
