@@ -1,0 +1,118 @@
+"""The solver: front re-evaluated from scratch, empty feasible set, resume, grid check."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pegvib_opt.codesign import CoDesignProblem
+from pegvib_opt.codesign.check import dominance_check
+from pegvib_opt.codesign.report import claims_table, paper_position
+from pegvib_opt.codesign.solve import Placement, SolverSettings, optimise_codesign
+from pegvib_opt.codesign import evaluate_design, paper_design
+from pegvib_opt.geometry import PegHole
+from pegvib_opt.impact.scara import ScaraImpact, ScaraState
+from pegvib_opt.path import LissajousPath
+from pegvib_opt.search.coverage import engagement_time_stats
+from pegvib_opt.search.vibration import amplitudes, frequency_limits
+from pegvib_opt.units import DEG, MM
+
+# the paper's configuration as the placement of both α (no IPOPT: keeps the test fast)
+PROBLEM = CoDesignProblem(alpha_range_rad=(45 * DEG, 50 * DEG), n_phi=24)
+TABLE = {a: Placement(a * DEG, 0.5, 0.4, 1, 0.0, math.nan, 0.0) for a in (45.0, 50.0)}
+SETTINGS = SolverSettings(n_trials=24, population_size=8, seed=1, alpha_step_deg=5.0,
+                          polish_trials=4)
+
+
+@pytest.fixture(scope="module")
+def run():
+    return optimise_codesign(PROBLEM, TABLE, SETTINGS)
+
+
+def test_front_reevaluated_from_scratch_equals_table(run):
+    assert not run.empty and len(run.front) >= 1
+    p = PROBLEM
+    for r in run.front.itertuples():
+        a, w = r.alpha_deg * DEG, r.chamfer_width_mm * MM
+        ph = PegHole(12.7 * MM, 12.65 * MM, w, w * math.tan(a))
+        tol = ph.tolerance_box()
+        amp = amplitudes(p.uncertainty, tol)
+        lim = frequency_limits(a_m=amp.a_m, b_m=amp.b_m, k=r.k, delay_s=0.19,
+                               insertion_speed_m_s=0.05, chamfer_angle_rad=a, peg_hole=ph)
+        assert r.omega_rad_s == pytest.approx(min(lim.omega_rad_s, 20.0), rel=1e-14)
+        s = engagement_time_stats(LissajousPath(amp.a_m, amp.b_m, r.omega_rad_s, r.k,
+                                                r.theta_deg * DEG), tol, p.uncertainty,
+                                  t_max_s=60.0, resolution_m=tol.tx_m / 40)
+        assert r.p95_engagement_time_s == pytest.approx(s.p95_s, rel=1e-12)
+        Pn, g = [], []
+        for phi in p.phis:
+            im = ScaraImpact(state=ScaraState(theta1_rad=r.theta1_deg * DEG,
+                                              theta2_rad=r.theta2_deg * DEG,
+                                              theta4_rad=r.theta4_deg * DEG),
+                             alpha_rad=a, phi_rad=phi).evaluate()
+            Pn.append(im.Pn_Ns)
+            g.append(im.gamma_deg)
+        assert r.worst_Pn_Ns == pytest.approx(max(Pn), rel=1e-12)
+        assert r.worst_gamma_deg == pytest.approx(max(g), rel=1e-12)
+        assert r.feasible
+
+
+def test_front_is_nondominated_and_feasible(run):
+    cols = list(PROBLEM.objective_columns)
+    F = run.front[cols].to_numpy(float)
+    T = run.trials[run.trials.feasible][cols].to_numpy(float)
+    for f in F:
+        assert not np.any(np.all(T <= f, axis=1) & np.any(T < f, axis=1))
+
+
+def test_empty_feasible_set_is_reported_not_a_front():
+    p = PROBLEM.replace(chamfer_height_max_m=0.1 * MM)  # h = w tan α >= 0.5 mm
+    r = optimise_codesign(p, TABLE, SolverSettings(n_trials=8, population_size=4, seed=0,
+                                                   alpha_step_deg=5.0, polish_trials=2))
+    assert r.empty and r.front.empty and r.n_feasible == 0
+    pr = evaluate_design(p, paper_design())
+    c = claims_table(p, r, pr, pd.DataFrame(), pd.DataFrame(), n_grid=0)
+    row = c[c.claim.str.contains("feasible co-design")].iloc[0]
+    assert row.verdict == "contradicted" and "empty" in row.ours
+
+
+def test_resume_counts_completed_trials(tmp_path):
+    j = tmp_path / "optuna.journal"
+    s = SolverSettings(n_trials=6, population_size=4, seed=2, alpha_step_deg=5.0, polish_trials=0)
+    a = optimise_codesign(PROBLEM, TABLE, s, storage=str(j))
+    b = optimise_codesign(PROBLEM, TABLE, SolverSettings(**{**s.__dict__, "n_trials": 9}),
+                          storage=str(j))
+    c = optimise_codesign(PROBLEM, TABLE, SolverSettings(**{**s.__dict__, "n_trials": 9}),
+                          storage=str(j))
+    assert (len(a.trials), len(b.trials), len(c.trials)) == (6, 9, 9)
+    assert a.study_name == b.study_name
+    pd.testing.assert_frame_equal(a.trials, b.trials.iloc[:6])
+
+
+def test_grid_check_flags_a_dominated_point(run):
+    cols = list(PROBLEM.objective_columns)
+    f = run.front.iloc[[0]].copy()
+    search = pd.DataFrame({"alpha_deg": [f.alpha_deg.iloc[0]], "time_s": [f[cols[0]].iloc[0] * 0.5],
+                           "chamfer_width_mm": [1.0], "k": [1.0], "theta_deg": [0.0],
+                           "omega_rad_s": [1.0], "chamfer_height_mm": [1.0]})
+    impact = pd.DataFrame({"alpha_deg": [f.alpha_deg.iloc[0]], "x_m": [0.5], "y_m": [0.4],
+                           "branch": [1], "theta4_deg": [0.0],
+                           "worst_Pn_Ns": [f[cols[1]].iloc[0]], "worst_gamma_deg": [f[cols[2]].iloc[0]]})
+    chk = dominance_check(f, cols, search, impact, rtol=0.02)
+    assert bool(chk.dominated_beyond_rtol.iloc[0])
+    assert chk.grid_best_gain_rel.iloc[0] == pytest.approx(0.5)
+    # 1 % better in time only: not beyond a 2 % tolerance, but eps_rel says 0
+    search.loc[0, "time_s"] = f[cols[0]].iloc[0] * 0.99
+    chk = dominance_check(f, cols, search, impact, rtol=0.02)
+    assert not bool(chk.dominated_beyond_rtol.iloc[0])
+    assert chk.eps_rel.iloc[0] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_paper_position_by_hand():
+    front = pd.DataFrame({"t": [1.0, 2.0], "p": [2.0, 1.0], "g": [1.0, 1.0]})
+    pos = paper_position(front, ["t", "p", "g"], (2.0, 2.0, 2.0))
+    assert pos["dominated"] and pos["n_dominating"] == 2
+    assert pos["eps_rel"] == pytest.approx(0.0)  # (1,2,1) vs (2,2,2): worst relative gap 0
+    pos = paper_position(front, ["t", "p", "g"], (0.5, 5.0, 5.0))
+    assert not pos["dominated"]
