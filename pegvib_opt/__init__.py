@@ -23,8 +23,10 @@ __version__ = "0.1.0"
 
 __getattr__, __dir__, _all = _lazy.attach(
     __name__,
-    submodules=["impact", "search", "engagement", "cli", "workflows"],
+    submodules=["impact", "search", "engagement", "codesign", "cli", "workflows"],
     submod_attrs={
+        "codesign.problem": ["CoDesignProblem", "Design", "DesignResult", "evaluate_design", "paper_design"],
+        "codesign.solve": ["SolverSettings", "optimise_codesign", "placement_table"],
         "engagement.bench": ["BenchParams", "Command", "ContactForceRecord", "Observation", "SimulatedBench", "Surface", "TrialResult", "calibrate_slope", "check_compliance", "mount_compliance"],
         "engagement.compliance": ["ComplianceEstimate", "identify_compliance", "scaled_error"],
         "engagement.strategy": ["ForceStrategy", "StrategyParams", "move_up_h1", "verification_depth_h2"],
@@ -123,4 +125,13 @@ __all__ = [
     "identify_compliance",
     "ComplianceEstimate",
     "scaled_error",
+    # co-design of chamfer, vibration and placement (issue 11)
+    "CoDesignProblem",
+    "Design",
+    "DesignResult",
+    "evaluate_design",
+    "paper_design",
+    "SolverSettings",
+    "optimise_codesign",
+    "placement_table",
 ]

@@ -10,9 +10,9 @@ feasible time at that α can matter for dominance: the check is exhaustive over 
 whole product without enumerating it.
 
 Tolerance (stated): a grid point *dominates a front point f beyond* ``rtol`` when it is
-no worse in every objective up to ties (``g_i ≤ f_i (1 + tie_rtol)``; ``tie_rtol`` = 0.1 %
-by default, above the φ-sampling error of the worst case, which moves by ~0.04 % with
-θ4) and better by more than ``rtol`` in at least one (``g_j ≤ f_j (1 − rtol)``). ``eps_rel`` is the multiplicative
+no worse in every objective up to ties (``g_i ≤ f_i (1 + tie_rtol)``; ``tie_rtol`` = 0.5 %
+by default, above the φ-sampling error of the worst case: with 72 samples it moves with
+θ4 by up to ~0.04 % in Pn and ~0.15 % in γ) and better by more than ``rtol`` in at least one (``g_j ≤ f_j (1 − rtol)``). ``eps_rel`` is the multiplicative
 ε-indicator, min over grid points of max_i (g_i − f_i)/f_i: negative means some grid
 point is better in *every* objective by at least −eps_rel.
 """
@@ -26,10 +26,10 @@ import pandas as pd
 
 from .. import _validate as _v
 from ..impact.placement import PlacementProblem, placement_grid
-from ..units import DEG, MM
 from ..path import LissajousPath
 from ..search.coverage import first_hit_times, summarise_engagement_times
 from ..search.vibration import amplitudes
+from ..units import DEG, MM
 from .problem import FEASIBILITY_TOL, STATISTICS, CoDesignProblem, omega_limits
 from .solve import pareto_mask
 
@@ -127,7 +127,7 @@ def _per_alpha(search: pd.DataFrame, impact: pd.DataFrame):
 
 
 def dominance_check(front: pd.DataFrame, columns, search: pd.DataFrame, impact: pd.DataFrame,
-                    *, rtol: float = 0.02, tie_rtol: float = 1e-3) -> pd.DataFrame:
+                    *, rtol: float = 0.02, tie_rtol: float = 5e-3) -> pd.DataFrame:
     """One row per front point: ``eps_rel`` (see the module docstring), whether a grid
     point dominates it beyond ``rtol``, and the grid point with the largest such
     improvement (its variables and objectives, ``grid_*``)."""

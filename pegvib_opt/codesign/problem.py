@@ -51,8 +51,8 @@ is evaluated and reported infeasible, with the violated constraints named.
 from __future__ import annotations
 
 import math
-from functools import lru_cache
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 import numpy as np
 

@@ -25,7 +25,8 @@ that fits it:
 * **Polish — Optuna TPE per α.** Once the placement is fixed per α, Pn and γ depend on α
   alone, so at one α the only front point is the fastest feasible (w, k, θ). After
   NSGA-II, a short seeded TPE study per α (``polish_trials``, started from NSGA-II's best
-  at that α) minimises the time alone; it can only move front points towards the front.
+  at that α and from the widest chamfer with the paper's k = 1.1 and its Fig 3.9–3.10
+  best k = 1.19, θ = 0) minimises the time alone; it can only move front points towards the front.
 
 The front is the non-dominated set of the feasible trials of both stages; when no trial is feasible,
 :class:`CoDesignRun` says so (``empty``) and its front is empty — never a front of
@@ -97,7 +98,7 @@ class SolverSettings:
     placement_n_phi: int = 24
     placement_n_starts: int = 2
     enqueue_paper: bool = True
-    polish_trials: int = 40
+    polish_trials: int = 80
 
     def __post_init__(self):
         _v.positive_int("n_trials", self.n_trials)
@@ -322,6 +323,9 @@ def _polish_widths(problem, settings, alpha_deg) -> np.ndarray:
     return ws[(h - problem.chamfer_height_max_m) / MM <= FEASIBILITY_TOL]
 
 
+_PRIOR_K = (1.1, 1.19)
+
+
 def _polish(problem, placements, settings, storage, name, rows, progress) -> list[dict]:
     """Single-objective TPE on the time per α (see the module docstring); returns rows."""
     import optuna
@@ -344,6 +348,10 @@ def _polish(problem, placements, settings, storage, name, rows, progress) -> lis
         if not probe.get_trials(deepcopy=False):
             probe.enqueue_trial({"chamfer_width_mm": float(min(ws, key=lambda w: abs(
                 w - best.chamfer_width_mm))), "k": float(best.k), "theta_deg": float(best.theta_deg)})
+            for k0 in _PRIOR_K:  # the paper's choice and the best k of its Figs 3.9-3.10
+                if problem.k_range[0] <= k0 <= problem.k_range[1]:
+                    probe.enqueue_trial({"chamfer_width_mm": float(ws[-1]), "k": k0,
+                                         "theta_deg": 0.0})
         sampler = optuna.samplers.TPESampler(seed=int(settings.seed) + done, multivariate=True,
                                              n_startup_trials=10)
         study = optuna.load_study(study_name=sname, storage=storage, sampler=sampler)

@@ -6,11 +6,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pegvib_opt.codesign import CoDesignProblem
+from pegvib_opt.codesign import CoDesignProblem, evaluate_design, paper_design
 from pegvib_opt.codesign.check import dominance_check
 from pegvib_opt.codesign.report import claims_table, paper_position
 from pegvib_opt.codesign.solve import Placement, SolverSettings, optimise_codesign
-from pegvib_opt.codesign import evaluate_design, paper_design
 from pegvib_opt.geometry import PegHole
 from pegvib_opt.impact.scara import ScaraImpact, ScaraState
 from pegvib_opt.path import LissajousPath
