@@ -22,11 +22,12 @@ that fits it:
   only on α (not on w, k, θ or ω), so it is solved once per α lattice value
   (:func:`placement_table`) and every candidate with that α uses it.
 
-* **Polish — Optuna TPE per α.** Once the placement is fixed per α, Pn and γ depend on α
-  alone, so at one α the only front point is the fastest feasible (w, k, θ). After
-  NSGA-II, a short seeded TPE study per α (``polish_trials``, started from NSGA-II's best
-  at that α and from the widest chamfer with the paper's k = 1.1 and its Fig 3.9–3.10
-  best k = 1.19, θ = 0) minimises the time alone; it can only move front points towards the front.
+* **Polish — per α, TPE restarts then Nelder–Mead** (:mod:`.polish`). Once the placement
+  is fixed per α, Pn and γ depend on α alone, so at one α the only front point is the
+  fastest feasible (w, k, θ): a single-objective problem, rugged in k. After NSGA-II,
+  ``polish_restarts`` seeded TPE studies per α and a Nelder–Mead refinement of (k, θ)
+  at the best width minimise the time alone; they can only move front points towards
+  the front.
 
 The front is the non-dominated set of the feasible trials of both stages; when no trial is feasible,
 :class:`CoDesignRun` says so (``empty``) and its front is empty — never a front of
@@ -98,7 +99,9 @@ class SolverSettings:
     placement_n_phi: int = 24
     placement_n_starts: int = 2
     enqueue_paper: bool = True
-    polish_trials: int = 80
+    polish_trials: int = 60
+    polish_restarts: int = 3
+    polish_nm_evals: int = 60
 
     def __post_init__(self):
         _v.positive_int("n_trials", self.n_trials)
@@ -120,6 +123,10 @@ class SolverSettings:
         if isinstance(self.polish_trials, bool) or not isinstance(self.polish_trials, int) \
                 or self.polish_trials < 0:
             raise ParameterError(f"polish_trials must be an integer >= 0 (got {self.polish_trials!r})")
+        _v.positive_int("polish_restarts", self.polish_restarts)
+        if isinstance(self.polish_nm_evals, bool) or not isinstance(self.polish_nm_evals, int) \
+                or self.polish_nm_evals < 0:
+            raise ParameterError(f"polish_nm_evals must be an integer >= 0 (got {self.polish_nm_evals!r})")
 
 
 def _lattice(name, lo, hi, step) -> np.ndarray:
@@ -228,10 +235,10 @@ class CoDesignObjective:
 
 
 def problem_digest(problem: CoDesignProblem, settings: SolverSettings) -> str:
-    """A short hash of everything that defines the trials, so a study in a storage is
-    never resumed with a different problem."""
+    """A short hash of everything that defines the trials (not the trial budgets), so a
+    study in a storage is never resumed with a different problem."""
     d = {"problem": asdict(problem), "settings": {k: v for k, v in asdict(settings).items()
-                                                  if k not in ("n_trials",)}}
+                                                  if not k.startswith("polish") and k != "n_trials"}}
     return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:12]
 
 
@@ -274,12 +281,15 @@ class CoDesignRun:
 
 def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Placement | None],
                       settings: SolverSettings = SolverSettings(), *, storage=None,
-                      study_name: str | None = None, progress: bool = False) -> CoDesignRun:
+                      study_name: str | None = None, progress: bool = False, n_jobs: int = 1,
+                      memory=None) -> CoDesignRun:
     """NSGA-II over (α, w, k, θ[, ω]) with constraints, seeded, on ``storage`` (a journal
     file path, an Optuna URL such as ``sqlite:///f.db``, or None for memory). The study is
     created or loaded by name (default: from :func:`problem_digest` and the seed) and run
     until it holds ``settings.n_trials`` completed trials, so rerunning resumes it. The
-    sampler seed is ``seed`` + completed trials, so a resumed run is reproducible too."""
+    sampler seed is ``seed`` + completed trials, so a resumed run is reproducible too.
+    Then the per-α polish (:mod:`.polish`) on ``n_jobs`` processes, each α's result cached
+    in ``memory`` (a ``joblib.Memory``), so it resumes too."""
     import optuna
     from optuna.trial import TrialState
 
@@ -306,7 +316,9 @@ def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Place
     rows = [{"stage": "nsga2", "trial": t.number, **t.user_attrs.get("row", {})}
             for t in complete]
     if settings.polish_trials:
-        rows += _polish(problem, placements, settings, st, name, rows, progress)
+        from .polish import polish_all
+
+        rows += polish_all(problem, placements, settings, rows, n_jobs=n_jobs, memory=memory)
     trials = pd.DataFrame(rows)
     if "feasible" not in trials:
         trials["feasible"] = False
@@ -314,70 +326,6 @@ def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Place
     front = front_of(trials, problem.objective_columns)
     n_feas = int(trials["feasible"].sum())
     return CoDesignRun(name, trials, front, n_feas, n_feas == 0)
-
-
-def _polish_widths(problem, settings, alpha_deg) -> np.ndarray:
-    wl, wh = (round(w / MM, 9) for w in problem.chamfer_width_range_m)
-    ws = _lattice("width_step_mm", wl, wh, settings.width_step_mm)
-    h = ws * MM * math.tan(alpha_deg * DEG)
-    return ws[(h - problem.chamfer_height_max_m) / MM <= FEASIBILITY_TOL]
-
-
-_PRIOR_K = (1.1, 1.19)
-
-
-def _polish(problem, placements, settings, storage, name, rows, progress) -> list[dict]:
-    """Single-objective TPE on the time per α (see the module docstring); returns rows."""
-    import optuna
-    from optuna.trial import TrialState
-
-    feas = pd.DataFrame([r for r in rows if r.get("feasible")])
-    out = []
-    for a, pl in placements.items():
-        ws = _polish_widths(problem, settings, a)
-        if pl is None or ws.size == 0 or feas.empty:
-            continue
-        at = feas[np.isclose(feas.alpha_deg, a)]
-        if at.empty:
-            continue
-        best = at.loc[at[problem.objective_columns[0]].idxmin()]
-        sname = f"{name}-polish-alpha{a:g}"
-        probe = optuna.create_study(study_name=sname, storage=storage, load_if_exists=True)
-        _recover_interrupted(probe)
-        done = len(probe.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
-        if not probe.get_trials(deepcopy=False):
-            probe.enqueue_trial({"chamfer_width_mm": float(min(ws, key=lambda w: abs(
-                w - best.chamfer_width_mm))), "k": float(best.k), "theta_deg": float(best.theta_deg)})
-            for k0 in _PRIOR_K:  # the paper's choice and the best k of its Figs 3.9-3.10
-                if problem.k_range[0] <= k0 <= problem.k_range[1]:
-                    probe.enqueue_trial({"chamfer_width_mm": float(ws[-1]), "k": k0,
-                                         "theta_deg": 0.0})
-        sampler = optuna.samplers.TPESampler(seed=int(settings.seed) + done, multivariate=True,
-                                             n_startup_trials=10)
-        study = optuna.load_study(study_name=sname, storage=storage, sampler=sampler)
-
-        def objective(trial, a=a, pl=pl, ws=ws):
-            w = trial.suggest_float("chamfer_width_mm", float(ws[0]), float(ws[-1]),
-                                    step=settings.width_step_mm)
-            k = trial.suggest_float("k", *problem.k_range)
-            th = trial.suggest_float("theta_deg", *(t / DEG for t in problem.theta_range_rad))
-            d = design_from_search(problem, pl, alpha_deg=a, chamfer_width_mm=w, k=k,
-                                   theta_deg=th)
-            try:
-                r = evaluate_design(problem, d)
-            except ParameterError:
-                trial.set_user_attr("row", {"feasible": False, "violations": "empty omega range"})
-                return 2 * problem.t_max_s
-            trial.set_user_attr("row", r.to_row())
-            t = r.objectives[0]
-            return t if r.feasible and math.isfinite(t) else 2 * problem.t_max_s
-
-        if settings.polish_trials > done:
-            study.optimize(objective, n_trials=settings.polish_trials - done,
-                           show_progress_bar=progress, gc_after_trial=False)
-        out += [{"stage": f"polish alpha={a:g}", "trial": t.number, **t.user_attrs.get("row", {})}
-                for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]
-    return out
 
 
 def pareto_mask(F: np.ndarray) -> np.ndarray:

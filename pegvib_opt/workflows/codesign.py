@@ -53,7 +53,8 @@ DEFAULT_CONFIG: dict[str, Any] = {
     "placement": {"x_range_m": [0.2, 0.85], "y_range_m": [-0.6, 0.6], "theta2_min_deg": 15.0,
                   "objective": "Pn", "n_phi": 24, "n_starts": 2},
     "optuna": {"n_trials": 600, "population_size": 40, "seed": 0, "alpha_step_deg": 5.0,
-               "width_step_mm": 0.1, "omega_mode": "max_feasible", "polish_trials": 80,
+               "width_step_mm": 0.1, "omega_mode": "max_feasible", "polish_trials": 60,
+               "polish_restarts": 3, "polish_nm_evals": 60,
                "storage": ""},
     "grid": {"alpha_deg": [15.0, 75.0, 5.0], "chamfer_width_mm": [0.5, 4.0, 0.5],
              "k": [0.5, 1.5, 0.1], "theta_deg": [0.0, 180.0, 30.0], "n_xy": 21, "n_theta4": 4,
@@ -127,7 +128,8 @@ def settings_from_config(cfg: Mapping[str, Any]) -> SolverSettings:
                           seed=o["seed"], alpha_step_deg=o["alpha_step_deg"],
                           width_step_mm=o["width_step_mm"], omega_mode=o["omega_mode"],
                           placement_objective=pl["objective"], placement_n_phi=pl["n_phi"],
-                          placement_n_starts=pl["n_starts"], polish_trials=o["polish_trials"])
+                          placement_n_starts=pl["n_starts"], polish_trials=o["polish_trials"],
+                          polish_restarts=o["polish_restarts"], polish_nm_evals=o["polish_nm_evals"])
 
 
 def paper_design_from_config(cfg: Mapping[str, Any]) -> Design:
@@ -176,7 +178,8 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
         "solve_time_s": p.solve_time_s}), "found": p is not None} for a, p in table.items()]),
         out, "placements")
     storage = cfg["optuna"]["storage"] or str((out / "optuna.journal").resolve())
-    res = optimise_codesign(problem, table, settings, storage=storage, progress=progress)
+    res = optimise_codesign(problem, table, settings, storage=storage, progress=progress,
+                            n_jobs=n_jobs, memory=memory)
     write_csv(res.trials, out, "trials")
     write_csv(res.front, out, "pareto_front", markdown=True)
     knees = knee_designs(res.front, cols)

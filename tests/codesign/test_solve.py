@@ -21,7 +21,7 @@ from pegvib_opt.units import DEG, MM
 PROBLEM = CoDesignProblem(alpha_range_rad=(45 * DEG, 50 * DEG), n_phi=24)
 TABLE = {a: Placement(a * DEG, 0.5, 0.4, 1, 0.0, math.nan, 0.0) for a in (45.0, 50.0)}
 SETTINGS = SolverSettings(n_trials=24, population_size=8, seed=1, alpha_step_deg=5.0,
-                          polish_trials=4)
+                          polish_trials=4, polish_restarts=1, polish_nm_evals=6)
 
 
 @pytest.fixture(scope="module")
@@ -115,3 +115,14 @@ def test_paper_position_by_hand():
     assert pos["eps_rel"] == pytest.approx(0.0)  # (1,2,1) vs (2,2,2): worst relative gap 0
     pos = paper_position(front, ["t", "p", "g"], (0.5, 5.0, 5.0))
     assert not pos["dominated"]
+
+
+def test_omega_search_mode_samples_omega_and_respects_the_limits():
+    s = SolverSettings(n_trials=16, population_size=8, seed=4, alpha_step_deg=5.0,
+                       omega_mode="search", polish_trials=0)
+    r = optimise_codesign(PROBLEM, TABLE, s)
+    assert r.trials.omega_rad_s.nunique() > 3
+    ok = r.trials[r.trials.feasible]
+    assert (ok.omega_rad_s <= ok.omega_upper_rad_s * (1 + 1e-9)).all()
+    bad = r.trials[r.trials.omega_rad_s > r.trials.omega_upper_rad_s * (1 + 1e-6)]
+    assert not bad.feasible.any()

@@ -1,0 +1,52 @@
+"""The co-design study end to end on a reduced configuration (slow: IPOPT placements)."""
+
+import json
+import math
+
+import pandas as pd
+import pytest
+
+from pegvib_opt.codesign import Design, evaluate_design
+from pegvib_opt.workflows.codesign import problem_from_config, run
+
+CFG = {
+    "parts": {"alpha_deg": [40.0, 50.0]},
+    "optuna": {"n_trials": 24, "population_size": 8, "polish_trials": 6, "polish_restarts": 1,
+               "polish_nm_evals": 5, "seed": 3},
+    "placement": {"n_starts": 1},
+    "grid": {"alpha_deg": [40.0, 50.0, 5.0], "chamfer_width_mm": [1.0, 4.0, 1.5],
+             "k": [0.9, 1.3, 0.2], "theta_deg": [0.0, 90.0, 90.0], "n_xy": 9, "n_theta4": 2},
+    "run": {"n_jobs": 1},
+}
+
+
+@pytest.mark.slow
+def test_study_outputs_resume_and_reevaluation(tmp_path):
+    res = run(CFG, tmp_path, progress=False)
+    for stem in ("pareto_front", "trials", "knee_designs", "paper_design", "grid_check",
+                 "grid_front", "claims", "placements"):
+        assert (tmp_path / f"{stem}.csv").is_file(), stem
+    for fig in ("front_2d", "front_pairwise"):
+        assert (tmp_path / f"{fig}.png").is_file() and (tmp_path / f"{fig}.pdf").is_file()
+    assert (tmp_path / "optuna.journal").is_file()
+    front = pd.read_csv(tmp_path / "pareto_front.csv")
+    assert len(front) >= 1 and front.feasible.all()
+    # every front row re-evaluated from its variables in the CSV gives the same objectives
+    problem = problem_from_config(CFG)
+    for r in front.itertuples():
+        d = Design.from_units(alpha_deg=r.alpha_deg, chamfer_width_mm=r.chamfer_width_mm,
+                              omega_rad_s=r.omega_rad_s, k=r.k, theta_deg=r.theta_deg,
+                              hole_x_m=r.hole_x_m, hole_y_m=r.hole_y_m, elbow=int(r.elbow),
+                              theta4_deg=r.theta4_deg)
+        obj = evaluate_design(problem, d).objectives
+        for v, c in zip(obj, problem.objective_columns, strict=True):
+            assert v == pytest.approx(getattr(r, c), rel=1e-9), c
+    claims = pd.read_csv(tmp_path / "claims.csv")
+    assert claims.claim.str.contains("Pareto-optimal").any()
+    prov = json.loads((tmp_path / "provenance.json").read_text())
+    n1 = prov["parameters"]["n_trials_complete"]
+    # resume: the same file again adds no trials; a larger budget adds only the rest
+    again = run(CFG, tmp_path, progress=False)
+    assert len(again["trials"]) == len(res["trials"]) == n1
+    pd.testing.assert_frame_equal(again["front"], res["front"])
+    assert math.isfinite(res["paper"].objectives[0])
