@@ -22,9 +22,8 @@ def scatter_front(front, x: str, y: str, *, ax, color: str | None = None, paper=
     knees (diamonds) and the paper's design (red star at ``paper_xy``)."""
     if grid is not None and len(grid):
         ax.scatter(grid[x], grid[y], s=6, c="0.75", label="grid front", zorder=1)
-    c = front[color] if color else None
-    sc = ax.scatter(front[x], front[y], c=c, s=18, cmap="viridis", label="Pareto front",
-                    zorder=2)
+    kw = {"c": front[color], "cmap": "viridis"} if color else {}
+    sc = ax.scatter(front[x], front[y], s=18, label="Pareto front", zorder=2, **kw)
     if knees is not None and len(knees):
         kn = knees[knees.role == "knee"]
         ax.scatter(kn[x], kn[y], marker="D", s=40, facecolors="none", edgecolors="k",

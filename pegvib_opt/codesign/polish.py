@@ -100,17 +100,22 @@ def polish_alpha(problem: CoDesignProblem, placement, settings, alpha_deg: float
 
 def polish_all(problem: CoDesignProblem, placements, settings, rows, *, n_jobs: int = 1,
                memory=None) -> list[dict]:
-    """Polish every α of the placement table that has a feasible NSGA-II row."""
+    """Polish every α of the placement table whose γ meets the escape limit (seen in any
+    NSGA-II row at that α), from NSGA-II's best feasible design there when it has one."""
     from joblib import Parallel, delayed
 
     col = problem.objective_columns[0]
     jobs = []
     for a, pl in placements.items():
-        at = [r for r in rows if r.get("feasible") and np.isclose(r.get("alpha_deg", np.nan), a)]
-        if pl is None or not at:
+        here = [r for r in rows if np.isclose(r.get("alpha_deg", np.nan), a)]
+        # γ depends on α and the placement only: skip an α whose γ violates the escape limit
+        if pl is None or not any(r.get("g_gamma_over_escape_deg", 1.0) <= FEASIBILITY_TOL
+                                 for r in here):
             continue
-        b = min(at, key=lambda r: r[col])
-        jobs.append((a, pl, (float(b["chamfer_width_mm"]), float(b["k"]), float(b["theta_deg"]))))
+        at = [r for r in here if r.get("feasible")]
+        b = min(at, key=lambda r: r[col]) if at else None
+        jobs.append((a, pl, None if b is None else (float(b["chamfer_width_mm"]), float(b["k"]),
+                                                   float(b["theta_deg"]))))
     fn = memory.cache(polish_alpha) if memory is not None else polish_alpha
     out = Parallel(n_jobs=n_jobs)(delayed(fn)(problem, pl, settings, a, st) for a, pl, st in jobs)
     return [r for part in out for r in part]

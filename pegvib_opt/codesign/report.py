@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from ..claims import ClaimsTable
+from ..units import DEG
 from .problem import CoDesignProblem, DesignResult
 
 __all__ = ["describe_design", "claims_table", "paper_position"]
@@ -44,6 +45,34 @@ def paper_position(front: pd.DataFrame, columns, paper_obj) -> dict:
 
 def _pct(x: float) -> str:
     return f"{100 * x:+.1f} %"
+
+
+def _alpha_rows(ct: ClaimsTable, problem: CoDesignProblem, trials: pd.DataFrame) -> None:
+    """Chapter-2 trends along α at the IPOPT placement (Pn and γ depend on α alone)."""
+    if "worst_Pn_Ns" not in trials or trials.worst_Pn_Ns.isna().all():
+        return
+    per = trials.dropna(subset=["worst_Pn_Ns"]).groupby("alpha_deg")[
+        ["worst_Pn_Ns", "worst_gamma_deg"]].first().sort_index()
+    a, pn, g = per.index.to_numpy(float), per.worst_Pn_Ns.to_numpy(), per.worst_gamma_deg.to_numpy()
+    falls = np.diff(pn) < 0
+    i = int(np.argmax(pn))
+    ct.qualitative("Smaller chamfer angle gives larger Pn (chapter 2), in the worst case over φ "
+                   "at the best placement", paper="smaller α, larger Pn (nominal point)",
+                   ours=f"worst-case Pn falls with α in {falls.mean():.0%} of the {falls.size} "
+                        f"α steps; it peaks at α = {a[i]:g}° ({pn[i]:.4f} N s) and is "
+                        f"{pn[0]:.4f} N s at {a[0]:g}°, {pn[-1]:.4f} N s at {a[-1]:g}°",
+                   verdict="holds" if falls.all() else "partly" if falls.any() else "contradicted",
+                   reason="the worst case over φ is not the nominal φ = 45°; holds above the peak")
+    esc = problem.gamma_escape_rad / DEG
+    ok = g <= esc
+    ct.qualitative(f"The peg stays on the chamfer (worst γ ≤ {esc:g}°) for every α in the part "
+                   "limits", ours=("every α" if ok.all() else
+                                   f"only α ≥ {a[ok].min():g}°" if ok.any() else "no α") +
+                   f"; worst γ from {g.max():.1f}° (α = {a[int(np.argmax(g))]:g}°) to "
+                   f"{g.min():.1f}° (α = {a[int(np.argmin(g))]:g}°)",
+                   verdict="holds" if ok.all() else "partly" if ok.any() else "contradicted",
+                   reason="escape criterion: Eq 3.8's v_t ≥ 0 applied to the post-impact "
+                          "velocity, i.e. γ ≤ 90° (derived in codesign/problem.py)")
 
 
 def claims_table(problem: CoDesignProblem, run, paper: DesignResult, knees: pd.DataFrame,
@@ -106,6 +135,7 @@ def claims_table(problem: CoDesignProblem, run, paper: DesignResult, knees: pd.D
                    ours=", ".join(f"{c} {kn[c]:.4g} ({_pct(kn[c] / pobj[n] - 1)})"
                                   for n, c in enumerate(cols)),
                    verdict="n/a", reason=describe_design(kn, cols))
+    _alpha_rows(ct, problem, run.trials)
     bad = int(check["dominated_beyond_rtol"].sum()) if len(check) else 0
     rtol = float(check["rtol"].iloc[0]) if len(check) else math.nan
     ct.qualitative(f"No front point is dominated by a grid point beyond {100 * rtol:g} %",

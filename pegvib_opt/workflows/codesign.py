@@ -52,7 +52,7 @@ DEFAULT_CONFIG: dict[str, Any] = {
     "robot": {},
     "placement": {"x_range_m": [0.2, 0.85], "y_range_m": [-0.6, 0.6], "theta2_min_deg": 15.0,
                   "objective": "Pn", "n_phi": 24, "n_starts": 2},
-    "optuna": {"n_trials": 600, "population_size": 40, "seed": 0, "alpha_step_deg": 5.0,
+    "optuna": {"n_trials": 400, "population_size": 40, "seed": 0, "alpha_step_deg": 5.0,
                "width_step_mm": 0.1, "omega_mode": "max_feasible", "polish_trials": 60,
                "polish_restarts": 3, "polish_nm_evals": 60,
                "storage": ""},
