@@ -171,7 +171,8 @@ def test_valid_study_values_are_never_refused(data):
 
 
 STUDY_COMMANDS = {"frequency_ratio": "study-frequency-ratio", "impact": "study-impact",
-                  "placement": "optimise-placement", "engagement": "study-engagement"}
+                  "placement": "optimise-placement", "engagement": "study-engagement",
+                  "codesign": "study-codesign"}
 
 
 def _toml_text(v):

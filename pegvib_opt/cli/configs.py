@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..errors import ParameterError
 
-_STUDIES = ("frequency-ratio", "impact", "placement", "engagement")
+_STUDIES = ("frequency-ratio", "impact", "placement", "engagement", "codesign")
 
 
 def _cmd_check(args) -> int:

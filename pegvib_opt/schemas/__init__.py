@@ -38,11 +38,13 @@ STUDIES = {
     "impact": "impact:ImpactConfig",
     "placement": "placement:PlacementConfig",
     "engagement": "engagement:EngagementConfig",
+    "codesign": "codesign:CodesignConfig",
 }
 _ALIASES = {
     "frequency-ratio": "frequency_ratio", "study-frequency-ratio": "frequency_ratio",
     "study-impact": "impact", "optimise-placement": "placement",
     "optimize-placement": "placement", "study-engagement": "engagement",
+    "study-codesign": "codesign",
 }
 
 

@@ -30,39 +30,18 @@ from ..codesign.plots import plot_front_2d, plot_front_pairwise
 from ..codesign.problem import CoDesignProblem, Design, evaluate_design
 from ..codesign.report import claims_table, describe_design
 from ..codesign.solve import SolverSettings, knee_designs, optimise_codesign, placement_table
-from ..config import merge_defaults
 from ..errors import ParameterError
 from ..geometry import Uncertainty
 from ..impact.placement import ImpactConditions
 from ..impact.scara import ScaraParameters, scara_impact_model
 from ..provenance import Provenance, write_provenance
+from ..schemas import load_study_config, study_defaults
 from ..units import DEG, MM
 
 __all__ = ["run", "main", "DEFAULT_CONFIG", "problem_from_config", "paper_design_from_config"]
 
-DEFAULT_CONFIG: dict[str, Any] = {
-    "parts": {"hole_radius_mm": 12.7, "peg_radius_mm": 12.65, "alpha_deg": [15.0, 75.0],
-              "chamfer_width_mm": [0.5, 4.0], "chamfer_height_max_mm": 4.0},
-    "search": {"uncertainty_half_mm": 5.59, "k": [0.5, 1.5], "theta_deg": [0.0, 180.0],
-               "omega_rad_s": [0.5, 20.0], "omega_fraction": 1.0, "delay_s": 0.19,
-               "natural_frequency_rad_s": None, "t_max_s": 60.0, "resolution_div": 40,
-               "safety_factor": 1.0, "statistic": "p95"},
-    "impact": {"e": 0.3, "mu": 0.2, "mu_prime": None, "insertion_speed_m_s": 0.05, "dx_m": 0.0,
-               "dy_m": 0.0, "phi_nominal_deg": 45.0, "n_phi": 72, "gamma_escape_deg": 90.0},
-    "robot": {},
-    "placement": {"x_range_m": [0.2, 0.85], "y_range_m": [-0.6, 0.6], "theta2_min_deg": 15.0,
-                  "objective": "Pn", "n_phi": 24, "n_starts": 2},
-    "optuna": {"n_trials": 400, "population_size": 40, "seed": 0, "alpha_step_deg": 5.0,
-               "width_step_mm": 0.1, "omega_mode": "max_feasible", "polish_trials": 60,
-               "polish_restarts": 3, "polish_nm_evals": 60,
-               "storage": ""},
-    "grid": {"alpha_deg": [15.0, 75.0, 5.0], "chamfer_width_mm": [0.5, 4.0, 0.5],
-             "k": [0.5, 1.5, 0.1], "theta_deg": [0.0, 180.0, 30.0], "n_xy": 21, "n_theta4": 4,
-             "rtol": 0.02, "tie_rtol": 0.005},
-    "paper": {"alpha_deg": 45.0, "chamfer_width_mm": 2.2, "omega_rad_s": 4.0, "k": 1.1,
-              "theta_deg": 0.0, "hole_x_m": 0.5, "hole_y_m": 0.4, "elbow": 1, "theta4_deg": 0.0},
-    "run": {"n_jobs": 2},
-}
+DEFAULT_CONFIG: dict[str, Any] = study_defaults("codesign")
+"""Every default (from the schema, the single source)."""
 
 
 def _pair(name, v) -> tuple[float, float]:
@@ -85,7 +64,9 @@ def _axis(name, spec) -> np.ndarray:
 
 
 def _merge(cfg: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
-    out = merge_defaults("study-codesign", cfg, DEFAULT_CONFIG, free_sections=("robot",))
+    """The whole file validated through its schema (pegvib_opt/schemas/codesign.py), every
+    default filled in; robot overrides checked against ScaraParameters."""
+    out = load_study_config("codesign", cfg)
     ScaraParameters().replace(**out["robot"])
     return out
 
