@@ -6,6 +6,7 @@ import math
 import pandas as pd
 import pytest
 
+from pegvib_opt.claims import COLUMNS, VERDICTS
 from pegvib_opt.codesign import Design, evaluate_design
 from pegvib_opt.workflows.codesign import problem_from_config, run
 
@@ -42,7 +43,9 @@ def test_study_outputs_resume_and_reevaluation(tmp_path):
         for v, c in zip(obj, problem.objective_columns, strict=True):
             assert v == pytest.approx(getattr(r, c), rel=1e-9), c
     claims = pd.read_csv(tmp_path / "claims.csv")
+    assert list(claims.columns) == list(COLUMNS)
     assert claims.claim.str.contains("Pareto-optimal").any()
+    assert set(claims.verdict) <= set(VERDICTS)
     prov = json.loads((tmp_path / "provenance.json").read_text())
     n1 = prov["parameters"]["n_trials_complete"]
     # resume: the same file again adds no trials; a larger budget adds only the rest
