@@ -45,7 +45,7 @@ def plot_front_2d(front, columns, *, paper=None, knees=None, grid=None):
     fig.colorbar(sc, ax=ax, label=_label(g))
     ax.set_xscale("log")
     ax.legend(fontsize=7, loc="best")
-    ax.set_title("Co-design front (α, w, ω, k, θ, placement)")
+    ax.set_title("Co-design front")
     return fig
 
 
