@@ -42,7 +42,7 @@ def test_study_outputs_resume_and_reevaluation(tmp_path):
         obj = evaluate_design(problem, d).objectives
         for v, c in zip(obj, problem.objective_columns, strict=True):
             assert v == pytest.approx(getattr(r, c), rel=1e-9), c
-    claims = pd.read_csv(tmp_path / "claims.csv")
+    claims = pd.read_csv(tmp_path / "claims.csv", keep_default_na=False)  # "n/a" is a verdict
     assert list(claims.columns) == list(COLUMNS)
     assert claims.claim.str.contains("Pareto-optimal").any()
     assert set(claims.verdict) <= set(VERDICTS)
