@@ -127,27 +127,28 @@ def _pg_binaries_present() -> bool:
 
 
 @pytest.fixture
-def postgres_url(tmp_path_factory):
+def postgres_url():
     """A throw-away PostgreSQL server on a Unix socket in a temporary folder (run as the
     ``postgres`` user when we are root, since the server refuses to run as root)."""
     if not _pg_binaries_present():
         pytest.skip("no PostgreSQL binaries (initdb, pg_ctl, postgres) in /usr/local/bin")
     pytest.importorskip("psycopg2", reason="the 'distributed' extra (psycopg2) is not installed")
-    base = Path(tmp_path_factory.mktemp("pg"))
+    import tempfile
+
+    # under /tmp itself: pytest's own folders are private to root (mode 700)
+    base = Path(tempfile.mkdtemp(prefix="pegvib-pg-"))
     data, sock = base / "data", base / "sock"
     sock.mkdir()
     prefix: list[str] = []
     if os.geteuid() == 0:
         runuser = shutil.which("runuser")
         if runuser is None:
+            shutil.rmtree(base)
             pytest.skip("running as root and no runuser to start PostgreSQL as 'postgres'")
         prefix = [runuser, "-u", "postgres", "--"]
-        os.chmod(base, 0o777)
-        shutil.chown(sock, "postgres")
-        os.chmod(sock, 0o777)
-        for d in base.parents:  # the postgres user must be able to reach the folder
-            if str(d).startswith(str(Path(tmp_path_factory.getbasetemp()).parent)):
-                os.chmod(d, os.stat(d).st_mode | 0o011)
+        for d in (base, sock):
+            shutil.chown(d, "postgres")
+            os.chmod(d, 0o777)
     subprocess.run(prefix + [str(PG_BIN / "initdb"), "-D", str(data), "-A", "trust", "-U",
                              "postgres", "--no-sync"], check=True, capture_output=True)
     opts = f"-k {sock} -c listen_addresses='' -c fsync=off -p 5432"
@@ -158,6 +159,7 @@ def postgres_url(tmp_path_factory):
     finally:
         subprocess.run(prefix + [str(PG_BIN / "pg_ctl"), "-D", str(data), "-m", "immediate",
                                  "stop"], capture_output=True)
+        shutil.rmtree(base, ignore_errors=True)
 
 
 def test_three_workers_on_a_real_postgresql_server(postgres_url, tmp_path):

@@ -209,7 +209,7 @@ def _journal_storage(path: str, interval: int, grace: int):
             stale = []
             for t in self.get_all_trials(study_id, deepcopy=False, states=(TrialState.RUNNING,)):
                 last = t.system_attrs.get(_HB_ATTR)
-                if last is None:
+                if last is None:  # the start time is the first heartbeat
                     last = t.datetime_start.timestamp() if t.datetime_start else now
                 if now - float(last) > self._grace:
                     stale.append(t._trial_id)
@@ -230,12 +230,46 @@ def _journal_storage(path: str, interval: int, grace: int):
                                     _retry_callback())
 
 
+def _rdb_class():
+    import datetime as _dt
+
+    from optuna.storages import RDBStorage
+
+    class _HeartbeatRDBStorage(RDBStorage):
+        """Optuna's RDB storage, where a RUNNING trial that never recorded a heartbeat
+        (left by code without heartbeats, or by a process killed before its first one)
+        is stale once it is ``heartbeat_interval`` old, instead of never."""
+
+        def _get_stale_trial_ids(self, study_id: int) -> list[int]:
+            stale = list(super()._get_stale_trial_ids(study_id))
+            try:
+                import sqlalchemy.orm as sa_orm
+                from optuna.storages._rdb import models
+                from optuna.storages._rdb.storage import _create_scoped_session
+                from optuna.trial import TrialState
+
+                limit = _dt.timedelta(seconds=self.heartbeat_interval or 0)
+                now = _dt.datetime.now()  # datetime_start is written with the client's clock
+                with _create_scoped_session(self.scoped_session, True) as session:
+                    rows = (session.query(models.TrialModel)
+                            .options(sa_orm.selectinload(models.TrialModel.heartbeats))
+                            .filter(models.TrialModel.state == TrialState.RUNNING)
+                            .filter(models.TrialModel.study_id == study_id).all())
+                    stale += [t.trial_id for t in rows if not t.heartbeats
+                              and t.datetime_start is not None
+                              and now - t.datetime_start > limit]
+            except Exception:  # another Optuna layout: keep Optuna's own rule
+                pass
+            return sorted(set(stale))
+
+    return _HeartbeatRDBStorage
+
+
 def _rdb_storage(url: str, interval: int, grace: int, attempts: int = 8):
     """RDBStorage with heartbeats. Workers starting together race to create the schema
     (PostgreSQL: a unique violation in its catalogue): such errors are retried."""
     import random
 
-    import optuna
 
     kw = {"heartbeat_interval": interval, "grace_period": grace}
     for attempt in range(attempts):
@@ -243,11 +277,10 @@ def _rdb_storage(url: str, interval: int, grace: int, attempts: int = 8):
             warnings.simplefilter("ignore")
             try:
                 try:
-                    return optuna.storages.RDBStorage(
-                        url, heartbeat_stale_trial_callback=_retry_callback(), **kw)
+                    return _rdb_class()(url, heartbeat_stale_trial_callback=_retry_callback(),
+                                        **kw)
                 except TypeError:  # pragma: no cover - Optuna < 4.9
-                    return optuna.storages.RDBStorage(
-                        url, failed_trial_callback=_retry_callback(), **kw)
+                    return _rdb_class()(url, failed_trial_callback=_retry_callback(), **kw)
             except Exception as exc:  # bad URL, missing driver, unreachable server, a race
                 from sqlalchemy.exc import IntegrityError, ProgrammingError
 

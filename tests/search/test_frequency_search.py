@@ -64,15 +64,16 @@ def test_interrupted_study_resumes_without_losing_or_repeating_trials(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         optimise_k_theta(PROB, n_trials=10, seed=1, storage=storage, study_name=name,
                          callbacks=[stop_after_4])
-    study = optuna.load_study(study_name=name, storage=storage)
+    full = optuna.get_all_study_names(storage)[0]  # "<name>-<definition hash>"
+    study = optuna.load_study(study_name=full, storage=storage)
     first = [(t.number, t.params, t.value) for t in study.trials if t.state == TrialState.COMPLETE]
     assert len(first) == 4
     # a process killed mid-evaluation leaves a RUNNING trial behind
     stale = study.ask({"k": FloatDistribution(0.5, 1.5), "theta_rad": FloatDistribution(0, math.pi)})
     stale_params = dict(stale.params)
     res = optimise_k_theta(PROB, n_trials=10, seed=1, storage=storage, study_name=name)
-    assert res.n_trials == 10
-    study = optuna.load_study(study_name=name, storage=storage)
+    assert res.n_trials == 10 and res.study_name == full
+    study = optuna.load_study(study_name=full, storage=storage)
     complete = [t for t in study.trials if t.state == TrialState.COMPLETE]
     assert len(complete) == 10  # none repeated beyond the target, none lost
     assert [(t.number, t.params, t.value) for t in complete[:4]] == first
@@ -83,7 +84,7 @@ def test_interrupted_study_resumes_without_losing_or_repeating_trials(tmp_path):
     # rerunning a finished study adds nothing
     again = optimise_k_theta(PROB, n_trials=10, seed=1, storage=storage, study_name=name)
     assert again.n_trials == 10
-    assert len(optuna.load_study(study_name=name, storage=storage).trials) == len(study.trials)
+    assert len(optuna.load_study(study_name=full, storage=storage).trials) == len(study.trials)
 
 
 def test_robust_k_criterion_on_a_constructed_table():
