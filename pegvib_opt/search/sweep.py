@@ -164,7 +164,9 @@ def paper_sweep_time_map(
 
     ``path`` supplies A, B, ω (its own k and θ are ignored); ``k`` and ``theta_rad``
     broadcast together. Crossing times of the x lines do not depend on (k, θ), so
-    they are computed once.
+    they are computed once; y is computed at each crossing only when needed and each
+    line stops at its covering crossing (cost independent of ``t_max_s`` once covered,
+    O(1) memory per evaluation).
     """
     reading = reading or PaperReading()
     t_max = _check_common(tolerance, t_max_s)
@@ -182,9 +184,9 @@ def paper_sweep_time_map(
     tau_max = path.omega_rad_s * t_max
     tau, offsets, n_lines = _crossings(path, tolerance, reading, tau_max)
     lo_b, hi_b = _boundaries(path, tolerance, reading)
-    y = path.b_m * np.sin(np.outer(kk.ravel(), tau) + th.ravel()[:, None])
-    phase = _kernels.paper_batch(tau, np.ascontiguousarray(y), offsets, n_lines,
-                                 tolerance.ty_m / 2.0, lo_b, hi_b)
+    phase = _kernels.paper_on_demand(tau, offsets, n_lines, np.ascontiguousarray(kk.ravel()),
+                                     np.ascontiguousarray(th.ravel(), dtype=float), path.b_m,
+                                     tolerance.ty_m / 2.0, lo_b, hi_b)
     return (phase / path.omega_rad_s).reshape(shape)
 
 

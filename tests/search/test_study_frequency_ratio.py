@@ -8,9 +8,10 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from pegvib_opt.claims import COLUMNS
 from pegvib_opt.config import load_toml
 from pegvib_opt.errors import ParameterError
-from pegvib_opt.workflows.frequency_ratio import axis, run
+from pegvib_opt.workflows.frequency_ratio import DEFAULTS, axis, run
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -52,13 +53,16 @@ def test_outputs_exist_with_units_and_inputs(study):
 
 def test_reproduction_table_covers_chapter_3_numbers(study):
     out, _ = study
-    rep = pd.read_csv(out / "reproduction.csv")
-    assert list(rep.columns) == ["claim", "paper", "ours", "verdict", "reason"]
+    rep = pd.read_csv(out / "reproduction.csv", keep_default_na=False)  # "n/a" is a verdict
+    assert tuple(rep.columns) == COLUMNS
     text = " ".join(rep.claim)
     for needle in ("4.5", "3.18", "Example 1 sweep time", "Fig 3.8", "Fig 3.9", "Fig 3.10",
                    "Example 2", "Fig 3.12", "Fig 3.13(a)", "2.92", "1.58", "Eq 3.7", "Eq 3.9"):
         assert needle in text, needle
-    assert set(rep.verdict) <= {"reproduced", "close", "differs", "partly", "reference"}
+    assert set(rep.verdict) <= {"reproduced", "close", "differs", "holds", "partly",
+                                "contradicted", "n/a"}
+    numeric = rep[rep.rule == "paper_precision"]
+    assert len(numeric) >= 8 and (numeric.unit.isin(["mm", "rad/s", "s", ""])).all()
     assert (out / "reproduction.md").read_text().startswith("| claim")
     # the paper's 4.71 s is reported beside ours, not replaced by it
     row = rep[rep.claim.str.contains("Example 1 sweep time")].iloc[0]
@@ -76,7 +80,8 @@ def test_provenance(study):
 def test_rerun_resumes_from_cache_and_storage(study):
     out, first = study
     res = run(reduced_config(), out, progress=False)
-    assert res["wall_time_s"] < first["wall_time_s"]
+    # (no wall-time comparison: timings are for benchmarks, not tests, on a shared machine)
+    assert any((out / ".cache").rglob("*.pkl")) or any((out / ".cache").rglob("output*"))
     pd.testing.assert_frame_equal(res["optuna"], first["optuna"])
 
 
@@ -85,6 +90,17 @@ def test_unknown_key_is_rejected(tmp_path):
     cfg["sweep"]["omgea_rad_s"] = 4.0
     with pytest.raises(ParameterError, match="omgea_rad_s"):
         run(cfg, tmp_path, progress=False)
+
+
+def test_defaults_equal_the_shipped_study_file_and_fill_an_empty_one(tmp_path):
+    assert load_toml(ROOT / "studies" / "frequency_ratio.toml") == DEFAULTS
+    from pegvib_opt.workflows.frequency_ratio import _settings
+
+    s = _settings({}, tmp_path, False)  # an empty file is the default study, not a skipped one
+    assert s.cfg == DEFAULTS and s.omega == 4.0 and s.reading.label == "centered/uncertainty"
+    with pytest.raises(ParameterError, match="half_mm"):
+        _settings({"maps": {"m": {"k": 1.0, "theta_deg": 0.0, "half_mm": 5.0, "half_mm2": 1}}},
+                  tmp_path, False)
 
 
 def test_axis_spec():

@@ -1,0 +1,218 @@
+"""Analyses of sweep-time maps (paper 3.6): best and near-optimal k, the symmetry of a
+k-θ map, the repeat (closure) time of a path, the robust k over uncertainty ratios and
+the convergence of a search history. Pure functions of explicit arrays (times in s,
+``inf`` = not covered within t_max); the frequency-ratio workflow and the tests call
+them directly.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from .. import _validate as _v
+from ..errors import ParameterError
+from .frequency_search import RobustK, robust_k
+
+__all__ = [
+    "MapBest",
+    "RobustKStudy",
+    "best_point",
+    "best_by_side",
+    "near_optimal_k",
+    "mirror_symmetry",
+    "best_theta_at_best_k",
+    "closure_time",
+    "nearest_repeat",
+    "robust_k_study",
+    "trials_to_within",
+]
+
+
+@dataclass(frozen=True)
+class MapBest:
+    """The smallest sweep time of a k-θ map: at ``k``, ``theta_deg`` (deg), ``time_s`` (s)."""
+
+    k: float
+    theta_deg: float
+    time_s: float
+
+
+def _times_2d(times: np.ndarray, k: np.ndarray, theta_deg: np.ndarray) -> np.ndarray:
+    t = np.asarray(times, dtype=float)
+    if t.shape != (np.size(k), np.size(theta_deg)):
+        raise ParameterError(
+            f"times must have shape (len(k), len(theta_deg)) = ({np.size(k)}, "
+            f"{np.size(theta_deg)}) (got {t.shape})"
+        )
+    if np.isnan(t).any():
+        raise ParameterError("times must not contain NaN (inf = not covered)")
+    return t
+
+
+def _argbest(t: np.ndarray) -> tuple[int, int] | None:
+    """Index of the smallest finite time (first in C order on ties); None if none is finite."""
+    f = np.where(np.isfinite(t), t, np.nan)
+    if np.all(np.isnan(f)):
+        return None
+    i, j = np.unravel_index(np.nanargmin(f), f.shape)
+    return int(i), int(j)
+
+
+def best_point(k, theta_deg, times) -> MapBest | None:
+    """Best (k, θ) of the map ``times[i_k, i_θ]``; None when no cell is covered."""
+    k = np.asarray(k, dtype=float).ravel()
+    th = np.asarray(theta_deg, dtype=float).ravel()
+    t = _times_2d(times, k, th)
+    ij = _argbest(t)
+    if ij is None:
+        return None
+    return MapBest(k[ij[0]], th[ij[1]], t[ij])
+
+
+def best_by_side(k, theta_deg, times, *, pivot: float = 1.0) -> dict[str, MapBest]:
+    """Best point among k < ``pivot`` (key ``"lt"``) and among k > ``pivot`` (``"gt"``).
+
+    The paper's optima come in pairs about k = 1 (0.810 and 1.19 in Example 2); a side
+    with no k, or with no covered cell, is absent from the result.
+    """
+    k = np.asarray(k, dtype=float).ravel()
+    th = np.asarray(theta_deg, dtype=float).ravel()
+    t = _times_2d(times, k, th)
+    out: dict[str, MapBest] = {}
+    for key, sel in (("gt", k > pivot), ("lt", k < pivot)):
+        if sel.any():
+            b = best_point(k[sel], th, t[sel])
+            if b is not None:
+                out[key] = b
+    return out
+
+
+def near_optimal_k(k, times, *, tol_rel: float = 0.02) -> tuple[float, float]:
+    """Smallest and largest k whose best time over θ is within ``tol_rel`` of the map's best.
+
+    (The k values in between need not all qualify; the paper's "range" is read this way.)
+    """
+    k = np.asarray(k, dtype=float).ravel()
+    t = np.asarray(times, dtype=float)
+    if t.ndim != 2 or t.shape[0] != k.size:
+        raise ParameterError(f"times must have shape (len(k), n_theta) (got {t.shape})")
+    tol = _v.nonnegative("tol_rel", tol_rel)
+    row_best = np.min(t, axis=1)
+    best = np.min(row_best)
+    if not math.isfinite(best):
+        raise ParameterError("no cell of the map is covered: near-optimal k is undefined")
+    sel = k[row_best <= best * (1 + tol)]
+    return float(sel.min()), float(sel.max())
+
+
+def _agree(a: np.ndarray, b: np.ndarray, tol_rel: float) -> np.ndarray:
+    both_inf = np.isinf(a) & np.isinf(b)
+    with np.errstate(invalid="ignore"):
+        close = np.abs(a - b) <= tol_rel * np.minimum(a, b)
+    return both_inf | (np.isfinite(a) & np.isfinite(b) & close)
+
+
+def mirror_symmetry(k, theta_deg, times, *, tol_rel: float = 0.1) -> tuple[float, float]:
+    """Share of cells whose mirror has a sweep time within ``tol_rel`` (relative to the
+    smaller of the two; both uncovered counts as agreeing), for the mirrors k → 2 − k and
+    θ → 180° − θ. NaN for a mirror the grid does not contain (the axis is not symmetric).
+    """
+    k = np.asarray(k, dtype=float).ravel()
+    th = np.asarray(theta_deg, dtype=float).ravel()
+    t = _times_2d(times, k, th)
+    tol = _v.nonnegative("tol_rel", tol_rel)
+    sk = float(_agree(t, t[::-1, :], tol).mean()) if np.isclose(k[::-1], 2 - k).all() \
+        else math.nan
+    st = float(_agree(t, t[:, ::-1], tol).mean()) if np.allclose(th[::-1], 180 - th) \
+        else math.nan
+    return sk, st
+
+
+def best_theta_at_best_k(k, theta_deg, times) -> tuple[MapBest, float]:
+    """At the k whose best time over θ is smallest: the best θ there and the time at the
+    first θ of the axis (θ = 0 in the paper's maps), s."""
+    k = np.asarray(k, dtype=float).ravel()
+    th = np.asarray(theta_deg, dtype=float).ravel()
+    t = _times_2d(times, k, th)
+    i = int(np.argmin(np.min(t, axis=1)))
+    j = int(np.argmin(t[i]))
+    return MapBest(k[i], th[j], t[i, j]), float(t[i, 0])
+
+
+def closure_time(k: float, omega_rad_s: float, *, max_den: int = 50) -> float:
+    """Time (s) after which the Lissajous path repeats: 2πq/ω for k = p/q in lowest terms
+    with q ≤ ``max_den``; ``inf`` when k is no such fraction (to 1e-9)."""
+    kk = _v.positive("k", k)
+    w = _v.positive("omega_rad_s", omega_rad_s)
+    fr = Fraction(kk).limit_denominator(_v.positive_int("max_den", max_den))
+    if abs(float(fr) - kk) > 1e-9:
+        return math.inf
+    return 2 * math.pi * fr.denominator / w
+
+
+def nearest_repeat(ks: Sequence[float], repeat_times_s: Sequence[float],
+                   target_s: float) -> tuple[float, float] | None:
+    """(k, repeat time) of the finite repeat time nearest to ``target_s``; the first such
+    k on ties; None when no repeat time is finite."""
+    k = np.asarray(ks, dtype=float).ravel()
+    r = np.asarray(repeat_times_s, dtype=float).ravel()
+    if k.size != r.size:
+        raise ParameterError("ks and repeat_times_s must have the same length")
+    fin = np.nonzero(np.isfinite(r))[0]
+    if fin.size == 0:
+        return None
+    i = fin[int(np.argmin(np.abs(r[fin] - target_s)))]
+    return float(k[i]), float(r[i])
+
+
+@dataclass(frozen=True)
+class RobustKStudy:
+    """Robust k over the selected ratios: within ``k_range`` (``in_range``) and over the
+    whole k axis (``overall``); ``regret_at`` is the worst regret of the overall study at
+    the k of the axis nearest to the one asked for."""
+
+    in_range: RobustK
+    overall: RobustK
+    k_range: tuple[float, float]
+    n_ratios: int
+
+    def regret_at(self, k: float) -> float:
+        ks = self.overall.k_values
+        return float(self.overall.regret[np.argmin(np.abs(ks - k))])
+
+
+def robust_k_study(times, k, ratios, selected_ratios, *, k_range: tuple[float, float],
+                   theta_rad: float = 0.0) -> RobustKStudy:
+    """Apply :func:`robust_k` to ``times[i_k, i_ratio]`` restricted to the ratios listed in
+    ``selected_ratios``, once within ``k_range`` (inclusive) and once over all k."""
+    k = np.asarray(k, dtype=float).ravel()
+    ratios = np.asarray(ratios, dtype=float).ravel()
+    t = np.asarray(times, dtype=float)
+    if t.shape != (k.size, ratios.size):
+        raise ParameterError("times must have shape (len(k), len(ratios))")
+    lo, hi = (float(x) for x in k_range)
+    sel_k = (k >= lo) & (k <= hi)
+    sel_r = np.isin(ratios, np.asarray(selected_ratios, dtype=float))
+    if not sel_k.any() or not sel_r.any():
+        raise ParameterError(
+            f"robust k needs at least one k in k_range {[lo, hi]} and one selected ratio"
+        )
+    rk = robust_k(t[np.ix_(sel_k, sel_r)], k[sel_k], theta_rad=theta_rad)
+    rk_all = robust_k(t[:, sel_r], k, theta_rad=theta_rad)
+    return RobustKStudy(rk, rk_all, (lo, hi), int(sel_r.sum()))
+
+
+def trials_to_within(values: Sequence[float], reference: float, *, rel: float = 0.01) -> int:
+    """Number of trials of a search history (objective values in order) until the running
+    best is within ``rel`` of ``reference`` (e.g. a dense grid's best); -1 if never."""
+    v = np.asarray(values, dtype=float).ravel()
+    if v.size == 0:
+        return -1
+    run_best = np.minimum.accumulate(v)
+    within = np.nonzero(run_best <= reference * (1 + _v.nonnegative("rel", rel)))[0]
+    return int(within[0]) + 1 if within.size else -1

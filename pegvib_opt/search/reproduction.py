@@ -1,0 +1,258 @@
+"""The chapter-3 reproduction table: each number or statement of paper Section 3.6 beside
+ours, through :class:`pegvib_opt.claims.ClaimsTable` (one column layout for every
+chapter). Inputs are the study's results as explicit arguments (tables and maps), so
+the table can be rebuilt and tested without rerunning the study.
+
+Rules used: ``paper_precision`` for quoted numbers; ``qualitative`` (holds / partly /
+contradicted, ``n/a`` for a reference value the paper does not state) for ranges and
+statements, with the number we find in ``our_value`` where there is one.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from ..claims import ClaimsTable
+from ..geometry import PegHole
+from .analysis import (
+    RobustKStudy,
+    best_by_side,
+    best_point,
+    best_theta_at_best_k,
+    mirror_symmetry,
+    near_optimal_k,
+    nearest_repeat,
+)
+from .vibration import frequency_limits
+
+__all__ = ["KThetaMap", "reproduction_table"]
+
+
+@dataclass(frozen=True)
+class KThetaMap:
+    """A sweep-time map: ``times[i, j]`` (s, ``inf`` = not covered) at ``k[i]``,
+    ``theta_deg[j]``."""
+
+    k: np.ndarray
+    theta_deg: np.ndarray
+    times: np.ndarray
+
+
+def _fmt(x: float, unit: str = "", nd: int = 3) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "n/a"
+    if isinstance(x, float) and math.isinf(x):
+        return "not covered"
+    return f"{x:.{nd}f}{(' ' + unit) if unit else ''}"
+
+
+def _holds(ok: bool) -> str:
+    return "holds" if ok else "contradicted"
+
+
+def _inputs_rows(t: ClaimsTable, parts: PegHole, examples: pd.DataFrame) -> None:
+    tol = parts.tolerance_box()
+    d_t1 = parts.tolerance_circle_diameter_m * 1e3
+    t.number("Table 3.1: T1 diameter 2(2.2 + 0.05)", paper_value=4.5, our_value=d_t1,
+             unit="mm", decimals=1, reason="direct from Table 3.1")
+    t.number("T2 inscribed square Tx = Ty = 3.18 mm", paper_value=3.18,
+             our_value=tol.tx_m * 1e3, unit="mm", decimals=2,
+             reason="4.5/√2 = 3.1820 (paper rounds)")
+    ex1 = examples[examples.example == "example1"].iloc[0]
+    t.number("Example 1 amplitudes A = B (Eq 3.3, U = 5.59 mm)", paper_value=4.0,
+             our_value=float(ex1.a_mm), unit="mm", decimals=0,
+             reason="5.59 − 3.182/2; the paper rounds Tx to 3.18 first")
+    lim = frequency_limits(a_m=4e-3, b_m=4e-3, k=1.1, delay_s=0.19, insertion_speed_m_s=0.05,
+                           chamfer_angle_rad=math.radians(45), peg_hole=parts)
+    t.number("Eq 3.7 delay limit (t_d 0.19 s, A = B = 4 mm, k 1.1)", paper="≈ 4 rad/s",
+             paper_value=4.0, our_value=lim.delay_rad_s, unit="rad/s", decimals=0,
+             our_decimals=3, reason="closed form")
+    t.number("Eq 3.9 chamfer-escape limit (v_i 50 mm/s, α 45°)", paper_value=8.4,
+             our_value=lim.chamfer_rad_s, unit="rad/s", decimals=1, our_decimals=3,
+             reason="closed form")
+
+
+def _example1_row(t: ClaimsTable, examples: pd.DataFrame, reading_label: str) -> None:
+    e1 = examples[(examples.example == "example1")]
+    default = e1[(e1.criterion == "paper") & (e1.reading == reading_label)].iloc[0]
+    others = "; ".join(f"{r.reading}: {_fmt(r.sweep_time_s, 's', 2)}"
+                       for r in e1[e1.criterion == "paper"].itertuples()
+                       if r.reading != reading_label)
+    cov = "; ".join(f"coverage {r.reading}: {_fmt(r.sweep_time_s, 's', 2)} "
+                    f"[{_fmt(r.time_lower_s, '', 2)}, {_fmt(r.time_upper_s, '', 2)}]"
+                    for r in e1[e1.criterion == "coverage"].itertuples())
+    t_def = float(default.sweep_time_s)
+    t.number(
+        "Example 1 sweep time (ω 4 rad/s, k 1.1, θ 0)", paper_value=4.71, our_value=t_def,
+        unit="s", decimals=2,
+        ours=f"{_fmt(t_def, 's', 2)} ({reading_label}); other readings {others}; {cov}",
+        reason="every reading of Section 3.5 we could defend gives a later time; 4.71 s = "
+               "6π/ω is the crossing of the centre line x = 0 at ωt = 6π, so the paper's "
+               "lines or boundary values must differ from ours in a way the text does not "
+               "specify")
+
+
+def _fig3_8_rows(t: ClaimsTable, m: KThetaMap) -> None:
+    unc = float(np.mean(np.isinf(m.times)))
+    t.qualitative("Fig 3.8: 60 s plateau means 'not covered in 60 s'", paper="plateau at 60 s",
+                  ours=f"{unc:.1%} of the map not covered within t_max (reported as such, "
+                       "not as 60 s)",
+                  verdict=_holds(True), our_value=unc, unit="fraction of cells",
+                  reason="uncovered cells exist (k = 1 among them); kept distinct from times")
+    sk, st = mirror_symmetry(m.k, m.theta_deg, m.times)
+    t.qualitative("Fig 3.8 map about symmetric in k about 1 and in θ about 90°",
+                  paper="approximately symmetric",
+                  ours=f"mirror agreement within 10 %: k→2−k {sk:.0%}, θ→180°−θ {st:.0%} "
+                       "of cells",
+                  verdict="partly" if min(sk, st) < 0.8 else "holds",
+                  our_value=min(sk, st), unit="fraction of cells",
+                  reason="θ → 180° − θ is the time-reversed, mirrored path, so only "
+                         "approximate symmetry is expected; k → 2 − k has no exact symmetry "
+                         "either")
+    b = best_point(m.k, m.theta_deg, m.times)
+    if b is not None:
+        t.qualitative("Fig 3.8 best point of the wide map", paper="(not stated)",
+                      ours=f"k = {b.k:.3f}, θ = {b.theta_deg:g}°, {b.time_s:.2f} s",
+                      verdict="n/a", our_value=b.time_s, unit="s",
+                      reason="the paper states no number for this")
+
+
+_RANGES = {"lt": (0.805, 0.82), "gt": (1.18, 1.195)}
+
+
+def _best_k_rows(t: ClaimsTable, maps: Mapping[str, KThetaMap]) -> None:
+    for name, paper_range in (("fig3_9", "0.805–0.82 or 1.18–1.195"),
+                              ("fig3_10", "1.18–1.195")):
+        m = maps.get(name)
+        if m is None or best_point(m.k, m.theta_deg, m.times) is None:
+            continue
+        sides = best_by_side(m.k, m.theta_deg, m.times)
+        parts, ok = [], True
+        for key in ("lt", "gt"):
+            if key in sides:
+                s = sides[key]
+                parts.append(f"k {'<' if key == 'lt' else '>'} 1: k = {s.k:.3f}, "
+                             f"θ = {s.theta_deg:g}°, {s.time_s:.2f} s")
+                lo, hi = _RANGES[key]
+                ok &= lo - 1e-9 <= s.k <= hi + 1e-9
+        lo_k, hi_k = near_optimal_k(m.k, m.times)
+        t.qualitative(f"Fig {name[3:].replace('_', '.')}: best k", paper=paper_range,
+                      ours="; ".join(parts) + f"; k within 2 % of best: {lo_k:.3f}–{hi_k:.3f}",
+                      verdict=_holds(ok), our_value=sides["gt"].k if "gt" in sides else None,
+                      reason="best over the map's (k, θ) grid with the paper criterion")
+    m = maps.get("fig3_10")
+    if m is not None and best_point(m.k, m.theta_deg, m.times) is not None:
+        b, at0 = best_theta_at_best_k(m.k, m.theta_deg, m.times)
+        t.qualitative("Fig 3.10: θ = 0 gives the smallest sweep time at the best k",
+                      paper="θ = 0",
+                      ours=f"at k = {b.k:.3f}: best θ = {b.theta_deg:g}° ({b.time_s:.2f} s), "
+                           f"θ = 0: {_fmt(at0, 's', 2)}",
+                      verdict=_holds(at0 <= b.time_s * 1.001), paper_value=0.0,
+                      our_value=b.theta_deg, unit="deg", reason="same map")
+    m = maps.get("fig3_10_coverage")
+    b = None if m is None else best_point(m.k, m.theta_deg, m.times)
+    if b is not None:
+        lo_k, hi_k = near_optimal_k(m.k, m.times)
+        t.qualitative(
+            "Fig 3.10 region under the exact criterion (99.9 % of U covered): best k",
+            paper="1.18–1.195",
+            ours=f"k = {b.k:.3f}, θ = {b.theta_deg:g}°, {b.time_s:.2f} s; k within 2 % of "
+                 f"best: {lo_k:.3f}–{hi_k:.3f}",
+            verdict=_holds(1.18 - 1e-9 <= b.k <= 1.195 + 1e-9), our_value=b.k,
+            reason="same k range as Fig 3.10 with our exact coverage criterion instead of "
+                   "Section 3.5's")
+
+
+def _example2_row(t: ClaimsTable, maps: Mapping[str, KThetaMap]) -> None:
+    m = maps.get("fig3_11")
+    if m is None or best_point(m.k, m.theta_deg, m.times) is None:
+        return
+    sides = best_by_side(m.k, m.theta_deg, m.times)
+    parts = [f"k = {sides[key].k:.3f} (θ = {sides[key].theta_deg:g}°, {sides[key].time_s:.2f} s)"
+             for key in ("lt", "gt") if key in sides]
+    w2 = near_optimal_k(m.k, m.times)
+    m1 = maps.get("fig3_9")
+    w1 = near_optimal_k(m1.k, m1.times) if m1 is not None else (math.nan, math.nan)
+    wider = (w2[1] - w2[0]) > (w1[1] - w1[0])
+    near = any(abs(sides[key].k - v) <= 0.01 for key, v in (("lt", 0.81), ("gt", 1.19))
+               if key in sides)
+    t.qualitative(
+        "Example 2 (U = 4.59 mm): optimum k about 0.810 and 1.19, wider best range",
+        paper="0.810 and 1.19; range wider than Example 1",
+        ours="; ".join(parts) + f"; 2 % range {w2[0]:.3f}–{w2[1]:.3f} vs Example 1 "
+             f"{w1[0]:.3f}–{w1[1]:.3f}",
+        verdict=_holds(wider and near), paper_value=1.19,
+        our_value=sides["gt"].k if "gt" in sides else None,
+        reason="same k range and grid as the Fig 3.9 analogue")
+
+
+def _robust_row(t: ClaimsTable, robust: RobustKStudy) -> None:
+    rk = robust.in_range
+    t.number("Fig 3.12: robust k when the ratio is unknown", paper="≈ 1.1", paper_value=1.1,
+             our_value=rk.k_minimax, unit="", decimals=1,
+             ours=f"minimax regret k = {rk.k_minimax:.3f} (worst regret "
+                  f"{rk.worst_regret_minimax:.2f}); mean regret k = {rk.k_mean:.3f}; "
+                  f"regret at k = 1.1: {robust.regret_at(1.1):.2f}",
+             reason="criterion: minimise over k the worst ratio t(k, ρ)/t*(ρ) over the "
+                    "configured ratios, θ = 0, k in robust_k_range")
+
+
+def _paths_rows(t: ClaimsTable, paths: pd.DataFrame) -> None:
+    k1 = paths[np.isclose(paths.k, 1.0)]
+    if len(k1):
+        covered = bool(k1.covered.iloc[0])
+        t.qualitative("Fig 3.13(a): k = 1 gives a straight line (never covers)",
+                      paper="straight line",
+                      ours="not covered within t_max" if not covered else "covered",
+                      verdict=_holds(not covered), reason="θ = 0, A = B: x = y for all t")
+    # k = 1 is the straight line of (a); it "repeats" trivially and is not a pattern
+    rep = paths[np.isfinite(paths.repeat_time_s) & ~np.isclose(paths.k, 1.0)]
+    listed = ", ".join(f"k = {r.k:g}: {r.repeat_time_s:.2f} s" for r in rep.itertuples())
+    for fig, target in (("e", 2.92), ("f", 1.58)):
+        near = nearest_repeat(rep.k, rep.repeat_time_s, target)
+        if near is not None:
+            k_near, nearest = near
+            ours = f"nearest: k = {k_near:g} repeats after {nearest:.3f} s ({listed})"
+        else:
+            nearest, ours = math.inf, "no configured k repeats"
+        t.number(f"Fig 3.13({fig}): pattern repeats after {target} s", paper=f"{target} s",
+                 paper_value=target, our_value=nearest, unit="s", decimals=2, ours=ours,
+                 reason="a path with k = p/q repeats after 2πq/ω (A = B = 4 mm, ω = 4 "
+                        "rad/s); the figure's k values are lost, so the comparison is with "
+                        "the nearest configured k in [paths]")
+
+
+def reproduction_table(
+    *,
+    parts: PegHole,
+    reading_label: str,
+    examples: pd.DataFrame,
+    maps: Mapping[str, KThetaMap],
+    robust: RobustKStudy | None = None,
+    paths: pd.DataFrame | None = None,
+) -> pd.DataFrame:
+    """The reproduction table (:data:`pegvib_opt.claims.COLUMNS`).
+
+    ``examples``: the study's ``examples`` table (columns example, criterion, reading,
+    a_mm, sweep_time_s, time_lower_s, time_upper_s); ``maps``: the k-θ maps by name
+    (``fig3_8`` … ``fig3_11``, ``fig3_10_coverage``; absent ones skip their rows);
+    ``robust``: the Fig 3.12 robust-k study; ``paths``: the Fig 3.13 table (k,
+    repeat_time_s, covered). ``reading_label`` names the default reading of Section 3.5.
+    """
+    t = ClaimsTable()
+    _inputs_rows(t, parts, examples)
+    _example1_row(t, examples, reading_label)
+    if "fig3_8" in maps:
+        _fig3_8_rows(t, maps["fig3_8"])
+    _best_k_rows(t, maps)
+    _example2_row(t, maps)
+    if robust is not None:
+        _robust_row(t, robust)
+    if paths is not None:
+        _paths_rows(t, paths)
+    return t.frame()

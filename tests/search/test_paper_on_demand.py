@@ -1,0 +1,73 @@
+"""The on-demand paper kernel against the full-matrix implementation it replaced.
+
+The oracle below is the previous ``paper_sweep_time_map`` verbatim: every crossing up to
+t_max, y for all of them in one (n_paths × n_crossings) matrix, then the union kernel
+per line. The new kernel must give the same answers bit for bit.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from pegvib_opt.geometry import ToleranceBox
+from pegvib_opt.path import LissajousPath
+from pegvib_opt.search import _kernels
+from pegvib_opt.search.sweep import (
+    PaperReading,
+    _boundaries,
+    _crossings,
+    paper_sweep_time_map,
+)
+
+
+def _oracle(path, tolerance, k, theta, t_max, reading):
+    tau, offsets, n_lines = _crossings(path, tolerance, reading, path.omega_rad_s * t_max)
+    lo_b, hi_b = _boundaries(path, tolerance, reading)
+    y = path.b_m * np.sin(np.outer(k, tau) + theta[:, None])
+    phase = _kernels.paper_batch(tau, np.ascontiguousarray(y), offsets, n_lines,
+                                 tolerance.ty_m / 2.0, lo_b, hi_b)
+    return phase / path.omega_rad_s
+
+
+READINGS = [PaperReading(lay, bd) for lay in ("centered", "aligned")
+            for bd in ("uncertainty", "path")]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_bit_identical_to_the_full_matrix_oracle_on_random_cases(seed):
+    rng = np.random.default_rng(seed)
+    n_total = 0
+    n_finite = 0
+    for _ in range(10):  # 10 random geometries x 4 readings x 80 (k, θ) per seed
+        tx, ty = rng.uniform(1e-3, 5e-3, 2)
+        tol = ToleranceBox(tx, ty)
+        a, b = rng.uniform(0.2, 4.0, 2) * np.array([tx, ty])
+        w = rng.uniform(0.5, 20.0)
+        t_max = rng.choice([5.0, 20.0, 60.0])
+        path = LissajousPath(a, b, w, 1.0)
+        k = rng.uniform(0.2, 3.0, 80)
+        k[:5] = [1.0, 0.5, 2.0, 1.5, 1.2]  # rational ratios (repeating or never covering)
+        th = rng.uniform(-math.pi, 2 * math.pi, 80)
+        th[:3] = 0.0
+        for reading in READINGS:
+            got = paper_sweep_time_map(path, tol, k, th, t_max_s=t_max, reading=reading)
+            want = _oracle(path, tol, k, th, t_max, reading)
+            assert np.array_equal(got, want), (reading, np.nonzero(got != want))
+            n_total += k.size
+            n_finite += int(np.isfinite(got).sum())
+    assert n_total >= 2500 and 0.2 * n_total < n_finite < n_total  # both outcomes exercised
+
+
+def test_cost_stops_at_the_covering_crossing():
+    # the answer at t_max = 960 s equals the one at 60 s whenever covered by 60 s
+    tol = ToleranceBox(3.18e-3, 3.18e-3)
+    path = LissajousPath(4e-3, 4e-3, 4.0, 1.0)
+    rng = np.random.default_rng(7)
+    k, th = rng.uniform(0.5, 1.5, 500), rng.uniform(0, math.pi, 500)
+    t60 = paper_sweep_time_map(path, tol, k, th, t_max_s=60.0)
+    t960 = paper_sweep_time_map(path, tol, k, th, t_max_s=960.0)
+    fin = np.isfinite(t60)
+    assert fin.mean() > 0.8
+    assert np.array_equal(t60[fin], t960[fin])
+    assert np.all(t960[~fin] > 60.0)
