@@ -14,169 +14,6 @@ _INF = np.inf
 
 
 @njit(cache=True)
-def earliest_cover(lo, hi, count, target_lo, target_hi):
-    """Index of the first interval after which the union of intervals
-    ``[lo[0..i], hi[0..i]]`` covers ``[target_lo, target_hi]``; -1 if never.
-
-    Intervals arrive in time order; the union is kept as sorted disjoint pieces.
-    """
-    if target_lo >= target_hi:
-        return 0 if count > 0 else -1
-    starts = np.empty(count + 1)
-    ends = np.empty(count + 1)
-    m = 0
-    for i in range(count):
-        a = lo[i]
-        b = hi[i]
-        if b < target_lo or a > target_hi:
-            continue
-        # find pieces overlapping or touching [a, b]
-        j = 0
-        while j < m and ends[j] < a:
-            j += 1
-        k = j
-        while k < m and starts[k] <= b:
-            if starts[k] < a:
-                a = starts[k]
-            if ends[k] > b:
-                b = ends[k]
-            k += 1
-        # replace pieces j..k-1 by [a, b]
-        removed = k - j
-        if removed == 0:
-            for q in range(m, j, -1):
-                starts[q] = starts[q - 1]
-                ends[q] = ends[q - 1]
-            m += 1
-        elif removed > 1:
-            shift = removed - 1
-            for q in range(j + 1, m - shift):
-                starts[q] = starts[q + shift]
-                ends[q] = ends[q + shift]
-            m -= shift
-        starts[j] = a
-        ends[j] = b
-        if starts[0] <= target_lo and ends[0] >= target_hi:
-            return i
-    return -1
-
-
-@njit(cache=True)
-def paper_batch(tau, y_all, line_of, n_lines, half_ty, lo_b, hi_b):
-    """Paper criterion for many paths sharing the same crossing times.
-
-    ``tau``: crossing phases sorted per line (concatenated); ``line_of``: offsets
-    (n_lines + 1) into ``tau``; ``y_all[p, c]``: y at crossing c for path p. For
-    each path, returns the phase at which every line's consecutive gaps (with
-    boundary values ``lo_b``, ``hi_b``) are <= 2*half_ty, or inf.
-    """
-    n_paths = y_all.shape[0]
-    out = np.empty(n_paths)
-    tl = lo_b + half_ty
-    th = hi_b - half_ty
-    for p in range(n_paths):
-        worst = 0.0
-        for li in range(n_lines):
-            s = line_of[li]
-            e = line_of[li + 1]
-            cnt = e - s
-            lo = np.empty(cnt)
-            hi = np.empty(cnt)
-            for c in range(cnt):
-                y = y_all[p, s + c]
-                lo[c] = y - half_ty
-                hi[c] = y + half_ty
-            if tl >= th:
-                idx_t = 0.0
-            else:
-                idx = earliest_cover(lo, hi, cnt, tl, th)
-                if idx < 0:
-                    worst = _INF
-                    break
-                idx_t = tau[s + idx]
-            if idx_t > worst:
-                worst = idx_t
-        out[p] = worst
-    return out
-
-
-@njit(cache=True)
-def first_event_per_point(ev_lo, ev_hi, ev_count, rows):
-    """For each column c and row r, the first event j with ev_lo[c, j] <= rows[r] <= ev_hi[c, j]
-    (-1 if none)."""
-    ncol = ev_lo.shape[0]
-    nrow = rows.shape[0]
-    out = np.full((ncol, nrow), -1, dtype=np.int64)
-    for c in range(ncol):
-        n = ev_count[c]
-        for r in range(nrow):
-            y = rows[r]
-            for j in range(n):
-                if ev_lo[c, j] <= y and y <= ev_hi[c, j]:
-                    out[c, r] = j
-                    break
-    return out
-
-
-@njit(cache=True)
-def polyline_events(t, x, y, cols, half_tx):
-    """Column events of a polyline: for each column c, the pieces of segments
-    lying in the band |x - cols[c]| <= half_tx, in time order, as
-    (t_start, t_end, y_start, y_end). Returns arrays padded to the max count."""
-    nseg = t.shape[0] - 1
-    ncol = cols.shape[0]
-    counts = np.zeros(ncol, dtype=np.int64)
-    xmin = np.minimum(x[:-1], x[1:])
-    xmax = np.maximum(x[:-1], x[1:])
-    for c in range(ncol):
-        lo = cols[c] - half_tx
-        hi = cols[c] + half_tx
-        n = 0
-        for s in range(nseg):
-            if xmax[s] >= lo and xmin[s] <= hi:
-                n += 1
-        counts[c] = n
-    nmax = 1
-    for c in range(ncol):
-        if counts[c] > nmax:
-            nmax = counts[c]
-    ts = np.zeros((ncol, nmax))
-    te = np.zeros((ncol, nmax))
-    ys = np.zeros((ncol, nmax))
-    ye = np.zeros((ncol, nmax))
-    for c in range(ncol):
-        lo = cols[c] - half_tx
-        hi = cols[c] + half_tx
-        n = 0
-        for s in range(nseg):
-            if xmax[s] < lo or xmin[s] > hi:
-                continue
-            x0 = x[s]
-            dx = x[s + 1] - x0
-            if dx == 0.0:
-                s0 = 0.0
-                s1 = 1.0
-            else:
-                a = (lo - x0) / dx
-                b = (hi - x0) / dx
-                if a > b:
-                    a, b = b, a
-                s0 = max(a, 0.0)
-                s1 = min(b, 1.0)
-            if s0 > s1:
-                continue
-            dt = t[s + 1] - t[s]
-            dy = y[s + 1] - y[s]
-            ts[c, n] = t[s] + s0 * dt
-            te[c, n] = t[s] + s1 * dt
-            ys[c, n] = y[s] + s0 * dy
-            ye[c, n] = y[s] + s1 * dy
-            n += 1
-        counts[c] = n
-    return ts, te, ys, ye, counts
-
-
-@njit(cache=True)
 def _first_passage(u0, level, rising):
     """First u >= u0 with sin(u) = level (|level| <= 1), reached from below if rising."""
     if level > 1.0:
@@ -190,13 +27,13 @@ def _first_passage(u0, level, rising):
 
 
 @njit(cache=True)
-def lissajous_first_hit(t0, t1, counts, b, k, theta, y0, rows, tol_y):
+def lissajous_first_hit(t0, t1, counts, b, k, theta, y0, rows, tol_y, eps_y):
     """First-hit phase at every (column, row) for the Lissajous y-motion y0 + b sin(k tau + theta)
     during the column events [t0, t1] (time order); inf where never hit.
 
     Per event the y range is found in closed form; a row is first hit during the first
-    event whose range, grown by tol_y, contains it, at the first passage of the sinusoid
-    into [row - tol_y, row + tol_y].
+    event whose range, grown by tol_y (and by ``eps_y`` for rounding at the edges of U),
+    contains it, at the first passage of the sinusoid into [row - tol_y, row + tol_y].
     """
     ncol, nev = t0.shape
     nrow = rows.shape[0]
@@ -222,7 +59,7 @@ def lissajous_first_hit(t0, t1, counts, b, k, theta, y0, rows, tol_y):
         for r in range(nrow):
             py = rows[r]
             for j in range(n):
-                if lo[j] <= py and py <= hi[j]:
+                if lo[j] - eps_y <= py and py <= hi[j] + eps_y:
                     tau0 = t0[c, j]
                     u0 = k * tau0 + theta
                     yv = y0 + b * np.sin(u0)
@@ -291,7 +128,7 @@ def paper_on_demand(tau, line_of, n_lines, k_arr, theta_arr, b, half_ty, lo_b, h
     line, offsets ``line_of``): y is computed at each crossing when it is needed and
     each line stops at its covering crossing, so the cost does not grow with t_max once
     the path covers, and memory per evaluation is O(1) (one scratch buffer reused).
-    Gives the same phases as :func:`paper_batch` (the answer is a crossing phase; tested
+    Gives the same phases as the full-matrix kernel it replaced (the answer is a crossing phase; tested
     bit for bit); an uncovered line ends the evaluation (inf)."""
     n = k_arr.shape[0]
     out = np.empty(n)
@@ -316,4 +153,95 @@ def paper_on_demand(tau, line_of, n_lines, k_arr, theta_arr, b, half_ty, lo_b, h
             if worst == _INF:
                 break
         out[p] = worst
+    return out
+
+
+@njit(cache=True)
+def _next_free(nxt, r):
+    """Smallest unassigned row >= r (union-find with path compression; nxt[n] = n)."""
+    root = r
+    while nxt[root] != root:
+        root = nxt[root]
+    while nxt[r] != root:
+        q = nxt[r]
+        nxt[r] = root
+        r = q
+    return root
+
+
+@njit(cache=True)
+def polyline_first_hit(t, x, y, cols, rows, half_tx, tol_y, eps_x, eps_y):
+    """First-hit time at every (column, row) of a polyline (t, x, y): for each column the
+    segment pieces inside the band |x - cols[c]| <= half_tx are visited in time order
+    (streamed, never stored), and each row in a piece's y range grown by tol_y that is
+    not yet hit gets the time of first passage (linear in the piece). Rows are sorted
+    ascending; a union-find "next unhit row" keeps the work per piece proportional to the
+    rows it hits, so time is O(columns x samples + cells) and memory O(cells). Same
+    arithmetic as the padded per-segment event tables it replaces (tested bit for bit
+    with ``eps_x = eps_y = 0``). ``eps_x``/``eps_y`` (length) let a piece that reaches a
+    band or a row to within rounding count as touching it (the equality cases at the
+    edges of U), the same on every edge.
+    """
+    nseg = t.shape[0] - 1
+    ncol = cols.shape[0]
+    nrow = rows.shape[0]
+    out = np.full((ncol, nrow), np.inf)
+    nxt = np.empty(nrow + 1, dtype=np.int64)
+    for c in range(ncol):
+        lo = cols[c] - half_tx
+        hi = cols[c] + half_tx
+        for r in range(nrow + 1):
+            nxt[r] = r
+        remaining = nrow
+        for s in range(nseg):
+            xa = x[s]
+            xb = x[s + 1]
+            if max(xa, xb) < lo - eps_x or min(xa, xb) > hi + eps_x:
+                continue
+            dx = xb - xa
+            if dx == 0.0:
+                s0 = 0.0
+                s1 = 1.0
+            else:
+                a = (lo - xa) / dx
+                b = (hi - xa) / dx
+                if a > b:
+                    a, b = b, a
+                s0 = max(a, 0.0)
+                s1 = min(b, 1.0)
+            if s0 > s1:
+                if eps_x == 0.0:
+                    continue
+                # touches the band only within eps_x: at the nearer end of the segment
+                s0 = 1.0 if s0 >= 1.0 else 0.0
+                s1 = s0
+            dt = t[s + 1] - t[s]
+            dy = y[s + 1] - y[s]
+            t0 = t[s] + s0 * dt
+            t1 = t[s] + s1 * dt
+            y0 = y[s] + s0 * dy
+            y1 = y[s] + s1 * dy
+            ylo = min(y0, y1) - tol_y
+            yhi = max(y0, y1) + tol_y
+            r = _next_free(nxt, np.searchsorted(rows, ylo - eps_y))
+            while r < nrow and rows[r] <= yhi + eps_y:
+                py = rows[r]
+                if y0 < py - tol_y:
+                    target = py - tol_y
+                elif y0 > py + tol_y:
+                    target = py + tol_y
+                else:
+                    target = y0
+                d = y1 - y0
+                frac = (target - y0) / d if d != 0.0 else 0.0
+                if frac < 0.0:
+                    frac = 0.0
+                elif frac > 1.0:
+                    frac = 1.0
+                out[c, r] = t0 + frac * (t1 - t0)
+                nxt[r] = r + 1
+                remaining -= 1
+                r = _next_free(nxt, r + 1)
+            if remaining == 0:
+                break
     return out

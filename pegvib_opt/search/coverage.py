@@ -52,11 +52,15 @@ __all__ = [
     "EngagementTimeStats",
     "coverage_time",
     "engagement_time_stats",
+    "engagement_times",
     "first_hit_times",
     "summarise_engagement_times",
 ]
 
 _TWO_PI = 2.0 * math.pi
+#: relative slack of the edge tests: a box edge within this fraction of the path's extent
+#: of a cell centre counts as reaching it (equality cases of Eq 3.3, lost to rounding)
+_EDGE_SLACK = 1e-12
 
 
 @dataclass(frozen=True)
@@ -93,16 +97,33 @@ class EngagementTimeStats:
     """Engagement time (s) of a hole offset uniform over U: the first time the tolerance box
     contains it. Statistics over the cell centres of U; ``fraction_engaged`` is the share
     engaged by ``t_max_s``; times of offsets never engaged count as ``inf`` (so ``mean_s``
-    is ``inf`` unless all engage; ``mean_engaged_s`` averages the engaged ones)."""
+    is ``inf`` unless all engage; ``mean_engaged_s`` averages the engaged ones).
+
+    The worst case over *all* of U (not over the cell centres, whose maximum grows as the
+    cells shrink) is a guaranteed bracket ``worst_lower_s ≤ sup_U F ≤ worst_upper_s``:
+    the lower end is the largest exact first-hit time of any point evaluated (cell centres
+    and the four corners of U), the upper end the time by which the box shrunk by half a
+    cell has hit every centre (then every cell is covered). ``inf`` at the lower end means
+    unbounded: some offset of U is not engaged by ``t_max_s``; ``worst_reason`` says which
+    case holds, in words.
+    """
 
     mean_s: float
     median_s: float
     p95_s: float
-    worst_s: float
+    worst_lower_s: float
+    worst_upper_s: float
+    worst_reason: str
     mean_engaged_s: float
     fraction_engaged: float
     t_max_s: float
     n_points: int
+
+    @property
+    def worst_s(self) -> float:
+        """Guaranteed upper bound on the worst engagement time (s), ``inf`` when it is not
+        bounded within ``t_max_s`` (see ``worst_reason``); never a grid maximum."""
+        return self.worst_upper_s
 
 
 @dataclass(frozen=True)
@@ -123,7 +144,14 @@ def _grid(uncertainty: Uncertainty, resolution_m: float) -> _Grid:
         )
     hx = (x1 - x0) / nx
     hy = (y1 - y0) / ny
-    return _Grid(x0 + (np.arange(nx) + 0.5) * hx, y0 + (np.arange(ny) + 0.5) * hy, hx, hy)
+    return _Grid(_centres(x0, x1, nx, hx), _centres(y0, y1, ny, hy), hx, hy)
+
+
+def _centres(lo: float, hi: float, n: int, h: float) -> np.ndarray:
+    """Cell centres mirror-symmetric about the middle of [lo, hi] (bit for bit when the
+    middle is 0, as for a symmetric U), so the −x/+x columns and −y/+y rows are tested
+    alike; ``lo + (i + 1/2) h`` rounds differently at the two ends."""
+    return 0.5 * (lo + hi) + (np.arange(n) - 0.5 * (n - 1)) * h
 
 
 # --- events of the Lissajous path -------------------------------------------------------
@@ -141,7 +169,9 @@ def _lissajous_events(path: LissajousPath, cols: np.ndarray, half_tx: float, tau
     lo = (cols - half_tx - path.x0_m) / a
     hi = (cols + half_tx - path.x0_m) / a
     full = (lo <= -1.0) & (hi >= 1.0)
-    never = (lo > 1.0) | (hi < -1.0)
+    # a band that reaches x = ±A to rounding (the equal sign of Eq 3.3 puts the outer
+    # cells exactly there) is touched at the turning point, on both sides alike
+    never = (lo > 1.0 + _EDGE_SLACK) | (hi < -1.0 - _EDGE_SLACK)
     alo = np.arcsin(np.clip(lo, -1.0, 1.0))
     ahi = np.arcsin(np.clip(hi, -1.0, 1.0))
     # two arcs per period, each starting in [-pi/2, 3pi/2); NaN where absent
@@ -180,7 +210,7 @@ def _lissajous_first_hit(path, tol_x, tol_y, grid, tau_max):
     t0, t1, counts = _lissajous_events(path, grid.xs, tol_x, tau_max)
     return _kernels.lissajous_first_hit(
         np.ascontiguousarray(t0), np.ascontiguousarray(t1), counts, path.b_m, path.k,
-        path.theta_rad, path.y0_m, grid.ys, tol_y,
+        path.theta_rad, path.y0_m, grid.ys, tol_y, _EDGE_SLACK * (path.b_m + tol_y),
     )
 
 
@@ -195,24 +225,11 @@ def _sampled_first_hit(path: SampledPath, tol_x, tol_y, grid, t_max):
         y = np.concatenate((path.y_m[:n], [float(ye)]))
     else:
         x, y = path.x_m, path.y_m
-    ts, te, ys, ye, counts = _kernels.polyline_events(
-        np.ascontiguousarray(t), np.ascontiguousarray(x), np.ascontiguousarray(y), grid.xs, tol_x
-    )
-    lo = np.minimum(ys, ye) - tol_y
-    hi = np.maximum(ys, ye) + tol_y
-    idx = _kernels.first_event_per_point(lo, hi, counts, grid.ys)
-    ci, ri = np.nonzero(idx >= 0)
-    ev = idx[ci, ri]
-    py = grid.ys[ri]
-    y0, y1 = ys[ci, ev], ye[ci, ev]
-    t0, t1 = ts[ci, ev], te[ci, ev]
-    target = np.where(y0 < py - tol_y, py - tol_y, np.where(y0 > py + tol_y, py + tol_y, y0))
-    dy = y1 - y0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        frac = np.where(dy != 0.0, (target - y0) / dy, 0.0)
-    out = np.full(idx.shape, np.inf)
-    out[ci, ri] = t0 + np.clip(frac, 0.0, 1.0) * (t1 - t0)
-    return out
+    ext_x = float(np.max(np.abs(x))) + tol_x
+    ext_y = float(np.max(np.abs(y))) + tol_y
+    return _kernels.polyline_first_hit(
+        np.ascontiguousarray(t), np.ascontiguousarray(x), np.ascontiguousarray(y), grid.xs,
+        grid.ys, tol_x, tol_y, _EDGE_SLACK * ext_x, _EDGE_SLACK * ext_y)
 
 
 def _check_inputs(path, tolerance, uncertainty, t_max_s, resolution_m):
@@ -315,6 +332,28 @@ def coverage_time(
                           t_max, res, "exact" if q >= 1.0 else f"coverage {q:.4g}")
 
 
+def engagement_times(
+    path: LissajousPath | SampledPath,
+    tolerance: ToleranceBox,
+    uncertainty: Uncertainty,
+    *,
+    t_max_s: float = 60.0,
+    resolution_m: float | None = None,
+) -> tuple[np.ndarray, EngagementTimeStats]:
+    """The first-hit field F at the cell centres (as :func:`first_hit_times`) and its
+    statistics with the guaranteed worst-case bracket (F of the half-cell-shrunk box and
+    F at the corners of U, computed here)."""
+    t_max, res = _check_inputs(path, tolerance, uncertainty, t_max_s, resolution_m)
+    grid = _grid(uncertainty, res)
+    f = _first_hit(path, tolerance, grid, t_max)
+    f_upper = _first_hit(path, tolerance, grid, t_max, (-grid.hx / 2.0, -grid.hy / 2.0))
+    x0, x1, y0, y1 = uncertainty.bounds_m
+    corners = _Grid(np.array([x0, x1]), np.array([y0, y1]), grid.hx, grid.hy)
+    f_corners = _first_hit(path, tolerance, corners, t_max)
+    return f, summarise_engagement_times(f, t_max_s=t_max, f_upper=f_upper,
+                                         f_corners=f_corners)
+
+
 def engagement_time_stats(
     path: LissajousPath | SampledPath,
     tolerance: ToleranceBox,
@@ -324,27 +363,66 @@ def engagement_time_stats(
     resolution_m: float | None = None,
 ) -> EngagementTimeStats:
     """Distribution of the engagement time of a hole offset uniform over U (midpoint rule
-    over the cell centres; the times at the centres are exact)."""
-    _, _, f = first_hit_times(path, tolerance, uncertainty, t_max_s=t_max_s,
-                              resolution_m=resolution_m)
-    return summarise_engagement_times(f, t_max_s=t_max_s)
+    over the cell centres; the times at the centres are exact) with the guaranteed
+    worst-case bracket."""
+    return engagement_times(path, tolerance, uncertainty, t_max_s=t_max_s,
+                            resolution_m=resolution_m)[1]
 
 
-def summarise_engagement_times(f: np.ndarray, *, t_max_s: float) -> EngagementTimeStats:
+_CORNERS = ("(−x, −y)", "(−x, +y)", "(+x, −y)", "(+x, +y)")
+
+
+def _worst_bracket(flat: np.ndarray, f_upper, f_corners, t_max: float):
+    """(lower, upper, reason) of the worst engagement time over U; see EngagementTimeStats."""
+    lower = float(flat.max())
+    where = "a cell centre"
+    if f_corners is not None:
+        fc = np.asarray(f_corners, dtype=float).ravel()
+        if fc.size != 4 or np.isnan(fc).any():
+            raise ParameterError("f_corners must hold the 4 corner times of U (no NaN)")
+        if fc.max() > lower:
+            lower, where = float(fc.max()), f"the corner {_CORNERS[int(np.argmax(fc))]} of U"
+    upper = math.inf if f_upper is None else float(np.max(f_upper))
+    if math.isinf(lower):
+        return lower, math.inf, (f"unbounded: {where} is never engaged within t_max = "
+                                 f"{t_max:g} s")
+    if f_upper is None:
+        return lower, upper, "upper bound not computed (no shrunk-box field given)"
+    if math.isinf(upper):
+        return lower, upper, (f"open above: every evaluated offset is engaged, but the "
+                              f"half-cell-shrunk box does not reach every cell by t_max = "
+                              f"{t_max:g} s (refine resolution_m to close the bracket)")
+    return lower, max(upper, lower), "guaranteed bracket"
+
+
+def summarise_engagement_times(
+    f: np.ndarray, *, t_max_s: float, f_upper: np.ndarray | None = None,
+    f_corners: np.ndarray | None = None,
+) -> EngagementTimeStats:
     """Statistics of first-hit times ``f`` (s, ``inf`` = not engaged by ``t_max_s``), e.g. the
     field returned by :func:`first_hit_times`, so a caller that also needs the field
-    computes it once."""
+    computes it once. The worst case is a bracket: give ``f_upper`` (the same field for the
+    box shrunk by half a cell, ``grow_m=(-hx/2, -hy/2)``) for its upper end and
+    ``f_corners`` (F at the 4 corners of U) to tighten its lower end; without ``f_upper``
+    the upper end is ``inf`` ("not computed"). :func:`engagement_times` does all of it."""
     f = np.asarray(f, dtype=float)
     if f.size == 0 or np.isnan(f).any():
         raise ParameterError("f must be a non-empty array of times (inf allowed, NaN not)")
+    if f_upper is not None:
+        f_upper = np.asarray(f_upper, dtype=float)
+        if f_upper.shape != f.shape or np.isnan(f_upper).any():
+            raise ParameterError("f_upper must have the shape of f (inf allowed, NaN not)")
     flat = f.ravel()
     engaged = np.isfinite(flat)
     frac = float(engaged.mean())
+    lower, upper, reason = _worst_bracket(flat, f_upper, f_corners, float(t_max_s))
     return EngagementTimeStats(
         mean_s=float(flat.mean()) if frac == 1.0 else math.inf,
         median_s=_quantile_time(f, 0.5),
         p95_s=_quantile_time(f, 0.95),
-        worst_s=float(flat.max()),
+        worst_lower_s=lower,
+        worst_upper_s=upper,
+        worst_reason=reason,
         mean_engaged_s=float(flat[engaged].mean()) if engaged.any() else math.inf,
         fraction_engaged=frac,
         t_max_s=float(t_max_s),

@@ -18,7 +18,8 @@ are read as the bottom and top of U, ∓(B + Ty/2) (``boundary="uncertainty"``,
 default). The other reading, the bottom and top of the 2A × 2B rectangle, ∓B
 (``boundary="path"``), is degenerate: whenever 2B ≤ Ty (uncertainty/tolerance
 ratio ≤ 2) its gap test holds with no crossing at all and the sweep time is 0,
-although U is larger than T. Both are reported by the study.
+although U is larger than T. Both implementations (closed form and stepping) test the
+criterion at t = 0 and return this 0 s alike. Both readings are reported by the study.
 
 The criterion: at time t, for every line, the sorted y values of the path's
 crossings of that line so far, together with the two boundary values, have
@@ -223,7 +224,9 @@ def paper_sweep_time_stepping(
     Δt, detect crossings of each line by a sign change of x − x_i between samples (and, on
     the boundary lines x = ±A, by a turning point of x), take y by linear interpolation,
     and test the gaps after each step that added a crossing. Slow by design: it is the
-    baseline of ``make bench`` and a cross-check in the tests (agrees within Δt).
+    baseline of ``make bench`` and a cross-check in the tests (agrees within Δt; the
+    criterion is tested at t = 0 too, so the degenerate ``boundary="path"`` case with
+    2B ≤ Ty gives 0 s in both).
     """
     reading = reading or PaperReading()
     t_max = _check_common(tolerance, t_max_s)
@@ -242,6 +245,10 @@ def paper_sweep_time_stepping(
     for i, xi in enumerate(xs):  # the start point itself may lie on a line
         if abs(x_prev - (x0 + xi)) <= 1e-12 * path.a_m:
             crossings[i].append(y_prev)
+    if all(_gaps_ok(c, lo_b, hi_b, ty) for c in crossings):
+        # the test already holds at t = 0 (boundary="path" with 2B <= Ty): the same 0 s
+        # as the closed form, which tests the boundary values before any crossing
+        return SweepResult(0.0, True, t_max, f"paper-stepping[{reading.label}]", len(xs))
     for step in range(1, n_steps + 1):
         t = step * dt
         x, y = (float(v) for v in path.position(t))

@@ -31,7 +31,7 @@ from ..errors import ParameterError
 from ..geometry import PegHole, Uncertainty
 from ..provenance import Provenance, write_provenance
 from ..search import analysis as an
-from ..search.coverage import coverage_time, first_hit_times, summarise_engagement_times
+from ..search.coverage import coverage_time, engagement_times
 from ..search.frequency_search import SweepProblem, grid_sweep_times
 from ..search.optuna_search import optimise_k_theta
 from ..search.plots import (
@@ -330,14 +330,14 @@ def _section_engagement(s: _Settings, maps: Mapping[str, KThetaMap]) -> pd.DataF
     fig, ax = new_figure()
     for label, k, th_deg in cases:
         path = prob.path(float(k), math.radians(th_deg))
-        _, _, f = first_hit_times(path, s.tol, prob.uncertainty, t_max_s=s.t_max,
-                                  resolution_m=s.res)
-        st = summarise_engagement_times(f, t_max_s=s.t_max)
+        f, st = engagement_times(path, s.tol, prob.uncertainty, t_max_s=s.t_max,
+                                 resolution_m=s.res)
         plot_engagement_cdf(f, ax=ax, label=label)
         rows.append({**s.columns(prob), "case": label, "k": k, "theta_deg": th_deg,
                      "criterion": "first hit", "reading": "uniform offset over U",
                      "mean_s": st.mean_s, "median_s": st.median_s, "p95_s": st.p95_s,
-                     "worst_s": st.worst_s, "fraction_engaged": st.fraction_engaged,
+                     "worst_lower_s": st.worst_lower_s, "worst_upper_s": st.worst_upper_s,
+                     "worst_reason": st.worst_reason, "fraction_engaged": st.fraction_engaged,
                      "n_points": st.n_points})
     ax.set_title("Engagement time of a hole offset uniform over U (Example 1)")
     save_figure(fig, s.out, "engagement_time_cdf")

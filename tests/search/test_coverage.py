@@ -110,9 +110,11 @@ def test_coverage_time_scales_as_one_over_omega(w1, w2, k):
 
 def test_engagement_stats_order_and_consistency():
     s = engagement_time_stats(P, T, U, resolution_m=T.tx_m / 20)
-    assert 0.0 <= s.median_s <= s.p95_s <= s.worst_s
     r = coverage_time(P, T, U, resolution_m=T.tx_m / 20)
-    assert s.worst_s == pytest.approx(r.estimate_s)
+    # the worst case is bracketed: at least the exact q = 1 time of the cell centres,
+    # at most the guaranteed q = 1 upper bound (the same shrunk-box field)
+    assert 0.0 <= s.median_s <= s.p95_s <= r.estimate_s <= s.worst_lower_s
+    assert s.worst_upper_s == r.time_s and s.worst_s == s.worst_upper_s
 
 
 @pytest.mark.parametrize(
@@ -141,7 +143,16 @@ def test_summarise_engagement_times_on_a_hand_made_field():
 
     s = summarise_engagement_times(np.array([[0.0, 1.0, 2.0], [3.0, np.inf, 1.0]]), t_max_s=10.0)
     assert s.fraction_engaged == pytest.approx(5 / 6)
-    assert math.isinf(s.mean_s) and math.isinf(s.worst_s)
+    assert math.isinf(s.mean_s) and math.isinf(s.worst_lower_s) and math.isinf(s.worst_s)
+    assert s.worst_reason.startswith("unbounded")
+    s2 = summarise_engagement_times(np.array([[0.0, 1.0], [3.0, 2.0]]), t_max_s=10.0)
+    assert s2.worst_lower_s == 3.0 and math.isinf(s2.worst_upper_s)  # no shrunk field given
+    assert "not computed" in s2.worst_reason
+    s2 = summarise_engagement_times(np.array([[0.0, 1.0], [3.0, 2.0]]), t_max_s=10.0,
+                                    f_upper=np.array([[0.5, 1.5], [3.5, 2.0]]),
+                                    f_corners=np.array([3.2, 0.0, 1.0, 2.0]))
+    assert (s2.worst_lower_s, s2.worst_upper_s, s2.worst_reason) == (3.2, 3.5,
+                                                                     "guaranteed bracket")
     assert s.mean_engaged_s == pytest.approx(7 / 5)
     assert s.median_s == 1.0  # the 3rd smallest of 6 (half the cells engaged by then)
     with pytest.raises(ParameterError, match="NaN"):

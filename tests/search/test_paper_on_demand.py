@@ -12,7 +12,6 @@ import pytest
 
 from pegvib_opt.geometry import ToleranceBox
 from pegvib_opt.path import LissajousPath
-from pegvib_opt.search import _kernels
 from pegvib_opt.search.sweep import (
     PaperReading,
     _boundaries,
@@ -20,12 +19,14 @@ from pegvib_opt.search.sweep import (
     paper_sweep_time_map,
 )
 
+from . import _reference_kernels as _ref
+
 
 def _oracle(path, tolerance, k, theta, t_max, reading):
     tau, offsets, n_lines = _crossings(path, tolerance, reading, path.omega_rad_s * t_max)
     lo_b, hi_b = _boundaries(path, tolerance, reading)
     y = path.b_m * np.sin(np.outer(k, tau) + theta[:, None])
-    phase = _kernels.paper_batch(tau, np.ascontiguousarray(y), offsets, n_lines,
+    phase = _ref.paper_batch(tau, np.ascontiguousarray(y), offsets, n_lines,
                                  tolerance.ty_m / 2.0, lo_b, hi_b)
     return phase / path.omega_rad_s
 

@@ -160,3 +160,18 @@ def test_reading_validation():
     with pytest.raises(ParameterError, match="tolerance"):
         paper_sweep_time(LissajousPath(4e-3, 4e-3, 4.0, 1.1), (3e-3, 3e-3))
     assert ToleranceBox(1e-3, 1e-3).tx_m == 1e-3
+
+
+@pytest.mark.parametrize("layout", ["centered", "aligned"])
+@pytest.mark.parametrize("b_over_ty", [0.2, 0.5])  # 2B <= Ty: the degenerate "path" reading
+def test_degenerate_path_boundary_is_zero_in_both_implementations(layout, b_over_ty):
+    reading = PaperReading(layout, "path")
+    path = LissajousPath(4e-3, b_over_ty * T.ty_m, 4.0, 1.1, 0.3)
+    exact = paper_sweep_time(path, T, t_max_s=10.0, reading=reading)
+    step = paper_sweep_time_stepping(path, T, t_max_s=10.0, dt_s=1e-3, reading=reading)
+    assert exact.time_s == step.time_s == 0.0 and exact.covered and step.covered
+    # just past the degenerate range both give a positive time again, within Δt
+    path = LissajousPath(4e-3, 0.51 * T.ty_m, 4.0, 1.1, 0.3)
+    exact = paper_sweep_time(path, T, t_max_s=10.0, reading=reading)
+    step = paper_sweep_time_stepping(path, T, t_max_s=10.0, dt_s=1e-3, reading=reading)
+    assert exact.time_s > 0 and abs(step.time_s - exact.time_s) <= 1e-3 + 1e-9
