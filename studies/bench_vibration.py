@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import math
 import os
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -100,6 +102,113 @@ def main() -> None:
         print(f"[4] ratio {ratio:5.3f}: grid best {best:.3f} s over {grid.size} points "
               f"({n_near} within 1 %); Optuna within 1 %: {msg} (target <= 5 %)")
 
+    paper_on_demand_bench(T)
+    sampled_path_bench()
+
+
+def _child(code: str) -> dict:
+    """Run ``code`` in a fresh interpreter; it prints ``key=value`` lines (peak RSS from
+    ``resource``, so each figure is the high-water mark of that process alone)."""
+    pre = ("import resource, time, numpy as np\n"
+           "def peak_mb(): return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024\n")
+    r = subprocess.run([sys.executable, "-c", pre + code], capture_output=True, text=True,
+                       check=True, env={**os.environ, "NUMBA_NUM_THREADS": "1"})
+    return {k: float(v) for k, v in (ln.split("=") for ln in r.stdout.split() if "=" in ln)}
+
+
+_PAPER_CODE = """
+from numba import njit
+from pegvib_opt.geometry import PegHole, Uncertainty
+from pegvib_opt.search.frequency_search import SweepProblem
+T = PegHole().tolerance_box()
+U = Uncertainty.symmetric_mm(5.59)
+rng = np.random.default_rng(0)
+k, th = rng.uniform(0.5, 1.5, {n}), rng.uniform(0, np.pi, {n})
+if {covered_only}:  # keep the cases covered by 60 s (cost must not grow with t_max)
+    ok = np.isfinite(SweepProblem(T, U, t_max_s=60.0).sweep_times(k, th))
+    k, th = k[ok], th[ok]
+prob = SweepProblem(T, U, t_max_s={t_max})
+prob.sweep_times(k[:10], th[:10])  # compile / load the numba cache
+base = peak_mb()
+t0 = time.perf_counter()
+out = prob.sweep_times(k, th)
+wall = time.perf_counter() - t0
+extra = peak_mb() - base
+
+@njit
+def sins(x, m):  # the same process's speed for m libm sines per evaluation
+    acc = 0.0
+    for i in range(x.shape[0]):
+        for j in range(m):
+            acc += np.sin(x[i] * (j + 1.0) + 0.3)
+    return acc
+sins(k[:10], 2)
+t0 = time.perf_counter()
+sins(k, 46)
+sin46 = k.size / (time.perf_counter() - t0)
+print(f"rate={{k.size / wall}} extra_mb={{extra}} n={{k.size}} "
+      f"covered={{np.isfinite(out).mean()}} sin46={{sin46}}")
+"""
+
+
+def paper_on_demand_bench(T) -> None:
+    """Issue 12 item 2: the paper criterion batched, y on demand, one core."""
+    n = 1_000_000
+    r60 = _child(_PAPER_CODE.format(t_max=60.0, n=n, covered_only=False))
+    r240 = _child(_PAPER_CODE.format(t_max=240.0, n=n, covered_only=False))
+    c60 = _child(_PAPER_CODE.format(t_max=60.0, n=n // 4, covered_only=True))
+    c960 = _child(_PAPER_CODE.format(t_max=960.0, n=n // 4, covered_only=True))
+    load = os.getloadavg()[0]
+    print(f"[5] paper criterion batched on 1 core, {n:.0e} random (k, θ), t_max = 60 s: "
+          f"{r60['rate']:9.0f} evals/s = {r60['rate'] / 1e6:.2f}x the target (>= 1e6/s); "
+          f"load average {load:.1f} on {os.cpu_count()} cores")
+    print(f"    the same process does {r60['sin46']:9.0f} evals/s of 46 bare sines each (the "
+          f"mean number of crossings an evaluation now visits, of ~306 up to 60 s): "
+          f"kernel = {r60['sin46'] / r60['rate']:.2f}x the cost of its sines")
+    print(f"    cost t_max 960 s / 60 s on the cases covered by 60 s: "
+          f"{c60['rate'] / c960['rate']:.2f}x (target 1x; was 68/5.8 = 11.7x)")
+    print(f"    extra peak memory: {1e6 * r60['extra_mb'] / n:.0f} B/evaluation at 60 s, "
+          f"{1e6 * r240['extra_mb'] / n:.0f} B at 240 s (inputs and result included; "
+          f"target O(1), was 4.9 kB at 60 s)")
+
+
+_SAMPLED_CODE = """
+from pegvib_opt.geometry import PegHole, Uncertainty
+from pegvib_opt.path import LissajousPath, SampledPath
+from pegvib_opt.search.coverage import coverage_time
+T = PegHole().tolerance_box()
+U = Uncertainty.symmetric_mm(5.59)
+lis = LissajousPath(4.2e-3, 4.2e-3, 4.0, 1.1, 0.0)
+small = SampledPath.from_function(lis.position, 1.0, 1e-3)
+coverage_time(small, T, U, t_max_s=1.0, target_fraction=0.999)  # compile
+n = {n}
+path = SampledPath.from_function(lis.position, 60.0, 60.0 / (n - 1))
+base = peak_mb()
+t0 = time.perf_counter()
+r = coverage_time(path, T, U, t_max_s=60.0, target_fraction=0.999)
+wall = time.perf_counter() - t0
+print(f"wall={{wall}} extra_mb={{peak_mb() - base}} total_mb={{peak_mb()}} t={{r.time_s}}")
+"""
+
+
+def sampled_path_bench() -> None:
+    """Issue 12 item 3: coverage_time on a SampledPath, events streamed per column."""
+    r5 = _child(_SAMPLED_CODE.format(n=100_000))
+    r6 = _child(_SAMPLED_CODE.format(n=1_000_000))
+    print(f"[6] coverage_time (q = 0.999, bracket) on a SampledPath of 1e6 samples: "
+          f"{r6['wall']:.2f} s, peak memory {r6['total_mb']:.0f} MB for the whole process "
+          f"({r6['extra_mb']:.0f} MB above the path itself) = "
+          f"{r6['total_mb'] / 300:.2f}x the 300 MB budget")
+    print(f"    time 1e6 / 1e5 samples: {r6['wall'] / r5['wall']:.1f}x (linear = 10x; "
+          f"N^1.28 would be {10 ** 1.28:.0f}x); same answer as 1e5 to "
+          f"{abs(r6['t'] - r5['t']):.1e} s")
+
 
 if __name__ == "__main__":
-    main()
+    if "--only-new" in sys.argv:
+        from pegvib_opt.geometry import PegHole
+
+        paper_on_demand_bench(PegHole().tolerance_box())
+        sampled_path_bench()
+    else:
+        main()

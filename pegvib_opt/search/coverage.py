@@ -28,8 +28,14 @@ is a guaranteed bracket t_lower ≤ t_q ≤ t_upper:
 * t_upper uses the box shrunk by half a cell (Tx − h_x, Ty − h_y): a centre hit by
   the shrunk box means its whole cell is covered by T;
 * t_lower uses the box grown by half a cell for q < 1 (a cell that T touches has
-  its centre inside the grown box), and the exact F of the cell centres for q = 1
-  (the centres are points of U).
+  its centre inside the grown box), and for q = 1 the exact F of the cell centres
+  and of the four corners of U (all points of U; with the equal sign of Eq 3.3 a
+  corner is reached only if x and y peak together, so q = 1 is then often
+  provably not reached: lower bound ``inf``).
+* edge tests allow a relative slack of 1e-12 (``_EDGE_SLACK``) and the cell centres
+  are mirror-symmetric, so a box edge that reaches an edge cell of U exactly (the
+  equal sign of Eq 3.3) counts on all four sides alike instead of being lost to
+  rounding on some.
 ``time_s`` is t_upper (conservative); ``time_lower_s`` is t_lower; their gap is
 the accuracy, and it shrinks with ``resolution_m`` (tested).
 """
@@ -324,12 +330,21 @@ def coverage_time(
     f_upper = _first_hit(path, tolerance, grid, t_max, (-hx2, -hy2))
     upper = _quantile_time(f_upper, q)
     if q >= 1.0:
-        lower = estimate  # the cell centres are points of U
+        # the cell centres and the corners of U are points of U
+        lower = max(estimate, float(np.max(_corner_times(path, tolerance, uncertainty, grid,
+                                                          t_max))))
     else:
         lower = _quantile_time(_first_hit(path, tolerance, grid, t_max, (hx2, hy2)), q)
     frac = float(np.mean(f_upper <= t_max))
     return CoverageResult(upper, min(lower, upper), estimate, math.isfinite(upper), q, frac,
                           t_max, res, "exact" if q >= 1.0 else f"coverage {q:.4g}")
+
+
+def _corner_times(path, tolerance, uncertainty, grid, t_max) -> np.ndarray:
+    """Exact first-hit times at the four corners of U, ``[[(−,−), (−,+)], [(+,−), (+,+)]]``."""
+    x0, x1, y0, y1 = uncertainty.bounds_m
+    corners = _Grid(np.array([x0, x1]), np.array([y0, y1]), grid.hx, grid.hy)
+    return _first_hit(path, tolerance, corners, t_max)
 
 
 def engagement_times(
@@ -347,9 +362,7 @@ def engagement_times(
     grid = _grid(uncertainty, res)
     f = _first_hit(path, tolerance, grid, t_max)
     f_upper = _first_hit(path, tolerance, grid, t_max, (-grid.hx / 2.0, -grid.hy / 2.0))
-    x0, x1, y0, y1 = uncertainty.bounds_m
-    corners = _Grid(np.array([x0, x1]), np.array([y0, y1]), grid.hx, grid.hy)
-    f_corners = _first_hit(path, tolerance, corners, t_max)
+    f_corners = _corner_times(path, tolerance, uncertainty, grid, t_max)
     return f, summarise_engagement_times(f, t_max_s=t_max, f_upper=f_upper,
                                          f_corners=f_corners)
 
@@ -375,16 +388,19 @@ _CORNERS = ("(−x, −y)", "(−x, +y)", "(+x, −y)", "(+x, +y)")
 def _worst_bracket(flat: np.ndarray, f_upper, f_corners, t_max: float):
     """(lower, upper, reason) of the worst engagement time over U; see EngagementTimeStats."""
     lower = float(flat.max())
-    where = "a cell centre"
+    where = "a cell centre is"
     if f_corners is not None:
         fc = np.asarray(f_corners, dtype=float).ravel()
         if fc.size != 4 or np.isnan(fc).any():
             raise ParameterError("f_corners must hold the 4 corner times of U (no NaN)")
         if fc.max() > lower:
-            lower, where = float(fc.max()), f"the corner {_CORNERS[int(np.argmax(fc))]} of U"
+            worst = [c for c, v in zip(_CORNERS, fc, strict=True) if v == fc.max()]
+            lower = float(fc.max())
+            where = (f"the corner{'s' if len(worst) > 1 else ''} {', '.join(worst)} of U "
+                     f"{'are' if len(worst) > 1 else 'is'}")
     upper = math.inf if f_upper is None else float(np.max(f_upper))
     if math.isinf(lower):
-        return lower, math.inf, (f"unbounded: {where} is never engaged within t_max = "
+        return lower, math.inf, (f"unbounded: {where} never engaged within t_max = "
                                  f"{t_max:g} s")
     if f_upper is None:
         return lower, upper, "upper bound not computed (no shrunk-box field given)"

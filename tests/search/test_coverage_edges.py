@@ -71,6 +71,9 @@ def test_worst_case_of_example_1_is_unbounded_with_the_reason():
     s = engagement_time_stats(EX1, T, U)
     assert math.isinf(s.worst_lower_s) and math.isinf(s.worst_upper_s)
     assert s.worst_reason.startswith("unbounded") and "corner" in s.worst_reason
+    # the exact criterion (q = 1) agrees: provably not reached, not "15.32 s"
+    r = coverage_time(EX1, T, U, target_fraction=1.0)
+    assert math.isinf(r.time_lower_s) and math.isinf(r.time_s) and not r.covered
     # the old "worst" (the largest time over the cell centres) is finite: it is not a bound
     _, _, f = first_hit_times(EX1, T, U)
     assert np.isfinite(f).all()

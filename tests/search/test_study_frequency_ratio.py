@@ -94,7 +94,7 @@ def test_unknown_key_is_rejected(tmp_path):
 
 def test_defaults_equal_the_shipped_study_file_and_fill_an_empty_one(tmp_path):
     assert load_toml(ROOT / "studies" / "frequency_ratio.toml") == DEFAULTS
-    from pegvib_opt.workflows.frequency_ratio import _settings
+    from pegvib_opt.workflows._frequency_ratio_config import settings as _settings
 
     s = _settings({}, tmp_path, False)  # an empty file is the default study, not a skipped one
     assert s.cfg == DEFAULTS and s.omega == 4.0 and s.reading.label == "centered/uncertainty"
