@@ -4,8 +4,8 @@ chapter). Inputs are the study's results as explicit arguments (tables and maps)
 the table can be rebuilt and tested without rerunning the study.
 
 Rules used: ``paper_precision`` for quoted numbers; ``qualitative`` (holds / partly /
-contradicted, ``n/a`` for a reference value the paper does not state) for ranges and
-statements, with the number we find in ``our_value`` where there is one.
+contradicted) for ranges and statements, with the number we find in ``our_value``
+where there is one; ``reference`` for our number where the paper states none.
 """
 
 from __future__ import annotations
@@ -116,10 +116,10 @@ def _fig3_8_rows(t: ClaimsTable, m: KThetaMap) -> None:
                          "either")
     b = best_point(m.k, m.theta_deg, m.times)
     if b is not None:
-        t.qualitative("Fig 3.8 best point of the wide map", paper="(not stated)",
-                      ours=f"k = {b.k:.3f}, θ = {b.theta_deg:g}°, {b.time_s:.2f} s",
-                      verdict="n/a", our_value=b.time_s, unit="s",
-                      reason="the paper states no number for this")
+        t.restated("Fig 3.8 best point of the wide map", kind="reference",
+                   paper="(not stated)",
+                   ours=f"k = {b.k:.3f}, θ = {b.theta_deg:g}°, {b.time_s:.2f} s",
+                   our_value=b.time_s, unit="s", reason="the paper states no number for this")
 
 
 _RANGES = {"lt": (0.805, 0.82), "gt": (1.18, 1.195)}

@@ -53,14 +53,14 @@ def test_outputs_exist_with_units_and_inputs(study):
 
 def test_reproduction_table_covers_chapter_3_numbers(study):
     out, _ = study
-    rep = pd.read_csv(out / "reproduction.csv", keep_default_na=False)  # "n/a" is a verdict
+    rep = pd.read_csv(out / "reproduction.csv", keep_default_na=False)
     assert tuple(rep.columns) == COLUMNS
     text = " ".join(rep.claim)
     for needle in ("4.5", "3.18", "Example 1 sweep time", "Fig 3.8", "Fig 3.9", "Fig 3.10",
                    "Example 2", "Fig 3.12", "Fig 3.13(a)", "2.92", "1.58", "Eq 3.7", "Eq 3.9"):
         assert needle in text, needle
     assert set(rep.verdict) <= {"reproduced", "close", "differs", "holds", "partly",
-                                "contradicted", "n/a"}
+                                "contradicted", "reference"}
     numeric = rep[rep.rule == "paper_precision"]
     assert len(numeric) >= 8 and (numeric.unit.isin(["mm", "rad/s", "s", ""])).all()
     assert (out / "reproduction.md").read_text().startswith("| claim")
