@@ -2,7 +2,9 @@
 (:mod:`.vibration`), the Section 3.5 sweep-time criterion (:mod:`.sweep`), the
 exact first-hit/coverage criterion (:mod:`.coverage`, numba kernels in
 :mod:`._kernels`), k-theta grids and robust k (:mod:`.frequency_search`), Optuna
-studies (:mod:`.optuna_search`) and plots (:mod:`.plots`).
+studies (:mod:`.optuna_search`), map analyses (:mod:`.analysis`: best and
+near-optimal k, symmetry, repeat time, robust k), the reproduction table
+(:mod:`.reproduction`) and plots (:mod:`.plots`).
 """
 
 import lazy_loader as _lazy
@@ -10,9 +12,11 @@ import lazy_loader as _lazy
 __getattr__, __dir__, __all__ = _lazy.attach(
     __name__,
     submod_attrs={
-        "coverage": ["CoverageResult", "EngagementTimeStats", "coverage_time", "engagement_time_stats", "first_hit_times", "summarise_engagement_times"],
+        "analysis": ["MapBest", "RobustKStudy", "best_by_side", "best_point", "best_theta_at_best_k", "closure_time", "mirror_symmetry", "near_optimal_k", "nearest_repeat", "robust_k_study", "trials_to_within"],
+        "coverage": ["CoverageResult", "EngagementTimeStats", "coverage_time", "engagement_time_stats", "engagement_times", "first_hit_times", "summarise_engagement_times"],
         "frequency_search": ["RobustK", "SweepProblem", "grid_sweep_times", "robust_k", "uncertainty_for_ratio"],
         "optuna_search": ["KThetaOptimum", "SweepTimeObjective", "optimise_k_theta"],
+        "reproduction": ["KThetaMap", "reproduction_table"],
         "sweep": ["PaperReading", "SweepResult", "paper_lines", "paper_sweep_time", "paper_sweep_time_map", "paper_sweep_time_stepping"],
         "vibration": ["Amplitudes", "FrequencyLimits", "amplitudes", "frequency_limits", "max_lateral_speed"],
     },
