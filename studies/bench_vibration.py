@@ -106,6 +106,9 @@ def main() -> None:
     sampled_path_bench()
 
 
+_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
 def _child(code: str) -> dict:
     """Run ``code`` in a fresh interpreter; it prints ``key=value`` lines (peak RSS from
     ``resource``, so each figure is the high-water mark of that process alone)."""
@@ -146,18 +149,36 @@ sins(k[:10], 2)
 t0 = time.perf_counter()
 sins(k, 46)
 sin46 = k.size / (time.perf_counter() - t0)
+# the previous implementation (every crossing up to t_max, y as one matrix), kept as the
+# tests' oracle, on a slice of the same cases
+import sys
+sys.path.insert(0, {root!r})
+from tests.search._reference_kernels import paper_batch
+from pegvib_opt.search import sweep
+m = min(k.size, 20000)
+path = prob.path(1.0, 0.0)
+tau, off, nl = sweep._crossings(path, T, sweep.PaperReading(), path.omega_rad_s * {t_max})
+lo_b, hi_b = sweep._boundaries(path, T, sweep.PaperReading())
+def old(kk, tt):
+    y = path.b_m * np.sin(np.outer(kk, tau) + tt[:, None])
+    return paper_batch(tau, np.ascontiguousarray(y), off, nl, T.ty_m / 2, lo_b, hi_b) / 4.0
+old(k[:10], th[:10])
+t0 = time.perf_counter()
+ref = old(k[:m], th[:m])
+old_rate = m / (time.perf_counter() - t0)
+same = bool(np.array_equal(ref, out[:m]))
 print(f"rate={{k.size / wall}} extra_mb={{extra}} n={{k.size}} "
-      f"covered={{np.isfinite(out).mean()}} sin46={{sin46}}")
+      f"covered={{np.isfinite(out).mean()}} sin46={{sin46}} old_rate={{old_rate}} same={{int(same)}}")
 """
 
 
 def paper_on_demand_bench(T) -> None:
     """Issue 12 item 2: the paper criterion batched, y on demand, one core."""
     n = 1_000_000
-    r60 = _child(_PAPER_CODE.format(t_max=60.0, n=n, covered_only=False))
-    r240 = _child(_PAPER_CODE.format(t_max=240.0, n=n, covered_only=False))
-    c60 = _child(_PAPER_CODE.format(t_max=60.0, n=n // 4, covered_only=True))
-    c960 = _child(_PAPER_CODE.format(t_max=960.0, n=n // 4, covered_only=True))
+    r60 = _child(_PAPER_CODE.format(t_max=60.0, n=n, covered_only=False, root=_ROOT))
+    r240 = _child(_PAPER_CODE.format(t_max=240.0, n=n, covered_only=False, root=_ROOT))
+    c60 = _child(_PAPER_CODE.format(t_max=60.0, n=n // 4, covered_only=True, root=_ROOT))
+    c960 = _child(_PAPER_CODE.format(t_max=960.0, n=n // 4, covered_only=True, root=_ROOT))
     load = os.getloadavg()[0]
     print(f"[5] paper criterion batched on 1 core, {n:.0e} random (k, θ), t_max = 60 s: "
           f"{r60['rate']:9.0f} evals/s = {r60['rate'] / 1e6:.2f}x the target (>= 1e6/s); "
@@ -165,8 +186,13 @@ def paper_on_demand_bench(T) -> None:
     print(f"    the same process does {r60['sin46']:9.0f} evals/s of 46 bare sines each (the "
           f"mean number of crossings an evaluation now visits, of ~306 up to 60 s): "
           f"kernel = {r60['sin46'] / r60['rate']:.2f}x the cost of its sines")
+    print(f"    previous implementation in the same runs: {r60['old_rate']:8.0f} evals/s at "
+          f"60 s, {c960['old_rate']:8.0f} at 960 s: now {r60['rate'] / r60['old_rate']:.1f}x and "
+          f"{c960['rate'] / c960['old_rate']:.1f}x faster; bit-identical answers: "
+          f"{bool(r60['same'] and c960['same'] and r240['same'])}")
     print(f"    cost t_max 960 s / 60 s on the cases covered by 60 s: "
-          f"{c60['rate'] / c960['rate']:.2f}x (target 1x; was 68/5.8 = 11.7x)")
+          f"{c60['rate'] / c960['rate']:.2f}x (target 1x; previous implementation "
+          f"{c60['old_rate'] / c960['old_rate']:.1f}x)")
     print(f"    extra peak memory: {1e6 * r60['extra_mb'] / n:.0f} B/evaluation at 60 s, "
           f"{1e6 * r240['extra_mb'] / n:.0f} B at 240 s (inputs and result included; "
           f"target O(1), was 4.9 kB at 60 s)")

@@ -136,3 +136,33 @@ def test_default_study_file_runs_end_to_end(tmp_path):
     assert (tmp_path / "optuna.db").exists()
     opt = res["optuna"]
     assert (opt.optuna_time_s >= opt.grid_time_s * 0.5).all()  # real evaluations, not stubs
+
+
+def test_reproduction_table_rebuilds_from_the_written_tables(study):
+    """The table is a pure function of the study's outputs (no rerun needed)."""
+    import numpy as np
+
+    from pegvib_opt.geometry import PegHole
+    from pegvib_opt.search.analysis import robust_k_study
+    from pegvib_opt.search.reproduction import KThetaMap, reproduction_table
+
+    out, res = study
+    maps = {}
+    for name in ("fig3_8", "fig3_9", "fig3_10", "fig3_11", "fig3_10_coverage"):
+        df = pd.read_csv(out / f"{name}_map.csv")
+        k, th = np.unique(df.k), np.unique(df.theta_deg)
+        maps[name] = KThetaMap(k, th, df.sweep_time_s.to_numpy().reshape(k.size, th.size))
+    cfg = reduced_config()
+    r = pd.read_csv(out / "fig3_12_ratio_map.csv")
+    ratios, k = np.unique(r.ratio_u_over_t), np.unique(r.k)
+    times = r.pivot(index="k", columns="ratio_u_over_t", values="sweep_time_s").to_numpy()
+    robust = robust_k_study(times, k, ratios, cfg["ratio"]["ratios"],
+                            k_range=tuple(cfg["ratio"]["robust_k_range"]))
+    rebuilt = reproduction_table(
+        parts=PegHole.from_mm(**cfg["parts"]), reading_label="centered/uncertainty",
+        examples=pd.read_csv(out / "examples.csv"), maps=maps, robust=robust,
+        paths=pd.read_csv(out / "fig3_13_paths.csv"))
+    written = res["reproduction"]
+    assert list(rebuilt.claim) == list(written.claim)
+    assert list(rebuilt.verdict) == list(written.verdict)
+    assert list(rebuilt.ours) == list(written.ours)
