@@ -335,6 +335,10 @@ def coverage_time(
                                                           t_max))))
     else:
         lower = _quantile_time(_first_hit(path, tolerance, grid, t_max, (hx2, hy2)), q)
+    if q >= 1.0:
+        # a corner of U hit after every cell centre: the centres' maximum is below the
+        # guaranteed lower bound, so the estimate is the bound (inf: provably not covered)
+        estimate = min(max(estimate, lower), upper)
     frac = float(np.mean(f_upper <= t_max))
     return CoverageResult(upper, min(lower, upper), estimate, math.isfinite(upper), q, frac,
                           t_max, res, "exact" if q >= 1.0 else f"coverage {q:.4g}")

@@ -74,6 +74,7 @@ def test_worst_case_of_example_1_is_unbounded_with_the_reason():
     # the exact criterion (q = 1) agrees: provably not reached, not "15.32 s"
     r = coverage_time(EX1, T, U, target_fraction=1.0)
     assert math.isinf(r.time_lower_s) and math.isinf(r.time_s) and not r.covered
+    assert math.isinf(r.estimate_s)  # the estimate stays inside the bracket
     # the old "worst" (the largest time over the cell centres) is finite: it is not a bound
     _, _, f = first_hit_times(EX1, T, U)
     assert np.isfinite(f).all()
