@@ -1,8 +1,7 @@
-"""Configuration of the frequency-ratio study (private): every default in one dict,
-merged with the study file and parsed once, before any work, by :func:`settings`.
-
-(The contract helper replaces :data:`DEFAULTS` by the study's pydantic schema; the rest
-of the workflow only sees :class:`Settings`.)
+"""Configuration of the frequency-ratio study (private): the study file validated and
+completed by its schema (:mod:`pegvib_opt.schemas.frequency_ratio`, the single source of
+every default) and parsed once, before any work, by :func:`settings`; the rest of the
+workflow only sees :class:`Settings`.
 """
 
 from __future__ import annotations
@@ -17,40 +16,13 @@ from typing import Any
 import numpy as np
 
 from .. import _validate as _v
-from ..config import check_keys, merge_defaults
 from ..errors import ParameterError
 from ..geometry import PegHole, Uncertainty
+from ..schemas import load_study_config
 from ..search.frequency_search import SweepProblem
 from ..search.sweep import PaperReading
 
-__all__ = ["DEFAULTS", "Settings", "axis", "settings"]
-
-#: Every setting of the study (the values of ``studies/frequency_ratio.toml``).
-DEFAULTS: dict[str, dict[str, Any]] = {
-    "parts": {"hole_radius_mm": 12.7, "peg_radius_mm": 12.65, "chamfer_width_mm": 2.2,
-              "chamfer_height_mm": 2.2},
-    "sweep": {"omega_rad_s": 4.0, "t_max_s": 60.0, "criterion": "paper", "layout": "centered",
-              "boundary": "uncertainty", "target_fraction": 0.999, "resolution_div": 40,
-              "safety_factor": 1.0},
-    "examples": {"example1_half_mm": 5.59, "example2_half_mm": 4.59, "k": 1.1,
-                 "theta_deg": 0.0, "exact_safety_factor": 1.05},
-    "maps": {  # free section: named maps, each {half_mm, k, theta_deg}
-        "fig3_8": {"half_mm": 5.59, "k": [0.5, 1.5, 0.005], "theta_deg": [0.0, 180.0, 2.0]},
-        "fig3_9": {"half_mm": 5.59, "k": [0.7, 1.3, 0.005], "theta_deg": [0.0, 90.0, 1.0]},
-        "fig3_10": {"half_mm": 5.59, "k": [1.05, 1.25, 0.005], "theta_deg": [0.0, 90.0, 1.0]},
-        "fig3_11": {"half_mm": 4.59, "k": [0.7, 1.3, 0.005], "theta_deg": [0.0, 90.0, 1.0]},
-    },
-    "coverage_map": {"enabled": True, "half_mm": 5.59, "k": [1.05, 1.25, 0.005],
-                     "theta_deg": [0.0, 90.0, 3.0]},
-    "ratio": {"ratios": [1.5, 2.0, 2.5, 3.0, 3.516, 4.0, 4.5, 5.0], "ratio_step": 0.05,
-              "k": [0.5, 1.5, 0.005], "theta_deg": 0.0, "robust_k_range": [1.0, 1.5]},
-    "optuna": {"ratios": [2.0, 3.0, 3.516, 4.0, 5.0], "n_trials": 300, "seed": 20261213,
-               "storage": "", "k_range": [0.5, 1.5], "theta_deg_range": [0.0, 180.0],
-               "grid_k_step": 0.005, "grid_theta_step_deg": 2.0},
-    "paths": {"k": [1.0, 1.1, 1.2, 0.8, 1.5, 2.0], "half_mm": 5.59, "t_end_s": 6.0},
-    "run": {"n_jobs": 2},
-}
-
+__all__ = ["Settings", "axis", "settings"]
 
 def axis(name: str, spec: Any) -> np.ndarray:
     """``[start, stop, step]`` → inclusive grid; a scalar → one value."""
@@ -70,7 +42,7 @@ def axis(name: str, spec: Any) -> np.ndarray:
 
 @dataclass
 class Settings:
-    """The study's configuration, merged with :data:`DEFAULTS` and parsed once."""
+    """The study's configuration, validated and completed by its schema, parsed once."""
 
     cfg: dict[str, dict[str, Any]]
     out: Path
@@ -109,12 +81,8 @@ class Settings:
 
 
 def settings(raw: Mapping[str, Any], out: Path, progress: bool) -> Settings:
-    """Merge ``raw`` (the parsed TOML) with :data:`DEFAULTS`, check and parse it."""
-    cfg = merge_defaults("study", raw, DEFAULTS, free_sections=("maps",))
-    for name, m in cfg["maps"].items():
-        if not isinstance(m, Mapping):
-            raise ParameterError(f"[maps.{name}] must be a table")
-        check_keys(f"maps.{name}", m, {"half_mm", "k", "theta_deg"})
+    """Validate ``raw`` (the parsed TOML) against the schema, fill every default, parse."""
+    cfg = load_study_config("frequency_ratio", raw)
     sw = cfg["sweep"]
     parts = PegHole.from_mm(**cfg["parts"])
     return Settings(

@@ -5,8 +5,8 @@ evaluation, units in column names), figures (PNG + PDF), the reproduction table
 (:func:`pegvib_opt.search.reproduction.reproduction_table`) and a provenance file
 under ``results/frequency_ratio/``. Grid chunks are cached with joblib.Memory and the
 Optuna studies live in a storage, so an interrupted run loses nothing: run it again
-and it carries on. Every setting has a default (:data:`DEFAULTS`); the study file
-overrides them section by section, and the config is read in one place
+and it carries on. Every setting has a default (the study's schema,
+:mod:`pegvib_opt.schemas.frequency_ratio`), and the config is read in one place
 (:func:`._frequency_ratio_config.settings`, at the top of :func:`run`).
 """
 
@@ -39,9 +39,9 @@ from ..search.plots import (
 )
 from ..search.reproduction import KThetaMap, reproduction_table
 from ..search.sweep import PaperReading, paper_sweep_time
-from ._frequency_ratio_config import DEFAULTS, Settings, axis, settings
+from ._frequency_ratio_config import Settings, axis, settings
 
-__all__ = ["run", "main", "axis", "DEFAULTS"]
+__all__ = ["run", "main", "axis"]
 
 def _section_maps(s: Settings, memory) -> dict[str, KThetaMap]:
     maps: dict[str, KThetaMap] = {}
@@ -243,7 +243,7 @@ def _section_engagement(s: Settings, maps: Mapping[str, KThetaMap]) -> pd.DataFr
 
 def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
     """Run the study described by ``cfg`` (the parsed TOML; missing keys take
-    :data:`DEFAULTS`) into ``out_dir``."""
+    the schema's defaults) into ``out_dir``."""
     from joblib import Memory
 
     t0 = time.perf_counter()
@@ -254,8 +254,8 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
     seeds: dict[str, int] = {}
     examples = _section_examples(s)
     maps = _section_maps(s, memory)
-    robust = _section_ratio(s, memory)
-    paths = _section_paths(s)
+    robust = _section_ratio(s, memory) if s.cfg["ratio"]["enabled"] else None
+    paths = _section_paths(s) if s.cfg["paths"]["enabled"] else None
     opt = _section_optuna(s, memory, seeds) if s.cfg["optuna"]["ratios"] else None
     eng = _section_engagement(s, maps)
     repro = reproduction_table(parts=s.parts, reading_label=s.reading.label, examples=examples,

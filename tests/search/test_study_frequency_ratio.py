@@ -11,7 +11,7 @@ import pytest
 from pegvib_opt.claims import COLUMNS
 from pegvib_opt.config import load_toml
 from pegvib_opt.errors import ParameterError
-from pegvib_opt.workflows.frequency_ratio import DEFAULTS, axis, run
+from pegvib_opt.workflows.frequency_ratio import axis, run
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -92,15 +92,14 @@ def test_unknown_key_is_rejected(tmp_path):
         run(cfg, tmp_path, progress=False)
 
 
-def test_defaults_equal_the_shipped_study_file_and_fill_an_empty_one(tmp_path):
-    assert load_toml(ROOT / "studies" / "frequency_ratio.toml") == DEFAULTS
-    from pegvib_opt.workflows._frequency_ratio_config import settings as _settings
+def test_an_empty_file_is_the_default_study(tmp_path):
+    from pegvib_opt.schemas import study_defaults
+    from pegvib_opt.workflows._frequency_ratio_config import settings
 
-    s = _settings({}, tmp_path, False)  # an empty file is the default study, not a skipped one
-    assert s.cfg == DEFAULTS and s.omega == 4.0 and s.reading.label == "centered/uncertainty"
-    with pytest.raises(ParameterError, match="half_mm"):
-        _settings({"maps": {"m": {"k": 1.0, "theta_deg": 0.0, "half_mm": 5.0, "half_mm2": 1}}},
-                  tmp_path, False)
+    s = settings({}, tmp_path, False)  # an empty file is the default study, not a skipped one
+    assert s.cfg == study_defaults("frequency_ratio")
+    assert s.omega == 4.0 and s.reading.label == "centered/uncertainty"
+    assert s.cfg["ratio"]["enabled"] and s.cfg["paths"]["enabled"] and s.cfg["optuna"]["ratios"]
 
 
 def test_axis_spec():
