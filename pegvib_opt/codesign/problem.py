@@ -62,7 +62,7 @@ from ..geometry import PegHole, Uncertainty
 from ..impact.placement import ImpactConditions, inverse_kinematics
 from ..impact.scara import scara_impact_model
 from ..path import LissajousPath
-from ..search.coverage import EngagementTimeStats, first_hit_times, summarise_engagement_times
+from ..search.coverage import EngagementTimeStats, engagement_times
 from ..search.vibration import amplitudes, frequency_limits
 from ..units import DEG, MM
 
@@ -292,9 +292,9 @@ def search_statistics(problem: CoDesignProblem, alpha_rad: float, chamfer_width_
     tol = ph.tolerance_box()
     amp = amplitudes(problem.uncertainty, tol, safety_factor=problem.safety_factor)
     path = LissajousPath(amp.a_m, amp.b_m, omega_rad_s, k, theta_rad)
-    _, _, f = first_hit_times(path, tol, problem.uncertainty, t_max_s=problem.t_max_s,
-                              resolution_m=tol.tx_m / problem.resolution_div)
-    return summarise_engagement_times(f, t_max_s=problem.t_max_s)
+    # engagement_times: the statistics with the guaranteed worst-case bracket (search helper)
+    return engagement_times(path, tol, problem.uncertainty, t_max_s=problem.t_max_s,
+                            resolution_m=tol.tx_m / problem.resolution_div)[1]
 
 
 @dataclass(frozen=True)

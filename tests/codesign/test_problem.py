@@ -67,8 +67,12 @@ def test_paper_design_matches_existing_study_outputs():
     e = pd.read_csv(BASE / "frequency_ratio" / "engagement_time.csv").iloc[0]
     assert (e.k, e.theta_deg, e.omega_rad_s) == (1.1, 0.0, 4.0)
     for col, val in (("mean_s", r.search.mean_s), ("median_s", r.search.median_s),
-                     ("p95_s", r.search.p95_s), ("worst_s", r.search.worst_s)):
+                     ("p95_s", r.search.p95_s)):
         assert val == pytest.approx(e[col], rel=1e-12), col
+    # the baseline's "worst_s" was the largest time over the cell centres; the worst case
+    # is now a bracket whose lower end is at least that (search helper, issue 9 item 5)
+    if "worst_s" in e:
+        assert r.search.worst_lower_s >= e.worst_s * (1 - 1e-12)
     imp = pd.read_csv(BASE / "impact" / "fig2_09_10.csv")
     row = imp[np.isclose(imp.e, 0.3) & np.isclose(imp.alpha_deg, 45.0)].iloc[0]
     assert r.impact.Pn_nominal_Ns == pytest.approx(row.Pn_Ns, rel=1e-12)
