@@ -131,6 +131,7 @@ def _cmd_sweep(args) -> int:
                 "coverage_fraction_at_t_max": c.fraction_at_t_max,
                 "resolution_mm": c.resolution_m * 1e3})
     s = engagement_time_stats(path, tol, unc, t_max_s=args.t_max_s, resolution_m=res)
+    reasons["engagement_worst_s"] = s.worst_reason  # worst_s: guaranteed upper bound
     out.update({"engagement_mean_s": s.mean_s, "engagement_median_s": s.median_s,
                 "engagement_p95_s": s.p95_s, "engagement_worst_s": s.worst_s,
                 "engagement_fraction": s.fraction_engaged})
