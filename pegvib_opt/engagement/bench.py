@@ -53,25 +53,38 @@ is in contact with the chamfer because of the use of a compliant device");
 chamfer reaction forces are therefore not modelled. Committing anywhere else is
 a *false insertion* (the failure Problem 1 produces).
 
-The controller sees only :class:`Observation` objects (time, the noisy wrench,
-its own robot height and move-done flag, and whether the table is moving); the
-bench's ground truth (offset, deflection, true force) is only in the
-:class:`TrialResult` for analysis.
+The controller sees only :class:`~.protocol.Observation` objects (time, the noisy
+wrench, its own robot height and move-done flag, and whether the table is moving);
+the bench's ground truth (offset, deflection, true force) is only in the
+:class:`~.params.TrialResult` for analysis.
+
+Layout: the loop (:meth:`SimulatedBench.run_trial`) steps three small state objects,
+the table (:class:`_Table`), the robot height (:class:`_RobotZ`) and the trial log
+(:class:`_TrialLog`); the contact solve is in :mod:`.contact`, the surface in
+:mod:`.surface`, the mount in :mod:`.mount`.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Protocol
 
 import numpy as np
 
 from .. import _validate as _v
 from ..errors import ParameterError
-from ..geometry import PegHole
-from ..path import LissajousPath
 from ..units import MM as _MM
+from .contact import face_points, solve_contact
+from .mount import (
+    DEFAULT_COMPLIANCE,
+    DEFAULT_CONTACT_STIFFNESS_N_M,
+    PAPER_VERTICAL_STIFFNESS_N_M,
+    check_compliance,
+    mount_compliance,
+)
+from .params import BenchParams, ContactForceRecord, TrialResult
+from .protocol import Command, Controller, Event, Observation, TrialEvent
+from .surface import Surface
 
 __all__ = [
     "Surface",
@@ -81,6 +94,7 @@ __all__ = [
     "Observation",
     "Command",
     "Controller",
+    "Event",
     "TrialResult",
     "SimulatedBench",
     "ContactForceRecord",
@@ -91,390 +105,107 @@ __all__ = [
 ]
 
 
-#: "moving the peg down 0.1 mm will produce around 42 Newtons" (paper 4.4).
-PAPER_VERTICAL_STIFFNESS_N_M = 42.0 / 0.1e-3
+# ------------------------------------------------------------------- loop state
+@dataclass
+class _Table:
+    """The x-y table: path clock τ (advances only while moving), stop delay."""
+
+    tau: float = 0.0
+    moving: bool = False
+    stop_at: float = math.inf
+
+    def advance(self, tt: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Path times τ and 'moving' flags at the physics instants ``tt``."""
+        if not self.moving:
+            return np.full(len(tt), self.tau), np.zeros(len(tt), bool)
+        mv = tt <= self.stop_at + 1e-12
+        taus = self.tau + np.cumsum(mv) * dt
+        if not mv[-1]:
+            self.moving = False
+            self.stop_at = math.inf
+        self.tau = float(taus[-1])
+        return taus, mv
+
+    def start(self) -> bool:
+        if self.moving:
+            return False
+        self.moving = True
+        self.stop_at = math.inf
+        return True
+
+    def stop(self, t: float, delay_s: float) -> bool:
+        if not self.moving or math.isfinite(self.stop_at):
+            return False
+        self.stop_at = t + delay_s
+        return True
 
 
-# --------------------------------------------------------------------------- surface
-@dataclass(frozen=True)
-class Surface:
-    """The hole piece's top surface in the hole frame (m).
+@dataclass
+class _RobotZ:
+    """Position-controlled robot height (m) moving at ``speed`` to ``target``."""
 
-    z_s = slope_x·x + slope_y·y + a_w·sin(2πx/λ + φ_x)·sin(2πy/λ + φ_y).
+    z: float
+    target: float
+    speed: float
 
-    Defaults and why:
-    * ``slope_y`` = 0.00758 (0.43°), ``slope_x`` = 0: the tilt is the input
-      calibration the issue asks for. It was chosen (``calibrate_slope`` in the
-      engagement workflow reproduces it) so that the noise-free 25 Hz peak-to-valley
-      f_z of the paper's contact-force experiment (A = B = 4 mm, ω = 4 rad/s, 0.2 mm
-      deep, 10 s) is 42 N. It runs along y because the paper finds the largest f_z
-      swing together with the largest f_y swing ("the peg is moving more in the y
-      direction", 4.6). The A = 8 mm and ω results are then predictions.
-    * waviness amplitude 3 µm, wavelength 25 mm (about one peg diameter): the
-      flatness of a milled plate, small next to the tilt.
-    """
-
-    slope_x: float = 0.0
-    slope_y: float = 0.00758
-    waviness_amplitude_m: float = 3e-6
-    waviness_wavelength_m: float = 25e-3
-    waviness_phase_x_rad: float = 0.3
-    waviness_phase_y_rad: float = 1.1
-
-    def __post_init__(self) -> None:
-        for name in ("slope_x", "slope_y"):
-            object.__setattr__(self, name, _v.in_range(name, getattr(self, name), -0.2, 0.2))
-        object.__setattr__(self, "waviness_amplitude_m",
-                           _v.in_range("waviness_amplitude_m", self.waviness_amplitude_m, 0.0,
-                                       1e-3, unit="m"))
-        object.__setattr__(self, "waviness_wavelength_m",
-                           _v.positive("waviness_wavelength_m", self.waviness_wavelength_m))
-        for name in ("waviness_phase_x_rad", "waviness_phase_y_rad"):
-            object.__setattr__(self, name, _v.finite(name, getattr(self, name)))
-
-    def height(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Surface height (m) at hole-frame points (m)."""
-        z = self.slope_x * x + self.slope_y * y
-        if self.waviness_amplitude_m > 0.0:
-            kw = 2.0 * math.pi / self.waviness_wavelength_m
-            z = z + self.waviness_amplitude_m * np.sin(kw * x + self.waviness_phase_x_rad) \
-                * np.sin(kw * y + self.waviness_phase_y_rad)
-        return z
-
-    def with_slope(self, slope_x: float, slope_y: float) -> Surface:
-        return Surface(slope_x, slope_y, self.waviness_amplitude_m, self.waviness_wavelength_m,
-                       self.waviness_phase_x_rad, self.waviness_phase_y_rad)
-
-
-# ------------------------------------------------------------------------ compliance
-def mount_compliance(
-    *,
-    lateral_m_per_n: float = 2.5e-5,
-    axial_m_per_n: float = 1.9e-6,
-    rotational_rad_per_nm: float = 2.0e-3,
-    torsional_rad_per_nm: float = 5.0e-3,
-    center_height_m: float = 0.05,
-) -> np.ndarray:
-    """The 6×6 tip compliance C of a compliant device with its compliance centre
-    ``center_height_m`` above the peg tip (Eq 4.1 order: fx, fy, fz, mx, my, mz).
-
-    At the centre the device is diagonal: lateral (x, y), axial (z), rotational
-    (about x, y) and torsional (about z) compliances. Referred to the tip,
-    C = Tᵀ C_c T with T the wrench transform [[I, 0], [S, I]], S f = (L f_y, −L f_x, 0)
-    (the moment of a tip force about the centre), so C is symmetric PSD by
-    construction and a lateral tip force both shifts the tip (c11 + L² c_r) and tilts
-    it (c15 = −L c_r, c24 = L c_r).
-
-    Defaults (SI) and why: lateral 2.5e-5 m/N (40 N/mm, a soft remote-centre device
-    "to increase lateral compliance", paper 4.2); axial 1.9e-6 m/N and the contact
-    spring together give the paper's 42 N per 0.1 mm (see
-    ``DEFAULT_CONTACT_STIFFNESS_N_M``); rotational 2e-3 rad/(N·m) (500 N·m/rad) and
-    torsional 5e-3 rad/(N·m); centre 50 mm above the tip.
-    """
-    ct = _v.positive("lateral_m_per_n", lateral_m_per_n)
-    cz = _v.positive("axial_m_per_n", axial_m_per_n)
-    cr = _v.positive("rotational_rad_per_nm", rotational_rad_per_nm)
-    crz = _v.positive("torsional_rad_per_nm", torsional_rad_per_nm)
-    L = _v.nonnegative("center_height_m", center_height_m)
-    cc = np.diag([ct, ct, cz, cr, cr, crz])
-    t = np.eye(6)
-    t[3, 1] = L
-    t[4, 0] = -L
-    return t.T @ cc @ t
-
-
-def check_compliance(name: str, c: object) -> np.ndarray:
-    """A 6×6 finite, symmetric, positive semidefinite compliance with c33 > 0."""
-    arr = _v.finite_array(name, c)
-    if arr.shape != (6, 6):
-        raise ParameterError(f"{name} must be a 6x6 matrix (got shape {arr.shape})")
-    scale = float(np.max(np.abs(arr))) or 1.0
-    if not np.allclose(arr, arr.T, rtol=1e-9, atol=1e-12 * scale):
-        raise ParameterError(f"{name} must be symmetric (max |C - C^T| = "
-                             f"{float(np.max(np.abs(arr - arr.T))):.3g})")
-    arr = 0.5 * (arr + arr.T)
-    # congruence scaling so that mixed units (m/N vs rad/(N m)) do not hide a
-    # negative eigenvalue behind large ones
-    d = np.sqrt(np.clip(np.diag(arr), 1e-300, None))
-    if np.any(np.diag(arr) <= 0.0):
-        raise ParameterError(f"{name} must be positive semidefinite with a positive "
-                             f"diagonal (diagonal min {float(np.min(np.diag(arr))):.3g})")
-    eig = float(np.linalg.eigvalsh(arr / np.outer(d, d)).min())
-    if eig < -1e-9:
-        raise ParameterError(f"{name} must be positive semidefinite (smallest eigenvalue "
-                             f"of the diagonally scaled matrix {eig:.3g} < 0)")
-    arr.setflags(write=False)
-    return arr
-
-
-DEFAULT_COMPLIANCE = check_compliance("compliance", mount_compliance())
-
-
-def _rim_compliance(c: np.ndarray, r: float) -> float:
-    """Vertical compliance at a rim contact point (no friction): c33 + r² c_rr."""
-    return float(c[2, 2] + r * r * c[3, 3])
-
-
-#: Contact spring (hole piece, table, local contact) chosen so that, in series with
-#: the default mount, a rim contact gives the paper's 42 N per 0.1 mm:
-#: 1/k_c = 1/(4.2e5 N/m) − c33 − r² c44  (≈ 6.2e6 N/m).
-DEFAULT_CONTACT_STIFFNESS_N_M = 1.0 / (
-    1.0 / PAPER_VERTICAL_STIFFNESS_N_M - _rim_compliance(DEFAULT_COMPLIANCE, 12.65e-3)
-)
-
-
-# ----------------------------------------------------------------------------- params
-@dataclass(frozen=True, eq=False)
-class BenchParams:
-    """Everything the bench needs (SI). Defaults are the paper's where it gives them
-    (Table 3.1, t_d = 0.19 s, 25 Hz, 280 N / ~5 s, 50 mm/s) and otherwise stated:
-
-    ``friction_coefficient`` 0.2 (the paper's μ of chapter 2); ``peg_tilt_rad``
-    (0, 1.75e-3): a 0.1° initial angular error of the peg about y;
-    ``force_noise_n`` 1 N and ``moment_noise_nm`` 0.02 N·m per sample (a strain-gauge
-    wrist sensor of the period with robot vibration; the controller's zero-force
-    threshold of 5 N is 5σ); ``dt_max_s`` 2 ms physics step (the table moves at most
-    0.05 mm per step).
-    """
-
-    peg_hole: PegHole = field(default_factory=PegHole)
-    surface: Surface = field(default_factory=Surface)
-    compliance: np.ndarray = field(default_factory=lambda: DEFAULT_COMPLIANCE)
-    contact_stiffness_n_m: float = DEFAULT_CONTACT_STIFFNESS_N_M
-    friction_coefficient: float = 0.2
-    peg_tilt_rad: tuple[float, float] = (0.0, 1.75e-3)
-    stop_delay_s: float = 0.19
-    sample_rate_hz: float = 25.0
-    force_noise_n: float = 1.0
-    moment_noise_nm: float = 0.02
-    shutdown_force_n: float = 280.0
-    shutdown_hold_s: float = 5.0
-    z_speed_m_s: float = 0.05
-    dt_max_s: float = 2e-3
-    friction_smoothing_m_s: float = 1e-3
-    n_rim_points: int = 64
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.peg_hole, PegHole):
-            raise ParameterError("peg_hole must be a PegHole")
-        if not isinstance(self.surface, Surface):
-            raise ParameterError("surface must be a Surface")
-        object.__setattr__(self, "compliance", check_compliance("compliance", self.compliance))
-        object.__setattr__(self, "contact_stiffness_n_m",
-                           _v.positive("contact_stiffness_n_m", self.contact_stiffness_n_m))
-        object.__setattr__(self, "friction_coefficient",
-                           _v.in_range("friction_coefficient", self.friction_coefficient, 0.0, 2.0))
-        tilt = tuple(_v.in_range("peg_tilt_rad", x, -0.1, 0.1, unit="rad")
-                     for x in self.peg_tilt_rad)
-        if len(tilt) != 2:
-            raise ParameterError("peg_tilt_rad must be (about x, about y)")
-        object.__setattr__(self, "peg_tilt_rad", tilt)
-        object.__setattr__(self, "stop_delay_s", _v.nonnegative("stop_delay_s", self.stop_delay_s))
-        object.__setattr__(self, "sample_rate_hz", _v.positive("sample_rate_hz", self.sample_rate_hz))
-        for name in ("force_noise_n", "moment_noise_nm"):
-            object.__setattr__(self, name, _v.nonnegative(name, getattr(self, name)))
-        for name in ("shutdown_force_n", "shutdown_hold_s", "z_speed_m_s",
-                     "friction_smoothing_m_s"):
-            object.__setattr__(self, name, _v.positive(name, getattr(self, name)))
-        object.__setattr__(self, "dt_max_s",
-                           _v.in_range("dt_max_s", self.dt_max_s, 0.0, 0.02, lo_open=True,
-                                       unit="s"))
-        n = _v.positive_int("n_rim_points", self.n_rim_points)
-        if n < 16:
-            raise ParameterError(f"n_rim_points must be >= 16 (got {n})")
+    def advance(self, k: np.ndarray, dt: float) -> np.ndarray:
+        step = self.speed * dt * k
+        if self.target >= self.z:
+            zs = np.minimum(self.z + step, self.target)
+        else:
+            zs = np.maximum(self.z - step, self.target)
+        self.z = float(zs[-1])
+        return zs
 
     @property
-    def sample_period_s(self) -> float:
-        return 1.0 / self.sample_rate_hz
-
-    @property
-    def rim_stiffness_n_m(self) -> float:
-        """Force per depth at a rim contact: 1/(1/k_c + c33 + r² c44) (≈ 42 N per 0.1 mm)."""
-        r = self.peg_hole.peg_radius_m
-        return 1.0 / (1.0 / self.contact_stiffness_n_m + _rim_compliance(self.compliance, r))
-
-    @property
-    def capture_radius_m(self) -> float:
-        """w + cR: the largest tip offset with the bottom face inside the chamfer mouth."""
-        return self.peg_hole.chamfer_width_m + self.peg_hole.clearance_m
-
-    def replace(self, **changes) -> BenchParams:
-        kw = {f: getattr(self, f) for f in self.__dataclass_fields__}
-        kw.update(changes)
-        return BenchParams(**kw)
+    def done(self) -> bool:
+        return abs(self.z - self.target) < 1e-12
 
 
-# ----------------------------------------------------------------- controller protocol
-@dataclass(frozen=True)
-class Observation:
-    """What the controller sees at each sensor sample.
+@dataclass
+class _TrialLog:
+    """What the bench records during a trial (sensor samples, traces, events, counts)."""
 
-    ``wrench`` (fx, fy, fz, mx, my, mz) in N and N·m on the peg (noisy);
-    ``z_m`` the robot's commanded tip height; ``z_done`` whether the last z move is
-    complete; ``table_moving`` the table controller's status.
-    """
+    samples: list = field(default_factory=list)
+    traces: list = field(default_factory=list)
+    entries: list = field(default_factory=list)
+    n_moves: int = 0
+    n_false: int = 0
+    n_outside: int = 0
+    n_over: int = 0
+    search_time: float = 0.0
+    first_fz: float = math.nan
+    peak_sensor: float = 0.0
+    over_s: float = 0.0  # contiguous time above the shutdown force
 
-    t_s: float
-    wrench: np.ndarray
-    z_m: float
-    z_done: bool
-    table_moving: bool
+    def event(self, t: float, events: tuple[Event, ...], note: str) -> None:
+        self.entries.append(TrialEvent(t, tuple(events), note))
 
-
-@dataclass(frozen=True)
-class Command:
-    """Controller output for one sample (all optional). ``z_target_m`` a new robot
-    height; ``table`` "start" or "stop"; ``insert`` commit to Step 10; ``note`` a
-    label recorded in the event log (e.g. "step 4: move up")."""
-
-    z_target_m: float | None = None
-    table: str | None = None
-    insert: bool = False
-    note: str = ""
+    def over_force(self, fmag: np.ndarray, limit: float, hold: float, dt: float) -> bool:
+        for fm in fmag:
+            self.over_s = self.over_s + dt if fm > limit else 0.0
+            if self.over_s >= hold:
+                return True
+        return False
 
 
-class Controller(Protocol):
-    def on_sample(self, obs: Observation) -> Command | None: ...
-
-
-# ------------------------------------------------------------------------------ result
-@dataclass(frozen=True, eq=False)
-class TrialResult:
-    """One simulated trial. Times in s, forces N, lengths m.
-
-    ``outcome``: "engaged", "false_insert" (committed outside the mouth),
-    "shutdown" (> shutdown force for the hold time) or "timeout".
-    ``search_time_s``: table clock at the last stop command (the table's moving time
-    up to the detection that ended the search, paper's "search time");
-    ``table_time_s``: total table moving time including stop delays;
-    ``engagement_time_s``: bench time from the first sample to Step 10.
-    Ground-truth diagnosis of every zero-force stop: ``n_lost_contact_outside`` the
-    peg was *not* inside the mouth when the controller saw zero force (Problem 1);
-    ``n_overshoots`` it was inside but the table carried it out during the stop
-    delay t_d. ``n_false_detections`` counts the controller's own Step-9 rejections.
-    ``samples``: (t, fx, fy, fz, mx, my, mz) sensor samples as an (n, 7) array;
-    ``trace``: ground truth per physics step, columns ``TRACE_COLUMNS``.
-    """
-
-    outcome: str
-    offset_m: tuple[float, float]
-    search_time_s: float
-    table_time_s: float
-    engagement_time_s: float
-    n_search_movements: int
-    n_false_detections: int
-    n_lost_contact_outside: int
-    n_overshoots: int
-    first_contact_fz_n: float
-    peak_force_n: float
-    peak_sensor_fz_n: float
-    max_lateral_deflection_m: float
-    max_tilt_rad: float
-    final_offset_m: float
-    samples: np.ndarray = field(repr=False)
-    trace: np.ndarray = field(repr=False)
-    events: tuple[tuple[float, str], ...] = field(repr=False, default=())
-
-    TRACE_COLUMNS = ("t_s", "tau_s", "ex_m", "ey_m", "z_m", "fx_n", "fy_n", "fz_n",
-                     "mx_nm", "my_nm", "mz_nm", "tilt_rad")
-
-    @property
-    def success(self) -> bool:
-        return self.outcome == "engaged"
-
-    def summary(self) -> dict:
-        return {
-            "outcome": self.outcome, "success": self.success,
-            "offset_x_mm": self.offset_m[0] / _MM, "offset_y_mm": self.offset_m[1] / _MM,
-            "search_time_s": self.search_time_s, "table_time_s": self.table_time_s,
-            "engagement_time_s": self.engagement_time_s,
-            "n_search_movements": self.n_search_movements,
-            "n_false_detections": self.n_false_detections,
-            "n_lost_contact_outside": self.n_lost_contact_outside,
-            "n_overshoots": self.n_overshoots,
-            "first_contact_fz_n": self.first_contact_fz_n,
-            "peak_force_n": self.peak_force_n, "peak_sensor_fz_n": self.peak_sensor_fz_n,
-            "max_lateral_deflection_mm": self.max_lateral_deflection_m / _MM,
-            "max_tilt_deg": math.degrees(self.max_tilt_rad),
-            "final_offset_mm": self.final_offset_m / _MM,
-        }
-
-
-@dataclass(frozen=True, eq=False)
-class ContactForceRecord:
-    """Open-loop contact-force experiment (Figs 4.13–4.18): sensor samples
-    (t, fx, fy, fz, mx, my, mz), the noise-free f_z at the same sample times, and
-    peak-to-valley values (N)."""
-
-    samples: np.ndarray = field(repr=False)
-    true_fz_n: np.ndarray = field(repr=False)
-    ptv_fz_n: float
-    ptv_true_fz_n: float
-    ptv_fx_n: float
-    ptv_fy_n: float
-    lost_contact: bool
-
-
-# ------------------------------------------------------------------------------- bench
+# ------------------------------------------------------------------------ bench
 class SimulatedBench:
     """The bench: geometry, contact mechanics, table, robot z, sensor, shutdown."""
 
     def __init__(self, params: BenchParams | None = None) -> None:
         self.p = params or BenchParams()
-        r = self.p.peg_hole.peg_radius_m
-        n = self.p.n_rim_points
-        pts = []
-        for frac, m in ((1.0, n), (0.75, n // 2), (0.45, n // 4)):
-            ang = 2 * math.pi * (np.arange(m) + (0.5 if frac < 1 else 0.0)) / m
-            pts.append(np.column_stack([frac * r * np.cos(ang), frac * r * np.sin(ang)]))
-        pts.append(np.zeros((1, 2)))
-        self._q = np.vstack(pts)  # (N, 2) bottom-face points, tip frame
+        self._q = face_points(self.p.peg_hole.peg_radius_m, self.p.n_rim_points)
         self._mouth_r2 = (self.p.peg_hole.hole_radius_m + self.p.peg_hole.chamfer_width_m) ** 2
         self._c = np.asarray(self.p.compliance)
         self._tilt0 = np.asarray(self.p.peg_tilt_rad)
 
-    # ---------------------------------------------------------------- contact physics
     def _contact(self, e_xy: np.ndarray, z: np.ndarray, v_table: np.ndarray,
                  defl0: np.ndarray | None = None, iterations: int = 3):
-        """Quasi-static contact for a batch of instants.
-
-        ``e_xy`` (n, 2) undeflected tip offset from the hole centre; ``z`` (n,) robot
-        height; ``v_table`` (n, 2) table velocity. Returns the wrench (n, 6) on the
-        peg and the deflection (n, 6).
-        """
-        p = self.p
-        n = len(z)
-        q = self._q
-        c = self._c
-        defl = np.zeros((n, 6)) if defl0 is None else np.broadcast_to(defl0, (n, 6)).copy()
-        vn = np.sqrt(np.sum(v_table**2, axis=1) + p.friction_smoothing_m_s**2)
-        u = v_table / vn[:, None]
-        mu = p.friction_coefficient
-        fz = np.zeros(n)
-        g = np.zeros((n, 6))
-        for _ in range(iterations):
-            ex = e_xy[:, 0:1] + defl[:, 0:1] + q[None, :, 0]
-            ey = e_xy[:, 1:2] + defl[:, 1:2] + q[None, :, 1]
-            zs = p.surface.height(ex, ey)
-            thx = self._tilt0[0] + defl[:, 3:4]
-            thy = self._tilt0[1] + defl[:, 4:5]
-            zb = (z[:, None] + defl[:, 2:3]) + thx * q[None, :, 1] - thy * q[None, :, 0]
-            interf = zs - zb
-            interf[ex * ex + ey * ey < self._mouth_r2] = -np.inf
-            j = np.argmax(interf, axis=1)
-            ival = interf[np.arange(n), j]
-            qx = q[j, 0]
-            qy = q[j, 1]
-            g = np.column_stack([mu * u[:, 0], mu * u[:, 1], np.ones(n), qy, -qx,
-                                 mu * (qx * u[:, 1] - qy * u[:, 0])])
-            cg = g @ c  # C symmetric: (C g)^T = g^T C
-            a = cg[:, 2] + qy * cg[:, 3] - qx * cg[:, 4]  # vertical compliance at contact
-            # ival already contains the deflection of the previous iterate (fz a);
-            # solve the fixed-contact linear problem exactly
-            rigid = np.where(np.isfinite(ival), ival + fz * a, -np.inf)
-            fz = np.maximum(rigid, 0.0) / (1.0 / p.contact_stiffness_n_m + a)
-            defl = fz[:, None] * cg
-        return fz[:, None] * g, defl
+        """Wrench (n, 6) and deflection (n, 6) for a batch of instants
+        (see :func:`.contact.solve_contact`)."""
+        return solve_contact(self.p, self._q, e_xy, z, v_table, defl0=defl0,
+                             iterations=iterations)
 
     def _tilt_of(self, defl: np.ndarray) -> np.ndarray:
         return np.hypot(self._tilt0[0] + defl[:, 3], self._tilt0[1] + defl[:, 4])
@@ -494,7 +225,7 @@ class SimulatedBench:
 
     # -------------------------------------------------------------- open-loop sweep
     def contact_force_sweep(
-        self, path: LissajousPath, *, depth_m: float = 0.2e-3, duration_s: float = 10.0,
+        self, path, *, depth_m: float = 0.2e-3, duration_s: float = 10.0,
         offset_m: tuple[float, float] | None = None, rng: np.random.Generator | None = None,
     ) -> ContactForceRecord:
         """The contact-force experiment of paper 4.6: the peg is lowered ``depth_m``
@@ -506,7 +237,7 @@ class SimulatedBench:
         dur = _v.positive("duration_s", duration_s)
         if offset_m is None:
             ph = self.p.peg_hole
-            offset_m = (-(path.a_m + ph.hole_radius_m + ph.chamfer_width_m
+            offset_m = (-(_path_extent_x(path, duration_s) + ph.hole_radius_m + ph.chamfer_width_m
                           + ph.peg_radius_m + 3e-3), 0.0)
         off = np.asarray([_v.finite("offset_m", x) for x in offset_m])
         rng = rng if rng is not None else np.random.default_rng(0)
@@ -544,11 +275,12 @@ class SimulatedBench:
         sig = np.array([self.p.force_noise_n] * 3 + [self.p.moment_noise_nm] * 3)
         return rng.standard_normal((n, 6)) * sig
 
+
     # ------------------------------------------------------------------ closed loop
     def run_trial(
         self,
         controller: Controller,
-        path: LissajousPath,
+        path,
         offset_m: tuple[float, float],
         *,
         rng: np.random.Generator | None = None,
@@ -559,153 +291,131 @@ class SimulatedBench:
         """Run ``controller`` against the bench until it commits (Step 10), the robot
         shuts down, or the table clock passes ``t_max_s`` (timeout).
 
-        ``offset_m`` is the position error p of the peg from the sweep centre
-        (hole frame, m); ``start_height_m`` the robot's initial tip height above the
-        nominal surface.
+        ``path`` any object with ``position(t) -> (x, y)`` and ``velocity(t) ->
+        (vx, vy)`` (arrays, m and m/s, t in s), e.g. a
+        :class:`~pegvib_opt.path.LissajousPath`; ``offset_m`` the position error p
+        of the peg from the sweep centre (hole frame, m); ``start_height_m`` the
+        robot's initial tip height above the nominal surface.
         """
         p = self.p
         off = np.asarray([_v.finite("offset_m", x) for x in offset_m], float)
         if off.shape != (2,):
             raise ParameterError("offset_m must be (x, y)")
         t_max = _v.positive("t_max_s", t_max_s)
-        z = _v.finite("start_height_m", start_height_m)
+        z0 = _v.finite("start_height_m", start_height_m)
         rng = rng if rng is not None else np.random.default_rng(0)
-        ts_period = p.sample_period_s
-        nsub = max(1, int(math.ceil(ts_period / p.dt_max_s - 1e-9)))
-        dt = ts_period / nsub
-        t = 0.0
-        tau = 0.0
-        moving = False
-        stop_at = math.inf
-        z_target = z
-        over_s = 0.0
-        defl_last = np.zeros(6)
-        samples, traces, events = [], [], []
-        n_moves = 0
-        n_false = 0
-        search_time = 0.0
-        first_fz = math.nan
-        peak_sensor = 0.0
-        outcome = None
-        insert_pending = False
-        n_outside = 0
-        n_over = 0
-        inside_at_stop = None
+        nsub = max(1, int(math.ceil(p.sample_period_s / p.dt_max_s - 1e-9)))
+        dt = p.sample_period_s / nsub
         k = np.arange(1, nsub + 1)
-        bench_t_max = t_max + 200.0 * ts_period + 30.0
-        while outcome is None:
-            # ---- advance physics over one sample period (nsub steps)
+        bench_t_max = t_max + 200.0 * p.sample_period_s + 30.0
+        table, robot, log = _Table(), _RobotZ(z0, z0, p.z_speed_m_s), _TrialLog()
+        t, defl_last, inside_at_stop, insert_pending = 0.0, np.zeros(6), None, False
+        while True:
+            # ---- physics over one sample period (nsub steps)
             tt = t + k * dt
-            if moving:
-                mv = tt <= stop_at + 1e-12
-                taus = tau + np.cumsum(mv) * dt
-                if not mv[-1]:
-                    moving = False
-                    stop_at = math.inf
-                tau = float(taus[-1])
-                vel_on = mv
-            else:
-                taus = np.full(nsub, tau)
-                vel_on = np.zeros(nsub, bool)
-            step = p.z_speed_m_s * dt * k
-            if z_target >= z:
-                zs = np.minimum(z + step, z_target)
-            else:
-                zs = np.maximum(z - step, z_target)
-            z = float(zs[-1])
+            taus, vel_on = table.advance(tt, dt)
+            zs = robot.advance(k, dt)
             cx, cy = path.position(taus)
             vx, vy = path.velocity(taus)
-            v = np.column_stack([vx, vy]) * vel_on[:, None]
             e = off[None, :] - np.column_stack([cx, cy])
-            wrench, defl = self._contact(e, zs, v, defl0=defl_last)
+            wrench, defl = self._contact(e, zs, np.column_stack([vx, vy]) * vel_on[:, None],
+                                         defl0=defl_last)
             defl_last = defl[-1]
             fmag = np.sqrt(np.sum(wrench[:, :3] ** 2, axis=1))
-            for fm in fmag:  # contiguous time above the shutdown force
-                over_s = over_s + dt if fm > p.shutdown_force_n else 0.0
-                if over_s >= p.shutdown_hold_s:
-                    break
+            shutdown = log.over_force(fmag, p.shutdown_force_n, p.shutdown_hold_s, dt)
             t = float(tt[-1])
-            if keep_trace:
-                traces.append(np.column_stack([tt, taus, e + defl[:, :2], zs, wrench,
-                                               self._tilt_of(defl)]))
-            else:
-                traces.append(np.column_stack([fmag, np.hypot(defl[:, 0], defl[:, 1]),
-                                               self._tilt_of(defl)]))
-            if inside_at_stop is not None and not moving:
-                eoff = e[-1] + defl_last[:2]
+            self._record(log, keep_trace, tt, taus, e, defl, zs, wrench, fmag)
+            eoff = e[-1] + defl_last[:2]
+            dist = float(np.hypot(eoff[0], eoff[1]))
+            if inside_at_stop is not None and not table.moving:
                 if inside_at_stop and math.hypot(eoff[0], eoff[1]) > p.capture_radius_m:
-                    n_over += 1
+                    log.n_over += 1
                 inside_at_stop = None
-            if over_s >= p.shutdown_hold_s:
+            # ---- end of the trial?
+            outcome = None
+            if shutdown:
                 outcome = "shutdown"
-                events.append((t, "robot shutdown: force above limit for the hold time"))
-                break
-            if tau >= t_max or t >= bench_t_max:
+                log.event(t, (Event.SHUTDOWN,),
+                          "robot shutdown: force above limit for the hold time")
+            elif table.tau >= t_max or t >= bench_t_max:
                 outcome = "timeout"
-                events.append((t, "timeout"))
-                break
-            if insert_pending and not moving:
-                eoff = e[-1] + defl_last[:2]
-                dist = float(np.hypot(eoff[0], eoff[1]))
+                log.event(t, (Event.TIMEOUT,), "timeout")
+            elif insert_pending and not table.moving:
                 outcome = "engaged" if dist <= p.capture_radius_m else "false_insert"
-                events.append((t, f"step 10: insert ({outcome}, |e| = {dist / _MM:.3f} mm)"))
+                log.event(t, (Event.OUTCOME,),
+                          f"step 10: insert ({outcome}, |e| = {dist / _MM:.3f} mm)")
+            if outcome is not None:
                 break
             # ---- sensor sample and controller
             meas = wrench[-1] + self._noise(rng, 1)[0]
-            samples.append(np.concatenate([[t], meas]))
-            peak_sensor = max(peak_sensor, float(meas[2]))
-            obs = Observation(t, meas.copy(), z_target, abs(z - z_target) < 1e-12, moving)
-            cmd = controller.on_sample(obs)
+            log.samples.append(np.concatenate([[t], meas]))
+            log.peak_sensor = max(log.peak_sensor, float(meas[2]))
+            cmd = controller.on_sample(Observation(t, meas.copy(), robot.target, robot.done,
+                                                   table.moving))
             if cmd is None:
                 continue
-            if cmd.note:
-                events.append((t, cmd.note))
-                if "first contact" in cmd.note and math.isnan(first_fz):
-                    first_fz = float(meas[2])
-                if "false detection" in cmd.note:
-                    n_false += 1
-            if cmd.z_target_m is not None:
-                z_target = _v.finite("z_target_m", cmd.z_target_m)
-            if cmd.table == "start" and not moving:
-                moving = True
-                stop_at = math.inf
-                n_moves += 1
-            elif cmd.table == "stop" and moving and not math.isfinite(stop_at):
-                stop_at = t + p.stop_delay_s
-                search_time = tau
-                eoff = e[-1] + defl_last[:2]
+            if self._apply(cmd, t, float(meas[2]), table, robot, log):  # a stop accepted
                 inside_at_stop = math.hypot(eoff[0], eoff[1]) <= p.capture_radius_m
                 if not inside_at_stop:
-                    n_outside += 1
-            if cmd.insert:
-                insert_pending = True
-        tr = np.vstack(traces) if traces else np.zeros((0, 12))
+                    log.n_outside += 1
+            insert_pending = insert_pending or cmd.insert
+        return self._result(log, outcome, off, path, table, t, keep_trace,
+                            final=dist if outcome in ("engaged", "false_insert") else math.nan)
+
+    def _apply(self, cmd: Command, t: float, fz_sensed: float, table: _Table, robot: _RobotZ,
+               log: _TrialLog) -> bool:
+        """Carry out one command; returns True when it issued an accepted table stop."""
+        if cmd.note or cmd.events:
+            log.event(t, cmd.events, cmd.note)
+            if Event.FIRST_CONTACT in cmd.events and math.isnan(log.first_fz):
+                log.first_fz = fz_sensed
+            if Event.FALSE_DETECTION in cmd.events:
+                log.n_false += 1
+        if cmd.z_target_m is not None:
+            robot.target = _v.finite("z_target_m", cmd.z_target_m)
+        if cmd.table == "start":
+            log.n_moves += table.start()
+        elif cmd.table == "stop" and table.stop(t, self.p.stop_delay_s):
+            log.search_time = table.tau
+            return True
+        return False
+
+    def _record(self, log: _TrialLog, keep_trace: bool, tt, taus, e, defl, zs, wrench,
+                fmag) -> None:
+        if keep_trace:
+            log.traces.append(np.column_stack([tt, taus, e + defl[:, :2], zs, wrench,
+                                               self._tilt_of(defl)]))
+        else:
+            log.traces.append(np.column_stack([fmag, np.hypot(defl[:, 0], defl[:, 1]),
+                                               self._tilt_of(defl)]))
+
+    def _result(self, log: _TrialLog, outcome: str, off: np.ndarray, path, table: _Table,
+                t: float, keep_trace: bool, final: float) -> TrialResult:
+        tr = np.vstack(log.traces) if log.traces else np.zeros((0, 12))
         if keep_trace:
             fmag = np.sqrt(np.sum(tr[:, 5:8] ** 2, axis=1))
             defl_lat = np.hypot(*_defl_xy(tr, off, path))
             tilt = tr[:, 11]
         else:
             fmag, defl_lat, tilt = tr[:, 0], tr[:, 1], tr[:, 2]
-        final = math.nan
-        if outcome in ("engaged", "false_insert"):
-            final = float(np.hypot(*(e[-1] + defl_last[:2])))
-        if n_moves == 0:
-            search_time = 0.0
+        committed = outcome in ("engaged", "false_insert")
         return TrialResult(
             outcome=outcome, offset_m=(float(off[0]), float(off[1])),
-            search_time_s=float(search_time), table_time_s=float(tau),
-            engagement_time_s=float(t) if outcome in ("engaged", "false_insert") else math.nan,
-            n_search_movements=n_moves, n_false_detections=n_false,
-            n_lost_contact_outside=n_outside, n_overshoots=n_over,
-            first_contact_fz_n=first_fz,
+            search_time_s=float(log.search_time if log.n_moves else 0.0),
+            table_time_s=float(table.tau),
+            engagement_time_s=float(t) if committed else math.nan,
+            n_search_movements=log.n_moves, n_false_detections=log.n_false,
+            n_lost_contact_outside=log.n_outside, n_overshoots=log.n_over,
+            first_contact_fz_n=log.first_fz,
             peak_force_n=float(fmag.max()) if len(fmag) else 0.0,
-            peak_sensor_fz_n=peak_sensor,
+            peak_sensor_fz_n=log.peak_sensor,
             max_lateral_deflection_m=float(defl_lat.max()) if len(defl_lat) else 0.0,
             max_tilt_rad=float(tilt.max()) if len(tilt) else 0.0,
             final_offset_m=final,
-            samples=np.vstack(samples) if samples else np.zeros((0, 7)),
+            samples=np.vstack(log.samples) if log.samples else np.zeros((0, 7)),
             trace=tr if keep_trace else np.zeros((0, 12)),
-            events=tuple(events),
+            events=tuple((ev.t_s, ev.note) for ev in log.entries),
+            event_log=tuple(log.entries),
         )
 
     # ------------------------------------------------------------- identification
@@ -727,14 +437,23 @@ class SimulatedBench:
         return w, d
 
 
-def _defl_xy(tr: np.ndarray, off: np.ndarray, path: LissajousPath):
+def _path_extent_x(path, duration_s: float) -> float:
+    """Largest |x| the path reaches (its ``a_m`` when it has one, else sampled)."""
+    a = getattr(path, "a_m", None)
+    if a is not None:
+        return float(a)
+    cx, _ = path.position(np.linspace(0.0, duration_s, 4001))
+    return float(np.max(np.abs(cx)))
+
+
+def _defl_xy(tr: np.ndarray, off: np.ndarray, path):
     cx, cy = path.position(tr[:, 1])
     return tr[:, 2] - (off[0] - cx), tr[:, 3] - (off[1] - cy)
 
 
 def calibrate_slope(
     params: BenchParams,
-    path: LissajousPath,
+    path,
     *,
     target_ptv_n: float = 42.0,
     depth_m: float = 0.2e-3,

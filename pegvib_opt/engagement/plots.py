@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._figures import new_figure
+from .protocol import Event
 
 __all__ = [
     "plot_forces",
@@ -17,6 +18,7 @@ __all__ = [
     "plot_points",
     "plot_outcomes",
     "plot_search_times",
+    "plot_offsets",
 ]
 
 
@@ -26,11 +28,16 @@ def _ax(ax):
     return ax
 
 
-def _mark_events(ax, events, keys=("step 5", "step 7", "step 10")):
-    for t, note in events or ():
-        for key, color in zip(keys, ("tab:green", "tab:red", "k"), strict=False):
-            if note.startswith(key):
-                ax.axvline(t, color=color, lw=0.6, ls=":")
+_EVENT_COLORS = {Event.START_TABLE: "tab:green", Event.STOP_TABLE: "tab:red",
+                 Event.OUTCOME: "k"}
+
+
+def _mark_events(ax, events):
+    """Dotted lines at the events of a trial's ``event_log`` (:class:`TrialEvent`)."""
+    for ev in events or ():
+        for kind in ev.events:
+            if kind in _EVENT_COLORS:
+                ax.axvline(ev.t_s, color=_EVENT_COLORS[kind], lw=0.6, ls=":")
 
 
 def _plot_channels(samples, cols, names, ylabel, events, title, ax):
@@ -46,8 +53,8 @@ def _plot_channels(samples, cols, names, ylabel, events, title, ax):
 
 
 def plot_forces(samples: np.ndarray, *, events=(), title: str = "", ax=None):
-    """Sensor forces fx, fy, fz (N) against time; dotted lines: table start (green),
-    stop command (red), insertion (black)."""
+    """Sensor forces fx, fy, fz (N) against time; ``events`` a trial's ``event_log``;
+    dotted lines: table start (green), stop command (red), insertion (black)."""
     return _plot_channels(samples, (1, 2, 3), ("fx", "fy", "fz"), "force (N)", events, title, ax)
 
 
@@ -123,4 +130,19 @@ def plot_search_times(times_s: np.ndarray, *, predicted_s: float | None = None,
     ax.set_xlabel("search time (s)")
     ax.set_ylabel("trials")
     ax.legend(loc="upper right")
+    return ax
+
+
+def plot_offsets(trials, *, ax=None):
+    """Initial offsets of Monte Carlo trials (columns offset_x_mm, offset_y_mm,
+    outcome), coloured by outcome."""
+    ax = _ax(ax)
+    for o, c in (("engaged", "tab:green"), ("false_insert", "tab:orange"),
+                 ("shutdown", "tab:red"), ("timeout", "k")):
+        sel = trials[trials["outcome"] == o]
+        ax.plot(sel["offset_x_mm"], sel["offset_y_mm"], ".", color=c, ms=3, label=o)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.legend(loc="upper right", fontsize=7)
     return ax

@@ -1,5 +1,6 @@
 """The force-based engagement strategy of paper 4.4 (flowchart Fig 4.4) as a
-controller that sees only sensor samples (:class:`~pegvib_opt.testbench.Observation`).
+controller that sees only sensor samples (:class:`~.protocol.Observation`); it
+imports only :mod:`.protocol`, never the simulator.
 
 The ten steps, as implemented (one sensor sample at a time):
 
@@ -32,7 +33,7 @@ from dataclasses import dataclass
 from .. import _validate as _v
 from ..errors import ParameterError
 from ..units import MM as _MM
-from .bench import DEFAULT_COMPLIANCE, Command, Observation
+from .protocol import Command, Event, Observation
 
 __all__ = ["StrategyParams", "ForceStrategy", "move_up_h1", "verification_depth_h2"]
 
@@ -79,7 +80,7 @@ class StrategyParams:
     h_t_m: float = 0.3e-3
     f_zs_n: float = 42.0
     safety_factor: float = 0.2
-    c33_m_per_n: float = float(DEFAULT_COMPLIANCE[2, 2])
+    c33_m_per_n: float = 1.9e-6  # the default mount's axial compliance (mount_compliance)
     angular_error_max_rad: float = math.radians(1.0)
     peg_radius_m: float = 12.65e-3
     zero_force_n: float = 5.0
@@ -132,16 +133,19 @@ class ForceStrategy:
             h1 = move_up_h1(fz, p.f_zs_n, p.safety_factor, p.c33_m_per_n)
             self.state = "lifting"
             return Command(z_target_m=z_now + h1,
-                           note=f"step 4: move up h1 = {h1 / _MM:.3f} mm (fz = {fz:.1f} N)")
+                           note=f"step 4: move up h1 = {h1 / _MM:.3f} mm (fz = {fz:.1f} N)",
+                           events=(Event.MOVE_UP,))
         self.state = "searching"
-        return Command(table="start", note=f"step 5: start table (fz = {fz:.1f} N)")
+        return Command(table="start", note=f"step 5: start table (fz = {fz:.1f} N)",
+                       events=(Event.START_TABLE,))
 
     def on_sample(self, obs: Observation) -> Command | None:
         p = self.p
         s = self.state
         if s == "start":  # Step 1
             self.state = "descending"
-            return Command(z_target_m=-p.h_t_m, note="step 1: move down to h_t")
+            return Command(z_target_m=-p.h_t_m, note="step 1: move down to h_t",
+                           events=(Event.DESCEND,))
         if s == "descending":
             if not obs.z_done:
                 return None
@@ -150,29 +154,37 @@ class ForceStrategy:
         if s == "settle1":  # Step 2 on the first sample after the move
             if self._zero(obs):
                 self.state = "done"
-                return Command(insert=True, note="step 2: zero force at first contact -> step 10")
+                return Command(insert=True, note="step 2: zero force at first contact -> step 10",
+                               events=(Event.FIRST_CONTACT, Event.ZERO_AT_CONTACT,
+                                       Event.INSERT))
             cmd = self._step3(obs, obs.z_m)
             return Command(cmd.z_target_m, cmd.table, False,
-                           f"first contact fz = {obs.wrench[2]:.1f} N; " + cmd.note)
+                           f"first contact fz = {obs.wrench[2]:.1f} N; " + cmd.note,
+                           (Event.FIRST_CONTACT, *cmd.events))
         if s == "lifting":
             if obs.z_done:
                 self.state = "searching"
-                return Command(table="start", note=f"step 5: start table (fz = {obs.wrench[2]:.1f} N)")
+                return Command(table="start",
+                               note=f"step 5: start table (fz = {obs.wrench[2]:.1f} N)",
+                               events=(Event.START_TABLE,))
             return None
         if s == "searching":  # Step 6
             if self._zero(obs):
                 self.state = "stopping"
-                return Command(table="stop", note="step 7: zero force -> stop table")
+                return Command(table="stop", note="step 7: zero force -> stop table",
+                               events=(Event.STOP_TABLE,))
             return None
         if s == "stopping":
             if obs.table_moving:
                 return None
             if not p.verify_h2:
                 self.state = "done"
-                return Command(insert=True, note="step 10 (no h2 check)")
+                return Command(insert=True, note="step 10 (no h2 check)",
+                               events=(Event.INSERT,))
             self.state = "verifying"
             return Command(z_target_m=obs.z_m - p.h2_m,
-                           note=f"step 8: move down h2 = {p.h2_m / _MM:.3f} mm")
+                           note=f"step 8: move down h2 = {p.h2_m / _MM:.3f} mm",
+                           events=(Event.VERIFY_DOWN,))
         if s == "verifying":
             if not obs.z_done:
                 return None
@@ -181,8 +193,10 @@ class ForceStrategy:
         if s == "settle9":  # Step 9
             if self._zero(obs):
                 self.state = "done"
-                return Command(insert=True, note="step 9: zero force -> step 10")
+                return Command(insert=True, note="step 9: zero force -> step 10",
+                               events=(Event.VERIFIED, Event.INSERT))
             cmd = self._step3(obs, obs.z_m)
             return Command(cmd.z_target_m, cmd.table, False,
-                           f"step 9: false detection (fz = {obs.wrench[2]:.1f} N); " + cmd.note)
+                           f"step 9: false detection (fz = {obs.wrench[2]:.1f} N); " + cmd.note,
+                           (Event.FALSE_DETECTION, *cmd.events))
         return None

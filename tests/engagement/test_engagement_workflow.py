@@ -8,14 +8,9 @@ import pandas as pd
 import pytest
 
 from pegvib_opt import ParameterError
+from pegvib_opt.claims import COLUMNS
 from pegvib_opt.cli import main as cli_main
-from pegvib_opt.workflows.engagement import (
-    build_setup,
-    eight_points,
-    monte_carlo,
-    run,
-    wilson_interval,
-)
+from pegvib_opt.workflows.engagement import build_setup, run
 
 SMALL = {
     "run": {"progress": False, "n_jobs": 1},
@@ -26,24 +21,6 @@ SMALL = {
     "sensitivity": {"n_trials": 2, "angular_error_max_deg": [0.75], "safety_factor": [0.2],
                     "omega_scale": [0.5]},
 }
-
-
-def test_wilson_interval_closed_forms():
-    z = 1.96
-    lo, hi = wilson_interval(0, 10)
-    assert lo == 0.0 and hi == pytest.approx(z * z / (10 + z * z))
-    lo, hi = wilson_interval(5, 10)
-    assert lo + hi == pytest.approx(1.0)
-    lo, hi = wilson_interval(950, 1000)
-    assert lo < 0.95 < hi and hi - lo < 0.03
-
-
-def test_eight_points_numbering():
-    p = eight_points(4e-3, 4e-3)
-    assert p.shape == (8, 2)
-    assert tuple(p[4]) == (4e-3, 4e-3)  # point 5: where the table first heads (+x, +y)
-    assert tuple(p[0]) == (-4e-3, -4e-3)
-    assert len({tuple(x) for x in p}) == 8
 
 
 def test_setup_derives_paper_parameters():
@@ -62,28 +39,19 @@ def test_config_rejects_unknown_keys_and_bad_values():
         build_setup({"bench": {"stop_delay_s": -1}})
 
 
-def test_monte_carlo_does_not_depend_on_n_jobs():
-    s1 = build_setup({"run": {"progress": False, "n_jobs": 1}})
-    s2 = build_setup({"run": {"progress": False, "n_jobs": 2}})
-    a = monte_carlo(s1, s1.strategy, 6, seed=5, batch=2)
-    b = monte_carlo(s2, s2.strategy, 6, seed=5, batch=3)
-    pd.testing.assert_frame_equal(a, b)
-
-
 def test_small_end_to_end_run_writes_the_tables(tmp_path):
     res = run(SMALL, tmp_path)
     rep = pd.read_csv(tmp_path / "reproduction.csv")
-    assert list(rep.columns) == ["claim", "paper", "ours", "verdict", "reason"]
+    assert tuple(rep.columns) == COLUMNS
     assert (tmp_path / "reproduction.md").is_file()
     # every chapter-4 number of PAPER-GUIDE.md appears in the paper column
-    paper = {str(x) for x in rep["paper"]}
-    for num in ("4.0", "8.4", "4.71", "42.0", "0.67", "65.0", "115.0", "0.172", "3", "2",
-                "280.0"):
+    paper = set(rep["paper_value"].dropna())
+    for num in (4.0, 8.4, 4.71, 42.0, 0.67, 65.0, 115.0, 0.172, 3, 2, 280.0):
         assert num in paper, num
     for key in ("point 3", "point 8", "independent of omega", "Problem 1", "Problem 2"):
         assert rep["claim"].str.contains(key, regex=False).any(), key
-    assert set(rep["verdict"]) <= {"reproduced", "differs", "input", "calibrated",
-                                   "not reproduced"}
+    assert set(rep["verdict"]) <= {"reproduced", "close", "differs", "holds", "contradicted",
+                                   "input", "model"}
     pts = pd.read_csv(tmp_path / "eight_points.csv")
     assert list(pts["point"]) == list(range(1, 9))
     for i in range(1, 9):

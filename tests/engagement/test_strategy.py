@@ -126,3 +126,35 @@ def test_no_move_up_keeps_the_force_high_problem_2():
     # Step-1 force (~140 N) instead of ~(1-s)Fzs, so friction deflects the tip more
     assert nomu.max_lateral_deflection_m > 1.5 * full.max_lateral_deflection_m
     assert nomu.peak_force_n > full.peak_force_n
+
+
+def test_strategy_imports_only_the_protocol():
+    import ast
+    import inspect
+
+    import pegvib_opt.engagement.strategy as st
+
+    mods = {n.module for n in ast.walk(ast.parse(inspect.getsource(st)))
+            if isinstance(n, ast.ImportFrom)}
+    assert "protocol" in mods
+    assert not mods & {"bench", "params", "contact", "surface", "mount"}
+
+
+def test_bench_counts_events_not_notes():
+    from pegvib_opt.engagement.protocol import Command, Event
+
+    class Ctl:
+        def __init__(self):
+            self.n = 0
+
+        def on_sample(self, obs):
+            self.n += 1
+            if self.n == 1:  # a reworded note: the event still counts
+                return Command(note="rejected (reworded)", events=(Event.FALSE_DETECTION,))
+            if self.n == 2:  # a note that mentions it but carries no event: not counted
+                return Command(note="false detection", events=())
+            return Command(insert=True, events=(Event.INSERT,))
+
+    res = SimulatedBench().run_trial(Ctl(), PATH, (1e-3, 0.0))
+    assert res.n_false_detections == 1
+    assert res.event_log[0].events == (Event.FALSE_DETECTION,)

@@ -1,0 +1,298 @@
+"""The chapter-4 experiments as library functions with explicit arguments.
+
+Each returns plain records / DataFrames (tidy, units in column names); nothing is
+written or plotted here (the workflow does that). The Monte Carlo runs chunks of
+trials through joblib; a chunk (:func:`run_chunk`) is a pure function of its
+explicit arguments (bench parameters, path, strategy, half-sides of U, the chunk's
+seed sequences, t_max), so a keyed cache or another backend can wrap it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .. import _validate as _v
+from ..path import LissajousPath
+from ..units import MM as _MM
+from .bench import SimulatedBench
+from .compliance import identify_compliance, scaled_error
+from .params import BenchParams
+from .strategy import ForceStrategy, StrategyParams
+
+__all__ = [
+    "PAPER",
+    "eight_points",
+    "wilson_interval",
+    "predicted_sweep_times",
+    "run_chunk",
+    "monte_carlo",
+    "summarise",
+    "contact_force_experiment",
+    "measured_f_zs",
+    "run_points",
+    "ablation_variants",
+    "ablations",
+    "sensitivity_grid",
+    "compliance_identification",
+]
+
+#: The paper's chapter-4 numbers the study compares with (PAPER-GUIDE.md).
+PAPER = {
+    "amplitude_mm": 4.0, "omega_eq37": 4.0, "omega_eq39": 8.4, "sweep_time_s": 4.71,
+    "n_per_0p1mm": 42.0, "h_t_max_mm": 0.67, "ptv_a4": 42.0, "ptv_a8": 65.0,
+    "point5_fz": 115.0, "point5_time": 0.172, "point3_moves": 3, "point8_moves": 2,
+}
+
+
+def eight_points(a_m: float, b_m: float) -> np.ndarray:
+    """The 8 initial contact points (Fig 4.6 is lost): corners and edge midpoints of
+    the square of half-sides A, B around the sweep centre, numbered anticlockwise
+    from (−A, −B): 1 (−A,−B), 2 (0,−B), 3 (A,−B), 4 (A,0), 5 (A,B), 6 (0,B),
+    7 (−A,B), 8 (−A,0). Point 5 is the one the table initially moves toward (for
+    θ = 0 the table starts along (+A, +kB)), as the paper says of its point 5; its
+    0.172 s search time is only possible for a point about (A, B) (the hole is within
+    w + cR of it after ≈ 0.15 s), not for the U corner (5.59, 5.59) mm, which the path
+    never brings within w + cR = 2.25 mm (closest approach 2.26 mm in 60 s)."""
+    a, b = a_m, b_m
+    return np.array([(-a, -b), (0, -b), (a, -b), (a, 0), (a, b), (0, b), (-a, b), (-a, 0)],
+                    float)
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """Wilson score interval for a binomial proportion (95 % for z = 1.96).
+
+    Hand-written (five lines) rather than ``scipy.stats.binomtest(...).proportion_ci``
+    because scipy fixes z at the exact normal quantile; the test checks both agree."""
+    if n <= 0:
+        return (math.nan, math.nan)
+    p = successes / n
+    den = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / den
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, c - h), min(1.0, c + h))
+
+
+def predicted_sweep_times(path: LissajousPath, tolerance, uncertainty) -> dict[str, float]:
+    """The sweep time the paper's reading predicts (chapter 3 engine) at the path's ω
+    (``at_omega``) and at the paper's rounded 4 rad/s (``at_4``), s."""
+    from ..search.sweep import paper_sweep_time
+
+    return {"at_omega": paper_sweep_time(path, tolerance, uncertainty).time_s,
+            "at_4": paper_sweep_time(path.with_omega(4.0), tolerance, uncertainty).time_s}
+
+
+# --------------------------------------------------------------------- monte carlo
+def run_chunk(bench_params: BenchParams, path, strategy: StrategyParams, half_x_m: float,
+              half_y_m: float, seeds: Sequence[np.random.SeedSequence],
+              t_max_s: float) -> list[dict]:
+    """One chunk of Monte Carlo trials (pure): for each seed sequence, an offset
+    uniform in [−half_x, half_x] × [−half_y, half_y] and a trial with that
+    generator's sensor noise; returns the trials' summary records."""
+    bench = SimulatedBench(bench_params)
+    rows = []
+    for ss in seeds:
+        rng = np.random.default_rng(ss)
+        off = (rng.uniform(-half_x_m, half_x_m), rng.uniform(-half_y_m, half_y_m))
+        r = bench.run_trial(ForceStrategy(strategy), path, off, rng=rng, t_max_s=t_max_s,
+                            keep_trace=False)
+        rows.append(r.summary())
+    return rows
+
+
+def monte_carlo(bench_params: BenchParams, path, strategy: StrategyParams, *,
+                half_x_m: float, half_y_m: float, n_trials: int, seed: int,
+                t_max_s: float = 60.0, batch: int = 25, n_jobs: int = 1,
+                progress: bool = False, desc: str = "monte carlo") -> pd.DataFrame:
+    """``n_trials`` trials with offsets uniform in U and sensor noise; per-trial
+    generators spawned from ``seed`` (results do not depend on ``n_jobs`` or
+    ``batch``)."""
+    from joblib import Parallel, delayed
+    from tqdm.auto import tqdm
+
+    n = _v.positive_int("n_trials", n_trials)
+    bsz = _v.positive_int("batch", batch)
+    seeds = np.random.SeedSequence(seed).spawn(n)
+    chunks = [seeds[i:i + bsz] for i in range(0, n, bsz)]
+    jobs = (delayed(run_chunk)(bench_params, path, strategy, half_x_m, half_y_m, ch, t_max_s)
+            for ch in chunks)
+    out = Parallel(n_jobs=_v.positive_int("n_jobs", n_jobs), return_as="generator")(jobs)
+    rows = []
+    for part in tqdm(out, total=len(chunks), desc=desc, disable=not progress):
+        rows.extend(part)
+    df = pd.DataFrame(rows)
+    df.insert(0, "trial", np.arange(n))
+    return df
+
+
+def summarise(df: pd.DataFrame, label: str) -> dict[str, Any]:
+    """Success rate with a Wilson 95 % interval; search and engagement times (mean,
+    P95) over successes; failure counts; force and deflection peaks."""
+    n = len(df)
+    ok = df[df["success"]]
+    lo, hi = wilson_interval(len(ok), n)
+    out = {"variant": label, "n_trials": n, "success_rate": len(ok) / n if n else math.nan,
+           "success_ci95_lo": lo, "success_ci95_hi": hi}
+    for o in ("engaged", "false_insert", "shutdown", "timeout"):
+        out[o] = float((df["outcome"] == o).mean()) if n else math.nan
+    for col in ("search_time_s", "engagement_time_s"):
+        v = ok[col].to_numpy(float)
+        out[f"{col}_mean"] = float(v.mean()) if len(v) else math.nan
+        out[f"{col}_p95"] = float(np.percentile(v, 95)) if len(v) else math.nan
+    out["search_movements_mean"] = float(df["n_search_movements"].mean())
+    out["lost_contact_outside_per_trial"] = float(df["n_lost_contact_outside"].mean())
+    out["overshoots_per_trial"] = float(df["n_overshoots"].mean())
+    out["peak_force_n_mean"] = float(df["peak_force_n"].mean())
+    out["peak_force_n_max"] = float(df["peak_force_n"].max())
+    out["max_lateral_deflection_mm_mean"] = float(df["max_lateral_deflection_mm"].mean())
+    out["max_lateral_deflection_mm_max"] = float(df["max_lateral_deflection_mm"].max())
+    out["max_tilt_deg_max"] = float(df["max_tilt_deg"].max())
+    return out
+
+
+# ----------------------------------------------------------------- contact force
+def contact_force_experiment(bench: SimulatedBench, amplitudes_mm: Sequence[float],
+                             omegas_rad_s: Sequence[float], *, k: float, theta_rad: float,
+                             depth_mm: float, duration_s: float, seed: int):
+    """The open-loop contact-force experiment (Figs 4.13–4.18) over amplitude × ω.
+    Returns (table, records) with ``records[(i, j)]`` the
+    :class:`~.params.ContactForceRecord` of amplitude i and ω j."""
+    amps = [_v.positive("amplitudes_mm", a) for a in amplitudes_mm]
+    oms = [_v.positive("omegas_rad_s", w) for w in omegas_rad_s]
+    rows, recs = [], {}
+    for i, a in enumerate(amps):
+        for j, w in enumerate(oms):
+            rng = np.random.default_rng(np.random.SeedSequence([seed, 3, i, j]))
+            path = LissajousPath(a * _MM, a * _MM, w, k, theta_rad)
+            rec = bench.contact_force_sweep(path, depth_m=depth_mm * _MM,
+                                            duration_s=duration_s, rng=rng)
+            recs[(i, j)] = rec
+            rows.append({"amplitude_mm": a, "omega_rad_s": w, "depth_mm": depth_mm,
+                         "ptv_fz_n": rec.ptv_fz_n, "ptv_fz_true_n": rec.ptv_true_fz_n,
+                         "ptv_fx_n": rec.ptv_fx_n, "ptv_fy_n": rec.ptv_fy_n,
+                         "mean_fz_n": float(rec.samples[:, 3].mean()),
+                         "lost_contact": rec.lost_contact})
+    return pd.DataFrame(rows), recs
+
+
+def measured_f_zs(cf: pd.DataFrame, amplitude_mm: float, tol_mm: float = 0.05) -> float:
+    """F_z,s as the paper took it: the largest sensed peak-to-valley f_z at the
+    study's own amplitude (rows within ``tol_mm``); NaN when no row matches."""
+    at_a = cf[np.abs(cf["amplitude_mm"] - amplitude_mm) <= tol_mm]
+    return float(at_a["ptv_fz_n"].max()) if len(at_a) else math.nan
+
+
+# --------------------------------------------------------------- the eight points
+def run_points(bench: SimulatedBench, path, strategy: StrategyParams, points_m: np.ndarray, *,
+               seed: int, t_max_s: float, predicted_s: float, label: str,
+               paper_sweep_time_s: float = PAPER["sweep_time_s"]):
+    """One trial from each initial point (noise seeded by ``[seed, 4, i]``).
+    Returns (table, results)."""
+    rows, results = [], []
+    for i, pt in enumerate(points_m, 1):
+        rng = np.random.default_rng(np.random.SeedSequence([seed, 4, i]))
+        r = bench.run_trial(ForceStrategy(strategy), path, tuple(pt), rng=rng, t_max_s=t_max_s)
+        results.append(r)
+        row = {"variant": label, "point": i, **r.summary(),
+               "predicted_sweep_time_s": predicted_s,
+               "paper_predicted_sweep_time_s": paper_sweep_time_s}
+        row["below_predicted"] = bool(r.success and r.search_time_s <= predicted_s)
+        row["below_paper_4p71"] = bool(r.success and r.search_time_s <= paper_sweep_time_s)
+        rows.append(row)
+    return pd.DataFrame(rows), results
+
+
+# --------------------------------------------------------------------- ablations
+def ablation_variants(strategy: StrategyParams) -> dict[str, StrategyParams]:
+    """The full strategy and its three ablations (no move-up, no h2 check, neither)."""
+    return {
+        "full": strategy,
+        "no_move_up": strategy.replace(move_up=False),
+        "no_h2_check": strategy.replace(verify_h2=False),
+        "neither": strategy.replace(move_up=False, verify_h2=False),
+    }
+
+
+def ablations(bench_params: BenchParams, path, strategy: StrategyParams, points_m: np.ndarray,
+              *, half_x_m: float, half_y_m: float, n_trials: int, seed: int, t_max_s: float,
+              predicted_s: float, batch: int = 25, n_jobs: int = 1, progress: bool = False):
+    """Each variant of :func:`ablation_variants` on the points (noise seed ``seed``)
+    and a Monte Carlo of ``n_trials`` (seed ``seed + 100 + variant index``).
+    Returns (summary table, per-point table)."""
+    bench = SimulatedBench(bench_params)
+    rows, pts = [], []
+    for vi, (name, sp) in enumerate(ablation_variants(strategy).items()):
+        pdf, _ = run_points(bench, path, sp, points_m, seed=seed, t_max_s=t_max_s,
+                            predicted_s=predicted_s, label=name)
+        pts.append(pdf)
+        df = monte_carlo(bench_params, path, sp, half_x_m=half_x_m, half_y_m=half_y_m,
+                         n_trials=n_trials, seed=seed + 100 + vi, t_max_s=t_max_s, batch=batch,
+                         n_jobs=n_jobs, progress=progress, desc=f"ablation {name}")
+        row = summarise(df, name)
+        row["points_engaged"] = int(pdf["success"].sum())
+        row["points_false_insert"] = int((pdf["outcome"] == "false_insert").sum())
+        row["points_peak_force_n_max"] = float(pdf["peak_force_n"].max())
+        rows.append(row)
+    return pd.DataFrame(rows), pd.concat(pts)
+
+
+# ------------------------------------------------------------------- sensitivity
+def sensitivity_grid(bench_params: BenchParams, path: LissajousPath, strategy: StrategyParams,
+                     *, half_x_m: float, half_y_m: float, n_trials: int, seed: int,
+                     t_max_s: float, angular_error_max_deg: Sequence[float],
+                     safety_factor: Sequence[float], omega_scale: Sequence[float],
+                     batch: int = 25, n_jobs: int = 1, progress: bool = False) -> pd.DataFrame:
+    """Monte Carlo of the strategy over γ_max × s, and over ω scaled below the path's
+    value (the same seed for every setting: common random numbers)."""
+    n = _v.positive_int("sensitivity n_trials", n_trials)
+    mc = dict(half_x_m=half_x_m, half_y_m=half_y_m, n_trials=n, seed=seed, t_max_s=t_max_s,
+              batch=batch, n_jobs=n_jobs, progress=progress)
+    rows = []
+    for g in angular_error_max_deg:
+        for sf in safety_factor:
+            sp = strategy.replace(angular_error_max_rad=math.radians(
+                _v.positive("angular_error_max_deg", g)), safety_factor=sf)
+            df = monte_carlo(bench_params, path, sp, desc=f"sensitivity gamma={g} s={sf}", **mc)
+            rows.append({"angular_error_max_deg": g, "h2_mm": sp.h2_m / _MM,
+                         "safety_factor": sf, "omega_rad_s": path.omega_rad_s,
+                         **summarise(df, "full")})
+    for f in omega_scale:
+        f = _v.in_range("omega_scale", f, 0.0, 1.0, lo_open=True)
+        sub = path.with_omega(path.omega_rad_s * f)
+        df = monte_carlo(bench_params, sub, strategy, desc=f"sensitivity omega x{f}", **mc)
+        rows.append({"angular_error_max_deg": math.degrees(strategy.angular_error_max_rad),
+                     "h2_mm": strategy.h2_m / _MM, "safety_factor": strategy.safety_factor,
+                     "omega_rad_s": sub.omega_rad_s, **summarise(df, "full")})
+    return pd.DataFrame(rows).drop(columns=["variant"])
+
+
+# -------------------------------------------------------------------- compliance
+def compliance_identification(bench: SimulatedBench, *, n_records: int, n_few: int,
+                              n_few_seeds: int, seed: int) -> dict[str, Any]:
+    """Identify C from a noisy calibration record of ``n_records`` wrenches; compare
+    PSD against symmetric-only fits on ``n_few_seeds`` records of ``n_few`` wrenches.
+    Returns the entry table, the few-data table, the estimate and its scaled error."""
+    truth = np.asarray(bench.p.compliance)
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 1]))
+    w, d = bench.compliance_record(_v.positive_int("n_records", n_records), rng)
+    est = identify_compliance(w, d, psd=True)
+    names = ["fx", "fy", "fz", "mx", "my", "mz"]
+    rows = [{"row": names[i], "col": names[j], "true": truth[i, j],
+             "identified": est.compliance[i, j]} for i in range(6) for j in range(i, 6)]
+    few = []
+    n_few = _v.positive_int("n_few", n_few)
+    for s in range(_v.positive_int("n_few_seeds", n_few_seeds)):
+        r = np.random.default_rng(np.random.SeedSequence([seed, 2, s]))
+        wf, df_ = bench.compliance_record(n_few, r)
+        a = identify_compliance(wf, df_, psd=True)
+        b = identify_compliance(wf, df_, psd=False)
+        few.append({"seed": s, "n_records": n_few,
+                    "error_psd": scaled_error(a.compliance, truth),
+                    "error_symmetric_only": scaled_error(b.compliance, truth),
+                    "min_eig_symmetric_only": b.min_eigenvalue})
+    return {"table": pd.DataFrame(rows), "few": pd.DataFrame(few), "estimate": est,
+            "error": scaled_error(est.compliance, truth), "c33_true": float(truth[2, 2])}

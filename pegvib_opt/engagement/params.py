@@ -1,0 +1,184 @@
+"""Bench parameters and results (SI units inside)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import _validate as _v
+from ..errors import ParameterError
+from ..geometry import PegHole
+from ..units import MM as _MM
+from .mount import (
+    DEFAULT_COMPLIANCE,
+    DEFAULT_CONTACT_STIFFNESS_N_M,
+    _rim_compliance,
+    check_compliance,
+)
+from .protocol import TrialEvent
+from .surface import Surface
+
+__all__ = ["BenchParams", "TrialResult", "ContactForceRecord"]
+
+
+@dataclass(frozen=True, eq=False)
+class BenchParams:
+    """Everything the bench needs (SI). Defaults are the paper's where it gives them
+    (Table 3.1, t_d = 0.19 s, 25 Hz, 280 N / ~5 s, 50 mm/s) and otherwise stated:
+
+    ``friction_coefficient`` 0.2 (the paper's μ of chapter 2); ``peg_tilt_rad``
+    (0, 1.75e-3): a 0.1° initial angular error of the peg about y;
+    ``force_noise_n`` 1 N and ``moment_noise_nm`` 0.02 N·m per sample (a strain-gauge
+    wrist sensor of the period with robot vibration; the controller's zero-force
+    threshold of 5 N is 5σ); ``dt_max_s`` 2 ms physics step (the table moves at most
+    0.05 mm per step).
+    """
+
+    peg_hole: PegHole = field(default_factory=PegHole)
+    surface: Surface = field(default_factory=Surface)
+    compliance: np.ndarray = field(default_factory=lambda: DEFAULT_COMPLIANCE)
+    contact_stiffness_n_m: float = DEFAULT_CONTACT_STIFFNESS_N_M
+    friction_coefficient: float = 0.2
+    peg_tilt_rad: tuple[float, float] = (0.0, 1.75e-3)
+    stop_delay_s: float = 0.19
+    sample_rate_hz: float = 25.0
+    force_noise_n: float = 1.0
+    moment_noise_nm: float = 0.02
+    shutdown_force_n: float = 280.0
+    shutdown_hold_s: float = 5.0
+    z_speed_m_s: float = 0.05
+    dt_max_s: float = 2e-3
+    friction_smoothing_m_s: float = 1e-3
+    n_rim_points: int = 64
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.peg_hole, PegHole):
+            raise ParameterError("peg_hole must be a PegHole")
+        if not isinstance(self.surface, Surface):
+            raise ParameterError("surface must be a Surface")
+        object.__setattr__(self, "compliance", check_compliance("compliance", self.compliance))
+        object.__setattr__(self, "contact_stiffness_n_m",
+                           _v.positive("contact_stiffness_n_m", self.contact_stiffness_n_m))
+        object.__setattr__(self, "friction_coefficient",
+                           _v.in_range("friction_coefficient", self.friction_coefficient, 0.0, 2.0))
+        tilt = tuple(_v.in_range("peg_tilt_rad", x, -0.1, 0.1, unit="rad")
+                     for x in self.peg_tilt_rad)
+        if len(tilt) != 2:
+            raise ParameterError("peg_tilt_rad must be (about x, about y)")
+        object.__setattr__(self, "peg_tilt_rad", tilt)
+        object.__setattr__(self, "stop_delay_s", _v.nonnegative("stop_delay_s", self.stop_delay_s))
+        object.__setattr__(self, "sample_rate_hz", _v.positive("sample_rate_hz", self.sample_rate_hz))
+        for name in ("force_noise_n", "moment_noise_nm"):
+            object.__setattr__(self, name, _v.nonnegative(name, getattr(self, name)))
+        for name in ("shutdown_force_n", "shutdown_hold_s", "z_speed_m_s",
+                     "friction_smoothing_m_s"):
+            object.__setattr__(self, name, _v.positive(name, getattr(self, name)))
+        object.__setattr__(self, "dt_max_s",
+                           _v.in_range("dt_max_s", self.dt_max_s, 0.0, 0.02, lo_open=True,
+                                       unit="s"))
+        n = _v.positive_int("n_rim_points", self.n_rim_points)
+        if n < 16:
+            raise ParameterError(f"n_rim_points must be >= 16 (got {n})")
+
+    @property
+    def sample_period_s(self) -> float:
+        return 1.0 / self.sample_rate_hz
+
+    @property
+    def rim_stiffness_n_m(self) -> float:
+        """Force per depth at a rim contact: 1/(1/k_c + c33 + r² c44) (≈ 42 N per 0.1 mm)."""
+        r = self.peg_hole.peg_radius_m
+        return 1.0 / (1.0 / self.contact_stiffness_n_m + _rim_compliance(self.compliance, r))
+
+    @property
+    def capture_radius_m(self) -> float:
+        """w + cR: the largest tip offset with the bottom face inside the chamfer mouth."""
+        return self.peg_hole.chamfer_width_m + self.peg_hole.clearance_m
+
+    def replace(self, **changes) -> BenchParams:
+        kw = {f: getattr(self, f) for f in self.__dataclass_fields__}
+        kw.update(changes)
+        return BenchParams(**kw)
+
+
+@dataclass(frozen=True, eq=False)
+class TrialResult:
+    """One simulated trial. Times in s, forces N, lengths m.
+
+    ``outcome``: "engaged", "false_insert" (committed outside the mouth),
+    "shutdown" (> shutdown force for the hold time) or "timeout".
+    ``search_time_s``: table clock at the last stop command (the table's moving time
+    up to the detection that ended the search, paper's "search time");
+    ``table_time_s``: total table moving time including stop delays;
+    ``engagement_time_s``: bench time from the first sample to Step 10.
+    Ground-truth diagnosis of every zero-force stop: ``n_lost_contact_outside`` the
+    peg was *not* inside the mouth when the controller saw zero force (Problem 1);
+    ``n_overshoots`` it was inside but the table carried it out during the stop
+    delay t_d. ``n_false_detections`` counts the controller's own Step-9 rejections.
+    ``samples``: (t, fx, fy, fz, mx, my, mz) sensor samples as an (n, 7) array;
+    ``trace``: ground truth per physics step, columns ``TRACE_COLUMNS``;
+    ``events``: (t, note) pairs for people; ``event_log``: the same entries with the
+    :class:`~.protocol.Event` members they carry (count these, never the notes).
+    """
+
+    outcome: str
+    offset_m: tuple[float, float]
+    search_time_s: float
+    table_time_s: float
+    engagement_time_s: float
+    n_search_movements: int
+    n_false_detections: int
+    n_lost_contact_outside: int
+    n_overshoots: int
+    first_contact_fz_n: float
+    peak_force_n: float
+    peak_sensor_fz_n: float
+    max_lateral_deflection_m: float
+    max_tilt_rad: float
+    final_offset_m: float
+    samples: np.ndarray = field(repr=False)
+    trace: np.ndarray = field(repr=False)
+    events: tuple[tuple[float, str], ...] = field(repr=False, default=())
+    event_log: tuple[TrialEvent, ...] = field(repr=False, default=())
+
+    TRACE_COLUMNS = ("t_s", "tau_s", "ex_m", "ey_m", "z_m", "fx_n", "fy_n", "fz_n",
+                     "mx_nm", "my_nm", "mz_nm", "tilt_rad")
+
+    @property
+    def success(self) -> bool:
+        return self.outcome == "engaged"
+
+    def summary(self) -> dict:
+        return {
+            "outcome": self.outcome, "success": self.success,
+            "offset_x_mm": self.offset_m[0] / _MM, "offset_y_mm": self.offset_m[1] / _MM,
+            "search_time_s": self.search_time_s, "table_time_s": self.table_time_s,
+            "engagement_time_s": self.engagement_time_s,
+            "n_search_movements": self.n_search_movements,
+            "n_false_detections": self.n_false_detections,
+            "n_lost_contact_outside": self.n_lost_contact_outside,
+            "n_overshoots": self.n_overshoots,
+            "first_contact_fz_n": self.first_contact_fz_n,
+            "peak_force_n": self.peak_force_n, "peak_sensor_fz_n": self.peak_sensor_fz_n,
+            "max_lateral_deflection_mm": self.max_lateral_deflection_m / _MM,
+            "max_tilt_deg": math.degrees(self.max_tilt_rad),
+            "final_offset_mm": self.final_offset_m / _MM,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class ContactForceRecord:
+    """Open-loop contact-force experiment (Figs 4.13–4.18): sensor samples
+    (t, fx, fy, fz, mx, my, mz), the noise-free f_z at the same sample times, and
+    peak-to-valley values (N)."""
+
+    samples: np.ndarray = field(repr=False)
+    true_fz_n: np.ndarray = field(repr=False)
+    ptv_fz_n: float
+    ptv_true_fz_n: float
+    ptv_fx_n: float
+    ptv_fy_n: float
+    lost_contact: bool
+
