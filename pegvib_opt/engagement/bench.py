@@ -13,20 +13,18 @@ What is modelled (quasi-static, SI units inside)
   :func:`mount_compliance` builds C from a remote-centre-style device whose
   compliance centre sits ``center_height_m`` above the tip, so a lateral friction
   force both shifts and tilts the tip (the paper's Problem 2, Fig 4.3).
-* **Contact**: the peg's bottom face (a disk of radius r, tilted by the initial
-  angular error plus the mount's rotation) is sampled at rim and interior points.
-  Points over the chamfer mouth (closer than R + w to the hole centre) have no
-  support; elsewhere the interference with the top surface is computed and the
-  deepest point carries a single-point contact force through a contact spring
-  ``contact_stiffness_n_m`` in series with the mount. Coulomb friction μ f_z acts
-  along the table's velocity (regularised below ``friction_smoothing_m_s``);
+* **Contact** (:mod:`.contact`): the peg's bottom face (a disk of radius r, tilted
+  by the initial angular error plus the mount's rotation), sampled at rim and
+  interior points, against the piece's surfaces: the top surface, the 45° chamfer
+  cone (width w, height from ``PegHole``) and the open bore. Each instant is a
+  small linear complementarity problem (rigid unilateral contacts with a tiny local
+  compliance, the mount in series with the piece's vertical spring
+  ``contact_stiffness_n_m``), solved exactly by an active-set method; the normal is
+  that of the surface touched, so on the chamfer the force pushes the peg towards
+  the hole axis. Coulomb friction μ per contact acts along the table's velocity
+  projected on that surface (regularised below ``friction_smoothing_m_s``);
   friction vanishes when the table stands still (static friction not modelled).
-  Validity: a single contact point is right while the mount's load-induced tilt,
-  ≈ c44 r f_z, stays below the relative angle of face and surface (about 0.4° with
-  the defaults, i.e. f_z ≲ 300 N). Beyond that a real peg would settle flat on the
-  surface (distributed contact); here the contact point flips between rim points
-  and forces are only indicative (it happens only in the no-move-up ablation,
-  whose forces run away anyway).
+  Several contact points carry load when the face settles flat (high forces).
 * **Table**: executes the sweep path c(τ) (a :class:`~pegvib_opt.path.LissajousPath`)
   on its own clock τ, which advances only while it moves. The peg's position error
   ``p`` is measured from the sweep centre, so the tip's offset from the hole centre
@@ -38,20 +36,25 @@ What is modelled (quasi-static, SI units inside)
 * **Sensor**: the six-axis wrench on the peg (referred to the tip centre), sampled
   at ``sample_rate_hz`` with independent Gaussian noise ``force_noise_n`` and
   ``moment_noise_nm``; each sample is the instantaneous value at the sample time.
-* **Shutdown**: the robot stops the trial (a failure) once the magnitude of the true
-  contact force has stayed above ``shutdown_force_n`` for ``shutdown_hold_s``.
+* **Robot limits**: a protective stop once the contact force exceeds
+  ``force_limit_n`` (500 N), and the shutdown of the paper once it has stayed above
+  ``shutdown_force_n`` (280 N) for ``shutdown_hold_s`` (5 s); search targets deeper
+  than ``depth_limit_m`` below the nominal surface are clamped.
 
 Engagement rule (how the bench decides)
 ---------------------------------------
-When the controller commits to the final insertion (flowchart Step 10), the
-trial is a success if and only if the peg's bottom face lies entirely inside the
-chamfer mouth, i.e. |e| + r ≤ R + w, equivalently |e| ≤ w + cR (= 2.25 mm for
-Table 3.1; the T1 circle of paper 3.6), with e the tip offset including the
-mount's deflection at that instant. Inside that circle the chamfer guides the
-peg in (paper 4.4: "the insertion ... can be successfully performed once the peg
-is in contact with the chamfer because of the use of a compliant device");
-chamfer reaction forces are therefore not modelled. Committing anywhere else is
-a *false insertion* (the failure Problem 1 produces).
+When the controller commits (flowchart Step 10) and the table has stopped, the
+robot moves down by the chamfer height plus ``insertion_overtravel_m`` at its
+z speed. The trial is *engaged* when the peg's bottom face passes below the
+chamfer's lower edge (by 0.1 mm), which it can only do inside the bore: the cone
+pushes an off-centre peg sideways through the mount's compliance. It is a *false
+insertion* when the insertion hits the force limit (the peg came down on the top
+surface or jammed on the chamfer) or ends without entering. A crash is never counted
+as engaged. The bore wall is not modelled: the trial ends at entry.
+
+The old rule, |e| ≤ w + c (= 2.25 mm, the T1 circle of paper 3.6) with e the tip
+offset including the mount's deflection at the commit, is kept as a documented
+comparison (``TrialResult.engaged_by_circle_rule``).
 
 The controller sees only :class:`~.protocol.Observation` objects (time, the noisy
 wrench, its own robot height and move-done flag, and whether the table is moving);
@@ -74,7 +77,14 @@ import numpy as np
 from .. import _validate as _v
 from ..errors import ParameterError
 from ..units import MM as _MM
-from .contact import face_points, solve_contact
+from .contact import (
+    face_points,
+    face_trig,
+    geometry_vector,
+    relative_compliance,
+    support_height,
+)
+from .contact_kernel import contact_batch
 from .mount import (
     DEFAULT_COMPLIANCE,
     DEFAULT_CONTACT_STIFFNESS_N_M,
@@ -108,23 +118,29 @@ __all__ = [
 # ------------------------------------------------------------------- loop state
 @dataclass
 class _Table:
-    """The x-y table: path clock τ (advances only while moving), stop delay."""
+    """The x-y table: path clock τ = m·dt_fine (advances only while moving), stop delay."""
 
-    tau: float = 0.0
+    dt_fine: float
+    m: int = 0
     moving: bool = False
     stop_at: float = math.inf
 
-    def advance(self, tt: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """Path times τ and 'moving' flags at the physics instants ``tt``."""
+    @property
+    def tau(self) -> float:
+        return self.m * self.dt_fine
+
+    def advance(self, tt: np.ndarray, stride: int) -> tuple[np.ndarray, np.ndarray]:
+        """Path-clock indices (units of dt_fine) and 'moving' flags at the physics
+        instants ``tt``, which are ``stride`` fine steps apart."""
         if not self.moving:
-            return np.full(len(tt), self.tau), np.zeros(len(tt), bool)
+            return np.full(len(tt), self.m), _STILL[len(tt)]
         mv = tt <= self.stop_at + 1e-12
-        taus = self.tau + np.cumsum(mv) * dt
+        idx = self.m + np.cumsum(mv) * stride
         if not mv[-1]:
             self.moving = False
             self.stop_at = math.inf
-        self.tau = float(taus[-1])
-        return taus, mv
+        self.m = int(idx[-1])
+        return idx, mv
 
     def start(self) -> bool:
         if self.moving:
@@ -138,6 +154,29 @@ class _Table:
             return False
         self.stop_at = t + delay_s
         return True
+
+
+_STILL = {n: np.zeros(n, bool) for n in range(1, 1025)}
+
+
+class _PathCache:
+    """The path (any object with position(t), velocity(t)) evaluated on the fine
+    clock grid in blocks, so the loop indexes arrays instead of calling it."""
+
+    def __init__(self, path, dt_fine: float, block: int = 8192) -> None:
+        self.path, self.dt, self.block = path, dt_fine, block
+        self.xyv = np.zeros((0, 4))
+
+    def get(self, idx: np.ndarray) -> np.ndarray:
+        top = int(idx[-1]) if len(idx) else 0
+        if top >= len(self.xyv):
+            n0 = len(self.xyv)
+            t = np.arange(n0, max(top + 1, n0 + self.block)) * self.dt
+            x, y = self.path.position(t)
+            vx, vy = self.path.velocity(t)
+            new = np.column_stack([np.broadcast_to(a, t.shape) for a in (x, y, vx, vy)])
+            self.xyv = np.vstack([self.xyv, new])
+        return self.xyv[idx]
 
 
 @dataclass
@@ -177,51 +216,101 @@ class _TrialLog:
     first_fz: float = math.nan
     peak_sensor: float = 0.0
     over_s: float = 0.0  # contiguous time above the shutdown force
+    lifted: bool = False
+    fz_after_lift: float = math.nan
+    n_depth: int = 0
+    residual: float = 0.0
+    commit_offset: float = math.nan
+    circle: bool | None = None
+    shutdown_cause: str = ""
+
+    peak_f: float = 0.0
+    max_lat: float = 0.0
+    max_tilt: float = 0.0
+
+    def track(self, summ: np.ndarray) -> None:
+        """Running maxima of the contact residual, force, lateral deflection, tilt."""
+        self.residual = max(self.residual, summ[0])
+        self.peak_f = max(self.peak_f, summ[1])
+        self.max_lat = max(self.max_lat, summ[2])
+        self.max_tilt = max(self.max_tilt, summ[3])
 
     def event(self, t: float, events: tuple[Event, ...], note: str) -> None:
         self.entries.append(TrialEvent(t, tuple(events), note))
 
     def over_force(self, fmag: np.ndarray, limit: float, hold: float, dt: float) -> bool:
-        for fm in fmag:
-            self.over_s = self.over_s + dt if fm > limit else 0.0
+        """Track the contiguous time above ``limit``; True once it reaches ``hold``."""
+        above = fmag > limit
+        if not above.any():
+            self.over_s = 0.0
+            return False
+        for a in above:
+            self.over_s = self.over_s + dt if a else 0.0
             if self.over_s >= hold:
                 return True
         return False
 
 
+class _Noise:
+    """Sensor noise drawn in blocks (the same stream as one draw per sample)."""
+
+    def __init__(self, rng: np.random.Generator, force_n: float, moment_nm: float) -> None:
+        self.rng = rng
+        self.sig = np.array([force_n] * 3 + [moment_nm] * 3)
+        self.block = np.zeros((0, 6))
+        self.i = 0
+
+    def next(self) -> np.ndarray:
+        if self.i >= len(self.block):
+            self.block = self.rng.standard_normal((64, 6)) * self.sig
+            self.i = 0
+        self.i += 1
+        return self.block[self.i - 1]
+
+
 # ------------------------------------------------------------------------ bench
 class SimulatedBench:
-    """The bench: geometry, contact mechanics, table, robot z, sensor, shutdown."""
+    """The bench: geometry, contact mechanics, table, robot z, sensor, robot limits."""
 
     def __init__(self, params: BenchParams | None = None) -> None:
         self.p = params or BenchParams()
         self._q = face_points(self.p.peg_hole.peg_radius_m, self.p.n_rim_points)
-        self._mouth_r2 = (self.p.peg_hole.hole_radius_m + self.p.peg_hole.chamfer_width_m) ** 2
+        self._geo = geometry_vector(self.p)
+        self._trig = face_trig(self._q, self._geo)
+        self._crel = relative_compliance(self.p)
         self._c = np.asarray(self.p.compliance)
         self._tilt0 = np.asarray(self.p.peg_tilt_rad)
+        ph = self.p.peg_hole
+        #: height of the chamfer's lower edge at the hole (m), entry 0.1 mm below it
+        self._entry_z = float(self.p.surface.height(np.zeros(1), np.zeros(1))[0]) \
+            - ph.chamfer_height_m - 0.1e-3
+        p = self.p
+        self._cfg = np.array([p.friction_smoothing_m_s, p.friction_coefficient,
+                              p.local_compliance_m_per_n, 1e-13, 60, 2e-5, p.force_limit_n,
+                              self._entry_z])
+        self._c = np.ascontiguousarray(p.compliance, dtype=float)
+        self._zero6 = np.zeros(6)
 
     def _contact(self, e_xy: np.ndarray, z: np.ndarray, v_table: np.ndarray,
-                 defl0: np.ndarray | None = None, iterations: int = 3):
-        """Wrench (n, 6) and deflection (n, 6) for a batch of instants
-        (see :func:`.contact.solve_contact`)."""
-        return solve_contact(self.p, self._q, e_xy, z, v_table, defl0=defl0,
-                             iterations=iterations)
+                 d_rel0: np.ndarray | None = None):
+        """Wrench (n, 6), mount deflection (n, 6), relative deflection (n, 6), |f| (n,)
+        and a summary for a sequence of instants (see :func:`.contact.solve_contact`)."""
+        d0 = self._zero6 if d_rel0 is None else d_rel0
+        return contact_batch(self._q, self._trig, self._geo, self._cfg, self._c, self._crel,
+                             e_xy, z, v_table, d0)
 
     def _tilt_of(self, defl: np.ndarray) -> np.ndarray:
         return np.hypot(self._tilt0[0] + defl[:, 3], self._tilt0[1] + defl[:, 4])
 
     def contact_height(self, offset_m: tuple[float, float]) -> float:
         """Ground truth for the experimenter: robot height at which the undeflected
-        peg first touches the surface at hole-frame offset ``offset_m``."""
+        peg first touches the piece (top surface or chamfer) at hole-frame offset
+        ``offset_m``; −inf when the whole face is over the bore."""
         e = np.asarray(offset_m, float)
         q = self._q
-        ex, ey = e[0] + q[:, 0], e[1] + q[:, 1]
-        zs = self.p.surface.height(ex, ey)
+        zs = support_height(self._geo, e[0] + q[:, 0], e[1] + q[:, 1])
         rel = self._tilt0[0] * q[:, 1] - self._tilt0[1] * q[:, 0]
-        ok = ex * ex + ey * ey >= self._mouth_r2
-        if not np.any(ok):
-            return -math.inf
-        return float(np.max((zs - rel)[ok]))
+        return float(np.max(zs - rel))
 
     # -------------------------------------------------------------- open-loop sweep
     def contact_force_sweep(
@@ -237,31 +326,18 @@ class SimulatedBench:
         dur = _v.positive("duration_s", duration_s)
         if offset_m is None:
             ph = self.p.peg_hole
-            offset_m = (-(_path_extent_x(path, duration_s) + ph.hole_radius_m + ph.chamfer_width_m
-                          + ph.peg_radius_m + 3e-3), 0.0)
+            offset_m = (-(_path_extent_x(path, duration_s) + ph.hole_radius_m
+                          + ph.chamfer_width_m + ph.peg_radius_m + 3e-3), 0.0)
         off = np.asarray([_v.finite("offset_m", x) for x in offset_m])
         rng = rng if rng is not None else np.random.default_rng(0)
-        p = self.p
-        ts = np.arange(0.0, dur + 1e-12, p.sample_period_s)
+        ts = np.arange(0.0, dur + 1e-12, self.p.sample_period_s)
         c0 = np.column_stack(path.position(0.0 * ts[:1]))[0]
         z0 = self.contact_height(tuple(off - c0)) - depth
         cx, cy = path.position(ts)
         vx, vy = path.velocity(ts)
         e = off[None, :] - np.column_stack([cx, cy])
-        # per-sample quasi-static solve, warm-started sequentially in chunks
-        wrench = np.empty((len(ts), 6))
-        defl = None
-        for s in range(0, len(ts), 256):
-            sl = slice(s, s + 256)
-            w, d = self._contact(e[sl], np.full(len(ts[sl]), z0), np.column_stack([vx, vy])[sl],
-                                 defl0=defl, iterations=4)
-            # a second pass with each sample's own deflection as a start
-            w, d = self._contact(e[sl], np.full(len(ts[sl]), z0), np.column_stack([vx, vy])[sl],
-                                 defl0=d, iterations=2)
-            wrench[sl] = w
-            defl = d[-1]
-        noise = self._noise(rng, len(ts))
-        samples = np.column_stack([ts, wrench + noise])
+        wrench = self._contact(e, np.full(len(ts), z0), np.column_stack([vx, vy]))[0]
+        samples = np.column_stack([ts, wrench + self._noise(rng, len(ts))])
         fz = samples[:, 3]
         return ContactForceRecord(
             samples=samples, true_fz_n=wrench[:, 2],
@@ -271,10 +347,20 @@ class SimulatedBench:
             lost_contact=bool(np.any(wrench[:, 2] <= 0.0)),
         )
 
+    def press_test(self, offset_m: tuple[float, float], depths_m: np.ndarray, *,
+                   rng: np.random.Generator | None = None) -> np.ndarray:
+        """Static press into the piece at ``offset_m``: the sensed f_z (N) at each
+        depth below first contact (table still), as a user would record it."""
+        d = np.asarray([_v.in_range("depths_m", x, 0.0, 2e-3, unit="m") for x in depths_m])
+        rng = rng if rng is not None else np.random.default_rng(0)
+        z0 = self.contact_height(offset_m)
+        e = np.broadcast_to(np.asarray(offset_m, float), (len(d), 2)).copy()
+        w = self._contact(e, z0 - d, np.zeros((len(d), 2)))[0]
+        return w[:, 2] + self._noise(rng, len(d))[:, 2]
+
     def _noise(self, rng: np.random.Generator, n: int) -> np.ndarray:
         sig = np.array([self.p.force_noise_n] * 3 + [self.p.moment_noise_nm] * 3)
         return rng.standard_normal((n, 6)) * sig
-
 
     # ------------------------------------------------------------------ closed loop
     def run_trial(
@@ -288,8 +374,9 @@ class SimulatedBench:
         t_max_s: float = 60.0,
         keep_trace: bool = True,
     ) -> TrialResult:
-        """Run ``controller`` against the bench until it commits (Step 10), the robot
-        shuts down, or the table clock passes ``t_max_s`` (timeout).
+        """Run ``controller`` against the bench until the Step-10 insertion ends
+        (engaged / false insertion), the robot stops (shutdown), or the table clock
+        passes ``t_max_s`` (timeout).
 
         ``path`` any object with ``position(t) -> (x, y)`` and ``velocity(t) ->
         (vx, vy)`` (arrays, m and m/s, t in s), e.g. a
@@ -304,52 +391,52 @@ class SimulatedBench:
         t_max = _v.positive("t_max_s", t_max_s)
         z0 = _v.finite("start_height_m", start_height_m)
         rng = rng if rng is not None else np.random.default_rng(0)
-        nsub = max(1, int(math.ceil(p.sample_period_s / p.dt_max_s - 1e-9)))
-        dt = p.sample_period_s / nsub
-        k = np.arange(1, nsub + 1)
-        bench_t_max = t_max + 200.0 * p.sample_period_s + 30.0
-        table, robot, log = _Table(), _RobotZ(z0, z0, p.z_speed_m_s), _TrialLog()
-        t, defl_last, inside_at_stop, insert_pending = 0.0, np.zeros(6), None, False
-        while True:
-            # ---- physics over one sample period (nsub steps)
-            tt = t + k * dt
-            taus, vel_on = table.advance(tt, dt)
-            zs = robot.advance(k, dt)
-            cx, cy = path.position(taus)
-            vx, vy = path.velocity(taus)
-            e = off[None, :] - np.column_stack([cx, cy])
-            wrench, defl = self._contact(e, zs, np.column_stack([vx, vy]) * vel_on[:, None],
-                                         defl0=defl_last)
-            defl_last = defl[-1]
-            fmag = np.sqrt(np.sum(wrench[:, :3] ** 2, axis=1))
-            shutdown = log.over_force(fmag, p.shutdown_force_n, p.shutdown_hold_s, dt)
+        # substeps: `base` (dt ≤ dt_max) while only the table moves or all is still,
+        # `fine` = 8 base while the robot moves in z (steps of ≤ 0.07 mm at 50 mm/s)
+        T = p.sample_period_s
+        base = max(1, int(math.ceil(T / p.dt_max_s - 1e-9)))
+        fine = 8 * base
+        ks = {n: np.arange(1, n + 1) for n in (base, fine)}
+        bench_t_max = t_max + 200.0 * T + 30.0
+        table, robot, log = _Table(T / fine), _RobotZ(z0, z0, p.z_speed_m_s), _TrialLog()
+        cache = _PathCache(path, T / fine)
+        noise = _Noise(rng, p.force_noise_n, p.moment_noise_nm)
+        t, d_rel, inside_at_stop, insert_pending = 0.0, np.zeros(6), None, False
+        inserting, outcome = False, None
+        while outcome is None:
+            # ---- physics over one sample period
+            nsub = base if robot.done else fine
+            dt = T / nsub
+            tt = t + ks[nsub] * dt
+            idx, vel_on = table.advance(tt, fine // nsub)
+            zs = robot.advance(ks[nsub], dt)
+            xyv = cache.get(idx)
+            e = off - xyv[:, :2]
+            wrench, defl, drel, fmag, summ = self._contact(
+                e, zs, xyv[:, 2:] * vel_on[:, None], d_rel0=d_rel)
+            d_rel = drel[-1]
             t = float(tt[-1])
-            self._record(log, keep_trace, tt, taus, e, defl, zs, wrench, fmag)
-            eoff = e[-1] + defl_last[:2]
-            dist = float(np.hypot(eoff[0], eoff[1]))
+            log.track(summ)
+            if keep_trace:
+                log.traces.append(np.column_stack([tt, idx * table.dt_fine, e + defl[:, :2],
+                                                   zs, wrench, self._tilt_of(defl)]))
+            eoff = e[-1] + defl[-1, :2]
             if inside_at_stop is not None and not table.moving:
                 if inside_at_stop and math.hypot(eoff[0], eoff[1]) > p.capture_radius_m:
                     log.n_over += 1
                 inside_at_stop = None
-            # ---- end of the trial?
-            outcome = None
-            if shutdown:
-                outcome = "shutdown"
-                log.event(t, (Event.SHUTDOWN,),
-                          "robot shutdown: force above limit for the hold time")
-            elif table.tau >= t_max or t >= bench_t_max:
-                outcome = "timeout"
-                log.event(t, (Event.TIMEOUT,), "timeout")
-            elif insert_pending and not table.moving:
-                outcome = "engaged" if dist <= p.capture_radius_m else "false_insert"
-                log.event(t, (Event.OUTCOME,),
-                          f"step 10: insert ({outcome}, |e| = {dist / _MM:.3f} mm)")
+            outcome = self._judge(log, inserting, fmag, summ, robot, table, t, dt, t_max,
+                                  bench_t_max)
             if outcome is not None:
                 break
-            # ---- sensor sample and controller
-            meas = wrench[-1] + self._noise(rng, 1)[0]
-            log.samples.append(np.concatenate([[t], meas]))
+            if insert_pending and not inserting and not table.moving:
+                inserting = self._start_insertion(log, robot, t, eoff)
+            # ---- sensor sample and controller (silent once the insertion runs)
+            meas = wrench[-1] + noise.next()
+            log.samples.append((t, *meas))
             log.peak_sensor = max(log.peak_sensor, float(meas[2]))
+            if inserting:
+                continue
             cmd = controller.on_sample(Observation(t, meas.copy(), robot.target, robot.done,
                                                    table.moving))
             if cmd is None:
@@ -359,8 +446,49 @@ class SimulatedBench:
                 if not inside_at_stop:
                     log.n_outside += 1
             insert_pending = insert_pending or cmd.insert
-        return self._result(log, outcome, off, path, table, t, keep_trace,
-                            final=dist if outcome in ("engaged", "false_insert") else math.nan)
+        return self._result(log, outcome, off, table, t, keep_trace)
+
+    def _start_insertion(self, log: _TrialLog, robot: _RobotZ, t: float, eoff) -> bool:
+        """Step 10: record the circle rule and move down by chamfer height + overtravel."""
+        ph = self.p.peg_hole
+        dist = float(np.hypot(eoff[0], eoff[1]))
+        log.commit_offset = dist
+        log.circle = dist <= self.p.capture_radius_m
+        robot.target = robot.z - ph.chamfer_height_m - self.p.insertion_overtravel_m
+        log.event(t, (Event.INSERT,), f"step 10: insert (|e| = {dist / _MM:.3f} mm, circle "
+                  f"rule: {'inside' if log.circle else 'outside'})")
+        return True
+
+    def _judge(self, log: _TrialLog, inserting: bool, fmag, summ, robot: _RobotZ,
+               table: _Table, t: float, dt: float, t_max: float, bench_t_max: float):
+        """The trial's outcome after this sample period, or None to go on. Within the
+        period the first of force limit and entry wins."""
+        p = self.p
+        first_over, first_in = summ[4], summ[5]
+        if inserting and first_in < first_over:
+            log.event(t, (Event.OUTCOME,), "step 10: the peg entered the bore -> engaged")
+            return "engaged"
+        if first_over < len(fmag):
+            if inserting:
+                log.event(t, (Event.OUTCOME,), "step 10: insertion stopped at the force "
+                          "limit (the peg came down on the piece) -> false_insert")
+                return "false_insert"
+            log.shutdown_cause = "force_limit"
+            log.event(t, (Event.SHUTDOWN,), "robot protective stop: force above the limit")
+            return "shutdown"
+        if log.over_force(fmag, p.shutdown_force_n, p.shutdown_hold_s, dt):
+            log.shutdown_cause = "force_hold"
+            log.event(t, (Event.SHUTDOWN,),
+                      "robot shutdown: force above limit for the hold time")
+            return "shutdown"
+        if inserting and robot.done:
+            log.event(t, (Event.OUTCOME,), "step 10: insertion depth reached without "
+                      "entering -> false_insert")
+            return "false_insert"
+        if table.tau >= t_max or t >= bench_t_max:
+            log.event(t, (Event.TIMEOUT,), "timeout")
+            return "timeout"
+        return None
 
     def _apply(self, cmd: Command, t: float, fz_sensed: float, table: _Table, robot: _RobotZ,
                log: _TrialLog) -> bool:
@@ -371,8 +499,18 @@ class SimulatedBench:
                 log.first_fz = fz_sensed
             if Event.FALSE_DETECTION in cmd.events:
                 log.n_false += 1
+            if Event.MOVE_UP in cmd.events:
+                log.lifted = True
+            elif Event.START_TABLE in cmd.events and log.lifted \
+                    and math.isnan(log.fz_after_lift):
+                log.fz_after_lift = fz_sensed
         if cmd.z_target_m is not None:
-            robot.target = _v.finite("z_target_m", cmd.z_target_m)
+            zt = _v.finite("z_target_m", cmd.z_target_m)
+            if zt < -self.p.depth_limit_m:
+                zt = -self.p.depth_limit_m
+                log.n_depth += 1
+                log.event(t, (Event.DEPTH_LIMIT,), "robot depth limit: target clamped")
+            robot.target = zt
         if cmd.table == "start":
             log.n_moves += table.start()
         elif cmd.table == "stop" and table.stop(t, self.p.stop_delay_s):
@@ -380,24 +518,8 @@ class SimulatedBench:
             return True
         return False
 
-    def _record(self, log: _TrialLog, keep_trace: bool, tt, taus, e, defl, zs, wrench,
-                fmag) -> None:
-        if keep_trace:
-            log.traces.append(np.column_stack([tt, taus, e + defl[:, :2], zs, wrench,
-                                               self._tilt_of(defl)]))
-        else:
-            log.traces.append(np.column_stack([fmag, np.hypot(defl[:, 0], defl[:, 1]),
-                                               self._tilt_of(defl)]))
-
-    def _result(self, log: _TrialLog, outcome: str, off: np.ndarray, path, table: _Table,
-                t: float, keep_trace: bool, final: float) -> TrialResult:
-        tr = np.vstack(log.traces) if log.traces else np.zeros((0, 12))
-        if keep_trace:
-            fmag = np.sqrt(np.sum(tr[:, 5:8] ** 2, axis=1))
-            defl_lat = np.hypot(*_defl_xy(tr, off, path))
-            tilt = tr[:, 11]
-        else:
-            fmag, defl_lat, tilt = tr[:, 0], tr[:, 1], tr[:, 2]
+    def _result(self, log: _TrialLog, outcome: str, off: np.ndarray, table: _Table,
+                t: float, keep_trace: bool) -> TrialResult:
         committed = outcome in ("engaged", "false_insert")
         return TrialResult(
             outcome=outcome, offset_m=(float(off[0]), float(off[1])),
@@ -407,15 +529,16 @@ class SimulatedBench:
             n_search_movements=log.n_moves, n_false_detections=log.n_false,
             n_lost_contact_outside=log.n_outside, n_overshoots=log.n_over,
             first_contact_fz_n=log.first_fz,
-            peak_force_n=float(fmag.max()) if len(fmag) else 0.0,
-            peak_sensor_fz_n=log.peak_sensor,
-            max_lateral_deflection_m=float(defl_lat.max()) if len(defl_lat) else 0.0,
-            max_tilt_rad=float(tilt.max()) if len(tilt) else 0.0,
-            final_offset_m=final,
-            samples=np.vstack(log.samples) if log.samples else np.zeros((0, 7)),
-            trace=tr if keep_trace else np.zeros((0, 12)),
+            peak_force_n=log.peak_f, peak_sensor_fz_n=log.peak_sensor,
+            max_lateral_deflection_m=log.max_lat, max_tilt_rad=log.max_tilt,
+            final_offset_m=log.commit_offset if committed else math.nan,
+            samples=np.array(log.samples, float).reshape(-1, 7),
+            trace=np.vstack(log.traces) if log.traces else np.zeros((0, 12)),
             events=tuple((ev.t_s, ev.note) for ev in log.entries),
             event_log=tuple(log.entries),
+            engaged_by_circle_rule=log.circle, shutdown_cause=log.shutdown_cause,
+            fz_after_lift_n=log.fz_after_lift, n_depth_limited=log.n_depth,
+            max_contact_residual_m=log.residual,
         )
 
     # ------------------------------------------------------------- identification
@@ -444,11 +567,6 @@ def _path_extent_x(path, duration_s: float) -> float:
         return float(a)
     cx, _ = path.position(np.linspace(0.0, duration_s, 4001))
     return float(np.max(np.abs(cx)))
-
-
-def _defl_xy(tr: np.ndarray, off: np.ndarray, path):
-    cx, cy = path.position(tr[:, 1])
-    return tr[:, 2] - (off[0] - cx), tr[:, 3] - (off[1] - cy)
 
 
 def calibrate_slope(

@@ -1,11 +1,19 @@
-"""Quasi-static contact of the peg's bottom face with the hole piece.
+"""Quasi-static contact of the peg's bottom face with the hole piece (geometry and
+the Python side of the solve; the compiled kernel is :mod:`.contact_kernel`).
 
-The bottom face (a disk of radius r) is sampled at rim and interior points
-(:func:`face_points`). For a batch of instants, :func:`solve_contact` returns the
-wrench on the peg and the mount's deflection. Points over the chamfer mouth have no
-support; elsewhere the deepest point carries a single-point contact force through
-a contact spring in series with the mount, Coulomb friction μ f_z along the table
-velocity (regularised below ``friction_smoothing_m_s``).
+Surfaces (hole frame, m): the top surface z_s(x, y) (:class:`~.surface.Surface`)
+outside the mouth; inside it the 45° chamfer, a cone of half-width w
+(``chamfer_width_m``) and height ``chamfer_height_m`` from the mouth radius R + w
+down to the hole radius R, z = z_s − tan α (R + w − ρ), tan α = height/width; and
+the open bore (ρ < R), which supports nothing (its wall is not modelled: the trial
+ends when the peg's bottom enters the bore, see :mod:`.bench`). The face (a disk of
+radius r) is sampled at rim and interior points (:func:`face_points`).
+
+Per instant the solve is an LCP over the face points (rigid unilateral contact with
+a small local compliance, the mount and the piece's vertical spring in series,
+Coulomb friction μ along the table velocity projected on the surface touched),
+solved exactly by an active-set method and linearised about the previous
+deflection (two passes). Its residual is returned and tested on 10^4 random states.
 """
 
 from __future__ import annotations
@@ -14,60 +22,71 @@ import math
 
 import numpy as np
 
-__all__ = ["face_points", "solve_contact"]
+from .contact_kernel import contact_batch, face_trig
+
+__all__ = ["face_trig", "face_points", "geometry_vector", "support_height", "relative_compliance",
+           "solve_contact"]
 
 
 def face_points(peg_radius_m: float, n_rim_points: int) -> np.ndarray:
-    """(N, 2) sample points of the bottom face in the tip frame (m): ``n_rim_points``
-    on the rim, half as many at 0.75 r, a quarter at 0.45 r, and the centre."""
-    r = peg_radius_m
-    n = n_rim_points
-    pts = []
-    for frac, m in ((1.0, n), (0.75, n // 2), (0.45, n // 4)):
-        ang = 2 * math.pi * (np.arange(m) + (0.5 if frac < 1 else 0.0)) / m
-        pts.append(np.column_stack([frac * r * np.cos(ang), frac * r * np.sin(ang)]))
-    pts.append(np.zeros((1, 2)))
-    return np.vstack(pts)
+    """(n, 2) sample points of the bottom face's rim in the tip frame (m).
+
+    The rim alone suffices: the face is rigid and every support surface here (plane,
+    cone, millimetre-scale waviness of µm amplitude) is met first, and held, at the
+    rim (the gap of a plane is linear over the disk, so it is smallest on the rim;
+    the cone rises with ρ). Interior points would only add work."""
+    ang = 2 * math.pi * np.arange(n_rim_points) / n_rim_points
+    return np.column_stack([peg_radius_m * np.cos(ang), peg_radius_m * np.sin(ang)])
 
 
-def solve_contact(p, q: np.ndarray, e_xy: np.ndarray, z: np.ndarray, v_table: np.ndarray,
-                  defl0: np.ndarray | None = None, iterations: int = 3):
-    """Contact for a batch of instants on the bench ``p`` (:class:`~.params.BenchParams`).
+def geometry_vector(p) -> np.ndarray:
+    """The kernel's geometry vector for bench parameters ``p`` (see
+    :mod:`.contact_kernel`)."""
+    s, ph = p.surface, p.peg_hole
+    return np.array([s.slope_x, s.slope_y, s.waviness_amplitude_m,
+                     2.0 * math.pi / s.waviness_wavelength_m, s.waviness_phase_x_rad,
+                     s.waviness_phase_y_rad, ph.hole_radius_m,
+                     ph.hole_radius_m + ph.chamfer_width_m,
+                     ph.chamfer_height_m / ph.chamfer_width_m,
+                     p.peg_tilt_rad[0], p.peg_tilt_rad[1]], float)
 
-    ``q`` the face points (:func:`face_points`); ``e_xy`` (n, 2) undeflected tip
-    offset from the hole centre; ``z`` (n,) robot height; ``v_table`` (n, 2) table
-    velocity. Returns the wrench (n, 6) on the peg and the deflection (n, 6).
-    """
-    n = len(z)
-    c = np.asarray(p.compliance)
-    tilt0 = np.asarray(p.peg_tilt_rad)
-    mouth_r2 = (p.peg_hole.hole_radius_m + p.peg_hole.chamfer_width_m) ** 2
-    defl = np.zeros((n, 6)) if defl0 is None else np.broadcast_to(defl0, (n, 6)).copy()
-    vn = np.sqrt(np.sum(v_table**2, axis=1) + p.friction_smoothing_m_s**2)
-    u = v_table / vn[:, None]
-    mu = p.friction_coefficient
-    fz = np.zeros(n)
-    g = np.zeros((n, 6))
-    for _ in range(iterations):
-        ex = e_xy[:, 0:1] + defl[:, 0:1] + q[None, :, 0]
-        ey = e_xy[:, 1:2] + defl[:, 1:2] + q[None, :, 1]
-        zs = p.surface.height(ex, ey)
-        thx = tilt0[0] + defl[:, 3:4]
-        thy = tilt0[1] + defl[:, 4:5]
-        zb = (z[:, None] + defl[:, 2:3]) + thx * q[None, :, 1] - thy * q[None, :, 0]
-        interf = zs - zb
-        interf[ex * ex + ey * ey < mouth_r2] = -np.inf
-        j = np.argmax(interf, axis=1)
-        ival = interf[np.arange(n), j]
-        qx = q[j, 0]
-        qy = q[j, 1]
-        g = np.column_stack([mu * u[:, 0], mu * u[:, 1], np.ones(n), qy, -qx,
-                             mu * (qx * u[:, 1] - qy * u[:, 0])])
-        cg = g @ c  # C symmetric: (C g)^T = g^T C
-        a = cg[:, 2] + qy * cg[:, 3] - qx * cg[:, 4]  # vertical compliance at contact
-        # ival already contains the deflection of the previous iterate (fz a);
-        # solve the fixed-contact linear problem exactly
-        rigid = np.where(np.isfinite(ival), ival + fz * a, -np.inf)
-        fz = np.maximum(rigid, 0.0) / (1.0 / p.contact_stiffness_n_m + a)
-        defl = fz[:, None] * cg
-    return fz[:, None] * g, defl
+
+def support_height(geo: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Height (m) of the piece's support under points (x, y): top surface, chamfer
+    cone, −inf over the bore."""
+    kw = geo[3]
+    h = geo[0] * x + geo[1] * y + geo[2] * np.sin(kw * x + geo[4]) * np.sin(kw * y + geo[5])
+    rho = np.hypot(x, y)
+    h = h - np.where(rho < geo[7], geo[8] * (geo[7] - rho), 0.0)
+    return np.where(rho < geo[6], -np.inf, h)
+
+
+def relative_compliance(p) -> np.ndarray:
+    """C_rel = C + e_z e_zᵀ / k_c: the mount in series with the piece's vertical spring."""
+    c = np.array(p.compliance, float)
+    c[2, 2] += 1.0 / p.contact_stiffness_n_m
+    return c
+
+
+def solve_contact(p, q: np.ndarray, trig: np.ndarray, geo: np.ndarray, crel: np.ndarray,
+                  e_xy: np.ndarray, z: np.ndarray, v_table: np.ndarray,
+                  d_rel0: np.ndarray | None = None, *, relin_m: float = 2e-5,
+                  entry_z_m: float = -math.inf):
+    """Contact for a sequence of instants on the bench ``p``: ``e_xy`` (n, 2)
+    undeflected tip offset from the hole centre, ``z`` (n,) robot height, ``v_table``
+    (n, 2) table velocity; each instant is linearised about the previous one's
+    relative deflection (the first about ``d_rel0``), and re-linearised (up to three
+    times) while its solution moves a face point by more than ``relin_m`` (the gap
+    is exactly linear in the deflection on a plane; this only matters at the chamfer's
+    edges). ``trig`` from :func:`.contact_kernel.face_trig`. Returns wrench (n, 6) on
+    the peg, mount deflection (n, 6), relative deflection (n, 6), |f| (n,) and the
+    summary of :func:`.contact_kernel.contact_batch` (with ``entry_z_m`` the height
+    the face's top must pass below to count as inside the bore)."""
+    d0 = np.zeros(6) if d_rel0 is None else np.asarray(d_rel0, float)
+    cfg = np.array([p.friction_smoothing_m_s, p.friction_coefficient,
+                    p.local_compliance_m_per_n, 1e-13, 60, relin_m, p.force_limit_n,
+                    entry_z_m])
+    return contact_batch(q, trig, geo, cfg, np.asarray(p.compliance, float), crel,
+                         np.ascontiguousarray(e_xy, dtype=float),
+                         np.ascontiguousarray(z, dtype=float),
+                         np.ascontiguousarray(v_table, dtype=float), d0)

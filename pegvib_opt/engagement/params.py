@@ -32,8 +32,20 @@ class BenchParams:
     (0, 1.75e-3): a 0.1° initial angular error of the peg about y;
     ``force_noise_n`` 1 N and ``moment_noise_nm`` 0.02 N·m per sample (a strain-gauge
     wrist sensor of the period with robot vibration; the controller's zero-force
-    threshold of 5 N is 5σ); ``dt_max_s`` 2 ms physics step (the table moves at most
-    0.05 mm per step).
+    threshold of 5 N is 5σ); ``dt_max_s`` 10 ms physics step (the table moves at most
+    0.25 mm per step; the contact solve is exact at each step and linearised about the
+    previous one, so the step only sets the time resolution of the stop delay and of
+    the force history).
+
+    Robot limits (what a real cell does instead of crushing the part):
+    ``force_limit_n`` 500 N, a protective stop as soon as the contact force exceeds
+    it (during the search: ``shutdown``; during the insertion: ``false_insert``, the
+    peg hit the surface); ``depth_limit_m`` 1 mm, the lowest search height below the
+    nominal surface the robot accepts (deeper targets are clamped and logged);
+    ``insertion_overtravel_m`` 1 mm: the Step-10 insertion moves the robot down by
+    the chamfer height plus this. ``local_compliance_m_per_n`` 1e-9 m/N: per-point
+    contact compliance that makes several simultaneous contacts well-posed (2e-4 of
+    the series compliance; 0.1 µm at 100 N).
     """
 
     peg_hole: PegHole = field(default_factory=PegHole)
@@ -49,9 +61,13 @@ class BenchParams:
     shutdown_force_n: float = 280.0
     shutdown_hold_s: float = 5.0
     z_speed_m_s: float = 0.05
-    dt_max_s: float = 2e-3
+    dt_max_s: float = 1e-2
     friction_smoothing_m_s: float = 1e-3
     n_rim_points: int = 64
+    force_limit_n: float = 500.0
+    depth_limit_m: float = 1.0e-3
+    insertion_overtravel_m: float = 1.0e-3
+    local_compliance_m_per_n: float = 1e-9
 
     def __post_init__(self) -> None:
         if not isinstance(self.peg_hole, PegHole):
@@ -73,7 +89,8 @@ class BenchParams:
         for name in ("force_noise_n", "moment_noise_nm"):
             object.__setattr__(self, name, _v.nonnegative(name, getattr(self, name)))
         for name in ("shutdown_force_n", "shutdown_hold_s", "z_speed_m_s",
-                     "friction_smoothing_m_s"):
+                     "friction_smoothing_m_s", "force_limit_n", "depth_limit_m",
+                     "insertion_overtravel_m", "local_compliance_m_per_n"):
             object.__setattr__(self, name, _v.positive(name, getattr(self, name)))
         object.__setattr__(self, "dt_max_s",
                            _v.in_range("dt_max_s", self.dt_max_s, 0.0, 0.02, lo_open=True,
@@ -93,8 +110,15 @@ class BenchParams:
         return 1.0 / (1.0 / self.contact_stiffness_n_m + _rim_compliance(self.compliance, r))
 
     @property
+    def effective_compliance_m_per_n(self) -> float:
+        """The series compliance a press test into the flat surface measures at a rim
+        contact: 1/k_c + c33 + r² c44 (the paper's 0.1 mm / 42 N)."""
+        return 1.0 / self.rim_stiffness_n_m
+
+    @property
     def capture_radius_m(self) -> float:
-        """w + cR: the largest tip offset with the bottom face inside the chamfer mouth."""
+        """w + cR: the largest tip offset with the bottom face inside the chamfer mouth
+        (the old circle rule, kept as a comparison)."""
         return self.peg_hole.chamfer_width_m + self.peg_hole.clearance_m
 
     def replace(self, **changes) -> BenchParams:
@@ -107,8 +131,15 @@ class BenchParams:
 class TrialResult:
     """One simulated trial. Times in s, forces N, lengths m.
 
-    ``outcome``: "engaged", "false_insert" (committed outside the mouth),
-    "shutdown" (> shutdown force for the hold time) or "timeout".
+    ``outcome``: "engaged" (the Step-10 insertion brought the peg's bottom into the
+    bore), "false_insert" (the insertion did not: the peg hit the surface, i.e. the
+    force limit, or the robot reached its insertion depth without entering),
+    "shutdown" (during the search: above the force limit, or above the shutdown force
+    for the hold time) or "timeout". ``engaged_by_circle_rule``: the old rule at the
+    commit (|e| ≤ w + c), None without a commit; ``shutdown_cause`` "force_limit" /
+    "force_hold" / ""; ``fz_after_lift_n`` the sensed f_z when the table starts after
+    the first Step-4 lift (NaN if none); ``n_depth_limited`` targets clamped at the
+    robot's depth limit; ``max_contact_residual_m`` the largest LCP residual.
     ``search_time_s``: table clock at the last stop command (the table's moving time
     up to the detection that ended the search, paper's "search time");
     ``table_time_s``: total table moving time including stop delays;
@@ -142,6 +173,11 @@ class TrialResult:
     trace: np.ndarray = field(repr=False)
     events: tuple[tuple[float, str], ...] = field(repr=False, default=())
     event_log: tuple[TrialEvent, ...] = field(repr=False, default=())
+    engaged_by_circle_rule: bool | None = None
+    shutdown_cause: str = ""
+    fz_after_lift_n: float = math.nan
+    n_depth_limited: int = 0
+    max_contact_residual_m: float = 0.0
 
     TRACE_COLUMNS = ("t_s", "tau_s", "ex_m", "ey_m", "z_m", "fx_n", "fy_n", "fz_n",
                      "mx_nm", "my_nm", "mz_nm", "tilt_rad")
@@ -165,6 +201,10 @@ class TrialResult:
             "max_lateral_deflection_mm": self.max_lateral_deflection_m / _MM,
             "max_tilt_deg": math.degrees(self.max_tilt_rad),
             "final_offset_mm": self.final_offset_m / _MM,
+            "circle_rule_engaged": self.engaged_by_circle_rule,
+            "shutdown_cause": self.shutdown_cause,
+            "fz_after_lift_n": self.fz_after_lift_n,
+            "n_depth_limited": self.n_depth_limited,
         }
 
 

@@ -67,10 +67,13 @@ class StrategyParams:
       is high enough that a drop of the surface by (1 − s)F_z,s/k ≈ 0.08 mm along the
       sweep does not lift the peg off (start points are mid-range, so the sweep sees at
       most about half the 0.1 mm height span below them), and low enough that the
-      largest force during the search, ≈ (2 − s) F_z,s, is a quarter of 280 N. (On the
-      bench Eq 4.3 with the mount's c33 alone lifts only c33/(c33 + r²c44 + 1/k_c) ≈ 80 %
-      of the way, so the force after the lift is ≈ 50–60 N rather than 34 N.)
-    * ``c33_m_per_n``: the mount's c33 (the workflow feeds the identified value).
+      largest force during the search, ≈ (2 − s) F_z,s, is a quarter of 280 N.
+    * ``c33_m_per_n``: the compliance in Eq 4.3. Default the paper's effective
+      (series) compliance, 0.1 mm per 42 N, which the workflow replaces by the value
+      a press test into the flat surface identifies. The mount's own c33 is the
+      alternative (the study shows both): in series with the contact it lifts only
+      c33/(c33 + r²c44 + 1/k_c) ≈ 80 % of the way, so the force after the lift stays
+      near F_z,s instead of (1 − s) F_z,s.
     * ``angular_error_max_rad`` 1°: bound on the angle between the peg's bottom face
       and the top surface: surface tilt (≈ 0.43°) + peg misalignment (0.1°) + mount
       rotation under load (≲ 0.3°), with margin. h2 = 2 r sin 1° ≈ 0.44 mm.
@@ -80,7 +83,7 @@ class StrategyParams:
     h_t_m: float = 0.3e-3
     f_zs_n: float = 42.0
     safety_factor: float = 0.2
-    c33_m_per_n: float = 1.9e-6  # the default mount's axial compliance (mount_compliance)
+    c33_m_per_n: float = 0.1e-3 / 42.0  # the paper's effective compliance, 0.1 mm per 42 N
     angular_error_max_rad: float = math.radians(1.0)
     peg_radius_m: float = 12.65e-3
     zero_force_n: float = 5.0

@@ -20,7 +20,7 @@ class Surface:
     z_s = slope_x·x + slope_y·y + a_w·sin(2πx/λ + φ_x)·sin(2πy/λ + φ_y).
 
     Defaults and why:
-    * ``slope_y`` = 0.00758 (0.43°), ``slope_x`` = 0: the tilt is the input
+    * ``slope_y`` = 0.00849 (0.49°), ``slope_x`` = 0: the tilt is the input
       calibration the issue asks for. It was chosen (``calibrate_slope`` in the
       engagement workflow reproduces it) so that the noise-free 25 Hz peak-to-valley
       f_z of the paper's contact-force experiment (A = B = 4 mm, ω = 4 rad/s, 0.2 mm
@@ -32,7 +32,7 @@ class Surface:
     """
 
     slope_x: float = 0.0
-    slope_y: float = 0.00758
+    slope_y: float = 0.00849
     waviness_amplitude_m: float = 3e-6
     waviness_wavelength_m: float = 25e-3
     waviness_phase_x_rad: float = 0.3

@@ -74,7 +74,7 @@ DEFAULTS: dict[str, dict[str, Any]] = {
     "sweep": {"uncertainty_side_mm": 11.18, "k": 1.1, "theta_deg": 0.0,
               "omega_rad_s": "eq3.11", "insertion_speed_mm_s": 50.0, "t_max_s": 60.0},
     "bench": {"friction_coefficient": 0.2, "stop_delay_s": 0.19, "sample_rate_hz": 25.0,
-              "force_noise_n": 1.0, "moment_noise_nm": 0.02, "surface_slope_y": 0.00758,
+              "force_noise_n": 1.0, "moment_noise_nm": 0.02, "surface_slope_y": 0.00849,
               "waviness_amplitude_mm": 0.003, "recalibrate_slope": False,
               "target_ptv_n": 42.0, "peg_tilt_deg": [0.0, 0.1]},
     "strategy": {"h_t_mm": 0.3, "safety_factor": 0.2, "angular_error_max_deg": 1.0,

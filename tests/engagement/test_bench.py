@@ -67,8 +67,7 @@ def test_rim_contact_gives_42_n_per_0p1_mm():
     # 0.1 mm further is resisted by contact spring + c33 + r^2 c44 in series
     b = SimulatedBench(_quiet())
     z0 = b.contact_height(FAR)
-    w, _ = b._contact(np.array([FAR]), np.array([z0 - 0.1e-3]), np.zeros((1, 2)),
-                      iterations=10)
+    w = b._contact(np.array([FAR]), np.array([z0 - 0.1e-3]), np.zeros((1, 2)))[0]
     k = b.p.rim_stiffness_n_m
     assert k == pytest.approx(42.0 / 0.1e-3, rel=1e-9)
     assert w[0, 2] == pytest.approx(42.0, rel=0.01)
@@ -127,11 +126,49 @@ def test_controller_sees_only_the_observation():
     assert np.allclose(dts, 1 / 25.0)
 
 
-def test_bottom_face_inside_mouth_has_no_force():
+def test_peg_over_the_bore_has_no_force():
     b = SimulatedBench(_quiet())
-    for r, zero in ((2.0e-3, True), (2.6e-3, False)):
-        w, _ = b._contact(np.array([[r, 0.0]]), np.array([-0.3e-3]), np.zeros((1, 2)))
-        assert (w[0, 2] == 0.0) == zero
+    # |e| < c: the whole face is over the bore, whatever the height
+    w = b._contact(np.array([[0.03e-3, 0.0]]), np.array([-1.0e-3]), np.zeros((1, 2)))[0]
+    assert np.all(w == 0.0)
+
+
+@pytest.mark.parametrize("d_mm", [0.8, 1.5, 2.1])
+def test_slow_straight_approach_onto_the_chamfer_matches_the_cone(d_mm):
+    """Closed form: a level, frictionless peg at offset d (c < d < w + c) first touches
+    the 45° cone with its rim point at ρ0 = d + r, height −tan α (R + w − ρ0). Pressed
+    Δ further, the force is along the cone normal n = (−sin α, 0, cos α) (towards the
+    axis and up) with magnitude Δ cos α / (aᵀ C_rel a + c_loc), a = (n, q × n),
+    q = (r, 0, 0), C_rel the mount plus the piece's vertical spring."""
+    p = _quiet(z_speed_m_s=2e-3, surface=Surface(slope_y=0.0, waviness_amplitude_m=0.0),
+               depth_limit_m=5e-3)
+    b = SimulatedBench(p)
+    ph = p.peg_hole
+    r, R, w = ph.peg_radius_m, ph.hole_radius_m, ph.chamfer_width_m
+    tan_a = ph.chamfer_height_m / ph.chamfer_width_m
+    alpha = math.atan(tan_a)
+    d = d_mm * 1e-3
+    z_touch = -tan_a * (R + w - (d + r))
+    assert b.contact_height((d, 0.0)) == pytest.approx(z_touch, abs=1e-12)
+    target = z_touch - 0.3e-3
+    ctl = Scripted([(lambda o: True, Command(z_target_m=target))])
+    path = LissajousPath(1e-3, 1e-3, 1.0, 1.1, 0.0)  # the table never starts
+    res = b.run_trial(ctl, path, (d, 0.0), start_height_m=z_touch + 0.1e-3, t_max_s=0.3)
+    tr = res.trace
+    n = np.array([-math.sin(alpha), 0.0, math.cos(alpha)])
+    a = np.concatenate([n, np.cross([r, 0.0, 0.0], n)])
+    crel = np.array(p.compliance)
+    crel[2, 2] += 1.0 / p.contact_stiffness_n_m
+    k = math.cos(alpha) / (a @ crel @ a + p.local_compliance_m_per_n)
+    depth = z_touch - tr[:, 4]
+    f = tr[:, 5:8]
+    pressed = depth > 0.02e-3
+    assert pressed.sum() > 20  # a slow approach: many steps in contact
+    np.testing.assert_allclose(np.linalg.norm(f[pressed], axis=1), k * depth[pressed],
+                               rtol=1e-6)
+    unit = f[pressed] / np.linalg.norm(f[pressed], axis=1)[:, None]
+    np.testing.assert_allclose(unit, np.broadcast_to(n, unit.shape), atol=1e-9)
+    assert np.all(np.linalg.norm(f[depth < -1e-9], axis=1) == 0.0)  # no force before
 
 
 # ------------------------------------------------------------- table, delay, shutdown
