@@ -39,6 +39,8 @@ __all__ = [
     "ablations",
     "sensitivity_grid",
     "compliance_identification",
+    "effective_compliance",
+    "prediction_bands",
 ]
 
 #: The paper's chapter-4 numbers the study compares with (PAPER-GUIDE.md).
@@ -63,18 +65,15 @@ def eight_points(a_m: float, b_m: float) -> np.ndarray:
                     float)
 
 
-def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """Wilson score interval for a binomial proportion (95 % for z = 1.96).
+def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval for a binomial proportion (scipy's ``binomtest``);
+    (NaN, NaN) for n = 0."""
+    from scipy.stats import binomtest
 
-    Hand-written (five lines) rather than ``scipy.stats.binomtest(...).proportion_ci``
-    because scipy fixes z at the exact normal quantile; the test checks both agree."""
     if n <= 0:
         return (math.nan, math.nan)
-    p = successes / n
-    den = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / den
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, c - h), min(1.0, c + h))
+    ci = binomtest(int(successes), int(n)).proportion_ci(confidence, method="wilson")
+    return (float(ci.low), float(ci.high))
 
 
 def predicted_sweep_times(path: LissajousPath, tolerance, uncertainty) -> dict[str, float]:
@@ -151,6 +150,23 @@ def summarise(df: pd.DataFrame, label: str) -> dict[str, Any]:
     out["max_lateral_deflection_mm_mean"] = float(df["max_lateral_deflection_mm"].mean())
     out["max_lateral_deflection_mm_max"] = float(df["max_lateral_deflection_mm"].max())
     out["max_tilt_deg_max"] = float(df["max_tilt_deg"].max())
+    if "shutdown_cause" in df:
+        for cause in ("force_limit", "force_hold"):
+            out[f"shutdown_{cause}"] = float((df["shutdown_cause"] == cause).mean())
+    if "fz_after_lift_n" in df:
+        v = df["fz_after_lift_n"].to_numpy(float)
+        v = v[np.isfinite(v)]
+        out["fz_after_lift_n_mean"] = float(v.mean()) if len(v) else math.nan
+        out["fz_after_lift_n_max"] = float(v.max()) if len(v) else math.nan
+    if "n_depth_limited" in df:
+        out["depth_limited_per_trial"] = float(df["n_depth_limited"].mean())
+    if "circle_rule_engaged" in df:
+        com = df[df["outcome"].isin(["engaged", "false_insert"])]
+        out["circle_rule_success_rate"] = float(
+            (com["circle_rule_engaged"] == True).sum() / n) if n else math.nan  # noqa: E712
+        out["circle_rule_agreement"] = float(
+            ((com["circle_rule_engaged"] == True) == com["success"]).mean()  # noqa: E712
+        ) if len(com) else math.nan
     return out
 
 
@@ -207,25 +223,34 @@ def run_points(bench: SimulatedBench, path, strategy: StrategyParams, points_m: 
 
 
 # --------------------------------------------------------------------- ablations
-def ablation_variants(strategy: StrategyParams) -> dict[str, StrategyParams]:
-    """The full strategy and its three ablations (no move-up, no h2 check, neither)."""
-    return {
+def ablation_variants(strategy: StrategyParams,
+                      mount_c33_m_per_n: float | None = None) -> dict[str, StrategyParams]:
+    """The full strategy and its three ablations (no move-up, no h2 check, neither);
+    with ``mount_c33_m_per_n`` also the full strategy with the mount's c33 in Eq 4.3
+    instead of the effective compliance (``full_mount_c33``)."""
+    out = {
         "full": strategy,
         "no_move_up": strategy.replace(move_up=False),
         "no_h2_check": strategy.replace(verify_h2=False),
         "neither": strategy.replace(move_up=False, verify_h2=False),
     }
+    if mount_c33_m_per_n is not None:
+        out["full_mount_c33"] = strategy.replace(c33_m_per_n=mount_c33_m_per_n)
+    return out
 
 
 def ablations(bench_params: BenchParams, path, strategy: StrategyParams, points_m: np.ndarray,
               *, half_x_m: float, half_y_m: float, n_trials: int, seed: int, t_max_s: float,
-              predicted_s: float, batch: int = 25, n_jobs: int = 1, progress: bool = False):
+              predicted_s: float, mount_c33_m_per_n: float | None = None, batch: int = 25,
+              n_jobs: int = 1, progress: bool = False):
     """Each variant of :func:`ablation_variants` on the points (noise seed ``seed``)
-    and a Monte Carlo of ``n_trials`` (seed ``seed + 100 + variant index``).
-    Returns (summary table, per-point table)."""
+    and a Monte Carlo of ``n_trials`` (seed ``seed + 100 + variant index``; the
+    ``full_mount_c33`` variant uses the full strategy's seed, so the two Eq 4.3
+    compliances are compared on the same trials). Returns (summary, per-point table)."""
     bench = SimulatedBench(bench_params)
     rows, pts = [], []
-    for vi, (name, sp) in enumerate(ablation_variants(strategy).items()):
+    for vi, (name, sp) in enumerate(ablation_variants(strategy, mount_c33_m_per_n).items()):
+        vi = 0 if name == "full_mount_c33" else vi
         pdf, _ = run_points(bench, path, sp, points_m, seed=seed, t_max_s=t_max_s,
                             predicted_s=predicted_s, label=name)
         pts.append(pdf)
@@ -236,6 +261,8 @@ def ablations(bench_params: BenchParams, path, strategy: StrategyParams, points_
         row["points_engaged"] = int(pdf["success"].sum())
         row["points_false_insert"] = int((pdf["outcome"] == "false_insert").sum())
         row["points_peak_force_n_max"] = float(pdf["peak_force_n"].max())
+        row["points_fz_after_lift_n_max"] = float(pdf["fz_after_lift_n"].max())
+        row["c33_eq4_3_m_per_n"] = sp.c33_m_per_n
         rows.append(row)
     return pd.DataFrame(rows), pd.concat(pts)
 
@@ -268,6 +295,65 @@ def sensitivity_grid(bench_params: BenchParams, path: LissajousPath, strategy: S
                      "h2_mm": strategy.h2_m / _MM, "safety_factor": strategy.safety_factor,
                      "omega_rad_s": sub.omega_rad_s, **summarise(df, "full")})
     return pd.DataFrame(rows).drop(columns=["variant"])
+
+
+# -------------------------------------------------- effective compliance (Eq 4.3)
+def effective_compliance(bench: SimulatedBench, *, offset_m: tuple[float, float],
+                         depths_m: Sequence[float], seed: int) -> dict[str, Any]:
+    """Press tests into the flat surface, as a user would run them on a real cell:
+    the peg is pressed to each depth below first contact at ``offset_m`` (table
+    still) and the sensed f_z recorded; a least-squares line (scipy ``linregress``)
+    gives the stiffness, its inverse the effective (series) compliance used in
+    Eq 4.3. Returns the table, the compliance (m/N), the stiffness (N/m) and the
+    fit's standard error."""
+    from scipy.stats import linregress
+
+    d = np.asarray(depths_m, float)
+    if len(d) < 2:
+        raise ValueError("depths_m needs at least two depths")
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 5]))
+    fz = bench.press_test(offset_m, d, rng=rng)
+    fit = linregress(d, fz)
+    table = pd.DataFrame({"depth_mm": d / _MM, "fz_sensed_n": fz})
+    return {"table": table, "compliance_m_per_n": 1.0 / fit.slope,
+            "stiffness_n_m": float(fit.slope), "stiffness_stderr_n_m": float(fit.stderr)}
+
+
+# ------------------------------------------------------------ prediction bands
+def prediction_bands(bench_params: BenchParams, path: LissajousPath, strategy: StrategyParams,
+                     point_m: tuple[float, float], *, amplitude_m: float,
+                     depth_m: float, duration_s: float, seed: int,
+                     friction_coefficient: Sequence[float], center_height_m: Sequence[float],
+                     slope_scale: Sequence[float]) -> pd.DataFrame:
+    """Sensitivity of the bench's predictions to the uncertain inputs, one at a time:
+    the noise-free peak-to-valley f_z at amplitude ``amplitude_m`` (ω = 4 rad/s, the
+    paper's A = 8 mm experiment) and the first-contact f_z at ``point_m`` (the
+    paper's point 5), for each μ, compliance-centre height (the mount rebuilt with
+    :func:`~.mount.mount_compliance`, contact spring unchanged) and surface-slope
+    scale. Row ``nominal`` first."""
+    from .mount import mount_compliance
+
+    cases = [("nominal", math.nan, bench_params)]
+    cases += [("friction_coefficient", m, bench_params.replace(friction_coefficient=m))
+              for m in friction_coefficient]
+    cases += [("center_height_mm", h / _MM, bench_params.replace(
+        compliance=mount_compliance(center_height_m=h))) for h in center_height_m]
+    surf = bench_params.surface
+    cases += [("slope_scale", f, bench_params.replace(surface=surf.with_slope(
+        f * surf.slope_x, f * surf.slope_y))) for f in slope_scale]
+    sweep = LissajousPath(amplitude_m, amplitude_m, 4.0, path.k, path.theta_rad)
+    rows = []
+    for name, value, bp in cases:
+        quiet = SimulatedBench(bp.replace(force_noise_n=0.0, moment_noise_nm=0.0))
+        rec = quiet.contact_force_sweep(sweep, depth_m=depth_m, duration_s=duration_s)
+        rng = np.random.default_rng(np.random.SeedSequence([seed, 6]))
+        r = SimulatedBench(bp).run_trial(ForceStrategy(strategy), path, point_m, rng=rng,
+                                         t_max_s=10.0)
+        rows.append({"parameter": name, "value": value,
+                     "ptv_fz_true_n": rec.ptv_true_fz_n,
+                     "point_first_contact_fz_n": r.first_contact_fz_n,
+                     "rim_stiffness_n_per_0p1mm": bp.rim_stiffness_n_m * 1e-4})
+    return pd.DataFrame(rows)
 
 
 # -------------------------------------------------------------------- compliance

@@ -29,10 +29,22 @@ def sensitivity_note(sens: pd.DataFrame, col: str, fmt: str) -> str:
     return "; ".join(parts)
 
 
+def _band(bands: pd.DataFrame | None, col: str) -> tuple[float, float, str]:
+    """(lo, hi, text) of a prediction over the one-at-a-time bands."""
+    if bands is None or not len(bands):
+        return math.nan, math.nan, ""
+    v = bands[col].to_numpy(float)
+    parts = [f"{r['parameter']} {r['value']:g}: {r[col]:.1f}" for _, r in bands.iterrows()
+             if r["parameter"] != "nominal"]
+    return float(np.nanmin(v)), float(np.nanmax(v)), (
+        f"band {np.nanmin(v):.1f}-{np.nanmax(v):.1f} over " + "; ".join(parts))
+
+
 def reproduction_table(*, a_m: float, limits, omega_rad_s: float, predicted: dict[str, float],
                        reading_label: str, bench_params, strategy, comp: dict[str, Any],
-                       cf: pd.DataFrame, pts: pd.DataFrame, abl: pd.DataFrame,
-                       summ: dict[str, Any], fzs: float, sens: pd.DataFrame) -> pd.DataFrame:
+                       press: dict[str, Any] | None = None, cf: pd.DataFrame,
+                       pts: pd.DataFrame, abl: pd.DataFrame, summ: dict[str, Any], fzs: float,
+                       sens: pd.DataFrame, bands: pd.DataFrame | None = None) -> pd.DataFrame:
     """Every chapter-4 claim of PAPER-GUIDE.md against the study's results (explicit
     arguments: the setup's numbers and the experiments' tables)."""
     t = ClaimsTable()
@@ -57,10 +69,10 @@ def reproduction_table(*, a_m: float, limits, omega_rad_s: float, predicted: dic
                unit="N", reason="bench calibration: contact spring chosen so a rim contact in "
                "series with the mount gives 42 N per 0.1 mm")
     h_lim = bench_params.shutdown_force_n / k_rim / _MM
-    t.number("h_t limit (280/42)*0.1 mm", paper_value=0.67, our_value=h_lim, unit="mm",
-             tol=0.02, our_decimals=3,
-             reason=f"follows from the 42 N/0.1 mm input; we use h_t = "
-                    f"{strategy.h_t_m / _MM:g} mm")
+    t.restated("h_t limit (280/42)*0.1 mm", kind="input", paper="0.67 mm",
+               ours=f"{h_lim:.3f} mm", paper_value=0.67, our_value=h_lim, unit="mm",
+               reason=f"280 N over the input stiffness (42 N/0.1 mm): restates two inputs; "
+                      f"we use h_t = {strategy.h_t_m / _MM:g} mm")
     a4 = cf[np.isclose(cf["amplitude_mm"], 4.0)]
     a8 = cf[np.isclose(cf["amplitude_mm"], 8.0)]
     if len(a4):
@@ -73,27 +85,33 @@ def reproduction_table(*, a_m: float, limits, omega_rad_s: float, predicted: dic
                           f"F_z,s used = {fzs:.1f} N")
     if len(a8):
         v = float(a8["ptv_fz_n"].mean())
+        lo, hi, txt = _band(bands, "ptv_fz_true_n")
         t.number("peak-to-valley fz at A = 8 mm, 0.2 mm deep (N)", paper_value=65.0,
                  our_value=v, unit="N", tol=0.15, our_decimals=1,
+                 ours=f"{v:.1f} N (band {lo:.1f}-{hi:.1f} N)",
                  reason="prediction of the bench (tilt calibrated at 4 mm only); mean over "
-                        "omega")
+                        f"omega; noise-free {txt} N")
     spread = max((float(g["ptv_fz_true_n"].max() - g["ptv_fz_true_n"].min())
                   for _, g in cf.groupby("amplitude_mm")), default=math.nan)
-    t.qualitative("peak-to-valley fz independent of omega (4, 5, 6 rad/s): spread (N)",
-                  verdict="holds" if spread < 3.0 else "contradicted", paper="0 N",
-                  ours=f"{spread:.2f} N", paper_value=0.0, our_value=spread, unit="N",
-                  reason="largest noise-free spread over omega at one amplitude (holds if "
-                         "< 3 N); quasi-static bench, so speed enters only through the "
-                         "friction direction")
+    t.restated("peak-to-valley fz independent of omega (4, 5, 6 rad/s): spread (N)",
+               kind="model", paper="0 N", ours=f"{spread:.2f} N", paper_value=0.0,
+               our_value=spread, unit="N",
+               reason="built into the quasi-static bench (speed enters only through the "
+                      "friction direction), so it cannot confirm the paper; largest "
+                      "noise-free spread over omega at one amplitude")
     p5 = pts[pts["point"] == 5].iloc[0]
-    t.number("point 5 first-contact fz (N)", paper_value=115.0,
-             our_value=float(p5["first_contact_fz_n"]), unit="N", tol=0.15, our_decimals=1,
+    v5 = float(p5["first_contact_fz_n"])
+    lo, hi, txt = _band(bands, "point_first_contact_fz_n")
+    t.number("point 5 first-contact fz (N)", paper_value=115.0, our_value=v5, unit="N",
+             tol=0.15, our_decimals=1, ours=f"{v5:.1f} N (band {lo:.1f}-{hi:.1f} N)",
              reason=f"depends on h_t (ours {strategy.h_t_m / _MM:g} mm, paper's not given) "
-                    "and the surface height at the point")
-    t.number("point 5 search time (s)", paper_value=0.172, our_value=float(p5["search_time_s"]),
-             unit="s", tol=0.25, our_decimals=3,
-             reason="point 5 placed at (A, B), the direction the table first moves; 25 Hz "
-                    "samples quantise the time to 0.04 s")
+                    f"and the surface height at the point; sensed, {txt} N")
+    t.restated("point 5 search time (s)", kind="model", paper="0.172 s",
+               ours=f"{float(p5['search_time_s']):.3f} s", paper_value=0.172,
+               our_value=float(p5["search_time_s"]), unit="s",
+               reason="point 5 is placed at (A, B), the direction the table first moves, "
+                      "so that a time like 0.172 s is reachable: a modelling choice (Fig 4.6 "
+                      "is lost); 25 Hz samples quantise the time to 0.04 s")
     for pt, moves in ((3, 3), (8, 2)):
         row = pts[pts["point"] == pt].iloc[0]
         t.number(f"point {pt} search movements", paper_value=moves,
@@ -108,11 +126,7 @@ def reproduction_table(*, a_m: float, limits, omega_rad_s: float, predicted: dic
                     f"/8 below our predicted {predicted['at_omega']:.2f} s; false detections "
                     "(stop delay carries the peg out of the mouth) add search time")
     _strategy_rows(t, abl, summ, sens)
-    t.restated("identified c33 fed to Eq 4.3 (m/N)", kind="input", paper="c33",
-               ours=f"{comp['estimate'].c33_m_per_n:.4g}",
-               our_value=comp["estimate"].c33_m_per_n, unit="m/N",
-               reason=f"true {comp['c33_true']:.4g}; whole-matrix scaled error "
-                      f"{comp['error']:.3%}")
+    _compliance_rows(t, strategy, comp, press, pts, abl, fzs)
     return t.frame()
 
 
@@ -130,8 +144,14 @@ def _strategy_rows(t: ClaimsTable, abl: pd.DataFrame, summ: dict, sens: pd.DataF
         "strategy removes Problem 2 (force, deflection); peak force without / with move-up (N)",
         verdict="holds" if nomu["peak_force_n_max"] > full["peak_force_n_max"] else "contradicted",
         paper="solved", ours=f"{nomu['peak_force_n_max']:.0f} / {full['peak_force_n_max']:.0f}",
-        reason=f"holds if the move-up lowers the peak force; shutdowns without move-up "
-               f"{nomu['shutdown']:.3f}, with {full['shutdown']:.3f}; max lateral deflection "
+        reason=f"holds if the move-up lowers the peak force (the robot's force limit "
+               f"stops the search at 500 N, its depth limit clamps the h2 move-downs; a "
+               f"crash is never counted as engaged); shutdowns without move-up "
+               f"{nomu['shutdown']:.3f} (force limit {nomu.get('shutdown_force_limit', 0):.3f}, "
+               f"280 N held {nomu.get('shutdown_force_hold', 0):.3f}), depth-limited targets "
+               f"per trial {nomu.get('depth_limited_per_trial', 0):.2f}, engaged "
+               f"{nomu['success_rate']:.3f}; with move-up shutdowns {full['shutdown']:.3f}; "
+               f"max lateral deflection "
                f"{nomu['max_lateral_deflection_mm_max']:.2f} vs "
                f"{full['max_lateral_deflection_mm_max']:.2f} mm")
     t.number(
@@ -139,16 +159,59 @@ def _strategy_rows(t: ClaimsTable, abl: pd.DataFrame, summ: dict, sens: pd.DataF
         our_value=summ["fraction_search_below_predicted"], unit="", tol=0.02, our_decimals=3,
         reason=f"Monte Carlo n = {summ['n_trials']}: success {summ['success_rate']:.3f} "
         f"[{summ['success_ci95_lo']:.3f}, {summ['success_ci95_hi']:.3f}], search time mean "
-        f"{summ['search_time_s_mean']:.2f} s, P95 {summ['search_time_s_p95']:.2f} s; failures "
-        f"are timeouts near the edges of U where the table carries the peg out of the "
-        f"mouth during t_d each time (overshoots per trial "
-        f"{summ['overshoots_per_trial']:.2f}); success rate by setting: "
+        f"{summ['search_time_s_mean']:.2f} s, P95 {summ['search_time_s_p95']:.2f} s; outcomes "
+        f"false insertion {summ['false_insert']:.3f}, shutdown {summ['shutdown']:.3f}, timeout "
+        f"{summ['timeout']:.3f} (overshoots per trial {summ['overshoots_per_trial']:.2f}, "
+        f"zero-force stops outside the mouth {summ['lost_contact_outside_per_trial']:.2f}); "
+        f"success rate by setting: "
         + sensitivity_note(sens, "success_rate", ".3f"))
     pk = summ["peak_force_n_max"]
     t.qualitative(
         "vertical force stays below 280 N during the search (ch. 5)",
         verdict="holds" if pk <= 280.0 else "contradicted", paper="280 N", ours=f"{pk:.1f} N",
         paper_value=280.0, our_value=pk, unit="N",
-        reason="largest true contact force over all Monte Carlo trials: brief peaks after the "
-               "h2 move-down of a false detection (no shutdown: it needs ~5 s above 280 N); "
-               "largest force by setting: " + sensitivity_note(sens, "peak_force_n_max", ".0f"))
+        reason="largest true contact force over all Monte Carlo trials (search and "
+               "insertion); largest force by setting: " + sensitivity_note(sens, "peak_force_n_max", ".0f"))
+
+
+def _compliance_rows(t: ClaimsTable, strategy, comp: dict, press: dict | None,
+                     pts: pd.DataFrame, abl: pd.DataFrame, fzs: float) -> None:
+    """Eq 4.3's compliance (effective from press tests vs the mount's c33) and what
+    the move-up does with each; the engagement rule against the old circle rule."""
+    c_eff = press["compliance_m_per_n"] if press else math.nan
+    t.restated("compliance in Eq 4.3 (m/N): effective (press test) vs mount c33 (cvxpy)",
+               kind="input", paper=f"{0.1e-3 / 42:.4g} (0.1 mm / 42 N)",
+               ours=f"{strategy.c33_m_per_n:.4g} used; effective {c_eff:.4g}, mount c33 "
+                    f"{comp['estimate'].c33_m_per_n:.4g}",
+               paper_value=0.1e-3 / 42, our_value=strategy.c33_m_per_n, unit="m/N",
+               reason=f"press tests into the flat surface give the series compliance "
+                      f"(mount + contact); mount c33 identified from a calibration record, "
+                      f"true {comp['c33_true']:.4g}, whole-matrix scaled error "
+                      f"{comp['error']:.3%}")
+    lift = float(pts["fz_after_lift_n"].max())
+    full = abl[abl["variant"] == "full"].iloc[0]
+    alt = abl[abl["variant"] == "full_mount_c33"]
+    alt_txt = ""
+    if len(alt):
+        a = alt.iloc[0]
+        alt_txt = (f"; with the mount c33 instead: force after the lift up to "
+                   f"{a['points_fz_after_lift_n_max']:.1f} N at the 8 points, Monte Carlo "
+                   f"success {a['success_rate']:.3f} [{a['success_ci95_lo']:.3f}, "
+                   f"{a['success_ci95_hi']:.3f}] vs {full['success_rate']:.3f} "
+                   f"[{full['success_ci95_lo']:.3f}, {full['success_ci95_hi']:.3f}] "
+                   f"(n = {int(a['n_trials'])}, same seeds)")
+    t.qualitative("after the Step-4 move-up (Eq 4.3) the force is below the safe value F_z,s",
+                  verdict="holds" if lift < fzs else "contradicted",
+                  paper="below F_z,s", ours=f"max {lift:.1f} N at the 8 points",
+                  paper_value=fzs, our_value=lift, unit="N",
+                  reason=f"holds if the largest sensed f_z when the table starts after a lift "
+                         f"is below F_z,s = {fzs:.1f} N, with the effective compliance"
+                         + alt_txt)
+    agree = full.get("circle_rule_agreement", math.nan)
+    t.restated("engagement judged by the peg entering the bore (old rule: |e| <= w + c)",
+               kind="model", paper="chamfer guides the peg in within w + c",
+               ours=f"entry rule and circle rule agree on {agree:.3f} of committed trials",
+               our_value=agree, unit="",
+               reason=f"the insertion is simulated against the chamfer cone and bore; circle "
+                      f"rule success rate {full.get('circle_rule_success_rate', math.nan):.3f} "
+                      f"vs entry {full['success_rate']:.3f} (full strategy, ablation runs)")

@@ -76,15 +76,19 @@ DEFAULTS: dict[str, dict[str, Any]] = {
     "bench": {"friction_coefficient": 0.2, "stop_delay_s": 0.19, "sample_rate_hz": 25.0,
               "force_noise_n": 1.0, "moment_noise_nm": 0.02, "surface_slope_y": 0.00849,
               "waviness_amplitude_mm": 0.003, "recalibrate_slope": False,
-              "target_ptv_n": 42.0, "peg_tilt_deg": [0.0, 0.1]},
+              "target_ptv_n": 42.0, "peg_tilt_deg": [0.0, 0.1], "force_limit_n": 500.0,
+              "depth_limit_mm": 1.0},
     "strategy": {"h_t_mm": 0.3, "safety_factor": 0.2, "angular_error_max_deg": 1.0,
-                 "zero_force_n": 5.0, "f_zs_n": "measured", "c33": "identified"},
+                 "zero_force_n": 5.0, "f_zs_n": "measured", "c33": "effective"},
+    "press_test": {"offset_mm": [-30.0, 0.0], "depths_mm": [0.05, 0.1, 0.15, 0.2, 0.25]},
     "compliance": {"n_records": 60, "n_few": 4, "n_few_seeds": 20},
     "contact_force": {"amplitudes_mm": [4.0, 8.0], "omegas_rad_s": [4.0, 5.0, 6.0],
                       "depth_mm": 0.2, "duration_s": 10.0},
     "monte_carlo": {"n_trials": 1000, "n_ablation_trials": 300, "batch": 25},
     "sensitivity": {"n_trials": 100, "angular_error_max_deg": [0.5, 0.75, 1.0],
                     "safety_factor": [0.1, 0.2, 0.5], "omega_scale": [0.5, 0.75, 1.0]},
+    "bands": {"friction_coefficient": [0.1, 0.3], "center_height_mm": [30.0, 70.0],
+              "slope_scale": [0.8, 1.2]},
 }
 
 
@@ -129,6 +133,8 @@ class Setup:
             sample_rate_hz=bc["sample_rate_hz"], force_noise_n=bc["force_noise_n"],
             moment_noise_nm=bc["moment_noise_nm"],
             peg_tilt_rad=tuple(math.radians(_v.finite("peg_tilt_deg", x)) for x in tilt),
+            force_limit_n=bc["force_limit_n"],
+            depth_limit_m=_v.positive("depth_limit_mm", bc["depth_limit_mm"]) * _MM,
         )
         self.calibrated_slope = None
         if bc["recalibrate_slope"]:
@@ -182,12 +188,16 @@ def _setup_table(s: Setup, predicted: dict[str, float], strategy: StrategyParams
         ("capture_radius_mm", bp.capture_radius_m / _MM),
         ("h_t_mm", strategy.h_t_m / _MM), ("h2_mm", strategy.h2_m / _MM),
         ("h_t_limit_mm", bp.shutdown_force_n / bp.rim_stiffness_n_m / _MM),
+        ("force_limit_n", bp.force_limit_n), ("depth_limit_mm", bp.depth_limit_m / _MM),
+        ("eq4_3_compliance_m_per_n", strategy.c33_m_per_n),
     ]
     return pd.DataFrame(rows, columns=["quantity", "value"])
 
 
-def _strategy(s: Setup, cf: pd.DataFrame, c33_id: float) -> tuple[StrategyParams, float]:
-    """The strategy with F_z,s ("measured" or given) and c33 ("identified" or given)."""
+def _strategy(s: Setup, cf: pd.DataFrame, c_eff: float,
+              c33_id: float) -> tuple[StrategyParams, float]:
+    """The strategy with F_z,s ("measured" or given) and the Eq 4.3 compliance
+    ("effective" from the press test, "identified" mount c33, or given in m/N)."""
     st = s.cfg["strategy"]
     fzs_measured = ex.measured_f_zs(cf, s.a_m / _MM)
     if st["f_zs_n"] == "measured" and not math.isfinite(fzs_measured):
@@ -195,7 +205,8 @@ def _strategy(s: Setup, cf: pd.DataFrame, c33_id: float) -> tuple[StrategyParams
                              f"{s.a_m / _MM:.3f} mm (within 0.05 mm) when [strategy] f_zs_n = "
                              f"'measured'; or give f_zs_n in N")
     fzs = fzs_measured if st["f_zs_n"] == "measured" else _v.positive("f_zs_n", st["f_zs_n"])
-    c33 = c33_id if st["c33"] == "identified" else _v.positive("c33", st["c33"])
+    c33 = {"effective": c_eff, "identified": c33_id}.get(st["c33"])
+    c33 = c33 if c33 is not None else _v.positive("c33", st["c33"])
     return s.strategy.replace(f_zs_n=fzs, c33_m_per_n=c33), fzs
 
 
@@ -261,22 +272,38 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     write_csv(comp["table"], out, "compliance")
     write_csv(comp["few"], out, "compliance_few_data")
     c33_id = comp["estimate"].c33_m_per_n
+    pt = cfg["press_test"]
+    press = ex.effective_compliance(
+        s.bench, offset_m=tuple(_v.finite("offset_mm", x) * _MM for x in pt["offset_mm"]),
+        depths_m=[_v.positive("depths_mm", x) * _MM for x in pt["depths_mm"]], seed=s.seed)
+    write_csv(press["table"], out, "press_test")
     cf, recs = ex.contact_force_experiment(
         s.bench, cfc["amplitudes_mm"], cfc["omegas_rad_s"], k=s.path.k,
         theta_rad=s.path.theta_rad, depth_mm=cfc["depth_mm"], duration_s=cfc["duration_s"],
         seed=s.seed)
     _write_contact_force(cf, recs, out)
-    strategy, fzs = _strategy(s, cf, c33_id)
-    write_csv(_setup_table(s, predicted, s.strategy), out, "setup", markdown=True)
+    strategy, fzs = _strategy(s, cf, press["compliance_m_per_n"], c33_id)
+    write_csv(_setup_table(s, predicted, strategy), out, "setup", markdown=True)
 
     pts_df, pts_res = ex.run_points(s.bench, s.path, strategy, s.points_m(), seed=s.seed,
                                     t_max_s=s.t_max_s, predicted_s=pred, label="full")
     _write_points(s, pts_df, pts_res, out)
+    bd = cfg["bands"]
+    bands = ex.prediction_bands(
+        s.bench_params, s.path, strategy, tuple(s.points_m()[4]), amplitude_m=8.0 * _MM,
+        depth_m=cfc["depth_mm"] * _MM, duration_s=cfc["duration_s"], seed=s.seed,
+        friction_coefficient=bd["friction_coefficient"],
+        center_height_m=[_v.positive("center_height_mm", h) * _MM
+                         for h in bd["center_height_mm"]],
+        slope_scale=bd["slope_scale"])
+    write_csv(bands, out, "prediction_bands", markdown=True)
 
     mca = s.mc_args()
     n_abl = _v.positive_int("n_ablation_trials", mc["n_ablation_trials"])
+    alt = c33_id if cfg["strategy"]["c33"] == "effective" else None
     abl, abl_pts = ex.ablations(s.bench_params, s.path, strategy, s.points_m(), seed=s.seed,
-                                n_trials=n_abl, predicted_s=pred, **mca)
+                                n_trials=n_abl, predicted_s=pred, mount_c33_m_per_n=alt,
+                                **mca)
     write_csv(abl, out, "ablation", markdown=True)
     write_csv(abl_pts, out, "ablation_points", markdown=True)
     fig, ax = new_figure(size=(5.0, 3.4))
@@ -308,12 +335,15 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     rep = reproduction_table(
         a_m=s.a_m, limits=s.limits, omega_rad_s=s.path.omega_rad_s, predicted=predicted,
         reading_label=PaperReading().label, bench_params=s.bench_params, strategy=s.strategy,
-        comp=comp, cf=cf, pts=pts_df, abl=abl, summ=summ, fzs=fzs, sens=sens)
+        comp=comp, press=press, cf=cf, pts=pts_df, abl=abl, summ=summ, fzs=fzs, sens=sens,
+        bands=bands)
     write_csv(rep, out, "reproduction", markdown=True)
     wall = time.perf_counter() - t0
     params = {sec: dict(v) for sec, v in cfg.items()}
     params["derived"] = {"omega_rad_s": s.path.omega_rad_s, "f_zs_n": fzs,
                          "c33_identified_m_per_n": c33_id,
+                         "c_effective_m_per_n": press["compliance_m_per_n"],
+                         "eq4_3_compliance_m_per_n": strategy.c33_m_per_n,
                          "calibrated_slope": s.calibrated_slope}
     write_provenance(out, Provenance.stamp("engagement", params,
                                            seeds={"seed": s.seed}, wall_time_s=wall))

@@ -60,12 +60,27 @@ def test_small_end_to_end_run_writes_the_tables(tmp_path):
     cf = pd.read_csv(tmp_path / "contact_force.csv")
     assert len(cf) == 4
     abl = pd.read_csv(tmp_path / "ablation.csv")
-    assert set(abl["variant"]) == {"full", "no_move_up", "no_h2_check", "neither"}
+    assert set(abl["variant"]) == {"full", "no_move_up", "no_h2_check", "neither",
+                                   "full_mount_c33"}
+    # both Eq 4.3 compliances are in the study, on the same seeds
+    eff = abl.set_index("variant")["c33_eq4_3_m_per_n"]
+    assert eff["full"] != eff["full_mount_c33"]
+    assert (tmp_path / "press_test.csv").is_file()
+    bands = pd.read_csv(tmp_path / "prediction_bands.csv")
+    assert set(bands["parameter"]) == {"nominal", "friction_coefficient", "center_height_mm",
+                                       "slope_scale"}
+    # rows restating an input or a modelling choice are labelled so
+    by = rep.set_index("claim")["verdict"]
+    assert by["h_t limit (280/42)*0.1 mm"] == "input"
+    assert by["point 5 search time (s)"] == "model"
+    assert by["peak-to-valley fz independent of omega (4, 5, 6 rad/s): spread (N)"] == "model"
     sens = pd.read_csv(tmp_path / "sensitivity.csv")
     assert len(sens) == 2 and sens["omega_rad_s"].iloc[1] == pytest.approx(
         0.5 * sens["omega_rad_s"].iloc[0])
     prov = json.loads((tmp_path / "provenance.json").read_text())
     assert prov["parameters"]["derived"]["c33_identified_m_per_n"] > 0
+    der = prov["parameters"]["derived"]
+    assert der["eq4_3_compliance_m_per_n"] == der["c_effective_m_per_n"]
     # F_z,s is the largest sensed peak-to-valley at the study amplitude (4 mm), not 8 mm
     assert prov["parameters"]["derived"]["f_zs_n"] == pytest.approx(
         cf.loc[cf["amplitude_mm"] == 4.0, "ptv_fz_n"].max())

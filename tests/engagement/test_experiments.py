@@ -6,7 +6,6 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
-from scipy.stats import binomtest
 
 from pegvib_opt.engagement import experiments as ex
 from pegvib_opt.engagement.params import BenchParams
@@ -17,18 +16,33 @@ A = 3.999e-3
 PATH = LissajousPath(A, A, 3.984, 1.1, 0.0)
 
 
-def test_wilson_interval_closed_forms_and_scipy():
-    z = 1.96
+def test_wilson_interval_closed_forms():
+    from scipy.stats import norm
+
+    z = norm.ppf(0.975)
     lo, hi = ex.wilson_interval(0, 10)
-    assert lo == 0.0 and hi == pytest.approx(z * z / (10 + z * z))
+    assert lo == pytest.approx(0.0, abs=1e-12) and hi == pytest.approx(z * z / (10 + z * z))
     lo, hi = ex.wilson_interval(5, 10)
     assert lo + hi == pytest.approx(1.0)
-    for k, n in ((959, 1000), (250, 300), (3, 8), (300, 300)):
-        ci = binomtest(k, n).proportion_ci(0.95, method="wilson")
-        lo, hi = ex.wilson_interval(k, n)
-        # scipy uses the exact quantile 1.95996..., we the customary 1.96
-        assert lo == pytest.approx(ci.low, abs=2e-5) and hi == pytest.approx(ci.high, abs=2e-5)
+    for k, n in ((959, 1000), (250, 300), (3, 8)):
+        p = k / n
+        c = (p + z * z / (2 * n)) / (1 + z * z / n)
+        h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+        assert ex.wilson_interval(k, n) == pytest.approx((c - h, c + h), rel=1e-9)
     assert all(math.isnan(x) for x in ex.wilson_interval(0, 0))
+
+
+def test_press_test_identifies_the_series_compliance():
+    from pegvib_opt.engagement.bench import SimulatedBench
+
+    b = SimulatedBench(BenchParams(surface=BenchParams().surface.with_slope(0.0, 0.02),
+                                   friction_coefficient=0.0))
+    far = (-30e-3, 0.0)
+    out = ex.effective_compliance(b, offset_m=far, depths_m=np.linspace(0.05e-3, 0.25e-3, 9),
+                                  seed=1)
+    # a single uphill rim contact: 1/k_c + c33 + r^2 c44 (+ the tiny local compliance)
+    expected = 1.0 / b.p.rim_stiffness_n_m + b.p.local_compliance_m_per_n
+    assert out["compliance_m_per_n"] == pytest.approx(expected, rel=0.02)
 
 
 def test_eight_points_numbering():
@@ -63,6 +77,7 @@ def test_summarise_counts_and_interval():
     s = ex.summarise(df, "x")
     assert s["success_rate"] == 0.75 and s["timeout"] == 0.25
     assert (s["success_ci95_lo"], s["success_ci95_hi"]) == ex.wilson_interval(3, 4)
+    assert "circle_rule_agreement" not in s  # only with the bench's columns
     assert s["search_time_s_mean"] == 2.0  # over successes only
     assert s["peak_force_n_max"] == 130.0
 
