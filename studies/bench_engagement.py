@@ -1,8 +1,11 @@
 """Speed of the engagement bench (``make bench``): prints measured times, one run.
 
-Figures printed: wall time of one simulated trial of the default strategy at the
-paper's point 5 and at a point needing several search movements, the mean over a
-few repetitions, and one contact-force sweep (10 s of table motion).
+Figures printed: the real-time ratio (table time simulated per second of compute)
+of 60 s trials of the default strategy that time out (the U corner, which the
+sweep never brings within the capture circle, and point 2), measured as wall time
+and as process CPU time (the machine may be shared; CPU time is the bench's own
+cost), plus single trials at point 5 and point 3 and one contact-force sweep.
+Target (issue 14): ≥ 1000× real time for a 60 s trial.
 """
 
 from __future__ import annotations
@@ -17,12 +20,13 @@ from pegvib_opt.path import LissajousPath
 from pegvib_opt.search.vibration import frequency_limits
 
 
-def _time(fn, repeat: int) -> float:
-    fn()  # warm-up
-    t0 = time.perf_counter()
+def _time(fn, repeat: int) -> tuple[float, float]:
+    """(wall, cpu) seconds per call, after one warm-up call (compilation)."""
+    fn()
+    w, c = time.perf_counter(), time.process_time()
     for _ in range(repeat):
         fn()
-    return (time.perf_counter() - t0) / repeat
+    return (time.perf_counter() - w) / repeat, (time.process_time() - c) / repeat
 
 
 def main() -> int:
@@ -31,18 +35,21 @@ def main() -> int:
                            chamfer_angle_rad=np.pi / 4)
     path = LissajousPath(a, a, lim.omega_rad_s, 1.1, 0.0)
     bench = SimulatedBench()
-    for label, pt in (("point 5 (A, B)", (a, a)), ("point 3 (A, -B)", (a, -a)),
-                      ("U corner (5.59, 5.59) mm, times out at 60 s", (5.59e-3, 5.59e-3))):
-        res = bench.run_trial(ForceStrategy(), path, pt, rng=np.random.default_rng(0))
-        rep = 1 if "corner" in label else 10
-        dt = _time(lambda pt=pt: bench.run_trial(ForceStrategy(), path, pt,
-                                                 rng=np.random.default_rng(0),
-                                                 keep_trace=False), rep)
-        print(f"one trial, {label}: {dt * 1e3:.1f} ms wall "
+    for label, pt, rep in (("point 5 (A, B)", (a, a), 20), ("point 3 (A, -B)", (a, -a), 10),
+                           ("U corner (5.59, 5.59) mm", (5.59e-3, 5.59e-3), 3),
+                           ("point 2 (0, -B)", (0.0, -a), 3)):
+        res = bench.run_trial(ForceStrategy(), path, pt, rng=np.random.default_rng(0),
+                              keep_trace=False)
+        wall, cpu = _time(lambda pt=pt: bench.run_trial(
+            ForceStrategy(), path, pt, rng=np.random.default_rng(0), keep_trace=False), rep)
+        print(f"one trial, {label}: {wall * 1e3:.1f} ms wall, {cpu * 1e3:.1f} ms CPU "
               f"({res.outcome}, table time {res.table_time_s:.2f} s, "
-              f"{res.n_search_movements} search movements)")
-    dt = _time(lambda: bench.contact_force_sweep(LissajousPath(4e-3, 4e-3, 4.0, 1.1, 0.0)), 5)
-    print(f"contact-force sweep (10 s, 251 samples): {dt * 1e3:.1f} ms wall")
+              f"{res.n_search_movements} search movements); real-time ratio "
+              f"{res.table_time_s / wall:.0f}x wall, {res.table_time_s / cpu:.0f}x CPU")
+    wall, cpu = _time(lambda: bench.contact_force_sweep(LissajousPath(4e-3, 4e-3, 4.0, 1.1, 0.0)),
+                      5)
+    print(f"contact-force sweep (10 s, 251 samples): {wall * 1e3:.1f} ms wall, "
+          f"{cpu * 1e3:.1f} ms CPU")
     return 0
 
 

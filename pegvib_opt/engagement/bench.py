@@ -84,7 +84,7 @@ from .contact import (
     relative_compliance,
     support_height,
 )
-from .contact_kernel import contact_batch
+from .contact_kernel import advance_period, contact_batch
 from .mount import (
     DEFAULT_COMPLIANCE,
     DEFAULT_CONTACT_STIFFNESS_N_M,
@@ -118,7 +118,8 @@ __all__ = [
 # ------------------------------------------------------------------- loop state
 @dataclass
 class _Table:
-    """The x-y table: path clock τ = m·dt_fine (advances only while moving), stop delay."""
+    """The x-y table: path clock τ = m·dt_fine (advances only while moving), stop delay.
+    :func:`.contact_kernel.advance_period` steps it; start/stop are the commands."""
 
     dt_fine: float
     m: int = 0
@@ -128,19 +129,6 @@ class _Table:
     @property
     def tau(self) -> float:
         return self.m * self.dt_fine
-
-    def advance(self, tt: np.ndarray, stride: int) -> tuple[np.ndarray, np.ndarray]:
-        """Path-clock indices (units of dt_fine) and 'moving' flags at the physics
-        instants ``tt``, which are ``stride`` fine steps apart."""
-        if not self.moving:
-            return np.full(len(tt), self.m), _STILL[len(tt)]
-        mv = tt <= self.stop_at + 1e-12
-        idx = self.m + np.cumsum(mv) * stride
-        if not mv[-1]:
-            self.moving = False
-            self.stop_at = math.inf
-        self.m = int(idx[-1])
-        return idx, mv
 
     def start(self) -> bool:
         if self.moving:
@@ -156,9 +144,6 @@ class _Table:
         return True
 
 
-_STILL = {n: np.zeros(n, bool) for n in range(1, 1025)}
-
-
 class _PathCache:
     """The path (any object with position(t), velocity(t)) evaluated on the fine
     clock grid in blocks, so the loop indexes arrays instead of calling it."""
@@ -167,34 +152,26 @@ class _PathCache:
         self.path, self.dt, self.block = path, dt_fine, block
         self.xyv = np.zeros((0, 4))
 
-    def get(self, idx: np.ndarray) -> np.ndarray:
-        top = int(idx[-1]) if len(idx) else 0
+    def upto(self, top: int) -> np.ndarray:
+        """The (n, 4) rows (x, y, vx, vy), n > ``top``."""
         if top >= len(self.xyv):
             n0 = len(self.xyv)
             t = np.arange(n0, max(top + 1, n0 + self.block)) * self.dt
             x, y = self.path.position(t)
             vx, vy = self.path.velocity(t)
             new = np.column_stack([np.broadcast_to(a, t.shape) for a in (x, y, vx, vy)])
-            self.xyv = np.vstack([self.xyv, new])
-        return self.xyv[idx]
+            self.xyv = np.ascontiguousarray(np.vstack([self.xyv, new]), dtype=float)
+        return self.xyv
 
 
 @dataclass
 class _RobotZ:
-    """Position-controlled robot height (m) moving at ``speed`` to ``target``."""
+    """Position-controlled robot height (m) moving at ``speed`` to ``target``
+    (stepped by :func:`.contact_kernel.advance_period`)."""
 
     z: float
     target: float
     speed: float
-
-    def advance(self, k: np.ndarray, dt: float) -> np.ndarray:
-        step = self.speed * dt * k
-        if self.target >= self.z:
-            zs = np.minimum(self.z + step, self.target)
-        else:
-            zs = np.maximum(self.z - step, self.target)
-        self.z = float(zs[-1])
-        return zs
 
     @property
     def done(self) -> bool:
@@ -238,17 +215,15 @@ class _TrialLog:
     def event(self, t: float, events: tuple[Event, ...], note: str) -> None:
         self.entries.append(TrialEvent(t, tuple(events), note))
 
-    def over_force(self, fmag: np.ndarray, limit: float, hold: float, dt: float) -> bool:
-        """Track the contiguous time above ``limit``; True once it reaches ``hold``."""
-        above = fmag > limit
-        if not above.any():
-            self.over_s = 0.0
-            return False
-        for a in above:
-            self.over_s = self.over_s + dt if a else 0.0
-            if self.over_s >= hold:
-                return True
-        return False
+
+def _z_substeps(robot: _RobotZ, T: float, base: int, fine: int) -> int:
+    """Substeps for a period in which the robot moves in z: the fewest of base·2^j
+    (≤ fine) that keep each z step ≤ 0.1 mm."""
+    travel = min(abs(robot.target - robot.z), robot.speed * T)
+    n = base
+    while n < fine and travel / n > 1e-4:
+        n *= 2
+    return n
 
 
 class _Noise:
@@ -392,11 +367,10 @@ class SimulatedBench:
         z0 = _v.finite("start_height_m", start_height_m)
         rng = rng if rng is not None else np.random.default_rng(0)
         # substeps: `base` (dt ≤ dt_max) while only the table moves or all is still,
-        # `fine` = 8 base while the robot moves in z (steps of ≤ 0.07 mm at 50 mm/s)
+        # up to `fine` = 8 base while the robot moves in z (z steps ≤ 0.1 mm)
         T = p.sample_period_s
         base = max(1, int(math.ceil(T / p.dt_max_s - 1e-9)))
         fine = 8 * base
-        ks = {n: np.arange(1, n + 1) for n in (base, fine)}
         bench_t_max = t_max + 200.0 * T + 30.0
         table, robot, log = _Table(T / fine), _RobotZ(z0, z0, p.z_speed_m_s), _TrialLog()
         cache = _PathCache(path, T / fine)
@@ -404,28 +378,28 @@ class SimulatedBench:
         t, d_rel, inside_at_stop, insert_pending = 0.0, np.zeros(6), None, False
         inserting, outcome = False, None
         while outcome is None:
-            # ---- physics over one sample period
-            nsub = base if robot.done else fine
+            # ---- physics over one sample period (compiled: table, robot z, contact)
+            nsub = base if robot.done else _z_substeps(robot, T, base, fine)
             dt = T / nsub
-            tt = t + ks[nsub] * dt
-            idx, vel_on = table.advance(tt, fine // nsub)
-            zs = robot.advance(ks[nsub], dt)
-            xyv = cache.get(idx)
-            e = off - xyv[:, :2]
-            wrench, defl, drel, fmag, summ = self._contact(
-                e, zs, xyv[:, 2:] * vel_on[:, None], d_rel0=d_rel)
+            (tt, idx, e, zs, wrench, defl, drel, summ, table.m, table.moving, table.stop_at,
+             robot.z, log.over_s) = advance_period(
+                self._q, self._trig, self._geo, self._cfg, self._c, self._crel,
+                cache.upto(table.m + fine), off, d_rel, t, table.m, table.moving,
+                table.stop_at, robot.z, robot.target, robot.speed, nsub, fine // nsub, dt,
+                table.dt_fine, log.over_s, p.shutdown_force_n, p.shutdown_hold_s)
             d_rel = drel[-1]
-            t = float(tt[-1])
+            t = t + nsub * dt
+            summ = summ.tolist()
             log.track(summ)
             if keep_trace:
                 log.traces.append(np.column_stack([tt, idx * table.dt_fine, e + defl[:, :2],
                                                    zs, wrench, self._tilt_of(defl)]))
-            eoff = e[-1] + defl[-1, :2]
+            eoff = summ[6:8]
             if inside_at_stop is not None and not table.moving:
                 if inside_at_stop and math.hypot(eoff[0], eoff[1]) > p.capture_radius_m:
                     log.n_over += 1
                 inside_at_stop = None
-            outcome = self._judge(log, inserting, fmag, summ, robot, table, t, dt, t_max,
+            outcome = self._judge(log, inserting, nsub, summ, robot, table, t, t_max,
                                   bench_t_max)
             if outcome is not None:
                 break
@@ -433,15 +407,16 @@ class SimulatedBench:
                 inserting = self._start_insertion(log, robot, t, eoff)
             # ---- sensor sample and controller (silent once the insertion runs)
             meas = wrench[-1] + noise.next()
-            log.samples.append((t, *meas))
-            log.peak_sensor = max(log.peak_sensor, float(meas[2]))
+            mz = float(meas[2])
+            log.samples.append((t, *meas.tolist()))
+            log.peak_sensor = max(log.peak_sensor, mz)
             if inserting:
                 continue
             cmd = controller.on_sample(Observation(t, meas.copy(), robot.target, robot.done,
                                                    table.moving))
             if cmd is None:
                 continue
-            if self._apply(cmd, t, float(meas[2]), table, robot, log):  # a stop accepted
+            if self._apply(cmd, t, mz, table, robot, log):  # a stop accepted
                 inside_at_stop = math.hypot(eoff[0], eoff[1]) <= p.capture_radius_m
                 if not inside_at_stop:
                     log.n_outside += 1
@@ -459,16 +434,15 @@ class SimulatedBench:
                   f"rule: {'inside' if log.circle else 'outside'})")
         return True
 
-    def _judge(self, log: _TrialLog, inserting: bool, fmag, summ, robot: _RobotZ,
-               table: _Table, t: float, dt: float, t_max: float, bench_t_max: float):
+    def _judge(self, log: _TrialLog, inserting: bool, nsub: int, summ, robot: _RobotZ,
+               table: _Table, t: float, t_max: float, bench_t_max: float):
         """The trial's outcome after this sample period, or None to go on. Within the
         period the first of force limit and entry wins."""
-        p = self.p
         first_over, first_in = summ[4], summ[5]
         if inserting and first_in < first_over:
             log.event(t, (Event.OUTCOME,), "step 10: the peg entered the bore -> engaged")
             return "engaged"
-        if first_over < len(fmag):
+        if first_over < nsub:
             if inserting:
                 log.event(t, (Event.OUTCOME,), "step 10: insertion stopped at the force "
                           "limit (the peg came down on the piece) -> false_insert")
@@ -476,7 +450,7 @@ class SimulatedBench:
             log.shutdown_cause = "force_limit"
             log.event(t, (Event.SHUTDOWN,), "robot protective stop: force above the limit")
             return "shutdown"
-        if log.over_force(fmag, p.shutdown_force_n, p.shutdown_hold_s, dt):
+        if summ[8]:  # above the shutdown force for the hold time
             log.shutdown_cause = "force_hold"
             log.event(t, (Event.SHUTDOWN,),
                       "robot shutdown: force above limit for the hold time")

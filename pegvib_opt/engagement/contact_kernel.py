@@ -137,7 +137,37 @@ def _mv6(c, x, out):
 
 
 @njit(cache=True)
-def _lcp(qv, a, b, ok, crel, c_loc, tol, max_iter, lam, act, cb, idx, W, dl):
+def _gauss(mm, rhs, n, out):
+    """Solve mm[:n, :n] x = rhs[:n] in place (partial pivoting); x into ``out``."""
+    for c in range(n):
+        piv = c
+        for r in range(c + 1, n):
+            if abs(mm[r, c]) > abs(mm[piv, c]):
+                piv = r
+        if piv != c:
+            for k in range(n):
+                t = mm[c, k]
+                mm[c, k] = mm[piv, k]
+                mm[piv, k] = t
+            t = rhs[c]
+            rhs[c] = rhs[piv]
+            rhs[piv] = t
+        d = mm[c, c]
+        for r in range(c + 1, n):
+            f = mm[r, c] / d
+            if f != 0.0:
+                for k in range(c, n):
+                    mm[r, k] -= f * mm[c, k]
+                rhs[r] -= f * rhs[c]
+    for r in range(n - 1, -1, -1):
+        t = rhs[r]
+        for k in range(r + 1, n):
+            t -= mm[r, k] * out[k]
+        out[r] = t / mm[r, r]
+
+
+@njit(cache=True)
+def _lcp(qv, a, b, ok, crel, c_loc, tol, max_iter, lam, act, cb, idx, W, dl, mm, rhs, sol):
     """Active-set solve of w = qv + M λ ≥ 0 ⟂ λ ≥ 0 (see the module docstring):
     add the most violated point, solve the active block (closed form for one point),
     drop negative multipliers. Fills ``W`` (wrench) and ``dl`` (C_rel W); returns
@@ -184,8 +214,6 @@ def _lcp(qv, a, b, ok, crel, c_loc, tol, max_iter, lam, act, cb, idx, W, dl):
                     act[i0] = False
                     nact = 0
                 break
-            mm = np.empty((nact, nact))
-            rhs = np.empty(nact)
             for r in range(nact):
                 ir = idx[r]
                 rhs[r] = -qv[ir]
@@ -195,7 +223,7 @@ def _lcp(qv, a, b, ok, crel, c_loc, tol, max_iter, lam, act, cb, idx, W, dl):
                     for k in range(6):
                         t += a[ir, k] * cb[ic, k]
                     mm[r, c] = t + (c_loc if r == c else 0.0)
-            sol = np.linalg.solve(mm, rhs)
+            _gauss(mm, rhs, nact, sol)
             alpha = 1.0
             for r in range(nact):
                 if sol[r] < 0.0:
@@ -295,6 +323,9 @@ def contact_batch(q, trig, geo, cfg, cmount, crel, e, z, v, d0):
     idx = np.empty(m, np.int64)
     W = np.zeros(6)
     dl = np.zeros(6)
+    mm = np.empty((m, m))
+    rhs = np.empty(m)
+    sol = np.empty(m)
     dprev = d0.copy()
     rq = 0.0
     for i in range(m):
@@ -312,7 +343,8 @@ def contact_batch(q, trig, geo, cfg, cmount, crel, e, z, v, d0):
         for _p in range(3):
             _setup(q, trig, geo, ex[s], ey[s], z[s], vx[s] / vn, vy[s] / vn, mu, dprev, qv,
                    a, b, ok)
-            r, _ = _lcp(qv, a, b, ok, crel, c_loc, tol, max_iter, lam, act, cb, idx, W, dl)
+            r, _ = _lcp(qv, a, b, ok, crel, c_loc, tol, max_iter, lam, act, cb, idx, W, dl,
+                        mm, rhs, sol)
             moved = abs(dl[0] - dprev[0]) + abs(dl[1] - dprev[1]) + abs(dl[2] - dprev[2]) \
                 + rq * (abs(dl[3] - dprev[3]) + abs(dl[4] - dprev[4]) + abs(dl[5] - dprev[5]))
             for k in range(6):
@@ -365,10 +397,71 @@ def solve_states(q, trig, geo, ex, ey, z, ux, uy, mu, crel, c_loc, tol, max_iter
     idx = np.empty(m, np.int64)
     W = np.zeros(6)
     dl = np.zeros(6)
+    mm = np.empty((m, m))
+    rhs = np.empty(m)
+    sol = np.empty(m)
     for s in range(n):
         _setup(q, trig, geo, ex[s], ey[s], z[s], ux[s], uy[s], mu[s], d0s[s], qv, a, b, ok)
-        r, _ = _lcp(qv, a, b, ok, crel, c_loc, tol, max_iter, lam, act, cb, idx, W, dl)
+        r, _ = _lcp(qv, a, b, ok, crel, c_loc, tol, max_iter, lam, act, cb, idx, W, dl, mm,
+                    rhs, sol)
         wr[s] = W
         lams[s] = lam
         res[s] = r
     return wr, lams, res
+
+
+@njit(cache=True)
+def advance_period(q, trig, geo, cfg, cmount, crel, xyv, off, d0, t0, m0, moving0, stop_at0,
+                   z0, target, speed, nsub, stride, dt, dt_fine, over_s0, hold_force, hold_s):
+    """One sensor period of the bench in ``nsub`` physics steps of ``dt``.
+
+    The table's path clock is an index m into the path samples ``xyv`` (rows x, y,
+    vx, vy on a grid of ``dt_fine``): it advances ``stride`` per moving step, and in
+    the step where the stop takes effect by the whole fine steps up to ``stop_at``
+    (so the stop delay is resolved to dt_fine whatever the step). The robot height
+    moves at ``speed`` towards ``target``. Then the contact (:func:`contact_batch`)
+    and the time above ``hold_force`` (from ``over_s0``). Returns the step times, path
+    indices, offsets e (n, 2), heights, wrench, mount deflection, relative
+    deflection, the contact summary extended by (tip offset x, y incl. deflection at
+    the period's end, 1 if the hold time was reached), and the new (m, moving,
+    stop_at, z, over_s)."""
+    tt = np.empty(nsub)
+    idx = np.empty(nsub, np.int64)
+    e = np.empty((nsub, 2))
+    zs = np.empty(nsub)
+    v = np.zeros((nsub, 2))
+    m = m0
+    moving = moving0
+    stop_at = stop_at0
+    for i in range(nsub):
+        ti = t0 + (i + 1) * dt
+        tt[i] = ti
+        if moving:
+            if ti <= stop_at + 1e-12:
+                m += stride
+                v[i, 0] = xyv[m, 2]
+                v[i, 1] = xyv[m, 3]
+            else:
+                part = int(math.floor((stop_at - (t0 + i * dt)) / dt_fine + 1e-9))
+                m += min(max(part, 0), stride)
+                moving = False
+                stop_at = np.inf
+        idx[i] = m
+        step = speed * dt * (i + 1)
+        zs[i] = min(z0 + step, target) if target >= z0 else max(z0 - step, target)
+        e[i, 0] = off[0] - xyv[m, 0]
+        e[i, 1] = off[1] - xyv[m, 1]
+    wr, dm, dr, fmag, summ = contact_batch(q, trig, geo, cfg, cmount, crel, e, zs, v, d0)
+    over_s = over_s0
+    held = 0.0
+    for i in range(nsub):
+        over_s = over_s + dt if fmag[i] > hold_force else 0.0
+        if over_s >= hold_s:
+            held = 1.0
+            break
+    ext = np.empty(9)
+    ext[:6] = summ
+    ext[6] = e[nsub - 1, 0] + dm[nsub - 1, 0]
+    ext[7] = e[nsub - 1, 1] + dm[nsub - 1, 1]
+    ext[8] = held
+    return tt, idx, e, zs, wr, dm, dr, ext, m, moving, stop_at, zs[nsub - 1], over_s

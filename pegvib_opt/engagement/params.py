@@ -32,10 +32,10 @@ class BenchParams:
     (0, 1.75e-3): a 0.1° initial angular error of the peg about y;
     ``force_noise_n`` 1 N and ``moment_noise_nm`` 0.02 N·m per sample (a strain-gauge
     wrist sensor of the period with robot vibration; the controller's zero-force
-    threshold of 5 N is 5σ); ``dt_max_s`` 10 ms physics step (the table moves at most
-    0.25 mm per step; the contact solve is exact at each step and linearised about the
-    previous one, so the step only sets the time resolution of the stop delay and of
-    the force history).
+    threshold of 5 N is 5σ); ``dt_max_s`` 20 ms physics step while only the table
+    moves (at most 0.5 mm per step: the contact solve is exact at each step and the
+    stop delay is resolved to 1/8 of a step), up to eight times finer while the robot
+    moves in z (z steps ≤ 0.1 mm, so the insertion follows the chamfer).
 
     Robot limits (what a real cell does instead of crushing the part):
     ``force_limit_n`` 500 N, a protective stop as soon as the contact force exceeds
@@ -61,7 +61,7 @@ class BenchParams:
     shutdown_force_n: float = 280.0
     shutdown_hold_s: float = 5.0
     z_speed_m_s: float = 0.05
-    dt_max_s: float = 1e-2
+    dt_max_s: float = 2e-2
     friction_smoothing_m_s: float = 1e-3
     n_rim_points: int = 64
     force_limit_n: float = 500.0

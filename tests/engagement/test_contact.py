@@ -74,9 +74,11 @@ def _states(n, rng):
     return ex, ey, z, sp * np.cos(va), sp * np.sin(va), mu, d0
 
 
-def test_contact_lcp_residual_on_10k_random_states():
+@pytest.mark.parametrize("n", [pytest.param(1_000, id="1k"),
+                               pytest.param(10_000, id="10k", marks=pytest.mark.slow)])
+def test_contact_lcp_residual_on_random_states(n):
     rng = np.random.default_rng(11)
-    ex, ey, z, ux, uy, mu, d0 = _states(10_000, rng)
+    ex, ey, z, ux, uy, mu, d0 = _states(n, rng)
     w, lam, res = solve_states(Q, TRIG, GEO, ex, ey, z, ux, uy, mu, CREL, C_LOC, 1e-13, 60, d0)
     assert np.all(res < TOL_M)
     worst = 0.0
@@ -95,7 +97,7 @@ def test_contact_lcp_residual_on_10k_random_states():
         np.testing.assert_allclose(w[s], wref, rtol=0, atol=1e-8 * max(1.0, np.abs(wref).max()))
         n_contact += ls.max() > 0
     assert worst < TOL_M, worst
-    assert n_contact > 3000  # the random states really are in contact
+    assert n_contact > 0.3 * n  # the random states really are in contact
 
 
 def test_frictionless_states_match_scipy_nnls():
@@ -121,10 +123,9 @@ def test_frictionless_states_match_scipy_nnls():
     assert checked > 300
 
 
-@pytest.mark.parametrize("tilt", [0.0])
-def test_single_flat_contact_matches_rim_stiffness(tilt):
-    # frictionless level plate, peg tilted about y: one rim point at +x... the force per
-    # depth is the series stiffness 1/(c33 + r^2 c55 + 1/k_c)
+def test_single_flat_contact_matches_rim_stiffness():
+    # frictionless level plate, peg tilted about y: one rim point (+x) carries the load;
+    # the force per depth is the series stiffness 1/(c33 + r^2 c55 + 1/k_c + c_loc)
     geo = GEO.copy()
     geo[[0, 1, 2, 9, 10]] = [0.0, 0.0, 0.0, 0.0, 0.004]
     zs = np.array([-0.05e-3, -0.1e-3])
