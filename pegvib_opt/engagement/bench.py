@@ -61,16 +61,15 @@ wrench, its own robot height and move-done flag, and whether the table is moving
 the bench's ground truth (offset, deflection, true force) is only in the
 :class:`~.params.TrialResult` for analysis.
 
-Layout: the loop (:meth:`SimulatedBench.run_trial`) steps three small state objects,
-the table (:class:`_Table`), the robot height (:class:`_RobotZ`) and the trial log
-(:class:`_TrialLog`); the contact solve is in :mod:`.contact`, the surface in
-:mod:`.surface`, the mount in :mod:`.mount`.
+Layout: the loop (:meth:`SimulatedBench.run_trial`) steps small state objects
+(:mod:`.loop_state`: table, robot height, trial log); one compiled call per sensor
+period (:func:`.contact_kernel.advance_period`) moves them and solves the contact
+(:mod:`.contact`); the surface is in :mod:`.surface`, the mount in :mod:`.mount`.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -85,6 +84,7 @@ from .contact import (
     support_height,
 )
 from .contact_kernel import advance_period, contact_batch
+from .loop_state import Noise, PathCache, RobotZ, Table, TrialLog, z_substeps
 from .mount import (
     DEFAULT_COMPLIANCE,
     DEFAULT_CONTACT_STIFFNESS_N_M,
@@ -93,7 +93,7 @@ from .mount import (
     mount_compliance,
 )
 from .params import BenchParams, ContactForceRecord, TrialResult
-from .protocol import Command, Controller, Event, Observation, TrialEvent
+from .protocol import Command, Controller, Event, Observation
 from .surface import Surface
 
 __all__ = [
@@ -113,134 +113,6 @@ __all__ = [
     "PAPER_VERTICAL_STIFFNESS_N_M",
     "calibrate_slope",
 ]
-
-
-# ------------------------------------------------------------------- loop state
-@dataclass
-class _Table:
-    """The x-y table: path clock τ = m·dt_fine (advances only while moving), stop delay.
-    :func:`.contact_kernel.advance_period` steps it; start/stop are the commands."""
-
-    dt_fine: float
-    m: int = 0
-    moving: bool = False
-    stop_at: float = math.inf
-
-    @property
-    def tau(self) -> float:
-        return self.m * self.dt_fine
-
-    def start(self) -> bool:
-        if self.moving:
-            return False
-        self.moving = True
-        self.stop_at = math.inf
-        return True
-
-    def stop(self, t: float, delay_s: float) -> bool:
-        if not self.moving or math.isfinite(self.stop_at):
-            return False
-        self.stop_at = t + delay_s
-        return True
-
-
-class _PathCache:
-    """The path (any object with position(t), velocity(t)) evaluated on the fine
-    clock grid in blocks, so the loop indexes arrays instead of calling it."""
-
-    def __init__(self, path, dt_fine: float, block: int = 8192) -> None:
-        self.path, self.dt, self.block = path, dt_fine, block
-        self.xyv = np.zeros((0, 4))
-
-    def upto(self, top: int) -> np.ndarray:
-        """The (n, 4) rows (x, y, vx, vy), n > ``top``."""
-        if top >= len(self.xyv):
-            n0 = len(self.xyv)
-            t = np.arange(n0, max(top + 1, n0 + self.block)) * self.dt
-            x, y = self.path.position(t)
-            vx, vy = self.path.velocity(t)
-            new = np.column_stack([np.broadcast_to(a, t.shape) for a in (x, y, vx, vy)])
-            self.xyv = np.ascontiguousarray(np.vstack([self.xyv, new]), dtype=float)
-        return self.xyv
-
-
-@dataclass
-class _RobotZ:
-    """Position-controlled robot height (m) moving at ``speed`` to ``target``
-    (stepped by :func:`.contact_kernel.advance_period`)."""
-
-    z: float
-    target: float
-    speed: float
-
-    @property
-    def done(self) -> bool:
-        return abs(self.z - self.target) < 1e-12
-
-
-@dataclass
-class _TrialLog:
-    """What the bench records during a trial (sensor samples, traces, events, counts)."""
-
-    samples: list = field(default_factory=list)
-    traces: list = field(default_factory=list)
-    entries: list = field(default_factory=list)
-    n_moves: int = 0
-    n_false: int = 0
-    n_outside: int = 0
-    n_over: int = 0
-    search_time: float = 0.0
-    first_fz: float = math.nan
-    peak_sensor: float = 0.0
-    over_s: float = 0.0  # contiguous time above the shutdown force
-    lifted: bool = False
-    fz_after_lift: float = math.nan
-    n_depth: int = 0
-    residual: float = 0.0
-    commit_offset: float = math.nan
-    circle: bool | None = None
-    shutdown_cause: str = ""
-
-    peak_f: float = 0.0
-    max_lat: float = 0.0
-    max_tilt: float = 0.0
-
-    def track(self, summ: np.ndarray) -> None:
-        """Running maxima of the contact residual, force, lateral deflection, tilt."""
-        self.residual = max(self.residual, summ[0])
-        self.peak_f = max(self.peak_f, summ[1])
-        self.max_lat = max(self.max_lat, summ[2])
-        self.max_tilt = max(self.max_tilt, summ[3])
-
-    def event(self, t: float, events: tuple[Event, ...], note: str) -> None:
-        self.entries.append(TrialEvent(t, tuple(events), note))
-
-
-def _z_substeps(robot: _RobotZ, T: float, base: int, fine: int) -> int:
-    """Substeps for a period in which the robot moves in z: the fewest of base·2^j
-    (≤ fine) that keep each z step ≤ 0.1 mm."""
-    travel = min(abs(robot.target - robot.z), robot.speed * T)
-    n = base
-    while n < fine and travel / n > 1e-4:
-        n *= 2
-    return n
-
-
-class _Noise:
-    """Sensor noise drawn in blocks (the same stream as one draw per sample)."""
-
-    def __init__(self, rng: np.random.Generator, force_n: float, moment_nm: float) -> None:
-        self.rng = rng
-        self.sig = np.array([force_n] * 3 + [moment_nm] * 3)
-        self.block = np.zeros((0, 6))
-        self.i = 0
-
-    def next(self) -> np.ndarray:
-        if self.i >= len(self.block):
-            self.block = self.rng.standard_normal((64, 6)) * self.sig
-            self.i = 0
-        self.i += 1
-        return self.block[self.i - 1]
 
 
 # ------------------------------------------------------------------------ bench
@@ -358,6 +230,10 @@ class SimulatedBench:
         :class:`~pegvib_opt.path.LissajousPath`; ``offset_m`` the position error p
         of the peg from the sweep centre (hole frame, m); ``start_height_m`` the
         robot's initial tip height above the nominal surface.
+
+        (About 80 lines: the loop reads top to bottom as physics, outcome, sensor,
+        controller; the parts are already in ``_judge``, ``_apply``,
+        ``_start_insertion`` and the compiled period.)
         """
         p = self.p
         off = np.asarray([_v.finite("offset_m", x) for x in offset_m], float)
@@ -372,14 +248,14 @@ class SimulatedBench:
         base = max(1, int(math.ceil(T / p.dt_max_s - 1e-9)))
         fine = 8 * base
         bench_t_max = t_max + 200.0 * T + 30.0
-        table, robot, log = _Table(T / fine), _RobotZ(z0, z0, p.z_speed_m_s), _TrialLog()
-        cache = _PathCache(path, T / fine)
-        noise = _Noise(rng, p.force_noise_n, p.moment_noise_nm)
+        table, robot, log = Table(T / fine), RobotZ(z0, z0, p.z_speed_m_s), TrialLog()
+        cache = PathCache(path, T / fine)
+        noise = Noise(rng, p.force_noise_n, p.moment_noise_nm)
         t, d_rel, inside_at_stop, insert_pending = 0.0, np.zeros(6), None, False
         inserting, outcome = False, None
         while outcome is None:
             # ---- physics over one sample period (compiled: table, robot z, contact)
-            nsub = base if robot.done else _z_substeps(robot, T, base, fine)
+            nsub = base if robot.done else z_substeps(robot, T, base, fine)
             dt = T / nsub
             (tt, idx, e, zs, wrench, defl, drel, summ, table.m, table.moving, table.stop_at,
              robot.z, log.over_s) = advance_period(
@@ -423,7 +299,7 @@ class SimulatedBench:
             insert_pending = insert_pending or cmd.insert
         return self._result(log, outcome, off, table, t, keep_trace)
 
-    def _start_insertion(self, log: _TrialLog, robot: _RobotZ, t: float, eoff) -> bool:
+    def _start_insertion(self, log: TrialLog, robot: RobotZ, t: float, eoff) -> bool:
         """Step 10: record the circle rule and move down by chamfer height + overtravel."""
         ph = self.p.peg_hole
         dist = float(np.hypot(eoff[0], eoff[1]))
@@ -434,8 +310,8 @@ class SimulatedBench:
                   f"rule: {'inside' if log.circle else 'outside'})")
         return True
 
-    def _judge(self, log: _TrialLog, inserting: bool, nsub: int, summ, robot: _RobotZ,
-               table: _Table, t: float, t_max: float, bench_t_max: float):
+    def _judge(self, log: TrialLog, inserting: bool, nsub: int, summ, robot: RobotZ,
+               table: Table, t: float, t_max: float, bench_t_max: float):
         """The trial's outcome after this sample period, or None to go on. Within the
         period the first of force limit and entry wins."""
         first_over, first_in = summ[4], summ[5]
@@ -464,8 +340,8 @@ class SimulatedBench:
             return "timeout"
         return None
 
-    def _apply(self, cmd: Command, t: float, fz_sensed: float, table: _Table, robot: _RobotZ,
-               log: _TrialLog) -> bool:
+    def _apply(self, cmd: Command, t: float, fz_sensed: float, table: Table, robot: RobotZ,
+               log: TrialLog) -> bool:
         """Carry out one command; returns True when it issued an accepted table stop."""
         if cmd.note or cmd.events:
             log.event(t, cmd.events, cmd.note)
@@ -492,7 +368,7 @@ class SimulatedBench:
             return True
         return False
 
-    def _result(self, log: _TrialLog, outcome: str, off: np.ndarray, table: _Table,
+    def _result(self, log: TrialLog, outcome: str, off: np.ndarray, table: Table,
                 t: float, keep_trace: bool) -> TrialResult:
         committed = outcome in ("engaged", "false_insert")
         return TrialResult(

@@ -2,10 +2,11 @@
 surfaces (top plane with waviness, 45° chamfer cone, open bore), solved as a small
 linear complementarity problem (LCP) per instant.
 
-Model (SI). Face points q_i (tip frame) move with the deflection δ = (d, θ) as
-u_i = d + θ × q_i. The piece's support is the height field h(x, y): the top surface
-z_s(x, y) for ρ ≥ R + w, the cone z_s − tan α (R + w − ρ) for R ≤ ρ < R + w, nothing
-over the bore (ρ < R). Gap of point i along the surface normal n_i, linearised about
+Model (SI). Face points q_i (tip frame, the rim) move with the deflection
+δ = (d, θ) as u_i = d + θ × q_i. The piece's support is the height field h(x, y):
+the top surface z_s(x, y) for ρ ≥ R + w, the cone z_s − tan α (R + w − ρ) for
+R ≤ ρ < R + w, nothing over the bore (ρ < R); a point below the chamfer's lower
+edge at ρ ≥ R meets the bore wall (normal towards the axis, gap R − ρ). Gap of point i along the surface normal n_i, linearised about
 the previous deflection δ0: g_i(δ) = g_i(δ0) + a_iᵀ(δ − δ0), a_i = (n_i, q_i × n_i).
 Point i carries a force λ_i (n_i + μ t_i) (t_i the table-velocity direction
 projected on the tangent plane, regularised), i.e. the wrench b_i λ_i with
@@ -171,7 +172,8 @@ def _lcp(qv, a, b, ok, crel, c_loc, tol, max_iter, lam, act, cb, idx, W, dl, mm,
     """Active-set solve of w = qv + M λ ≥ 0 ⟂ λ ≥ 0 (see the module docstring):
     add the most violated point, solve the active block (closed form for one point),
     drop negative multipliers. Fills ``W`` (wrench) and ``dl`` (C_rel W); returns
-    (residual (m), iterations)."""
+    (residual (m), iterations). (Long: one compiled routine whose steps share work
+    arrays; splitting it would add calls inside the innermost loop.)"""
     n = qv.shape[0]
     for i in range(n):
         lam[i] = 0.0
@@ -299,7 +301,7 @@ def contact_batch(q, trig, geo, cfg, cmount, crel, e, z, v, d0):
     relative deflection (n, 6), |f| (n,), and a summary (max residual (m), max |f|,
     max lateral mount deflection, max face tilt, first instant above the force
     limit, first instant with the face's highest point below the entry height;
-    n when none)."""
+    n when none). (Long for the same reason as :func:`_lcp`.)"""
     smooth, mu, c_loc, tol = cfg[0], cfg[1], cfg[2], cfg[3]
     max_iter = int(cfg[4])
     relin_m = cfg[5]

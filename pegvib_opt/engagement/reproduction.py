@@ -46,7 +46,8 @@ def reproduction_table(*, a_m: float, limits, omega_rad_s: float, predicted: dic
                        pts: pd.DataFrame, abl: pd.DataFrame, summ: dict[str, Any], fzs: float,
                        sens: pd.DataFrame, bands: pd.DataFrame | None = None) -> pd.DataFrame:
     """Every chapter-4 claim of PAPER-GUIDE.md against the study's results (explicit
-    arguments: the setup's numbers and the experiments' tables)."""
+    arguments: the setup's numbers and the experiments' tables). (Long: one
+    statement per row, in the table's order.)"""
     t = ClaimsTable()
     a_mm = a_m / _MM
     t.number("amplitude A = B = (11.18 - 3.18)/2 mm", paper_value=4.0, our_value=a_mm,
