@@ -145,6 +145,11 @@ def summarise(df: pd.DataFrame, label: str) -> dict[str, Any]:
     out["search_movements_mean"] = float(df["n_search_movements"].mean())
     out["lost_contact_outside_per_trial"] = float(df["n_lost_contact_outside"].mean())
     out["overshoots_per_trial"] = float(df["n_overshoots"].mean())
+    # Step-9 rejections beyond the stops the bench diagnoses as wrong: the peg was in
+    # the mouth, but the h2 move-down met the chamfer and read force
+    wrong = df["n_lost_contact_outside"] + df["n_overshoots"]
+    out["true_stops_rejected_per_trial"] = float(
+        (df["n_false_detections"] - wrong).clip(lower=0).mean())
     out["peak_force_n_mean"] = float(df["peak_force_n"].mean())
     out["peak_force_n_max"] = float(df["peak_force_n"].max())
     out["max_lateral_deflection_mm_mean"] = float(df["max_lateral_deflection_mm"].mean())

@@ -140,21 +140,33 @@ def _strategy_rows(t: ClaimsTable, abl: pd.DataFrame, summ: dict, sens: pd.DataF
         verdict="holds" if full["success_rate"] > noh2["success_rate"] + 0.1 else "contradicted",
         paper="solved", ours=f"{noh2['success_rate']:.3f} / {full['success_rate']:.3f}",
         reason=f"holds if the h2 check raises the success rate by > 0.1; no-h2 false "
-               f"insertions {noh2['false_insert']:.3f} of trials")
+               f"insertions {noh2['false_insert']:.3f} of trials; but with the chamfer "
+               f"modelled the check also rejects true detections (peg in the mouth, the "
+               f"h2 move-down meets the cone and reads > 5 N): "
+               f"{full.get('true_stops_rejected_per_trial', math.nan):.2f} per trial, "
+               f"against {full['lost_contact_outside_per_trial'] + full['overshoots_per_trial']:.2f} "
+               f"wrong stops; without move-up and h2 check ('neither') "
+               f"{abl[abl['variant'] == 'neither'].iloc[0]['success_rate']:.3f}")
+    pf_ok = nomu["peak_force_n_mean"] > full["peak_force_n_mean"]
+    dl_ok = nomu["max_lateral_deflection_mm_mean"] > full["max_lateral_deflection_mm_mean"]
     t.qualitative(
-        "strategy removes Problem 2 (force, deflection); peak force without / with move-up (N)",
-        verdict="holds" if nomu["peak_force_n_max"] > full["peak_force_n_max"] else "contradicted",
-        paper="solved", ours=f"{nomu['peak_force_n_max']:.0f} / {full['peak_force_n_max']:.0f}",
-        reason=f"holds if the move-up lowers the peak force (the robot's force limit "
-               f"stops the search at 500 N, its depth limit clamps the h2 move-downs; a "
-               f"crash is never counted as engaged); shutdowns without move-up "
-               f"{nomu['shutdown']:.3f} (force limit {nomu.get('shutdown_force_limit', 0):.3f}, "
-               f"280 N held {nomu.get('shutdown_force_hold', 0):.3f}), depth-limited targets "
-               f"per trial {nomu.get('depth_limited_per_trial', 0):.2f}, engaged "
-               f"{nomu['success_rate']:.3f}; with move-up shutdowns {full['shutdown']:.3f}; "
-               f"max lateral deflection "
-               f"{nomu['max_lateral_deflection_mm_max']:.2f} vs "
-               f"{full['max_lateral_deflection_mm_max']:.2f} mm")
+        "strategy removes Problem 2 (force, deflection); mean peak force and lateral "
+        "deflection without / with move-up",
+        verdict="holds" if pf_ok and dl_ok else ("partly" if pf_ok or dl_ok else "contradicted"),
+        paper="solved",
+        ours=f"{nomu['peak_force_n_mean']:.0f} / {full['peak_force_n_mean']:.0f} N, "
+             f"{nomu['max_lateral_deflection_mm_mean']:.2f} / "
+             f"{full['max_lateral_deflection_mm_mean']:.2f} mm",
+        reason=f"holds if the move-up lowers both the trials' mean peak force and mean "
+               f"largest lateral deflection (the largest values are capped by the robot's "
+               f"500 N force limit: {nomu['peak_force_n_max']:.0f} / "
+               f"{full['peak_force_n_max']:.0f} N); the depth limit clamps the h2 "
+               f"move-downs; a crash is never counted as engaged. Without move-up: "
+               f"engaged {nomu['success_rate']:.3f}, shutdowns {nomu['shutdown']:.3f} "
+               f"(force limit {nomu.get('shutdown_force_limit', 0):.3f}, 280 N held "
+               f"{nomu.get('shutdown_force_hold', 0):.3f}), timeouts {nomu['timeout']:.3f}, "
+               f"depth-limited targets per trial {nomu.get('depth_limited_per_trial', 0):.2f}; "
+               f"with move-up shutdowns {full['shutdown']:.3f}")
     t.number(
         "engagement always succeeds within the calculated sweep time (ch. 5)", paper_value=1.0,
         our_value=summ["fraction_search_below_predicted"], unit="", tol=0.02, our_decimals=3,

@@ -255,7 +255,8 @@ def _write_points(s: Setup, pts_df: pd.DataFrame, pts_res: list, out: Path) -> N
 def run(config: Mapping[str, Any], out_dir: str | Path, *,
         progress: bool | None = None) -> dict[str, Any]:
     """Run the whole study; return the main tables and the wall time.
-    ``progress`` (when given) overrides ``[run] progress``."""
+    ``progress`` (when given) overrides ``[run] progress``. (About 100 lines: the
+    study's steps in order, each a library call followed by its tables/figures.)"""
     t0 = time.perf_counter()
     cfg = _merge(config)
     if progress is not None:
@@ -334,7 +335,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
 
     rep = reproduction_table(
         a_m=s.a_m, limits=s.limits, omega_rad_s=s.path.omega_rad_s, predicted=predicted,
-        reading_label=PaperReading().label, bench_params=s.bench_params, strategy=s.strategy,
+        reading_label=PaperReading().label, bench_params=s.bench_params, strategy=strategy,
         comp=comp, press=press, cf=cf, pts=pts_df, abl=abl, summ=summ, fzs=fzs, sens=sens,
         bands=bands)
     write_csv(rep, out, "reproduction", markdown=True)
