@@ -244,3 +244,31 @@ def test_compliance_must_be_symmetric_psd_and_finite():
         check_compliance("compliance", np.eye(3))
     with pytest.raises(ParameterError, match="lateral_m_per_n must be > 0"):
         mount_compliance(lateral_m_per_n=-1e-5)
+
+
+class _LinePath:
+    """A path object that is not a LissajousPath: straight line along x at 5 mm/s."""
+
+    def position(self, t):
+        t = np.asarray(t, float)
+        return 5e-3 * t, np.zeros_like(t)
+
+    def velocity(self, t):
+        t = np.asarray(t, float)
+        return np.full_like(t, 5e-3), np.zeros_like(t)
+
+
+def test_table_follows_any_path_object():
+    b = SimulatedBench(_quiet())
+    ctl = Scripted([(lambda o: True, Command(table="start")),
+                    (lambda o: o.t_s >= 1.0, Command(table="stop"))])
+    res = b.run_trial(ctl, _LinePath(), FAR, start_height_m=1e-3, t_max_s=2.0)
+    tr = res.trace
+    x, y = _LinePath().position(tr[:, 1])
+    # no contact (peg 1 mm above the surface): the tip offset is p - c(tau) exactly
+    np.testing.assert_allclose(tr[:, 2], FAR[0] - x, atol=1e-15)
+    np.testing.assert_allclose(tr[:, 3], FAR[1] - y, atol=1e-15)
+    # started at the first sample (0.04 s), stopped at 1.0 s + t_d
+    assert res.table_time_s == pytest.approx(1.0 + 0.19 - 0.04, abs=2e-3)
+    rec = b.contact_force_sweep(_LinePath(), duration_s=2.0)  # no a_m: sampled extent
+    assert not rec.lost_contact
