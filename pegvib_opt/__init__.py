@@ -23,8 +23,10 @@ __version__ = "0.1.0"
 
 __getattr__, __dir__, _all = _lazy.attach(
     __name__,
-    submodules=["impact", "search", "engagement", "cli", "workflows"],
+    submodules=["impact", "search", "engagement", "codesign", "cli", "workflows"],
     submod_attrs={
+        "codesign.problem": ["CoDesignProblem", "Design", "DesignResult", "evaluate_design", "paper_design"],
+        "codesign.solve": ["SolverSettings", "optimise_codesign", "placement_table"],
         "engagement.bench": ["BenchParams", "Command", "ContactForceRecord", "Observation", "SimulatedBench", "Surface", "TrialResult", "calibrate_slope", "check_compliance", "mount_compliance"],
         "engagement.compliance": ["ComplianceEstimate", "identify_compliance", "scaled_error"],
         "engagement.strategy": ["ForceStrategy", "StrategyParams", "move_up_h1", "verification_depth_h2"],
@@ -35,6 +37,7 @@ __getattr__, __dir__, _all = _lazy.attach(
         "impact.placement": ["ConfigurationBounds", "ConfigurationOptimum", "ImpactConditions", "PlacementOptimum", "PlacementProblem", "configuration_grid", "inverse_kinematics", "optimise_configuration", "optimise_placement", "pareto_front", "placement_grid", "refine_placement"],
         "impact.scara": ["ScaraImpact", "ScaraParameters", "ScaraState", "scara_impact_model", "scara_manipulator"],
         "path": ["LissajousPath", "SampledPath"],
+        "schemas": ["load_study_config", "study_defaults"],
         "search.coverage": ["CoverageResult", "EngagementTimeStats", "coverage_time", "engagement_time_stats", "first_hit_times", "summarise_engagement_times"],
         "search.frequency_search": ["RobustK", "SweepProblem", "grid_sweep_times", "robust_k", "uncertainty_for_ratio"],
         "search.optuna_search": ["KThetaOptimum", "SweepTimeObjective", "optimise_k_theta"],
@@ -47,6 +50,9 @@ __all__ = [
     "__version__",
     "ParameterError",
     "ModelError",
+    # study files: the validated, complete configuration of a study and its defaults
+    "load_study_config",
+    "study_defaults",
     # chapter 3: geometry, vibration parameters, paths, sweep criteria, search
     "PegHole",
     "ToleranceBox",
@@ -123,4 +129,13 @@ __all__ = [
     "identify_compliance",
     "ComplianceEstimate",
     "scaled_error",
+    # co-design of chamfer, vibration and placement (issue 11)
+    "CoDesignProblem",
+    "Design",
+    "DesignResult",
+    "evaluate_design",
+    "paper_design",
+    "SolverSettings",
+    "optimise_codesign",
+    "placement_table",
 ]

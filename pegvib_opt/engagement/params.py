@@ -201,7 +201,8 @@ class TrialResult:
             "max_lateral_deflection_mm": self.max_lateral_deflection_m / _MM,
             "max_tilt_deg": math.degrees(self.max_tilt_rad),
             "final_offset_mm": self.final_offset_m / _MM,
-            "circle_rule_engaged": self.engaged_by_circle_rule,
+            "circle_rule_engaged": (math.nan if self.engaged_by_circle_rule is None
+                                    else self.engaged_by_circle_rule),
             "shutdown_cause": self.shutdown_cause,
             "fz_after_lift_n": self.fz_after_lift_n,
             "n_depth_limited": self.n_depth_limited,
