@@ -29,6 +29,7 @@ __all__ = [
     "eight_points",
     "wilson_interval",
     "predicted_sweep_times",
+    "setup_table",
     "run_chunk",
     "monte_carlo",
     "summarise",
@@ -83,6 +84,30 @@ def predicted_sweep_times(path: LissajousPath, tolerance, uncertainty) -> dict[s
 
     return {"at_omega": paper_sweep_time(path, tolerance, uncertainty).time_s,
             "at_4": paper_sweep_time(path.with_omega(4.0), tolerance, uncertainty).time_s}
+
+
+def setup_table(a_m: float, b_m: float, limits, path: LissajousPath,
+                predicted: dict[str, float], bench_params: BenchParams,
+                strategy: StrategyParams) -> pd.DataFrame:
+    """The study's derived settings as a (quantity, value) table."""
+    lim, bp = limits, bench_params
+    rows = [
+        ("amplitude_a_mm", a_m / _MM), ("amplitude_b_mm", b_m / _MM),
+        ("omega_eq3_7_rad_s", lim.delay_rad_s), ("omega_eq3_9_rad_s", lim.chamfer_rad_s),
+        ("omega_used_rad_s", path.omega_rad_s), ("k", path.k),
+        ("theta_deg", math.degrees(path.theta_rad)),
+        ("predicted_sweep_time_s", predicted["at_omega"]),
+        ("predicted_sweep_time_at_4rad_s_s", predicted["at_4"]),
+        ("rim_stiffness_n_per_0p1mm", bp.rim_stiffness_n_m * 1e-4),
+        ("contact_stiffness_n_per_mm", bp.contact_stiffness_n_m * _MM),
+        ("surface_slope_y", bp.surface.slope_y),
+        ("capture_radius_mm", bp.capture_radius_m / _MM),
+        ("h_t_mm", strategy.h_t_m / _MM), ("h2_mm", strategy.h2_m / _MM),
+        ("h_t_limit_mm", bp.shutdown_force_n / bp.rim_stiffness_n_m / _MM),
+        ("force_limit_n", bp.force_limit_n), ("depth_limit_mm", bp.depth_limit_m / _MM),
+        ("eq4_3_compliance_m_per_n", strategy.c33_m_per_n),
+    ]
+    return pd.DataFrame(rows, columns=["quantity", "value"])
 
 
 # --------------------------------------------------------------------- monte carlo

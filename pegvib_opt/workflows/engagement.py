@@ -5,16 +5,20 @@ Steps (each writes tidy CSV with units in column names, figures as PNG + PDF):
 1. Vibration parameters of the experiment (4.5): A = B from Eq 3.3 with the
    11.18 mm uncertainty square, ω from Eq 3.11, predicted sweep time from
    :func:`pegvib_opt.sweep.paper_sweep_time` → ``setup.csv``.
-2. Compliance identification (cvxpy) from a noisy bench record; the identified c33
-   goes into Eq 4.3; few-data comparison PSD vs symmetric-only →
-   ``compliance.csv``, ``compliance_few_data.csv``.
+2. Compliance identification (cvxpy) from a noisy bench record (the mount's c33,
+   the alternative in Eq 4.3); few-data comparison PSD vs symmetric-only →
+   ``compliance.csv``, ``compliance_few_data.csv``; press tests into the flat surface
+   give the effective compliance used in Eq 4.3 → ``press_test.csv``.
 3. Contact force against amplitude and ω at 0.2 mm depth (Figs 4.13–4.18) →
    ``contact_force.csv``, ``contact_force.png``; the measured peak-to-valley at the
    study amplitude becomes F_z,s (as in the paper).
 4. The 8 initial contact points (Fig 4.6 analogue) with the full strategy →
    ``eight_points.csv``/``.md``, ``points.png``, ``point_<i>_forces.png`` and
-   ``point_<i>_moments.png`` (Figs 4.7–4.12, A.1–A.10), ``point_histories.csv``.
-5. Ablations (no move-up, no h2 check, neither) on the 8 points and a Monte Carlo
+   ``point_<i>_moments.png`` (Figs 4.7–4.12, A.1–A.10), ``point_histories.csv``;
+   bands of the predictions over μ, compliance-centre height and surface slope →
+   ``prediction_bands.csv``.
+5. Ablations (no move-up, no h2 check, neither, mount c33 in Eq 4.3) on the 8 points
+   and a Monte Carlo
    → ``ablation.csv``/``.md``, ``ablation_points.csv``, ``ablation.png``.
 6. Monte Carlo of the full strategy (offsets uniform in U, sensor noise, joblib) →
    ``monte_carlo_trials.csv``, ``monte_carlo_summary.csv``/``.md``,
@@ -153,27 +157,6 @@ def build_setup(cfg: Mapping[str, Any]) -> Setup:
     return Setup(_merge(cfg))
 
 
-def _setup_table(s: Setup, predicted: dict[str, float], strategy: StrategyParams) -> pd.DataFrame:
-    lim, bp = s.limits, s.bench_params
-    rows = [
-        ("amplitude_a_mm", s.a_m / _MM), ("amplitude_b_mm", s.b_m / _MM),
-        ("omega_eq3_7_rad_s", lim.delay_rad_s), ("omega_eq3_9_rad_s", lim.chamfer_rad_s),
-        ("omega_used_rad_s", s.path.omega_rad_s), ("k", s.path.k),
-        ("theta_deg", math.degrees(s.path.theta_rad)),
-        ("predicted_sweep_time_s", predicted["at_omega"]),
-        ("predicted_sweep_time_at_4rad_s_s", predicted["at_4"]),
-        ("rim_stiffness_n_per_0p1mm", bp.rim_stiffness_n_m * 1e-4),
-        ("contact_stiffness_n_per_mm", bp.contact_stiffness_n_m * _MM),
-        ("surface_slope_y", bp.surface.slope_y),
-        ("capture_radius_mm", bp.capture_radius_m / _MM),
-        ("h_t_mm", strategy.h_t_m / _MM), ("h2_mm", strategy.h2_m / _MM),
-        ("h_t_limit_mm", bp.shutdown_force_n / bp.rim_stiffness_n_m / _MM),
-        ("force_limit_n", bp.force_limit_n), ("depth_limit_mm", bp.depth_limit_m / _MM),
-        ("eq4_3_compliance_m_per_n", strategy.c33_m_per_n),
-    ]
-    return pd.DataFrame(rows, columns=["quantity", "value"])
-
-
 def _strategy(s: Setup, cf: pd.DataFrame, c_eff: float,
               c33_id: float) -> tuple[StrategyParams, float]:
     """The strategy with F_z,s ("measured" or given) and the Eq 4.3 compliance
@@ -264,7 +247,8 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
         seed=s.seed)
     _write_contact_force(cf, recs, out)
     strategy, fzs = _strategy(s, cf, press["compliance_m_per_n"], c33_id)
-    write_csv(_setup_table(s, predicted, strategy), out, "setup", markdown=True)
+    write_csv(ex.setup_table(s.a_m, s.b_m, s.limits, s.path, predicted, s.bench_params,
+                             strategy), out, "setup", markdown=True)
 
     pts_df, pts_res = ex.run_points(s.bench, s.path, strategy, s.points_m(), seed=s.seed,
                                     t_max_s=s.t_max_s, predicted_s=pred, label="full")
