@@ -15,6 +15,8 @@ _NOT_REACHED = {
     "engagement_time_s": "the peg did not engage before the trial ended",
     "first_contact_fz_n": "no contact with the surface before the trial ended",
     "final_offset_mm": "the peg did not engage, so there is no final offset",
+    "circle_rule_engaged": "no Step-10 commit, so the old circle rule was not applied",
+    "fz_after_lift_n": "no Step-4 move-up happened before the trial ended",
 }
 
 
