@@ -161,8 +161,8 @@ def test_valid_study_values_are_never_refused(data):
         cfg = load_study_config(leaf.study, with_value(leaf.study, leaf, v))
     except ParameterError as exc:
         # cross-key checks: the stated work budget, or an order the key itself must keep
-        assert "work budget" in str(exc) or "must be <" in str(exc) or "lo < hi" in str(exc) \
-            or "singular" in str(exc), str(exc)
+        assert any(w in str(exc) for w in ("work budget", "must be <", "lo < hi", "singular",
+                                           "must include the study amplitude")), str(exc)
         return
     node = cfg
     for p in leaf.path[:-1]:

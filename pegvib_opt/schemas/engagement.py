@@ -106,6 +106,22 @@ class EngagementConfig(Section):
     sensitivity: Sensitivity = Field(default_factory=Sensitivity, description="a table")
 
     @model_validator(mode="after")
+    def _measured_fzs_needs_the_study_amplitude(self):
+        """F_z,s "measured" is read from the contact-force row at the study amplitude A."""
+        if self.strategy.f_zs_n != "measured":
+            return self
+        from ..geometry import PegHole, Uncertainty
+        from ..search.vibration import amplitudes
+
+        a_mm = amplitudes(Uncertainty.symmetric_mm(self.sweep.uncertainty_side_mm / 2.0),
+                          PegHole().tolerance_box()).a_m * 1e3
+        if not any(abs(a - a_mm) <= 0.05 for a in self.contact_force.amplitudes_mm):
+            raise ValueError(f"contact_force.amplitudes_mm = {self.contact_force.amplitudes_mm}"
+                             f" must include the study amplitude {a_mm:.3f} mm (within 0.05 "
+                             "mm) when strategy.f_zs_n = 'measured'; or give f_zs_n in N")
+        return self
+
+    @model_validator(mode="after")
     def _budget(self):
         per = trial_samples(self.sweep.t_max_s, self.bench.sample_rate_hz)
         if per > MAX_SAMPLES_PER_TRIAL:
