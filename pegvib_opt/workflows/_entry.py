@@ -29,7 +29,7 @@ def _write_text(path: Path, text: str) -> None:
         _io = None
     writer = None
     if _io is not None:
-        writer = getattr(_io, "write_text_atomic", None) or getattr(_io, "atomic_write_text", None)
+        writer = getattr(_io, "write_text", None) or getattr(_io, "atomic_write_text", None)
     if writer is None:
         path.write_text(text, encoding="utf-8")
         return
