@@ -105,7 +105,11 @@ def fuzz_cli(t: Tally, timeout: float) -> None:
                  ["study-impact", "--set", "robot.m3_kg=8", "--set", "robot.m3_kg=9"],
                  ["study-engagement", "--set", "run.seed=-1"],
                  ["study-frequency-ratio", "--set", "sweep.omega_rad_s=abc"],
-                 ["check-config", "/nonexistent.toml"], ["init-config", "nope"]):
+                 ["check-config", "/nonexistent.toml"], ["check-config", "/tmp"],
+                 ["init-config", "nope"], ["init-config", "impact", "/proc/x.toml"],
+                 ["init-config", "impact", "/nonexistent/x.toml"],
+                 ["report", "--results", "/nonexistent"], ["report", "--out", "/proc/x.html"],
+                 ["report", "--out", "/sys/x.html"]):
         _cli_case(t, "CLI", argv, timeout)
 
 

@@ -53,9 +53,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ParameterError, ModelError) as exc:
         print(f"pegvib-opt {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a path given on the command line cannot be read or written
+        if isinstance(exc, BrokenPipeError):  # output piped into e.g. `head`
+            sys.stderr.close()
+            return 0
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"pegvib-opt {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"pegvib-opt {args.command}: interrupted", file=sys.stderr)
         return 130
-    except BrokenPipeError:  # output piped into e.g. `head`
-        sys.stderr.close()
-        return 0

@@ -87,6 +87,10 @@ def study_main(
     except (ParameterError, ModelError) as exc:
         print(f"{name}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # e.g. the disk filled up or the folder vanished mid-run
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"{name}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"{name}: interrupted; finished parts are kept, rerun to resume", file=sys.stderr)
         return 130
