@@ -245,7 +245,9 @@ def _api_cases():
             (f"engagement_time_stats(t_max_s={v!r})", lambda v=v: engagement_time_stats(
                 path, tol, unc, t_max_s=v)),
             (f"BenchParams(sample_rate_hz={v!r})", lambda v=v: BenchParams(sample_rate_hz=v)),
-            (f"BenchParams(stop_delay_s={v!r})", lambda v=v: BenchParams(stop_delay_s=v)),
+            # 0 s is a valid (ideal) stop delay for the bench: not a bad value there
+            (f"BenchParams(stop_delay_s={v!r})", lambda v=v: BenchParams(stop_delay_s=v))
+            if v != 0.0 else None,
             (f"StrategyParams(h_t_m={v!r})", lambda v=v: StrategyParams(h_t_m=v)),
         ]
     for v in (nan, inf, -0.5, 1.5, "0.5", True):
