@@ -40,8 +40,9 @@ class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
         if b and b["lo"] is not None and "%(" not in h:
             lb, rb = "(" if b["lo_open"] else "[", ")" if b["hi_open"] else "]"
             hi = "2**32" if b["hi"] == SEED_LIMIT else f"{b['hi']:g}"
-            h += f"; valid {lb}{b['lo']:g}, {hi}{rb}"
-        if action.default in (None, False, [], argparse.SUPPRESS) or "default" in h:
+            h += f"; valid {lb}{b['lo']:g}, {hi}{rb}" + (f" {b['unit']}" if b.get("unit") else "")
+        d = action.default
+        if d is None or d is False or d is argparse.SUPPRESS or d == [] or "default" in h:
             return h
         return h + " (default: %(default)s)"
 
@@ -100,7 +101,8 @@ def real(name: str, lo: float | None = None, hi: float | None = None, *,
                            math.inf if hi is None else hi, lo_open=lo_open, hi_open=hi_open,
                            unit=unit)
 
-    return _argtype(fn, name, kind="real", lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open)
+    return _argtype(fn, name, kind="real", lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open,
+                    unit=unit)
 
 
 def integer(name: str, lo: int, hi: int, *, hi_open: bool = False):

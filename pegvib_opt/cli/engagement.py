@@ -82,19 +82,19 @@ def register(sub) -> None:
     p.add_argument("--noise-n", type=real("noise-n", 0, 100, unit="N"), default=1.0,
                    help="sensor force noise (N, 1σ)")
     p.add_argument("--mu", type=real("mu", 0, 2), default=0.2,
-                   help="friction coefficient, in [0, 2]")
+                   help="friction coefficient")
     p.add_argument("--h-t-mm", type=real("h-t-mm", 1e-6, 10, unit="mm"), default=0.3,
                    help="Step-1 depth h_t (mm, < 0.67)")
     p.add_argument("--f-zs-n", type=real("f-zs-n", 1e-6, 10_000, unit="N"),
                    default=42.0, help="safe value F_z,s (N)")
     p.add_argument("--safety-factor", type=real("safety-factor", 0, 1), default=0.2,
-                   help="s of Eq 4.3, in [0, 1]")
+                   help="s of Eq 4.3")
     p.add_argument("--no-move-up", action="store_true", help="ablation: skip Step 4")
     p.add_argument("--no-h2-check", action="store_true", help="ablation: skip Steps 8-9")
     p.add_argument("--t-max-s", type=real("t-max-s", 1e-3, 600, unit="s"),
                    default=60.0, help="timeout on the table clock (s)")
     p.add_argument("--seed", type=seed("seed"), default=0,
-                   help="sensor-noise seed, an integer in [0, 2**32)")
+                   help="sensor-noise seed (an integer)")
     p.add_argument("--events", action="store_true", help="include the event log")
     p.add_argument("--json", action="store_true", help="print strict JSON")
     p.set_defaults(func=_cmd_engage)

@@ -97,15 +97,15 @@ def register(sub) -> None:
                    default=0.0, help="pre-impact joint 4 speed (rad/s)")
     p.add_argument("--alpha-deg", type=real("alpha-deg", 0, 90, lo_open=True, hi_open=True,
                                             unit="deg"),
-                   default=45.0, help="chamfer angle α in (0, 90) deg")
+                   default=45.0, help="chamfer angle α")
     p.add_argument("--phi-deg", type=real("phi-deg", -360, 360, unit="deg"), default=45.0,
                    help="contact location φ (deg)")
     p.add_argument("--e", type=real("coefficient of restitution", 0, 1), default=0.3,
-                   help="coefficient of restitution in [0, 1]")
+                   help="coefficient of restitution")
     p.add_argument("--mu", type=real("mu", 0, 2), default=0.2,
-                   help="friction coefficient along t, in [0, 2]")
+                   help="friction coefficient along t")
     p.add_argument("--mu-prime", type=real("mu-prime", 0, 2), default=None,
-                   help="friction along t', in [0, 2] (default: --mu)")
+                   help="friction along t' (default: --mu)")
     p.add_argument("--dx-m", type=real("dx-m", -1, 1, unit="m"), default=0.0,
                    help="contact offset d_x from the joint-4 axis (m)")
     p.add_argument("--dy-m", type=real("dy-m", -1, 1, unit="m"), default=0.0,

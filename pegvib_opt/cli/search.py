@@ -30,7 +30,7 @@ def _common(p) -> None:
                    default=None,
                    help="side of the tolerance box T (mm); default: from the Table 3.1 parts")
     p.add_argument("--safety-factor", type=real("safety-factor", 1, 10), default=1.0,
-                   help="amplitude safety factor on Eq 3.3, in [1, 10]")
+                   help="amplitude safety factor on Eq 3.3")
     p.add_argument("--k", type=real("k", 1e-3, 10), default=1.1,
                    help="frequency ratio k")
     p.add_argument("--json", action="store_true", help="print strict JSON")
