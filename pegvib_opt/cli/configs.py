@@ -7,8 +7,10 @@ import shutil
 from pathlib import Path
 
 from ..errors import ParameterError
+from ..schemas import STUDIES as _REGISTERED
 
-_STUDIES = ("frequency-ratio", "impact", "placement", "engagement", "codesign")
+#: every study with a schema (pegvib_opt/schemas/STUDIES), as command-line names
+_STUDIES = tuple(s.replace("_", "-") for s in _REGISTERED)
 
 
 def _cmd_check(args) -> int:
