@@ -134,8 +134,9 @@ def fuzz_study_set(t: Tally, timeout: float, quick: bool) -> None:
             for i, (leaf, value) in enumerate(iter_bad_study_cases(study)):
                 if isinstance(value, dict) or (quick and i % 4):
                     continue
-                out = str(Path(d) / "out")
-                _cli_case(t, "CLI", [_STUDY_COMMANDS[study], "--out", out, "--no-progress",
+                out = str(Path(d) / f"out{study}{i}")  # fresh per case
+                cmd = _STUDY_COMMANDS.get(study, f"study-{study.replace('_', '-')}")
+                _cli_case(t, "CLI", [cmd, "--out", out, "--no-progress",
                                      "--set", f"{leaf.key}={_toml_text(value)}"], timeout,
                           leaf.path[-1])
                 if Path(out).exists():
@@ -196,8 +197,10 @@ def fuzz_output_folder(t: Tally, timeout: float) -> None:
             faults = [str(f), str(f / "out"), "/proc/fuzz_out", "/sys/fuzz_out"]
             if ro is not None:
                 faults.append(str(ro / "out"))
-            for cmd in ("study-frequency-ratio", "study-impact", "optimise-placement",
-                        "study-engagement"):
+            from pegvib_opt.schemas import STUDIES
+
+            for cmd in sorted({_STUDY_COMMANDS.get(s, f"study-{s.replace('_', '-')}")
+                               for s in STUDIES}):
                 for out in faults:
                     _cli_case(t, "output folder", [cmd, "--out", out, "--no-progress"], timeout,
                               "output folder")

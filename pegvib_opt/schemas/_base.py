@@ -22,7 +22,7 @@ from ..errors import ParameterError
 SEED_LIMIT = 2**32
 
 __all__ = ["Section", "num", "integer", "flag", "choice", "Real", "Int", "nums", "pair",
-           "PairOf", "seed", "format_validation_error", "raise_parameter_error", "SEED_LIMIT"]
+           "PairOf", "IntChoice", "seed", "format_validation_error", "raise_parameter_error", "SEED_LIMIT"]
 
 
 class Section(BaseModel):
@@ -62,6 +62,18 @@ def Real(gt=None, ge=None, lt=None, le=None):  # noqa: N802 - a type factory
 def Int(ge=None, le=None, lt=None):  # noqa: N802 - a type factory
     """A strict integer type with bounds (floats and booleans are refused)."""
     return Annotated[StrictInt, Field(ge=ge, le=le, lt=lt)]
+
+
+def IntChoice(*options: int):  # noqa: N802 - a type factory
+    """A strict integer that must be one of ``options`` (``Literal[1, -1]`` would also take
+    ``1.0`` and ``true``)."""
+
+    def check(v: int) -> int:
+        if v not in options:
+            raise ValueError(f"must be one of {', '.join(map(str, options))} (got {v})")
+        return v
+
+    return Annotated[StrictInt, AfterValidator(check)]
 
 
 def num(default: float, *, gt=None, ge=None, lt=None, le=None, unit: str = "") -> Any:

@@ -8,7 +8,7 @@ from typing import Literal, Optional
 
 from pydantic import Field, StrictFloat, StrictInt, model_validator
 
-from ._base import PairOf, Real, Section, choice, integer, num, pair, seed
+from ._base import IntChoice, PairOf, Real, Section, choice, integer, num, pair, seed
 from .impact import Robot
 
 Opt = Optional  # noqa: UP045 - evaluated at runtime on py3.10
@@ -125,7 +125,7 @@ class Paper(Section):
     theta_deg: StrictFloat = num(0.0, ge=-360, le=360, unit="deg")
     hole_x_m: StrictFloat = num(0.5, ge=-10, le=10, unit="m")
     hole_y_m: StrictFloat = num(0.4, ge=-10, le=10, unit="m")
-    elbow: Literal[1, -1] = Field(1, description="1 or -1")
+    elbow: IntChoice(1, -1) = Field(1, description="1 or -1 (an integer)")
     theta4_deg: StrictFloat = num(0.0, ge=-360, le=360, unit="deg")
 
 
