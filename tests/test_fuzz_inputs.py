@@ -216,3 +216,18 @@ def test_check_config_accepts_every_packaged_file_and_init_copies_it(study, tmp_
     assert run_cli(["init-config", study, str(d / "x.toml")]).code == 0
     r = run_cli(["check-config", str(d / "x.toml"), "--study", study])
     assert r.code == 0 and "valid" in r.stdout
+
+
+@pytest.mark.parametrize("study", list(STUDIES))
+def test_every_key_refuses_every_listed_bad_value(study):
+    """Exhaustive companion of the random test: each key of the schema × each bad value."""
+    accepted = []
+    for leaf in [lf for lf in LEAVES if lf.study == study]:
+        for value in bad_study_values(leaf):
+            try:
+                load_study_config(study, with_value(study, leaf, value), source="f.toml")
+            except ParameterError as exc:
+                assert "\n" not in str(exc) and leaf.path[-1] in str(exc), str(exc)
+            else:
+                accepted.append((leaf.key, value))
+    assert not accepted
