@@ -78,7 +78,7 @@ def _write_text(path: Path, text: str) -> None:
         _io = None
     writer = None
     if _io is not None:
-        writer = getattr(_io, "write_text_atomic", None) or getattr(_io, "atomic_write_text", None)
+        writer = getattr(_io, "write_text", None) or getattr(_io, "atomic_write_text", None)
     if writer is None:
         path.write_text(text, encoding="utf-8")
         return
@@ -161,6 +161,10 @@ def study_main(
         res = locked_run(out, body)
     except (ParameterError, ModelError) as exc:
         print(f"{name}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # e.g. the disk filled up or the folder vanished mid-run
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"{name}: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"{name}: interrupted; finished parts are kept, rerun to resume", file=sys.stderr)

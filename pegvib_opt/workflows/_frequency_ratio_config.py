@@ -1,0 +1,95 @@
+"""Configuration of the frequency-ratio study (private): the study file validated and
+completed by its schema (:mod:`pegvib_opt.schemas.frequency_ratio`, the single source of
+every default) and parsed once, before any work, by :func:`settings`; the rest of the
+workflow only sees :class:`Settings`.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import _validate as _v
+from ..errors import ParameterError
+from ..geometry import PegHole, Uncertainty
+from ..schemas import load_study_config
+from ..search.frequency_search import SweepProblem
+from ..search.sweep import PaperReading
+
+__all__ = ["Settings", "axis", "settings"]
+
+def axis(name: str, spec: Any) -> np.ndarray:
+    """``[start, stop, step]`` → inclusive grid; a scalar → one value."""
+    if isinstance(spec, (int, float)):
+        return np.array([_v.finite(name, spec)])
+    if not isinstance(spec, (list, tuple)) or len(spec) != 3:
+        raise ParameterError(f"{name} must be a number or [start, stop, step] (got {spec!r})")
+    start, stop, step = (_v.finite(f"{name}[{i}]", s) for i, s in enumerate(spec))
+    _v.positive(f"{name} step", step)
+    if stop < start:
+        raise ParameterError(f"{name}: stop must be >= start (got {spec!r})")
+    n = int(math.floor((stop - start) / step + 1e-9)) + 1
+    if n > 100_000:
+        raise ParameterError(f"{name} has {n} points; must have <= 100000")
+    return np.round(start + step * np.arange(n), 10)
+
+
+@dataclass
+class Settings:
+    """The study's configuration, validated and completed by its schema, parsed once."""
+
+    cfg: dict[str, dict[str, Any]]
+    out: Path
+    progress: bool
+    parts: PegHole
+    omega: float
+    t_max: float
+    criterion: str
+    reading: PaperReading
+    q: float
+    res: float
+    safety: float
+    n_jobs: int
+
+    @property
+    def tol(self):
+        return self.parts.tolerance_box()
+
+    def problem(self, half_mm: float, criterion: str | None = None) -> SweepProblem:
+        return SweepProblem(
+            self.tol, Uncertainty.symmetric_mm(half_mm), omega_rad_s=self.omega,
+            t_max_s=self.t_max, criterion=criterion or self.criterion,
+            target_fraction=self.q, resolution_m=self.res, safety_factor=self.safety,
+            reading=self.reading)
+
+    def columns(self, prob: SweepProblem) -> dict[str, Any]:
+        """The input columns every table row repeats (units in the names)."""
+        a, b = prob.amplitudes_m
+        return {
+            "ux_half_mm": prob.uncertainty.ux2_m * 1e3, "uy_half_mm": prob.uncertainty.uy2_m * 1e3,
+            "tx_mm": self.tol.tx_m * 1e3, "ty_mm": self.tol.ty_m * 1e3,
+            "a_mm": a * 1e3, "b_mm": b * 1e3, "omega_rad_s": self.omega,
+            "t_max_s": self.t_max, "criterion": prob.criterion,
+            "reading": self.reading.label if prob.criterion == "paper" else f"q={self.q:g}",
+        }
+
+
+def settings(raw: Mapping[str, Any], out: Path, progress: bool) -> Settings:
+    """Validate ``raw`` (the parsed TOML) against the schema, fill every default, parse."""
+    cfg = load_study_config("frequency_ratio", raw)
+    sw = cfg["sweep"]
+    parts = PegHole.from_mm(**cfg["parts"])
+    return Settings(
+        cfg=cfg, out=out, progress=progress and sys.stderr.isatty(), parts=parts,
+        omega=_v.positive("sweep.omega_rad_s", sw["omega_rad_s"]),
+        t_max=_v.positive("sweep.t_max_s", sw["t_max_s"]), criterion=sw["criterion"],
+        reading=PaperReading(sw["layout"], sw["boundary"]), q=sw["target_fraction"],
+        res=parts.tolerance_box().tx_m / _v.positive("sweep.resolution_div",
+                                                     sw["resolution_div"]),
+        safety=sw["safety_factor"], n_jobs=int(cfg["run"]["n_jobs"]))
