@@ -142,3 +142,39 @@ def test_killed_and_resumed_worker_ends_with_the_uninterrupted_trials(tmp_path):
     p = _worker(str(journal), log, n)
     assert p.wait(timeout=300) == 0
     assert _complete(journal) == _complete(ref)
+
+
+def test_engagement_monte_carlo_cached_and_same_on_dask(tmp_path):
+    """The chapter-4 Monte Carlo through run_chunks: the CSV from a Dask LocalCluster is
+    byte-identical to n_jobs=1, and a rerun with a cache folder computes nothing."""
+    distributed = pytest.importorskip("distributed", reason="the 'distributed' extra is not installed")
+    import pandas as pd
+
+    from pegvib_opt.engagement import experiments as ex
+    from pegvib_opt.engagement.params import BenchParams
+    from pegvib_opt.engagement.strategy import StrategyParams
+    from pegvib_opt.path import LissajousPath
+
+    path = LissajousPath(3.999e-3, 3.999e-3, 3.984, 1.1, 0.0)
+    kw = dict(half_x_m=5.59e-3, half_y_m=5.59e-3, n_trials=6, seed=11, t_max_s=10.0, batch=2)
+    bp, sp = BenchParams(), StrategyParams()
+    local = ex.monte_carlo(bp, path, sp, n_jobs=1, cache_dir=tmp_path / "c", **kw)
+    assert len(list((tmp_path / "c").rglob("*.pkl"))) == 3
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        with parallel.use_dask(cluster.scheduler_address):
+            on_dask = ex.monte_carlo(bp, path, sp, n_jobs=1, **kw)
+        assert cluster.scheduler.transition_counter > 0
+    a, b = tmp_path / "local.csv", tmp_path / "dask.csv"
+    local.to_csv(a, index=False)
+    on_dask.to_csv(b, index=False)
+    assert a.read_bytes() == b.read_bytes()
+    stored = []
+    orig = parallel._store
+    try:
+        parallel._store = lambda p, v: stored.append(p) or orig(p, v)
+        again = ex.monte_carlo(bp, path, sp, n_jobs=1, cache_dir=tmp_path / "c", **kw)
+    finally:
+        parallel._store = orig
+    pd.testing.assert_frame_equal(again, local)
+    assert stored == []  # every chunk came from the cache

@@ -131,23 +131,24 @@ def run_chunk(bench_params: BenchParams, path, strategy: StrategyParams, half_x_
 def monte_carlo(bench_params: BenchParams, path, strategy: StrategyParams, *,
                 half_x_m: float, half_y_m: float, n_trials: int, seed: int,
                 t_max_s: float = 60.0, batch: int = 25, n_jobs: int = 1,
-                progress: bool = False, desc: str = "monte carlo") -> pd.DataFrame:
+                progress: bool = False, desc: str = "monte carlo",
+                cache_dir=None) -> pd.DataFrame:
     """``n_trials`` trials with offsets uniform in U and sensor noise; per-trial
-    generators spawned from ``seed`` (results do not depend on ``n_jobs`` or
-    ``batch``)."""
-    from joblib import Parallel, delayed
-    from tqdm.auto import tqdm
+    generators spawned from ``seed`` (results do not depend on ``n_jobs``, ``batch`` or
+    the backend). Chunks of ``batch`` trials run through
+    :func:`pegvib_opt.parallel.run_chunks`: local processes or a Dask cluster, and with
+    ``cache_dir`` each finished chunk is kept (keyed by its parameters and the code), so
+    a killed study loses at most the chunks in flight."""
+    from ..parallel import run_chunks
 
     n = _v.positive_int("n_trials", n_trials)
     bsz = _v.positive_int("batch", batch)
     seeds = np.random.SeedSequence(seed).spawn(n)
     chunks = [seeds[i:i + bsz] for i in range(0, n, bsz)]
-    jobs = (delayed(run_chunk)(bench_params, path, strategy, half_x_m, half_y_m, ch, t_max_s)
-            for ch in chunks)
-    out = Parallel(n_jobs=_v.positive_int("n_jobs", n_jobs), return_as="generator")(jobs)
-    rows = []
-    for part in tqdm(out, total=len(chunks), desc=desc, disable=not progress):
-        rows.extend(part)
+    args = [(bench_params, path, strategy, half_x_m, half_y_m, ch, t_max_s) for ch in chunks]
+    parts = run_chunks(run_chunk, args, cache_dir=cache_dir,
+                       n_jobs=_v.positive_int("n_jobs", n_jobs), progress=progress, desc=desc)
+    rows = [row for part in parts for row in part]
     df = pd.DataFrame(rows)
     df.insert(0, "trial", np.arange(n))
     return df
@@ -273,7 +274,7 @@ def ablation_variants(strategy: StrategyParams,
 def ablations(bench_params: BenchParams, path, strategy: StrategyParams, points_m: np.ndarray,
               *, half_x_m: float, half_y_m: float, n_trials: int, seed: int, t_max_s: float,
               predicted_s: float, mount_c33_m_per_n: float | None = None, batch: int = 25,
-              n_jobs: int = 1, progress: bool = False):
+              n_jobs: int = 1, progress: bool = False, cache_dir=None):
     """Each variant of :func:`ablation_variants` on the points (noise seed ``seed``)
     and a Monte Carlo of ``n_trials`` (seed ``seed + 100 + variant index``; the
     ``full_mount_c33`` variant uses the full strategy's seed, so the two Eq 4.3
@@ -287,7 +288,8 @@ def ablations(bench_params: BenchParams, path, strategy: StrategyParams, points_
         pts.append(pdf)
         df = monte_carlo(bench_params, path, sp, half_x_m=half_x_m, half_y_m=half_y_m,
                          n_trials=n_trials, seed=seed + 100 + vi, t_max_s=t_max_s, batch=batch,
-                         n_jobs=n_jobs, progress=progress, desc=f"ablation {name}")
+                         n_jobs=n_jobs, progress=progress, desc=f"ablation {name}",
+                         cache_dir=cache_dir)
         row = summarise(df, name)
         row["points_engaged"] = int(pdf["success"].sum())
         row["points_false_insert"] = int((pdf["outcome"] == "false_insert").sum())
@@ -303,12 +305,13 @@ def sensitivity_grid(bench_params: BenchParams, path: LissajousPath, strategy: S
                      *, half_x_m: float, half_y_m: float, n_trials: int, seed: int,
                      t_max_s: float, angular_error_max_deg: Sequence[float],
                      safety_factor: Sequence[float], omega_scale: Sequence[float],
-                     batch: int = 25, n_jobs: int = 1, progress: bool = False) -> pd.DataFrame:
+                     batch: int = 25, n_jobs: int = 1, progress: bool = False,
+                     cache_dir=None) -> pd.DataFrame:
     """Monte Carlo of the strategy over γ_max × s, and over ω scaled below the path's
     value (the same seed for every setting: common random numbers)."""
     n = _v.positive_int("sensitivity n_trials", n_trials)
     mc = dict(half_x_m=half_x_m, half_y_m=half_y_m, n_trials=n, seed=seed, t_max_s=t_max_s,
-              batch=batch, n_jobs=n_jobs, progress=progress)
+              batch=batch, n_jobs=n_jobs, progress=progress, cache_dir=cache_dir)
     rows = []
     for g in angular_error_max_deg:
         for sf in safety_factor:

@@ -263,7 +263,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
         slope_scale=bd["slope_scale"])
     write_csv(bands, out, "prediction_bands", markdown=True)
 
-    mca = s.mc_args()
+    mca = {**s.mc_args(), "cache_dir": Path(out) / ".cache"}  # chunks survive a kill
     n_abl = _v.positive_int("n_ablation_trials", mc["n_ablation_trials"])
     alt = c33_id if cfg["strategy"]["c33"] == "effective" else None
     abl, abl_pts = ex.ablations(s.bench_params, s.path, strategy, s.points_m(), seed=s.seed,
