@@ -3,7 +3,7 @@
 Config → library calls (:mod:`pegvib_opt.search`) → tidy tables (CSV, one row per
 evaluation, units in column names), figures (PNG + PDF), the reproduction table
 (:func:`pegvib_opt.search.reproduction.reproduction_table`) and a provenance file
-under ``results/frequency_ratio/``. Grid chunks are cached with joblib.Memory and the
+under ``results/frequency_ratio/``. Grid chunks are cached (keyed by problem and code) and the
 Optuna studies live in a storage, so an interrupted run loses nothing: run it again
 and it carries on. Every setting has a default (the study's schema,
 :mod:`pegvib_opt.schemas.frequency_ratio`), and the config is read in one place
