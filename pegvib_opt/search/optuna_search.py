@@ -350,6 +350,17 @@ def _make_sampler(seed: int, n_startup_trials: int):
 
         def __init__(self) -> None:
             self._per_trial: dict[int, optuna.samplers.BaseSampler] = {}
+            # the search space does not depend on the seed: one sampler keeps its
+            # incremental cache (a fresh one per trial would rescan every trial)
+            self._space = self._tpe(0)
+
+        @staticmethod
+        def _tpe(trial_seed: int):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                return optuna.samplers.TPESampler(seed=trial_seed,
+                                                  n_startup_trials=n_startup_trials,
+                                                  multivariate=True)
 
         def _for(self, study, trial):
             s = self._per_trial.get(trial._trial_id)
@@ -358,16 +369,12 @@ def _make_sampler(seed: int, n_startup_trials: int):
                     TrialState.COMPLETE, TrialState.RUNNING, TrialState.WAITING))
                 slot = sum(1 for t in live if t.number < trial.number)
                 done = sum(1 for t in live if t.state == TrialState.COMPLETE)
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")
-                    s = optuna.samplers.TPESampler(seed=_derived_seed(seed, slot, done),
-                                                   n_startup_trials=n_startup_trials,
-                                                   multivariate=True)
-                self._per_trial[trial._trial_id] = s
+                s = self._per_trial[trial._trial_id] = self._tpe(_derived_seed(seed, slot, done))
             return s
 
         def infer_relative_search_space(self, study, trial):
-            return self._for(study, trial).infer_relative_search_space(study, trial)
+            self._for(study, trial)
+            return self._space.infer_relative_search_space(study, trial)
 
         def sample_relative(self, study, trial, search_space):
             with warnings.catch_warnings():
