@@ -1,0 +1,271 @@
+"""Robot limits every search path is held to (one frozen object), and the check that
+refuses a path that violates them, naming the limit and the amount.
+
+The limits and where they come from
+-----------------------------------
+``max_speed_m_s``, ``max_accel_m_s2``, ``max_jerk_m_s3`` (``None`` = not limited):
+the robot's (or x-y table's) lateral limits, magnitudes of the planar vectors.
+
+``stop_delay_s`` t_d, ``capture_diameter_m`` D = 2(w + cR) (the tolerance circle
+T1 of paper 3.6) — **Eq 3.7 generalised.** The paper requires that the motion
+during the stop delay stay within D, and bounds that motion by the largest
+Lissajous speed, t_d ω √(A² + (kB)²) ≤ D. For any path c(t) the motion after a
+stop command at t is the arc length s(t + t_d) − s(t) = ∫_t^{t+t_d} |ċ| dt
+(the bench's stop takes effect t_d later and is then immediate), so the general
+condition is
+
+    max_t ∫_t^{t+t_d} |ċ(τ)| dτ ≤ D.                                   (3.7')
+
+Since |ċ| ≤ v_peak, v_peak t_d ≤ D is sufficient; for the Lissajous path
+v_peak ≤ ω √(A² + (kB)²) (Eq 3.5), which gives back Eq 3.7. The check uses the
+windowed arc length (3.7') of the path's actual speed, and reports
+``delay_speed_limit_m_s`` = D / t_d, the constant-speed form.
+
+``insertion_speed_m_s`` v_i and ``chamfer_angle_rad`` α — **Eq 3.9 generalised.**
+The peg must not escape up the chamfer: v_t = v_i sin α − v_l cos α ≥ 0 with v_l
+the lateral speed (Eq 3.8 as corrected in PAPER-GUIDE.md), i.e. |ċ(t)| ≤ v_i tan α
+at every t. For the Lissajous path |ċ| ≤ ω √(A² + (kB)²) gives back Eq 3.9; here
+the path's actual peak speed max_t |ċ(t)| is used.
+
+``sensor_rate_hz`` f_s (our rule, not the paper's): between two force samples the
+table moves at most a quarter of D, |ċ| ≤ f_s D / 4. A straight pass whose closest
+approach to the hole centre is within √15/4 ≈ 0.97 of the capture radius crosses
+the capture circle on a chord ≥ D/4, so at least one sample falls inside it.
+
+A path is refused (:class:`LimitViolation`, a ``ParameterError``) when any check
+fails by more than a relative 1e-6; the message names every violated limit with
+its value, the path's value and the excess.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _validate as _v
+from ..errors import ParameterError
+from ..geometry import PegHole
+
+__all__ = ["RobotLimits", "LimitReport", "LimitViolation"]
+
+_REL_TOL = 1e-6
+
+
+class LimitViolation(ParameterError):
+    """A path exceeds a robot limit; the message names the limit and the amount."""
+
+
+@dataclass(frozen=True)
+class RobotLimits:
+    """Lateral motion limits and the search physics of one robot/cell (SI).
+
+    Defaults: the paper's bench (t_d = 0.19 s, 25 Hz sensor, T1 = 4.5 mm from
+    Table 3.1, v_i = 50 mm/s, α = 45°) and an x-y table of 0.1 m/s, 0.5 m/s²,
+    10 m/s³ (our assumption; the paper states none).
+    """
+
+    max_speed_m_s: float = 0.1
+    max_accel_m_s2: float = 0.5
+    max_jerk_m_s3: float | None = 10.0
+    stop_delay_s: float = 0.19
+    sensor_rate_hz: float = 25.0
+    capture_diameter_m: float = 4.5e-3
+    insertion_speed_m_s: float = 0.05
+    chamfer_angle_rad: float = math.pi / 4
+    name: str = "paper bench"
+
+    def __post_init__(self) -> None:
+        for f in ("max_speed_m_s", "max_accel_m_s2", "stop_delay_s", "sensor_rate_hz",
+                  "capture_diameter_m", "insertion_speed_m_s"):
+            object.__setattr__(self, f, _v.positive(f, getattr(self, f)))
+        if self.max_jerk_m_s3 is not None:
+            object.__setattr__(self, "max_jerk_m_s3",
+                               _v.positive("max_jerk_m_s3", self.max_jerk_m_s3))
+        object.__setattr__(self, "chamfer_angle_rad",
+                           _v.in_range("chamfer_angle_rad", self.chamfer_angle_rad, 0.0,
+                                       math.pi / 2, lo_open=True, hi_open=True, unit="rad"))
+        if not isinstance(self.name, str):
+            raise ParameterError(f"name must be a string (got {self.name!r})")
+
+    @classmethod
+    def from_peg_hole(cls, peg_hole: PegHole | None = None, **kw) -> RobotLimits:
+        """Limits with the capture circle and chamfer angle of ``peg_hole`` (Table 3.1)."""
+        ph = peg_hole or PegHole()
+        kw.setdefault("capture_diameter_m", ph.tolerance_circle_diameter_m)
+        kw.setdefault("chamfer_angle_rad", ph.chamfer_angle_rad)
+        return cls(**kw)
+
+    @classmethod
+    def from_mm(cls, **kw) -> RobotLimits:
+        """Build from mm-based keys (``max_speed_mm_s``, ``max_accel_mm_s2``,
+        ``max_jerk_mm_s3``, ``capture_diameter_mm``, ``insertion_speed_mm_s``,
+        ``chamfer_angle_deg``); other keys pass through."""
+        conv = {"max_speed_mm_s": ("max_speed_m_s", 1e-3),
+                "max_accel_mm_s2": ("max_accel_m_s2", 1e-3),
+                "max_jerk_mm_s3": ("max_jerk_m_s3", 1e-3),
+                "capture_diameter_mm": ("capture_diameter_m", 1e-3),
+                "insertion_speed_mm_s": ("insertion_speed_m_s", 1e-3),
+                "chamfer_angle_deg": ("chamfer_angle_rad", math.pi / 180.0)}
+        out = {}
+        for k, v in kw.items():
+            if k in conv:
+                name, f = conv[k]
+                out[name] = None if v is None else _v.finite(k, v) * f
+            else:
+                out[k] = v
+        return cls(**out)
+
+    # ----------------------------------------------------------- derived speed limits
+    @property
+    def delay_speed_limit_m_s(self) -> float:
+        """D / t_d: Eq 3.7 in its constant-speed form (the paper's, with v = ω√(A²+(kB)²))."""
+        return self.capture_diameter_m / self.stop_delay_s
+
+    @property
+    def chamfer_speed_limit_m_s(self) -> float:
+        """v_i tan α: Eq 3.9 for the path's actual lateral speed."""
+        return self.insertion_speed_m_s * math.tan(self.chamfer_angle_rad)
+
+    @property
+    def sensor_speed_limit_m_s(self) -> float:
+        """f_s D / 4 (our sensor-rate rule, see the module docstring)."""
+        return self.sensor_rate_hz * self.capture_diameter_m / 4.0
+
+    @property
+    def speed_limits_m_s(self) -> dict[str, float]:
+        return {"max_speed_m_s": self.max_speed_m_s,
+                "stop delay (Eq 3.7', constant speed)": self.delay_speed_limit_m_s,
+                "chamfer escape (Eq 3.9')": self.chamfer_speed_limit_m_s,
+                "sensor rate": self.sensor_speed_limit_m_s}
+
+    @property
+    def design_speed_m_s(self) -> float:
+        """The largest constant speed that meets every speed limit (paths plan at this or below)."""
+        return min(self.speed_limits_m_s.values())
+
+    @property
+    def binding_speed_limit(self) -> str:
+        lim = self.speed_limits_m_s
+        return min(lim, key=lim.get)
+
+    def cruise_speed(self, speed_m_s: float | None, name: str = "speed_m_s") -> float:
+        """``speed_m_s`` checked against every speed limit (``None``: the design speed);
+        above one it is refused with the limit and the amount."""
+        vmax = self.design_speed_m_s
+        if speed_m_s is None:
+            return vmax
+        v = _v.positive(name, speed_m_s)
+        if v > vmax * (1.0 + _REL_TOL):
+            raise LimitViolation(f"{name} = {v:.6g} m/s exceeds the limit "
+                                 f"{self.binding_speed_limit} = {vmax:.6g} m/s by "
+                                 f"{v - vmax:.3g} m/s ({v / vmax - 1.0:.1%})")
+        return v
+
+    def to_dict(self) -> dict[str, float | str | None]:
+        return {"limits": self.name, "max_speed_mm_s": self.max_speed_m_s * 1e3,
+                "max_accel_mm_s2": self.max_accel_m_s2 * 1e3,
+                "max_jerk_mm_s3": None if self.max_jerk_m_s3 is None else self.max_jerk_m_s3 * 1e3,
+                "stop_delay_s": self.stop_delay_s, "sensor_rate_hz": self.sensor_rate_hz,
+                "capture_diameter_mm": self.capture_diameter_m * 1e3,
+                "insertion_speed_mm_s": self.insertion_speed_m_s * 1e3,
+                "chamfer_angle_deg": math.degrees(self.chamfer_angle_rad),
+                "design_speed_mm_s": self.design_speed_m_s * 1e3,
+                "binding_speed_limit": self.binding_speed_limit}
+
+    # ------------------------------------------------------------------------ checks
+    def report(self, path, *, t_end_s: float | None = None, dt_s: float | None = None) -> LimitReport:
+        """Measure ``path`` (any object with velocity(t) and acceleration(t)) against
+        every limit over [0, t_end_s] (default: its duration, or 4 periods/20 s)."""
+        t_end = _horizon(path, t_end_s)
+        dt = dt_s if dt_s is not None else min(1e-3, self.stop_delay_s / 50.0)
+        n = int(math.ceil(t_end / dt)) + 1
+        if n > 4_000_000:
+            raise ParameterError(f"limit check over {t_end:g} s at dt {dt:g} s needs {n} "
+                                 "samples; must need <= 4e6")
+        t = np.linspace(0.0, t_end, n)
+        vx, vy = path.velocity(t)
+        speed = np.hypot(vx, vy)
+        ax, ay = path.acceleration(t)
+        acc = np.hypot(ax, ay)
+        # windowed arc length over t_d (Eq 3.7'): cumulative trapezoid, difference at lag
+        s = np.concatenate(([0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t))))
+        lag = max(1, int(round(self.stop_delay_s / (t[1] - t[0]))))
+        if lag < s.size:
+            window = float(np.max(s[lag:] - s[:-lag]))
+        else:
+            window = float(s[-1])
+        jerk = None
+        if getattr(path, "has_jerk", False):
+            jx, jy = path.jerk(t)
+            jerk = float(np.max(np.hypot(jx, jy)))
+        return LimitReport(self, float(speed.max()), float(acc.max()), window, jerk, t_end)
+
+    def check(self, path, **kw) -> LimitReport:
+        """:meth:`report`, raising :class:`LimitViolation` if any limit is exceeded."""
+        rep = self.report(path, **kw)
+        bad = rep.violations()
+        if bad:
+            raise LimitViolation(f"path ({getattr(path, 'family', type(path).__name__)}) "
+                                 "violates the robot limits: " + "; ".join(bad))
+        return rep
+
+
+def _horizon(path, t_end_s) -> float:
+    if t_end_s is not None:
+        return _v.positive("t_end_s", t_end_s)
+    d = getattr(path, "duration_s", math.inf)
+    if math.isfinite(d):
+        return float(d)
+    period = getattr(path, "period_s", None)
+    if period is not None and math.isfinite(period):
+        return float(min(4.0 * period, 60.0))
+    return 20.0
+
+
+@dataclass(frozen=True)
+class LimitReport:
+    """A path's measured peaks against ``limits`` (SI): ``peak_speed_m_s``,
+    ``peak_accel_m_s2``, ``stop_travel_m`` (largest arc length in any window t_d,
+    Eq 3.7'), ``peak_jerk_m_s3`` (``None`` where the path does not define jerk)."""
+
+    limits: RobotLimits
+    peak_speed_m_s: float
+    peak_accel_m_s2: float
+    stop_travel_m: float
+    peak_jerk_m_s3: float | None
+    horizon_s: float
+
+    def margins(self) -> dict[str, tuple[float, float, str]]:
+        """name → (path value, limit, unit)."""
+        lim = self.limits
+        out = {
+            "max_speed_m_s": (self.peak_speed_m_s, lim.max_speed_m_s, "m/s"),
+            "chamfer escape (Eq 3.9')": (self.peak_speed_m_s, lim.chamfer_speed_limit_m_s, "m/s"),
+            "sensor rate": (self.peak_speed_m_s, lim.sensor_speed_limit_m_s, "m/s"),
+            "stop delay (Eq 3.7')": (self.stop_travel_m, lim.capture_diameter_m, "m"),
+            "max_accel_m_s2": (self.peak_accel_m_s2, lim.max_accel_m_s2, "m/s^2"),
+        }
+        if lim.max_jerk_m_s3 is not None and self.peak_jerk_m_s3 is not None:
+            out["max_jerk_m_s3"] = (self.peak_jerk_m_s3, lim.max_jerk_m_s3, "m/s^3")
+        return out
+
+    def violations(self) -> list[str]:
+        msgs = []
+        for name, (val, lim, unit) in self.margins().items():
+            if val > lim * (1.0 + _REL_TOL):
+                msgs.append(f"{name}: {val:.6g} {unit} exceeds the limit {lim:.6g} {unit} "
+                            f"by {val - lim:.3g} {unit} ({(val / lim - 1.0):.1%})")
+        return msgs
+
+    @property
+    def ok(self) -> bool:
+        return not self.violations()
+
+    def to_dict(self) -> dict[str, float | None]:
+        return {"peak_speed_mm_s": self.peak_speed_m_s * 1e3,
+                "peak_accel_mm_s2": self.peak_accel_m_s2 * 1e3,
+                "stop_travel_mm": self.stop_travel_m * 1e3,
+                "peak_jerk_mm_s3": None if self.peak_jerk_m_s3 is None
+                else self.peak_jerk_m_s3 * 1e3}
