@@ -36,10 +36,14 @@ __all__ = ["RasterDesign", "raster_points"]
 
 
 def raster_points(scene: Scene, spacing_m: float, orientation_rad: float,
-                  extend_m: float = 0.0) -> np.ndarray:
-    """Vertices (n, 2) of the raster, starting at C_t = (0, 0); each chord of E is
-    lengthened by ``extend_m`` at both ends (then clipped to U)."""
+                  extend_m: float = 0.0, margin_m: float = 0.0) -> np.ndarray:
+    """Vertices (n, 2) of the raster, starting at C_t = (0, 0); E is grown by
+    ``margin_m`` (within U), each chord lengthened by ``extend_m`` at both ends
+    (then clipped to U)."""
     ex0, ex1, ey0, ey1 = scene.eroded_bounds_m
+    x0, x1, y0, y1 = scene.uncertainty.bounds_m
+    ex0, ex1 = max(ex0 - margin_m, x0), min(ex1 + margin_m, x1)
+    ey0, ey1 = max(ey0 - margin_m, y0), min(ey1 + margin_m, y1)
     c, s = math.cos(orientation_rad), math.sin(orientation_rad)
     u = np.array([c, s])
     nvec = np.array([-s, c])
@@ -105,12 +109,15 @@ class RasterDesign:
     design speed; default: that speed), ``extend_m`` how far each line runs past E
     at both ends (clipped to U; default max(Tx, Ty)/2·|sin 2ψ|: zero for axis-aligned
     lines, which reach U's corners from E, half a box for diagonal ones, which
-    would otherwise leave E's corners to the box's corner alone)."""
+    would otherwise leave E's corners to the box's corner alone); ``margin_m`` grows E
+    (default 2 % of min(Tx, Ty)) so the outermost offsets are not reached only by
+    the box's very edge (a tie the exact field resolves either way)."""
 
     spacing_m: float
     orientation_rad: float = 0.0
     speed_m_s: float | None = None
     extend_m: float | None = None
+    margin_m: float | None = None
 
     family = "raster"
 
@@ -121,8 +128,9 @@ class RasterDesign:
                                        math.pi, unit="rad"))
         if self.speed_m_s is not None:
             object.__setattr__(self, "speed_m_s", _v.positive("speed_m_s", self.speed_m_s))
-        if self.extend_m is not None:
-            object.__setattr__(self, "extend_m", _v.nonnegative("extend_m", self.extend_m))
+        for name in ("extend_m", "margin_m"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, _v.nonnegative(name, getattr(self, name)))
 
     @staticmethod
     def space(scene: Scene) -> list[ParamSpec]:
@@ -144,7 +152,10 @@ class RasterDesign:
         if ext is None:
             ext = 0.5 * max(scene.tolerance.tx_m, scene.tolerance.ty_m) \
                 * abs(math.sin(2.0 * self.orientation_rad))
-        pts = raster_points(scene, self.spacing_m, self.orientation_rad, ext)
+        margin = self.margin_m
+        if margin is None:
+            margin = 0.02 * min(scene.tolerance.tx_m, scene.tolerance.ty_m)
+        pts = raster_points(scene, self.spacing_m, self.orientation_rad, ext, margin)
         if len(pts) < 2:  # U inside T: nothing to search
             pts = np.array([[0.0, 0.0], [1e-9, 0.0]])
         params = {"spacing_mm": self.spacing_m * 1e3,

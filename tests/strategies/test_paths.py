@@ -156,4 +156,6 @@ def test_bad_input_is_one_named_error(tmp_path):
 def test_narrow_u_inside_t_gives_a_trivial_search():
     sc = Scene(Uncertainty.symmetric_mm(1.0), ToleranceBox.from_mm(3.18), LIM)
     p = RasterDesign(3e-3).build(sc)
-    assert p.duration_s < 0.1
+    assert p.length_m < 0.5e-3  # only the 2 % margin around the centre
+    _, _, f = first_hit_times(p.sampled(), sc.tolerance, sc.uncertainty, t_max_s=1.0)
+    assert np.all(f == 0.0)

@@ -1,0 +1,350 @@
+"""Search strategies judged by the time that matters: engagement-time figures of any
+path family from the exact first-hit field, with guaranteed brackets, as ratios to
+the physical lower bound, and their Optuna tuning.
+
+Figures and their brackets
+--------------------------
+For a path c(t), :func:`~pegvib_opt.search.coverage.first_hit_times` gives the
+exact first-hit time F at the centres of an n_x × n_y grid of cells of U (for the
+sampled families: exact for the polyline through samples dt apart). Let ε bound
+the distance between the path and that polyline at any time (``chord_error_m``:
+max|c̈| dt²/8; 0 for the analytic Lissajous field) and h the cell sides. For every
+offset p in a cell with centre z:
+
+    F_grown(z) ≤ F(p) ≤ F_shrunk(z),
+
+with the box grown / shrunk by h/2 + ε per axis (a box whose centre is within
+h/2 + ε of the true one covers p if the shrunk one covers z, and a box covering p
+contains z once grown). With cell probabilities w (exact cell masses of the offset
+model, :class:`OffsetModel`):
+
+* mean: Σ w F_grown ≤ E[F] ≤ Σ w F_shrunk;
+* q-quantile (median, P95, the time to cover a fraction q): the smallest t with
+  Σ_{F_shrunk ≤ t} w ≥ q is an upper bound, the same with F_grown a lower one
+  (for q = 1 the centres' own F is a lower bound too: they are points of U).
+
+The estimate is the same statistic of the full-box F. ``inf`` = not reached by
+``t_max_s``. Every figure is also given as a ratio to
+:func:`~pegvib_opt.search.strategy_bound.lower_bound` (the start-up from rest is
+counted for paths that start from rest, not for the Lissajous sweep, which — as in
+the paper — starts at full speed).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .. import _validate as _v
+from ..errors import ParameterError
+from ..paths.base import Scene
+from ..paths.families import FAMILIES, design
+from ..paths.lissajous import LissajousTrajectory
+from .coverage import first_hit_times
+from .strategy_bound import LowerBound, lower_bound
+from .strategy_offsets import OffsetModel
+
+__all__ = ["Bracket", "StrategyFigures", "evaluate_path", "first_hit_field", "OffsetModel",
+           "LowerBound", "lower_bound", "StrategyObjective", "StrategyOptimum",
+           "optimise_strategy", "OBJECTIVES"]
+
+OBJECTIVES = ("mean", "median", "p95", "coverage")
+
+
+@dataclass(frozen=True)
+class Bracket:
+    """An estimate (s) with a guaranteed ``lower`` ≤ true ≤ ``upper``."""
+
+    estimate: float
+    lower: float
+    upper: float
+
+
+@dataclass(frozen=True)
+class StrategyFigures:
+    """Engagement-time figures (s) of one path for one offset model."""
+
+    mean: Bracket
+    median: Bracket
+    p95: Bracket
+    coverage: Bracket
+    target_fraction: float
+    fraction_engaged: float
+    t_max_s: float
+    resolution_m: float
+    chord_error_m: float
+    offsets: str
+    bound: LowerBound | None = None
+    field: tuple = field(default=(), repr=False, compare=False)
+
+    def get(self, name: str) -> Bracket:
+        if name not in OBJECTIVES:
+            raise ParameterError(f"objective must be one of {OBJECTIVES} (got {name!r})")
+        return getattr(self, name)
+
+    def ratio(self, name: str) -> float:
+        """Estimate of ``name`` over its lower bound (``inf`` if not covered)."""
+        if self.bound is None:
+            return math.nan
+        lb = {"mean": self.bound.mean_s, "median": self.bound.median_s,
+              "p95": self.bound.p95_s, "coverage": self.bound.coverage_s}[name]
+        est = self.get(name).estimate
+        return est / lb if lb > 0 else math.inf
+
+    def to_dict(self) -> dict[str, float]:
+        out: dict[str, float] = {}
+        for name in OBJECTIVES:
+            b = self.get(name)
+            out[f"{name}_s"] = b.estimate
+            out[f"{name}_lower_s"] = b.lower
+            out[f"{name}_upper_s"] = b.upper
+            out[f"{name}_over_bound"] = self.ratio(name)
+        out["target_fraction"] = self.target_fraction
+        out["fraction_engaged"] = self.fraction_engaged
+        if self.bound is not None:
+            out.update(self.bound.to_dict())
+        return out
+
+
+def _weighted_quantile(f: np.ndarray, w: np.ndarray, q: float) -> float:
+    order = np.argsort(f, kind="stable")
+    cw = np.cumsum(w[order])
+    i = int(np.searchsorted(cw, q - 1e-12, side="left"))
+    return float(f[order][min(i, f.size - 1)])
+
+
+def _mean(f: np.ndarray, w: np.ndarray) -> float:
+    pos = w > 0
+    if np.any(~np.isfinite(f[pos])):
+        return math.inf
+    return float(np.sum(f[pos] * w[pos]))
+
+
+def _sampled_form(path, t_max: float, dt_s: float | None):
+    """(path for the field, chord error, horizon) — analytic for Lissajous."""
+    if isinstance(path, LissajousTrajectory):
+        return path.path, 0.0, t_max
+    dt = path.default_dt_s() if dt_s is None else _v.positive("dt_s", dt_s)
+    horizon = min(t_max, path.duration_s) if math.isfinite(path.duration_s) else t_max
+    return path.sampled(horizon, dt), path.chord_error_m(dt), horizon
+
+
+def first_hit_field(path, scene: Scene, *, t_max_s: float = 60.0, resolution_m=None,
+                    dt_s: float | None = None, grow_m: float = 0.0):
+    """``(xs, ys, F)`` of any path of :mod:`pegvib_opt.paths` (analytic for Lissajous,
+    the sampled polyline otherwise), first over one pass of a finite path and, if some
+    cell is not reached, over the path run back and forth up to ``t_max_s``."""
+    t_max = _v.positive("t_max_s", t_max_s)
+    src, eps, horizon = _sampled_form(path, t_max, dt_s)
+    xs, ys, f = first_hit_times(src, scene.tolerance, scene.uncertainty, t_max_s=horizon,
+                                resolution_m=resolution_m, grow_m=(grow_m, grow_m))
+    if horizon < t_max and not np.all(np.isfinite(f)):
+        src = path.sampled(t_max, dt_s or path.default_dt_s())
+        xs, ys, f = first_hit_times(src, scene.tolerance, scene.uncertainty, t_max_s=t_max,
+                                    resolution_m=resolution_m, grow_m=(grow_m, grow_m))
+    return xs, ys, f, eps
+
+
+def evaluate_path(path, scene: Scene, *, offsets: OffsetModel | None = None,
+                  t_max_s: float = 60.0, target_fraction: float = 0.999,
+                  resolution_m: float | None = None, dt_s: float | None = None,
+                  bracket: bool = True, bound: LowerBound | None = None,
+                  keep_field: bool = False) -> StrategyFigures:
+    """Mean, median, P95 and time to cover ``target_fraction`` of the engagement time
+    (see the module docstring), each with its bracket (``bracket=False``: the
+    estimate in all three places, a third of the work)."""
+    off = offsets or OffsetModel()
+    q = _v.in_range("target_fraction", target_fraction, 0.0, 1.0, lo_open=True)
+    t_max = _v.positive("t_max_s", t_max_s)
+    xs, ys, f, eps = first_hit_field(path, scene, t_max_s=t_max, resolution_m=resolution_m,
+                                     dt_s=dt_s)
+    hx = xs[1] - xs[0] if xs.size > 1 else scene.uncertainty.width_m
+    hy = ys[1] - ys[0] if ys.size > 1 else scene.uncertainty.height_m
+    w = off.cell_weights(xs, ys, hx, hy).ravel()
+    fe = f.ravel()
+    if bracket:
+        # padded by 1e-9 relative so that a tie (an offset reached by the box's very
+        # edge, as with the Eq 3.3 amplitudes) always rounds to the safe side
+        g = (max(hx, hy) / 2.0 + eps) * (1.0 + 1e-9)
+        _, _, f_lo, _ = first_hit_field(path, scene, t_max_s=t_max, resolution_m=resolution_m,
+                                        dt_s=dt_s, grow_m=g)
+        if min(scene.tolerance.tx_m, scene.tolerance.ty_m) / 2.0 - g <= 0:
+            raise ParameterError("resolution_m or dt_s is too coarse for a bracket")
+        _, _, f_up, _ = first_hit_field(path, scene, t_max_s=t_max, resolution_m=resolution_m,
+                                        dt_s=dt_s, grow_m=-g)
+        f_lo, f_up = f_lo.ravel(), f_up.ravel()
+    else:
+        f_lo = f_up = fe
+
+    def quant(qq):
+        lo = _weighted_quantile(f_lo, w, qq)
+        if qq >= 1.0:
+            lo = max(lo, _weighted_quantile(fe, w, qq))
+        return Bracket(_weighted_quantile(fe, w, qq), lo, _weighted_quantile(f_up, w, qq))
+
+    if bound is None:
+        bound = lower_bound(scene, offsets=off, target_fraction=q,
+                            from_rest=getattr(path, "starts_from_rest", True))
+    res = resolution_m if resolution_m is not None else min(scene.tolerance.tx_m,
+                                                           scene.tolerance.ty_m) / 40.0
+    return StrategyFigures(
+        mean=Bracket(_mean(fe, w), _mean(f_lo, w), _mean(f_up, w)),
+        median=quant(0.5), p95=quant(0.95), coverage=quant(q), target_fraction=q,
+        fraction_engaged=float(np.sum(w[np.isfinite(fe)])), t_max_s=t_max, resolution_m=res,
+        chord_error_m=eps, offsets=off.label, bound=bound,
+        field=(xs, ys, f) if keep_field else ())
+
+
+# ----------------------------------------------------------------------------- Optuna
+class StrategyObjective:
+    """Optuna objective: a family's figure (``objective`` in :data:`OBJECTIVES`) at the
+    trial's parameters; with ``second`` ("mean" or "peak_speed") a two-objective
+    study. A design the limits refuse, or a figure not reached by ``t_max_s``,
+    scores ``t_max_s·(2 − fraction_engaged)`` (user attribute ``feasible``/``covered``
+    False) so the sampler keeps a finite landscape."""
+
+    def __init__(self, family: str, scene: Scene, *, objective: str = "p95",
+                 second: str | None = None, offsets: OffsetModel | None = None,
+                 t_max_s: float = 60.0, target_fraction: float = 0.999,
+                 resolution_m: float | None = None, fixed: Mapping[str, Any] | None = None,
+                 space=None) -> None:
+        if family not in FAMILIES:
+            raise ParameterError(f"family must be one of {sorted(FAMILIES)} (got {family!r})")
+        if objective not in OBJECTIVES:
+            raise ParameterError(f"objective must be one of {OBJECTIVES} (got {objective!r})")
+        if second not in (None, "mean", "peak_speed"):
+            raise ParameterError(f"second must be None, 'mean' or 'peak_speed' (got {second!r})")
+        self.family = family
+        self.scene = scene
+        self.objective = objective
+        self.second = second
+        self.offsets = offsets or OffsetModel()
+        self.t_max_s = _v.positive("t_max_s", t_max_s)
+        self.q = target_fraction
+        self.resolution_m = resolution_m
+        self.fixed = dict(fixed or {})
+        specs = space if space is not None else FAMILIES[family].space(scene)
+        self.space = [s for s in specs if s.name not in self.fixed]
+        self._bounds: dict[bool, LowerBound] = {}
+
+    def params(self, trial) -> dict[str, Any]:
+        return {**self.fixed, **{s.name: s.suggest(trial) for s in self.space}}
+
+    def evaluate(self, params: Mapping[str, Any], *, bracket: bool = False):
+        """(path, figures) at ``params``; raises ParameterError if the limits refuse it."""
+        path = design(self.family, params).build(self.scene)
+        self.scene.limits.check(path)
+        rest = bool(getattr(path, "starts_from_rest", True))
+        if rest not in self._bounds:
+            self._bounds[rest] = lower_bound(self.scene, offsets=self.offsets,
+                                             target_fraction=self.q, from_rest=rest)
+        fig = evaluate_path(path, self.scene, offsets=self.offsets, t_max_s=self.t_max_s,
+                            target_fraction=self.q, resolution_m=self.resolution_m,
+                            bracket=bracket, bound=self._bounds[rest])
+        return path, fig
+
+    def __call__(self, trial):
+        params = self.params(trial)
+        penalty = 2.0 * self.t_max_s
+        try:
+            path, fig = self.evaluate(params)
+        except ParameterError as exc:
+            trial.set_user_attr("feasible", False)
+            trial.set_user_attr("reason", str(exc)[:300])
+            return penalty if self.second is None else (penalty, penalty)
+        trial.set_user_attr("feasible", True)
+        value = fig.get(self.objective).estimate
+        covered = math.isfinite(value)
+        trial.set_user_attr("covered", covered)
+        if not covered:
+            value = self.t_max_s * (2.0 - fig.fraction_engaged)
+        if self.second is None:
+            return value
+        if self.second == "mean":
+            m = fig.mean.estimate
+            return value, m if math.isfinite(m) else self.t_max_s * (2.0 - fig.fraction_engaged)
+        rep = self.scene.limits.report(path)
+        return value, rep.peak_speed_m_s
+
+
+@dataclass(frozen=True)
+class StrategyOptimum:
+    """Best parameters of a family (``params``, SI) with their figures (bracketed);
+    ``pareto`` the non-dominated trials' (params, values) of a two-objective study."""
+
+    family: str
+    params: dict
+    value: float
+    figures: StrategyFigures | None
+    n_trials: int
+    study_name: str
+    pareto: tuple = ()
+    path: Any = field(default=None, repr=False, compare=False)
+
+
+def _recover_interrupted(study) -> int:
+    """Trials left RUNNING by an interrupted process: FAIL them and re-enqueue their
+    parameters, so each is evaluated once."""
+    from optuna.trial import TrialState
+
+    stale = study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
+    for tr in stale:
+        study.tell(tr.number, state=TrialState.FAIL)
+        if tr.params:
+            study.enqueue_trial(tr.params, skip_if_exists=False)
+    return len(stale)
+
+
+def optimise_strategy(objective: StrategyObjective, *, n_trials: int = 60, seed: int = 0,
+                      storage=None, study_name: str | None = None, n_startup_trials: int = 15,
+                      enqueue: Sequence[Mapping[str, Any]] = ()) -> StrategyOptimum:
+    """Tune ``objective.family`` with a seeded TPE sampler on ``storage`` (any Optuna
+    storage or URL; ``None`` in memory). The study is created or loaded by name and
+    run until it holds ``n_trials`` completed trials, so a rerun resumes it; the
+    sampler seed is ``seed`` + the number already completed. ``enqueue`` adds starting
+    points (e.g. a practitioner's default) before the sampler's own."""
+    import optuna
+    from optuna.trial import TrialState
+
+    n = _v.positive_int("n_trials", n_trials)
+    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
+        raise ParameterError(f"seed must be an integer (got {seed!r})")
+    name = study_name or f"strategy-{objective.family}-{objective.objective}-seed{seed}"
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    st = optuna.storages.get_storage(storage)
+    dirs = ["minimize"] if objective.second is None else ["minimize", "minimize"]
+    probe = optuna.create_study(study_name=name, storage=st, directions=dirs, load_if_exists=True)
+    _recover_interrupted(probe)
+    done = len(probe.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
+    if done == 0 and not probe.get_trials(deepcopy=False):
+        for p in enqueue:
+            probe.enqueue_trial({k: v for k, v in p.items()
+                                 if k in {s.name for s in objective.space}})
+    sampler = optuna.samplers.TPESampler(seed=int(seed) + done, n_startup_trials=n_startup_trials,
+                                         multivariate=True)
+    study = optuna.load_study(study_name=name, storage=st, sampler=sampler)
+    if n - done > 0:
+        study.optimize(objective, n_trials=n - done, gc_after_trial=False)
+    complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    feasible = [t for t in complete if t.user_attrs.get("feasible", True)]
+    pool = feasible or complete
+    if objective.second is None:
+        best = min(pool, key=lambda t: (t.value, t.number))
+        pareto = ()
+        val = best.value
+    else:
+        front = [t for t in study.best_trials if t.user_attrs.get("feasible", True)] or pool
+        best = min(front, key=lambda t: (t.values[0], t.number))
+        pareto = tuple((dict(t.params), tuple(t.values)) for t in
+                       sorted(front, key=lambda t: t.values[0]))
+        val = best.values[0]
+    params = {**objective.fixed, **best.params}
+    figs, path = None, None
+    if best.user_attrs.get("feasible", True):
+        path, figs = objective.evaluate(params, bracket=True)
+    return StrategyOptimum(objective.family, params, float(val), figs, len(complete), name,
+                           pareto, path)
