@@ -106,6 +106,18 @@ def test_lower_bound_closed_form_and_below_every_family():
                 assert fig.ratio(name) >= 1.0
 
 
+def test_optuna_resumes_in_a_shared_storage():
+    import optuna
+
+    st = optuna.storages.InMemoryStorage()
+    obj = StrategyObjective("raster", SC, objective="p95")
+    a = optimise_strategy(obj, n_trials=3, seed=3, storage=st, study_name="r")
+    c = optimise_strategy(obj, n_trials=5, seed=3, storage=st, study_name="r")
+    assert (a.n_trials, c.n_trials) == (3, 5)
+    assert c.value <= a.value
+
+
+@pytest.mark.slow
 def test_optuna_is_seeded_and_resumable(tmp_path):
     url = f"sqlite:///{tmp_path / 's.db'}"
     obj = StrategyObjective("raster", SC, objective="p95")
