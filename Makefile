@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.installed-stamp
 PYTEST_ARGS ?= -n 2
 
 .PHONY: help venv test test-all lint bench study-frequency-ratio study-impact \
-        optimise-placement study-engagement studies clean
+        optimise-placement study-engagement study-strategies studies clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
@@ -50,7 +50,10 @@ optimise-placement: $(STAMP) ## chapter 2: IPOPT configuration/chamfer/placement
 study-engagement: $(STAMP) ## chapter 4: simulated bench, force-based strategy -> results/engagement/
 	$(PY) studies/engagement.py --config studies/engagement.toml --out results/engagement
 
-studies: study-frequency-ratio study-impact optimise-placement study-engagement ## every study
+study-strategies: $(STAMP) ## search strategies under robot limits: families x ratios, Optuna, bench -> results/strategies/
+	$(PY) studies/strategies.py --config studies/strategies.toml --out results/strategies
+
+studies: study-frequency-ratio study-impact optimise-placement study-engagement study-strategies ## every study
 
 clean: ## remove generated results and caches (keeps .venv)
 	find results -mindepth 1 -not -name README.md -exec rm -rf {} +

@@ -1,0 +1,88 @@
+"""Plots of the search-strategy comparison. Each takes ``ax=`` and returns it; lengths
+in mm as in the paper's figures."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from matplotlib.patches import Rectangle
+
+from ..paths.base import Scene
+
+__all__ = ["plot_path_over_u", "plot_time_cdf", "plot_figure_vs_ratio", "plot_bench_vs_field"]
+
+
+def plot_path_over_u(path, scene: Scene, *, ax, t_end_s: float | None = None, title: str = "",
+                     n: int = 4000, show_box: bool = True):
+    """The path (mm) over U (grey box) with the tolerance box T drawn at the start."""
+    x0, x1, y0, y1 = scene.uncertainty.bounds_m
+    ax.add_patch(Rectangle((x0 * 1e3, y0 * 1e3), (x1 - x0) * 1e3, (y1 - y0) * 1e3,
+                           fill=True, color="0.9", zorder=0, label="U"))
+    d = getattr(path, "duration_s", math.inf)
+    t_end = t_end_s if t_end_s is not None else (d if math.isfinite(d) else 10.0)
+    t = np.linspace(0.0, t_end, n)
+    x, y = path.position(t)
+    ax.plot(np.asarray(x) * 1e3, np.asarray(y) * 1e3, lw=0.8)
+    if show_box:
+        tx, ty = scene.tolerance.tx_m * 1e3, scene.tolerance.ty_m * 1e3
+        ax.add_patch(Rectangle((-tx / 2, -ty / 2), tx, ty, fill=False, ls="--", color="C3",
+                               label="T at start"))
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def plot_time_cdf(times_s: np.ndarray, *, ax, weights: np.ndarray | None = None, label: str = "",
+                  **kw):
+    """Empirical CDF of engagement times (``inf`` never reaches 1); optional weights."""
+    f = np.asarray(times_s, float).ravel()
+    w = np.full(f.size, 1.0 / f.size) if weights is None else np.asarray(weights, float).ravel()
+    order = np.argsort(f)
+    fs, cw = f[order], np.cumsum(w[order])
+    ok = np.isfinite(fs)
+    ax.step(fs[ok], cw[ok], where="post", label=label, **kw)
+    ax.set_xlabel("engagement time (s)")
+    ax.set_ylabel("fraction of offsets engaged")
+    ax.set_ylim(0, 1.02)
+    return ax
+
+
+def plot_figure_vs_ratio(df, *, ax, figure: str = "p95", title: str = ""):
+    """``<figure>_s`` against the ratio U/T per family, bracket as error bars, lower bound
+    dashed. ``df``: one row per (family, ratio) with the comparison table's columns."""
+    for fam, g in df.groupby("family", sort=False):
+        g = g.sort_values("ratio_u_over_t")
+        est = g[f"{figure}_s"].to_numpy(float)
+        lo = g[f"{figure}_lower_s"].to_numpy(float)
+        hi = g[f"{figure}_upper_s"].to_numpy(float)
+        finite = np.isfinite(est)
+        err = np.vstack([est - lo, np.where(np.isfinite(hi), hi - est, 0.0)])
+        ax.errorbar(g["ratio_u_over_t"][finite], est[finite], yerr=err[:, finite], marker="o",
+                    ms=3, capsize=2, label=fam)
+    lb = df.groupby("ratio_u_over_t")[f"lb_{figure}_s"].min()
+    ax.plot(lb.index, lb.values, "k--", lw=1, label="lower bound (any path)")
+    ax.set_xlabel("ratio U / T")
+    ax.set_ylabel(f"{figure} engagement time (s)")
+    ax.set_yscale("log")
+    ax.legend()
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def plot_bench_vs_field(bench_times_s: np.ndarray, field_times_s: np.ndarray, *, ax,
+                        label: str = ""):
+    """Bench engagement times against the chapter-3 prediction for the same offsets."""
+    b = np.asarray(bench_times_s, float)
+    f = np.asarray(field_times_s, float)
+    ok = np.isfinite(b) & np.isfinite(f)
+    ax.plot(f[ok], b[ok], ".", ms=2, alpha=0.5, label=label)
+    top = float(np.nanmax(np.concatenate([b[ok], f[ok]]))) if ok.any() else 1.0
+    ax.plot([0, top], [0, top], "k:", lw=0.8)
+    ax.set_xlabel("chapter-3 first-hit time (s)")
+    ax.set_ylabel("bench search time (s)")
+    return ax
