@@ -21,7 +21,7 @@ __all__ = ["main", "build_parser", "emit", "add_study_command"]
 
 def build_parser() -> argparse.ArgumentParser:
     from .. import __version__
-    from . import engagement, impact, search
+    from . import engagement, impact, search, strategies
 
     parser = Parser(
         prog="pegvib-opt",
@@ -30,7 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"pegvib-opt {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
-    for mod in (search, impact, engagement):
+    for mod in (search, impact, engagement, strategies):
         mod.register(sub)
     return parser
 

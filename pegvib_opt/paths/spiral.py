@@ -29,6 +29,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .. import _validate as _v
 from ..errors import ParameterError
@@ -139,13 +140,20 @@ class SpiralDesign:
 
 def _two_pass(cap: np.ndarray, ds: np.ndarray, a_t: float) -> np.ndarray:
     """Largest speeds ≤ ``cap`` at the nodes with |d(v²)/ds| ≤ 2 a_t, at rest at both ends."""
-    v = np.minimum(cap, math.inf).copy()
-    v[0] = 0.0
-    v[-1] = 0.0
-    for j in range(len(ds)):
-        v[j + 1] = min(v[j + 1], math.sqrt(v[j] ** 2 + 2.0 * a_t * ds[j]))
-    for j in range(len(ds) - 1, -1, -1):
-        v[j] = min(v[j], math.sqrt(v[j + 1] ** 2 + 2.0 * a_t * ds[j]))
+    v = _passes(np.ascontiguousarray(cap, dtype=np.float64),
+                np.ascontiguousarray(ds, dtype=np.float64), float(a_t))
     # interior nodes must move (rest only at the ends)
     v[1:-1] = np.maximum(v[1:-1], 1e-12)
+    return v
+
+
+@njit(cache=True)
+def _passes(cap, ds, a_t):
+    v = cap.copy()
+    v[0] = 0.0
+    v[-1] = 0.0
+    for j in range(ds.size):
+        v[j + 1] = min(v[j + 1], math.sqrt(v[j] * v[j] + 2.0 * a_t * ds[j]))
+    for j in range(ds.size - 1, -1, -1):
+        v[j] = min(v[j], math.sqrt(v[j + 1] * v[j + 1] + 2.0 * a_t * ds[j]))
     return v

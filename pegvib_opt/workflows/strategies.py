@@ -31,7 +31,7 @@ from ..claims import ClaimsTable
 from ..config import check_keys
 from ..errors import ParameterError
 from ..geometry import PegHole
-from ..paths import LissajousDesign, RobotLimits, Scene, WaypointDesign
+from ..paths import LissajousDesign, RobotLimits, Scene
 from ..provenance import Provenance, write_provenance
 from ..search.frequency_search import uncertainty_for_ratio
 from ..search.strategies import (

@@ -1,0 +1,65 @@
+"""pegvib-opt search-time: strict JSON, one-line named errors, bounded work."""
+
+import json
+import math
+
+import pytest
+
+from pegvib_opt.cli import main
+
+
+def _run(capsys, *argv):
+    rc = main(["search-time", *argv])
+    cap = capsys.readouterr()
+    return rc, cap.out, cap.err
+
+
+def _no_nan(obj):
+    return json.loads(obj, parse_constant=lambda c: pytest.fail(f"non-strict JSON constant {c}"))
+
+
+def test_spiral_json_is_strict_and_consistent(capsys):
+    rc, out, _ = _run(capsys, "--path", "spiral", "--pitch-mm", "3", "--speed-mm-s", "20",
+                      "--json", "--no-bracket")
+    assert rc == 0
+    d = _no_nan(out)
+    assert d["pitch_mm"] == 3.0 and d["speed_mm_s"] == pytest.approx(20.0)
+    assert d["p95_s"] >= d["lb_p95_s"] > 0
+    assert d["p95_over_bound"] == pytest.approx(d["p95_s"] / d["lb_p95_s"])
+
+
+def test_not_reached_is_null_with_a_reason(capsys):
+    # a raster too short in time to finish: P95 not reached by t_max
+    rc, out, _ = _run(capsys, "--path", "raster", "--spacing-mm", "3", "--speed-mm-s", "2",
+                      "--t-max-s", "1", "--json", "--no-bracket")
+    assert rc == 0
+    d = _no_nan(out)
+    assert d["p95_s"] is None and "p95_s" in d["reasons"]
+    assert d["fraction_engaged"] < 1.0
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["--path", "spiral", "--pitch-mm", "0"], "pitch_m must be > 0"),
+    (["--path", "raster", "--spacing-mm", "5"], "spacing_m must be <= the footprint width"),
+    (["--path", "raster", "--spacing-mm", "3", "--max-speed-mm-s", "0"], "--max-speed-mm-s must be > 0"),
+    (["--path", "spiral", "--pitch-mm", "3", "--stop-delay-s", "-1"], "--stop-delay-s must be > 0"),
+    (["--path", "spiral"], "--pitch-mm is required"),
+    (["--path", "spiral", "--pitch-mm", "3", "--speed-mm-s", "40"], "exceeds the limit"),
+    (["--path", "spiral", "--pitch-mm", "3", "--resolution-mm", "0.001"], "must give <= 250000"),
+    (["--path", "spiral", "--pitch-mm", "3", "--t-max-s", "1e9"], "--t-max-s must be in"),
+])
+def test_bad_input_is_one_line(capsys, argv, needle):
+    rc, out, err = _run(capsys, *argv)
+    assert rc == 2 and out == ""
+    assert needle in err and err.count("\n") == 1
+
+
+def test_waypoints_csv_and_outside_u(capsys, tmp_path):
+    f = tmp_path / "w.csv"
+    f.write_text("x_mm,y_mm\n4,4\n-4,4\n-4,-4\n4,-4\n")
+    rc, out, _ = _run(capsys, "--path", "waypoints", "--waypoints", str(f), "--json",
+                      "--no-bracket")
+    assert rc == 0 and math.isfinite(_no_nan(out)["duration_s"])
+    f.write_text("x_mm,y_mm\n4,4\n9,0\n")
+    rc, _, err = _run(capsys, "--path", "waypoints", "--waypoints", str(f))
+    assert rc == 2 and "waypoint 1 = (9, 0) mm must lie in U" in err
