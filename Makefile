@@ -37,6 +37,7 @@ bench: $(STAMP) ## speed benchmarks, printed as ratios measured in one run
 	$(PY) studies/bench_vibration.py
 	$(PY) studies/bench_impact.py
 	$(PY) studies/bench_engagement.py
+	$(PY) studies/bench_strategies.py
 
 study-frequency-ratio: $(STAMP) ## chapter 3: k-theta maps, Optuna search, reproduction table -> results/frequency_ratio/
 	$(PY) studies/frequency_ratio.py --config studies/frequency_ratio.toml --out results/frequency_ratio

@@ -41,11 +41,13 @@ import numpy as np
 
 from .. import _validate as _v
 from ..errors import ParameterError
+from ..path import SampledPath
 from ..paths.base import Scene
 from ..paths.families import FAMILIES, design
 from ..paths.lissajous import LissajousTrajectory
 from .coverage import first_hit_times
 from .strategy_bound import LowerBound, lower_bound
+from .strategy_field import polyline_first_hit
 from .strategy_offsets import OffsetModel
 
 __all__ = ["Bracket", "StrategyFigures", "evaluate_path", "first_hit_field", "OffsetModel",
@@ -110,11 +112,26 @@ class StrategyFigures:
         return out
 
 
-def _weighted_quantile(f: np.ndarray, w: np.ndarray, q: float) -> float:
-    order = np.argsort(f, kind="stable")
-    cw = np.cumsum(w[order])
-    i = int(np.searchsorted(cw, q - 1e-12, side="left"))
-    return float(f[order][min(i, f.size - 1)])
+class _Sorted:
+    """A field sorted once, for any number of weighted quantiles."""
+
+    def __init__(self, f: np.ndarray, w: np.ndarray, uniform: bool) -> None:
+        if uniform:
+            self.fs = np.sort(f)
+            self.cw = None
+        else:
+            order = np.argsort(f, kind="stable")
+            self.fs = f[order]
+            self.cw = np.cumsum(w[order])
+
+    def quantile(self, q: float) -> float:
+        """Smallest t with weight(F <= t) >= q (uniform: the ceil(qN)-th smallest)."""
+        n = self.fs.size
+        if self.cw is None:
+            i = max(0, math.ceil(q * n - 1e-9) - 1)
+        else:
+            i = int(np.searchsorted(self.cw, q - 1e-12, side="left"))
+        return float(self.fs[min(i, n - 1)])
 
 
 def _mean(f: np.ndarray, w: np.ndarray) -> float:
@@ -133,19 +150,31 @@ def _sampled_form(path, t_max: float, dt_s: float | None):
     return path.sampled(horizon, dt), path.chord_error_m(dt), horizon
 
 
+def _field(src, scene, t_max, resolution_m, grow_m, engine):
+    if engine == "fast" and isinstance(src, SampledPath):
+        if resolution_m is not None:
+            _v.positive("resolution_m", resolution_m)
+        return polyline_first_hit(src, scene.tolerance, scene.uncertainty, t_max_s=t_max,
+                                  resolution_m=resolution_m, grow_m=(grow_m, grow_m))
+    return first_hit_times(src, scene.tolerance, scene.uncertainty, t_max_s=t_max,
+                           resolution_m=resolution_m, grow_m=(grow_m, grow_m))
+
+
 def first_hit_field(path, scene: Scene, *, t_max_s: float = 60.0, resolution_m=None,
-                    dt_s: float | None = None, grow_m: float = 0.0):
-    """``(xs, ys, F)`` of any path of :mod:`pegvib_opt.paths` (analytic for Lissajous,
-    the sampled polyline otherwise), first over one pass of a finite path and, if some
-    cell is not reached, over the path run back and forth up to ``t_max_s``."""
+                    dt_s: float | None = None, grow_m: float = 0.0, engine: str = "fast"):
+    """``(xs, ys, F, chord_error_m)`` of any path of :mod:`pegvib_opt.paths` (analytic
+    for Lissajous, the sampled polyline otherwise), first over one pass of a finite
+    path and, if some cell is not reached, over the path run back and forth up to
+    ``t_max_s``. ``engine``: "fast" (:mod:`.strategy_field`, equal to rounding) or
+    "coverage" (:func:`~pegvib_opt.search.coverage.first_hit_times`) for polylines."""
+    if engine not in ("fast", "coverage"):
+        raise ParameterError(f"engine must be 'fast' or 'coverage' (got {engine!r})")
     t_max = _v.positive("t_max_s", t_max_s)
     src, eps, horizon = _sampled_form(path, t_max, dt_s)
-    xs, ys, f = first_hit_times(src, scene.tolerance, scene.uncertainty, t_max_s=horizon,
-                                resolution_m=resolution_m, grow_m=(grow_m, grow_m))
+    xs, ys, f = _field(src, scene, horizon, resolution_m, grow_m, engine)
     if horizon < t_max and not np.all(np.isfinite(f)):
         src = path.sampled(t_max, dt_s or path.default_dt_s())
-        xs, ys, f = first_hit_times(src, scene.tolerance, scene.uncertainty, t_max_s=t_max,
-                                    resolution_m=resolution_m, grow_m=(grow_m, grow_m))
+        xs, ys, f = _field(src, scene, t_max, resolution_m, grow_m, engine)
     return xs, ys, f, eps
 
 
@@ -180,11 +209,16 @@ def evaluate_path(path, scene: Scene, *, offsets: OffsetModel | None = None,
     else:
         f_lo = f_up = fe
 
+    uni = off.kind == "uniform"
+    s_e = _Sorted(fe, w, uni)
+    s_lo = _Sorted(f_lo, w, uni) if bracket else s_e
+    s_up = _Sorted(f_up, w, uni) if bracket else s_e
+
     def quant(qq):
-        lo = _weighted_quantile(f_lo, w, qq)
+        lo = s_lo.quantile(qq)
         if qq >= 1.0:
-            lo = max(lo, _weighted_quantile(fe, w, qq))
-        return Bracket(_weighted_quantile(fe, w, qq), lo, _weighted_quantile(f_up, w, qq))
+            lo = max(lo, s_e.quantile(qq))
+        return Bracket(s_e.quantile(qq), lo, s_up.quantile(qq))
 
     if bound is None:
         bound = lower_bound(scene, offsets=off, target_fraction=q,
@@ -192,7 +226,8 @@ def evaluate_path(path, scene: Scene, *, offsets: OffsetModel | None = None,
     res = resolution_m if resolution_m is not None else min(scene.tolerance.tx_m,
                                                            scene.tolerance.ty_m) / 40.0
     return StrategyFigures(
-        mean=Bracket(_mean(fe, w), _mean(f_lo, w), _mean(f_up, w)),
+        mean=Bracket(_mean(fe, w), *((_mean(f_lo, w), _mean(f_up, w)) if bracket
+                                     else (_mean(fe, w),) * 2)),
         median=quant(0.5), p95=quant(0.95), coverage=quant(q), target_fraction=q,
         fraction_engaged=float(np.sum(w[np.isfinite(fe)])), t_max_s=t_max, resolution_m=res,
         chord_error_m=eps, offsets=off.label, bound=bound,
@@ -235,8 +270,9 @@ class StrategyObjective:
         return {**self.fixed, **{s.name: s.suggest(trial) for s in self.space}}
 
     def evaluate(self, params: Mapping[str, Any], *, bracket: bool = False):
-        """(path, figures) at ``params``; raises ParameterError if the limits refuse it."""
-        path = design(self.family, params).build(self.scene)
+        """(path, figures) at ``params`` (merged over ``fixed``); raises ParameterError if
+        the limits refuse it."""
+        path = design(self.family, {**self.fixed, **params}).build(self.scene)
         self.scene.limits.check(path)
         rest = bool(getattr(path, "starts_from_rest", True))
         if rest not in self._bounds:

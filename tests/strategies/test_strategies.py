@@ -149,3 +149,15 @@ def test_refused_design_is_a_penalised_trial():
     tr = study.trials[0]
     assert tr.user_attrs["feasible"] is False and "pitch_m" in tr.user_attrs["reason"]
     assert tr.value == 2 * obj.t_max_s
+
+
+@pytest.mark.parametrize("design", [SpiralDesign(2.5e-3, mode="angular"), RasterDesign(3e-3, 0.4)])
+def test_fast_engine_equals_the_coverage_module(design):
+    path = design.build(SC)
+    for g in (0.0, 5e-5, -5e-5):
+        xa, ya, fa, _ = first_hit_field(path, SC, t_max_s=20.0, grow_m=g, engine="coverage")
+        xb, yb, fb, _ = first_hit_field(path, SC, t_max_s=20.0, grow_m=g, engine="fast")
+        assert np.array_equal(xa, xb) and np.array_equal(ya, yb)
+        assert np.array_equal(np.isfinite(fa), np.isfinite(fb))
+        fin = np.isfinite(fa)
+        assert np.allclose(fa[fin], fb[fin], rtol=0, atol=1e-12)

@@ -1,0 +1,167 @@
+"""A faster engine for the exact first-hit field of a polyline path (the quantity of
+:func:`pegvib_opt.search.coverage.first_hit_times` for a ``SampledPath``, on the same
+grid, equal to rounding — tested against it).
+
+Why another engine: an Optuna study evaluates thousands of paths of 10⁴ segments;
+the coverage module scans every segment for every column. Here the segments are
+visited once, in time order; each touches only the columns within its x-range ± Tx/2,
+and in each column only the rows it can reach; a row hit once is removed from its
+column with a "next unhit row" union–find, so every cell is assigned once and later
+segments skip it. Work ≈ segments × (Tx + |Δx|)/h_x + cells, and the scan stops when
+every cell is hit.
+
+Per segment and column the in-band part u ∈ [u_a, u_b] of the segment
+(|x(u) − x_c| ≤ Tx/2) is found in closed form; a row y_r is hit at the first u of that
+part with |y(u) − y_r| ≤ Ty/2 (also closed form: the start, or the passage of the
+nearer band edge), so F is exact for the polyline.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..errors import ParameterError
+from ..geometry import ToleranceBox, Uncertainty
+from ..path import SampledPath
+
+__all__ = ["grid_centres", "polyline_first_hit"]
+
+
+def grid_centres(uncertainty: Uncertainty, resolution_m: float):
+    """Cell centres and sides of U, identical to the coverage module's grid."""
+    x0, x1, y0, y1 = uncertainty.bounds_m
+    nx = max(1, math.ceil((x1 - x0) / resolution_m - 1e-9))
+    ny = max(1, math.ceil((y1 - y0) / resolution_m - 1e-9))
+    if nx * ny > 4_000_000:
+        raise ParameterError(f"resolution_m = {resolution_m:g} m gives {nx * ny} cells; "
+                             "must give <= 4e6")
+    hx = (x1 - x0) / nx
+    hy = (y1 - y0) / ny
+    return x0 + (np.arange(nx) + 0.5) * hx, y0 + (np.arange(ny) + 0.5) * hy, hx, hy
+
+
+@njit(cache=True)
+def _find(nxt, c, r):
+    root = r
+    while nxt[c, root] != root:
+        root = nxt[c, root]
+    while nxt[c, r] != root:  # path compression
+        n = nxt[c, r]
+        nxt[c, r] = root
+        r = n
+    return root
+
+
+@njit(cache=True)
+def _field(t, x, y, xs0, hx, nx, ys0, hy, ny, half_x, half_y):
+    f = np.full((nx, ny), np.inf)
+    nxt = np.empty((nx, ny + 1), np.int64)
+    for c in range(nx):
+        for r in range(ny + 1):
+            nxt[c, r] = r
+    # columns with no unhit row are skipped with a second union-find over columns
+    cnt = np.full(nx, ny, np.int64)
+    cnx = np.arange(nx + 1).reshape(1, nx + 1).copy()
+    left = nx * ny
+    for k in range(t.size - 1):
+        xa, xb, ya, yb = x[k], x[k + 1], y[k], y[k + 1]
+        dx = xb - xa
+        dy = yb - ya
+        c_lo = int(math.ceil((min(xa, xb) - half_x - xs0) / hx))
+        c_hi = int(math.floor((max(xa, xb) + half_x - xs0) / hx))
+        if c_lo < 0:
+            c_lo = 0
+        if c_hi > nx - 1:
+            c_hi = nx - 1
+        c = _find(cnx, 0, c_lo) if c_lo <= c_hi else c_hi + 1
+        while c <= c_hi:
+            xc = xs0 + c * hx
+            if dx == 0.0:
+                if abs(xa - xc) > half_x:
+                    c = _find(cnx, 0, c + 1)
+                    continue
+                ua, ub = 0.0, 1.0
+            else:
+                u1 = (xc - half_x - xa) / dx
+                u2 = (xc + half_x - xa) / dx
+                ua = min(u1, u2)
+                ub = max(u1, u2)
+                if ua < 0.0:
+                    ua = 0.0
+                if ub > 1.0:
+                    ub = 1.0
+                if ua > ub:
+                    c = _find(cnx, 0, c + 1)
+                    continue
+            y1 = ya + ua * dy
+            y2 = ya + ub * dy
+            lo = min(y1, y2) - half_y
+            hi = max(y1, y2) + half_y
+            r_lo = int(math.ceil((lo - ys0) / hy))
+            r_hi = int(math.floor((hi - ys0) / hy))
+            if r_lo < 0:
+                r_lo = 0
+            if r_hi > ny - 1:
+                r_hi = ny - 1
+            if r_lo > r_hi:
+                c = _find(cnx, 0, c + 1)
+                continue
+            r = _find(nxt, c, r_lo)
+            while r <= r_hi:
+                yr = ys0 + r * hy
+                # guard the grid arithmetic: the row must really be in reach
+                if yr < lo or yr > hi:
+                    r = _find(nxt, c, r + 1)
+                    continue
+                if y1 < yr - half_y:
+                    target = yr - half_y
+                elif y1 > yr + half_y:
+                    target = yr + half_y
+                else:
+                    target = y1
+                if y2 != y1:
+                    frac = (target - y1) / (y2 - y1)
+                    frac = min(max(frac, 0.0), 1.0)
+                else:
+                    frac = 0.0
+                u = ua + frac * (ub - ua)
+                f[c, r] = t[k] + u * (t[k + 1] - t[k])
+                nxt[c, r] = r + 1
+                left -= 1
+                cnt[c] -= 1
+                r = _find(nxt, c, r + 1)
+            if left == 0:
+                return f
+            if cnt[c] == 0:
+                cnx[0, c] = c + 1
+            c = _find(cnx, 0, c + 1)
+    return f
+
+
+def polyline_first_hit(path: SampledPath, tolerance: ToleranceBox, uncertainty: Uncertainty, *,
+                       t_max_s: float, resolution_m: float | None = None,
+                       grow_m: tuple[float, float] = (0.0, 0.0)):
+    """``(xs, ys, F)`` exactly as :func:`~pegvib_opt.search.coverage.first_hit_times`
+    for a :class:`SampledPath` (box half-widths T/2 + ``grow_m``)."""
+    if resolution_m is None:
+        resolution_m = min(tolerance.tx_m, tolerance.ty_m) / 40.0
+    xs, ys, hx, hy = grid_centres(uncertainty, resolution_m)
+    half_x = tolerance.tx_m / 2.0 + grow_m[0]
+    half_y = tolerance.ty_m / 2.0 + grow_m[1]
+    if half_x <= 0 or half_y <= 0:
+        raise ParameterError("resolution_m is too coarse for this tolerance box")
+    t = path.t_s
+    n = int(np.count_nonzero(t <= t_max_s))
+    x, y = path.x_m, path.y_m
+    if n < t.size:
+        xe, ye = path.position(t_max_s)
+        t = np.concatenate((t[:n], [t_max_s]))
+        x = np.concatenate((x[:n], [float(xe)]))
+        y = np.concatenate((y[:n], [float(ye)]))
+    f = _field(np.ascontiguousarray(t, dtype=np.float64), np.ascontiguousarray(x, dtype=np.float64),
+               np.ascontiguousarray(y, dtype=np.float64), float(xs[0]), float(hx), xs.size,
+               float(ys[0]), float(hy), ys.size, float(half_x), float(half_y))
+    return xs, ys, f
