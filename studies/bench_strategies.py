@@ -70,37 +70,43 @@ def main() -> None:
     print(f"pegvib_opt search-strategy benchmark  (cores: {os.cpu_count()}, "
           f"load {os.getloadavg()[0]:.1f})")
     for fam, d in designs.items():
-        path = d.build(scene)
-        t_end = path.duration_s if np.isfinite(path.duration_s) else 20.0
-        t = np.linspace(0.0, t_end, N_SEG + 1)
-        x, y = path.position(t)
-        poly = _Fixed(SampledPath(t, np.asarray(x, float), np.asarray(y, float)))
-        lb = lower_bound(scene)  # computed once per study, as StrategyObjective does
-        w, c = _rate(lambda p=poly: evaluate_path(p, scene, t_max_s=t_end, bracket=False,
-                                                  bound=lb), 40)
-        wb, cb = _rate(lambda p=poly: evaluate_path(p, scene, t_max_s=t_end, bound=lb), 15)
-        print(f"[{fam:9s}] {N_SEG}-segment path, objective (field + statistics): "
-              f"{w:6.0f}/s wall, {c:6.0f}/s per CPU-s; with bracket (3 fields) {wb:5.0f}/s wall, "
-              f"{cb:5.0f}/s per CPU-s  (target >= 100/s)")
-        if fam == "lissajous":
-            wa, ca = _rate(lambda p=path: evaluate_path(p, scene, t_max_s=t_end, bracket=False,
-                                                        bound=lb), 20)
-            print(f"            analytic Lissajous field over {t_end:g} s: {wa:6.0f}/s wall, "
-                  f"{ca:6.0f}/s per CPU-s")
-        if fam == "spiral":  # the engines side by side on the same polyline
-            sp = poly.sp
-            wf, cf = _rate(lambda: polyline_first_hit(sp, tol, unc, t_max_s=t_end), 40)
-            wc, cc = _rate(lambda: first_hit_times(sp, tol, unc, t_max_s=t_end), 10)
-            print(f"            field engines: strategy_field {wf:6.0f}/s wall ({cf:6.0f}/CPU-s) vs "
-                  f"coverage.first_hit_times {wc:5.0f}/s wall ({cc:5.0f}/CPU-s): "
-                  f"{cf / cc:.1f}x per CPU-s")
-        obj = StrategyObjective(fam, scene, objective="p95", t_max_s=30.0,
-                                fixed={"points_m": sq} if fam == "waypoints" else None)
-        space = {s.name: (s.choices[0] if s.choices else 0.5 * (s.low + s.high))
-                 for s in obj.space}
-        wt, ct = _rate(lambda o=obj, p=space: o.evaluate(p), 10)
-        print(f"            one Optuna trial of the default design (build + limit check + "
-              f"field): {wt:6.1f}/s wall, {ct:6.1f}/s per CPU-s")
+        _family(fam, d, scene, sq)
+
+
+def _family(fam, d, scene, sq) -> None:
+    """Rates of one family (every closure binds this call's locals)."""
+    tol, unc = scene.tolerance, scene.uncertainty
+    path = d.build(scene)
+    t_end = path.duration_s if np.isfinite(path.duration_s) else 20.0
+    t = np.linspace(0.0, t_end, N_SEG + 1)
+    x, y = path.position(t)
+    poly = _Fixed(SampledPath(t, np.asarray(x, float), np.asarray(y, float)))
+    lb = lower_bound(scene)  # computed once per study, as StrategyObjective does
+    w, c = _rate(lambda p=poly: evaluate_path(p, scene, t_max_s=t_end, bracket=False,
+                                              bound=lb), 40)
+    wb, cb = _rate(lambda p=poly: evaluate_path(p, scene, t_max_s=t_end, bound=lb), 15)
+    print(f"[{fam:9s}] {N_SEG}-segment path, objective (field + statistics): "
+          f"{w:6.0f}/s wall, {c:6.0f}/s per CPU-s; with bracket (3 fields) {wb:5.0f}/s wall, "
+          f"{cb:5.0f}/s per CPU-s  (target >= 100/s)")
+    if fam == "lissajous":
+        wa, ca = _rate(lambda p=path: evaluate_path(p, scene, t_max_s=t_end, bracket=False,
+                                                    bound=lb), 20)
+        print(f"            analytic Lissajous field over {t_end:g} s: {wa:6.0f}/s wall, "
+              f"{ca:6.0f}/s per CPU-s")
+    if fam == "spiral":  # the engines side by side on the same polyline
+        sp = poly.sp
+        wf, cf = _rate(lambda: polyline_first_hit(sp, tol, unc, t_max_s=t_end), 40)
+        wc, cc = _rate(lambda: first_hit_times(sp, tol, unc, t_max_s=t_end), 10)
+        print(f"            field engines: strategy_field {wf:6.0f}/s wall ({cf:6.0f}/CPU-s) vs "
+              f"coverage.first_hit_times {wc:5.0f}/s wall ({cc:5.0f}/CPU-s): "
+              f"{cf / cc:.1f}x per CPU-s")
+    obj = StrategyObjective(fam, scene, objective="p95", t_max_s=30.0,
+                            fixed={"points_m": sq} if fam == "waypoints" else None)
+    space = {s.name: (s.choices[0] if s.choices else 0.5 * (s.low + s.high))
+             for s in obj.space}
+    wt, ct = _rate(lambda o=obj, p=space: o.evaluate(p), 10)
+    print(f"            one Optuna trial of the default design (build + limit check + "
+          f"field): {wt:6.1f}/s wall, {ct:6.1f}/s per CPU-s")
 
 
 if __name__ == "__main__":
