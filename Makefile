@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.installed-stamp
 PYTEST_ARGS ?= -n 2
 
 .PHONY: help venv test test-all lint bench study-frequency-ratio study-impact \
-        optimise-placement study-engagement study-strategies studies clean
+        optimise-placement study-engagement study-strategies studies report clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
@@ -55,6 +55,9 @@ study-strategies: $(STAMP) ## search strategies under robot limits: families x r
 	$(PY) studies/strategies.py --config studies/strategies.toml --out results/strategies
 
 studies: study-frequency-ratio study-impact optimise-placement study-engagement study-strategies ## every study
+
+report: $(STAMP) ## one self-contained page of every study's results -> results/report.html
+	$(PY) -m pegvib_opt.cli report --results results
 
 clean: ## remove generated results and caches (keeps .venv)
 	find results -mindepth 1 -not -name README.md -exec rm -rf {} +
