@@ -27,6 +27,17 @@ the lateral speed (Eq 3.8 as corrected in PAPER-GUIDE.md), i.e. |ċ(t)| ≤ v_i 
 at every t. For the Lissajous path |ċ| ≤ ω √(A² + (kB)²) gives back Eq 3.9; here
 the path's actual peak speed max_t |ċ(t)| is used.
 
+``stop_rule = "capture"`` (ours, stricter; the paper's rule is ``"paper"``). Eq 3.7
+bounds the travel during the stop by the whole diameter D, which only keeps the peg
+in T1 if it entered at one edge and moves along a diameter: at v = D/t_d every
+detected entry overshoots (the bench shows it). The capture rule asks that the
+peg stop inside T1 for every offset the chapter-3 criterion counts as hit: such an
+offset lies within T/2 of the path (T = D/√2, the side of T2 inscribed in T1), where
+T1's chord is at least 2√(R² − T²/4) = T; detection comes up to one sample 1/f_s
+after entry and the stop t_d after that, so
+
+    max_t ∫_t^{t + t_d + 1/f_s} |ċ| dτ ≤ D/√2.                           (3.7'')
+
 ``sensor_rate_hz`` f_s (our rule, not the paper's): between two force samples the
 table moves at most a quarter of D, |ċ| ≤ f_s D / 4. A straight pass whose closest
 approach to the hole centre is within √15/4 ≈ 0.97 of the capture radius crosses
@@ -74,6 +85,7 @@ class RobotLimits:
     capture_diameter_m: float = 4.5e-3
     insertion_speed_m_s: float = 0.05
     chamfer_angle_rad: float = math.pi / 4
+    stop_rule: str = "paper"
     name: str = "paper bench"
 
     def __post_init__(self) -> None:
@@ -86,6 +98,8 @@ class RobotLimits:
         object.__setattr__(self, "chamfer_angle_rad",
                            _v.in_range("chamfer_angle_rad", self.chamfer_angle_rad, 0.0,
                                        math.pi / 2, lo_open=True, hi_open=True, unit="rad"))
+        if self.stop_rule not in ("paper", "capture"):
+            raise ParameterError(f"stop_rule must be 'paper' or 'capture' (got {self.stop_rule!r})")
         if not isinstance(self.name, str):
             raise ParameterError(f"name must be a string (got {self.name!r})")
 
@@ -119,9 +133,29 @@ class RobotLimits:
 
     # ----------------------------------------------------------- derived speed limits
     @property
+    def stop_window_s(self) -> float:
+        """The window of Eq 3.7': t_d (paper rule) or t_d + 1/f_s (capture rule)."""
+        if self.stop_rule == "capture":
+            return self.stop_delay_s + 1.0 / self.sensor_rate_hz
+        return self.stop_delay_s
+
+    @property
+    def stop_travel_limit_m(self) -> float:
+        """Largest travel allowed in the window: D (paper rule) or D/√2 (capture rule)."""
+        if self.stop_rule == "capture":
+            return self.capture_diameter_m / math.sqrt(2.0)
+        return self.capture_diameter_m
+
+    @property
+    def stop_limit_name(self) -> str:
+        return ("stop delay, capture (Eq 3.7'')" if self.stop_rule == "capture"
+                else "stop delay (Eq 3.7')")
+
+    @property
     def delay_speed_limit_m_s(self) -> float:
-        """D / t_d: Eq 3.7 in its constant-speed form (the paper's, with v = ω√(A²+(kB)²))."""
-        return self.capture_diameter_m / self.stop_delay_s
+        """Eq 3.7 in its constant-speed form: D / t_d (the paper's, with v = ω√(A²+(kB)²)),
+        or (D/√2)/(t_d + 1/f_s) under the capture rule."""
+        return self.stop_travel_limit_m / self.stop_window_s
 
     @property
     def chamfer_speed_limit_m_s(self) -> float:
@@ -136,7 +170,7 @@ class RobotLimits:
     @property
     def speed_limits_m_s(self) -> dict[str, float]:
         return {"max_speed_m_s": self.max_speed_m_s,
-                "stop delay (Eq 3.7', constant speed)": self.delay_speed_limit_m_s,
+                f"{self.stop_limit_name}, constant speed": self.delay_speed_limit_m_s,
                 "chamfer escape (Eq 3.9')": self.chamfer_speed_limit_m_s,
                 "sensor rate": self.sensor_speed_limit_m_s}
 
@@ -171,6 +205,7 @@ class RobotLimits:
                 "capture_diameter_mm": self.capture_diameter_m * 1e3,
                 "insertion_speed_mm_s": self.insertion_speed_m_s * 1e3,
                 "chamfer_angle_deg": math.degrees(self.chamfer_angle_rad),
+                "stop_rule": self.stop_rule,
                 "design_speed_mm_s": self.design_speed_m_s * 1e3,
                 "binding_speed_limit": self.binding_speed_limit}
 
@@ -191,7 +226,7 @@ class RobotLimits:
         acc = np.hypot(ax, ay)
         # windowed arc length over t_d (Eq 3.7'): cumulative trapezoid, difference at lag
         s = np.concatenate(([0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t))))
-        lag = max(1, int(round(self.stop_delay_s / (t[1] - t[0]))))
+        lag = max(1, int(round(self.stop_window_s / (t[1] - t[0]))))
         if lag < s.size:
             window = float(np.max(s[lag:] - s[:-lag]))
         else:
@@ -244,7 +279,7 @@ class LimitReport:
             "max_speed_m_s": (self.peak_speed_m_s, lim.max_speed_m_s, "m/s"),
             "chamfer escape (Eq 3.9')": (self.peak_speed_m_s, lim.chamfer_speed_limit_m_s, "m/s"),
             "sensor rate": (self.peak_speed_m_s, lim.sensor_speed_limit_m_s, "m/s"),
-            "stop delay (Eq 3.7')": (self.stop_travel_m, lim.capture_diameter_m, "m"),
+            lim.stop_limit_name: (self.stop_travel_m, lim.stop_travel_limit_m, "m"),
             "max_accel_m_s2": (self.peak_accel_m_s2, lim.max_accel_m_s2, "m/s^2"),
         }
         if lim.max_jerk_m_s3 is not None and self.peak_jerk_m_s3 is not None:

@@ -15,7 +15,7 @@ polylines. So
 Arc length. With v̂ = min(max_speed, v_i tan α, f_s D/4) the instantaneous speed
 bound (Eq 3.9', the sensor rule, the robot), a_max the acceleration bound and D, t_d
 the capture diameter and stop delay (Eq 3.7': at most D of travel in any window
-t_d), a path that starts from rest has
+t_d; under the capture rule, Eq 3.7'': D/√2 in any window t_d + 1/f_s), a path that starts from rest has
 
     L(t) ≤ min( S_a(t),  n D + min(D, v̂ r) ),   t = n t_d + r, 0 ≤ r < t_d,
 
@@ -77,7 +77,7 @@ def _arc_length_bound(t: np.ndarray, scene: Scene, from_rest: bool) -> np.ndarra
         start = np.where(t <= ramp, 0.5 * a * t * t, v * t - v * v / (2.0 * a))
     else:
         start = v * t
-    d, td = lim.capture_diameter_m, lim.stop_delay_s
+    d, td = lim.stop_travel_limit_m, lim.stop_window_s
     n = np.floor(t / td)
     r = t - n * td
     window = n * d + np.minimum(d, v * r)

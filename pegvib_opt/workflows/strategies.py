@@ -66,7 +66,7 @@ DEFAULTS: dict[str, dict[str, Any]] = {
 }
 
 _LIMIT_KEYS = {"max_speed_mm_s", "max_accel_mm_s2", "max_jerk_mm_s3", "stop_delay_s",
-               "sensor_rate_hz", "insertion_speed_mm_s"}
+               "sensor_rate_hz", "insertion_speed_mm_s", "stop_rule"}
 
 
 def _merge(cfg: Mapping[str, Any]) -> dict[str, Any]:

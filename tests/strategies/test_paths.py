@@ -159,3 +159,15 @@ def test_narrow_u_inside_t_gives_a_trivial_search():
     assert p.length_m < 0.5e-3  # only the 2 % margin around the centre
     _, _, f = first_hit_times(p.sampled(), sc.tolerance, sc.uncertainty, t_max_s=1.0)
     assert np.all(f == 0.0)
+
+
+def test_capture_rule_is_stricter_and_checked():
+    cap = RobotLimits.from_peg_hole(PH, stop_rule="capture")
+    assert cap.delay_speed_limit_m_s == pytest.approx(
+        PH.tolerance_circle_diameter_m / math.sqrt(2) / (0.19 + 1 / 25))
+    assert cap.design_speed_m_s < LIM.design_speed_m_s
+    p = LissajousDesign(1.1, 0.0, 4.0).build(SC)  # legal under the paper's rule
+    with pytest.raises(LimitViolation, match=r"capture \(Eq 3.7''\).*exceeds"):
+        cap.check(p)
+    with pytest.raises(ParameterError, match="stop_rule must be"):
+        RobotLimits(stop_rule="x")
