@@ -23,7 +23,7 @@ __version__ = "0.1.0"
 
 __getattr__, __dir__, _all = _lazy.attach(
     __name__,
-    submodules=["impact", "search", "engagement", "cli", "workflows"],
+    submodules=["impact", "search", "engagement", "paths", "cli", "workflows"],
     submod_attrs={
         "engagement.bench": ["BenchParams", "Command", "ContactForceRecord", "Observation", "SimulatedBench", "Surface", "TrialResult", "calibrate_slope", "check_compliance", "mount_compliance"],
         "engagement.compliance": ["ComplianceEstimate", "identify_compliance", "scaled_error"],
@@ -35,6 +35,8 @@ __getattr__, __dir__, _all = _lazy.attach(
         "impact.placement": ["ConfigurationBounds", "ConfigurationOptimum", "ImpactConditions", "PlacementOptimum", "PlacementProblem", "configuration_grid", "inverse_kinematics", "optimise_configuration", "optimise_placement", "pareto_front", "placement_grid", "refine_placement"],
         "impact.scara": ["ScaraImpact", "ScaraParameters", "ScaraState", "scara_impact_model", "scara_manipulator"],
         "path": ["LissajousPath", "SampledPath"],
+        "paths": ["LissajousDesign", "RasterDesign", "RobotLimits", "Scene", "SpiralDesign", "WaypointDesign", "LimitViolation"],
+        "search.strategies": ["OffsetModel", "StrategyFigures", "StrategyObjective", "evaluate_path", "lower_bound", "optimise_strategy"],
         "search.coverage": ["CoverageResult", "EngagementTimeStats", "coverage_time", "engagement_time_stats", "first_hit_times", "summarise_engagement_times"],
         "search.frequency_search": ["RobustK", "SweepProblem", "grid_sweep_times", "robust_k", "uncertainty_for_ratio"],
         "search.optuna_search": ["KThetaOptimum", "SweepTimeObjective", "optimise_k_theta"],
@@ -78,6 +80,20 @@ __all__ = [
     "optimise_k_theta",
     "robust_k",
     "uncertainty_for_ratio",
+    # search strategies (chapters 3 and 4): path families, robot limits, objectives
+    "RobotLimits",
+    "LimitViolation",
+    "Scene",
+    "LissajousDesign",
+    "SpiralDesign",
+    "RasterDesign",
+    "WaypointDesign",
+    "OffsetModel",
+    "StrategyFigures",
+    "StrategyObjective",
+    "evaluate_path",
+    "lower_bound",
+    "optimise_strategy",
     # chapter 2: manipulator, impact model, SCARA, optimisation
     "LinkInertia",
     "DHJoint",

@@ -54,14 +54,14 @@ DEFAULTS: dict[str, dict[str, Any]] = {
               "target_fraction": 0.999, "t_max_s": 30.0, "resolution_div": 40,
               "gaussian_sigma_mm": 2.0},
     "limits": {"paper_bench": {}},
-    "optuna": {"n_trials": 30, "seed": 0, "storage": "", "multi_objective": "p95-peak_speed"},
+    "optuna": {"n_trials": 25, "seed": 0, "storage": "", "multi_objective": "p95-peak_speed"},
     "waypoints": {"points_mm": [[0.0, 0.0], [1.5, 0.0], [1.5, 1.5], [-1.5, 1.5], [-1.5, -1.5],
                                 [4.0, -1.5], [4.0, 4.0], [-4.0, 4.0], [-4.0, -4.0], [4.0, -4.0],
                                 [4.0, -1.5]],
                   "csv": "", "reference_ratio": 3.516, "scale_with_ratio": True},
-    "paper": {"k": 1.1, "theta_deg": 0.0, "omega_rad_s": 4.0},
-    "bench": {"enabled": True, "n_trials": 1000, "seed": 0, "limits": "paper_bench",
-              "t_max_s": 30.0, "n_jobs": 2},
+    "paper": {"k": 1.1, "theta_deg": 0.0, "omega_rad_s": 4.0, "limits": "paper_bench"},
+    "bench": {"enabled": True, "n_trials": 1000, "paper_n_trials": 1000, "seed": 0,
+              "limits": ["paper_bench"], "t_max_s": 15.0, "n_jobs": 2},
     "run": {"n_jobs": 2},
 }
 
@@ -233,8 +233,7 @@ def _figure_columns(ctx, path, scene, fig) -> dict[str, Any]:
 
 def _paper_case(ctx: _Ctx) -> dict:
     pc = ctx.cfg["paper"]
-    limits = ctx.cfg["bench"]["limits"] if ctx.cfg["bench"]["limits"] in ctx.limits \
-        else next(iter(ctx.limits))
+    limits = pc["limits"] if pc["limits"] in ctx.limits else next(iter(ctx.limits))
     scene = ctx.scene(ctx.main_ratio, limits)
     d = LissajousDesign(k=pc["k"], theta_rad=math.radians(pc["theta_deg"]),
                         omega_rad_s=pc["omega_rad_s"])
@@ -410,7 +409,7 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
     df = pd.concat([df, pd.DataFrame([paper["row"]])], ignore_index=True)
     bench = None
     if merged["bench"]["enabled"]:
-        from .strategies_bench import section_bench
+        from ._strategies_bench import section_bench
 
         df, bench = section_bench(ctx, df, bests, paper)
     write_csv(df, out, "comparison", markdown=False)

@@ -1,0 +1,147 @@
+"""The bench section of ``make study-strategies`` (private to the workflow): each
+family's best path at the main ratio, and the paper's own Lissajous sweep, on the
+chapter-4 bench (force-based strategy unchanged), ≥ 1,000 seeded trials per path, side
+by side with the chapter-3 prediction for the same offsets."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .._figures import new_figure, save_figure
+from .._tables import write_csv
+from ..errors import ParameterError
+from ..search.strategies import OffsetModel
+from ..search.strategy_bench import bench_trials, predicted_times, summarise_bench
+from ..search.strategy_plots import plot_time_cdf
+
+_CHUNK = 50
+_AGREE = 0.10
+
+
+def _limit_list(ctx) -> list[tuple[str, int]]:
+    bc = ctx.cfg["bench"]
+    names = bc["limits"] if isinstance(bc["limits"], list) else [bc["limits"]]
+    counts = bc["n_trials"] if isinstance(bc["n_trials"], list) else [bc["n_trials"]] * len(names)
+    if len(counts) != len(names):
+        raise ParameterError("bench.n_trials must be one number or one per bench.limits entry")
+    for n in names:
+        if n not in ctx.limits:
+            raise ParameterError(f"bench.limits: {n!r} is not a limit set of [limits]")
+    return [(n, int(c)) for n, c in zip(names, counts, strict=True)]
+
+
+def _why(pred_med, pred_p95, s, recs) -> str:
+    over = int(sum(r["n_overshoots"] for r in recs))
+    fails = s.n_trials - s.n_success
+    parts = []
+    if over:
+        parts.append(f"{over} overshoots (the table carried the peg out of T1 during the stop "
+                     "delay, the search resumed)")
+    if fails:
+        parts.append(f"{fails} failed trials")
+    if math.isfinite(pred_med) and s.median_s < pred_med:
+        parts.append("detection at the T1 circle, which contains the T2 box, comes first")
+    parts.append("detection waits for the next sensor sample")
+    return "; ".join(parts)
+
+
+def section_bench(ctx, df: pd.DataFrame, bests: dict, paper: dict) -> tuple[pd.DataFrame, Any]:
+    from joblib import Parallel, delayed
+
+    bc = ctx.cfg["bench"]
+    seed = int(bc["seed"])
+    t_max = float(bc["t_max_s"])
+    unc = ctx.scene(ctx.main_ratio, next(iter(ctx.limits))).uncertainty
+    jobs, keys = [], []
+    plan = []
+    for limits, n in _limit_list(ctx):
+        lim = ctx.limits[limits]
+        bench_kw = {"peg_hole": ctx.parts, "stop_delay_s": lim.stop_delay_s,
+                    "sample_rate_hz": lim.sensor_rate_hz}
+        cases = [(fam, "optimised", bests[(limits, ctx.main_ratio, fam)]["path"], n)
+                 for fam in ctx.families]
+        if paper["row"]["limits"] == limits:
+            cases.append(("lissajous", "paper choice", paper["path"],
+                          int(bc["paper_n_trials"])))
+        for fam, case, path, m in cases:
+            if path is None:
+                continue
+            # the same offsets and seeds for every path (common random numbers)
+            offsets = OffsetModel().sample(unc, m, np.random.default_rng(seed))
+            seeds = seed * 1_000_003 + np.arange(m)
+            plan.append((limits, fam, case, path, offsets))
+            for s in range(0, m, _CHUNK):
+                keys.append(len(plan) - 1)
+                jobs.append(delayed(bench_trials)(path, offsets[s:s + _CHUNK],
+                                                  seeds[s:s + _CHUNK], bench_kw=bench_kw,
+                                                  t_max_s=t_max))
+    res = Parallel(n_jobs=int(bc["n_jobs"]), backend="loky")(jobs)
+    per_case: dict[int, list] = {}
+    for k, chunk in zip(keys, res, strict=True):
+        per_case.setdefault(k, []).extend(chunk)
+    trial_frames, summaries = [], []
+    tol = ctx.tol
+    for i, (limits, fam, case, path, offsets) in enumerate(plan):
+        recs = per_case.get(i, [])
+        tb, tc = predicted_times(path, offsets, half_box_m=(tol.tx_m / 2, tol.ty_m / 2),
+                                 capture_radius_m=ctx.parts.tolerance_circle_diameter_m / 2,
+                                 t_max_s=t_max)
+        tr = pd.DataFrame(recs)
+        tr.insert(0, "limits", limits)
+        tr.insert(1, "family", fam)
+        tr.insert(2, "case", case)
+        tr["predicted_box_s"] = tb
+        tr["predicted_circle_s"] = tc
+        trial_frames.append(tr)
+        s = summarise_bench(tr["success"].to_numpy(), tr["search_time_s"].to_numpy(), seed=seed)
+        ok = tr["success"].to_numpy(bool)
+        pb = tb[ok]
+        pred_med = float(np.median(pb)) if pb.size else math.nan
+        pred_p95 = float(np.percentile(pb, 95)) if pb.size else math.nan
+        agree = bool(pb.size and abs(s.median_s / pred_med - 1) <= _AGREE
+                     and abs(s.p95_s / pred_p95 - 1) <= _AGREE)
+        row = {"limits": limits, "family": fam, "case": case, **s.to_dict(),
+               "pred_box_median_s": pred_med, "pred_box_p95_s": pred_p95,
+               "pred_box_median_all_s": float(np.median(tb)),
+               "pred_box_p95_all_s": float(np.percentile(tb, 95)),
+               "pred_circle_median_s": float(np.median(tc[ok])) if ok.any() else math.nan,
+               "pred_circle_p95_s": float(np.percentile(tc[ok], 95)) if ok.any() else math.nan,
+               "bench_overshoots": int(tr["n_overshoots"].sum()),
+               "bench_agree_10pct": agree,
+               "bench_note": "agree within 10 % on median and P95" if agree
+               else "differ: " + _why(pred_med, pred_p95, s, recs)}
+        summaries.append(row)
+    trials = pd.concat(trial_frames, ignore_index=True) if trial_frames else pd.DataFrame()
+    summary = pd.DataFrame(summaries)
+    write_csv(trials, ctx.out, "bench_trials")
+    write_csv(summary, ctx.out, "bench_summary", markdown=True)
+    _plots(ctx, trials)
+    if len(summary):
+        cols = [c for c in summary.columns if c not in ("limits", "family", "case")]
+        df = df.merge(summary, on=["limits", "family", "case"], how="left",
+                      suffixes=("", "_b"))
+        df = df[[c for c in df.columns if not c.endswith("_b")]]
+        assert all(c in df for c in cols)
+    return df, summary
+
+
+def _plots(ctx, trials: pd.DataFrame) -> None:
+    if trials.empty:
+        return
+    for limits, g in trials.groupby("limits", sort=False):
+        fig, ax = new_figure(size=(6.0, 4.0))
+        for j, ((fam, case), h) in enumerate(g.groupby(["family", "case"], sort=False)):
+            c = f"C{j}"
+            lab = fam if case == "optimised" else f"{fam} ({case})"
+            plot_time_cdf(h["search_time_s"].to_numpy(), ax=ax, label=f"{lab}: bench", color=c)
+            plot_time_cdf(h["predicted_box_s"].to_numpy(), ax=ax, label=f"{lab}: chapter 3",
+                          color=c, ls="--")
+        ax.set_xscale("log")
+        ax.set_title(f"Bench search time vs chapter-3 first hit, ratio {ctx.main_ratio:g}, "
+                     f"{limits}")
+        ax.legend(fontsize=6, ncol=2)
+        save_figure(fig, ctx.out, f"bench_vs_field_{limits}")
