@@ -68,7 +68,7 @@ def plot_figure_vs_ratio(df, *, ax, figure: str = "p95", title: str = ""):
     ax.set_xlabel("ratio U / T")
     ax.set_ylabel(f"{figure} engagement time (s)")
     ax.set_yscale("log")
-    ax.legend()
+    ax.legend(loc="upper left", fontsize=7)
     if title:
         ax.set_title(title)
     return ax

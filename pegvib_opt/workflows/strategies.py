@@ -340,7 +340,7 @@ def _section_figures(ctx: _Ctx, df: pd.DataFrame, bests: dict, paper: dict) -> N
         sub = sub[np.isfinite(sub.get("p95_s", pd.Series(dtype=float)).astype(float))]
         if len(sub):
             plot_figure_vs_ratio(sub, ax=ax, figure="p95",
-                                 title=f"P95 engagement time vs ratio U/T ({limits})")
+                                 title=f"P95 vs U/T ({limits})")
         save_figure(fig, ctx.out, f"p95_vs_ratio_{limits}")
 
 
@@ -376,25 +376,46 @@ def _claims(ctx: _Ctx, df: pd.DataFrame, paper: dict) -> pd.DataFrame:
               reason=f"bracket [{pr['coverage_lower_s']:.2f}, {pr['coverage_upper_s']:.2f}] s; "
               f"P95 engagement {pr['p95_s']:.2f} s; the paper's 4.71 s is Section 3.5's "
               "line-crossing proxy, not coverage")
-    main = df[(df.case == "optimised") & (df.ratio_u_over_t == ctx.main_ratio)
-              & (df.limits == pr["limits"])]
-    main = main[np.isfinite(main["p95_s"].astype(float))] if "p95_s" in main else main
-    if len(main):
-        best = main.loc[main["p95_s"].astype(float).idxmin()]
-        factor = pr["p95_s"] / float(best["p95_s"])
-        verdict = "holds" if factor <= 1.1 else "partly" if factor <= 1.5 else "contradicted"
-        ct.qualitative("A Lissajous sweep with k = 1.1 is an efficient search pattern "
-                       "(the paper uses no other)", verdict=verdict,
-                       paper="k = 1.1 (Fig 3.12's robust choice)",
-                       ours=f"P95 {pr['p95_s']:.2f} s vs best {best['family']} "
-                       f"{float(best['p95_s']):.2f} s under the same limits ({factor:.2f}×); "
-                       f"lower bound {pr['lb_p95_s']:.2f} s",
-                       reason="exact first-hit field, offsets uniform over U, every family held "
-                       "to the same Eqs 3.7'/3.9', acceleration and sensor limits",
-                       paper_value=None, our_value=factor, unit="×")
+    for limits in ctx.limits:
+        _claim_best(ct, ctx, df, pr, limits)
     out = ct.frame()
     write_csv(out, ctx.out, "reproduction", markdown=True)
     return out
+
+
+def _claim_best(ct: ClaimsTable, ctx: _Ctx, df: pd.DataFrame, pr: Mapping[str, Any],
+                limits: str) -> None:
+    """Is the paper's k = 1.1 sweep an efficient pattern next to the best of each family
+    under ``limits``? Judged on P95 of the first-hit field and, where the bench ran, on
+    bench success too."""
+    main = df[(df.case == "optimised") & (df.ratio_u_over_t == ctx.main_ratio)
+              & (df.limits == limits)]
+    main = main[np.isfinite(pd.to_numeric(main.get("p95_s"), errors="coerce"))]
+    if not len(main):
+        return
+    best = main.loc[main["p95_s"].astype(float).idxmin()]
+    factor = pr["p95_s"] / float(best["p95_s"])
+    bs = float(best.get("bench_success", math.nan))
+    ps = float(pr.get("bench_success", math.nan))
+    bench_txt = ""
+    verdict = "holds" if factor <= 1.1 else "partly" if factor <= 1.5 else "contradicted"
+    if math.isfinite(bs) and math.isfinite(ps):
+        bench_txt = (f"; bench success {best['family']} {bs:.1%} vs paper's sweep {ps:.1%} "
+                     f"(its own limits, {pr['limits']})")
+        if bs < ps - 0.02 and verdict == "contradicted":
+            verdict = "partly"
+    paper_legal = limits == pr["limits"] or not str(pr.get("note", ""))
+    ct.qualitative(f"A Lissajous sweep with k = 1.1 is an efficient search pattern ({limits})",
+                   verdict=verdict, paper="k = 1.1 (the paper uses no other pattern)",
+                   ours=f"P95 {pr['p95_s']:.2f} s vs best {best['family']} "
+                   f"{float(best['p95_s']):.2f} s ({factor:.2f}×), lower bound "
+                   f"{float(best['lb_p95_s']):.2f} s{bench_txt}",
+                   reason="exact first-hit field, offsets uniform over U, every family held to "
+                   f"the same limits ({limits}); 'partly' where the faster pattern loses on the "
+                   "bench (constant speed at the Eq 3.7 limit overshoots T1 on most detections)"
+                   + ("" if paper_legal else "; the paper's ω = 4 rad/s itself breaks this "
+                      "limit set, the comparison is with its own"),
+                   our_value=factor, unit="×")
 
 
 def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
