@@ -23,10 +23,10 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
-from ..config import check_keys
 from ..errors import ParameterError
 from ..geometry import PegHole, Uncertainty
 from ..provenance import Provenance, write_provenance
+from ..schemas import load_study_config
 from ..search.coverage import coverage_time, first_hit_times, summarise_engagement_times
 from ..search.frequency_search import (
     SweepProblem,
@@ -46,22 +46,6 @@ from ..search.vibration import frequency_limits
 
 __all__ = ["run", "main", "axis"]
 
-_SECTIONS = {
-    "parts": {"hole_radius_mm", "peg_radius_mm", "chamfer_width_mm", "chamfer_height_mm"},
-    "sweep": {"omega_rad_s", "t_max_s", "criterion", "layout", "boundary", "target_fraction",
-              "resolution_div", "safety_factor"},
-    "examples": {"example1_half_mm", "example2_half_mm", "k", "theta_deg",
-                 "exact_safety_factor"},
-    "maps": None,
-    "coverage_map": {"enabled", "half_mm", "k", "theta_deg"},
-    "ratio": {"ratios", "ratio_step", "k", "theta_deg", "robust_k_range"},
-    "optuna": {"ratios", "n_trials", "seed", "storage", "k_range", "theta_deg_range",
-               "grid_k_step", "grid_theta_step_deg"},
-    "paths": {"k", "half_mm", "t_end_s"},
-    "run": {"n_jobs"},
-}
-
-
 def axis(name: str, spec: Any) -> np.ndarray:
     """``[start, stop, step]`` → inclusive grid; a scalar → one value."""
     if isinstance(spec, (int, float)):
@@ -78,15 +62,6 @@ def axis(name: str, spec: Any) -> np.ndarray:
     return np.round(start + step * np.arange(n), 10)
 
 
-def _check(cfg: Mapping[str, Any]) -> None:
-    check_keys("study", cfg, _SECTIONS)
-    for sec, keys in _SECTIONS.items():
-        if sec in cfg and keys is not None:
-            check_keys(sec, cfg[sec], keys)
-    for name, m in cfg.get("maps", {}).items():
-        check_keys(f"maps.{name}", m, {"half_mm", "k", "theta_deg"})
-
-
 class _Ctx:
     """Everything the sections share (parsed once)."""
 
@@ -98,18 +73,17 @@ class _Ctx:
         import sys
 
         self.progress = progress and sys.stderr.isatty()
-        self.parts = PegHole.from_mm(**cfg.get("parts", {}))
+        self.parts = PegHole.from_mm(**cfg["parts"])
         self.tol = self.parts.tolerance_box()
-        sw = cfg.get("sweep", {})
-        self.omega = _v.positive("sweep.omega_rad_s", sw.get("omega_rad_s", 4.0))
-        self.t_max = _v.positive("sweep.t_max_s", sw.get("t_max_s", 60.0))
-        self.criterion = sw.get("criterion", "paper")
-        self.reading = PaperReading(sw.get("layout", "centered"),
-                                    sw.get("boundary", "uncertainty"))
-        self.q = sw.get("target_fraction", 0.999)
-        self.res = self.tol.tx_m / _v.positive("sweep.resolution_div", sw.get("resolution_div", 40))
-        self.safety = sw.get("safety_factor", 1.0)
-        self.n_jobs = int(cfg.get("run", {}).get("n_jobs", 2))
+        sw = cfg["sweep"]  # validated and complete (pegvib_opt/schemas/frequency_ratio.py)
+        self.omega = sw["omega_rad_s"]
+        self.t_max = sw["t_max_s"]
+        self.criterion = sw["criterion"]
+        self.reading = PaperReading(sw["layout"], sw["boundary"])
+        self.q = sw["target_fraction"]
+        self.res = self.tol.tx_m / sw["resolution_div"]
+        self.safety = sw["safety_factor"]
+        self.n_jobs = cfg["run"]["n_jobs"]
         self.memory = Memory(location=str(out / ".cache"), verbose=0)
         self.seeds: dict[str, int] = {}
 
@@ -157,9 +131,9 @@ def _near_optimal_k(k, times, tol_rel=0.02) -> tuple[float, float]:
 
 def _section_maps(ctx: _Ctx) -> dict[str, dict[str, Any]]:
     info: dict[str, dict[str, Any]] = {}
-    specs = dict(ctx.cfg.get("maps", {}))
-    cov = ctx.cfg.get("coverage_map", {})
-    if cov.get("enabled", False):
+    specs = dict(ctx.cfg["maps"])
+    cov = ctx.cfg["coverage_map"]
+    if cov["enabled"]:
         specs["fig3_10_coverage"] = {**cov, "criterion": "coverage"}
         specs["fig3_10_coverage"].pop("enabled", None)
     for name, spec in specs.items():
@@ -192,12 +166,12 @@ def _section_maps(ctx: _Ctx) -> dict[str, dict[str, Any]]:
 
 
 def _section_examples(ctx: _Ctx) -> pd.DataFrame:
-    ex = ctx.cfg.get("examples", {})
-    k = ex.get("k", 1.1)
-    th = math.radians(ex.get("theta_deg", 0.0))
+    ex = ctx.cfg["examples"]
+    k = ex["k"]
+    th = math.radians(ex["theta_deg"])
     rows = []
-    for label, half in (("example1", ex.get("example1_half_mm", 5.59)),
-                        ("example2", ex.get("example2_half_mm", 4.59))):
+    for label, half in (("example1", ex["example1_half_mm"]),
+                        ("example2", ex["example2_half_mm"])):
         prob = ctx.problem(half)
         path = prob.path(k, th)
         base = {"example": label, **ctx.base_columns(prob), "k": k,
@@ -209,7 +183,7 @@ def _section_examples(ctx: _Ctx) -> pd.DataFrame:
                 rows.append({**base, "criterion": "paper", "reading": f"{lay}/{bd}",
                              "n_lines": r.n_lines, "sweep_time_s": r.time_s,
                              "time_lower_s": r.time_s, "time_upper_s": r.time_s})
-        sf = ex.get("exact_safety_factor", 1.05)
+        sf = ex["exact_safety_factor"]
         for q, factor in ((1.0, 1.0), (0.999, 1.0), (0.99, 1.0), (1.0, sf), (0.999, sf)):
             pr = replace(prob, safety_factor=factor) if factor != prob.safety_factor else prob
             c = coverage_time(pr.path(k, th), ctx.tol, prob.uncertainty, t_max_s=ctx.t_max,
@@ -226,11 +200,11 @@ def _section_examples(ctx: _Ctx) -> pd.DataFrame:
 
 
 def _section_ratio(ctx: _Ctx) -> dict[str, Any]:
-    rc = ctx.cfg.get("ratio", {})
-    k = axis("ratio.k", rc.get("k", [0.5, 1.5, 0.005]))
-    th = math.radians(rc.get("theta_deg", 0.0))
+    rc = ctx.cfg["ratio"]
+    k = axis("ratio.k", rc["k"])
+    th = math.radians(rc["theta_deg"])
     ratios_dense = axis("ratio.ratios", [min(rc["ratios"]), max(rc["ratios"]),
-                                         rc.get("ratio_step", 0.05)])
+                                         rc["ratio_step"]])
     ratios = np.unique(np.concatenate((ratios_dense, rc["ratios"])))
     problems = [ctx.problem(1.0).with_ratio(float(rho)) for rho in ratios]
     times = np.stack([grid_sweep_times(prob, k, np.array([th]), n_jobs=1, memory=ctx.memory,
@@ -249,7 +223,7 @@ def _section_ratio(ctx: _Ctx) -> dict[str, Any]:
                    title=f"Fig 3.12 analogue: θ = {math.degrees(th):g}°, ω = {ctx.omega:g} rad/s")
     save_figure(fig, ctx.out, "fig3_12")
     # robust k over the configured ratios, within the configured k range
-    lo, hi = rc.get("robust_k_range", [1.0, 1.5])
+    lo, hi = rc["robust_k_range"]
     sel_k = (k >= lo) & (k <= hi)
     sel_r = np.isin(ratios, rc["ratios"])
     rk = robust_k(times[np.ix_(sel_k, sel_r)], k[sel_k], theta_rad=th)
@@ -276,26 +250,26 @@ def _section_ratio(ctx: _Ctx) -> dict[str, Any]:
 
 
 def _section_optuna(ctx: _Ctx) -> pd.DataFrame:
-    oc = ctx.cfg.get("optuna", {})
-    storage = oc.get("storage") or f"sqlite:///{(ctx.out / 'optuna.db').resolve()}"
-    seed = int(oc.get("seed", 0))
+    oc = ctx.cfg["optuna"]
+    storage = oc["storage"] or f"sqlite:///{(ctx.out / 'optuna.db').resolve()}"
+    seed = int(oc["seed"])
     ctx.seeds["optuna"] = seed
-    k_range = tuple(oc.get("k_range", [0.5, 1.5]))
-    th_range = tuple(math.radians(x) for x in oc.get("theta_deg_range", [0.0, 180.0]))
-    kg = axis("optuna.grid_k", [k_range[0], k_range[1], oc.get("grid_k_step", 0.005)])
+    k_range = tuple(oc["k_range"])
+    th_range = tuple(math.radians(x) for x in oc["theta_deg_range"])
+    kg = axis("optuna.grid_k", [k_range[0], k_range[1], oc["grid_k_step"]])
     thg = axis("optuna.grid_theta", [math.degrees(th_range[0]), math.degrees(th_range[1]),
-                                     oc.get("grid_theta_step_deg", 2.0)])
+                                     oc["grid_theta_step_deg"]])
     rows = []
     import optuna
     from optuna.trial import TrialState
 
-    for rho in oc.get("ratios", []):
+    for rho in oc["ratios"]:
         prob = ctx.problem(1.0).with_ratio(float(rho))
         grid = grid_sweep_times(prob, kg, np.radians(thg), n_jobs=ctx.n_jobs,
                                 memory=ctx.memory, progress=ctx.progress, desc=f"grid ρ={rho:g}")
         gi = _best(grid)
         name = f"k-theta-ratio-{rho:g}-{prob.criterion}-seed{seed}"
-        opt = optimise_k_theta(prob, n_trials=int(oc.get("n_trials", 300)), seed=seed,
+        opt = optimise_k_theta(prob, n_trials=int(oc["n_trials"]), seed=seed,
                                storage=storage, study_name=name, k_range=k_range,
                                theta_range_rad=th_range, progress=ctx.progress)
         study = optuna.load_study(study_name=name, storage=storage)
@@ -327,10 +301,10 @@ def _closure_time(k: float, omega: float, max_den: int = 50) -> float:
 
 
 def _section_paths(ctx: _Ctx) -> pd.DataFrame:
-    pc = ctx.cfg.get("paths", {})
-    ks = list(pc.get("k", [1.0, 1.1, 1.2, 0.8, 1.5, 2.0]))
-    prob = ctx.problem(pc.get("half_mm", 5.59))
-    t_end = _v.positive("paths.t_end_s", pc.get("t_end_s", 6.0))
+    pc = ctx.cfg["paths"]
+    ks = list(pc["k"])
+    prob = ctx.problem(pc["half_mm"])
+    t_end = _v.positive("paths.t_end_s", pc["t_end_s"])
     n = len(ks)
     ncols = 3
     nrows = int(math.ceil(n / ncols))
@@ -354,8 +328,8 @@ def _section_paths(ctx: _Ctx) -> pd.DataFrame:
 
 
 def _section_engagement(ctx: _Ctx, maps: dict[str, Any]) -> pd.DataFrame:
-    ex = ctx.cfg.get("examples", {})
-    prob = ctx.problem(ex.get("example1_half_mm", 5.59))
+    ex = ctx.cfg["examples"]
+    prob = ctx.problem(ex["example1_half_mm"])
     cases = [("k=1.1, θ=0 (paper's choice)", 1.1, 0.0)]
     best = maps.get("fig3_10", {}).get("best")
     if best is not None:
@@ -565,15 +539,15 @@ def _reproduction(ctx: _Ctx, examples: pd.DataFrame, maps: dict[str, Any],
 def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
     """Run the study described by ``cfg`` (the parsed TOML) into ``out_dir``."""
     t0 = time.perf_counter()
-    _check(cfg)
+    cfg = load_study_config("frequency_ratio", cfg)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     ctx = _Ctx(cfg, out, progress)
     examples = _section_examples(ctx)
     maps = _section_maps(ctx)
-    ratio = _section_ratio(ctx) if "ratio" in cfg else None
-    paths = _section_paths(ctx) if "paths" in cfg else None
-    opt = _section_optuna(ctx) if cfg.get("optuna", {}).get("ratios") else None
+    ratio = _section_ratio(ctx) if cfg["ratio"]["enabled"] else None
+    paths = _section_paths(ctx) if cfg["paths"]["enabled"] else None
+    opt = _section_optuna(ctx) if cfg["optuna"]["ratios"] else None
     eng = _section_engagement(ctx, maps)
     repro = _reproduction(ctx, examples, maps, ratio, paths)
     wall = time.perf_counter() - t0

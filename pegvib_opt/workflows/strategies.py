@@ -144,6 +144,8 @@ def _limit_si(name: str, kw: Mapping[str, Any]) -> dict[str, Any]:
             "max_jerk_mm_s3": "max_jerk_m_s3", "insertion_speed_mm_s": "insertion_speed_m_s"}
     out = {}
     for k, v in kw.items():
+        if v is None:  # unset in the schema: the RobotLimits default
+            continue
         if k in conv:
             out[conv[k]] = _v.finite(f"limits.{name}.{k}", v) * 1e-3
         else:

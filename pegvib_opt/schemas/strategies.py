@@ -1,0 +1,113 @@
+"""Schema of the search-strategies study file (``configs/strategies.toml``, issue 10).
+
+Lengths in mm, speeds in mm/s, angles in degrees at this edge; the library re-checks
+every value (paths, limits) when it builds them.
+"""
+
+from typing import Literal, Optional, Union
+
+from pydantic import Field, StrictBool, StrictFloat, StrictInt, StrictStr
+
+from ._base import Real, Section, choice, flag, integer, num, seed
+
+Opt = Optional  # noqa: UP045 - evaluated at runtime on py3.10
+
+_FAMILIES = ("lissajous", "spiral", "raster", "waypoints")
+
+
+class Parts(Section):
+    hole_radius_mm: StrictFloat = num(12.7, gt=0, le=1000, unit="mm")
+    peg_radius_mm: StrictFloat = num(12.65, gt=0, le=1000, unit="mm")
+    chamfer_width_mm: StrictFloat = num(2.2, gt=0, le=100, unit="mm")
+    chamfer_height_mm: StrictFloat = num(2.2, gt=0, le=100, unit="mm")
+
+
+class Study(Section):
+    families: list[Literal[_FAMILIES]] = Field(  # type: ignore[valid-type]
+        default_factory=lambda: list(_FAMILIES), min_length=1,
+        description="a list of " + ", ".join(repr(f) for f in _FAMILIES))
+    ratios: list[Real(gt=0, le=100)] = Field(default_factory=lambda: [2.5, 3.516, 5.0],
+                                             min_length=1, max_length=50,
+                                             description="numbers in (0, 100]")
+    main_ratio: StrictFloat = num(3.516, gt=0, le=100)
+    objective: Literal["mean", "median", "p95", "coverage"] = choice(
+        "p95", ("mean", "median", "p95", "coverage"))
+    target_fraction: StrictFloat = num(0.999, gt=0, le=1)
+    t_max_s: StrictFloat = num(30.0, gt=0, le=600, unit="s")
+    resolution_div: StrictInt = integer(40, ge=4, le=400)
+    gaussian_sigma_mm: StrictFloat = num(2.0, ge=0, le=1000, unit="mm")
+
+
+class Limits(Section):
+    max_speed_mm_s: Opt[Real(gt=0, le=1e5)] = Field(None, description="a number in (0, 1e5] mm/s")
+    max_accel_mm_s2: Opt[Real(gt=0, le=1e7)] = Field(None, description="a number in (0, 1e7]")
+    max_jerk_mm_s3: Opt[Real(gt=0, le=1e9)] = Field(None, description="a number in (0, 1e9]")
+    stop_delay_s: Opt[Real(gt=0, le=100)] = Field(None, description="a number in (0, 100] s")
+    sensor_rate_hz: Opt[Real(gt=0, le=1e6)] = Field(None, description="a number in (0, 1e6] Hz")
+    insertion_speed_mm_s: Opt[Real(gt=0, le=1e5)] = Field(None, description="a number in (0, 1e5]")
+    stop_rule: Opt[Literal["paper", "capture"]] = Field(None, description="'paper' or 'capture'")
+
+
+class Optuna(Section):
+    n_trials: StrictInt = integer(25, ge=1, le=100_000)
+    seed: StrictInt = seed(0)
+    storage: StrictStr = Field("", description="a string: empty for <out>/optuna.db, or an "
+                                               "Optuna storage URL")
+    multi_objective: Literal["", "p95-mean", "p95-peak_speed"] = choice(
+        "p95-peak_speed", ("", "p95-mean", "p95-peak_speed"))
+
+
+class Waypoints(Section):
+    points_mm: list[list[Real(ge=-1000, le=1000)]] = Field(
+        default_factory=lambda: [[0.0, 0.0], [1.5, 0.0], [1.5, 1.5], [-1.5, 1.5], [-1.5, -1.5],
+                                 [4.0, -1.5], [4.0, 4.0], [-4.0, 4.0], [-4.0, -4.0],
+                                 [4.0, -4.0], [4.0, -1.5]],
+        min_length=1, max_length=100_000, description="a list of [x_mm, y_mm] pairs")
+    csv: StrictStr = Field("", description="a CSV path with columns x_mm, y_mm, or empty")
+    reference_ratio: StrictFloat = num(3.516, gt=0, le=100)
+    scale_with_ratio: StrictBool = flag(True)
+
+
+class Paper(Section):
+    k: StrictFloat = num(1.1, gt=0, le=10)
+    theta_deg: StrictFloat = num(0.0, ge=-360, le=360, unit="deg")
+    omega_rad_s: StrictFloat = num(4.0, gt=0, le=1000, unit="rad/s")
+    limits: StrictStr = Field("paper_bench", description="the name of a [limits] table")
+
+
+class Bench(Section):
+    enabled: StrictBool = flag(True)
+    n_trials: Union[StrictInt, list[StrictInt]] = Field(  # noqa: UP007
+        default_factory=lambda: [1000, 100],
+        description="an integer or one integer per bench.limits entry")
+    paper_n_trials: StrictInt = integer(1000, ge=1, le=1_000_000)
+    seed: StrictInt = seed(0)
+    limits: Union[StrictStr, list[StrictStr]] = Field(  # noqa: UP007
+        default_factory=lambda: ["capture_bench", "paper_bench"],
+        description="a limit-set name or a list of them")
+    t_max_s: StrictFloat = num(15.0, gt=0, le=600, unit="s")
+    n_jobs: StrictInt = integer(2, ge=1, le=256)
+
+
+class Run(Section):
+    n_jobs: StrictInt = integer(2, ge=1, le=256)
+
+
+def _default_limits() -> dict:
+    return {"paper_bench": Limits(stop_delay_s=0.19, sensor_rate_hz=25.0, stop_rule="paper"),
+            "capture_bench": Limits(stop_delay_s=0.19, sensor_rate_hz=25.0, stop_rule="capture"),
+            "fast_cell": Limits(stop_delay_s=0.02, sensor_rate_hz=500.0, max_speed_mm_s=100.0,
+                                max_accel_mm_s2=2000.0, max_jerk_mm_s3=50000.0,
+                                stop_rule="capture")}
+
+
+class StrategiesConfig(Section):
+    parts: Parts = Field(default_factory=Parts)
+    study: Study = Field(default_factory=Study)
+    limits: dict[StrictStr, Limits] = Field(default_factory=_default_limits, min_length=1,
+                                            description="named limit sets")
+    optuna: Optuna = Field(default_factory=Optuna)
+    waypoints: Waypoints = Field(default_factory=Waypoints)
+    paper: Paper = Field(default_factory=Paper)
+    bench: Bench = Field(default_factory=Bench)
+    run: Run = Field(default_factory=Run)
