@@ -172,7 +172,7 @@ def test_valid_study_values_are_never_refused(data):
 
 STUDY_COMMANDS = {"frequency_ratio": "study-frequency-ratio", "impact": "study-impact",
                   "placement": "optimise-placement", "engagement": "study-engagement",
-                  "codesign": "study-codesign"}
+                  "codesign": "study-codesign", "strategies": "study-strategies"}
 
 
 def _toml_text(v):

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..errors import ParameterError
 
-_STUDIES = ("frequency-ratio", "impact", "placement", "engagement", "codesign")
+_STUDIES = ("frequency-ratio", "impact", "placement", "engagement", "codesign", "strategies")
 
 
 def _cmd_check(args) -> int:
