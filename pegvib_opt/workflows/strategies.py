@@ -177,7 +177,8 @@ def _cell(cfg: dict[str, Any], out: str, limits: str, ratio: float, family: str)
     name = f"{family}-{limits}-ratio{ratio:g}-{ctx.objective}-seed{ctx.seed}"
     try:
         opt = optimise_strategy(obj, n_trials=int(cfg["optuna"]["n_trials"]), seed=ctx.seed,
-                                storage=ctx.storage, study_name=name, enqueue=enqueue)
+                                storage=_storage(ctx.storage), study_name=name,
+                                enqueue=enqueue)
     except ParameterError as exc:  # e.g. the user's waypoints leave U at this ratio
         return {"row": _base(ctx, limits, ratio, family, "optimised") | {"note": str(exc)},
                 "path": None}
@@ -252,8 +253,20 @@ def _paper_case(ctx: _Ctx) -> dict:
 
 
 # --------------------------------------------------------------------------- sections
+def _storage(url: str):
+    """An Optuna storage for ``url``; SQLite with a long lock timeout, since two workers
+    write their own studies into the same file."""
+    import optuna
+
+    if url.startswith("sqlite:"):
+        return optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 120}})
+    return url
+
+
 def _section_compare(ctx: _Ctx) -> tuple[pd.DataFrame, dict]:
     from joblib import Parallel, delayed
+
+    _storage(ctx.storage)  # create the schema once, before the workers race to do it
 
     cells = [(lim, r, fam) for lim in ctx.limits for r in ctx.ratios for fam in ctx.families]
     res = Parallel(n_jobs=ctx.n_jobs, backend="loky")(
@@ -279,7 +292,7 @@ def _section_multi(ctx: _Ctx) -> pd.DataFrame | None:
                                 target_fraction=ctx.q, resolution_m=ctx.res)
         name = f"{fam}-{limits}-ratio{ctx.main_ratio:g}-{spec}-seed{ctx.seed}"
         opt = optimise_strategy(obj, n_trials=int(ctx.cfg["optuna"]["n_trials"]),
-                                seed=ctx.seed, storage=ctx.storage, study_name=name)
+                                seed=ctx.seed, storage=_storage(ctx.storage), study_name=name)
         for params, vals in opt.pareto:
             rows.append({"family": fam, "limits": limits, "ratio_u_over_t": ctx.main_ratio,
                          "study_name": name, "params": _params_text(params),
