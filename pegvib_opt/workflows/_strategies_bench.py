@@ -141,7 +141,6 @@ def _plots(ctx, trials: pd.DataFrame) -> None:
             plot_time_cdf(h["predicted_box_s"].to_numpy(), ax=ax, label=f"{lab}: chapter 3",
                           color=c, ls="--")
         ax.set_xscale("log")
-        ax.set_title(f"Bench search time vs chapter-3 first hit, ratio {ctx.main_ratio:g}, "
-                     f"{limits}")
+        ax.set_title(f"Bench vs chapter 3, U/T = {ctx.main_ratio:g}, {limits}")
         ax.legend(fontsize=6, ncol=2)
         save_figure(fig, ctx.out, f"bench_vs_field_{limits}")

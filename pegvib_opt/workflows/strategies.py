@@ -331,7 +331,7 @@ def _section_figures(ctx: _Ctx, df: pd.DataFrame, bests: dict, paper: dict) -> N
                                          resolution_m=ctx.res)
             plot_time_cdf(f, ax=ax, label="lissajous k = 1.1 (paper)", ls="--", color="k")
         ax.set_xscale("log")
-        ax.set_title(f"Engagement-time CDF, uniform offset, ratio {ctx.main_ratio:g}, {limits}")
+        ax.set_title(f"Engagement time, uniform offset, U/T = {ctx.main_ratio:g}, {limits}")
         ax.legend()
         save_figure(fig, ctx.out, f"cdf_{limits}")
         n = len(fams) + 1
