@@ -45,12 +45,14 @@ class Bench(Section):
     sample_rate_hz: StrictFloat = num(25.0, ge=1, le=1000, unit="Hz")
     force_noise_n: StrictFloat = num(1.0, ge=0, le=100, unit="N")
     moment_noise_nm: StrictFloat = num(0.02, ge=0, le=10, unit="N m")
-    surface_slope_y: StrictFloat = num(0.00758, ge=-0.2, le=0.2)
+    surface_slope_y: StrictFloat = num(0.00849, ge=-0.2, le=0.2)
     waviness_amplitude_mm: StrictFloat = num(0.003, ge=0, le=1, unit="mm")
     recalibrate_slope: StrictBool = flag(False)
     target_ptv_n: StrictFloat = num(42.0, gt=0, le=1000, unit="N")
     peg_tilt_deg: list[Real(ge=-10, le=10)] = nums([0.0, 0.1], ge=-10, le=10, unit="deg",
                                                   min_length=2, max_length=2)
+    force_limit_n: StrictFloat = num(500.0, gt=0, le=100_000, unit="N")
+    depth_limit_mm: StrictFloat = num(1.0, gt=0, le=100, unit="mm")
 
 
 class Strategy(Section):
@@ -60,8 +62,16 @@ class Strategy(Section):
     zero_force_n: StrictFloat = num(5.0, gt=0, le=1000, unit="N")
     f_zs_n: Literal["measured"] | Real(gt=0, le=10000) = Field(
         "measured", description="\"measured\" or a number in (0, 10000] N")
-    c33: Literal["identified"] | Real(gt=0, le=1) = Field(
-        "identified", description="\"identified\" or a number in (0, 1] m/N")
+    c33: Literal["effective", "identified"] | Real(gt=0, le=1) = Field(
+        "effective", description="\"effective\" (press test), \"identified\" (mount c33) "
+        "or a number in (0, 1] m/N")
+
+
+class PressTest(Section):
+    offset_mm: list[Real(ge=-100, le=100)] = nums([-30.0, 0.0], ge=-100, le=100, unit="mm",
+                                                  min_length=2, max_length=2)
+    depths_mm: list[Real(gt=0, le=2)] = nums([0.05, 0.1, 0.15, 0.2, 0.25], gt=0, le=2,
+                                             unit="mm", min_length=2, max_length=100)
 
 
 class Compliance(Section):
@@ -93,6 +103,14 @@ class Sensitivity(Section):
     omega_scale: list[Real(gt=0, le=1)] = nums([0.5, 0.75, 1.0], gt=0, le=1, max_length=100)
 
 
+class Bands(Section):
+    friction_coefficient: list[Real(ge=0, le=2)] = nums([0.1, 0.3], ge=0, le=2,
+                                                       max_length=100)
+    center_height_mm: list[Real(ge=0, le=1000)] = nums([30.0, 70.0], ge=0, le=1000,
+                                                      unit="mm", max_length=100)
+    slope_scale: list[Real(ge=-10, le=10)] = nums([0.8, 1.2], ge=-10, le=10, max_length=100)
+
+
 class EngagementConfig(Section):
     """The whole study file; every section and key optional."""
 
@@ -100,10 +118,28 @@ class EngagementConfig(Section):
     sweep: Sweep = Field(default_factory=Sweep, description="a table")
     bench: Bench = Field(default_factory=Bench, description="a table")
     strategy: Strategy = Field(default_factory=Strategy, description="a table")
+    press_test: PressTest = Field(default_factory=PressTest, description="a table")
     compliance: Compliance = Field(default_factory=Compliance, description="a table")
     contact_force: ContactForce = Field(default_factory=ContactForce, description="a table")
     monte_carlo: MonteCarlo = Field(default_factory=MonteCarlo, description="a table")
     sensitivity: Sensitivity = Field(default_factory=Sensitivity, description="a table")
+    bands: Bands = Field(default_factory=Bands, description="a table")
+
+    @model_validator(mode="after")
+    def _measured_fzs_needs_the_study_amplitude(self):
+        """F_z,s "measured" is read from the contact-force row at the study amplitude A."""
+        if self.strategy.f_zs_n != "measured":
+            return self
+        from ..geometry import PegHole, Uncertainty
+        from ..search.vibration import amplitudes
+
+        a_mm = amplitudes(Uncertainty.symmetric_mm(self.sweep.uncertainty_side_mm / 2.0),
+                          PegHole().tolerance_box()).a_m * 1e3
+        if not any(abs(a - a_mm) <= 0.05 for a in self.contact_force.amplitudes_mm):
+            raise ValueError(f"contact_force.amplitudes_mm = {self.contact_force.amplitudes_mm}"
+                             f" must include the study amplitude {a_mm:.3f} mm (within 0.05 "
+                             "mm) when strategy.f_zs_n = 'measured'; or give f_zs_n in N")
+        return self
 
     @model_validator(mode="after")
     def _budget(self):
@@ -115,8 +151,10 @@ class EngagementConfig(Section):
         s = self.sensitivity
         n_settings = (len(s.angular_error_max_deg) * len(s.safety_factor)
                       + len(s.omega_scale))
-        trials = (8 + self.monte_carlo.n_trials + 4 * self.monte_carlo.n_ablation_trials
-                  + n_settings * s.n_trials)
+        b = self.bands
+        n_bands = 1 + len(b.friction_coefficient) + len(b.center_height_mm) + len(b.slope_scale)
+        trials = (8 * 6 + n_bands + self.monte_carlo.n_trials
+                  + 5 * self.monte_carlo.n_ablation_trials + n_settings * s.n_trials)
         total = trials * per
         if total > MAX_STUDY_SAMPLES:
             raise ValueError(f"the study runs about {trials} trials of up to {per} samples "
