@@ -6,9 +6,9 @@ every value (paths, limits) when it builds them.
 
 from typing import Literal, Optional, Union
 
-from pydantic import Field, StrictBool, StrictFloat, StrictInt, StrictStr
+from pydantic import Field, StrictBool, StrictFloat, StrictInt, StrictStr, model_validator
 
-from ._base import Real, Section, choice, flag, integer, num, seed
+from ._base import Int, Real, Section, choice, flag, integer, num, seed
 
 Opt = Optional  # noqa: UP045 - evaluated at runtime on py3.10
 
@@ -77,7 +77,7 @@ class Paper(Section):
 
 class Bench(Section):
     enabled: StrictBool = flag(True)
-    n_trials: Union[StrictInt, list[StrictInt]] = Field(  # noqa: UP007
+    n_trials: Union[Int(ge=1, le=1_000_000), list[Int(ge=1, le=1_000_000)]] = Field(  # noqa: UP007
         default_factory=lambda: [1000, 100],
         description="an integer or one integer per bench.limits entry")
     paper_n_trials: StrictInt = integer(1000, ge=1, le=1_000_000)
@@ -111,3 +111,22 @@ class StrategiesConfig(Section):
     paper: Paper = Field(default_factory=Paper)
     bench: Bench = Field(default_factory=Bench)
     run: Run = Field(default_factory=Run)
+
+    @model_validator(mode="after")
+    def _names_exist(self):
+        names = set(self.limits)
+        bl = self.bench.limits if isinstance(self.bench.limits, list) else [self.bench.limits]
+        for n in bl:
+            if n not in names:
+                raise ValueError(f"bench.limits: {n!r} must name a [limits] table "
+                                 f"({', '.join(sorted(names))})")
+        if isinstance(self.bench.n_trials, list) and len(self.bench.n_trials) != len(bl):
+            raise ValueError("bench.n_trials must be one integer or one per bench.limits entry "
+                             f"(got {len(self.bench.n_trials)} for {len(bl)})")
+        if self.paper.limits not in names:
+            raise ValueError(f"paper.limits: {self.paper.limits!r} must name a [limits] table "
+                             f"({', '.join(sorted(names))})")
+        if self.study.main_ratio not in self.study.ratios:
+            raise ValueError(f"study.main_ratio = {self.study.main_ratio:g} must be one of "
+                             f"study.ratios {self.study.ratios}")
+        return self

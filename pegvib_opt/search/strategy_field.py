@@ -26,21 +26,18 @@ from numba import njit
 from ..errors import ParameterError
 from ..geometry import ToleranceBox, Uncertainty
 from ..path import SampledPath
+from . import coverage as _coverage
 
 __all__ = ["grid_centres", "polyline_first_hit"]
 
 
 def grid_centres(uncertainty: Uncertainty, resolution_m: float):
-    """Cell centres and sides of U, identical to the coverage module's grid."""
-    x0, x1, y0, y1 = uncertainty.bounds_m
-    nx = max(1, math.ceil((x1 - x0) / resolution_m - 1e-9))
-    ny = max(1, math.ceil((y1 - y0) / resolution_m - 1e-9))
-    if nx * ny > 4_000_000:
-        raise ParameterError(f"resolution_m = {resolution_m:g} m gives {nx * ny} cells; "
-                             "must give <= 4e6")
-    hx = (x1 - x0) / nx
-    hy = (y1 - y0) / ny
-    return x0 + (np.arange(nx) + 0.5) * hx, y0 + (np.arange(ny) + 0.5) * hy, hx, hy
+    """Cell centres and sides of U: the coverage module's own grid (so both engines see
+    the same points, mirror-symmetric as it makes them)."""
+    from .coverage import _grid  # the one definition of the grid
+
+    g = _grid(uncertainty, resolution_m)
+    return g.xs, g.ys, g.hx, g.hy
 
 
 @njit(cache=True)
@@ -56,7 +53,11 @@ def _find(nxt, c, r):
 
 
 @njit(cache=True)
-def _field(t, x, y, xs0, hx, nx, ys0, hy, ny, half_x, half_y):
+def _field(t, x, y, xs, hx, ys, hy, half_x, half_y):
+    nx = xs.size
+    ny = ys.size
+    xs0 = xs[0]
+    ys0 = ys[0]
     f = np.full((nx, ny), np.inf)
     nxt = np.empty((nx, ny + 1), np.int64)
     for c in range(nx):
@@ -70,15 +71,16 @@ def _field(t, x, y, xs0, hx, nx, ys0, hy, ny, half_x, half_y):
         xa, xb, ya, yb = x[k], x[k + 1], y[k], y[k + 1]
         dx = xb - xa
         dy = yb - ya
-        c_lo = int(math.ceil((min(xa, xb) - half_x - xs0) / hx))
-        c_hi = int(math.floor((max(xa, xb) + half_x - xs0) / hx))
+        # index range from the spacing, one column of margin; exact tests use xs[c]
+        c_lo = int(math.ceil((min(xa, xb) - half_x - xs0) / hx)) - 1
+        c_hi = int(math.floor((max(xa, xb) + half_x - xs0) / hx)) + 1
         if c_lo < 0:
             c_lo = 0
         if c_hi > nx - 1:
             c_hi = nx - 1
         c = _find(cnx, 0, c_lo) if c_lo <= c_hi else c_hi + 1
         while c <= c_hi:
-            xc = xs0 + c * hx
+            xc = xs[c]
             if dx == 0.0:
                 if abs(xa - xc) > half_x:
                     c = _find(cnx, 0, c + 1)
@@ -100,8 +102,8 @@ def _field(t, x, y, xs0, hx, nx, ys0, hy, ny, half_x, half_y):
             y2 = ya + ub * dy
             lo = min(y1, y2) - half_y
             hi = max(y1, y2) + half_y
-            r_lo = int(math.ceil((lo - ys0) / hy))
-            r_hi = int(math.floor((hi - ys0) / hy))
+            r_lo = int(math.ceil((lo - ys0) / hy)) - 1
+            r_hi = int(math.floor((hi - ys0) / hy)) + 1
             if r_lo < 0:
                 r_lo = 0
             if r_hi > ny - 1:
@@ -111,7 +113,7 @@ def _field(t, x, y, xs0, hx, nx, ys0, hy, ny, half_x, half_y):
                 continue
             r = _find(nxt, c, r_lo)
             while r <= r_hi:
-                yr = ys0 + r * hy
+                yr = ys[r]
                 # guard the grid arithmetic: the row must really be in reach
                 if yr < lo or yr > hi:
                     r = _find(nxt, c, r + 1)
@@ -153,6 +155,9 @@ def polyline_first_hit(path: SampledPath, tolerance: ToleranceBox, uncertainty: 
     half_y = tolerance.ty_m / 2.0 + grow_m[1]
     if half_x <= 0 or half_y <= 0:
         raise ParameterError("resolution_m is too coarse for this tolerance box")
+    # the coverage module's edge slack (a box edge within 1e-12 of the path's extent of a
+    # cell centre reaches it), so equality cases are decided the same way
+    slack = getattr(_coverage, "_EDGE_SLACK", 0.0)
     t = path.t_s
     n = int(np.count_nonzero(t <= t_max_s))
     x, y = path.x_m, path.y_m
@@ -161,7 +166,10 @@ def polyline_first_hit(path: SampledPath, tolerance: ToleranceBox, uncertainty: 
         t = np.concatenate((t[:n], [t_max_s]))
         x = np.concatenate((x[:n], [float(xe)]))
         y = np.concatenate((y[:n], [float(ye)]))
+    hx_eff = half_x + slack * (float(np.max(np.abs(x))) + half_x)
+    hy_eff = half_y + slack * (float(np.max(np.abs(y))) + half_y)
     f = _field(np.ascontiguousarray(t, dtype=np.float64), np.ascontiguousarray(x, dtype=np.float64),
-               np.ascontiguousarray(y, dtype=np.float64), float(xs[0]), float(hx), xs.size,
-               float(ys[0]), float(hy), ys.size, float(half_x), float(half_y))
+               np.ascontiguousarray(y, dtype=np.float64), np.ascontiguousarray(xs, dtype=np.float64),
+               float(hx), np.ascontiguousarray(ys, dtype=np.float64), float(hy),
+               float(hx_eff), float(hy_eff))
     return xs, ys, f
