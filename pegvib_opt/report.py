@@ -51,9 +51,11 @@ STUDIES: tuple[StudyInfo, ...] = (
               "study-engagement", "reproduction.csv",
               ("points", "ablation", "monte_carlo_search_time")),
     StudyInfo("strategies", "Search strategies (Lissajous, spiral, raster, user path)",
-              "study-strategies", "reproduction.csv", ()),
+              "study-strategies", "reproduction.csv",
+              ("cdf_capture_bench", "best_paths_capture_bench", "p95_vs_ratio_capture_bench",
+               "bench_vs_field_capture_bench")),
     StudyInfo("codesign", "Co-design of chamfer, vibration and placement",
-              "study-codesign", "claims.csv", ()),
+              "study-codesign", "claims.csv", ("front_2d", "front_pairwise")),
 )
 
 _MAX_TABLE_ROWS = 60
