@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 from ..errors import ParameterError
+from ..impact.nominal import D3_NOMINAL_M
 from ._common import add_study_command, emit
 
 
@@ -66,7 +67,7 @@ def register(sub) -> None:
                        description="One impact of the SCARA of Tables 2.1-2.2 on the chamfer.")
     p.add_argument("--theta1-deg", type=float, default=0.0, help="joint 1 angle (deg)")
     p.add_argument("--theta2-deg", type=float, default=90.0, help="joint 2 angle (deg); 0 or 180 is singular")
-    p.add_argument("--d3-m", type=float, default=0.2, help="joint 3 displacement (m)")
+    p.add_argument("--d3-m", type=float, default=D3_NOMINAL_M, help="joint 3 displacement (m)")
     p.add_argument("--theta4-deg", type=float, default=0.0, help="joint 4 angle (deg)")
     p.add_argument("--theta1-dot-rad-s", type=float, default=0.0, help="pre-impact joint 1 speed")
     p.add_argument("--theta2-dot-rad-s", type=float, default=0.0, help="pre-impact joint 2 speed")

@@ -1,7 +1,8 @@
 """Chapter 2: the impact model. Lagrange's equation for impact on a general serial
 manipulator (:mod:`.manipulator`, :mod:`.model`), the SCARA instance
-(:mod:`.scara`), configuration/chamfer/placement optimisation (:mod:`.placement`)
-and plots (:mod:`.plots`).
+(:mod:`.scara`), parameter sweeps around the nominal point (:mod:`.sweeps`), the
+Section 2.5 claims (:mod:`.claims_check`), configuration/chamfer optimisation
+(:mod:`.configuration`), hole placement (:mod:`.placement`) and plots (:mod:`.plots`).
 """
 
 import lazy_loader as _lazy
@@ -11,7 +12,11 @@ __getattr__, __dir__, __all__ = _lazy.attach(
     submod_attrs={
         "manipulator": ["DHJoint", "LinkInertia", "SerialManipulator", "SymbolicManipulator", "dh_matrix", "pseudo_inertia"],
         "model": ["ImpactModel", "ImpactResult", "impact_frame"],
-        "placement": ["ConfigurationBounds", "ConfigurationOptimum", "ImpactConditions", "PlacementOptimum", "PlacementProblem", "configuration_grid", "inverse_kinematics", "optimise_configuration", "optimise_placement", "pareto_front", "placement_grid", "refine_placement"],
+        "configuration": ["ConfigurationBounds", "ConfigurationOptimum", "ImpactConditions", "configuration_grid", "grid_best", "objective_value", "optimise_configuration", "pareto_front"],
+        "placement": ["PlacementOptimum", "PlacementProblem", "inverse_kinematics", "optimise_placement", "placement_grid", "placement_map", "refine_placement", "worst_over_phi"],
+        "nominal": ["D3_NOMINAL_M", "NOMINAL_POINT"],
         "scara": ["ScaraImpact", "ScaraParameters", "ScaraState", "scara_impact_model", "scara_manipulator"],
+        "sweeps": ["SweepSetting", "line_sweep", "random_sensitivity", "sweep_grid"],
+        "claims_check": ["impact_claims"],
     },
 )

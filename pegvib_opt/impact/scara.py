@@ -34,6 +34,7 @@ from .. import _validate as _v
 from ..errors import ParameterError
 from .manipulator import DHJoint, LinkInertia, SerialManipulator, SymbolicManipulator
 from .model import ImpactModel, ImpactResult
+from .nominal import D3_NOMINAL_M
 
 __all__ = [
     "ScaraParameters",
@@ -44,8 +45,8 @@ __all__ = [
     "link12_pseudo_inertia",
     "cylinder_pseudo_inertia",
     "PARAMETER_NAMES",
+    "D3_NOMINAL_M",
 ]
-
 
 @dataclass(frozen=True)
 class ScaraParameters:
@@ -112,7 +113,7 @@ class ScaraState:
 
     theta1_rad: float = 0.0
     theta2_rad: float = math.pi / 2
-    d3_m: float = 0.2
+    d3_m: float = D3_NOMINAL_M
     theta4_rad: float = 0.0
     theta1_dot_rad_s: float = 0.0
     theta2_dot_rad_s: float = 0.0

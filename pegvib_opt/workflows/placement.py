@@ -23,17 +23,22 @@ from .._figures import new_figure, save_figure
 from .._tables import write_csv
 from ..config import check_keys, merge_defaults
 from ..errors import ParameterError
-from ..impact.placement import (
+from ..impact.configuration import (
     ConfigurationBounds,
     ImpactConditions,
-    PlacementProblem,
-    _worst,
     configuration_grid,
+    grid_best,
+    objective_unit,
     optimise_configuration,
-    optimise_placement,
     pareto_front,
+)
+from ..impact.placement import (
+    PlacementProblem,
+    optimise_placement,
     placement_grid,
+    placement_map,
     refine_placement,
+    worst_over_phi,
 )
 from ..impact.plots import plot_pareto, plot_workspace_map
 from ..impact.scara import ScaraParameters, scara_impact_model
@@ -80,10 +85,6 @@ def _conditions(c: Mapping[str, Any], robot: Mapping[str, Any]) -> ImpactConditi
                             params=ScaraParameters().replace(**robot))
 
 
-# objective_value, worst_objective and grid_best are in the objective's own unit
-_OBJECTIVE_UNIT = {"Pn": "N s", "gamma": "rad", "weighted": "1 (Pn/Pn_ref and γ/γ_ref blend)"}
-
-
 def configuration_study(cfg, cond, out: Path, progress: bool):
     from tqdm.auto import tqdm
 
@@ -95,14 +96,10 @@ def configuration_study(cfg, cond, out: Path, progress: bool):
     for obj in tqdm(c["objectives"], desc="configuration NLPs", disable=not progress):
         o = optimise_configuration(cond, bounds, objective=obj, weight=c["weight"], n_starts=c["n_starts"],
                                    seed=c["seed"], Pn_ref_Ns=c["Pn_ref_Ns"], gamma_ref_rad=gref)
-        vals = {"Pn": grid.Pn_Ns, "gamma": grid.gamma_deg * DEG,
-                "weighted": c["weight"] * grid.Pn_Ns / c["Pn_ref_Ns"] + (1 - c["weight"]) * grid.gamma_deg * DEG / gref}[obj]
-        i = int(np.argmin(vals.to_numpy()))
-        rows.append({"objective": obj, "objective_unit": _OBJECTIVE_UNIT[obj], **o.to_dict(),
-                     "grid_best": float(vals.iloc[i]),
-                     "grid_best_theta2_deg": grid.theta2_deg.iloc[i], "grid_best_theta4_deg": grid.theta4_deg.iloc[i],
-                     "grid_best_alpha_deg": grid.alpha_deg.iloc[i], "grid_points": len(grid),
-                     "nlp_no_worse_than_grid": bool(o.objective_value <= float(vals.iloc[i]) * (1 + 1e-9))})
+        gb = grid_best(grid, obj, weight=c["weight"], Pn_ref_Ns=c["Pn_ref_Ns"], gamma_ref_rad=gref)
+        # objective_value and grid_best are in the objective's own unit
+        rows.append({"objective": obj, "objective_unit": objective_unit(obj), **o.to_dict(), **gb,
+                     "nlp_no_worse_than_grid": bool(o.objective_value <= gb["grid_best"] * (1 + 1e-9))})
     optima = pd.DataFrame(rows)
     write_csv(optima, out, "configuration_optima", markdown=True)
     fronts = []
@@ -151,14 +148,14 @@ def placement_study(cfg, base_cond, out: Path, progress: bool):
             scale = 1.0 if obj == "Pn" else DEG
             gbest = grid.loc[grid[col].idxmin()]
             fine = PlacementProblem(cond=cond, n_phi=_v.positive_int("check_n_phi", p["check_n_phi"]), objective=obj)
-            wf, wPf, wgf = _worst(fine, np.array([opt.theta2_rad]), np.array([opt.theta4_rad]))
+            wf, _, _ = worst_over_phi(fine, np.array([opt.theta2_rad]), np.array([opt.theta4_rad]))
             ref = {}
             if p["refine"]:
                 r = refine_placement(prob, opt, n_check=fine.n_phi)
                 ref = {"refined_x_m": r.x_m, "refined_y_m": r.y_m, "refined_theta2_deg": r.theta2_rad / DEG,
                        "refined_theta4_deg": r.theta4_rad / DEG, "refined_branch": r.branch,
                        f"refined_worst_over_{fine.n_phi}_phi": r.worst_objective, "refined_n_phi": r.n_phi_used}
-            rows.append({"scenario": scen, "objective": obj, "objective_unit": _OBJECTIVE_UNIT[obj],
+            rows.append({"scenario": scen, "objective": obj, "objective_unit": objective_unit(obj),
                          "dx_m": cond.dx_m, "dy_m": cond.dy_m,
                          **opt.to_dict(), f"worst_over_{fine.n_phi}_phi": float(wf[0]), **ref,
                          "grid_best": float(gbest[col]) * scale, "grid_best_x_m": gbest.x_m,
@@ -170,11 +167,7 @@ def placement_study(cfg, base_cond, out: Path, progress: bool):
             s.insert(0, "scenario", scen)
             starts.append(s)
             # map: best achievable (over θ4 and branch) worst case at each hole position
-            best = grid.groupby(["x_m", "y_m"])[col].min().reset_index()
-            xs, ys = np.unique(grid.x_m), np.unique(grid.y_m)
-            Z = np.full((ys.size, xs.size), np.nan)
-            ix, iy = np.searchsorted(xs, best.x_m), np.searchsorted(ys, best.y_m)
-            Z[iy, ix] = best[col]
+            xs, ys, Z = placement_map(grid, col)
             fig, ax = new_figure(size=(5.2, 4.4))
             label = "worst-case Pn over φ (N s)" if obj == "Pn" else "worst-case γ over φ (deg)"
             plot_workspace_map(xs, ys, Z, optimum=(opt.x_m, opt.y_m), ax=ax, r_in=abs(prm.a1_m - prm.a2_m),

@@ -6,12 +6,14 @@ import math
 import pandas as pd
 import pytest
 
+from pegvib_opt.claims import COLUMNS
 from pegvib_opt.cli import main as cli_main
 from pegvib_opt.errors import ParameterError
 from pegvib_opt.workflows import impact as wi
 from pegvib_opt.workflows import placement as wp
 
 
+@pytest.mark.slow
 def test_impact_study_small_run(tmp_path):
     res = wi.run({"grid": {"n": 5}, "claims": {"n_random": 20}}, tmp_path, progress=False)
     for stem in wi.FIGURES:
@@ -21,14 +23,14 @@ def test_impact_study_small_run(tmp_path):
         assert (tmp_path / f"fig2_{num:02d}_{kind}.png").is_file()
         assert (tmp_path / f"fig2_{num:02d}_{kind}.pdf").is_file()
     claims = pd.read_csv(tmp_path / "claims.csv")
-    assert list(claims.columns) == ["claim", "verdict", "evidence"]
+    assert tuple(claims.columns) == COLUMNS
     assert len(claims) == 15 and (tmp_path / "claims.md").is_file() and (tmp_path / "provenance.json").is_file()
     v = dict(zip(claims.claim, claims.verdict, strict=False))
     # analytic facts of the model (Pn ∝ 1+e, ∝ ḋ3; θ1, d3, a3 do not enter): these must hold
     assert v["Pn is linear in e"] == "holds"
     assert v["Pn is linear in the insertion speed"] == "holds"
     assert v["θ1, d3 and θ̇4 affect neither Pn nor γ"] == "holds"
-    assert all(any(ch.isdigit() for ch in ev) for ev in claims.evidence)
+    assert all(any(ch.isdigit() for ch in ev) for ev in claims.reason)
     df = res["grids"]["fig2_09_10"]
     e1 = df[(df.e == 1.0)].sort_values("alpha_deg").Pn_Ns.to_numpy()
     e0 = df[(df.e == 0.0)].sort_values("alpha_deg").Pn_Ns.to_numpy()
@@ -44,6 +46,7 @@ def test_impact_study_rejects_unknown_keys(tmp_path):
         wi.run({"ranges": {"e": [1.0, 0.0]}}, tmp_path, progress=False)
 
 
+@pytest.mark.slow
 def test_placement_study_small_run(tmp_path):
     cfg = {"configuration": {"grid_n": 7, "n_starts": 2, "pareto_points": 3},
            "placement": {"n_phi": 8, "n_starts": 2, "map_n_xy": 9, "map_n_theta4": 6, "check_n_phi": 36}}
