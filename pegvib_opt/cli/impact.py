@@ -39,13 +39,15 @@ def _cmd_impact(args) -> int:
               e=args.e, mu=args.mu, mu_prime=args.mu_prime, dx_m=args.dx_m, dy_m=args.dy_m,
               params=params.vector())
     model = scara_impact_model()
+    kw["allow_energy_gain"] = bool(args.allow_energy_gain)
     r = model.evaluate(q, qd, **kw)
     out = {"Pn_Ns": r.Pn_Ns, "Pt_Ns": r.Pt_Ns, "Ptp_Ns": r.Ptp_Ns, "gamma_deg": r.gamma_deg,
            "vn_pre_m_s": r.vn_pre_m_s, "vt_pre_m_s": r.vt_pre_m_s, "vn_post_m_s": r.vn_post_m_s,
            "vt_post_m_s": r.vt_post_m_s, "vtp_post_m_s": r.vtp_post_m_s,
            "theta1_dot_post_rad_s": r.qd_post[0], "theta2_dot_post_rad_s": r.qd_post[1],
            "d3_dot_post_m_s": r.qd_post[2], "theta4_dot_post_rad_s": r.qd_post[3],
-           "kinetic_energy_pre_J": r.kinetic_energy_pre_J, "kinetic_energy_post_J": r.kinetic_energy_post_J}
+           "kinetic_energy_pre_J": r.kinetic_energy_pre_J, "kinetic_energy_post_J": r.kinetic_energy_post_J,
+           "energy_gain": r.energy_gain}
     if args.gradient:
         for name, key in (("Pn", "Pn_Ns"), ("gamma", "gamma_rad")):
             g = model.gradient(name, q, qd, **kw)
@@ -82,6 +84,9 @@ def register(sub) -> None:
     p.add_argument("--dy-m", type=float, default=0.0, help="contact offset d_y (m)")
     p.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="override a robot parameter of Table 2.2, e.g. --set m3_kg=8 (repeatable)")
+    p.add_argument("--allow-energy-gain", action="store_true",
+                   help="accept a result where the paper's friction law adds kinetic energy (marked "
+                        "energy_gain: true); by default that is an error")
     p.add_argument("--gradient", action="store_true", help="add derivatives of Pn and γ")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_impact)

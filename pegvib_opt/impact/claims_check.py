@@ -23,6 +23,7 @@ from .sweeps import (
     SweepSetting,
     grid_matrix,
     line_sweep,
+    nominal_kwargs,
     random_configurations,
     random_sensitivity,
 )
@@ -115,8 +116,6 @@ def _linear_claims(t: ClaimsTable, s: SweepSetting, w1: float) -> None:
 
 def _invariance_claim(t: ClaimsTable, s: SweepSetting, grids: Mapping[str, pd.DataFrame],
                       off: float) -> None:
-    from .sweeps import nominal_kwargs
-
     v1 = _row_spread(grids["fig2_15_16"], "theta1_deg")
     v3 = _row_spread(grids["fig2_17_18"], "d3_m")
     w4 = np.linspace(-3, 3, 31)
@@ -126,6 +125,7 @@ def _invariance_claim(t: ClaimsTable, s: SweepSetting, grids: Mapping[str, pd.Da
     qd4[:, 3] = w4
     params = dict(zip(PARAMETER_NAMES, s.robot.vector(), strict=True))
     common = {k: kw[k] for k in ("alpha_rad", "phi_rad", "e", "mu", "mu_prime")}
+    common["allow_energy_gain"] = s.allow_energy_gain
     o = model.evaluate_batch(kw["q"], qd4, dx_m=kw["dx_m"], dy_m=kw["dy_m"], params=params, **common)
     v4 = max(relative_variation(o["Pn"]), float(np.ptp(o["gamma"] / DEG)))
     o2 = model.evaluate_batch(kw["q"], qd4, dx_m=off, dy_m=0.0, params=params, **common)
@@ -266,10 +266,11 @@ def energy_balance(s: SweepSetting, q, qd, kw: Mapping, mu: float) -> tuple[floa
     """At the configurations ``q`` (N×4), pre-impact velocities ``qd`` and the batch
     arguments ``kw`` (alpha_rad, phi_rad, e, dx_m, dy_m), with μ = μ' = ``mu``: (share of
     valid points where the kinetic energy rises by more than 1e-12 relative, largest
-    relative gain (K' − K)/K, share with v_t' < 0). Invalid points are left out."""
+    relative gain (K' − K)/K, share with v_t' < 0). Invalid points are left out; energy
+    gains are measured, not refused (``allow_energy_gain=True``)."""
     params = dict(zip(PARAMETER_NAMES, s.robot.vector(), strict=True))
     o = scara_impact_model().evaluate_batch(q, qd, mu=mu, mu_prime=mu, on_invalid="mask",
-                                            params=params, **kw)
+                                            params=params, allow_energy_gain=True, **kw)
     ok = o["status"] == 0
     rel = (o["K_post"][ok] - o["K_pre"][ok]) / o["K_pre"][ok]
     return float(np.mean(rel > 1e-12)), float(rel.max()), float(np.mean(o["vt_post"][ok] < 0))
@@ -297,7 +298,9 @@ def _energy_claim(t: ClaimsTable, s: SweepSetting, rng, n_rand: int) -> None:
 
 def impact_claims(setting: SweepSetting, grids: Mapping[str, pd.DataFrame], *, seed: int,
                   n_random: int, offset_m: float = 0.02, theta1_dot_rad_s: float = 0.1) -> ClaimsTable:
-    """One row per Section 2.5 claim, in the paper's order, plus the energy check.
+    """One row per Section 2.5 claim, in the paper's order, plus the energy check. The
+    claims are about the paper's model, friction law included: with
+    ``setting.allow_energy_gain`` False a sweep that meets an energy gain raises.
     ``grids`` must hold :data:`GRIDS_NEEDED`; ``n_random`` random configurations test
     each trend beyond the nominal point; ``theta1_dot_rad_s`` is the pre-impact θ̇1 that
     shows when γ starts to depend on the speed, ``offset_m`` the contact offset that

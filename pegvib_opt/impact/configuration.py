@@ -27,6 +27,7 @@ import pandas as pd
 from .. import _validate as _v
 from ..errors import ModelError, ParameterError
 from ..units import DEG
+from .model import ENERGY_RTOL
 from .nominal import D3_NOMINAL_M
 from .scara import ScaraParameters, scara_impact_model
 
@@ -74,7 +75,11 @@ def objective_unit(objective: str) -> str:
 class ImpactConditions:
     """Everything but the decision variables: restitution, friction, contact location φ
     (configuration problem only), contact offsets, insertion speed (the other joints at
-    rest before impact), chamfer angle (placement problem only), robot parameters."""
+    rest before impact), chamfer angle (placement problem only), robot parameters.
+    ``allow_energy_gain``: False (default) keeps every optimisation and grid to points
+    where the impact does not add kinetic energy (an NLP constraint ``K' ≤ K``, grid
+    points with a gain dropped); True takes the paper's friction law as printed and
+    marks such points ``energy_gain``."""
 
     e: float = 0.3
     mu: float = 0.2
@@ -85,8 +90,13 @@ class ImpactConditions:
     insertion_speed_m_s: float = 0.05
     alpha_rad: float = 45 * DEG
     params: ScaraParameters = field(default_factory=ScaraParameters)
+    allow_energy_gain: bool = False
 
     def __post_init__(self):
+        if not isinstance(self.allow_energy_gain, bool):
+            raise ParameterError(f"allow_energy_gain must be true or false (got {self.allow_energy_gain!r})")
+        if not isinstance(self.params, ScaraParameters):
+            raise ParameterError(f"params must be a ScaraParameters (got {type(self.params).__name__})")
         _v.in_range("e", self.e, 0.0, 1.0)
         _v.nonnegative("mu", self.mu)
         if self.mu_prime is not None:
@@ -145,12 +155,13 @@ class ConfigurationOptimum:
     success: bool
     solve_time_s: float
     n_starts: int
+    energy_gain: bool = False
 
     def to_dict(self) -> dict:
         return {"theta2_deg": self.theta2_rad / DEG, "theta4_deg": self.theta4_rad / DEG,
                 "alpha_deg": self.alpha_rad / DEG, "Pn_Ns": self.Pn_Ns, "gamma_deg": self.gamma_rad / DEG,
                 "objective_value": self.objective_value, "success": self.success,
-                "solve_time_s": self.solve_time_s, "n_starts": self.n_starts}
+                "solve_time_s": self.solve_time_s, "n_starts": self.n_starts, "energy_gain": self.energy_gain}
 
 
 def _sym_outputs(q, alpha, phi, cond: ImpactConditions):
@@ -158,19 +169,21 @@ def _sym_outputs(q, alpha, phi, cond: ImpactConditions):
     res = m.function(q, cond.qd, alpha, phi, cond.dx_m, cond.dy_m, cond.e, cond.mu, cond.mup,
                      cond.params.vector())
     out = dict(zip(m.output_names, res, strict=False))
-    return out["Pn"], out["gamma"], out["den"]
+    return out["Pn"], out["gamma"], out["den"], out["K_post"] - out["K_pre"] * (1 + ENERGY_RTOL)
 
 
 def _eval(q_rows, alpha, phi, cond: ImpactConditions):
     m = scara_impact_model()
     return m.evaluate_batch(q_rows, cond.qd, alpha_rad=alpha, phi_rad=phi, e=cond.e, mu=cond.mu,
                             mu_prime=cond.mup, dx_m=cond.dx_m, dy_m=cond.dy_m,
-                            params=dict(zip(m.param_names, cond.params.vector(), strict=False)), on_invalid="mask")
+                            params=dict(zip(m.param_names, cond.params.vector(), strict=False)), on_invalid="mask",
+                            allow_energy_gain=cond.allow_energy_gain)
 
 
 def configuration_grid(cond: ImpactConditions = ImpactConditions(), bounds: ConfigurationBounds = ConfigurationBounds(),
                        *, n: int = 25) -> pd.DataFrame:
-    """Pn and γ on an n×n×n grid of (θ2 on both branches, θ4, α) within ``bounds``."""
+    """Pn and γ on an n×n×n grid of (θ2 on both branches, θ4, α) within ``bounds``; only
+    valid points are kept (with the strict friction law also no energy gain)."""
     n = _v.positive_int("n", n)
     t2 = np.linspace(*bounds.theta2_deg, n)
     t2 = np.concatenate([-t2[::-1], t2]) * DEG
@@ -180,7 +193,8 @@ def configuration_grid(cond: ImpactConditions = ImpactConditions(), bounds: Conf
     q = np.column_stack([np.zeros(T2.size), T2, np.full(T2.size, D3_NOMINAL_M), T4])
     out = _eval(q, A, cond.phi_rad, cond)
     df = pd.DataFrame({"theta2_deg": T2 / DEG, "theta4_deg": T4 / DEG, "alpha_deg": A / DEG,
-                       "Pn_Ns": out["Pn"], "gamma_deg": out["gamma"] / DEG, "status": out["status"]})
+                       "Pn_Ns": out["Pn"], "gamma_deg": out["gamma"] / DEG, "status": out["status"],
+                       "energy_gain": out["energy_gain"]})
     return df[df.status == 0].reset_index(drop=True)
 
 
@@ -208,10 +222,14 @@ def optimise_configuration(cond: ImpactConditions = ImpactConditions(),
     starts = rng.uniform(lbx, ubx, size=(n_starts, 3))
     for branch in (1.0, -1.0):
         q = ca.vertcat(0, branch * x[0], D3_NOMINAL_M, x[1])
-        Pn, gam, den = _sym_outputs(q, x[2], cond.phi_rad, cond)
+        Pn, gam, den, gain = _sym_outputs(q, x[2], cond.phi_rad, cond)
         f = objective_value(objective, Pn, gam, weight=weight, Pn_ref_Ns=Pn_ref_Ns,
                             gamma_ref_rad=gamma_ref_rad)
         g, lbg, ubg = [den], [1e-12], [ca.inf]
+        if not cond.allow_energy_gain:  # physically admissible impacts only: K' <= K
+            g.append(gain)
+            lbg.append(-ca.inf)
+            ubg.append(0.0)
         if gamma_max_rad is not None:
             g.append(gam)
             lbg.append(-ca.inf)
@@ -230,8 +248,11 @@ def optimise_configuration(cond: ImpactConditions = ImpactConditions(),
     val, branch, xv = best
     q = np.array([0, branch * xv[0], D3_NOMINAL_M, xv[1]])
     r = _eval(q.reshape(1, 4), xv[2], cond.phi_rad, cond)
+    if r["status"][0] != 0:
+        raise ModelError(f"configuration optimisation: the optimum is not a valid impact "
+                         f"(status {int(r['status'][0])}: {scara_impact_model().status_name(int(r['status'][0]))})")
     return ConfigurationOptimum(branch * xv[0], xv[1], xv[2], float(r["Pn"][0]), float(r["gamma"][0]), val,
-                                True, time.perf_counter() - t0, 2 * n_starts)
+                                True, time.perf_counter() - t0, 2 * n_starts, bool(r["energy_gain"][0]))
 
 
 def pareto_front(cond: ImpactConditions = ImpactConditions(), bounds: ConfigurationBounds = ConfigurationBounds(),

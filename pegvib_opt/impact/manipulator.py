@@ -162,6 +162,8 @@ class SymbolicManipulator:
         if any(k not in ("R", "P") for k in self.kinds):
             raise ParameterError(f"joint kinds must be 'R' or 'P' (got {self.kinds})")
         self.n = len(self.kinds)
+        if self.n < 1:
+            raise ParameterError("a manipulator needs at least one joint (got 0 joint kinds)")
         if not (len(dh) == len(pseudo_inertias) == len(motor_inertias) == self.n):
             raise ParameterError("dh, pseudo_inertias and motor_inertias need one entry per joint")
         self.dh = [tuple(row) for row in dh]

@@ -42,8 +42,17 @@ import casadi as ca
 import numpy as np
 
 from .. import _validate as _v
-from ..errors import ModelError, ParameterError
+from ..errors import ParameterError
+from .frame import _contact, generalized_impulse, impact_frame, impact_frame_sx
 from .manipulator import SerialManipulator, SymbolicManipulator
+from .validity import (
+    ENERGY_RTOL,
+    SCALAR_OUTPUTS,
+    STATUS,
+    energy_gain,
+    impact_status,
+    raise_for_status,
+)
 
 __all__ = [
     "ImpactResult",
@@ -52,72 +61,18 @@ __all__ = [
     "impact_frame_sx",
     "generalized_impulse",
     "SCALAR_OUTPUTS",
+    "ENERGY_RTOL",
 ]
 
-SCALAR_OUTPUTS = (
-    "Pn", "Pt", "Ptp", "vn_pre", "vt_pre", "vtp_pre", "vn_post", "vt_post", "vtp_post",
-    "gamma", "K_pre", "K_post",
-)
 _DIAG_OUTPUTS = ("den", "den0", "manip")
 _INPUTS = ("q", "qd", "alpha", "phi", "dx", "dy", "e", "mu", "mu_prime", "p")
+_PARAM_KINDS = ("positive", "nonnegative", "finite")
 
 
-def _rot(axis: str, ang):
-    c, s = ca.cos(ang), ca.sin(ang)
-    R = ca.SX.eye(4)
-    i, j = {"x": (1, 2), "y": (2, 0), "z": (0, 1)}[axis]
-    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
-    return R
-
-
-def _trans(x, y, z):
-    T = ca.SX.eye(4)
-    T[0, 3], T[1, 3], T[2, 3] = x, y, z
-    return T
-
-
-def impact_frame_sx(alpha, phi, dx=0.0, dy=0.0):
-    """``ᵉT_p`` (4×4 ``casadi.SX``) from the five steps of Fig 2.4 (see module notes)."""
-    return (_trans(dx, 0, 0) @ _trans(0, dy, 0) @ _rot("z", -phi)
-            @ _rot("x", math.pi - alpha) @ _rot("y", math.pi / 2))
-
-
-_FRAME_FN = None
-
-
-def impact_frame(alpha_rad: float, phi_rad: float, *, dx_m: float = 0.0, dy_m: float = 0.0) -> np.ndarray:
-    """Numeric ``ᵉT_p``; ``alpha_rad`` in (0, π/2), the others finite."""
-    global _FRAME_FN
-    a = _v.in_range("alpha_rad", alpha_rad, 0.0, math.pi / 2, lo_open=True, hi_open=True, unit="rad")
-    ph = _v.finite("phi_rad", phi_rad)
-    dx = _v.finite("dx_m", dx_m)
-    dy = _v.finite("dy_m", dy_m)
-    if _FRAME_FN is None:
-        s = ca.SX.sym("s", 4)
-        _FRAME_FN = ca.Function("eTp", [s], [impact_frame_sx(s[0], s[1], s[2], s[3])])
-    return np.array(_FRAME_FN([a, ph, dx, dy]))
-
-
-def _contact(sym: SymbolicManipulator, q, eTp):
-    T = sym.transforms(q)
-    Tc = T[-1] @ sym.tool @ eTp
-    return T, Tc[:3, 3], Tc[:3, :3]
-
-
-def generalized_impulse(sym: SymbolicManipulator, q, eTp, P):
-    """Eq 2.5: the generalized impulse ``H`` (n-vector, SX) of the impulse ``P`` (given
-    in ``n-t-t'``) applied at the contact point of ``eTp``. Point contact: ``G = 0``."""
-    T, pc, R0p = _contact(sym, q, eTp)
-    F = R0p @ ca.vertcat(*[P[i] for i in range(3)]) if not isinstance(P, ca.SX) else R0p @ P
-    frames = [ca.SX.eye(4)] + T[:-1]
-    H = []
-    for kind, Tj in zip(sym.kinds, frames, strict=False):
-        u = Tj[:3, 2]
-        if kind == "R":
-            H.append(ca.dot(ca.cross(pc - Tj[:3, 3], F), u))
-        else:
-            H.append(ca.dot(F, u))
-    return ca.vertcat(*H)
+def _flag(name: str, value) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise ParameterError(f"{name} must be True or False (got {value!r})")
+    return bool(value)
 
 
 @dataclass(frozen=True)
@@ -139,6 +94,10 @@ class ImpactResult:
     gamma_rad: float
     kinetic_energy_pre_J: float
     kinetic_energy_post_J: float
+    energy_gain: bool = False
+    """True when the post-impact kinetic energy exceeds the pre-impact one (beyond
+    rounding): possible only with the paper's fixed-direction friction law, and returned
+    only when the caller opted in with ``allow_energy_gain=True``."""
 
     @property
     def gamma_deg(self) -> float:
@@ -151,7 +110,6 @@ class ImpactResult:
         return d
 
 
-_STATUS = {0: "ok", 1: "kinematic singularity", 2: "no approach", 3: "singular impact system"}
 
 
 class ImpactModel:
@@ -170,7 +128,11 @@ class ImpactModel:
 
     def __init__(self, sym: SymbolicManipulator, *, params=None, param_values=(),
                  param_names: Sequence[str] = (), singularity_tol: float = 1e-6,
-                 singularity_hint: str = ""):
+                 singularity_hint: str = "", param_kinds: Mapping[str, str] | None = None):
+        if not isinstance(sym, SymbolicManipulator):
+            raise ParameterError(f"sym must be a SymbolicManipulator (got {type(sym).__name__})")
+        if sym.n < 1:
+            raise ParameterError("the manipulator must have at least one joint (got 0)")
         self.sym = sym
         n = self.n = sym.n
         self.singularity_tol = _v.positive("singularity_tol", singularity_tol)
@@ -180,6 +142,13 @@ class ImpactModel:
         self.param_values = np.asarray(param_values, float).reshape(-1)
         if self.param_values.size != p.numel() or len(self.param_names) != p.numel():
             raise ParameterError("param_values and param_names must match params")
+        self.param_kinds = dict(param_kinds or {})
+        for k, kind in self.param_kinds.items():
+            if k not in self.param_names or kind not in _PARAM_KINDS:
+                raise ParameterError(f"param_kinds: {k!r} must be a parameter name with a kind in "
+                                     f"{_PARAM_KINDS} (got {kind!r})")
+        for k, val in zip(self.param_names, self.param_values, strict=True):
+            self._check_param(k, np.array([val]))
         q, qd = ca.SX.sym("q", n), ca.SX.sym("qd", n)
         alpha, phi, dx, dy = (ca.SX.sym(s) for s in ("alpha", "phi", "dx", "dy"))
         e, mu, mup = ca.SX.sym("e"), ca.SX.sym("mu"), ca.SX.sym("mu_prime")
@@ -223,7 +192,10 @@ class ImpactModel:
         qd_post = qd + MiW * Pn_paper
         v2 = Jc @ qd_post
         vn2, vt2, vtp2 = ca.dot(nh, v2), ca.dot(th, v2), ca.dot(tph, v2)
-        G = Jc @ Jc.T if n >= 3 else Jc.T @ Jc
+        # column-normalised (length-scale free): a huge or tiny robot is not "singular"
+        norms = ca.sqrt(ca.sum1(Jc * Jc))
+        Jn = Jc / ca.repmat(ca.fmax(norms, 1e-300 + 1e-12 * ca.mmax(norms)), 3, 1)
+        G = Jn @ Jn.T if n >= 3 else Jn.T @ Jn
         k = min(3, n)
         manip = ca.det(G) / (ca.trace(G) / k) ** k
         # literal (n+3)x(n+3) system of Eq 2.14 (unknowns q̇', P_n, P_t, P_t' in paper signs)
@@ -269,52 +241,64 @@ class ImpactModel:
             vals = self.param_values.copy()
             for k, val in params.items():
                 vals[self.param_names.index(k)] = _v.finite(k, val)
+                self._check_param(k, vals[self.param_names.index(k)])
             return vals
         arr = _v.finite_array("params", params).reshape(-1)
         if arr.size != self.param_values.size:
             raise ParameterError(f"params must have {self.param_values.size} entries (got {arr.size})")
+        for k, val in zip(self.param_names, arr, strict=True):
+            self._check_param(k, val)
         return arr
 
-    def _check(self, out: dict, where: str = "") -> None:
-        tag = f" {where}" if where else ""
-        if not out["manip"] > self.singularity_tol:
-            hint = f" ({self.singularity_hint})" if self.singularity_hint else ""
-            raise ModelError(
-                f"kinematic singularity{tag}{hint}: the contact-point Jacobian loses rank "
-                f"(manipulability ratio {out['manip']:.3g} <= {self.singularity_tol:g}); "
-                "the impact response is ill-conditioned")
-        if not out["den0"] > 0:
-            raise ModelError(f"singular impact system{tag}: the chamfer normal is not reachable by any joint motion")
-        if not out["vn_pre"] > 0:
-            raise ModelError(
-                f"no impact{tag}: the contact point does not approach the chamfer "
-                f"(normal speed v_n = {out['vn_pre']:.3g} m/s must be > 0)")
-        if not out["den"] > 1e-9 * out["den0"]:
-            raise ModelError(
-                f"singular impact system{tag}: with the fixed-direction friction of Eqs 2.12-2.13 "
-                "(mu, mu_prime) the normal impulse would not be positive; reduce mu or mu_prime")
-        bad = [k for k in SCALAR_OUTPUTS if not np.all(np.isfinite(out[k]))]
-        if bad or not np.all(np.isfinite(out["qd_post"])):
-            raise ModelError(f"impact model gave non-finite {bad or ['qd_post']}{tag}")
+    def _check_param(self, name: str, values) -> None:
+        """Range of one geometry parameter (``param_kinds``): masses, lengths and radii
+        > 0, inertias >= 0; ``values`` scalar or array."""
+        kind = self.param_kinds.get(name, "finite")
+        arr = np.atleast_1d(np.asarray(values, float))
+        if kind == "positive" and np.any(arr <= 0):
+            raise ParameterError(f"{name} must be > 0 (got {arr[arr <= 0][0]:g})")
+        if kind == "nonnegative" and np.any(arr < 0):
+            raise ParameterError(f"{name} must be >= 0 (got {arr[arr < 0][0]:g})")
 
-    # ------------------------------------------------------------------ evaluation
-    def evaluate(self, q, qd, *, alpha_rad: float, phi_rad: float = 0.0, e: float = 0.3,
-                 mu: float = 0.2, mu_prime: float | None = None, dx_m: float = 0.0,
-                 dy_m: float = 0.0, params=None) -> ImpactResult:
-        """One impact. ``mu_prime`` defaults to ``mu`` (as the paper). ``params`` overrides
-        geometry parameters by name (mapping) or as a full vector. Raises
-        :class:`ParameterError` for bad input and :class:`ModelError` at a kinematic
-        singularity, when the contact does not approach the chamfer, or when the system is
-        singular."""
-        args = self._point(q, qd, alpha_rad, phi_rad, e, mu, mu_prime, dx_m, dy_m, params)
+    def status(self, out: Mapping[str, np.ndarray], *, allow_energy_gain: bool = False) -> np.ndarray:
+        """The one validity function of :meth:`evaluate`, :meth:`evaluate_batch` and
+        :meth:`gradient` (:func:`~.validity.impact_status`): per point 0 ok, 1 kinematic
+        singularity, 2 no approach, 3 singular impact system, 4 numerically out of range,
+        5 kinetic-energy gain (only when ``allow_energy_gain`` is False)."""
+        return impact_status(out, singularity_tol=self.singularity_tol, allow_energy_gain=allow_energy_gain)
+
+    energy_gain = staticmethod(energy_gain)
+
+    def _raise(self, out: Mapping, code: int, where: str = "") -> None:
+        raise_for_status(out, code, singularity_tol=self.singularity_tol, hint=self.singularity_hint, where=where)
+
+    def _evaluate_point(self, args, allow_energy_gain: bool) -> dict:
+        """Raw outputs at one point (floats, ``qd_post`` an array) after the validity
+        function :meth:`status`; raises :class:`ModelError` where it fails."""
         res = self.function(*args)
         out = {k: np.array(v).reshape(-1) for k, v in zip(self.output_names, res, strict=False)}
         out = {k: (float(v[0]) if k != "qd_post" else v) for k, v in out.items()}
-        self._check(out)
+        code = int(self.status(out, allow_energy_gain=allow_energy_gain)[0])
+        if code:
+            self._raise(out, code)
+        return out
+
+    def evaluate(self, q, qd, *, alpha_rad: float, phi_rad: float = 0.0, e: float = 0.3,
+                 mu: float = 0.2, mu_prime: float | None = None, dx_m: float = 0.0,
+                 dy_m: float = 0.0, params=None, allow_energy_gain: bool = False) -> ImpactResult:
+        """One impact. ``mu_prime`` defaults to ``mu`` (as the paper). ``params`` overrides
+        geometry parameters by name (mapping) or as a full vector. Raises
+        :class:`ParameterError` for bad input and :class:`ModelError` at a kinematic
+        singularity, when the contact does not approach the chamfer, when the system is
+        singular, when the numbers overflow, and — unless ``allow_energy_gain`` (the
+        paper's friction law taken as printed) — when the impact would add kinetic
+        energy (see :meth:`status`)."""
+        args = self._point(q, qd, alpha_rad, phi_rad, e, mu, mu_prime, dx_m, dy_m, params)
+        out = self._evaluate_point(args, _flag("allow_energy_gain", allow_energy_gain))
         return ImpactResult(
             out["Pn"], out["Pt"], out["Ptp"], tuple(float(x) for x in out["qd_post"]),
             out["vn_pre"], out["vt_pre"], out["vtp_pre"], out["vn_post"], out["vt_post"],
-            out["vtp_post"], out["gamma"], out["K_pre"], out["K_post"])
+            out["vtp_post"], out["gamma"], out["K_pre"], out["K_post"], bool(self.energy_gain(out)[0]))
 
     def system(self, q, qd, *, alpha_rad, phi_rad=0.0, e=0.3, mu=0.2, mu_prime=None, dx_m=0.0,
                dy_m=0.0, params=None):
@@ -370,15 +354,18 @@ class ImpactModel:
 
     def evaluate_batch(self, q, qd, *, alpha_rad, phi_rad=0.0, e=0.3, mu=0.2, mu_prime=None,
                        dx_m=0.0, dy_m=0.0, params=None, on_invalid: str = "raise",
-                       chunk: int = 4096) -> dict[str, np.ndarray]:
+                       chunk: int = 4096, allow_energy_gain: bool = False) -> dict[str, np.ndarray]:
         """Vectorised :meth:`evaluate` over N points (CasADi ``map``). ``q``/``qd`` are N×n
         (or n, broadcast); scalars broadcast; ``params`` is a mapping of name → scalar or
-        N-array. Returns a dict of arrays (``qd_post`` N×n) plus ``status`` (0 ok,
-        1 kinematic singularity, 2 no approach, 3 singular system). ``on_invalid="raise"``
-        raises :class:`ModelError` naming the first bad point; ``"mask"`` sets its outputs
-        to NaN and keeps the status."""
+        N-array. Returns a dict of arrays (``qd_post`` N×n) plus ``status`` (the codes of
+        :meth:`status`: 0 ok, 1 kinematic singularity, 2 no approach, 3 singular system,
+        4 numerically out of range, 5 kinetic-energy gain unless ``allow_energy_gain``) and
+        ``energy_gain`` (bool: K' > K beyond rounding). ``on_invalid="raise"`` raises
+        :class:`ModelError` naming the first bad point; ``"mask"`` sets its outputs to NaN
+        and keeps the status."""
         if on_invalid not in ("raise", "mask"):
             raise ParameterError(f"on_invalid must be 'raise' or 'mask' (got {on_invalid!r})")
+        allow_energy_gain = _flag("allow_energy_gain", allow_energy_gain)
         n = self.n
         qa = _v.finite_array("q", q)
         qda = _v.finite_array("qd", qd)
@@ -394,6 +381,8 @@ class ImpactModel:
                 raise ParameterError("params must be a mapping name -> value(s) in evaluate_batch")
             self._params({k: float(np.ravel(val)[0]) for k, val in params.items()})  # name check
             pmap = {k: np.atleast_1d(_v.finite_array(k, val)) for k, val in params.items()}
+            for k, val in pmap.items():
+                self._check_param(k, val)
         N = max([qa.shape[0], qda.shape[0]] + [a.size for a in arrs.values()]
                 + [a.size for a in pmap.values()])
         for name, arr in list(arrs.items()) + list(pmap.items()):
@@ -401,14 +390,15 @@ class ImpactModel:
                 raise ParameterError(f"{name} must be a scalar or have {N} entries (got {arr.size})")
         if qa.shape[0] not in (1, N) or qda.shape[0] not in (1, N):
             raise ParameterError(f"q and qd must have 1 or {N} rows")
-        a = np.broadcast_to(arrs["alpha"], N)
+        a = arrs["alpha"]
         if np.any(a <= 0) or np.any(a >= math.pi / 2):
-            raise ParameterError("alpha_rad (chamfer angle) must be in (0, 1.5708) rad")
-        ev = np.broadcast_to(arrs["e"], N)
+            raise ParameterError(f"alpha_rad (chamfer angle) must be in (0, 1.5708) rad (got {a[(a <= 0) | (a >= math.pi / 2)][0]:g})")
+        ev = arrs["e"]
         if np.any(ev < 0) or np.any(ev > 1):
-            raise ParameterError("e (coefficient of restitution) must be in [0, 1]")
-        if np.any(arrs["mu"] < 0) or np.any(arrs["mu_prime"] < 0):
-            raise ParameterError("mu and mu_prime (friction coefficients) must be >= 0")
+            raise ParameterError(f"e (coefficient of restitution) must be in [0, 1] (got {ev[(ev < 0) | (ev > 1)][0]:g})")
+        for k in ("mu", "mu_prime"):
+            if np.any(arrs[k] < 0):
+                raise ParameterError(f"{k} (friction coefficient) must be >= 0 (got {arrs[k][arrs[k] < 0][0]:g})")
         P = np.tile(self.param_values.reshape(-1, 1), (1, N)).copy()
         for k, val in pmap.items():
             P[self.param_names.index(k)] = np.broadcast_to(val, N)
@@ -429,18 +419,15 @@ class ImpactModel:
         for i, name in enumerate(self.output_names):
             arr = np.hstack([pc[i] for pc in pieces])
             out[name] = arr.T if name == "qd_post" else arr.reshape(-1)
-        status = np.zeros(N, int)
-        status[~(out["den"] > 1e-9 * out["den0"])] = 3
-        status[~(out["den0"] > 0)] = 3
-        status[~(out["vn_pre"] > 0)] = 2
-        status[~(out["manip"] > self.singularity_tol)] = 1
+        status = self.status(out, allow_energy_gain=allow_energy_gain)
         out["status"] = status
+        out["energy_gain"] = self.energy_gain(out) & (status == 0)
         bad = status != 0
         if bad.any():
             if on_invalid == "raise":
                 i = int(np.argmax(bad))
-                single = {k: (out[k][i] if k != "qd_post" else out[k][i]) for k in self.output_names}
-                self._check(single, where=f"at point {i} ({int(bad.sum())} of {N} points invalid)")
+                single = {k: out[k][i] for k in self.output_names}
+                self._raise(single, int(status[i]), where=f"at point {i} ({int(bad.sum())} of {N} points invalid)")
             for k in self.output_names:
                 out[k] = out[k].astype(float)
                 out[k][bad] = np.nan
@@ -460,11 +447,17 @@ class ImpactModel:
         return self._grads[output]
 
     def gradient(self, output: str, q, qd, *, alpha_rad, phi_rad=0.0, e=0.3, mu=0.2,
-                 mu_prime=None, dx_m=0.0, dy_m=0.0, params=None) -> dict[str, np.ndarray]:
+                 mu_prime=None, dx_m=0.0, dy_m=0.0, params=None,
+                 allow_energy_gain: bool = False) -> dict[str, np.ndarray]:
         """Derivatives of one output at one point with respect to ``q, qd, alpha, phi, dx,
         dy, e, mu, mu_prime`` and the geometry parameters ``p`` (dict of arrays; when
-        ``mu_prime`` is None the ``mu`` entry is the total derivative through both)."""
+        ``mu_prime`` is None the ``mu`` entry is the total derivative through both).
+        Refuses exactly where :meth:`evaluate` refuses (same validity function,
+        :meth:`status`)."""
+        if output not in self.output_names:
+            raise ParameterError(f"output must be one of {list(self.output_names)} (got {output!r})")
         args = self._point(q, qd, alpha_rad, phi_rad, e, mu, mu_prime, dx_m, dy_m, params)
+        self._evaluate_point(args, _flag("allow_energy_gain", allow_energy_gain))
         res = self.derivative_function(output)(*args)
         out = {name: np.array(r).reshape(-1) if np.array(r).shape[0] == 1 else np.array(r)
                for name, r in zip(_INPUTS, res, strict=False)}
@@ -473,4 +466,4 @@ class ImpactModel:
         return out
 
     def status_name(self, code: int) -> str:
-        return _STATUS.get(int(code), "?")
+        return STATUS.get(int(code), "?")

@@ -39,7 +39,9 @@ from .configuration import (  # noqa: F401  (re-exported)
     optimise_configuration,
     pareto_front,
 )
+from .model import ENERGY_RTOL
 from .nominal import D3_NOMINAL_M
+from .phi_worst import evaluate_phis, verified_worst
 from .scara import ScaraParameters, scara_impact_model
 
 __all__ = [
@@ -121,8 +123,16 @@ class PlacementProblem:
 
 @dataclass(frozen=True)
 class PlacementOptimum:
-    """Best hole placement: position (m), joint angles (rad), elbow branch (+1/−1),
-    worst case over φ of the objective, of Pn and of γ, solve times."""
+    """Best hole placement: position (m), joint angles (rad), elbow branch (+1/−1).
+
+    ``worst_objective`` is the **verified** worst case over the continuous φ ∈ [0, 2π)
+    (dense check on ``n_check`` angles plus a zoom, :func:`~.phi_worst.verified_worst`),
+    at ``worst_phi_rad``; ``worst_Pn_Ns`` / ``worst_gamma_rad`` are the maxima of Pn and
+    γ over the same angles. ``sampled_worst_objective`` is the epigraph value the NLP saw
+    (max over its ``n_phi_used`` samples), never above the verified one.
+    ``refine_converged``: the exchange method met its tolerance within its iteration cap
+    (if not, the verified worst case is still exact for the point returned).
+    ``energy_gain``: at some φ the impact adds kinetic energy (paper's law only)."""
 
     x_m: float
     y_m: float
@@ -138,21 +148,29 @@ class PlacementOptimum:
     n_solves: int
     starts: pd.DataFrame = field(repr=False, compare=False, default=None)
     n_phi_used: int = 0
+    sampled_worst_objective: float = math.nan
+    worst_phi_rad: float = math.nan
+    n_phi_checked: int = 0
+    refine_converged: bool = True
+    energy_gain: bool = False
 
     def to_dict(self) -> dict:
         return {"x_m": self.x_m, "y_m": self.y_m, "theta1_deg": self.theta1_rad / DEG,
                 "theta2_deg": self.theta2_rad / DEG, "theta4_deg": self.theta4_rad / DEG,
                 "branch": self.branch, "worst_objective": self.worst_objective,
+                "worst_phi_deg": self.worst_phi_rad / DEG,
+                "sampled_worst_objective": self.sampled_worst_objective,
                 "worst_Pn_Ns": self.worst_Pn_Ns, "worst_gamma_deg": self.worst_gamma_rad / DEG,
                 "solve_time_s": self.solve_time_s, "mean_solve_time_s": self.mean_solve_time_s,
-                "n_solves": self.n_solves, "n_phi_used": self.n_phi_used}
+                "n_solves": self.n_solves, "n_phi_used": self.n_phi_used, "n_phi_checked": self.n_phi_checked,
+                "refine_converged": self.refine_converged, "energy_gain": self.energy_gain}
 
 
-def worst_over_phi(problem: PlacementProblem, t2, t4, phis=None):
-    """Worst case over the φ samples (default ``problem.phis``) at arrays of (θ2, θ4)
-    in rad: the maxima (objective, Pn in N s, γ in rad); NaN where a sample is invalid."""
+def _worst_full(problem: PlacementProblem, t2, t4, phis=None):
+    """:func:`worst_over_phi` plus a fourth array: some φ sample adds kinetic energy."""
     cond = problem.cond
     phis = problem.phis if phis is None else np.asarray(phis, float)
+    t2, t4 = np.atleast_1d(np.asarray(t2, float)), np.atleast_1d(np.asarray(t4, float))
     N, K = t2.size, phis.size
     q = np.column_stack([np.zeros(N), t2, np.full(N, D3_NOMINAL_M), t4])
     qq = np.repeat(q, K, axis=0)
@@ -163,7 +181,15 @@ def worst_over_phi(problem: PlacementProblem, t2, t4, phis=None):
     obj = problem.combine(Pn, g)
     with np.errstate(invalid="ignore"):
         res = obj.max(axis=1), Pn.max(axis=1), g.max(axis=1)
-    return tuple(np.where(ok, r, np.nan) for r in res)
+    gain = out["energy_gain"].reshape(N, K).any(axis=1)
+    return tuple(np.where(ok, r, np.nan) for r in res) + (gain & ok,)
+
+
+def worst_over_phi(problem: PlacementProblem, t2, t4, phis=None):
+    """Worst case over the φ samples (default ``problem.phis``; a *sampled* worst case,
+    see :func:`~.phi_worst.verified_worst` for the continuous one) at arrays of (θ2, θ4)
+    in rad: the maxima (objective, Pn in N s, γ in rad); NaN where a sample is invalid."""
+    return _worst_full(problem, t2, t4, phis)[:3]
 
 
 _worst = worst_over_phi
@@ -171,9 +197,10 @@ _worst = worst_over_phi
 
 def placement_grid(problem: PlacementProblem = PlacementProblem(), *, n_xy: int = 41,
                    n_theta4: int = 24) -> pd.DataFrame:
-    """Worst case over φ on a grid of hole positions (reachable, within the θ2 margin) ×
-    θ4 × both branches. Columns x_m, y_m, branch, theta4_deg, theta1_deg, theta2_deg,
-    worst_objective, worst_Pn_Ns, worst_gamma_deg."""
+    """Worst case over the ``n_phi`` φ samples on a grid of hole positions (reachable,
+    within the θ2 margin) × θ4 × both branches. Columns x_m, y_m, branch, theta4_deg,
+    theta1_deg, theta2_deg, worst_objective, worst_Pn_Ns, worst_gamma_deg, energy_gain
+    (some sample adds kinetic energy; paper's law only)."""
     prm = problem.cond.params
     xs = np.linspace(*problem.x_range_m, _v.positive_int("n_xy", n_xy))
     ys = np.linspace(*problem.y_range_m, n_xy)
@@ -183,15 +210,17 @@ def placement_grid(problem: PlacementProblem = PlacementProblem(), *, n_xy: int 
     cmax = math.cos(problem.theta2_min_deg * DEG)
     inside = np.abs(c) <= cmax
     X, Y = X[inside], Y[inside]
+    if X.size == 0:
+        raise ModelError(f"placement grid: none of the {n_xy}x{n_xy} hole positions is in the feasible annulus")
     frames = []
     for branch in (1, -1):
         t1, t2 = inverse_kinematics(X, Y, prm, branch=branch)
         T2, T4 = np.repeat(t2, t4s.size), np.tile(t4s, t2.size)
-        w, wP, wg = _worst(problem, T2, T4)
+        w, wP, wg, gain = _worst_full(problem, T2, T4)
         frames.append(pd.DataFrame({
             "x_m": np.repeat(X, t4s.size), "y_m": np.repeat(Y, t4s.size), "branch": branch,
             "theta4_deg": T4 / DEG, "theta1_deg": np.repeat(t1, t4s.size) / DEG, "theta2_deg": T2 / DEG,
-            "worst_objective": w, "worst_Pn_Ns": wP, "worst_gamma_deg": wg / DEG}))
+            "worst_objective": w, "worst_Pn_Ns": wP, "worst_gamma_deg": wg / DEG, "energy_gain": gain}))
     df = pd.concat(frames, ignore_index=True)
     return df[np.isfinite(df.worst_objective)].reset_index(drop=True)
 
@@ -209,7 +238,8 @@ def placement_map(grid: pd.DataFrame, column: str = "worst_objective"):
 
 
 def _placement_solver(problem: PlacementProblem, branch: int, phis: np.ndarray):
-    """IPOPT solver of the epigraph NLP on one elbow branch for the given φ samples."""
+    """IPOPT solver of the epigraph NLP on one elbow branch for the given φ samples
+    (with the strict friction law also ``K' ≤ K`` at every sample)."""
     cond, prm = problem.cond, problem.cond.params
     a1, a2 = prm.a1_m, prm.a2_m
     cmax = math.cos(problem.theta2_min_deg * DEG)
@@ -226,10 +256,14 @@ def _placement_solver(problem: PlacementProblem, branch: int, phis: np.ndarray):
                             ca.repmat(ca.DM(prm.vector()), 1, K))
     out = dict(zip(m.output_names, res, strict=True))
     f = problem.combine(out["Pn"], out["gamma"])
-    g = ca.vertcat(c, (f - S).T, out["den"].T)
+    g = [c, (f - S).T, out["den"].T]
     lbg = [-cmax] + [-ca.inf] * K + [1e-12] * K
     ubg = [cmax] + [0.0] * K + [ca.inf] * K
-    solver = ca.nlpsol("place", "ipopt", {"x": z, "f": S, "g": g}, _IPOPT)
+    if not cond.allow_energy_gain:
+        g.append((out["K_post"] - out["K_pre"] * (1 + ENERGY_RTOL)).T)
+        lbg += [-ca.inf] * K
+        ubg += [0.0] * K
+    solver = ca.nlpsol("place", "ipopt", {"x": z, "f": S, "g": ca.vertcat(*g)}, _IPOPT)
     lbx = [problem.x_range_m[0], problem.y_range_m[0], -2 * math.pi, -ca.inf]
     ubx = [problem.x_range_m[1], problem.y_range_m[1], 2 * math.pi, ca.inf]
 
@@ -245,24 +279,58 @@ def _placement_solver(problem: PlacementProblem, branch: int, phis: np.ndarray):
     return solve
 
 
-def _optimum(problem, zv, branch, phis, dt, starts, n_phi_used):
+def _joints(problem, zv, branch):
+    t1, t2 = inverse_kinematics(zv[0], zv[1], problem.cond.params, branch=branch)
+    return float(t1), float(t2), (zv[2] + math.pi) % (2 * math.pi) - math.pi
+
+
+def _optimum(problem, zv, branch, phis, dt, starts, n_phi_used, *, n_check, converged=True):
+    """The optimum at ``zv`` with its worst case verified over the continuous φ."""
+    t1, t2, t4 = _joints(problem, zv, branch)
+    ws, _, _ = worst_over_phi(problem, np.array([t2]), np.array([t4]), phis)
+    v = verified_worst(problem, t2, t4, n_check=n_check)
+    return PlacementOptimum(float(zv[0]), float(zv[1]), t1, t2, t4, int(branch),
+                            v.objective, v.Pn_Ns, v.gamma_rad, dt, float(starts.solve_time_s.mean()),
+                            len(starts), starts, n_phi_used, float(ws[0]), v.phi_rad, v.n_evaluated,
+                            converged, v.energy_gain)
+
+
+def _feasible_region_check(problem: PlacementProblem) -> None:
+    """Fail fast when the table rectangle misses the feasible annulus
+    r² = a1² + a2² + 2 a1 a2 cos θ2, |θ2| ∈ [θ2_min, 180° − θ2_min]."""
     prm = problem.cond.params
-    t1, t2 = inverse_kinematics(zv[0], zv[1], prm, branch=branch)
-    t4 = (zv[2] + math.pi) % (2 * math.pi) - math.pi
-    w, wP, wg = _worst(problem, np.array([float(t2)]), np.array([t4]), phis)
-    return PlacementOptimum(float(zv[0]), float(zv[1]), float(t1), float(t2), t4, int(branch),
-                            float(w[0]), float(wP[0]), float(wg[0]), dt, float(starts.solve_time_s.mean()),
-                            len(starts), starts, n_phi_used)
+    a1, a2 = prm.a1_m, prm.a2_m
+    cmax = math.cos(problem.theta2_min_deg * DEG)
+    r_lo = math.sqrt(max(a1 * a1 + a2 * a2 - 2 * a1 * a2 * cmax, 0.0))
+    r_hi = math.sqrt(a1 * a1 + a2 * a2 + 2 * a1 * a2 * cmax)
+    (x0, x1), (y0, y1) = problem.x_range_m, problem.y_range_m
+    d_min = math.hypot(max(x0, 0.0, -x1), max(y0, 0.0, -y1))
+    d_max = max(math.hypot(x, y) for x in (x0, x1) for y in (y0, y1))
+    if d_min > r_hi or d_max < r_lo:
+        raise ParameterError(
+            f"placement region x_range_m={tuple(problem.x_range_m)}, y_range_m={tuple(problem.y_range_m)} "
+            f"(distance {d_min:.4g}-{d_max:.4g} m from the base axis) is unreachable: with "
+            f"|theta2| in [{problem.theta2_min_deg:g}, {180 - problem.theta2_min_deg:g}] deg the hole must lie "
+            f"{r_lo:.4g} m <= r <= {r_hi:.4g} m from the base axis")
 
 
 def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_starts: int = 6,
-                       seed: int = 0) -> PlacementOptimum:
+                       seed: int = 0, refine: bool = True, n_check: int = 720,
+                       max_refine: int = 10, max_draws: int = 200) -> PlacementOptimum:
     """Min–max placement by IPOPT: variables (x, y, θ4, s), minimise s subject to
     f(x, y, θ4; φ_k) ≤ s for every φ sample, |cos θ2| ≤ cos(θ2_min) (reachable, away from
     singularities) and the table rectangle; θ2 from IK on each elbow branch. ``n_starts``
-    seeded random starts per branch; returns the best converged solution (worst case over
-    the ``n_phi`` samples; see :func:`refine_placement` for the continuous φ)."""
+    seeded random starts per branch, each drawn in the feasible region (at most
+    ``max_draws`` draws per start, else :class:`ModelError`; an unreachable rectangle is a
+    :class:`ParameterError` before any work). The best converged solution is refined by
+    the exchange method (``refine``, :func:`refine_placement`, at most ``max_refine``
+    re-solves) and its worst case **verified** over the continuous φ
+    (:func:`~.phi_worst.verified_worst` with ``n_check`` dense angles)."""
     n_starts = _v.positive_int("n_starts", n_starts)
+    max_draws = _v.positive_int("max_draws", max_draws)
+    if not isinstance(refine, bool):
+        raise ParameterError(f"refine must be True or False (got {refine!r})")
+    _feasible_region_check(problem)
     prm = problem.cond.params
     a1, a2 = prm.a1_m, prm.a2_m
     cmax = math.cos(problem.theta2_min_deg * DEG)
@@ -270,15 +338,21 @@ def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_star
     rows, best = [], None
     for branch in (1, -1):
         solve = _placement_solver(problem, branch, problem.phis)
-        n_done = 0
+        n_done, n_draws = 0, 0
         while n_done < n_starts:
+            n_draws += 1
+            if n_draws > max_draws * n_starts:
+                raise ModelError(
+                    f"placement optimisation: found {n_done} of {n_starts} valid starts on branch {branch} in "
+                    f"{n_draws - 1} draws (a start must be in the feasible region and give a valid impact at "
+                    "every phi sample); enlarge the region, lower theta2_min_deg or raise max_draws")
             x0, y0 = rng.uniform(*problem.x_range_m), rng.uniform(*problem.y_range_m)
             c0 = (x0 * x0 + y0 * y0 - a1 * a1 - a2 * a2) / (2 * a1 * a2)
             if abs(c0) > cmax:
                 continue  # start inside the feasible region
             t40 = rng.uniform(-math.pi, math.pi)
             _, t20 = inverse_kinematics(x0, y0, prm, branch=branch)
-            w0, _, _ = _worst(problem, np.array([t20]), np.array([t40]))
+            w0, _, _ = worst_over_phi(problem, np.array([t20]), np.array([t40]))
             if not np.isfinite(w0[0]):
                 continue
             zv, ok, status, iters, dt = solve([x0, y0, t40, float(w0[0])])
@@ -292,35 +366,45 @@ def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_star
     if best is None:
         raise ModelError("placement optimisation: IPOPT converged from no start")
     _, branch, zv, dt = best
-    return _optimum(problem, zv, branch, problem.phis, dt, starts, problem.n_phi)
+    if not refine:
+        return _optimum(problem, zv, branch, problem.phis, dt, starts, problem.n_phi, n_check=n_check)
+    return _exchange(problem, zv, branch, problem.phis, starts, n_check=n_check, max_iter=max_refine)
 
 
 def refine_placement(problem: PlacementProblem, optimum: PlacementOptimum, *, n_check: int = 720,
                      max_iter: int = 10, rtol: float = 1e-6) -> PlacementOptimum:
     """Exchange (cutting-plane) refinement of a sampled min–max optimum towards the
     continuous worst case over φ: evaluate the optimum on ``n_check`` values of φ, add
-    the worst one to the samples and re-solve from the current optimum on its branch,
-    until the dense worst case is within ``rtol`` of the epigraph value. The returned
-    worst case is over the dense check plus the samples used."""
+    the worst one (or one where the impact is invalid) to the samples and re-solve from
+    the current optimum on its branch, until the dense worst case is within ``rtol`` of
+    the epigraph value or ``max_iter`` re-solves were made (``refine_converged`` says
+    which). The returned worst case is verified (:func:`~.phi_worst.verified_worst`)."""
+    zv = np.array([optimum.x_m, optimum.y_m, optimum.theta4_rad, optimum.worst_objective])
+    phis = problem.phis if optimum.n_phi_used <= problem.n_phi else problem.phis
+    starts = optimum.starts if optimum.starts is not None else pd.DataFrame(
+        [{"solve_time_s": optimum.solve_time_s}])
+    return _exchange(problem, zv, optimum.branch, phis, starts, n_check=n_check, max_iter=max_iter, rtol=rtol)
+
+
+def _exchange(problem, zv, branch, phis, starts, *, n_check, max_iter, rtol=1e-6):
     n_check = _v.positive_int("n_check", n_check)
     max_iter = _v.positive_int("max_iter", max_iter)
     dense = np.arange(n_check) * 2 * math.pi / n_check
-    phis = problem.phis.copy()
-    zv = np.array([optimum.x_m, optimum.y_m, optimum.theta4_rad, optimum.worst_objective])
-    branch, rows = optimum.branch, [optimum.starts] if optimum.starts is not None else []
-    prm = problem.cond.params
+    phis, rows, converged = np.asarray(phis, float).copy(), [starts], False
     for _ in range(max_iter):
-        _, t2 = inverse_kinematics(zv[0], zv[1], prm, branch=branch)
-        q = np.column_stack([[0.0], [float(t2)], [D3_NOMINAL_M], [zv[2]]])
-        out = _eval(np.repeat(q, n_check, axis=0), problem.cond.alpha_rad, dense, problem.cond)
-        fd = problem.combine(out["Pn"], out["gamma"])
-        k = int(np.nanargmax(fd))
-        ws, _, _ = _worst(problem, np.array([float(t2)]), np.array([zv[2]]), phis)
-        if fd[k] <= ws[0] * (1 + rtol):
+        _, t2, t4 = _joints(problem, zv, branch)
+        o = evaluate_phis(problem, t2, zv[2], dense)
+        bad = o["status"] != 0
+        fd = np.where(bad, np.inf, o["objective"])
+        k = int(np.argmax(fd))
+        ws, _, _ = worst_over_phi(problem, np.array([t2]), np.array([zv[2]]), phis)
+        if not bad.any() and fd[k] <= ws[0] * (1 + rtol):
+            converged = True
             break
         phis = np.append(phis, dense[k])
         solve = _placement_solver(problem, branch, phis)
-        zn, ok, status, iters, dt = solve([zv[0], zv[1], zv[2], float(fd[k])])
+        s0 = float(np.nanmax(o["objective"][~bad])) if (~bad).any() else float(zv[3])
+        zn, ok, status, iters, dt = solve([zv[0], zv[1], zv[2], s0])
         rows.append(pd.DataFrame([{"branch": branch, "x0_m": zv[0], "y0_m": zv[1], "theta4_0_deg": zv[2] / DEG,
                                    "x_m": zn[0], "y_m": zn[1], "theta4_deg": zn[2] / DEG, "s": zn[3],
                                    "success": ok, "status": f"refine {phis.size} phi: {status}",
@@ -329,8 +413,8 @@ def refine_placement(problem: PlacementProblem, optimum: PlacementOptimum, *, n_
             break
         zv = zn
     starts = pd.concat(rows, ignore_index=True)
-    return _optimum(problem, zv, branch, np.concatenate([dense, phis]), float(starts.solve_time_s.iloc[-1]),
-                    starts, phis.size)
+    return _optimum(problem, zv, branch, phis, float(starts.solve_time_s.iloc[-1]), starts, phis.size,
+                    n_check=n_check, converged=converged)
 
 
 def with_conditions(problem: PlacementProblem, **kw) -> PlacementProblem:

@@ -45,6 +45,7 @@ __all__ = [
     "link12_pseudo_inertia",
     "cylinder_pseudo_inertia",
     "PARAMETER_NAMES",
+    "PARAMETER_KINDS",
     "D3_NOMINAL_M",
 ]
 
@@ -80,14 +81,9 @@ class ScaraParameters:
     ag_m: float = 0.0
 
     def __post_init__(self):
+        check = {"nonnegative": _v.nonnegative, "finite": _v.finite, "positive": _v.positive}
         for f in fields(self):
-            val = getattr(self, f.name)
-            if f.name.startswith("I"):
-                object.__setattr__(self, f.name, _v.nonnegative(f.name, val))
-            elif f.name in ("ag_m", "d1_m"):
-                object.__setattr__(self, f.name, _v.finite(f.name, val))
-            else:
-                object.__setattr__(self, f.name, _v.positive(f.name, val))
+            object.__setattr__(self, f.name, check[PARAMETER_KINDS[f.name]](f.name, getattr(self, f.name)))
 
     def vector(self) -> np.ndarray:
         return np.array([getattr(self, n) for n in PARAMETER_NAMES], float)
@@ -102,6 +98,10 @@ class ScaraParameters:
 
 
 PARAMETER_NAMES = tuple(f.name for f in fields(ScaraParameters))
+PARAMETER_KINDS = {n: ("nonnegative" if n.startswith("I") else "finite" if n in ("ag_m", "d1_m") else "positive")
+                   for n in PARAMETER_NAMES}
+"""Valid range of each parameter (as :class:`ScaraParameters` checks it): masses,
+lengths and radii > 0, motor inertias >= 0, d1 and the tool offset any finite value."""
 
 
 @dataclass(frozen=True)
@@ -214,7 +214,8 @@ def scara_impact_model(*, singularity_tol: float = 1e-6) -> ImpactModel:
         p = ca.SX.sym("p", len(PARAMETER_NAMES))
         _MODEL = ImpactModel(_symbolic(p), params=p, param_values=ScaraParameters().vector(),
                              param_names=PARAMETER_NAMES, singularity_tol=singularity_tol,
-                             singularity_hint="stretched or folded SCARA arm, theta2 = 0 or pi")
+                             singularity_hint="stretched or folded SCARA arm, theta2 = 0 or pi",
+                             param_kinds=PARAMETER_KINDS)
     return _MODEL
 
 

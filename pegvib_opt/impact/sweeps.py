@@ -53,11 +53,15 @@ _AXIS_COLUMN = {"length_scale_1": "a1_m", "length_scale_2": "a2_m", "mass_scale_
 @dataclass(frozen=True)
 class SweepSetting:
     """Nominal point (keys of :data:`NOMINAL_POINT`), robot and variable ranges
-    (``{range key: (lo, hi)}``, range keys as in the study file's ``[ranges]``)."""
+    (``{range key: (lo, hi)}``, range keys as in the study file's ``[ranges]``).
+    ``allow_energy_gain``: accept points where the paper's friction law adds kinetic
+    energy (the sweeps mark them in an ``energy_gain`` column); by default such a point
+    is a :class:`~pegvib_opt.errors.ModelError`."""
 
     nominal: Mapping[str, Any] = field(default_factory=lambda: dict(NOMINAL_POINT))
     robot: ScaraParameters = field(default_factory=ScaraParameters)
     ranges: Mapping[str, Any] = field(default_factory=dict)
+    allow_energy_gain: bool = False
 
     def range(self, var: str) -> tuple[float, float]:
         key = _RANGE_KEY.get(var, var)
@@ -123,15 +127,17 @@ def _apply(var: str, vals: np.ndarray, kw: dict, params: dict, base: ScaraParame
         raise ParameterError(f"sweep variable must be one of {SWEEP_VARIABLES} (got {var!r})")
 
 
-def _evaluate(kw: dict, params: dict, **extra) -> dict[str, np.ndarray]:
+def _evaluate(setting: SweepSetting, kw: dict, params: dict, **extra) -> dict[str, np.ndarray]:
     q, qd = kw.pop("q"), kw.pop("qd")
-    return scara_impact_model().evaluate_batch(q, qd, params=params, **kw, **extra)
+    return scara_impact_model().evaluate_batch(q, qd, params=params, allow_energy_gain=setting.allow_energy_gain,
+                                               **kw, **extra)
 
 
 def sweep_grid(setting: SweepSetting, xvar: str, yvar: str, n: int) -> pd.DataFrame:
     """The model on an n×n grid of (xvar, yvar) over their ranges around the nominal point.
     Columns: the two variables (plus a1_m / m1_total_kg etc. for scaled links), Pn_Ns,
-    gamma_deg, vn_post_m_s, vt_post_m_s."""
+    gamma_deg, vn_post_m_s, vt_post_m_s, energy_gain (True where the post-impact kinetic
+    energy exceeds the pre-impact one; only with ``allow_energy_gain``)."""
     base = setting.robot
     xs = np.linspace(*setting.range(xvar), n)
     ys = np.linspace(*setting.range(yvar), n)
@@ -140,7 +146,7 @@ def sweep_grid(setting: SweepSetting, xvar: str, yvar: str, n: int) -> pd.DataFr
     params = _param_arrays(base, X.size)
     _apply(xvar, X.ravel(), kw, params, base)
     _apply(yvar, Y.ravel(), kw, params, base)
-    out = _evaluate(kw, params)
+    out = _evaluate(setting, kw, params)
     df = pd.DataFrame({xvar: X.ravel(), yvar: Y.ravel()})
     for v, scale in (("length_scale_1", "a1_m"), ("length_scale_2", "a2_m")):
         if v in df:
@@ -152,6 +158,7 @@ def sweep_grid(setting: SweepSetting, xvar: str, yvar: str, n: int) -> pd.DataFr
     df["gamma_deg"] = out["gamma"] / DEG
     df["vn_post_m_s"] = out["vn_post"]
     df["vt_post_m_s"] = out["vt_post"]
+    df["energy_gain"] = out["energy_gain"]
     return df
 
 
@@ -163,7 +170,7 @@ def line_sweep(setting: SweepSetting, var: str, n: int = 61) -> tuple[np.ndarray
     kw = nominal_kwargs(setting.nominal)
     params = _param_arrays(base, n)
     _apply(var, xs, kw, params, base)
-    out = _evaluate(kw, params)
+    out = _evaluate(setting, kw, params)
     return xs, out["Pn"], out["gamma"] / DEG
 
 
@@ -205,7 +212,7 @@ def random_sensitivity(setting: SweepSetting, var: str, rng: np.random.Generator
         else:
             _apply(var, np.full(N, 1.0 + 0.01 * sgn) if "scale" in var else
                    np.full(N, getattr(base, var) * (1 + 0.01 * sgn)), kw, params, base)
-        res.append(_evaluate(kw, params, on_invalid="mask"))
+        res.append(_evaluate(setting, kw, params, on_invalid="mask"))
     ok = (res[0]["status"] == 0) & (res[1]["status"] == 0)
     dP = res[1]["Pn"][ok] - res[0]["Pn"][ok]
     dg = res[1]["gamma"][ok] - res[0]["gamma"][ok]

@@ -5,7 +5,10 @@ model (:func:`~pegvib_opt.impact.sweeps.sweep_grid`; analogues of Figs 2.9–2.2
 tidy CSV per pair of figures plus PNG + PDF per figure), the claims table
 ``claims.csv`` / ``claims.md`` (:func:`~pegvib_opt.impact.claims_check.impact_claims`,
 the columns of :mod:`pegvib_opt.claims`) for every qualitative claim of Section 2.5
-listed in PAPER-GUIDE.md, and ``provenance.json``.
+listed in PAPER-GUIDE.md, and ``provenance.json``. With ``[model] allow_energy_gain =
+true`` (the default of this study: the paper's friction law as printed) the sweep tables
+mark the points where the impact adds kinetic energy (column ``energy_gain``); with
+``false`` the first such point stops the study with a ModelError.
 """
 
 from __future__ import annotations
@@ -49,6 +52,7 @@ DEFAULT_CONFIG: dict[str, Any] = {
         "m3_kg": [1.0, 10.0], "r3_m": [0.01, 0.08],
     },
     "claims": {"n_random": 300, "seed": 1, "offset_m": 0.02, "theta1_dot_rad_s": 0.1},
+    "model": {"allow_energy_gain": True},
 }
 
 # figure pair -> (x variable, y variable)
@@ -83,13 +87,15 @@ def _merge(cfg: Mapping[str, Any]) -> dict[str, Any]:
         _v.finite(f"ranges.{k}[0]", lo)
         if not _v.finite(f"ranges.{k}[1]", hi) > lo:
             raise ParameterError(f"ranges.{k} must be [lo, hi] with hi > lo (got {[lo, hi]})")
+    if not isinstance(out["model"]["allow_energy_gain"], bool):
+        raise ParameterError(f"model.allow_energy_gain must be true or false (got {out['model']['allow_energy_gain']!r})")
     return out
 
 
 def setting(cfg: Mapping[str, Any]) -> SweepSetting:
     """The :class:`SweepSetting` of a merged study configuration."""
     return SweepSetting(nominal=dict(cfg["nominal"]), robot=ScaraParameters().replace(**cfg["robot"]),
-                        ranges=dict(cfg["ranges"]))
+                        ranges=dict(cfg["ranges"]), allow_energy_gain=cfg["model"]["allow_energy_gain"])
 
 
 def nominal_point(cfg: Mapping[str, Any]) -> dict[str, Any]:

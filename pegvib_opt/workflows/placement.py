@@ -2,10 +2,12 @@
 Pareto fronts of Pn against γ, and min–max hole placement with workspace maps.
 
 Every optimum is written beside the best point of a dense grid of the same objective
-(column ``nlp_no_worse_than_grid``); the placement optimum's worst case is also
-re-evaluated over a fine φ sampling (``check_n_phi``) because the epigraph only sees
-the ``n_phi`` samples, and (``refine = true``) refined by the exchange method of
-:func:`~pegvib_opt.placement.refine_placement` towards the continuous worst case.
+(column ``nlp_no_worse_than_grid``). The placement optimum's worst case over φ is the
+verified one (:func:`~pegvib_opt.impact.placement.optimise_placement`: exchange-method
+refinement when ``refine = true``, dense check on ``check_n_phi`` angles plus a zoom),
+compared with the verified worst case at the grid's best point. With
+``allow_energy_gain = true`` (the paper's friction law as printed) every table marks the
+points where the impact adds kinetic energy (``energy_gain``).
 """
 
 from __future__ import annotations
@@ -32,13 +34,12 @@ from ..impact.configuration import (
     optimise_configuration,
     pareto_front,
 )
+from ..impact.phi_worst import verified_worst
 from ..impact.placement import (
     PlacementProblem,
     optimise_placement,
     placement_grid,
     placement_map,
-    refine_placement,
-    worst_over_phi,
 )
 from ..impact.plots import plot_pareto, plot_workspace_map
 from ..impact.scara import ScaraParameters, scara_impact_model
@@ -50,7 +51,7 @@ __all__ = ["run", "main", "DEFAULT_CONFIG"]
 
 DEFAULT_CONFIG: dict[str, Any] = {
     "conditions": {"e": 0.3, "mu": 0.2, "mu_prime": None, "phi_deg": 45.0, "alpha_deg": 45.0,
-                   "insertion_speed_m_s": 0.05, "dx_m": 0.0, "dy_m": 0.0},
+                   "insertion_speed_m_s": 0.05, "dx_m": 0.0, "dy_m": 0.0, "allow_energy_gain": True},
     "robot": {},
     "configuration": {"theta2_deg": [15.0, 165.0], "theta4_deg": [-180.0, 180.0],
                       "alpha_deg": [15.0, 75.0], "objectives": ["Pn", "gamma", "weighted"],
@@ -82,7 +83,8 @@ def _conditions(c: Mapping[str, Any], robot: Mapping[str, Any]) -> ImpactConditi
                             dx_m=c["dx_m"], dy_m=c["dy_m"], insertion_speed_m_s=c["insertion_speed_m_s"],
                             alpha_rad=_v.in_range("conditions.alpha_deg", c["alpha_deg"], 0, 90,
                                                   lo_open=True, hi_open=True) * DEG,
-                            params=ScaraParameters().replace(**robot))
+                            params=ScaraParameters().replace(**robot),
+                            allow_energy_gain=c["allow_energy_gain"])
 
 
 def configuration_study(cfg, cond, out: Path, progress: bool):
@@ -141,27 +143,23 @@ def placement_study(cfg, base_cond, out: Path, progress: bool):
         for obj in p["objectives"]:
             prob = PlacementProblem(cond=cond, x_range_m=base.x_range_m, y_range_m=base.y_range_m,
                                     theta2_min_deg=base.theta2_min_deg, n_phi=base.n_phi, objective=obj)
-            opt = optimise_placement(prob, n_starts=p["n_starts"], seed=p["seed"])
+            n_check = _v.positive_int("placement.check_n_phi", p["check_n_phi"])
+            opt = optimise_placement(prob, n_starts=p["n_starts"], seed=p["seed"], refine=p["refine"],
+                                     n_check=n_check)
             col = {"Pn": "worst_Pn_Ns", "gamma": "worst_gamma_deg"}.get(obj)
             if col is None:
                 raise ParameterError(f"placement.objectives: only 'Pn' and 'gamma' have maps (got {obj!r})")
             scale = 1.0 if obj == "Pn" else DEG
             gbest = grid.loc[grid[col].idxmin()]
-            fine = PlacementProblem(cond=cond, n_phi=_v.positive_int("check_n_phi", p["check_n_phi"]), objective=obj)
-            wf, _, _ = worst_over_phi(fine, np.array([opt.theta2_rad]), np.array([opt.theta4_rad]))
-            ref = {}
-            if p["refine"]:
-                r = refine_placement(prob, opt, n_check=fine.n_phi)
-                ref = {"refined_x_m": r.x_m, "refined_y_m": r.y_m, "refined_theta2_deg": r.theta2_rad / DEG,
-                       "refined_theta4_deg": r.theta4_rad / DEG, "refined_branch": r.branch,
-                       f"refined_worst_over_{fine.n_phi}_phi": r.worst_objective, "refined_n_phi": r.n_phi_used}
+            # both sides verified over the continuous φ: the NLP optimum against the grid's best point
+            gv = verified_worst(prob, gbest.theta2_deg * DEG, gbest.theta4_deg * DEG, n_check=n_check)
             rows.append({"scenario": scen, "objective": obj, "objective_unit": objective_unit(obj),
-                         "dx_m": cond.dx_m, "dy_m": cond.dy_m,
-                         **opt.to_dict(), f"worst_over_{fine.n_phi}_phi": float(wf[0]), **ref,
-                         "grid_best": float(gbest[col]) * scale, "grid_best_x_m": gbest.x_m,
+                         "dx_m": cond.dx_m, "dy_m": cond.dy_m, **opt.to_dict(),
+                         f"grid_best_sampled_{prob.n_phi}_phi": float(gbest[col]) * scale,
+                         "grid_best": gv.objective, "grid_best_x_m": gbest.x_m,
                          "grid_best_y_m": gbest.y_m, "grid_best_theta4_deg": gbest.theta4_deg,
                          "grid_best_branch": int(gbest.branch),
-                         "nlp_no_worse_than_grid": bool(opt.worst_objective <= float(gbest[col]) * scale * (1 + 1e-9))})
+                         "nlp_no_worse_than_grid": bool(opt.worst_objective <= gv.objective * (1 + 1e-9))})
             s = opt.starts.copy()
             s.insert(0, "objective", obj)
             s.insert(0, "scenario", scen)

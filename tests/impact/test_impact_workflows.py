@@ -71,3 +71,14 @@ def test_cli_impact_json_and_errors(capsys):
         assert cli_main(argv) == 2
         err = capsys.readouterr().err
         assert word in err and "Traceback" not in err and err.count("\n") == 1
+
+
+def test_cli_impact_energy_gain_needs_the_opt_in(capsys):
+    assert cli_main(["impact", "--mu", "3"]) == 2
+    err = capsys.readouterr().err
+    assert "kinetic energy gain" in err and "--allow-energy-gain" in err and err.count("\n") == 1
+    assert cli_main(["impact", "--mu", "3", "--allow-energy-gain", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["energy_gain"] is True and out["kinetic_energy_post_J"] > out["kinetic_energy_pre_J"]
+    assert cli_main(["impact", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["energy_gain"] is False

@@ -109,7 +109,8 @@ def test_friction_system_matches_pinocchio_built_system(seed, kinds):
         x = np.linalg.solve(A, b)
         if x[n] >= 0:  # friction pushes the normal impulse the wrong way: not an impact
             continue
-        r = model_.evaluate(q, qd, alpha_rad=alpha, phi_rad=phi, e=e, mu=mu, mu_prime=mup, dx_m=dx, dy_m=dy)
+        r = model_.evaluate(q, qd, alpha_rad=alpha, phi_rad=phi, e=e, mu=mu, mu_prime=mup, dx_m=dx, dy_m=dy,
+                            allow_energy_gain=True)  # the paper's friction law as printed
         assert np.allclose(r.qd_post, x[:n], rtol=1e-9, atol=1e-9 * np.abs(qd).max())
         assert np.allclose([r.Pn_Ns, r.Pt_Ns, r.Ptp_Ns], -x[n:], rtol=1e-9)
         v2 = R0p.T @ Jc @ x[:n]
@@ -163,7 +164,7 @@ def test_energy_with_friction_along_t_only(e, alpha, phi, th2, mu):
     whenever v_t + v_t' >= 0; then ΔK = work of P <= 0."""
     m = scara_impact_model()
     r = m.evaluate(np.array([0, th2, 0.2, 0.0]), S.qd, alpha_rad=alpha * DEG, phi_rad=phi, e=e, mu=mu,
-                   mu_prime=0.0)
+                   mu_prime=0.0, allow_energy_gain=True)
     dK = r.kinetic_energy_post_J - r.kinetic_energy_pre_J
     work = -(r.Pn_Ns * (r.vn_pre_m_s + r.vn_post_m_s) + r.Pt_Ns * (r.vt_pre_m_s + r.vt_post_m_s)) / 2
     assert math.isclose(dK, work, rel_tol=1e-7, abs_tol=1e-14)
@@ -179,7 +180,7 @@ def test_eq_2_9_and_2_15_and_friction(e, alpha, phi, th2, mu, mup, dx):
     a = alpha * DEG
     try:
         r = m.evaluate(np.array([0, th2, 0.2, 0.4]), S.qd, alpha_rad=a, phi_rad=phi, e=e, mu=mu,
-                       mu_prime=mup, dx_m=dx)
+                       mu_prime=mup, dx_m=dx, allow_energy_gain=True)
     except ModelError as exc:
         assert "friction" in str(exc)
         return
@@ -309,3 +310,83 @@ def test_compiled_backend_equals_sx(tmp_path):
     out = m.evaluate_batch(q, S.qd, alpha_rad=0.7, phi_rad=phi, e=0.4, mu=0.1)
     for k in ("Pn", "gamma", "qd_post", "den"):
         assert np.allclose(out[k], ref[k], rtol=1e-13, atol=1e-15)
+
+
+def test_params_out_of_range_are_parameter_errors_everywhere():
+    m = scara_impact_model()
+    for name, val, word in (("m3_kg", -1.0, "m3_kg must be > 0"), ("a1_m", 0.0, "a1_m must be > 0"),
+                            ("r2_m", -0.01, "r2_m must be > 0"), ("I1_kgm2", -1.0, "I1_kgm2 must be >= 0")):
+        with pytest.raises(ParameterError, match=word):
+            m.evaluate(S.q, S.qd, alpha_rad=45 * DEG, params={name: val})
+        with pytest.raises(ParameterError, match=word):
+            m.evaluate_batch(S.q, S.qd, alpha_rad=45 * DEG, params={name: np.array([1.0, val])})
+        with pytest.raises(ParameterError, match=word):
+            m.gradient("Pn", S.q, S.qd, alpha_rad=45 * DEG, params={name: val})
+        vec = ScaraParameters().vector()
+        vec[list(m.param_names).index(name)] = val
+        with pytest.raises(ParameterError, match=word):
+            m.evaluate(S.q, S.qd, alpha_rad=45 * DEG, params=vec)
+    m.evaluate(S.q, S.qd, alpha_rad=45 * DEG, params={"d1_m": -0.3, "ag_m": -0.1})  # any finite value
+
+
+@pytest.mark.parametrize("q,qd,kw,word", [
+    ([0, 0.0, 0.2, 0], S.qd, {}, "theta2 = 0 or pi"),
+    (S.q, [0, 0, -0.05, 0], {}, "no impact"),
+    (S.q, [0, 0, 0.0, 0], {}, "no impact"),
+    (S.q, S.qd, {"phi_rad": 1.0, "mu_prime": 5.0, "dx_m": 0.05}, "friction"),
+])
+def test_gradient_refuses_where_evaluate_refuses(q, qd, kw, word):
+    m = scara_impact_model()
+    args = dict(alpha_rad=45 * DEG, mu=0.2) | kw
+    with pytest.raises(ModelError, match=word):
+        m.evaluate(q, qd, **args)
+    with pytest.raises(ModelError, match=word):
+        m.gradient("Pn", q, qd, **args)
+    out = m.evaluate_batch(q, qd, on_invalid="mask", **args)
+    assert out["status"][0] != 0 and np.isnan(out["Pn"][0])
+
+
+def test_zero_joint_chain_is_a_clear_error():
+    from pegvib_opt.impact.manipulator import SerialManipulator, SymbolicManipulator
+
+    with pytest.raises(ParameterError, match="at least one joint"):
+        SymbolicManipulator("", [], [], [])
+    with pytest.raises(ParameterError, match="non-empty"):
+        SerialManipulator(())
+
+
+def test_huge_or_tiny_lengths_are_not_called_a_singularity():
+    """The singularity test is scale free: a SCARA scaled by 1e-3 … 1e4 at θ2 = 90° is
+    regular (and Pn is the same: at θ2 = 90° and rest, scaling lengths only changes the
+    link inertias' lever arms, which the vertical impulse does not see); lengths beyond
+    double precision are diagnosed as such."""
+    m = scara_impact_model()
+    base = m.evaluate(S.q, S.qd, alpha_rad=45 * DEG)
+    for s in (1e-3, 1e4):
+        r = m.evaluate(S.q, S.qd, alpha_rad=45 * DEG, params={"a1_m": 0.5 * s, "a2_m": 0.4 * s})
+        assert np.isfinite(r.Pn_Ns) and r.Pn_Ns > 0
+    with pytest.raises(ModelError, match="theta2 = 0 or pi"):  # a real singularity stays one at any scale
+        m.evaluate([0, 1e-6, 0.2, 0], S.qd, alpha_rad=45 * DEG, params={"a1_m": 5e3, "a2_m": 4e3})
+    with pytest.raises(ModelError, match="numerically out of range"):
+        m.evaluate(S.q, S.qd, alpha_rad=45 * DEG, params={"a1_m": 1e200, "a2_m": 1e200})
+    assert base.Pn_Ns > 0
+
+
+def test_energy_gain_is_an_error_unless_opted_in_and_then_marked():
+    m = scara_impact_model()
+    args = dict(alpha_rad=5 * DEG, phi_rad=45 * DEG, e=0.3, mu=1.0)
+    with pytest.raises(ModelError, match="kinetic energy gain"):
+        m.evaluate(S.q, S.qd, **args)
+    with pytest.raises(ModelError, match="kinetic energy gain"):
+        m.gradient("Pn", S.q, S.qd, **args)
+    r = m.evaluate(S.q, S.qd, allow_energy_gain=True, **args)
+    assert r.energy_gain and r.kinetic_energy_post_J > r.kinetic_energy_pre_J
+    assert not m.evaluate(S.q, S.qd, alpha_rad=45 * DEG).energy_gain
+    out = m.evaluate_batch(S.q, S.qd, alpha_rad=np.array([5, 45]) * DEG, mu=1.0, on_invalid="mask")
+    assert list(out["status"]) == [5, 0] and list(out["energy_gain"]) == [False, False]
+    out = m.evaluate_batch(S.q, S.qd, alpha_rad=np.array([5, 45]) * DEG, mu=1.0, allow_energy_gain=True)
+    assert list(out["status"]) == [0, 0] and bool(out["energy_gain"][0])
+    K0, K1 = out["K_pre"], out["K_post"]
+    assert list(out["energy_gain"]) == list(K1 > K0 * (1 + 1e-9))
+    with pytest.raises(ParameterError, match="allow_energy_gain"):
+        m.evaluate(S.q, S.qd, allow_energy_gain="yes", **args)

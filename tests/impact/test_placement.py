@@ -72,9 +72,11 @@ def test_epsilon_constraint_and_pareto_front():
 @pytest.mark.parametrize("dx,objective", [(0.0, "Pn"), (0.03, "Pn"), (0.03, "gamma")])
 def test_placement_optimum_no_worse_than_dense_grid(dx, objective):
     prob = PlacementProblem(cond=ImpactConditions(dx_m=dx), n_phi=12, objective=objective)
-    opt = optimise_placement(prob, n_starts=3, seed=1)
+    opt = optimise_placement(prob, n_starts=3, seed=1, refine=False)
     grid = placement_grid(prob, n_xy=25, n_theta4=16)
-    assert opt.worst_objective <= grid.worst_objective.min() * (1 + 1e-9)
+    # same φ samples on both sides: the NLP is no worse than the dense grid
+    assert opt.sampled_worst_objective <= grid.worst_objective.min() * (1 + 1e-9)
+    assert opt.n_phi_used == 12 and opt.worst_objective >= opt.sampled_worst_objective
     # the optimum is feasible: inside the rectangle, |θ2| within the margin
     assert prob.x_range_m[0] - 1e-9 <= opt.x_m <= prob.x_range_m[1] + 1e-9
     assert prob.y_range_m[0] - 1e-9 <= opt.y_m <= prob.y_range_m[1] + 1e-9
@@ -85,14 +87,59 @@ def test_refinement_lowers_the_continuous_worst_case():
     from pegvib_opt.impact.placement import _worst, refine_placement
 
     prob = PlacementProblem(cond=ImpactConditions(dx_m=0.03), n_phi=8, objective="gamma")
-    opt = optimise_placement(prob, n_starts=2, seed=0)
+    opt = optimise_placement(prob, n_starts=2, seed=0, refine=False)
     dense = np.arange(180) * 2 * math.pi / 180
     before, _, _ = _worst(prob, np.array([opt.theta2_rad]), np.array([opt.theta4_rad]), dense)
     ref = refine_placement(prob, opt, n_check=180)
     after, _, _ = _worst(prob, np.array([ref.theta2_rad]), np.array([ref.theta4_rad]), dense)
     assert ref.n_phi_used > 8
     assert after[0] <= before[0] * (1 + 1e-9)
-    assert opt.worst_objective <= before[0]  # sampling underestimates the continuous worst case
+    assert opt.sampled_worst_objective <= before[0]  # sampling underestimates the continuous worst case
+    assert opt.worst_objective >= before[0] * (1 - 1e-12)  # the verified one does not
+
+
+@pytest.mark.parametrize("dx,objective", [(0.0, "Pn"), (0.03, "gamma"), (0.03, "weighted")])
+def test_returned_worst_case_is_verified_against_3600_angles(dx, objective):
+    """The API's worst case is within 1e-6 (relative) of a dense 3,600-angle evaluation
+    and never below it; the sampled epigraph value alone is not."""
+    prob = PlacementProblem(cond=ImpactConditions(dx_m=dx), n_phi=8, objective=objective)
+    opt = optimise_placement(prob, n_starts=2, seed=0, max_refine=2, n_check=360)
+    dense = np.arange(3600) * 2 * math.pi / 3600
+    w3600, wP, _ = _worst_dense(prob, opt, dense)
+    assert w3600 * (1 - 1e-12) <= opt.worst_objective <= w3600 * (1 + 1e-6)
+    assert opt.worst_Pn_Ns == pytest.approx(wP, rel=1e-6)
+    assert opt.sampled_worst_objective <= opt.worst_objective * (1 + 1e-12)
+    assert math.isfinite(opt.worst_phi_rad) and opt.n_phi_checked > 360
+
+
+def _worst_dense(prob, opt, dense):
+    from pegvib_opt.impact.placement import worst_over_phi
+
+    w, wP, wg = worst_over_phi(prob, np.array([opt.theta2_rad]), np.array([opt.theta4_rad]), dense)
+    return float(w[0]), float(wP[0]), float(wg[0])
+
+
+def test_unreachable_region_fails_fast_and_redraws_are_bounded():
+    far = PlacementProblem(x_range_m=(2.0, 3.0), y_range_m=(2.0, 3.0))
+    with pytest.raises(ParameterError, match="unreachable"):
+        optimise_placement(far, n_starts=1)
+    hole = PlacementProblem(x_range_m=(-0.05, 0.05), y_range_m=(-0.05, 0.05))  # inside the inner radius
+    with pytest.raises(ParameterError, match="unreachable"):
+        optimise_placement(hole, n_starts=1)
+    # reachable only in a sliver: the start draws are capped and the failure names the cap
+    sliver = PlacementProblem(x_range_m=(0.0, 0.8875), y_range_m=(-0.0001, 0.0001), theta2_min_deg=15.0)
+    with pytest.raises(ModelError, match="draws"):
+        optimise_placement(sliver, n_starts=2, max_draws=1)
+
+
+def test_strict_friction_law_keeps_placement_physical():
+    """Default conditions refuse energy gains: the optimum's every φ is a physical impact."""
+    prob = PlacementProblem(cond=ImpactConditions(mu=0.6, alpha_rad=20 * DEG), n_phi=8)
+    opt = optimise_placement(prob, n_starts=2, seed=0, max_refine=3, n_check=180)
+    assert not opt.energy_gain
+    paper = PlacementProblem(cond=ImpactConditions(mu=0.6, alpha_rad=20 * DEG, allow_energy_gain=True), n_phi=8)
+    grid = placement_grid(paper, n_xy=9, n_theta4=4)
+    assert "energy_gain" in grid and grid.energy_gain.dtype == bool
 
 
 def test_on_axis_worst_case_depends_only_on_radius():

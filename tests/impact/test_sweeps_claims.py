@@ -86,10 +86,14 @@ def test_energy_never_rises_without_friction():
 
 
 def test_claims_table_layout_and_analytic_rows():
-    s = SweepSetting(ranges=RANGES)
+    from pegvib_opt.errors import ModelError
     from pegvib_opt.workflows.impact import FIGURES
 
+    with pytest.raises(ModelError, match="kinetic energy gain"):  # strict by default: μ up to 1 adds energy
+        sweep_grid(SweepSetting(ranges=RANGES), *FIGURES["fig2_11_12"], 5)
+    s = SweepSetting(ranges=RANGES, allow_energy_gain=True)  # the paper's law, gains marked
     grids = {k: sweep_grid(s, *FIGURES[k], 5) for k in cc.GRIDS_NEEDED}
+    assert grids["fig2_11_12"].energy_gain.any() and not grids["fig2_15_16"].energy_gain.any()
     df = cc.impact_claims(s, grids, seed=1, n_random=10).frame()
     assert tuple(df.columns) == COLUMNS and len(df) == 15
     assert set(df.rule) == {"qualitative"}
