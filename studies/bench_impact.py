@@ -124,7 +124,8 @@ def main(argv=None) -> int:
 
     def loop_eval():
         for i in range(L):
-            m.evaluate(q[i], qd[i], alpha_rad=al[i], phi_rad=ph[i], e=e[i], mu=mu, params=pv)
+            m.evaluate(q[i], qd[i], alpha_rad=al[i], phi_rad=ph[i], e=e[i], mu=mu, params=pv,
+                       allow_energy_gain=True)  # random points: the paper's law as printed
 
     t_e = _timeit(loop_eval, 1.0) / L
     model, fid = scara_manipulator().to_pinocchio()
@@ -141,7 +142,7 @@ def main(argv=None) -> int:
     # one placement solve (build excluded), 24 phi samples
     prob = PlacementProblem()
     t0 = time.perf_counter()
-    opt = optimise_placement(prob, n_starts=3, seed=0)
+    opt = optimise_placement(prob, n_starts=3, seed=0, refine=False)
     t_total = time.perf_counter() - t0
     solves = opt.starts.solve_time_s.to_numpy()
 

@@ -147,8 +147,10 @@ class ImpactModel:
             if k not in self.param_names or kind not in _PARAM_KINDS:
                 raise ParameterError(f"param_kinds: {k!r} must be a parameter name with a kind in "
                                      f"{_PARAM_KINDS} (got {kind!r})")
-        for k, val in zip(self.param_names, self.param_values, strict=True):
-            self._check_param(k, np.array([val]))
+        kinds = [self.param_kinds.get(k, "finite") for k in self.param_names]
+        self._positive = np.array([k == "positive" for k in kinds], bool)
+        self._nonnegative = np.array([k == "nonnegative" for k in kinds], bool)
+        self._check_vector(self.param_values)
         q, qd = ca.SX.sym("q", n), ca.SX.sym("qd", n)
         alpha, phi, dx, dy = (ca.SX.sym(s) for s in ("alpha", "phi", "dx", "dy"))
         e, mu, mup = ca.SX.sym("e"), ca.SX.sym("mu"), ca.SX.sym("mu_prime")
@@ -246,9 +248,15 @@ class ImpactModel:
         arr = _v.finite_array("params", params).reshape(-1)
         if arr.size != self.param_values.size:
             raise ParameterError(f"params must have {self.param_values.size} entries (got {arr.size})")
-        for k, val in zip(self.param_names, arr, strict=True):
-            self._check_param(k, val)
+        self._check_vector(arr)
         return arr
+
+    def _check_vector(self, arr: np.ndarray) -> None:
+        """Ranges of a full parameter vector (one vectorised test, then the first bad name)."""
+        bad = (self._positive & ~(arr > 0)) | (self._nonnegative & ~(arr >= 0))
+        if bad.any():
+            i = int(np.argmax(bad))
+            self._check_param(self.param_names[i], arr[i])
 
     def _check_param(self, name: str, values) -> None:
         """Range of one geometry parameter (``param_kinds``): masses, lengths and radii

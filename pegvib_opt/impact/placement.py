@@ -316,7 +316,8 @@ def _feasible_region_check(problem: PlacementProblem) -> None:
 
 def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_starts: int = 6,
                        seed: int = 0, refine: bool = True, n_check: int = 720,
-                       max_refine: int = 10, max_draws: int = 200) -> PlacementOptimum:
+                       max_refine: int = 10, max_draws: int = 200,
+                       extra_starts: tuple = ()) -> PlacementOptimum:
     """Min–max placement by IPOPT: variables (x, y, θ4, s), minimise s subject to
     f(x, y, θ4; φ_k) ≤ s for every φ sample, |cos θ2| ≤ cos(θ2_min) (reachable, away from
     singularities) and the table rectangle; θ2 from IK on each elbow branch. ``n_starts``
@@ -325,7 +326,11 @@ def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_star
     :class:`ParameterError` before any work). The best converged solution is refined by
     the exchange method (``refine``, :func:`refine_placement`, at most ``max_refine``
     re-solves) and its worst case **verified** over the continuous φ
-    (:func:`~.phi_worst.verified_worst` with ``n_check`` dense angles)."""
+    (:func:`~.phi_worst.verified_worst` with ``n_check`` dense angles). With ``refine``
+    the best converged solution of each elbow branch is refined and the one with the
+    lower verified worst case returned (the best sampled optimum is not always the best
+    continuous one). ``extra_starts``: more starts ``(x_m, y_m, theta4_rad, branch)``,
+    e.g. the best point of a :func:`placement_grid`."""
     n_starts = _v.positive_int("n_starts", n_starts)
     max_draws = _v.positive_int("max_draws", max_draws)
     if not isinstance(refine, bool):
@@ -335,9 +340,24 @@ def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_star
     a1, a2 = prm.a1_m, prm.a2_m
     cmax = math.cos(problem.theta2_min_deg * DEG)
     rng = np.random.default_rng(seed)
-    rows, best = [], None
+    rows, best, per_branch = [], None, {}
+    extra = [tuple(float(v) for v in st) for st in extra_starts]
+    for st in extra:
+        if len(st) != 4 or st[3] not in (1.0, -1.0):
+            raise ParameterError(f"extra_starts entries must be (x_m, y_m, theta4_rad, branch=+1/-1) (got {st})")
     for branch in (1, -1):
         solve = _placement_solver(problem, branch, problem.phis)
+        for x0, y0, t40, _ in (st for st in extra if st[3] == branch):
+            _, t20 = inverse_kinematics(x0, y0, prm, branch=branch)
+            w0, _, _ = worst_over_phi(problem, np.array([t20]), np.array([t40]))
+            if np.isfinite(w0[0]):
+                zv, ok, status, iters, dt = solve([x0, y0, t40, float(w0[0])])
+                rows.append({"branch": branch, "x0_m": x0, "y0_m": y0, "theta4_0_deg": t40 / DEG,
+                             "x_m": zv[0], "y_m": zv[1], "theta4_deg": zv[2] / DEG, "s": zv[3],
+                             "success": ok, "status": f"extra start: {status}", "iterations": iters,
+                             "solve_time_s": dt})
+                if ok and (branch not in per_branch or zv[3] < per_branch[branch][0] - 1e-12):
+                    per_branch[branch] = (zv[3], branch, zv, dt)
         n_done, n_draws = 0, 0
         while n_done < n_starts:
             n_draws += 1
@@ -360,15 +380,18 @@ def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_star
             rows.append({"branch": branch, "x0_m": x0, "y0_m": y0, "theta4_0_deg": t40 / DEG,
                          "x_m": zv[0], "y_m": zv[1], "theta4_deg": zv[2] / DEG, "s": zv[3],
                          "success": ok, "status": status, "iterations": iters, "solve_time_s": dt})
-            if ok and (best is None or zv[3] < best[0] - 1e-12):
-                best = (zv[3], branch, zv, dt)
+            if ok and (branch not in per_branch or zv[3] < per_branch[branch][0] - 1e-12):
+                per_branch[branch] = (zv[3], branch, zv, dt)
     starts = pd.DataFrame(rows)
-    if best is None:
+    if not per_branch:
         raise ModelError("placement optimisation: IPOPT converged from no start")
-    _, branch, zv, dt = best
+    best = min(per_branch.values(), key=lambda b: b[0])
     if not refine:
+        _, branch, zv, dt = best
         return _optimum(problem, zv, branch, problem.phis, dt, starts, problem.n_phi, n_check=n_check)
-    return _exchange(problem, zv, branch, problem.phis, starts, n_check=n_check, max_iter=max_refine)
+    cands = [_exchange(problem, zv, branch, problem.phis, starts, n_check=n_check, max_iter=max_refine)
+             for _, branch, zv, _ in sorted(per_branch.values(), key=lambda b: b[0])]
+    return min(cands, key=lambda o: o.worst_objective)
 
 
 def refine_placement(problem: PlacementProblem, optimum: PlacementOptimum, *, n_check: int = 720,
@@ -380,7 +403,7 @@ def refine_placement(problem: PlacementProblem, optimum: PlacementOptimum, *, n_
     the epigraph value or ``max_iter`` re-solves were made (``refine_converged`` says
     which). The returned worst case is verified (:func:`~.phi_worst.verified_worst`)."""
     zv = np.array([optimum.x_m, optimum.y_m, optimum.theta4_rad, optimum.worst_objective])
-    phis = problem.phis if optimum.n_phi_used <= problem.n_phi else problem.phis
+    phis = problem.phis
     starts = optimum.starts if optimum.starts is not None else pd.DataFrame(
         [{"solve_time_s": optimum.solve_time_s}])
     return _exchange(problem, zv, optimum.branch, phis, starts, n_check=n_check, max_iter=max_iter, rtol=rtol)

@@ -234,9 +234,12 @@ class ScaraImpact:
     mu_prime: float | None = None
     dx_m: float = 0.0
     dy_m: float = 0.0
+    allow_energy_gain: bool = False
 
     def evaluate(self) -> ImpactResult:
+        """The impact (:meth:`ImpactModel.evaluate`; an energy gain is an error unless
+        ``allow_energy_gain``)."""
         m = scara_impact_model()
         return m.evaluate(self.state.q, self.state.qd, alpha_rad=self.alpha_rad, phi_rad=self.phi_rad,
                           e=self.e, mu=self.mu, mu_prime=self.mu_prime, dx_m=self.dx_m, dy_m=self.dy_m,
-                          params=self.params.vector())
+                          params=self.params.vector(), allow_energy_gain=self.allow_energy_gain)

@@ -144,13 +144,14 @@ def placement_study(cfg, base_cond, out: Path, progress: bool):
             prob = PlacementProblem(cond=cond, x_range_m=base.x_range_m, y_range_m=base.y_range_m,
                                     theta2_min_deg=base.theta2_min_deg, n_phi=base.n_phi, objective=obj)
             n_check = _v.positive_int("placement.check_n_phi", p["check_n_phi"])
-            opt = optimise_placement(prob, n_starts=p["n_starts"], seed=p["seed"], refine=p["refine"],
-                                     n_check=n_check)
             col = {"Pn": "worst_Pn_Ns", "gamma": "worst_gamma_deg"}.get(obj)
             if col is None:
                 raise ParameterError(f"placement.objectives: only 'Pn' and 'gamma' have maps (got {obj!r})")
             scale = 1.0 if obj == "Pn" else DEG
             gbest = grid.loc[grid[col].idxmin()]
+            opt = optimise_placement(prob, n_starts=p["n_starts"], seed=p["seed"], refine=p["refine"],
+                                     n_check=n_check, extra_starts=[(gbest.x_m, gbest.y_m, gbest.theta4_deg * DEG,
+                                                                     int(gbest.branch))])
             # both sides verified over the continuous φ: the NLP optimum against the grid's best point
             gv = verified_worst(prob, gbest.theta2_deg * DEG, gbest.theta4_deg * DEG, n_check=n_check)
             rows.append({"scenario": scen, "objective": obj, "objective_unit": objective_unit(obj),

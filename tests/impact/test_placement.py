@@ -130,6 +130,8 @@ def test_unreachable_region_fails_fast_and_redraws_are_bounded():
     sliver = PlacementProblem(x_range_m=(0.0, 0.8875), y_range_m=(-0.0001, 0.0001), theta2_min_deg=15.0)
     with pytest.raises(ModelError, match="draws"):
         optimise_placement(sliver, n_starts=2, max_draws=1)
+    with pytest.raises(ParameterError, match="extra_starts"):
+        optimise_placement(PlacementProblem(), n_starts=1, extra_starts=[(0.5, 0.0, 0.0, 2)])
 
 
 def test_strict_friction_law_keeps_placement_physical():
