@@ -237,9 +237,12 @@ def placement_map(grid: pd.DataFrame, column: str = "worst_objective"):
     return xs, ys, Z
 
 
-def _placement_solver(problem: PlacementProblem, branch: int, phis: np.ndarray):
-    """IPOPT solver of the epigraph NLP on one elbow branch for the given φ samples
-    (with the strict friction law also ``K' ≤ K`` at every sample)."""
+def _placement_solver(problem: PlacementProblem, branch: int, n_slots: int):
+    """IPOPT solver of the epigraph NLP on one elbow branch with ``n_slots`` φ samples as
+    NLP parameters (with the strict friction law also ``K' ≤ K`` at every sample), built
+    once: ``solve(z0, phis)`` takes up to ``n_slots`` samples and pads the rest with the
+    first one (a repeated constraint changes nothing), so the exchange method re-solves
+    without rebuilding the NLP and its derivatives."""
     cond, prm = problem.cond, problem.cond.params
     a1, a2 = prm.a1_m, prm.a2_m
     cmax = math.cos(problem.theta2_min_deg * DEG)
@@ -247,12 +250,13 @@ def _placement_solver(problem: PlacementProblem, branch: int, phis: np.ndarray):
     X, Y, T4, S = z[0], z[1], z[2], z[3]
     c = (X * X + Y * Y - a1 * a1 - a2 * a2) / (2 * a1 * a2)
     m = scara_impact_model()
-    K = phis.size
+    K = int(n_slots)
+    P = ca.SX.sym("phi", K)
     t2 = branch * ca.acos(ca.fmin(ca.fmax(c, -1 + 1e-12), 1 - 1e-12))
     t1 = ca.atan2(Y, X) - ca.atan2(a2 * ca.sin(t2), a1 + a2 * ca.cos(t2))
     q = ca.vertcat(t1, t2, D3_NOMINAL_M, T4)
     res = m.function.map(K)(ca.repmat(q, 1, K), ca.repmat(ca.DM(cond.qd), 1, K), cond.alpha_rad,
-                            ca.DM(phis).T, cond.dx_m, cond.dy_m, cond.e, cond.mu, cond.mup,
+                            P.T, cond.dx_m, cond.dy_m, cond.e, cond.mu, cond.mup,
                             ca.repmat(ca.DM(prm.vector()), 1, K))
     out = dict(zip(m.output_names, res, strict=True))
     f = problem.combine(out["Pn"], out["gamma"])
@@ -263,13 +267,17 @@ def _placement_solver(problem: PlacementProblem, branch: int, phis: np.ndarray):
         g.append((out["K_post"] - out["K_pre"] * (1 + ENERGY_RTOL)).T)
         lbg += [-ca.inf] * K
         ubg += [0.0] * K
-    solver = ca.nlpsol("place", "ipopt", {"x": z, "f": S, "g": ca.vertcat(*g)}, _IPOPT)
+    solver = ca.nlpsol("place", "ipopt", {"x": z, "f": S, "g": ca.vertcat(*g), "p": P}, _IPOPT)
     lbx = [problem.x_range_m[0], problem.y_range_m[0], -2 * math.pi, -ca.inf]
     ubx = [problem.x_range_m[1], problem.y_range_m[1], 2 * math.pi, ca.inf]
 
-    def solve(z0):
+    def solve(z0, phis):
+        phis = np.asarray(phis, float)
+        if not 1 <= phis.size <= K:
+            raise ModelError(f"placement solver: {phis.size} phi samples for {K} slots")
+        pv = np.concatenate([phis, np.full(K - phis.size, phis[0])])
         t0 = time.perf_counter()
-        r = solver(x0=z0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        r = solver(x0=z0, p=pv, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         dt = time.perf_counter() - t0
         st = solver.stats()
         zv = np.array(r["x"]).ravel()
@@ -281,7 +289,7 @@ def _placement_solver(problem: PlacementProblem, branch: int, phis: np.ndarray):
 
 def _joints(problem, zv, branch):
     t1, t2 = inverse_kinematics(zv[0], zv[1], problem.cond.params, branch=branch)
-    return float(t1), float(t2), (zv[2] + math.pi) % (2 * math.pi) - math.pi
+    return float(t1), float(t2), float((zv[2] + math.pi) % (2 * math.pi) - math.pi)
 
 
 def _optimum(problem, zv, branch, phis, dt, starts, n_phi_used, *, n_check, converged=True):
@@ -333,6 +341,7 @@ def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_star
     e.g. the best point of a :func:`placement_grid`."""
     n_starts = _v.positive_int("n_starts", n_starts)
     max_draws = _v.positive_int("max_draws", max_draws)
+    max_refine = _v.positive_int("max_refine", max_refine)
     if not isinstance(refine, bool):
         raise ParameterError(f"refine must be True or False (got {refine!r})")
     _feasible_region_check(problem)
@@ -340,18 +349,19 @@ def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_star
     a1, a2 = prm.a1_m, prm.a2_m
     cmax = math.cos(problem.theta2_min_deg * DEG)
     rng = np.random.default_rng(seed)
-    rows, best, per_branch = [], None, {}
+    rows, per_branch, solvers = [], {}, {}
     extra = [tuple(float(v) for v in st) for st in extra_starts]
     for st in extra:
         if len(st) != 4 or st[3] not in (1.0, -1.0):
             raise ParameterError(f"extra_starts entries must be (x_m, y_m, theta4_rad, branch=+1/-1) (got {st})")
     for branch in (1, -1):
-        solve = _placement_solver(problem, branch, problem.phis)
+        solve = _placement_solver(problem, branch, problem.n_phi + (max_refine if refine else 0))
+        solvers[branch] = solve
         for x0, y0, t40, _ in (st for st in extra if st[3] == branch):
             _, t20 = inverse_kinematics(x0, y0, prm, branch=branch)
             w0, _, _ = worst_over_phi(problem, np.array([t20]), np.array([t40]))
             if np.isfinite(w0[0]):
-                zv, ok, status, iters, dt = solve([x0, y0, t40, float(w0[0])])
+                zv, ok, status, iters, dt = solve([x0, y0, t40, float(w0[0])], problem.phis)
                 rows.append({"branch": branch, "x0_m": x0, "y0_m": y0, "theta4_0_deg": t40 / DEG,
                              "x_m": zv[0], "y_m": zv[1], "theta4_deg": zv[2] / DEG, "s": zv[3],
                              "success": ok, "status": f"extra start: {status}", "iterations": iters,
@@ -375,7 +385,7 @@ def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_star
             w0, _, _ = worst_over_phi(problem, np.array([t20]), np.array([t40]))
             if not np.isfinite(w0[0]):
                 continue
-            zv, ok, status, iters, dt = solve([x0, y0, t40, float(w0[0])])
+            zv, ok, status, iters, dt = solve([x0, y0, t40, float(w0[0])], problem.phis)
             n_done += 1
             rows.append({"branch": branch, "x0_m": x0, "y0_m": y0, "theta4_0_deg": t40 / DEG,
                          "x_m": zv[0], "y_m": zv[1], "theta4_deg": zv[2] / DEG, "s": zv[3],
@@ -389,7 +399,8 @@ def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_star
     if not refine:
         _, branch, zv, dt = best
         return _optimum(problem, zv, branch, problem.phis, dt, starts, problem.n_phi, n_check=n_check)
-    cands = [_exchange(problem, zv, branch, problem.phis, starts, n_check=n_check, max_iter=max_refine)
+    cands = [_exchange(problem, zv, branch, problem.phis, starts, n_check=n_check, max_iter=max_refine,
+                       solve=solvers[branch])
              for _, branch, zv, _ in sorted(per_branch.values(), key=lambda b: b[0])]
     return min(cands, key=lambda o: o.worst_objective)
 
@@ -409,9 +420,11 @@ def refine_placement(problem: PlacementProblem, optimum: PlacementOptimum, *, n_
     return _exchange(problem, zv, optimum.branch, phis, starts, n_check=n_check, max_iter=max_iter, rtol=rtol)
 
 
-def _exchange(problem, zv, branch, phis, starts, *, n_check, max_iter, rtol=1e-6):
+def _exchange(problem, zv, branch, phis, starts, *, n_check, max_iter, rtol=1e-6, solve=None):
     n_check = _v.positive_int("n_check", n_check)
     max_iter = _v.positive_int("max_iter", max_iter)
+    if solve is None:
+        solve = _placement_solver(problem, branch, len(phis) + max_iter)
     dense = np.arange(n_check) * 2 * math.pi / n_check
     phis, rows, converged = np.asarray(phis, float).copy(), [starts], False
     for _ in range(max_iter):
@@ -425,9 +438,8 @@ def _exchange(problem, zv, branch, phis, starts, *, n_check, max_iter, rtol=1e-6
             converged = True
             break
         phis = np.append(phis, dense[k])
-        solve = _placement_solver(problem, branch, phis)
         s0 = float(np.nanmax(o["objective"][~bad])) if (~bad).any() else float(zv[3])
-        zn, ok, status, iters, dt = solve([zv[0], zv[1], zv[2], s0])
+        zn, ok, status, iters, dt = solve([zv[0], zv[1], zv[2], s0], phis)
         rows.append(pd.DataFrame([{"branch": branch, "x0_m": zv[0], "y0_m": zv[1], "theta4_0_deg": zv[2] / DEG,
                                    "x_m": zn[0], "y_m": zn[1], "theta4_deg": zn[2] / DEG, "s": zn[3],
                                    "success": ok, "status": f"refine {phis.size} phi: {status}",
