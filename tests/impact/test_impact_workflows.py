@@ -40,7 +40,7 @@ def test_impact_study_small_run(tmp_path):
 def test_impact_study_rejects_unknown_keys(tmp_path):
     with pytest.raises(ParameterError, match="unknown key"):
         wi.run({"nominal": {"thetaX_deg": 1.0}}, tmp_path, progress=False)
-    with pytest.raises(ParameterError, match="unknown SCARA parameter"):
+    with pytest.raises(ParameterError, match="unknown key 'robot.m9_kg'"):
         wi.run({"robot": {"m9_kg": 1.0}}, tmp_path, progress=False)
     with pytest.raises(ParameterError, match="ranges.e"):
         wi.run({"ranges": {"e": [1.0, 0.0]}}, tmp_path, progress=False)
@@ -74,10 +74,11 @@ def test_cli_impact_json_and_errors(capsys):
 
 
 def test_cli_impact_energy_gain_needs_the_opt_in(capsys):
-    assert cli_main(["impact", "--mu", "3"]) == 2
+    gain = ["impact", "--mu", "1", "--alpha-deg", "5"]  # flat chamfer, strong friction: +15 % energy
+    assert cli_main(gain) == 2
     err = capsys.readouterr().err
     assert "kinetic energy gain" in err and "--allow-energy-gain" in err and err.count("\n") == 1
-    assert cli_main(["impact", "--mu", "3", "--allow-energy-gain", "--json"]) == 0
+    assert cli_main([*gain, "--allow-energy-gain", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["energy_gain"] is True and out["kinetic_energy_post_J"] > out["kinetic_energy_pre_J"]
     assert cli_main(["impact", "--json"]) == 0
