@@ -40,6 +40,13 @@ VALID_SUBRANGE = {
     ("impact", "--theta2-deg"): (10.0, 170.0),  # 0 and 180 are the singular arm
     ("impact", "--speed-m-s"): (0.001, 10.0),  # the peg must approach the chamfer
     ("impact", "--d3-m"): (-1.0, 1.0),
+    # beyond these (other options at their defaults) the contact does not approach the
+    # chamfer, or the paper's friction law adds kinetic energy: a ModelError unless
+    # --allow-energy-gain (README, chapter 2 "Physics guard")
+    ("impact", "--mu"): (0.0, 1.0),
+    ("impact", "--mu-prime"): (0.0, 1.0),
+    ("impact", "--theta1-dot-rad-s"): (-0.1, 100.0),
+    ("impact", "--theta2-dot-rad-s"): (-0.4, 0.0),
 }
 #: extra arguments that keep a valid single evaluation short
 FAST_ARGS = {"sweep-time": ["--t-max-s", "5"], "engage": ["--t-max-s", "5"]}
