@@ -117,7 +117,10 @@ class ImpactModel:
 
     ``sym`` is a :class:`SymbolicManipulator` whose constants may depend on the symbol
     vector ``params`` (e.g. link masses and lengths, see :mod:`pegvib_opt.scara`);
-    ``param_values`` are its nominal values and ``param_names`` their names.
+    ``param_values`` are its nominal values and ``param_names`` their names;
+    ``param_kinds`` (name → ``"positive"``, ``"nonnegative"`` or ``"finite"``, the
+    default) is the range every entry point checks for values given through ``params=``
+    (the SCARA: masses, lengths, radii > 0, motor inertias >= 0).
 
     :attr:`function` is a ``casadi.Function`` with inputs ``q, qd, alpha, phi, dx, dy, e,
     mu, mu_prime, p`` and outputs ``Pn, Pt, Ptp, qd_post, vn_pre, …, gamma, K_pre, K_post``
