@@ -45,7 +45,6 @@ class Scenario(Section):
     insertion_speed_m_s: Opt[Real(gt=0, le=10)] = num(None, gt=0, le=10, unit="m/s")
     dx_m: Opt[Real(ge=-1, le=1)] = num(None, ge=-1, le=1, unit="m")
     dy_m: Opt[Real(ge=-1, le=1)] = num(None, ge=-1, le=1, unit="m")
-    allow_energy_gain: Opt[StrictBool] = Field(None, description="true or false")
 
 
 class Configuration(Section):
