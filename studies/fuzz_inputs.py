@@ -105,7 +105,11 @@ def fuzz_cli(t: Tally, timeout: float) -> None:
                  ["study-impact", "--set", "robot.m3_kg=8", "--set", "robot.m3_kg=9"],
                  ["study-engagement", "--set", "run.seed=-1"],
                  ["study-frequency-ratio", "--set", "sweep.omega_rad_s=abc"],
-                 ["check-config", "/nonexistent.toml"], ["init-config", "nope"]):
+                 ["check-config", "/nonexistent.toml"], ["check-config", "/tmp"],
+                 ["init-config", "nope"], ["init-config", "impact", "/proc/x.toml"],
+                 ["init-config", "impact", "/nonexistent/x.toml"],
+                 ["report", "--results", "/nonexistent"], ["report", "--out", "/proc/x.html"],
+                 ["report", "--out", "/sys/x.html"]):
         _cli_case(t, "CLI", argv, timeout)
 
 
@@ -130,8 +134,9 @@ def fuzz_study_set(t: Tally, timeout: float, quick: bool) -> None:
             for i, (leaf, value) in enumerate(iter_bad_study_cases(study)):
                 if isinstance(value, dict) or (quick and i % 4):
                     continue
-                out = str(Path(d) / "out")
-                _cli_case(t, "CLI", [_STUDY_COMMANDS[study], "--out", out, "--no-progress",
+                out = str(Path(d) / f"out{study}{i}")  # fresh per case
+                cmd = _STUDY_COMMANDS.get(study, f"study-{study.replace('_', '-')}")
+                _cli_case(t, "CLI", [cmd, "--out", out, "--no-progress",
                                      "--set", f"{leaf.key}={_toml_text(value)}"], timeout,
                           leaf.path[-1])
                 if Path(out).exists():
@@ -192,8 +197,10 @@ def fuzz_output_folder(t: Tally, timeout: float) -> None:
             faults = [str(f), str(f / "out"), "/proc/fuzz_out", "/sys/fuzz_out"]
             if ro is not None:
                 faults.append(str(ro / "out"))
-            for cmd in ("study-frequency-ratio", "study-impact", "optimise-placement",
-                        "study-engagement"):
+            from pegvib_opt.schemas import STUDIES
+
+            for cmd in sorted({_STUDY_COMMANDS.get(s, f"study-{s.replace('_', '-')}")
+                               for s in STUDIES}):
                 for out in faults:
                     _cli_case(t, "output folder", [cmd, "--out", out, "--no-progress"], timeout,
                               "output folder")
@@ -241,7 +248,9 @@ def _api_cases():
             (f"engagement_time_stats(t_max_s={v!r})", lambda v=v: engagement_time_stats(
                 path, tol, unc, t_max_s=v)),
             (f"BenchParams(sample_rate_hz={v!r})", lambda v=v: BenchParams(sample_rate_hz=v)),
-            (f"BenchParams(stop_delay_s={v!r})", lambda v=v: BenchParams(stop_delay_s=v)),
+            # 0 s is a valid (ideal) stop delay for the bench: not a bad value there
+            (f"BenchParams(stop_delay_s={v!r})", lambda v=v: BenchParams(stop_delay_s=v))
+            if v != 0.0 else None,
             (f"StrategyParams(h_t_m={v!r})", lambda v=v: StrategyParams(h_t_m=v)),
         ]
     for v in (nan, inf, -0.5, 1.5, "0.5", True):

@@ -30,7 +30,7 @@ def _common(p) -> None:
                    default=None,
                    help="side of the tolerance box T (mm); default: from the Table 3.1 parts")
     p.add_argument("--safety-factor", type=real("safety-factor", 1, 10), default=1.0,
-                   help="amplitude safety factor on Eq 3.3, in [1, 10]")
+                   help="amplitude safety factor on Eq 3.3")
     p.add_argument("--k", type=real("k", 1e-3, 10), default=1.1,
                    help="frequency ratio k")
     p.add_argument("--json", action="store_true", help="print strict JSON")
@@ -131,6 +131,7 @@ def _cmd_sweep(args) -> int:
                 "coverage_fraction_at_t_max": c.fraction_at_t_max,
                 "resolution_mm": c.resolution_m * 1e3})
     s = engagement_time_stats(path, tol, unc, t_max_s=args.t_max_s, resolution_m=res)
+    reasons["engagement_worst_s"] = s.worst_reason  # worst_s: guaranteed upper bound
     out.update({"engagement_mean_s": s.mean_s, "engagement_median_s": s.median_s,
                 "engagement_p95_s": s.p95_s, "engagement_worst_s": s.worst_s,
                 "engagement_fraction": s.fraction_engaged})

@@ -8,6 +8,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from pegvib_opt.claims import COLUMNS
 from pegvib_opt.config import load_toml
 from pegvib_opt.errors import ParameterError
 from pegvib_opt.workflows.frequency_ratio import axis, run
@@ -52,13 +53,16 @@ def test_outputs_exist_with_units_and_inputs(study):
 
 def test_reproduction_table_covers_chapter_3_numbers(study):
     out, _ = study
-    rep = pd.read_csv(out / "reproduction.csv")
-    assert list(rep.columns) == ["claim", "paper", "ours", "verdict", "reason"]
+    rep = pd.read_csv(out / "reproduction.csv", keep_default_na=False)
+    assert tuple(rep.columns) == COLUMNS
     text = " ".join(rep.claim)
     for needle in ("4.5", "3.18", "Example 1 sweep time", "Fig 3.8", "Fig 3.9", "Fig 3.10",
                    "Example 2", "Fig 3.12", "Fig 3.13(a)", "2.92", "1.58", "Eq 3.7", "Eq 3.9"):
         assert needle in text, needle
-    assert set(rep.verdict) <= {"reproduced", "close", "differs", "partly", "reference"}
+    assert set(rep.verdict) <= {"reproduced", "close", "differs", "holds", "partly",
+                                "contradicted", "reference"}
+    numeric = rep[rep.rule == "paper_precision"]
+    assert len(numeric) >= 8 and (numeric.unit.isin(["mm", "rad/s", "s", ""])).all()
     assert (out / "reproduction.md").read_text().startswith("| claim")
     # the paper's 4.71 s is reported beside ours, not replaced by it
     row = rep[rep.claim.str.contains("Example 1 sweep time")].iloc[0]
@@ -76,7 +80,8 @@ def test_provenance(study):
 def test_rerun_resumes_from_cache_and_storage(study):
     out, first = study
     res = run(reduced_config(), out, progress=False)
-    assert res["wall_time_s"] < first["wall_time_s"]
+    # (no wall-time comparison: timings are for benchmarks, not tests, on a shared machine)
+    assert any((out / ".cache").rglob("*.pkl")) or any((out / ".cache").rglob("output*"))
     pd.testing.assert_frame_equal(res["optuna"], first["optuna"])
 
 
@@ -85,6 +90,16 @@ def test_unknown_key_is_rejected(tmp_path):
     cfg["sweep"]["omgea_rad_s"] = 4.0
     with pytest.raises(ParameterError, match="omgea_rad_s"):
         run(cfg, tmp_path, progress=False)
+
+
+def test_an_empty_file_is_the_default_study(tmp_path):
+    from pegvib_opt.schemas import study_defaults
+    from pegvib_opt.workflows._frequency_ratio_config import settings
+
+    s = settings({}, tmp_path, False)  # an empty file is the default study, not a skipped one
+    assert s.cfg == study_defaults("frequency_ratio")
+    assert s.omega == 4.0 and s.reading.label == "centered/uncertainty"
+    assert s.cfg["ratio"]["enabled"] and s.cfg["paths"]["enabled"] and s.cfg["optuna"]["ratios"]
 
 
 def test_axis_spec():
@@ -120,3 +135,33 @@ def test_default_study_file_runs_end_to_end(tmp_path):
     assert (tmp_path / "optuna.db").exists()
     opt = res["optuna"]
     assert (opt.optuna_time_s >= opt.grid_time_s * 0.5).all()  # real evaluations, not stubs
+
+
+def test_reproduction_table_rebuilds_from_the_written_tables(study):
+    """The table is a pure function of the study's outputs (no rerun needed)."""
+    import numpy as np
+
+    from pegvib_opt.geometry import PegHole
+    from pegvib_opt.search.analysis import robust_k_study
+    from pegvib_opt.search.reproduction import KThetaMap, reproduction_table
+
+    out, res = study
+    maps = {}
+    for name in ("fig3_8", "fig3_9", "fig3_10", "fig3_11", "fig3_10_coverage"):
+        df = pd.read_csv(out / f"{name}_map.csv")
+        k, th = np.unique(df.k), np.unique(df.theta_deg)
+        maps[name] = KThetaMap(k, th, df.sweep_time_s.to_numpy().reshape(k.size, th.size))
+    cfg = reduced_config()
+    r = pd.read_csv(out / "fig3_12_ratio_map.csv")
+    ratios, k = np.unique(r.ratio_u_over_t), np.unique(r.k)
+    times = r.pivot(index="k", columns="ratio_u_over_t", values="sweep_time_s").to_numpy()
+    robust = robust_k_study(times, k, ratios, cfg["ratio"]["ratios"],
+                            k_range=tuple(cfg["ratio"]["robust_k_range"]))
+    rebuilt = reproduction_table(
+        parts=PegHole.from_mm(**cfg["parts"]), reading_label="centered/uncertainty",
+        examples=pd.read_csv(out / "examples.csv"), maps=maps, robust=robust,
+        paths=pd.read_csv(out / "fig3_13_paths.csv"))
+    written = res["reproduction"]
+    assert list(rebuilt.claim) == list(written.claim)
+    assert list(rebuilt.verdict) == list(written.verdict)
+    assert list(rebuilt.ours) == list(written.ours)
