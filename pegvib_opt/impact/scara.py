@@ -34,6 +34,7 @@ from .. import _validate as _v
 from ..errors import ParameterError
 from .manipulator import DHJoint, LinkInertia, SerialManipulator, SymbolicManipulator
 from .model import ImpactModel, ImpactResult
+from .nominal import D3_NOMINAL_M
 
 __all__ = [
     "ScaraParameters",
@@ -44,8 +45,9 @@ __all__ = [
     "link12_pseudo_inertia",
     "cylinder_pseudo_inertia",
     "PARAMETER_NAMES",
+    "PARAMETER_KINDS",
+    "D3_NOMINAL_M",
 ]
-
 
 @dataclass(frozen=True)
 class ScaraParameters:
@@ -79,14 +81,9 @@ class ScaraParameters:
     ag_m: float = 0.0
 
     def __post_init__(self):
+        check = {"nonnegative": _v.nonnegative, "finite": _v.finite, "positive": _v.positive}
         for f in fields(self):
-            val = getattr(self, f.name)
-            if f.name.startswith("I"):
-                object.__setattr__(self, f.name, _v.nonnegative(f.name, val))
-            elif f.name in ("ag_m", "d1_m"):
-                object.__setattr__(self, f.name, _v.finite(f.name, val))
-            else:
-                object.__setattr__(self, f.name, _v.positive(f.name, val))
+            object.__setattr__(self, f.name, check[PARAMETER_KINDS[f.name]](f.name, getattr(self, f.name)))
 
     def vector(self) -> np.ndarray:
         return np.array([getattr(self, n) for n in PARAMETER_NAMES], float)
@@ -101,6 +98,10 @@ class ScaraParameters:
 
 
 PARAMETER_NAMES = tuple(f.name for f in fields(ScaraParameters))
+PARAMETER_KINDS = {n: ("nonnegative" if n.startswith("I") else "finite" if n in ("ag_m", "d1_m") else "positive")
+                   for n in PARAMETER_NAMES}
+"""Valid range of each parameter (as :class:`ScaraParameters` checks it): masses,
+lengths and radii > 0, motor inertias >= 0, d1 and the tool offset any finite value."""
 
 
 @dataclass(frozen=True)
@@ -112,7 +113,7 @@ class ScaraState:
 
     theta1_rad: float = 0.0
     theta2_rad: float = math.pi / 2
-    d3_m: float = 0.2
+    d3_m: float = D3_NOMINAL_M
     theta4_rad: float = 0.0
     theta1_dot_rad_s: float = 0.0
     theta2_dot_rad_s: float = 0.0
@@ -213,7 +214,8 @@ def scara_impact_model(*, singularity_tol: float = 1e-6) -> ImpactModel:
         p = ca.SX.sym("p", len(PARAMETER_NAMES))
         _MODEL = ImpactModel(_symbolic(p), params=p, param_values=ScaraParameters().vector(),
                              param_names=PARAMETER_NAMES, singularity_tol=singularity_tol,
-                             singularity_hint="stretched or folded SCARA arm, theta2 = 0 or pi")
+                             singularity_hint="stretched or folded SCARA arm, theta2 = 0 or pi",
+                             param_kinds=PARAMETER_KINDS)
     return _MODEL
 
 
@@ -232,9 +234,12 @@ class ScaraImpact:
     mu_prime: float | None = None
     dx_m: float = 0.0
     dy_m: float = 0.0
+    allow_energy_gain: bool = False
 
     def evaluate(self) -> ImpactResult:
+        """The impact (:meth:`ImpactModel.evaluate`; an energy gain is an error unless
+        ``allow_energy_gain``)."""
         m = scara_impact_model()
         return m.evaluate(self.state.q, self.state.qd, alpha_rad=self.alpha_rad, phi_rad=self.phi_rad,
                           e=self.e, mu=self.mu, mu_prime=self.mu_prime, dx_m=self.dx_m, dy_m=self.dy_m,
-                          params=self.params.vector())
+                          params=self.params.vector(), allow_energy_gain=self.allow_energy_gain)

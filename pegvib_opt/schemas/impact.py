@@ -6,9 +6,10 @@ Angles in degrees; SI otherwise.
 
 from typing import Optional
 
-from pydantic import Field, StrictFloat, StrictInt, model_validator
+from pydantic import Field, StrictBool, StrictFloat, StrictInt, model_validator
 
-from ._base import PairOf, Real, Section, integer, num, pair, seed
+from ..impact.nominal import NOMINAL_POINT as _N
+from ._base import PairOf, Real, Section, flag, integer, num, pair, seed
 
 Opt = Optional  # noqa: UP045 - pydantic evaluates these annotations at runtime on py3.10
 
@@ -47,22 +48,24 @@ class Robot(Section):
 
 
 class Nominal(Section):
-    theta1_deg: StrictFloat = num(0.0, ge=-360, le=360, unit="deg")
-    theta2_deg: StrictFloat = num(90.0, ge=-360, le=360, unit="deg")
-    d3_m: StrictFloat = num(0.2, ge=-10, le=10, unit="m")
-    theta4_deg: StrictFloat = num(0.0, ge=-360, le=360, unit="deg")
-    theta1_dot_rad_s: StrictFloat = num(0.0, ge=-100, le=100, unit="rad/s")
-    theta2_dot_rad_s: StrictFloat = num(0.0, ge=-100, le=100, unit="rad/s")
-    insertion_speed_m_s: StrictFloat = num(0.05, gt=0, le=10, unit="m/s")
-    theta4_dot_rad_s: StrictFloat = num(0.0, ge=-100, le=100, unit="rad/s")
-    alpha_deg: StrictFloat = num(45.0, gt=0, lt=90, unit="deg")
-    phi_deg: StrictFloat = num(45.0, ge=-360, le=360, unit="deg")
-    e: StrictFloat = num(0.3, ge=0, le=1)
-    mu: StrictFloat = num(0.2, ge=0, le=2)
+    """The point every sweep varies around; defaults from :data:`pegvib_opt.impact.nominal.NOMINAL_POINT`."""
+
+    theta1_deg: StrictFloat = num(_N["theta1_deg"], ge=-360, le=360, unit="deg")
+    theta2_deg: StrictFloat = num(_N["theta2_deg"], ge=-360, le=360, unit="deg")
+    d3_m: StrictFloat = num(_N["d3_m"], ge=-10, le=10, unit="m")
+    theta4_deg: StrictFloat = num(_N["theta4_deg"], ge=-360, le=360, unit="deg")
+    theta1_dot_rad_s: StrictFloat = num(_N["theta1_dot_rad_s"], ge=-100, le=100, unit="rad/s")
+    theta2_dot_rad_s: StrictFloat = num(_N["theta2_dot_rad_s"], ge=-100, le=100, unit="rad/s")
+    insertion_speed_m_s: StrictFloat = num(_N["insertion_speed_m_s"], gt=0, le=10, unit="m/s")
+    theta4_dot_rad_s: StrictFloat = num(_N["theta4_dot_rad_s"], ge=-100, le=100, unit="rad/s")
+    alpha_deg: StrictFloat = num(_N["alpha_deg"], gt=0, lt=90, unit="deg")
+    phi_deg: StrictFloat = num(_N["phi_deg"], ge=-360, le=360, unit="deg")
+    e: StrictFloat = num(_N["e"], ge=0, le=1)
+    mu: StrictFloat = num(_N["mu"], ge=0, le=2)
     mu_prime: Opt[Real(ge=0, le=2)] = Field(None, description="a number in [0, 2] "
                                             "(omit it to use mu)")
-    dx_m: StrictFloat = num(0.0, ge=-1, le=1, unit="m")
-    dy_m: StrictFloat = num(0.0, ge=-1, le=1, unit="m")
+    dx_m: StrictFloat = num(_N["dx_m"], ge=-1, le=1, unit="m")
+    dy_m: StrictFloat = num(_N["dy_m"], ge=-1, le=1, unit="m")
 
     @model_validator(mode="after")
     def _not_singular(self):
@@ -100,6 +103,14 @@ class Claims(Section):
     theta1_dot_rad_s: StrictFloat = num(0.1, ge=-100, le=100, unit="rad/s")
 
 
+class Model(Section):
+    """Which friction law: ``allow_energy_gain = true`` takes the paper's Eqs 2.12-2.13 as
+    printed (they can add kinetic energy; such points are marked ``energy_gain``),
+    ``false`` makes the first such point an error."""
+
+    allow_energy_gain: StrictBool = flag(True)
+
+
 class ImpactConfig(Section):
     """The whole study file; every section and key optional."""
 
@@ -108,6 +119,7 @@ class ImpactConfig(Section):
     grid: Grid = Field(default_factory=Grid, description="a table")
     ranges: Ranges = Field(default_factory=Ranges, description="a table")
     claims: Claims = Field(default_factory=Claims, description="a table")
+    model: Model = Field(default_factory=Model, description="a table")
 
     def to_config(self) -> dict:
         out = self.model_dump()
