@@ -47,7 +47,9 @@ def search_grid_chunk(problem: CoDesignProblem, chamfer_width_mm: float, alphas_
     scales exactly as 1/ω, so the field is computed once per (k, θ) in phase units (ω = 1,
     horizon ω_top·t_max) and divided by each α's ω; offsets hit after ``t_max_s`` count as
     not engaged, as in :func:`~pegvib_opt.codesign.problem.search_statistics` (tested
-    equal)."""
+    equal). For ``statistic = "worst"`` the time is the guaranteed upper bound
+    ``worst_upper_s`` (the field of the half-cell-shrunk box, also in phase units), the
+    solver's objective; without it every grid point would read ``inf`` and drop out."""
     w = chamfer_width_mm * MM
     w_lo, w_hi = problem.chamfer_width_range_m
     if max(w_lo - w, w - w_hi) / MM > FEASIBILITY_TOL:
@@ -66,11 +68,16 @@ def search_grid_chunk(problem: CoDesignProblem, chamfer_width_mm: float, alphas_
             continue
         top = max(oms.values())
         for th in np.asarray(thetas_deg, float):
-            tau = phase_field(problem, w, float(k), th * DEG, top * problem.t_max_s)
+            tau, tau_up = phase_field(problem, w, float(k), th * DEG, top * problem.t_max_s,
+                                      upper=problem.statistic == "worst")
             for a, om in oms.items():
                 f = tau / om
                 f[f > problem.t_max_s] = np.inf
-                s = summarise_engagement_times(f, t_max_s=problem.t_max_s)
+                fu = None
+                if tau_up is not None:
+                    fu = tau_up / om
+                    fu[fu > problem.t_max_s] = np.inf
+                s = summarise_engagement_times(f, t_max_s=problem.t_max_s, f_upper=fu)
                 short = (1 - s.fraction_engaged) - (1 - q) if q < 1 else 1 - s.fraction_engaged
                 t = {"p95": s.p95_s, "median": s.median_s, "mean": s.mean_s,
                      "worst": s.worst_s}[problem.statistic]
@@ -87,16 +94,26 @@ _SEARCH_COLUMNS = ["alpha_deg", "chamfer_width_mm", "chamfer_height_mm", "k", "t
 
 
 def phase_field(problem: CoDesignProblem, chamfer_width_m: float, k: float, theta_rad: float,
-                horizon_rad: float) -> np.ndarray:
+                horizon_rad: float, *, upper: bool = False):
     """First-hit field in phase units (rad of ωt; ``inf`` beyond ``horizon_rad``) of the
-    path of a chamfer width (α does not enter), at the problem's resolution."""
+    path of a chamfer width (α does not enter), at the problem's resolution. With
+    ``upper`` returns ``(field, field of the box shrunk by half a cell)`` — the upper end
+    of the worst-case bracket, as in :func:`~pegvib_opt.search.coverage.engagement_times`
+    — else ``(field, None)``."""
     ph = problem.peg_hole(math.pi / 4, chamfer_width_m)
     tol = ph.tolerance_box()
     amp = amplitudes(problem.uncertainty, tol, safety_factor=problem.safety_factor)
     path = LissajousPath(amp.a_m, amp.b_m, 1.0, k, theta_rad)
-    _, _, f = first_hit_times(path, tol, problem.uncertainty, t_max_s=horizon_rad,
-                              resolution_m=tol.tx_m / problem.resolution_div)
-    return f
+    res = tol.tx_m / problem.resolution_div
+    x, y, f = first_hit_times(path, tol, problem.uncertainty, t_max_s=horizon_rad,
+                              resolution_m=res)
+    if not upper:
+        return f, None
+    x0, x1, y0, y1 = problem.uncertainty.bounds_m  # cell sides as in coverage._grid
+    hx, hy = (x1 - x0) / x.size, (y1 - y0) / y.size
+    _, _, fu = first_hit_times(path, tol, problem.uncertainty, t_max_s=horizon_rad,
+                               resolution_m=res, grow_m=(-hx / 2, -hy / 2))
+    return f, fu
 
 
 def impact_grid_chunk(problem: CoDesignProblem, alpha_deg: float, *, n_xy: int = 21,

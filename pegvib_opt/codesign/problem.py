@@ -69,6 +69,7 @@ from ..units import DEG, MM
 __all__ = [
     "CONSTRAINT_NAMES",
     "FEASIBILITY_TOL",
+    "FRICTION_LAW",
     "STATISTICS",
     "CoDesignProblem",
     "Design",
@@ -81,6 +82,12 @@ __all__ = [
     "search_statistics",
     "paper_design",
 ]
+
+FRICTION_LAW = {
+    False: "paper's Eqs 2.12-2.13; impacts that add kinetic energy are invalid",
+    True: "paper's Eqs 2.12-2.13 as printed; impacts that add kinetic energy are kept",
+}
+"""The ``friction_law`` column of :meth:`DesignResult.to_row`, by ``allow_energy_gain``."""
 
 FEASIBILITY_TOL = 1e-9
 """A constraint ``g`` counts as satisfied when ``g ≤ FEASIBILITY_TOL`` (rounding)."""
@@ -301,7 +308,9 @@ def search_statistics(problem: CoDesignProblem, alpha_rad: float, chamfer_width_
 class ImpactWorstCase:
     """Worst case over the φ samples (N s, rad) and the values at the nominal φ;
     ``n_invalid`` φ samples where the impact model is not valid (their values excluded;
-    a design with any is infeasible)."""
+    a design with any is infeasible); ``n_energy_gain`` of the φ samples whose impact adds
+    kinetic energy (invalid, hence also in ``n_invalid``, unless the problem's
+    ``cond.allow_energy_gain``); ``allow_energy_gain`` records which friction law was used."""
 
     worst_Pn_Ns: float
     worst_gamma_rad: float
@@ -310,6 +319,8 @@ class ImpactWorstCase:
     Pn_nominal_Ns: float
     gamma_nominal_rad: float
     n_invalid: int
+    n_energy_gain: int = 0
+    allow_energy_gain: bool = False
 
 
 def worst_case_impact(problem: CoDesignProblem, alpha_rad: float, q) -> ImpactWorstCase:
@@ -330,19 +341,23 @@ def _worst_case_impact(problem: CoDesignProblem, alpha_rad: float, q: tuple) -> 
     out = m.evaluate_batch(np.asarray(q, float), c.qd, alpha_rad=alpha_rad, phi_rad=phis, e=c.e,
                            mu=c.mu, mu_prime=c.mup, dx_m=c.dx_m, dy_m=c.dy_m,
                            params=dict(zip(m.param_names, c.params.vector(), strict=True)),
-                           on_invalid="mask")
+                           on_invalid="mask", allow_energy_gain=c.allow_energy_gain)
     ok = out["status"] == 0
     Pn, g = out["Pn"], out["gamma"]
     samp = slice(0, problem.n_phi)
     okk = ok[samp]
+    # status 5 = energy gain refused (strict law); energy_gain = gain kept (allowed)
+    gain = np.asarray(out["energy_gain"], bool) | (out["status"] == 5)
+    law = {"n_energy_gain": int(gain[samp].sum()),
+           "allow_energy_gain": c.allow_energy_gain}
     if not okk.any():
         return ImpactWorstCase(math.nan, math.nan, math.nan, math.nan, math.nan, math.nan,
-                               problem.n_phi)
+                               problem.n_phi, **law)
     Ps, gs = np.where(okk, Pn[samp], -np.inf), np.where(okk, g[samp], -np.inf)
     i, j = int(np.argmax(Ps)), int(np.argmax(gs))
     return ImpactWorstCase(float(Ps[i]), float(gs[j]), float(phis[i]), float(phis[j]),
                            float(Pn[-1]) if ok[-1] else math.nan,
-                           float(g[-1]) if ok[-1] else math.nan, int((~okk).sum()))
+                           float(g[-1]) if ok[-1] else math.nan, int((~okk).sum()), **law)
 
 
 @dataclass(frozen=True)
@@ -403,6 +418,8 @@ class DesignResult:
             "phi_at_worst_gamma_deg": im.phi_at_worst_gamma_rad / DEG,
             "Pn_at_phi_nominal_Ns": im.Pn_nominal_Ns,
             "gamma_at_phi_nominal_deg": im.gamma_nominal_rad / DEG,
+            "n_phi_invalid": im.n_invalid, "n_phi_energy_gain": im.n_energy_gain,
+            "friction_law": FRICTION_LAW[im.allow_energy_gain],
         }
         row.update({f"g_{k}": v for k, v in self.constraints})
         row["feasible"] = self.feasible

@@ -10,7 +10,7 @@ import pandas as pd
 
 from ..claims import ClaimsTable
 from ..units import DEG
-from .problem import CoDesignProblem, DesignResult
+from .problem import FRICTION_LAW, CoDesignProblem, DesignResult
 
 __all__ = ["describe_design", "claims_table", "paper_position"]
 
@@ -83,6 +83,18 @@ def claims_table(problem: CoDesignProblem, run, paper: DesignResult, knees: pd.D
     cols = list(problem.objective_columns)
     pobj = paper.objectives
     lim = paper.limits
+    allow = problem.cond.allow_energy_gain
+    ngain = (int(run.trials["n_phi_energy_gain"].gt(0).sum())
+             if "n_phi_energy_gain" in run.trials else None)
+    ct.qualitative("Friction law of the impact model (chapter 2)", paper="Eqs 2.12-2.13",
+                   ours=FRICTION_LAW[allow] + f" (impact.allow_energy_gain = {str(allow).lower()}); "
+                        f"the paper's design gains energy at {paper.impact.n_energy_gain} of "
+                        f"{problem.n_phi} φ samples" +
+                        ("" if ngain is None else f", {ngain} of {len(run.trials)} trials at "
+                                                  "one or more"),
+                   verdict="n/a",
+                   reason="the fixed-direction friction of Eqs 2.12-2.13 can add kinetic "
+                          "energy; a strict law makes such a design infeasible")
     ct.number("Eq 3.7 delay limit at the paper's design (t_d 0.19 s, k 1.1)", paper_value=4.0,
               our_value=lim.delay_rad_s, unit="rad/s", decimals=0,
               reason="same entry point as the chapter-3 study (frequency_limits)")

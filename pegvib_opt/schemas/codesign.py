@@ -6,7 +6,7 @@ library re-checks every value when it builds the design problem.
 
 from typing import Literal, Optional
 
-from pydantic import Field, StrictFloat, StrictInt, model_validator
+from pydantic import Field, StrictBool, StrictFloat, StrictInt, model_validator
 
 from ._base import IntChoice, PairOf, Real, Section, choice, integer, num, pair, seed
 from .impact import Robot
@@ -59,6 +59,10 @@ class Impact(Section):
     phi_nominal_deg: StrictFloat = num(45.0, ge=-360, le=360, unit="deg")
     n_phi: StrictInt = integer(72, ge=4, le=3600)
     gamma_escape_deg: StrictFloat = num(90.0, gt=0, le=180, unit="deg")
+    allow_energy_gain: StrictBool = Field(
+        False, description="true or false: false (default) counts a φ sample whose impact "
+        "would add kinetic energy (possible with the paper's friction law as printed) as "
+        "invalid, so the design is infeasible; true keeps it in the worst case")
 
 
 class Placement(Section):

@@ -188,5 +188,65 @@ def test_scaled_phase_field_equals_direct_evaluation():
         s = search_statistics(p, r.alpha_deg * DEG, r.chamfer_width_mm * MM, r.omega_rad_s,
                               r.k, r.theta_deg * DEG)
         assert s.p95_s == r.time_s
-    f = phase_field(p, 2.5e-3, 1.2, 0.0, 60.0 * 5)
-    assert np.isfinite(f).any()
+    f, fu = phase_field(p, 2.5e-3, 1.2, 0.0, 60.0 * 5)
+    assert np.isfinite(f).any() and fu is None
+
+
+def test_worst_statistic_grid_uses_the_guaranteed_upper_bound():
+    """statistic = worst: the grid's time is worst_upper_s of the direct evaluation (a grid
+    maximum would sit below it; without the shrunk field every point would be inf). With
+    safety factor 1 the corners of U are never engaged (worst = inf everywhere), so the
+    amplitudes get a margin here."""
+    from dataclasses import replace
+
+    from pegvib_opt.codesign.problem import search_statistics
+    p = replace(CoDesignProblem(), statistic="worst", safety_factor=1.3)
+    g = search_grid_chunk(p, 2.5, [30.0, 45.0, 60.0], [0.9, 1.2], [0.0, 60.0])
+    assert len(g) > 0
+    for r in g.itertuples():
+        s = search_statistics(p, r.alpha_deg * DEG, r.chamfer_width_mm * MM, r.omega_rad_s,
+                              r.k, r.theta_deg * DEG)
+        assert math.isfinite(s.worst_upper_s)
+        assert r.time_s == pytest.approx(s.worst_upper_s, rel=1e-12)
+        assert r.time_s >= s.worst_lower_s
+
+
+def _per_phi(problem, alpha, t1, t2, t4):
+    """(Pn, K_pre, K_post) of every φ sample, one ScaraImpact at a time, gains allowed."""
+    c = problem.cond
+    out = []
+    for phi in problem.phis:
+        r = ScaraImpact(params=c.params, state=ScaraState(theta1_rad=t1, theta2_rad=t2,
+                                                          d3_m=problem.d3_m, theta4_rad=t4,
+                                                          d3_dot_m_s=c.insertion_speed_m_s),
+                        alpha_rad=alpha, phi_rad=phi, e=c.e, mu=c.mu, mu_prime=c.mu_prime,
+                        allow_energy_gain=True).evaluate()
+        out.append((r.Pn_Ns, r.kinetic_energy_pre_J, r.kinetic_energy_post_J))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("alpha_deg", [45.0, 75.0])
+def test_friction_law_decides_energy_gaining_phi_samples(alpha_deg):
+    """High friction and e = 1 make the paper's friction law add kinetic energy at some φ:
+    strict (default) counts those samples invalid and the design infeasible; allowed keeps
+    them, and the worst Pn is the maximum over every φ of the one-at-a-time evaluation."""
+    from dataclasses import replace
+
+    from pegvib_opt.impact.placement import ImpactConditions
+    d = replace(paper_design(), alpha_rad=alpha_deg * DEG)
+    res = {}
+    for allow in (False, True):
+        p = CoDesignProblem(cond=ImpactConditions(e=1.0, mu=1.5, allow_energy_gain=allow))
+        res[allow] = (p, evaluate_design(p, d))
+    p, strict = res[False]
+    v = _per_phi(p, d.alpha_rad, strict.theta1_rad, strict.theta2_rad, d.theta4_rad)
+    n_gain = int((v[:, 2] > v[:, 1] * (1 + 1e-9)).sum())
+    assert 0 < n_gain
+    assert strict.impact.n_energy_gain == n_gain == strict.impact.n_invalid
+    assert not strict.feasible
+    assert any(x.startswith("impact_invalid_phi_samples") for x in strict.violations)
+    assert "invalid" in strict.to_row()["friction_law"]
+    _, kept = res[True]
+    assert kept.impact.n_invalid == 0 and kept.impact.n_energy_gain == n_gain
+    assert kept.impact.worst_Pn_Ns == pytest.approx(v[:, 0].max(), rel=1e-9)
+    assert "kept" in kept.to_row()["friction_law"]
