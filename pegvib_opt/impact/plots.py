@@ -1,29 +1,47 @@
-"""Plots for the impact model (paper Figs 2.9–2.26 analogues, Pareto front, workspace map).
-Each function takes ``ax=`` (a new figure when None) and returns the axes."""
+"""Plots for the impact model (maps as in paper Figs 2.9–2.26, Pareto front, workspace
+map). Each function takes ``ax=`` (a new one-column house-style figure when None) and
+returns the axes; legends sit outside the data."""
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
-from .._figures import new_figure
+from .._figures import STYLE, legend_outside, new_figure
+
+
+def _styled(fn):
+    """Run a plot function under the house style, so text made after the figure (titles,
+    colour bars, legends) gets its sizes too, not matplotlib's 10 pt defaults."""
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        import matplotlib.pyplot as plt
+
+        with plt.style.context(STYLE):
+            return fn(*args, **kwargs)
+    return wrapper
+
 
 __all__ = ["plot_map", "plot_pareto", "plot_workspace_map", "plot_worst_case_phi"]
 
 
-def _ax(ax, size=(5.0, 3.8)):
+def _ax(ax, aspect=0.85):
+    """The given axes, or those of a new one-column (3.5 in) house-style figure."""
     if ax is None:
-        _, ax = new_figure(size=size)
+        _, ax = new_figure(width="one", aspect=aspect)
     return ax
 
 
+@_styled
 def plot_map(x, y, z, *, ax=None, xlabel="", ylabel="", zlabel="", title="", levels=20):
     """Filled contour map ``z(x, y)`` on a regular grid (``z`` shaped (len(y), len(x)))
     with labelled contour lines and a colour bar."""
     ax = _ax(ax)
     x, y, z = np.asarray(x), np.asarray(y), np.asarray(z)
     cs = ax.contourf(x, y, z, levels=levels, cmap="viridis")
-    cl = ax.contour(x, y, z, levels=8, colors="k", linewidths=0.5)
-    ax.clabel(cl, fontsize=6, fmt="%.3g")
+    cl = ax.contour(x, y, z, levels=6, colors="k", linewidths=0.5)
+    ax.clabel(cl, fontsize=8, fmt="%.3g")
     ax.figure.colorbar(cs, ax=ax, label=zlabel)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
@@ -31,6 +49,7 @@ def plot_map(x, y, z, *, ax=None, xlabel="", ylabel="", zlabel="", title="", lev
     return ax
 
 
+@_styled
 def plot_pareto(pn, gamma_deg, *, ax=None, grid_pn=None, grid_gamma_deg=None, title=""):
     """Pareto front of normal impulse against departure angle (optionally over a cloud of
     grid points)."""
@@ -42,14 +61,15 @@ def plot_pareto(pn, gamma_deg, *, ax=None, grid_pn=None, grid_gamma_deg=None, ti
     ax.set_xlabel("departure angle γ (deg)")
     ax.set_ylabel("normal impulse Pn (N s)")
     ax.set_title(title)
-    ax.legend()
+    legend_outside(ax, where="below", ncols=1)
     return ax
 
 
+@_styled
 def plot_workspace_map(x, y, z, *, optimum=None, ax=None, r_in=None, r_out=None, zlabel="",
                        title=""):
     """Worst case over φ on the reachable workspace (NaN outside), optimum marked."""
-    ax = _ax(ax, size=(5.0, 4.2))
+    ax = _ax(ax, aspect=1.0)
     cs = ax.pcolormesh(x, y, z, shading="auto", cmap="viridis")
     ax.figure.colorbar(cs, ax=ax, label=zlabel)
     th = np.linspace(0, 2 * np.pi, 400)
@@ -58,8 +78,9 @@ def plot_workspace_map(x, y, z, *, optimum=None, ax=None, r_in=None, r_out=None,
             ax.plot(r * np.cos(th), r * np.sin(th), "k--", lw=0.7)
     ax.plot([0], [0], "k+", ms=8)
     if optimum is not None:
-        ax.plot([optimum[0]], [optimum[1]], "r*", ms=14, mec="w", label="optimum (IPOPT)")
-        ax.legend(loc="upper left")
+        ax.plot([optimum[0]], [optimum[1]], "*", c="w", ms=11, mec="k", mew=0.8,
+                label="optimum (IPOPT)")
+        legend_outside(ax, where="below", ncols=1)
     ax.set_aspect("equal")
     ax.set_xlabel("hole x (m)")
     ax.set_ylabel("hole y (m)")
@@ -67,6 +88,7 @@ def plot_workspace_map(x, y, z, *, optimum=None, ax=None, r_in=None, r_out=None,
     return ax
 
 
+@_styled
 def plot_worst_case_phi(phi_deg, values, *, ax=None, label="", ylabel=""):
     """An objective against the contact location φ (the inner max of the min–max)."""
     ax = _ax(ax)
@@ -74,5 +96,5 @@ def plot_worst_case_phi(phi_deg, values, *, ax=None, label="", ylabel=""):
     ax.set_xlabel("contact location φ (deg)")
     ax.set_ylabel(ylabel)
     if label:
-        ax.legend()
+        legend_outside(ax)
     return ax

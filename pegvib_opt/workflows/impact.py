@@ -79,14 +79,37 @@ def nominal_point(cfg: Mapping[str, Any]) -> dict[str, Any]:
     return nominal_kwargs(cfg["nominal"])
 
 
-def _figures(df: pd.DataFrame, stem: str, xv: str, yv: str, out: Path) -> None:
+# what a title names as held fixed: (sweep variable it stands for, nominal key, label, unit)
+_FIXED = (("alpha_deg", "alpha_deg", "α", "°"), ("e", "e", "e", ""), ("mu", "mu", "μ", ""),
+          ("speed_m_s", "insertion_speed_m_s", "ḋ3", " m/s"), ("theta2_deg", "theta2_deg", "θ2", "°"),
+          ("phi_deg", "phi_deg", "φ", "°"))
+_SHORT = {"e": "e", "alpha_deg": "α", "mu": "μ",
+          "speed_m_s": "ḋ3", "theta1_deg": "θ1", "theta2_deg": "θ2", "d3_m": "d3",
+          "theta4_deg": "θ4", "length_scale_1": "link-1 length", "mass_scale_1": "link-1 mass",
+          "length_scale_2": "link-2 length", "mass_scale_2": "link-2 mass",
+          "r3_m": "link-3 radius", "m3_kg": "link-3 mass"}
+
+
+def map_title(quantity: str, xv: str, yv: str, nominal: Mapping[str, Any], fig_no: int) -> str:
+    """Two lines: what is shown against what (thesis figure in parentheses), and the
+    inputs held fixed at their nominal values (the other joints and the arm as in the
+    study file: Table 2.2 by default)."""
+    fixed = [f"{lab} = {nominal[key]:g}{unit}" for var, key, lab, unit in _FIXED
+             if var not in (xv, yv)][:4]
+    return (f"{quantity} over {_SHORT[xv]} and {_SHORT[yv]} (Fig 2.{fig_no})\n"
+            f"held fixed: {', '.join(fixed)}")
+
+
+def _figures(df: pd.DataFrame, stem: str, xv: str, yv: str, out: Path,
+             nominal: Mapping[str, Any]) -> None:
     xcol, ycol = axis_column(xv), axis_column(yv)
     n1, n2 = int(stem[5:7]), int(stem[8:10])
-    for num, col, zl in ((n1, "Pn_Ns", "normal impulse Pn (N s)"), (n2, "gamma_deg", "departure angle γ (deg)")):
+    for num, col, q, zl in ((n1, "Pn_Ns", "Normal impulse Pn", "normal impulse Pn (N s)"),
+                            (n2, "gamma_deg", "Departure angle γ", "departure angle γ (deg)")):
         xs, ys, Z = grid_matrix(df, xcol, ycol, col)
-        fig, ax = new_figure()
+        fig, ax = new_figure(width="one", aspect=0.9)
         plot_map(xs, ys, Z, ax=ax, xlabel=_LABELS[xv], ylabel=_LABELS[yv], zlabel=zl,
-                 title=f"Fig 2.{num} analogue (our model)")
+                 title=map_title(q, xv, yv, nominal, num))
         save_figure(fig, out, f"fig2_{num:02d}_{col.split('_')[0]}")
 
 
@@ -105,7 +128,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     for stem, (xv, yv) in tqdm(FIGURES.items(), desc="impact sweeps", disable=not progress):
         grids[stem] = df = sweep_grid(st, xv, yv, cfg["grid"]["n"])
         write_csv(df, out, stem)
-        _figures(df, stem, xv, yv, out)
+        _figures(df, stem, xv, yv, out, cfg["nominal"])
     c = cfg["claims"]
     claims = impact_claims(st, grids, seed=int(c["seed"]),
                            n_random=_v.positive_int("claims.n_random", c["n_random"]),

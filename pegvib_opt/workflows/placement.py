@@ -12,12 +12,12 @@ points where the impact adds kinetic energy (``energy_gain``).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 
 from .. import _validate as _v
@@ -94,15 +94,28 @@ def configuration_study(cfg, cond, out: Path, progress: bool):
         fronts.append(f)
     fronts = pd.concat(fronts, ignore_index=True)
     write_csv(fronts, out, "pareto_front", markdown=True)
-    fig, ax = new_figure(1, len(specs), size=(5.0 * len(specs), 3.8))
-    axes = np.atleast_1d(ax)
-    for a, (name, b) in zip(axes, specs, strict=False):
+    fig, ax = new_figure(1, len(specs), width="one" if len(specs) == 1 else "two", aspect=1.1,
+                         squeeze=False)
+    for a, (name, b) in zip(ax[0], specs, strict=False):
         g = configuration_grid(cond, b, n=c["grid_n"]) if name != "free_alpha" else grid
         f = fronts[fronts.front == name]
+        what = ("arm and chamfer angle α free" if name == "free_alpha"
+                else f"chamfer angle fixed at α = {fa:g}°")
         plot_pareto(f.Pn_Ns, f.gamma_deg, ax=a, grid_pn=g.Pn_Ns, grid_gamma_deg=g.gamma_deg,
-                    title=f"Pn vs γ, {name.replace('_', ' ')} ({len(f)} non-dominated point(s))")
+                    title=f"Pn against γ, {what}\n(φ = {cond.phi_rad / DEG:g}°, e = {cond.e:g}, "
+                          f"μ = {cond.mu:g}; {len(f)} non-dominated points)")
     save_figure(fig, out, "pareto_front")
     return optima, fronts
+
+
+def _map_title(obj: str, cond: ImpactConditions) -> str:
+    """What a workspace map shows and what is held fixed, in words (no config keys)."""
+    off = math.hypot(cond.dx_m, cond.dy_m)
+    where = ("contact on the joint-4 axis" if off == 0 else
+             f"contact {1000 * off:g} mm off the joint-4 axis")
+    q = "Pn" if obj == "Pn" else "γ"
+    return (f"Worst-case {q} over φ at each hole position\n(best θ4 and elbow; "
+            f"α = {cond.alpha_rad / DEG:g}°, {where})")
 
 
 def placement_study(cfg, base_cond, out: Path, progress: bool):
@@ -146,11 +159,11 @@ def placement_study(cfg, base_cond, out: Path, progress: bool):
             starts.append(s)
             # map: best achievable (over θ4 and branch) worst case at each hole position
             xs, ys, Z = placement_map(grid, col)
-            fig, ax = new_figure(size=(5.2, 4.4))
+            fig, ax = new_figure(width="one", aspect=1.25)
             label = "worst-case Pn over φ (N s)" if obj == "Pn" else "worst-case γ over φ (deg)"
             plot_workspace_map(xs, ys, Z, optimum=(opt.x_m, opt.y_m), ax=ax, r_in=abs(prm.a1_m - prm.a2_m),
                                r_out=prm.a1_m + prm.a2_m, zlabel=label,
-                               title=f"{scen}: best over θ4 and elbow branch")
+                               title=_map_title(obj, cond))
             save_figure(fig, out, f"placement_map_{scen}_{obj}")
     optima = pd.DataFrame(rows)
     write_csv(optima, out, "placement_optima", markdown=True)
