@@ -71,7 +71,7 @@ def plot_workspace_map(x, y, z, *, optimum=None, ax=None, r_in=None, r_out=None,
     """Worst case over φ on the reachable workspace (NaN outside), optimum marked."""
     ax = _ax(ax, aspect=1.0)
     cs = ax.pcolormesh(x, y, z, shading="auto", cmap="viridis")
-    ax.figure.colorbar(cs, ax=ax, label=zlabel)
+    ax.figure.colorbar(cs, ax=ax, label=zlabel, shrink=0.8)
     th = np.linspace(0, 2 * np.pi, 400)
     for r in (r_in, r_out):
         if r:

@@ -13,6 +13,7 @@ mark the points where the impact adds kinetic energy (column ``energy_gain``); w
 
 from __future__ import annotations
 
+import textwrap
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -91,13 +92,19 @@ _SHORT = {"e": "e", "alpha_deg": "α", "mu": "μ",
 
 
 def map_title(quantity: str, xv: str, yv: str, nominal: Mapping[str, Any], fig_no: int) -> str:
-    """Two lines: what is shown against what (thesis figure in parentheses), and the
+    """What is shown against what (thesis figure in parentheses), then the wrapped list of
     inputs held fixed at their nominal values (the other joints and the arm as in the
     study file: Table 2.2 by default)."""
-    fixed = [f"{lab} = {nominal[key]:g}{unit}" for var, key, lab, unit in _FIXED
-             if var not in (xv, yv)][:4]
-    return (f"{quantity} over {_SHORT[xv]} and {_SHORT[yv]} (Fig 2.{fig_no})\n"
-            f"held fixed: {', '.join(fixed)}")
+    fixed = [f"{lab}\u00a0=\u00a0{nominal[key]:g}{unit.replace(' ', chr(0xa0))}"  # no break inside
+             for var, key, lab, unit in _FIXED
+             if var not in (xv, yv)]
+    x, y = _SHORT[xv], _SHORT[yv]
+    if x.split()[0] == y.split()[0] and x.startswith("link"):  # "link-1 length and mass"
+        x, y = x, y.split(" ", 1)[1]
+    first = f"{quantity} over {x} and {y} (Fig 2.{fig_no})"
+    if len(first) > 48:  # one 3.5 in column at 8 pt: keep the symbol only
+        first = f"{quantity.split()[-1]} over {x} and {y} (Fig 2.{fig_no})"
+    return "\n".join([first, *textwrap.wrap("held fixed: " + ", ".join(fixed), 50)])
 
 
 def _figures(df: pd.DataFrame, stem: str, xv: str, yv: str, out: Path,
@@ -107,7 +114,7 @@ def _figures(df: pd.DataFrame, stem: str, xv: str, yv: str, out: Path,
     for num, col, q, zl in ((n1, "Pn_Ns", "Normal impulse Pn", "normal impulse Pn (N s)"),
                             (n2, "gamma_deg", "Departure angle γ", "departure angle γ (deg)")):
         xs, ys, Z = grid_matrix(df, xcol, ycol, col)
-        fig, ax = new_figure(width="one", aspect=0.9)
+        fig, ax = new_figure(width="one", aspect=0.95)
         plot_map(xs, ys, Z, ax=ax, xlabel=_LABELS[xv], ylabel=_LABELS[yv], zlabel=zl,
                  title=map_title(q, xv, yv, nominal, num))
         save_figure(fig, out, f"fig2_{num:02d}_{col.split('_')[0]}")

@@ -103,7 +103,7 @@ def configuration_study(cfg, cond, out: Path, progress: bool):
                 else f"chamfer angle fixed at α = {fa:g}°")
         plot_pareto(f.Pn_Ns, f.gamma_deg, ax=a, grid_pn=g.Pn_Ns, grid_gamma_deg=g.gamma_deg,
                     title=f"Pn against γ, {what}\n(φ = {cond.phi_rad / DEG:g}°, e = {cond.e:g}, "
-                          f"μ = {cond.mu:g}; {len(f)} non-dominated points)")
+                          f"μ = {cond.mu:g}; {len(f)} non-dominated point{'' if len(f) == 1 else 's'})")
     save_figure(fig, out, "pareto_front")
     return optima, fronts
 
@@ -111,11 +111,11 @@ def configuration_study(cfg, cond, out: Path, progress: bool):
 def _map_title(obj: str, cond: ImpactConditions) -> str:
     """What a workspace map shows and what is held fixed, in words (no config keys)."""
     off = math.hypot(cond.dx_m, cond.dy_m)
-    where = ("contact on the joint-4 axis" if off == 0 else
-             f"contact {1000 * off:g} mm off the joint-4 axis")
+    where = ("contact on joint-4 axis" if off == 0 else
+             f"contact {1000 * off:g} mm off joint-4 axis")
     q = "Pn" if obj == "Pn" else "γ"
-    return (f"Worst-case {q} over φ at each hole position\n(best θ4 and elbow; "
-            f"α = {cond.alpha_rad / DEG:g}°, {where})")
+    return (f"Worst-case {q} over φ by hole position\nbest θ4 and elbow; "
+            f"α = {cond.alpha_rad / DEG:g}°, {where}")
 
 
 def placement_study(cfg, base_cond, out: Path, progress: bool):
@@ -159,7 +159,7 @@ def placement_study(cfg, base_cond, out: Path, progress: bool):
             starts.append(s)
             # map: best achievable (over θ4 and branch) worst case at each hole position
             xs, ys, Z = placement_map(grid, col)
-            fig, ax = new_figure(width="one", aspect=1.25)
+            fig, ax = new_figure(width="one", aspect=1.0)
             label = "worst-case Pn over φ (N s)" if obj == "Pn" else "worst-case γ over φ (deg)"
             plot_workspace_map(xs, ys, Z, optimum=(opt.x_m, opt.y_m), ax=ax, r_in=abs(prm.a1_m - prm.a2_m),
                                r_out=prm.a1_m + prm.a2_m, zlabel=label,
