@@ -51,8 +51,9 @@ def scatter_front(front, x: str, y: str, *, ax, color: str | None = None, paper=
     if paper_xy is not None:
         ax.scatter([paper_xy[0]], [paper_xy[1]], marker="*", s=110, c=_PAPER_COLOR,
                    edgecolors="k", linewidths=0.5, label="paper's design", zorder=4)
-        ax.annotate("paper", paper_xy, xytext=(5, 5), textcoords="offset points",
-                    color=_PAPER_COLOR, fontsize=8, zorder=5)
+        # below-left of the star: the paper's design is dominated, so it sits up and right
+        ax.annotate("paper", paper_xy, xytext=(-6, -7), textcoords="offset points",
+                    ha="right", va="top", color=_PAPER_COLOR, fontsize=8, zorder=5)
     ax.set_xlabel(_label(x))
     ax.set_ylabel(_label(y))
     return sc
@@ -74,8 +75,8 @@ def plot_front_2d(front, columns, *, paper=None, knees=None, grid=None):
     fig.colorbar(sc, ax=ax, label=_label(g))
     _log_time_axis(ax, t)
     legend_outside(ax, where="below", ncols=2)
-    ax.set_title(f"Co-design front: {_label(t).split(' (')[0]} against worst-case Pn\n"
-                 "(all objectives minimised; colour: worst-case γ)")
+    ax.set_title(f"Co-design front: {_label(t).split(' ')[0]} time against worst Pn\n"
+                 "(colour: worst γ over φ; all minimised)")
     return fig
 
 

@@ -411,7 +411,10 @@ class DesignResult:
             "omega_binding": lim.binding,
             "engagement_statistic": self.statistic,
             "p95_engagement_time_s": s.p95_s, "mean_engagement_time_s": s.mean_s,
-            "median_engagement_time_s": s.median_s, "worst_engagement_time_s": s.worst_s,
+            "median_engagement_time_s": s.median_s,
+            # the guaranteed bracket of the worst case over U (inf above: not bounded)
+            "worst_engagement_time_s": s.worst_upper_s,
+            "worst_engagement_time_lower_s": s.worst_lower_s,
             "fraction_engaged": s.fraction_engaged, "n_offsets": s.n_points,
             "worst_Pn_Ns": im.worst_Pn_Ns, "worst_gamma_deg": im.worst_gamma_rad / DEG,
             "phi_at_worst_Pn_deg": im.phi_at_worst_Pn_rad / DEG,

@@ -103,6 +103,35 @@ def problem_from_config(cfg: Mapping[str, Any]) -> CoDesignProblem:
         theta2_min_deg=pl["theta2_min_deg"])
 
 
+_TIME_COLUMNS = ("p95_engagement_time_s", "mean_engagement_time_s", "median_engagement_time_s",
+                 "worst_engagement_time_s")
+
+
+def csv_form(df: pd.DataFrame) -> pd.DataFrame:
+    """A design table as written to CSV: an ``inf`` engagement time ("not covered" within
+    t_max) becomes an empty cell beside a boolean ``<quantity>_covered``; an ``inf`` Eq 3.10
+    limit (no natural frequency given) an empty cell beside ``omega_limit_resonance_given``;
+    the lower end of the worst-case bracket is empty when it is unbounded (some offset of U
+    never engaged). The Python results keep ``inf``."""
+    out = df.copy()
+    if "worst_engagement_time_lower_s" in out:
+        v = pd.to_numeric(out["worst_engagement_time_lower_s"], errors="coerce")
+        out["worst_engagement_time_lower_s"] = v.where(np.isfinite(v.to_numpy(float)))
+    for c in _TIME_COLUMNS:
+        if c in out:
+            v = pd.to_numeric(out[c], errors="coerce")
+            fin = np.isfinite(v.to_numpy(float))
+            out.insert(out.columns.get_loc(c) + 1, c[:-2] + "_covered", fin)
+            out[c] = v.where(fin)
+    c = "omega_limit_resonance_eq3_10_rad_s"
+    if c in out:
+        v = pd.to_numeric(out[c], errors="coerce")
+        fin = np.isfinite(v.to_numpy(float))
+        out.insert(out.columns.get_loc(c) + 1, "omega_limit_resonance_given", fin)
+        out[c] = v.where(fin)
+    return out
+
+
 def settings_from_config(cfg: Mapping[str, Any]) -> SolverSettings:
     c = _merge(cfg)
     o, pl = c["optuna"], c["placement"]
@@ -162,15 +191,15 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     storage = cfg["optuna"]["storage"] or str((out / "optuna.journal").resolve())
     res = optimise_codesign(problem, table, settings, storage=storage, progress=progress,
                             n_jobs=n_jobs, memory=memory)
-    write_csv(res.trials, out, "trials")
-    write_csv(res.front, out, "pareto_front", markdown=True)
+    write_csv(csv_form(res.trials), out, "trials")
+    write_csv(csv_form(res.front), out, "pareto_front", markdown=True)
     knees = knee_designs(res.front, cols)
     if not knees.empty:
         knees.insert(1, "description", [describe_design(r, cols) for _, r in knees.iterrows()])
-    write_csv(knees, out, "knee_designs", markdown=True)
+    write_csv(csv_form(knees), out, "knee_designs", markdown=True)
     pr = evaluate_design(problem, paper)
     paper_row = pd.DataFrame([{"design": "paper", **pr.to_row()}])
-    write_csv(paper_row, out, "paper_design", markdown=True)
+    write_csv(csv_form(paper_row), out, "paper_design", markdown=True)
     search, impact, rtol, n_grid = _grid(cfg, problem, out, n_jobs, memory)
     gfront = grid_front(search, impact, cols)
     write_csv(gfront, out, "grid_front")

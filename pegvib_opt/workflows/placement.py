@@ -111,11 +111,12 @@ def configuration_study(cfg, cond, out: Path, progress: bool):
 def _map_title(obj: str, cond: ImpactConditions) -> str:
     """What a workspace map shows and what is held fixed, in words (no config keys)."""
     off = math.hypot(cond.dx_m, cond.dy_m)
-    where = ("contact on joint-4 axis" if off == 0 else
-             f"contact {1000 * off:g} mm off joint-4 axis")
+    where = ("contact on the joint-4 axis" if off == 0 else
+             f"contact {1000 * off:g} mm off the joint-4 axis")
     q = "Pn" if obj == "Pn" else "γ"
-    return (f"Worst-case {q} over φ by hole position\nbest θ4 and elbow; "
-            f"α = {cond.alpha_rad / DEG:g}°, {where}")
+    # three short lines: the equal-aspect map is narrower than the figure
+    return (f"Worst-case {q} over φ by hole position\n(best θ4 and elbow, "
+            f"α = {cond.alpha_rad / DEG:g}°,\n{where})")
 
 
 def placement_study(cfg, base_cond, out: Path, progress: bool):

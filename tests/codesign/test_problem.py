@@ -250,3 +250,21 @@ def test_friction_law_decides_energy_gaining_phi_samples(alpha_deg):
     assert kept.impact.n_invalid == 0 and kept.impact.n_energy_gain == n_gain
     assert kept.impact.worst_Pn_Ns == pytest.approx(v[:, 0].max(), rel=1e-9)
     assert "kept" in kept.to_row()["friction_law"]
+
+
+def test_csv_form_writes_not_covered_as_empty_cell_and_flag():
+    from pegvib_opt.workflows.codesign import csv_form
+    p = CoDesignProblem(t_max_s=0.5)  # too short to engage everything: p95, worst are inf
+    row = evaluate_design(p, paper_design()).to_row()
+    assert math.isinf(row["worst_engagement_time_s"])
+    df = csv_form(pd.DataFrame([row]))
+    assert not df["worst_engagement_time_covered"].iloc[0]
+    assert pd.isna(df["worst_engagement_time_s"].iloc[0])
+    assert not df["omega_limit_resonance_given"].iloc[0]  # Eq 3.10 not limiting: no number
+    num = df.select_dtypes("number").to_numpy(float)
+    assert not np.isinf(num).any()
+    full = csv_form(pd.DataFrame([evaluate_design(CoDesignProblem(), paper_design()).to_row()]))
+    assert full["p95_engagement_time_covered"].iloc[0]
+    # safety factor 1: the corners of U are never engaged, the worst case is unbounded
+    assert not full["worst_engagement_time_covered"].iloc[0]
+    assert pd.isna(full["worst_engagement_time_lower_s"].iloc[0])
