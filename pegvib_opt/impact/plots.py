@@ -73,14 +73,16 @@ def plot_workspace_map(x, y, z, *, optimum=None, ax=None, r_in=None, r_out=None,
     cs = ax.pcolormesh(x, y, z, shading="auto", cmap="viridis")
     ax.figure.colorbar(cs, ax=ax, label=zlabel, shrink=0.8)
     th = np.linspace(0, 2 * np.pi, 400)
+    lab = "reach of the arm (|a1 ± a2|)"
     for r in (r_in, r_out):
         if r:
-            ax.plot(r * np.cos(th), r * np.sin(th), "k--", lw=0.7)
-    ax.plot([0], [0], "k+", ms=8)
+            ax.plot(r * np.cos(th), r * np.sin(th), "k--", lw=0.7, label=lab)
+            lab = None
+    ax.plot([0], [0], "k+", ms=8, label="robot base (joint-1 axis)")
     if optimum is not None:
         ax.plot([optimum[0]], [optimum[1]], "*", c="w", ms=11, mec="k", mew=0.8,
                 label="optimum (IPOPT)")
-        legend_outside(ax, where="below", ncols=1)
+    legend_outside(ax, where="below", ncols=1)
     ax.set_aspect("equal")
     ax.set_xlabel("hole x (m)")
     ax.set_ylabel("hole y (m)")

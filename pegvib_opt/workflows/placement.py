@@ -160,7 +160,7 @@ def placement_study(cfg, base_cond, out: Path, progress: bool):
             starts.append(s)
             # map: best achievable (over θ4 and branch) worst case at each hole position
             xs, ys, Z = placement_map(grid, col)
-            fig, ax = new_figure(width="one", aspect=1.0)
+            fig, ax = new_figure(width="one", aspect=1.1)
             label = "worst-case Pn over φ (N s)" if obj == "Pn" else "worst-case γ over φ (deg)"
             plot_workspace_map(xs, ys, Z, optimum=(opt.x_m, opt.y_m), ax=ax, r_in=abs(prm.a1_m - prm.a2_m),
                                r_out=prm.a1_m + prm.a2_m, zlabel=label,
