@@ -33,16 +33,31 @@ def _ax(ax, aspect=0.85):
     return ax
 
 
+ENERGY_GAIN_LABEL = "impact adds kinetic energy\n(paper's friction law as printed)"
+
+
 @_styled
-def plot_map(x, y, z, *, ax=None, xlabel="", ylabel="", zlabel="", title="", levels=20):
+def plot_map(x, y, z, *, ax=None, xlabel="", ylabel="", zlabel="", title="", levels=20,
+             energy_gain=None):
     """Filled contour map ``z(x, y)`` on a regular grid (``z`` shaped (len(y), len(x)))
-    with labelled contour lines and a colour bar."""
+    with labelled contour lines and a colour bar. ``energy_gain`` (bool, shaped like
+    ``z``): the points where the impact adds kinetic energy, hatched, with a legend entry
+    below the axes when there are any."""
     ax = _ax(ax)
     x, y, z = np.asarray(x), np.asarray(y), np.asarray(z)
     cs = ax.contourf(x, y, z, levels=levels, cmap="viridis")
     cl = ax.contour(x, y, z, levels=6, colors="k", linewidths=0.5)
     ax.clabel(cl, fontsize=8, fmt="%.3g")
     ax.figure.colorbar(cs, ax=ax, label=zlabel)
+    if energy_gain is not None and np.asarray(energy_gain, bool).any():
+        from matplotlib.patches import Patch
+
+        g = np.asarray(energy_gain, bool).astype(float)
+        ax.contourf(x, y, g, levels=[0.5, 1.5], colors="none", hatches=["////"])
+        ax.contour(x, y, g, levels=[0.5], colors="w", linewidths=0.8)
+        ax.legend(handles=[Patch(facecolor="none", edgecolor="k", hatch="////",
+                                 label=ENERGY_GAIN_LABEL)],
+                  loc="upper center", bbox_to_anchor=(0.5, -0.2), borderaxespad=0.0)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)

@@ -114,9 +114,11 @@ def _figures(df: pd.DataFrame, stem: str, xv: str, yv: str, out: Path,
     for num, col, q, zl in ((n1, "Pn_Ns", "Normal impulse Pn", "normal impulse Pn (N s)"),
                             (n2, "gamma_deg", "Departure angle γ", "departure angle γ (deg)")):
         xs, ys, Z = grid_matrix(df, xcol, ycol, col)
-        fig, ax = new_figure(width="one", aspect=0.95)
+        gain = grid_matrix(df, xcol, ycol, "energy_gain")[2].astype(bool) \
+            if "energy_gain" in df else None
+        fig, ax = new_figure(width="one", aspect=1.1 if gain is not None and gain.any() else 0.95)
         plot_map(xs, ys, Z, ax=ax, xlabel=_LABELS[xv], ylabel=_LABELS[yv], zlabel=zl,
-                 title=map_title(q, xv, yv, nominal, num))
+                 title=map_title(q, xv, yv, nominal, num), energy_gain=gain)
         save_figure(fig, out, f"fig2_{num:02d}_{col.split('_')[0]}")
 
 

@@ -45,3 +45,16 @@ def test_maps_are_one_column_with_house_fonts():
     leg = ax2.get_legend().get_window_extent()
     assert not leg.overlaps(ax2.get_window_extent())  # legend outside the data
     assert fig2.get_size_inches()[0] == pytest.approx(3.5)
+
+
+def test_energy_gain_points_are_hatched_with_a_legend_entry_outside():
+    from pegvib_opt.impact.plots import ENERGY_GAIN_LABEL
+    x, y = np.linspace(0, 1, 6), np.linspace(0, 1, 5)
+    z = np.add.outer(y, x)
+    assert plot_map(x, y, z, energy_gain=np.zeros_like(z, bool)).get_legend() is None
+    ax = plot_map(x, y, z, energy_gain=z > 1.5)
+    ax.figure.canvas.draw()
+    leg = ax.get_legend()
+    assert [t.get_text() for t in leg.get_texts()] == [ENERGY_GAIN_LABEL]
+    assert not leg.get_window_extent().overlaps(ax.get_window_extent())
+    assert any(list(getattr(c, "hatches", None) or []) == ["////"] for c in ax.collections)
