@@ -65,12 +65,13 @@ def plot_map(x, y, z, *, ax=None, xlabel="", ylabel="", zlabel="", title="", lev
 
 
 @_styled
-def plot_pareto(pn, gamma_deg, *, ax=None, grid_pn=None, grid_gamma_deg=None, title=""):
+def plot_pareto(pn, gamma_deg, *, ax=None, grid_pn=None, grid_gamma_deg=None, title="",
+                grid_label="grid (θ2, θ4, α)"):
     """Pareto front of normal impulse against departure angle (optionally over a cloud of
     grid points)."""
     ax = _ax(ax)
     if grid_pn is not None:
-        ax.scatter(grid_gamma_deg, grid_pn, s=3, c="0.75", label="grid (θ2, θ4, α)", rasterized=True)
+        ax.scatter(grid_gamma_deg, grid_pn, s=3, c="0.75", label=grid_label, rasterized=True)
     order = np.argsort(gamma_deg)
     ax.plot(np.asarray(gamma_deg)[order], np.asarray(pn)[order], "o-", c="C3", ms=3, label="IPOPT ε-constraint")
     ax.set_xlabel("departure angle γ (deg)")

@@ -102,6 +102,7 @@ def configuration_study(cfg, cond, out: Path, progress: bool):
         what = ("arm and chamfer angle α free" if name == "free_alpha"
                 else f"chamfer angle fixed at α = {fa:g}°")
         plot_pareto(f.Pn_Ns, f.gamma_deg, ax=a, grid_pn=g.Pn_Ns, grid_gamma_deg=g.gamma_deg,
+                    grid_label="grid (θ2, θ4, α)" if name == "free_alpha" else "grid (θ2, θ4)",
                     title=f"Pn against γ, {what}\n(φ = {cond.phi_rad / DEG:g}°, e = {cond.e:g}, "
                           f"μ = {cond.mu:g}; {len(f)} non-dominated point{'' if len(f) == 1 else 's'})")
     save_figure(fig, out, "pareto_front")
