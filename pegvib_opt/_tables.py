@@ -1,5 +1,10 @@
 """Table output helpers (private): tidy CSV plus a Markdown copy, written atomically.
 
+Floats are written rounded to :data:`SIGNIFICANT_DIGITS` significant digits and
+then in their shortest round-trip form, so round-off (5.590000000000001,
+2.2700000000000014) never reaches a CSV cell: a value given as 5.59 reads back as
+5.59 and ``df.query("ux_half_mm == 5.59")`` matches. ``inf`` stays ``inf``.
+
 A table whose content, code and pandas version are those that wrote the files
 already in place (key and checksums kept in ``.tables/<stem>.json``) is not
 rewritten: a warm rerun leaves identical files alone.
@@ -13,6 +18,29 @@ from pathlib import Path
 import pandas as pd
 
 from . import _io
+
+
+SIGNIFICANT_DIGITS = 10
+"""Every float in a CSV carries at most this many significant digits."""
+
+
+def _fmt(x: float) -> str:
+    return repr(float(f"{x:.{SIGNIFICANT_DIGITS}g}"))
+
+
+def _rounded(df: pd.DataFrame) -> pd.DataFrame:
+    """Object columns whose cells are Python/numpy floats (mixed with text or empty)
+    get the same rounding as float columns."""
+    import numbers
+
+    out = df
+    for c in df.columns:
+        if df[c].dtype == object and df[c].map(lambda v: isinstance(v, float)).any():
+            if out is df:
+                out = df.copy()
+            out[c] = df[c].map(lambda v: _fmt(v) if isinstance(v, numbers.Real)
+                               and not isinstance(v, (bool, int)) and v == v else v)
+    return out
 
 
 def _key(df: pd.DataFrame, stem: str, markdown: bool) -> str:
@@ -51,7 +79,7 @@ def write_csv(df: pd.DataFrame, out_dir: str | Path, stem: str, *, markdown: boo
         for p in paths:
             _io.record(p)
         return path
-    _io.atomic_write(path, lambda tmp: df.to_csv(tmp, index=False))
+    _io.atomic_write(path, lambda tmp: _rounded(df).to_csv(tmp, index=False, float_format=_fmt))
     if markdown:
         _io.write_text(paths[1], df.to_markdown(index=False, floatfmt=".6g") + "\n")
     side = out / ".tables" / f"{stem}.json"
