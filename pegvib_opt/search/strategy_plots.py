@@ -1,5 +1,6 @@
 """Plots of the search-strategy comparison. Each takes ``ax=`` and returns it; lengths
-in mm as in the paper's figures."""
+in mm as in the paper's figures. House style (:mod:`pegvib_opt._figures`): legends
+outside the data, plain-number log ticks, "not covered" in its own colour."""
 
 from __future__ import annotations
 
@@ -8,26 +9,29 @@ import math
 import numpy as np
 from matplotlib.patches import Rectangle
 
+from .._figures import NOT_COVERED_COLOR, legend_outside, not_covered_handle, plain_log_ticks
 from ..paths.base import Scene
 
-__all__ = ["plot_path_over_u", "plot_time_cdf", "plot_figure_vs_ratio", "plot_bench_vs_field"]
+__all__ = ["plot_path_over_u", "plot_time_cdf", "plot_figure_vs_ratio", "plot_bench_vs_field",
+           "finish_log_time_axis"]
 
 
 def plot_path_over_u(path, scene: Scene, *, ax, t_end_s: float | None = None, title: str = "",
                      n: int = 4000, show_box: bool = True):
-    """The path (mm) over U (grey box) with the tolerance box T drawn at the start."""
+    """The path (mm) over the uncertainty region U (light grey square) with the
+    tolerance box T (black dashed) drawn around the start."""
     x0, x1, y0, y1 = scene.uncertainty.bounds_m
     ax.add_patch(Rectangle((x0 * 1e3, y0 * 1e3), (x1 - x0) * 1e3, (y1 - y0) * 1e3,
-                           fill=True, color="0.9", zorder=0, label="U"))
+                           fill=True, color="0.9", zorder=0, label="U (offsets searched)"))
     d = getattr(path, "duration_s", math.inf)
     t_end = t_end_s if t_end_s is not None else (d if math.isfinite(d) else 10.0)
     t = np.linspace(0.0, t_end, n)
     x, y = path.position(t)
-    ax.plot(np.asarray(x) * 1e3, np.asarray(y) * 1e3, lw=0.8)
+    ax.plot(np.asarray(x) * 1e3, np.asarray(y) * 1e3, lw=0.8, color="C0", label="path")
     if show_box:
         tx, ty = scene.tolerance.tx_m * 1e3, scene.tolerance.ty_m * 1e3
-        ax.add_patch(Rectangle((-tx / 2, -ty / 2), tx, ty, fill=False, ls="--", color="C3",
-                               label="T at start"))
+        ax.add_patch(Rectangle((-tx / 2, -ty / 2), tx, ty, fill=False, ls="--", color="k",
+                               lw=0.8, label="T at the start"))
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
@@ -38,7 +42,8 @@ def plot_path_over_u(path, scene: Scene, *, ax, t_end_s: float | None = None, ti
 
 def plot_time_cdf(times_s: np.ndarray, *, ax, weights: np.ndarray | None = None, label: str = "",
                   **kw):
-    """Empirical CDF of engagement times (``inf`` never reaches 1); optional weights."""
+    """Empirical CDF of engagement times (``inf`` = never engaged: the curve stays below
+    1 by that fraction); optional weights."""
     f = np.asarray(times_s, float).ravel()
     w = np.full(f.size, 1.0 / f.size) if weights is None else np.asarray(weights, float).ravel()
     order = np.argsort(f)
@@ -51,9 +56,23 @@ def plot_time_cdf(times_s: np.ndarray, *, ax, weights: np.ndarray | None = None,
     return ax
 
 
+def finish_log_time_axis(ax, times_s, *, floor_s: float = 0.05) -> None:
+    """Log time axis from ``floor_s`` (offsets engaged at once sit at t = 0, off the log
+    axis; the CDF's jump at the floor shows their share) with plain-number ticks."""
+    t = np.asarray(times_s, float)
+    t = t[np.isfinite(t) & (t > 0)]
+    top = float(t.max()) * 1.2 if t.size else 10.0
+    ax.set_xscale("log")
+    ax.set_xlim(floor_s, max(top, 2 * floor_s))
+    plain_log_ticks(ax.xaxis)
+
+
 def plot_figure_vs_ratio(df, *, ax, figure: str = "p95", title: str = ""):
     """``<figure>_s`` against the ratio U/T per family, bracket as error bars, lower bound
-    dashed. ``df``: one row per (family, ratio) with the comparison table's columns."""
+    dashed; a family whose figure is unbounded (not covered by ``t_max``) at a ratio is
+    drawn at the top edge in the not-covered colour. ``df``: one row per (family, ratio)
+    with the comparison table's columns."""
+    uncovered = []
     for fam, g in df.groupby("family", sort=False):
         g = g.sort_values("ratio_u_over_t")
         est = g[f"{figure}_s"].to_numpy(float)
@@ -63,12 +82,20 @@ def plot_figure_vs_ratio(df, *, ax, figure: str = "p95", title: str = ""):
         err = np.vstack([est - lo, np.where(np.isfinite(hi), hi - est, 0.0)])
         ax.errorbar(g["ratio_u_over_t"][finite], est[finite], yerr=err[:, finite], marker="o",
                     ms=3, capsize=2, label=fam)
+        uncovered += list(g["ratio_u_over_t"][~finite])
     lb = df.groupby("ratio_u_over_t")[f"lb_{figure}_s"].min()
     ax.plot(lb.index, lb.values, "k--", lw=1, label="lower bound (any path)")
-    ax.set_xlabel("ratio U / T")
-    ax.set_ylabel(f"{figure} engagement time (s)")
+    ax.set_xlabel("ratio U / T (side of U over side of T)")
+    ax.set_ylabel(f"{'P95' if figure == 'p95' else figure} engagement time (s)")
     ax.set_yscale("log")
-    ax.legend(loc="upper left", fontsize=7)
+    plain_log_ticks(ax.yaxis)
+    handles, labels = ax.get_legend_handles_labels()
+    if uncovered:
+        ax.plot(uncovered, [1.0] * len(uncovered), "v", color=NOT_COVERED_COLOR, ms=5,
+                transform=ax.get_xaxis_transform(), clip_on=False)
+        handles.append(not_covered_handle())
+        labels.append("not covered by t_max")
+    legend_outside(ax, handles=handles, labels=labels)
     if title:
         ax.set_title(title)
     return ax

@@ -11,12 +11,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .._figures import new_figure, save_figure
+from .._figures import legend_outside, new_figure, save_figure
 from .._tables import write_csv
 from ..errors import ParameterError
 from ..search.strategies import OffsetModel
 from ..search.strategy_bench import bench_trials, predicted_times, summarise_bench
-from ..search.strategy_plots import plot_time_cdf
+from ..search.strategy_plots import finish_log_time_axis, plot_time_cdf
+from ._strategies_tables import csv_ready
 
 _CHUNK = 50
 _AGREE = 0.10
@@ -92,8 +93,9 @@ def section_bench(ctx, df: pd.DataFrame, bests: dict, paper: dict) -> tuple[pd.D
                                  t_max_s=t_max)
         tr = pd.DataFrame(recs)
         tr.insert(0, "limits", limits)
-        tr.insert(1, "family", fam)
-        tr.insert(2, "case", case)
+        tr.insert(1, "ratio_u_over_t", ctx.main_ratio)
+        tr.insert(2, "family", fam)
+        tr.insert(3, "case", case)
         tr["predicted_box_s"] = tb
         tr["predicted_circle_s"] = tc
         trial_frames.append(tr)
@@ -104,7 +106,8 @@ def section_bench(ctx, df: pd.DataFrame, bests: dict, paper: dict) -> tuple[pd.D
         pred_p95 = float(np.percentile(pb, 95)) if pb.size else math.nan
         agree = bool(pb.size and abs(s.median_s / pred_med - 1) <= _AGREE
                      and abs(s.p95_s / pred_p95 - 1) <= _AGREE)
-        row = {"limits": limits, "family": fam, "case": case, **s.to_dict(),
+        row = {"limits": limits, "ratio_u_over_t": ctx.main_ratio, "family": fam, "case": case,
+               **s.to_dict(),
                "pred_box_median_s": pred_med, "pred_box_p95_s": pred_p95,
                "pred_box_median_all_s": float(np.median(tb)),
                "pred_box_p95_all_s": float(np.percentile(tb, 95)),
@@ -117,12 +120,13 @@ def section_bench(ctx, df: pd.DataFrame, bests: dict, paper: dict) -> tuple[pd.D
         summaries.append(row)
     trials = pd.concat(trial_frames, ignore_index=True) if trial_frames else pd.DataFrame()
     summary = pd.DataFrame(summaries)
-    write_csv(trials, ctx.out, "bench_trials")
-    write_csv(summary, ctx.out, "bench_summary", markdown=True)
+    write_csv(csv_ready(trials), ctx.out, "bench_trials")
+    write_csv(csv_ready(summary), ctx.out, "bench_summary", markdown=True)
     _plots(ctx, trials)
     if len(summary):
-        cols = [c for c in summary.columns if c not in ("limits", "family", "case")]
-        df = df.merge(summary, on=["limits", "family", "case"], how="left",
+        key = ["limits", "ratio_u_over_t", "family", "case"]
+        cols = [c for c in summary.columns if c not in key]
+        df = df.merge(summary, on=key, how="left",
                       suffixes=("", "_b"))
         df = df[[c for c in df.columns if not c.endswith("_b")]]
         assert all(c in df for c in cols)
@@ -133,14 +137,20 @@ def _plots(ctx, trials: pd.DataFrame) -> None:
     if trials.empty:
         return
     for limits, g in trials.groupby("limits", sort=False):
-        fig, ax = new_figure(size=(6.0, 4.0))
+        fig, ax = new_figure(width="two", aspect=0.45)
         for j, ((fam, case), h) in enumerate(g.groupby(["family", "case"], sort=False)):
             c = f"C{j}"
             lab = fam if case == "optimised" else f"{fam} ({case})"
             plot_time_cdf(h["search_time_s"].to_numpy(), ax=ax, label=f"{lab}: bench", color=c)
             plot_time_cdf(h["predicted_box_s"].to_numpy(), ax=ax, label=f"{lab}: chapter 3",
                           color=c, ls="--")
-        ax.set_xscale("log")
-        ax.set_title(f"Bench vs chapter 3, U/T = {ctx.main_ratio:g}, {limits}")
-        ax.legend(fontsize=6, ncol=2)
+        finish_log_time_axis(ax, np.concatenate([g["search_time_s"].to_numpy(float),
+                                                 g["predicted_box_s"].to_numpy(float)]))
+        from .strategies import limits_caption
+
+        ax.set_title(f"Search time on the chapter-4 bench (solid) and chapter-3 first hit of the "
+                     f"T box (dashed), same seeded offsets uniform over U, U/T = "
+                     f"{ctx.main_ratio:g};\n{limits_caption(ctx, limits)}; curves end below 1 = "
+                     "failed trials / never engaged")
+        legend_outside(ax)
         save_figure(fig, ctx.out, f"bench_vs_field_{limits}")

@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from .. import _validate as _v
-from .._figures import new_figure, save_figure
+from .._figures import legend_outside, new_figure, save_figure
 from .._tables import write_csv
 from ..claims import ClaimsTable
 from ..config import check_keys
@@ -41,8 +41,14 @@ from ..search.strategies import (
     evaluate_path,
     optimise_strategy,
 )
-from ..search.strategy_plots import plot_figure_vs_ratio, plot_path_over_u, plot_time_cdf
+from ..search.strategy_plots import (
+    finish_log_time_axis,
+    plot_figure_vs_ratio,
+    plot_path_over_u,
+    plot_time_cdf,
+)
 from ..search.vibration import frequency_limits
+from ._strategies_tables import csv_ready
 
 __all__ = ["run", "main", "DEFAULTS"]
 
@@ -300,63 +306,97 @@ def _section_multi(ctx: _Ctx) -> pd.DataFrame | None:
                          ("mean_s" if second == "mean" else "peak_speed_mm_s"):
                              vals[1] if second == "mean" else vals[1] * 1e3})
     df = pd.DataFrame(rows)
-    write_csv(df, ctx.out, "pareto")
+    write_csv(csv_ready(df), ctx.out, "pareto")
     if len(df):
-        fig, ax = new_figure()
+        fig, ax = new_figure(width="two", aspect=0.4)
         col = "mean_s" if second == "mean" else "peak_speed_mm_s"
         for fam, g in df.groupby("family"):
             g = g.sort_values("p95_s")
             ax.plot(g["p95_s"], g[col], "o-", ms=3, label=fam)
         ax.set_xlabel("P95 engagement time (s)")
-        ax.set_ylabel(col.replace("_", " "))
-        ax.set_title(f"Pareto fronts, ratio {ctx.main_ratio:g}, limits {limits}")
-        ax.legend()
+        ax.set_ylabel("mean engagement time (s)" if second == "mean"
+                      else "peak lateral speed (mm/s)")
+        ax.set_title(f"Trade-off (Pareto front) of P95 against "
+                     f"{'mean time' if second == 'mean' else 'peak speed'}, U/T = "
+                     f"{ctx.main_ratio:g}, offsets uniform over U; {limits_caption(ctx, limits)}")
+        legend_outside(ax)
         save_figure(fig, ctx.out, "pareto")
     return df
 
 
+def limits_caption(ctx, name: str) -> str:
+    """The limit set in words for a figure title: its name, t_d, sensor rate, speed."""
+    lim = ctx.limits[name]
+    return (f"{name.replace('_', ' ')}: t_d {lim.stop_delay_s:g} s, {lim.sensor_rate_hz:g} Hz, "
+            f"speed ≤ {lim.design_speed_m_s * 1e3:.3g} mm/s")
+
+
 def _section_figures(ctx: _Ctx, df: pd.DataFrame, bests: dict, paper: dict) -> None:
+    for limits in ctx.limits:
+        fams = [f for f in ctx.families if bests[(limits, ctx.main_ratio, f)]["path"] is not None]
+        _figure_cdf(ctx, limits, fams, bests, paper)
+        _figure_paths(ctx, limits, fams, bests, paper)
+        fig, ax = new_figure(width="two", aspect=0.4)
+        sub = df[(df.limits == limits) & (df.case == "optimised")]
+        if len(sub) and "p95_s" in sub:
+            plot_figure_vs_ratio(sub, ax=ax, figure="p95",
+                                 title="P95 engagement time of each family's best path vs U/T "
+                                 f"(bars: bracket), offsets uniform over U; {limits_caption(ctx, limits)}")
+        save_figure(fig, ctx.out, f"p95_vs_ratio_{limits}")
+
+
+def _figure_cdf(ctx, limits, fams, bests, paper) -> None:
     from ..search.strategies import first_hit_field
 
-    for limits in ctx.limits:
-        scene = ctx.scene(ctx.main_ratio, limits)
-        fig, ax = new_figure()
-        fams = [f for f in ctx.families if bests[(limits, ctx.main_ratio, f)]["path"] is not None]
-        for fam in fams:
-            path = bests[(limits, ctx.main_ratio, fam)]["path"]
-            _, _, f, _ = first_hit_field(path, scene, t_max_s=ctx.t_max, resolution_m=ctx.res)
-            plot_time_cdf(f, ax=ax, label=f"{fam} (best)")
-        if paper["row"]["limits"] == limits:
-            _, _, f, _ = first_hit_field(paper["path"], scene, t_max_s=ctx.t_max,
-                                         resolution_m=ctx.res)
-            plot_time_cdf(f, ax=ax, label="lissajous k = 1.1 (paper)", ls="--", color="k")
-        ax.set_xscale("log")
-        ax.set_title(f"Engagement time, uniform offset, U/T = {ctx.main_ratio:g}, {limits}")
-        ax.legend()
-        save_figure(fig, ctx.out, f"cdf_{limits}")
-        n = len(fams) + 1
-        fig, axes = new_figure(1, n, size=(3.0 * n, 3.2), squeeze=False)
-        for i, fam in enumerate(fams):
-            r = bests[(limits, ctx.main_ratio, fam)]
-            path = r["path"]
-            p95 = r["row"].get("p95_s", math.nan)
-            t_end = min(getattr(path, "duration_s", math.inf), ctx.t_max,
-                        p95 if math.isfinite(p95) else ctx.t_max)
-            if not math.isfinite(t_end):
-                t_end = 10.0
-            plot_path_over_u(path, scene, ax=axes[0][i], t_end_s=t_end,
-                             title=f"{fam}: P95 {p95:.2f} s")
-        plot_path_over_u(paper["path"], scene, ax=axes[0][n - 1],
-                         t_end_s=min(paper["row"]["p95_s"], ctx.t_max),
-                         title=f"paper k = 1.1: P95 {paper['row']['p95_s']:.2f} s")
-        save_figure(fig, ctx.out, f"best_paths_{limits}")
-        fig, ax = new_figure()
-        sub = df[(df.limits == limits) & (df.case == "optimised")]
-        sub = sub[np.isfinite(sub.get("p95_s", pd.Series(dtype=float)).astype(float))]
-        if len(sub):
-            plot_figure_vs_ratio(sub, ax=ax, figure="p95",
-                                 title=f"P95 vs U/T ({limits})")
-        save_figure(fig, ctx.out, f"p95_vs_ratio_{limits}")
+    scene = ctx.scene(ctx.main_ratio, limits)
+    fig, ax = new_figure(width="two", aspect=0.4)
+    allf = []
+    for fam in fams:
+        path = bests[(limits, ctx.main_ratio, fam)]["path"]
+        _, _, f, _ = first_hit_field(path, scene, t_max_s=ctx.t_max, resolution_m=ctx.res)
+        plot_time_cdf(f, ax=ax, label=f"{fam} (best)")
+        allf.append(f.ravel())
+    if paper["row"]["limits"] == limits:
+        _, _, f, _ = first_hit_field(paper["path"], scene, t_max_s=ctx.t_max,
+                                     resolution_m=ctx.res)
+        plot_time_cdf(f, ax=ax, label="Lissajous k = 1.1\n(paper's choice)", ls="--", color="k")
+        allf.append(f.ravel())
+    finish_log_time_axis(ax, np.concatenate(allf) if allf else [])
+    ax.set_title(f"Engagement-time CDF of each family's best path (exact first-hit field), "
+                 f"offsets uniform over U, U/T = {ctx.main_ratio:g};\n"
+                 f"{limits_caption(ctx, limits)}; curves end below 1 = never engaged "
+                 f"by {ctx.t_max:g} s")
+    legend_outside(ax)
+    save_figure(fig, ctx.out, f"cdf_{limits}")
+
+
+def _figure_paths(ctx, limits, fams, bests, paper) -> None:
+    scene = ctx.scene(ctx.main_ratio, limits)
+    cases = [(fam, bests[(limits, ctx.main_ratio, fam)]["path"],
+              bests[(limits, ctx.main_ratio, fam)]["row"].get("p95_s", math.nan))
+             for fam in fams]
+    cases.append(("paper's k = 1.1", paper["path"], paper["row"]["p95_s"]))
+    ncols = 3
+    nrows = math.ceil(len(cases) / ncols)
+    fig, axes = new_figure(nrows, ncols, width="two", aspect=1.0, squeeze=False)
+    for i, (name, path, p95) in enumerate(cases):
+        ax = axes[i // ncols][i % ncols]
+        t_end = min(getattr(path, "duration_s", math.inf), ctx.t_max,
+                    p95 if math.isfinite(p95) else ctx.t_max)
+        if not math.isfinite(t_end):
+            t_end = 10.0
+        p95_txt = f"{p95:.2f} s" if math.isfinite(p95) else "not covered"
+        plot_path_over_u(path, scene, ax=ax, t_end_s=t_end,
+                         title=f"{name}: P95 {p95_txt}\n(drawn to {t_end:.2f} s)")
+    for j in range(len(cases), nrows * ncols):
+        axes[j // ncols][j % ncols].set_axis_off()
+    if nrows * ncols > len(cases):  # the legend in the free panel
+        axes[-1][-1].legend(*axes[0][0].get_legend_handles_labels(), loc="center")
+    else:
+        legend_outside(axes[-1][0], where="below", ncols=3)
+    fig.suptitle(f"Best path of each family over U (grey) and T (dashed), U/T = "
+                 f"{ctx.main_ratio:g}, objective {ctx.objective}; {limits_caption(ctx, limits)}")
+    save_figure(fig, ctx.out, f"best_paths_{limits}")
 
 
 def _claims(ctx: _Ctx, df: pd.DataFrame, paper: dict) -> pd.DataFrame:
@@ -448,7 +488,7 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
         from ._strategies_bench import section_bench
 
         df, bench = section_bench(ctx, df, bests, paper)
-    write_csv(df, out, "comparison", markdown=False)
+    write_csv(csv_ready(df), out, "comparison", markdown=False)
     pareto = _section_multi(ctx)
     _section_figures(ctx, df, bests, paper)
     repro = _claims(ctx, df, paper)

@@ -33,8 +33,20 @@ def test_tiny_study_writes_every_output(tmp_path):
     assert (fin.p95_lower_s <= fin.p95_s).all() and (fin.p95_s <= fin.p95_upper_s).all()
     assert (fin.p95_s >= fin.lb_p95_s).all()
     assert df.bench_success.notna().sum() == 5  # 2 families x 2 limit sets + the paper choice
-    for p in df.params.dropna():
-        json.loads(p)
+    # one value per cell, no sentinels: parameters as columns, inf as an empty cell + flag
+    assert "params" not in df and "param_pitch_mm" in df and "param_spacing_mm" in df
+    for stem in ("comparison", "bench_summary", "bench_trials"):
+        text = (tmp_path / f"{stem}.csv").read_text()
+        assert "inf" not in text.replace("info", ""), stem
+    api = res["comparison"]
+    for fig in ("p95", "coverage"):
+        est = pd.to_numeric(api[f"{fig}_s"])
+        assert (df[f"{fig}_covered"].fillna(False).astype(bool)
+                == est.apply(math.isfinite)).all()
+        assert df.loc[~est.apply(math.isfinite) & est.notna(), f"{fig}_s"].isna().all()
+    tr = pd.read_csv(tmp_path / "bench_trials.csv")
+    assert tr.loc[~tr.success, "search_time_s"].isna().all()
+    assert (tr.loc[tr.success, "search_time_s"] >= 0).all()
     repro = res["reproduction"]
     assert list(repro.columns)[:4] == ["claim", "paper", "ours", "verdict"]
     assert json.loads((tmp_path / "provenance.json").read_text())["study"] == "strategies"
