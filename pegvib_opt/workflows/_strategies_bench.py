@@ -146,7 +146,7 @@ def _plots(ctx, trials: pd.DataFrame) -> None:
                           color=c, ls="--")
         finish_log_time_axis(ax, np.concatenate([g["search_time_s"].to_numpy(float),
                                                  g["predicted_box_s"].to_numpy(float)]))
-        from .strategies import limits_caption
+        from ._strategies_figures import limits_caption
 
         ax.set_title(f"Search time on the chapter-4 bench (solid) and chapter-3 first hit of the "
                      f"T box (dashed), same seeded offsets uniform over U, U/T = "
