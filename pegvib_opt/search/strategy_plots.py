@@ -12,8 +12,15 @@ from matplotlib.patches import Rectangle
 from .._figures import NOT_COVERED_COLOR, legend_outside, not_covered_handle, plain_log_ticks
 from ..paths.base import Scene
 
-__all__ = ["plot_path_over_u", "plot_time_cdf", "plot_figure_vs_ratio", "plot_bench_vs_field",
+FAMILY_COLORS = {"lissajous": "C0", "spiral": "C1", "raster": "C2", "waypoints": "C4"}
+"""One colour per family in every figure; never C3, the not-covered red."""
+
+__all__ = ["FAMILY_COLORS", "family_color", "plot_path_over_u", "plot_time_cdf", "plot_figure_vs_ratio", "plot_bench_vs_field",
            "finish_log_time_axis"]
+
+
+def family_color(family: str) -> str:
+    return FAMILY_COLORS.get(family, "C5")
 
 
 def plot_path_over_u(path, scene: Scene, *, ax, t_end_s: float | None = None, title: str = "",
@@ -74,6 +81,7 @@ def plot_figure_vs_ratio(df, *, ax, figure: str = "p95", title: str = ""):
     with the comparison table's columns."""
     uncovered = []
     for fam, g in df.groupby("family", sort=False):
+        c = family_color(fam)
         g = g.sort_values("ratio_u_over_t")
         est = g[f"{figure}_s"].to_numpy(float)
         lo = g[f"{figure}_lower_s"].to_numpy(float)
@@ -81,8 +89,8 @@ def plot_figure_vs_ratio(df, *, ax, figure: str = "p95", title: str = ""):
         finite = np.isfinite(est)
         err = np.vstack([est - lo, np.where(np.isfinite(hi), hi - est, 0.0)])
         ax.errorbar(g["ratio_u_over_t"][finite], est[finite], yerr=err[:, finite], marker="o",
-                    ms=3, capsize=2, label=fam)
-        uncovered += list(g["ratio_u_over_t"][~finite])
+                    ms=3, capsize=2, label=fam, color=c)
+        uncovered += [(r, fam) for r in g["ratio_u_over_t"][~finite]]
     lb = df.groupby("ratio_u_over_t")[f"lb_{figure}_s"].min()
     ax.plot(lb.index, lb.values, "k--", lw=1, label="lower bound (any path)")
     ax.set_xlabel("ratio U / T (side of U over side of T)")
@@ -91,8 +99,13 @@ def plot_figure_vs_ratio(df, *, ax, figure: str = "p95", title: str = ""):
     plain_log_ticks(ax.yaxis)
     handles, labels = ax.get_legend_handles_labels()
     if uncovered:
-        ax.plot(uncovered, [1.0] * len(uncovered), "v", color=NOT_COVERED_COLOR, ms=5,
+        xs = [r for r, _ in uncovered]
+        ax.plot(xs, [1.0] * len(xs), "v", color=NOT_COVERED_COLOR, ms=5,
                 transform=ax.get_xaxis_transform(), clip_on=False)
+        for r, fam in uncovered:
+            ax.annotate(fam, (r, 1.0), xycoords=ax.get_xaxis_transform(), xytext=(0, -9),
+                        textcoords="offset points", ha="center", va="top",
+                        color=NOT_COVERED_COLOR)
         handles.append(not_covered_handle())
         labels.append("not covered by t_max")
     legend_outside(ax, handles=handles, labels=labels)

@@ -16,7 +16,7 @@ from .._tables import write_csv
 from ..errors import ParameterError
 from ..search.strategies import OffsetModel
 from ..search.strategy_bench import bench_trials, predicted_times, summarise_bench
-from ..search.strategy_plots import finish_log_time_axis, plot_time_cdf
+from ..search.strategy_plots import family_color, finish_log_time_axis, plot_time_cdf
 from ._strategies_tables import csv_ready
 
 _CHUNK = 50
@@ -104,8 +104,9 @@ def section_bench(ctx, df: pd.DataFrame, bests: dict, paper: dict) -> tuple[pd.D
         pb = tb[ok]
         pred_med = float(np.median(pb)) if pb.size else math.nan
         pred_p95 = float(np.percentile(pb, 95)) if pb.size else math.nan
-        agree = bool(pb.size and abs(s.median_s / pred_med - 1) <= _AGREE
-                     and abs(s.p95_s / pred_p95 - 1) <= _AGREE)
+        # within 10 % of the larger of the two (no division: a prediction can be 0 s)
+        agree = bool(pb.size and math.isclose(s.median_s, pred_med, rel_tol=_AGREE)
+                     and math.isclose(s.p95_s, pred_p95, rel_tol=_AGREE))
         row = {"limits": limits, "ratio_u_over_t": ctx.main_ratio, "family": fam, "case": case,
                **s.to_dict(),
                "pred_box_median_s": pred_med, "pred_box_p95_s": pred_p95,
@@ -138,8 +139,8 @@ def _plots(ctx, trials: pd.DataFrame) -> None:
         return
     for limits, g in trials.groupby("limits", sort=False):
         fig, ax = new_figure(width="two", aspect=0.45)
-        for j, ((fam, case), h) in enumerate(g.groupby(["family", "case"], sort=False)):
-            c = f"C{j}"
+        for (fam, case), h in g.groupby(["family", "case"], sort=False):
+            c = "k" if case != "optimised" else family_color(fam)
             lab = fam if case == "optimised" else f"{fam} ({case})"
             plot_time_cdf(h["search_time_s"].to_numpy(), ax=ax, label=f"{lab}: bench", color=c)
             plot_time_cdf(h["predicted_box_s"].to_numpy(), ax=ax, label=f"{lab}: chapter 3",
@@ -148,9 +149,8 @@ def _plots(ctx, trials: pd.DataFrame) -> None:
                                                  g["predicted_box_s"].to_numpy(float)]))
         from ._strategies_figures import limits_caption
 
-        ax.set_title(f"Search time on the chapter-4 bench (solid) and chapter-3 first hit of the "
-                     f"T box (dashed), same seeded offsets uniform over U, U/T = "
-                     f"{ctx.main_ratio:g};\n{limits_caption(ctx, limits)}; curves end below 1 = "
-                     "failed trials / never engaged")
+        fig.suptitle("Search time on the chapter-4 bench (solid) and chapter-3 first hit of T "
+                     "(dashed);\nsame seeded offsets uniform over U, U/T = "
+                     f"{ctx.main_ratio:g}, {limits_caption(ctx, limits)}")
         legend_outside(ax)
         save_figure(fig, ctx.out, f"bench_vs_field_{limits}")

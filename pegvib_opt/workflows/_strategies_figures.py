@@ -11,6 +11,7 @@ import pandas as pd
 
 from .._figures import legend_outside, new_figure, save_figure
 from ..search.strategy_plots import (
+    family_color,
     finish_log_time_axis,
     plot_figure_vs_ratio,
     plot_path_over_u,
@@ -23,11 +24,19 @@ __all__ = ["limits_caption", "section_figures"]
 def limits_caption(ctx, name: str) -> str:
     """The limit set in words for a figure title: its name, t_d, sensor rate, speed."""
     lim = ctx.limits[name]
-    return (f"{name.replace('_', ' ')}: t_d {lim.stop_delay_s:g} s, {lim.sensor_rate_hz:g} Hz, "
-            f"speed ≤ {lim.design_speed_m_s * 1e3:.3g} mm/s")
+    return (f"limits '{name.replace('_', ' ')}' (t_d {lim.stop_delay_s:g} s, "
+            f"{lim.sensor_rate_hz:g} Hz, ≤ {lim.design_speed_m_s * 1e3:.3g} mm/s)")
+
+
+_OBJ_WORDS = {"mean": "mean", "median": "median", "p95": "P95", "coverage": "coverage time"}
+
+
+def objective_words(ctx) -> str:
+    return f"tuned for {_OBJ_WORDS.get(ctx.objective, ctx.objective)}"
 
 
 def section_figures(ctx, df: pd.DataFrame, bests: dict, paper: dict) -> None:
+    """Every figure of the comparison, per limit set (run inside the house style)."""
     for limits in ctx.limits:
         fams = [f for f in ctx.families if bests[(limits, ctx.main_ratio, f)]["path"] is not None]
         _figure_cdf(ctx, limits, fams, bests, paper)
@@ -35,9 +44,10 @@ def section_figures(ctx, df: pd.DataFrame, bests: dict, paper: dict) -> None:
         fig, ax = new_figure(width="two", aspect=0.4)
         sub = df[(df.limits == limits) & (df.case == "optimised")]
         if len(sub) and "p95_s" in sub:
-            plot_figure_vs_ratio(sub, ax=ax, figure="p95",
-                                 title="P95 engagement time of each family's best path vs U/T "
-                                 f"(bars: bracket), offsets uniform over U; {limits_caption(ctx, limits)}")
+            plot_figure_vs_ratio(sub, ax=ax, figure="p95")
+        fig.suptitle(f"P95 engagement time of each family's best path ({objective_words(ctx)}) "
+                     "against U/T, offsets uniform over U;\nbars = guaranteed bracket; "
+                     f"{limits_caption(ctx, limits)}")
         save_figure(fig, ctx.out, f"p95_vs_ratio_{limits}")
 
 
@@ -50,7 +60,7 @@ def _figure_cdf(ctx, limits, fams, bests, paper) -> None:
     for fam in fams:
         path = bests[(limits, ctx.main_ratio, fam)]["path"]
         _, _, f, _ = first_hit_field(path, scene, t_max_s=ctx.t_max, resolution_m=ctx.res)
-        plot_time_cdf(f, ax=ax, label=f"{fam} (best)")
+        plot_time_cdf(f, ax=ax, label=f"{fam} (best)", color=family_color(fam))
         allf.append(f.ravel())
     if paper["row"]["limits"] == limits:
         _, _, f, _ = first_hit_field(paper["path"], scene, t_max_s=ctx.t_max,
@@ -58,10 +68,9 @@ def _figure_cdf(ctx, limits, fams, bests, paper) -> None:
         plot_time_cdf(f, ax=ax, label="Lissajous k = 1.1\n(paper's choice)", ls="--", color="k")
         allf.append(f.ravel())
     finish_log_time_axis(ax, np.concatenate(allf) if allf else [])
-    ax.set_title(f"Engagement-time CDF of each family's best path (exact first-hit field), "
-                 f"offsets uniform over U, U/T = {ctx.main_ratio:g};\n"
-                 f"{limits_caption(ctx, limits)}; curves end below 1 = never engaged "
-                 f"by {ctx.t_max:g} s")
+    fig.suptitle(f"Engagement-time CDF of each family's best path ({objective_words(ctx)}), "
+                 f"exact first-hit field;\noffsets uniform over U, U/T = {ctx.main_ratio:g}, "
+                 f"{limits_caption(ctx, limits)}")
     legend_outside(ax)
     save_figure(fig, ctx.out, f"cdf_{limits}")
 
@@ -83,13 +92,14 @@ def _figure_paths(ctx, limits, fams, bests, paper) -> None:
             t_end = 10.0
         p95_txt = f"{p95:.2f} s" if math.isfinite(p95) else "not covered"
         plot_path_over_u(path, scene, ax=ax, t_end_s=t_end,
-                         title=f"{name}: P95 {p95_txt}\n(drawn to {t_end:.2f} s)")
+                         title=f"{name}: P95 {p95_txt}")
     for j in range(len(cases), nrows * ncols):
         axes[j // ncols][j % ncols].set_axis_off()
     if nrows * ncols > len(cases):  # the legend in the free panel
         axes[-1][-1].legend(*axes[0][0].get_legend_handles_labels(), loc="center")
     else:
         legend_outside(axes[-1][0], where="below", ncols=3)
-    fig.suptitle(f"Best path of each family over U (grey) and T (dashed), U/T = "
-                 f"{ctx.main_ratio:g}, objective {ctx.objective}; {limits_caption(ctx, limits)}")
+    fig.suptitle(f"Best path of each family ({objective_words(ctx)}) over U (grey) and T "
+                 f"(dashed), U/T = {ctx.main_ratio:g},\ndrawn up to its P95 time; "
+                 f"{limits_caption(ctx, limits)}")
     save_figure(fig, ctx.out, f"best_paths_{limits}")

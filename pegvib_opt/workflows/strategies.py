@@ -21,11 +21,12 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
 from .. import _validate as _v
-from .._figures import legend_outside, new_figure, save_figure
+from .._figures import STYLE, legend_outside, new_figure, save_figure
 from .._tables import write_csv
 from ..claims import ClaimsTable
 from ..config import check_keys
@@ -41,6 +42,7 @@ from ..search.strategies import (
     evaluate_path,
     optimise_strategy,
 )
+from ..search.strategy_plots import family_color
 from ..search.vibration import frequency_limits
 from ._strategies_figures import limits_caption, section_figures
 from ._strategies_tables import csv_ready
@@ -307,13 +309,14 @@ def _section_multi(ctx: _Ctx) -> pd.DataFrame | None:
         col = "mean_s" if second == "mean" else "peak_speed_mm_s"
         for fam, g in df.groupby("family"):
             g = g.sort_values("p95_s")
-            ax.plot(g["p95_s"], g[col], "o-", ms=3, label=fam)
+            ax.plot(g["p95_s"], g[col], "o-", ms=3, label=fam, color=family_color(fam))
         ax.set_xlabel("P95 engagement time (s)")
         ax.set_ylabel("mean engagement time (s)" if second == "mean"
                       else "peak lateral speed (mm/s)")
-        ax.set_title(f"Trade-off (Pareto front) of P95 against "
-                     f"{'mean time' if second == 'mean' else 'peak speed'}, U/T = "
-                     f"{ctx.main_ratio:g}, offsets uniform over U; {limits_caption(ctx, limits)}")
+        fig.suptitle(f"Pareto front of P95 against "
+                     f"{'mean time' if second == 'mean' else 'peak lateral speed'}, U/T = "
+                     f"{ctx.main_ratio:g}, offsets uniform over U;\n"
+                     f"{limits_caption(ctx, limits)}")
         legend_outside(ax)
         save_figure(fig, ctx.out, "pareto")
     return df
@@ -404,13 +407,14 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
     paper = _paper_case(ctx)
     df = pd.concat([df, pd.DataFrame([paper["row"]])], ignore_index=True)
     bench = None
-    if merged["bench"]["enabled"]:
-        from ._strategies_bench import section_bench
+    with plt.style.context(STYLE):  # every artist in the house style, not only the axes
+        if merged["bench"]["enabled"]:
+            from ._strategies_bench import section_bench
 
-        df, bench = section_bench(ctx, df, bests, paper)
-    write_csv(csv_ready(df), out, "comparison", markdown=False)
-    pareto = _section_multi(ctx)
-    section_figures(ctx, df, bests, paper)
+            df, bench = section_bench(ctx, df, bests, paper)
+        write_csv(csv_ready(df), out, "comparison", markdown=False)
+        pareto = _section_multi(ctx)
+        section_figures(ctx, df, bests, paper)
     repro = _claims(ctx, df, paper)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("strategies", merged,
