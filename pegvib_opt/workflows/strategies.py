@@ -207,12 +207,12 @@ def _base(ctx, limits, ratio, family, case) -> dict[str, Any]:
 def _params_text(params: Mapping[str, Any]) -> str:
     def conv(k, v):
         if k == "points_m":
-            return f"{len(v)} waypoints"
+            return len(v)
         if isinstance(v, float):
             return round(v * 1e3, 4) if k.endswith("_m") or k.endswith("_m_s") else round(v, 5)
         return v
 
-    ren = {k: (k[:-2] + "_mm" if k.endswith("_m") else k[:-4] + "_mm_s" if k.endswith("_m_s")
+    ren = {k: ("n_waypoints" if k == "points_m" else k[:-2] + "_mm" if k.endswith("_m") else k[:-4] + "_mm_s" if k.endswith("_m_s")
                else k) for k in params}
     return json.dumps({ren[k]: conv(k, v) for k, v in params.items()}, allow_nan=False)
 
