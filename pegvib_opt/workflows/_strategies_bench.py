@@ -43,7 +43,15 @@ def _why(pred_med, pred_p95, s, recs) -> str:
         parts.append(f"{over} overshoots (the table carried the peg out of T1 during the stop "
                      "delay, the search resumed)")
     if fails:
-        parts.append(f"{fails} failed trials")
+        outs: dict[str, int] = {}
+        for r in recs:
+            if not r["success"]:
+                outs[r["outcome"]] = outs.get(r["outcome"], 0) + 1
+        parts.append(f"{fails} failed trials ("
+                     + ", ".join(f"{v} {k}" for k, v in sorted(outs.items())) + "; a timeout "
+                     "is an offset not found again after an overshoot before the bench's "
+                     "t_max, a shutdown the force strategy's stop); bench figures are over the "
+                     "successful trials only")
     if math.isfinite(pred_med) and s.median_s < pred_med:
         parts.append("detection at the T1 circle, which contains the T2 box, comes first")
     parts.append("detection waits for the next sensor sample")
