@@ -80,7 +80,10 @@ def _figure_paths(ctx, limits, fams, bests, paper) -> None:
     cases = [(fam, bests[(limits, ctx.main_ratio, fam)]["path"],
               bests[(limits, ctx.main_ratio, fam)]["row"].get("p95_s", math.nan))
              for fam in fams]
-    cases.append(("paper's k = 1.1", paper["path"], paper["row"]["p95_s"]))
+    own = paper["row"]["limits"]
+    cases.append(("paper's k = 1.1" + ("" if own == limits else
+                                       f" (under '{own.replace('_', ' ')}')"),
+                  paper["path"], paper["row"]["p95_s"]))
     ncols = 3
     nrows = math.ceil(len(cases) / ncols)
     fig, axes = new_figure(nrows, ncols, width="two", aspect=1.0, squeeze=False)
