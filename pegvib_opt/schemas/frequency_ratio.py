@@ -156,8 +156,9 @@ class Optuna(Section):
                                            min_length=0, max_length=100)
     n_trials: StrictInt = integer(300, ge=1, le=100_000)
     seed: StrictInt = seed(20261213)
-    storage: StrictStr = Field("", description="a string: empty (sqlite file <out>/optuna.db) "
-                                                "or an Optuna storage URL")
+    storage: StrictStr = Field("", description="a string: empty (journal file "
+                                                "<out>/optuna.journal), a path ending in "
+                                                ".journal, or an RDB URL (postgresql://...)")
     k_range: PairOf(gt=0, le=10) = pair([0.5, 1.5], gt=0, le=10)
     theta_deg_range: PairOf(ge=-360, le=360) = pair([0.0, 180.0], ge=-360, le=360, unit="deg")
     grid_k_step: StrictFloat = num(0.005, gt=0, le=10)
@@ -183,6 +184,9 @@ class Paths(Section):
 
 class Run(Section):
     n_jobs: Int(ge=1, le=256) = integer(2, ge=1, le=256)
+    dask_scheduler: StrictStr = Field("", description="a string: empty (local processes) or "
+                                                       "the address of an existing Dask "
+                                                       "scheduler, e.g. tcp://host:8786")
 
 
 class FrequencyRatioConfig(Section):
