@@ -21,11 +21,12 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
 from .. import _validate as _v
-from .._figures import new_figure, save_figure
+from .._figures import STYLE, legend_outside, new_figure, save_figure
 from .._tables import write_csv
 from ..claims import ClaimsTable
 from ..config import check_keys
@@ -41,8 +42,10 @@ from ..search.strategies import (
     evaluate_path,
     optimise_strategy,
 )
-from ..search.strategy_plots import plot_figure_vs_ratio, plot_path_over_u, plot_time_cdf
+from ..search.strategy_plots import family_color
 from ..search.vibration import frequency_limits
+from ._strategies_figures import limits_caption, section_figures
+from ._strategies_tables import csv_ready
 
 __all__ = ["run", "main", "DEFAULTS"]
 
@@ -204,12 +207,12 @@ def _base(ctx, limits, ratio, family, case) -> dict[str, Any]:
 def _params_text(params: Mapping[str, Any]) -> str:
     def conv(k, v):
         if k == "points_m":
-            return f"{len(v)} waypoints"
+            return len(v)
         if isinstance(v, float):
             return round(v * 1e3, 4) if k.endswith("_m") or k.endswith("_m_s") else round(v, 5)
         return v
 
-    ren = {k: (k[:-2] + "_mm" if k.endswith("_m") else k[:-4] + "_mm_s" if k.endswith("_m_s")
+    ren = {k: ("n_waypoints" if k == "points_m" else k[:-2] + "_mm" if k.endswith("_m") else k[:-4] + "_mm_s" if k.endswith("_m_s")
                else k) for k in params}
     return json.dumps({ren[k]: conv(k, v) for k, v in params.items()}, allow_nan=False)
 
@@ -300,63 +303,23 @@ def _section_multi(ctx: _Ctx) -> pd.DataFrame | None:
                          ("mean_s" if second == "mean" else "peak_speed_mm_s"):
                              vals[1] if second == "mean" else vals[1] * 1e3})
     df = pd.DataFrame(rows)
-    write_csv(df, ctx.out, "pareto")
+    write_csv(csv_ready(df), ctx.out, "pareto")
     if len(df):
-        fig, ax = new_figure()
+        fig, ax = new_figure(width="two", aspect=0.4)
         col = "mean_s" if second == "mean" else "peak_speed_mm_s"
         for fam, g in df.groupby("family"):
             g = g.sort_values("p95_s")
-            ax.plot(g["p95_s"], g[col], "o-", ms=3, label=fam)
+            ax.plot(g["p95_s"], g[col], "o-", ms=3, label=fam, color=family_color(fam))
         ax.set_xlabel("P95 engagement time (s)")
-        ax.set_ylabel(col.replace("_", " "))
-        ax.set_title(f"Pareto fronts, ratio {ctx.main_ratio:g}, limits {limits}")
-        ax.legend()
+        ax.set_ylabel("mean engagement time (s)" if second == "mean"
+                      else "peak lateral speed (mm/s)")
+        fig.suptitle(f"Pareto front of P95 against "
+                     f"{'mean time' if second == 'mean' else 'peak lateral speed'}, U/T = "
+                     f"{ctx.main_ratio:g}, offsets uniform over U;\n"
+                     f"{limits_caption(ctx, limits)}")
+        legend_outside(ax)
         save_figure(fig, ctx.out, "pareto")
     return df
-
-
-def _section_figures(ctx: _Ctx, df: pd.DataFrame, bests: dict, paper: dict) -> None:
-    from ..search.strategies import first_hit_field
-
-    for limits in ctx.limits:
-        scene = ctx.scene(ctx.main_ratio, limits)
-        fig, ax = new_figure()
-        fams = [f for f in ctx.families if bests[(limits, ctx.main_ratio, f)]["path"] is not None]
-        for fam in fams:
-            path = bests[(limits, ctx.main_ratio, fam)]["path"]
-            _, _, f, _ = first_hit_field(path, scene, t_max_s=ctx.t_max, resolution_m=ctx.res)
-            plot_time_cdf(f, ax=ax, label=f"{fam} (best)")
-        if paper["row"]["limits"] == limits:
-            _, _, f, _ = first_hit_field(paper["path"], scene, t_max_s=ctx.t_max,
-                                         resolution_m=ctx.res)
-            plot_time_cdf(f, ax=ax, label="lissajous k = 1.1 (paper)", ls="--", color="k")
-        ax.set_xscale("log")
-        ax.set_title(f"Engagement time, uniform offset, U/T = {ctx.main_ratio:g}, {limits}")
-        ax.legend()
-        save_figure(fig, ctx.out, f"cdf_{limits}")
-        n = len(fams) + 1
-        fig, axes = new_figure(1, n, size=(3.0 * n, 3.2), squeeze=False)
-        for i, fam in enumerate(fams):
-            r = bests[(limits, ctx.main_ratio, fam)]
-            path = r["path"]
-            p95 = r["row"].get("p95_s", math.nan)
-            t_end = min(getattr(path, "duration_s", math.inf), ctx.t_max,
-                        p95 if math.isfinite(p95) else ctx.t_max)
-            if not math.isfinite(t_end):
-                t_end = 10.0
-            plot_path_over_u(path, scene, ax=axes[0][i], t_end_s=t_end,
-                             title=f"{fam}: P95 {p95:.2f} s")
-        plot_path_over_u(paper["path"], scene, ax=axes[0][n - 1],
-                         t_end_s=min(paper["row"]["p95_s"], ctx.t_max),
-                         title=f"paper k = 1.1: P95 {paper['row']['p95_s']:.2f} s")
-        save_figure(fig, ctx.out, f"best_paths_{limits}")
-        fig, ax = new_figure()
-        sub = df[(df.limits == limits) & (df.case == "optimised")]
-        sub = sub[np.isfinite(sub.get("p95_s", pd.Series(dtype=float)).astype(float))]
-        if len(sub):
-            plot_figure_vs_ratio(sub, ax=ax, figure="p95",
-                                 title=f"P95 vs U/T ({limits})")
-        save_figure(fig, ctx.out, f"p95_vs_ratio_{limits}")
 
 
 def _claims(ctx: _Ctx, df: pd.DataFrame, paper: dict) -> pd.DataFrame:
@@ -444,13 +407,14 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
     paper = _paper_case(ctx)
     df = pd.concat([df, pd.DataFrame([paper["row"]])], ignore_index=True)
     bench = None
-    if merged["bench"]["enabled"]:
-        from ._strategies_bench import section_bench
+    with plt.style.context(STYLE):  # every artist in the house style, not only the axes
+        if merged["bench"]["enabled"]:
+            from ._strategies_bench import section_bench
 
-        df, bench = section_bench(ctx, df, bests, paper)
-    write_csv(df, out, "comparison", markdown=False)
-    pareto = _section_multi(ctx)
-    _section_figures(ctx, df, bests, paper)
+            df, bench = section_bench(ctx, df, bests, paper)
+        write_csv(csv_ready(df), out, "comparison", markdown=False)
+        pareto = _section_multi(ctx)
+        section_figures(ctx, df, bests, paper)
     repro = _claims(ctx, df, paper)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("strategies", merged,
