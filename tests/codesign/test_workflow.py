@@ -10,6 +10,8 @@ from pegvib_opt.claims import COLUMNS, VERDICTS
 from pegvib_opt.codesign import Design, evaluate_design
 from pegvib_opt.workflows.codesign import problem_from_config, run
 
+from ..output_checks import assert_outputs_publishable
+
 CFG = {
     "parts": {"alpha_deg": [40.0, 50.0]},
     "optuna": {"n_trials": 24, "population_size": 8, "polish_trials": 6, "polish_restarts": 1,
@@ -46,6 +48,7 @@ def test_study_outputs_resume_and_reevaluation(tmp_path):
     assert list(claims.columns) == list(COLUMNS)
     assert claims.claim.str.contains("Pareto-optimal").any()
     assert set(claims.verdict) <= set(VERDICTS)
+    assert_outputs_publishable(tmp_path)
     prov = json.loads((tmp_path / "provenance.json").read_text())
     n1 = prov["parameters"]["n_trials_complete"]
     # resume: the same file again adds no trials; a larger budget adds only the rest

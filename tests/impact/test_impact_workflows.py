@@ -12,6 +12,8 @@ from pegvib_opt.errors import ParameterError
 from pegvib_opt.workflows import impact as wi
 from pegvib_opt.workflows import placement as wp
 
+from ..output_checks import assert_outputs_publishable
+
 
 @pytest.mark.slow
 def test_impact_study_small_run(tmp_path):
@@ -35,6 +37,7 @@ def test_impact_study_small_run(tmp_path):
     e1 = df[(df.e == 1.0)].sort_values("alpha_deg").Pn_Ns.to_numpy()
     e0 = df[(df.e == 0.0)].sort_values("alpha_deg").Pn_Ns.to_numpy()
     assert e1 == pytest.approx(2 * e0, rel=1e-12)
+    assert_outputs_publishable(tmp_path)
 
 
 def test_impact_study_rejects_unknown_keys(tmp_path):
@@ -56,6 +59,7 @@ def test_placement_study_small_run(tmp_path):
     for f in ("configuration_optima.csv", "pareto_front.csv", "pareto_front.png", "placement_optima.csv",
               "placement_map_on_axis_Pn.png", "placement_map_offset_30mm_gamma.pdf", "provenance.json"):
         assert (tmp_path / f).is_file(), f
+    assert_outputs_publishable(tmp_path)
 
 
 def test_cli_impact_json_and_errors(capsys):

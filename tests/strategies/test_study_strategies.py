@@ -9,6 +9,8 @@ import pytest
 from pegvib_opt.errors import ParameterError
 from pegvib_opt.workflows.strategies import run
 
+from ..output_checks import assert_outputs_publishable
+
 TINY = {
     "study": {"families": ["spiral", "raster"], "ratios": [3.516], "gaussian_sigma_mm": 2.0},
     "limits": {"capture_bench": {"stop_rule": "capture"}, "paper_bench": {"stop_rule": "paper"}},
@@ -50,6 +52,7 @@ def test_tiny_study_writes_every_output(tmp_path):
     repro = res["reproduction"]
     assert list(repro.columns)[:4] == ["claim", "paper", "ours", "verdict"]
     assert json.loads((tmp_path / "provenance.json").read_text())["study"] == "strategies"
+    assert_outputs_publishable(tmp_path)
 
 
 def test_config_errors_name_the_key(tmp_path):
