@@ -19,7 +19,6 @@ import pandas as pd
 
 from . import _io
 
-
 SIGNIFICANT_DIGITS = 10
 """Every float in a CSV carries at most this many significant digits."""
 

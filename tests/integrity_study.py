@@ -91,10 +91,10 @@ def _pause_at(n: int, out: str) -> None:
 
 
 if __name__ == "__main__":
-    from pegvib_opt.search import optuna_search
+    from pegvib_opt.search import optuna_storage
 
-    optuna_search.HEARTBEAT_INTERVAL_S = 1
-    optuna_search.GRACE_PERIOD_S = 2
+    optuna_storage.HEARTBEAT_INTERVAL_S = 1
+    optuna_storage.GRACE_PERIOD_S = 2
     if len(sys.argv) > 3:
         _pause_at(int(sys.argv[3]), sys.argv[2])
     from pegvib_opt.workflows.frequency_ratio import main

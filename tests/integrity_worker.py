@@ -15,11 +15,11 @@ import time
 from dataclasses import dataclass
 
 from pegvib_opt.geometry import PegHole, Uncertainty
-from pegvib_opt.search import optuna_search
+from pegvib_opt.search import optuna_search, optuna_storage
 from pegvib_opt.search.frequency_search import SweepProblem
 
-optuna_search.HEARTBEAT_INTERVAL_S = 1
-optuna_search.GRACE_PERIOD_S = 2
+optuna_storage.HEARTBEAT_INTERVAL_S = 1
+optuna_storage.GRACE_PERIOD_S = 2
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """Optuna search of the frequency ratio k and phase θ (paper 3.6): the objective as a
 callable class, trial-seeded samplers and resumable studies shared by many workers.
 
-Storage (:func:`make_storage`): ``None`` in memory; a path ending in ``.journal`` is
+Storage (:func:`make_storage`, in :mod:`.optuna_storage`): ``None`` in memory; a path ending in ``.journal`` is
 Optuna's journal file (one machine, several processes); anything with ``://`` is an
 RDB URL (``sqlite:///f.db``, ``postgresql://user@host/db``) for several machines.
 Stale trials — their worker died — are found by heartbeat (every
@@ -28,7 +28,6 @@ from __future__ import annotations
 import hashlib
 import math
 import os
-import threading
 import time
 import warnings
 from collections.abc import Sequence
@@ -39,18 +38,13 @@ import numpy as np
 
 from .. import _validate as _v
 from ..errors import ParameterError
+from . import optuna_storage as _storage
 from .frequency_search import SweepProblem
+from .optuna_storage import check_storage, make_storage
 
 __all__ = ["SweepTimeObjective", "KThetaOptimum", "optimise_k_theta", "make_storage",
-           "study_definition", "check_storage", "HEARTBEAT_INTERVAL_S", "GRACE_PERIOD_S"]
+           "study_definition", "check_storage"]
 
-#: seconds between heartbeats of a running trial (an integer, as Optuna's RDB wants)
-HEARTBEAT_INTERVAL_S = 2
-#: a running trial without a heartbeat for this long is stale: failed and retried
-GRACE_PERIOD_S = 10
-MAX_RETRY = 3
-_HB_ATTR = "pegvib_opt:heartbeat"
-_JOURNALS: dict[tuple[str, int, int], Any] = {}
 _DEF_ATTR = "definition"
 
 
@@ -106,231 +100,6 @@ class SweepTimeObjective:
         covered = math.isfinite(t)
         trial.set_user_attr("covered", covered)
         return t if covered else self.problem.t_max_s
-
-
-# ----------------------------------------------------------------------------- storage
-class _FlockLock:
-    """Journal-file lock on ``fcntl.flock``: the kernel releases it when its process
-    dies, so a SIGKILLed worker never blocks the others (Optuna's symlink lock waits
-    out a 30 s grace period instead)."""
-
-    def __init__(self, path: str) -> None:
-        self._path = path
-        self._local = threading.local()
-
-    def acquire(self) -> bool:
-        import fcntl
-
-        fd = os.open(self._path, os.O_CREAT | os.O_RDWR, 0o666)
-        fcntl.flock(fd, fcntl.LOCK_EX)
-        self._local.fd = fd
-        return True
-
-    def release(self) -> None:
-        import fcntl
-
-        fd = self._local.fd
-        fcntl.flock(fd, fcntl.LOCK_UN)
-        os.close(fd)
-
-
-def _retry_callback():
-    import optuna
-
-    cls = getattr(optuna.storages, "RetryHeartbeatStaleTrialCallback", None) or \
-        optuna.storages.RetryFailedTrialCallback
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return cls(max_retry=MAX_RETRY)
-
-
-def _repair_journal(path: str, lock: Any) -> None:
-    """Cut a last line left half-written by a killed process (Optuna cannot append after it)."""
-    if not os.path.isfile(path) or os.path.getsize(path) == 0:
-        return
-    with open(path, "rb") as fh:
-        fh.seek(-1, os.SEEK_END)
-        if fh.read(1) == b"\n":
-            return
-    lock.acquire()
-    try:
-        with open(path, "r+b") as fh:
-            data = fh.read()
-            fh.truncate(data.rfind(b"\n") + 1)
-    finally:
-        lock.release()
-
-
-def _journal_storage(path: str, interval: int, grace: int):
-    from optuna.storages import JournalStorage
-    from optuna.storages._heartbeat import BaseHeartbeat
-    from optuna.trial import TrialState
-
-    try:  # Optuna >= 4.0
-        from optuna.storages.journal import JournalFileBackend as _Backend
-        from optuna.storages.journal._file import get_lock_file
-    except ImportError:  # pragma: no cover - Optuna 3.x
-        from optuna.storages import JournalFileStorage as _Backend
-        from optuna.storages._journal.file import get_lock_file
-
-    class _FlushedBackend(_Backend):
-        """Optuna's journal file, each append flushed to the kernel but not fsynced
-        (Optuna fsyncs every write: ~4 ms each, most of a study's time). A killed
-        process loses nothing; a power cut can lose the last trials, which are rerun."""
-
-        def append_logs(self, logs) -> None:
-            import json
-
-            text = "\n".join(json.dumps(log, separators=(",", ":")) for log in logs) + "\n"
-            with get_lock_file(self._lock), open(self._file_path, "ab") as f:
-                f.write(text.encode("utf-8"))
-                f.flush()
-
-    class _HeartbeatJournalStorage(JournalStorage, BaseHeartbeat):
-        """Journal storage with Optuna's heartbeat protocol (the heartbeat is a trial
-        system attribute; a trial's start time counts as its first heartbeat)."""
-
-        def __init__(self, backend, interval_s: int, grace_s: int, callback) -> None:
-            super().__init__(backend)
-            self._interval, self._grace, self._callback = interval_s, grace_s, callback
-            self._started: set[int] = set()
-
-        def record_heartbeat(self, trial_id: int) -> None:
-            if trial_id not in self._started:  # the start time is the first heartbeat
-                self._started.add(trial_id)
-                return
-            try:
-                self.set_trial_system_attr(trial_id, _HB_ATTR, time.time())
-            except Exception:  # finished or failed as stale meanwhile: nothing to keep alive
-                pass
-
-        def _get_stale_trial_ids(self, study_id: int) -> list[int]:
-            now = time.time()
-            stale = []
-            for t in self.get_all_trials(study_id, deepcopy=False, states=(TrialState.RUNNING,)):
-                last = t.system_attrs.get(_HB_ATTR)
-                if last is None:  # the start time is the first heartbeat
-                    last = t.datetime_start.timestamp() if t.datetime_start else now
-                if now - float(last) > self._grace:
-                    stale.append(t._trial_id)
-            return stale
-
-        def get_heartbeat_interval(self) -> int | None:
-            return self._interval
-
-        def get_heartbeat_stale_trial_callback(self):
-            return self._callback
-
-        def get_failed_trial_callback(self):  # Optuna < 4.9
-            return self._callback
-
-    lock = _FlockLock(path + ".lock")
-    _repair_journal(path, lock)
-    return _HeartbeatJournalStorage(_FlushedBackend(path, lock_obj=lock), interval, grace,
-                                    _retry_callback())
-
-
-def _rdb_class():
-    import datetime as _dt
-
-    from optuna.storages import RDBStorage
-
-    class _HeartbeatRDBStorage(RDBStorage):
-        """Optuna's RDB storage, where a RUNNING trial that never recorded a heartbeat
-        (left by code without heartbeats, or by a process killed before its first one)
-        is stale once it is ``heartbeat_interval`` old, instead of never."""
-
-        def _get_stale_trial_ids(self, study_id: int) -> list[int]:
-            stale = list(super()._get_stale_trial_ids(study_id))
-            try:
-                import sqlalchemy.orm as sa_orm
-                from optuna.storages._rdb import models
-                from optuna.storages._rdb.storage import _create_scoped_session
-                from optuna.trial import TrialState
-
-                limit = _dt.timedelta(seconds=self.heartbeat_interval or 0)
-                now = _dt.datetime.now()  # datetime_start is written with the client's clock
-                with _create_scoped_session(self.scoped_session, True) as session:
-                    rows = (session.query(models.TrialModel)
-                            .options(sa_orm.selectinload(models.TrialModel.heartbeats))
-                            .filter(models.TrialModel.state == TrialState.RUNNING)
-                            .filter(models.TrialModel.study_id == study_id).all())
-                    stale += [t.trial_id for t in rows if not t.heartbeats
-                              and t.datetime_start is not None
-                              and now - t.datetime_start > limit]
-            except Exception:  # another Optuna layout: keep Optuna's own rule
-                pass
-            return sorted(set(stale))
-
-    return _HeartbeatRDBStorage
-
-
-def _rdb_storage(url: str, interval: int, grace: int, attempts: int = 8):
-    """RDBStorage with heartbeats. Workers starting together race to create the schema
-    (PostgreSQL: a unique violation in its catalogue): such errors are retried."""
-    import random
-
-
-    kw = {"heartbeat_interval": interval, "grace_period": grace}
-    for attempt in range(attempts):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            try:
-                try:
-                    return _rdb_class()(url, heartbeat_stale_trial_callback=_retry_callback(),
-                                        **kw)
-                except TypeError:  # pragma: no cover - Optuna < 4.9
-                    return _rdb_class()(url, failed_trial_callback=_retry_callback(), **kw)
-            except Exception as exc:  # bad URL, missing driver, unreachable server, a race
-                from sqlalchemy.exc import IntegrityError, ProgrammingError
-
-                if isinstance(exc, (IntegrityError, ProgrammingError)) and attempt < attempts - 1:
-                    time.sleep(random.uniform(0.05, 0.3))
-                    continue
-                raise ParameterError(f"storage {url!r} cannot be opened: {exc}") from None
-    raise AssertionError("unreachable")  # pragma: no cover
-
-
-def check_storage(storage: Any) -> None:
-    """Reject a storage string that is neither an RDB URL nor a ``.journal`` path (cheap:
-    no connection is made), so a study fails before its work, not after it."""
-    if storage is None or not isinstance(storage, (str, os.PathLike)):
-        return
-    s = os.fspath(storage)
-    if "://" in s:
-        return
-    if not s.endswith(".journal"):
-        raise ParameterError("storage must be an RDB URL (sqlite:///file.db, postgresql://...) "
-                             f"or the path of a journal file ending in .journal (got {s!r})")
-    parent = os.path.dirname(os.path.abspath(s))
-    if not os.path.isdir(parent):
-        raise ParameterError(f"storage {s!r}: folder {parent!r} does not exist")
-
-
-def make_storage(storage: Any, *, heartbeat_interval_s: int | None = None,
-                 grace_period_s: int | None = None):
-    """An Optuna storage with heartbeats: ``None`` (in memory), a path ending in
-    ``.journal`` (journal file) or an RDB URL; a storage object is returned as is."""
-    import optuna
-
-    interval = int(heartbeat_interval_s or HEARTBEAT_INTERVAL_S)
-    grace = int(grace_period_s or GRACE_PERIOD_S)
-    if storage is None:
-        return optuna.storages.InMemoryStorage()
-    if not isinstance(storage, (str, os.PathLike)):
-        return storage
-    s = os.fspath(storage)
-    if "://" in s:
-        return _rdb_storage(s, interval, grace)
-    check_storage(s)
-    if s.endswith(".journal"):
-        path = os.path.abspath(s)
-        k = (path, interval, grace)
-        st = _JOURNALS.get(k)
-        if st is None or not os.path.isfile(path):  # one replay of the file per process
-            st = _JOURNALS[k] = _journal_storage(path, interval, grace)
-        return st
-    raise AssertionError("unreachable")  # pragma: no cover
 
 
 # ---------------------------------------------------------------- sampler and identity
@@ -462,7 +231,7 @@ def _run_until_complete(study, objective, n: int, callbacks, progress: bool) -> 
 
     guard = _SlotGuard(objective, n)
     initial = {t.number for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))}
-    poll = min(1.0, HEARTBEAT_INTERVAL_S / 2)
+    poll = min(1.0, _storage.HEARTBEAT_INTERVAL_S / 2)
     bar = tqdm(total=n, desc=study.study_name, disable=not progress, leave=False)
     try:
         while True:
