@@ -120,7 +120,6 @@ def _child(code: str) -> dict:
 
 
 _PAPER_CODE = """
-from numba import njit
 from pegvib_opt.geometry import PegHole, Uncertainty
 from pegvib_opt.search.frequency_search import SweepProblem
 T = PegHole().tolerance_box()
@@ -133,65 +132,64 @@ if {covered_only}:  # keep the cases covered by 60 s (cost must not grow with t_
 prob = SweepProblem(T, U, t_max_s={t_max})
 prob.sweep_times(k[:10], th[:10])  # compile / load the numba cache
 base = peak_mb()
-t0 = time.perf_counter()
+c0, t0 = time.process_time(), time.perf_counter()
 out = prob.sweep_times(k, th)
-wall = time.perf_counter() - t0
+cpu, wall = time.process_time() - c0, time.perf_counter() - t0
 extra = peak_mb() - base
-
-@njit
-def sins(x, m):  # the same process's speed for m libm sines per evaluation
-    acc = 0.0
-    for i in range(x.shape[0]):
-        for j in range(m):
-            acc += np.sin(x[i] * (j + 1.0) + 0.3)
-    return acc
-sins(k[:10], 2)
-t0 = time.perf_counter()
-sins(k, 46)
-sin46 = k.size / (time.perf_counter() - t0)
-# the previous implementation (every crossing up to t_max, y as one matrix), kept as the
-# tests' oracle, on a slice of the same cases
+# the earlier implementations, kept as the tests' oracles, on the same cases in this process:
+# the first on-demand kernel (a libm sine and a union update per crossing) on all of them,
+# the full-matrix one (every crossing up to t_max, y as one matrix) on a slice
 import sys
 sys.path.insert(0, {root!r})
-from tests.search._reference_kernels import paper_batch
+from tests.search._reference_kernels import paper_batch, paper_on_demand_sines
 from pegvib_opt.search import sweep
-m = min(k.size, 20000)
 path = prob.path(1.0, 0.0)
 tau, off, nl = sweep._crossings(path, T, sweep.PaperReading(), path.omega_rad_s * {t_max})
 lo_b, hi_b = sweep._boundaries(path, T, sweep.PaperReading())
+def sines(kk, tt):
+    return paper_on_demand_sines(tau, off, nl, kk, tt, path.b_m, T.ty_m / 2, lo_b, hi_b) / 4.0
+sines(k[:10], th[:10])
+c0 = time.process_time()
+ref_s = sines(k, th)
+sines_cpu = time.process_time() - c0
+m = min(k.size, 20000 if {t_max} <= 240 else 5000)  # the matrix is m x crossings
 def old(kk, tt):
     y = path.b_m * np.sin(np.outer(kk, tau) + tt[:, None])
     return paper_batch(tau, np.ascontiguousarray(y), off, nl, T.ty_m / 2, lo_b, hi_b) / 4.0
 old(k[:10], th[:10])
-t0 = time.perf_counter()
+c0 = time.process_time()
 ref = old(k[:m], th[:m])
-old_rate = m / (time.perf_counter() - t0)
-same = bool(np.array_equal(ref, out[:m]))
-print(f"rate={{k.size / wall}} extra_mb={{extra}} n={{k.size}} "
-      f"covered={{np.isfinite(out).mean()}} sin46={{sin46}} old_rate={{old_rate}} same={{int(same)}}")
+old_rate = m / (time.process_time() - c0)
+same = bool(np.array_equal(ref, out[:m]) and np.array_equal(ref_s, out))
+print(f"rate={{k.size / cpu}} wall_rate={{k.size / wall}} extra_mb={{extra}} n={{k.size}} "
+      f"covered={{np.isfinite(out).mean()}} sines_rate={{k.size / sines_cpu}} "
+      f"old_rate={{old_rate}} same={{int(same)}}")
 """
 
 
 def paper_on_demand_bench(T) -> None:
-    """Issue 12 item 2: the paper criterion batched, y on demand, one core."""
+    """Issue 12 item 2: the paper criterion batched, y on demand, one core. Rates are CPU
+    time (``time.process_time``) of the one-thread child, so a loaded machine slows them
+    less than wall time; the ratios to the earlier kernels are measured in the same run."""
     n = 1_000_000
+    load0 = os.getloadavg()[0]
     r60 = _child(_PAPER_CODE.format(t_max=60.0, n=n, covered_only=False, root=_ROOT))
     r240 = _child(_PAPER_CODE.format(t_max=240.0, n=n, covered_only=False, root=_ROOT))
     c60 = _child(_PAPER_CODE.format(t_max=60.0, n=n // 4, covered_only=True, root=_ROOT))
     c960 = _child(_PAPER_CODE.format(t_max=960.0, n=n // 4, covered_only=True, root=_ROOT))
-    load = os.getloadavg()[0]
+    load = max(load0, os.getloadavg()[0])
     print(f"[5] paper criterion batched on 1 core, {n:.0e} random (k, θ), t_max = 60 s: "
-          f"{r60['rate']:9.0f} evals/s = {r60['rate'] / 1e6:.2f}x the target (>= 1e6/s); "
-          f"load average {load:.1f} on {os.cpu_count()} cores")
-    print(f"    the same process does {r60['sin46']:9.0f} evals/s of 46 bare sines each (the "
-          f"mean number of crossings an evaluation now visits, of ~306 up to 60 s): "
-          f"kernel = {r60['sin46'] / r60['rate']:.2f}x the cost of its sines")
-    print(f"    previous implementation in the same runs: {r60['old_rate']:8.0f} evals/s at "
-          f"60 s, {c960['old_rate']:8.0f} at 960 s: now {r60['rate'] / r60['old_rate']:.1f}x and "
-          f"{c960['rate'] / c960['old_rate']:.1f}x faster; bit-identical answers: "
-          f"{bool(r60['same'] and c960['same'] and r240['same'])}")
+          f"{r60['rate']:9.0f} evals/s of CPU time = {r60['rate'] / 1e6:.2f}x the target "
+          f"(>= 1e6/s); {r60['wall_rate']:9.0f}/s wall; load average up to {load:.1f} on "
+          f"{os.cpu_count()} cores")
+    print(f"    same run, same cases: first on-demand kernel (a sine and a union update per "
+          f"crossing) {r60['sines_rate']:8.0f}/s: now {r60['rate'] / r60['sines_rate']:.2f}x; "
+          f"full-matrix implementation {r60['old_rate']:8.0f}/s at 60 s, "
+          f"{c960['old_rate']:8.0f} at 960 s: now {r60['rate'] / r60['old_rate']:.1f}x and "
+          f"{c960['rate'] / c960['old_rate']:.1f}x; bit-identical answers: "
+          f"{bool(r60['same'] and c960['same'] and r240['same'] and c60['same'])}")
     print(f"    cost t_max 960 s / 60 s on the cases covered by 60 s: "
-          f"{c60['rate'] / c960['rate']:.2f}x (target 1x; previous implementation "
+          f"{c60['rate'] / c960['rate']:.2f}x (target 1x; full-matrix implementation "
           f"{c60['old_rate'] / c960['old_rate']:.1f}x)")
     print(f"    extra peak memory: {1e6 * r60['extra_mb'] / n:.0f} B/evaluation at 60 s, "
           f"{1e6 * r240['extra_mb'] / n:.0f} B at 240 s (inputs and result included; "

@@ -152,6 +152,28 @@ def _crossings(path: LissajousPath, tolerance: ToleranceBox, reading: PaperReadi
     return tau, offsets, len(xs)
 
 
+def _families(tau: np.ndarray, offsets: np.ndarray, n_lines: int) -> tuple[np.ndarray, float]:
+    """For each line, how many arithmetic progressions of step 2π its crossings form when
+    taken every ``nf``-th (1 on the boundary lines, 2 inside: arcsin s and π − arcsin s),
+    0 when neither fits to 1e-9; and the largest deviation (phase) from those progressions,
+    grown by the rounding of its own measurement. The kernel's rotation recurrence relies
+    on it (and checks its own error against it); a 0 line gets one sine per crossing."""
+    families = np.zeros(n_lines, dtype=np.int64)
+    dev = 0.0
+    two_pi = 2.0 * math.pi
+    for li in range(n_lines):
+        seg = tau[offsets[li]:offsets[li + 1]]
+        for nf in (1, 2):
+            devs = [np.max(np.abs(seg[f::nf] - (seg[f] + two_pi * np.arange(seg[f::nf].size))),
+                           initial=0.0) for f in range(min(nf, seg.size))]
+            if all(d <= 1e-9 for d in devs):
+                families[li] = nf
+                dev = max([dev, *devs])
+                break
+    tau_max = float(np.max(np.abs(tau), initial=0.0))
+    return families, dev + 8.0 * 2.0 ** -52 * (tau_max + two_pi)
+
+
 def paper_sweep_time_map(
     path: LissajousPath,
     tolerance: ToleranceBox,
@@ -185,7 +207,9 @@ def paper_sweep_time_map(
     tau_max = path.omega_rad_s * t_max
     tau, offsets, n_lines = _crossings(path, tolerance, reading, tau_max)
     lo_b, hi_b = _boundaries(path, tolerance, reading)
-    phase = _kernels.paper_on_demand(tau, offsets, n_lines, np.ascontiguousarray(kk.ravel()),
+    families, dev_tau = _families(tau, offsets, n_lines)
+    phase = _kernels.paper_on_demand(tau, offsets, n_lines, families, dev_tau,
+                                     np.ascontiguousarray(kk.ravel()),
                                      np.ascontiguousarray(th.ravel(), dtype=float), path.b_m,
                                      tolerance.ty_m / 2.0, lo_b, hi_b)
     return (phase / path.omega_rad_s).reshape(shape)

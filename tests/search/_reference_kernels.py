@@ -1,5 +1,7 @@
 """Reference kernels kept as oracles: the implementations the library used before the
-on-demand paper kernel and the streamed polyline kernel replaced them (verbatim)."""
+on-demand paper kernel and the streamed polyline kernel replaced them (verbatim), and the
+first on-demand paper kernel (one libm sine and a union update per crossing), which the
+bucketed, rotated one replaced (``paper_on_demand_sines``; the bench's same-run baseline)."""
 
 import numpy as np
 from numba import njit
@@ -189,4 +191,81 @@ def sampled_first_hit(t, x, y, cols, rows, tol_x, tol_y):
         frac = np.where(dy != 0.0, (target - y0) / dy, 0.0)
     out = np.full(idx.shape, np.inf)
     out[ci, ri] = t0 + np.clip(frac, 0.0, 1.0) * (t1 - t0)
+    return out
+
+
+@njit(cache=False)
+def cover_line_sines(tau, s, e, k, theta, b, half_ty, tl, th, starts, ends):
+    """Phase of the crossing of one line (crossings ``tau[s:e]``, time order) after which
+    the intervals [y - half_ty, y + half_ty], y = b sin(k tau + theta) computed crossing by
+    crossing, cover [tl, th]; inf if they never do. Same arithmetic and the same union
+    update as :func:`earliest_cover`, stopped at the covering crossing; ``starts``/``ends``
+    are scratch of size >= e - s + 1 (the union's pieces)."""
+    m = 0
+    for c in range(s, e):
+        y = b * np.sin(k * tau[c] + theta)
+        a = y - half_ty
+        bb = y + half_ty
+        if bb < tl or a > th:
+            continue
+        j = 0
+        while j < m and ends[j] < a:
+            j += 1
+        q = j
+        while q < m and starts[q] <= bb:
+            if starts[q] < a:
+                a = starts[q]
+            if ends[q] > bb:
+                bb = ends[q]
+            q += 1
+        removed = q - j
+        if removed == 0:
+            for r in range(m, j, -1):
+                starts[r] = starts[r - 1]
+                ends[r] = ends[r - 1]
+            m += 1
+        elif removed > 1:
+            shift = removed - 1
+            for r in range(j + 1, m - shift):
+                starts[r] = starts[r + shift]
+                ends[r] = ends[r + shift]
+            m -= shift
+        starts[j] = a
+        ends[j] = bb
+        if starts[0] <= tl and ends[0] >= th:
+            return tau[c]
+    return _INF
+
+
+@njit(cache=False)
+def paper_on_demand_sines(tau, line_of, n_lines, k_arr, theta_arr, b, half_ty, lo_b, hi_b):
+    """Paper criterion for many (k, θ) sharing the crossing phases ``tau`` (sorted per
+    line, offsets ``line_of``): y is computed at each crossing when it is needed and
+    each line stops at its covering crossing, so the cost does not grow with t_max once
+    the path covers, and memory per evaluation is O(1) (one scratch buffer reused).
+    Gives the same phases as the full-matrix kernel it replaced (the answer is a crossing phase; tested
+    bit for bit); an uncovered line ends the evaluation (inf)."""
+    n = k_arr.shape[0]
+    out = np.empty(n)
+    tl = lo_b + half_ty
+    th = hi_b - half_ty
+    longest = 0
+    for li in range(n_lines):
+        if line_of[li + 1] - line_of[li] > longest:
+            longest = line_of[li + 1] - line_of[li]
+    starts = np.empty(longest + 1)
+    ends = np.empty(longest + 1)
+    for p in range(n):
+        if tl >= th:  # the boundary values alone meet the gap test (see sweep.py)
+            out[p] = 0.0
+            continue
+        worst = 0.0
+        for li in range(n_lines):
+            t = cover_line_sines(tau, line_of[li], line_of[li + 1], k_arr[p],
+                                      theta_arr[p], b, half_ty, tl, th, starts, ends)
+            if t > worst:
+                worst = t
+            if worst == _INF:
+                break
+        out[p] = worst
     return out

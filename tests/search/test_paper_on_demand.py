@@ -72,3 +72,62 @@ def test_cost_stops_at_the_covering_crossing():
     assert fin.mean() > 0.8
     assert np.array_equal(t60[fin], t960[fin])
     assert np.all(t960[~fin] > 60.0)
+
+
+def test_fast_sincos_is_within_its_stated_bound_of_libm():
+    # the rotation's seeds are checked against SINCOS_ERR; libm is the outside reference
+    from numba import njit
+
+    from pegvib_opt.search._kernels import SINCOS_ERR, _sincos
+
+    @njit
+    def worst(x):
+        m = 0.0
+        for v in x:
+            s, c = _sincos(v)
+            m = max(m, abs(s - np.sin(v)), abs(c - np.cos(v)))
+        return m
+
+    rng = np.random.default_rng(3)
+    x = np.concatenate([rng.uniform(-1e6, 1e6, 200_000), rng.uniform(-10, 10, 200_000),
+                        np.arange(-400, 400) * (math.pi / 4),  # the reduction's edges
+                        np.arange(-400, 400) * (math.pi / 4) + 1e-9])
+    assert worst(x) <= SINCOS_ERR / 2
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_fallback_paths_give_the_same_bits(seed):
+    # an error bound so large that every rotated line is unsure (rerun with sines), and
+    # no rotation at all (families 0): both must still equal the full-matrix oracle
+    from pegvib_opt.search import _kernels
+    from pegvib_opt.search.sweep import _families
+
+    rng = np.random.default_rng(100 + seed)
+    for _ in range(5):
+        tx, ty = rng.uniform(1e-3, 5e-3, 2)
+        tol = ToleranceBox(tx, ty)
+        a, b = rng.uniform(0.2, 4.0, 2) * np.array([tx, ty])
+        path = LissajousPath(a, b, rng.uniform(0.5, 20.0), 1.0)
+        k, th = rng.uniform(0.2, 3.0, 60), rng.uniform(-math.pi, 2 * math.pi, 60)
+        reading = PaperReading()
+        tau, off, nl = _crossings(path, tol, reading, path.omega_rad_s * 20.0)
+        lo_b, hi_b = _boundaries(path, tol, reading)
+        fam, dev = _families(tau, off, nl)
+        want = _oracle(path, tol, k, th, 20.0, reading)
+        for f, d in ((fam, 1.0), (np.zeros_like(fam), dev), (fam, dev)):
+            got = _kernels.paper_on_demand(tau, off, nl, f, d, k, th, b, ty / 2, lo_b, hi_b)
+            assert np.array_equal(got / path.omega_rad_s, want)
+
+
+def test_crossing_families_are_found_and_irregular_lines_refused():
+    from pegvib_opt.search.sweep import _families
+
+    tol = ToleranceBox(3.18e-3, 3.18e-3)
+    path = LissajousPath(4e-3, 4e-3, 4.0, 1.0)
+    tau, off, nl = _crossings(path, tol, PaperReading(), 4.0 * 60.0)
+    fam, dev = _families(tau, off, nl)
+    assert fam.tolist() == [1, 2, 2, 2, 1]  # x = ±A touch once per period, inner lines twice
+    assert 0.0 < dev < 1e-11
+    bent = tau.copy()
+    bent[off[2] + 5] += 1e-6  # no longer an exact progression: that line gets sines
+    assert _families(bent, off, nl)[0].tolist() == [1, 2, 0, 2, 1]
