@@ -13,7 +13,7 @@ STAMP  := $(VENV)/.installed-stamp
 PYTEST_ARGS ?= -n 2
 
 .PHONY: help venv test test-all lint bench study-frequency-ratio study-impact \
-        optimise-placement study-engagement study-codesign studies report clean
+        optimise-placement study-engagement study-strategies study-codesign studies report clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
@@ -40,6 +40,7 @@ bench: $(STAMP) ## speed benchmarks, printed as ratios measured in one run
 	$(PY) studies/bench_vibration.py
 	$(PY) studies/bench_impact.py
 	$(PY) studies/bench_engagement.py
+	$(PY) studies/bench_strategies.py
 
 study-frequency-ratio: $(STAMP) ## chapter 3: k-theta maps, Optuna search, reproduction table -> results/frequency_ratio/
 	$(PY) studies/frequency_ratio.py --out results/frequency_ratio
@@ -56,7 +57,10 @@ study-engagement: $(STAMP) ## chapter 4: simulated bench, force-based strategy -
 study-codesign: $(STAMP) ## chamfer + vibration + placement co-design: Pareto front, grid check, claims -> results/codesign/
 	$(PY) studies/codesign.py --config studies/codesign.toml --out results/codesign
 
-studies: study-frequency-ratio study-impact optimise-placement study-engagement ## every study
+study-strategies: $(STAMP) ## search strategies under robot limits: families x ratios, Optuna, bench -> results/strategies/
+	$(PY) studies/strategies.py --config studies/strategies.toml --out results/strategies
+
+studies: study-frequency-ratio study-impact optimise-placement study-engagement study-strategies ## every study
 
 report: $(STAMP) ## one self-contained page of every study's results -> results/report.html
 	$(PY) -m pegvib_opt.cli report --results results

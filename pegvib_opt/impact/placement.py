@@ -1,20 +1,17 @@
-"""Gradient-based choice of arm configuration, chamfer angle and hole placement for the
-SCARA impact model (IPOPT through ``casadi.nlpsol``).
+"""Min–max hole placement for the SCARA impact model (IPOPT through ``casadi.nlpsol``).
 
-* :func:`optimise_configuration` — minimise ``Pn``, ``γ``, a weighted sum
-  ``w Pn/Pn_ref + (1−w) γ/γ_ref`` (stated reference values) or ``Pn``
-  subject to ``γ ≤ ε`` over ``(θ2, θ4, α)`` within stated bounds, both elbow branches,
-  multistart; :func:`pareto_front` sweeps ε.
 * :func:`optimise_placement` — choose the hole position ``(x, y)`` in a rectangle of the
   table (within the reachable annulus, inverse kinematics on both elbow branches) and
   ``θ4`` to minimise the *worst case* over the contact location φ: an epigraph variable
   ``s`` with ``f(φ_k) ≤ s`` for ``n_phi`` samples of φ ∈ [0, 2π); multistart.
-  :func:`placement_grid` evaluates the same objective on a dense grid (for maps and to
-  check the NLP).
+  :func:`refine_placement` refines it by the exchange method towards the continuous
+  worst case; :func:`worst_over_phi` evaluates the worst case over given φ samples and
+  :func:`placement_grid` on a dense grid (for maps and to check the NLP).
 
 The worst case over φ does not depend on θ1 (rotational symmetry about the base axis),
 and with the contact on the joint-4 axis (``d_x = d_y = 0``) not on θ4 either: then
-only the distance of the hole from the base axis matters.
+only the distance of the hole from the base axis matters. The configuration problem
+(:mod:`.configuration`) is re-exported here for backward compatibility.
 """
 
 from __future__ import annotations
@@ -30,6 +27,21 @@ import pandas as pd
 from .. import _validate as _v
 from ..errors import ModelError, ParameterError
 from ..units import DEG
+from .configuration import (  # noqa: F401  (re-exported)
+    _IPOPT,
+    ConfigurationBounds,
+    ConfigurationOptimum,
+    ImpactConditions,
+    _eval,
+    _objective_check,
+    configuration_grid,
+    objective_value,
+    optimise_configuration,
+    pareto_front,
+)
+from .model import ENERGY_RTOL
+from .nominal import D3_NOMINAL_M
+from .phi_worst import evaluate_phis, verified_worst
 from .scara import ScaraParameters, scara_impact_model
 
 __all__ = [
@@ -45,202 +57,9 @@ __all__ = [
     "refine_placement",
     "placement_grid",
     "inverse_kinematics",
+    "worst_over_phi",
+    "placement_map",
 ]
-
-_IPOPT = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.tol": 1e-10,
-          "ipopt.max_iter": 500}
-_OBJECTIVES = ("Pn", "gamma", "weighted")
-
-
-@dataclass(frozen=True)
-class ImpactConditions:
-    """Everything but the decision variables: restitution, friction, contact location φ
-    (configuration problem only), contact offsets, insertion speed (the other joints at
-    rest before impact), chamfer angle (placement problem only), robot parameters."""
-
-    e: float = 0.3
-    mu: float = 0.2
-    mu_prime: float | None = None
-    phi_rad: float = 45 * DEG
-    dx_m: float = 0.0
-    dy_m: float = 0.0
-    insertion_speed_m_s: float = 0.05
-    alpha_rad: float = 45 * DEG
-    params: ScaraParameters = field(default_factory=ScaraParameters)
-
-    def __post_init__(self):
-        _v.in_range("e", self.e, 0.0, 1.0)
-        _v.nonnegative("mu", self.mu)
-        if self.mu_prime is not None:
-            _v.nonnegative("mu_prime", self.mu_prime)
-        for k in ("phi_rad", "dx_m", "dy_m"):
-            _v.finite(k, getattr(self, k))
-        _v.positive("insertion_speed_m_s", self.insertion_speed_m_s)
-        _v.in_range("alpha_rad", self.alpha_rad, 0.0, math.pi / 2, lo_open=True, hi_open=True)
-
-    @property
-    def mup(self) -> float:
-        return self.mu if self.mu_prime is None else self.mu_prime
-
-    @property
-    def qd(self) -> np.ndarray:
-        return np.array([0.0, 0.0, self.insertion_speed_m_s, 0.0])
-
-
-def _objective_check(objective: str, weight: float) -> None:
-    if objective not in _OBJECTIVES:
-        raise ParameterError(f"objective must be one of {_OBJECTIVES} (got {objective!r})")
-    _v.in_range("weight", weight, 0.0, 1.0)
-
-
-@dataclass(frozen=True)
-class ConfigurationBounds:
-    """Bounds (degrees) of the configuration problem; ``theta2_deg`` bounds |θ2| (both
-    elbow branches are searched), away from the stretched/folded singularities."""
-
-    theta2_deg: tuple[float, float] = (15.0, 165.0)
-    theta4_deg: tuple[float, float] = (-180.0, 180.0)
-    alpha_deg: tuple[float, float] = (15.0, 75.0)
-
-    def __post_init__(self):
-        lo, hi = self.theta2_deg
-        if not (0 < _v.finite("theta2_deg[0]", lo) < _v.finite("theta2_deg[1]", hi) < 180):
-            raise ParameterError(f"theta2_deg bounds must satisfy 0 < lo < hi < 180 (got {self.theta2_deg})")
-        lo, hi = self.alpha_deg
-        if not (0 < _v.finite("alpha_deg[0]", lo) < _v.finite("alpha_deg[1]", hi) < 90):
-            raise ParameterError(f"alpha_deg bounds must satisfy 0 < lo < hi < 90 (got {self.alpha_deg})")
-        lo, hi = self.theta4_deg
-        if not _v.finite("theta4_deg[0]", lo) < _v.finite("theta4_deg[1]", hi):
-            raise ParameterError(f"theta4_deg bounds must satisfy lo < hi (got {self.theta4_deg})")
-
-
-@dataclass(frozen=True)
-class ConfigurationOptimum:
-    """Result of :func:`optimise_configuration` (radians, N s)."""
-
-    theta2_rad: float
-    theta4_rad: float
-    alpha_rad: float
-    Pn_Ns: float
-    gamma_rad: float
-    objective_value: float
-    success: bool
-    solve_time_s: float
-    n_starts: int
-
-    def to_dict(self) -> dict:
-        return {"theta2_deg": self.theta2_rad / DEG, "theta4_deg": self.theta4_rad / DEG,
-                "alpha_deg": self.alpha_rad / DEG, "Pn_Ns": self.Pn_Ns, "gamma_deg": self.gamma_rad / DEG,
-                "objective_value": self.objective_value, "success": self.success,
-                "solve_time_s": self.solve_time_s, "n_starts": self.n_starts}
-
-
-def _sym_outputs(q, alpha, phi, cond: ImpactConditions):
-    m = scara_impact_model()
-    res = m.function(q, cond.qd, alpha, phi, cond.dx_m, cond.dy_m, cond.e, cond.mu, cond.mup,
-                     cond.params.vector())
-    out = dict(zip(m.output_names, res, strict=False))
-    return out["Pn"], out["gamma"], out["den"]
-
-
-def _eval(q_rows, alpha, phi, cond: ImpactConditions):
-    m = scara_impact_model()
-    return m.evaluate_batch(q_rows, cond.qd, alpha_rad=alpha, phi_rad=phi, e=cond.e, mu=cond.mu,
-                            mu_prime=cond.mup, dx_m=cond.dx_m, dy_m=cond.dy_m,
-                            params=dict(zip(m.param_names, cond.params.vector(), strict=False)), on_invalid="mask")
-
-
-def configuration_grid(cond: ImpactConditions = ImpactConditions(), bounds: ConfigurationBounds = ConfigurationBounds(),
-                       *, n: int = 25) -> pd.DataFrame:
-    """Pn and γ on an n×n×n grid of (θ2 on both branches, θ4, α) within ``bounds``."""
-    n = _v.positive_int("n", n)
-    t2 = np.linspace(*bounds.theta2_deg, n)
-    t2 = np.concatenate([-t2[::-1], t2]) * DEG
-    t4 = np.linspace(*bounds.theta4_deg, n) * DEG
-    al = np.linspace(*bounds.alpha_deg, n) * DEG
-    T2, T4, A = (a.ravel() for a in np.meshgrid(t2, t4, al, indexing="ij"))
-    q = np.column_stack([np.zeros(T2.size), T2, np.full(T2.size, 0.2), T4])
-    out = _eval(q, A, cond.phi_rad, cond)
-    df = pd.DataFrame({"theta2_deg": T2 / DEG, "theta4_deg": T4 / DEG, "alpha_deg": A / DEG,
-                       "Pn_Ns": out["Pn"], "gamma_deg": out["gamma"] / DEG, "status": out["status"]})
-    return df[df.status == 0].reset_index(drop=True)
-
-
-def optimise_configuration(cond: ImpactConditions = ImpactConditions(),
-                           bounds: ConfigurationBounds = ConfigurationBounds(), *,
-                           objective: str = "Pn", weight: float = 0.5,
-                           gamma_max_rad: float | None = None, n_starts: int = 6,
-                           seed: int = 0, Pn_ref_Ns: float = 1.0,
-                           gamma_ref_rad: float = 1.0) -> ConfigurationOptimum:
-    """IPOPT over (θ2, θ4, α). ``objective`` "Pn", "gamma" or "weighted" (``weight`` on
-    ``Pn/Pn_ref_Ns``, ``1 − weight`` on ``γ/gamma_ref_rad``); ``gamma_max_rad`` adds the ε-constraint γ ≤ ε. Multistart:
-    ``n_starts`` seeded random starts per elbow branch; the best feasible local optimum
-    is returned. Raises :class:`ModelError` when no start converges to a feasible point."""
-    _objective_check(objective, weight)
-    n_starts = _v.positive_int("n_starts", n_starts)
-    _v.positive("Pn_ref_Ns", Pn_ref_Ns)
-    _v.positive("gamma_ref_rad", gamma_ref_rad)
-    if gamma_max_rad is not None:
-        _v.in_range("gamma_max_rad", gamma_max_rad, 0.0, math.pi, lo_open=True)
-    x = ca.SX.sym("x", 3)  # |θ2|, θ4, α
-    rng = np.random.default_rng(seed)
-    best, t0 = None, time.perf_counter()
-    lbx = [bounds.theta2_deg[0] * DEG, bounds.theta4_deg[0] * DEG, bounds.alpha_deg[0] * DEG]
-    ubx = [bounds.theta2_deg[1] * DEG, bounds.theta4_deg[1] * DEG, bounds.alpha_deg[1] * DEG]
-    starts = rng.uniform(lbx, ubx, size=(n_starts, 3))
-    for branch in (1.0, -1.0):
-        q = ca.vertcat(0, branch * x[0], 0.2, x[1])
-        Pn, gam, den = _sym_outputs(q, x[2], cond.phi_rad, cond)
-        f = {"Pn": Pn, "gamma": gam,
-             "weighted": weight * Pn / Pn_ref_Ns + (1 - weight) * gam / gamma_ref_rad}[objective]
-        g, lbg, ubg = [den], [1e-12], [ca.inf]
-        if gamma_max_rad is not None:
-            g.append(gam)
-            lbg.append(-ca.inf)
-            ubg.append(gamma_max_rad)
-        solver = ca.nlpsol("cfg", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g)}, _IPOPT)
-        for s in starts:
-            r = solver(x0=s, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-            ok = solver.stats()["success"]
-            xv = np.clip(np.array(r["x"]).ravel(), lbx, ubx)  # IPOPT relaxes bounds by ~1e-8
-            val = float(r["f"])
-            if ok and (best is None or val < best[0] - 1e-12):
-                best = (val, branch, xv)
-    if best is None:
-        raise ModelError("configuration optimisation: IPOPT found no feasible optimum from any start "
-                         "(is the ε-constraint on γ reachable within the bounds?)")
-    val, branch, xv = best
-    q = np.array([0, branch * xv[0], 0.2, xv[1]])
-    r = _eval(q.reshape(1, 4), xv[2], cond.phi_rad, cond)
-    return ConfigurationOptimum(branch * xv[0], xv[1], xv[2], float(r["Pn"][0]), float(r["gamma"][0]), val,
-                                True, time.perf_counter() - t0, 2 * n_starts)
-
-
-def pareto_front(cond: ImpactConditions = ImpactConditions(), bounds: ConfigurationBounds = ConfigurationBounds(),
-                 *, n_points: int = 12, n_starts: int = 4, seed: int = 0) -> pd.DataFrame:
-    """Pn against γ by the ε-constraint method: min Pn s.t. γ ≤ ε for ε between the
-    γ-optimum and the γ at the Pn-optimum. One row per ε (non-dominated points kept)."""
-    n_points = _v.positive_int("n_points", n_points)
-    a = optimise_configuration(cond, bounds, objective="Pn", n_starts=n_starts, seed=seed)
-    b = optimise_configuration(cond, bounds, objective="gamma", n_starts=n_starts, seed=seed)
-    rows = [a.to_dict() | {"epsilon_deg": float("nan")}]
-    lo, hi = b.gamma_rad, a.gamma_rad
-    if hi > lo + 1e-9:
-        for eps in np.linspace(lo, hi, n_points)[:-1]:
-            try:
-                o = optimise_configuration(cond, bounds, objective="Pn", gamma_max_rad=max(eps, lo) + 1e-9,
-                                           n_starts=n_starts, seed=seed)
-            except ModelError:
-                continue
-            rows.append(o.to_dict() | {"epsilon_deg": eps / DEG})
-    rows.append(b.to_dict() | {"epsilon_deg": float("nan")})
-    df = pd.DataFrame(rows).sort_values("gamma_deg").reset_index(drop=True)
-    keep, best = [], math.inf
-    for i, r in df.iterrows():  # non-dominated: Pn strictly falls as γ grows
-        if r.Pn_Ns < best - 1e-12:
-            keep.append(i)
-            best = r.Pn_Ns
-    return df.loc[keep].reset_index(drop=True)
 
 
 # ---------------------------------------------------------------------------- placement
@@ -297,17 +116,23 @@ class PlacementProblem:
         return np.arange(self.n_phi) * 2 * math.pi / self.n_phi
 
     def combine(self, Pn, gamma):
-        if self.objective == "Pn":
-            return Pn
-        if self.objective == "gamma":
-            return gamma
-        return self.weight * Pn / self.Pn_ref_Ns + (1 - self.weight) * gamma / self.gamma_ref_rad
+        """This problem's objective (:func:`~.configuration.objective_value`)."""
+        return objective_value(self.objective, Pn, gamma, weight=self.weight, Pn_ref_Ns=self.Pn_ref_Ns,
+                               gamma_ref_rad=self.gamma_ref_rad)
 
 
 @dataclass(frozen=True)
 class PlacementOptimum:
-    """Best hole placement: position (m), joint angles (rad), elbow branch (+1/−1),
-    worst case over φ of the objective, of Pn and of γ, solve times."""
+    """Best hole placement: position (m), joint angles (rad), elbow branch (+1/−1).
+
+    ``worst_objective`` is the **verified** worst case over the continuous φ ∈ [0, 2π)
+    (dense check on ``n_check`` angles plus a zoom, :func:`~.phi_worst.verified_worst`),
+    at ``worst_phi_rad``; ``worst_Pn_Ns`` / ``worst_gamma_rad`` are the maxima of Pn and
+    γ over the same angles. ``sampled_worst_objective`` is the epigraph value the NLP saw
+    (max over its ``n_phi_used`` samples), never above the verified one.
+    ``refine_converged``: the exchange method met its tolerance within its iteration cap
+    (if not, the verified worst case is still exact for the point returned).
+    ``energy_gain``: at some φ the impact adds kinetic energy (paper's law only)."""
 
     x_m: float
     y_m: float
@@ -323,22 +148,31 @@ class PlacementOptimum:
     n_solves: int
     starts: pd.DataFrame = field(repr=False, compare=False, default=None)
     n_phi_used: int = 0
+    sampled_worst_objective: float = math.nan
+    worst_phi_rad: float = math.nan
+    n_phi_checked: int = 0
+    refine_converged: bool = True
+    energy_gain: bool = False
 
     def to_dict(self) -> dict:
         return {"x_m": self.x_m, "y_m": self.y_m, "theta1_deg": self.theta1_rad / DEG,
                 "theta2_deg": self.theta2_rad / DEG, "theta4_deg": self.theta4_rad / DEG,
                 "branch": self.branch, "worst_objective": self.worst_objective,
+                "worst_phi_deg": self.worst_phi_rad / DEG,
+                "sampled_worst_objective": self.sampled_worst_objective,
                 "worst_Pn_Ns": self.worst_Pn_Ns, "worst_gamma_deg": self.worst_gamma_rad / DEG,
                 "solve_time_s": self.solve_time_s, "mean_solve_time_s": self.mean_solve_time_s,
-                "n_solves": self.n_solves, "n_phi_used": self.n_phi_used}
+                "n_solves": self.n_solves, "n_phi_used": self.n_phi_used, "n_phi_checked": self.n_phi_checked,
+                "refine_converged": self.refine_converged, "energy_gain": self.energy_gain}
 
 
-def _worst(problem: PlacementProblem, t2, t4, phis=None):
-    """Worst case over the φ samples at arrays of (θ2, θ4): (objective, Pn, γ) maxima."""
+def _worst_full(problem: PlacementProblem, t2, t4, phis=None):
+    """:func:`worst_over_phi` plus a fourth array: some φ sample adds kinetic energy."""
     cond = problem.cond
     phis = problem.phis if phis is None else np.asarray(phis, float)
+    t2, t4 = np.atleast_1d(np.asarray(t2, float)), np.atleast_1d(np.asarray(t4, float))
     N, K = t2.size, phis.size
-    q = np.column_stack([np.zeros(N), t2, np.full(N, 0.2), t4])
+    q = np.column_stack([np.zeros(N), t2, np.full(N, D3_NOMINAL_M), t4])
     qq = np.repeat(q, K, axis=0)
     ph = np.tile(phis, N)
     out = _eval(qq, cond.alpha_rad, ph, cond)
@@ -347,14 +181,26 @@ def _worst(problem: PlacementProblem, t2, t4, phis=None):
     obj = problem.combine(Pn, g)
     with np.errstate(invalid="ignore"):
         res = obj.max(axis=1), Pn.max(axis=1), g.max(axis=1)
-    return tuple(np.where(ok, r, np.nan) for r in res)
+    gain = out["energy_gain"].reshape(N, K).any(axis=1)
+    return tuple(np.where(ok, r, np.nan) for r in res) + (gain & ok,)
+
+
+def worst_over_phi(problem: PlacementProblem, t2, t4, phis=None):
+    """Worst case over the φ samples (default ``problem.phis``; a *sampled* worst case,
+    see :func:`~.phi_worst.verified_worst` for the continuous one) at arrays of (θ2, θ4)
+    in rad: the maxima (objective, Pn in N s, γ in rad); NaN where a sample is invalid."""
+    return _worst_full(problem, t2, t4, phis)[:3]
+
+
+_worst = worst_over_phi
 
 
 def placement_grid(problem: PlacementProblem = PlacementProblem(), *, n_xy: int = 41,
                    n_theta4: int = 24) -> pd.DataFrame:
-    """Worst case over φ on a grid of hole positions (reachable, within the θ2 margin) ×
-    θ4 × both branches. Columns x_m, y_m, branch, theta4_deg, theta1_deg, theta2_deg,
-    worst_objective, worst_Pn_Ns, worst_gamma_deg."""
+    """Worst case over the ``n_phi`` φ samples on a grid of hole positions (reachable,
+    within the θ2 margin) × θ4 × both branches. Columns x_m, y_m, branch, theta4_deg,
+    theta1_deg, theta2_deg, worst_objective, worst_Pn_Ns, worst_gamma_deg, energy_gain
+    (some sample adds kinetic energy; paper's law only)."""
     prm = problem.cond.params
     xs = np.linspace(*problem.x_range_m, _v.positive_int("n_xy", n_xy))
     ys = np.linspace(*problem.y_range_m, n_xy)
@@ -364,21 +210,39 @@ def placement_grid(problem: PlacementProblem = PlacementProblem(), *, n_xy: int 
     cmax = math.cos(problem.theta2_min_deg * DEG)
     inside = np.abs(c) <= cmax
     X, Y = X[inside], Y[inside]
+    if X.size == 0:
+        raise ModelError(f"placement grid: none of the {n_xy}x{n_xy} hole positions is in the feasible annulus")
     frames = []
     for branch in (1, -1):
         t1, t2 = inverse_kinematics(X, Y, prm, branch=branch)
         T2, T4 = np.repeat(t2, t4s.size), np.tile(t4s, t2.size)
-        w, wP, wg = _worst(problem, T2, T4)
+        w, wP, wg, gain = _worst_full(problem, T2, T4)
         frames.append(pd.DataFrame({
             "x_m": np.repeat(X, t4s.size), "y_m": np.repeat(Y, t4s.size), "branch": branch,
             "theta4_deg": T4 / DEG, "theta1_deg": np.repeat(t1, t4s.size) / DEG, "theta2_deg": T2 / DEG,
-            "worst_objective": w, "worst_Pn_Ns": wP, "worst_gamma_deg": wg / DEG}))
+            "worst_objective": w, "worst_Pn_Ns": wP, "worst_gamma_deg": wg / DEG, "energy_gain": gain}))
     df = pd.concat(frames, ignore_index=True)
     return df[np.isfinite(df.worst_objective)].reset_index(drop=True)
 
 
-def _placement_solver(problem: PlacementProblem, branch: int, phis: np.ndarray):
-    """IPOPT solver of the epigraph NLP on one elbow branch for the given φ samples."""
+def placement_map(grid: pd.DataFrame, column: str = "worst_objective"):
+    """Best achievable worst case (over θ4 and elbow branch) at each hole position of a
+    :func:`placement_grid`: (x values, y values, Z) with ``Z[i, j]`` at (x_j, y_i), NaN
+    where the position is unreachable or too close to the stretched/folded arm."""
+    best = grid.groupby(["x_m", "y_m"])[column].min().reset_index()
+    xs, ys = np.unique(grid.x_m), np.unique(grid.y_m)
+    Z = np.full((ys.size, xs.size), np.nan)
+    ix, iy = np.searchsorted(xs, best.x_m), np.searchsorted(ys, best.y_m)
+    Z[iy, ix] = best[column]
+    return xs, ys, Z
+
+
+def _placement_solver(problem: PlacementProblem, branch: int, n_slots: int):
+    """IPOPT solver of the epigraph NLP on one elbow branch with ``n_slots`` φ samples as
+    NLP parameters (with the strict friction law also ``K' ≤ K`` at every sample), built
+    once: ``solve(z0, phis)`` takes up to ``n_slots`` samples and pads the rest with the
+    first one (a repeated constraint changes nothing), so the exchange method re-solves
+    without rebuilding the NLP and its derivatives."""
     cond, prm = problem.cond, problem.cond.params
     a1, a2 = prm.a1_m, prm.a2_m
     cmax = math.cos(problem.theta2_min_deg * DEG)
@@ -386,25 +250,34 @@ def _placement_solver(problem: PlacementProblem, branch: int, phis: np.ndarray):
     X, Y, T4, S = z[0], z[1], z[2], z[3]
     c = (X * X + Y * Y - a1 * a1 - a2 * a2) / (2 * a1 * a2)
     m = scara_impact_model()
-    K = phis.size
+    K = int(n_slots)
+    P = ca.SX.sym("phi", K)
     t2 = branch * ca.acos(ca.fmin(ca.fmax(c, -1 + 1e-12), 1 - 1e-12))
     t1 = ca.atan2(Y, X) - ca.atan2(a2 * ca.sin(t2), a1 + a2 * ca.cos(t2))
-    q = ca.vertcat(t1, t2, 0.2, T4)
+    q = ca.vertcat(t1, t2, D3_NOMINAL_M, T4)
     res = m.function.map(K)(ca.repmat(q, 1, K), ca.repmat(ca.DM(cond.qd), 1, K), cond.alpha_rad,
-                            ca.DM(phis).T, cond.dx_m, cond.dy_m, cond.e, cond.mu, cond.mup,
+                            P.T, cond.dx_m, cond.dy_m, cond.e, cond.mu, cond.mup,
                             ca.repmat(ca.DM(prm.vector()), 1, K))
     out = dict(zip(m.output_names, res, strict=True))
     f = problem.combine(out["Pn"], out["gamma"])
-    g = ca.vertcat(c, (f - S).T, out["den"].T)
+    g = [c, (f - S).T, out["den"].T]
     lbg = [-cmax] + [-ca.inf] * K + [1e-12] * K
     ubg = [cmax] + [0.0] * K + [ca.inf] * K
-    solver = ca.nlpsol("place", "ipopt", {"x": z, "f": S, "g": g}, _IPOPT)
+    if not cond.allow_energy_gain:
+        g.append((out["K_post"] - out["K_pre"] * (1 + ENERGY_RTOL)).T)
+        lbg += [-ca.inf] * K
+        ubg += [0.0] * K
+    solver = ca.nlpsol("place", "ipopt", {"x": z, "f": S, "g": ca.vertcat(*g), "p": P}, _IPOPT)
     lbx = [problem.x_range_m[0], problem.y_range_m[0], -2 * math.pi, -ca.inf]
     ubx = [problem.x_range_m[1], problem.y_range_m[1], 2 * math.pi, ca.inf]
 
-    def solve(z0):
+    def solve(z0, phis):
+        phis = np.asarray(phis, float)
+        if not 1 <= phis.size <= K:
+            raise ModelError(f"placement solver: {phis.size} phi samples for {K} slots")
+        pv = np.concatenate([phis, np.full(K - phis.size, phis[0])])
         t0 = time.perf_counter()
-        r = solver(x0=z0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        r = solver(x0=z0, p=pv, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         dt = time.perf_counter() - t0
         st = solver.stats()
         zv = np.array(r["x"]).ravel()
@@ -414,82 +287,159 @@ def _placement_solver(problem: PlacementProblem, branch: int, phis: np.ndarray):
     return solve
 
 
-def _optimum(problem, zv, branch, phis, dt, starts, n_phi_used):
+def _joints(problem, zv, branch):
+    t1, t2 = inverse_kinematics(zv[0], zv[1], problem.cond.params, branch=branch)
+    return float(t1), float(t2), float((zv[2] + math.pi) % (2 * math.pi) - math.pi)
+
+
+def _optimum(problem, zv, branch, phis, dt, starts, n_phi_used, *, n_check, converged=True):
+    """The optimum at ``zv`` with its worst case verified over the continuous φ."""
+    t1, t2, t4 = _joints(problem, zv, branch)
+    ws, _, _ = worst_over_phi(problem, np.array([t2]), np.array([t4]), phis)
+    v = verified_worst(problem, t2, t4, n_check=n_check)
+    return PlacementOptimum(float(zv[0]), float(zv[1]), t1, t2, t4, int(branch),
+                            v.objective, v.Pn_Ns, v.gamma_rad, dt, float(starts.solve_time_s.mean()),
+                            len(starts), starts, n_phi_used, float(ws[0]), v.phi_rad, v.n_evaluated,
+                            converged, v.energy_gain)
+
+
+def _feasible_region_check(problem: PlacementProblem) -> None:
+    """Fail fast when the table rectangle misses the feasible annulus
+    r² = a1² + a2² + 2 a1 a2 cos θ2, |θ2| ∈ [θ2_min, 180° − θ2_min]."""
     prm = problem.cond.params
-    t1, t2 = inverse_kinematics(zv[0], zv[1], prm, branch=branch)
-    t4 = (zv[2] + math.pi) % (2 * math.pi) - math.pi
-    w, wP, wg = _worst(problem, np.array([float(t2)]), np.array([t4]), phis)
-    return PlacementOptimum(float(zv[0]), float(zv[1]), float(t1), float(t2), t4, int(branch),
-                            float(w[0]), float(wP[0]), float(wg[0]), dt, float(starts.solve_time_s.mean()),
-                            len(starts), starts, n_phi_used)
+    a1, a2 = prm.a1_m, prm.a2_m
+    cmax = math.cos(problem.theta2_min_deg * DEG)
+    r_lo = math.sqrt(max(a1 * a1 + a2 * a2 - 2 * a1 * a2 * cmax, 0.0))
+    r_hi = math.sqrt(a1 * a1 + a2 * a2 + 2 * a1 * a2 * cmax)
+    (x0, x1), (y0, y1) = problem.x_range_m, problem.y_range_m
+    d_min = math.hypot(max(x0, 0.0, -x1), max(y0, 0.0, -y1))
+    d_max = max(math.hypot(x, y) for x in (x0, x1) for y in (y0, y1))
+    if d_min > r_hi or d_max < r_lo:
+        raise ParameterError(
+            f"placement region x_range_m={tuple(problem.x_range_m)}, y_range_m={tuple(problem.y_range_m)} "
+            f"(distance {d_min:.4g}-{d_max:.4g} m from the base axis) is unreachable: with "
+            f"|theta2| in [{problem.theta2_min_deg:g}, {180 - problem.theta2_min_deg:g}] deg the hole must lie "
+            f"{r_lo:.4g} m <= r <= {r_hi:.4g} m from the base axis")
 
 
 def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_starts: int = 6,
-                       seed: int = 0) -> PlacementOptimum:
+                       seed: int = 0, refine: bool = True, n_check: int = 720,
+                       max_refine: int = 10, max_draws: int = 200,
+                       extra_starts: tuple = ()) -> PlacementOptimum:
     """Min–max placement by IPOPT: variables (x, y, θ4, s), minimise s subject to
     f(x, y, θ4; φ_k) ≤ s for every φ sample, |cos θ2| ≤ cos(θ2_min) (reachable, away from
     singularities) and the table rectangle; θ2 from IK on each elbow branch. ``n_starts``
-    seeded random starts per branch; returns the best converged solution (worst case over
-    the ``n_phi`` samples; see :func:`refine_placement` for the continuous φ)."""
+    seeded random starts per branch, each drawn in the feasible region (at most
+    ``max_draws`` draws per start, else :class:`ModelError`; an unreachable rectangle is a
+    :class:`ParameterError` before any work). The best converged solution is refined by
+    the exchange method (``refine``, :func:`refine_placement`, at most ``max_refine``
+    re-solves) and its worst case **verified** over the continuous φ
+    (:func:`~.phi_worst.verified_worst` with ``n_check`` dense angles). With ``refine``
+    the best converged solution of each elbow branch is refined and the one with the
+    lower verified worst case returned (the best sampled optimum is not always the best
+    continuous one). ``extra_starts``: more starts ``(x_m, y_m, theta4_rad, branch)``,
+    e.g. the best point of a :func:`placement_grid`."""
     n_starts = _v.positive_int("n_starts", n_starts)
+    max_draws = _v.positive_int("max_draws", max_draws)
+    max_refine = _v.positive_int("max_refine", max_refine)
+    if not isinstance(refine, bool):
+        raise ParameterError(f"refine must be True or False (got {refine!r})")
+    _feasible_region_check(problem)
     prm = problem.cond.params
     a1, a2 = prm.a1_m, prm.a2_m
     cmax = math.cos(problem.theta2_min_deg * DEG)
     rng = np.random.default_rng(seed)
-    rows, best = [], None
+    rows, per_branch, solvers = [], {}, {}
+    extra = [tuple(float(v) for v in st) for st in extra_starts]
+    for st in extra:
+        if len(st) != 4 or st[3] not in (1.0, -1.0):
+            raise ParameterError(f"extra_starts entries must be (x_m, y_m, theta4_rad, branch=+1/-1) (got {st})")
     for branch in (1, -1):
-        solve = _placement_solver(problem, branch, problem.phis)
-        n_done = 0
+        solve = _placement_solver(problem, branch, problem.n_phi + (max_refine if refine else 0))
+        solvers[branch] = solve
+        for x0, y0, t40, _ in (st for st in extra if st[3] == branch):
+            _, t20 = inverse_kinematics(x0, y0, prm, branch=branch)
+            w0, _, _ = worst_over_phi(problem, np.array([t20]), np.array([t40]))
+            if np.isfinite(w0[0]):
+                zv, ok, status, iters, dt = solve([x0, y0, t40, float(w0[0])], problem.phis)
+                rows.append({"branch": branch, "x0_m": x0, "y0_m": y0, "theta4_0_deg": t40 / DEG,
+                             "x_m": zv[0], "y_m": zv[1], "theta4_deg": zv[2] / DEG, "s": zv[3],
+                             "success": ok, "status": f"extra start: {status}", "iterations": iters,
+                             "solve_time_s": dt})
+                if ok and (branch not in per_branch or zv[3] < per_branch[branch][0] - 1e-12):
+                    per_branch[branch] = (zv[3], branch, zv, dt)
+        n_done, n_draws = 0, 0
         while n_done < n_starts:
+            n_draws += 1
+            if n_draws > max_draws * n_starts:
+                raise ModelError(
+                    f"placement optimisation: found {n_done} of {n_starts} valid starts on branch {branch} in "
+                    f"{n_draws - 1} draws (a start must be in the feasible region and give a valid impact at "
+                    "every phi sample); enlarge the region, lower theta2_min_deg or raise max_draws")
             x0, y0 = rng.uniform(*problem.x_range_m), rng.uniform(*problem.y_range_m)
             c0 = (x0 * x0 + y0 * y0 - a1 * a1 - a2 * a2) / (2 * a1 * a2)
             if abs(c0) > cmax:
                 continue  # start inside the feasible region
             t40 = rng.uniform(-math.pi, math.pi)
             _, t20 = inverse_kinematics(x0, y0, prm, branch=branch)
-            w0, _, _ = _worst(problem, np.array([t20]), np.array([t40]))
+            w0, _, _ = worst_over_phi(problem, np.array([t20]), np.array([t40]))
             if not np.isfinite(w0[0]):
                 continue
-            zv, ok, status, iters, dt = solve([x0, y0, t40, float(w0[0])])
+            zv, ok, status, iters, dt = solve([x0, y0, t40, float(w0[0])], problem.phis)
             n_done += 1
             rows.append({"branch": branch, "x0_m": x0, "y0_m": y0, "theta4_0_deg": t40 / DEG,
                          "x_m": zv[0], "y_m": zv[1], "theta4_deg": zv[2] / DEG, "s": zv[3],
                          "success": ok, "status": status, "iterations": iters, "solve_time_s": dt})
-            if ok and (best is None or zv[3] < best[0] - 1e-12):
-                best = (zv[3], branch, zv, dt)
+            if ok and (branch not in per_branch or zv[3] < per_branch[branch][0] - 1e-12):
+                per_branch[branch] = (zv[3], branch, zv, dt)
     starts = pd.DataFrame(rows)
-    if best is None:
+    if not per_branch:
         raise ModelError("placement optimisation: IPOPT converged from no start")
-    _, branch, zv, dt = best
-    return _optimum(problem, zv, branch, problem.phis, dt, starts, problem.n_phi)
+    best = min(per_branch.values(), key=lambda b: b[0])
+    if not refine:
+        _, branch, zv, dt = best
+        return _optimum(problem, zv, branch, problem.phis, dt, starts, problem.n_phi, n_check=n_check)
+    cands = [_exchange(problem, zv, branch, problem.phis, starts, n_check=n_check, max_iter=max_refine,
+                       solve=solvers[branch])
+             for _, branch, zv, _ in sorted(per_branch.values(), key=lambda b: b[0])]
+    return min(cands, key=lambda o: o.worst_objective)
 
 
 def refine_placement(problem: PlacementProblem, optimum: PlacementOptimum, *, n_check: int = 720,
                      max_iter: int = 10, rtol: float = 1e-6) -> PlacementOptimum:
     """Exchange (cutting-plane) refinement of a sampled min–max optimum towards the
     continuous worst case over φ: evaluate the optimum on ``n_check`` values of φ, add
-    the worst one to the samples and re-solve from the current optimum on its branch,
-    until the dense worst case is within ``rtol`` of the epigraph value. The returned
-    worst case is over the dense check plus the samples used."""
+    the worst one (or one where the impact is invalid) to the samples and re-solve from
+    the current optimum on its branch, until the dense worst case is within ``rtol`` of
+    the epigraph value or ``max_iter`` re-solves were made (``refine_converged`` says
+    which). The returned worst case is verified (:func:`~.phi_worst.verified_worst`)."""
+    zv = np.array([optimum.x_m, optimum.y_m, optimum.theta4_rad, optimum.worst_objective])
+    phis = problem.phis
+    starts = optimum.starts if optimum.starts is not None else pd.DataFrame(
+        [{"solve_time_s": optimum.solve_time_s}])
+    return _exchange(problem, zv, optimum.branch, phis, starts, n_check=n_check, max_iter=max_iter, rtol=rtol)
+
+
+def _exchange(problem, zv, branch, phis, starts, *, n_check, max_iter, rtol=1e-6, solve=None):
     n_check = _v.positive_int("n_check", n_check)
     max_iter = _v.positive_int("max_iter", max_iter)
+    if solve is None:
+        solve = _placement_solver(problem, branch, len(phis) + max_iter)
     dense = np.arange(n_check) * 2 * math.pi / n_check
-    phis = problem.phis.copy()
-    zv = np.array([optimum.x_m, optimum.y_m, optimum.theta4_rad, optimum.worst_objective])
-    branch, rows = optimum.branch, [optimum.starts] if optimum.starts is not None else []
-    prm = problem.cond.params
+    phis, rows, converged = np.asarray(phis, float).copy(), [starts], False
     for _ in range(max_iter):
-        _, t2 = inverse_kinematics(zv[0], zv[1], prm, branch=branch)
-        q = np.column_stack([[0.0], [float(t2)], [0.2], [zv[2]]])
-        out = _eval(np.repeat(q, n_check, axis=0), problem.cond.alpha_rad, dense, problem.cond)
-        fd = problem.combine(out["Pn"], out["gamma"])
-        k = int(np.nanargmax(fd))
-        ws, _, _ = _worst(problem, np.array([float(t2)]), np.array([zv[2]]), phis)
-        if fd[k] <= ws[0] * (1 + rtol):
+        _, t2, t4 = _joints(problem, zv, branch)
+        o = evaluate_phis(problem, t2, zv[2], dense)
+        bad = o["status"] != 0
+        fd = np.where(bad, np.inf, o["objective"])
+        k = int(np.argmax(fd))
+        ws, _, _ = worst_over_phi(problem, np.array([t2]), np.array([zv[2]]), phis)
+        if not bad.any() and fd[k] <= ws[0] * (1 + rtol):
+            converged = True
             break
         phis = np.append(phis, dense[k])
-        solve = _placement_solver(problem, branch, phis)
-        zn, ok, status, iters, dt = solve([zv[0], zv[1], zv[2], float(fd[k])])
+        s0 = float(np.nanmax(o["objective"][~bad])) if (~bad).any() else float(zv[3])
+        zn, ok, status, iters, dt = solve([zv[0], zv[1], zv[2], s0], phis)
         rows.append(pd.DataFrame([{"branch": branch, "x0_m": zv[0], "y0_m": zv[1], "theta4_0_deg": zv[2] / DEG,
                                    "x_m": zn[0], "y_m": zn[1], "theta4_deg": zn[2] / DEG, "s": zn[3],
                                    "success": ok, "status": f"refine {phis.size} phi: {status}",
@@ -498,8 +448,8 @@ def refine_placement(problem: PlacementProblem, optimum: PlacementOptimum, *, n_
             break
         zv = zn
     starts = pd.concat(rows, ignore_index=True)
-    return _optimum(problem, zv, branch, np.concatenate([dense, phis]), float(starts.solve_time_s.iloc[-1]),
-                    starts, phis.size)
+    return _optimum(problem, zv, branch, phis, float(starts.solve_time_s.iloc[-1]), starts, phis.size,
+                    n_check=n_check, converged=converged)
 
 
 def with_conditions(problem: PlacementProblem, **kw) -> PlacementProblem:
