@@ -207,12 +207,15 @@ def robust_k_study(times, k, ratios, selected_ratios, *, k_range: tuple[float, f
     return RobustKStudy(rk, rk_all, (lo, hi), int(sel_r.sum()))
 
 
-def trials_to_within(values: Sequence[float], reference: float, *, rel: float = 0.01) -> int:
+def trials_to_within(values: Sequence[float], reference: float, *,
+                     rel: float = 0.01) -> int | None:
     """Number of trials of a search history (objective values in order) until the running
-    best is within ``rel`` of ``reference`` (e.g. a dense grid's best); -1 if never."""
+    best is within ``rel`` of ``reference`` (e.g. a dense grid's best); None if never (an
+    uncovered reference, ``inf``, is never approached)."""
     v = np.asarray(values, dtype=float).ravel()
-    if v.size == 0:
-        return -1
+    tol = _v.nonnegative("rel", rel)
+    if v.size == 0 or not math.isfinite(reference):
+        return None
     run_best = np.minimum.accumulate(v)
-    within = np.nonzero(run_best <= reference * (1 + _v.nonnegative("rel", rel)))[0]
-    return int(within[0]) + 1 if within.size else -1
+    within = np.nonzero(run_best <= reference * (1 + tol))[0]
+    return int(within[0]) + 1 if within.size else None

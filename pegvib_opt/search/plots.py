@@ -5,11 +5,11 @@ Lengths are shown in mm and angles in degrees, as in the paper's figures.
 
 from __future__ import annotations
 
-import matplotlib
 import numpy as np
 from matplotlib import colors
 from matplotlib.patches import Rectangle
 
+from .._figures import colormap, legend_outside, not_covered_handle, plain_log_ticks
 from ..geometry import ToleranceBox, Uncertainty
 from ..path import LissajousPath
 
@@ -22,85 +22,111 @@ def _masked_times(times: np.ndarray) -> np.ma.MaskedArray:
     return np.ma.masked_invalid(np.where(np.isinf(t), np.nan, t))
 
 
-def _time_mesh(ax, x, y, times_s, t_max_s: float, cmap_name: str):
-    """Log-scaled map of sweep times (s) over x × y with a colour bar; uncovered cells grey."""
+def _time_mesh(ax, x, y, times_s, t_max_s: float):
+    """Log-scaled map of sweep times (s) over x × y with a colour bar (plain-number
+    ticks); cells not covered within ``t_max_s`` in the house "not covered" colour.
+    Returns the legend handles to add (the "not covered" patch when a cell is)."""
     t = _masked_times(times_s)
-    cmap = matplotlib.colormaps[cmap_name].with_extremes(bad="0.75")
     positive = t[t > 0]
     lo = float(positive.min()) if positive.count() else 1.0
     norm = colors.LogNorm(vmin=max(min(lo, t_max_s / 2), 1e-3), vmax=t_max_s)
-    mesh = ax.pcolormesh(np.asarray(x), np.asarray(y), t.T, shading="nearest", cmap=cmap,
-                         norm=norm, rasterized=True)
+    mesh = ax.pcolormesh(np.asarray(x), np.asarray(y), t.T, shading="nearest",
+                         cmap=colormap(), norm=norm, rasterized=True)
     cb = ax.figure.colorbar(mesh, ax=ax)
-    cb.set_label(f"sweep time (s, log); grey = not covered in {t_max_s:g} s")
-    return mesh
+    cb.set_label("sweep time (s, log scale)")
+    plain_log_ticks(cb.ax.yaxis)
+    uncovered = ~np.isfinite(np.asarray(times_s, dtype=float))
+    if uncovered.any():
+        h = not_covered_handle()
+        h.set_label(f"not covered in {t_max_s:g} s")
+        return [h]
+    return []
+
+
+def _title(ax, title: str) -> None:
+    if title:
+        ax.set_title(title)
 
 
 def plot_kt_map(k, theta_deg, times_s, *, t_max_s: float, ax, title: str = "",
                 mark_best: bool = True):
-    """Sweep time (s) over k × θ; cells not covered within ``t_max_s`` are grey."""
-    _time_mesh(ax, k, theta_deg, times_s, t_max_s, "viridis")
+    """Sweep time (s) over k × θ, log colour scale; cells not covered within ``t_max_s``
+    in the "not covered" colour; the best cell starred. Legend below the axes."""
+    handles = _time_mesh(ax, k, theta_deg, times_s, t_max_s)
     if mark_best and np.isfinite(np.asarray(times_s)).any():
         arr = np.asarray(times_s, dtype=float)
         i, j = np.unravel_index(np.nanargmin(np.where(np.isinf(arr), np.nan, arr)), arr.shape)
-        ax.plot(k[i], theta_deg[j], marker="*", color="red", ms=9, mec="white",
-                label=f"best: k={k[i]:.3f}, θ={theta_deg[j]:.0f}°, {arr[i, j]:.2f} s")
-        ax.legend(loc="upper right", framealpha=0.85)
+        (star,) = ax.plot(k[i], theta_deg[j], ls="none", marker="*", color="white", ms=9,
+                          mec="black", mew=0.6,
+                          label=f"best: k = {k[i]:.3f}, θ = {theta_deg[j]:.0f}°, "
+                                f"{arr[i, j]:.2f} s")
+        handles = [star, *handles]
+    if handles:
+        legend_outside(ax, where="below", handles=handles, ncols=1)
     ax.set_xlabel("frequency ratio k")
     ax.set_ylabel("phase angle θ (deg)")
     ax.grid(False)
-    if title:
-        ax.set_title(title)
+    _title(ax, title)
     return ax
 
 
 def plot_ratio_map(k, ratios, times_s, *, t_max_s: float, ax, title: str = ""):
-    """Sweep time (s) over k × uncertainty/tolerance ratio (Fig 3.12 analogue)."""
-    _time_mesh(ax, k, ratios, times_s, t_max_s, "magma")
+    """Sweep time (s) over k × uncertainty/tolerance ratio (as in Fig 3.12), log colour
+    scale, "not covered" cells in the house colour with a legend entry below."""
+    handles = _time_mesh(ax, k, ratios, times_s, t_max_s)
+    if handles:
+        legend_outside(ax, where="below", handles=handles, ncols=1)
     ax.set_xlabel("frequency ratio k")
-    ax.set_ylabel("uncertainty / tolerance ratio")
+    ax.set_ylabel("uncertainty / tolerance ratio U/T")
     ax.grid(False)
-    if title:
-        ax.set_title(title)
+    _title(ax, title)
     return ax
 
 
 def plot_regret(k, worst_regret, *, ax, k_best: float | None = None, title: str = ""):
-    """Worst relative regret max_ρ t(k, ρ)/t*(ρ) against k (robust-k criterion)."""
+    """Worst relative regret max_ρ t(k, ρ)/t*(ρ) against k (robust-k criterion); k where
+    some ratio is not covered (infinite regret) are left out of the line."""
     r = np.asarray(worst_regret, dtype=float)
-    ax.semilogy(k, np.where(np.isfinite(r), r, np.nan), lw=1.0)
+    ax.semilogy(k, np.where(np.isfinite(r), r, np.nan), lw=1.0, label="worst regret")
+    plain_log_ticks(ax.yaxis)
     if k_best is not None:
-        ax.axvline(k_best, color="red", ls="--", lw=1, label=f"robust k = {k_best:.3f}")
-        ax.legend()
+        ax.axvline(k_best, color="tab:red", ls="--", lw=1, label=f"robust k = {k_best:.3f}")
+        legend_outside(ax, where="below", ncols=2)
     ax.set_xlabel("frequency ratio k")
-    ax.set_ylabel("worst regret  max$_ρ$ t(k,ρ)/t*(ρ)")
-    if title:
-        ax.set_title(title)
+    ax.set_ylabel("worst regret max$_ρ$ t(k, ρ) / t*(ρ)")
+    _title(ax, title)
     return ax
 
 
 def plot_sweep_path(path: LissajousPath, tolerance: ToleranceBox, uncertainty: Uncertainty, *,
                     t_end_s: float, ax, n: int = 4000, title: str = ""):
-    """The path of the tolerance centre over [0, t_end_s] (mm), with U and one T box."""
+    """The path of the tolerance centre over [0, t_end_s] (mm), with the uncertainty
+    region U (black outline, labelled "U") and the tolerance square T at t = 0 (orange,
+    labelled "T"). The artists carry legend labels for a figure-level legend."""
     t = np.linspace(0.0, t_end_s, n)
     x, y = path.position(t)
-    ax.plot(x * 1e3, y * 1e3, lw=0.8)
+    ax.plot(x * 1e3, y * 1e3, lw=0.6, color="tab:blue", label="path of the peg centre")
     x0, x1, y0, y1 = uncertainty.bounds_m
     ax.add_patch(Rectangle((x0 * 1e3, y0 * 1e3), (x1 - x0) * 1e3, (y1 - y0) * 1e3, fill=False,
-                           ec="k", lw=1.0, label="U"))
-    ax.add_patch(Rectangle(((x[0] - tolerance.tx_m / 2) * 1e3, (y[0] - tolerance.ty_m / 2) * 1e3),
-                           tolerance.tx_m * 1e3, tolerance.ty_m * 1e3, fill=True, alpha=0.25,
-                           fc="tab:orange", ec="tab:orange", label="T at t = 0"))
+                           ec="k", lw=1.0, label="U: uncertainty region of the hole"))
+    ax.text(x0 * 1e3, y1 * 1e3, " U", ha="left", va="bottom", fontsize=8)
+    tx0, ty0 = (x[0] - tolerance.tx_m / 2) * 1e3, (y[0] - tolerance.ty_m / 2) * 1e3
+    ax.add_patch(Rectangle((tx0, ty0), tolerance.tx_m * 1e3, tolerance.ty_m * 1e3, fill=True,
+                           alpha=0.35, fc="tab:orange", ec="tab:orange",
+                           label="T: tolerance square at t = 0"))
+    ax.text(x[0] * 1e3, y[0] * 1e3, "T", ha="center", va="center", fontsize=8,
+            color="saddlebrown", fontweight="bold")
     ax.set_aspect("equal")
+    ax.margins(0.12)
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
-    if title:
-        ax.set_title(title)
+    _title(ax, title)
     return ax
 
 
 def plot_engagement_cdf(times_s, *, ax, label: str = "", t_max_s: float | None = None):
-    """Empirical CDF of engagement times (s) of a uniformly distributed hole offset."""
+    """Empirical CDF of engagement times (s) of a uniformly distributed hole offset.
+    Call :func:`pegvib_opt._figures.legend_outside` once all curves are drawn."""
     t = np.sort(np.asarray(times_s, dtype=float).ravel())
     frac = np.arange(1, t.size + 1) / t.size
     finite = np.isfinite(t)
@@ -110,6 +136,4 @@ def plot_engagement_cdf(times_s, *, ax, label: str = "", t_max_s: float | None =
     ax.set_ylim(0, 1.01)
     if t_max_s is not None:
         ax.set_xlim(0, t_max_s)
-    if label:
-        ax.legend()
     return ax

@@ -30,7 +30,7 @@ from .analysis import (
 )
 from .vibration import frequency_limits
 
-__all__ = ["KThetaMap", "reproduction_table"]
+__all__ = ["KThetaMap", "read_table", "reproduction_table"]
 
 
 @dataclass(frozen=True)
@@ -41,6 +41,24 @@ class KThetaMap:
     k: np.ndarray
     theta_deg: np.ndarray
     times: np.ndarray
+
+
+_FLAG_OF = {"covered": "sweep_time_s", "repeats": "repeat_time_s"}
+
+
+def read_table(path) -> pd.DataFrame:
+    """Read a CSV of the frequency-ratio study back with ``inf`` where a time was not
+    reached: in the CSVs such a cell is empty and a boolean flag column says why
+    (``covered`` for ``sweep_time_s``, ``repeats`` for ``repeat_time_s``,
+    ``<q>_covered`` for ``<q>_s``); the Python API and :func:`reproduction_table` use
+    ``inf``."""
+    df = pd.read_csv(path)
+    for flag in df.columns:
+        col = _FLAG_OF.get(flag) or (f"{flag[:-len('_covered')]}_s"
+                                     if flag.endswith("_covered") else None)
+        if col in df.columns and df[flag].dtype == bool:
+            df[col] = df[col].astype(float).where(df[flag], np.inf)
+    return df
 
 
 def _fmt(x: float, unit: str = "", nd: int = 3) -> str:

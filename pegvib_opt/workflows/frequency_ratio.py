@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from .. import _validate as _v
-from .._figures import new_figure, save_figure
+from .._figures import STYLE, legend_outside, new_figure, save_figure
 from .._tables import write_csv
 from ..provenance import Provenance, write_provenance
 from ..search import analysis as an
@@ -43,6 +43,32 @@ from ._frequency_ratio_config import Settings, axis, settings
 
 __all__ = ["run", "main", "axis"]
 
+_MAP_TITLES = {"fig3_8": "Sweep time over k and θ (Fig 3.8)",
+               "fig3_9": "Sweep time over k and θ, zoom (Fig 3.9)",
+               "fig3_10": "Sweep time near the best k (Fig 3.10)",
+               "fig3_11": "Sweep time over k and θ, Example 2 (Fig 3.11)",
+               "fig3_10_coverage": "Fig 3.10 with the exact coverage criterion"}
+
+
+def _styled():
+    """The house style for everything drawn inside (titles and labels take their font
+    size when they are created, so the whole figure is drawn in the context)."""
+    import matplotlib.pyplot as plt
+
+    return plt.style.context(STYLE)
+
+
+def _blank(df: pd.DataFrame, column: str, flag: str | None = None) -> pd.DataFrame:
+    """CSV form of a time column: ``inf`` (not covered / never) becomes an empty cell,
+    with the boolean ``flag`` column saying which (added when given; the in-memory
+    tables and the Python API keep ``inf``)."""
+    out = df.copy()
+    vals = out[column].astype(float)
+    if flag is not None:
+        out[flag] = np.isfinite(vals)
+    out[column] = vals.where(np.isfinite(vals))
+    return out
+
 def _section_maps(s: Settings, memory) -> dict[str, KThetaMap]:
     maps: dict[str, KThetaMap] = {}
     specs = {name: (spec, None) for name, spec in s.cfg["maps"].items()}
@@ -58,14 +84,15 @@ def _section_maps(s: Settings, memory) -> dict[str, KThetaMap]:
         K, TH = np.meshgrid(k, th, indexing="ij")
         df = pd.DataFrame({"figure": name, **s.columns(prob), "k": K.ravel(),
                            "theta_deg": TH.ravel(), "sweep_time_s": times.ravel()})
-        df["covered"] = np.isfinite(df["sweep_time_s"])
-        write_csv(df, s.out, f"{name}_map")
-        fig, ax = new_figure(size=(6.0, 4.2))
-        crit = "paper criterion" if prob.criterion == "paper" else f"coverage {s.q:g}"
-        plot_kt_map(k, th, times, t_max_s=s.t_max, ax=ax,
-                    title=f"Fig {name[3:].replace('_', '.', 1).replace('_', ' ')} analogue: "
-                          f"U = ±{spec['half_mm']} mm, ω = {s.omega:g} rad/s ({crit})")
-        save_figure(fig, s.out, name)
+        write_csv(_blank(df, "sweep_time_s", "covered"), s.out, f"{name}_map")
+        crit = ("paper's criterion" if prob.criterion == "paper"
+                else f"{100 * s.q:g} % of U covered")
+        with _styled():
+            fig, ax = new_figure(width="one", aspect=1.15)
+            plot_kt_map(k, th, times, t_max_s=s.t_max, ax=ax,
+                        title=f"{_MAP_TITLES.get(name, name)}\nU = ±{spec['half_mm']:g} mm, "
+                              f"ω = {s.omega:g} rad/s, {crit}")
+            save_figure(fig, s.out, name)
         maps[name] = KThetaMap(k, th, times)
     return maps
 
@@ -95,7 +122,9 @@ def _section_examples(s: Settings) -> pd.DataFrame:
                          "n_lines": 0, "sweep_time_s": c.estimate_s,
                          "time_lower_s": c.time_lower_s, "time_upper_s": c.time_s})
     df = pd.DataFrame(rows)
-    write_csv(df, s.out, "examples")
+    csv = _blank(df, "sweep_time_s", "covered")
+    csv = _blank(csv, "time_lower_s", "time_lower_covered")
+    write_csv(_blank(csv, "time_upper_s", "time_upper_covered"), s.out, "examples")
     return df
 
 
@@ -114,29 +143,35 @@ def _section_ratio(s: Settings, memory) -> an.RobustKStudy:
                                   "sweep_time_s": times[:, j]})
                     for j, (rho, prob) in enumerate(zip(ratios, problems, strict=True))],
                    ignore_index=True)
-    df["covered"] = np.isfinite(df["sweep_time_s"])
-    write_csv(df, s.out, "fig3_12_ratio_map")
-    fig, ax = new_figure(size=(6.0, 4.2))
-    plot_ratio_map(k, ratios, times, t_max_s=s.t_max, ax=ax,
-                   title=f"Fig 3.12 analogue: θ = {math.degrees(th):g}°, ω = {s.omega:g} rad/s")
-    save_figure(fig, s.out, "fig3_12")
+    write_csv(_blank(df, "sweep_time_s", "covered"), s.out, "fig3_12_ratio_map")
+    with _styled():
+        fig, ax = new_figure(width="one", aspect=1.15)
+        plot_ratio_map(k, ratios, times, t_max_s=s.t_max, ax=ax,
+                       title=f"Sweep time over k and U/T (Fig 3.12)\nθ = "
+                             f"{math.degrees(th):g}°, ω = {s.omega:g} rad/s, paper's criterion")
+        save_figure(fig, s.out, "fig3_12")
     lo, hi = rc["robust_k_range"]
     st = an.robust_k_study(times, k, ratios, rc["ratios"], k_range=(lo, hi), theta_rad=th)
+    sel = np.asarray(rc["ratios"], dtype=float)
     rows = []
-    for label, rk in ((f"[{lo:g}, {hi:g}]", st.in_range),
-                      (f"[{k.min():g}, {k.max():g}]", st.overall)):
-        rows += [{"k_range": label, "criterion": "minimax regret", "k": rk.k_minimax,
-                  "value": rk.worst_regret_minimax},
-                 {"k_range": label, "criterion": "mean regret", "k": rk.k_mean,
-                  "value": rk.mean_regret_at_k_mean}]
-    rob = pd.DataFrame(rows)
-    rob.insert(0, "ratios", " ".join(f"{r:g}" for r in np.asarray(rc["ratios"])))
-    write_csv(rob, s.out, "robust_k")
-    fig, ax = new_figure()
-    plot_regret(k, st.overall.regret, ax=ax, k_best=st.in_range.k_minimax,
-                title=f"Robust k (θ = {math.degrees(th):g}°): worst regret over "
-                      f"{st.n_ratios} ratios, ρ = {min(rc['ratios']):g}–{max(rc['ratios']):g}")
-    save_figure(fig, s.out, "robust_k")
+    for (k_lo, k_hi), rk in (((lo, hi), st.in_range), ((float(k.min()), float(k.max())),
+                                                        st.overall)):
+        base = {"k_min": k_lo, "k_max": k_hi, "n_ratios": st.n_ratios,
+                "ratio_min": float(sel.min()), "ratio_max": float(sel.max()),
+                "theta_deg": math.degrees(th)}
+        rows += [{**base, "criterion": "minimax regret", "k": rk.k_minimax,
+                  "regret": rk.worst_regret_minimax, "regret_is": "worst over the ratios"},
+                 {**base, "criterion": "mean regret", "k": rk.k_mean,
+                  "regret": rk.mean_regret_at_k_mean, "regret_is": "mean over the ratios"}]
+    write_csv(_blank(pd.DataFrame(rows), "regret", "regret_finite"), s.out, "robust_k")
+    write_csv(pd.DataFrame({"ratio_u_over_t": np.unique(sel)}), s.out, "robust_k_ratios")
+    with _styled():
+        fig, ax = new_figure(width="one", aspect=0.85)
+        plot_regret(k, st.overall.regret, ax=ax, k_best=st.in_range.k_minimax,
+                    title=f"Worst regret of k over {st.n_ratios} ratios U/T = "
+                          f"{sel.min():g}–{sel.max():g}\n(θ = {math.degrees(th):g}°; robust k "
+                          f"sought in [{lo:g}, {hi:g}])")
+        save_figure(fig, s.out, "robust_k")
     return st
 
 
@@ -184,7 +219,11 @@ def _section_optuna(s: Settings, memory, seeds: dict[str, int]) -> pd.DataFrame:
                                                           g_best, rel=0.01),
         })
     df = pd.DataFrame(rows)
-    write_csv(df, s.out, "optuna")
+    csv = _blank(df, "optuna_time_s", "optuna_covered")
+    csv = _blank(csv, "grid_time_s", "grid_covered")
+    csv["within_1pct"] = csv["trials_to_within_1pct"].notna()  # None = never
+    csv["trials_to_within_1pct"] = csv["trials_to_within_1pct"].astype("Int64")
+    write_csv(csv, s.out, "optuna")
     return df
 
 
@@ -195,21 +234,27 @@ def _section_paths(s: Settings) -> pd.DataFrame:
     t_end = _v.positive("paths.t_end_s", pc["t_end_s"])
     ncols = 3
     nrows = int(math.ceil(len(ks) / ncols))
-    fig, axes = new_figure(nrows, ncols, size=(3.0 * ncols, 3.0 * nrows), squeeze=False)
     rows = []
-    for i, k in enumerate(ks):
-        path = prob.path(float(k), 0.0)
-        plot_sweep_path(path, s.tol, prob.uncertainty, t_end_s=t_end, ax=axes[i // ncols][i % ncols],
-                        title=f"({chr(97 + i)}) k = {k:g}")
-        r = paper_sweep_time(path, s.tol, t_max_s=s.t_max, reading=s.reading)
-        rows.append({**s.columns(prob), "k": k, "theta_deg": 0.0,
-                     "repeat_time_s": an.closure_time(float(k), s.omega),
-                     "sweep_time_s": r.time_s, "covered": r.covered})
-    for j in range(len(ks), nrows * ncols):
-        axes[j // ncols][j % ncols].set_visible(False)
-    save_figure(fig, s.out, "fig3_13_paths")
+    with _styled():
+        fig, axes = new_figure(nrows, ncols, width="two", aspect=1.12, squeeze=False)
+        for i, k in enumerate(ks):
+            path = prob.path(float(k), 0.0)
+            plot_sweep_path(path, s.tol, prob.uncertainty, t_end_s=t_end,
+                            ax=axes[i // ncols][i % ncols], title=f"({chr(97 + i)}) k = {k:g}")
+            r = paper_sweep_time(path, s.tol, t_max_s=s.t_max, reading=s.reading)
+            rows.append({**s.columns(prob), "k": k, "theta_deg": 0.0,
+                         "repeat_time_s": an.closure_time(float(k), s.omega),
+                         "sweep_time_s": r.time_s, "covered": r.covered})
+        for j in range(len(ks), nrows * ncols):
+            axes[j // ncols][j % ncols].set_visible(False)
+        handles, labels = axes[0][0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncols=3)
+        fig.suptitle(f"Paths of the peg centre over the first {t_end:g} s for six k (Fig 3.13); "
+                     f"θ = 0°, U = ±{pc['half_mm']:g} mm, ω = {s.omega:g} rad/s")
+        save_figure(fig, s.out, "fig3_13_paths")
     df = pd.DataFrame(rows)
-    write_csv(df, s.out, "fig3_13_paths")
+    csv = _blank(df, "repeat_time_s", "repeats")
+    write_csv(_blank(csv, "sweep_time_s"), s.out, "fig3_13_paths")
     return df
 
 
@@ -222,22 +267,28 @@ def _section_engagement(s: Settings, maps: Mapping[str, KThetaMap]) -> pd.DataFr
         cases.append((f"k={best.k:.3f}, θ={best.theta_deg:g}° (Fig 3.10 best)", best.k,
                       best.theta_deg))
     rows = []
-    fig, ax = new_figure()
-    for label, k, th_deg in cases:
-        path = prob.path(float(k), math.radians(th_deg))
-        f, st = engagement_times(path, s.tol, prob.uncertainty, t_max_s=s.t_max,
-                                 resolution_m=s.res)
-        plot_engagement_cdf(f, ax=ax, label=label)
-        rows.append({**s.columns(prob), "case": label, "k": k, "theta_deg": th_deg,
-                     "criterion": "first hit", "reading": "uniform offset over U",
-                     "mean_s": st.mean_s, "median_s": st.median_s, "p95_s": st.p95_s,
-                     "worst_lower_s": st.worst_lower_s, "worst_upper_s": st.worst_upper_s,
-                     "worst_reason": st.worst_reason, "fraction_engaged": st.fraction_engaged,
-                     "n_points": st.n_points})
-    ax.set_title("Engagement time of a hole offset uniform over U (Example 1)")
-    save_figure(fig, s.out, "engagement_time_cdf")
+    with _styled():
+        fig, ax = new_figure(width="one", aspect=0.95)
+        for label, k, th_deg in cases:
+            path = prob.path(float(k), math.radians(th_deg))
+            f, st = engagement_times(path, s.tol, prob.uncertainty, t_max_s=s.t_max,
+                                     resolution_m=s.res)
+            plot_engagement_cdf(f, ax=ax, label=label)
+            rows.append({**s.columns(prob), "case": label, "k": k, "theta_deg": th_deg,
+                         "criterion": "first hit", "reading": "uniform offset over U",
+                         "mean_s": st.mean_s, "median_s": st.median_s, "p95_s": st.p95_s,
+                         "worst_lower_s": st.worst_lower_s, "worst_upper_s": st.worst_upper_s,
+                         "worst_reason": st.worst_reason,
+                         "fraction_engaged": st.fraction_engaged, "n_points": st.n_points})
+        legend_outside(ax, where="below", ncols=1)
+        ax.set_title(f"Engagement time of a hole offset uniform over U\n(Example 1: U = "
+                     f"±{s.cfg['examples']['example1_half_mm']:g} mm, ω = {s.omega:g} rad/s)")
+        save_figure(fig, s.out, "engagement_time_cdf")
     df = pd.DataFrame(rows)
-    write_csv(df, s.out, "engagement_time")
+    csv = df
+    for q in ("mean", "median", "p95", "worst_lower", "worst_upper"):
+        csv = _blank(csv, f"{q}_s", f"{q}_covered")
+    write_csv(csv, s.out, "engagement_time")
     return df
 
 

@@ -101,5 +101,6 @@ def test_robust_k_study_selects_ratios_and_k_range():
 
 def test_trials_to_within_counts_until_the_running_best_is_close():
     assert trials_to_within([9.0, 5.0, 4.05, 3.0], 4.0, rel=0.02) == 3
-    assert trials_to_within([9.0, 5.0], 4.0) == -1
-    assert trials_to_within([], 4.0) == -1
+    assert trials_to_within([9.0, 5.0], 4.0) is None  # never: no sentinel number
+    assert trials_to_within([], 4.0) is None
+    assert trials_to_within([60.0, 60.0], math.inf) is None  # uncovered grid: never "within"

@@ -143,25 +143,60 @@ def test_reproduction_table_rebuilds_from_the_written_tables(study):
 
     from pegvib_opt.geometry import PegHole
     from pegvib_opt.search.analysis import robust_k_study
-    from pegvib_opt.search.reproduction import KThetaMap, reproduction_table
+    from pegvib_opt.search.reproduction import KThetaMap, read_table, reproduction_table
 
     out, res = study
     maps = {}
     for name in ("fig3_8", "fig3_9", "fig3_10", "fig3_11", "fig3_10_coverage"):
-        df = pd.read_csv(out / f"{name}_map.csv")
+        df = read_table(out / f"{name}_map.csv")
         k, th = np.unique(df.k), np.unique(df.theta_deg)
         maps[name] = KThetaMap(k, th, df.sweep_time_s.to_numpy().reshape(k.size, th.size))
     cfg = reduced_config()
-    r = pd.read_csv(out / "fig3_12_ratio_map.csv")
+    r = read_table(out / "fig3_12_ratio_map.csv")
     ratios, k = np.unique(r.ratio_u_over_t), np.unique(r.k)
     times = r.pivot(index="k", columns="ratio_u_over_t", values="sweep_time_s").to_numpy()
     robust = robust_k_study(times, k, ratios, cfg["ratio"]["ratios"],
                             k_range=tuple(cfg["ratio"]["robust_k_range"]))
     rebuilt = reproduction_table(
         parts=PegHole.from_mm(**cfg["parts"]), reading_label="centered/uncertainty",
-        examples=pd.read_csv(out / "examples.csv"), maps=maps, robust=robust,
-        paths=pd.read_csv(out / "fig3_13_paths.csv"))
+        examples=read_table(out / "examples.csv"), maps=maps, robust=robust,
+        paths=read_table(out / "fig3_13_paths.csv"))
     written = res["reproduction"]
     assert list(rebuilt.claim) == list(written.claim)
     assert list(rebuilt.verdict) == list(written.verdict)
     assert list(rebuilt.ours) == list(written.ours)
+
+
+def test_csvs_have_no_sentinels_lists_or_infinities(study):
+    """Not covered / never = an empty cell plus a boolean flag; one value per cell."""
+    import numpy as np
+
+    from pegvib_opt.search.reproduction import read_table
+
+    out, _ = study
+    for path in sorted(out.glob("*.csv")):
+        text = path.read_text()
+        assert "inf" not in text.replace("uniform", "").lower(), path.name
+        df = pd.read_csv(path)
+        for col in df.columns[df.dtypes == object]:
+            assert not df[col].astype(str).str.match(r"^\[.*\]$|^-?\d+(\.\d+)? -?\d").any(), \
+                (path.name, col)  # no "[1, 1.5]" or "1.5 2 2.5" cells
+    m = pd.read_csv(out / "fig3_8_map.csv")
+    assert m.covered.dtype == bool and (~m.covered).any()  # k = 1 is never covered
+    assert m.sweep_time_s[~m.covered].isna().all() and m.sweep_time_s[m.covered].notna().all()
+    back = read_table(out / "fig3_8_map.csv")
+    assert np.isinf(back.sweep_time_s[~back.covered]).all()
+    opt = pd.read_csv(out / "optuna.csv")
+    assert opt.within_1pct.dtype == bool
+    assert opt.trials_to_within_1pct[opt.within_1pct].ge(1).all()
+    assert opt.trials_to_within_1pct[~opt.within_1pct].isna().all()
+    assert (opt.optuna_time_s.notna() == opt.optuna_covered).all()
+    assert (opt.optuna_time_s.dropna() < opt.t_max_s[opt.optuna_covered]).all()  # no 60.0
+    rob = pd.read_csv(out / "robust_k.csv")
+    assert {"k_min", "k_max", "n_ratios", "ratio_min", "ratio_max", "criterion", "k",
+            "regret"} <= set(rob.columns)
+    ratios = pd.read_csv(out / "robust_k_ratios.csv").ratio_u_over_t
+    assert sorted(ratios) == sorted(reduced_config()["ratio"]["ratios"])
+    assert (rob.n_ratios == len(ratios)).all()
+    paths = pd.read_csv(out / "fig3_13_paths.csv")
+    assert (paths.repeat_time_s.notna() == paths.repeats).all()
