@@ -72,12 +72,18 @@ class Settings:
         """The input columns every table row repeats (units in the names)."""
         a, b = prob.amplitudes_m
         return {
-            "ux_half_mm": prob.uncertainty.ux2_m * 1e3, "uy_half_mm": prob.uncertainty.uy2_m * 1e3,
-            "tx_mm": self.tol.tx_m * 1e3, "ty_mm": self.tol.ty_m * 1e3,
-            "a_mm": a * 1e3, "b_mm": b * 1e3, "omega_rad_s": self.omega,
+            "ux_half_mm": _mm(prob.uncertainty.ux2_m), "uy_half_mm": _mm(prob.uncertainty.uy2_m),
+            "tx_mm": _mm(self.tol.tx_m), "ty_mm": _mm(self.tol.ty_m),
+            "a_mm": _mm(a), "b_mm": _mm(b), "omega_rad_s": self.omega,
             "t_max_s": self.t_max, "criterion": prob.criterion,
             "reading": self.reading.label if prob.criterion == "paper" else f"q={self.q:g}",
         }
+
+
+def _mm(x_m: float) -> float:
+    """m → mm for a table, without the conversion's round-off: 12 significant digits, so a
+    U given as 5.59 mm is written 5.59 (not 5.590000000000001) and ``== 5.59`` finds it."""
+    return float(f"{x_m * 1e3:.12g}")
 
 
 def settings(raw: Mapping[str, Any], out: Path, progress: bool) -> Settings:

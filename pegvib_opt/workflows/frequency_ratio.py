@@ -260,11 +260,11 @@ def _section_paths(s: Settings) -> pd.DataFrame:
 
 def _section_engagement(s: Settings, maps: Mapping[str, KThetaMap]) -> pd.DataFrame:
     prob = s.problem(s.cfg["examples"]["example1_half_mm"])
-    cases = [("k=1.1, θ=0 (paper's choice)", 1.1, 0.0)]
+    cases = [("k = 1.1, θ = 0° (the paper's choice)", 1.1, 0.0)]
     m = maps.get("fig3_10")
     best = None if m is None else an.best_point(m.k, m.theta_deg, m.times)
     if best is not None:
-        cases.append((f"k={best.k:.3f}, θ={best.theta_deg:g}° (Fig 3.10 best)", best.k,
+        cases.append((f"k = {best.k:.3f}, θ = {best.theta_deg:g}° (best of Fig 3.10)", best.k,
                       best.theta_deg))
     rows = []
     with _styled():

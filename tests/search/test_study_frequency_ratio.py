@@ -49,6 +49,7 @@ def test_outputs_exist_with_units_and_inputs(study):
                 "k", "theta_deg", "sweep_time_s", "covered"):
         assert col in df.columns
     assert len(df) == df[["k", "theta_deg"]].drop_duplicates().shape[0]
+    assert len(df.query("ux_half_mm == 5.59")) == len(df)  # inputs as given, not 5.590000000000001
 
 
 def test_reproduction_table_covers_chapter_3_numbers(study):
@@ -178,7 +179,7 @@ def test_csvs_have_no_sentinels_lists_or_infinities(study):
         text = path.read_text()
         assert "inf" not in text.replace("uniform", "").lower(), path.name
         df = pd.read_csv(path)
-        for col in df.columns[df.dtypes == object]:
+        for col in [c for c in df.columns if not pd.api.types.is_numeric_dtype(df[c])]:
             assert not df[col].astype(str).str.match(r"^\[.*\]$|^-?\d+(\.\d+)? -?\d").any(), \
                 (path.name, col)  # no "[1, 1.5]" or "1.5 2 2.5" cells
     m = pd.read_csv(out / "fig3_8_map.csv")
