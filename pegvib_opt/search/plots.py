@@ -87,11 +87,12 @@ def plot_regret(k, worst_regret, *, ax, k_best: float | None = None, title: str 
     """Worst relative regret max_ρ t(k, ρ)/t*(ρ) against k (robust-k criterion); k where
     some ratio is not covered (infinite regret) are left out of the line."""
     r = np.asarray(worst_regret, dtype=float)
-    ax.semilogy(k, np.where(np.isfinite(r), r, np.nan), lw=1.0, label="worst regret")
+    ax.semilogy(k, np.where(np.isfinite(r), r, np.nan), lw=1.0,
+                label="worst regret (gaps: a ratio never covered)")
     plain_log_ticks(ax.yaxis)
     if k_best is not None:
         ax.axvline(k_best, color="tab:red", ls="--", lw=1, label=f"robust k = {k_best:.3f}")
-        legend_outside(ax, where="below", ncols=2)
+        legend_outside(ax, where="below", ncols=1)
     ax.set_xlabel("frequency ratio k")
     ax.set_ylabel("worst regret max$_ρ$ t(k, ρ) / t*(ρ)")
     _title(ax, title)

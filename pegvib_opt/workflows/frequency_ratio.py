@@ -166,7 +166,7 @@ def _section_ratio(s: Settings, memory) -> an.RobustKStudy:
     write_csv(_blank(pd.DataFrame(rows), "regret", "regret_finite"), s.out, "robust_k")
     write_csv(pd.DataFrame({"ratio_u_over_t": np.unique(sel)}), s.out, "robust_k_ratios")
     with _styled():
-        fig, ax = new_figure(width="one", aspect=0.85)
+        fig, ax = new_figure(width="one", aspect=0.95)
         plot_regret(k, st.overall.regret, ax=ax, k_best=st.in_range.k_minimax,
                     title=f"Worst regret of k over {st.n_ratios} ratios U/T = "
                           f"{sel.min():g}–{sel.max():g}\n(θ = {math.degrees(th):g}°; robust k "
