@@ -1,15 +1,18 @@
 """The one command-line entry shared by every study (private).
 
 ``studies/<name>.py`` and ``pegvib-opt study-<name>`` both end here: parse
-``--config``/``--out``/``--set``/``--no-progress``; validate the whole study file
-through its schema (with the overrides) and check that the output folder can be
-written, both before any work; write ``effective_config.toml`` beside the results;
-run; print a summary. Bad input is one line on stderr and exit status 2, Ctrl-C
-exit status 130.
+``--config``/``--out``/``--set``/``--no-progress`` (and ``--storage``,
+``--dask-scheduler``); validate the whole study file through its schema (with the
+overrides) and check that the output folder can be written, both before any work;
+lock the folder (one run at a time: a second one is a one-line error, exit status 2,
+and the first is untouched); write ``effective_config.toml`` beside the results;
+run; write ``manifest.json`` last; print a summary. Bad input is one line on stderr
+and exit status 2, Ctrl-C exit status 130.
 """
 
 from __future__ import annotations
 
+import json
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -19,6 +22,52 @@ from ..config import check_output_dir, load_toml
 from ..errors import ModelError, ParameterError
 
 RunFn = Callable[..., Mapping[str, Any]]
+LOCK_NAME = ".lock"
+
+
+def _take_dask(cfg: dict[str, Any]) -> str | None:
+    """Take ``[run] dask_scheduler`` out of the configuration (the backend never changes
+    a result, so the workflow does not see it); check ``[optuna] storage``."""
+    opt = cfg.get("optuna")
+    if isinstance(opt, Mapping) and opt.get("storage"):
+        from ..search.optuna_search import check_storage
+
+        check_storage(opt["storage"])
+    run_sec = cfg.get("run")
+    if isinstance(run_sec, Mapping) and "dask_scheduler" in run_sec:
+        run_sec = dict(run_sec)
+        address = run_sec.pop("dask_scheduler") or None
+        cfg["run"] = run_sec
+        return address
+    return None
+
+
+def locked_run(out: Path, body: Callable[[], Mapping[str, Any]]) -> Mapping[str, Any]:
+    """Run ``body()`` holding the lock of ``out``: temporaries of a killed run are
+    removed and the old manifest deleted first (until the new one is written the
+    folder is an incomplete run); ``manifest.json`` is written last. A folder locked by
+    another run is a ParameterError, and that run is left untouched."""
+    from filelock import FileLock, Timeout
+
+    from .. import _io
+
+    out.mkdir(parents=True, exist_ok=True)
+    lock = FileLock(str(out / LOCK_NAME), timeout=0)
+    try:
+        lock.acquire()
+    except Timeout:
+        raise ParameterError(f"output folder {str(out)!r} is in use by another run "
+                             f"(lock {out / LOCK_NAME}); wait for it or choose another --out"
+                             ) from None
+    try:
+        _io.remove_temporaries(out)
+        (out / _io.MANIFEST).unlink(missing_ok=True)
+        _io.start_recording()
+        res = body()
+        _io.write_manifest(out)
+        return res
+    finally:
+        lock.release()
 
 
 def _write_text(path: Path, text: str) -> None:
@@ -75,15 +124,41 @@ def study_main(
     p.add_argument("--out", default=default_out, help="output folder")
     add_set_option(p)
     p.add_argument("--no-progress", action="store_true", help="hide progress bars")
+    p.add_argument("--storage", default=None,
+                   help="Optuna storage shared with `pegvib-opt search-worker`: an RDB URL "
+                        "(sqlite:///f.db, postgresql://...) or a path ending in .journal "
+                        "(same as --set optuna.storage=...)")
+    p.add_argument("--dask-scheduler", default=None, metavar="ADDRESS",
+                   help="run grid chunks on this existing Dask cluster, e.g. "
+                        "tcp://host:8786 (overrides [run] dask_scheduler)")
     try:
         args = p.parse_args(argv)
     except SystemExit as exc:  # a one-line usage error returns 2; --help/--version exit
         if exc.code in (0, None):
             raise
         return exc.code if isinstance(exc.code, int) else 2
+    from ..parallel import use_dask
+
+    sets = list(args.overrides)
+    if args.storage is not None:
+        sets.append(f"optuna.storage={json.dumps(args.storage)}")
     try:
-        cfg, out = prepare(name, args.config, args.overrides, args.out)
-        res = run(cfg, out, progress=not args.no_progress)
+        from ..schemas import apply_overrides, packaged_config, study_name
+
+        study = study_name(name)  # validate everything before taking the folder
+        path = Path(args.config) if args.config is not None else packaged_config(study)
+        _take_dask(apply_overrides(study, load_toml(path), sets, source=str(path)))
+        out = check_output_dir(args.out)
+
+        def body():
+            cfg, _ = prepare(name, args.config, sets, out)
+            dask = args.dask_scheduler or _take_dask(cfg)
+            with use_dask(dask):
+                return run(cfg, out, progress=not args.no_progress)
+
+        with use_dask(args.dask_scheduler):  # checks the address before any work
+            pass
+        res = locked_run(out, body)
     except (ParameterError, ModelError) as exc:
         print(f"{name}: error: {exc}", file=sys.stderr)
         return 2

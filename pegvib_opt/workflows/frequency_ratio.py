@@ -3,7 +3,7 @@
 Config → library calls (:mod:`pegvib_opt.search`) → tidy tables (CSV, one row per
 evaluation, units in column names), figures (PNG + PDF), the reproduction table
 (:func:`pegvib_opt.search.reproduction.reproduction_table`) and a provenance file
-under ``results/frequency_ratio/``. Grid chunks are cached with joblib.Memory and the
+under ``results/frequency_ratio/``. Grid chunks are cached (keyed by problem and code) and the
 Optuna studies live in a storage, so an interrupted run loses nothing: run it again
 and it carries on. Every setting has a default (the study's schema,
 :mod:`pegvib_opt.schemas.frequency_ratio`), and the config is read in one place
@@ -92,7 +92,7 @@ def _section_maps(s: Settings, memory) -> dict[str, KThetaMap]:
             plot_kt_map(k, th, times, t_max_s=s.t_max, ax=ax,
                         title=f"{_MAP_TITLES.get(name, name)}\nU = ±{spec['half_mm']:g} mm, "
                               f"ω = {s.omega:g} rad/s, {crit}")
-            save_figure(fig, s.out, name)
+            save_figure(fig, s.out, name, data_key=(k, th, times, prob, spec))
         maps[name] = KThetaMap(k, th, times)
     return maps
 
@@ -149,7 +149,7 @@ def _section_ratio(s: Settings, memory) -> an.RobustKStudy:
         plot_ratio_map(k, ratios, times, t_max_s=s.t_max, ax=ax,
                        title=f"Sweep time over k and U/T (Fig 3.12)\nθ = "
                              f"{math.degrees(th):g}°, ω = {s.omega:g} rad/s, paper's criterion")
-        save_figure(fig, s.out, "fig3_12")
+        save_figure(fig, s.out, "fig3_12", data_key=(k, ratios, times, th, s.omega, s.t_max))
     lo, hi = rc["robust_k_range"]
     st = an.robust_k_study(times, k, ratios, rc["ratios"], k_range=(lo, hi), theta_rad=th)
     sel = np.asarray(rc["ratios"], dtype=float)
@@ -171,7 +171,7 @@ def _section_ratio(s: Settings, memory) -> an.RobustKStudy:
                     title=f"Worst regret of k over {st.n_ratios} ratios U/T = "
                           f"{sel.min():g}–{sel.max():g}\n(θ = {math.degrees(th):g}°; robust k "
                           f"sought in [{lo:g}, {hi:g}])")
-        save_figure(fig, s.out, "robust_k")
+        save_figure(fig, s.out, "robust_k", data_key=(k, st, rc, th))
     return st
 
 
@@ -190,7 +190,7 @@ def _trial_values(opt, storage: str, name: str) -> list[float]:
 
 def _section_optuna(s: Settings, memory, seeds: dict[str, int]) -> pd.DataFrame:
     oc = s.cfg["optuna"]
-    storage = oc["storage"] or f"sqlite:///{(s.out / 'optuna.db').resolve()}"
+    storage = oc["storage"] or str(s.out / "optuna.journal")
     seed = seeds["optuna"] = int(oc["seed"])
     k_range = tuple(oc["k_range"])
     th_range = tuple(math.radians(x) for x in oc["theta_deg_range"])
@@ -251,7 +251,7 @@ def _section_paths(s: Settings) -> pd.DataFrame:
         fig.legend(handles, labels, loc="outside lower center", ncols=3)
         fig.suptitle(f"Paths of the peg centre over the first {t_end:g} s for six k (Fig 3.13); "
                      f"θ = 0°, U = ±{pc['half_mm']:g} mm, ω = {s.omega:g} rad/s")
-        save_figure(fig, s.out, "fig3_13_paths")
+        save_figure(fig, s.out, "fig3_13_paths", data_key=(ks, prob, t_end, s.t_max))
     df = pd.DataFrame(rows)
     csv = _blank(df, "repeat_time_s", "repeats")
     write_csv(_blank(csv, "sweep_time_s"), s.out, "fig3_13_paths")
@@ -283,7 +283,8 @@ def _section_engagement(s: Settings, maps: Mapping[str, KThetaMap]) -> pd.DataFr
         legend_outside(ax, where="below", ncols=1)
         ax.set_title(f"Engagement time of a hole offset uniform over U\n(Example 1: U = "
                      f"±{s.cfg['examples']['example1_half_mm']:g} mm, ω = {s.omega:g} rad/s)")
-        save_figure(fig, s.out, "engagement_time_cdf")
+        save_figure(fig, s.out, "engagement_time_cdf",
+                    data_key=(cases, prob, s.res, s.t_max))
     df = pd.DataFrame(rows)
     csv = df
     for q in ("mean", "median", "p95", "worst_lower", "worst_upper"):

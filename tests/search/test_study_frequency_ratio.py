@@ -133,7 +133,7 @@ def test_default_study_file_runs_end_to_end(tmp_path):
     res = run(load_toml(ROOT / "studies" / "frequency_ratio.toml"), tmp_path, progress=False)
     rep = res["reproduction"]
     assert len(rep) >= 15
-    assert (tmp_path / "optuna.db").exists()
+    assert (tmp_path / "optuna.journal").exists()
     opt = res["optuna"]
     assert (opt.optuna_time_s >= opt.grid_time_s * 0.5).all()  # real evaluations, not stubs
 
