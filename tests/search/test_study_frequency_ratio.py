@@ -13,6 +13,8 @@ from pegvib_opt.config import load_toml
 from pegvib_opt.errors import ParameterError
 from pegvib_opt.workflows.frequency_ratio import axis, run
 
+from ..output_checks import assert_outputs_publishable
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -50,6 +52,11 @@ def test_outputs_exist_with_units_and_inputs(study):
         assert col in df.columns
     assert len(df) == df[["k", "theta_deg"]].drop_duplicates().shape[0]
     assert len(df.query("ux_half_mm == 5.59")) == len(df)  # inputs as given, not 5.590000000000001
+
+
+def test_outputs_are_publishable(study):
+    """No Type 3 font in any PDF, no round-off cell in any CSV (issue 13)."""
+    assert_outputs_publishable(study[0])
 
 
 def test_reproduction_table_covers_chapter_3_numbers(study):
