@@ -2,7 +2,6 @@
 stop delay, shutdown, sensor noise, and rejection of non-physical parameters."""
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -198,13 +197,11 @@ def test_shutdown_after_force_above_limit_held_5_s():
     assert res.outcome == "timeout"
 
 
-def test_one_default_trial_is_well_under_a_second():
-    b = SimulatedBench()
-    b.run_trial(ForceStrategy(), PATH, (4e-3, -4e-3))
-    t0 = time.perf_counter()
-    res = b.run_trial(ForceStrategy(), PATH, (4e-3, -4e-3))
-    assert time.perf_counter() - t0 < 0.5
+def test_default_trial_from_a_far_corner_is_a_multi_second_search():
+    # its speed is measured in `make bench` (studies/bench_engagement.py), never here
+    res = SimulatedBench().run_trial(ForceStrategy(), PATH, (4e-3, -4e-3))
     assert res.table_time_s > 1.0  # a real multi-second search, not a trivial one
+    assert res.n_search_movements > 1
 
 
 # ---------------------------------------------------------------------- bad input
