@@ -36,6 +36,9 @@ __all__ = [
     "contact_force_experiment",
     "measured_f_zs",
     "run_points",
+    "SAMPLE_COLUMNS",
+    "trial_histories",
+    "trial_events",
     "ablation_variants",
     "ablations",
     "sensitivity_grid",
@@ -89,25 +92,28 @@ def predicted_sweep_times(path: LissajousPath, tolerance, uncertainty) -> dict[s
 def setup_table(a_m: float, b_m: float, limits, path: LissajousPath,
                 predicted: dict[str, float], bench_params: BenchParams,
                 strategy: StrategyParams) -> pd.DataFrame:
-    """The study's derived settings as a (quantity, value) table."""
+    """The study's derived settings as a (quantity, value, unit) table (the table
+    mixes units, so each row states its own; "1" = dimensionless)."""
     lim, bp = limits, bench_params
     rows = [
-        ("amplitude_a_mm", a_m / _MM), ("amplitude_b_mm", b_m / _MM),
-        ("omega_eq3_7_rad_s", lim.delay_rad_s), ("omega_eq3_9_rad_s", lim.chamfer_rad_s),
-        ("omega_used_rad_s", path.omega_rad_s), ("k", path.k),
-        ("theta_deg", math.degrees(path.theta_rad)),
-        ("predicted_sweep_time_s", predicted["at_omega"]),
-        ("predicted_sweep_time_at_4rad_s_s", predicted["at_4"]),
-        ("rim_stiffness_n_per_0p1mm", bp.rim_stiffness_n_m * 1e-4),
-        ("contact_stiffness_n_per_mm", bp.contact_stiffness_n_m * _MM),
-        ("surface_slope_y", bp.surface.slope_y),
-        ("capture_radius_mm", bp.capture_radius_m / _MM),
-        ("h_t_mm", strategy.h_t_m / _MM), ("h2_mm", strategy.h2_m / _MM),
-        ("h_t_limit_mm", bp.shutdown_force_n / bp.rim_stiffness_n_m / _MM),
-        ("force_limit_n", bp.force_limit_n), ("depth_limit_mm", bp.depth_limit_m / _MM),
-        ("eq4_3_compliance_m_per_n", strategy.c33_m_per_n),
+        ("amplitude_a_mm", a_m / _MM, "mm"), ("amplitude_b_mm", b_m / _MM, "mm"),
+        ("omega_eq3_7_rad_s", lim.delay_rad_s, "rad/s"),
+        ("omega_eq3_9_rad_s", lim.chamfer_rad_s, "rad/s"),
+        ("omega_used_rad_s", path.omega_rad_s, "rad/s"), ("k", path.k, "1"),
+        ("theta_deg", math.degrees(path.theta_rad), "deg"),
+        ("predicted_sweep_time_s", predicted["at_omega"], "s"),
+        ("predicted_sweep_time_at_4rad_s_s", predicted["at_4"], "s"),
+        ("rim_stiffness_N_per_0p1mm", bp.rim_stiffness_n_m * 1e-4, "N/(0.1 mm)"),
+        ("contact_stiffness_N_per_mm", bp.contact_stiffness_n_m * _MM, "N/mm"),
+        ("surface_slope_y", bp.surface.slope_y, "1"),
+        ("capture_radius_mm", bp.capture_radius_m / _MM, "mm"),
+        ("h_t_mm", strategy.h_t_m / _MM, "mm"), ("h2_mm", strategy.h2_m / _MM, "mm"),
+        ("h_t_limit_mm", bp.shutdown_force_n / bp.rim_stiffness_n_m / _MM, "mm"),
+        ("force_limit_n", bp.force_limit_n, "N"),
+        ("depth_limit_mm", bp.depth_limit_m / _MM, "mm"),
+        ("eq4_3_compliance_m_per_N", strategy.c33_m_per_n, "m/N"),
     ]
-    return pd.DataFrame(rows, columns=["quantity", "value"])
+    return pd.DataFrame(rows, columns=["quantity", "value", "unit"])
 
 
 # --------------------------------------------------------------------- monte carlo
@@ -253,6 +259,28 @@ def run_points(bench: SimulatedBench, path, strategy: StrategyParams, points_m: 
     return pd.DataFrame(rows), results
 
 
+#: Columns of a trial's sensor samples in CSV (forces in N, moments in N·m).
+SAMPLE_COLUMNS = ("t_s", "fx_n", "fy_n", "fz_n", "mx_Nm", "my_Nm", "mz_Nm")
+
+
+def trial_histories(results: Sequence) -> pd.DataFrame:
+    """The sensor samples of trials (``results[i]`` is point i + 1), one row per
+    sample: ``point`` and :data:`SAMPLE_COLUMNS`."""
+    parts = []
+    for i, r in enumerate(results, 1):
+        h = pd.DataFrame(r.samples, columns=list(SAMPLE_COLUMNS))
+        h.insert(0, "point", i)
+        parts.append(h)
+    return pd.concat(parts, ignore_index=True)
+
+
+def trial_events(results: Sequence) -> pd.DataFrame:
+    """The event logs of trials (``results[i]`` is point i + 1): point, t_s, event."""
+    return pd.DataFrame([{"point": i, "t_s": t, "event": note}
+                         for i, r in enumerate(results, 1) for t, note in r.events],
+                        columns=["point", "t_s", "event"])
+
+
 # --------------------------------------------------------------------- ablations
 def ablation_variants(strategy: StrategyParams,
                       mount_c33_m_per_n: float | None = None) -> dict[str, StrategyParams]:
@@ -293,7 +321,7 @@ def ablations(bench_params: BenchParams, path, strategy: StrategyParams, points_
         row["points_false_insert"] = int((pdf["outcome"] == "false_insert").sum())
         row["points_peak_force_n_max"] = float(pdf["peak_force_n"].max())
         row["points_fz_after_lift_n_max"] = float(pdf["fz_after_lift_n"].max())
-        row["c33_eq4_3_m_per_n"] = sp.c33_m_per_n
+        row["c33_eq4_3_m_per_N"] = sp.c33_m_per_n
         rows.append(row)
     return pd.DataFrame(rows), pd.concat(pts)
 
@@ -361,45 +389,59 @@ def prediction_bands(bench_params: BenchParams, path: LissajousPath, strategy: S
     paper's A = 8 mm experiment) and the first-contact f_z at ``point_m`` (the
     paper's point 5), for each μ, compliance-centre height (the mount rebuilt with
     :func:`~.mount.mount_compliance`, contact spring unchanged) and surface-slope
-    scale. Row ``nominal`` first."""
+    scale. Row ``nominal`` first (empty ``value`` and ``unit``: no parameter changed);
+    ``unit`` is the unit of ``value`` ("1" = dimensionless)."""
     from .mount import mount_compliance
 
-    cases = [("nominal", math.nan, bench_params)]
-    cases += [("friction_coefficient", m, bench_params.replace(friction_coefficient=m))
+    cases = [("nominal", math.nan, "", bench_params)]
+    cases += [("friction_coefficient", m, "1", bench_params.replace(friction_coefficient=m))
               for m in friction_coefficient]
-    cases += [("center_height_mm", h / _MM, bench_params.replace(
+    cases += [("center_height_mm", h / _MM, "mm", bench_params.replace(
         compliance=mount_compliance(center_height_m=h))) for h in center_height_m]
     surf = bench_params.surface
-    cases += [("slope_scale", f, bench_params.replace(surface=surf.with_slope(
+    cases += [("slope_scale", f, "1", bench_params.replace(surface=surf.with_slope(
         f * surf.slope_x, f * surf.slope_y))) for f in slope_scale]
     sweep = LissajousPath(amplitude_m, amplitude_m, 4.0, path.k, path.theta_rad)
     rows = []
-    for name, value, bp in cases:
+    for name, value, unit, bp in cases:
         quiet = SimulatedBench(bp.replace(force_noise_n=0.0, moment_noise_nm=0.0))
         rec = quiet.contact_force_sweep(sweep, depth_m=depth_m, duration_s=duration_s)
         rng = np.random.default_rng(np.random.SeedSequence([seed, 6]))
         r = SimulatedBench(bp).run_trial(ForceStrategy(strategy), path, point_m, rng=rng,
                                          t_max_s=10.0)
-        rows.append({"parameter": name, "value": value,
+        rows.append({"parameter": name, "value": value, "unit": unit,
                      "ptv_fz_true_n": rec.ptv_true_fz_n,
                      "point_first_contact_fz_n": r.first_contact_fz_n,
-                     "rim_stiffness_n_per_0p1mm": bp.rim_stiffness_n_m * 1e-4})
+                     "rim_stiffness_N_per_0p1mm": bp.rim_stiffness_n_m * 1e-4})
     return pd.DataFrame(rows)
 
 
 # -------------------------------------------------------------------- compliance
+def _compliance_unit(i: int, j: int) -> str:
+    """Unit of entry (i, j) of the 6×6 compliance (deflection (m, rad) per wrench
+    (N, N·m)): "m/N" force–force, "rad/(N·m)" moment–moment, "rad/N" mixed (equal
+    to m/(N·m) by the symmetry of C)."""
+    rot_i, rot_j = i >= 3, j >= 3
+    if rot_i and rot_j:
+        return "rad/(N·m)"
+    return "rad/N" if rot_i or rot_j else "m/N"
+
+
 def compliance_identification(bench: SimulatedBench, *, n_records: int, n_few: int,
                               n_few_seeds: int, seed: int) -> dict[str, Any]:
     """Identify C from a noisy calibration record of ``n_records`` wrenches; compare
     PSD against symmetric-only fits on ``n_few_seeds`` records of ``n_few`` wrenches.
-    Returns the entry table, the few-data table, the estimate and its scaled error."""
+    Returns the entry table (upper triangle of the symmetric C, one row per entry,
+    with its unit: see :func:`_compliance_unit`), the few-data table, the estimate and
+    its scaled error."""
     truth = np.asarray(bench.p.compliance)
     rng = np.random.default_rng(np.random.SeedSequence([seed, 1]))
     w, d = bench.compliance_record(_v.positive_int("n_records", n_records), rng)
     est = identify_compliance(w, d, psd=True)
     names = ["fx", "fy", "fz", "mx", "my", "mz"]
     rows = [{"row": names[i], "col": names[j], "true": truth[i, j],
-             "identified": est.compliance[i, j]} for i in range(6) for j in range(i, 6)]
+             "identified": est.compliance[i, j], "unit": _compliance_unit(i, j)}
+            for i in range(6) for j in range(i, 6)]
     few = []
     n_few = _v.positive_int("n_few", n_few)
     for s in range(_v.positive_int("n_few_seeds", n_few_seeds)):

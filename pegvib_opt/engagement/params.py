@@ -180,7 +180,7 @@ class TrialResult:
     max_contact_residual_m: float = 0.0
 
     TRACE_COLUMNS = ("t_s", "tau_s", "ex_m", "ey_m", "z_m", "fx_n", "fy_n", "fz_n",
-                     "mx_nm", "my_nm", "mz_nm", "tilt_rad")
+                     "mx_Nm", "my_Nm", "mz_Nm", "tilt_rad")
 
     @property
     def success(self) -> bool:

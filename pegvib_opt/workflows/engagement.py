@@ -4,7 +4,7 @@ Steps (each writes tidy CSV with units in column names, figures as PNG + PDF):
 
 1. Vibration parameters of the experiment (4.5): A = B from Eq 3.3 with the
    11.18 mm uncertainty square, ω from Eq 3.11, predicted sweep time from
-   :func:`pegvib_opt.sweep.paper_sweep_time` → ``setup.csv``.
+   :func:`pegvib_opt.search.sweep.paper_sweep_time` → ``setup.csv``.
 2. Compliance identification (cvxpy) from a noisy bench record (the mount's c33,
    the alternative in Eq 4.3); few-data comparison PSD vs symmetric-only →
    ``compliance.csv``, ``compliance_few_data.csv``; press tests into the flat surface
@@ -46,18 +46,13 @@ from .._figures import new_figure, save_figure
 from .._tables import write_csv
 from ..engagement import experiments as ex
 from ..engagement import plots
-from ..engagement.bench import BenchParams, SimulatedBench, Surface, calibrate_slope
 from ..engagement.experiments import PAPER, eight_points, monte_carlo, summarise, wilson_interval
 from ..engagement.reproduction import reproduction_table
-from ..engagement.strategy import StrategyParams
-from ..errors import ParameterError
-from ..geometry import PegHole, Uncertainty
-from ..path import LissajousPath
 from ..provenance import Provenance, write_provenance
-from ..schemas import load_study_config, study_defaults
+from ..schemas import study_defaults
 from ..search.sweep import PaperReading
-from ..search.vibration import amplitudes, frequency_limits
 from ..units import MM as _MM
+from ._engagement_setup import Setup, build_setup, merge, strategy_for
 
 __all__ = [
     "run",
@@ -76,143 +71,60 @@ __all__ = [
 DEFAULTS: dict[str, dict[str, Any]] = study_defaults("engagement")
 
 
-def _merge(cfg: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
-    return load_study_config("engagement", cfg)
+_OUTCOME_WORDS = {"engaged": "engaged after {t:.2f} s of search",
+                  "false_insert": "false insertion after {t:.2f} s of search",
+                  "shutdown": "robot shutdown",
+                  "timeout": "timeout after {tmax:g} s of table motion"}
 
 
-# ---------------------------------------------------------------------------- setup
-class Setup:
-    """Everything the experiments share (built from the merged config)."""
-
-    def __init__(self, cfg: dict[str, dict[str, Any]]) -> None:
-        sw, bc, st = cfg["sweep"], cfg["bench"], cfg["strategy"]
-        self.cfg = cfg
-        self.peg_hole = PegHole()
-        self.tolerance = self.peg_hole.tolerance_box()
-        half = _v.positive("uncertainty_side_mm", sw["uncertainty_side_mm"]) / 2.0
-        self.uncertainty = Uncertainty.symmetric_mm(half)
-        amp = amplitudes(self.uncertainty, self.tolerance)
-        self.a_m, self.b_m = amp.a_m, amp.b_m
-        k = _v.positive("k", sw["k"])
-        theta = math.radians(_v.finite("theta_deg", sw["theta_deg"]))
-        self.limits = frequency_limits(
-            a_m=self.a_m, b_m=self.b_m, k=k, delay_s=_v.positive("stop_delay_s",
-                                                                 bc["stop_delay_s"]),
-            insertion_speed_m_s=_v.positive("insertion_speed_mm_s",
-                                            sw["insertion_speed_mm_s"]) * _MM,
-            chamfer_angle_rad=self.peg_hole.chamfer_angle_rad, peg_hole=self.peg_hole)
-        om = sw["omega_rad_s"]
-        omega = self.limits.omega_rad_s if om == "eq3.11" else _v.positive("omega_rad_s", om)
-        self.path = LissajousPath(self.a_m, self.b_m, omega, k, theta)
-        self.t_max_s = _v.positive("t_max_s", sw["t_max_s"])
-        tilt = bc["peg_tilt_deg"]
-        if not isinstance(tilt, (list, tuple)) or len(tilt) != 2:
-            raise ParameterError("peg_tilt_deg must be [about x, about y]")
-        surface = Surface(slope_y=_v.in_range("surface_slope_y", bc["surface_slope_y"], -0.2, 0.2),
-                          waviness_amplitude_m=_v.nonnegative(
-                              "waviness_amplitude_mm", bc["waviness_amplitude_mm"]) * _MM)
-        self.bench_params = BenchParams(
-            peg_hole=self.peg_hole, surface=surface,
-            friction_coefficient=bc["friction_coefficient"], stop_delay_s=bc["stop_delay_s"],
-            sample_rate_hz=bc["sample_rate_hz"], force_noise_n=bc["force_noise_n"],
-            moment_noise_nm=bc["moment_noise_nm"],
-            peg_tilt_rad=tuple(math.radians(_v.finite("peg_tilt_deg", x)) for x in tilt),
-            force_limit_n=bc["force_limit_n"],
-            depth_limit_m=_v.positive("depth_limit_mm", bc["depth_limit_mm"]) * _MM,
-        )
-        self.calibrated_slope = None
-        if bc["recalibrate_slope"]:
-            self.calibrated_slope = calibrate_slope(
-                self.bench_params, LissajousPath(self.a_m, self.b_m, 4.0, k, 0.0),
-                target_ptv_n=_v.positive("target_ptv_n", bc["target_ptv_n"]),
-                depth_m=cfg["contact_force"]["depth_mm"] * _MM,
-                duration_s=cfg["contact_force"]["duration_s"])
-            self.bench_params = self.bench_params.replace(
-                surface=surface.with_slope(0.0, self.calibrated_slope))
-        self.bench = SimulatedBench(self.bench_params)
-        self.strategy = StrategyParams(
-            h_t_m=_v.positive("h_t_mm", st["h_t_mm"]) * _MM,
-            safety_factor=st["safety_factor"],
-            angular_error_max_rad=math.radians(_v.positive("angular_error_max_deg",
-                                                           st["angular_error_max_deg"])),
-            zero_force_n=st["zero_force_n"], peg_radius_m=self.peg_hole.peg_radius_m,
-        )
-        self.seed = int(cfg["run"]["seed"])
-        self.n_jobs = _v.positive_int("n_jobs", cfg["run"]["n_jobs"])
-        self.progress = bool(cfg["run"]["progress"])
-
-    def points_m(self) -> np.ndarray:
-        """The 8 initial contact points (see :func:`~pegvib_opt.engagement.experiments.eight_points`)."""
-        return eight_points(self.a_m, self.b_m)
-
-    def mc_args(self) -> dict[str, Any]:
-        """Monte Carlo arguments shared by every experiment of the study."""
-        u = self.uncertainty
-        return dict(half_x_m=u.ux2_m, half_y_m=u.uy2_m, t_max_s=self.t_max_s,
-                    batch=self.cfg["monte_carlo"]["batch"], n_jobs=self.n_jobs,
-                    progress=self.progress)
-
-
-def build_setup(cfg: Mapping[str, Any]) -> Setup:
-    return Setup(_merge(cfg))
-
-
-def _strategy(s: Setup, cf: pd.DataFrame, c_eff: float,
-              c33_id: float) -> tuple[StrategyParams, float]:
-    """The strategy with F_z,s ("measured" or given) and the Eq 4.3 compliance
-    ("effective" from the press test, "identified" mount c33, or given in m/N)."""
-    st = s.cfg["strategy"]
-    fzs_measured = ex.measured_f_zs(cf, s.a_m / _MM)
-    if st["f_zs_n"] == "measured" and not math.isfinite(fzs_measured):
-        raise ParameterError(f"[contact_force] amplitudes_mm must include the study amplitude "
-                             f"{s.a_m / _MM:.3f} mm (within 0.05 mm) when [strategy] f_zs_n = "
-                             f"'measured'; or give f_zs_n in N")
-    fzs = fzs_measured if st["f_zs_n"] == "measured" else _v.positive("f_zs_n", st["f_zs_n"])
-    c33 = {"effective": c_eff, "identified": c33_id}.get(st["c33"])
-    c33 = c33 if c33 is not None else _v.positive("c33", st["c33"])
-    return s.strategy.replace(f_zs_n=fzs, c33_m_per_n=c33), fzs
-
-
-def _write_contact_force(cf: pd.DataFrame, recs: dict, out: Path) -> None:
-    amps = list(dict.fromkeys(cf["amplitude_mm"]))
-    oms = list(dict.fromkeys(cf["omega_rad_s"]))
-    fig, axes = new_figure(len(amps), len(oms), size=(3.2 * len(oms), 2.6 * len(amps)),
-                           squeeze=False, sharey=True)
-    for (i, j), rec in recs.items():
-        plots.plot_contact_force(rec.samples, ax=axes[i][j],
-                                 title=f"A = B = {amps[i]:g} mm, ω = {oms[j]:g} rad/s")
-    save_figure(fig, out, "contact_force")
+def _write_contact_force(cf: pd.DataFrame, recs: dict, depth_mm: float, out: Path) -> None:
+    axes = plots.plot_contact_force_grid(
+        recs, dict.fromkeys(cf["amplitude_mm"]), dict.fromkeys(cf["omega_rad_s"]),
+        title=f"Sensed force during an open-loop sweep with the peg held {depth_mm:g} mm "
+              f"below first contact (cf. Figs 4.13-4.18)")
+    save_figure(axes[0][0].figure, out, "contact_force")
     write_csv(cf, out, "contact_force", markdown=True)
 
 
 def _write_points(s: Setup, pts_df: pd.DataFrame, pts_res: list, out: Path) -> None:
     write_csv(pts_df, out, "eight_points", markdown=True)
-    hist = []
-    for i, r in enumerate(pts_res, 1):
-        fig, ax = new_figure(size=(6.0, 3.2))
-        plots.plot_forces(r.samples, events=r.event_log, ax=ax,
-                          title=f"Forces, initial position at point {i} ({r.outcome}, "
-                                f"search {r.search_time_s:.2f} s)")
-        save_figure(fig, out, f"point_{i}_forces")
-        fig, ax = new_figure(size=(6.0, 3.2))
-        plots.plot_moments(r.samples, events=r.event_log, ax=ax,
-                           title=f"Moments, initial position at point {i}")
-        save_figure(fig, out, f"point_{i}_moments")
-        h = pd.DataFrame(r.samples, columns=["t_s", "fx_n", "fy_n", "fz_n", "mx_nm", "my_nm",
-                                             "mz_nm"])
-        h.insert(0, "point", i)
-        hist.append(h)
-    write_csv(pd.concat(hist), out, "point_histories")
-    ev = [{"point": i, "t_s": t, "event": note} for i, r in enumerate(pts_res, 1)
-          for t, note in r.events]
-    write_csv(pd.DataFrame(ev), out, "point_events")
-    fig, ax = new_figure(size=(4.6, 4.6))
+    held = (f"full strategy, A = B = {s.a_m / _MM:.2f} mm, ω = {s.path.omega_rad_s:.2f} rad/s "
+            f"(cf. Figs 4.7-4.12, A.1-A.10)")
+    for i, (r, (x, y)) in enumerate(zip(pts_res, s.points_m() / _MM, strict=True), 1):
+        what = _OUTCOME_WORDS[r.outcome].format(t=r.search_time_s, tmax=s.t_max_s)
+        for kind, plot in (("forces", plots.plot_forces), ("moments", plots.plot_moments)):
+            fig, ax = new_figure(width="two", aspect=0.38)
+            plot(r.samples, events=r.event_log, ax=ax,
+                 title=f"Sensed {kind} from start point {i} ({x:+.2f}, {y:+.2f}) mm: {what}\n"
+                       f"{held}")
+            save_figure(fig, out, f"point_{i}_{kind}")
+    write_csv(ex.trial_histories(pts_res), out, "point_histories")
+    write_csv(ex.trial_events(pts_res), out, "point_events")
+    fig, ax = new_figure(aspect=1.2)
     tt = np.linspace(0.0, 2 * math.pi * 10 / s.path.omega_rad_s, 4000)
     cx, cy = s.path.position(tt)
     plots.plot_points(s.points_m() / _MM, path_xy_mm=np.column_stack([cx, cy]) / _MM,
                       uncertainty_half_mm=s.uncertainty.ux2_m / _MM,
-                      capture_radius_mm=s.bench_params.capture_radius_m / _MM, ax=ax)
+                      capture_radius_mm=s.bench_params.capture_radius_m / _MM, ax=ax,
+                      title=f"The 8 start points (cf. Fig 4.6) and 10 periods of\nthe "
+                            f"sweep path, A = B = {s.a_m / _MM:.2f} mm, k = {s.path.k:g}")
     save_figure(fig, out, "points")
+
+
+def _write_monte_carlo(s: Setup, mcdf: pd.DataFrame, pred: float, out: Path) -> None:
+    n, ok = len(mcdf), mcdf["success"]
+    fig, ax = new_figure()
+    plots.plot_search_times(mcdf.loc[ok, "search_time_s"].to_numpy(), predicted_s=pred,
+                            paper_s=PAPER["sweep_time_s"], ax=ax,
+                            title=f"Search time of the {int(ok.sum())} successful trials of "
+                                  f"{n}\n(full strategy, random starts in U, "
+                                  f"ω = {s.path.omega_rad_s:.2f} rad/s)")
+    save_figure(fig, out, "monte_carlo_search_time")
+    fig, ax = new_figure(aspect=1.25)
+    plots.plot_offsets(mcdf, uncertainty_half_mm=s.uncertainty.ux2_m / _MM, ax=ax,
+                       title=f"Outcome of {n} trials of the full strategy\nby start offset "
+                             f"in U (black square)")
+    save_figure(fig, out, "monte_carlo_offsets")
 
 
 def run(config: Mapping[str, Any], out_dir: str | Path, *,
@@ -221,7 +133,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     ``progress`` (when given) overrides ``[run] progress``. (About 100 lines: the
     study's steps in order, each a library call followed by its tables/figures.)"""
     t0 = time.perf_counter()
-    cfg = _merge(config)
+    cfg = merge(config)
     if progress is not None:
         cfg["run"]["progress"] = bool(progress)
     out = Path(out_dir)
@@ -245,8 +157,8 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
         s.bench, cfc["amplitudes_mm"], cfc["omegas_rad_s"], k=s.path.k,
         theta_rad=s.path.theta_rad, depth_mm=cfc["depth_mm"], duration_s=cfc["duration_s"],
         seed=s.seed)
-    _write_contact_force(cf, recs, out)
-    strategy, fzs = _strategy(s, cf, press["compliance_m_per_n"], c33_id)
+    _write_contact_force(cf, recs, cfc["depth_mm"], out)
+    strategy, fzs = strategy_for(s, cf, press["compliance_m_per_n"], c33_id)
     write_csv(ex.setup_table(s.a_m, s.b_m, s.limits, s.path, predicted, s.bench_params,
                              strategy), out, "setup", markdown=True)
 
@@ -271,8 +183,9 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
                                 **mca)
     write_csv(abl, out, "ablation", markdown=True)
     write_csv(abl_pts, out, "ablation_points", markdown=True)
-    fig, ax = new_figure(size=(5.0, 3.4))
-    plots.plot_outcomes(abl, ax=ax).set_title(f"Outcomes of {n_abl} random trials per variant")
+    fig, ax = new_figure(width="two", aspect=0.36)
+    plots.plot_outcomes(abl, ax=ax, title=f"Outcome of {n_abl} random starts in U per "
+                        f"strategy variant (both Eq 4.3 compliances on the same starts)")
     save_figure(fig, out, "ablation")
 
     mcdf = monte_carlo(s.bench_params, s.path, strategy, n_trials=mc["n_trials"], seed=s.seed,
@@ -283,13 +196,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     summ["fraction_search_below_predicted"] = float(
         (mcdf["success"] & (mcdf["search_time_s"] <= pred)).mean())
     write_csv(pd.DataFrame([summ]), out, "monte_carlo_summary", markdown=True)
-    fig, ax = new_figure()
-    plots.plot_search_times(mcdf.loc[mcdf["success"], "search_time_s"].to_numpy(),
-                            predicted_s=pred, paper_s=PAPER["sweep_time_s"], ax=ax)
-    save_figure(fig, out, "monte_carlo_search_time")
-    fig, ax = new_figure(size=(4.6, 4.6))
-    plots.plot_offsets(mcdf, ax=ax)
-    save_figure(fig, out, "monte_carlo_offsets")
+    _write_monte_carlo(s, mcdf, pred, out)
 
     sens = ex.sensitivity_grid(
         s.bench_params, s.path, strategy, n_trials=sc["n_trials"], seed=s.seed + 200,
@@ -306,9 +213,9 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     wall = time.perf_counter() - t0
     params = {sec: dict(v) for sec, v in cfg.items()}
     params["derived"] = {"omega_rad_s": s.path.omega_rad_s, "f_zs_n": fzs,
-                         "c33_identified_m_per_n": c33_id,
-                         "c_effective_m_per_n": press["compliance_m_per_n"],
-                         "eq4_3_compliance_m_per_n": strategy.c33_m_per_n,
+                         "c33_identified_m_per_N": c33_id,
+                         "c_effective_m_per_N": press["compliance_m_per_n"],
+                         "eq4_3_compliance_m_per_N": strategy.c33_m_per_n,
                          "calibrated_slope": s.calibrated_slope}
     write_provenance(out, Provenance.stamp("engagement", params,
                                            seeds={"seed": s.seed}, wall_time_s=wall))

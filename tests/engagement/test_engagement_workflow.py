@@ -63,7 +63,7 @@ def test_small_end_to_end_run_writes_the_tables(tmp_path):
     assert set(abl["variant"]) == {"full", "no_move_up", "no_h2_check", "neither",
                                    "full_mount_c33"}
     # both Eq 4.3 compliances are in the study, on the same seeds
-    eff = abl.set_index("variant")["c33_eq4_3_m_per_n"]
+    eff = abl.set_index("variant")["c33_eq4_3_m_per_N"]
     assert eff["full"] != eff["full_mount_c33"]
     assert (tmp_path / "press_test.csv").is_file()
     bands = pd.read_csv(tmp_path / "prediction_bands.csv")
@@ -78,9 +78,9 @@ def test_small_end_to_end_run_writes_the_tables(tmp_path):
     assert len(sens) == 2 and sens["omega_rad_s"].iloc[1] == pytest.approx(
         0.5 * sens["omega_rad_s"].iloc[0])
     prov = json.loads((tmp_path / "provenance.json").read_text())
-    assert prov["parameters"]["derived"]["c33_identified_m_per_n"] > 0
+    assert prov["parameters"]["derived"]["c33_identified_m_per_N"] > 0
     der = prov["parameters"]["derived"]
-    assert der["eq4_3_compliance_m_per_n"] == der["c_effective_m_per_n"]
+    assert der["eq4_3_compliance_m_per_N"] == der["c_effective_m_per_N"]
     # F_z,s is the largest sensed peak-to-valley at the study amplitude (4 mm), not 8 mm
     assert prov["parameters"]["derived"]["f_zs_n"] == pytest.approx(
         cf.loc[cf["amplitude_mm"] == 4.0, "ptv_fz_n"].max())
