@@ -69,6 +69,9 @@ def test_small_end_to_end_run_writes_the_tables(tmp_path):
     bands = pd.read_csv(tmp_path / "prediction_bands.csv")
     assert set(bands["parameter"]) == {"nominal", "friction_coefficient", "center_height_mm",
                                        "slope_scale"}
+    assert set(bands["unit"].fillna("")) == {"", "1", "mm"}
+    assert (bands.loc[bands["parameter"] == "center_height_mm", "unit"] == "mm").all()
+    _check_units_and_cells(tmp_path)
     # rows restating an input or a modelling choice are labelled so
     by = rep.set_index("claim")["verdict"]
     assert by["h_t limit (280/42)*0.1 mm"] == "input"
@@ -85,6 +88,35 @@ def test_small_end_to_end_run_writes_the_tables(tmp_path):
     assert prov["parameters"]["derived"]["f_zs_n"] == pytest.approx(
         cf.loc[cf["amplitude_mm"] == 4.0, "ptv_fz_n"].max())
     assert res["monte_carlo"]["n_trials"] == 6
+
+
+def _check_units_and_cells(out):
+    """Unit suffixes that cannot be misread (N·m is ``_Nm``, never ``_nm``), a unit
+    column where a table mixes units, and one value per cell."""
+    for f in sorted(out.glob("*.csv")):
+        df = pd.read_csv(f)
+        bad = [c for c in df.columns if c.endswith("_nm") or "_per_n" in c or "_n_per" in c]
+        assert not bad, (f.name, bad)
+        for c in (c for c in df.columns if not pd.api.types.is_numeric_dtype(df[c])):
+            assert not df[c].dropna().astype(str).str.match(r"^\s*[\[(]").any(), (f.name, c)
+    hist = pd.read_csv(out / "point_histories.csv")
+    assert list(hist.columns) == ["point", "t_s", "fx_n", "fy_n", "fz_n", "mx_Nm", "my_Nm",
+                                  "mz_Nm"]
+    comp = pd.read_csv(out / "compliance.csv").set_index(["row", "col"])["unit"]
+    assert len(comp) == 21  # the upper triangle of the symmetric 6x6 C
+    assert comp["fx", "fz"] == "m/N" and comp["fy", "mx"] == "rad/N"
+    assert comp["mx", "mz"] == "rad/(N·m)" and comp["mz", "mz"] == "rad/(N·m)"
+    setup = pd.read_csv(out / "setup.csv")
+    suffix = {"_N_per_0p1mm": "N/(0.1 mm)", "_N_per_mm": "N/mm", "_m_per_N": "m/N",
+              "_mm": "mm", "_rad_s": "rad/s", "_deg": "deg", "_n": "N"}  # compounds first
+    for q, u in zip(setup["quantity"], setup["unit"], strict=True):
+        for suf, unit in suffix.items():
+            if q.endswith(suf):
+                assert u == unit, (q, u)
+                break
+        else:
+            if q.endswith("_s"):
+                assert u == "s", (q, u)
 
 
 def test_cli_engage_json_and_bad_input(capsys):
