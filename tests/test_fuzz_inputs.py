@@ -161,8 +161,8 @@ def test_valid_study_values_are_never_refused(data):
         cfg = load_study_config(leaf.study, with_value(leaf.study, leaf, v))
     except ParameterError as exc:
         # cross-key checks: the stated work budget, or an order the key itself must keep
-        assert "work budget" in str(exc) or "must be <" in str(exc) or "lo < hi" in str(exc) \
-            or "singular" in str(exc), str(exc)
+        assert any(w in str(exc) for w in ("work budget", "must be <", "lo < hi", "singular",
+                                           "must include the study amplitude")), str(exc)
         return
     node = cfg
     for p in leaf.path[:-1]:
@@ -172,7 +172,7 @@ def test_valid_study_values_are_never_refused(data):
 
 STUDY_COMMANDS = {"frequency_ratio": "study-frequency-ratio", "impact": "study-impact",
                   "placement": "optimise-placement", "engagement": "study-engagement",
-                  "codesign": "study-codesign"}
+                  "codesign": "study-codesign", "strategies": "study-strategies"}
 
 
 def _toml_text(v):
@@ -216,3 +216,18 @@ def test_check_config_accepts_every_packaged_file_and_init_copies_it(study, tmp_
     assert run_cli(["init-config", study, str(d / "x.toml")]).code == 0
     r = run_cli(["check-config", str(d / "x.toml"), "--study", study])
     assert r.code == 0 and "valid" in r.stdout
+
+
+@pytest.mark.parametrize("study", list(STUDIES))
+def test_every_key_refuses_every_listed_bad_value(study):
+    """Exhaustive companion of the random test: each key of the schema × each bad value."""
+    accepted = []
+    for leaf in [lf for lf in LEAVES if lf.study == study]:
+        for value in bad_study_values(leaf):
+            try:
+                load_study_config(study, with_value(study, leaf, value), source="f.toml")
+            except ParameterError as exc:
+                assert "\n" not in str(exc) and leaf.path[-1] in str(exc), str(exc)
+            else:
+                accepted.append((leaf.key, value))
+    assert not accepted

@@ -23,7 +23,7 @@ __all__ = ["main", "build_parser", "emit", "add_study_command"]
 
 def build_parser() -> argparse.ArgumentParser:
     from .. import __version__
-    from . import codesign, configs, engagement, impact, report, search
+    from . import codesign, configs, engagement, impact, report, search, strategies
 
     parser = Parser(
         prog="pegvib-opt",
@@ -32,7 +32,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"pegvib-opt {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
-    for mod in (search, impact, engagement, report, configs, codesign):
+    for mod in (search, impact, engagement, report, configs, codesign, strategies):
         mod.register(sub)
     return parser
 
@@ -53,9 +53,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ParameterError, ModelError) as exc:
         print(f"pegvib-opt {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a path given on the command line cannot be read or written
+        if isinstance(exc, BrokenPipeError):  # output piped into e.g. `head`
+            sys.stderr.close()
+            return 0
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"pegvib-opt {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"pegvib-opt {args.command}: interrupted", file=sys.stderr)
         return 130
-    except BrokenPipeError:  # output piped into e.g. `head`
-        sys.stderr.close()
-        return 0

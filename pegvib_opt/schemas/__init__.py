@@ -39,12 +39,13 @@ STUDIES = {
     "placement": "placement:PlacementConfig",
     "engagement": "engagement:EngagementConfig",
     "codesign": "codesign:CodesignConfig",
+    "strategies": "strategies:StrategiesConfig",
 }
 _ALIASES = {
     "frequency-ratio": "frequency_ratio", "study-frequency-ratio": "frequency_ratio",
     "study-impact": "impact", "optimise-placement": "placement",
     "optimize-placement": "placement", "study-engagement": "engagement",
-    "study-codesign": "codesign",
+    "study-codesign": "codesign", "study-strategies": "strategies",
 }
 
 

@@ -29,6 +29,9 @@ class Conditions(Section):
     insertion_speed_m_s: StrictFloat = num(0.05, gt=0, le=10, unit="m/s")
     dx_m: StrictFloat = num(0.0, ge=-1, le=1, unit="m")
     dy_m: StrictFloat = num(0.0, ge=-1, le=1, unit="m")
+    allow_energy_gain: StrictBool = Field(True, description="true (the paper's friction law as "
+                                          "printed, energy gains marked) or false (optimise over "
+                                          "energy-conserving impacts only)")
 
 
 class Scenario(Section):
@@ -71,7 +74,7 @@ class Placement(Section):
     seed: StrictInt = seed(0)
     map_n_xy: StrictInt = integer(41, ge=2, le=401)
     map_n_theta4: StrictInt = integer(24, ge=1, le=720)
-    check_n_phi: StrictInt = integer(720, ge=1, le=36_000)
+    check_n_phi: StrictInt = integer(720, ge=8, le=36_000)
     refine: StrictBool = Field(True, description="true or false")
 
     @model_validator(mode="after")

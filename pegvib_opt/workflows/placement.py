@@ -2,10 +2,12 @@
 Pareto fronts of Pn against γ, and min–max hole placement with workspace maps.
 
 Every optimum is written beside the best point of a dense grid of the same objective
-(column ``nlp_no_worse_than_grid``); the placement optimum's worst case is also
-re-evaluated over a fine φ sampling (``check_n_phi``) because the epigraph only sees
-the ``n_phi`` samples, and (``refine = true``) refined by the exchange method of
-:func:`~pegvib_opt.placement.refine_placement` towards the continuous worst case.
+(column ``nlp_no_worse_than_grid``). The placement optimum's worst case over φ is the
+verified one (:func:`~pegvib_opt.impact.placement.optimise_placement`: exchange-method
+refinement when ``refine = true``, dense check on ``check_n_phi`` angles plus a zoom),
+compared with the verified worst case at the grid's best point. With
+``allow_energy_gain = true`` (the paper's friction law as printed) every table marks the
+points where the impact adds kinetic energy (``energy_gain``).
 """
 
 from __future__ import annotations
@@ -22,17 +24,21 @@ from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
 from ..errors import ParameterError
-from ..impact.placement import (
+from ..impact.configuration import (
     ConfigurationBounds,
     ImpactConditions,
-    PlacementProblem,
-    _worst,
     configuration_grid,
+    grid_best,
+    objective_unit,
     optimise_configuration,
-    optimise_placement,
     pareto_front,
+)
+from ..impact.phi_worst import verified_worst
+from ..impact.placement import (
+    PlacementProblem,
+    optimise_placement,
     placement_grid,
-    refine_placement,
+    placement_map,
 )
 from ..impact.plots import plot_pareto, plot_workspace_map
 from ..impact.scara import ScaraParameters, scara_impact_model
@@ -56,11 +62,8 @@ def _conditions(c: Mapping[str, Any], robot: Mapping[str, Any]) -> ImpactConditi
                             dx_m=c["dx_m"], dy_m=c["dy_m"], insertion_speed_m_s=c["insertion_speed_m_s"],
                             alpha_rad=_v.in_range("conditions.alpha_deg", c["alpha_deg"], 0, 90,
                                                   lo_open=True, hi_open=True) * DEG,
-                            params=ScaraParameters().replace(**robot))
-
-
-# objective_value, worst_objective and grid_best are in the objective's own unit
-_OBJECTIVE_UNIT = {"Pn": "N s", "gamma": "rad", "weighted": "1 (Pn/Pn_ref and γ/γ_ref blend)"}
+                            params=ScaraParameters().replace(**robot),
+                            allow_energy_gain=c["allow_energy_gain"])
 
 
 def configuration_study(cfg, cond, out: Path, progress: bool):
@@ -74,14 +77,10 @@ def configuration_study(cfg, cond, out: Path, progress: bool):
     for obj in tqdm(c["objectives"], desc="configuration NLPs", disable=not progress):
         o = optimise_configuration(cond, bounds, objective=obj, weight=c["weight"], n_starts=c["n_starts"],
                                    seed=c["seed"], Pn_ref_Ns=c["Pn_ref_Ns"], gamma_ref_rad=gref)
-        vals = {"Pn": grid.Pn_Ns, "gamma": grid.gamma_deg * DEG,
-                "weighted": c["weight"] * grid.Pn_Ns / c["Pn_ref_Ns"] + (1 - c["weight"]) * grid.gamma_deg * DEG / gref}[obj]
-        i = int(np.argmin(vals.to_numpy()))
-        rows.append({"objective": obj, "objective_unit": _OBJECTIVE_UNIT[obj], **o.to_dict(),
-                     "grid_best": float(vals.iloc[i]),
-                     "grid_best_theta2_deg": grid.theta2_deg.iloc[i], "grid_best_theta4_deg": grid.theta4_deg.iloc[i],
-                     "grid_best_alpha_deg": grid.alpha_deg.iloc[i], "grid_points": len(grid),
-                     "nlp_no_worse_than_grid": bool(o.objective_value <= float(vals.iloc[i]) * (1 + 1e-9))})
+        gb = grid_best(grid, obj, weight=c["weight"], Pn_ref_Ns=c["Pn_ref_Ns"], gamma_ref_rad=gref)
+        # objective_value and grid_best are in the objective's own unit
+        rows.append({"objective": obj, "objective_unit": objective_unit(obj), **o.to_dict(), **gb,
+                     "nlp_no_worse_than_grid": bool(o.objective_value <= gb["grid_best"] * (1 + 1e-9))})
     optima = pd.DataFrame(rows)
     write_csv(optima, out, "configuration_optima", markdown=True)
     fronts = []
@@ -123,37 +122,30 @@ def placement_study(cfg, base_cond, out: Path, progress: bool):
         for obj in p["objectives"]:
             prob = PlacementProblem(cond=cond, x_range_m=base.x_range_m, y_range_m=base.y_range_m,
                                     theta2_min_deg=base.theta2_min_deg, n_phi=base.n_phi, objective=obj)
-            opt = optimise_placement(prob, n_starts=p["n_starts"], seed=p["seed"])
+            n_check = _v.positive_int("placement.check_n_phi", p["check_n_phi"])
             col = {"Pn": "worst_Pn_Ns", "gamma": "worst_gamma_deg"}.get(obj)
             if col is None:
                 raise ParameterError(f"placement.objectives: only 'Pn' and 'gamma' have maps (got {obj!r})")
             scale = 1.0 if obj == "Pn" else DEG
             gbest = grid.loc[grid[col].idxmin()]
-            fine = PlacementProblem(cond=cond, n_phi=_v.positive_int("check_n_phi", p["check_n_phi"]), objective=obj)
-            wf, wPf, wgf = _worst(fine, np.array([opt.theta2_rad]), np.array([opt.theta4_rad]))
-            ref = {}
-            if p["refine"]:
-                r = refine_placement(prob, opt, n_check=fine.n_phi)
-                ref = {"refined_x_m": r.x_m, "refined_y_m": r.y_m, "refined_theta2_deg": r.theta2_rad / DEG,
-                       "refined_theta4_deg": r.theta4_rad / DEG, "refined_branch": r.branch,
-                       f"refined_worst_over_{fine.n_phi}_phi": r.worst_objective, "refined_n_phi": r.n_phi_used}
-            rows.append({"scenario": scen, "objective": obj, "objective_unit": _OBJECTIVE_UNIT[obj],
-                         "dx_m": cond.dx_m, "dy_m": cond.dy_m,
-                         **opt.to_dict(), f"worst_over_{fine.n_phi}_phi": float(wf[0]), **ref,
-                         "grid_best": float(gbest[col]) * scale, "grid_best_x_m": gbest.x_m,
+            opt = optimise_placement(prob, n_starts=p["n_starts"], seed=p["seed"], refine=p["refine"],
+                                     n_check=n_check, extra_starts=[(gbest.x_m, gbest.y_m, gbest.theta4_deg * DEG,
+                                                                     int(gbest.branch))])
+            # both sides verified over the continuous φ: the NLP optimum against the grid's best point
+            gv = verified_worst(prob, gbest.theta2_deg * DEG, gbest.theta4_deg * DEG, n_check=n_check)
+            rows.append({"scenario": scen, "objective": obj, "objective_unit": objective_unit(obj),
+                         "dx_m": cond.dx_m, "dy_m": cond.dy_m, **opt.to_dict(),
+                         f"grid_best_sampled_{prob.n_phi}_phi": float(gbest[col]) * scale,
+                         "grid_best": gv.objective, "grid_best_x_m": gbest.x_m,
                          "grid_best_y_m": gbest.y_m, "grid_best_theta4_deg": gbest.theta4_deg,
                          "grid_best_branch": int(gbest.branch),
-                         "nlp_no_worse_than_grid": bool(opt.worst_objective <= float(gbest[col]) * scale * (1 + 1e-9))})
+                         "nlp_no_worse_than_grid": bool(opt.worst_objective <= gv.objective * (1 + 1e-9))})
             s = opt.starts.copy()
             s.insert(0, "objective", obj)
             s.insert(0, "scenario", scen)
             starts.append(s)
             # map: best achievable (over θ4 and branch) worst case at each hole position
-            best = grid.groupby(["x_m", "y_m"])[col].min().reset_index()
-            xs, ys = np.unique(grid.x_m), np.unique(grid.y_m)
-            Z = np.full((ys.size, xs.size), np.nan)
-            ix, iy = np.searchsorted(xs, best.x_m), np.searchsorted(ys, best.y_m)
-            Z[iy, ix] = best[col]
+            xs, ys, Z = placement_map(grid, col)
             fig, ax = new_figure(size=(5.2, 4.4))
             label = "worst-case Pn over φ (N s)" if obj == "Pn" else "worst-case γ over φ (deg)"
             plot_workspace_map(xs, ys, Z, optimum=(opt.x_m, opt.y_m), ax=ax, r_in=abs(prm.a1_m - prm.a2_m),
