@@ -61,8 +61,8 @@ def reproduction_table(*, a_m: float, limits, omega_rad_s: float, predicted: dic
              reason=f"Eq 3.11, binding limit: {limits.binding}; we use the unrounded value")
     t.number("predicted sweep time (s)", paper_value=4.71, our_value=predicted["at_omega"],
              unit="s", tol=0.05, our_decimals=3,
-             reason=f"pegvib_opt.sweep.paper_sweep_time (default reading {reading_label}) at "
-                    f"the omega used; {predicted['at_4']:.3f} s at 4 rad/s; the sweep "
+             reason=f"pegvib_opt.search.sweep.paper_sweep_time (default reading "
+                    f"{reading_label}) at the omega used; {predicted['at_4']:.3f} s at 4 rad/s; the sweep "
                     "engine's reading of 3.5 gives more than the paper's number")
     k_rim = bench_params.rim_stiffness_n_m
     t.restated("0.1 mm deeper gives about 42 N", kind="input", paper="42 N",
