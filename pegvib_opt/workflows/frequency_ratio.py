@@ -3,7 +3,7 @@
 Config → library calls (:mod:`pegvib_opt.search`) → tidy tables (CSV, one row per
 evaluation, units in column names), figures (PNG + PDF), the reproduction table
 (:func:`pegvib_opt.search.reproduction.reproduction_table`) and a provenance file
-under ``results/frequency_ratio/``. Grid chunks are cached with joblib.Memory and the
+under ``results/frequency_ratio/``. Grid chunks are cached (keyed by problem and code) and the
 Optuna studies live in a storage, so an interrupted run loses nothing: run it again
 and it carries on. Every setting has a default (the study's schema,
 :mod:`pegvib_opt.schemas.frequency_ratio`), and the config is read in one place
@@ -65,7 +65,7 @@ def _section_maps(s: Settings, memory) -> dict[str, KThetaMap]:
         plot_kt_map(k, th, times, t_max_s=s.t_max, ax=ax,
                     title=f"Fig {name[3:].replace('_', '.', 1).replace('_', ' ')} analogue: "
                           f"U = ±{spec['half_mm']} mm, ω = {s.omega:g} rad/s ({crit})")
-        save_figure(fig, s.out, name)
+        save_figure(fig, s.out, name, data_key=(k, th, times, prob, spec))
         maps[name] = KThetaMap(k, th, times)
     return maps
 
@@ -119,7 +119,7 @@ def _section_ratio(s: Settings, memory) -> an.RobustKStudy:
     fig, ax = new_figure(size=(6.0, 4.2))
     plot_ratio_map(k, ratios, times, t_max_s=s.t_max, ax=ax,
                    title=f"Fig 3.12 analogue: θ = {math.degrees(th):g}°, ω = {s.omega:g} rad/s")
-    save_figure(fig, s.out, "fig3_12")
+    save_figure(fig, s.out, "fig3_12", data_key=(k, ratios, times, th, s.omega, s.t_max))
     lo, hi = rc["robust_k_range"]
     st = an.robust_k_study(times, k, ratios, rc["ratios"], k_range=(lo, hi), theta_rad=th)
     rows = []
@@ -136,7 +136,7 @@ def _section_ratio(s: Settings, memory) -> an.RobustKStudy:
     plot_regret(k, st.overall.regret, ax=ax, k_best=st.in_range.k_minimax,
                 title=f"Robust k (θ = {math.degrees(th):g}°): worst regret over "
                       f"{st.n_ratios} ratios, ρ = {min(rc['ratios']):g}–{max(rc['ratios']):g}")
-    save_figure(fig, s.out, "robust_k")
+    save_figure(fig, s.out, "robust_k", data_key=(k, st, rc, th))
     return st
 
 
@@ -155,7 +155,7 @@ def _trial_values(opt, storage: str, name: str) -> list[float]:
 
 def _section_optuna(s: Settings, memory, seeds: dict[str, int]) -> pd.DataFrame:
     oc = s.cfg["optuna"]
-    storage = oc["storage"] or f"sqlite:///{(s.out / 'optuna.db').resolve()}"
+    storage = oc["storage"] or str(s.out / "optuna.journal")
     seed = seeds["optuna"] = int(oc["seed"])
     k_range = tuple(oc["k_range"])
     th_range = tuple(math.radians(x) for x in oc["theta_deg_range"])
@@ -207,7 +207,7 @@ def _section_paths(s: Settings) -> pd.DataFrame:
                      "sweep_time_s": r.time_s, "covered": r.covered})
     for j in range(len(ks), nrows * ncols):
         axes[j // ncols][j % ncols].set_visible(False)
-    save_figure(fig, s.out, "fig3_13_paths")
+    save_figure(fig, s.out, "fig3_13_paths", data_key=(ks, prob, t_end, s.t_max))
     df = pd.DataFrame(rows)
     write_csv(df, s.out, "fig3_13_paths")
     return df
@@ -235,7 +235,7 @@ def _section_engagement(s: Settings, maps: Mapping[str, KThetaMap]) -> pd.DataFr
                      "worst_reason": st.worst_reason, "fraction_engaged": st.fraction_engaged,
                      "n_points": st.n_points})
     ax.set_title("Engagement time of a hole offset uniform over U (Example 1)")
-    save_figure(fig, s.out, "engagement_time_cdf")
+    save_figure(fig, s.out, "engagement_time_cdf", data_key=(cases, prob, s.res, s.t_max))
     df = pd.DataFrame(rows)
     write_csv(df, s.out, "engagement_time")
     return df
