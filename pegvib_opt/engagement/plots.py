@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import functools
 
-import matplotlib.pyplot as plt
+import matplotlib.style
 import numpy as np
 from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator
@@ -69,7 +69,7 @@ def _styled(fn):
     is made, not when the figure is saved)."""
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
-        with plt.style.context(STYLE):
+        with matplotlib.style.context(STYLE):
             return fn(*args, **kwargs)
     return wrapper
 

@@ -74,13 +74,12 @@ def _figures():
 
 @pytest.fixture(scope="module")
 def figures():
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
     figs = _figures()
     for _, fig, _ in figs:
-        fig.canvas.draw()
-    yield figs
-    import matplotlib.pyplot as plt
-
-    plt.close("all")
+        FigureCanvasAgg(fig).draw()  # house figures are bare Figures (no pyplot)
+    return figs
 
 
 def _legends(fig, axes):
