@@ -12,6 +12,8 @@ from pegvib_opt.claims import COLUMNS
 from pegvib_opt.cli import main as cli_main
 from pegvib_opt.workflows.engagement import build_setup, run
 
+from ..output_checks import assert_outputs_publishable
+
 SMALL = {
     "run": {"progress": False, "n_jobs": 1},
     "compliance": {"n_few_seeds": 2},
@@ -72,6 +74,7 @@ def test_small_end_to_end_run_writes_the_tables(tmp_path):
     assert set(bands["unit"].fillna("")) == {"", "1", "mm"}
     assert (bands.loc[bands["parameter"] == "center_height_mm", "unit"] == "mm").all()
     _check_units_and_cells(tmp_path)
+    assert_outputs_publishable(tmp_path)  # no Type 3 fonts, no round-off digits
     # rows restating an input or a modelling choice are labelled so
     by = rep.set_index("claim")["verdict"]
     assert by["h_t limit (280/42)*0.1 mm"] == "input"
