@@ -128,10 +128,29 @@ def _crossing_phases(s: float, tau_max: float) -> np.ndarray:
     return np.sort(cands)
 
 
+MAX_CROSSING_EVENTS = 10_000_000
+"""Work budget of one paper-criterion call: crossing events of all lines up to t_max."""
+MAX_STEPS = 100_000_000
+"""Work budget of the Δt-stepping reference: time steps up to t_max."""
+
+
 def _check_common(tolerance: ToleranceBox, t_max_s: float) -> float:
     if not isinstance(tolerance, ToleranceBox):
         raise ParameterError(f"tolerance must be a ToleranceBox (got {type(tolerance).__name__})")
     return _v.positive("t_max_s", t_max_s)
+
+
+def _check_crossing_budget(path: LissajousPath, tolerance: ToleranceBox, reading: PaperReading,
+                           t_max: float) -> None:
+    """Refuse up front a request whose crossing events would exceed the budget (each line
+    is crossed about twice per x period), so huge ω·t_max never hangs or overflows."""
+    n_lines = len(paper_lines(path.a_m, tolerance.tx_m, reading.layout))
+    est = n_lines * (2.0 * path.omega_rad_s * t_max / (2.0 * math.pi) + 2.0)
+    if not est <= MAX_CROSSING_EVENTS:
+        raise ParameterError(
+            f"omega_rad_s * t_max_s must be at most {MAX_CROSSING_EVENTS / (n_lines / math.pi):.4g} "
+            f"rad for this path (got {path.omega_rad_s:g} rad/s x {t_max:g} s: about {est:.3g} "
+            f"crossing events, budget {MAX_CROSSING_EVENTS:.0e}); lower t_max_s or omega_rad_s")
 
 
 def _boundaries(
@@ -204,6 +223,7 @@ def paper_sweep_time_map(
             "the paper criterion needs a_m > 0 and b_m > 0 (its lines are undefined for a "
             "single zero amplitude); use coverage_time for such paths"
         )
+    _check_crossing_budget(path, tolerance, reading, t_max)
     tau_max = path.omega_rad_s * t_max
     tau, offsets, n_lines = _crossings(path, tolerance, reading, tau_max)
     lo_b, hi_b = _boundaries(path, tolerance, reading)
@@ -255,6 +275,9 @@ def paper_sweep_time_stepping(
     reading = reading or PaperReading()
     t_max = _check_common(tolerance, t_max_s)
     dt = _v.positive("dt_s", dt_s)
+    if not t_max / dt <= MAX_STEPS:
+        raise ParameterError(f"t_max_s / dt_s must be at most {MAX_STEPS:.0e} steps "
+                             f"(got {t_max:g} s / {dt:g} s = {t_max / dt:.3g})")
     if path.a_m == 0.0 or path.b_m == 0.0:
         raise ParameterError("the paper criterion needs a_m > 0 and b_m > 0")
     xs = paper_lines(path.a_m, tolerance.tx_m, reading.layout)

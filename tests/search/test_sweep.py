@@ -175,3 +175,21 @@ def test_degenerate_path_boundary_is_zero_in_both_implementations(layout, b_over
     exact = paper_sweep_time(path, T, t_max_s=10.0, reading=reading)
     step = paper_sweep_time_stepping(path, T, t_max_s=10.0, dt_s=1e-3, reading=reading)
     assert exact.time_s > 0 and abs(step.time_s - exact.time_s) <= 1e-3 + 1e-9
+
+
+@pytest.mark.parametrize("omega, t_max", [(4.0, 1e308), (1e308, 60.0), (4.0, 1e9)])
+def test_requests_over_the_crossing_budget_are_refused_up_front(omega, t_max):
+    from pegvib_opt.search.sweep import paper_sweep_time
+
+    tol = PegHole().tolerance_box()
+    path = LissajousPath(4e-3, 4e-3, omega, 1.1, 0.0)
+    with pytest.raises(ParameterError, match="omega_rad_s \\* t_max_s must be at most"):
+        paper_sweep_time(path, tol, t_max_s=t_max)
+
+
+def test_stepping_reference_refuses_too_many_steps():
+    from pegvib_opt.search.sweep import paper_sweep_time_stepping
+
+    path = LissajousPath(4e-3, 4e-3, 4.0, 1.1, 0.0)
+    with pytest.raises(ParameterError, match="t_max_s / dt_s must be at most"):
+        paper_sweep_time_stepping(path, PegHole().tolerance_box(), t_max_s=1e6, dt_s=1e-6)
