@@ -188,6 +188,21 @@ def _trial_values(opt, storage: str, name: str) -> list[float]:
     return [t.value for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]
 
 
+def _parallel_optuna(probs, names, *, n_trials, seed, storage, k_range, th_range, n_jobs,
+                     progress):
+    """One Optuna study per problem, ``n_jobs`` at a time (local processes)."""
+    from joblib import Parallel, delayed
+
+    kw = dict(n_trials=n_trials, seed=seed, storage=storage, k_range=k_range,
+              theta_range_rad=th_range)
+    if n_jobs == 1 or len(probs) == 1:
+        return [optimise_k_theta(p, study_name=n, progress=progress, **kw)
+                for p, n in zip(probs, names, strict=True)]
+    return Parallel(n_jobs=min(n_jobs, len(probs)))(
+        delayed(optimise_k_theta)(p, study_name=n, progress=False, **kw)
+        for p, n in zip(probs, names, strict=True))
+
+
 def _section_optuna(s: Settings, memory, seeds: dict[str, int]) -> pd.DataFrame:
     oc = s.cfg["optuna"]
     storage = oc["storage"] or str(s.out / "optuna.journal")
@@ -197,16 +212,20 @@ def _section_optuna(s: Settings, memory, seeds: dict[str, int]) -> pd.DataFrame:
     kg = axis("optuna.grid_k", [k_range[0], k_range[1], oc["grid_k_step"]])
     thg = axis("optuna.grid_theta", [math.degrees(th_range[0]), math.degrees(th_range[1]),
                                      oc["grid_theta_step_deg"]])
+    probs = [s.problem(1.0).with_ratio(float(rho)) for rho in oc["ratios"]]
+    grids = [grid_sweep_times(prob, kg, np.radians(thg), n_jobs=s.n_jobs, memory=memory,
+                              progress=s.progress, desc=f"grid ρ={rho:g}")
+             for rho, prob in zip(oc["ratios"], probs, strict=True)]
+    names = [f"k-theta-ratio-{rho:g}-{prob.criterion}-seed{seed}"
+             for rho, prob in zip(oc["ratios"], probs, strict=True)]
+    # the studies are independent (own names, trial-seeded samplers): run them side by
+    # side; each gives the same trials in a worker process as in this one
+    opts = _parallel_optuna(probs, names, n_trials=int(oc["n_trials"]), seed=seed,
+                            storage=storage, k_range=k_range, th_range=th_range,
+                            n_jobs=s.n_jobs, progress=s.progress)
     rows = []
-    for rho in oc["ratios"]:
-        prob = s.problem(1.0).with_ratio(float(rho))
-        grid = grid_sweep_times(prob, kg, np.radians(thg), n_jobs=s.n_jobs, memory=memory,
-                                progress=s.progress, desc=f"grid ρ={rho:g}")
+    for rho, prob, grid, name, opt in zip(oc["ratios"], probs, grids, names, opts, strict=True):
         gb = an.best_point(kg, thg, grid)
-        name = f"k-theta-ratio-{rho:g}-{prob.criterion}-seed{seed}"
-        opt = optimise_k_theta(prob, n_trials=int(oc["n_trials"]), seed=seed, storage=storage,
-                               study_name=name, k_range=k_range, theta_range_rad=th_range,
-                               progress=s.progress)
         g_best = gb.time_s if gb else math.inf
         rows.append({
             **s.columns(prob), "ratio_u_over_t": rho, "study_name": name, "seed": seed,
