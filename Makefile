@@ -61,7 +61,7 @@ study-codesign: $(STAMP) ## chamfer + vibration + placement co-design: Pareto fr
 study-strategies: $(STAMP) ## search strategies under robot limits: families x ratios, Optuna, bench -> results/strategies/
 	$(PY) studies/strategies.py --config studies/strategies.toml --out results/strategies
 
-studies: study-frequency-ratio study-impact optimise-placement study-engagement study-strategies ## every study
+studies: study-frequency-ratio study-impact optimise-placement study-engagement study-strategies study-codesign ## every study
 
 report: $(STAMP) ## one self-contained page of every study's results -> results/report.html
 	$(PY) -m pegvib_opt.cli report --results results
