@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from fractions import Fraction
 
 import numpy as np
@@ -29,6 +29,8 @@ __all__ = [
     "closure_time",
     "nearest_repeat",
     "robust_k_study",
+    "robust_k_rows",
+    "example_readings",
     "trials_to_within",
 ]
 
@@ -219,3 +221,55 @@ def trials_to_within(values: Sequence[float], reference: float, *,
     run_best = np.minimum.accumulate(v)
     within = np.nonzero(run_best <= reference * (1 + tol))[0]
     return int(within[0]) + 1 if within.size else None
+
+
+def robust_k_rows(study: RobustKStudy, k, selected_ratios, *, k_range: tuple[float, float],
+                  theta_rad: float) -> list[dict]:
+    """The robust-k table of ``study`` (from :func:`robust_k_study` over the k grid
+    ``k``): minimax- and mean-regret k, first within ``k_range``, then over the whole
+    grid; one dict per row (regret ``inf`` = a ratio left uncovered)."""
+    sel = np.asarray(selected_ratios, dtype=float)
+    k = np.asarray(k, dtype=float)
+    rows = []
+    for (k_lo, k_hi), rk in ((tuple(k_range), study.in_range),
+                             ((float(k.min()), float(k.max())), study.overall)):
+        base = {"k_min": k_lo, "k_max": k_hi, "n_ratios": study.n_ratios,
+                "ratio_min": float(sel.min()), "ratio_max": float(sel.max()),
+                "theta_deg": math.degrees(theta_rad)}
+        rows += [{**base, "criterion": "minimax regret", "k": rk.k_minimax,
+                  "regret": rk.worst_regret_minimax, "regret_is": "worst over the ratios"},
+                 {**base, "criterion": "mean regret", "k": rk.k_mean,
+                  "regret": rk.mean_regret_at_k_mean, "regret_is": "mean over the ratios"}]
+    return rows
+
+
+def example_readings(problem, tolerance, k: float, theta_rad: float, *, t_max_s: float,
+                     resolution_m: float, exact_safety_factor: float) -> list[dict]:
+    """The sweep time of one worked example (paper 3.5) under every reading: the paper's
+    line criterion for each layout/boundary reading, then the exact time to cover
+    fractions q of U (with and without ``exact_safety_factor`` on the amplitudes). One
+    dict per reading, with its bracket (``inf`` = not covered within ``t_max_s``);
+    coverage rows carry the amplitudes they used (``a_mm``, ``b_mm``)."""
+    from .coverage import coverage_time
+    from .sweep import PaperReading, paper_sweep_time
+
+    rows = []
+    for lay in ("centered", "aligned"):
+        for bd in ("path", "uncertainty"):
+            r = paper_sweep_time(problem.path(k, theta_rad), tolerance, t_max_s=t_max_s,
+                                 reading=PaperReading(lay, bd))
+            rows.append({"criterion": "paper", "reading": f"{lay}/{bd}",
+                         "n_lines": r.n_lines, "sweep_time_s": r.time_s,
+                         "time_lower_s": r.time_s, "time_upper_s": r.time_s})
+    sf = exact_safety_factor
+    for q, factor in ((1.0, 1.0), (0.999, 1.0), (0.99, 1.0), (1.0, sf), (0.999, sf)):
+        pr = (replace(problem, safety_factor=factor) if factor != problem.safety_factor
+              else problem)
+        c = coverage_time(pr.path(k, theta_rad), tolerance, problem.uncertainty,
+                          t_max_s=t_max_s, target_fraction=q, resolution_m=resolution_m)
+        rows.append({"a_mm": pr.amplitudes_m[0] * 1e3, "b_mm": pr.amplitudes_m[1] * 1e3,
+                     "criterion": "coverage",
+                     "reading": f"q={q:g}" + (f", safety {factor:g}" if factor != 1 else ""),
+                     "n_lines": 0, "sweep_time_s": c.estimate_s,
+                     "time_lower_s": c.time_lower_s, "time_upper_s": c.time_s})
+    return rows

@@ -42,8 +42,8 @@ from . import optuna_storage as _storage
 from .frequency_search import SweepProblem
 from .optuna_storage import check_storage, make_storage
 
-__all__ = ["SweepTimeObjective", "KThetaOptimum", "optimise_k_theta", "make_storage",
-           "study_definition", "check_storage"]
+__all__ = ["SweepTimeObjective", "KThetaOptimum", "optimise_k_theta", "optimise_k_theta_many",
+           "trial_values", "make_storage", "study_definition", "check_storage"]
 
 _DEF_ATTR = "definition"
 
@@ -319,6 +319,39 @@ def optimise_k_theta(
                         len(complete), name, problem.t_max_s, history)
     _write_done(done_path, res)
     return res
+
+
+def optimise_k_theta_many(problems: Sequence[SweepProblem], study_names: Sequence[str], *,
+                          n_trials: int, seed: int, storage: Any, k_range,
+                          theta_range_rad, n_jobs: int = 1,
+                          progress: bool = False) -> list[KThetaOptimum]:
+    """One :func:`optimise_k_theta` study per problem (``study_names[i]`` for
+    ``problems[i]``), ``n_jobs`` at a time in local processes. The studies are
+    independent (own names, trial-seeded samplers), so each gives the same trials in a
+    worker process as in this one; progress bars only when run in this process."""
+    from joblib import Parallel, delayed
+
+    kw = dict(n_trials=n_trials, seed=seed, storage=storage, k_range=k_range,
+              theta_range_rad=theta_range_rad)
+    if n_jobs == 1 or len(problems) == 1:
+        return [optimise_k_theta(p, study_name=n, progress=progress, **kw)
+                for p, n in zip(problems, study_names, strict=True)]
+    return Parallel(n_jobs=min(n_jobs, len(problems)))(
+        delayed(optimise_k_theta)(p, study_name=n, progress=False, **kw)
+        for p, n in zip(problems, study_names, strict=True))
+
+
+def trial_values(opt: KThetaOptimum, storage: str, study_name: str) -> list[float]:
+    """Objective values of the completed trials in order: the optimum's own history when
+    it carries one, else read back from the study ``study_name`` in ``storage``."""
+    hist = getattr(opt, "trial_values", None)
+    if hist is not None:
+        return list(hist)
+    import optuna
+    from optuna.trial import TrialState
+
+    study = optuna.load_study(study_name=study_name, storage=storage)
+    return [t.value for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]
 
 
 def _done_path(storage: Any, name: str, n: int) -> tuple[str, str] | None:

@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -27,9 +26,9 @@ from .._figures import STYLE, legend_outside, new_figure, save_figure
 from .._tables import write_csv
 from ..provenance import Provenance, write_provenance
 from ..search import analysis as an
-from ..search.coverage import coverage_time, engagement_times
+from ..search.coverage import engagement_times
 from ..search.frequency_search import grid_sweep_times
-from ..search.optuna_search import optimise_k_theta
+from ..search.optuna_search import optimise_k_theta_many, trial_values
 from ..search.plots import (
     plot_engagement_cdf,
     plot_kt_map,
@@ -38,7 +37,7 @@ from ..search.plots import (
     plot_sweep_path,
 )
 from ..search.reproduction import KThetaMap, reproduction_table
-from ..search.sweep import PaperReading, paper_sweep_time
+from ..search.sweep import paper_sweep_time
 from ._frequency_ratio_config import Settings, axis, settings
 
 __all__ = ["run", "main", "axis"]
@@ -104,23 +103,9 @@ def _section_examples(s: Settings) -> pd.DataFrame:
     for label, half in (("example1", ex["example1_half_mm"]), ("example2", ex["example2_half_mm"])):
         prob = s.problem(half)
         base = {"example": label, **s.columns(prob), "k": k, "theta_deg": math.degrees(th)}
-        for lay in ("centered", "aligned"):
-            for bd in ("path", "uncertainty"):
-                r = paper_sweep_time(prob.path(k, th), s.tol, t_max_s=s.t_max,
-                                     reading=PaperReading(lay, bd))
-                rows.append({**base, "criterion": "paper", "reading": f"{lay}/{bd}",
-                             "n_lines": r.n_lines, "sweep_time_s": r.time_s,
-                             "time_lower_s": r.time_s, "time_upper_s": r.time_s})
-        sf = ex["exact_safety_factor"]
-        for q, factor in ((1.0, 1.0), (0.999, 1.0), (0.99, 1.0), (1.0, sf), (0.999, sf)):
-            pr = replace(prob, safety_factor=factor) if factor != prob.safety_factor else prob
-            c = coverage_time(pr.path(k, th), s.tol, prob.uncertainty, t_max_s=s.t_max,
-                              target_fraction=q, resolution_m=s.res)
-            rows.append({**base, "a_mm": pr.amplitudes_m[0] * 1e3, "b_mm": pr.amplitudes_m[1] * 1e3,
-                         "criterion": "coverage",
-                         "reading": f"q={q:g}" + (f", safety {factor:g}" if factor != 1 else ""),
-                         "n_lines": 0, "sweep_time_s": c.estimate_s,
-                         "time_lower_s": c.time_lower_s, "time_upper_s": c.time_s})
+        rows += [{**base, **r} for r in an.example_readings(
+            prob, s.tol, k, th, t_max_s=s.t_max, resolution_m=s.res,
+            exact_safety_factor=ex["exact_safety_factor"])]
     df = pd.DataFrame(rows)
     csv = _blank(df, "sweep_time_s", "covered")
     csv = _blank(csv, "time_lower_s", "time_lower_covered")
@@ -153,16 +138,7 @@ def _section_ratio(s: Settings, memory) -> an.RobustKStudy:
     lo, hi = rc["robust_k_range"]
     st = an.robust_k_study(times, k, ratios, rc["ratios"], k_range=(lo, hi), theta_rad=th)
     sel = np.asarray(rc["ratios"], dtype=float)
-    rows = []
-    for (k_lo, k_hi), rk in (((lo, hi), st.in_range), ((float(k.min()), float(k.max())),
-                                                        st.overall)):
-        base = {"k_min": k_lo, "k_max": k_hi, "n_ratios": st.n_ratios,
-                "ratio_min": float(sel.min()), "ratio_max": float(sel.max()),
-                "theta_deg": math.degrees(th)}
-        rows += [{**base, "criterion": "minimax regret", "k": rk.k_minimax,
-                  "regret": rk.worst_regret_minimax, "regret_is": "worst over the ratios"},
-                 {**base, "criterion": "mean regret", "k": rk.k_mean,
-                  "regret": rk.mean_regret_at_k_mean, "regret_is": "mean over the ratios"}]
+    rows = an.robust_k_rows(st, k, sel, k_range=(lo, hi), theta_rad=th)
     write_csv(_blank(pd.DataFrame(rows), "regret", "regret_finite"), s.out, "robust_k")
     write_csv(pd.DataFrame({"ratio_u_over_t": np.unique(sel)}), s.out, "robust_k_ratios")
     with _styled():
@@ -173,34 +149,6 @@ def _section_ratio(s: Settings, memory) -> an.RobustKStudy:
                           f"sought in [{lo:g}, {hi:g}])")
         save_figure(fig, s.out, "robust_k", data_key=(k, st, rc, th))
     return st
-
-
-def _trial_values(opt, storage: str, name: str) -> list[float]:
-    """Objective values of the completed trials in order: the optimum's own history when
-    it carries one, else read back from the storage."""
-    hist = getattr(opt, "trial_values", None)
-    if hist is not None:
-        return list(hist)
-    import optuna
-    from optuna.trial import TrialState
-
-    study = optuna.load_study(study_name=name, storage=storage)
-    return [t.value for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]
-
-
-def _parallel_optuna(probs, names, *, n_trials, seed, storage, k_range, th_range, n_jobs,
-                     progress):
-    """One Optuna study per problem, ``n_jobs`` at a time (local processes)."""
-    from joblib import Parallel, delayed
-
-    kw = dict(n_trials=n_trials, seed=seed, storage=storage, k_range=k_range,
-              theta_range_rad=th_range)
-    if n_jobs == 1 or len(probs) == 1:
-        return [optimise_k_theta(p, study_name=n, progress=progress, **kw)
-                for p, n in zip(probs, names, strict=True)]
-    return Parallel(n_jobs=min(n_jobs, len(probs)))(
-        delayed(optimise_k_theta)(p, study_name=n, progress=False, **kw)
-        for p, n in zip(probs, names, strict=True))
 
 
 def _section_optuna(s: Settings, memory, seeds: dict[str, int]) -> pd.DataFrame:
@@ -220,9 +168,9 @@ def _section_optuna(s: Settings, memory, seeds: dict[str, int]) -> pd.DataFrame:
              for rho, prob in zip(oc["ratios"], probs, strict=True)]
     # the studies are independent (own names, trial-seeded samplers): run them side by
     # side; each gives the same trials in a worker process as in this one
-    opts = _parallel_optuna(probs, names, n_trials=int(oc["n_trials"]), seed=seed,
-                            storage=storage, k_range=k_range, th_range=th_range,
-                            n_jobs=s.n_jobs, progress=s.progress)
+    opts = optimise_k_theta_many(probs, names, n_trials=int(oc["n_trials"]), seed=seed,
+                                 storage=storage, k_range=k_range, theta_range_rad=th_range,
+                                 n_jobs=s.n_jobs, progress=s.progress)
     rows = []
     for rho, prob, grid, name, opt in zip(oc["ratios"], probs, grids, names, opts, strict=True):
         gb = an.best_point(kg, thg, grid)
@@ -234,7 +182,7 @@ def _section_optuna(s: Settings, memory, seeds: dict[str, int]) -> pd.DataFrame:
             "grid_k": gb.k if gb else math.nan, "grid_theta_deg": gb.theta_deg if gb else math.nan,
             "grid_time_s": g_best, "grid_evaluations": grid.size,
             "optuna_minus_grid_rel": (opt.time_s - g_best) / g_best if gb else math.nan,
-            "trials_to_within_1pct": an.trials_to_within(_trial_values(opt, storage, name),
+            "trials_to_within_1pct": an.trials_to_within(trial_values(opt, storage, name),
                                                           g_best, rel=0.01),
         })
     df = pd.DataFrame(rows)
