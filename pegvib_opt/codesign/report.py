@@ -78,7 +78,9 @@ def _alpha_rows(ct: ClaimsTable, problem: CoDesignProblem, trials: pd.DataFrame)
 def claims_table(problem: CoDesignProblem, run, paper: DesignResult, knees: pd.DataFrame,
                  check: pd.DataFrame, *, n_grid: int) -> pd.DataFrame:
     """Where the paper's design sits, what each objective gains or loses against it,
-    and whether the grid check holds."""
+    and whether the grid check holds. Long because it is a flat list of claims, each
+    one ClaimsTable call with its own wording and reason; splitting it would only
+    scatter that list."""
     ct = ClaimsTable()
     cols = list(problem.objective_columns)
     pobj = paper.objectives

@@ -338,7 +338,10 @@ def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_star
     the best converged solution of each elbow branch is refined and the one with the
     lower verified worst case returned (the best sampled optimum is not always the best
     continuous one). ``extra_starts``: more starts ``(x_m, y_m, theta4_rad, branch)``,
-    e.g. the best point of a :func:`placement_grid`."""
+    e.g. the best point of a :func:`placement_grid`. Long because it is one pipeline
+    (validate, seeded feasible starts per branch, IPOPT solves, refine and verify the
+    best of each branch) whose steps share the start and solution lists; each heavy
+    step is already its own function."""
     n_starts = _v.positive_int("n_starts", n_starts)
     max_draws = _v.positive_int("max_draws", max_draws)
     max_refine = _v.positive_int("max_refine", max_refine)

@@ -54,6 +54,12 @@ def _find(nxt, c, r):
 
 @njit(cache=True)
 def _field(t, x, y, xs, hx, ys, hy, half_x, half_y):
+    """First-hit time F[c, r] of every cell centre (xs[c], ys[r]) by the polyline
+    (t, x, y) with box half-widths (half_x, half_y); ``inf`` = never hit (the module
+    docstring gives the method). Long because it is one numba kernel: the segment,
+    column and row loops share the two union-find arrays and exit as soon as every cell
+    is hit, and splitting them into helpers would pass that state around in the hot
+    loop for no gain in clarity."""
     nx = xs.size
     ny = ys.size
     xs0 = xs[0]
