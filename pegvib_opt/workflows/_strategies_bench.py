@@ -59,6 +59,12 @@ def _why(pred_med, pred_p95, s, recs) -> str:
 
 
 def section_bench(ctx, df: pd.DataFrame, bests: dict, paper: dict) -> tuple[pd.DataFrame, Any]:
+    """The chapter-4 bench Monte Carlo of every best path and the paper's choice: plan
+    the chunks (common random offsets and seeds per path), run them in parallel, then
+    one trials table and one summary row per path against the predicted times; written
+    to ``bench_trials`` / ``bench_summary`` and merged into the comparison ``df``. Long
+    because the plan, the parallel run and the per-path summary share the chunk
+    bookkeeping (``plan``, ``keys``); a split would have to pass it between pieces."""
     from joblib import Parallel, delayed
 
     bc = ctx.cfg["bench"]

@@ -22,145 +22,33 @@ from pathlib import Path
 from typing import Any
 
 import matplotlib.pyplot as plt
-import numpy as np
 import pandas as pd
 
-from .. import _validate as _v
 from .._figures import STYLE, legend_outside, new_figure, save_figure
 from .._tables import write_csv
-from ..claims import ClaimsTable
-from ..config import check_keys
 from ..errors import ParameterError
-from ..geometry import PegHole
-from ..paths import LissajousDesign, RobotLimits, Scene
+from ..paths import LissajousDesign, Scene
 from ..provenance import Provenance, write_provenance
 from ..search.frequency_search import uncertainty_for_ratio
 from ..search.strategies import (
-    OBJECTIVES,
-    OffsetModel,
     StrategyObjective,
     evaluate_path,
     optimise_strategy,
 )
+from ..search.strategy_claims import strategy_claims
 from ..search.strategy_plots import family_color
-from ..search.vibration import frequency_limits
+from ..search.strategy_rows import figure_columns, params_text
+from ._strategies_config import DEFAULTS, Ctx, merge
 from ._strategies_figures import limits_caption, section_figures
 from ._strategies_tables import csv_ready
 
 __all__ = ["run", "main", "DEFAULTS"]
 
-DEFAULTS: dict[str, dict[str, Any]] = {
-    "parts": {"hole_radius_mm": 12.7, "peg_radius_mm": 12.65, "chamfer_width_mm": 2.2,
-              "chamfer_height_mm": 2.2},
-    "study": {"families": ["lissajous", "spiral", "raster", "waypoints"],
-              "ratios": [2.5, 3.516, 5.0], "main_ratio": 3.516, "objective": "p95",
-              "target_fraction": 0.999, "t_max_s": 30.0, "resolution_div": 40,
-              "gaussian_sigma_mm": 2.0},
-    "limits": {"paper_bench": {}},
-    "optuna": {"n_trials": 25, "seed": 0, "storage": "", "multi_objective": "p95-peak_speed"},
-    "waypoints": {"points_mm": [[0.0, 0.0], [1.5, 0.0], [1.5, 1.5], [-1.5, 1.5], [-1.5, -1.5],
-                                [4.0, -1.5], [4.0, 4.0], [-4.0, 4.0], [-4.0, -4.0], [4.0, -4.0],
-                                [4.0, -1.5]],
-                  "csv": "", "reference_ratio": 3.516, "scale_with_ratio": True},
-    "paper": {"k": 1.1, "theta_deg": 0.0, "omega_rad_s": 4.0, "limits": "paper_bench"},
-    "bench": {"enabled": True, "n_trials": 1000, "paper_n_trials": 1000, "seed": 0,
-              "limits": ["paper_bench"], "t_max_s": 15.0, "n_jobs": 2},
-    "run": {"n_jobs": 2},
-}
-
-_LIMIT_KEYS = {"max_speed_mm_s", "max_accel_mm_s2", "max_jerk_mm_s3", "stop_delay_s",
-               "sensor_rate_hz", "insertion_speed_mm_s", "stop_rule"}
-
-
-def _merge(cfg: Mapping[str, Any]) -> dict[str, Any]:
-    check_keys("study-strategies", cfg, DEFAULTS)
-    out = {k: (dict(v) if isinstance(v, Mapping) else v) for k, v in DEFAULTS.items()}
-    for sec, table in cfg.items():
-        if not isinstance(table, Mapping):
-            raise ParameterError(f"[{sec}] must be a table")
-        if sec == "limits":
-            out["limits"] = {}
-            for name, lim in table.items():
-                if not isinstance(lim, Mapping):
-                    raise ParameterError(f"[limits.{name}] must be a table")
-                check_keys(f"limits.{name}", lim, _LIMIT_KEYS)
-                out["limits"][name] = dict(lim)
-        else:
-            check_keys(sec, table, DEFAULTS[sec])
-            out[sec].update(table)
-    if not out["limits"]:
-        raise ParameterError("[limits] must define at least one limit set")
-    return out
-
-
-class _Ctx:
-    def __init__(self, cfg: dict[str, Any], out: Path):
-        self.cfg = cfg
-        self.out = out
-        self.parts = PegHole.from_mm(**cfg["parts"])
-        self.tol = self.parts.tolerance_box()
-        st = cfg["study"]
-        self.families = list(st["families"])
-        for fam in self.families:
-            if fam not in ("lissajous", "spiral", "raster", "waypoints"):
-                raise ParameterError(f"study.families: unknown family {fam!r}")
-        self.ratios = [float(_v.positive("study.ratios", r)) for r in st["ratios"]]
-        self.main_ratio = _v.positive("study.main_ratio", st["main_ratio"])
-        if self.main_ratio not in self.ratios:
-            self.ratios.append(self.main_ratio)
-        self.objective = st["objective"]
-        if self.objective not in OBJECTIVES:
-            raise ParameterError(f"study.objective must be one of {OBJECTIVES} "
-                                 f"(got {self.objective!r})")
-        self.q = _v.in_range("study.target_fraction", st["target_fraction"], 0.0, 1.0,
-                             lo_open=True)
-        self.t_max = _v.positive("study.t_max_s", st["t_max_s"])
-        self.res = self.tol.tx_m / _v.positive("study.resolution_div", st["resolution_div"])
-        sig = _v.nonnegative("study.gaussian_sigma_mm", st["gaussian_sigma_mm"])
-        self.gauss = OffsetModel.gaussian_mm(sig) if sig > 0 else None
-        self.limits = {name: RobotLimits.from_peg_hole(self.parts, name=name,
-                                                       **_limit_si(name, kw))
-                       for name, kw in cfg["limits"].items()}
-        self.n_jobs = int(cfg["run"]["n_jobs"])
-        oc = cfg["optuna"]
-        self.storage = oc["storage"] or f"sqlite:///{(out / 'optuna.db').resolve()}"
-        self.seed = int(oc["seed"])
-
-    def scene(self, ratio: float, limits: str) -> Scene:
-        return Scene(uncertainty_for_ratio(ratio, self.tol), self.tol, self.limits[limits])
-
-    def waypoints(self, ratio: float) -> np.ndarray:
-        wc = self.cfg["waypoints"]
-        if wc["csv"]:
-            from ..paths import read_waypoints_csv
-
-            pts = read_waypoints_csv(wc["csv"])
-        else:
-            pts = _v.finite_array("waypoints.points_mm", wc["points_mm"]) * 1e-3
-        if wc["scale_with_ratio"]:
-            pts = pts * ratio / _v.positive("waypoints.reference_ratio", wc["reference_ratio"])
-        return pts
-
-
-def _limit_si(name: str, kw: Mapping[str, Any]) -> dict[str, Any]:
-    conv = {"max_speed_mm_s": "max_speed_m_s", "max_accel_mm_s2": "max_accel_m_s2",
-            "max_jerk_mm_s3": "max_jerk_m_s3", "insertion_speed_mm_s": "insertion_speed_m_s"}
-    out = {}
-    for k, v in kw.items():
-        if v is None:  # unset in the schema: the RobotLimits default
-            continue
-        if k in conv:
-            out[conv[k]] = _v.finite(f"limits.{name}.{k}", v) * 1e-3
-        else:
-            out[k] = v
-    return out
-
-
 # ------------------------------------------------------------------------------ cells
 def _cell(cfg: dict[str, Any], out: str, limits: str, ratio: float, family: str) -> dict:
     """One (limit set, ratio, family): tune, then the best path's bracketed figures.
     A pure function of its arguments (run in a joblib worker)."""
-    ctx = _Ctx(cfg, Path(out))
+    ctx = Ctx(cfg, Path(out))
     scene = ctx.scene(ratio, limits)
     fixed: dict[str, Any] = {}
     enqueue: list[dict[str, Any]] = []
@@ -187,7 +75,7 @@ def _cell(cfg: dict[str, Any], out: str, limits: str, ratio: float, family: str)
                 "path": None}
     row = _base(ctx, limits, ratio, family, "optimised")
     row |= {"study_name": name, "n_trials": opt.n_trials,
-            "params": _params_text(opt.params), "note": ""}
+            "params": params_text(opt.params), "note": ""}
     if opt.figures is None:
         row["note"] = "no trial met the limits"
         return {"row": row, "path": None}
@@ -204,40 +92,7 @@ def _base(ctx, limits, ratio, family, case) -> dict[str, Any]:
             "binding_speed_limit": lim.binding_speed_limit, "t_max_s": ctx.t_max}
 
 
-def _params_text(params: Mapping[str, Any]) -> str:
-    def conv(k, v):
-        if k == "points_m":
-            return len(v)
-        if isinstance(v, float):
-            return round(v * 1e3, 4) if k.endswith("_m") or k.endswith("_m_s") else round(v, 5)
-        return v
-
-    ren = {k: ("n_waypoints" if k == "points_m" else k[:-2] + "_mm" if k.endswith("_m") else k[:-4] + "_mm_s" if k.endswith("_m_s")
-               else k) for k in params}
-    return json.dumps({ren[k]: conv(k, v) for k, v in params.items()}, allow_nan=False)
-
-
-def _figure_columns(ctx, path, scene, fig) -> dict[str, Any]:
-    rep = scene.limits.report(path)
-    cols = {**fig.to_dict(), **rep.to_dict(),
-            "duration_s": getattr(path, "duration_s", math.inf),
-            "starts_from_rest": bool(getattr(path, "starts_from_rest", True)),
-            "chord_error_um": fig.chord_error_m * 1e6}
-    if ctx.gauss is not None:
-        g = evaluate_path(path, scene, offsets=ctx.gauss, t_max_s=ctx.t_max,
-                          target_fraction=ctx.q, resolution_m=ctx.res,
-                          bound=None)
-        for name in ("mean", "median", "p95"):
-            b = g.get(name)
-            cols[f"gauss_{name}_s"] = b.estimate
-            cols[f"gauss_{name}_lower_s"] = b.lower
-            cols[f"gauss_{name}_upper_s"] = b.upper
-            cols[f"gauss_{name}_over_bound"] = g.ratio(name)
-        cols["gauss_offsets"] = g.offsets
-    return cols
-
-
-def _paper_case(ctx: _Ctx) -> dict:
+def _paper_case(ctx: Ctx) -> dict:
     pc = ctx.cfg["paper"]
     limits = pc["limits"] if pc["limits"] in ctx.limits else next(iter(ctx.limits))
     scene = ctx.scene(ctx.main_ratio, limits)
@@ -255,6 +110,11 @@ def _paper_case(ctx: _Ctx) -> dict:
     return {"row": row, "path": path, "scene": scene, "figures": fig, "report": rep}
 
 
+def _figure_columns(ctx: Ctx, path, scene: Scene, fig) -> dict[str, Any]:
+    return figure_columns(path, scene, fig, gauss=ctx.gauss, t_max_s=ctx.t_max,
+                          target_fraction=ctx.q, resolution_m=ctx.res)
+
+
 # --------------------------------------------------------------------------- sections
 def _storage(url: str):
     """An Optuna storage for ``url``; SQLite with a long lock timeout, since two workers
@@ -266,7 +126,7 @@ def _storage(url: str):
     return url
 
 
-def _section_compare(ctx: _Ctx) -> tuple[pd.DataFrame, dict]:
+def _section_compare(ctx: Ctx) -> tuple[pd.DataFrame, dict]:
     from joblib import Parallel, delayed
 
     _storage(ctx.storage)  # create the schema once, before the workers race to do it
@@ -279,7 +139,7 @@ def _section_compare(ctx: _Ctx) -> tuple[pd.DataFrame, dict]:
     return pd.DataFrame(rows), bests
 
 
-def _section_multi(ctx: _Ctx) -> pd.DataFrame | None:
+def _section_multi(ctx: Ctx) -> pd.DataFrame | None:
     spec = ctx.cfg["optuna"]["multi_objective"]
     if not spec:
         return None
@@ -298,7 +158,7 @@ def _section_multi(ctx: _Ctx) -> pd.DataFrame | None:
                                 seed=ctx.seed, storage=_storage(ctx.storage), study_name=name)
         for params, vals in opt.pareto:
             rows.append({"family": fam, "limits": limits, "ratio_u_over_t": ctx.main_ratio,
-                         "study_name": name, "params": _params_text(params),
+                         "study_name": name, "params": params_text(params),
                          "p95_s": vals[0],
                          ("mean_s" if second == "mean" else "peak_speed_mm_s"):
                              vals[1] if second == "mean" else vals[1] * 1e3})
@@ -322,87 +182,21 @@ def _section_multi(ctx: _Ctx) -> pd.DataFrame | None:
     return df
 
 
-def _claims(ctx: _Ctx, df: pd.DataFrame, paper: dict) -> pd.DataFrame:
-    ct = ClaimsTable()
-    lim = paper["scene"].limits
-    norm = math.hypot(4e-3, 1.1 * 4e-3)
-    ref = frequency_limits(a_m=4e-3, b_m=4e-3, k=1.1, delay_s=lim.stop_delay_s,
-                           insertion_speed_m_s=lim.insertion_speed_m_s,
-                           chamfer_angle_rad=lim.chamfer_angle_rad, peg_hole=ctx.parts)
-    ct.number("Eq 3.7 delay limit from the generalised D/t_d (A = B = 4 mm, k 1.1)",
-              paper_value=4.0, our_value=lim.delay_speed_limit_m_s / norm, unit="rad/s",
-              decimals=0, reason=f"D/t_d = {lim.delay_speed_limit_m_s * 1e3:.2f} mm/s over "
-              f"√(A²+(kB)²); Eq 3.7 itself gives {ref.delay_rad_s:.4f} rad/s")
-    ct.number("Eq 3.9 chamfer-escape limit from v_i tan α (v_i 50 mm/s, α 45°)",
-              paper_value=8.4, our_value=lim.chamfer_speed_limit_m_s / norm, unit="rad/s",
-              decimals=1, reason=f"Eq 3.9 itself gives {ref.chamfer_rad_s:.4f} rad/s")
-    rep = paper["report"]
-    ok = rep.stop_travel_m <= lim.capture_diameter_m
-    ct.qualitative("ω = 4 rad/s respects the stop-delay limit (paper: 'Eq 3.7 gives about 4')",
-                   verdict="holds" if ok else "contradicted",
-                   paper="ω = 4 rad/s chosen", ours=f"largest travel in any {lim.stop_delay_s:g} s "
-                   f"window {rep.stop_travel_m * 1e3:.3f} mm vs D = "
-                   f"{lim.capture_diameter_m * 1e3:.2f} mm",
-                   reason="Eq 3.7' (windowed arc length) holds; the constant-speed form "
-                   f"ω√(A²+(kB)²) t_d = {rep.peak_speed_m_s * lim.stop_delay_s * 1e3:.3f} mm "
-                   "exceeds D by 0.4 %, as the paper's 'about 4' suggests",
-                   our_value=rep.stop_travel_m * 1e3, unit="mm")
-    pr = paper["row"]
-    ct.number("Example 1 sweep time (ω 4, k 1.1, θ 0) vs exact time to cover "
-              f"{ctx.q:g} of U", paper_value=4.71, our_value=pr["coverage_s"], unit="s",
-              decimals=2, our_decimals=2,
-              reason=f"bracket [{pr['coverage_lower_s']:.2f}, {pr['coverage_upper_s']:.2f}] s; "
-              f"P95 engagement {pr['p95_s']:.2f} s; the paper's 4.71 s is Section 3.5's "
-              "line-crossing proxy, not coverage")
-    for limits in ctx.limits:
-        _claim_best(ct, ctx, df, pr, limits)
-    out = ct.frame()
+def _claims(ctx: Ctx, df: pd.DataFrame, paper: dict) -> pd.DataFrame:
+    out = strategy_claims(ctx.parts, list(ctx.limits), df, paper["row"],
+                          paper["scene"].limits, paper["report"], main_ratio=ctx.main_ratio,
+                          target_fraction=ctx.q)
     write_csv(out, ctx.out, "reproduction", markdown=True)
     return out
-
-
-def _claim_best(ct: ClaimsTable, ctx: _Ctx, df: pd.DataFrame, pr: Mapping[str, Any],
-                limits: str) -> None:
-    """Is the paper's k = 1.1 sweep an efficient pattern next to the best of each family
-    under ``limits``? Judged on P95 of the first-hit field and, where the bench ran, on
-    bench success too."""
-    main = df[(df.case == "optimised") & (df.ratio_u_over_t == ctx.main_ratio)
-              & (df.limits == limits)]
-    main = main[np.isfinite(pd.to_numeric(main.get("p95_s"), errors="coerce"))]
-    if not len(main):
-        return
-    best = main.loc[main["p95_s"].astype(float).idxmin()]
-    factor = pr["p95_s"] / float(best["p95_s"])
-    bs = float(best.get("bench_success", math.nan))
-    ps = float(pr.get("bench_success", math.nan))
-    bench_txt = ""
-    verdict = "holds" if factor <= 1.1 else "partly" if factor <= 1.5 else "contradicted"
-    if math.isfinite(bs) and math.isfinite(ps):
-        bench_txt = (f"; bench success {best['family']} {bs:.1%} vs paper's sweep {ps:.1%} "
-                     f"(its own limits, {pr['limits']})")
-        if bs < ps - 0.02 and verdict == "contradicted":
-            verdict = "partly"
-    paper_legal = limits == pr["limits"] or not str(pr.get("note", ""))
-    ct.qualitative(f"A Lissajous sweep with k = 1.1 is an efficient search pattern ({limits})",
-                   verdict=verdict, paper="k = 1.1 (the paper uses no other pattern)",
-                   ours=f"P95 {pr['p95_s']:.2f} s vs best {best['family']} "
-                   f"{float(best['p95_s']):.2f} s ({factor:.2f}×), lower bound "
-                   f"{float(best['lb_p95_s']):.2f} s{bench_txt}",
-                   reason="exact first-hit field, offsets uniform over U, every family held to "
-                   f"the same limits ({limits}); 'partly' where the faster pattern loses on the "
-                   "bench (constant speed at the Eq 3.7 limit overshoots T1 on most detections)"
-                   + ("" if paper_legal else "; the paper's ω = 4 rad/s itself breaks this "
-                      "limit set, the comparison is with its own"),
-                   our_value=factor, unit="×")
 
 
 def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
     """Run the study described by ``cfg`` (the parsed TOML) into ``out_dir``."""
     t0 = time.perf_counter()
-    merged = _merge(cfg)
+    merged = merge(cfg)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    ctx = _Ctx(merged, out)
+    ctx = Ctx(merged, out)
     df, bests = _section_compare(ctx)
     paper = _paper_case(ctx)
     df = pd.concat([df, pd.DataFrame([paper["row"]])], ignore_index=True)
