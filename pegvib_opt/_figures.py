@@ -32,6 +32,15 @@ NOT_COVERED_LABEL = "not covered"
 STYLE = str(STYLE_FILE)
 
 
+def house_style():
+    """The house style as a context manager and decorator (``with house_style():`` or
+    ``@house_style()``): text made after :func:`new_figure` (titles, colour bars,
+    legends) takes its sizes only while the style is active."""
+    import matplotlib.style
+
+    return matplotlib.style.context(STYLE)
+
+
 def _width(width: str | float) -> float:
     if width == "one":
         return ONE_COLUMN_IN

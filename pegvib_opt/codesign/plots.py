@@ -4,21 +4,10 @@ data, the paper's design marked with a star and labelled "paper" on the axes."""
 
 from __future__ import annotations
 
-import functools
+from .._figures import house_style, legend_outside, new_figure, plain_log_ticks
 
-from .._figures import STYLE, legend_outside, new_figure, plain_log_ticks
-
-
-def _styled(fn):
-    """Run a plot function under the house style, so text made after the figure (titles,
-    colour bars, legends) gets its sizes too, not matplotlib's 10 pt defaults."""
-    @functools.wraps(fn)
-    def wrapper(*args, **kwargs):
-        import matplotlib.pyplot as plt
-
-        with plt.style.context(STYLE):
-            return fn(*args, **kwargs)
-    return wrapper
+_styled = house_style()
+"""Plot functions here run under the house style (see :func:`.._figures.house_style`)."""
 
 
 __all__ = ["plot_front_2d", "plot_front_pairwise", "scatter_front"]

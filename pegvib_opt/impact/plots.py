@@ -4,23 +4,12 @@ returns the axes; legends sit outside the data."""
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 
-from .._figures import STYLE, legend_outside, new_figure
+from .._figures import house_style, legend_outside, new_figure
 
-
-def _styled(fn):
-    """Run a plot function under the house style, so text made after the figure (titles,
-    colour bars, legends) gets its sizes too, not matplotlib's 10 pt defaults."""
-    @functools.wraps(fn)
-    def wrapper(*args, **kwargs):
-        import matplotlib.pyplot as plt
-
-        with plt.style.context(STYLE):
-            return fn(*args, **kwargs)
-    return wrapper
+_styled = house_style()
+"""Plot functions here run under the house style (see :func:`.._figures.house_style`)."""
 
 
 __all__ = ["plot_map", "plot_pareto", "plot_workspace_map", "plot_worst_case_phi"]
