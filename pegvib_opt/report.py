@@ -121,20 +121,27 @@ def _manifest_problems(folder: Path) -> list[str]:
     return bad
 
 
-def _stale_problems(prov: dict, commit: str, version: str) -> list[str]:
+def _stale_problems(prov: dict, commit: str, version: str, code: str) -> list[str]:
+    """A run is stale when the code that made it differs from the current code: by
+    ``code_version`` (package version + hash of the package's source) when the
+    provenance has it, else by git commit. A commit that changed only docs or
+    tests does not make results stale."""
     out = []
+    made_code = str(prov.get("code_version", ""))
     made = str(prov.get("git_commit", ""))
-    if commit not in ("", "unknown") and made and made.split("-")[0] != commit.split("-")[0]:
+    if made_code and code:
+        if made_code != code:
+            out.append(f"made by code {made_code}, current is {code}")
+    elif commit not in ("", "unknown") and made and made.split("-")[0] != commit.split("-")[0]:
         out.append(f"made by commit {made[:12]}, current is {commit[:12]}")
-    if made.endswith("-dirty"):
-        out.append("made from a tree with uncommitted changes")
     pv = prov.get("package_version")
-    if version and pv and pv != version:
+    if version and pv and pv != version and not out:
         out.append(f"made by version {pv}, current is {version}")
     return out
 
 
-def _read_study(root: Path, info: StudyInfo, commit: str, version: str) -> StudyReport:
+def _read_study(root: Path, info: StudyInfo, commit: str, version: str,
+                code: str) -> StudyReport:
     folder = root / info.folder
     if not folder.is_dir() or not (folder / "provenance.json").is_file():
         return StudyReport(info, "missing", (f"run `make {info.make_target}`",))
@@ -143,7 +150,7 @@ def _read_study(root: Path, info: StudyInfo, commit: str, version: str) -> Study
     except (OSError, ValueError) as exc:
         return StudyReport(info, "incomplete", (f"provenance.json unreadable: {exc}",))
     incomplete = _manifest_problems(folder)
-    stale = _stale_problems(prov, commit, version)
+    stale = _stale_problems(prov, commit, version, code)
     status = "incomplete" if incomplete else "stale" if stale else "ok"
     table, verdicts = None, {}
     if info.table and (folder / info.table).is_file():
@@ -159,7 +166,8 @@ def _read_study(root: Path, info: StudyInfo, commit: str, version: str) -> Study
 
 
 def collect(root: str | Path = "results", *, studies: Sequence[StudyInfo] = STUDIES,
-            current_commit: str | None = None, current_version: str | None = None) -> Report:
+            current_commit: str | None = None, current_version: str | None = None,
+            current_code: str | None = None) -> Report:
     """Read ``root`` (the results folder) into a :class:`Report`; never raises for a
     missing or broken study (it is reported with its status)."""
     from . import __version__
@@ -169,8 +177,12 @@ def collect(root: str | Path = "results", *, studies: Sequence[StudyInfo] = STUD
     commit = git_commit(Path(__file__).resolve().parent) if current_commit is None \
         else current_commit
     version = __version__ if current_version is None else current_version
-    return Report(root, tuple(_read_study(root, s, commit, version) for s in studies),
-                  commit, version)
+    if current_code is None:
+        from .identity import code_version
+
+        current_code = code_version() if current_commit is None else ""
+    return Report(root, tuple(_read_study(root, s, commit, version, current_code)
+                              for s in studies), commit, version)
 
 
 _CSS = """

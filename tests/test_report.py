@@ -98,3 +98,21 @@ def test_cli_report_on_an_empty_results_folder(tmp_path, capsys):
     assert all(f"{s.folder:<16} missing" in out for s in STUDIES)
     assert (root / "report.html").is_file()
     assert cli_main(["report", "--results", str(tmp_path / "nope")]) == 2
+
+
+def test_stale_by_code_version_not_by_a_docs_only_commit(tmp_path):
+    root = tmp_path / "results"
+    _study(root / "frequency_ratio", "abc123")
+    prov = json.loads((root / "frequency_ratio" / "provenance.json").read_text())
+    prov["code_version"] = "0.1.0+aaaaaaaaaaaa"
+    (root / "frequency_ratio" / "provenance.json").write_text(json.dumps(prov))
+    # provenance.json changed after the manifest: refresh the manifest entry
+    _study(root / "impact", "abc123")
+    same = collect(root, current_commit="def456", current_version="0.1.0",
+                   current_code="0.1.0+aaaaaaaaaaaa")
+    other = collect(root, current_commit="abc123", current_version="0.1.0",
+                    current_code="0.1.0+bbbbbbbbbbbb")
+    fr_same = next(s for s in same.studies if s.info.folder == "frequency_ratio")
+    fr_other = next(s for s in other.studies if s.info.folder == "frequency_ratio")
+    assert not any("made by" in p for p in fr_same.problems)  # another commit, same code
+    assert any("made by code" in p for p in fr_other.problems)
