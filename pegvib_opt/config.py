@@ -7,11 +7,13 @@ silently ignored setting.
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
+from . import _validate as _v
 from .errors import ParameterError
 
 if sys.version_info >= (3, 11):
@@ -109,3 +111,25 @@ def check_output_dir(path: str | Path) -> Path:
                      exc.errno, f"cannot be written ({exc.strerror})")
         raise ParameterError(f"output folder {str(p)!r} {cause}") from None
     return p
+
+
+def axis(name: str, spec: Any, *, max_points: int = 100_000, allow_scalar: bool = True,
+         decimals: int = 10):
+    """A study file's grid axis: ``[start, stop, step]`` → inclusive grid rounded to
+    ``decimals`` (no round-off drift); a scalar → one value when ``allow_scalar``.
+    More than ``max_points`` points is a ParameterError naming ``name``."""
+    import numpy as np
+
+    if allow_scalar and isinstance(spec, (int, float)):
+        return np.array([_v.finite(name, spec)])
+    if not isinstance(spec, (list, tuple)) or len(spec) != 3:
+        what = "a number or [start, stop, step]" if allow_scalar else "[start, stop, step]"
+        raise ParameterError(f"{name} must be {what} (got {spec!r})")
+    start, stop, step = (_v.finite(f"{name}[{i}]", s) for i, s in enumerate(spec))
+    _v.positive(f"{name} step", step)
+    if stop < start:
+        raise ParameterError(f"{name}: stop must be >= start (got {spec!r})")
+    n = int(math.floor((stop - start) / step + 1e-9)) + 1
+    if n > max_points:
+        raise ParameterError(f"{name} has {n} points; must have <= {max_points}")
+    return np.round(start + step * np.arange(n), decimals)

@@ -202,6 +202,25 @@ def add_set_option(p: argparse.ArgumentParser) -> None:
                         "at most once)")
 
 
+def add_study_options(p: argparse.ArgumentParser, *, default_out: str) -> None:
+    """The options every study command takes, the same on ``pegvib-opt study-*`` and on
+    ``python studies/<name>.py``: ``--config``, ``--out``, ``--set``,
+    ``--no-progress``, ``--storage``, ``--dask-scheduler``."""
+    p.add_argument("--config", default=None,
+                   help="study TOML file (default: the packaged file; `pegvib-opt init-config` "
+                        "writes an editable copy)")
+    p.add_argument("--out", default=default_out, help="output folder")
+    add_set_option(p)
+    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
+    p.add_argument("--storage", default=None,
+                   help="Optuna storage shared with `pegvib-opt search-worker`: an RDB URL "
+                        "(sqlite:///f.db, postgresql://...) or a path ending in .journal "
+                        "(same as --set optuna.storage=...)")
+    p.add_argument("--dask-scheduler", default=None, metavar="ADDRESS",
+                   help="run grid chunks on this existing Dask cluster, e.g. "
+                        "tcp://host:8786 (overrides [run] dask_scheduler)")
+
+
 def add_study_command(sub, name: str, *, help: str, main: str, default_config: str | None = None,
                       default_out: str) -> None:
     """Register ``pegvib-opt <name>`` running a study's ``main(argv)`` (given as
@@ -210,17 +229,7 @@ def add_study_command(sub, name: str, *, help: str, main: str, default_config: s
     the study file shipped inside the package (``default_config`` is ignored and kept
     for compatibility), so the command works from any folder."""
     p = sub.add_parser(name, help=help, description=help)
-    p.add_argument("--config", default=None,
-                   help="study TOML file (default: the packaged file; `pegvib-opt "
-                        "init-config` writes an editable copy)")
-    p.add_argument("--out", default=default_out, help="output folder")
-    add_set_option(p)
-    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
-    p.add_argument("--storage", default=None,
-                   help="Optuna storage (RDB URL or a path ending in .journal), for studies "
-                        "with Optuna searches")
-    p.add_argument("--dask-scheduler", default=None, metavar="ADDRESS",
-                   help="run grid chunks on this existing Dask cluster (tcp://host:8786)")
+    add_study_options(p, default_out=default_out)
 
     def _run(args) -> int:
         import importlib

@@ -115,22 +115,10 @@ def study_main(
 ) -> int:
     """``default_config`` is ignored (kept for compatibility): the default is the study
     file shipped inside the package, so the command works from any folder."""
-    from ..cli._common import Parser, add_set_option
+    from ..cli._common import Parser, add_study_options
 
     p = Parser(prog=name, description=description)
-    p.add_argument("--config", default=None,
-                   help="study TOML file (default: the packaged file; `pegvib-opt init-config` "
-                        "writes an editable copy)")
-    p.add_argument("--out", default=default_out, help="output folder")
-    add_set_option(p)
-    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
-    p.add_argument("--storage", default=None,
-                   help="Optuna storage shared with `pegvib-opt search-worker`: an RDB URL "
-                        "(sqlite:///f.db, postgresql://...) or a path ending in .journal "
-                        "(same as --set optuna.storage=...)")
-    p.add_argument("--dask-scheduler", default=None, metavar="ADDRESS",
-                   help="run grid chunks on this existing Dask cluster, e.g. "
-                        "tcp://host:8786 (overrides [run] dask_scheduler)")
+    add_study_options(p, default_out=default_out)
     try:
         args = p.parse_args(argv)
     except SystemExit as exc:  # a one-line usage error returns 2; --help/--version exit

@@ -6,39 +6,20 @@ workflow only sees :class:`Settings`.
 
 from __future__ import annotations
 
-import math
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from .. import _validate as _v
-from ..errors import ParameterError
+from ..config import axis
 from ..geometry import PegHole, Uncertainty
 from ..schemas import load_study_config
 from ..search.frequency_search import SweepProblem
 from ..search.sweep import PaperReading
 
 __all__ = ["Settings", "axis", "settings"]
-
-def axis(name: str, spec: Any) -> np.ndarray:
-    """``[start, stop, step]`` → inclusive grid; a scalar → one value."""
-    if isinstance(spec, (int, float)):
-        return np.array([_v.finite(name, spec)])
-    if not isinstance(spec, (list, tuple)) or len(spec) != 3:
-        raise ParameterError(f"{name} must be a number or [start, stop, step] (got {spec!r})")
-    start, stop, step = (_v.finite(f"{name}[{i}]", s) for i, s in enumerate(spec))
-    _v.positive(f"{name} step", step)
-    if stop < start:
-        raise ParameterError(f"{name}: stop must be >= start (got {spec!r})")
-    n = int(math.floor((stop - start) / step + 1e-9)) + 1
-    if n > 100_000:
-        raise ParameterError(f"{name} has {n} points; must have <= 100000")
-    return np.round(start + step * np.arange(n), 10)
-
 
 @dataclass
 class Settings:

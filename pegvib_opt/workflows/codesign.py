@@ -13,7 +13,6 @@ An empty feasible set writes ``pareto_front.csv`` with no rows and says so in th
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -30,6 +29,7 @@ from ..codesign.plots import plot_front_2d, plot_front_pairwise
 from ..codesign.problem import CoDesignProblem, Design, evaluate_design
 from ..codesign.report import claims_table, describe_design
 from ..codesign.solve import SolverSettings, knee_designs, optimise_codesign, placement_table
+from ..config import axis
 from ..errors import ParameterError
 from ..geometry import Uncertainty
 from ..impact.placement import ImpactConditions
@@ -51,16 +51,7 @@ def _pair(name, v) -> tuple[float, float]:
 
 
 def _axis(name, spec) -> np.ndarray:
-    if not isinstance(spec, (list, tuple)) or len(spec) != 3:
-        raise ParameterError(f"{name} must be [start, stop, step] (got {spec!r})")
-    a, b, st = (_v.finite(f"{name}[{i}]", x) for i, x in enumerate(spec))
-    _v.positive(f"{name} step", st)
-    if b < a:
-        raise ParameterError(f"{name}: stop must be >= start (got {spec!r})")
-    n = int(math.floor((b - a) / st + 1e-9)) + 1
-    if n > 1000:
-        raise ParameterError(f"{name} has {n} points; must have <= 1000")
-    return np.round(a + st * np.arange(n), 9)
+    return axis(name, spec, max_points=1000, allow_scalar=False, decimals=9)
 
 
 def _merge(cfg: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
