@@ -297,12 +297,12 @@ choice and so confirm nothing.</p>
 """
 
 
-def write_report(root: str | Path = "results", out: str | Path | None = None) -> Path:
-    """Collect ``root`` and write the page (default ``<root>/report.html``)."""
-    rep = collect(root)
+def write_report(root: str | Path = "results", out: str | Path | None = None, *,
+                 report: Report | None = None) -> Path:
+    """Write the page of ``report`` (default: :func:`collect` of ``root``) to ``out``
+    (default ``<root>/report.html``)."""
+    rep = collect(root) if report is None else report
     path = Path(out) if out is not None else Path(root) / "report.html"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(render_html(rep, base=path.parent), encoding="utf-8")
-    tmp.replace(path)
-    return path
+    from ._io import write_text
+
+    return write_text(path, render_html(rep, base=path.parent))

@@ -24,8 +24,8 @@ def _run(args) -> int:
     root = Path(args.results)
     if not root.is_dir():
         raise ParameterError(f"--results must be an existing folder (got {str(root)!r})")
-    path = write_report(root, args.out)
-    rep = collect(root)
+    rep = collect(root)  # one read of the folder (checksums) for the page and the summary
+    path = write_report(root, args.out, report=rep)
     for s in rep.studies:
         extra = f" ({'; '.join(s.problems)})" if s.problems else ""
         print(f"{s.info.folder:<16} {s.status}{extra}")

@@ -18,6 +18,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from .. import _io
 from ..config import check_output_dir, load_toml
 from ..errors import ModelError, ParameterError
 
@@ -49,7 +50,6 @@ def locked_run(out: Path, body: Callable[[], Mapping[str, Any]]) -> Mapping[str,
     another run is a ParameterError, and that run is left untouched."""
     from filelock import FileLock, Timeout
 
-    from .. import _io
 
     out.mkdir(parents=True, exist_ok=True)
     lock = FileLock(str(out / LOCK_NAME), timeout=0)
@@ -70,21 +70,6 @@ def locked_run(out: Path, body: Callable[[], Mapping[str, Any]]) -> Mapping[str,
         lock.release()
 
 
-def _write_text(path: Path, text: str) -> None:
-    """Atomic when the integrity helper's writer exists, else a plain write."""
-    try:
-        from .. import _io  # type: ignore[attr-defined]
-    except ImportError:
-        _io = None
-    writer = None
-    if _io is not None:
-        writer = getattr(_io, "write_text", None) or getattr(_io, "atomic_write_text", None)
-    if writer is None:
-        path.write_text(text, encoding="utf-8")
-        return
-    writer(path, text)
-
-
 def prepare(name: str, config: str | None, overrides: Sequence[str], out: str | Path
             ) -> tuple[dict[str, Any], Path]:
     """Validate the study file with its overrides and the output folder (no work yet);
@@ -98,7 +83,7 @@ def prepare(name: str, config: str | None, overrides: Sequence[str], out: str | 
     header = (f"Effective configuration of {name}: {path}"
               + "".join(f"\n  --set {s}" for s in overrides)
               + "\nEvery key, defaults filled in; rerun with --config on this file.")
-    _write_text(out_dir / "effective_config.toml", effective_config_toml(study, cfg,
+    _io.write_text(out_dir / "effective_config.toml", effective_config_toml(study, cfg,
                                                                           header=header))
     return cfg, out_dir
 
