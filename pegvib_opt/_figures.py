@@ -16,6 +16,7 @@ Figures are bare :class:`matplotlib.figure.Figure` objects: pyplot is never impo
 
 from __future__ import annotations
 
+import contextlib
 import json
 from pathlib import Path
 from typing import Any
@@ -77,9 +78,7 @@ def _close(fig) -> None:
 def colormap(name: str = CMAP):
     """The house colour map with non-finite cells (``inf``/``nan`` = not covered) drawn
     in :data:`NOT_COVERED_COLOR`."""
-    cmap = matplotlib.colormaps[name].copy()
-    cmap.set_bad(NOT_COVERED_COLOR)
-    return cmap
+    return matplotlib.colormaps[name].with_extremes(bad=NOT_COVERED_COLOR)
 
 
 def not_covered_handle():
@@ -146,6 +145,43 @@ def figure_is_current(out_dir: str | Path, stem: str, data_key: Any) -> bool:
     return True
 
 
+_LAYOUT_TABLES = ("GSUB", "GPOS", "GDEF", "MATH", "BASE", "JSTF")
+
+
+@contextlib.contextmanager
+def _lean_font_subsets():
+    """While saving: font subsets embedded in PDFs leave out the OpenType layout tables.
+
+    Matplotlib places every glyph itself (kerning from the font's ``kern`` table, read
+    through FreeType), so a PDF viewer never uses GSUB/GPOS, and subsetting those tables
+    is most of the cost of embedding DejaVu Sans (about 0.1 s per font and file). The
+    fonts stay TrueType (Type 42) with the same glyph outlines and metrics; this only
+    adds the tables to the subsetter's ``drop_tables`` (matplotlib keeps it otherwise
+    untouched) and is a no-op if matplotlib stops using :func:`fontTools.subset.load_font`.
+    """
+    from fontTools import subset
+
+    original = subset.load_font
+
+    def load_font(font_file, options, *args, **kwargs):
+        options.drop_tables += [t for t in _LAYOUT_TABLES if t not in options.drop_tables]
+        return original(font_file, options, *args, **kwargs)
+
+    subset.load_font = load_font
+    try:
+        yield
+    finally:
+        subset.load_font = original
+
+
+def _freeze_layout(fig) -> None:
+    """Keep the axes where the layout engine put them for the first file: the next
+    file is drawn without running constrained layout again (positions are in figure
+    fractions, text sizes in points, so the layout does not depend on the dpi)."""
+    if fig.get_layout_engine() is not None:
+        fig.set_layout_engine("none")
+
+
 def save_figure(fig, out_dir: str | Path, stem: str, *, data_key: Any = None) -> list[Path]:
     """Save ``fig`` as ``<stem>.png`` and ``<stem>.pdf`` in ``out_dir``; close it.
 
@@ -162,8 +198,10 @@ def save_figure(fig, out_dir: str | Path, stem: str, *, data_key: Any = None) ->
         return paths
     import matplotlib.style
 
-    with matplotlib.style.context(STYLE):
-        for ext, p in zip(_EXTS, paths, strict=True):
+    with matplotlib.style.context(STYLE), _lean_font_subsets():
+        for i, (ext, p) in enumerate(zip(_EXTS, paths, strict=True)):
+            if i:  # the layout of the first file holds for the next (it is in inches)
+                _freeze_layout(fig)
             _io.atomic_write(p, lambda tmp, ext=ext: fig.savefig(tmp, format=ext,
                                                                  **_SAVE_KW[ext]))
     _close(fig)

@@ -28,13 +28,27 @@ def _fmt(x: float) -> str:
 
 
 def _rounded(df: pd.DataFrame) -> pd.DataFrame:
-    """Object columns whose cells are Python/numpy floats (mixed with text or empty)
-    get the same rounding as float columns."""
+    """The frame as written: float columns as their cells' text (each distinct value
+    formatted once: map columns repeat a few values thousands of times; NaN is the
+    empty cell, as pandas writes it), and object columns whose cells are Python/numpy
+    floats (mixed with text or empty) with the same rounding."""
     import numbers
+
+    import numpy as np
 
     out = df
     for c in df.columns:
-        if df[c].dtype == object and df[c].map(lambda v: isinstance(v, float)).any():
+        dt = df[c].dtype
+        if isinstance(dt, np.dtype) and dt.kind == "f":
+            # distinct bit patterns (-0.0 is not 0.0); NaN is the empty cell
+            bits = np.ascontiguousarray(df[c].to_numpy(dtype=np.float64)).view(np.int64)
+            codes, uniques = pd.factorize(bits)
+            text = np.array(["" if u != u else _fmt(u) for u in uniques.view(np.float64)],
+                            dtype=object)
+            if out is df:
+                out = df.copy()
+            out[c] = text[codes]
+        elif dt == np.dtype(object) and df[c].map(lambda v: isinstance(v, float)).any():
             if out is df:
                 out = df.copy()
             out[c] = df[c].map(lambda v: _fmt(v) if isinstance(v, numbers.Real)

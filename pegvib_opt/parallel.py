@@ -62,6 +62,10 @@ def use_dask(address: str | None) -> Iterator[None]:
         _SCHEDULER, _CLIENT = prev, prev_client
 
 
+MIN_PARALLEL_S = 0.5
+"""Local work estimated below this (s of CPU in all) is not sent to worker processes."""
+
+
 def chunk_key(fn: Callable, args: tuple) -> str:
     """Cache key of one chunk: the function's qualified name, its arguments, the code."""
     from .identity import key
@@ -118,6 +122,7 @@ def run_chunks(
     n_jobs: int = 1,
     progress: bool = False,
     desc: str = "chunks",
+    chunk_cost_s: float | None = None,
 ) -> list[Any]:
     """``[fn(*args) for args in chunk_args]``, in parallel, each result cached.
 
@@ -125,6 +130,10 @@ def run_chunks(
     result depends only on its arguments and the package's code. ``n_jobs`` local
     processes (``-1``: all cores; ``1``: in this process) unless a Dask scheduler is
     active (:func:`use_dask`), where every chunk goes to the cluster.
+    ``chunk_cost_s`` (an estimate of one chunk's CPU time, s): local work estimated
+    below :data:`MIN_PARALLEL_S` in all runs in this process, since starting worker
+    processes costs more than it saves (about 1-2 s for their imports). The results
+    and the cache are the same either way.
     """
     from joblib import Parallel, delayed
     from tqdm.auto import tqdm
@@ -149,7 +158,8 @@ def run_chunks(
     bar = tqdm(total=len(args_list), initial=len(args_list) - len(todo), desc=desc,
                disable=not progress, leave=False)
     try:
-        if todo and _SCHEDULER is None and (n_jobs == 1 or len(todo) == 1):
+        small = chunk_cost_s is not None and len(todo) * chunk_cost_s < MIN_PARALLEL_S
+        if todo and _SCHEDULER is None and (n_jobs == 1 or len(todo) == 1 or small):
             gen: Any = (fn(*args_list[i]) for i in todo)
             _collect(gen, todo, results, paths, bar)
         elif todo:

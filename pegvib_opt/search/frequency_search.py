@@ -142,12 +142,16 @@ def grid_sweep_times(
     if chunk_rows is None:
         target = 4000 // per_eval_cost  # evaluations per chunk
         chunk_rows = max(1, min(ks.size, target // max(1, ths.size)))
+    # CPU time per evaluation, measured with margin (about 1 µs for the paper criterion
+    # at t_max = 60 s, 1.4 ms for the coverage criterion at the default resolution)
+    per_eval_s = (2e-6 if problem.criterion == "paper" else 2e-3) * max(1.0, problem.t_max_s / 60)
     cache_dir = getattr(memory, "location", memory)
     chunks = [ks[i : i + chunk_rows] for i in range(0, ks.size, chunk_rows)]
     args = [(problem, c[:, None] * np.ones((1, ths.size)),
              np.broadcast_to(ths, (c.size, ths.size)).copy()) for c in chunks]
     rows = run_chunks(_chunk_times, args, cache_dir=cache_dir, n_jobs=jobs,
-                      progress=progress, desc=desc)
+                      progress=progress, desc=desc,
+                      chunk_cost_s=per_eval_s * chunk_rows * ths.size)
     return np.vstack(rows)
 
 
