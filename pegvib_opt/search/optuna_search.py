@@ -43,7 +43,7 @@ from .frequency_search import SweepProblem
 from .optuna_storage import check_storage, make_storage
 
 __all__ = ["SweepTimeObjective", "KThetaOptimum", "optimise_k_theta", "optimise_k_theta_many",
-           "trial_values", "make_storage", "study_definition", "check_storage"]
+           "finished_k_theta", "trial_values", "make_storage", "study_definition", "check_storage"]
 
 _DEF_ATTR = "definition"
 
@@ -260,6 +260,37 @@ def _run_until_complete(study, objective, n: int, callbacks, progress: bool) -> 
         bar.close()
 
 
+def _prepare(problem: SweepProblem, *, n_trials, seed, study_name, k_range, theta_range_rad,
+             n_startup_trials):
+    """Checked inputs of one study: (objective, definition, full name, n_trials,
+    n_startup_trials)."""
+    from ..identity import digest
+
+    n = _v.positive_int("n_trials", n_trials)
+    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
+        raise ParameterError(f"seed must be an integer (got {seed!r})")
+    n_start = _v.positive_int("n_startup_trials", n_startup_trials)
+    objective = SweepTimeObjective(problem, k_range=k_range, theta_range_rad=theta_range_rad)
+    definition = study_definition(problem, k_range=objective.k_range,
+                                  theta_range_rad=objective.theta_range_rad, seed=int(seed),
+                                  n_startup_trials=n_start)
+    return objective, definition, f"{study_name}-{digest(definition)[:12]}", n, n_start
+
+
+def finished_k_theta(problem: SweepProblem, *, n_trials: int = 300, seed: int = 0,
+                     storage: Any = None, study_name: str = "k-theta",
+                     k_range: tuple[float, float] = (0.5, 1.5),
+                     theta_range_rad: tuple[float, float] = (0.0, math.pi),
+                     n_startup_trials: int = 30) -> KThetaOptimum | None:
+    """The result of :func:`optimise_k_theta` with these arguments when the study is
+    already finished in a journal file (read from its record, no storage opened), else
+    ``None``."""
+    *_, name, n, _ = _prepare(problem, n_trials=n_trials, seed=seed, study_name=study_name,
+                              k_range=k_range, theta_range_rad=theta_range_rad,
+                              n_startup_trials=n_startup_trials)
+    return _read_done(_done_path(storage, name, n))
+
+
 def optimise_k_theta(
     problem: SweepProblem,
     *,
@@ -285,17 +316,9 @@ def optimise_k_theta(
     import optuna
     from optuna.trial import TrialState
 
-    n = _v.positive_int("n_trials", n_trials)
-    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
-        raise ParameterError(f"seed must be an integer (got {seed!r})")
-    n_start = _v.positive_int("n_startup_trials", n_startup_trials)
-    objective = SweepTimeObjective(problem, k_range=k_range, theta_range_rad=theta_range_rad)
-    definition = study_definition(problem, k_range=objective.k_range,
-                                  theta_range_rad=objective.theta_range_rad, seed=int(seed),
-                                  n_startup_trials=n_start)
-    from ..identity import digest
-
-    name = f"{study_name}-{digest(definition)[:12]}"
+    objective, definition, name, n, n_start = _prepare(
+        problem, n_trials=n_trials, seed=seed, study_name=study_name, k_range=k_range,
+        theta_range_rad=theta_range_rad, n_startup_trials=n_startup_trials)
     optuna.logging.set_verbosity(optuna.logging.ERROR)
     done_path = _done_path(storage, name, n)
     cached = _read_done(done_path)
@@ -333,12 +356,20 @@ def optimise_k_theta_many(problems: Sequence[SweepProblem], study_names: Sequenc
 
     kw = dict(n_trials=n_trials, seed=seed, storage=storage, k_range=k_range,
               theta_range_rad=theta_range_rad)
-    if n_jobs == 1 or len(problems) == 1:
-        return [optimise_k_theta(p, study_name=n, progress=progress, **kw)
-                for p, n in zip(problems, study_names, strict=True)]
-    return Parallel(n_jobs=min(n_jobs, len(problems)))(
-        delayed(optimise_k_theta)(p, study_name=n, progress=False, **kw)
-        for p, n in zip(problems, study_names, strict=True))
+    pairs = list(zip(problems, study_names, strict=True))
+    # finished studies are only read, here (no worker process started for them)
+    out = [finished_k_theta(p, study_name=n, **kw) for p, n in pairs]
+    todo = [i for i, r in enumerate(out) if r is None]
+    if n_jobs == 1 or len(todo) <= 1:
+        done = [optimise_k_theta(pairs[i][0], study_name=pairs[i][1], progress=progress, **kw)
+                for i in todo]
+    else:
+        done = Parallel(n_jobs=min(n_jobs, len(todo)))(
+            delayed(optimise_k_theta)(pairs[i][0], study_name=pairs[i][1], progress=False, **kw)
+            for i in todo)
+    for i, r in zip(todo, done, strict=True):
+        out[i] = r
+    return out
 
 
 def trial_values(opt: KThetaOptimum, storage: str, study_name: str) -> list[float]:

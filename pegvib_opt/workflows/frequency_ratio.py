@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +29,7 @@ from ..provenance import Provenance, write_provenance
 from ..search import analysis as an
 from ..search.coverage import engagement_times
 from ..search.frequency_search import grid_sweep_times
+from ..search.optuna_background import Background, start_k_theta_studies
 from ..search.optuna_search import optimise_k_theta_many, trial_values
 from ..search.plots import (
     plot_engagement_cdf,
@@ -151,26 +153,47 @@ def _section_ratio(s: Settings, memory) -> an.RobustKStudy:
     return st
 
 
-def _section_optuna(s: Settings, memory, seeds: dict[str, int]) -> pd.DataFrame:
+def _optuna_plan(s: Settings) -> tuple[list, list[str], dict[str, Any]]:
+    """The Optuna section's studies: problems, names and the other arguments."""
     oc = s.cfg["optuna"]
-    storage = oc["storage"] or str(s.out / "optuna.journal")
-    seed = seeds["optuna"] = int(oc["seed"])
-    k_range = tuple(oc["k_range"])
-    th_range = tuple(math.radians(x) for x in oc["theta_deg_range"])
+    seed = int(oc["seed"])
+    probs = [s.problem(1.0).with_ratio(float(rho)) for rho in oc["ratios"]]
+    names = [f"k-theta-ratio-{rho:g}-{prob.criterion}-seed{seed}"
+             for rho, prob in zip(oc["ratios"], probs, strict=True)]
+    kw = dict(n_trials=int(oc["n_trials"]), seed=seed,
+              storage=oc["storage"] or str(s.out / "optuna.journal"),
+              k_range=tuple(oc["k_range"]),
+              theta_range_rad=tuple(math.radians(x) for x in oc["theta_deg_range"]))
+    return probs, names, kw
+
+
+def _start_optuna(s: Settings) -> Background | None:
+    """With n_jobs >= 2, the Optuna studies start at once in a background process (the
+    maps and figures run meanwhile); the section then only reads them."""
+    if not s.cfg["optuna"]["ratios"] or s.n_jobs < 2:
+        return None
+    probs, names, kw = _optuna_plan(s)
+    return start_k_theta_studies(probs, names, **kw)
+
+
+def _section_optuna(s: Settings, memory, seeds: dict[str, int],
+                    background: Background | None = None) -> pd.DataFrame:
+    oc = s.cfg["optuna"]
+    probs, names, kw = _optuna_plan(s)
+    seed = seeds["optuna"] = kw["seed"]
+    storage = kw["storage"]
+    k_range, th_range = kw["k_range"], kw["theta_range_rad"]
     kg = axis("optuna.grid_k", [k_range[0], k_range[1], oc["grid_k_step"]])
     thg = axis("optuna.grid_theta", [math.degrees(th_range[0]), math.degrees(th_range[1]),
                                      oc["grid_theta_step_deg"]])
-    probs = [s.problem(1.0).with_ratio(float(rho)) for rho in oc["ratios"]]
     grids = [grid_sweep_times(prob, kg, np.radians(thg), n_jobs=s.n_jobs, memory=memory,
                               progress=s.progress, desc=f"grid ρ={rho:g}")
              for rho, prob in zip(oc["ratios"], probs, strict=True)]
-    names = [f"k-theta-ratio-{rho:g}-{prob.criterion}-seed{seed}"
-             for rho, prob in zip(oc["ratios"], probs, strict=True)]
-    # the studies are independent (own names, trial-seeded samplers): run them side by
-    # side; each gives the same trials in a worker process as in this one
-    opts = optimise_k_theta_many(probs, names, n_trials=int(oc["n_trials"]), seed=seed,
-                                 storage=storage, k_range=k_range, theta_range_rad=th_range,
-                                 n_jobs=s.n_jobs, progress=s.progress)
+    if background is not None:
+        background.wait(progress=s.progress, desc="optuna (background)")
+    # the studies are independent (own names, trial-seeded samplers): run what is left
+    # side by side; each gives the same trials in a worker process as in this one
+    opts = optimise_k_theta_many(probs, names, n_jobs=s.n_jobs, progress=s.progress, **kw)
     rows = []
     for rho, prob, grid, name, opt in zip(oc["ratios"], probs, grids, names, opts, strict=True):
         gb = an.best_point(kg, thg, grid)
@@ -271,12 +294,19 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
     out.mkdir(parents=True, exist_ok=True)
     memory = Memory(location=str(out / ".cache"), verbose=0)
     seeds: dict[str, int] = {}
-    examples = _section_examples(s)
-    maps = _section_maps(s, memory)
-    robust = _section_ratio(s, memory) if s.cfg["ratio"]["enabled"] else None
-    paths = _section_paths(s) if s.cfg["paths"]["enabled"] else None
-    opt = _section_optuna(s, memory, seeds) if s.cfg["optuna"]["ratios"] else None
-    eng = _section_engagement(s, maps)
+    background = _start_optuna(s)
+    try:
+        examples = _section_examples(s)
+        # n_jobs processes in all: while the Optuna process runs, the maps get one fewer
+        maps = _section_maps(replace(s, n_jobs=s.n_jobs - 1) if background else s, memory)
+        robust = _section_ratio(s, memory) if s.cfg["ratio"]["enabled"] else None
+        paths = _section_paths(s) if s.cfg["paths"]["enabled"] else None
+        eng = _section_engagement(s, maps)
+        opt = _section_optuna(s, memory, seeds, background) if s.cfg["optuna"]["ratios"] \
+            else None
+    finally:
+        if background is not None:
+            background.cancel()
     repro = reproduction_table(parts=s.parts, reading_label=s.reading.label, examples=examples,
                                maps=maps, robust=robust, paths=paths)
     write_csv(repro, out, "reproduction", markdown=True)
