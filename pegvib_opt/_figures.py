@@ -145,6 +145,17 @@ def figure_is_current(out_dir: str | Path, stem: str, data_key: Any) -> bool:
     return True
 
 
+def draw_figure(out_dir: str | Path, stem: str, data_key: Any, draw) -> list[Path]:
+    """``save_figure(draw(), out_dir, stem, data_key=data_key)`` in the house style, with
+    ``draw`` (no arguments, returns the figure) not even called when the files are
+    current: a warm rerun neither draws nor saves the figure."""
+    out = Path(out_dir)
+    if figure_is_current(out, stem, data_key):
+        return [out / f"{stem}.{ext}" for ext in _EXTS]
+    with house_style():
+        return save_figure(draw(), out, stem, data_key=data_key)
+
+
 _LAYOUT_TABLES = ("GSUB", "GPOS", "GDEF", "MATH", "BASE", "JSTF")
 
 

@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from .. import _validate as _v
-from .._figures import STYLE, legend_outside, new_figure, save_figure
+from .._figures import draw_figure, legend_outside, new_figure
 from .._tables import write_csv
 from ..provenance import Provenance, write_provenance
 from ..search import analysis as an
@@ -49,14 +49,6 @@ _MAP_TITLES = {"fig3_8": "Sweep time over k and θ (Fig 3.8)",
                "fig3_10": "Sweep time near the best k (Fig 3.10)",
                "fig3_11": "Sweep time over k and θ, Example 2 (Fig 3.11)",
                "fig3_10_coverage": "Fig 3.10 with the exact coverage criterion"}
-
-
-def _styled():
-    """The house style for everything drawn inside (titles and labels take their font
-    size when they are created, so the whole figure is drawn in the context)."""
-    import matplotlib.pyplot as plt
-
-    return plt.style.context(STYLE)
 
 
 def _blank(df: pd.DataFrame, column: str, flag: str | None = None) -> pd.DataFrame:
@@ -88,12 +80,15 @@ def _section_maps(s: Settings, memory) -> dict[str, KThetaMap]:
         write_csv(_blank(df, "sweep_time_s", "covered"), s.out, f"{name}_map")
         crit = ("paper's criterion" if prob.criterion == "paper"
                 else f"{100 * s.q:g} % of U covered")
-        with _styled():
+        title = (f"{_MAP_TITLES.get(name, name)}\nU = ±{spec['half_mm']:g} mm, "
+                 f"ω = {s.omega:g} rad/s, {crit}")
+
+        def draw(k=k, th=th, times=times, title=title):
             fig, ax = new_figure(width="one", aspect=1.15)
-            plot_kt_map(k, th, times, t_max_s=s.t_max, ax=ax,
-                        title=f"{_MAP_TITLES.get(name, name)}\nU = ±{spec['half_mm']:g} mm, "
-                              f"ω = {s.omega:g} rad/s, {crit}")
-            save_figure(fig, s.out, name, data_key=(k, th, times, prob, spec))
+            plot_kt_map(k, th, times, t_max_s=s.t_max, ax=ax, title=title)
+            return fig
+
+        draw_figure(s.out, name, (k, th, times, prob, spec), draw)
         maps[name] = KThetaMap(k, th, times)
     return maps
 
@@ -131,25 +126,31 @@ def _section_ratio(s: Settings, memory) -> an.RobustKStudy:
                     for j, (rho, prob) in enumerate(zip(ratios, problems, strict=True))],
                    ignore_index=True)
     write_csv(_blank(df, "sweep_time_s", "covered"), s.out, "fig3_12_ratio_map")
-    with _styled():
+
+    def draw_ratio_map():
         fig, ax = new_figure(width="one", aspect=1.15)
         plot_ratio_map(k, ratios, times, t_max_s=s.t_max, ax=ax,
                        title=f"Sweep time over k and U/T (Fig 3.12)\nθ = "
                              f"{math.degrees(th):g}°, ω = {s.omega:g} rad/s, paper's criterion")
-        save_figure(fig, s.out, "fig3_12", data_key=(k, ratios, times, th, s.omega, s.t_max))
+        return fig
+
+    draw_figure(s.out, "fig3_12", (k, ratios, times, th, s.omega, s.t_max), draw_ratio_map)
     lo, hi = rc["robust_k_range"]
     st = an.robust_k_study(times, k, ratios, rc["ratios"], k_range=(lo, hi), theta_rad=th)
     sel = np.asarray(rc["ratios"], dtype=float)
     rows = an.robust_k_rows(st, k, sel, k_range=(lo, hi), theta_rad=th)
     write_csv(_blank(pd.DataFrame(rows), "regret", "regret_finite"), s.out, "robust_k")
     write_csv(pd.DataFrame({"ratio_u_over_t": np.unique(sel)}), s.out, "robust_k_ratios")
-    with _styled():
+
+    def draw_regret():
         fig, ax = new_figure(width="one", aspect=0.95)
         plot_regret(k, st.overall.regret, ax=ax, k_best=st.in_range.k_minimax,
                     title=f"Worst regret of k over {st.n_ratios} ratios U/T = "
                           f"{sel.min():g}–{sel.max():g}\n(θ = {math.degrees(th):g}°; robust k "
                           f"sought in [{lo:g}, {hi:g}])")
-        save_figure(fig, s.out, "robust_k", data_key=(k, st, rc, th))
+        return fig
+
+    draw_figure(s.out, "robust_k", (k, st, rc, th), draw_regret)
     return st
 
 
@@ -225,23 +226,26 @@ def _section_paths(s: Settings) -> pd.DataFrame:
     ncols = 3
     nrows = int(math.ceil(len(ks) / ncols))
     rows = []
-    with _styled():
+    for k in ks:
+        r = paper_sweep_time(prob.path(float(k), 0.0), s.tol, t_max_s=s.t_max, reading=s.reading)
+        rows.append({**s.columns(prob), "k": k, "theta_deg": 0.0,
+                     "repeat_time_s": an.closure_time(float(k), s.omega),
+                     "sweep_time_s": r.time_s, "covered": r.covered})
+
+    def draw():
         fig, axes = new_figure(nrows, ncols, width="two", aspect=1.12, squeeze=False)
         for i, k in enumerate(ks):
-            path = prob.path(float(k), 0.0)
-            plot_sweep_path(path, s.tol, prob.uncertainty, t_end_s=t_end,
+            plot_sweep_path(prob.path(float(k), 0.0), s.tol, prob.uncertainty, t_end_s=t_end,
                             ax=axes[i // ncols][i % ncols], title=f"({chr(97 + i)}) k = {k:g}")
-            r = paper_sweep_time(path, s.tol, t_max_s=s.t_max, reading=s.reading)
-            rows.append({**s.columns(prob), "k": k, "theta_deg": 0.0,
-                         "repeat_time_s": an.closure_time(float(k), s.omega),
-                         "sweep_time_s": r.time_s, "covered": r.covered})
         for j in range(len(ks), nrows * ncols):
             axes[j // ncols][j % ncols].set_visible(False)
         handles, labels = axes[0][0].get_legend_handles_labels()
         fig.legend(handles, labels, loc="outside lower center", ncols=3)
         fig.suptitle(f"Paths of the peg centre over the first {t_end:g} s for six k (Fig 3.13); "
                      f"θ = 0°, U = ±{pc['half_mm']:g} mm, ω = {s.omega:g} rad/s")
-        save_figure(fig, s.out, "fig3_13_paths", data_key=(ks, prob, t_end, s.t_max))
+        return fig
+
+    draw_figure(s.out, "fig3_13_paths", (ks, prob, t_end, s.t_max), draw)
     df = pd.DataFrame(rows)
     csv = _blank(df, "repeat_time_s", "repeats")
     write_csv(_blank(csv, "sweep_time_s"), s.out, "fig3_13_paths")
@@ -256,25 +260,29 @@ def _section_engagement(s: Settings, maps: Mapping[str, KThetaMap]) -> pd.DataFr
     if best is not None:
         cases.append((f"k = {best.k:.3f}, θ = {best.theta_deg:g}° (best of Fig 3.10)", best.k,
                       best.theta_deg))
-    rows = []
-    with _styled():
-        fig, ax = new_figure(width="one", aspect=0.95)
-        for label, k, th_deg in cases:
-            path = prob.path(float(k), math.radians(th_deg))
-            f, st = engagement_times(path, s.tol, prob.uncertainty, t_max_s=s.t_max,
-                                     resolution_m=s.res)
-            plot_engagement_cdf(f, ax=ax, label=label)
-            rows.append({**s.columns(prob), "case": label, "k": k, "theta_deg": th_deg,
+    rows, curves = [], []
+    for label, k, th_deg in cases:
+        path = prob.path(float(k), math.radians(th_deg))
+        f, st = engagement_times(path, s.tol, prob.uncertainty, t_max_s=s.t_max,
+                                 resolution_m=s.res)
+        curves.append((f, label))
+        rows.append({**s.columns(prob), "case": label, "k": k, "theta_deg": th_deg,
                          "criterion": "first hit", "reading": "uniform offset over U",
                          "mean_s": st.mean_s, "median_s": st.median_s, "p95_s": st.p95_s,
                          "worst_lower_s": st.worst_lower_s, "worst_upper_s": st.worst_upper_s,
                          "worst_reason": st.worst_reason,
                          "fraction_engaged": st.fraction_engaged, "n_points": st.n_points})
+
+    def draw():
+        fig, ax = new_figure(width="one", aspect=0.95)
+        for f, label in curves:
+            plot_engagement_cdf(f, ax=ax, label=label)
         legend_outside(ax, where="below", ncols=1)
         ax.set_title(f"Engagement time of a hole offset uniform over U\n(Example 1: U = "
                      f"±{s.cfg['examples']['example1_half_mm']:g} mm, ω = {s.omega:g} rad/s)")
-        save_figure(fig, s.out, "engagement_time_cdf",
-                    data_key=(cases, prob, s.res, s.t_max))
+        return fig
+
+    draw_figure(s.out, "engagement_time_cdf", (cases, prob, s.res, s.t_max), draw)
     df = pd.DataFrame(rows)
     csv = df
     for q in ("mean", "median", "p95", "worst_lower", "worst_upper"):

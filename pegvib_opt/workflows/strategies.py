@@ -21,10 +21,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import matplotlib.pyplot as plt
 import pandas as pd
 
-from .._figures import STYLE, legend_outside, new_figure, save_figure
+from .._figures import house_style, legend_outside, new_figure, save_figure
 from .._tables import write_csv
 from ..errors import ParameterError
 from ..paths import LissajousDesign, Scene
@@ -201,7 +200,7 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
     paper = _paper_case(ctx)
     df = pd.concat([df, pd.DataFrame([paper["row"]])], ignore_index=True)
     bench = None
-    with plt.style.context(STYLE):  # every artist in the house style, not only the axes
+    with house_style():  # every artist in the house style, not only the axes
         if merged["bench"]["enabled"]:
             from ._strategies_bench import section_bench
 
