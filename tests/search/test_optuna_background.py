@@ -166,3 +166,30 @@ def test_killed_parent_leaves_no_process_even_before_its_first_trial(tmp_path):
     while _alive(child) and time.monotonic() - t0 < 30:
         time.sleep(0.05)
     assert not _alive(child)
+
+
+def test_a_failing_study_stops_its_background_process(tmp_path, monkeypatch):
+    """An error in the study's own work (here: the examples section) ends the Optuna
+    process too, before the error reaches the caller."""
+    import pegvib_opt.workflows.frequency_ratio as fr
+    from pegvib_opt.config import load_toml
+
+    started = []
+    real = fr.start_k_theta_studies
+
+    def spy(*a, **k):
+        started.append(real(*a, **k))
+        return started[-1]
+
+    def broken(s):
+        raise RuntimeError("examples failed")
+
+    monkeypatch.setattr(fr, "start_k_theta_studies", spy)
+    monkeypatch.setattr(fr, "_section_examples", broken)
+    cfg = load_toml(ROOT / "studies" / "frequency_ratio.toml")
+    cfg["run"]["n_jobs"] = 2
+    with pytest.raises(RuntimeError, match="examples failed"):
+        fr.run(cfg, tmp_path / "out", progress=False)
+    (bg,) = started
+    assert bg._process.poll() is not None
+    assert not any(s[1] == "RUNNING" for s in _states(tmp_path / "out" / "optuna.journal"))
