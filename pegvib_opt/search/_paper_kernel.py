@@ -1,0 +1,263 @@
+"""The paper criterion's compiled kernel (numba), batched over (k, θ). Private; imported
+back into :mod:`._kernels`, split out only to keep modules short.
+
+Works in the phase variable tau = omega * t (see :mod:`._kernels`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+_INF = np.inf
+
+
+@njit(cache=True, inline="always")
+def _cover_line_on_demand(tau, s, e, k, theta, b, half_ty, tl, th, starts, ends):
+    """Phase of the crossing of one line (crossings ``tau[s:e]``, time order) after which
+    the intervals [y - half_ty, y + half_ty], y = b sin(k tau + theta) computed crossing by
+    crossing, cover [tl, th]; inf if they never do. Same arithmetic and the same union
+    update as :func:`earliest_cover`, stopped at the covering crossing; ``starts``/``ends``
+    are scratch of size >= e - s + 1 (the union's pieces)."""
+    m = 0
+    for c in range(s, e):
+        y = b * np.sin(k * tau[c] + theta)
+        a = y - half_ty
+        bb = y + half_ty
+        if bb < tl or a > th:
+            continue
+        j = 0
+        while j < m and ends[j] < a:
+            j += 1
+        q = j
+        while q < m and starts[q] <= bb:
+            if starts[q] < a:
+                a = starts[q]
+            if ends[q] > bb:
+                bb = ends[q]
+            q += 1
+        removed = q - j
+        if removed == 0:
+            for r in range(m, j, -1):
+                starts[r] = starts[r - 1]
+                ends[r] = ends[r - 1]
+            m += 1
+        elif removed > 1:
+            shift = removed - 1
+            for r in range(j + 1, m - shift):
+                starts[r] = starts[r + shift]
+                ends[r] = ends[r + shift]
+            m -= shift
+        starts[j] = a
+        ends[j] = bb
+        if starts[0] <= tl and ends[0] >= th:
+            return tau[c]
+    return _INF
+
+
+_PIO2_1 = 1.57079632673412561417e+00  # first 33 bits of pi/2 (fdlibm)
+_PIO2_1T = 6.07710050650619224932e-11  # pi/2 - _PIO2_1
+_TWO_OVER_PI = 6.36619772367581382433e-01
+# Taylor coefficients of sin and cos (to x^17 and x^18: truncation < 1e-17 on |r| <= pi/4)
+_S = (-1.0 / 6, 1.0 / 120, -1.0 / 5040, 1.0 / 362880, -1.0 / 39916800, 1.0 / 6227020800,
+      -1.0 / 1307674368000, 1.0 / 355687428096000)
+_C = (-0.5, 1.0 / 24, -1.0 / 720, 1.0 / 40320, -1.0 / 3628800, 1.0 / 479001600,
+      -1.0 / 87178291200, 1.0 / 20922789888000, -1.0 / 6402373705728000)
+SINCOS_ERR = 8.0 * 2.0 ** -52  # bound on |error| of _sincos for |x| < 2**20 (with margin)
+_MAX_BUCKETS = 512  # more y buckets per line than this (U >> T): sines and unions only
+
+
+@njit(cache=True, inline="always")
+def _sincos(x):
+    """(sin x, cos x) to within SINCOS_ERR for |x| < 2**20 (Cody-Waite reduction by pi/2,
+    Taylor polynomials): not libm's bits, only for values checked against that bound."""
+    n = np.floor(x * _TWO_OVER_PI + 0.5)
+    r = (x - n * _PIO2_1) - n * _PIO2_1T
+    z = r * r
+    ps = _S[7]
+    for i in range(6, -1, -1):
+        ps = ps * z + _S[i]
+    sr = r + r * z * ps
+    pc = _C[8]
+    for i in range(7, -1, -1):
+        pc = pc * z + _C[i]
+    cr = 1.0 + z * pc
+    q = int(n)
+    odd = (q & 1) == 1
+    sv = cr if odd else sr
+    cv = sr if odd else cr
+    sgn_s = -1.0 if (q & 2) else 1.0
+    sgn_c = -1.0 if ((q + 1) & 2) else 1.0
+    return sgn_s * sv, sgn_c * cv
+
+
+@njit(cache=True, inline="always")
+def _near(x, y, tol):
+    """True when x and y (each known to within tol/4) are too close to order for sure;
+    never with tol = 0 (exact values)."""
+    return abs(x - y) < tol
+
+
+@njit(cache=True, inline="always")
+def _cover_line_buckets(tau, s, e, nf, k, theta, b, half_ty, tl, th, amin, bmax, y_ref,
+                        inv_w, cd, sd, err0, err_step, err_abs):
+    """Phase of the covering crossing of one line, as :func:`_cover_line_on_demand`, with
+    O(1) work per crossing and no sine per crossing. Returns ``(phase, sure)``.
+
+    Why it is the same answer: the kept intervals [a, b] = [y - h, y + h] (floats) all
+    meet [tl, th], so their union contains [tl, th] exactly when, taken in y order (a and
+    b are monotone in y), the first has a <= tl, each starts at or before the largest end
+    so far, and the largest end reaches th: the union kernel's final test. Points go in
+    buckets of y of width ``1/inv_w`` < 2h (two points of one bucket always chain, so
+    only a bucket's smallest a, ``amin``, and largest b, ``bmax``, matter); ``reach`` is
+    the largest b of the part chained to tl and grows bucket by bucket.
+
+    y: with ``nf`` = 1 or 2 (the crossings are ``nf`` progressions of step 2π, see
+    sweep._families), by a rotation by k 2π (``cd``, ``sd``) from each family's first
+    crossing (seeds and rotation from :func:`_sincos`); its error after j steps is at
+    most b (err0 + j err_step) + err_abs (length), every deciding comparison is checked
+    against 4x that (min/max updates need no check: a min of values each within the
+    bound is within it), and ``sure`` is False when one falls inside: the caller then
+    reruns the line with :func:`_cover_line_on_demand`. When ``sure``, each comparison
+    decided as it would on the exact values, so the covering crossing is the same one.
+    With ``nf = 0``, one libm sine per crossing (the union kernel's own y, tolerance 0).
+    """
+    nb = amin.shape[0]
+    for i in range(nb):
+        amin[i] = _INF
+        bmax[i] = -_INF
+    s_a = c_a = s_b = c_b = 0.0  # (sin, cos) of the next crossing of families 0 and 1
+    if nf > 0 and s < e:
+        s_a, c_a = _sincos(k * tau[s] + theta)
+    if nf > 1 and s + 1 < e:
+        s_b, c_b = _sincos(k * tau[s + 1] + theta)
+    tol = 0.0
+    reach = tl  # largest b of the part of the union chained to tl (tl itself at first)
+    top = -1  # highest bucket in that part
+    for c in range(s, e):
+        if nf > 0:
+            sv = s_a
+            cv = c_a
+            s_a = sv * cd + cv * sd
+            c_a = cv * cd - sv * sd
+            if nf > 1:  # the families alternate: swap so that s_a is always the next one
+                s_a, s_b = s_b, s_a
+                c_a, c_b = c_b, c_a
+            y = b * sv
+            tol = 4.0 * (b * (err0 + (c - s) * err_step) + err_abs)  # c - s >= the step j
+        else:
+            y = b * np.sin(k * tau[c] + theta)
+        a = y - half_ty
+        bb = y + half_ty
+        if bb < tl + tol or a > th - tol:  # rare: outside [tl, th] or close to its ends
+            if _near(bb, tl, tol) or _near(a, th, tol):
+                return _INF, False
+            if bb < tl or a > th:
+                continue
+        q = int(np.floor((y - y_ref) * inv_w))
+        if q < 0 or q >= nb:
+            return _INF, False
+        amin[q] = min(amin[q], a)
+        bmax[q] = max(bmax[q], bb)
+        if a > reach - tol:
+            if a > reach + tol:
+                continue  # not (yet) connected to the part of the union that starts at tl
+            return _INF, False
+        reach = max(reach, bmax[q])  # the whole bucket chains with this point
+        if q > top:
+            top = q
+        j = top + 1
+        while j < nb:  # absorb the next buckets while they chain (an empty one is skipped)
+            aj = amin[j]
+            if aj != _INF:
+                if _near(aj, reach, tol):
+                    return _INF, False
+                if aj > reach:
+                    break
+                reach = max(reach, bmax[j])
+                top = j
+            j += 1
+        if _near(reach, th, tol):
+            return _INF, False
+        if reach >= th:
+            return tau[c], True
+    return _INF, True
+
+
+@njit(cache=True)
+def paper_on_demand(tau, line_of, n_lines, families, dev_tau, k_arr, theta_arr, b, half_ty,
+                    lo_b, hi_b):
+    """Paper criterion for many (k, θ) sharing the crossing phases ``tau`` (sorted per
+    line, offsets ``line_of``): y is computed at each crossing when it is needed and
+    each line stops at its covering crossing, so the cost does not grow with t_max once
+    the path covers, and memory per evaluation is O(1) (one scratch buffer reused).
+
+    ``families[li]`` (1 or 2) says that line li's crossings are that many arithmetic
+    progressions of step 2 pi (to within ``dev_tau``, phase); such a line gets y by a
+    rotation recurrence checked against its error bound (:func:`_cover_line_buckets`),
+    and is rerun with one sine per crossing (:func:`_cover_line_on_demand`) whenever a
+    comparison falls within the bound; ``families[li] = 0`` always uses the sines.
+    Gives the same phases as the full-matrix kernel it replaced (the answer is a
+    crossing phase; tested bit for bit); an uncovered line ends the evaluation (inf),
+    and the line found uncovered last is tried first in the next evaluation (the
+    answer, a max over lines that stops at inf, does not depend on the order)."""
+    n = k_arr.shape[0]
+    out = np.empty(n)
+    tl = lo_b + half_ty
+    th = hi_b - half_ty
+    longest = 0
+    for li in range(n_lines):
+        if line_of[li + 1] - line_of[li] > longest:
+            longest = line_of[li + 1] - line_of[li]
+    starts = np.empty(longest + 1)
+    ends = np.empty(longest + 1)
+    two_pi = 2.0 * np.pi
+    eps = 2.0 ** -52
+    tau_max = 0.0
+    for i in range(tau.shape[0]):
+        if abs(tau[i]) > tau_max:
+            tau_max = abs(tau[i])
+    err_abs = 4.0 * eps * (b + half_ty + abs(lo_b) + abs(hi_b))
+    # y buckets narrower than 2h by a margin far above rounding, spanning the kept y
+    w = 2.0 * half_ty * (1.0 - 1e-6)
+    inv_w = 1.0 / w
+    y_ref = tl - half_ty - 1e-3 * w
+    span = (th + half_ty + 1e-3 * w - y_ref) * inv_w
+    nb = int(np.floor(span)) + 1 if span < _MAX_BUCKETS else 0  # 0: sines and unions only
+    amin = np.empty(max(nb, 1))
+    bmax = np.empty(max(nb, 1))
+    first = 0
+    for p in range(n):
+        if tl >= th:  # the boundary values alone meet the gap test (see sweep.py)
+            out[p] = 0.0
+            continue
+        k = k_arr[p]
+        theta = theta_arr[p]
+        delta = k * two_pi
+        sd, cd = _sincos(delta)
+        # error of the seeds and of the rotation (_sincos), angle rounding, tau's
+        # deviation from exact progressions: see _cover_line_buckets
+        err0 = SINCOS_ERR + k * dev_tau + 4.0 * eps * (k * tau_max + abs(theta) + 1.0)
+        err_step = 2.0 * SINCOS_ERR + 4.0 * eps + 2.0 * eps * delta
+        rotate = k * tau_max + abs(theta) + delta < 1e6  # _sincos's range
+        worst = 0.0
+        for i in range(n_lines):
+            li = first if i == 0 else (i - 1 if i <= first else i)
+            s = line_of[li]
+            e = line_of[li + 1]
+            t = _INF
+            sure = False
+            if nb > 0:
+                t, sure = _cover_line_buckets(tau, s, e, families[li] if rotate else 0, k,
+                                              theta, b, half_ty, tl, th, amin, bmax, y_ref,
+                                              inv_w, cd, sd, err0, err_step, err_abs)
+            if not sure:
+                t = _cover_line_on_demand(tau, s, e, k, theta, b, half_ty, tl, th, starts,
+                                          ends)
+            if t > worst:
+                worst = t
+            if worst == _INF:
+                first = li
+                break
+        out[p] = worst
+    return out
