@@ -12,7 +12,7 @@ from numba import njit
 _INF = np.inf
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _cover_line_on_demand(tau, s, e, k, theta, b, half_ty, tl, th, starts, ends):
     """Phase of the crossing of one line (crossings ``tau[s:e]``, time order) after which
     the intervals [y - half_ty, y + half_ty], y = b sin(k tau + theta) computed crossing by
@@ -98,109 +98,54 @@ def _near(x, y, tol):
     return abs(x - y) < tol
 
 
-@njit(cache=True, inline="always")
-def _cover_line_buckets(tau, s, e, nf, k, theta, b, half_ty, tl, th, amin, bmax, y_ref,
-                        inv_w, cd, sd, err0, err_step, err_abs):
-    """Phase of the covering crossing of one line, as :func:`_cover_line_on_demand`, with
-    O(1) work per crossing and no sine per crossing. Returns ``(phase, sure)``.
-
-    Why it is the same answer: the kept intervals [a, b] = [y - h, y + h] (floats) all
-    meet [tl, th], so their union contains [tl, th] exactly when, taken in y order (a and
-    b are monotone in y), the first has a <= tl, each starts at or before the largest end
-    so far, and the largest end reaches th: the union kernel's final test. Points go in
-    buckets of y of width ``1/inv_w`` < 2h (two points of one bucket always chain, so
-    only a bucket's smallest a, ``amin``, and largest b, ``bmax``, matter); ``reach`` is
-    the largest b of the part chained to tl and grows bucket by bucket.
-
-    y: with ``nf`` = 1 or 2 (the crossings are ``nf`` progressions of step 2π, see
-    sweep._families), by a rotation by k 2π (``cd``, ``sd``) from each family's first
-    crossing (seeds and rotation from :func:`_sincos`); its error after j steps is at
-    most b (err0 + j err_step) + err_abs (length), every deciding comparison is checked
-    against 4x that (min/max updates need no check: a min of values each within the
-    bound is within it), and ``sure`` is False when one falls inside: the caller then
-    reruns the line with :func:`_cover_line_on_demand`. When ``sure``, each comparison
-    decided as it would on the exact values, so the covering crossing is the same one.
-    With ``nf = 0``, one libm sine per crossing (the union kernel's own y, tolerance 0).
-    """
-    nb = amin.shape[0]
-    for i in range(nb):
-        amin[i] = _INF
-        bmax[i] = -_INF
-    s_a = c_a = s_b = c_b = 0.0  # (sin, cos) of the next crossing of families 0 and 1
-    if nf > 0 and s < e:
-        s_a, c_a = _sincos(k * tau[s] + theta)
-    if nf > 1 and s + 1 < e:
-        s_b, c_b = _sincos(k * tau[s + 1] + theta)
-    tol = 0.0
-    reach = tl  # largest b of the part of the union chained to tl (tl itself at first)
-    top = -1  # highest bucket in that part
-    for c in range(s, e):
-        if nf > 0:
-            sv = s_a
-            cv = c_a
-            s_a = sv * cd + cv * sd
-            c_a = cv * cd - sv * sd
-            if nf > 1:  # the families alternate: swap so that s_a is always the next one
-                s_a, s_b = s_b, s_a
-                c_a, c_b = c_b, c_a
-            y = b * sv
-            tol = 4.0 * (b * (err0 + (c - s) * err_step) + err_abs)  # c - s >= the step j
-        else:
-            y = b * np.sin(k * tau[c] + theta)
-        a = y - half_ty
-        bb = y + half_ty
-        if bb < tl + tol or a > th - tol:  # rare: outside [tl, th] or close to its ends
-            if _near(bb, tl, tol) or _near(a, th, tol):
-                return _INF, False
-            if bb < tl or a > th:
-                continue
-        q = int(np.floor((y - y_ref) * inv_w))
-        if q < 0 or q >= nb:
-            return _INF, False
-        amin[q] = min(amin[q], a)
-        bmax[q] = max(bmax[q], bb)
-        if a > reach - tol:
-            if a > reach + tol:
-                continue  # not (yet) connected to the part of the union that starts at tl
-            return _INF, False
-        reach = max(reach, bmax[q])  # the whole bucket chains with this point
-        if q > top:
-            top = q
-        j = top + 1
-        while j < nb:  # absorb the next buckets while they chain (an empty one is skipped)
-            aj = amin[j]
-            if aj != _INF:
-                if _near(aj, reach, tol):
-                    return _INF, False
-                if aj > reach:
-                    break
-                reach = max(reach, bmax[j])
-                top = j
-            j += 1
-        if _near(reach, th, tol):
-            return _INF, False
-        if reach >= th:
-            return tau[c], True
-    return _INF, True
-
-
 @njit(cache=True)
 def paper_on_demand(tau, line_of, n_lines, families, dev_tau, k_arr, theta_arr, b, half_ty,
                     lo_b, hi_b):
     """Paper criterion for many (k, θ) sharing the crossing phases ``tau`` (sorted per
     line, offsets ``line_of``): y is computed at each crossing when it is needed and
     each line stops at its covering crossing, so the cost does not grow with t_max once
-    the path covers, and memory per evaluation is O(1) (one scratch buffer reused).
+    the path covers, and memory per evaluation is O(1) (scratch buffers reused).
 
     ``families[li]`` (1 or 2) says that line li's crossings are that many arithmetic
     progressions of step 2 pi (to within ``dev_tau``, phase); such a line gets y by a
-    rotation recurrence checked against its error bound (:func:`_cover_line_buckets`),
-    and is rerun with one sine per crossing (:func:`_cover_line_on_demand`) whenever a
+    rotation recurrence checked against its error bound (the bucket test below), and is
+    rerun with one sine per crossing (:func:`_cover_line_on_demand`) whenever a
     comparison falls within the bound; ``families[li] = 0`` always uses the sines.
     Gives the same phases as the full-matrix kernel it replaced (the answer is a
-    crossing phase; tested bit for bit); an uncovered line ends the evaluation (inf),
-    and the line found uncovered last is tried first in the next evaluation (the
-    answer, a max over lines that stops at inf, does not depend on the order)."""
+    crossing phase; tested bit for bit); an uncovered line ends the evaluation (inf).
+
+    The bucket test of one line, O(1) work per crossing and no sine per crossing. Why it
+    is the same answer: the kept intervals [a, b] = [y - h, y + h] (floats) all meet
+    [tl, th], so their union contains [tl, th] exactly when, taken in y order (a and b
+    are monotone in y), the first has a <= tl, each starts at or before the largest end
+    so far, and the largest end reaches th: the union kernel's final test. Points go in
+    buckets of y of width ``w`` < 2h (two points of one bucket always chain, so only a
+    bucket's smallest a, ``amin``, and largest b, ``bmax``, matter); ``reach`` is the
+    largest b of the part chained to tl, ``top`` its highest bucket.
+
+    y: with ``nf`` = 1 or 2 (the crossings are ``nf`` progressions of step 2π, see
+    sweep._families), by a rotation by k 2π (``cd``, ``sd``) from each family's first
+    crossing (seeds and rotation from :func:`_sincos`); its error after j steps is at
+    most b (err0 + j err_step) + err_abs (length), every deciding comparison is checked
+    against ``tol``, 4x that (min/max updates need no check: a min of values each within
+    the bound is within it; a larger tol is as rigorous), and the line is not ``sure``
+    when one falls inside: it is rerun with libm sines. When ``sure``, each comparison
+    decided as it would on the exact values, so the covering crossing is the same one.
+    With ``nf = 0``, one libm sine per crossing (the union kernel's own y, tolerance 0).
+
+    Where the time goes, and the order of work. The answer is the max over lines, so a
+    line only needs its own covering crossing when that is after the max so far,
+    ``t_skip``. Its crossings before ``t_skip`` (phase 1) only fill the buckets, a chunk
+    at a time with one chain over the buckets after each chunk (the union only grows:
+    once it covers, the covering crossing is before ``t_skip`` and the line is done);
+    no data-dependent branch per crossing. The crossings after (phase 2) extend
+    ``reach`` one at a time from the last chain and stop at the covering one. Lines with
+    the fewest crossings go first (on a Lissajous path the boundary lines x = ±A,
+    touched once per period, usually cover last), and a line found uncovered is moved
+    to the front for the next evaluations; the answer, a max over lines that stops at
+    inf, does not depend on the order. Everything is in this one function: a call, or
+    numba's inlining, of a helper taking arrays costs two atomic reference counts per
+    array, which were a third of the time."""
     n = k_arr.shape[0]
     out = np.empty(n)
     tl = lo_b + half_ty
@@ -226,7 +171,8 @@ def paper_on_demand(tau, line_of, n_lines, families, dev_tau, k_arr, theta_arr, 
     nb = int(np.floor(span)) + 1 if span < _MAX_BUCKETS else 0  # 0: sines and unions only
     amin = np.empty(max(nb, 1))
     bmax = np.empty(max(nb, 1))
-    first = 0
+    chunk = max(nb, 4)  # a chain costs nb steps: one per chunk of >= nb crossings
+    order = np.argsort(line_of[1:n_lines + 1] - line_of[:n_lines], kind="mergesort")
     for p in range(n):
         if tl >= th:  # the boundary values alone meet the gap test (see sweep.py)
             out[p] = 0.0
@@ -236,28 +182,149 @@ def paper_on_demand(tau, line_of, n_lines, families, dev_tau, k_arr, theta_arr, 
         delta = k * two_pi
         sd, cd = _sincos(delta)
         # error of the seeds and of the rotation (_sincos), angle rounding, tau's
-        # deviation from exact progressions: see _cover_line_buckets
+        # deviation from exact progressions: see above
         err0 = SINCOS_ERR + k * dev_tau + 4.0 * eps * (k * tau_max + abs(theta) + 1.0)
         err_step = 2.0 * SINCOS_ERR + 4.0 * eps + 2.0 * eps * delta
         rotate = k * tau_max + abs(theta) + delta < 1e6  # _sincos's range
-        worst = 0.0
+        worst = 0.0  # the max over the lines so far: t_skip of the next line
         for i in range(n_lines):
-            li = first if i == 0 else (i - 1 if i <= first else i)
+            li = order[i]
             s = line_of[li]
             e = line_of[li + 1]
+            nf = families[li] if rotate else 0
             t = _INF
-            sure = False
-            if nb > 0:
-                t, sure = _cover_line_buckets(tau, s, e, families[li] if rotate else 0, k,
-                                              theta, b, half_ty, tl, th, amin, bmax, y_ref,
-                                              inv_w, cd, sd, err0, err_step, err_abs)
+            sure = nb > 0
+            if sure:  # the bucket test (see above): t, and sure = no comparison too close
+                for j in range(nb):
+                    amin[j] = _INF
+                    bmax[j] = -_INF
+                s_a = c_a = s_b = c_b = 0.0  # (sin, cos) of the next crossing, families 0, 1
+                if nf > 0 and s < e:
+                    s_a, c_a = _sincos(k * tau[s] + theta)
+                if nf > 1 and s + 1 < e:
+                    s_b, c_b = _sincos(k * tau[s + 1] + theta)
+                reach = tl  # tl itself while nothing is chained
+                top = -1
+                done = False
+                tol = 0.0
+                c = s
+                while c < e and tau[c] < worst:  # phase 1, a chunk at a time
+                    c_end = min(c + chunk, e)
+                    if nf > 0:  # the bound at the chunk's last crossing, the largest
+                        tol = 4.0 * (b * (err0 + (c_end - 1 - s) * err_step) + err_abs)
+                    lo_cut = tl + tol
+                    hi_cut = th - tol
+                    while c < c_end and tau[c] < worst:
+                        if nf > 0:
+                            sv = s_a
+                            cv = c_a
+                            s_a = sv * cd + cv * sd
+                            c_a = cv * cd - sv * sd
+                            if nf > 1:  # the families alternate: s_a is always the next
+                                s_a, s_b = s_b, s_a
+                                c_a, c_b = c_b, c_a
+                            y = b * sv
+                        else:
+                            y = b * np.sin(k * tau[c] + theta)
+                        c += 1
+                        a = y - half_ty
+                        bb = y + half_ty
+                        if bb < lo_cut or a > hi_cut:  # rare: outside [tl, th] or near its ends
+                            if _near(bb, tl, tol) or _near(a, th, tol):
+                                sure = False
+                                break
+                            if bb < tl or a > th:
+                                continue
+                        q = int(np.floor((y - y_ref) * inv_w))
+                        if q < 0 or q >= nb:
+                            sure = False
+                            break
+                        amin[q] = min(amin[q], a)
+                        bmax[q] = max(bmax[q], bb)
+                    if not sure:
+                        break
+                    reach = tl  # the chain of the buckets as they are
+                    top = -1
+                    for j in range(nb):
+                        aj = amin[j]
+                        if aj != _INF:  # an empty bucket is skipped
+                            if _near(aj, reach, tol):
+                                sure = False
+                                break
+                            if aj > reach:
+                                break
+                            reach = max(reach, bmax[j])
+                            top = j
+                    if not sure or _near(reach, th, tol):
+                        sure = False
+                        break
+                    if reach >= th:  # covered before t_skip: any t <= worst will do
+                        t = tau[c - 1]
+                        done = True
+                        break
+                while sure and not done and c < e:  # phase 2, crossing by crossing
+                    if nf > 0:
+                        sv = s_a
+                        cv = c_a
+                        s_a = sv * cd + cv * sd
+                        c_a = cv * cd - sv * sd
+                        if nf > 1:
+                            s_a, s_b = s_b, s_a
+                            c_a, c_b = c_b, c_a
+                        y = b * sv
+                        tol = 4.0 * (b * (err0 + (c - s) * err_step) + err_abs)  # c - s >= j
+                    else:
+                        y = b * np.sin(k * tau[c] + theta)
+                    c += 1
+                    a = y - half_ty
+                    bb = y + half_ty
+                    if bb < tl + tol or a > th - tol:
+                        if _near(bb, tl, tol) or _near(a, th, tol):
+                            sure = False
+                            break
+                        if bb < tl or a > th:
+                            continue
+                    q = int(np.floor((y - y_ref) * inv_w))
+                    if q < 0 or q >= nb:
+                        sure = False
+                        break
+                    amin[q] = min(amin[q], a)
+                    bmax[q] = max(bmax[q], bb)
+                    if a > reach - tol:
+                        if a > reach + tol:
+                            continue  # not (yet) connected to the part chained to tl
+                        sure = False
+                        break
+                    reach = max(reach, bmax[q])  # the whole bucket chains with this point
+                    if q > top:
+                        top = q
+                    j = top + 1
+                    while j < nb:  # absorb the next buckets while they chain (skip empty)
+                        aj = amin[j]
+                        if aj != _INF:
+                            if _near(aj, reach, tol):
+                                sure = False
+                                break
+                            if aj > reach:
+                                break
+                            reach = max(reach, bmax[j])
+                            top = j
+                        j += 1
+                    if not sure or _near(reach, th, tol):
+                        sure = False
+                        break
+                    if reach >= th:
+                        t = tau[c - 1]
+                        break
             if not sure:
                 t = _cover_line_on_demand(tau, s, e, k, theta, b, half_ty, tl, th, starts,
                                           ends)
             if t > worst:
                 worst = t
             if worst == _INF:
-                first = li
+                for r in range(i, 0, -1):  # move li to the front
+                    order[r] = order[r - 1]
+                order[0] = li
                 break
         out[p] = worst
     return out
