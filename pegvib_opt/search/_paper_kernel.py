@@ -58,11 +58,12 @@ def _cover_line_on_demand(tau, s, e, k, theta, b, half_ty, tl, th, starts, ends)
 _PIO2_1 = 1.57079632673412561417e+00  # first 33 bits of pi/2 (fdlibm)
 _PIO2_1T = 6.07710050650619224932e-11  # pi/2 - _PIO2_1
 _TWO_OVER_PI = 6.36619772367581382433e-01
-# Taylor coefficients of sin and cos (to x^17 and x^18: truncation < 1e-17 on |r| <= pi/4)
+# Taylor coefficients of sin and cos (to x^15 and x^16: truncation < 5e-17 on |r| <= pi/4,
+# (pi/4)^17/17! and (pi/4)^18/18!, far inside SINCOS_ERR)
 _S = (-1.0 / 6, 1.0 / 120, -1.0 / 5040, 1.0 / 362880, -1.0 / 39916800, 1.0 / 6227020800,
-      -1.0 / 1307674368000, 1.0 / 355687428096000)
+      -1.0 / 1307674368000)
 _C = (-0.5, 1.0 / 24, -1.0 / 720, 1.0 / 40320, -1.0 / 3628800, 1.0 / 479001600,
-      -1.0 / 87178291200, 1.0 / 20922789888000, -1.0 / 6402373705728000)
+      -1.0 / 87178291200, 1.0 / 20922789888000)
 SINCOS_ERR = 8.0 * 2.0 ** -52  # bound on |error| of _sincos for |x| < 2**20 (with margin)
 _MAX_BUCKETS = 512  # more y buckets per line than this (U >> T): sines and unions only
 
@@ -74,12 +75,12 @@ def _sincos(x):
     n = np.floor(x * _TWO_OVER_PI + 0.5)
     r = (x - n * _PIO2_1) - n * _PIO2_1T
     z = r * r
-    ps = _S[7]
-    for i in range(6, -1, -1):
+    ps = _S[6]
+    for i in range(5, -1, -1):
         ps = ps * z + _S[i]
     sr = r + r * z * ps
-    pc = _C[8]
-    for i in range(7, -1, -1):
+    pc = _C[7]
+    for i in range(6, -1, -1):
         pc = pc * z + _C[i]
     cr = 1.0 + z * pc
     q = int(n)
