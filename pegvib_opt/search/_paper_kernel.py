@@ -140,7 +140,8 @@ def paper_on_demand(tau, line_of, n_lines, families, dev_tau, k_arr, theta_arr, 
     at a time with one chain over the buckets after each chunk (the union only grows:
     once it covers, the covering crossing is before ``t_skip`` and the line is done);
     no data-dependent branch per crossing. The crossings after (phase 2) extend
-    ``reach`` one at a time from the last chain and stop at the covering one. Lines with
+    ``reach`` one at a time from the last chain and stop at the covering one. ``t_skip``
+    starts at ``t_lb``, a lower bound of every answer (below), not at 0. Lines with
     the fewest crossings go first (on a Lissajous path the boundary lines x = ±A,
     touched once per period, usually cover last), and a line found uncovered is moved
     to the front for the next evaluations; the answer, a max over lines that stops at
@@ -174,6 +175,16 @@ def paper_on_demand(tau, line_of, n_lines, families, dev_tau, k_arr, theta_arr, 
     bmax = np.empty(max(nb, 1))
     chunk = max(nb, 4)  # a chain costs nb steps: one per chunk of >= nb crossings
     order = np.argsort(line_of[1:n_lines + 1] - line_of[:n_lines], kind="mergesort")
+    # no line covers before its m-th crossing: m intervals, each at most len_max long
+    # (2h and the rounding of y -/+ h), are needed for th - tl; so the answer is at least
+    # t_lb and crossings before it need no test (phase 1 from the first line on)
+    t_lb = 0.0
+    if tl < th:
+        len_max = 2.0 * half_ty + 4.0 * eps * (b + half_ty)
+        m_min = int(np.ceil((th - tl) / len_max * (1.0 - 1e-9)))
+        for li in range(n_lines):
+            if m_min >= 1 and line_of[li + 1] - line_of[li] >= m_min:
+                t_lb = max(t_lb, tau[line_of[li] + m_min - 1])
     for p in range(n):
         if tl >= th:  # the boundary values alone meet the gap test (see sweep.py)
             out[p] = 0.0
@@ -187,7 +198,9 @@ def paper_on_demand(tau, line_of, n_lines, families, dev_tau, k_arr, theta_arr, 
         err0 = SINCOS_ERR + k * dev_tau + 4.0 * eps * (k * tau_max + abs(theta) + 1.0)
         err_step = 2.0 * SINCOS_ERR + 4.0 * eps + 2.0 * eps * delta
         rotate = k * tau_max + abs(theta) + delta < 1e6  # _sincos's range
-        worst = 0.0  # the max over the lines so far: t_skip of the next line
+        # the max over the lines so far, t_skip of the next line: t_lb at first (the
+        # line that sets t_lb covers at or after it, so the max is a line's phase)
+        worst = t_lb
         for i in range(n_lines):
             li = order[i]
             s = line_of[li]

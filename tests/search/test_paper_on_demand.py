@@ -131,3 +131,23 @@ def test_crossing_families_are_found_and_irregular_lines_refused():
     bent = tau.copy()
     bent[off[2] + 5] += 1e-6  # no longer an exact progression: that line gets sines
     assert _families(bent, off, nl)[0].tolist() == [1, 2, 0, 2, 1]
+
+
+@pytest.mark.parametrize("ratio", [0.6, 1.0, 1.2, 1.6, 2.0, 3.0, 2.0 + 1e-12, 3.0 - 1e-12, 2.5])
+def test_bit_identical_near_the_kernels_lower_bound(ratio):
+    # th - tl = ratio x 2h: the kernel's lower bound on the answer (no line covers before
+    # its m-th crossing, m = ceil(ratio)) is reached (ratio 0.6, 1.2: some answers equal
+    # it) or is at its edge (whole ratios, both sides of one)
+    rng = np.random.default_rng(int(ratio * 1000))
+    tx = ty = 3e-3
+    tol = ToleranceBox(tx, ty)
+    k = rng.uniform(0.2, 3.0, 200)
+    k[:4] = [1.0, 0.5, 2.0, 1.5]
+    th = rng.uniform(-math.pi, 2 * math.pi, 200)
+    for reading in READINGS:
+        # uncertainty reading: th - tl = 2B; path reading: th - tl = 2B - ty
+        b = ratio * ty / 2 if reading.boundary == "uncertainty" else (ratio + 1) * ty / 2
+        path = LissajousPath(2.5 * tx, b, 4.0, 1.0)
+        got = paper_sweep_time_map(path, tol, k, th, t_max_s=20.0, reading=reading)
+        want = _oracle(path, tol, k, th, 20.0, reading)
+        assert np.array_equal(got, want), (reading, np.nonzero(got != want))
