@@ -173,7 +173,10 @@ def paper_on_demand(tau, line_of, n_lines, families, dev_tau, k_arr, theta_arr, 
     nb = int(np.floor(span)) + 1 if span < _MAX_BUCKETS else 0  # 0: sines and unions only
     amin = np.empty(max(nb, 1))
     bmax = np.empty(max(nb, 1))
-    chunk = max(nb, 4)  # a chain costs nb steps: one per chunk of >= nb crossings
+    # one chain (nb steps and a few unpredictable branches) per chunk of crossings; a
+    # line covered before t_skip reads half a chunk too many on average: 8 is the best
+    # measured for a few buckets
+    chunk = max(2 * nb, 8)
     order = np.argsort(line_of[1:n_lines + 1] - line_of[:n_lines], kind="mergesort")
     # no line covers before its m-th crossing: m intervals, each at most len_max long
     # (2h and the rounding of y -/+ h), are needed for th - tl; so the answer is at least
