@@ -139,7 +139,7 @@ def paper_on_demand(tau, line_of, n_lines, families, dev_tau, k_arr, theta_arr, 
     ``t_skip``. Its crossings before ``t_skip`` (phase 1) only fill the buckets, a chunk
     at a time with one chain over the buckets after each chunk (the union only grows:
     once it covers, the covering crossing is before ``t_skip`` and the line is done);
-    no data-dependent branch per crossing. The crossings after (phase 2) extend
+    no unpredictable branch per crossing. The crossings after (phase 2) extend
     ``reach`` one at a time from the last chain and stop at the covering one. ``t_skip``
     starts at ``t_lb``, a lower bound of every answer (below), not at 0. Lines with
     the fewest crossings go first (on a Lissajous path the boundary lines x = ±A,
