@@ -151,3 +151,17 @@ def test_bit_identical_near_the_kernels_lower_bound(ratio):
         got = paper_sweep_time_map(path, tol, k, th, t_max_s=20.0, reading=reading)
         want = _oracle(path, tol, k, th, 20.0, reading)
         assert np.array_equal(got, want), (reading, np.nonzero(got != want))
+
+
+@pytest.mark.parametrize("ratio", [10.0, 25.0, 60.0])
+def test_bit_identical_with_many_buckets(ratio):
+    # B / h up to 60: tens of y buckets per line, phase-1 chunks of 2 x buckets crossings
+    rng = np.random.default_rng(int(ratio))
+    tol = ToleranceBox(2e-3, 2e-3)
+    path = LissajousPath(3e-3, ratio * 1e-3, 20.0, 1.0)
+    k, th = rng.uniform(0.2, 3.0, 100), rng.uniform(-math.pi, 2 * math.pi, 100)
+    for reading in READINGS:
+        got = paper_sweep_time_map(path, tol, k, th, t_max_s=60.0, reading=reading)
+        want = _oracle(path, tol, k, th, 60.0, reading)
+        assert np.array_equal(got, want), (reading, np.nonzero(got != want))
+        assert 0.0 < np.isfinite(got).mean()
