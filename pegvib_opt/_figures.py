@@ -136,9 +136,9 @@ def figure_is_current(out_dir: str | Path, stem: str, data_key: Any) -> bool:
         return False
     if rec.get("key") != _figure_key(stem, data_key):
         return False
+    sha, fps = rec.get("sha256", {}), rec.get("stat", {})
     for ext in _EXTS:
-        p = out / f"{stem}.{ext}"
-        if not p.is_file() or _io.sha256(p) != rec.get("sha256", {}).get(ext):
+        if not _io.unchanged(out / f"{stem}.{ext}", sha.get(ext), fps.get(ext)):
             return False
     for ext in _EXTS:
         _io.record(out / f"{stem}.{ext}")
@@ -218,7 +218,8 @@ def save_figure(fig, out_dir: str | Path, stem: str, *, data_key: Any = None) ->
     _close(fig)
     if data_key is not None:
         rec = {"key": _figure_key(stem, data_key),
-               "sha256": {ext: _io.sha256(p) for ext, p in zip(_EXTS, paths, strict=True)}}
+               "sha256": {ext: _io.sha256(p) for ext, p in zip(_EXTS, paths, strict=True)},
+               "stat": {ext: _io.fingerprint(p) for ext, p in zip(_EXTS, paths, strict=True)}}
         kp = _key_path(out, stem)
         kp.parent.mkdir(exist_ok=True)
         _io.atomic_write(kp, lambda tmp: tmp.write_text(json.dumps(rec)))

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 __all__ = ["atomic_write", "record", "start_recording", "recorded", "sha256", "write_manifest",
-           "verify", "extras", "remove_temporaries", "unrecord", "write_text", "MANIFEST", "STATE_SUFFIXES"]
+           "verify", "extras", "remove_temporaries", "fingerprint", "unchanged", "unrecord", "write_text", "MANIFEST", "STATE_SUFFIXES"]
 
 MANIFEST = "manifest.json"
 #: files that hold resumable state rather than results (listed, not checksummed)
@@ -29,7 +29,7 @@ _TMP_SUFFIX = ".partial"
 _umask = os.umask(0)
 os.umask(_umask)
 _recorded: dict[str, Path] | None = None
-_sha_cache: dict[tuple[str, int, int], str] = {}
+_sha_cache: dict[tuple[str, int, int, int, int], str] = {}
 
 
 def atomic_write(path: str | Path, write: Callable[[Path], Any]) -> Path:
@@ -83,10 +83,10 @@ def recorded() -> list[Path]:
 
 
 def sha256(path: str | Path) -> str:
-    """SHA-256 of a file (memoised on path, size and modification time)."""
+    """SHA-256 of a file (memoised on its path and :func:`fingerprint`)."""
     p = Path(path)
     st = p.stat()
-    k = (str(p.resolve()), st.st_size, st.st_mtime_ns)
+    k = (str(p.resolve()), st.st_size, st.st_mtime_ns, st.st_ctime_ns, st.st_ino)
     got = _sha_cache.get(k)
     if got is None:
         h = hashlib.sha256()
@@ -95,6 +95,32 @@ def sha256(path: str | Path) -> str:
                 h.update(block)
         got = _sha_cache[k] = h.hexdigest()
     return got
+
+
+def fingerprint(path: str | Path) -> list[int]:
+    """Size, modification and change times (ns) and inode of a file: any write to it,
+    rename onto it or copy of it changes one of them (the kernel sets the change time
+    on every write; it cannot be set back)."""
+    st = os.stat(path)
+    return [st.st_size, st.st_mtime_ns, st.st_ctime_ns, st.st_ino]
+
+
+def unchanged(path: str | Path, sha: str | None, fp: list[int] | None = None) -> bool:
+    """Whether ``path`` still holds the content whose SHA-256 is ``sha``: known without
+    reading it when its :func:`fingerprint` is ``fp`` (recorded right after it was
+    written), else by hashing it. A warm rerun checks its tables and figures this way;
+    :func:`verify` always hashes."""
+    p = Path(path)
+    try:
+        st = p.stat()
+    except OSError:
+        return False
+    if sha is None:
+        return False
+    if fp is not None and [st.st_size, st.st_mtime_ns, st.st_ctime_ns, st.st_ino] == list(fp):
+        _sha_cache[(str(p.resolve()), *fp)] = sha  # for the manifest
+        return True
+    return sha256(p) == sha
 
 
 def remove_temporaries(out_dir: str | Path) -> int:

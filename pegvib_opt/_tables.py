@@ -74,7 +74,8 @@ def _current(out: Path, stem: str, k: str, paths: list[Path]) -> bool:
         return False
     if rec.get("key") != k:
         return False
-    return all(p.is_file() and _io.sha256(p) == rec.get("sha256", {}).get(p.name) for p in paths)
+    sha, fps = rec.get("sha256", {}), rec.get("stat", {})
+    return all(_io.unchanged(p, sha.get(p.name), fps.get(p.name)) for p in paths)
 
 
 def write_csv(df: pd.DataFrame, out_dir: str | Path, stem: str, *, markdown: bool = False) -> Path:
@@ -97,7 +98,8 @@ def write_csv(df: pd.DataFrame, out_dir: str | Path, stem: str, *, markdown: boo
         _io.write_text(paths[1], df.to_markdown(index=False, floatfmt=".6g") + "\n")
     side = out / ".tables" / f"{stem}.json"
     side.parent.mkdir(exist_ok=True)
-    rec = {"key": k, "sha256": {p.name: _io.sha256(p) for p in paths}}
+    rec = {"key": k, "sha256": {p.name: _io.sha256(p) for p in paths},
+           "stat": {p.name: _io.fingerprint(p) for p in paths}}
     _io.atomic_write(side, lambda tmp: tmp.write_text(json.dumps(rec)))
     _io.unrecord(side)
     return path

@@ -91,6 +91,8 @@ def _instrumented_warm_run(config: Path, out: Path) -> tuple[float, _Timer]:
     identity.key = timer.wrap("hash keys", identity.key)
     identity.digest = timer.wrap("hash keys", identity.digest)
     _io.sha256 = timer.wrap("sha256 of files", _io.sha256)
+    _io.unchanged = timer.wrap("checks of unchanged files", _io.unchanged)
+    _io.fingerprint = timer.wrap("checks of unchanged files", _io.fingerprint)
     _io.atomic_write = timer.wrap("atomic writes", _io.atomic_write, exclude_callback=True)
     _io.write_manifest = timer.wrap("manifest", _io.write_manifest)
     _io.remove_temporaries = timer.wrap("locking", _io.remove_temporaries)

@@ -85,15 +85,8 @@ def main() -> None:
         grid = grid_sweep_times(p, kd, td, n_jobs=2)
         best = float(np.min(grid))
         budget = int(0.05 * grid.size)
-        import optuna
-        from optuna.trial import TrialState
-
-        name = f"bench-{ratio}"
-        storage = optuna.storages.InMemoryStorage()
-        res = optimise_k_theta(p, n_trials=budget, seed=0, storage=storage, study_name=name)
-        st = optuna.load_study(study_name=name, storage=storage)
-        vals = np.minimum.accumulate([t.value for t in st.get_trials(
-            deepcopy=False, states=(TrialState.COMPLETE,))])
+        res = optimise_k_theta(p, n_trials=budget, seed=0, study_name=f"bench-{ratio}")
+        vals = np.minimum.accumulate(res.trial_values)  # the completed trials, in order
         hit = np.nonzero(vals <= best * 1.01)[0]
         n_hit = int(hit[0]) + 1 if hit.size else None
         msg = (f"{n_hit} trials = {100 * n_hit / grid.size:.2f} % of the grid" if n_hit

@@ -8,6 +8,7 @@ from __future__ import annotations
 import io
 import shutil
 import subprocess
+import time
 
 import numpy as np
 import pandas as pd
@@ -138,3 +139,51 @@ def test_small_work_runs_in_this_process_with_the_same_results(monkeypatch):
     assert calls == []  # 0.06 s of work: no worker processes
     assert parallel.run_chunks(_square, args, n_jobs=2, chunk_cost_s=1.0) == expected
     assert len(calls) == 1
+
+
+def test_an_edited_output_is_found_even_with_its_size_and_mtime_restored(tmp_path):
+    """A warm rerun trusts a table's recorded fingerprint (size, mtime, ctime, inode)
+    instead of hashing it; an edit that keeps size and mtime still changes the ctime,
+    so the table is rewritten (and a copy elsewhere, another inode, is hashed)."""
+    import os
+
+    from pegvib_opt import _io
+
+    df = pd.DataFrame({"k": [1.0, 1.1], "t_s": [5.25, np.inf]})
+    path = _tables.write_csv(df, tmp_path, "t")
+    good = path.read_bytes()
+    st = path.stat()
+    time.sleep(0.01)
+    path.write_bytes(good.replace(b"5.25", b"9.25"))  # same size
+    os.utime(path, ns=(st.st_atime_ns, st.st_mtime_ns))  # same mtime
+    assert path.stat().st_size == st.st_size and path.stat().st_mtime_ns == st.st_mtime_ns
+    _tables.write_csv(df, tmp_path, "t")
+    assert path.read_bytes() == good  # the edit was found and the table rewritten
+    # untouched: trusted without reading, and the manifest gets the same checksum
+    sha = _io.sha256(path)
+    _io._sha_cache.clear()
+    assert _io.unchanged(path, sha, _io.fingerprint(path))
+    assert not _io.unchanged(path, "0" * 64, None)  # no fingerprint: hashed
+    assert _io.sha256(path) == sha
+
+
+def test_an_edited_figure_is_redrawn(tmp_path):
+    import os
+
+    key = ("data", 1)
+    calls = []
+
+    def draw():
+        calls.append(1)
+        return _figure()
+
+    _figures.draw_figure(tmp_path, "f", key, draw)
+    _figures.draw_figure(tmp_path, "f", key, draw)
+    assert len(calls) == 1  # current: not drawn again
+    png = tmp_path / "f.png"
+    data, st = png.read_bytes(), png.stat()
+    time.sleep(0.01)
+    png.write_bytes(data[:-1] + bytes([data[-1] ^ 1]))
+    os.utime(png, ns=(st.st_atime_ns, st.st_mtime_ns))
+    _figures.draw_figure(tmp_path, "f", key, draw)
+    assert len(calls) == 2 and png.read_bytes() == data
