@@ -2,7 +2,7 @@
 (:mod:`.vibration`), the Section 3.5 sweep-time criterion (:mod:`.sweep`), the
 exact first-hit/coverage criterion (:mod:`.coverage`, numba kernels in
 :mod:`._kernels`), k-theta grids and robust k (:mod:`.frequency_search`), Optuna
-studies (:mod:`.optuna_search`), map analyses (:mod:`.analysis`: best and
+studies (:mod:`.optuna_search`; run beside other work by :mod:`.optuna_background`), map analyses (:mod:`.analysis`: best and
 near-optimal k, symmetry, repeat time, robust k), the reproduction table
 (:mod:`.reproduction`) and plots (:mod:`.plots`).
 """

@@ -5,7 +5,10 @@ evaluation, units in column names), figures (PNG + PDF), the reproduction table
 (:func:`pegvib_opt.search.reproduction.reproduction_table`) and a provenance file
 under ``results/frequency_ratio/``. Grid chunks are cached (keyed by problem and code) and the
 Optuna studies live in a storage, so an interrupted run loses nothing: run it again
-and it carries on. Every setting has a default (the study's schema,
+and it carries on. With ``[run] n_jobs`` >= 2 the Optuna studies start at once in a
+background process (:mod:`pegvib_opt.search.optuna_background`) while the maps and
+figures are computed on the other n_jobs - 1; the Optuna section then reads them. Every
+setting has a default (the study's schema,
 :mod:`pegvib_opt.schemas.frequency_ratio`), and the config is read in one place
 (:func:`._frequency_ratio_config.settings`, at the top of :func:`run`).
 """
