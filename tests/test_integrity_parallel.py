@@ -92,7 +92,7 @@ def test_dask_cluster_gives_byte_identical_csvs(tmp_path):
     path = write_config(tmp_path / "study.toml", cfg)
     assert main(["--config", str(path), "--out", str(tmp_path / "local"), "--no-progress"]) == 0
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=":0") as cluster:
         rc = main(["--config", str(path), "--out", str(tmp_path / "dask"), "--no-progress",
                    "--dask-scheduler", cluster.scheduler_address])
         assert rc == 0
@@ -161,7 +161,7 @@ def test_engagement_monte_carlo_cached_and_same_on_dask(tmp_path):
     local = ex.monte_carlo(bp, path, sp, n_jobs=1, cache_dir=tmp_path / "c", **kw)
     assert len(list((tmp_path / "c").rglob("*.pkl"))) == 3
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=":0") as cluster:
         with parallel.use_dask(cluster.scheduler_address):
             on_dask = ex.monte_carlo(bp, path, sp, n_jobs=1, **kw)
         assert cluster.scheduler.transition_counter > 0
