@@ -93,6 +93,23 @@ def _sincos(x):
 
 
 @njit(cache=True, inline="always")
+def _rotate(nf, s_a, c_a, s_b, c_b, cd, sd):
+    """One crossing of the rotation recurrence: ``(sin, cos)`` of this crossing's phase
+    (``s_a, c_a``) out, the family's next phase rotated by k 2π (``cd, sd``) in; with two
+    families (``nf`` = 2) they alternate, so ``s_a`` is always the next one. Returns
+    ``(sin now, s_a, c_a, s_b, c_b)``. Scalars only: inlined at no cost (a helper taking
+    arrays costs numba a reference count per array and call)."""
+    sv = s_a
+    cv = c_a
+    s_a = sv * cd + cv * sd
+    c_a = cv * cd - sv * sd
+    if nf > 1:
+        s_a, s_b = s_b, s_a
+        c_a, c_b = c_b, c_a
+    return sv, s_a, c_a, s_b, c_b
+
+
+@njit(cache=True, inline="always")
 def _near(x, y, tol):
     """True when x and y (each known to within tol/4) are too close to order for sure;
     never with tol = 0 (exact values)."""
@@ -233,13 +250,7 @@ def paper_on_demand(tau, line_of, n_lines, families, dev_tau, k_arr, theta_arr, 
                     hi_cut = th - tol
                     while c < c_end and tau[c] < worst:
                         if nf > 0:
-                            sv = s_a
-                            cv = c_a
-                            s_a = sv * cd + cv * sd
-                            c_a = cv * cd - sv * sd
-                            if nf > 1:  # the families alternate: s_a is always the next
-                                s_a, s_b = s_b, s_a
-                                c_a, c_b = c_b, c_a
+                            sv, s_a, c_a, s_b, c_b = _rotate(nf, s_a, c_a, s_b, c_b, cd, sd)
                             y = b * sv
                         else:
                             y = b * np.sin(k * tau[c] + theta)
@@ -281,13 +292,7 @@ def paper_on_demand(tau, line_of, n_lines, families, dev_tau, k_arr, theta_arr, 
                         break
                 while sure and not done and c < e:  # phase 2, crossing by crossing
                     if nf > 0:
-                        sv = s_a
-                        cv = c_a
-                        s_a = sv * cd + cv * sd
-                        c_a = cv * cd - sv * sd
-                        if nf > 1:
-                            s_a, s_b = s_b, s_a
-                            c_a, c_b = c_b, c_a
+                        sv, s_a, c_a, s_b, c_b = _rotate(nf, s_a, c_a, s_b, c_b, cd, sd)
                         y = b * sv
                         tol = 4.0 * (b * (err0 + (c - s) * err_step) + err_abs)  # c - s >= j
                     else:
