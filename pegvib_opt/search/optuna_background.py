@@ -89,8 +89,13 @@ def start_k_theta_studies(problems: Sequence[SweepProblem], study_names: Sequenc
         return Background(None, 0)
     # a fresh interpreter running this module (no fork of a process with threads, and
     # unlike multiprocessing's spawn it does not import the caller's main script again)
+    # the package this process runs, first on the child's path (a different copy would
+    # have another code hash, hence other study names)
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
     proc = subprocess.Popen([sys.executable, "-m", __name__], stdin=subprocess.PIPE,
-                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=env)
     proc.stdin.write(pickle.dumps((todo, kw, os.getpid())))
     proc.stdin.close()
     return Background(proc, len(todo) * int(n_trials))
