@@ -31,6 +31,7 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
+from ..errors import ParameterError
 from .frequency_search import SweepProblem
 from .optuna_search import finished_k_theta, optimise_k_theta
 
@@ -80,7 +81,8 @@ def start_k_theta_studies(problems: Sequence[SweepProblem], study_names: Sequenc
     arguments) in one background process and return at once. ``storage`` must be a
     journal file path or an RDB URL (a string or path)."""
     if not isinstance(storage, (str, os.PathLike)):
-        raise TypeError("start_k_theta_studies needs a storage path or URL shared by processes")
+        raise ParameterError("storage must be a journal file path or an RDB URL shared by "
+                             f"processes (got {storage!r})")
     kw = dict(n_trials=n_trials, seed=seed, storage=os.fspath(storage), k_range=tuple(k_range),
               theta_range_rad=tuple(theta_range_rad))
     todo = [(p, n) for p, n in zip(problems, study_names, strict=True)
@@ -88,9 +90,9 @@ def start_k_theta_studies(problems: Sequence[SweepProblem], study_names: Sequenc
     if not todo:
         return Background(None, 0)
     # a fresh interpreter running this module (no fork of a process with threads, and
-    # unlike multiprocessing's spawn it does not import the caller's main script again)
-    # the package this process runs, first on the child's path (a different copy would
-    # have another code hash, hence other study names)
+    # unlike multiprocessing's spawn it does not import the caller's main script again),
+    # with this copy of the package first on its path (another copy would have another
+    # code hash, hence other study names)
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))

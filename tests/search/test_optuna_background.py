@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 
+from pegvib_opt.errors import ParameterError
 from pegvib_opt.geometry import PegHole, Uncertainty
 from pegvib_opt.search.frequency_search import SweepProblem
 from pegvib_opt.search.optuna_background import start_k_theta_studies
@@ -149,7 +150,7 @@ def test_cancel_stops_the_process_and_fails_its_trial(tmp_path):
 
 
 def test_memory_storage_is_refused():
-    with pytest.raises(TypeError, match="storage"):
+    with pytest.raises(ParameterError, match="storage must be"):
         start_k_theta_studies(_problems(), ["a", "b"], n_trials=5, seed=0, storage=None, **KW)
 
 
