@@ -117,8 +117,8 @@ def _near(x, y, tol):
 
 
 @njit(cache=True)
-def paper_on_demand(tau, line_of, n_lines, families, dev_tau, k_arr, theta_arr, b, half_ty,
-                    lo_b, hi_b):
+def paper_on_demand(tau, line_of, n_lines, families, dev_tau, seed_from, seed_turn, dev_seed,
+                    k_arr, theta_arr, b, half_ty, lo_b, hi_b):
     """Paper criterion for many (k, θ) sharing the crossing phases ``tau`` (sorted per
     line, offsets ``line_of``): y is computed at each crossing when it is needed and
     each line stops at its covering crossing, so the cost does not grow with t_max once
@@ -143,13 +143,26 @@ def paper_on_demand(tau, line_of, n_lines, families, dev_tau, k_arr, theta_arr, 
 
     y: with ``nf`` = 1 or 2 (the crossings are ``nf`` progressions of step 2π, see
     sweep._families), by a rotation by k 2π (``cd``, ``sd``) from each family's first
-    crossing (seeds and rotation from :func:`_sincos`); its error after j steps is at
-    most b (err0 + j err_step) + err_abs (length), every deciding comparison is checked
+    crossing; its error after j steps is at most b (err0 + j err_step) + err_abs
+    (length), every deciding comparison is checked
     against ``tol``, 4x that (min/max updates need no check: a min of values each within
     the bound is within it; a larger tol is as rigorous), and the line is not ``sure``
     when one falls inside: it is rerun with libm sines. When ``sure``, each comparison
     decided as it would on the exact values, so the covering crossing is the same one.
     With ``nf = 0``, one libm sine per crossing (the union kernel's own y, tolerance 0).
+
+    Seeds and rotation. ``(sp, cp)`` = :func:`_sincos` (k π), each within E = SINCOS_ERR;
+    the k 2π rotation is its double angle, ``sd = 2 sp cp``, ``cd = cp² - sp²``, entries
+    within 4 E + 3 eps, so one step errs by at most 2 (4 E + 3 eps) + 4 eps (the step's
+    own rounding) + 2 eps δ (δ = k 2π's rounding): ``err_step``. Family f of line li
+    has seed j = 2 li + f, (sin, cos)(k τ_j + θ): from :func:`_sincos` when
+    ``seed_from[j] < 0``, else the seed m = ``seed_from[j]`` (itself from _sincos, m < j)
+    turned by ``seed_turn[j]`` k π: the mirror lines of sweep._mirrors, whose first
+    crossings are τ_m ± π to within ``dev_seed``. Such a seed errs by at most the
+    source's err0 plus one step (2 E + 4 eps + 2 eps k π <= err_step) plus k
+    ``dev_seed``: added to err0 for every line (a larger bound is as rigorous). All
+    seeds of an evaluation are made before its lines, 5 sines instead of 9 on the
+    default case (they were 15 % of the time).
 
     Where the time goes, and the order of work. The answer is the max over lines, so a
     line only needs its own covering crossing when that is after the max so far,
@@ -194,6 +207,22 @@ def paper_on_demand(tau, line_of, n_lines, families, dev_tau, k_arr, theta_arr, 
     # line covered before t_skip reads half a chunk too many on average: 8 is the best
     # measured for a few buckets
     chunk = max(2 * nb, 8)
+    # the seeds (see above): which are made, and from what (a source not itself made by
+    # _sincos, e.g. families given as 0, makes its seed use _sincos instead)
+    n_seed = 2 * n_lines
+    seed_on = np.zeros(n_seed, dtype=np.bool_)
+    seed_tau = np.zeros(n_seed)
+    for li in range(n_lines):
+        for f in range(min(families[li], line_of[li + 1] - line_of[li], 2)):
+            seed_on[2 * li + f] = True
+            seed_tau[2 * li + f] = tau[line_of[li] + f]
+    src = np.full(n_seed, -1, dtype=np.int64)
+    for j in range(n_seed):
+        m = seed_from[j]
+        if seed_on[j] and 0 <= m < j and seed_on[m] and seed_from[m] < 0:
+            src[j] = m
+    seed_s = np.zeros(n_seed)
+    seed_c = np.zeros(n_seed)
     order = np.argsort(line_of[1:n_lines + 1] - line_of[:n_lines], kind="mergesort")
     # no line covers before its m-th crossing: m intervals, each at most len_max long
     # (2h and the rounding of y -/+ h), are needed for th - tl; so the answer is at least
@@ -212,12 +241,24 @@ def paper_on_demand(tau, line_of, n_lines, families, dev_tau, k_arr, theta_arr, 
         k = k_arr[p]
         theta = theta_arr[p]
         delta = k * two_pi
-        sd, cd = _sincos(delta)
-        # error of the seeds and of the rotation (_sincos), angle rounding, tau's
-        # deviation from exact progressions: see above
-        err0 = SINCOS_ERR + k * dev_tau + 4.0 * eps * (k * tau_max + abs(theta) + 1.0)
-        err_step = 2.0 * SINCOS_ERR + 4.0 * eps + 2.0 * eps * delta
+        sp, cp = _sincos(k * np.pi)
+        sd = 2.0 * sp * cp
+        cd = cp * cp - sp * sp
+        # error of the seeds and of the rotation (_sincos, double angle, mirror turn),
+        # angle rounding, tau's deviation from exact progressions: see above
+        err_step = 8.0 * SINCOS_ERR + 10.0 * eps + 2.0 * eps * delta
+        err0 = (SINCOS_ERR + k * (dev_tau + dev_seed) + 4.0 * eps * (k * tau_max + abs(theta) + 1.0)
+                + err_step)
         rotate = k * tau_max + abs(theta) + delta < 1e6  # _sincos's range
+        if rotate and nb > 0:
+            for j in range(n_seed):
+                m = src[j]
+                if m >= 0:  # turned by +-k pi from its mirror's (made before: m < j)
+                    spm = seed_turn[j] * sp
+                    seed_s[j] = seed_s[m] * cp + seed_c[m] * spm
+                    seed_c[j] = seed_c[m] * cp - seed_s[m] * spm
+                elif seed_on[j]:
+                    seed_s[j], seed_c[j] = _sincos(k * seed_tau[j] + theta)
         # the max over the lines so far, t_skip of the next line: t_lb at first (the
         # line that sets t_lb covers at or after it, so the max is a line's phase)
         worst = t_lb
@@ -234,9 +275,11 @@ def paper_on_demand(tau, line_of, n_lines, families, dev_tau, k_arr, theta_arr, 
                     bmax[j] = -_INF
                 s_a = c_a = s_b = c_b = 0.0  # (sin, cos) of the next crossing, families 0, 1
                 if nf > 0 and s < e:
-                    s_a, c_a = _sincos(k * tau[s] + theta)
+                    s_a = seed_s[2 * li]
+                    c_a = seed_c[2 * li]
                 if nf > 1 and s + 1 < e:
-                    s_b, c_b = _sincos(k * tau[s + 1] + theta)
+                    s_b = seed_s[2 * li + 1]
+                    c_b = seed_c[2 * li + 1]
                 reach = tl  # tl itself while nothing is chained
                 top = -1
                 done = False

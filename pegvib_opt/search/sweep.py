@@ -31,6 +31,7 @@ exact crossing time at which the criterion first holds (no stepping error).
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 from typing import Literal
@@ -193,6 +194,36 @@ def _families(tau: np.ndarray, offsets: np.ndarray, n_lines: int) -> tuple[np.nd
     return families, dev + 8.0 * 2.0 ** -52 * (tau_max + two_pi)
 
 
+def _mirrors(tau: np.ndarray, offsets: np.ndarray, n_lines: int,
+             families: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """The kernel's seed j = 2 li + f is (sin, cos)(k τ + θ) at the first crossing τ_j of
+    family f of line li. Lines come in mirror pairs x_i = -x_j (and x = 0 with itself):
+    sin τ = s at τ = arcsin s, π - arcsin s (+ 2π n), so -s at those ± π, and each family's
+    first crossing (in [0, 2π)) is another's ± π. For each seed, an earlier one
+    (``from`` < j, itself not turned) with τ_j = τ_from + ``turn`` π to 1e-9, or -1; and
+    the largest deviation from that, grown by the rounding of its measurement. The kernel
+    turns that seed by ± k π instead of a sine (and adds the deviation to its bound)."""
+    seed_from = np.full(2 * n_lines, -1, dtype=np.int64)
+    seed_turn = np.zeros(2 * n_lines)
+    made: list[tuple[float, int]] = []  # (phase, j) of the seeds made by a sine, sorted
+    dev = 0.0
+    for li in range(n_lines):
+        for f in range(min(int(families[li]), int(offsets[li + 1] - offsets[li]), 2)):
+            j = 2 * li + f
+            tj = float(tau[offsets[li] + f])
+            for turn in (1.0, -1.0):
+                want = tj - turn * math.pi
+                i = bisect.bisect_left(made, (want - 1e-9, -1))
+                if i < len(made) and abs(tj - (made[i][0] + turn * math.pi)) <= 1e-9:
+                    seed_from[j], seed_turn[j] = made[i][1], turn
+                    dev = max(dev, abs(tj - (made[i][0] + turn * math.pi)))
+                    break
+            else:
+                bisect.insort(made, (tj, j))
+    tau_max = float(np.max(np.abs(tau), initial=0.0))
+    return seed_from, seed_turn, dev + 8.0 * 2.0 ** -52 * (tau_max + 2.0 * math.pi)
+
+
 def paper_sweep_time_map(
     path: LissajousPath,
     tolerance: ToleranceBox,
@@ -228,7 +259,9 @@ def paper_sweep_time_map(
     tau, offsets, n_lines = _crossings(path, tolerance, reading, tau_max)
     lo_b, hi_b = _boundaries(path, tolerance, reading)
     families, dev_tau = _families(tau, offsets, n_lines)
-    phase = _kernels.paper_on_demand(tau, offsets, n_lines, families, dev_tau,
+    seed_from, seed_turn, dev_seed = _mirrors(tau, offsets, n_lines, families)
+    phase = _kernels.paper_on_demand(tau, offsets, n_lines, families, dev_tau, seed_from,
+                                     seed_turn, dev_seed,
                                      np.ascontiguousarray(kk.ravel()),
                                      np.ascontiguousarray(th.ravel(), dtype=float), path.b_m,
                                      tolerance.ty_m / 2.0, lo_b, hi_b)

@@ -98,9 +98,10 @@ def test_fast_sincos_is_within_its_stated_bound_of_libm():
 @pytest.mark.parametrize("seed", range(2))
 def test_fallback_paths_give_the_same_bits(seed):
     # an error bound so large that every rotated line is unsure (rerun with sines), and
-    # no rotation at all (families 0): both must still equal the full-matrix oracle
+    # no rotation at all (families 0): both must still equal the full-matrix oracle; so
+    # must seeds all from sines (no mirrors) and a mirror bound so large that all are unsure
     from pegvib_opt.search import _kernels
-    from pegvib_opt.search.sweep import _families
+    from pegvib_opt.search.sweep import _families, _mirrors
 
     rng = np.random.default_rng(100 + seed)
     for _ in range(5):
@@ -113,9 +114,13 @@ def test_fallback_paths_give_the_same_bits(seed):
         tau, off, nl = _crossings(path, tol, reading, path.omega_rad_s * 20.0)
         lo_b, hi_b = _boundaries(path, tol, reading)
         fam, dev = _families(tau, off, nl)
+        sf, st, ds = _mirrors(tau, off, nl, fam)
         want = _oracle(path, tol, k, th, 20.0, reading)
-        for f, d in ((fam, 1.0), (np.zeros_like(fam), dev), (fam, dev)):
-            got = _kernels.paper_on_demand(tau, off, nl, f, d, k, th, b, ty / 2, lo_b, hi_b)
+        for f, d, m, dm in ((fam, 1.0, sf, ds), (np.zeros_like(fam), dev, sf, ds),
+                            (fam, dev, sf, ds), (fam, dev, np.full_like(sf, -1), ds),
+                            (fam, dev, sf, 1.0)):
+            got = _kernels.paper_on_demand(tau, off, nl, f, d, m, st, dm, k, th, b, ty / 2,
+                                           lo_b, hi_b)
             assert np.array_equal(got / path.omega_rad_s, want)
 
 
@@ -131,6 +136,32 @@ def test_crossing_families_are_found_and_irregular_lines_refused():
     bent = tau.copy()
     bent[off[2] + 5] += 1e-6  # no longer an exact progression: that line gets sines
     assert _families(bent, off, nl)[0].tolist() == [1, 2, 0, 2, 1]
+
+
+def test_mirror_lines_seeds_are_found_within_their_bound():
+    from pegvib_opt.search.sweep import _families, _mirrors
+
+    tol = ToleranceBox(3.18e-3, 3.18e-3)
+    path = LissajousPath(4e-3, 4e-3, 4.0, 1.0)
+    tau, off, nl = _crossings(path, tol, PaperReading(), 4.0 * 60.0)
+    fam, _ = _families(tau, off, nl)
+    sf, st, ds = _mirrors(tau, off, nl, fam)
+    # x = +A from -A, the inner lines from their mirrors, x = 0's second family from its first
+    assert sf.tolist() == [-1, -1, -1, -1, -1, 4, 2, 3, 0, -1]
+    assert 0.0 < ds < 1e-11
+    for j in np.nonzero(sf >= 0)[0]:
+        m = sf[j]
+        assert sf[m] < 0 and m < j and abs(st[j]) == 1.0
+        tj, tm = tau[off[j // 2] + j % 2], tau[off[m // 2] + m % 2]
+        assert abs(tj - (tm + st[j] * math.pi)) <= ds
+    # aligned lines are not symmetric: fewer mirrors, never a wrong one
+    tau, off, nl = _crossings(path, tol, PaperReading("aligned"), 4.0 * 60.0)
+    fam, _ = _families(tau, off, nl)
+    sf, st, ds = _mirrors(tau, off, nl, fam)
+    for j in np.nonzero(sf >= 0)[0]:
+        m = sf[j]
+        tj, tm = tau[off[j // 2] + j % 2], tau[off[m // 2] + m % 2]
+        assert abs(tj - (tm + st[j] * math.pi)) <= ds
 
 
 @pytest.mark.parametrize("ratio", [0.6, 1.0, 1.2, 1.6, 2.0, 3.0, 2.0 + 1e-12, 3.0 - 1e-12, 2.5])
