@@ -56,6 +56,32 @@ def _rounded(df: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+def blank_non_finite(df: pd.DataFrame, column: str, flag: str | None = None, *,
+                     beside: bool = False, missing_flag: bool = False) -> pd.DataFrame:
+    """A copy of ``df`` in CSV form: non-finite cells of ``column`` (``inf``: not
+    covered, never) become empty cells (no sentinel number); with ``flag``, a boolean
+    column saying which cells were finite, appended or put right after ``column``
+    (``beside``). With ``missing_flag`` a cell that was already missing (NaN: not
+    evaluated) gets an empty flag instead of False. The Python results keep ``inf``."""
+    import numpy as np
+
+    out = df.copy()
+    v = pd.to_numeric(out[column], errors="coerce")
+    vals = v.to_numpy(float)
+    fin = np.isfinite(vals)
+    if flag is not None:
+        f = fin
+        if missing_flag:
+            f = pd.array(fin, dtype="boolean")
+            f[np.isnan(vals)] = pd.NA
+        if beside:
+            out.insert(out.columns.get_loc(column) + 1, flag, f)
+        else:
+            out[flag] = f
+    out[column] = v.where(fin)
+    return out
+
+
 def _key(df: pd.DataFrame, stem: str, markdown: bool) -> str:
     from .identity import key
 

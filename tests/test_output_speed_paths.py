@@ -187,3 +187,16 @@ def test_an_edited_figure_is_redrawn(tmp_path):
     os.utime(png, ns=(st.st_atime_ns, st.st_mtime_ns))
     _figures.draw_figure(tmp_path, "f", key, draw)
     assert len(calls) == 2 and png.read_bytes() == data
+
+
+def test_blank_non_finite_empties_inf_and_flags_it():
+    df = pd.DataFrame({"t_s": [1.5, np.inf, np.nan], "x": [1, 2, 3]})
+    end = _tables.blank_non_finite(df, "t_s", "covered")
+    assert list(end.columns) == ["t_s", "x", "covered"]
+    assert end["covered"].tolist() == [True, False, False]
+    assert end["t_s"].iloc[0] == 1.5 and end["t_s"].iloc[1:].isna().all()
+    beside = _tables.blank_non_finite(df, "t_s", "covered", beside=True, missing_flag=True)
+    assert list(beside.columns) == ["t_s", "covered", "x"]
+    assert beside["covered"].tolist()[:2] == [True, False] and beside["covered"].isna()[2]
+    assert np.isinf(df["t_s"].iloc[1])  # the input frame keeps inf
+    assert _tables._rounded(end).to_csv(index=False) == "t_s,x,covered\n1.5,1,True\n,2,False\n,3,False\n"

@@ -22,6 +22,8 @@ import re
 import numpy as np
 import pandas as pd
 
+from .._tables import blank_non_finite
+
 __all__ = ["csv_ready"]
 
 _FIGURE = re.compile(r"^((?:gauss_)?(?:mean|median|p95|coverage))_s$")
@@ -41,14 +43,10 @@ def _explode_params(df: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
-def _flag(df: pd.DataFrame, col: str, flag: str) -> None:
-    v = pd.to_numeric(df[col], errors="coerce").to_numpy(float)
-    fin = np.isfinite(v)
-    # empty flag where the value itself is missing (a cell that was not evaluated)
-    f = pd.array(fin, dtype="boolean")
-    f[np.isnan(v)] = pd.NA
-    df.insert(list(df.columns).index(col) + 1, flag, f)
-    df[col] = np.where(fin, v, np.nan)
+def _flagged(df: pd.DataFrame, col: str, flag: str) -> pd.DataFrame:
+    # the flag right after its column, empty where the value itself is missing (a cell
+    # that was not evaluated)
+    return blank_non_finite(df, col, flag, beside=True, missing_flag=True)
 
 
 def csv_ready(df: pd.DataFrame) -> pd.DataFrame:
@@ -59,22 +57,22 @@ def csv_ready(df: pd.DataFrame) -> pd.DataFrame:
         m = _FIGURE.match(col)
         if m:
             fig = m.group(1)
-            _flag(out, col, f"{fig}_covered")
+            out = _flagged(out, col, f"{fig}_covered")
             for extra in (f"{fig}_over_bound", f"{fig}_lower_s"):
                 if extra in out:
-                    out[extra] = out[extra].where(np.isfinite(pd.to_numeric(out[extra])))
+                    out = blank_non_finite(out, extra)
             if f"{fig}_upper_s" in out:
-                _flag(out, f"{fig}_upper_s", f"{fig}_upper_covered")
+                out = _flagged(out, f"{fig}_upper_s", f"{fig}_upper_covered")
     if "duration_s" in out:
-        _flag(out, "duration_s", "duration_finite")
+        out = _flagged(out, "duration_s", "duration_finite")
     for col in ("search_time_s", "engagement_time_s"):
         if col in out and "success" in out:
             out[col] = out[col].where(out["success"].astype(bool))
     for col in ("predicted_box_s", "predicted_circle_s"):
         if col in out:
-            _flag(out, col, col[:-2] + "_covered")
+            out = _flagged(out, col, col[:-2] + "_covered")
     for col in out.select_dtypes("number").columns:  # anything left: same rule
         v = out[col].to_numpy(float)
         if np.isinf(v).any():
-            _flag(out, col, f"{col}_finite")
+            out = _flagged(out, col, f"{col}_finite")
     return out

@@ -23,7 +23,7 @@ import pandas as pd
 
 from .. import _validate as _v
 from .._figures import save_figure
-from .._tables import write_csv
+from .._tables import blank_non_finite, write_csv
 from ..codesign.check import dominance_check, grid_front, impact_grid_chunk, search_grid_chunk
 from ..codesign.plots import plot_front_2d, plot_front_pairwise
 from ..codesign.problem import CoDesignProblem, Design, evaluate_design
@@ -104,23 +104,16 @@ def csv_form(df: pd.DataFrame) -> pd.DataFrame:
     limit (no natural frequency given) an empty cell beside ``omega_limit_resonance_given``;
     the lower end of the worst-case bracket is empty when it is unbounded (some offset of U
     never engaged). The Python results keep ``inf``."""
-    out = df.copy()
+    out = df
     if "worst_engagement_time_lower_s" in out:
-        v = pd.to_numeric(out["worst_engagement_time_lower_s"], errors="coerce")
-        out["worst_engagement_time_lower_s"] = v.where(np.isfinite(v.to_numpy(float)))
+        out = blank_non_finite(out, "worst_engagement_time_lower_s")
     for c in _TIME_COLUMNS:
         if c in out:
-            v = pd.to_numeric(out[c], errors="coerce")
-            fin = np.isfinite(v.to_numpy(float))
-            out.insert(out.columns.get_loc(c) + 1, c[:-2] + "_covered", fin)
-            out[c] = v.where(fin)
+            out = blank_non_finite(out, c, c[:-2] + "_covered", beside=True)
     c = "omega_limit_resonance_eq3_10_rad_s"
     if c in out:
-        v = pd.to_numeric(out[c], errors="coerce")
-        fin = np.isfinite(v.to_numpy(float))
-        out.insert(out.columns.get_loc(c) + 1, "omega_limit_resonance_given", fin)
-        out[c] = v.where(fin)
-    return out
+        out = blank_non_finite(out, c, "omega_limit_resonance_given", beside=True)
+    return out.copy() if out is df else out
 
 
 def settings_from_config(cfg: Mapping[str, Any]) -> SolverSettings:
