@@ -27,6 +27,7 @@ __all__ = [
     "mirror_symmetry",
     "best_theta_at_best_k",
     "closure_time",
+    "optuna_vs_grid",
     "nearest_repeat",
     "robust_k_study",
     "robust_k_rows",
@@ -221,6 +222,24 @@ def trials_to_within(values: Sequence[float], reference: float, *,
     run_best = np.minimum.accumulate(v)
     within = np.nonzero(run_best <= reference * (1 + tol))[0]
     return int(within[0]) + 1 if within.size else None
+
+
+def optuna_vs_grid(opt, k, theta_deg, grid, values: Sequence[float]) -> dict:
+    """Optuna's best (``opt``, a :class:`~pegvib_opt.search.optuna_search.KThetaOptimum`
+    whose completed trials gave ``values``) against the best of the dense grid ``grid``
+    over ``k`` × ``theta_deg``: both points, the relative gap and the trials needed to
+    come within 1 % of the grid's best (None: never). One table row; grid fields are
+    NaN (time ``inf``) when no grid point is covered."""
+    gb = best_point(k, theta_deg, grid)
+    g_best = gb.time_s if gb else math.inf
+    return {
+        "n_trials": opt.n_trials, "optuna_k": opt.k,
+        "optuna_theta_deg": math.degrees(opt.theta_rad), "optuna_time_s": opt.time_s,
+        "grid_k": gb.k if gb else math.nan, "grid_theta_deg": gb.theta_deg if gb else math.nan,
+        "grid_time_s": g_best, "grid_evaluations": int(np.size(grid)),
+        "optuna_minus_grid_rel": (opt.time_s - g_best) / g_best if gb else math.nan,
+        "trials_to_within_1pct": trials_to_within(values, g_best, rel=0.01),
+    }
 
 
 def robust_k_rows(study: RobustKStudy, k, selected_ratios, *, k_range: tuple[float, float],

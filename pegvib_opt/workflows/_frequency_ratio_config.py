@@ -6,11 +6,12 @@ workflow only sees :class:`Settings`.
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from .. import _validate as _v
 from ..config import axis
@@ -19,7 +20,16 @@ from ..schemas import load_study_config
 from ..search.frequency_search import SweepProblem
 from ..search.sweep import PaperReading
 
-__all__ = ["Settings", "axis", "settings"]
+__all__ = ["OptunaPlan", "Settings", "axis", "settings"]
+
+
+class OptunaPlan(NamedTuple):
+    """One Optuna study per ratio: its problem and name, and the keyword arguments of
+    :func:`~pegvib_opt.search.optuna_search.optimise_k_theta_many` they share."""
+
+    problems: list[SweepProblem]
+    names: list[str]
+    options: dict[str, Any]
 
 @dataclass
 class Settings:
@@ -48,6 +58,21 @@ class Settings:
             t_max_s=self.t_max, criterion=criterion or self.criterion,
             target_fraction=self.q, resolution_m=self.res, safety_factor=self.safety,
             reading=self.reading)
+
+    def optuna_plan(self) -> OptunaPlan | None:
+        """The Optuna section's studies (``None``: no ratios, no section)."""
+        oc = self.cfg["optuna"]
+        if not oc["ratios"]:
+            return None
+        seed = int(oc["seed"])
+        probs = [self.problem(1.0).with_ratio(float(rho)) for rho in oc["ratios"]]
+        names = [f"k-theta-ratio-{rho:g}-{prob.criterion}-seed{seed}"
+                 for rho, prob in zip(oc["ratios"], probs, strict=True)]
+        kw = dict(n_trials=int(oc["n_trials"]), seed=seed,
+                  storage=oc["storage"] or str(self.out / "optuna.journal"),
+                  k_range=tuple(oc["k_range"]),
+                  theta_range_rad=tuple(math.radians(x) for x in oc["theta_deg_range"]))
+        return OptunaPlan(probs, names, kw)
 
     def columns(self, prob: SweepProblem) -> dict[str, Any]:
         """The input columns every table row repeats (units in the names)."""

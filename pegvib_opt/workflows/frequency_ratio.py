@@ -27,7 +27,7 @@ import pandas as pd
 
 from .. import _validate as _v
 from .._figures import draw_figure, legend_outside, new_figure
-from .._tables import write_csv
+from .._tables import blank_non_finite, write_csv
 from ..provenance import Provenance, write_provenance
 from ..search import analysis as an
 from ..search.coverage import engagement_times
@@ -43,7 +43,7 @@ from ..search.plots import (
 )
 from ..search.reproduction import KThetaMap, reproduction_table
 from ..search.sweep import paper_sweep_time
-from ._frequency_ratio_config import Settings, axis, settings
+from ._frequency_ratio_config import OptunaPlan, Settings, axis, settings
 
 __all__ = ["run", "main", "axis"]
 
@@ -53,17 +53,6 @@ _MAP_TITLES = {"fig3_8": "Sweep time over k and θ (Fig 3.8)",
                "fig3_11": "Sweep time over k and θ, Example 2 (Fig 3.11)",
                "fig3_10_coverage": "Fig 3.10 with the exact coverage criterion"}
 
-
-def _blank(df: pd.DataFrame, column: str, flag: str | None = None) -> pd.DataFrame:
-    """CSV form of a time column: ``inf`` (not covered / never) becomes an empty cell,
-    with the boolean ``flag`` column saying which (added when given; the in-memory
-    tables and the Python API keep ``inf``)."""
-    out = df.copy()
-    vals = out[column].astype(float)
-    if flag is not None:
-        out[flag] = np.isfinite(vals)
-    out[column] = vals.where(np.isfinite(vals))
-    return out
 
 def _section_maps(s: Settings, memory) -> dict[str, KThetaMap]:
     maps: dict[str, KThetaMap] = {}
@@ -80,7 +69,7 @@ def _section_maps(s: Settings, memory) -> dict[str, KThetaMap]:
         K, TH = np.meshgrid(k, th, indexing="ij")
         df = pd.DataFrame({"figure": name, **s.columns(prob), "k": K.ravel(),
                            "theta_deg": TH.ravel(), "sweep_time_s": times.ravel()})
-        write_csv(_blank(df, "sweep_time_s", "covered"), s.out, f"{name}_map")
+        write_csv(blank_non_finite(df, "sweep_time_s", "covered"), s.out, f"{name}_map")
         crit = ("paper's criterion" if prob.criterion == "paper"
                 else f"{100 * s.q:g} % of U covered")
         title = (f"{_MAP_TITLES.get(name, name)}\nU = ±{spec['half_mm']:g} mm, "
@@ -107,9 +96,9 @@ def _section_examples(s: Settings) -> pd.DataFrame:
             prob, s.tol, k, th, t_max_s=s.t_max, resolution_m=s.res,
             exact_safety_factor=ex["exact_safety_factor"])]
     df = pd.DataFrame(rows)
-    csv = _blank(df, "sweep_time_s", "covered")
-    csv = _blank(csv, "time_lower_s", "time_lower_covered")
-    write_csv(_blank(csv, "time_upper_s", "time_upper_covered"), s.out, "examples")
+    csv = blank_non_finite(df, "sweep_time_s", "covered")
+    csv = blank_non_finite(csv, "time_lower_s", "time_lower_covered")
+    write_csv(blank_non_finite(csv, "time_upper_s", "time_upper_covered"), s.out, "examples")
     return df
 
 
@@ -128,7 +117,7 @@ def _section_ratio(s: Settings, memory) -> an.RobustKStudy:
                                   "sweep_time_s": times[:, j]})
                     for j, (rho, prob) in enumerate(zip(ratios, problems, strict=True))],
                    ignore_index=True)
-    write_csv(_blank(df, "sweep_time_s", "covered"), s.out, "fig3_12_ratio_map")
+    write_csv(blank_non_finite(df, "sweep_time_s", "covered"), s.out, "fig3_12_ratio_map")
 
     def draw_ratio_map():
         fig, ax = new_figure(width="one", aspect=1.15)
@@ -142,7 +131,7 @@ def _section_ratio(s: Settings, memory) -> an.RobustKStudy:
     st = an.robust_k_study(times, k, ratios, rc["ratios"], k_range=(lo, hi), theta_rad=th)
     sel = np.asarray(rc["ratios"], dtype=float)
     rows = an.robust_k_rows(st, k, sel, k_range=(lo, hi), theta_rad=th)
-    write_csv(_blank(pd.DataFrame(rows), "regret", "regret_finite"), s.out, "robust_k")
+    write_csv(blank_non_finite(pd.DataFrame(rows), "regret", "regret_finite"), s.out, "robust_k")
     write_csv(pd.DataFrame({"ratio_u_over_t": np.unique(sel)}), s.out, "robust_k_ratios")
 
     def draw_regret():
@@ -157,35 +146,11 @@ def _section_ratio(s: Settings, memory) -> an.RobustKStudy:
     return st
 
 
-def _optuna_plan(s: Settings) -> tuple[list, list[str], dict[str, Any]]:
-    """The Optuna section's studies: problems, names and the other arguments."""
+def _section_optuna(s: Settings, memory, seeds: dict[str, int], plan: OptunaPlan,
+                    background: Background | None) -> pd.DataFrame:
     oc = s.cfg["optuna"]
-    seed = int(oc["seed"])
-    probs = [s.problem(1.0).with_ratio(float(rho)) for rho in oc["ratios"]]
-    names = [f"k-theta-ratio-{rho:g}-{prob.criterion}-seed{seed}"
-             for rho, prob in zip(oc["ratios"], probs, strict=True)]
-    kw = dict(n_trials=int(oc["n_trials"]), seed=seed,
-              storage=oc["storage"] or str(s.out / "optuna.journal"),
-              k_range=tuple(oc["k_range"]),
-              theta_range_rad=tuple(math.radians(x) for x in oc["theta_deg_range"]))
-    return probs, names, kw
-
-
-def _start_optuna(s: Settings) -> Background | None:
-    """With n_jobs >= 2, the Optuna studies start at once in a background process (the
-    maps and figures run meanwhile); the section then only reads them."""
-    if not s.cfg["optuna"]["ratios"] or s.n_jobs < 2:
-        return None
-    probs, names, kw = _optuna_plan(s)
-    return start_k_theta_studies(probs, names, **kw)
-
-
-def _section_optuna(s: Settings, memory, seeds: dict[str, int],
-                    background: Background | None = None) -> pd.DataFrame:
-    oc = s.cfg["optuna"]
-    probs, names, kw = _optuna_plan(s)
-    seed = seeds["optuna"] = kw["seed"]
-    storage = kw["storage"]
+    probs, names, kw = plan
+    seeds["optuna"] = kw["seed"]
     k_range, th_range = kw["k_range"], kw["theta_range_rad"]
     kg = axis("optuna.grid_k", [k_range[0], k_range[1], oc["grid_k_step"]])
     thg = axis("optuna.grid_theta", [math.degrees(th_range[0]), math.degrees(th_range[1]),
@@ -198,23 +163,13 @@ def _section_optuna(s: Settings, memory, seeds: dict[str, int],
     # the studies are independent (own names, trial-seeded samplers): run what is left
     # side by side; each gives the same trials in a worker process as in this one
     opts = optimise_k_theta_many(probs, names, n_jobs=s.n_jobs, progress=s.progress, **kw)
-    rows = []
-    for rho, prob, grid, name, opt in zip(oc["ratios"], probs, grids, names, opts, strict=True):
-        gb = an.best_point(kg, thg, grid)
-        g_best = gb.time_s if gb else math.inf
-        rows.append({
-            **s.columns(prob), "ratio_u_over_t": rho, "study_name": name, "seed": seed,
-            "n_trials": opt.n_trials, "optuna_k": opt.k,
-            "optuna_theta_deg": math.degrees(opt.theta_rad), "optuna_time_s": opt.time_s,
-            "grid_k": gb.k if gb else math.nan, "grid_theta_deg": gb.theta_deg if gb else math.nan,
-            "grid_time_s": g_best, "grid_evaluations": grid.size,
-            "optuna_minus_grid_rel": (opt.time_s - g_best) / g_best if gb else math.nan,
-            "trials_to_within_1pct": an.trials_to_within(trial_values(opt, storage, name),
-                                                          g_best, rel=0.01),
-        })
+    rows = [{**s.columns(prob), "ratio_u_over_t": rho, "study_name": name, "seed": kw["seed"],
+             **an.optuna_vs_grid(opt, kg, thg, grid, trial_values(opt, kw["storage"], name))}
+            for rho, prob, grid, name, opt in zip(oc["ratios"], probs, grids, names, opts,
+                                                  strict=True)]
     df = pd.DataFrame(rows)
-    csv = _blank(df, "optuna_time_s", "optuna_covered")
-    csv = _blank(csv, "grid_time_s", "grid_covered")
+    csv = blank_non_finite(df, "optuna_time_s", "optuna_covered")
+    csv = blank_non_finite(csv, "grid_time_s", "grid_covered")
     csv["within_1pct"] = csv["trials_to_within_1pct"].notna()  # None = never
     csv["trials_to_within_1pct"] = csv["trials_to_within_1pct"].astype("Int64")
     write_csv(csv, s.out, "optuna")
@@ -250,8 +205,8 @@ def _section_paths(s: Settings) -> pd.DataFrame:
 
     draw_figure(s.out, "fig3_13_paths", (ks, prob, t_end, s.t_max), draw)
     df = pd.DataFrame(rows)
-    csv = _blank(df, "repeat_time_s", "repeats")
-    write_csv(_blank(csv, "sweep_time_s"), s.out, "fig3_13_paths")
+    csv = blank_non_finite(df, "repeat_time_s", "repeats")
+    write_csv(blank_non_finite(csv, "sweep_time_s"), s.out, "fig3_13_paths")
     return df
 
 
@@ -289,7 +244,7 @@ def _section_engagement(s: Settings, maps: Mapping[str, KThetaMap]) -> pd.DataFr
     df = pd.DataFrame(rows)
     csv = df
     for q in ("mean", "median", "p95", "worst_lower", "worst_upper"):
-        csv = _blank(csv, f"{q}_s", f"{q}_covered")
+        csv = blank_non_finite(csv, f"{q}_s", f"{q}_covered")
     write_csv(csv, s.out, "engagement_time")
     return df
 
@@ -305,16 +260,18 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
     out.mkdir(parents=True, exist_ok=True)
     memory = Memory(location=str(out / ".cache"), verbose=0)
     seeds: dict[str, int] = {}
-    background = _start_optuna(s)
+    plan = s.optuna_plan()
+    # with n_jobs >= 2 the Optuna studies start at once in a background process (the maps
+    # and figures run meanwhile, on one process fewer); the section then only reads them
+    background = start_k_theta_studies(plan.problems, plan.names, **plan.options) \
+        if plan and s.n_jobs >= 2 else None
     try:
         examples = _section_examples(s)
-        # n_jobs processes in all: while the Optuna process runs, the maps get one fewer
         maps = _section_maps(replace(s, n_jobs=s.n_jobs - 1) if background else s, memory)
         robust = _section_ratio(s, memory) if s.cfg["ratio"]["enabled"] else None
         paths = _section_paths(s) if s.cfg["paths"]["enabled"] else None
         eng = _section_engagement(s, maps)
-        opt = _section_optuna(s, memory, seeds, background) if s.cfg["optuna"]["ratios"] \
-            else None
+        opt = _section_optuna(s, memory, seeds, plan, background) if plan else None
     finally:
         if background is not None:
             background.cancel()

@@ -104,3 +104,19 @@ def test_trials_to_within_counts_until_the_running_best_is_close():
     assert trials_to_within([9.0, 5.0], 4.0) is None  # never: no sentinel number
     assert trials_to_within([], 4.0) is None
     assert trials_to_within([60.0, 60.0], math.inf) is None  # uncovered grid: never "within"
+
+
+def test_optuna_vs_grid_compares_with_the_grid_best():
+    from pegvib_opt.search.analysis import optuna_vs_grid
+    from pegvib_opt.search.optuna_search import KThetaOptimum
+
+    k = np.array([1.0, 1.1, 1.2])
+    th = np.array([0.0, 90.0])
+    grid = np.array([[9.0, 8.0], [4.0, np.inf], [6.0, 7.0]])  # best 4 s at k 1.1, θ 0
+    opt = KThetaOptimum(1.12, 0.1, 4.2, 3, "s", 60.0)
+    row = optuna_vs_grid(opt, k, th, grid, [7.0, 4.2, 4.03])
+    assert (row["grid_k"], row["grid_theta_deg"], row["grid_time_s"]) == (1.1, 0.0, 4.0)
+    assert row["optuna_minus_grid_rel"] == pytest.approx(0.05)
+    assert row["trials_to_within_1pct"] == 3 and row["grid_evaluations"] == 6
+    none = optuna_vs_grid(opt, k, th, np.full((3, 2), np.inf), [5.0])
+    assert none["grid_time_s"] == np.inf and none["trials_to_within_1pct"] is None
