@@ -48,6 +48,7 @@ import pandas as pd
 from .. import _validate as _v
 from ..errors import ModelError, ParameterError
 from ..impact.placement import PlacementProblem, optimise_placement
+from ..search.optuna_storage import recover_interrupted
 from ..units import DEG, MM
 from .problem import CONSTRAINT_NAMES, FEASIBILITY_TOL, CoDesignProblem, Design, evaluate_design
 
@@ -254,19 +255,6 @@ def _storage(storage):
     return optuna.storages.JournalStorage(JournalFileBackend(str(storage)))
 
 
-def _recover_interrupted(study) -> int:
-    """Trials left RUNNING by an interrupted process: FAIL them and re-enqueue their
-    parameters, so each is evaluated once."""
-    from optuna.trial import TrialState
-
-    stale = study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
-    for tr in stale:
-        study.tell(tr.number, state=TrialState.FAIL)
-        if tr.params:
-            study.enqueue_trial(tr.params, skip_if_exists=False)
-    return len(stale)
-
-
 @dataclass(frozen=True)
 class CoDesignRun:
     """Every completed trial (``trials``, one row each, feasible or not), the
@@ -298,7 +286,7 @@ def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Place
     st = _storage(storage)
     probe = optuna.create_study(study_name=name, storage=st, directions=["minimize"] * 3,
                                 load_if_exists=True)
-    _recover_interrupted(probe)
+    recover_interrupted(probe)
     done = len(probe.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
     if done == 0 and settings.enqueue_paper and not probe.get_trials(deepcopy=False):
         pa = {"alpha_deg": 45.0, "chamfer_width_mm": 2.2, "k": 1.1, "theta_deg": 0.0}

@@ -16,7 +16,7 @@ from typing import Any
 
 from ..errors import ParameterError
 
-__all__ = ["make_storage", "check_storage", "HEARTBEAT_INTERVAL_S", "GRACE_PERIOD_S",
+__all__ = ["make_storage", "check_storage", "recover_interrupted", "HEARTBEAT_INTERVAL_S", "GRACE_PERIOD_S",
            "MAX_RETRY"]
 
 #: seconds between heartbeats of a running trial (an integer, as Optuna's RDB wants)
@@ -225,6 +225,21 @@ def check_storage(storage: Any) -> None:
     parent = os.path.dirname(os.path.abspath(s))
     if not os.path.isdir(parent):
         raise ParameterError(f"storage {s!r}: folder {parent!r} does not exist")
+
+
+def recover_interrupted(study) -> int:
+    """For a study with one worker at a time (the strategy and co-design searches):
+    trials left RUNNING by an interrupted process are failed and their parameters
+    enqueued again, so each is evaluated once. Returns how many. (Studies shared by live
+    workers find stale trials by heartbeat instead, see :func:`make_storage`.)"""
+    from optuna.trial import TrialState
+
+    stale = study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
+    for tr in stale:
+        study.tell(tr.number, state=TrialState.FAIL)
+        if tr.params:
+            study.enqueue_trial(tr.params, skip_if_exists=False)
+    return len(stale)
 
 
 def make_storage(storage: Any, *, heartbeat_interval_s: int | None = None,

@@ -46,6 +46,7 @@ from ..paths.base import Scene
 from ..paths.families import FAMILIES, design
 from ..paths.lissajous import LissajousTrajectory
 from .coverage import first_hit_times
+from .optuna_storage import recover_interrupted
 from .strategy_bound import LowerBound, lower_bound
 from .strategy_field import polyline_first_hit
 from .strategy_offsets import OffsetModel
@@ -322,19 +323,6 @@ class StrategyOptimum:
     path: Any = field(default=None, repr=False, compare=False)
 
 
-def _recover_interrupted(study) -> int:
-    """Trials left RUNNING by an interrupted process: FAIL them and re-enqueue their
-    parameters, so each is evaluated once."""
-    from optuna.trial import TrialState
-
-    stale = study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
-    for tr in stale:
-        study.tell(tr.number, state=TrialState.FAIL)
-        if tr.params:
-            study.enqueue_trial(tr.params, skip_if_exists=False)
-    return len(stale)
-
-
 def optimise_strategy(objective: StrategyObjective, *, n_trials: int = 60, seed: int = 0,
                       storage=None, study_name: str | None = None, n_startup_trials: int = 15,
                       enqueue: Sequence[Mapping[str, Any]] = ()) -> StrategyOptimum:
@@ -354,7 +342,7 @@ def optimise_strategy(objective: StrategyObjective, *, n_trials: int = 60, seed:
     st = optuna.storages.get_storage(storage)
     dirs = ["minimize"] if objective.second is None else ["minimize", "minimize"]
     probe = optuna.create_study(study_name=name, storage=st, directions=dirs, load_if_exists=True)
-    _recover_interrupted(probe)
+    recover_interrupted(probe)
     done = len(probe.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
     if done == 0 and not probe.get_trials(deepcopy=False):
         for p in enqueue:
