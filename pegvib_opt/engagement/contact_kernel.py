@@ -289,6 +289,16 @@ def _lcp(qv, a, b, ok, crel, c_loc, tol, max_iter, lam, act, cb, idx, W, dl, mm,
 
 
 @njit(cache=True)
+def _lcp_workspace(m):
+    """Scratch arrays of :func:`_setup` and :func:`_lcp` for ``m`` contact points, made
+    once per batch and reused at every instant: (qv, a, b, ok, lam, act, cb, idx, W,
+    dl, mm, rhs, sol)."""
+    return (np.zeros(m), np.zeros((m, 6)), np.zeros((m, 6)), np.zeros(m, np.bool_),
+            np.zeros(m), np.zeros(m, np.bool_), np.zeros((m, 6)), np.empty(m, np.int64),
+            np.zeros(6), np.zeros(6), np.empty((m, m)), np.empty(m), np.empty(m))
+
+
+@njit(cache=True)
 def contact_batch(q, trig, geo, cfg, cmount, crel, e, z, v, d0):
     """Solve a sequence of instants: ``e`` (n, 2) undeflected tip offsets, ``z`` (n,)
     robot heights, ``v`` (n, 2) table velocities; ``cfg`` = (friction smoothing
@@ -315,19 +325,7 @@ def contact_batch(q, trig, geo, cfg, cmount, crel, e, z, v, d0):
     dm = np.zeros((n, 6))
     dr = np.zeros((n, 6))
     res = np.zeros(n)
-    qv = np.zeros(m)
-    a = np.zeros((m, 6))
-    b = np.zeros((m, 6))
-    ok = np.zeros(m, np.bool_)
-    lam = np.zeros(m)
-    act = np.zeros(m, np.bool_)
-    cb = np.zeros((m, 6))
-    idx = np.empty(m, np.int64)
-    W = np.zeros(6)
-    dl = np.zeros(6)
-    mm = np.empty((m, m))
-    rhs = np.empty(m)
-    sol = np.empty(m)
+    qv, a, b, ok, lam, act, cb, idx, W, dl, mm, rhs, sol = _lcp_workspace(m)
     dprev = d0.copy()
     rq = 0.0
     for i in range(m):
@@ -389,19 +387,7 @@ def solve_states(q, trig, geo, ex, ey, z, ux, uy, mu, crel, c_loc, tol, max_iter
     wr = np.zeros((n, 6))
     lams = np.zeros((n, m))
     res = np.zeros(n)
-    qv = np.zeros(m)
-    a = np.zeros((m, 6))
-    b = np.zeros((m, 6))
-    ok = np.zeros(m, np.bool_)
-    lam = np.zeros(m)
-    act = np.zeros(m, np.bool_)
-    cb = np.zeros((m, 6))
-    idx = np.empty(m, np.int64)
-    W = np.zeros(6)
-    dl = np.zeros(6)
-    mm = np.empty((m, m))
-    rhs = np.empty(m)
-    sol = np.empty(m)
+    qv, a, b, ok, lam, act, cb, idx, W, dl, mm, rhs, sol = _lcp_workspace(m)
     for s in range(n):
         _setup(q, trig, geo, ex[s], ey[s], z[s], ux[s], uy[s], mu[s], d0s[s], qv, a, b, ok)
         r, _ = _lcp(qv, a, b, ok, crel, c_loc, tol, max_iter, lam, act, cb, idx, W, dl, mm,
