@@ -153,7 +153,7 @@ def draw_figure(out_dir: str | Path, stem: str, data_key: Any, draw) -> list[Pat
     if figure_is_current(out, stem, data_key):
         return [out / f"{stem}.{ext}" for ext in _EXTS]
     with house_style():
-        return save_figure(draw(), out, stem, data_key=data_key)
+        return _write_figure(draw(), out, stem, data_key)
 
 
 _LAYOUT_TABLES = ("GSUB", "GPOS", "GDEF", "MATH", "BASE", "JSTF")
@@ -199,14 +199,20 @@ def save_figure(fig, out_dir: str | Path, stem: str, *, data_key: Any = None) ->
     With ``data_key`` (the data the figure is drawn from), files already drawn from the
     same data by the same code are kept as they are instead of being redrawn.
     """
+    if data_key is not None and figure_is_current(out_dir, stem, data_key):
+        _close(fig)
+        return [Path(out_dir) / f"{stem}.{ext}" for ext in _EXTS]
+    return _write_figure(fig, out_dir, stem, data_key)
+
+
+def _write_figure(fig, out_dir: str | Path, stem: str, data_key: Any) -> list[Path]:
+    """Write both files of ``fig`` (and, with ``data_key``, the key they were drawn
+    from), then close it; no check of the files already there."""
     from . import _io
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / f"{stem}.{ext}" for ext in _EXTS]
-    if data_key is not None and figure_is_current(out, stem, data_key):
-        _close(fig)
-        return paths
     import matplotlib.style
 
     with matplotlib.style.context(STYLE), _lean_font_subsets():

@@ -106,6 +106,13 @@ class SweepProblem:
         return replace(self, uncertainty=uncertainty_for_ratio(ratio, self.tolerance))
 
 
+_CHUNKING = {"paper": (4000, 2e-6), "coverage": (100, 2e-3)}
+"""Per criterion: evaluations per grid chunk, and CPU time per evaluation (s) at t_max =
+60 s, measured with margin (about 1 µs for the paper criterion, 1.4 ms for the coverage
+criterion at the default resolution), which decides whether a grid is worth worker
+processes (:func:`pegvib_opt.parallel.run_chunks`)."""
+
+
 def _chunk_times(problem: SweepProblem, k: np.ndarray, theta: np.ndarray) -> np.ndarray:
     return problem.sweep_times(k, theta)
 
@@ -138,13 +145,10 @@ def grid_sweep_times(
     if ks.size == 0 or ths.size == 0:
         raise ParameterError("k_values and theta_values_rad must not be empty")
     jobs = _v.positive_int("n_jobs", n_jobs) if n_jobs != -1 else -1
-    per_eval_cost = 1 if problem.criterion == "paper" else 40
+    per_chunk, per_eval_s = _CHUNKING[problem.criterion]
     if chunk_rows is None:
-        target = 4000 // per_eval_cost  # evaluations per chunk
-        chunk_rows = max(1, min(ks.size, target // max(1, ths.size)))
-    # CPU time per evaluation, measured with margin (about 1 µs for the paper criterion
-    # at t_max = 60 s, 1.4 ms for the coverage criterion at the default resolution)
-    per_eval_s = (2e-6 if problem.criterion == "paper" else 2e-3) * max(1.0, problem.t_max_s / 60)
+        chunk_rows = max(1, min(ks.size, per_chunk // max(1, ths.size)))
+    per_eval_s *= max(1.0, problem.t_max_s / 60)
     cache_dir = getattr(memory, "location", memory)
     chunks = [ks[i : i + chunk_rows] for i in range(0, ks.size, chunk_rows)]
     args = [(problem, c[:, None] * np.ones((1, ths.size)),
