@@ -113,8 +113,17 @@ _EXTS = ("png", "pdf")
 _SAVE_KW = {"png": {}, "pdf": {"metadata": {"CreationDate": None}}}
 
 
+def _paths(out: str | Path, stem: str) -> list[Path]:
+    """``<stem>.png`` and ``<stem>.pdf`` in ``out``, named through the one path layer."""
+    from . import _io
+
+    return [_io.output_path(out, stem, f".{ext}") for ext in _EXTS]
+
+
 def _key_path(out: Path, stem: str) -> Path:
-    return out / ".figures" / f"{stem}.json"
+    from . import _io
+
+    return _io.output_path(Path(out) / ".figures", stem, ".json")
 
 
 def _figure_key(stem: str, data_key: Any) -> str:
@@ -137,11 +146,12 @@ def figure_is_current(out_dir: str | Path, stem: str, data_key: Any) -> bool:
     if rec.get("key") != _figure_key(stem, data_key):
         return False
     sha, fps = rec.get("sha256", {}), rec.get("stat", {})
-    for ext in _EXTS:
-        if not _io.unchanged(out / f"{stem}.{ext}", sha.get(ext), fps.get(ext)):
+    paths = _paths(out, stem)
+    for ext, p in zip(_EXTS, paths, strict=True):
+        if not _io.unchanged(p, sha.get(ext), fps.get(ext)):
             return False
-    for ext in _EXTS:
-        _io.record(out / f"{stem}.{ext}")
+    for p in paths:
+        _io.record(p)
     return True
 
 
@@ -151,7 +161,7 @@ def draw_figure(out_dir: str | Path, stem: str, data_key: Any, draw) -> list[Pat
     current: a warm rerun neither draws nor saves the figure."""
     out = Path(out_dir)
     if figure_is_current(out, stem, data_key):
-        return [out / f"{stem}.{ext}" for ext in _EXTS]
+        return _paths(out, stem)
     with house_style():
         return _write_figure(draw(), out, stem, data_key)
 
@@ -201,7 +211,7 @@ def save_figure(fig, out_dir: str | Path, stem: str, *, data_key: Any = None) ->
     """
     if data_key is not None and figure_is_current(out_dir, stem, data_key):
         _close(fig)
-        return [Path(out_dir) / f"{stem}.{ext}" for ext in _EXTS]
+        return _paths(out_dir, stem)
     return _write_figure(fig, out_dir, stem, data_key)
 
 
@@ -211,8 +221,8 @@ def _write_figure(fig, out_dir: str | Path, stem: str, data_key: Any) -> list[Pa
     from . import _io
 
     out = Path(out_dir)
+    paths = _paths(out, stem)
     out.mkdir(parents=True, exist_ok=True)
-    paths = [out / f"{stem}.{ext}" for ext in _EXTS]
     import matplotlib.style
 
     with matplotlib.style.context(STYLE), _lean_font_subsets():

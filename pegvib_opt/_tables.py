@@ -95,7 +95,7 @@ def _key(df: pd.DataFrame, stem: str, markdown: bool) -> str:
 
 def _current(out: Path, stem: str, k: str, paths: list[Path]) -> bool:
     try:
-        rec = json.loads((out / ".tables" / f"{stem}.json").read_text())
+        rec = json.loads(_io.output_path(out / ".tables", stem, ".json").read_text())
     except (OSError, ValueError):
         return False
     if rec.get("key") != k:
@@ -111,9 +111,9 @@ def write_csv(df: pd.DataFrame, out_dir: str | Path, stem: str, *, markdown: boo
     place, so a kill never leaves a truncated table under its name.
     """
     out = Path(out_dir)
+    path = _io.output_path(out, stem, ".csv")
+    paths = [path] + ([_io.output_path(out, stem, ".md")] if markdown else [])
     out.mkdir(parents=True, exist_ok=True)
-    path = out / f"{stem}.csv"
-    paths = [path] + ([out / f"{stem}.md"] if markdown else [])
     k = _key(df, stem, markdown)
     if _current(out, stem, k, paths):
         for p in paths:
@@ -122,7 +122,7 @@ def write_csv(df: pd.DataFrame, out_dir: str | Path, stem: str, *, markdown: boo
     _io.atomic_write(path, lambda tmp: _rounded(df).to_csv(tmp, index=False, float_format=_fmt))
     if markdown:
         _io.write_text(paths[1], df.to_markdown(index=False, floatfmt=".6g") + "\n")
-    side = out / ".tables" / f"{stem}.json"
+    side = _io.output_path(out / ".tables", stem, ".json")
     side.parent.mkdir(exist_ok=True)
     rec = {"key": k, "sha256": {p.name: _io.sha256(p) for p in paths},
            "stat": {p.name: _io.fingerprint(p) for p in paths}}

@@ -90,6 +90,9 @@ def check_output_dir(path: str | Path) -> Path:
     import os
     import tempfile
 
+    if str(path).strip() == "":
+        raise ParameterError("output folder must not be empty (got ''); give a folder, "
+                             "e.g. --out results/run1")
     p = Path(path)
     for anc in (p, *p.parents):
         if anc.exists():

@@ -5,15 +5,16 @@
 reproduction/claims table, its key figures (embedded as data URIs, so the page
 needs no network and no other file to show them), the headline numbers, the
 provenance of each run and a link to every CSV (relative, so the folder can be
-moved as a whole). A study that is missing, incomplete (no ``manifest.json``, or
-files that differ from it) or stale (made by another commit or package version
+moved as a whole). A study folder is read through the check of ``verify-results``
+(:func:`pegvib_opt._io.verify`): only a complete run's listed files are shown, no
+symbolic link is followed and nothing outside the folder is read. A study that is
+missing, incomplete (no ``manifest.json``, or files that differ from it) or stale (made by another commit or package version
 than the current one) is listed as such rather than failing the report.
 """
 
 from __future__ import annotations
 
 import base64
-import hashlib
 import html
 import json
 import os
@@ -74,6 +75,7 @@ class StudyReport:
     verdicts: dict = field(default_factory=dict)
     figures: tuple[Path, ...] = ()
     csvs: tuple[Path, ...] = ()
+    pdfs: tuple[Path, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -88,37 +90,11 @@ class Report:
     base: Path = Path(".")
 
 
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with path.open("rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 def _manifest_problems(folder: Path) -> list[str]:
-    """Check ``manifest.json`` (``{"files": {name: {"size", "sha256"}}}`` or a list
-    of ``{"path"|"name", "size", "sha256"}``) against the folder."""
-    mpath = folder / "manifest.json"
-    if not mpath.is_file():
-        return ["no manifest.json: the run did not finish (or predates manifests)"]
-    try:
-        man = json.loads(mpath.read_text())
-    except (OSError, ValueError) as exc:
-        return [f"manifest.json unreadable: {exc}"]
-    files = man.get("files", {})
-    if isinstance(files, list):
-        files = {f.get("path", f.get("name", "")): f for f in files}
-    bad = []
-    for name, meta in sorted(files.items()):
-        p = folder / name
-        if not p.is_file():
-            bad.append(f"{name} listed in the manifest is missing")
-        elif "size" in meta and p.stat().st_size != int(meta["size"]):
-            bad.append(f"{name} differs from the manifest (size)")
-        elif "sha256" in meta and _sha256(p) != meta["sha256"]:
-            bad.append(f"{name} differs from the manifest (sha256)")
-    return bad
+    """The problems :func:`pegvib_opt._io.verify` (the check of ``verify-results``) finds."""
+    from ._io import verify
+
+    return verify(folder)
 
 
 def _stale_problems(prov: dict, commit: str, version: str, code: str) -> list[str]:
@@ -142,27 +118,58 @@ def _stale_problems(prov: dict, commit: str, version: str, code: str) -> list[st
 
 def _read_study(root: Path, info: StudyInfo, commit: str, version: str,
                 code: str) -> StudyReport:
+    """One study folder, through the same verification as ``verify-results``: content
+    (table, figures, CSV links) is shown only for a complete run, and only from files
+    its manifest lists, which are regular files inside the folder (no symbolic link is
+    followed); an incomplete run is listed with its problems and nothing from it."""
+    import stat
+
+    from ._io import read_manifest, verified_files
+
     folder = root / info.folder
-    if not folder.is_dir() or not (folder / "provenance.json").is_file():
-        return StudyReport(info, "missing", (f"run `make {info.make_target}`",))
     try:
-        prov = json.loads((folder / "provenance.json").read_text())
-    except (OSError, ValueError) as exc:
-        return StudyReport(info, "incomplete", (f"provenance.json unreadable: {exc}",))
+        st = os.lstat(folder)
+    except OSError:
+        return StudyReport(info, "missing", (f"run `make {info.make_target}`",))
+    if stat.S_ISLNK(st.st_mode) or not stat.S_ISDIR(st.st_mode):
+        return StudyReport(info, "incomplete", (f"{info.folder} is not a folder (a symbolic "
+                                                f"link or file; never followed)",))
     incomplete = _manifest_problems(folder)
+    if incomplete:
+        if not os.path.lexists(folder / "provenance.json") and \
+                not os.path.lexists(folder / "manifest.json"):
+            return StudyReport(info, "missing", (f"run `make {info.make_target}`",))
+        return StudyReport(info, "incomplete", tuple(incomplete))
+    listed = verified_files(folder) or []
+    prov = None
+    if "provenance.json" in listed:  # verified against its checksum just now
+        try:
+            prov = json.loads(_read_regular(folder / "provenance.json").decode("utf-8"))
+        except (OSError, ValueError):
+            prov = None
+    if not isinstance(prov, dict) or not prov:
+        man, _ = read_manifest(folder)
+        prov = man.get("provenance") if isinstance(man, dict) else None
+    if not isinstance(prov, dict) or not prov:
+        return StudyReport(info, "incomplete", ("the manifest carries no provenance",))
     stale = _stale_problems(prov, commit, version, code)
-    status = "incomplete" if incomplete else "stale" if stale else "ok"
+    status = "stale" if stale else "ok"
+    names = set(listed)
     table, verdicts = None, {}
-    if info.table and (folder / info.table).is_file():
-        table = pd.read_csv(folder / info.table, keep_default_na=False)
+    if info.table and info.table in names:
+        try:
+            table = pd.read_csv(folder / info.table, keep_default_na=False)
+        except (ValueError, OSError, pd.errors.ParserError) as exc:
+            return StudyReport(info, "incomplete", (f"{info.table} unreadable ({type(exc).__name__})",))
         if "verdict" in table.columns:
             first = table["verdict"].astype(str).str.split(" ").str[0].str.rstrip(",")
             verdicts = first.value_counts().to_dict()
-    pngs = sorted(folder.glob("*.png"))
-    chosen = [folder / f"{s}.png" for s in info.key_figures if (folder / f"{s}.png").is_file()]
-    figures = tuple(chosen or pngs[:4])
-    return StudyReport(info, status, tuple(incomplete + stale), prov, table, verdicts, figures,
-                       tuple(sorted(folder.glob("*.csv"))))
+    pngs = sorted(n for n in names if n.endswith(".png") and "/" not in n)
+    chosen = [f"{s}.png" for s in info.key_figures if f"{s}.png" in names]
+    figures = tuple(folder / n for n in (chosen or pngs[:4]))
+    csvs = tuple(folder / n for n in sorted(names) if n.endswith(".csv") and "/" not in n)
+    pdfs = tuple(folder / n for n in sorted(names) if n.endswith(".pdf") and "/" not in n)
+    return StudyReport(info, status, tuple(stale), prov, table, verdicts, figures, csvs, pdfs)
 
 
 def collect(root: str | Path = "results", *, studies: Sequence[StudyInfo] = STUDIES,
@@ -201,8 +208,17 @@ color:#555} details{margin:.5em 0} code{background:#f5f5f5;padding:0 3px}
 """
 
 
+def _read_regular(path: Path) -> bytes:
+    """Bytes of a regular file, never through a symbolic link (O_NOFOLLOW)."""
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0))
+    with os.fdopen(fd, "rb") as fh:
+        if not __import__("stat").S_ISREG(os.fstat(fh.fileno()).st_mode):
+            raise OSError(f"{path.name} is not a regular file")
+        return fh.read()
+
+
 def _img_tag(path: Path) -> str:
-    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    data = base64.b64encode(_read_regular(path)).decode("ascii")
     alt = html.escape(path.stem)
     return f'<img alt="{alt}" src="data:image/png;base64,{data}">'
 
@@ -246,7 +262,7 @@ def _study_html(rep: Report, s: StudyReport) -> str:
     for f in s.figures:
         parts.append(f"<figure>{_img_tag(f)}<figcaption>{html.escape(f.name)} "
                      f"(<a href=\"{html.escape(_rel(rep, f.with_suffix('.pdf')))}\">PDF</a>)"
-                     f"</figcaption></figure>" if f.with_suffix(".pdf").is_file() else
+                     f"</figcaption></figure>" if f.with_suffix(".pdf") in s.pdfs else
                      f"<figure>{_img_tag(f)}<figcaption>{html.escape(f.name)}</figcaption>"
                      f"</figure>")
     if s.csvs:
@@ -258,7 +274,12 @@ def _study_html(rep: Report, s: StudyReport) -> str:
 
 
 def _rel(rep: Report, path: Path) -> str:
-    return Path(os.path.relpath(path, rep.base)).as_posix()
+    """A relative link to ``path`` from the page's folder, every component percent-encoded
+    (a ``:`` can never make it a ``javascript:`` or other scheme link)."""
+    from urllib.parse import quote
+
+    rel = Path(os.path.relpath(path, rep.base)).as_posix()
+    return "/".join(quote(part, safe="") for part in rel.split("/"))
 
 
 def render_html(rep: Report, *, base: str | Path | None = None) -> str:

@@ -2,7 +2,6 @@
 studies are reported, never a crash."""
 
 import base64
-import hashlib
 import json
 from html.parser import HTMLParser
 from pathlib import Path
@@ -10,6 +9,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import pandas as pd
 
+from pegvib_opt import _io
 from pegvib_opt.cli import main as cli_main
 from pegvib_opt.report import STUDIES, collect, render_html, write_report
 
@@ -42,10 +42,7 @@ def _study(folder: Path, commit: str, *, manifest: bool = True) -> None:
         {"study": folder.name, "git_commit": commit, "package_version": "0.1.0",
          "created_utc": "2026-12-14T10:00:00+00:00", "wall_time_s": 1.0, "seeds": {"a": 1}}))
     if manifest:
-        files = {p.name: {"size": p.stat().st_size,
-                          "sha256": hashlib.sha256(p.read_bytes()).hexdigest()}
-                 for p in folder.iterdir()}
-        (folder / "manifest.json").write_text(json.dumps({"files": files}))
+        _io.write_manifest(folder, files=[p for p in folder.iterdir() if p.name != "manifest.json"])
 
 
 def test_links_and_images_resolve_and_states_are_reported(tmp_path):
@@ -107,6 +104,8 @@ def test_stale_by_code_version_not_by_a_docs_only_commit(tmp_path):
     prov["code_version"] = "0.1.0+aaaaaaaaaaaa"
     (root / "frequency_ratio" / "provenance.json").write_text(json.dumps(prov))
     # provenance.json changed after the manifest: refresh the manifest entry
+    folder = root / "frequency_ratio"
+    _io.write_manifest(folder, files=[p for p in folder.iterdir() if p.name != "manifest.json"])
     _study(root / "impact", "abc123")
     same = collect(root, current_commit="def456", current_version="0.1.0",
                    current_code="0.1.0+aaaaaaaaaaaa")

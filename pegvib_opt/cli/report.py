@@ -21,6 +21,10 @@ def _run(args) -> int:
     from ..errors import ParameterError
     from ..report import collect, write_report
 
+    if not str(args.results).strip():
+        raise ParameterError("--results must not be empty (got '')")
+    if args.out is not None and not str(args.out).strip():
+        raise ParameterError("--out must be a file name, not empty (got '')")
     root = Path(args.results)
     if not root.is_dir():
         raise ParameterError(f"--results must be an existing folder (got {str(root)!r})")

@@ -74,8 +74,6 @@ def _cmd_verify(args) -> int:
                 print(f"  {line}")
         else:
             print(f"{d}: complete")
-        for name in _io.extras(d):
-            print(f"  note: {name} is not part of this run (left by an earlier one?)")
     return status
 
 
@@ -96,6 +94,10 @@ def register(sub) -> None:
 
     p = sub.add_parser("verify-results", help="check that study output folders are complete "
                        "runs (manifest.json present and every file matches it)",
-                       description="Exit status 0 when every folder is complete, 1 otherwise.")
+                       description="A folder is complete when its manifest.json says complete, "
+                       "is well formed (signed, when PEGVIB_OPT_MANIFEST_KEY is set) and lists "
+                       "exactly the visible files present, each with its size and SHA-256; "
+                       "symbolic links are never followed and nothing outside the folder is "
+                       "read. Exit status 0 when every folder is complete, 1 otherwise.")
     p.add_argument("dirs", nargs="+", metavar="DIR", help="study output folder")
     p.set_defaults(func=_cmd_verify)

@@ -14,15 +14,30 @@ import math
 import typing
 from typing import Annotated, Any
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StrictFloat, StrictInt
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StrictFloat, StrictInt, StrictStr
 from pydantic import ValidationError as _VE
 
 from ..errors import ParameterError
 
 SEED_LIMIT = 2**32
 
-__all__ = ["Section", "num", "integer", "flag", "choice", "Real", "Int", "nums", "pair",
+__all__ = ["Name", "Section", "num", "integer", "flag", "choice", "Real", "Int", "nums", "pair",
            "PairOf", "IntChoice", "seed", "format_validation_error", "raise_parameter_error", "SEED_LIMIT"]
+
+
+def _check_name(v: str) -> str:
+    from .._io import NAME_RULE, check_name
+
+    try:
+        return check_name("a table name", v)
+    except ValueError:
+        raise ValueError(f"table name {_short(v)} must match {NAME_RULE} (it becomes part of "
+                         f"file names)") from None
+
+
+Name = Annotated[StrictStr, AfterValidator(_check_name)]
+"""The key of a named table (``[maps.<name>]``, ``[scenarios.<name>]``, ``[limits.<name>]``):
+it becomes part of output file names, so it must match :data:`pegvib_opt._io.NAME_RULE`."""
 
 
 class Section(BaseModel):

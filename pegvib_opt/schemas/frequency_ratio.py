@@ -18,7 +18,7 @@ from pydantic import (
     model_validator,
 )
 
-from ._base import Int, PairOf, Real, Section, choice, flag, integer, num, nums, pair, seed
+from ._base import Name, Int, PairOf, Real, Section, choice, flag, integer, num, nums, pair, seed
 
 #: largest (k, θ) or (k, ratio) grid one map may ask for
 MAX_MAP_CELLS = 1_000_000
@@ -199,7 +199,7 @@ class FrequencyRatioConfig(Section):
     parts: Parts = Field(default_factory=Parts, description="a table")
     sweep: Sweep = Field(default_factory=Sweep, description="a table")
     examples: Examples = Field(default_factory=Examples, description="a table")
-    maps: dict[str, MapSpec] = Field(default_factory=_default_maps,
+    maps: dict[Name, MapSpec] = Field(default_factory=_default_maps,
                                      description="a table of named maps")
     coverage_map: CoverageMap = Field(default_factory=CoverageMap, description="a table")
     ratio: Ratio = Field(default_factory=Ratio, description="a table")

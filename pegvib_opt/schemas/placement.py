@@ -8,7 +8,7 @@ from typing import Literal, Optional
 
 from pydantic import Field, StrictBool, StrictFloat, StrictInt, model_validator
 
-from ._base import Int, PairOf, Real, Section, integer, num, nums, pair, seed
+from ._base import Name, Int, PairOf, Real, Section, integer, num, nums, pair, seed
 from .impact import Robot
 
 Opt = Optional  # noqa: UP045 - evaluated at runtime on py3.10
@@ -99,7 +99,7 @@ class PlacementConfig(Section):
     robot: Robot = Field(default_factory=Robot, description="a table")
     configuration: Configuration = Field(default_factory=Configuration, description="a table")
     placement: Placement = Field(default_factory=Placement, description="a table")
-    scenarios: dict[str, Scenario] = Field(default_factory=_default_scenarios, min_length=1,
+    scenarios: dict[Name, Scenario] = Field(default_factory=_default_scenarios, min_length=1,
                                            description="a table of at least one named scenario")
 
     def to_config(self) -> dict:

@@ -8,7 +8,7 @@ from typing import Literal, Optional, Union
 
 from pydantic import Field, StrictBool, StrictFloat, StrictInt, StrictStr, model_validator
 
-from ._base import Int, Real, Section, choice, flag, integer, num, seed
+from ._base import Name, Int, Real, Section, choice, flag, integer, num, seed
 
 Opt = Optional  # noqa: UP045 - evaluated at runtime on py3.10
 
@@ -104,7 +104,7 @@ def _default_limits() -> dict:
 class StrategiesConfig(Section):
     parts: Parts = Field(default_factory=Parts)
     study: Study = Field(default_factory=Study)
-    limits: dict[StrictStr, Limits] = Field(default_factory=_default_limits, min_length=1,
+    limits: dict[Name, Limits] = Field(default_factory=_default_limits, min_length=1,
                                             description="named limit sets")
     optuna: Optuna = Field(default_factory=Optuna)
     waypoints: Waypoints = Field(default_factory=Waypoints)

@@ -62,11 +62,12 @@ def locked_run(out: Path, body: Callable[[], Mapping[str, Any]]) -> Mapping[str,
     try:
         _io.remove_temporaries(out)
         (out / _io.MANIFEST).unlink(missing_ok=True)
-        _io.start_recording()
+        _io.start_recording(out)
         res = body()
         _io.write_manifest(out)
         return res
     finally:
+        _io.stop_recording()
         lock.release()
 
 
@@ -83,7 +84,7 @@ def prepare(name: str, config: str | None, overrides: Sequence[str], out: str | 
     header = (f"Effective configuration of {name}: {path}"
               + "".join(f"\n  --set {s}" for s in overrides)
               + "\nEvery key, defaults filled in; rerun with --config on this file.")
-    _io.write_text(out_dir / "effective_config.toml", effective_config_toml(study, cfg,
+    _io.write_text(_io.output_path(out_dir, "effective_config", ".toml"), effective_config_toml(study, cfg,
                                                                           header=header))
     return cfg, out_dir
 
