@@ -3,7 +3,8 @@ each chunk cached on disk under a key of its parameters and the package's code.
 
 A chunk is a pure function of its explicit arguments returning arrays or records.
 :func:`run_chunks` evaluates a list of them and returns the results in order;
-with ``cache_dir`` each finished chunk is stored atomically under
+with ``cache_dir`` each finished chunk is stored atomically, as data only (``.npz``
+read with ``allow_pickle=False``; nothing from a cache folder is ever unpickled), under
 ``identity.key(function, arguments)``, so a rerun after a kill loses at most the
 chunks that were in flight, and a rerun after any code edit or parameter change
 recomputes exactly the chunks whose key changed. How chunks are cut never depends
@@ -25,7 +26,8 @@ from typing import Any
 
 from .errors import ParameterError
 
-__all__ = ["run_chunks", "use_dask", "dask_scheduler", "chunk_key"]
+__all__ = ["run_chunks", "use_dask", "dask_scheduler", "chunk_key", "DataCache", "store_value",
+           "load_value", "entry_path"]
 
 _SCHEDULER: str | None = None
 _CLIENT: Any = None
@@ -73,25 +75,240 @@ def chunk_key(fn: Callable, args: tuple) -> str:
     return key(getattr(fn, "__module__", ""), getattr(fn, "__qualname__", repr(fn)), args)
 
 
-def _load(path: Path):
-    import joblib
+# ------------------------------------------------------------------ data-only cache
+# A cache entry is one ``.npz`` file (NumPy's zip of ``.npy`` arrays, read with
+# ``allow_pickle=False``) holding the value's arrays and a JSON description of the
+# rest (numbers, strings, lists, tuples, dicts, pandas frames, dataclasses of this
+# package). Nothing in it is ever executed: a planted file can at worst be refused.
+# Its name is the key (:func:`chunk_key`: function, arguments, code hash); the key and
+# a SHA-256 of the content (an HMAC when ``PEGVIB_OPT_MANIFEST_KEY`` is set) are stored
+# inside and checked on every read, so a renamed, altered or truncated entry is
+# recomputed rather than used.
+
+CACHE_SUFFIX = ".npz"
+_SCALARS = (type(None), bool, int, str)
+_PD_DTYPES = ("boolean", "Int64", "Float64", "string", "str")
+
+
+class _NotStorable(TypeError):
+    """A value the data-only format cannot hold (then it is not cached, just computed)."""
+
+
+def _enc(v: Any, arrays: list) -> Any:
+    import dataclasses
+
+    import numpy as np
+
+    if isinstance(v, _SCALARS):
+        return v
+    if isinstance(v, float):
+        return {"f": repr(v)} if v != v or v in (float("inf"), float("-inf")) else v
+    if isinstance(v, (np.ndarray, np.generic)):
+        a = np.asarray(v)
+        if a.dtype.kind not in "biufcUS" or a.dtype.hasobject:
+            raise _NotStorable(f"array of dtype {a.dtype}")
+        arrays.append(np.ascontiguousarray(a))
+        return {"a": len(arrays) - 1, "scalar": isinstance(v, np.generic)}
+    if type(v) is list:
+        return {"l": [_enc(x, arrays) for x in v]}
+    if type(v) is tuple:
+        return {"t": [_enc(x, arrays) for x in v]}
+    if type(v) is dict:
+        return {"d": [[_enc(k, arrays), _enc(x, arrays)] for k, x in v.items()]}
+    import pandas as pd
+
+    if isinstance(v, pd.DataFrame):
+        if not isinstance(v.index, pd.RangeIndex) or v.index.start != 0 or v.index.step != 1:
+            raise _NotStorable("a frame with an index other than 0..n-1")
+        cols = []
+        for c in v.columns:
+            col = v[c]
+            dt = str(col.dtype)
+            if isinstance(col.dtype, np.dtype) and col.dtype.kind in "biufcM":
+                cols.append({"dtype": dt, "v": _enc(col.to_numpy(), arrays)})
+            elif dt in _PD_DTYPES or dt == "object":
+                cols.append({"dtype": dt, "v": _enc(col.astype(object).where(col.notna(), None)
+                                                    .tolist() if dt != "object" else
+                                                    col.tolist(), arrays)})
+            else:
+                raise _NotStorable(f"a frame column of dtype {dt}")
+        return {"df": {"columns": _enc(list(v.columns), arrays), "cols": cols, "n": len(v)}}
+    if dataclasses.is_dataclass(v) and not isinstance(v, type):
+        cls = type(v)
+        if not cls.__module__.startswith("pegvib_opt."):
+            raise _NotStorable(f"dataclass {cls.__qualname__} outside pegvib_opt")
+        return {"dc": f"{cls.__module__}:{cls.__qualname__}",
+                "fields": {f.name: _enc(getattr(v, f.name), arrays)
+                           for f in dataclasses.fields(v)}}
+    raise _NotStorable(f"a value of type {type(v).__name__}")
+
+
+def _dec(t: Any, arrays) -> Any:
+    import dataclasses
+    import sys
+
+    if t is None or isinstance(t, (bool, int, float, str)):
+        return t
+    if not isinstance(t, dict) or len(t) < 1:
+        raise ValueError("malformed cache entry")
+    if "f" in t:
+        return float(t["f"])
+    if "a" in t:
+        a = arrays[f"a{int(t['a'])}"]
+        return a[()] if t.get("scalar") else a
+    if "l" in t:
+        return [_dec(x, arrays) for x in t["l"]]
+    if "t" in t:
+        return tuple(_dec(x, arrays) for x in t["t"])
+    if "d" in t:
+        return {_dec(k, arrays): _dec(x, arrays) for k, x in t["d"]}
+    if "df" in t:
+        import pandas as pd
+
+        d = t["df"]
+        cols = _dec(d["columns"], arrays)
+        data = {}
+        for name, c in zip(cols, d["cols"], strict=True):
+            v = _dec(c["v"], arrays)
+            dt = c["dtype"]
+            if dt == "object":
+                data[name] = pd.Series(v, dtype=object)
+            elif dt in _PD_DTYPES:
+                data[name] = pd.Series(v, dtype=object).astype(dt)
+            else:
+                data[name] = pd.Series(v, dtype=dt)
+        if len(set(cols)) != len(cols):
+            raise ValueError("malformed cache entry (repeated column)")
+        df = pd.DataFrame(data, columns=cols) if cols else pd.DataFrame(index=range(d["n"]))
+        return df.reset_index(drop=True)
+    if "dc" in t:
+        mod, _, qual = str(t["dc"]).partition(":")
+        m = sys.modules.get(mod) if mod.startswith("pegvib_opt.") else None
+        cls = getattr(m, qual, None) if m is not None and "." not in qual else None
+        if cls is None or not dataclasses.is_dataclass(cls) or not isinstance(cls, type):
+            raise ValueError(f"cache entry names an unknown dataclass {t['dc']!r}")
+        names = {f.name for f in dataclasses.fields(cls)}
+        fields = t["fields"]
+        if set(fields) != names:
+            raise ValueError("cache entry fields differ from the dataclass")
+        obj = cls.__new__(cls)
+        for k, x in fields.items():
+            object.__setattr__(obj, k, _dec(x, arrays))
+        return obj
+    raise ValueError("malformed cache entry")
+
+
+def _content_digest(key: str, tree: str, arrays: Sequence[Any]) -> str:
+    import hashlib
+    import hmac
+    import os
+
+    from ._io import HMAC_ENV
+
+    secret = os.environ.get(HMAC_ENV)
+    h = hmac.new(secret.encode(), digestmod=hashlib.sha256) if secret else hashlib.sha256()
+    h.update(key.encode() + b"\0" + tree.encode() + b"\0")
+    for a in arrays:
+        h.update(f"{a.dtype.str}{a.shape}".encode())
+        h.update(memoryview(a).cast("B") if a.size else b"")
+    return h.hexdigest()
+
+
+def store_value(path: str | Path, key: str, value: Any) -> bool:
+    """Write ``value`` as a data-only cache entry at ``path`` (atomically); False (and
+    nothing written) when the format cannot hold it."""
+    import json
+
+    import numpy as np
+
+    from ._io import atomic_write, unrecord
+
+    arrays: list = []
+    try:
+        tree = json.dumps(_enc(value, arrays), separators=(",", ":"))
+    except (_NotStorable, ValueError, RecursionError):
+        return False
+    meta = {"format": 1, "key": key, "tree": tree,
+            "sha256": _content_digest(key, tree, arrays)}
+    blob = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, meta=blob, **{f"a{i}": a for i, a in enumerate(arrays)})
+
+    atomic_write(path, write)
+    unrecord(path)  # cache entries are state, not outputs of the run
+    return True
+
+
+def load_value(path: str | Path, key: str) -> tuple[bool, Any]:
+    """``(True, value)`` from the entry at ``path`` when it is a regular file holding
+    ``key`` and its content digest matches; ``(False, None)`` otherwise (never raises,
+    never unpickles: ``allow_pickle=False``)."""
+    import json
+    import os
+    import stat
+
+    import numpy as np
 
     try:
-        return True, joblib.load(path)
-    except Exception:  # unreadable entry (e.g. an older format): recompute it
+        st = os.lstat(path)
+        if not stat.S_ISREG(st.st_mode):
+            return False, None
+        with np.load(path, allow_pickle=False) as z:
+            names = set(z.files)
+            meta = json.loads(bytes(z["meta"]).decode())
+            if not isinstance(meta, dict) or meta.get("format") != 1 or meta.get("key") != key:
+                return False, None
+            arrays = {n: z[n] for n in names if n != "meta"}
+        order = sorted(arrays, key=lambda n: int(n[1:]))
+        if order != [f"a{i}" for i in range(len(order))]:
+            return False, None
+        tree = meta["tree"]
+        if meta.get("sha256") != _content_digest(key, tree, [arrays[n] for n in order]):
+            return False, None
+        return True, _dec(json.loads(tree), arrays)
+    except Exception:  # unreadable, altered or foreign entry: recompute it
         return False, None
 
 
-def _store(path: Path, value) -> None:
-    import joblib
+def entry_path(cache_dir: str | Path, k: str) -> Path:
+    """Where the entry of key ``k`` lives under ``cache_dir``."""
+    from ._io import output_path
 
-    from ._io import atomic_write
+    return output_path(Path(cache_dir) / "chunks" / k[:2], k, CACHE_SUFFIX)
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write(path, lambda tmp: joblib.dump(value, tmp))
-    from ._io import unrecord
 
-    unrecord(path)  # cache entries are state, not outputs of the run
+class DataCache:
+    """A drop-in for the ``joblib.Memory`` uses of the studies, storing data only:
+    ``DataCache(folder).cache(fn)`` is ``fn`` whose results are kept in ``folder`` under
+    :func:`chunk_key` of the function, every argument and the package's code hash (so
+    any code edit recomputes). ``location`` is the folder (what ``run_chunks`` takes)."""
+
+    def __init__(self, location: str | Path) -> None:
+        self.location = str(location)
+
+    def cache(self, fn: Callable) -> _Cached:
+        return _Cached(self.location, fn)
+
+
+class _Cached:
+    """A cached function (picklable, so it can be sent to worker processes)."""
+
+    def __init__(self, location: str, fn: Callable) -> None:
+        self.location, self.fn = location, fn
+
+    def __call__(self, *args, **kwargs):
+        k = chunk_key(self.fn, (args, tuple(sorted(kwargs.items()))))
+        path = entry_path(self.location, k)
+        ok, val = load_value(path, k)
+        if ok:
+            return val
+        val = self.fn(*args, **kwargs)
+        store_value(path, k, val)
+        return val
 
 
 @contextlib.contextmanager
@@ -144,13 +361,14 @@ def run_chunks(
     results: list[Any] = [None] * len(args_list)
     todo = list(range(len(args_list)))
     paths: list[Path | None] = [None] * len(args_list)
+    keys: list[str] = [""] * len(args_list)
     if cache_dir is not None:
-        root = Path(cache_dir) / "chunks"
         todo = []
         for i, a in enumerate(args_list):
             k = chunk_key(fn, a)
-            paths[i] = root / k[:2] / f"{k}.pkl"
-            ok, val = _load(paths[i]) if paths[i].is_file() else (False, None)
+            paths[i] = entry_path(cache_dir, k)
+            keys[i] = k
+            ok, val = load_value(paths[i], k)
             if ok:
                 results[i] = val
             else:
@@ -161,20 +379,20 @@ def run_chunks(
         small = chunk_cost_s is not None and len(todo) * chunk_cost_s < MIN_PARALLEL_S
         if todo and _SCHEDULER is None and (n_jobs == 1 or len(todo) == 1 or small):
             gen: Any = (fn(*args_list[i]) for i in todo)
-            _collect(gen, todo, results, paths, bar)
+            _collect(gen, todo, results, paths, keys, bar)
         elif todo:
             with _backend(n_jobs) as jobs:
                 gen = Parallel(n_jobs=jobs, return_as="generator")(
                     delayed(fn)(*args_list[i]) for i in todo)
-                _collect(gen, todo, results, paths, bar)
+                _collect(gen, todo, results, paths, keys, bar)
     finally:
         bar.close()
     return results
 
 
-def _collect(gen, todo, results, paths, bar) -> None:
+def _collect(gen, todo, results, paths, keys, bar) -> None:
     for i, res in zip(todo, gen, strict=True):
         results[i] = res
         if paths[i] is not None:
-            _store(paths[i], res)
+            store_value(paths[i], keys[i], res)
         bar.update(1)

@@ -159,7 +159,7 @@ def test_engagement_monte_carlo_cached_and_same_on_dask(tmp_path):
     kw = dict(half_x_m=5.59e-3, half_y_m=5.59e-3, n_trials=6, seed=11, t_max_s=10.0, batch=2)
     bp, sp = BenchParams(), StrategyParams()
     local = ex.monte_carlo(bp, path, sp, n_jobs=1, cache_dir=tmp_path / "c", **kw)
-    assert len(list((tmp_path / "c").rglob("*.pkl"))) == 3
+    assert len(list((tmp_path / "c").rglob("*.npz"))) == 3
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=":0") as cluster:
         with parallel.use_dask(cluster.scheduler_address):
@@ -170,11 +170,11 @@ def test_engagement_monte_carlo_cached_and_same_on_dask(tmp_path):
     on_dask.to_csv(b, index=False)
     assert a.read_bytes() == b.read_bytes()
     stored = []
-    orig = parallel._store
+    orig = parallel.store_value
     try:
-        parallel._store = lambda p, v: stored.append(p) or orig(p, v)
+        parallel.store_value = lambda p, k, v: stored.append(p) or orig(p, k, v)
         again = ex.monte_carlo(bp, path, sp, n_jobs=1, cache_dir=tmp_path / "c", **kw)
     finally:
-        parallel._store = orig
+        parallel.store_value = orig
     pd.testing.assert_frame_equal(again, local)
     assert stored == []  # every chunk came from the cache

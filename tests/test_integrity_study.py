@@ -40,7 +40,7 @@ def _mtimes(out: Path) -> dict[str, int]:
 
 
 def _chunks(out: Path) -> set[str]:
-    return {p.name for p in (out / ".cache" / "chunks").rglob("*.pkl")}
+    return {p.name for p in (out / ".cache" / "chunks").rglob("*.npz")}
 
 
 def _studies(out: Path) -> list[str]:

@@ -170,7 +170,9 @@ def _placement_or_none(problem, alpha_deg, settings):
 def placement_table(problem: CoDesignProblem, settings: SolverSettings, *, n_jobs: int = 1,
                     memory=None) -> dict[float, Placement | None]:
     """The IPOPT placement of every α of the lattice, keyed by α in degrees (rounded to
-    1e-9), on ``n_jobs`` processes (joblib), cached on disk with a ``joblib.Memory``."""
+    1e-9), on ``n_jobs`` processes (joblib), cached on disk in ``memory`` (a
+    :class:`pegvib_opt.parallel.DataCache`: data only, keyed by every argument and the
+    code hash)."""
     from joblib import Parallel, delayed
 
     alphas = alpha_lattice_deg(problem, settings)
@@ -236,10 +238,14 @@ class CoDesignObjective:
 
 
 def problem_digest(problem: CoDesignProblem, settings: SolverSettings) -> str:
-    """A short hash of everything that defines the trials (not the trial budgets), so a
-    study in a storage is never resumed with a different problem."""
+    """A short hash of everything that defines the trials (not the trial budgets) and of
+    the package's code (:func:`pegvib_opt.identity.code_hash`), so a study in a storage is
+    never resumed with a different problem or after a code edit."""
+    from ..identity import code_hash
+
     d = {"problem": asdict(problem), "settings": {k: v for k, v in asdict(settings).items()
-                                                  if not k.startswith("polish") and k != "n_trials"}}
+                                                  if not k.startswith("polish") and k != "n_trials"},
+         "code": code_hash()}
     return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:12]
 
 
@@ -277,7 +283,7 @@ def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Place
     until it holds ``settings.n_trials`` completed trials, so rerunning resumes it. The
     sampler seed is ``seed`` + completed trials, so a resumed run is reproducible too.
     Then the per-α polish (:mod:`.polish`) on ``n_jobs`` processes, each α's result cached
-    in ``memory`` (a ``joblib.Memory``), so it resumes too."""
+    in ``memory`` (a :class:`pegvib_opt.parallel.DataCache`), so it resumes too."""
     import optuna
     from optuna.trial import TrialState
 

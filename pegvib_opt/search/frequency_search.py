@@ -132,7 +132,7 @@ def grid_sweep_times(
 
     Rows of k are evaluated in chunks through :func:`pegvib_opt.parallel.run_chunks`
     (``n_jobs`` local processes, or the Dask cluster of ``parallel.use_dask``). With
-    ``memory`` (a cache folder, or a ``joblib.Memory`` whose location is used) each
+    ``memory`` (a cache folder, or a :class:`pegvib_opt.parallel.DataCache` whose location is used) each
     finished chunk is stored under a key of the full problem, its k and θ values and
     the package's code hash, so an interrupted study loses nothing when rerun and a
     rerun after any edit of the code or the problem recomputes instead of reusing.

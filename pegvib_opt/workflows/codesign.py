@@ -153,7 +153,7 @@ def _grid(cfg, problem, out: Path, n_jobs: int, memory):
 def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
     """Run the co-design study into ``out_dir``; rerunning resumes the Optuna study and
     reuses the cached placements and grid chunks."""
-    from joblib import Memory
+    from ..parallel import DataCache
 
     t0 = time.perf_counter()
     cfg = _merge(config)
@@ -163,7 +163,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     n_jobs = _v.positive_int("run.n_jobs", cfg["run"]["n_jobs"])
-    memory = Memory(location=str(out / ".cache"), verbose=0)
+    memory = DataCache(out / ".cache")  # data only (.npz, no pickle), keyed by code + inputs
     scara_impact_model().compile()
     cols = list(problem.objective_columns)
     table = placement_table(problem, settings, n_jobs=n_jobs, memory=memory)

@@ -252,13 +252,13 @@ def _section_engagement(s: Settings, maps: Mapping[str, KThetaMap]) -> pd.DataFr
 def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
     """Run the study described by ``cfg`` (the parsed TOML; missing keys take
     the schema's defaults) into ``out_dir``."""
-    from joblib import Memory
+    from ..parallel import DataCache
 
     t0 = time.perf_counter()
     out = Path(out_dir)
     s = settings(cfg, out, progress)  # every setting is read here, before any work
     out.mkdir(parents=True, exist_ok=True)
-    memory = Memory(location=str(out / ".cache"), verbose=0)
+    memory = DataCache(out / ".cache")  # data only (.npz, no pickle), keyed by code + inputs
     seeds: dict[str, int] = {}
     plan = s.optuna_plan()
     # with n_jobs >= 2 the Optuna studies start at once in a background process (the maps

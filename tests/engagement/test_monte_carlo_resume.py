@@ -30,7 +30,7 @@ def test_rerun_recomputes_only_the_chunk_whose_cache_entry_is_gone(tmp_path, mon
     monkeypatch.setattr(ex, "run_chunk", counting)
     first = ex.monte_carlo(*ARGS, cache_dir=tmp_path, n_jobs=1, **KW)
     assert len(calls) == 4 and len(first) == 7  # chunks of 2, 2, 2, 1 trials
-    entries = sorted((tmp_path / "chunks").rglob("*.pkl"))
+    entries = sorted((tmp_path / "chunks").rglob("*.npz"))
     assert len(entries) == 4
     again = ex.monte_carlo(*ARGS, cache_dir=tmp_path, n_jobs=1, **KW)
     assert len(calls) == 4  # everything came from the cache

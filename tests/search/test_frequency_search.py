@@ -23,16 +23,16 @@ PROB = SweepProblem(T, Uncertainty.symmetric_mm(5.59))
 
 
 def test_grid_matches_pointwise_and_parallel_matches_serial(tmp_path):
-    from joblib import Memory
+    from pegvib_opt.parallel import DataCache
 
     ks = np.linspace(0.8, 1.3, 11)
     th = np.radians([0.0, 30.0, 90.0])
     g1 = grid_sweep_times(PROB, ks, th, n_jobs=1, chunk_rows=3)
-    g2 = grid_sweep_times(PROB, ks, th, n_jobs=2, chunk_rows=3, memory=Memory(tmp_path, verbose=0))
+    g2 = grid_sweep_times(PROB, ks, th, n_jobs=2, chunk_rows=3, memory=DataCache(tmp_path))
     assert np.array_equal(g1, g2)
     assert g1[4, 1] == PROB.sweep_time(ks[4], th[1])
     # cached second run returns the same
-    g3 = grid_sweep_times(PROB, ks, th, n_jobs=1, chunk_rows=3, memory=Memory(tmp_path, verbose=0))
+    g3 = grid_sweep_times(PROB, ks, th, n_jobs=1, chunk_rows=3, memory=DataCache(tmp_path))
     assert np.array_equal(g1, g3)
 
 

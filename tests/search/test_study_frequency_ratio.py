@@ -89,7 +89,7 @@ def test_rerun_resumes_from_cache_and_storage(study):
     out, first = study
     res = run(reduced_config(), out, progress=False)
     # (no wall-time comparison: timings are for benchmarks, not tests, on a shared machine)
-    assert any((out / ".cache").rglob("*.pkl")) or any((out / ".cache").rglob("output*"))
+    assert any((out / ".cache").rglob("*.npz"))
     pd.testing.assert_frame_equal(res["optuna"], first["optuna"])
 
 
