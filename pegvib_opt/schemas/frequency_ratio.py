@@ -18,7 +18,7 @@ from pydantic import (
     model_validator,
 )
 
-from ._base import Name, Int, PairOf, Real, Section, choice, flag, integer, num, nums, pair, seed
+from ._base import Int, Name, PairOf, Real, Section, choice, flag, integer, num, nums, pair, seed
 
 #: largest (k, θ) or (k, ratio) grid one map may ask for
 MAX_MAP_CELLS = 1_000_000

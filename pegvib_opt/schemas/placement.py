@@ -8,7 +8,7 @@ from typing import Literal, Optional
 
 from pydantic import Field, StrictBool, StrictFloat, StrictInt, model_validator
 
-from ._base import Name, Int, PairOf, Real, Section, integer, num, nums, pair, seed
+from ._base import Int, Name, PairOf, Real, Section, integer, num, nums, pair, seed
 from .impact import Robot
 
 Opt = Optional  # noqa: UP045 - evaluated at runtime on py3.10

@@ -8,7 +8,7 @@ from typing import Literal, Optional, Union
 
 from pydantic import Field, StrictBool, StrictFloat, StrictInt, StrictStr, model_validator
 
-from ._base import Name, Int, Real, Section, choice, flag, integer, num, seed
+from ._base import Int, Name, Real, Section, choice, flag, integer, num, seed
 
 Opt = Optional  # noqa: UP045 - evaluated at runtime on py3.10
 
