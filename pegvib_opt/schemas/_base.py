@@ -172,8 +172,10 @@ def _walk(model: type[BaseModel], loc: tuple) -> tuple[str, str | None, list[str
     for p in loc:
         if isinstance(p, int):
             parts.append(f"[{p}]")
-        elif want_key:
-            parts.append(f".{p}")
+        elif want_key:  # a table name from the file: quoted unless it is a plain name
+            plain = isinstance(p, str) and p.replace("_", "a").replace("-", "a").isalnum() \
+                and p.isascii()
+            parts.append(f".{p}" if plain else f"[{_short(p)}]")
             want_key = False
         elif cls is not None and p in cls.model_fields:
             allowed = sorted(cls.model_fields)
