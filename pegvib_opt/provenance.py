@@ -100,6 +100,7 @@ def write_provenance(out_dir: str | Path, prov: Provenance) -> Path:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     from . import _io
+    from .search.optuna_storage import redact_tree
 
-    return _io.write_text(out / "provenance.json",
-                          json.dumps(prov.to_dict(), indent=2, default=str) + "\n")
+    return _io.write_text(out / "provenance.json",  # no storage password in any file
+                          json.dumps(redact_tree(prov.to_dict()), indent=2, default=str) + "\n")

@@ -207,3 +207,77 @@ def test_search_workers_then_the_study_collects(tmp_path):
             for n in names} == counts  # collected, not extended
     opt = pd.read_csv(tmp_path / "out" / "optuna.csv")
     assert list(opt.n_trials) == [12, 12]
+
+
+def _tiny_path(tmp_path: Path, name: str = "study.toml", **sweep) -> Path:
+    sys.path.insert(0, str(ROOT / "tests"))
+    from integrity_study import tiny_config, write_config
+
+    cfg = tiny_config()
+    cfg["optuna"].update({"ratios": [3.0], "n_trials": 6})
+    cfg["sweep"].update(sweep)
+    return write_config(tmp_path / name, cfg)
+
+
+def _worker(path: Path, storage: str, *extra: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "pegvib_opt.cli", "search-worker", "--config",
+                           str(path), "--storage", storage, "--no-progress", *extra],
+                          env=_env(), capture_output=True, text=True, timeout=300)
+
+
+def test_a_worker_with_another_definition_is_refused_naming_the_fields(tmp_path):
+    journal = str(tmp_path / "shared.journal")
+    first = _tiny_path(tmp_path)
+    assert _worker(first, journal).returncode == 0
+    assert _worker(first, journal).returncode == 0  # the same definition joins (nothing left)
+    changed = _tiny_path(tmp_path, "changed.toml", t_max_s=50.0)
+    r = _worker(changed, journal)
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert "different definition" in r.stderr and "t_max_s" in r.stderr, r.stderr
+    import optuna
+
+    from pegvib_opt.search.optuna_search import make_storage
+
+    assert len(optuna.get_all_study_names(make_storage(journal))) == 1  # nothing created
+    r = _worker(changed, journal, "--new-study")
+    assert r.returncode == 0, r.stderr
+    assert len(optuna.get_all_study_names(make_storage(journal))) == 2
+
+
+def test_the_readme_url_form_works_and_passwords_are_never_written(postgres_url, tmp_path):
+    """``postgresql://user@host/db`` (the README's form, no driver named) opens with the
+    project's extras; a password in --storage appears as *** in every file and message."""
+    import optuna
+
+    from pegvib_opt.search.optuna_storage import make_storage, normalise_url, redact
+
+    readme_form = postgres_url.replace("postgresql+psycopg2://", "postgresql://")
+    assert normalise_url(readme_form).startswith("postgresql+psycopg2://")
+    assert optuna.get_all_study_names(make_storage(readme_form)) == []
+    assert redact("postgresql://user:pw@host/db") == "postgresql://user:***@host/db"
+    secret = "s3cr3t-Pa55"
+    with_pw = readme_form.replace("postgres@", f"postgres:{secret}@")  # trust auth ignores it
+    path = _tiny_path(tmp_path)
+    r = _worker(path, with_pw)
+    assert r.returncode == 0, r.stderr
+    assert secret not in r.stdout + r.stderr
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "pegvib_opt.cli", "study-frequency-ratio",
+                        "--config", str(path), "--out", str(out), "--no-progress",
+                        "--storage", with_pw], env=_env(), capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert secret not in r.stdout + r.stderr
+    files = [p for p in out.rglob("*") if p.is_file()]
+    assert any(p.name == "effective_config.toml" for p in files)
+    leaks = [p.name for p in files if secret.encode() in p.read_bytes()]
+    assert leaks == []
+    assert "postgres:***@" in (out / "effective_config.toml").read_text()
+    # a wrong password on a server that checks it: the message names the URL redacted
+    bad = subprocess.run([sys.executable, "-m", "pegvib_opt.cli", "search-worker", "--config",
+                          str(path), "--storage",
+                          f"postgresql://nobody:{secret}@/nodb?host=/nonexistent&port=1",
+                          "--no-progress"], env=_env(), capture_output=True, text=True,
+                         timeout=120)
+    assert bad.returncode == 2 and secret not in bad.stderr and "Traceback" not in bad.stderr
+    assert "nobody:***@" in bad.stderr, bad.stderr

@@ -51,7 +51,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except (ParameterError, ModelError) as exc:
-        print(f"pegvib-opt {args.command}: error: {exc}", file=sys.stderr)
+        from ..search.optuna_storage import redact
+
+        print(f"pegvib-opt {args.command}: error: {redact(str(exc))}", file=sys.stderr)
         return 2
     except OSError as exc:  # a path given on the command line cannot be read or written
         if isinstance(exc, BrokenPipeError):  # output piped into e.g. `head`

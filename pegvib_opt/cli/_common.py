@@ -59,7 +59,9 @@ class Parser(argparse.ArgumentParser):
         self.register("action", "store", _StoreOnce)
 
     def error(self, message: str) -> None:  # one line, exit 2
-        self.exit(2, f"{self.prog}: error: {' '.join(message.split())}\n")
+        from ..search.optuna_storage import redact
+
+        self.exit(2, f"{self.prog}: error: {redact(' '.join(message.split()))}\n")
 
 
 # ---------------------------------------------------------------------------- option types

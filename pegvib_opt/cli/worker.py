@@ -54,6 +54,18 @@ def _cmd_worker(args) -> int:
         print("search-worker: the study file has no Optuna searches ([optuna] ratios)",
               file=sys.stderr)
         return 0
+    if not args.new_study:  # never start a second search beside a different one
+        from ..search.optuna_search import definition_conflict
+        from ..search.optuna_storage import redact
+
+        for job in jobs:
+            diff = definition_conflict(**job)
+            if diff:
+                raise ParameterError(
+                    f"storage {redact(str(args.storage))!r} holds the search "
+                    f"{job['study_name']!r} with a different definition: {diff}. Use the "
+                    f"study file (and code) the other workers use, or --new-study to start "
+                    f"a new search beside it")
     for job in jobs:
         res = optimise_k_theta(**job, progress=not args.no_progress)
         print(f"{res.study_name}: {res.n_trials} trials complete, best {res.time_s:.4g} s "
@@ -89,6 +101,9 @@ def register(sub) -> None:
     p.add_argument("--storage", required=True,
                    help="shared Optuna storage: an RDB URL (postgresql://user@host/db, "
                         "sqlite:///f.db) or a path ending in .journal")
+    p.add_argument("--new-study", action="store_true",
+                   help="start new searches when the storage holds searches of the same name "
+                        "with a different definition (default: refuse, naming the fields)")
     p.add_argument("--no-progress", action="store_true", help="hide progress bars")
     p.set_defaults(func=_cmd_worker)
 

@@ -28,6 +28,7 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+import re
 import time
 import warnings
 from collections.abc import Sequence
@@ -40,10 +41,10 @@ from .. import _validate as _v
 from ..errors import ParameterError
 from . import optuna_storage as _storage
 from .frequency_search import SweepProblem
-from .optuna_storage import check_storage, make_storage
+from .optuna_storage import check_storage, make_storage, redact
 
 __all__ = ["SweepTimeObjective", "KThetaOptimum", "optimise_k_theta", "optimise_k_theta_many",
-           "finished_k_theta", "trial_values", "make_storage", "study_definition", "check_storage"]
+           "finished_k_theta", "definition_conflict", "trial_values", "make_storage", "study_definition", "check_storage"]
 
 _DEF_ATTR = "definition"
 
@@ -291,6 +292,39 @@ def finished_k_theta(problem: SweepProblem, *, n_trials: int = 300, seed: int = 
     return _read_done(_done_path(storage, name, n))
 
 
+def definition_conflict(problem: SweepProblem, *, n_trials: int = 300, seed: int = 0,
+                        storage: Any = None, study_name: str = "k-theta",
+                        k_range: tuple[float, float] = (0.5, 1.5),
+                        theta_range_rad: tuple[float, float] = (0.0, math.pi),
+                        n_startup_trials: int = 30) -> str | None:
+    """What differs when ``storage`` holds studies of ``study_name`` but none with this
+    definition (another problem, budget-independent settings or code): the dotted fields
+    with stored and requested values; ``None`` when the storage holds this very study or
+    no study of that name at all. A worker uses it to refuse joining the wrong search."""
+    import optuna
+
+    from ..identity import flat_diff
+
+    _, definition, name, _, _ = _prepare(
+        problem, n_trials=n_trials, seed=seed, study_name=study_name, k_range=k_range,
+        theta_range_rad=theta_range_rad, n_startup_trials=n_startup_trials)
+    st = make_storage(storage)
+    names = optuna.get_all_study_names(storage=st)
+    if name in names:
+        return None
+    others = [n for n in names if n.startswith(f"{study_name}-")
+              and re.fullmatch(r"[0-9a-f]{12}", n[len(study_name) + 1:])]
+    if not others:
+        return None
+    diffs: list[str] = []
+    for other in others:
+        stored = optuna.load_study(study_name=other, storage=st).user_attrs.get(_DEF_ATTR)
+        d = flat_diff(stored, definition) if isinstance(stored, dict) else ["definition missing"]
+        if not diffs or len(d) < len(diffs):
+            diffs = d
+    return "; ".join(diffs[:8]) + (f" (and {len(diffs) - 8} more)" if len(diffs) > 8 else "")
+
+
 def optimise_k_theta(
     problem: SweepProblem,
     *,
@@ -325,7 +359,7 @@ def optimise_k_theta(
     if cached is not None:
         return cached
     storage_obj = make_storage(storage)
-    where = "memory" if storage is None else repr(os.fspath(storage)) \
+    where = "memory" if storage is None else repr(redact(os.fspath(storage))) \
         if isinstance(storage, (str, os.PathLike)) else type(storage).__name__
     study = _open_study(storage_obj, name, definition, where)
     study.sampler = _make_sampler(int(seed), n_start)

@@ -9,6 +9,7 @@ a test may lower them on this module.
 from __future__ import annotations
 
 import os
+import re
 import threading
 import time
 import warnings
@@ -16,7 +17,7 @@ from typing import Any
 
 from ..errors import ParameterError
 
-__all__ = ["make_storage", "check_storage", "recover_interrupted", "HEARTBEAT_INTERVAL_S", "GRACE_PERIOD_S",
+__all__ = ["make_storage", "check_storage", "normalise_url", "redact", "recover_interrupted", "HEARTBEAT_INTERVAL_S", "GRACE_PERIOD_S",
            "MAX_RETRY"]
 
 #: seconds between heartbeats of a running trial (an integer, as Optuna's RDB wants)
@@ -26,6 +27,56 @@ GRACE_PERIOD_S = 10
 MAX_RETRY = 3
 _HB_ATTR = "pegvib_opt:heartbeat"
 _JOURNALS: dict[tuple[str, int, int], Any] = {}
+
+
+# ------------------------------------------------------------------------ URLs, secrets
+_PASSWORD = re.compile(r"(?P<head>\b[A-Za-z][A-Za-z0-9+.-]*://[^:/@\s'\"]*:)(?P<pw>[^@\s'\"]*)@")
+
+
+def redact(text: Any) -> Any:
+    """``text`` with the password of every URL in it replaced by ``***``
+    (``postgresql://user:***@host/db``); other values are returned as they are. Used
+    on every file a run writes that can hold a storage URL, and on every message."""
+    if not isinstance(text, str):
+        return text
+    return _PASSWORD.sub(lambda m: f"{m['head']}***@", text)
+
+
+def redact_tree(obj: Any) -> Any:
+    """:func:`redact` through dicts, lists and tuples."""
+    if isinstance(obj, str):
+        return redact(obj)
+    if isinstance(obj, dict):
+        return {k: redact_tree(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return type(obj)(redact_tree(v) for v in obj)
+    return obj
+
+
+#: SQLAlchemy dialect -> the DBAPI drivers pegvib_opt knows, in order of preference
+_DRIVERS = {"postgresql": (("psycopg2", "psycopg2"), ("psycopg", "psycopg")),
+            "postgres": (("psycopg2", "psycopg2"), ("psycopg", "psycopg")),
+            "mysql": (("pymysql", "pymysql"), ("MySQLdb", "mysqldb"))}
+
+
+def normalise_url(url: str) -> str:
+    """An RDB URL with its driver made explicit: ``postgresql://user@host/db`` (the form in
+    the README) becomes ``postgresql+psycopg2://...`` when psycopg2 (the ``distributed``
+    extra) is installed, else ``postgresql+psycopg://...`` (psycopg 3); SQLAlchemy alone
+    would pick psycopg 3 and fail when only psycopg2 is there. A URL that already names
+    its driver (``postgresql+psycopg2://``), SQLite and others are returned as they are."""
+    import importlib.util
+
+    scheme, sep, rest = url.partition("://")
+    if not sep or "+" in scheme or scheme.lower() not in _DRIVERS:
+        return url
+    for module, driver in _DRIVERS[scheme.lower()]:
+        if importlib.util.find_spec(module) is not None:
+            dialect = "postgresql" if scheme.lower() == "postgres" else scheme.lower()
+            return f"{dialect}+{driver}://{rest}"
+    names = " or ".join(m for m, _ in _DRIVERS[scheme.lower()])
+    raise ParameterError(f"storage {redact(url)!r} needs a database driver ({names}): "
+                         f"pip install 'pegvib_opt[distributed]'")
 
 
 # ----------------------------------------------------------------------------- storage
@@ -192,6 +243,7 @@ def _rdb_storage(url: str, interval: int, grace: int, attempts: int = 8):
 
 
     kw = {"heartbeat_interval": interval, "grace_period": grace}
+    url = normalise_url(url)
     for attempt in range(attempts):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -207,7 +259,9 @@ def _rdb_storage(url: str, interval: int, grace: int, attempts: int = 8):
                 if isinstance(exc, (IntegrityError, ProgrammingError)) and attempt < attempts - 1:
                     time.sleep(random.uniform(0.05, 0.3))
                     continue
-                raise ParameterError(f"storage {url!r} cannot be opened: {exc}") from None
+                msg = " ".join(str(exc).split("\n")[0].split())[:300]
+                raise ParameterError(f"storage {redact(url)!r} cannot be opened: "
+                                     f"{redact(msg)}") from None
     raise AssertionError("unreachable")  # pragma: no cover
 
 
@@ -218,10 +272,18 @@ def check_storage(storage: Any) -> None:
         return
     s = os.fspath(storage)
     if "://" in s:
+        from sqlalchemy.engine import make_url
+        from sqlalchemy.exc import ArgumentError
+
+        try:
+            make_url(normalise_url(s))
+        except (ArgumentError, ValueError) as exc:
+            raise ParameterError(f"storage {redact(s)!r} is not a valid RDB URL "
+                                 f"({redact(str(exc))[:200]})") from None
         return
     if not s.endswith(".journal"):
         raise ParameterError("storage must be an RDB URL (sqlite:///file.db, postgresql://...) "
-                             f"or the path of a journal file ending in .journal (got {s!r})")
+                             f"or the path of a journal file ending in .journal (got {redact(s)!r})")
     parent = os.path.dirname(os.path.abspath(s))
     if not os.path.isdir(parent):
         raise ParameterError(f"storage {s!r}: folder {parent!r} does not exist")

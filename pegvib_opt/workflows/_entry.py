@@ -84,8 +84,10 @@ def prepare(name: str, config: str | None, overrides: Sequence[str], out: str | 
     header = (f"Effective configuration of {name}: {path}"
               + "".join(f"\n  --set {s}" for s in overrides)
               + "\nEvery key, defaults filled in; rerun with --config on this file.")
-    _io.write_text(_io.output_path(out_dir, "effective_config", ".toml"), effective_config_toml(study, cfg,
-                                                                          header=header))
+    from ..search.optuna_storage import redact, redact_tree
+
+    _io.write_text(_io.output_path(out_dir, "effective_config", ".toml"),  # passwords: ***
+                   effective_config_toml(study, redact_tree(cfg), header=redact(header)))
     return cfg, out_dir
 
 
@@ -134,7 +136,9 @@ def study_main(
             pass
         res = locked_run(out, body)
     except (ParameterError, ModelError) as exc:
-        print(f"{name}: error: {exc}", file=sys.stderr)
+        from ..search.optuna_storage import redact
+
+        print(f"{name}: error: {redact(str(exc))}", file=sys.stderr)
         return 2
     except OSError as exc:  # e.g. the disk filled up or the folder vanished mid-run
         where = f"{exc.filename}: " if exc.filename else ""
