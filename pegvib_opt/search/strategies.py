@@ -323,6 +323,15 @@ class StrategyOptimum:
     path: Any = field(default=None, repr=False, compare=False)
 
 
+def _definition_key(objective: StrategyObjective, seed, n_startup_trials, enqueue) -> str:
+    """Key of everything that determines a strategy study's trials, with the code hash."""
+    from ..identity import key
+
+    state = {k: v for k, v in vars(objective).items() if not k.startswith("_")}
+    return key("strategy-study", sorted(state.items()), int(seed), int(n_startup_trials),
+               [sorted(dict(p).items()) for p in enqueue])
+
+
 def optimise_strategy(objective: StrategyObjective, *, n_trials: int = 60, seed: int = 0,
                       storage=None, study_name: str | None = None, n_startup_trials: int = 15,
                       enqueue: Sequence[Mapping[str, Any]] = ()) -> StrategyOptimum:
@@ -337,7 +346,11 @@ def optimise_strategy(objective: StrategyObjective, *, n_trials: int = 60, seed:
     n = _v.positive_int("n_trials", n_trials)
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
         raise ParameterError(f"seed must be an integer (got {seed!r})")
-    name = study_name or f"strategy-{objective.family}-{objective.objective}-seed{seed}"
+    base = study_name or f"strategy-{objective.family}-{objective.objective}-seed{seed}"
+    # the study is named by its whole definition and the package's code hash: a rerun after
+    # any change (limits, ranges, a code edit) starts a new study instead of returning trials
+    # of the old one
+    name = f"{base}-{_definition_key(objective, seed, n_startup_trials, enqueue)[:12]}"
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     st = optuna.storages.get_storage(storage)
     dirs = ["minimize"] if objective.second is None else ["minimize", "minimize"]
