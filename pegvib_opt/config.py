@@ -31,12 +31,19 @@ def load_toml(path: str | Path) -> dict[str, Any]:
         raise ParameterError(f"config file {str(p)!r} is a folder, not a file")
     if not p.is_file():
         raise ParameterError(f"config file {str(p)!r} does not exist")
+    if p.stat().st_size > 16 << 20:
+        raise ParameterError(f"config file {str(p)!r} is larger than 16 MiB; a study file "
+                             f"must be at most that")
     try:
         with p.open("rb") as fh:
             return tomllib.load(fh)
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        msg = " ".join(str(exc).split())
+        msg = " ".join(str(exc).split()) if isinstance(exc, tomllib.TOMLDecodeError) \
+            else f"not UTF-8 text at byte {exc.start}"
         raise ParameterError(f"config file {str(p)!r} is not valid TOML: {msg}") from None
+    except (RecursionError, MemoryError):
+        raise ParameterError(f"config file {str(p)!r} is nested too deeply (or too large) to "
+                             f"be a study file") from None
     except OSError as exc:
         raise ParameterError(f"config file {str(p)!r} cannot be read: {exc.strerror}") from None
 

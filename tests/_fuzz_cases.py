@@ -47,9 +47,44 @@ VALID_SUBRANGE = {
     ("impact", "--mu-prime"): (0.0, 1.0),
     ("impact", "--theta1-dot-rad-s"): (-0.1, 100.0),
     ("impact", "--theta2-dot-rad-s"): (-0.4, 0.0),
+    # search-time on the raster of FAST_ARGS: U wider than T, T wide enough for a 2 mm
+    # spacing, a speed within the limits, limits the chamfer can stop; the budgets cap
+    # the resolution and the spacing
+    ("search-time", "--uncertainty-mm"): (3.0, 20.0),
+    ("search-time", "--uncertainty-y-mm"): (3.0, 20.0),
+    ("search-time", "--tolerance-mm"): (2.5, 4.5),
+    ("search-time", "--speed-mm-s"): (1.0, 20.0),
+    ("search-time", "--spacing-mm"): (0.5, 2.5),
+    ("search-time", "--extend-mm"): (0.0, 3.0),
+    ("search-time", "--max-speed-mm-s"): (20.0, 1000.0),
+    ("search-time", "--max-accel-mm-s2"): (200.0, 1e5),
+    ("search-time", "--max-jerk-mm-s3"): (5e3, 1e7),
+    ("search-time", "--stop-delay-s"): (0.01, 0.5),
+    ("search-time", "--sensor-rate-hz"): (10.0, 1000.0),
+    ("search-time", "--insertion-speed-mm-s"): (1.0, 100.0),
+    ("search-time", "--t-max-s"): (0.5, 10.0),
+    ("search-time", "--coverage"): (0.5, 1.0),
+    ("search-time", "--resolution-mm"): (0.05, 0.5),
+    ("search-time", "--gaussian-sigma-mm"): (0.5, 10.0),
 }
-#: extra arguments that keep a valid single evaluation short
-FAST_ARGS = {"sweep-time": ["--t-max-s", "5"], "engage": ["--t-max-s", "5"]}
+#: extra arguments that keep a valid single evaluation short (and give search-time its
+#: required family: a raster, which every search-time option may be combined with)
+FAST_ARGS = {"sweep-time": ["--t-max-s", "5"], "engage": ["--t-max-s", "5"],
+             "search-time": ["--path", "raster", "--spacing-mm", "2", "--t-max-s", "5",
+                             "--no-bracket"]}
+
+
+def fast_args(command: str, option: str) -> list[str]:
+    """:data:`FAST_ARGS` of ``command`` without the pair that sets ``option``."""
+    args = FAST_ARGS.get(command, [])
+    out, i = [], 0
+    while i < len(args):
+        if args[i] == option:
+            i += 2
+            continue
+        out.append(args[i])
+        i += 1
+    return out
 
 
 @dataclass(frozen=True)

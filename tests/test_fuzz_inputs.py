@@ -18,11 +18,11 @@ from pegvib_opt.errors import ParameterError
 from pegvib_opt.schemas import STUDIES, load_study_config
 
 from ._fuzz_cases import (
-    FAST_ARGS,
     VALID_SUBRANGE,
     bad_cli_texts,
     bad_study_values,
     cli_options,
+    fast_args,
     run_cli,
     schema_leaves,
     with_value,
@@ -36,7 +36,7 @@ FAST = settings(max_examples=25, deadline=None, derandomize=True,
 
 def test_every_single_evaluation_option_has_a_range():
     cmds = {o.command for o in OPTIONS}
-    assert {"vibration-params", "sweep-time", "engage", "impact"} <= cmds
+    assert {"vibration-params", "sweep-time", "engage", "impact", "search-time"} <= cmds
     assert len(OPTIONS) >= 40
 
 
@@ -79,7 +79,7 @@ def _valid_value(data, o):
 def test_valid_cli_values_are_never_refused(data):
     o = data.draw(st.sampled_from(OPTIONS), label="option")
     v = _valid_value(data, o)
-    extra = [a for a in FAST_ARGS.get(o.command, []) if o.option not in FAST_ARGS[o.command]]
+    extra = fast_args(o.command, o.option)
     r = run_cli([o.command, *extra, f"{o.option}={v}", "--json"])
     assert r.traceback is None, r.traceback
     assert r.code == 0 or "work budget" in r.stderr, r.stderr

@@ -14,7 +14,7 @@ import json
 import math
 from typing import Any
 
-from ._common import add_study_command
+from ._common import add_study_command, real
 
 _MAX_T_S = 600.0
 _MAX_CELLS = 250_000
@@ -80,7 +80,8 @@ def _cmd_search_time(args) -> int:
     r_eff = res if res is not None else min(tol.tx_m, tol.ty_m) / 40.0
     cells = math.ceil(unc.width_m / r_eff) * math.ceil(unc.height_m / r_eff)
     if cells > _MAX_CELLS:
-        raise ParameterError(f"--resolution-mm gives {cells} cells; must give <= {_MAX_CELLS}")
+        raise ParameterError(f"--resolution-mm gives {cells} cells of U; the work budget is "
+                             f"{_MAX_CELLS} cells (a coarser --resolution-mm or a smaller U)")
     limits = RobotLimits.from_peg_hole(
         ph, max_speed_m_s=_v.positive("--max-speed-mm-s", args.max_speed_mm_s) * 1e-3,
         max_accel_m_s2=_v.positive("--max-accel-mm-s2", args.max_accel_mm_s2) * 1e-3,
@@ -124,42 +125,42 @@ def register(sub) -> None:
                        "times with brackets, ratios to the lower bound, limit report.")
     p.add_argument("--path", choices=["lissajous", "spiral", "raster", "waypoints"],
                    required=True, help="path family")
-    p.add_argument("--uncertainty-mm", type=float, default=5.59,
+    p.add_argument("--uncertainty-mm", type=real("--uncertainty-mm", 0, 500, lo_open=True, unit="mm"), default=5.59,
                    help="half-width of U each side of the centre (mm)")
-    p.add_argument("--uncertainty-y-mm", type=float, default=None, help="half-height of U (mm)")
-    p.add_argument("--tolerance-mm", type=float, default=None,
+    p.add_argument("--uncertainty-y-mm", type=real("--uncertainty-y-mm", 0, 500, lo_open=True, unit="mm"), default=None, help="half-height of U (mm)")
+    p.add_argument("--tolerance-mm", type=real("--tolerance-mm", 0, 500, lo_open=True, unit="mm"), default=None,
                    help="side of T (mm); default the Table 3.1 square (3.18 mm)")
     g = p.add_argument_group("family parameters")
-    g.add_argument("--speed-mm-s", type=float, default=None,
+    g.add_argument("--speed-mm-s", type=real("--speed-mm-s", 0, 10000, lo_open=True, unit="mm/s"), default=None,
                    help="cruise speed (spiral, raster, waypoints); default the limits' design speed")
-    g.add_argument("--pitch-mm", type=float, default=None, help="spiral pitch (0 < p <= T)")
+    g.add_argument("--pitch-mm", type=real("--pitch-mm", 0, 500, lo_open=True, unit="mm"), default=None, help="spiral pitch (0 < p <= T)")
     g.add_argument("--mode", choices=["linear", "angular"], default="linear",
                    help="spiral: constant linear or constant angular speed")
-    g.add_argument("--overshoot", type=float, default=1.0, help="spiral: extra end radius, pitches")
-    g.add_argument("--start-angle-deg", type=float, default=0.0, help="spiral rotation (deg)")
-    g.add_argument("--spacing-mm", type=float, default=None,
+    g.add_argument("--overshoot", type=real("--overshoot", 0, 5), default=1.0, help="spiral: extra end radius, pitches")
+    g.add_argument("--start-angle-deg", type=real("--start-angle-deg", -360, 360, unit="deg"), default=0.0, help="spiral rotation (deg)")
+    g.add_argument("--spacing-mm", type=real("--spacing-mm", 0, 500, lo_open=True, unit="mm"), default=None,
                    help="raster line spacing (0 < d <= footprint width)")
-    g.add_argument("--orientation-deg", type=float, default=0.0, help="raster line direction (deg)")
-    g.add_argument("--extend-mm", type=float, default=None, help="raster: lines past E (mm)")
+    g.add_argument("--orientation-deg", type=real("--orientation-deg", -180, 180, unit="deg"), default=0.0, help="raster line direction (deg)")
+    g.add_argument("--extend-mm", type=real("--extend-mm", 0, 500, unit="mm"), default=None, help="raster: lines past E (mm)")
     g.add_argument("--waypoints", default=None, help="CSV with columns x_mm, y_mm")
-    g.add_argument("--k", type=float, default=1.1, help="Lissajous frequency ratio")
-    g.add_argument("--theta-deg", type=float, default=0.0, help="Lissajous phase (deg)")
-    g.add_argument("--omega-rad-s", type=float, default=None,
+    g.add_argument("--k", type=real("--k", 0, 100, lo_open=True), default=1.1, help="Lissajous frequency ratio")
+    g.add_argument("--theta-deg", type=real("--theta-deg", -360, 360, unit="deg"), default=0.0, help="Lissajous phase (deg)")
+    g.add_argument("--omega-rad-s", type=real("--omega-rad-s", 0, 10000, lo_open=True, unit="rad/s"), default=None,
                    help="Lissajous ω (rad/s); default the largest the limits allow")
-    g.add_argument("--safety-factor", type=float, default=1.0, help="Lissajous amplitude factor")
+    g.add_argument("--safety-factor", type=real("--safety-factor", 1, 10), default=1.0, help="Lissajous amplitude factor")
     lg = p.add_argument_group("robot limits")
-    lg.add_argument("--max-speed-mm-s", type=float, default=100.0)
-    lg.add_argument("--max-accel-mm-s2", type=float, default=500.0)
-    lg.add_argument("--max-jerk-mm-s3", type=float, default=10000.0)
-    lg.add_argument("--stop-delay-s", type=float, default=0.19, help="t_d (s)")
-    lg.add_argument("--sensor-rate-hz", type=float, default=25.0)
-    lg.add_argument("--insertion-speed-mm-s", type=float, default=50.0, help="v_i (mm/s)")
+    lg.add_argument("--max-speed-mm-s", type=real("--max-speed-mm-s", 0, 10000, lo_open=True, unit="mm/s"), default=100.0)
+    lg.add_argument("--max-accel-mm-s2", type=real("--max-accel-mm-s2", 0, 1e6, lo_open=True, unit="mm/s^2"), default=500.0)
+    lg.add_argument("--max-jerk-mm-s3", type=real("--max-jerk-mm-s3", 0, 1e8, lo_open=True, unit="mm/s^3"), default=10000.0)
+    lg.add_argument("--stop-delay-s", type=real("--stop-delay-s", 0, 10, lo_open=True, unit="s"), default=0.19, help="t_d (s)")
+    lg.add_argument("--sensor-rate-hz", type=real("--sensor-rate-hz", 0, 1e5, lo_open=True, unit="Hz"), default=25.0)
+    lg.add_argument("--insertion-speed-mm-s", type=real("--insertion-speed-mm-s", 0, 10000, lo_open=True, unit="mm/s"), default=50.0, help="v_i (mm/s)")
     og = p.add_argument_group("objective")
-    og.add_argument("--t-max-s", type=float, default=30.0, help=f"give up after (s, <= {_MAX_T_S:g})")
-    og.add_argument("--coverage", type=float, default=0.999, help="fraction q of U to cover")
-    og.add_argument("--resolution-mm", type=float, default=None,
+    og.add_argument("--t-max-s", type=real("--t-max-s", 0, _MAX_T_S, lo_open=True, unit="s"), default=30.0, help=f"give up after (s, <= {_MAX_T_S:g})")
+    og.add_argument("--coverage", type=real("--coverage", 0, 1, lo_open=True), default=0.999, help="fraction q of U to cover")
+    og.add_argument("--resolution-mm", type=real("--resolution-mm", 0, 100, lo_open=True, unit="mm"), default=None,
                     help="cell side of the first-hit field (mm); default T/40")
-    og.add_argument("--gaussian-sigma-mm", type=float, default=None,
+    og.add_argument("--gaussian-sigma-mm", type=real("--gaussian-sigma-mm", 0, 500, lo_open=True, unit="mm"), default=None,
                     help="Gaussian offsets with this σ per axis (mm) instead of uniform")
     og.add_argument("--no-bracket", action="store_true", help="estimates only (3x faster)")
     p.add_argument("--json", action="store_true", help="print strict JSON")

@@ -35,6 +35,10 @@ from .base import ParamSpec, Scene, TabulatedPath
 __all__ = ["RasterDesign", "raster_points"]
 
 
+MAX_RASTER_LINES = 20_000
+"""Most lines a raster may have (a spacing of ~T/40 over a U 100x T wide stays below)."""
+
+
 def raster_points(scene: Scene, spacing_m: float, orientation_rad: float,
                   extend_m: float = 0.0, margin_m: float = 0.0) -> np.ndarray:
     """Vertices (n, 2) of the raster, starting at C_t = (0, 0); E is grown by
@@ -52,6 +56,9 @@ def raster_points(scene: Scene, spacing_m: float, orientation_rad: float,
     n_lo, n_hi = float(nc.min()), float(nc.max())
     span = n_hi - n_lo
     m = 1 if span <= 1e-12 else int(math.ceil(span / spacing_m - 1e-9)) + 1
+    if m > MAX_RASTER_LINES:  # refused up front: building them would take minutes
+        raise ParameterError(f"spacing_m = {spacing_m:g} gives {m} raster lines; the work "
+                             f"budget is {MAX_RASTER_LINES} lines (a wider spacing)")
     offsets = np.array([0.5 * (n_lo + n_hi)]) if m == 1 else np.linspace(n_lo, n_hi, m)
     pts = [np.zeros(2)]
     forward = True

@@ -23,6 +23,7 @@ from .base import ParamSpec, Scene, TabulatedPath
 __all__ = ["WaypointDesign", "read_waypoints_csv"]
 
 _MAX_WAYPOINTS = 100_000
+_MAX_WAYPOINT_BYTES = 64 << 20
 
 
 def read_waypoints_csv(path: str | _FsPath) -> np.ndarray:
@@ -31,25 +32,39 @@ def read_waypoints_csv(path: str | _FsPath) -> np.ndarray:
     p = _FsPath(path)
     if not p.is_file():
         raise ParameterError(f"waypoints file {str(p)!r} does not exist")
+    if p.stat().st_size > _MAX_WAYPOINT_BYTES:
+        raise ParameterError(f"waypoints file {str(p)!r} is larger than "
+                             f"{_MAX_WAYPOINT_BYTES >> 20} MiB; must be at most that")
     import pandas as pd
 
+    # no message below quotes the file: it may be any file the user can read (a typo'd
+    # path to a password file must not print its first line)
     try:
-        df = pd.read_csv(p)
+        df = pd.read_csv(p, nrows=_MAX_WAYPOINTS + 2)
     except Exception as exc:  # noqa: BLE001 - any parse failure is the user's file
-        raise ParameterError(f"waypoints file {str(p)!r} is not a readable CSV: {exc}") from None
-    cols = [c.strip().lower() for c in df.columns]
+        raise ParameterError(f"waypoints file {str(p)!r} is not a readable CSV "
+                             f"({type(exc).__name__})") from None
+    cols = [str(c).strip().lower() for c in df.columns]
     if "x_mm" in cols and "y_mm" in cols:
         arr = df.iloc[:, [cols.index("x_mm"), cols.index("y_mm")]].to_numpy()
     else:
         try:
             head = np.array([[float(c) for c in df.columns[:2]]])
+            if head.shape[1] != 2:
+                raise ValueError
         except ValueError:
             raise ParameterError(f"waypoints file {str(p)!r} must have columns x_mm, y_mm "
-                                 f"(got {list(df.columns)})") from None
+                                 f"(a header row with those names, or two numeric columns; "
+                                 f"its first row has {len(df.columns)} column(s) that are "
+                                 f"neither)") from None
         arr = np.vstack((head, df.iloc[:, :2].to_numpy()))
-    arr = _v.finite_array("waypoints (x_mm, y_mm)", arr)
+    try:
+        arr = _v.finite_array("waypoints (x_mm, y_mm)", arr)
+    except (ParameterError, ValueError, TypeError):
+        raise ParameterError(f"waypoints file {str(p)!r}: every x_mm, y_mm must be a finite "
+                             f"number") from None
     if arr.shape[0] > _MAX_WAYPOINTS:
-        raise ParameterError(f"waypoints file has {arr.shape[0]} rows; must have "
+        raise ParameterError(f"waypoints file has more than {_MAX_WAYPOINTS} rows; must have "
                              f"<= {_MAX_WAYPOINTS}")
     return arr * 1e-3
 
