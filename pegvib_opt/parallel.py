@@ -26,7 +26,7 @@ from typing import Any
 
 from .errors import ParameterError
 
-__all__ = ["run_chunks", "use_dask", "dask_scheduler", "chunk_key", "DataCache", "store_value",
+__all__ = ["run_chunks", "use_dask", "dask_scheduler", "check_scheduler", "chunk_key", "DataCache", "store_value",
            "load_value", "entry_path"]
 
 _SCHEDULER: str | None = None
@@ -38,6 +38,80 @@ def dask_scheduler() -> str | None:
     return _SCHEDULER
 
 
+DASK_CONNECT_TIMEOUT_S = 10.0
+"""A Dask scheduler that does not answer within this many seconds is an error (checked
+before any work, by the run and by ``check-config`` alike)."""
+
+
+def check_scheduler(address: Any, *, connect: bool = True) -> str:
+    """``address`` when it is a ``tcp://host:port`` (or ``tls://``, ``ws://``...) Dask
+    scheduler address, ``distributed`` is installed and (``connect``) a TCP connection to
+    it opens within :data:`DASK_CONNECT_TIMEOUT_S`; else a one-line ParameterError."""
+    from urllib.parse import urlsplit
+
+    if not isinstance(address, str) or "://" not in address or len(address) > 300:
+        raise ParameterError(f"dask_scheduler must be an address like 'tcp://host:8786' "
+                             f"(got {str(address)[:80]!r})")
+    try:
+        parts = urlsplit(address)
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        host = port = None
+    if parts.scheme not in ("tcp", "tls", "ws", "wss") or not host or port is None \
+            or parts.path not in ("", "/"):
+        raise ParameterError(f"dask_scheduler must be an address like 'tcp://host:8786' "
+                             f"(got {address[:80]!r})")
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise ParameterError("dask_scheduler needs the 'distributed' package: "
+                             "pip install 'pegvib_opt[distributed]'") from None
+    if connect:
+        why = _probe_scheduler(address, DASK_CONNECT_TIMEOUT_S)
+        if why:
+            raise ParameterError(f"dask_scheduler {address!r} cannot be reached within "
+                                 f"{DASK_CONNECT_TIMEOUT_S:g} s ({why})")
+    return address
+
+
+def _probe_scheduler(address: str, timeout: float) -> str:
+    """Empty when a Dask scheduler answers at ``address`` within ``timeout`` s (its
+    handshake and an ``identity`` request); else why not. Runs in a thread of its own with
+    a hard deadline, so nothing the other end sends (or does not send) can hang or crash it."""
+    import asyncio
+    import threading
+
+    result: list[str] = ["no answer"]
+
+    async def probe() -> str:
+        from distributed.comm import connect
+
+        comm = await connect(address, timeout=timeout)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            reply = await comm.read()
+        finally:
+            comm.abort()
+        if not isinstance(reply, dict) or reply.get("type") != "Scheduler":
+            return "what answers there is not a Dask scheduler"
+        return ""
+
+    def target() -> None:
+        try:
+            result[0] = asyncio.run(asyncio.wait_for(probe(), timeout))
+        except (TimeoutError, asyncio.TimeoutError):
+            result[0] = "no answer"
+        except OSError as exc:
+            result[0] = exc.strerror or type(exc).__name__
+        except Exception as exc:  # noqa: BLE001 - garbage from the other end
+            result[0] = f"not a Dask scheduler ({type(exc).__name__})"
+
+    t = threading.Thread(target=target, daemon=True, name="dask-probe")
+    t.start()
+    t.join(timeout + 2.0)
+    return result[0] if not t.is_alive() else "no answer"
+
+
 @contextlib.contextmanager
 def use_dask(address: str | None) -> Iterator[None]:
     """Send every :func:`run_chunks` inside the block to the Dask scheduler at
@@ -46,14 +120,7 @@ def use_dask(address: str | None) -> Iterator[None]:
     if address is None:
         yield
         return
-    if not isinstance(address, str) or "://" not in address:
-        raise ParameterError(f"dask_scheduler must be an address like 'tcp://host:8786' "
-                             f"(got {address!r})")
-    try:
-        import distributed  # noqa: F401
-    except ImportError:
-        raise ParameterError("dask_scheduler needs the 'distributed' package: "
-                             "pip install 'pegvib_opt[distributed]'") from None
+    check_scheduler(address)
     prev, prev_client = _SCHEDULER, _CLIENT
     _SCHEDULER, _CLIENT = address, None
     try:
@@ -323,8 +390,8 @@ def _backend(n_jobs: int):
         from distributed import Client
 
         try:
-            _CLIENT = Client(_SCHEDULER, set_as_default=False, timeout=30)
-        except OSError as exc:
+            _CLIENT = Client(_SCHEDULER, set_as_default=False, timeout=DASK_CONNECT_TIMEOUT_S)
+        except Exception as exc:  # noqa: BLE001 - unreachable, or not a scheduler
             raise ParameterError(f"dask_scheduler {_SCHEDULER!r} cannot be reached "
                                  f"({exc})") from None
     with parallel_config(backend="dask", client=_CLIENT):

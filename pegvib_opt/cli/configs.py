@@ -19,7 +19,10 @@ def _cmd_check(args) -> int:
 
     table = load_toml(args.file)
     study = study_name(args.study) if args.study else infer_study(args.file, table)
-    apply_overrides(study, table, args.overrides, source=args.file)
+    cfg = apply_overrides(study, table, args.overrides, source=args.file)
+    from ..workflows._entry import preflight
+
+    preflight(study, cfg)  # every check the run makes before its work
     print(f"{args.file}: valid {study.replace('_', '-')} study file")
     return 0
 
@@ -49,7 +52,10 @@ def register(sub) -> None:
 
     p = sub.add_parser("check-config", help="validate a study file without running it",
                        description="Validate a study TOML file (every section, every key, "
-                                   "types, ranges, work budgets) without running the study.")
+                                   "types, ranges, work budgets, the storage, the Dask "
+                                   "scheduler's address and reachability, files it names) "
+                                   "without running the study: the checks the run makes "
+                                   "before its work.")
     p.add_argument("file", metavar="FILE", help="study TOML file")
     p.add_argument("--study", choices=_STUDIES + ("frequency_ratio",), default=None,
                    help="which study the file is for (default: from the file name, else "

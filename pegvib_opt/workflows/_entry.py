@@ -43,6 +43,55 @@ def _take_dask(cfg: dict[str, Any]) -> str | None:
     return None
 
 
+def preflight(study: str, cfg: Mapping[str, Any], *, dask: str | None = None) -> None:
+    """Every check the run makes before its work, without doing any: the schema (already
+    applied to ``cfg``), the storage URL or journal path, the Dask scheduler (address and
+    reachability, :data:`pegvib_opt.parallel.DASK_CONNECT_TIMEOUT_S`), and the study's own
+    settings builders (cross-key ranges, robot parameters, waypoint files). ``check-config``
+    and the study commands both call it, so they never disagree."""
+    import tempfile
+
+    from ..parallel import check_scheduler
+    from ..schemas import study_name
+
+    study = study_name(study)
+    cfg = {k: (dict(v) if isinstance(v, Mapping) else v) for k, v in cfg.items()}
+    address = dask or _take_dask(cfg)
+    if address:
+        check_scheduler(address)
+    out = Path(tempfile.gettempdir()) / "pegvib-opt-preflight"  # never written
+    if study == "frequency_ratio":
+        from ._frequency_ratio_config import settings
+
+        settings(cfg, out, False).optuna_plan()
+    elif study == "impact":
+        from .impact import nominal_point, setting
+
+        setting(cfg)
+        nominal_point(cfg)
+    elif study == "placement":
+        from .placement import _conditions, _merge
+
+        merged = _merge(cfg)
+        _conditions(merged["conditions"], merged["robot"])
+    elif study == "engagement":
+        from ._engagement_setup import build_setup
+
+        build_setup(cfg)
+    elif study == "codesign":
+        from .codesign import paper_design_from_config, problem_from_config, settings_from_config
+
+        problem_from_config(cfg)
+        settings_from_config(cfg)
+        paper_design_from_config(cfg)
+    elif study == "strategies":
+        from ._strategies_config import Ctx, merge
+
+        ctx = Ctx(merge(cfg), out)
+        if "waypoints" in ctx.families:
+            ctx.waypoints(ctx.main_ratio)
+
+
 def locked_run(out: Path, body: Callable[[], Mapping[str, Any]]) -> Mapping[str, Any]:
     """Run ``body()`` holding the lock of ``out``: temporaries of a killed run are
     removed and the old manifest deleted first (until the new one is written the
@@ -123,7 +172,8 @@ def study_main(
 
         study = study_name(name)  # validate everything before taking the folder
         path = Path(args.config) if args.config is not None else packaged_config(study)
-        _take_dask(apply_overrides(study, load_toml(path), sets, source=str(path)))
+        cfg0 = apply_overrides(study, load_toml(path), sets, source=str(path))
+        preflight(study, cfg0, dask=args.dask_scheduler)  # what check-config checks too
         out = check_output_dir(args.out)
 
         def body():
