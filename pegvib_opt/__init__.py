@@ -164,3 +164,15 @@ __all__ = [
     "optimise_codesign",
     "placement_table",
 ]
+
+
+def _guard() -> None:  # worker processes of a study command exit when it is killed
+    import os
+
+    if os.environ.get("PEGVIB_OPT_STUDY_PID"):
+        from .parallel import _watch_parent
+
+        _watch_parent()
+
+
+_guard()

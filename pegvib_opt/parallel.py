@@ -26,7 +26,7 @@ from typing import Any
 
 from .errors import ParameterError
 
-__all__ = ["run_chunks", "use_dask", "dask_scheduler", "check_scheduler", "chunk_key", "DataCache", "store_value",
+__all__ = ["guard_workers", "run_chunks", "use_dask", "dask_scheduler", "check_scheduler", "chunk_key", "DataCache", "store_value",
            "load_value", "entry_path"]
 
 _SCHEDULER: str | None = None
@@ -129,6 +129,40 @@ def use_dask(address: str | None) -> Iterator[None]:
         if _CLIENT is not None:
             _CLIENT.close()
         _SCHEDULER, _CLIENT = prev, prev_client
+
+
+WATCH_ENV = "PEGVIB_OPT_STUDY_PID"
+"""Set by a study command to its own pid: every process it starts (loky workers, the
+Optuna background process) that imports pegvib_opt then exits within a second of being
+orphaned, so a study killed with SIGKILL (which it cannot catch) leaves no workers."""
+
+
+def guard_workers() -> None:
+    """Make the worker processes this process starts from now on exit when it dies."""
+    import os
+
+    os.environ[WATCH_ENV] = str(os.getpid())
+
+
+def _watch_parent() -> None:
+    """In a process started under :func:`guard_workers`: a daemon thread that ends the
+    process (``os._exit``) as soon as its parent is gone (it is re-parented)."""
+    import os
+    import threading
+    import time
+
+    mark = os.environ.get(WATCH_ENV, "")
+    if not mark.isdigit() or int(mark) == os.getpid():
+        return
+    parent = os.getppid()
+
+    def watch() -> None:
+        while True:
+            time.sleep(0.5)
+            if os.getppid() != parent:
+                os._exit(70)
+
+    threading.Thread(target=watch, name="pegvib-opt-parent-watch", daemon=True).start()
 
 
 MIN_PARALLEL_S = 0.5

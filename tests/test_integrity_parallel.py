@@ -178,3 +178,55 @@ def test_engagement_monte_carlo_cached_and_same_on_dask(tmp_path):
         parallel.store_value = orig
     pd.testing.assert_frame_equal(again, local)
     assert stored == []  # every chunk came from the cache
+
+
+_CHILD = """
+import sys
+from pegvib_opt import parallel
+from tests.test_integrity_parallel import _sleepy
+parallel.guard_workers()
+parallel.run_chunks(_sleepy, [(i, sys.argv[1]) for i in range(4)], n_jobs=2)
+"""
+
+
+def _sleepy(i, marks):
+    import os
+    import time
+
+    Path(marks, str(os.getpid())).touch()  # this worker has imported pegvib_opt
+    time.sleep(60)
+    return i
+
+
+def test_a_killed_study_leaves_no_worker_processes(tmp_path):
+    """SIGKILL (which cannot be caught) of a process running chunks on loky workers: its
+    workers notice they are orphaned and exit within seconds (they lived on before)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    psutil = pytest.importorskip("psutil")
+    root = Path(__file__).resolve().parents[1]
+    env = dict(os.environ, PYTHONPATH=str(root))
+    marks = tmp_path / "marks"
+    marks.mkdir()
+    p = subprocess.Popen([sys.executable, "-c", _CHILD, str(marks)], env=env, cwd=root)
+    try:
+        deadline = time.monotonic() + 60
+        workers: list = []
+        while time.monotonic() < deadline:
+            kids = psutil.Process(p.pid).children(recursive=True)
+            workers = [k for k in kids if "loky" in " ".join(k.cmdline())]
+            if len(list(marks.iterdir())) >= 2:
+                break
+            time.sleep(0.5)
+        assert len(workers) >= 2, "no loky workers started"
+        p.send_signal(signal.SIGKILL)
+        p.wait(timeout=10)
+        gone, alive = psutil.wait_procs(workers, timeout=15)
+        assert alive == [], [w.pid for w in alive]
+    finally:
+        if p.poll() is None:
+            p.kill()

@@ -125,12 +125,30 @@ def infer_study(path: str | Path, table: Mapping[str, Any]) -> str:
                          f"(candidates: {', '.join(cands) or 'none'}); give --study")
 
 
-def _parse_value(text: str) -> Any:
-    """A TOML value (``4``, ``4.0``, ``true``, ``[1, 2]``, ``"x"``); a bare word is a string."""
+def _parse_value(text: str, key: str = "value") -> Any:
+    """Exactly one TOML value (``4``, ``4.0``, ``true``, ``[1, 2]``, ``"x"``); a bare word
+    (letters, digits, ``_ - . / : @ +``) is a string. Anything else — a newline or other
+    control character, a second key after the value, a value TOML cannot read — is refused
+    (a value after a newline used to be dropped without a word)."""
+    import re
+
+    if any(ord(c) < 32 or ord(c) == 127 for c in text):
+        raise ParameterError(f"--set {key}: the value must be one TOML value on one line "
+                             f"(it contains a newline or control character)")
+    if len(text) > 10_000:
+        raise ParameterError(f"--set {key}: the value is longer than 10000 characters")
     try:
-        return tomllib.loads(f"v = {text}")["v"]
+        doc = tomllib.loads(f"v = {text}")
     except tomllib.TOMLDecodeError:
-        return text
+        if re.fullmatch(r"[A-Za-z0-9_./:@+\-]+", text):
+            return text
+        raise ParameterError(f"--set {key}: {text[:60]!r} is not one TOML value (quote a "
+                             f"string: {key}=\"...\")") from None
+    except RecursionError:
+        raise ParameterError(f"--set {key}: the value is nested too deeply") from None
+    if set(doc) != {"v"}:
+        raise ParameterError(f"--set {key}: {text[:60]!r} is more than one TOML value")
+    return doc["v"]
 
 
 def apply_overrides(study: str, config: Mapping[str, Any], sets: Sequence[str], *,
@@ -160,7 +178,7 @@ def apply_overrides(study: str, config: Mapping[str, Any], sets: Sequence[str], 
             node = node.setdefault(p, {})
         if not isinstance(node, dict):
             raise ParameterError(f"--set {key}: {parts[-2]!r} is not a table")
-        node[parts[-1]] = _parse_value(text.strip())
+        node[parts[-1]] = _parse_value(text.strip(), key)
     return load_study_config(study, cfg, source=f"{source} with --set")
 
 

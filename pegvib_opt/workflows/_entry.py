@@ -162,8 +162,9 @@ def study_main(
         if exc.code in (0, None):
             raise
         return exc.code if isinstance(exc.code, int) else 2
-    from ..parallel import use_dask
+    from ..parallel import guard_workers, use_dask
 
+    guard_workers()  # a SIGKILL of this process takes its worker processes with it
     sets = list(args.overrides)
     if args.storage is not None:
         sets.append(f"optuna.storage={json.dumps(args.storage)}")
