@@ -2,10 +2,15 @@
 robotic peg-in-hole assembly, after H.-T. Liao, *Vibration as an aid in robotic
 peg-in-hole assembly* (NJIT, 1995).
 
-Layout: one subpackage per chapter — :mod:`.impact` (chapter 2), :mod:`.search`
-(chapter 3), :mod:`.engagement` (chapter 4) — plus :mod:`.cli` and
-:mod:`.workflows`; shared pieces (errors, units, validation, config, provenance,
-claims, geometry and paths used by chapters 3 and 4) sit at the top.
+Layout (docs/architecture.md): one subpackage per concept — :mod:`.impact`
+(chapter 2), :mod:`.search` (chapter 3), :mod:`.engagement` (chapter 4),
+:mod:`.paths` (every search path), :mod:`.strategies` (search strategies under robot
+limits), :mod:`.codesign` — plus :mod:`.runs` (how a run is recorded and run),
+:mod:`.schemas` (what a study file means), :mod:`.workflows` and :mod:`.cli`; shared
+pieces (errors, units, validation, TOML loading, claims, geometry, figure and table
+style) sit at the top. Old module paths (``pegvib_opt.path``,
+``pegvib_opt.search.strategy_*``, ``pegvib_opt.provenance``, ...) still import, with a
+DeprecationWarning, for one release (:mod:`._compat`).
 
 Units: SI inside (m, s, rad, kg, N). Millimetres appear only at the edges where
 the paper uses them (CLI options, study files and CSV columns whose names end in
@@ -19,11 +24,16 @@ from __future__ import annotations
 
 import lazy_loader as _lazy
 
+from . import _compat
+
 __version__ = "0.1.0"
 
-__getattr__, __dir__, _all = _lazy.attach(
+_compat.install()
+
+_lazy_getattr, __dir__, _all = _lazy.attach(
     __name__,
-    submodules=["impact", "search", "engagement", "paths", "codesign", "cli", "workflows"],
+    submodules=["impact", "search", "engagement", "paths", "strategies", "codesign", "runs",
+                "schemas", "cli", "workflows"],
     submod_attrs={
         "codesign.problem": ["CoDesignProblem", "Design", "DesignResult", "evaluate_design", "paper_design"],
         "codesign.solve": ["SolverSettings", "optimise_codesign", "placement_table"],
@@ -39,9 +49,9 @@ __getattr__, __dir__, _all = _lazy.attach(
         "impact.phi_worst": ["PhiWorstCase", "verified_worst"],
         "impact.placement": ["ConfigurationBounds", "ConfigurationOptimum", "ImpactConditions", "PlacementOptimum", "PlacementProblem", "configuration_grid", "inverse_kinematics", "optimise_configuration", "optimise_placement", "pareto_front", "placement_grid", "refine_placement"],
         "impact.scara": ["ScaraImpact", "ScaraParameters", "ScaraState", "scara_impact_model", "scara_manipulator"],
-        "path": ["LissajousPath", "SampledPath"],
+        "paths.trajectories": ["LissajousPath", "SampledPath"],
         "paths": ["LissajousDesign", "RasterDesign", "RobotLimits", "Scene", "SpiralDesign", "WaypointDesign", "LimitViolation"],
-        "search.strategies": ["OffsetModel", "StrategyFigures", "StrategyObjective", "evaluate_path", "lower_bound", "optimise_strategy"],
+        "strategies.evaluate": ["OffsetModel", "StrategyFigures", "StrategyObjective", "evaluate_path", "lower_bound", "optimise_strategy"],
         "schemas": ["load_study_config", "study_defaults"],
         "search.coverage": ["CoverageResult", "EngagementTimeStats", "coverage_time", "engagement_time_stats", "engagement_times", "first_hit_times", "summarise_engagement_times"],
         "search.frequency_search": ["RobustK", "SweepProblem", "grid_sweep_times", "robust_k", "uncertainty_for_ratio"],
@@ -50,6 +60,20 @@ __getattr__, __dir__, _all = _lazy.attach(
         "search.vibration": ["Amplitudes", "FrequencyLimits", "amplitudes", "frequency_limits", "max_lateral_speed"],
     },
 )
+
+
+
+def __getattr__(name: str):
+    """Public names and subpackages on first use; old module names (``pegvib_opt.path``,
+    ``pegvib_opt.provenance``, ...) as their new modules, with a DeprecationWarning."""
+    try:
+        return _lazy_getattr(name)
+    except AttributeError:
+        mod = _compat.old_attribute(__name__, name)
+        if mod is None:
+            raise
+        return mod
+
 
 __all__ = [
     "__version__",

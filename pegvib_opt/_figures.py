@@ -118,7 +118,7 @@ def _key_path(out: Path, stem: str) -> Path:
 
 
 def _figure_key(stem: str, data_key: Any) -> str:
-    from .identity import key
+    from .runs.identity import key
 
     return key("figure", stem, data_key, STYLE, matplotlib.__version__)
 
@@ -126,7 +126,7 @@ def _figure_key(stem: str, data_key: Any) -> str:
 def figure_is_current(out_dir: str | Path, stem: str, data_key: Any) -> bool:
     """Whether ``<stem>.png``/``.pdf`` in ``out_dir`` were drawn from ``data_key`` by the
     current code and are unchanged since; if so they are recorded as outputs of this run."""
-    from . import _io
+    from .runs import _io
 
     out = Path(out_dir)
     kp = _key_path(out, stem)
@@ -208,7 +208,7 @@ def save_figure(fig, out_dir: str | Path, stem: str, *, data_key: Any = None) ->
 def _write_figure(fig, out_dir: str | Path, stem: str, data_key: Any) -> list[Path]:
     """Write both files of ``fig`` (and, with ``data_key``, the key they were drawn
     from), then close it; no check of the files already there."""
-    from . import _io
+    from .runs import _io
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

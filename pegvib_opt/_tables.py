@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from . import _io
+from .runs import _io
 
 SIGNIFICANT_DIGITS = 10
 """Every float in a CSV carries at most this many significant digits."""
@@ -83,7 +83,7 @@ def blank_non_finite(df: pd.DataFrame, column: str, flag: str | None = None, *,
 
 
 def _key(df: pd.DataFrame, stem: str, markdown: bool) -> str:
-    from .identity import key
+    from .runs.identity import key
 
     try:  # vectorised row hashes: ~100x faster than pickling the frame
         rows = pd.util.hash_pandas_object(df, index=True).to_numpy()

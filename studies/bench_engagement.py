@@ -16,7 +16,7 @@ import numpy as np
 
 from pegvib_opt.engagement.bench import SimulatedBench
 from pegvib_opt.engagement.strategy import ForceStrategy
-from pegvib_opt.path import LissajousPath
+from pegvib_opt.paths.trajectories import LissajousPath
 from pegvib_opt.search.vibration import frequency_limits
 
 

@@ -84,7 +84,7 @@ class _Timer:
 def _instrumented_warm_run(config: Path, out: Path) -> tuple[float, _Timer]:
     import filelock
 
-    from pegvib_opt import _io, identity
+    from pegvib_opt.runs import _io, identity
     from pegvib_opt.workflows.frequency_ratio import main
 
     timer = _Timer()

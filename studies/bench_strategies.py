@@ -16,7 +16,6 @@ import time
 import numpy as np
 
 from pegvib_opt.geometry import PegHole, Uncertainty
-from pegvib_opt.path import SampledPath
 from pegvib_opt.paths import (
     LissajousDesign,
     RasterDesign,
@@ -25,9 +24,10 @@ from pegvib_opt.paths import (
     SpiralDesign,
     WaypointDesign,
 )
+from pegvib_opt.paths.trajectories import SampledPath
 from pegvib_opt.search.coverage import first_hit_times
-from pegvib_opt.search.strategies import StrategyObjective, evaluate_path, lower_bound
-from pegvib_opt.search.strategy_field import polyline_first_hit
+from pegvib_opt.strategies.evaluate import StrategyObjective, evaluate_path, lower_bound
+from pegvib_opt.strategies.field import polyline_first_hit
 
 N_SEG = 10_000
 

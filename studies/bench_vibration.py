@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from pegvib_opt.geometry import PegHole, Uncertainty
-from pegvib_opt.path import LissajousPath
+from pegvib_opt.paths.trajectories import LissajousPath
 from pegvib_opt.search.coverage import coverage_time
 from pegvib_opt.search.frequency_search import SweepProblem, grid_sweep_times
 from pegvib_opt.search.optuna_search import optimise_k_theta

@@ -215,7 +215,7 @@ def _api_cases():
     from pegvib_opt.engagement.bench import BenchParams
     from pegvib_opt.engagement.strategy import StrategyParams
     from pegvib_opt.geometry import PegHole, ToleranceBox, Uncertainty
-    from pegvib_opt.path import LissajousPath
+    from pegvib_opt.paths.trajectories import LissajousPath
     from pegvib_opt.search.coverage import coverage_time, engagement_time_stats
     from pegvib_opt.search.sweep import paper_sweep_time
     from pegvib_opt.search.vibration import amplitudes, frequency_limits

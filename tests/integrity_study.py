@@ -67,7 +67,7 @@ def write_config(path: Path, cfg: dict) -> Path:
 
 
 def _pause_at(n: int, out: str) -> None:
-    from pegvib_opt import _io
+    from pegvib_opt.runs import _io
 
     orig = _io.atomic_write
     count = {"i": 0}
@@ -91,7 +91,7 @@ def _pause_at(n: int, out: str) -> None:
 
 
 if __name__ == "__main__":
-    from pegvib_opt.search import optuna_storage
+    from pegvib_opt.runs import optuna_storage
 
     optuna_storage.HEARTBEAT_INTERVAL_S = 1
     optuna_storage.GRACE_PERIOD_S = 2

@@ -11,7 +11,7 @@ from pegvib_opt import ParameterError
 from pegvib_opt import _validate as v
 from pegvib_opt.cli import main
 from pegvib_opt.config import check_keys, load_toml
-from pegvib_opt.provenance import Provenance, write_provenance
+from pegvib_opt.runs.provenance import Provenance, write_provenance
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, "x", None, True])

@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pegvib_opt import identity, parallel
 from pegvib_opt.errors import ParameterError
+from pegvib_opt.runs import identity, parallel
 
 ROOT = Path(__file__).resolve().parents[1]
 CALLS: list[tuple] = []
@@ -45,7 +45,7 @@ def test_run_chunks_kill_loses_at_most_the_chunk_in_flight(tmp_path):
     script = tmp_path / "child.py"
     script.write_text(
         "import sys, time\n"
-        "from pegvib_opt.parallel import run_chunks\n"
+        "from pegvib_opt.runs.parallel import run_chunks\n"
         "def slow(i):\n"
         "    print('start', i, flush=True); time.sleep(0.3); return i * i\n"
         "if __name__ == '__main__':\n"
@@ -153,7 +153,7 @@ def test_engagement_monte_carlo_cached_and_same_on_dask(tmp_path):
     from pegvib_opt.engagement import experiments as ex
     from pegvib_opt.engagement.params import BenchParams
     from pegvib_opt.engagement.strategy import StrategyParams
-    from pegvib_opt.path import LissajousPath
+    from pegvib_opt.paths.trajectories import LissajousPath
 
     path = LissajousPath(3.999e-3, 3.999e-3, 3.984, 1.1, 0.0)
     kw = dict(half_x_m=5.59e-3, half_y_m=5.59e-3, n_trials=6, seed=11, t_max_s=10.0, batch=2)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from pegvib_opt import _io, identity
+from pegvib_opt.runs import _io, identity
 from pegvib_opt.workflows.frequency_ratio import main
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))

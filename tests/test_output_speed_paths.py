@@ -14,7 +14,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pegvib_opt import _figures, _tables, parallel
+from pegvib_opt import _figures, _tables
+from pegvib_opt.runs import parallel
 
 
 def _plain_csv(df: pd.DataFrame) -> str:
@@ -147,7 +148,7 @@ def test_an_edited_output_is_found_even_with_its_size_and_mtime_restored(tmp_pat
     so the table is rewritten (and a copy elsewhere, another inode, is hashed)."""
     import os
 
-    from pegvib_opt import _io
+    from pegvib_opt.runs import _io
 
     df = pd.DataFrame({"k": [1.0, 1.1], "t_s": [5.25, np.inf]})
     path = _tables.write_csv(df, tmp_path, "t")

@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt
 import pandas as pd
 
 from pegvib_opt.cli import main as cli_main
-from pegvib_opt.report import STUDIES, collect, render_html, write_report
+from pegvib_opt.runs.report import STUDIES, collect, render_html, write_report
 
 
 class _Refs(HTMLParser):

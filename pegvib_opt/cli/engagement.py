@@ -26,7 +26,7 @@ def _cmd_engage(args) -> int:
     from ..engagement.bench import BenchParams, SimulatedBench
     from ..engagement.strategy import ForceStrategy, StrategyParams
     from ..geometry import PegHole, Uncertainty
-    from ..path import LissajousPath
+    from ..paths.trajectories import LissajousPath
     from ..search.vibration import amplitudes, frequency_limits
 
     refuse_budget("sensor samples of the trial", trial_samples(args.t_max_s, args.sample_rate_hz),

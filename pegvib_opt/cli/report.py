@@ -19,7 +19,7 @@ def _run(args) -> int:
     from pathlib import Path
 
     from ..errors import ParameterError
-    from ..report import collect, write_report
+    from ..runs.report import collect, write_report
 
     root = Path(args.results)
     if not root.is_dir():

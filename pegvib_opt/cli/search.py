@@ -100,7 +100,7 @@ def _check_sweep_budget(est: dict[str, float]) -> None:
 
 
 def _cmd_sweep(args) -> int:
-    from ..path import LissajousPath
+    from ..paths.trajectories import LissajousPath
     from ..search.coverage import coverage_time, engagement_time_stats
     from ..search.sweep import PaperReading, paper_sweep_time
 

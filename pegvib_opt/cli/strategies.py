@@ -68,7 +68,7 @@ def _cmd_search_time(args) -> int:
     from ..errors import ParameterError
     from ..geometry import PegHole, ToleranceBox, Uncertainty
     from ..paths import RobotLimits, Scene
-    from ..search.strategies import OffsetModel, evaluate_path
+    from ..strategies.evaluate import OffsetModel, evaluate_path
 
     t_max = _v.in_range("--t-max-s", args.t_max_s, 0.0, _MAX_T_S, lo_open=True, unit="s")
     ph = PegHole()

@@ -62,7 +62,7 @@ def _cmd_worker(args) -> int:
 
 
 def _cmd_verify(args) -> int:
-    from .. import _io
+    from ..runs import _io
 
     status = 0
     for d in args.dirs:

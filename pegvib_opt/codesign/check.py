@@ -26,7 +26,7 @@ import pandas as pd
 
 from .. import _validate as _v
 from ..impact.placement import PlacementProblem, placement_grid
-from ..path import LissajousPath
+from ..paths.trajectories import LissajousPath
 from ..search.coverage import first_hit_times, summarise_engagement_times
 from ..search.vibration import amplitudes
 from ..units import DEG, MM

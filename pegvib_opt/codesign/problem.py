@@ -61,7 +61,7 @@ from ..errors import ParameterError
 from ..geometry import PegHole, Uncertainty
 from ..impact.placement import ImpactConditions, inverse_kinematics
 from ..impact.scara import scara_impact_model
-from ..path import LissajousPath
+from ..paths.trajectories import LissajousPath
 from ..search.coverage import EngagementTimeStats, engagement_times
 from ..search.vibration import amplitudes, frequency_limits
 from ..units import DEG, MM

@@ -48,7 +48,7 @@ import pandas as pd
 from .. import _validate as _v
 from ..errors import ModelError, ParameterError
 from ..impact.placement import PlacementProblem, optimise_placement
-from ..search.optuna_storage import recover_interrupted
+from ..runs.optuna_storage import recover_interrupted
 from ..units import DEG, MM
 from .problem import CONSTRAINT_NAMES, FEASIBILITY_TOL, CoDesignProblem, Design, evaluate_design
 

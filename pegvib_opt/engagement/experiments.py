@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from .. import _validate as _v
-from ..path import LissajousPath
+from ..paths.trajectories import LissajousPath
 from ..units import MM as _MM
 from .bench import SimulatedBench
 from .compliance import identify_compliance, scaled_error
@@ -145,7 +145,7 @@ def monte_carlo(bench_params: BenchParams, path, strategy: StrategyParams, *,
     :func:`pegvib_opt.parallel.run_chunks`: local processes or a Dask cluster, and with
     ``cache_dir`` each finished chunk is kept (keyed by its parameters and the code), so
     a killed study loses at most the chunks in flight."""
-    from ..parallel import run_chunks
+    from ..runs.parallel import run_chunks
 
     n = _v.positive_int("n_trials", n_trials)
     bsz = _v.positive_int("batch", batch)

@@ -21,8 +21,8 @@ import numpy as np
 from .. import _validate as _v
 from ..errors import ParameterError
 from ..geometry import ToleranceBox, Uncertainty
-from ..path import SampledPath
 from .limits import RobotLimits
+from .trajectories import SampledPath
 
 __all__ = ["Path", "ParamSpec", "Scene", "TabulatedPath", "SAMPLE_BUDGET", "check_budget"]
 

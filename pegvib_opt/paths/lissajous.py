@@ -19,9 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate as _v
-from ..path import LissajousPath, SampledPath
 from ..search.vibration import amplitudes
 from .base import ParamSpec, Scene, check_budget
+from .trajectories import LissajousPath, SampledPath
 
 __all__ = ["LissajousDesign", "LissajousTrajectory"]
 

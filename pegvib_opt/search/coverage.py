@@ -50,7 +50,7 @@ import numpy as np
 from .. import _validate as _v
 from ..errors import ParameterError
 from ..geometry import ToleranceBox, Uncertainty
-from ..path import LissajousPath, SampledPath
+from ..paths.trajectories import LissajousPath, SampledPath
 from . import _kernels
 
 __all__ = [

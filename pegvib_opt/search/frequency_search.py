@@ -17,7 +17,7 @@ import numpy as np
 from .. import _validate as _v
 from ..errors import ParameterError
 from ..geometry import ToleranceBox, Uncertainty
-from ..path import LissajousPath
+from ..paths.trajectories import LissajousPath
 from .coverage import coverage_time
 from .sweep import PaperReading, paper_sweep_time_map
 from .vibration import amplitudes
@@ -138,7 +138,7 @@ def grid_sweep_times(
     rerun after any edit of the code or the problem recomputes instead of reusing.
     Chunks do not depend on ``n_jobs`` or the backend, nor do the results.
     """
-    from ..parallel import run_chunks
+    from ..runs.parallel import run_chunks
 
     ks = _v.positive_array("k_values", k_values).ravel()
     ths = _v.finite_array("theta_values_rad", theta_values_rad).ravel()

@@ -38,9 +38,9 @@ import numpy as np
 
 from .. import _validate as _v
 from ..errors import ParameterError
-from . import optuna_storage as _storage
+from ..runs import optuna_storage as _storage
+from ..runs.optuna_storage import check_storage, make_storage
 from .frequency_search import SweepProblem
-from .optuna_storage import check_storage, make_storage
 
 __all__ = ["SweepTimeObjective", "KThetaOptimum", "optimise_k_theta", "optimise_k_theta_many",
            "finished_k_theta", "trial_values", "make_storage", "study_definition", "check_storage"]
@@ -171,7 +171,7 @@ def _make_sampler(seed: int, n_startup_trials: int):
 def study_definition(problem: SweepProblem, *, k_range, theta_range_rad, seed: int,
                      n_startup_trials: int) -> dict[str, Any]:
     """Everything that determines a study's trials (recorded in its user attributes)."""
-    from ..identity import canonical, code_hash
+    from ..runs.identity import canonical, code_hash
 
     return canonical({
         "problem_type": f"{type(problem).__module__}.{type(problem).__qualname__}",
@@ -205,7 +205,7 @@ class _SlotGuard:
 def _open_study(storage_obj, name: str, definition: dict, where: str):
     import optuna
 
-    from ..identity import flat_diff
+    from ..runs.identity import flat_diff
 
     study = optuna.create_study(study_name=name, storage=storage_obj, direction="minimize",
                                 load_if_exists=True)
@@ -264,7 +264,7 @@ def _prepare(problem: SweepProblem, *, n_trials, seed, study_name, k_range, thet
              n_startup_trials):
     """Checked inputs of one study: (objective, definition, full name, n_trials,
     n_startup_trials)."""
-    from ..identity import digest
+    from ..runs.identity import digest
 
     n = _v.positive_int("n_trials", n_trials)
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
@@ -419,7 +419,7 @@ def _write_done(paths: tuple[str, str] | None, res: KThetaOptimum) -> None:
     import dataclasses
     import json
 
-    from .._io import atomic_write, unrecord
+    from ..runs._io import atomic_write, unrecord
 
     if paths is None:
         return

@@ -11,7 +11,7 @@ from matplotlib.patches import Rectangle
 
 from .._figures import colormap, legend_outside, not_covered_handle, plain_log_ticks
 from ..geometry import ToleranceBox, Uncertainty
-from ..path import LissajousPath
+from ..paths.trajectories import LissajousPath
 
 __all__ = ["plot_kt_map", "plot_ratio_map", "plot_sweep_path", "plot_engagement_cdf",
            "plot_regret"]

@@ -41,7 +41,7 @@ import numpy as np
 from .. import _validate as _v
 from ..errors import ParameterError
 from ..geometry import ToleranceBox, Uncertainty
-from ..path import LissajousPath
+from ..paths.trajectories import LissajousPath
 from . import _kernels
 
 __all__ = [

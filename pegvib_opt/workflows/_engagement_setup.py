@@ -20,7 +20,7 @@ from ..engagement.experiments import eight_points
 from ..engagement.strategy import StrategyParams
 from ..errors import ParameterError
 from ..geometry import PegHole, Uncertainty
-from ..path import LissajousPath
+from ..paths.trajectories import LissajousPath
 from ..schemas import load_study_config
 from ..search.vibration import amplitudes, frequency_limits
 from ..units import MM as _MM

@@ -18,9 +18,9 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from .. import _io
 from ..config import check_output_dir, load_toml
 from ..errors import ModelError, ParameterError
+from ..runs import _io
 
 RunFn = Callable[..., Mapping[str, Any]]
 LOCK_NAME = ".lock"
@@ -110,7 +110,7 @@ def study_main(
         if exc.code in (0, None):
             raise
         return exc.code if isinstance(exc.code, int) else 2
-    from ..parallel import use_dask
+    from ..runs.parallel import use_dask
 
     sets = list(args.overrides)
     if args.storage is not None:

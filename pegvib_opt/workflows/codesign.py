@@ -34,7 +34,7 @@ from ..errors import ParameterError
 from ..geometry import Uncertainty
 from ..impact.placement import ImpactConditions
 from ..impact.scara import ScaraParameters, scara_impact_model
-from ..provenance import Provenance, write_provenance
+from ..runs.provenance import Provenance, write_provenance
 from ..schemas import load_study_config, study_defaults
 from ..units import DEG, MM
 

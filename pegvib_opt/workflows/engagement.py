@@ -48,7 +48,7 @@ from ..engagement import experiments as ex
 from ..engagement import plots
 from ..engagement.experiments import PAPER, eight_points, monte_carlo, summarise, wilson_interval
 from ..engagement.reproduction import reproduction_table
-from ..provenance import Provenance, write_provenance
+from ..runs.provenance import Provenance, write_provenance
 from ..schemas import study_defaults
 from ..search.sweep import PaperReading
 from ..units import MM as _MM

@@ -28,11 +28,11 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import draw_figure, legend_outside, new_figure
 from .._tables import blank_non_finite, write_csv
-from ..provenance import Provenance, write_provenance
+from ..runs.optuna_background import Background, start_k_theta_studies
+from ..runs.provenance import Provenance, write_provenance
 from ..search import analysis as an
 from ..search.coverage import engagement_times
 from ..search.frequency_search import grid_sweep_times
-from ..search.optuna_background import Background, start_k_theta_studies
 from ..search.optuna_search import optimise_k_theta_many, trial_values
 from ..search.plots import (
     plot_engagement_cdf,

@@ -34,7 +34,7 @@ from ..impact.sweeps import (
     nominal_kwargs,
     sweep_grid,
 )
-from ..provenance import Provenance, write_provenance
+from ..runs.provenance import Provenance, write_provenance
 from ..schemas import load_study_config, study_defaults
 
 __all__ = ["run", "main", "DEFAULT_CONFIG", "nominal_point", "setting", "FIGURES"]

@@ -42,7 +42,7 @@ from ..impact.placement import (
 )
 from ..impact.plots import plot_pareto, plot_workspace_map
 from ..impact.scara import ScaraParameters, scara_impact_model
-from ..provenance import Provenance, write_provenance
+from ..runs.provenance import Provenance, write_provenance
 from ..schemas import load_study_config, study_defaults
 from ..units import DEG
 

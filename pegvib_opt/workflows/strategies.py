@@ -27,19 +27,19 @@ from .._figures import house_style, legend_outside, new_figure, save_figure
 from .._tables import write_csv
 from ..errors import ParameterError
 from ..paths import LissajousDesign, Scene
-from ..provenance import Provenance, write_provenance
+from ..runs.provenance import Provenance, write_provenance
 from ..search.frequency_search import uncertainty_for_ratio
-from ..search.strategies import (
+from ..strategies.claims import strategy_claims
+from ..strategies.evaluate import (
     StrategyObjective,
     evaluate_path,
     optimise_strategy,
 )
-from ..search.strategy_claims import strategy_claims
-from ..search.strategy_plots import family_color
-from ..search.strategy_rows import figure_columns, params_text
-from ._strategies_config import DEFAULTS, Ctx, merge
-from ._strategies_figures import limits_caption, section_figures
-from ._strategies_tables import csv_ready
+from ..strategies.figure_section import limits_caption, section_figures
+from ..strategies.plots import family_color
+from ..strategies.rows import figure_columns, params_text
+from ..strategies.settings import DEFAULTS, Ctx, merge
+from ..strategies.tables import csv_ready
 
 __all__ = ["run", "main", "DEFAULTS"]
 
@@ -202,7 +202,7 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
     bench = None
     with house_style():  # every artist in the house style, not only the axes
         if merged["bench"]["enabled"]:
-            from ._strategies_bench import section_bench
+            from ..strategies.bench_section import section_bench
 
             df, bench = section_bench(ctx, df, bests, paper)
         write_csv(csv_ready(df), out, "comparison", markdown=False)

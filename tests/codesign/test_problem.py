@@ -13,7 +13,7 @@ from pegvib_opt.codesign.solve import front_of, knee_designs, pareto_mask
 from pegvib_opt.errors import ParameterError
 from pegvib_opt.geometry import PegHole, Uncertainty
 from pegvib_opt.impact.scara import ScaraImpact, ScaraState
-from pegvib_opt.path import LissajousPath
+from pegvib_opt.paths.trajectories import LissajousPath
 from pegvib_opt.search.coverage import engagement_time_stats
 from pegvib_opt.search.vibration import amplitudes, frequency_limits
 from pegvib_opt.units import DEG, MM

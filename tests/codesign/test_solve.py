@@ -12,7 +12,7 @@ from pegvib_opt.codesign.report import claims_table, paper_position
 from pegvib_opt.codesign.solve import Placement, SolverSettings, optimise_codesign
 from pegvib_opt.geometry import PegHole
 from pegvib_opt.impact.scara import ScaraImpact, ScaraState
-from pegvib_opt.path import LissajousPath
+from pegvib_opt.paths.trajectories import LissajousPath
 from pegvib_opt.search.coverage import engagement_time_stats
 from pegvib_opt.search.vibration import amplitudes, frequency_limits
 from pegvib_opt.units import DEG, MM

@@ -17,7 +17,7 @@ from pegvib_opt.engagement.bench import (
     mount_compliance,
 )
 from pegvib_opt.engagement.strategy import ForceStrategy
-from pegvib_opt.path import LissajousPath
+from pegvib_opt.paths.trajectories import LissajousPath
 
 R_PEG = 12.65e-3
 PATH = LissajousPath(3.999e-3, 3.999e-3, 3.984, 1.1, 0.0)

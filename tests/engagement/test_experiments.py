@@ -10,7 +10,7 @@ import pytest
 from pegvib_opt.engagement import experiments as ex
 from pegvib_opt.engagement.params import BenchParams
 from pegvib_opt.engagement.strategy import StrategyParams
-from pegvib_opt.path import LissajousPath
+from pegvib_opt.paths.trajectories import LissajousPath
 
 A = 3.999e-3
 PATH = LissajousPath(A, A, 3.984, 1.1, 0.0)

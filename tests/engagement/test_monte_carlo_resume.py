@@ -7,11 +7,11 @@ import functools
 
 import pandas as pd
 
-from pegvib_opt import parallel
 from pegvib_opt.engagement import experiments as ex
 from pegvib_opt.engagement.params import BenchParams
 from pegvib_opt.engagement.strategy import StrategyParams
-from pegvib_opt.path import LissajousPath
+from pegvib_opt.paths.trajectories import LissajousPath
+from pegvib_opt.runs import parallel
 
 PATH = LissajousPath(3.999e-3, 3.999e-3, 3.984, 1.1, 0.0)
 ARGS = (BenchParams(), PATH, StrategyParams(f_zs_n=44.0))

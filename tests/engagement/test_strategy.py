@@ -14,7 +14,7 @@ from pegvib_opt.engagement.strategy import (
     move_up_h1,
     verification_depth_h2,
 )
-from pegvib_opt.path import LissajousPath
+from pegvib_opt.paths.trajectories import LissajousPath
 
 A = 3.999e-3
 PATH = LissajousPath(A, A, 3.984, 1.1, 0.0)

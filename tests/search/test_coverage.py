@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from pegvib_opt import ParameterError
 from pegvib_opt.geometry import PegHole, ToleranceBox, Uncertainty
-from pegvib_opt.path import LissajousPath, SampledPath
+from pegvib_opt.paths.trajectories import LissajousPath, SampledPath
 from pegvib_opt.search.coverage import coverage_time, engagement_time_stats, first_hit_times
 
 T = PegHole().tolerance_box()

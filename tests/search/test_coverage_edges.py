@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from pegvib_opt.geometry import PegHole, Uncertainty
-from pegvib_opt.path import LissajousPath, SampledPath
+from pegvib_opt.paths.trajectories import LissajousPath, SampledPath
 from pegvib_opt.search import _kernels
 from pegvib_opt.search.coverage import (
     coverage_time,

@@ -17,8 +17,8 @@ import pytest
 
 from pegvib_opt.errors import ParameterError
 from pegvib_opt.geometry import PegHole, Uncertainty
+from pegvib_opt.runs.optuna_background import start_k_theta_studies
 from pegvib_opt.search.frequency_search import SweepProblem
-from pegvib_opt.search.optuna_background import start_k_theta_studies
 from pegvib_opt.search.optuna_search import (
     finished_k_theta,
     make_storage,

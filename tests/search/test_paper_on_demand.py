@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from pegvib_opt.geometry import ToleranceBox
-from pegvib_opt.path import LissajousPath
+from pegvib_opt.paths.trajectories import LissajousPath
 from pegvib_opt.search.sweep import (
     PaperReading,
     _boundaries,

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from pegvib_opt import ParameterError
 from pegvib_opt.geometry import PegHole, ToleranceBox
-from pegvib_opt.path import LissajousPath
+from pegvib_opt.paths.trajectories import LissajousPath
 from pegvib_opt.search.sweep import (
     PaperReading,
     paper_lines,

@@ -11,7 +11,7 @@ from pegvib_opt.errors import ParameterError
 from pegvib_opt.geometry import PegHole, Uncertainty
 from pegvib_opt.paths import LissajousDesign, RasterDesign, RobotLimits, Scene, SpiralDesign
 from pegvib_opt.search.coverage import coverage_time
-from pegvib_opt.search.strategies import (
+from pegvib_opt.strategies.evaluate import (
     OffsetModel,
     StrategyObjective,
     evaluate_path,

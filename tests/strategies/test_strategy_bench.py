@@ -8,8 +8,8 @@ import pytest
 
 from pegvib_opt.geometry import PegHole, Uncertainty
 from pegvib_opt.paths import RasterDesign, RobotLimits, Scene, SpiralDesign
-from pegvib_opt.search.strategies import first_hit_field
-from pegvib_opt.search.strategy_bench import bench_trials, predicted_times, summarise_bench
+from pegvib_opt.strategies.bench import bench_trials, predicted_times, summarise_bench
+from pegvib_opt.strategies.evaluate import first_hit_field
 
 PH = PegHole()
 T = PH.tolerance_box()

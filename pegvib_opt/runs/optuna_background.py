@@ -32,8 +32,8 @@ from collections.abc import Sequence
 from typing import Any
 
 from ..errors import ParameterError
-from .frequency_search import SweepProblem
-from .optuna_search import finished_k_theta, optimise_k_theta
+from ..search.frequency_search import SweepProblem
+from ..search.optuna_search import finished_k_theta, optimise_k_theta
 
 __all__ = ["Background", "start_k_theta_studies"]
 
@@ -93,7 +93,7 @@ def start_k_theta_studies(problems: Sequence[SweepProblem], study_names: Sequenc
     # unlike multiprocessing's spawn it does not import the caller's main script again),
     # with this copy of the package first on its path (another copy would have another
     # code hash, hence other study names)
-    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
     proc = subprocess.Popen([sys.executable, "-m", __name__], stdin=subprocess.PIPE,

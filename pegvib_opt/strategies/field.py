@@ -25,8 +25,8 @@ from numba import njit
 
 from ..errors import ParameterError
 from ..geometry import ToleranceBox, Uncertainty
-from ..path import SampledPath
-from . import coverage as _coverage
+from ..paths.trajectories import SampledPath
+from ..search import coverage as _coverage
 
 __all__ = ["grid_centres", "polyline_first_hit"]
 
@@ -34,7 +34,7 @@ __all__ = ["grid_centres", "polyline_first_hit"]
 def grid_centres(uncertainty: Uncertainty, resolution_m: float):
     """Cell centres and sides of U: the coverage module's own grid (so both engines see
     the same points, mirror-symmetric as it makes them)."""
-    from .coverage import _grid  # the one definition of the grid
+    from ..search.coverage import _grid  # the one definition of the grid
 
     g = _grid(uncertainty, resolution_m)
     return g.xs, g.ys, g.hx, g.hy

@@ -10,7 +10,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from ..paths import Scene
-from .strategies import OffsetModel, StrategyFigures, evaluate_path
+from .evaluate import OffsetModel, StrategyFigures, evaluate_path
 
 __all__ = ["params_text", "figure_columns"]
 

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from .._figures import legend_outside, new_figure, save_figure
-from ..search.strategy_plots import (
+from .plots import (
     family_color,
     finish_log_time_axis,
     plot_figure_vs_ratio,
@@ -52,7 +52,7 @@ def section_figures(ctx, df: pd.DataFrame, bests: dict, paper: dict) -> None:
 
 
 def _figure_cdf(ctx, limits, fams, bests, paper) -> None:
-    from ..search.strategies import first_hit_field
+    from .evaluate import first_hit_field
 
     scene = ctx.scene(ctx.main_ratio, limits)
     fig, ax = new_figure(width="two", aspect=0.4)

@@ -44,7 +44,7 @@ import numpy as np
 
 from .. import _validate as _v
 from ..paths.base import Scene
-from .strategy_offsets import OffsetModel
+from .offsets import OffsetModel
 
 __all__ = ["LowerBound", "lower_bound"]
 

@@ -14,10 +14,10 @@ import pandas as pd
 from .._figures import legend_outside, new_figure, save_figure
 from .._tables import write_csv
 from ..errors import ParameterError
-from ..search.strategies import OffsetModel
-from ..search.strategy_bench import bench_trials, predicted_times, summarise_bench
-from ..search.strategy_plots import family_color, finish_log_time_axis, plot_time_cdf
-from ._strategies_tables import csv_ready
+from .bench import bench_trials, predicted_times, summarise_bench
+from .evaluate import OffsetModel
+from .plots import family_color, finish_log_time_axis, plot_time_cdf
+from .tables import csv_ready
 
 _CHUNK = 50
 _AGREE = 0.10
@@ -161,7 +161,7 @@ def _plots(ctx, trials: pd.DataFrame) -> None:
                           color=c, ls="--")
         finish_log_time_axis(ax, np.concatenate([g["search_time_s"].to_numpy(float),
                                                  g["predicted_box_s"].to_numpy(float)]))
-        from ._strategies_figures import limits_caption
+        from .figure_section import limits_caption
 
         fig.suptitle("Search time on the chapter-4 bench (solid) and chapter-3 first hit of T "
                      "(dashed);\nsame seeded offsets uniform over U, U/T = "

@@ -22,7 +22,7 @@ from typing import Any
 
 __all__ = ["code_hash", "code_version", "source_hash", "key", "canonical", "digest", "flat_diff"]
 
-_ROOT = Path(__file__).resolve().parent
+_ROOT = Path(__file__).resolve().parents[1]  # the package, pegvib_opt/
 _SUFFIXES = (".py", ".toml", ".mplstyle")
 
 
@@ -43,14 +43,14 @@ def source_hash(root: str | Path = _ROOT) -> str:
 @functools.lru_cache(maxsize=1)
 def code_hash() -> str:
     """Hash of the package version and its source files (computed once per process)."""
-    from . import __version__
+    from .. import __version__
 
     return hashlib.sha256(f"{__version__}\0{source_hash()}".encode()).hexdigest()
 
 
 def code_version() -> str:
     """``<version>+<first 12 hex digits of code_hash()>``, for provenance and manifests."""
-    from . import __version__
+    from .. import __version__
 
     return f"{__version__}+{code_hash()[:12]}"
 

@@ -170,7 +170,7 @@ def collect(root: str | Path = "results", *, studies: Sequence[StudyInfo] = STUD
             current_code: str | None = None) -> Report:
     """Read ``root`` (the results folder) into a :class:`Report`; never raises for a
     missing or broken study (it is reported with its status)."""
-    from . import __version__
+    from .. import __version__
     from .provenance import git_commit
 
     root = Path(root)

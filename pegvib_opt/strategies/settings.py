@@ -16,7 +16,7 @@ from ..errors import ParameterError
 from ..geometry import PegHole
 from ..paths import RobotLimits, Scene
 from ..search.frequency_search import uncertainty_for_ratio
-from ..search.strategies import OBJECTIVES, OffsetModel
+from .evaluate import OBJECTIVES, OffsetModel
 
 __all__ = ["DEFAULTS", "Ctx", "merge"]
 

@@ -15,7 +15,7 @@ import pandas as pd
 
 from ..claims import ClaimsTable
 from ..geometry import PegHole
-from .vibration import frequency_limits
+from ..search.vibration import frequency_limits
 
 __all__ = ["strategy_claims"]
 

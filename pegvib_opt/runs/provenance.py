@@ -64,7 +64,7 @@ class Provenance:
         seeds: Mapping[str, int] | None = None,
         wall_time_s: float = 0.0,
     ) -> Provenance:
-        from . import __version__
+        from .. import __version__
         from .identity import code_version
 
         return cls(

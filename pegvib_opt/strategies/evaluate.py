@@ -41,15 +41,15 @@ import numpy as np
 
 from .. import _validate as _v
 from ..errors import ParameterError
-from ..path import SampledPath
 from ..paths.base import Scene
 from ..paths.families import FAMILIES, design
 from ..paths.lissajous import LissajousTrajectory
-from .coverage import first_hit_times
-from .optuna_storage import recover_interrupted
-from .strategy_bound import LowerBound, lower_bound
-from .strategy_field import polyline_first_hit
-from .strategy_offsets import OffsetModel
+from ..paths.trajectories import SampledPath
+from ..runs.optuna_storage import recover_interrupted
+from ..search.coverage import first_hit_times
+from .bound import LowerBound, lower_bound
+from .field import polyline_first_hit
+from .offsets import OffsetModel
 
 __all__ = ["Bracket", "StrategyFigures", "evaluate_path", "first_hit_field", "OffsetModel",
            "LowerBound", "lower_bound", "StrategyObjective", "StrategyOptimum",

@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _validate as _v
-from .errors import ParameterError
+from .. import _validate as _v
+from ..errors import ParameterError
 
 __all__ = ["LissajousPath", "SampledPath"]
 

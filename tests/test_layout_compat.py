@@ -1,0 +1,54 @@
+"""Issue 18 moved modules into runs/, strategies/ and paths/: every old module path
+still imports, as the very same module object, with a DeprecationWarning, and the
+public API list did not shrink."""
+
+import importlib
+import subprocess
+import sys
+
+import pytest
+
+import pegvib_opt
+from pegvib_opt._compat import MOVED
+
+
+def test_every_old_module_path_is_the_new_module_with_a_warning():
+    # a fresh interpreter: in this one an old name may already sit in sys.modules
+    code = (
+        "import importlib, sys, warnings\n"
+        "from pegvib_opt._compat import MOVED\n"
+        "for old, new_name in sorted(MOVED.items()):\n"
+        "    new = importlib.import_module(new_name)\n"
+        "    warnings.simplefilter('error', DeprecationWarning)\n"
+        "    try:\n"
+        "        importlib.import_module(old)\n"
+        "    except DeprecationWarning as w:\n"
+        "        print('warned:', w)\n"
+        "    warnings.simplefilter('ignore', DeprecationWarning)\n"
+        "    assert importlib.import_module(old) is new, old\n"
+        "    assert sys.modules[old] is new and new.__name__ == new_name, old\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    for old, new in MOVED.items():
+        assert f"warned: {old} moved to {new}" in r.stdout, old
+
+
+def test_old_attribute_paths_and_from_imports():
+    with pytest.warns(DeprecationWarning):
+        from pegvib_opt.search.strategy_field import polyline_first_hit  # noqa: F401
+    new = importlib.import_module("pegvib_opt.strategies.field")
+    assert polyline_first_hit is new.polyline_first_hit
+    assert pegvib_opt.path is importlib.import_module("pegvib_opt.paths.trajectories")
+    assert pegvib_opt.search.strategies is importlib.import_module("pegvib_opt.strategies.evaluate")
+    with pytest.raises(AttributeError):
+        pegvib_opt.no_such_module  # noqa: B018
+
+
+def test_public_api_resolves_and_did_not_shrink():
+    # the 105 names of the public list before the move, each still importable
+    assert len(pegvib_opt.__all__) >= 105 and len(set(pegvib_opt.__all__)) == len(pegvib_opt.__all__)
+    for name in pegvib_opt.__all__:
+        assert getattr(pegvib_opt, name) is not None, name
+    assert pegvib_opt.LissajousPath.__module__ == "pegvib_opt.paths.trajectories"
+    assert pegvib_opt.OffsetModel.__module__ == "pegvib_opt.strategies.offsets"
