@@ -25,7 +25,7 @@ MOVED: dict[str, str] = {
     "pegvib_opt.provenance": "pegvib_opt.runs.provenance",
     "pegvib_opt.report": "pegvib_opt.runs.report",
     "pegvib_opt.search.optuna_storage": "pegvib_opt.runs.optuna_storage",
-    "pegvib_opt.search.optuna_background": "pegvib_opt.runs.optuna_background",
+    "pegvib_opt.search.optuna_background": "pegvib_opt.search.optuna_search",  # k-θ part; runner in runs
     "pegvib_opt.search.strategies": "pegvib_opt.strategies.evaluate",
     "pegvib_opt.search.strategy_bench": "pegvib_opt.strategies.bench",
     "pegvib_opt.search.strategy_bound": "pegvib_opt.strategies.bound",

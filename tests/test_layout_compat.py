@@ -5,6 +5,7 @@ public API list did not shrink."""
 import importlib
 import subprocess
 import sys
+import warnings
 
 import pytest
 
@@ -39,8 +40,10 @@ def test_old_attribute_paths_and_from_imports():
         from pegvib_opt.search.strategy_field import polyline_first_hit  # noqa: F401
     new = importlib.import_module("pegvib_opt.strategies.field")
     assert polyline_first_hit is new.polyline_first_hit
-    assert pegvib_opt.path is importlib.import_module("pegvib_opt.paths.trajectories")
-    assert pegvib_opt.search.strategies is importlib.import_module("pegvib_opt.strategies.evaluate")
+    with warnings.catch_warnings():  # warned once per process, maybe already
+        warnings.simplefilter("ignore", DeprecationWarning)
+        assert pegvib_opt.path is importlib.import_module("pegvib_opt.paths.trajectories")
+        assert pegvib_opt.search.strategies is importlib.import_module("pegvib_opt.strategies.evaluate")
     with pytest.raises(AttributeError):
         pegvib_opt.no_such_module  # noqa: B018
 

@@ -12,55 +12,11 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from .. import _validate as _v
+from .._args import SEED_LIMIT, Parser, add_set_option, add_study_options
 from ..errors import ParameterError
 
 __all__ = ["Parser", "emit", "add_study_command", "real", "integer", "seed", "strict_json",
            "add_set_option"]
-
-SEED_LIMIT = 2**32
-
-
-class _StoreOnce(argparse._StoreAction):
-    """``store`` that refuses a second occurrence of the same option."""
-
-    def __call__(self, parser, namespace, values, option_string=None):
-        seen = namespace.__dict__.setdefault("_given_once", set())
-        if self.dest in seen:
-            parser.error(f"argument {option_string}: given more than once")
-        seen.add(self.dest)
-        setattr(namespace, self.dest, values)
-
-
-class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
-    """Shows ``(default: …)`` for every option that has a default other than None/False."""
-
-    def _get_help_string(self, action):
-        h = action.help or ""
-        b = getattr(action.type, "bounds", None)
-        if b and b["lo"] is not None and "%(" not in h:
-            lb, rb = "(" if b["lo_open"] else "[", ")" if b["hi_open"] else "]"
-            hi = "2**32" if b["hi"] == SEED_LIMIT else f"{b['hi']:g}"
-            h += f"; valid {lb}{b['lo']:g}, {hi}{rb}" + (f" {b['unit']}" if b.get("unit") else "")
-        d = action.default
-        if d is None or d is False or d is argparse.SUPPRESS or d == [] or "default" in h:
-            return h
-        return h + " (default: %(default)s)"
-
-
-class Parser(argparse.ArgumentParser):
-    """An ``ArgumentParser`` whose errors are one line on stderr and exit status 2,
-    whose ``--help`` shows every default, and where a single-valued option given
-    twice is an error."""
-
-    def __init__(self, *args, **kwargs):
-        kwargs.setdefault("formatter_class", _HelpFormatter)
-        super().__init__(*args, **kwargs)
-        self.register("action", None, _StoreOnce)
-        self.register("action", "store", _StoreOnce)
-
-    def error(self, message: str) -> None:  # one line, exit 2
-        self.exit(2, f"{self.prog}: error: {' '.join(message.split())}\n")
-
 
 # ---------------------------------------------------------------------------- option types
 def _argtype(fn: Callable[[str], Any], name: str, **bounds: Any) -> Callable[[str], Any]:
@@ -194,33 +150,6 @@ def emit(result: dict[str, Any], as_json: bool, reasons: Mapping[str, str] | Non
 
 
 # ---------------------------------------------------------------------------- study commands
-def add_set_option(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                   dest="overrides",
-                   help="override one key of the study file, e.g. --set sweep.t_max_s=30 "
-                        "(value read as TOML, typed through the schema; repeatable, a key "
-                        "at most once)")
-
-
-def add_study_options(p: argparse.ArgumentParser, *, default_out: str) -> None:
-    """The options every study command takes, the same on ``pegvib-opt study-*`` and on
-    ``python studies/<name>.py``: ``--config``, ``--out``, ``--set``,
-    ``--no-progress``, ``--storage``, ``--dask-scheduler``."""
-    p.add_argument("--config", default=None,
-                   help="study TOML file (default: the packaged file; `pegvib-opt init-config` "
-                        "writes an editable copy)")
-    p.add_argument("--out", default=default_out, help="output folder")
-    add_set_option(p)
-    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
-    p.add_argument("--storage", default=None,
-                   help="Optuna storage shared with `pegvib-opt search-worker`: an RDB URL "
-                        "(sqlite:///f.db, postgresql://...) or a path ending in .journal "
-                        "(same as --set optuna.storage=...)")
-    p.add_argument("--dask-scheduler", default=None, metavar="ADDRESS",
-                   help="run grid chunks on this existing Dask cluster, e.g. "
-                        "tcp://host:8786 (overrides [run] dask_scheduler)")
-
-
 def add_study_command(sub, name: str, *, help: str, main: str, default_config: str | None = None,
                       default_out: str) -> None:
     """Register ``pegvib-opt <name>`` running a study's ``main(argv)`` (given as

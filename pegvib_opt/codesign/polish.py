@@ -18,6 +18,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..units import DEG, MM
 from .problem import FEASIBILITY_TOL, CoDesignProblem, evaluate_design
+from .search_space import _lattice, design_from_search
 
 __all__ = ["polish_alpha", "polish_all", "polish_widths"]
 
@@ -26,8 +27,6 @@ _PRIOR_K = (1.1, 1.19)
 
 def polish_widths(problem: CoDesignProblem, settings, alpha_deg: float) -> np.ndarray:
     """The lattice widths (mm) whose height h = w tan α fits the part limit."""
-    from .solve import _lattice
-
     wl, wh = (round(w / MM, 9) for w in problem.chamfer_width_range_m)
     ws = _lattice("width_step_mm", wl, wh, settings.width_step_mm)
     h = ws * MM * np.tan(alpha_deg * DEG)
@@ -35,8 +34,6 @@ def polish_widths(problem: CoDesignProblem, settings, alpha_deg: float) -> np.nd
 
 
 def _evaluator(problem, placement, alpha_deg, rows, stage):
-    from .solve import design_from_search
-
     def f(w, k, th):
         d = design_from_search(problem, placement, alpha_deg=alpha_deg, chamfer_width_mm=w,
                                k=k, theta_deg=th)

@@ -45,12 +45,18 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 import pandas as pd
 
-from .. import _validate as _v
 from ..errors import ModelError, ParameterError
 from ..impact.placement import PlacementProblem, optimise_placement
 from ..runs.optuna_storage import recover_interrupted
 from ..units import DEG, MM
-from .problem import CONSTRAINT_NAMES, FEASIBILITY_TOL, CoDesignProblem, Design, evaluate_design
+from .problem import CONSTRAINT_NAMES, FEASIBILITY_TOL, CoDesignProblem, evaluate_design
+from .search_space import (  # noqa: F401  (re-exported: their home before issue 18)
+    Placement,
+    SolverSettings,
+    _lattice,
+    alpha_lattice_deg,
+    design_from_search,
+)
 
 __all__ = [
     "Placement",
@@ -67,80 +73,6 @@ __all__ = [
     "knee_designs",
     "problem_digest",
 ]
-
-
-@dataclass(frozen=True)
-class Placement:
-    """The IPOPT placement for one chamfer angle: hole position (m), elbow branch, θ4
-    (rad), the epigraph value over the placement's φ samples and the solve time (s)."""
-
-    alpha_rad: float
-    hole_x_m: float
-    hole_y_m: float
-    elbow: int
-    theta4_rad: float
-    worst_objective: float
-    solve_time_s: float
-
-
-@dataclass(frozen=True)
-class SolverSettings:
-    """Optuna and inner-solver settings. ``n_trials`` completed trials in all (a resumed
-    study runs only the rest); ``omega_mode`` ``"max_feasible"`` (closed form) or
-    ``"search"``; placement by IPOPT minimising ``placement_objective`` ("Pn", "gamma"
-    or "weighted") over ``placement_n_phi`` φ samples, ``placement_n_starts`` per branch."""
-
-    n_trials: int = 600
-    population_size: int = 40
-    seed: int = 0
-    alpha_step_deg: float = 2.5
-    width_step_mm: float = 0.1
-    omega_mode: str = "max_feasible"
-    placement_objective: str = "Pn"
-    placement_n_phi: int = 24
-    placement_n_starts: int = 2
-    enqueue_paper: bool = True
-    polish_trials: int = 60
-    polish_restarts: int = 3
-    polish_nm_evals: int = 60
-
-    def __post_init__(self):
-        _v.positive_int("n_trials", self.n_trials)
-        p = _v.positive_int("population_size", self.population_size)
-        if p < 2:
-            raise ParameterError(f"population_size must be >= 2 (got {p})")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
-            raise ParameterError(f"seed must be an integer (got {self.seed!r})")
-        _v.positive("alpha_step_deg", self.alpha_step_deg)
-        _v.positive("width_step_mm", self.width_step_mm)
-        if self.omega_mode not in ("max_feasible", "search"):
-            raise ParameterError(f"omega_mode must be 'max_feasible' or 'search' (got {self.omega_mode!r})")
-        if self.placement_objective not in ("Pn", "gamma", "weighted"):
-            raise ParameterError("placement_objective must be 'Pn', 'gamma' or 'weighted' "
-                                 f"(got {self.placement_objective!r})")
-        if _v.positive_int("placement_n_phi", self.placement_n_phi) < 4:
-            raise ParameterError(f"placement_n_phi must be >= 4 (got {self.placement_n_phi})")
-        _v.positive_int("placement_n_starts", self.placement_n_starts)
-        if isinstance(self.polish_trials, bool) or not isinstance(self.polish_trials, int) \
-                or self.polish_trials < 0:
-            raise ParameterError(f"polish_trials must be an integer >= 0 (got {self.polish_trials!r})")
-        _v.positive_int("polish_restarts", self.polish_restarts)
-        if isinstance(self.polish_nm_evals, bool) or not isinstance(self.polish_nm_evals, int) \
-                or self.polish_nm_evals < 0:
-            raise ParameterError(f"polish_nm_evals must be an integer >= 0 (got {self.polish_nm_evals!r})")
-
-
-def _lattice(name, lo, hi, step) -> np.ndarray:
-    n = int(math.floor((hi - lo) / step + 1e-9))
-    if n > 10_000:
-        raise ParameterError(f"{name}: step gives {n + 1} values; must give <= 10001")
-    return np.round(lo + step * np.arange(n + 1), 9)
-
-
-def alpha_lattice_deg(problem: CoDesignProblem, settings: SolverSettings) -> np.ndarray:
-    """The α values (deg) Optuna may sample: low, low + step, … ≤ high."""
-    lo, hi = (round(a / DEG, 9) for a in problem.alpha_range_rad)
-    return _lattice("alpha_step_deg", lo, hi, settings.alpha_step_deg)
 
 
 def optimal_placement(problem: CoDesignProblem, alpha_rad: float,
@@ -177,15 +109,6 @@ def placement_table(problem: CoDesignProblem, settings: SolverSettings, *, n_job
     fn = memory.cache(_placement_or_none) if memory is not None else _placement_or_none
     out = Parallel(n_jobs=n_jobs)(delayed(fn)(problem, float(a), settings) for a in alphas)
     return {round(float(a), 9): p for a, p in zip(alphas, out, strict=True)}
-
-
-def design_from_search(problem: CoDesignProblem, placement: Placement, *, alpha_deg: float,
-                       chamfer_width_mm: float, k: float, theta_deg: float,
-                       omega_rad_s: float | None = None) -> Design:
-    """The full design of one outer candidate: its placement from the table and ω =
-    ``omega_rad_s`` or, when None, the largest feasible ω (resolved by evaluate_design)."""
-    return Design(alpha_deg * DEG, chamfer_width_mm * MM, omega_rad_s, k, theta_deg * DEG,
-                  placement.hole_x_m, placement.hole_y_m, placement.elbow, placement.theta4_rad)
 
 
 _PENALTY = {"Pn": 10.0, "gamma": 180.0}

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate as _v
-from ..search.vibration import amplitudes
+from .amplitudes import amplitudes
 from .base import ParamSpec, Scene, check_budget
 from .trajectories import LissajousPath, SampledPath
 

@@ -5,7 +5,7 @@
 * :mod:`.parallel` — resumable chunks on local processes or a Dask cluster;
 * :mod:`.provenance` — ``provenance.json`` (commit, versions, configuration);
 * :mod:`.optuna_storage` — Optuna journal-file and PostgreSQL storages, recovery of
-  interrupted trials; :mod:`.optuna_background` — k-θ studies in a background process;
+  interrupted trials; :mod:`.optuna_background` — Optuna studies in a background process;
 * :mod:`.report` — the one-page HTML report of every study's results.
 
 Nothing here knows a study's science; the science subpackages may use

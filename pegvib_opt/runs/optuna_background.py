@@ -1,11 +1,13 @@
-"""Optuna k-θ studies run in one background process while the caller does other work.
+"""Optuna studies run in one background process while the caller does other work.
 
 The frequency-ratio study spends most of a cold run in Optuna's TPE sampler (a few ms
 per trial, one core), while its maps and figures keep the other core busy only part of
-the time. :func:`start_k_theta_studies` starts the studies that are not finished yet in
-one spawned process, one after the other, and returns at once; :meth:`Background.wait`
-joins it. The caller then calls :func:`.optuna_search.optimise_k_theta_many` as before,
-which finds the studies finished and only reads them.
+the time. :func:`start_background` runs the given study runners in one spawned process,
+one after the other, and returns at once; :meth:`Background.wait` joins it. (The k-θ
+studies use it through :func:`pegvib_opt.search.optuna_search.start_k_theta_studies`,
+which starts the ones not finished yet; the caller then calls
+:func:`~pegvib_opt.search.optuna_search.optimise_k_theta_many` as before, which finds
+the studies finished and only reads them.)
 
 Why the answers do not change: each study runs in that one process exactly as it would
 in the caller (trial-seeded sampler, one worker per study, the same storage), and the
@@ -28,14 +30,10 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
-from ..errors import ParameterError
-from ..search.frequency_search import SweepProblem
-from ..search.optuna_search import finished_k_theta, optimise_k_theta
-
-__all__ = ["Background", "start_k_theta_studies"]
+__all__ = ["Background", "start_background"]
 
 
 class Background:
@@ -74,20 +72,14 @@ class Background:
             p.wait()
 
 
-def start_k_theta_studies(problems: Sequence[SweepProblem], study_names: Sequence[str], *,
-                          n_trials: int, seed: int, storage: Any, k_range,
-                          theta_range_rad) -> Background:
-    """Start the unfinished studies of :func:`.optuna_search.optimise_k_theta_many` (same
-    arguments) in one background process and return at once. ``storage`` must be a
-    journal file path or an RDB URL (a string or path)."""
-    if not isinstance(storage, (str, os.PathLike)):
-        raise ParameterError("storage must be a journal file path or an RDB URL shared by "
-                             f"processes (got {storage!r})")
-    kw = dict(n_trials=n_trials, seed=seed, storage=os.fspath(storage), k_range=tuple(k_range),
-              theta_range_rad=tuple(theta_range_rad))
-    todo = [(p, n) for p, n in zip(problems, study_names, strict=True)
-            if finished_k_theta(p, study_name=n, **kw) is None]
-    if not todo:
+def start_background(calls: Sequence[tuple[Callable[..., Any], tuple, dict]], *,
+                     total_trials: int) -> Background:
+    """Run ``fn(*args, callbacks=(tick, stop), **kwargs)`` for each ``(fn, args, kwargs)``
+    of ``calls``, one after the other, in one background process, and return at once.
+    Each ``fn`` is an Optuna study runner that passes ``callbacks`` to
+    ``study.optimize`` (``fn`` and its arguments are pickled: a module-level function).
+    ``total_trials`` is what the progress bar counts to. No calls: nothing starts."""
+    if not calls:
         return Background(None, 0)
     # a fresh interpreter running this module (no fork of a process with threads, and
     # unlike multiprocessing's spawn it does not import the caller's main script again),
@@ -98,9 +90,9 @@ def start_k_theta_studies(problems: Sequence[SweepProblem], study_names: Sequenc
         [root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
     proc = subprocess.Popen([sys.executable, "-m", __name__], stdin=subprocess.PIPE,
                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=env)
-    proc.stdin.write(pickle.dumps((todo, kw, os.getpid())))
+    proc.stdin.write(pickle.dumps((list(calls), os.getpid())))
     proc.stdin.close()
-    return Background(proc, len(todo) * int(n_trials))
+    return Background(proc, int(total_trials))
 
 
 # ---------------------------------------------------------------- in the child process
@@ -155,7 +147,7 @@ def _child() -> int:
     stop = _StopRequest()
     signal.signal(signal.SIGTERM, stop)
     signal.signal(signal.SIGINT, stop)  # Ctrl-C reaches the whole process group
-    todo, kw, parent_pid = pickle.loads(sys.stdin.buffer.read())
+    calls, parent_pid = pickle.loads(sys.stdin.buffer.read())
     _die_with_parent(parent_pid, stop)
     if os.getppid() != parent_pid:  # the parent died before the watch began
         return 1
@@ -166,10 +158,10 @@ def _child() -> int:
         out.flush()
 
     try:
-        for problem, name in todo:
+        for fn, args, kwargs in calls:
             if stop.set:
                 return 1
-            optimise_k_theta(problem, study_name=name, callbacks=(tick, stop.after_trial), **kw)
+            fn(*args, callbacks=(tick, stop.after_trial), **kwargs)
     except BaseException:  # noqa: BLE001 - the caller's own call redoes it and raises
         return 1
     return 0

@@ -39,11 +39,13 @@ import numpy as np
 from .. import _validate as _v
 from ..errors import ParameterError
 from ..runs import optuna_storage as _storage
+from ..runs.optuna_background import Background, start_background
 from ..runs.optuna_storage import check_storage, make_storage
 from .frequency_search import SweepProblem
 
 __all__ = ["SweepTimeObjective", "KThetaOptimum", "optimise_k_theta", "optimise_k_theta_many",
-           "finished_k_theta", "trial_values", "make_storage", "study_definition", "check_storage"]
+           "finished_k_theta", "trial_values", "make_storage", "study_definition", "check_storage",
+           "start_k_theta_studies", "Background"]
 
 _DEF_ATTR = "definition"
 
@@ -428,3 +430,21 @@ def _write_done(paths: tuple[str, str] | None, res: KThetaOptimum) -> None:
     os.makedirs(os.path.dirname(paths[1]), exist_ok=True)
     atomic_write(paths[1], lambda tmp: tmp.write_text(json.dumps(rec)))
     unrecord(paths[1])
+
+
+def start_k_theta_studies(problems: Sequence[SweepProblem], study_names: Sequence[str], *,
+                          n_trials: int, seed: int, storage: Any, k_range,
+                          theta_range_rad) -> Background:
+    """Start the unfinished studies of :func:`optimise_k_theta_many` (same arguments) in
+    one background process (:func:`pegvib_opt.runs.optuna_background.start_background`)
+    and return at once. ``storage`` must be a journal file path or an RDB URL (a string
+    or path)."""
+    if not isinstance(storage, (str, os.PathLike)):
+        raise ParameterError("storage must be a journal file path or an RDB URL shared by "
+                             f"processes (got {storage!r})")
+    kw = dict(n_trials=n_trials, seed=seed, storage=os.fspath(storage), k_range=tuple(k_range),
+              theta_range_rad=tuple(theta_range_rad))
+    todo = [(p, n) for p, n in zip(problems, study_names, strict=True)
+            if finished_k_theta(p, study_name=n, **kw) is None]
+    calls = [(optimise_k_theta, (p,), dict(study_name=n, **kw)) for p, n in todo]
+    return start_background(calls, total_trials=len(todo) * int(n_trials))

@@ -100,7 +100,7 @@ def study_main(
 ) -> int:
     """``default_config`` is ignored (kept for compatibility): the default is the study
     file shipped inside the package, so the command works from any folder."""
-    from ..cli._common import Parser, add_study_options
+    from .._args import Parser, add_study_options
 
     p = Parser(prog=name, description=description)
     add_study_options(p, default_out=default_out)

@@ -6,7 +6,7 @@ evaluation, units in column names), figures (PNG + PDF), the reproduction table
 under ``results/frequency_ratio/``. Grid chunks are cached (keyed by problem and code) and the
 Optuna studies live in a storage, so an interrupted run loses nothing: run it again
 and it carries on. With ``[run] n_jobs`` >= 2 the Optuna studies start at once in a
-background process (:mod:`pegvib_opt.search.optuna_background`) while the maps and
+background process (:mod:`pegvib_opt.runs.optuna_background`) while the maps and
 figures are computed on the other n_jobs - 1; the Optuna section then reads them. Every
 setting has a default (the study's schema,
 :mod:`pegvib_opt.schemas.frequency_ratio`), and the config is read in one place
@@ -28,12 +28,12 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import draw_figure, legend_outside, new_figure
 from .._tables import blank_non_finite, write_csv
-from ..runs.optuna_background import Background, start_k_theta_studies
+from ..runs.optuna_background import Background
 from ..runs.provenance import Provenance, write_provenance
 from ..search import analysis as an
 from ..search.coverage import engagement_times
 from ..search.frequency_search import grid_sweep_times
-from ..search.optuna_search import optimise_k_theta_many, trial_values
+from ..search.optuna_search import optimise_k_theta_many, start_k_theta_studies, trial_values
 from ..search.plots import (
     plot_engagement_cdf,
     plot_kt_map,

@@ -17,13 +17,13 @@ import pytest
 
 from pegvib_opt.errors import ParameterError
 from pegvib_opt.geometry import PegHole, Uncertainty
-from pegvib_opt.runs.optuna_background import start_k_theta_studies
 from pegvib_opt.search.frequency_search import SweepProblem
 from pegvib_opt.search.optuna_search import (
     finished_k_theta,
     make_storage,
     optimise_k_theta,
     optimise_k_theta_many,
+    start_k_theta_studies,
 )
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -85,7 +85,7 @@ _PARENT = """
 import sys, time
 sys.path.insert(0, {root!r})
 from tests.search.test_optuna_background import KW, _problems
-from pegvib_opt.search.optuna_background import start_k_theta_studies
+from pegvib_opt.search.optuna_search import start_k_theta_studies
 bg = start_k_theta_studies(_problems()[:1], ["killed"], n_trials={n}, seed=11,
                            storage={journal!r}, **KW)
 print(bg._process.pid, flush=True)
