@@ -37,8 +37,10 @@ MOVED: dict[str, str] = {
     "pegvib_opt.workflows._strategies_bench": "pegvib_opt.strategies.bench_section",
     "pegvib_opt.workflows._strategies_figures": "pegvib_opt.strategies.figure_section",
     "pegvib_opt.workflows._strategies_tables": "pegvib_opt.strategies.tables",
-    "pegvib_opt.workflows._strategies_config": "pegvib_opt.strategies.settings",
+    "pegvib_opt.workflows._strategies_config": "pegvib_opt.schemas.strategies",
     "pegvib_opt.path": "pegvib_opt.paths.trajectories",
+    # what a study file means: one place per study, its schema module
+    "pegvib_opt.workflows._frequency_ratio_config": "pegvib_opt.schemas.frequency_ratio",
 }
 """Old module name -> its new home."""
 

@@ -10,8 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from pegvib_opt.config import check_output_dir, load_toml
+from pegvib_opt.config import load_toml
 from pegvib_opt.errors import ParameterError
+from pegvib_opt.runs._io import check_output_dir
 from pegvib_opt.schemas import (
     STUDIES,
     apply_overrides,

@@ -10,7 +10,7 @@ import pytest
 from pegvib_opt import ParameterError
 from pegvib_opt import _validate as v
 from pegvib_opt.cli import main
-from pegvib_opt.config import check_keys, load_toml
+from pegvib_opt.config import load_toml
 from pegvib_opt.runs.provenance import Provenance, write_provenance
 
 
@@ -34,15 +34,13 @@ def test_in_range_message_names_interval():
         v.in_range("alpha_deg", 90, 0, 90, lo_open=True, hi_open=True)
 
 
-def test_config_unknown_key_and_missing_file(tmp_path):
+def test_config_missing_and_malformed_file(tmp_path):
     with pytest.raises(ParameterError, match="does not exist"):
         load_toml(tmp_path / "nope.toml")
     bad = tmp_path / "bad.toml"
     bad.write_text("a = [")
     with pytest.raises(ParameterError, match="not valid TOML"):
         load_toml(bad)
-    with pytest.raises(ParameterError, match="typo"):
-        check_keys("sweep", {"typo": 1}, ["k"])
 
 
 def test_provenance_has_commit_version_and_parameters(tmp_path):
@@ -71,18 +69,3 @@ def test_console_script_runs_without_traceback():
     assert len(out.stderr.strip().splitlines()) == 1
 
 
-def test_merge_defaults_overlays_checks_and_replaces_free_sections():
-    from pegvib_opt.config import merge_defaults
-
-    defaults = {"run": {"n_jobs": 2, "seed": 0}, "robot": {}, "scenarios": {"a": {"dx_m": 0.0}}}
-    out = merge_defaults("demo", {"run": {"seed": 5}, "scenarios": {"b": {"dx_m": 0.1}}}, defaults,
-                         free_sections=("robot", "scenarios"))
-    assert out["run"] == {"n_jobs": 2, "seed": 5}
-    assert out["scenarios"] == {"b": {"dx_m": 0.1}}
-    assert defaults["run"]["seed"] == 0  # defaults untouched
-    with pytest.raises(ParameterError, match="n_job"):
-        merge_defaults("demo", {"run": {"n_job": 1}}, defaults)
-    with pytest.raises(ParameterError, match="must be a table"):
-        merge_defaults("demo", {"run": 3}, defaults)
-    with pytest.raises(ParameterError, match="unknown key"):
-        merge_defaults("demo", {"bogus": {}}, defaults)

@@ -55,3 +55,17 @@ def test_public_api_resolves_and_did_not_shrink():
         assert getattr(pegvib_opt, name) is not None, name
     assert pegvib_opt.LissajousPath.__module__ == "pegvib_opt.paths.trajectories"
     assert pegvib_opt.OffsetModel.__module__ == "pegvib_opt.strategies.offsets"
+
+
+def test_config_keeps_only_toml_loading_and_forwards_moved_names():
+    import pegvib_opt.config as config
+    from pegvib_opt.runs._io import check_output_dir
+    from pegvib_opt.schemas._base import grid_axis
+
+    assert config.__all__ == ["load_toml"]
+    with pytest.warns(DeprecationWarning, match="schemas._base.grid_axis"):
+        assert config.axis is grid_axis
+    with pytest.warns(DeprecationWarning, match="runs._io.check_output_dir"):
+        assert config.check_output_dir is check_output_dir
+    with pytest.raises(AttributeError):
+        config.merge_defaults  # noqa: B018  (gone: the schemas fill every default)

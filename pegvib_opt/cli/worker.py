@@ -16,19 +16,12 @@ def optuna_searches(cfg, storage: str) -> list[dict]:
     from pathlib import Path
 
     from ..schemas import load_study_config
-    from ..workflows import frequency_ratio as fr
+    from ..schemas.frequency_ratio import settings
 
     cfg = load_study_config("frequency_ratio", cfg)  # complete, validated
-    try:  # the study's own settings reader, where it exists
-        from ..workflows._frequency_ratio_config import settings
-    except ImportError:
-        settings = None
     with tempfile.TemporaryDirectory() as tmp:
-        if settings is not None:
-            s = settings(cfg, Path(tmp), False)
-            oc, problem = s.cfg["optuna"], s.problem
-        else:
-            oc, problem = cfg["optuna"], fr._Ctx(cfg, Path(tmp), False).problem
+        s = settings(cfg, Path(tmp), False)  # the study's own settings, from its schema
+        oc, problem = s.cfg["optuna"], s.problem
     seed = int(oc.get("seed", 0))
     k_range = tuple(oc.get("k_range", [0.5, 1.5]))
     th_range = tuple(math.radians(x) for x in oc.get("theta_deg_range", [0.0, 180.0]))

@@ -18,8 +18,11 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
+from ..errors import ParameterError
+
 __all__ = ["atomic_write", "record", "start_recording", "recorded", "sha256", "write_manifest",
-           "verify", "extras", "remove_temporaries", "fingerprint", "unchanged", "unrecord", "write_text", "MANIFEST", "STATE_SUFFIXES"]
+           "verify", "extras", "remove_temporaries", "fingerprint", "unchanged", "unrecord", "write_text", "MANIFEST", "STATE_SUFFIXES",
+           "check_output_dir"]
 
 MANIFEST = "manifest.json"
 #: files that hold resumable state rather than results (listed, not checksummed)
@@ -209,3 +212,37 @@ def verify(out_dir: str | Path) -> list[str]:
 
 
 write_text_atomic = write_text  # the name workflows/_entry.py looks for
+
+
+def check_output_dir(path: str | Path) -> Path:
+    """Make sure ``path`` is (or can become) a writable folder, before any work.
+
+    Creates it (with parents) and writes and removes a probe file, so a parent that
+    is a file, a read-only file system or a folder without write permission is one
+    :class:`ParameterError` line naming the folder and the cause.
+    """
+    import errno
+    import os
+    import tempfile
+
+    p = Path(path)
+    for anc in (p, *p.parents):
+        if anc.exists():
+            if not anc.is_dir():
+                what = "is" if anc == p else f"is inside {str(anc)!r}, which is"
+                raise ParameterError(f"output folder {str(p)!r} {what} a file, not a folder")
+            break
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".write-probe-", dir=p)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        cause = {errno.EROFS: "is on a read-only file system",
+                 errno.EACCES: "is not writable (permission denied)",
+                 errno.EPERM: "is not writable (operation not permitted)",
+                 errno.ENOSPC: "is on a full file system",
+                 errno.ENOTDIR: "has a file where a folder should be"}.get(
+                     exc.errno, f"cannot be written ({exc.strerror})")
+        raise ParameterError(f"output folder {str(p)!r} {cause}") from None
+    return p

@@ -22,7 +22,8 @@ from ..errors import ParameterError
 SEED_LIMIT = 2**32
 
 __all__ = ["Section", "num", "integer", "flag", "choice", "Real", "Int", "nums", "pair",
-           "PairOf", "IntChoice", "seed", "format_validation_error", "raise_parameter_error", "SEED_LIMIT"]
+           "PairOf", "IntChoice", "seed", "format_validation_error", "raise_parameter_error", "SEED_LIMIT",
+           "grid_axis"]
 
 
 class Section(BaseModel):
@@ -211,3 +212,27 @@ def format_validation_error(exc: _VE, model: type[BaseModel], source: str) -> st
 
 def raise_parameter_error(exc: _VE, model: type[BaseModel], source: str) -> typing.NoReturn:
     raise ParameterError(format_validation_error(exc, model, source)) from None
+
+
+def grid_axis(name: str, spec: Any, *, max_points: int = 100_000, allow_scalar: bool = True,
+         decimals: int = 10):
+    """A study file's grid axis: ``[start, stop, step]`` → inclusive grid rounded to
+    ``decimals`` (no round-off drift); a scalar → one value when ``allow_scalar``.
+    More than ``max_points`` points is a ParameterError naming ``name``."""
+    import numpy as np
+
+    from .. import _validate as _v
+
+    if allow_scalar and isinstance(spec, (int, float)):
+        return np.array([_v.finite(name, spec)])
+    if not isinstance(spec, (list, tuple)) or len(spec) != 3:
+        what = "a number or [start, stop, step]" if allow_scalar else "[start, stop, step]"
+        raise ParameterError(f"{name} must be {what} (got {spec!r})")
+    start, stop, step = (_v.finite(f"{name}[{i}]", s) for i, s in enumerate(spec))
+    _v.positive(f"{name} step", step)
+    if stop < start:
+        raise ParameterError(f"{name}: stop must be >= start (got {spec!r})")
+    n = int(math.floor((stop - start) / step + 1e-9)) + 1
+    if n > max_points:
+        raise ParameterError(f"{name} has {n} points; must have <= {max_points}")
+    return np.round(start + step * np.arange(n), decimals)

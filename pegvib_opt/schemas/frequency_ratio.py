@@ -1,12 +1,20 @@
-"""Schema of the chapter-3 frequency-ratio study file (``configs/frequency_ratio.toml``).
+"""Schema of the chapter-3 frequency-ratio study file (``configs/frequency_ratio.toml``),
+and what the workflow sees of it: :func:`settings` validates and completes the file
+against the schema (the single source of every default) and parses it once, before
+any work, into :class:`Settings`; the rest of the workflow only sees that.
 
 Lengths in mm and angles in degrees, as in the paper. Work budgets (stated in
 :data:`MAX_MAP_CELLS` and :data:`MAX_COVERAGE_CELLS`) are checked here, before any
-computation, and the error gives the estimate.
+computation, and the error gives the estimate. (The science modules are imported only
+when :func:`settings` runs, so validating a file stays light.)
 """
 
 import math
-from typing import Annotated, Literal, Union
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any, Literal, NamedTuple, Union
 
 from pydantic import (
     AfterValidator,
@@ -19,6 +27,11 @@ from pydantic import (
 )
 
 from ._base import Int, PairOf, Real, Section, choice, flag, integer, num, nums, pair, seed
+
+if TYPE_CHECKING:
+    from ..geometry import PegHole
+    from ..search.frequency_search import SweepProblem
+    from ..search.sweep import PaperReading
 
 #: largest (k, θ) or (k, ratio) grid one map may ask for
 MAX_MAP_CELLS = 1_000_000
@@ -224,3 +237,96 @@ class FrequencyRatioConfig(Section):
                                  f"{self.sweep.resolution_div} gives {n} coverage cells; the "
                                  f"work budget is {MAX_COVERAGE_CELLS}")
         return self
+
+
+# ---------------------------------------------------------------- the parsed settings
+class OptunaPlan(NamedTuple):
+    """One Optuna study per ratio: its problem and name, and the keyword arguments of
+    :func:`~pegvib_opt.search.optuna_search.optimise_k_theta_many` they share."""
+
+    problems: list  # of SweepProblem
+    names: list[str]
+    options: dict[str, Any]
+
+@dataclass
+class Settings:
+    """The study's configuration, validated and completed by its schema, parsed once."""
+
+    cfg: dict[str, dict[str, Any]]
+    out: Path
+    progress: bool
+    parts: "PegHole"
+    omega: float
+    t_max: float
+    criterion: str
+    reading: "PaperReading"
+    q: float
+    res: float
+    safety: float
+    n_jobs: int
+
+    @property
+    def tol(self):
+        return self.parts.tolerance_box()
+
+    def problem(self, half_mm: float, criterion: str | None = None) -> "SweepProblem":
+        from ..geometry import Uncertainty
+        from ..search.frequency_search import SweepProblem
+
+        return SweepProblem(
+            self.tol, Uncertainty.symmetric_mm(half_mm), omega_rad_s=self.omega,
+            t_max_s=self.t_max, criterion=criterion or self.criterion,
+            target_fraction=self.q, resolution_m=self.res, safety_factor=self.safety,
+            reading=self.reading)
+
+    def optuna_plan(self) -> OptunaPlan | None:
+        """The Optuna section's studies (``None``: no ratios, no section)."""
+        oc = self.cfg["optuna"]
+        if not oc["ratios"]:
+            return None
+        seed = int(oc["seed"])
+        probs = [self.problem(1.0).with_ratio(float(rho)) for rho in oc["ratios"]]
+        names = [f"k-theta-ratio-{rho:g}-{prob.criterion}-seed{seed}"
+                 for rho, prob in zip(oc["ratios"], probs, strict=True)]
+        kw = dict(n_trials=int(oc["n_trials"]), seed=seed,
+                  storage=oc["storage"] or str(self.out / "optuna.journal"),
+                  k_range=tuple(oc["k_range"]),
+                  theta_range_rad=tuple(math.radians(x) for x in oc["theta_deg_range"]))
+        return OptunaPlan(probs, names, kw)
+
+    def columns(self, prob: "SweepProblem") -> dict[str, Any]:
+        """The input columns every table row repeats (units in the names)."""
+        a, b = prob.amplitudes_m
+        return {
+            "ux_half_mm": _mm(prob.uncertainty.ux2_m), "uy_half_mm": _mm(prob.uncertainty.uy2_m),
+            "tx_mm": _mm(self.tol.tx_m), "ty_mm": _mm(self.tol.ty_m),
+            "a_mm": _mm(a), "b_mm": _mm(b), "omega_rad_s": self.omega,
+            "t_max_s": self.t_max, "criterion": prob.criterion,
+            "reading": self.reading.label if prob.criterion == "paper" else f"q={self.q:g}",
+        }
+
+
+def _mm(x_m: float) -> float:
+    """m → mm for a table, without the conversion's round-off: 12 significant digits, so a
+    U given as 5.59 mm is written 5.59 (not 5.590000000000001) and ``== 5.59`` finds it."""
+    return float(f"{x_m * 1e3:.12g}")
+
+
+def settings(raw: Mapping[str, Any], out: Path, progress: bool) -> Settings:
+    """Validate ``raw`` (the parsed TOML) against the schema, fill every default, parse."""
+    from .. import _validate as _v
+    from ..geometry import PegHole
+    from ..search.sweep import PaperReading
+    from . import load_study_config
+
+    cfg = load_study_config("frequency_ratio", raw)
+    sw = cfg["sweep"]
+    parts = PegHole.from_mm(**cfg["parts"])
+    return Settings(
+        cfg=cfg, out=out, progress=progress and sys.stderr.isatty(), parts=parts,
+        omega=_v.positive("sweep.omega_rad_s", sw["omega_rad_s"]),
+        t_max=_v.positive("sweep.t_max_s", sw["t_max_s"]), criterion=sw["criterion"],
+        reading=PaperReading(sw["layout"], sw["boundary"]), q=sw["target_fraction"],
+        res=parts.tolerance_box().tx_m / _v.positive("sweep.resolution_div",
+                                                     sw["resolution_div"]),
+        safety=sw["safety_factor"], n_jobs=int(cfg["run"]["n_jobs"]))

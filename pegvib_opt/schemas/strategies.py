@@ -1,14 +1,25 @@
-"""Schema of the search-strategies study file (``configs/strategies.toml``, issue 10).
+"""Schema of the search-strategies study file (``configs/strategies.toml``, issue 10),
+and what the workflow sees of it: :func:`settings` validates and completes the file
+against the schema (the single source of every default) and parses it into
+:class:`Ctx`, which a worker rebuilds from the completed config.
 
 Lengths in mm, speeds in mm/s, angles in degrees at this edge; the library re-checks
-every value (paths, limits) when it builds them.
+every value (paths, limits) when it builds them. (The science modules are imported
+only when a :class:`Ctx` is built, so validating a file stays light.)
 """
 
-from typing import Literal, Optional, Union
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal, Optional, Union
 
 from pydantic import Field, StrictBool, StrictFloat, StrictInt, StrictStr, model_validator
 
 from ._base import Int, Real, Section, choice, flag, integer, num, seed
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from ..paths import Scene
 
 Opt = Optional  # noqa: UP045 - evaluated at runtime on py3.10
 
@@ -130,3 +141,90 @@ class StrategiesConfig(Section):
             raise ValueError(f"study.main_ratio = {self.study.main_ratio:g} must be one of "
                              f"study.ratios {self.study.ratios}")
         return self
+
+
+# ---------------------------------------------------------------- the parsed settings
+def settings(raw: Mapping[str, Any], out: Path) -> "Ctx":
+    """Validate ``raw`` (the parsed TOML) against the schema, fill every default, parse."""
+    from . import load_study_config
+
+    return Ctx(load_study_config("strategies", raw), Path(out))
+
+
+class Ctx:
+    """The parsed study: parts, tolerance, families, ratios, limit sets, offsets and
+    Optuna settings, every value checked (a ParameterError names the bad key)."""
+
+    def __init__(self, cfg: dict[str, Any], out: Path):
+        from .. import _validate as _v
+        from ..errors import ParameterError
+        from ..geometry import PegHole
+        from ..paths import RobotLimits
+        from ..strategies.evaluate import OBJECTIVES, OffsetModel
+
+        self.cfg = cfg
+        self.out = out
+        self.parts = PegHole.from_mm(**cfg["parts"])
+        self.tol = self.parts.tolerance_box()
+        st = cfg["study"]
+        self.families = list(st["families"])
+        for fam in self.families:
+            if fam not in ("lissajous", "spiral", "raster", "waypoints"):
+                raise ParameterError(f"study.families: unknown family {fam!r}")
+        self.ratios = [float(_v.positive("study.ratios", r)) for r in st["ratios"]]
+        self.main_ratio = _v.positive("study.main_ratio", st["main_ratio"])
+        if self.main_ratio not in self.ratios:
+            self.ratios.append(self.main_ratio)
+        self.objective = st["objective"]
+        if self.objective not in OBJECTIVES:
+            raise ParameterError(f"study.objective must be one of {OBJECTIVES} "
+                                 f"(got {self.objective!r})")
+        self.q = _v.in_range("study.target_fraction", st["target_fraction"], 0.0, 1.0,
+                             lo_open=True)
+        self.t_max = _v.positive("study.t_max_s", st["t_max_s"])
+        self.res = self.tol.tx_m / _v.positive("study.resolution_div", st["resolution_div"])
+        sig = _v.nonnegative("study.gaussian_sigma_mm", st["gaussian_sigma_mm"])
+        self.gauss = OffsetModel.gaussian_mm(sig) if sig > 0 else None
+        self.limits = {name: RobotLimits.from_peg_hole(self.parts, name=name,
+                                                       **_limit_si(name, kw))
+                       for name, kw in cfg["limits"].items()}
+        self.n_jobs = int(cfg["run"]["n_jobs"])
+        oc = cfg["optuna"]
+        self.storage = oc["storage"] or f"sqlite:///{(out / 'optuna.db').resolve()}"
+        self.seed = int(oc["seed"])
+
+    def scene(self, ratio: float, limits: str) -> "Scene":
+        from ..paths import Scene
+        from ..search.frequency_search import uncertainty_for_ratio
+
+        return Scene(uncertainty_for_ratio(ratio, self.tol), self.tol, self.limits[limits])
+
+    def waypoints(self, ratio: float) -> "np.ndarray":
+        from .. import _validate as _v
+
+        wc = self.cfg["waypoints"]
+        if wc["csv"]:
+            from ..paths import read_waypoints_csv
+
+            pts = read_waypoints_csv(wc["csv"])
+        else:
+            pts = _v.finite_array("waypoints.points_mm", wc["points_mm"]) * 1e-3
+        if wc["scale_with_ratio"]:
+            pts = pts * ratio / _v.positive("waypoints.reference_ratio", wc["reference_ratio"])
+        return pts
+
+
+def _limit_si(name: str, kw: Mapping[str, Any]) -> dict[str, Any]:
+    from .. import _validate as _v
+
+    conv = {"max_speed_mm_s": "max_speed_m_s", "max_accel_mm_s2": "max_accel_m_s2",
+            "max_jerk_mm_s3": "max_jerk_m_s3", "insertion_speed_mm_s": "insertion_speed_m_s"}
+    out = {}
+    for k, v in kw.items():
+        if v is None:  # unset in the schema: the RobotLimits default
+            continue
+        if k in conv:
+            out[conv[k]] = _v.finite(f"limits.{name}.{k}", v) * 1e-3
+        else:
+            out[k] = v
+    return out

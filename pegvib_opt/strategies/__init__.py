@@ -4,7 +4,8 @@ any path family with guaranteed brackets (:mod:`.evaluate`, the exact polyline f
 (:mod:`.offsets`), the chapter-4 bench of the best paths (:mod:`.bench`), the claims
 (:mod:`.claims`), table rows and CSV form (:mod:`.rows`, :mod:`.tables`), plots
 (:mod:`.plots`), and the study's figure and bench sections (:mod:`.figure_section`,
-:mod:`.bench_section`) driven by its settings (:mod:`.settings`).
+:mod:`.bench_section`; their settings object, :class:`pegvib_opt.schemas.strategies.Ctx`,
+comes from the study file's schema).
 """
 
 import lazy_loader as _lazy

@@ -18,9 +18,10 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..config import check_output_dir, load_toml
+from ..config import load_toml
 from ..errors import ModelError, ParameterError
 from ..runs import _io
+from ..runs._io import check_output_dir
 
 RunFn = Callable[..., Mapping[str, Any]]
 LOCK_NAME = ".lock"

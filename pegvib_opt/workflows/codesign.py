@@ -29,13 +29,13 @@ from ..codesign.plots import plot_front_2d, plot_front_pairwise
 from ..codesign.problem import CoDesignProblem, Design, evaluate_design
 from ..codesign.report import claims_table, describe_design
 from ..codesign.solve import SolverSettings, knee_designs, optimise_codesign, placement_table
-from ..config import axis
 from ..errors import ParameterError
 from ..geometry import Uncertainty
 from ..impact.placement import ImpactConditions
 from ..impact.scara import ScaraParameters, scara_impact_model
 from ..runs.provenance import Provenance, write_provenance
 from ..schemas import load_study_config, study_defaults
+from ..schemas._base import grid_axis as axis
 from ..units import DEG, MM
 
 __all__ = ["run", "main", "DEFAULT_CONFIG", "problem_from_config", "paper_design_from_config"]

@@ -10,7 +10,7 @@ background process (:mod:`pegvib_opt.runs.optuna_background`) while the maps and
 figures are computed on the other n_jobs - 1; the Optuna section then reads them. Every
 setting has a default (the study's schema,
 :mod:`pegvib_opt.schemas.frequency_ratio`), and the config is read in one place
-(:func:`._frequency_ratio_config.settings`, at the top of :func:`run`).
+(:func:`pegvib_opt.schemas.frequency_ratio.settings`, at the top of :func:`run`).
 """
 
 from __future__ import annotations
@@ -30,6 +30,8 @@ from .._figures import draw_figure, legend_outside, new_figure
 from .._tables import blank_non_finite, write_csv
 from ..runs.optuna_background import Background
 from ..runs.provenance import Provenance, write_provenance
+from ..schemas._base import grid_axis as axis
+from ..schemas.frequency_ratio import OptunaPlan, Settings, settings
 from ..search import analysis as an
 from ..search.coverage import engagement_times
 from ..search.frequency_search import grid_sweep_times
@@ -43,7 +45,6 @@ from ..search.plots import (
 )
 from ..search.reproduction import KThetaMap, reproduction_table
 from ..search.sweep import paper_sweep_time
-from ._frequency_ratio_config import OptunaPlan, Settings, axis, settings
 
 __all__ = ["run", "main", "axis"]
 

@@ -28,6 +28,8 @@ from .._tables import write_csv
 from ..errors import ParameterError
 from ..paths import LissajousDesign, Scene
 from ..runs.provenance import Provenance, write_provenance
+from ..schemas import load_study_config, study_defaults
+from ..schemas.strategies import Ctx
 from ..search.frequency_search import uncertainty_for_ratio
 from ..strategies.claims import strategy_claims
 from ..strategies.evaluate import (
@@ -38,10 +40,12 @@ from ..strategies.evaluate import (
 from ..strategies.figure_section import limits_caption, section_figures
 from ..strategies.plots import family_color
 from ..strategies.rows import figure_columns, params_text
-from ..strategies.settings import DEFAULTS, Ctx, merge
 from ..strategies.tables import csv_ready
 
 __all__ = ["run", "main", "DEFAULTS"]
+
+#: the defaults of the study file: its schema's (the one source)
+DEFAULTS: dict[str, Any] = study_defaults("strategies")
 
 # ------------------------------------------------------------------------------ cells
 def _cell(cfg: dict[str, Any], out: str, limits: str, ratio: float, family: str) -> dict:
@@ -192,7 +196,7 @@ def _claims(ctx: Ctx, df: pd.DataFrame, paper: dict) -> pd.DataFrame:
 def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
     """Run the study described by ``cfg`` (the parsed TOML) into ``out_dir``."""
     t0 = time.perf_counter()
-    merged = merge(cfg)
+    merged = load_study_config("strategies", cfg)  # validated, every default filled
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     ctx = Ctx(merged, out)

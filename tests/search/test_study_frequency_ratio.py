@@ -102,7 +102,7 @@ def test_unknown_key_is_rejected(tmp_path):
 
 def test_an_empty_file_is_the_default_study(tmp_path):
     from pegvib_opt.schemas import study_defaults
-    from pegvib_opt.workflows._frequency_ratio_config import settings
+    from pegvib_opt.schemas.frequency_ratio import settings
 
     s = settings({}, tmp_path, False)  # an empty file is the default study, not a skipped one
     assert s.cfg == study_defaults("frequency_ratio")
