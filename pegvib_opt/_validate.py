@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 
@@ -96,3 +97,19 @@ def positive_array(name: str, values: Iterable[float] | np.ndarray) -> np.ndarra
     if np.any(arr <= 0):
         raise ParameterError(f"{name} must contain only values > 0 (min {arr.min():g})")
     return arr
+
+NAME_RULE = "[A-Za-z0-9_-]{1,64}"
+"""The rule every name a study file gives (map, scenario, limits table...) must match:
+such names become parts of file names, so no separator, dot, space or control
+character can reach the file system from a study file."""
+
+
+def check_name(what: str, name: Any) -> str:
+    """``name`` when it matches :data:`NAME_RULE`, else a ParameterError naming ``what``."""
+    import re
+
+    if not isinstance(name, str) or not re.fullmatch(NAME_RULE, name):
+        r = repr(name)
+        r = r if len(r) <= 70 else r[:67] + "..."
+        raise ParameterError(f"{what} must be a name matching {NAME_RULE} (got {r})")
+    return name

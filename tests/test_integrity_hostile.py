@@ -20,8 +20,8 @@ from pathlib import Path
 
 import pytest
 
-from pegvib_opt import _io
 from pegvib_opt.cli import main as cli_main
+from pegvib_opt.runs import _io
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -374,7 +374,7 @@ def _study_folder(root: Path, name: str = "frequency_ratio") -> Path:
 def test_the_report_never_follows_links_or_embeds_outside_files(attack, tmp_path):
     import base64
 
-    from pegvib_opt.report import collect, render_html
+    from pegvib_opt.runs.report import collect, render_html
 
     root = tmp_path / "results"
     secret = tmp_path / "secret.png"
@@ -409,7 +409,7 @@ def test_the_report_never_follows_links_or_embeds_outside_files(attack, tmp_path
 
 
 def test_report_links_are_relative_and_encoded(tmp_path):
-    from pegvib_opt.report import collect, render_html
+    from pegvib_opt.runs.report import collect, render_html
 
     root = tmp_path / "results"
     _study_folder(root)
@@ -462,7 +462,7 @@ def test_planted_pickles_in_the_cache_are_never_executed(tmp_path):
 
     import numpy as np
 
-    from pegvib_opt import parallel
+    from pegvib_opt.runs import parallel
 
     cache = tmp_path / "cache"
     marker = tmp_path / "PWNED"
@@ -493,7 +493,7 @@ def test_planted_pickles_in_the_cache_are_never_executed(tmp_path):
 def test_an_entry_renamed_or_altered_is_recomputed(tmp_path):
     import numpy as np
 
-    from pegvib_opt import parallel
+    from pegvib_opt.runs import parallel
 
     p = tmp_path / "e.npz"
     assert parallel.store_value(p, "k1", {"a": np.arange(4.0)})

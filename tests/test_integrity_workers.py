@@ -249,7 +249,7 @@ def test_the_readme_url_form_works_and_passwords_are_never_written(postgres_url,
     project's extras; a password in --storage appears as *** in every file and message."""
     import optuna
 
-    from pegvib_opt.search.optuna_storage import make_storage, normalise_url, redact
+    from pegvib_opt.runs.optuna_storage import make_storage, normalise_url, redact
 
     readme_form = postgres_url.replace("postgresql+psycopg2://", "postgresql://")
     assert normalise_url(readme_form).startswith("postgresql+psycopg2://")

@@ -9,9 +9,9 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from pegvib_opt import _io
 from pegvib_opt.cli import main as cli_main
-from pegvib_opt.report import STUDIES, collect, render_html, write_report
+from pegvib_opt.runs import _io
+from pegvib_opt.runs.report import STUDIES, collect, render_html, write_report
 
 
 class _Refs(HTMLParser):

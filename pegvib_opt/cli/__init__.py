@@ -51,7 +51,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except (ParameterError, ModelError) as exc:
-        from ..search.optuna_storage import redact
+        from ..runs.optuna_storage import redact
 
         print(f"pegvib-opt {args.command}: error: {redact(str(exc))}", file=sys.stderr)
         return 2

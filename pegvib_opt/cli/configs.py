@@ -20,9 +20,12 @@ def _cmd_check(args) -> int:
     table = load_toml(args.file)
     study = study_name(args.study) if args.study else infer_study(args.file, table)
     cfg = apply_overrides(study, table, args.overrides, source=args.file)
-    from ..workflows._entry import preflight
+    import importlib
 
-    preflight(study, cfg)  # every check the run makes before its work
+    from ..workflows._entry import preflight, study_check
+
+    module = importlib.import_module(f"pegvib_opt.workflows.{study}")
+    preflight(study, cfg, check=study_check(module))  # every check the run makes first
     print(f"{args.file}: valid {study.replace('_', '-')} study file")
     return 0
 

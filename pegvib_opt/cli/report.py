@@ -19,7 +19,7 @@ def _run(args) -> int:
     from pathlib import Path
 
     from ..errors import ParameterError
-    from ..report import collect, write_report
+    from ..runs.report import collect, write_report
 
     if not str(args.results).strip():
         raise ParameterError("--results must not be empty (got '')")

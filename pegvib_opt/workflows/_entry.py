@@ -18,9 +18,10 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from .. import _io
-from ..config import check_output_dir, load_toml
+from ..config import load_toml
 from ..errors import ModelError, ParameterError
+from ..runs import _io
+from ..runs._io import check_output_dir
 
 RunFn = Callable[..., Mapping[str, Any]]
 LOCK_NAME = ".lock"
@@ -43,15 +44,18 @@ def _take_dask(cfg: dict[str, Any]) -> str | None:
     return None
 
 
-def preflight(study: str, cfg: Mapping[str, Any], *, dask: str | None = None) -> None:
+def preflight(study: str, cfg: Mapping[str, Any], *, dask: str | None = None,
+              check: Callable[[Mapping[str, Any]], Any] | None = None) -> None:
     """Every check the run makes before its work, without doing any: the schema (already
     applied to ``cfg``), the storage URL or journal path, the Dask scheduler (address and
-    reachability, :data:`pegvib_opt.parallel.DASK_CONNECT_TIMEOUT_S`), and the study's own
-    settings builders (cross-key ranges, robot parameters, waypoint files). ``check-config``
-    and the study commands both call it, so they never disagree."""
+    reachability, :data:`pegvib_opt.runs.parallel.DASK_CONNECT_TIMEOUT_S`), and the study's own
+    settings builders (cross-key ranges, robot parameters, waypoint files): those of the
+    schema module, or ``check`` — the workflow module's ``check_config`` (see
+    :func:`study_check`). ``check-config`` and the study commands both call it, so they
+    never disagree."""
     import tempfile
 
-    from ..parallel import check_scheduler
+    from ..runs.parallel import check_scheduler
     from ..schemas import study_name
 
     study = study_name(study)
@@ -61,35 +65,26 @@ def preflight(study: str, cfg: Mapping[str, Any], *, dask: str | None = None) ->
         check_scheduler(address)
     out = Path(tempfile.gettempdir()) / "pegvib-opt-preflight"  # never written
     if study == "frequency_ratio":
-        from ._frequency_ratio_config import settings
+        from ..schemas.frequency_ratio import settings
 
         settings(cfg, out, False).optuna_plan()
-    elif study == "impact":
-        from .impact import nominal_point, setting
-
-        setting(cfg)
-        nominal_point(cfg)
-    elif study == "placement":
-        from .placement import _conditions, _merge
-
-        merged = _merge(cfg)
-        _conditions(merged["conditions"], merged["robot"])
     elif study == "engagement":
         from ._engagement_setup import build_setup
 
         build_setup(cfg)
-    elif study == "codesign":
-        from .codesign import paper_design_from_config, problem_from_config, settings_from_config
-
-        problem_from_config(cfg)
-        settings_from_config(cfg)
-        paper_design_from_config(cfg)
     elif study == "strategies":
-        from ._strategies_config import Ctx, merge
+        from ..schemas.strategies import settings as strategies_settings
 
-        ctx = Ctx(merge(cfg), out)
+        ctx = strategies_settings(cfg, out)
         if "waypoints" in ctx.families:
             ctx.waypoints(ctx.main_ratio)
+    if check is not None:
+        check(cfg)
+
+
+def study_check(module: Any) -> Callable[[Mapping[str, Any]], Any] | None:
+    """The ``check_config(cfg)`` a workflow module offers (builds its settings, no work)."""
+    return getattr(module, "check_config", None)
 
 
 def locked_run(out: Path, body: Callable[[], Mapping[str, Any]]) -> Mapping[str, Any]:
@@ -133,7 +128,7 @@ def prepare(name: str, config: str | None, overrides: Sequence[str], out: str | 
     header = (f"Effective configuration of {name}: {path}"
               + "".join(f"\n  --set {s}" for s in overrides)
               + "\nEvery key, defaults filled in; rerun with --config on this file.")
-    from ..search.optuna_storage import redact, redact_tree
+    from ..runs.optuna_storage import redact, redact_tree
 
     _io.write_text(_io.output_path(out_dir, "effective_config", ".toml"),  # passwords: ***
                    effective_config_toml(study, redact_tree(cfg), header=redact(header)))
@@ -152,7 +147,7 @@ def study_main(
 ) -> int:
     """``default_config`` is ignored (kept for compatibility): the default is the study
     file shipped inside the package, so the command works from any folder."""
-    from ..cli._common import Parser, add_study_options
+    from .._args import Parser, add_study_options
 
     p = Parser(prog=name, description=description)
     add_study_options(p, default_out=default_out)
@@ -162,7 +157,7 @@ def study_main(
         if exc.code in (0, None):
             raise
         return exc.code if isinstance(exc.code, int) else 2
-    from ..parallel import guard_workers, use_dask
+    from ..runs.parallel import guard_workers, use_dask
 
     guard_workers()  # a SIGKILL of this process takes its worker processes with it
     sets = list(args.overrides)
@@ -174,7 +169,8 @@ def study_main(
         study = study_name(name)  # validate everything before taking the folder
         path = Path(args.config) if args.config is not None else packaged_config(study)
         cfg0 = apply_overrides(study, load_toml(path), sets, source=str(path))
-        preflight(study, cfg0, dask=args.dask_scheduler)  # what check-config checks too
+        preflight(study, cfg0, dask=args.dask_scheduler,  # what check-config checks too
+                  check=study_check(sys.modules.get(getattr(run, "__module__", ""))))
         out = check_output_dir(args.out)
 
         def body():
@@ -187,7 +183,7 @@ def study_main(
             pass
         res = locked_run(out, body)
     except (ParameterError, ModelError) as exc:
-        from ..search.optuna_storage import redact
+        from ..runs.optuna_storage import redact
 
         print(f"{name}: error: {redact(str(exc))}", file=sys.stderr)
         return 2

@@ -29,13 +29,13 @@ from ..codesign.plots import plot_front_2d, plot_front_pairwise
 from ..codesign.problem import CoDesignProblem, Design, evaluate_design
 from ..codesign.report import claims_table, describe_design
 from ..codesign.solve import SolverSettings, knee_designs, optimise_codesign, placement_table
-from ..config import axis
 from ..errors import ParameterError
 from ..geometry import Uncertainty
 from ..impact.placement import ImpactConditions
 from ..impact.scara import ScaraParameters, scara_impact_model
-from ..provenance import Provenance, write_provenance
+from ..runs.provenance import Provenance, write_provenance
 from ..schemas import load_study_config, study_defaults
+from ..schemas._base import grid_axis as axis
 from ..units import DEG, MM
 
 __all__ = ["run", "main", "DEFAULT_CONFIG", "problem_from_config", "paper_design_from_config"]
@@ -153,7 +153,7 @@ def _grid(cfg, problem, out: Path, n_jobs: int, memory):
 def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
     """Run the co-design study into ``out_dir``; rerunning resumes the Optuna study and
     reuses the cached placements and grid chunks."""
-    from ..parallel import DataCache
+    from ..runs.parallel import DataCache
 
     t0 = time.perf_counter()
     cfg = _merge(config)
@@ -201,6 +201,13 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
         seeds={"optuna": int(settings.seed), "placement": int(settings.seed)}, wall_time_s=wall))
     return {"front": res.front, "trials": res.trials, "knees": knees, "paper": pr,
             "grid_check": check, "claims": claims, "empty": res.empty, "wall_time_s": wall}
+
+
+def check_config(cfg: Mapping[str, Any]) -> None:
+    """Every check :func:`run` makes before its work (for ``check-config``)."""
+    problem_from_config(cfg)
+    settings_from_config(cfg)
+    paper_design_from_config(cfg)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -34,7 +34,7 @@ from ..impact.sweeps import (
     nominal_kwargs,
     sweep_grid,
 )
-from ..provenance import Provenance, write_provenance
+from ..runs.provenance import Provenance, write_provenance
 from ..schemas import load_study_config, study_defaults
 
 __all__ = ["run", "main", "DEFAULT_CONFIG", "nominal_point", "setting", "FIGURES"]
@@ -147,6 +147,12 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     write_provenance(out, Provenance.stamp("study-impact", cfg | {"backend": backend},
                                            seeds={"claims": int(cfg["claims"]["seed"])}, wall_time_s=wall))
     return {"claims": claims, "grids": grids, "wall_time_s": wall, "backend": backend}
+
+
+def check_config(cfg: Mapping[str, Any]) -> None:
+    """Every check :func:`run` makes before its work (for ``check-config``)."""
+    setting(cfg)
+    nominal_point(cfg)
 
 
 def main(argv: list[str] | None = None) -> int:

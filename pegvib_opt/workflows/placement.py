@@ -42,7 +42,7 @@ from ..impact.placement import (
 )
 from ..impact.plots import plot_pareto, plot_workspace_map
 from ..impact.scara import ScaraParameters, scara_impact_model
-from ..provenance import Provenance, write_provenance
+from ..runs.provenance import Provenance, write_provenance
 from ..schemas import load_study_config, study_defaults
 from ..units import DEG
 
@@ -189,6 +189,12 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
                                                   "placement": int(cfg["placement"]["seed"])},
                                            wall_time_s=wall))
     return {"configuration": conf, "pareto": fronts, "placement": place, "wall_time_s": wall}
+
+
+def check_config(cfg: Mapping[str, Any]) -> None:
+    """Every check :func:`run` makes before its work (for ``check-config``)."""
+    merged = _merge(cfg)
+    _conditions(merged["conditions"], merged["robot"])
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -43,7 +43,7 @@ def _run(pkg: Path, out: Path) -> None:
 def _state(out: Path) -> tuple[dict[str, bytes], set[str], set[str]]:
     import optuna
 
-    from pegvib_opt.search.optuna_storage import make_storage
+    from pegvib_opt.runs.optuna_storage import make_storage
 
     tables = {p.name: p.read_bytes() for p in out.glob("*.csv")}
     cache = {p.name for p in (out / ".cache").rglob("*.npz")}
@@ -79,6 +79,6 @@ def test_an_edit_of_the_codesign_code_recomputes_every_step(tmp_path):
     prov = json.loads((out / "provenance.json").read_text())
     man = json.loads((out / "manifest.json").read_text())
     assert prov["code_version"] == man["code_version"]
-    from pegvib_opt import _io
+    from pegvib_opt.runs import _io
 
     assert _io.verify(out) == []

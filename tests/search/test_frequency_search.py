@@ -23,7 +23,7 @@ PROB = SweepProblem(T, Uncertainty.symmetric_mm(5.59))
 
 
 def test_grid_matches_pointwise_and_parallel_matches_serial(tmp_path):
-    from pegvib_opt.parallel import DataCache
+    from pegvib_opt.runs.parallel import DataCache
 
     ks = np.linspace(0.8, 1.3, 11)
     th = np.radians([0.0, 30.0, 90.0])

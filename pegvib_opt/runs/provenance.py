@@ -64,7 +64,7 @@ class Provenance:
         seeds: Mapping[str, int] | None = None,
         wall_time_s: float = 0.0,
     ) -> Provenance:
-        from . import __version__
+        from .. import __version__
         from .identity import code_version
 
         return cls(
@@ -100,7 +100,7 @@ def write_provenance(out_dir: str | Path, prov: Provenance) -> Path:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     from . import _io
-    from .search.optuna_storage import redact_tree
+    from .optuna_storage import redact_tree
 
     return _io.write_text(out / "provenance.json",  # no storage password in any file
                           json.dumps(redact_tree(prov.to_dict()), indent=2, default=str) + "\n")

@@ -20,10 +20,14 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
-from .errors import ParameterError
+from .._validate import NAME_RULE, check_name  # the one name rule (re-exported)
+from ..errors import ParameterError
 
-__all__ = ["NAME_RULE", "check_name", "output_path", "check_writable_target", "atomic_write", "record", "start_recording", "stop_recording", "recorded", "sha256", "write_manifest",
-           "verify", "verified_files", "read_manifest", "HMAC_ENV", "extras", "remove_temporaries", "fingerprint", "unchanged", "unrecord", "write_text", "MANIFEST", "STATE_SUFFIXES"]
+__all__ = ["NAME_RULE", "check_name", "output_path", "check_writable_target", "atomic_write",
+           "record", "start_recording", "stop_recording", "recorded", "sha256", "write_manifest",
+           "verify", "verified_files", "read_manifest", "HMAC_ENV", "extras", "remove_temporaries",
+           "fingerprint", "unchanged", "unrecord", "write_text", "MANIFEST", "STATE_SUFFIXES",
+           "check_output_dir"]
 
 MANIFEST = "manifest.json"
 #: files that hold resumable state rather than results (listed, not checksummed)
@@ -35,11 +39,6 @@ os.umask(_umask)
 _recorded: dict[str, Path] | None = None
 _root: Path | None = None  # every write of the current run must land under it
 
-NAME_RULE = "[A-Za-z0-9_-]{1,64}"
-"""The rule every name a study file gives (map, scenario, limits table...) must match:
-such names become parts of file names, so no separator, dot, space or control
-character can reach the file system from a study file."""
-_NAME = re.compile(rf"\A{NAME_RULE}\Z")
 _STEM = re.compile(r"\A[A-Za-z0-9_-][A-Za-z0-9_.-]{0,159}\Z")
 _SUFFIX = re.compile(r"\A(\.[A-Za-z0-9]{1,12})*\Z")
 
@@ -47,13 +46,6 @@ _SUFFIX = re.compile(r"\A(\.[A-Za-z0-9]{1,12})*\Z")
 def _short(v: Any) -> str:
     r = repr(v)
     return r if len(r) <= 70 else r[:67] + "..."
-
-
-def check_name(what: str, name: Any) -> str:
-    """``name`` when it matches :data:`NAME_RULE`, else a ParameterError naming ``what``."""
-    if not isinstance(name, str) or not _NAME.match(name):
-        raise ParameterError(f"{what} must be a name matching {NAME_RULE} (got {_short(name)})")
-    return name
 
 
 def output_path(out_dir: str | Path, stem: str, suffix: str = "") -> Path:
@@ -481,3 +473,40 @@ def extras(out_dir: str | Path) -> list[str]:
 
 
 write_text_atomic = write_text  # the name workflows/_entry.py looks for
+
+
+def check_output_dir(path: str | Path) -> Path:
+    """Make sure ``path`` is (or can become) a writable folder, before any work.
+
+    Creates it (with parents) and writes and removes a probe file, so a parent that
+    is a file, a read-only file system or a folder without write permission is one
+    :class:`ParameterError` line naming the folder and the cause.
+    """
+    import errno
+    import os
+    import tempfile
+
+    if str(path).strip() == "":
+        raise ParameterError("output folder must not be empty (got ''); give a folder, "
+                             "e.g. --out results/run1")
+    p = Path(path)
+    for anc in (p, *p.parents):
+        if anc.exists():
+            if not anc.is_dir():
+                what = "is" if anc == p else f"is inside {str(anc)!r}, which is"
+                raise ParameterError(f"output folder {str(p)!r} {what} a file, not a folder")
+            break
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".write-probe-", dir=p)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        cause = {errno.EROFS: "is on a read-only file system",
+                 errno.EACCES: "is not writable (permission denied)",
+                 errno.EPERM: "is not writable (operation not permitted)",
+                 errno.ENOSPC: "is on a full file system",
+                 errno.ENOTDIR: "has a file where a folder should be"}.get(
+                     exc.errno, f"cannot be written ({exc.strerror})")
+        raise ParameterError(f"output folder {str(p)!r} {cause}") from None
+    return p

@@ -24,7 +24,7 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from .errors import ParameterError
+from ..errors import ParameterError
 
 __all__ = ["guard_workers", "run_chunks", "use_dask", "dask_scheduler", "check_scheduler", "chunk_key", "DataCache", "store_value",
            "load_value", "entry_path"]

@@ -6,7 +6,7 @@ reproduction/claims table, its key figures (embedded as data URIs, so the page
 needs no network and no other file to show them), the headline numbers, the
 provenance of each run and a link to every CSV (relative, so the folder can be
 moved as a whole). A study folder is read through the check of ``verify-results``
-(:func:`pegvib_opt._io.verify`): only a complete run's listed files are shown, no
+(:func:`pegvib_opt.runs._io.verify`): only a complete run's listed files are shown, no
 symbolic link is followed and nothing outside the folder is read. A study that is
 missing, incomplete (no ``manifest.json``, or files that differ from it) or stale (made by another commit or package version
 than the current one) is listed as such rather than failing the report.
@@ -91,7 +91,7 @@ class Report:
 
 
 def _manifest_problems(folder: Path) -> list[str]:
-    """The problems :func:`pegvib_opt._io.verify` (the check of ``verify-results``) finds."""
+    """The problems :func:`pegvib_opt.runs._io.verify` (the check of ``verify-results``) finds."""
     from ._io import verify
 
     return verify(folder)
@@ -177,7 +177,7 @@ def collect(root: str | Path = "results", *, studies: Sequence[StudyInfo] = STUD
             current_code: str | None = None) -> Report:
     """Read ``root`` (the results folder) into a :class:`Report`; never raises for a
     missing or broken study (it is reported with its status)."""
-    from . import __version__
+    from .. import __version__
     from .provenance import git_commit
 
     root = Path(root)
