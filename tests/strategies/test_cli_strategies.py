@@ -39,14 +39,14 @@ def test_not_reached_is_null_with_a_reason(capsys):
 
 
 @pytest.mark.parametrize("argv,needle", [
-    (["--path", "spiral", "--pitch-mm", "0"], "pitch_m must be > 0"),
+    (["--path", "spiral", "--pitch-mm", "0"], "--pitch-mm: must be in (0, 500] mm"),
     (["--path", "raster", "--spacing-mm", "5"], "spacing_m must be <= the footprint width"),
-    (["--path", "raster", "--spacing-mm", "3", "--max-speed-mm-s", "0"], "--max-speed-mm-s must be > 0"),
-    (["--path", "spiral", "--pitch-mm", "3", "--stop-delay-s", "-1"], "--stop-delay-s must be > 0"),
+    (["--path", "raster", "--spacing-mm", "3", "--max-speed-mm-s", "0"], "--max-speed-mm-s: must be in (0, 10000] mm/s"),
+    (["--path", "spiral", "--pitch-mm", "3", "--stop-delay-s", "-1"], "--stop-delay-s: must be in (0, 10] s"),
     (["--path", "spiral"], "--pitch-mm is required"),
     (["--path", "spiral", "--pitch-mm", "3", "--speed-mm-s", "40"], "exceeds the limit"),
-    (["--path", "spiral", "--pitch-mm", "3", "--resolution-mm", "0.001"], "must give <= 250000"),
-    (["--path", "spiral", "--pitch-mm", "3", "--t-max-s", "1e9"], "--t-max-s must be in"),
+    (["--path", "spiral", "--pitch-mm", "3", "--resolution-mm", "0.001"], "the work budget is 250000 cells"),
+    (["--path", "spiral", "--pitch-mm", "3", "--t-max-s", "1e9"], "--t-max-s: must be in (0, 600] s"),
 ])
 def test_bad_input_is_one_line(capsys, argv, needle):
     rc, out, err = _run(capsys, *argv)
