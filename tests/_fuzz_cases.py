@@ -66,12 +66,20 @@ VALID_SUBRANGE = {
     ("search-time", "--coverage"): (0.5, 1.0),
     ("search-time", "--resolution-mm"): (0.05, 0.5),
     ("search-time", "--gaussian-sigma-mm"): (0.5, 10.0),
+    # codesign-eval near the paper's design (a hole the arm reaches, parts that fit)
+    ("codesign-eval", "--alpha-deg"): (30.0, 60.0),
+    ("codesign-eval", "--chamfer-width-mm"): (1.0, 3.0),
+    ("codesign-eval", "--omega-rad-s"): (1.0, 10.0),
+    ("codesign-eval", "--k"): (0.8, 1.5),
+    ("codesign-eval", "--hole-x-m"): (0.3, 0.6),
+    ("codesign-eval", "--hole-y-m"): (0.2, 0.5),
 }
 #: extra arguments that keep a valid single evaluation short (and give search-time its
 #: required family: a raster, which every search-time option may be combined with)
 FAST_ARGS = {"sweep-time": ["--t-max-s", "5"], "engage": ["--t-max-s", "5"],
              "search-time": ["--path", "raster", "--spacing-mm", "2", "--t-max-s", "5",
-                             "--no-bracket"]}
+                             "--no-bracket"],
+             "codesign-eval": ["--hole-x-m", "0.5", "--hole-y-m", "0.4"]}  # no IPOPT
 
 
 def fast_args(command: str, option: str) -> list[str]:

@@ -257,3 +257,29 @@ def test_bad_storage_or_scheduler_fails_before_any_work(tmp_path, capsys, opt, v
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and needle in err
     assert not out.exists() or not any(p for p in out.iterdir() if not p.name.startswith("."))
+
+
+def test_strategy_studies_are_keyed_by_definition_and_code(monkeypatch):
+    """A strategy study resumed in the same storage after a code edit (or with another
+    definition) is a new study: the old trials are never returned as the new answer."""
+    import optuna
+
+    from pegvib_opt.geometry import PegHole, Uncertainty
+    from pegvib_opt.paths import RobotLimits, Scene
+    from pegvib_opt.strategies.evaluate import StrategyObjective, optimise_strategy
+
+    ph = PegHole()
+    scene = Scene(Uncertainty.symmetric_mm(5.59), ph.tolerance_box(),
+                  RobotLimits.from_peg_hole(ph, name="t"))
+    st = optuna.storages.InMemoryStorage()
+    obj = StrategyObjective("raster", scene, objective="p95", t_max_s=5.0)
+    a = optimise_strategy(obj, n_trials=2, seed=1, storage=st, study_name="r")
+    again = optimise_strategy(obj, n_trials=2, seed=1, storage=st, study_name="r")
+    assert again.study_name == a.study_name  # same definition and code: resumed
+    other = optimise_strategy(StrategyObjective("raster", scene, objective="p95", t_max_s=6.0),
+                              n_trials=2, seed=1, storage=st, study_name="r")
+    assert other.study_name != a.study_name
+    monkeypatch.setattr(identity, "code_hash", lambda: "e" * 64)
+    edited = optimise_strategy(obj, n_trials=2, seed=1, storage=st, study_name="r")
+    assert edited.study_name not in (a.study_name, other.study_name)
+    assert len(optuna.get_all_study_names(st)) == 3

@@ -11,7 +11,7 @@ import json
 import math
 
 from ..errors import ParameterError
-from ._common import add_study_command, emit
+from ._common import add_study_command, emit, real
 
 
 def _strict(row: dict) -> dict:
@@ -71,17 +71,17 @@ def register(sub) -> None:
     p = sub.add_parser("codesign-eval", help="one co-design: engagement time, worst-case Pn and "
                        "γ over φ, ω limits (Eqs 3.7, 3.9, 3.10), every constraint",
                        description="Evaluate one design of the co-design problem (issue 11).")
-    p.add_argument("--alpha-deg", type=float, default=45.0, help="chamfer angle α in (0, 90) deg")
-    p.add_argument("--chamfer-width-mm", type=float, default=2.2, help="chamfer width w > 0 (mm); h = w tan α")
-    p.add_argument("--omega-rad-s", type=float, default=None,
+    p.add_argument("--alpha-deg", type=real("--alpha-deg", 0, 90, lo_open=True, hi_open=True, unit="deg"), default=45.0, help="chamfer angle α in (0, 90) deg")
+    p.add_argument("--chamfer-width-mm", type=real("--chamfer-width-mm", 0, 100, lo_open=True, unit="mm"), default=2.2, help="chamfer width w > 0 (mm); h = w tan α")
+    p.add_argument("--omega-rad-s", type=real("--omega-rad-s", 0, 1000, lo_open=True, unit="rad/s"), default=None,
                    help="x frequency ω (rad/s); default: the largest feasible")
-    p.add_argument("--k", type=float, default=1.1, help="frequency ratio k > 0")
-    p.add_argument("--theta-deg", type=float, default=0.0, help="phase θ (deg)")
-    p.add_argument("--hole-x-m", type=float, default=None,
+    p.add_argument("--k", type=real("--k", 0, 100, lo_open=True), default=1.1, help="frequency ratio k > 0")
+    p.add_argument("--theta-deg", type=real("--theta-deg", -360, 360, unit="deg"), default=0.0, help="phase θ (deg)")
+    p.add_argument("--hole-x-m", type=real("--hole-x-m", -5, 5, unit="m"), default=None,
                    help="hole position x in the base frame (m); default: IPOPT placement")
-    p.add_argument("--hole-y-m", type=float, default=None, help="hole position y (m)")
+    p.add_argument("--hole-y-m", type=real("--hole-y-m", -5, 5, unit="m"), default=None, help="hole position y (m)")
     p.add_argument("--elbow", type=int, default=1, choices=(1, -1), help="elbow branch")
-    p.add_argument("--theta4-deg", type=float, default=0.0, help="joint-4 angle (deg)")
+    p.add_argument("--theta4-deg", type=real("--theta4-deg", -360, 360, unit="deg"), default=0.0, help="joint-4 angle (deg)")
     p.add_argument("--statistic", choices=("p95", "mean", "median", "worst"), default=None,
                    help="engagement-time objective (default: the study file's)")
     p.add_argument("--config", default=None, help="study TOML for part limits etc. "
