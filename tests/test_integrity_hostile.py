@@ -184,7 +184,7 @@ def test_a_real_run_writes_nothing_outside_out_and_refuses_planted_links(tmp_pat
     root.mkdir()
     cfg = tiny_config()
     cfg["maps"] = {"-x_Y-1": cfg["maps"]["fig3_8"]}
-    cfg["optuna"]["ratios"] = []
+    cfg["optuna"].update({"ratios": [3.0], "n_trials": 4})
     cfg["ratio"]["enabled"] = False
     path = tmp_path / "study.toml"
     path.write_text(to_toml(cfg))
@@ -192,11 +192,14 @@ def test_a_real_run_writes_nothing_outside_out_and_refuses_planted_links(tmp_pat
     cwd = os.getcwd()
     os.chdir(root)
     try:
-        assert main(["--config", str(path), "--out", "out", "--no-progress"]) == 0
+        # an Optuna storage the user names outside --out is theirs to choose: the study
+        # uses it (and writes nothing else beside it)
+        assert main(["--config", str(path), "--out", "out", "--no-progress",
+                     "--storage", str(root / "shared.journal")]) == 0
     finally:
         os.chdir(cwd)
     after = _snapshot(root)
-    assert _outside(before, after, "out") == []
+    assert set(_outside(before, after, "out")) <= {"shared.journal", "shared.journal.lock"}
     assert (root / "out" / "-x_Y-1_map.csv").is_file()
     assert _io.verify(root / "out") == []
     (root / "victim.toml").write_text("precious\n")

@@ -455,12 +455,16 @@ def _write_done(paths: tuple[str, str] | None, res: KThetaOptimum) -> None:
     import dataclasses
     import json
 
-    from ..runs._io import atomic_write, unrecord
+    from ..runs._io import atomic_write, check_writable_target, unrecord
 
     if paths is None:
         return
     st = os.stat(paths[0])
     rec = {"journal": [st.st_dev, st.st_ino, st.st_size], "result": dataclasses.asdict(res)}
+    try:  # only a shortcut: skipped where a run may not write (a journal outside --out)
+        check_writable_target(paths[1])
+    except ParameterError:
+        return
     os.makedirs(os.path.dirname(paths[1]), exist_ok=True)
     atomic_write(paths[1], lambda tmp: tmp.write_text(json.dumps(rec)))
     unrecord(paths[1])
