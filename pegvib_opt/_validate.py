@@ -113,3 +113,13 @@ def check_name(what: str, name: Any) -> str:
         r = r if len(r) <= 70 else r[:67] + "..."
         raise ParameterError(f"{what} must be a name matching {NAME_RULE} (got {r})")
     return name
+
+
+def grid_points(start: float, stop: float, step: float) -> int:
+    """Points of the inclusive grid ``start, start + step, ... <= stop`` (step > 0), without
+    an overflow for any finite input: a span too large to count (an infinite quotient, or
+    more than 10**15 points) counts as 10**15, far above every work budget."""
+    q = (stop - start) / step
+    if not math.isfinite(q) or q > 1e15:
+        return 10**15
+    return int(math.floor(q + 1e-9)) + 1

@@ -249,7 +249,7 @@ def grid_axis(name: str, spec: Any, *, max_points: int = 100_000, allow_scalar: 
     _v.positive(f"{name} step", step)
     if stop < start:
         raise ParameterError(f"{name}: stop must be >= start (got {spec!r})")
-    n = int(math.floor((stop - start) / step + 1e-9)) + 1
+    n = _v.grid_points(start, stop, step)
     if n > max_points:
         raise ParameterError(f"{name} has {n} points; must have <= {max_points}")
     return np.round(start + step * np.arange(n), decimals)

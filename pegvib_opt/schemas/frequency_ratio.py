@@ -44,8 +44,10 @@ def axis_len(spec: float | list[float]) -> int:
     """Number of points of an axis ``[start, stop, step]`` (1 for a scalar)."""
     if not isinstance(spec, list):
         return 1
+    from .._validate import grid_points
+
     start, stop, step = spec
-    return int(math.floor((stop - start) / step + 1e-9)) + 1
+    return grid_points(start, stop, step)
 
 
 def _check_axis(v: list[float]) -> list[float]:
@@ -156,7 +158,9 @@ class Ratio(Section):
     @model_validator(mode="after")
     def _budget(self):
         lo, hi = min(self.ratios), max(self.ratios)
-        n_r = int(math.floor((hi - lo) / self.ratio_step + 1e-9)) + 1 + len(self.ratios)
+        from .._validate import grid_points
+
+        n_r = grid_points(lo, hi, self.ratio_step) + len(self.ratios)
         n = axis_len(self.k) * n_r
         if n > MAX_MAP_CELLS:
             raise ValueError(f"the (k, ratio) grid has about {n} cells; the work budget is "
