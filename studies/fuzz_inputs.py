@@ -180,6 +180,33 @@ def fuzz_study_files(t: Tally, timeout: float, quick: bool) -> None:
                       timeout)
 
 
+def fuzz_names(t: Tally, timeout: float) -> None:
+    """Hostile table names (paths, separators, control characters...) in every named-table
+    section, through check-config and the study command: each must be refused, and no
+    file may appear outside the output folder (issue 20)."""
+    from tests.test_integrity_hostile import _COMMAND, _hostile_files, _outside, _snapshot
+
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp) / "root"
+        (root / "sub").mkdir(parents=True)
+        before = _snapshot(root)
+        cwd = os.getcwd()
+        os.chdir(root)
+        try:
+            for i, (study, text, _name) in enumerate(_hostile_files(root)):
+                cfg = Path(tmp) / f"n{i}.toml"
+                cfg.write_text(text)
+                _cli_case(t, "study-file names", ["check-config", str(cfg), "--study", study],
+                          timeout)
+                _cli_case(t, "study-file names", [_COMMAND[study], "--config", str(cfg),
+                                                  "--out", str(root / "out"), "--no-progress"],
+                          timeout)
+        finally:
+            os.chdir(cwd)
+        for path in _outside(before, _snapshot(root), "out"):
+            t.add("study-file names", path, "wrong", "a file outside the output folder")
+
+
 def _ro_mount() -> Path | None:
     """A read-only tmpfs when this machine allows mounting (root in a container often does)."""
     d = Path(tempfile.mkdtemp(prefix="fuzz-ro-"))
@@ -299,6 +326,7 @@ def main(argv=None) -> int:
     fuzz_study_set(t, args.timeout, args.quick)
     fuzz_study_files(t, args.timeout, args.quick)
     fuzz_output_folder(t, args.timeout)
+    fuzz_names(t, args.timeout)
     fuzz_api(t, args.timeout)
     from tabulate import tabulate
 
