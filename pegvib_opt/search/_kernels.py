@@ -29,23 +29,36 @@ def _first_passage(u0, level, rising):
     return base + 2.0 * np.pi * m
 
 
-@njit(cache=True)
 def lissajous_first_hit(t0, t1, counts, b, k, theta, y0, rows, tol_y, eps_y):
-    """First-hit phase at every (column, row) for the Lissajous y-motion y0 + b sin(k tau + theta)
-    during the column events [t0, t1] (time order); inf where never hit.
+    """First-hit phase at every (column, row) of a grid (``rows`` shared by every column),
+    shape (n_columns, n_rows): :func:`lissajous_first_hit_csr` with each column's rows."""
+    ncol = t0.shape[0]
+    ptr = np.arange(ncol + 1, dtype=np.int64) * rows.size
+    flat = lissajous_first_hit_csr(t0, t1, counts, b, k, theta, y0, ptr,
+                                   np.tile(rows, ncol), tol_y, eps_y)
+    return flat.reshape(ncol, rows.size)
+
+
+@njit(cache=True)
+def lissajous_first_hit_csr(t0, t1, counts, b, k, theta, y0, ptr, rows, tol_y, eps_y):
+    """First-hit phase of the points (column c, ``rows[ptr[c]:ptr[c + 1]]``) for the
+    Lissajous y-motion y0 + b sin(k tau + theta) during the column events [t0, t1] (time
+    order); inf where never hit. Flat, in the order of ``rows`` (compressed-row layout, so
+    a refined set of cells scattered over U costs only its own points).
 
     Per event the y range is found in closed form; a row is first hit during the first
     event whose range, grown by tol_y (and by ``eps_y`` for rounding at the edges of U),
     contains it, at the first passage of the sinusoid into [row - tol_y, row + tol_y].
     """
     ncol, nev = t0.shape
-    nrow = rows.shape[0]
-    out = np.full((ncol, nrow), np.inf)
+    out = np.full(rows.shape[0], np.inf)
     two_pi = 2.0 * np.pi
     lo = np.empty(nev)
     hi = np.empty(nev)
     for c in range(ncol):
         n = counts[c]
+        if ptr[c + 1] == ptr[c]:
+            continue
         for j in range(n):
             u0 = k * t0[c, j] + theta
             u1 = k * t1[c, j] + theta
@@ -59,7 +72,7 @@ def lissajous_first_hit(t0, t1, counts, b, k, theta, y0, rows, tol_y, eps_y):
                 smin = -1.0
             lo[j] = y0 + b * smin - tol_y
             hi[j] = y0 + b * smax + tol_y
-        for r in range(nrow):
+        for r in range(ptr[c], ptr[c + 1]):
             py = rows[r]
             for j in range(n):
                 if lo[j] - eps_y <= py and py <= hi[j] + eps_y:
@@ -67,7 +80,7 @@ def lissajous_first_hit(t0, t1, counts, b, k, theta, y0, rows, tol_y, eps_y):
                     u0 = k * tau0 + theta
                     yv = y0 + b * np.sin(u0)
                     if b == 0.0 or abs(yv - py) <= tol_y:
-                        out[c, r] = tau0
+                        out[r] = tau0
                     else:
                         below = yv < py - tol_y
                         level = (py - tol_y - y0) / b if below else (py + tol_y - y0) / b
@@ -77,7 +90,7 @@ def lissajous_first_hit(t0, t1, counts, b, k, theta, y0, rows, tol_y, eps_y):
                             tau = tau0
                         if tau > t1[c, j]:
                             tau = t1[c, j]
-                        out[c, r] = tau
+                        out[r] = tau
                     break
     return out
 
@@ -95,25 +108,44 @@ def _next_free(nxt, r):
     return root
 
 
-@njit(cache=True)
 def polyline_first_hit(t, x, y, cols, rows, half_tx, tol_y, eps_x, eps_y):
-    """First-hit time at every (column, row) of a polyline (t, x, y): for each column the
-    segment pieces inside the band |x - cols[c]| <= half_tx are visited in time order
+    """First-hit time at every (column, row) of a grid (ascending ``rows`` shared by every
+    column), shape (n_columns, n_rows): :func:`polyline_first_hit_csr` with each
+    column's rows."""
+    ncol = cols.shape[0]
+    ptr = np.arange(ncol + 1, dtype=np.int64) * rows.size
+    flat = polyline_first_hit_csr(t, x, y, cols, ptr, np.tile(rows, ncol), half_tx, tol_y,
+                                  eps_x, eps_y)
+    return flat.reshape(ncol, rows.size)
+
+
+@njit(cache=True)
+def polyline_first_hit_csr(t, x, y, cols, ptr, rows, half_tx, tol_y, eps_x, eps_y):
+    """First-hit time of the points (cols[c], ``rows[ptr[c]:ptr[c + 1]]``, ascending within
+    each column) of a polyline (t, x, y); flat, in the order of ``rows``. For each column
+    the segment pieces inside the band |x - cols[c]| <= half_tx are visited in time order
     (streamed, never stored), and each row in a piece's y range grown by tol_y that is
-    not yet hit gets the time of first passage (linear in the piece). Rows are sorted
-    ascending; a union-find "next unhit row" keeps the work per piece proportional to the
-    rows it hits, so time is O(columns x samples + cells) and memory O(cells). Same
-    arithmetic as the padded per-segment event tables it replaces (tested bit for bit
-    with ``eps_x = eps_y = 0``). ``eps_x``/``eps_y`` (length) let a piece that reaches a
-    band or a row to within rounding count as touching it (the equality cases at the
-    edges of U), the same on every edge.
+    not yet hit gets the time of first passage (linear in the piece). A union-find
+    "next unhit row" keeps the work per piece proportional to the rows it hits, so time
+    is O(columns x samples + points) and memory O(points). Same arithmetic as the padded
+    per-segment event tables it replaces (tested bit for bit with ``eps_x = eps_y = 0``).
+    ``eps_x``/``eps_y`` (length) let a piece that reaches a band or a row to within
+    rounding count as touching it (the equality cases at the edges of U), the same on
+    every edge.
     """
     nseg = t.shape[0] - 1
     ncol = cols.shape[0]
-    nrow = rows.shape[0]
-    out = np.full((ncol, nrow), np.inf)
-    nxt = np.empty(nrow + 1, dtype=np.int64)
+    out = np.full(rows.shape[0], np.inf)
+    width = 0
     for c in range(ncol):
+        width = max(width, ptr[c + 1] - ptr[c])
+    nxt = np.empty(width + 1, dtype=np.int64)
+    for c in range(ncol):
+        base = ptr[c]
+        nrow = ptr[c + 1] - base
+        if nrow == 0:
+            continue
+        crow = rows[base:base + nrow]
         lo = cols[c] - half_tx
         hi = cols[c] + half_tx
         for r in range(nrow + 1):
@@ -149,9 +181,9 @@ def polyline_first_hit(t, x, y, cols, rows, half_tx, tol_y, eps_x, eps_y):
             y1 = y[s] + s1 * dy
             ylo = min(y0, y1) - tol_y
             yhi = max(y0, y1) + tol_y
-            r = _next_free(nxt, np.searchsorted(rows, ylo - eps_y))
-            while r < nrow and rows[r] <= yhi + eps_y:
-                py = rows[r]
+            r = _next_free(nxt, np.searchsorted(crow, ylo - eps_y))
+            while r < nrow and crow[r] <= yhi + eps_y:
+                py = crow[r]
                 if y0 < py - tol_y:
                     target = py - tol_y
                 elif y0 > py + tol_y:
@@ -164,7 +196,7 @@ def polyline_first_hit(t, x, y, cols, rows, half_tx, tol_y, eps_x, eps_y):
                     frac = 0.0
                 elif frac > 1.0:
                     frac = 1.0
-                out[c, r] = t0 + frac * (t1 - t0)
+                out[base + r] = t0 + frac * (t1 - t0)
                 nxt[r] = r + 1
                 remaining -= 1
                 r = _next_free(nxt, r + 1)

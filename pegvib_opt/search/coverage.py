@@ -69,33 +69,65 @@ _TWO_PI = 2.0 * math.pi
 _EDGE_SLACK = 1e-12
 
 
+#: default precision of the guaranteed brackets: width ≤ max(atol_s, rtol × midpoint), so
+#: every value in the bracket is within 1 % of the true time
+DEFAULT_RTOL = 0.01
+#: default work budget of the adaptive refinement, in cells evaluated (each cell: three
+#: exact first-hit times); at most about 0.5 s for a Lissajous path at t_max = 60 s (Example 1 needs 3e4)
+DEFAULT_MAX_WORK = 500_000
+
+
 @dataclass(frozen=True)
 class CoverageResult:
     """Time (s) for the swept tolerance box to cover ``target_fraction`` of U.
 
-    ``time_s`` is the guaranteed upper bound (``inf`` if not reached by ``t_max_s``),
-    ``time_lower_s`` the lower bound, ``estimate_s`` the midpoint-rule estimate (the
-    q-quantile of the exact first-hit times of the cell centres, full box; it
-    converges to t_q as the cells shrink). Without a bracket (``bracket=False``)
-    ``time_s`` and ``time_lower_s`` are NaN-free copies of ``estimate_s``.
-    ``fraction_at_t_max`` is the guaranteed covered fraction of U at ``t_max_s``;
-    ``resolution_m`` the largest cell side allowed.
+    ``time_lower_s ≤ t_q ≤ time_s`` is guaranteed. ``estimate_s`` is the midpoint-rule
+    estimate (the q-quantile of the exact first-hit times of the cell centres, area
+    weighted), kept inside the bracket. ``covered`` is three-valued:
+
+    * ``True``: ``time_s`` is finite (U is covered to ``target_fraction`` by then);
+    * ``False``: provably not covered within ``t_max_s`` (``time_lower_s = inf``): at most
+      ``fraction_at_t_max_upper`` of U is covered by ``t_max_s`` and that is below q (for
+      q = 1: a point of U is never reached);
+    * ``None``: undecided — the guaranteed covered fraction at ``t_max_s``
+      (``fraction_at_t_max``) is below q but its upper bound is not, at the finest cells
+      the budget allowed; ``time_s`` is then ``inf`` and ``reason`` says so.
+
+    ``precision_met`` tells whether the bracket reached the requested precision
+    (``rtol``, ``atol_s``: width ≤ max(atol_s, rtol × midpoint)); ``stop_reason`` says
+    why the refinement stopped (precision met, work budget, finest level).
+    ``resolution_m`` is the initial cell side, ``finest_resolution_m`` the smallest cell
+    side refined to; ``work_cells`` the cells evaluated. Without a bracket
+    (``bracket=False``) ``time_s`` and ``time_lower_s`` are copies of ``estimate_s``.
     """
 
     time_s: float
     time_lower_s: float
     estimate_s: float
-    covered: bool
+    covered: bool | None
     target_fraction: float
     fraction_at_t_max: float
     t_max_s: float
     resolution_m: float
     criterion: str = "exact"
+    fraction_at_t_max_upper: float = math.nan
+    precision_met: bool = False
+    stop_reason: str = ""
+    reason: str = ""
+    rtol: float | None = None
+    atol_s: float = 0.0
+    work_cells: int = 0
+    finest_resolution_m: float = math.nan
 
     @property
     def accuracy_s(self) -> float:
         """Width of the guaranteed bracket (s); ``inf`` if either end is."""
         return self.time_s - self.time_lower_s
+
+    @property
+    def status(self) -> str:
+        """"covered", "not covered" or "undecided" (see ``covered``)."""
+        return {True: "covered", False: "not covered", None: "undecided"}[self.covered]
 
 
 @dataclass(frozen=True)
@@ -200,27 +232,29 @@ def _lissajous_events(path: LissajousPath, cols: np.ndarray, half_tx: float, tau
     valid[full, 0] = True
     starts[full, 0] = 0.0
     ends[full, 0] = tau_max
-    # compact valid events to the left, keeping time order
-    order = np.argsort(~valid, axis=1, kind="stable")
-    starts = np.take_along_axis(starts, order, axis=1)
-    ends = np.take_along_axis(ends, order, axis=1)
+    # compact valid events to the left, keeping time order (a scatter, not a sort)
     counts = valid.sum(axis=1).astype(np.int64)
     nmax = max(1, int(counts.max()) if counts.size else 1)
-    starts = np.nan_to_num(starts[:, :nmax])
-    ends = np.nan_to_num(ends[:, :nmax])
-    return starts, ends, counts
+    r, c = np.nonzero(valid)
+    pos = (np.cumsum(valid, axis=1) - 1)[r, c]
+    s_out = np.zeros((ncol, nmax))
+    e_out = np.zeros((ncol, nmax))
+    s_out[r, pos] = starts[r, c]
+    e_out[r, pos] = ends[r, c]
+    return s_out, e_out, counts
 
 
-def _lissajous_first_hit(path, tol_x, tol_y, grid, tau_max):
-    """F (phase units) at the grid's cell centres for box half-widths tol_x, tol_y."""
-    t0, t1, counts = _lissajous_events(path, grid.xs, tol_x, tau_max)
-    return _kernels.lissajous_first_hit(
+def _lissajous_first_hit(path, tol_x, tol_y, cols, ptr, rows, tau_max):
+    """F (phase units) at the points (cols[c], rows[ptr[c]:ptr[c+1]]) for box half-widths
+    tol_x, tol_y (flat, in the order of ``rows``)."""
+    t0, t1, counts = _lissajous_events(path, cols, tol_x, tau_max)
+    return _kernels.lissajous_first_hit_csr(
         np.ascontiguousarray(t0), np.ascontiguousarray(t1), counts, path.b_m, path.k,
-        path.theta_rad, path.y0_m, grid.ys, tol_y, _EDGE_SLACK * (path.b_m + tol_y),
+        path.theta_rad, path.y0_m, ptr, rows, tol_y, _EDGE_SLACK * (path.b_m + tol_y),
     )
 
 
-def _sampled_first_hit(path: SampledPath, tol_x, tol_y, grid, t_max):
+def _sampled_first_hit(path: SampledPath, tol_x, tol_y, cols, ptr, rows, t_max):
     t = path.t_s
     keep = t <= t_max
     n = int(np.count_nonzero(keep))
@@ -233,9 +267,9 @@ def _sampled_first_hit(path: SampledPath, tol_x, tol_y, grid, t_max):
         x, y = path.x_m, path.y_m
     ext_x = float(np.max(np.abs(x))) + tol_x
     ext_y = float(np.max(np.abs(y))) + tol_y
-    return _kernels.polyline_first_hit(
-        np.ascontiguousarray(t), np.ascontiguousarray(x), np.ascontiguousarray(y), grid.xs,
-        grid.ys, tol_x, tol_y, _EDGE_SLACK * ext_x, _EDGE_SLACK * ext_y)
+    return _kernels.polyline_first_hit_csr(
+        np.ascontiguousarray(t), np.ascontiguousarray(x), np.ascontiguousarray(y), cols, ptr,
+        rows, tol_x, tol_y, _EDGE_SLACK * ext_x, _EDGE_SLACK * ext_y)
 
 
 def _check_inputs(path, tolerance, uncertainty, t_max_s, resolution_m):
@@ -282,14 +316,28 @@ def first_hit_times(
 
 
 def _first_hit(path, tolerance, grid, t_max, grow_m=(0.0, 0.0)):
+    """F (s) on the grid's cell centres, shape (n_x, n_y)."""
+    ncol, nrow = grid.xs.size, grid.ys.size
+    ptr = np.arange(ncol + 1, dtype=np.int64) * nrow
+    flat = _first_hit_points(path, tolerance, grid.xs, ptr, np.tile(grid.ys, ncol), t_max,
+                             grow_m)
+    return flat.reshape(ncol, nrow)
+
+
+def _first_hit_points(path, tolerance, cols, ptr, rows, t_max, grow_m=(0.0, 0.0)):
+    """F (s) at the points (cols[c], rows[ptr[c]:ptr[c+1]]) (rows ascending per column),
+    flat in the order of ``rows``; box half-widths T/2 + ``grow_m``."""
     hx = tolerance.tx_m / 2.0 + grow_m[0]
     hy = tolerance.ty_m / 2.0 + grow_m[1]
     if hx <= 0 or hy <= 0:
         raise ParameterError("resolution_m is too coarse for this tolerance box")
+    cols = np.ascontiguousarray(cols, dtype=np.float64)
+    rows = np.ascontiguousarray(rows, dtype=np.float64)
+    ptr = np.ascontiguousarray(ptr, dtype=np.int64)
     if isinstance(path, LissajousPath):
         w = path.omega_rad_s
-        return _lissajous_first_hit(path, hx, hy, grid, w * t_max) / w
-    return _sampled_first_hit(path, hx, hy, grid, t_max)
+        return _lissajous_first_hit(path, hx, hy, cols, ptr, rows, w * t_max) / w
+    return _sampled_first_hit(path, hx, hy, cols, ptr, rows, t_max)
 
 
 def _quantile_time(f: np.ndarray, q: float) -> float:
@@ -297,6 +345,30 @@ def _quantile_time(f: np.ndarray, q: float) -> float:
     flat = f.ravel()
     i = max(0, math.ceil(q * flat.size - 1e-9) - 1)
     return float(np.partition(flat, i)[i])
+
+
+def _precision(rtol, atol_s, max_work):
+    rt = None if rtol is None else _v.nonnegative("rtol", rtol)
+    at = _v.nonnegative("atol_s", atol_s)
+    if rt is not None and rt == 0.0 and at == 0.0:
+        raise ParameterError("rtol and atol_s must not both be 0 (got 0, 0): no bracket of "
+                             "positive width would ever be accepted")
+    mw = _v.positive_int("max_work", max_work)
+    return rt, at, mw
+
+
+def _partition(path, tolerance, uncertainty, t_max, res):
+    """The adaptive partition of U (level 0 = the grid of ``res``) and the exact F at the
+    four corners of U."""
+    from ._partition import Partition
+
+    grid = _grid(uncertainty, res)
+
+    def field(cols, ptr, rows, grow, horizon):
+        return _first_hit_points(path, tolerance, cols, ptr, rows, horizon, grow)
+
+    part = Partition(field, uncertainty.bounds_m, grid.xs.size, grid.ys.size, t_max)
+    return part, _corner_times(path, tolerance, uncertainty, grid, t_max)
 
 
 def coverage_time(
@@ -308,40 +380,87 @@ def coverage_time(
     target_fraction: float = 1.0,
     resolution_m: float | None = None,
     bracket: bool = True,
+    rtol: float | None = DEFAULT_RTOL,
+    atol_s: float = 0.0,
+    max_work: int = DEFAULT_MAX_WORK,
 ) -> CoverageResult:
     """Earliest time (s) at which the tolerance box swept along ``path`` covers
-    ``target_fraction`` of U, as a guaranteed bracket (see the module docstring).
+    ``target_fraction`` of U, as a guaranteed bracket to a stated precision.
 
     ``target_fraction`` in (0, 1]; 1 is the exact criterion (all of U). With the
     equal sign of Eq 3.3 the corners of U are reached only if the path passes
     exactly through (±A, ±B), so q = 1 is often never reached; use q < 1 or an
     amplitude safety factor (the studies use q = 0.999).
+
+    Precision: starting from cells of side ``resolution_m`` (default min(Tx, Ty)/40),
+    the cells whose first-hit interval straddles the bracket are split (adaptively,
+    only there) until its width is ≤ max(``atol_s``, ``rtol`` × midpoint) or
+    ``max_work`` cells have been evaluated (then ``precision_met`` is False and
+    ``stop_reason`` says so). ``rtol=None``: no refinement (the bracket of the uniform
+    grid, as fine as ``resolution_m`` alone makes it). ``bracket=False``: the midpoint
+    estimate on the uniform grid only (a third of the work, no guarantee).
     """
     t_max, res = _check_inputs(path, tolerance, uncertainty, t_max_s, resolution_m)
     q = _v.in_range("target_fraction", target_fraction, 0.0, 1.0, lo_open=True)
-    grid = _grid(uncertainty, res)
-    f_full = _first_hit(path, tolerance, grid, t_max)
-    estimate = _quantile_time(f_full, q)
+    rt, at, mw = _precision(rtol, atol_s, max_work)
     if not bracket:
+        grid = _grid(uncertainty, res)
+        f_full = _first_hit(path, tolerance, grid, t_max)
+        estimate = _quantile_time(f_full, q)
         frac = float(np.mean(f_full <= t_max))
         return CoverageResult(estimate, estimate, estimate, math.isfinite(estimate), q, frac,
-                              t_max, res, "estimate" if q >= 1.0 else f"estimate {q:.4g}")
-    hx2, hy2 = grid.hx / 2.0, grid.hy / 2.0
-    f_upper = _first_hit(path, tolerance, grid, t_max, (-hx2, -hy2))
-    upper = _quantile_time(f_upper, q)
-    if q >= 1.0:
-        # the cell centres and the corners of U are points of U
-        lower = max(estimate, float(np.max(_corner_times(path, tolerance, uncertainty, grid,
-                                                          t_max))))
+                              t_max, res, "estimate" if q >= 1.0 else f"estimate {q:.4g}",
+                              fraction_at_t_max_upper=frac, stop_reason="no bracket",
+                              reason="midpoint estimate only (bracket=False)",
+                              work_cells=int(f_full.size), finest_resolution_m=res)
+    part, corners = _partition(path, tolerance, uncertainty, t_max, res)
+
+    def point_max() -> float:  # cell centres and corners are points of U
+        return max(part.centre_max, float(np.max(corners)))
+
+    if rt is None:
+        br, stop = part.brackets([q], point_max()), "no refinement (rtol=None)"
+        met = _precise(*br[q], 0.0, 0.0)
     else:
-        lower = _quantile_time(_first_hit(path, tolerance, grid, t_max, (hx2, hy2)), q)
+        br, met, stop = part.refine([q], rtol=rt, atol=at, max_work=mw, point_max=point_max)
+    lower, upper = br[q]
+    w = part.weights
+    est = _wquantile(part.centre, w, part.total, q)
     if q >= 1.0:
-        # a corner of U hit after every cell centre: the centres' maximum is below the
-        # guaranteed lower bound, so the estimate is the bound (inf: provably not covered)
-        estimate = min(max(estimate, lower), upper)
-    frac = float(np.mean(f_upper <= t_max))
-    return CoverageResult(upper, min(lower, upper), estimate, math.isfinite(upper), q, frac,
-                          t_max, res, "exact" if q >= 1.0 else f"coverage {q:.4g}")
+        est = max(est, point_max())
+    est = min(max(est, lower), upper)
+    frac_lo, frac_hi = part.fractions_at(t_max)
+    if math.isfinite(upper):
+        covered, reason = True, f"covered: {q:g} of U by {upper:.6g} s at the latest"
+    elif math.isinf(lower):
+        covered = False
+        reason = (f"not covered within t_max = {t_max:g} s: a point of U is never reached"
+                  if q >= 1.0 and frac_hi >= q else
+                  f"not covered within t_max = {t_max:g} s: at most {frac_hi:.6g} of U is "
+                  f"covered by then (< {q:g})")
+    else:
+        covered = None
+        reason = (f"undecided: between {frac_lo:.6g} and {frac_hi:.6g} of U is covered by "
+                  f"t_max = {t_max:g} s (q = {q:g}); upper bound open at the finest cells "
+                  f"reached ({stop})")
+    hx, hy = part.side(part.max_level)
+    return CoverageResult(upper, lower, est, covered, q, frac_lo, t_max, res,
+                          "exact" if q >= 1.0 else f"coverage {q:.4g}",
+                          fraction_at_t_max_upper=frac_hi, precision_met=met,
+                          stop_reason=stop, reason=reason, rtol=rt, atol_s=at,
+                          work_cells=part.work, finest_resolution_m=max(hx, hy))
+
+
+def _wquantile(values, weights, total, q) -> float:
+    from ._partition import SortedWeights
+
+    return SortedWeights(values, weights, total).quantile(q)
+
+
+def _precise(lo, hi, rtol, atol) -> bool:
+    from ._partition import precise
+
+    return precise(lo, hi, rtol, atol)
 
 
 def _corner_times(path, tolerance, uncertainty, grid, t_max) -> np.ndarray:

@@ -45,7 +45,7 @@ def test_first_hit_times_agree_with_brute_force_raster():
 def test_bracket_contains_brute_force_coverage_and_shrinks_with_resolution():
     widths = []
     for res in (T.tx_m / 10, T.tx_m / 20, T.tx_m / 40):
-        r = coverage_time(P, T, U, target_fraction=0.99, resolution_m=res)
+        r = coverage_time(P, T, U, target_fraction=0.99, resolution_m=res, rtol=None)
         assert r.time_lower_s <= r.estimate_s <= r.time_s
         widths.append(r.accuracy_s)
     assert widths[0] > widths[1] > widths[2]
@@ -54,7 +54,7 @@ def test_bracket_contains_brute_force_coverage_and_shrinks_with_resolution():
     ys = np.linspace(-5.59e-3, 5.59e-3, 224)
     brute = np.sort(_brute_first_hit(P, T, xs, ys, 20.0, 1e-3).ravel())
     t99 = brute[math.ceil(0.99 * brute.size) - 1]
-    fine = coverage_time(P, T, U, target_fraction=0.99, resolution_m=T.tx_m / 40)
+    fine = coverage_time(P, T, U, target_fraction=0.99, resolution_m=T.tx_m / 40, rtol=None)
     assert fine.time_lower_s - 2e-3 <= t99 <= fine.time_s + 2e-3
 
 
