@@ -129,7 +129,11 @@ def _cmd_sweep(args) -> int:
     out.update({"coverage_target": c.target_fraction, "coverage_time_s": c.estimate_s,
                 "coverage_time_lower_s": c.time_lower_s, "coverage_time_upper_s": c.time_s,
                 "coverage_fraction_at_t_max": c.fraction_at_t_max,
-                "resolution_mm": c.resolution_m * 1e3})
+                "coverage_status": c.status, "coverage_precision_met": c.precision_met,
+                "coverage_rtol": c.rtol, "resolution_mm": c.resolution_m * 1e3})
+    if c.covered is not True:  # not covered, or undecided within the work budget
+        for key in ("coverage_time_s", "coverage_time_upper_s"):
+            reasons[key] = c.reason
     s = engagement_time_stats(path, tol, unc, t_max_s=args.t_max_s, resolution_m=res)
     reasons["engagement_worst_s"] = s.worst_reason  # worst_s: guaranteed upper bound
     out.update({"engagement_mean_s": s.mean_s, "engagement_median_s": s.median_s,

@@ -87,6 +87,7 @@ class Sweep(Section):
     boundary: Literal["uncertainty", "path"] = choice("uncertainty", ("uncertainty", "path"))
     target_fraction: StrictFloat = num(0.999, gt=0, le=1)
     resolution_div: StrictInt = integer(40, ge=2, le=1000)
+    rtol: StrictFloat = num(0.01, gt=0, le=0.5)
     safety_factor: StrictFloat = num(1.0, ge=1, le=10)
 
 

@@ -20,8 +20,8 @@ Horizon: a cell split while every pending bracket has a finite upper end hi only
 times up to hi (a time beyond it can move no quantile that is ≤ hi, and refining never
 raises hi), so with ``truncate`` its fields are computed up to the largest pending hi
 (the work of a Lissajous column is proportional to the horizon); a time beyond it reads
-``inf`` and the cell is flagged ``short``, so the covered fractions at t_max stay
-guaranteed bounds (a short cell counts as covered for the upper one, not for the lower).
+``inf``; such a cell keeps its parent's full-horizon times for the covered fractions at
+t_max (the parent's lower ≤ the child's, its upper ≥ the child's), which stay guaranteed.
 """
 
 from __future__ import annotations
@@ -61,6 +61,7 @@ def _children_sorted(pi: np.ndarray, pj: np.ndarray, ny: int):
     and each parent column i gives child columns 2i and 2i + 1 in its parents' row order."""
     order = np.argsort(pi * ny + pj, kind="stable")
     pi, pj = pi[order], pj[order]
+    parent = np.empty(4 * pi.size, dtype=np.int64)
     n = pi.size
     start = np.flatnonzero(np.diff(pi, prepend=-1))
     size = np.diff(np.append(start, n))
@@ -74,7 +75,8 @@ def _children_sorted(pi: np.ndarray, pj: np.ndarray, ny: int):
             pos = base + off + 2 * r + b
             ci[pos] = 2 * pi + col
             cj[pos] = 2 * pj + b
-    return ci, cj
+            parent[pos] = order
+    return ci, cj, parent
 
 
 def precise(lo: float, hi: float, rtol: float, atol: float) -> bool:
@@ -104,10 +106,11 @@ class Partition:
         ii, jj = np.meshgrid(np.arange(n0x), np.arange(n0y), indexing="ij")
         lv = np.zeros(n0x * n0y, dtype=np.int64)
         self.level, self.i, self.j = lv, ii.ravel().astype(np.int64), jj.ravel().astype(np.int64)
-        self.short = np.zeros(lv.size, dtype=bool)
         self.centre_max = -math.inf
         self.lower, self.upper, self.centre = self._evaluate(0, self.i, self.j, t_max, True)
         self.weights = np.ones(lv.size)
+        # times for the fractions at t_max, valid bounds whatever the split horizons
+        self.lower_full, self.upper_full = self.lower, self.upper
         self.max_level = 0
         self._prev: dict[float, tuple[float, float]] = {}
 
@@ -154,25 +157,30 @@ class Partition:
         """Replace the selected leaves by their four children (times up to ``horizon``)."""
         keep = ~sel
         new = [(self.level[keep], self.i[keep], self.j[keep], self.lower[keep],
-                self.upper[keep], self.centre[keep], self.short[keep])]
+                self.upper[keep], self.centre[keep], self.lower_full[keep],
+                self.upper_full[keep])]
         new_w = [self.weights[keep]]
         for lv in np.unique(self.level[sel]):
             m = sel & (self.level == lv)
-            ci, cj = _children_sorted(self.i[m], self.j[m], self.n0y << int(lv))
+            ci, cj, par = _children_sorted(self.i[m], self.j[m], self.n0y << int(lv))
             lo, up, ce = self._evaluate(int(lv) + 1, ci, cj, horizon, True)
-            new.append((np.full(ci.size, lv + 1, dtype=np.int64), ci, cj, lo, up, ce,
-                        np.full(ci.size, horizon < self.t_max)))
+            lo_f, up_f = lo, up
+            if horizon < self.t_max:  # inf may mean "after the horizon": parent's bound
+                lo_f = np.where(np.isfinite(lo), lo, self.lower_full[m][par])
+                up_f = np.where(np.isfinite(up), up, self.upper_full[m][par])
+            new.append((np.full(ci.size, lv + 1, dtype=np.int64), ci, cj, lo, up, ce, lo_f,
+                        up_f))
             new_w.append(np.full(ci.size, math.ldexp(1.0, -2 * (int(lv) + 1))))
             self.max_level = max(self.max_level, int(lv) + 1)
-        (self.level, self.i, self.j, self.lower, self.upper, self.centre,
-         self.short) = (np.concatenate(parts) for parts in zip(*new, strict=True))
+        (self.level, self.i, self.j, self.lower, self.upper, self.centre, self.lower_full,
+         self.upper_full) = (np.concatenate(parts) for parts in zip(*new, strict=True))
         self.weights = np.concatenate(new_w)
 
     def fractions_at(self, t: float) -> tuple[float, float]:
         """Guaranteed (lower, upper) covered fraction of U at time t ≤ t_max."""
         w = self.weights
-        lo = float(np.sum(w[self.upper <= t])) / self.total
-        hi = float(np.sum(w[(self.lower <= t) | self.short])) / self.total
+        lo = float(np.sum(w[self.upper_full <= t])) / self.total
+        hi = float(np.sum(w[self.lower_full <= t])) / self.total
         return lo, min(hi, 1.0)
 
     def brackets(self, qs: Sequence[float], point_max: float):

@@ -263,12 +263,15 @@ def robust_k_rows(study: RobustKStudy, k, selected_ratios, *, k_range: tuple[flo
 
 
 def example_readings(problem, tolerance, k: float, theta_rad: float, *, t_max_s: float,
-                     resolution_m: float, exact_safety_factor: float) -> list[dict]:
+                     resolution_m: float, exact_safety_factor: float,
+                     rtol: float | None = 0.01) -> list[dict]:
     """The sweep time of one worked example (paper 3.5) under every reading: the paper's
     line criterion for each layout/boundary reading, then the exact time to cover
     fractions q of U (with and without ``exact_safety_factor`` on the amplitudes). One
     dict per reading, with its bracket (``inf`` = not covered within ``t_max_s``);
-    coverage rows carry the amplitudes they used (``a_mm``, ``b_mm``)."""
+    coverage rows carry the amplitudes they used (``a_mm``, ``b_mm``) and the precision of
+    their bracket (``rtol``, refined as :func:`~pegvib_opt.search.coverage.coverage_time`
+    does; ``precision_met``, ``status``: covered / not covered / undecided)."""
     from .coverage import coverage_time
     from .sweep import PaperReading, paper_sweep_time
 
@@ -285,10 +288,12 @@ def example_readings(problem, tolerance, k: float, theta_rad: float, *, t_max_s:
         pr = (replace(problem, safety_factor=factor) if factor != problem.safety_factor
               else problem)
         c = coverage_time(pr.path(k, theta_rad), tolerance, problem.uncertainty,
-                          t_max_s=t_max_s, target_fraction=q, resolution_m=resolution_m)
+                          t_max_s=t_max_s, target_fraction=q, resolution_m=resolution_m,
+                          rtol=rtol)
         rows.append({"a_mm": pr.amplitudes_m[0] * 1e3, "b_mm": pr.amplitudes_m[1] * 1e3,
                      "criterion": "coverage",
                      "reading": f"q={q:g}" + (f", safety {factor:g}" if factor != 1 else ""),
                      "n_lines": 0, "sweep_time_s": c.estimate_s,
-                     "time_lower_s": c.time_lower_s, "time_upper_s": c.time_s})
+                     "time_lower_s": c.time_lower_s, "time_upper_s": c.time_s,
+                     "rtol": rtol, "precision_met": c.precision_met, "status": c.status})
     return rows

@@ -144,6 +144,13 @@ class EngagementTimeStats:
     cell has hit every centre (then every cell is covered). ``inf`` at the lower end means
     unbounded: some offset of U is not engaged by ``t_max_s``; ``worst_reason`` says which
     case holds, in words.
+
+    From :func:`engagement_time_stats` with a precision (``rtol``) the median and P95 are
+    guaranteed brackets too (``median_lower_s ≤ median ≤ median_upper_s``, same for
+    P95), refined with the worst case until each meets the precision or the work budget
+    ends (``precision_met``, ``stop_reason``); the statistics are then over the refined
+    cells, area weighted. From a fixed field (:func:`summarise_engagement_times`) the
+    upper ends come from ``f_upper`` when given and the lower ends are NaN (not computed).
     """
 
     mean_s: float
@@ -156,6 +163,12 @@ class EngagementTimeStats:
     fraction_engaged: float
     t_max_s: float
     n_points: int
+    median_lower_s: float = math.nan
+    median_upper_s: float = math.nan
+    p95_lower_s: float = math.nan
+    p95_upper_s: float = math.nan
+    precision_met: bool = False
+    stop_reason: str = "fixed field (no refinement)"
 
     @property
     def worst_s(self) -> float:
@@ -497,12 +510,50 @@ def engagement_time_stats(
     *,
     t_max_s: float = 60.0,
     resolution_m: float | None = None,
+    rtol: float | None = DEFAULT_RTOL,
+    atol_s: float = 0.0,
+    max_work: int = DEFAULT_MAX_WORK,
 ) -> EngagementTimeStats:
     """Distribution of the engagement time of a hole offset uniform over U (midpoint rule
-    over the cell centres; the times at the centres are exact) with the guaranteed
-    worst-case bracket."""
-    return engagement_times(path, tolerance, uncertainty, t_max_s=t_max_s,
-                            resolution_m=resolution_m)[1]
+    over the cell centres; the times at the centres are exact) with guaranteed brackets
+    of the median, the P95 and the worst case, refined (as in :func:`coverage_time`:
+    only the cells straddling a bracket are split) until each is within
+    max(``atol_s``, ``rtol`` × midpoint) or ``max_work`` cells have been evaluated.
+    ``rtol=None``: the uniform grid of ``resolution_m`` only (no median/P95 lower ends),
+    as :func:`engagement_times`."""
+    if rtol is None:
+        return engagement_times(path, tolerance, uncertainty, t_max_s=t_max_s,
+                                resolution_m=resolution_m)[1]
+    t_max, res = _check_inputs(path, tolerance, uncertainty, t_max_s, resolution_m)
+    rt, at, mw = _precision(rtol, atol_s, max_work)
+    part, corners = _partition(path, tolerance, uncertainty, t_max, res)
+
+    def point_max() -> float:
+        return max(part.centre_max, float(np.max(corners)))
+
+    # all times are needed (mean, fraction engaged), so no horizon cut
+    br, met, stop = part.refine([0.5, 0.95, 1.0], rtol=rt, atol=at, max_work=mw,
+                                point_max=point_max, truncate=False)
+    w, ce = part.weights, part.centre
+    engaged = np.isfinite(ce)
+    w_eng = float(np.sum(w[engaged]))
+    frac = w_eng / part.total
+
+    def est(q):
+        lo, hi = br[q]
+        return min(max(_wquantile(ce, w, part.total, q), lo), hi)
+
+    # the largest exact F of a centre or of a cell's nearest point, then the corners
+    points = np.array([max(part.centre_max, float(np.max(part.lower)))])
+    lower, upper, reason = _worst_bracket(points, part.upper, corners, t_max)
+    return EngagementTimeStats(
+        mean_s=float(np.sum(w * ce)) / part.total if engaged.all() else math.inf,
+        median_s=est(0.5), p95_s=est(0.95), worst_lower_s=lower, worst_upper_s=upper,
+        worst_reason=reason,
+        mean_engaged_s=float(np.sum(w[engaged] * ce[engaged])) / w_eng if w_eng else math.inf,
+        fraction_engaged=frac, t_max_s=t_max, n_points=int(ce.size),
+        median_lower_s=br[0.5][0], median_upper_s=br[0.5][1], p95_lower_s=br[0.95][0],
+        p95_upper_s=br[0.95][1], precision_met=met, stop_reason=stop)
 
 
 _CORNERS = ("(−x, −y)", "(−x, +y)", "(+x, −y)", "(+x, +y)")
@@ -516,7 +567,7 @@ def _worst_bracket(flat: np.ndarray, f_upper, f_corners, t_max: float):
         fc = np.asarray(f_corners, dtype=float).ravel()
         if fc.size != 4 or np.isnan(fc).any():
             raise ParameterError("f_corners must hold the 4 corner times of U (no NaN)")
-        if fc.max() > lower:
+        if fc.max() > lower or math.isinf(fc.max()):  # name the corners when they are
             worst = [c for c, v in zip(_CORNERS, fc, strict=True) if v == fc.max()]
             lower = float(fc.max())
             where = (f"the corner{'s' if len(worst) > 1 else ''} {', '.join(worst)} of U "
@@ -566,4 +617,6 @@ def summarise_engagement_times(
         fraction_engaged=frac,
         t_max_s=float(t_max_s),
         n_points=int(flat.size),
+        median_upper_s=math.nan if f_upper is None else _quantile_time(f_upper, 0.5),
+        p95_upper_s=math.nan if f_upper is None else _quantile_time(f_upper, 0.95),
     )

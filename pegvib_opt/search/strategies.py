@@ -183,10 +183,41 @@ def evaluate_path(path, scene: Scene, *, offsets: OffsetModel | None = None,
                   t_max_s: float = 60.0, target_fraction: float = 0.999,
                   resolution_m: float | None = None, dt_s: float | None = None,
                   bracket: bool = True, bound: LowerBound | None = None,
-                  keep_field: bool = False) -> StrategyFigures:
+                  keep_field: bool = False, rtol: float | None = None, atol_s: float = 0.0,
+                  max_cells: int = 4_000_000) -> StrategyFigures:
     """Mean, median, P95 and time to cover ``target_fraction`` of the engagement time
     (see the module docstring), each with its bracket (``bracket=False``: the
-    estimate in all three places, a third of the work)."""
+    estimate in all three places, a third of the work).
+
+    With ``rtol`` (and ``atol_s``) and a bracket, the cell side is halved until the
+    median, P95 and coverage brackets are each within max(atol_s, rtol × midpoint) or
+    the next grid would pass ``max_cells`` cells (the figures' ``resolution_m`` says
+    where it stopped). The refinement here is uniform; the adaptive one is
+    :func:`~pegvib_opt.search.coverage.coverage_time`'s."""
+    if rtol is not None and bracket:
+        from ._partition import precise
+
+        rt, at = _v.nonnegative("rtol", rtol), _v.nonnegative("atol_s", atol_s)
+        res = resolution_m if resolution_m is not None else min(
+            scene.tolerance.tx_m, scene.tolerance.ty_m) / 40.0
+        kw = dict(offsets=offsets, t_max_s=t_max_s, target_fraction=target_fraction,
+                  dt_s=dt_s, bound=bound, keep_field=keep_field)
+        while True:
+            fig = _evaluate_once(path, scene, resolution_m=res, bracket=True, **kw)
+            if all(precise(b.lower, b.upper, rt, at)
+                   for b in (fig.median, fig.p95, fig.coverage)):
+                return fig
+            cells = scene.uncertainty.width_m * scene.uncertainty.height_m / (res / 2) ** 2
+            if cells > max_cells:
+                return fig
+            res /= 2.0
+    return _evaluate_once(path, scene, offsets=offsets, t_max_s=t_max_s,
+                          target_fraction=target_fraction, resolution_m=resolution_m,
+                          dt_s=dt_s, bracket=bracket, bound=bound, keep_field=keep_field)
+
+
+def _evaluate_once(path, scene: Scene, *, offsets, t_max_s, target_fraction, resolution_m,
+                   dt_s, bracket, bound, keep_field) -> StrategyFigures:
     off = offsets or OffsetModel()
     q = _v.in_range("target_fraction", target_fraction, 0.0, 1.0, lo_open=True)
     t_max = _v.positive("t_max_s", t_max_s)
@@ -247,7 +278,7 @@ class StrategyObjective:
                  second: str | None = None, offsets: OffsetModel | None = None,
                  t_max_s: float = 60.0, target_fraction: float = 0.999,
                  resolution_m: float | None = None, fixed: Mapping[str, Any] | None = None,
-                 space=None) -> None:
+                 space=None, rtol: float | None = None, atol_s: float = 0.0) -> None:
         if family not in FAMILIES:
             raise ParameterError(f"family must be one of {sorted(FAMILIES)} (got {family!r})")
         if objective not in OBJECTIVES:
@@ -262,6 +293,7 @@ class StrategyObjective:
         self.t_max_s = _v.positive("t_max_s", t_max_s)
         self.q = target_fraction
         self.resolution_m = resolution_m
+        self.rtol, self.atol_s = rtol, atol_s  # precision of the bracketed evaluations
         self.fixed = dict(fixed or {})
         specs = space if space is not None else FAMILIES[family].space(scene)
         self.space = [s for s in specs if s.name not in self.fixed]
@@ -281,7 +313,8 @@ class StrategyObjective:
                                              target_fraction=self.q, from_rest=rest)
         fig = evaluate_path(path, self.scene, offsets=self.offsets, t_max_s=self.t_max_s,
                             target_fraction=self.q, resolution_m=self.resolution_m,
-                            bracket=bracket, bound=self._bounds[rest])
+                            bracket=bracket, bound=self._bounds[rest], rtol=self.rtol,
+                            atol_s=self.atol_s)
         return path, fig
 
     def __call__(self, trial):

@@ -47,6 +47,7 @@ class Settings:
     res: float
     safety: float
     n_jobs: int
+    rtol: float = 0.01
 
     @property
     def tol(self):
@@ -104,4 +105,4 @@ def settings(raw: Mapping[str, Any], out: Path, progress: bool) -> Settings:
         reading=PaperReading(sw["layout"], sw["boundary"]), q=sw["target_fraction"],
         res=parts.tolerance_box().tx_m / _v.positive("sweep.resolution_div",
                                                      sw["resolution_div"]),
-        safety=sw["safety_factor"], n_jobs=int(cfg["run"]["n_jobs"]))
+        safety=sw["safety_factor"], n_jobs=int(cfg["run"]["n_jobs"]), rtol=sw["rtol"])

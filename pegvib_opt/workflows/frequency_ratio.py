@@ -30,7 +30,7 @@ from .._figures import draw_figure, legend_outside, new_figure
 from .._tables import blank_non_finite, write_csv
 from ..provenance import Provenance, write_provenance
 from ..search import analysis as an
-from ..search.coverage import engagement_times
+from ..search.coverage import engagement_time_stats, engagement_times
 from ..search.frequency_search import grid_sweep_times
 from ..search.optuna_background import Background, start_k_theta_studies
 from ..search.optuna_search import optimise_k_theta_many, trial_values
@@ -94,7 +94,7 @@ def _section_examples(s: Settings) -> pd.DataFrame:
         base = {"example": label, **s.columns(prob), "k": k, "theta_deg": math.degrees(th)}
         rows += [{**base, **r} for r in an.example_readings(
             prob, s.tol, k, th, t_max_s=s.t_max, resolution_m=s.res,
-            exact_safety_factor=ex["exact_safety_factor"])]
+            exact_safety_factor=ex["exact_safety_factor"], rtol=s.rtol)]
     df = pd.DataFrame(rows)
     csv = blank_non_finite(df, "sweep_time_s", "covered")
     csv = blank_non_finite(csv, "time_lower_s", "time_lower_covered")
@@ -221,15 +221,23 @@ def _section_engagement(s: Settings, maps: Mapping[str, KThetaMap]) -> pd.DataFr
     rows, curves = [], []
     for label, k, th_deg in cases:
         path = prob.path(float(k), math.radians(th_deg))
-        f, st = engagement_times(path, s.tol, prob.uncertainty, t_max_s=s.t_max,
-                                 resolution_m=s.res)
+        f, _ = engagement_times(path, s.tol, prob.uncertainty, t_max_s=s.t_max,
+                                resolution_m=s.res)  # the uniform field, for the CDF
+        # the statistics with their brackets refined to the precision
+        st = engagement_time_stats(path, s.tol, prob.uncertainty, t_max_s=s.t_max,
+                                   resolution_m=s.res, rtol=s.rtol)
         curves.append((f, label))
         rows.append({**s.columns(prob), "case": label, "k": k, "theta_deg": th_deg,
-                         "criterion": "first hit", "reading": "uniform offset over U",
-                         "mean_s": st.mean_s, "median_s": st.median_s, "p95_s": st.p95_s,
-                         "worst_lower_s": st.worst_lower_s, "worst_upper_s": st.worst_upper_s,
-                         "worst_reason": st.worst_reason,
-                         "fraction_engaged": st.fraction_engaged, "n_points": st.n_points})
+                     "criterion": "first hit", "reading": "uniform offset over U",
+                     "mean_s": st.mean_s, "mean_engaged_s": st.mean_engaged_s,
+                     "median_s": st.median_s, "median_lower_s": st.median_lower_s,
+                     "median_upper_s": st.median_upper_s, "p95_s": st.p95_s,
+                     "p95_lower_s": st.p95_lower_s, "p95_upper_s": st.p95_upper_s,
+                     "worst_lower_s": st.worst_lower_s, "worst_upper_s": st.worst_upper_s,
+                     "worst_reason": st.worst_reason,
+                     "fraction_engaged": st.fraction_engaged, "n_points": st.n_points,
+                     "rtol": s.rtol, "precision_met": st.precision_met,
+                     "stop_reason": st.stop_reason})
 
     def draw():
         fig, ax = new_figure(width="one", aspect=0.95)
@@ -243,7 +251,8 @@ def _section_engagement(s: Settings, maps: Mapping[str, KThetaMap]) -> pd.DataFr
     draw_figure(s.out, "engagement_time_cdf", (cases, prob, s.res, s.t_max), draw)
     df = pd.DataFrame(rows)
     csv = df
-    for q in ("mean", "median", "p95", "worst_lower", "worst_upper"):
+    for q in ("mean", "mean_engaged", "median", "median_lower", "median_upper", "p95",
+              "p95_lower", "p95_upper", "worst_lower", "worst_upper"):
         csv = blank_non_finite(csv, f"{q}_s", f"{q}_covered")
     write_csv(csv, s.out, "engagement_time")
     return df

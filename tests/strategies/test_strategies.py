@@ -42,7 +42,7 @@ def test_lissajous_coverage_bracket_is_the_coverage_modules():
     # safety factor 1.05: away from the Eq 3.3 tie, where rounding decides the edge cells
     p = LissajousDesign(1.1, 0.0, 4.0, safety_factor=1.05).build(SC)
     fig = evaluate_path(p, SC, target_fraction=0.999, t_max_s=30.0)
-    ref = coverage_time(p.path, T, U, t_max_s=30.0, target_fraction=0.999)
+    ref = coverage_time(p.path, T, U, t_max_s=30.0, target_fraction=0.999, rtol=None)
     assert fig.coverage.estimate == pytest.approx(ref.estimate_s, rel=1e-12)
     assert fig.coverage.upper == pytest.approx(ref.time_s, rel=1e-9)
     assert fig.coverage.lower == pytest.approx(ref.time_lower_s, rel=1e-9)
