@@ -12,7 +12,7 @@ import lazy_loader as _lazy
 __getattr__, __dir__, __all__ = _lazy.attach(
     __name__,
     submod_attrs={
-        "analysis": ["MapBest", "RobustKStudy", "best_by_side", "best_point", "best_theta_at_best_k", "closure_time", "mirror_symmetry", "near_optimal_k", "nearest_repeat", "robust_k_study", "trials_to_within"],
+        "analysis": ["MapBest", "QUANTUM_REL", "RobustKStudy", "TieSet", "best_by_side", "best_point", "best_theta_at_best_k", "closure_time", "mirror_symmetry", "near_optimal_k", "nearest_repeat", "robust_k_study", "tie_set", "tie_sets_by_side", "trials_to_within"],
         "coverage": ["CoverageResult", "EngagementTimeStats", "coverage_time", "engagement_time_stats", "engagement_times", "first_hit_times", "summarise_engagement_times"],
         "frequency_search": ["RobustK", "SweepProblem", "grid_sweep_times", "robust_k", "uncertainty_for_ratio"],
         "optuna_search": ["KThetaOptimum", "SweepTimeObjective", "optimise_k_theta"],

@@ -20,6 +20,10 @@ from .frequency_search import RobustK, robust_k
 
 __all__ = [
     "MapBest",
+    "TieSet",
+    "QUANTUM_REL",
+    "tie_set",
+    "tie_sets_by_side",
     "RobustKStudy",
     "best_point",
     "best_by_side",
@@ -75,6 +79,104 @@ def best_point(k, theta_deg, times) -> MapBest | None:
     if ij is None:
         return None
     return MapBest(k[ij[0]], th[ij[1]], t[ij])
+
+
+#: relative tolerance of a tie under the paper criterion: its sweep times are crossing
+#: times of x = A sin ωt with the lines, the same for every k and θ, so two cells either
+#: share one exactly or differ by a whole crossing interval; 1e-9 only absorbs rounding
+QUANTUM_REL = 1e-9
+
+
+@dataclass(frozen=True)
+class TieSet:
+    """Every grid point whose time is within the tolerance of the map's minimum: a "best"
+    over a quantised map is a set, not a point. ``k``/``theta_deg``/``times_s`` list the
+    members (C order of the map); ``tolerance_s`` is the absolute tolerance used,
+    ``rule`` says how it was chosen."""
+
+    time_s: float
+    tolerance_s: float
+    rule: str
+    k: np.ndarray
+    theta_deg: np.ndarray
+    times_s: np.ndarray
+
+    @property
+    def count(self) -> int:
+        return int(self.k.size)
+
+    @property
+    def k_range(self) -> tuple[float, float]:
+        return float(self.k.min()), float(self.k.max())
+
+    @property
+    def theta_range_deg(self) -> tuple[float, float]:
+        return float(self.theta_deg.min()), float(self.theta_deg.max())
+
+    @property
+    def k_values(self) -> np.ndarray:
+        return np.unique(self.k)
+
+    def contains(self, k: float | None = None, theta_deg: float | None = None, *,
+                 atol: float = 1e-9) -> bool:
+        """Whether a member has this k (and/or θ), to ``atol``."""
+        sel = np.ones(self.count, dtype=bool)
+        if k is not None:
+            sel &= np.abs(self.k - k) <= atol
+        if theta_deg is not None:
+            sel &= np.abs(self.theta_deg - theta_deg) <= atol
+        return bool(sel.any())
+
+    def share_in_k_range(self, lo: float, hi: float) -> float:
+        """Fraction of the members with k in [lo, hi]."""
+        return float(np.mean((self.k >= lo - 1e-9) & (self.k <= hi + 1e-9)))
+
+    def describe(self, nd: int = 3) -> str:
+        """"N tied at T s (rule): k a–b, θ c–d°" in words."""
+        (k0, k1), (t0, t1) = self.k_range, self.theta_range_deg
+        return (f"{self.count} grid point{'s' if self.count > 1 else ''} tied at "
+                f"{self.time_s:.2f} s ({self.rule}): k {k0:.{nd}f}–{k1:.{nd}f}, "
+                f"θ {t0:g}–{t1:g}°")
+
+
+def tie_set(k, theta_deg, times, *, rel_tol: float = QUANTUM_REL,
+            abs_tol_s: float = 0.0) -> TieSet | None:
+    """The points of the map ``times[i_k, i_θ]`` within max(``abs_tol_s``, ``rel_tol`` ×
+    minimum) of its minimum; None when no cell is covered. The default is the paper
+    criterion's quantum (:data:`QUANTUM_REL`, exact ties to rounding); for a map of
+    estimates give their precision (e.g. ``rel_tol=0.01`` for 1 % brackets)."""
+    k = np.asarray(k, dtype=float).ravel()
+    th = np.asarray(theta_deg, dtype=float).ravel()
+    t = _times_2d(times, k, th)
+    rt = _v.nonnegative("rel_tol", rel_tol)
+    at = _v.nonnegative("abs_tol_s", abs_tol_s)
+    fin = np.isfinite(t)
+    if not fin.any():
+        return None
+    best = float(t[fin].min())
+    tol = max(at, rt * abs(best))
+    ii, jj = np.nonzero(fin & (t <= best + tol))
+    rule = (f"within {rt:g} of the minimum" if rt >= at / max(abs(best), 1e-300)
+            else f"within {at:g} s of the minimum")
+    if rt == QUANTUM_REL and at == 0.0:
+        rule = "exact ties of the criterion's quantised times"
+    return TieSet(best, tol, rule, k[ii], th[jj], t[ii, jj])
+
+
+def tie_sets_by_side(k, theta_deg, times, *, pivot: float = 1.0,
+                     **tol) -> dict[str, TieSet]:
+    """:func:`tie_set` among k < ``pivot`` (``"lt"``) and among k > ``pivot`` (``"gt"``);
+    a side with no covered cell is absent."""
+    k = np.asarray(k, dtype=float).ravel()
+    th = np.asarray(theta_deg, dtype=float).ravel()
+    t = _times_2d(times, k, th)
+    out: dict[str, TieSet] = {}
+    for key, sel in (("gt", k > pivot), ("lt", k < pivot)):
+        if sel.any():
+            ts = tie_set(k[sel], th, t[sel], **tol)
+            if ts is not None:
+                out[key] = ts
+    return out
 
 
 def best_by_side(k, theta_deg, times, *, pivot: float = 1.0) -> dict[str, MapBest]:
@@ -227,16 +329,19 @@ def trials_to_within(values: Sequence[float], reference: float, *,
 def optuna_vs_grid(opt, k, theta_deg, grid, values: Sequence[float]) -> dict:
     """Optuna's best (``opt``, a :class:`~pegvib_opt.search.optuna_search.KThetaOptimum`
     whose completed trials gave ``values``) against the best of the dense grid ``grid``
-    over ``k`` × ``theta_deg``: both points, the relative gap and the trials needed to
+    over ``k`` × ``theta_deg``: both points (the grid's first in C order, and how many
+    grid points tie with it, ``grid_tie_count``), the relative gap and the trials needed to
     come within 1 % of the grid's best (None: never). One table row; grid fields are
     NaN (time ``inf``) when no grid point is covered."""
     gb = best_point(k, theta_deg, grid)
+    ties = tie_set(k, theta_deg, grid)
     g_best = gb.time_s if gb else math.inf
     return {
         "n_trials": opt.n_trials, "optuna_k": opt.k,
         "optuna_theta_deg": math.degrees(opt.theta_rad), "optuna_time_s": opt.time_s,
         "grid_k": gb.k if gb else math.nan, "grid_theta_deg": gb.theta_deg if gb else math.nan,
         "grid_time_s": g_best, "grid_evaluations": int(np.size(grid)),
+        "grid_tie_count": ties.count if ties else 0,
         "optuna_minus_grid_rel": (opt.time_s - g_best) / g_best if gb else math.nan,
         "trials_to_within_1pct": trials_to_within(values, g_best, rel=0.01),
     }

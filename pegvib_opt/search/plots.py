@@ -49,18 +49,23 @@ def _title(ax, title: str) -> None:
 
 
 def plot_kt_map(k, theta_deg, times_s, *, t_max_s: float, ax, title: str = "",
-                mark_best: bool = True):
+                mark_best: bool = True, tie_rel_tol: float | None = None):
     """Sweep time (s) over k × θ, log colour scale; cells not covered within ``t_max_s``
-    in the "not covered" colour; the best cell starred. Legend below the axes."""
+    in the "not covered" colour; every cell of the tie set at the minimum marked (the
+    criterion's exact ties, or within ``tie_rel_tol`` of the minimum: see
+    :func:`~pegvib_opt.search.analysis.tie_set`), not one arbitrary best. Legend below
+    the axes."""
+    from .analysis import QUANTUM_REL, tie_set
+
     handles = _time_mesh(ax, k, theta_deg, times_s, t_max_s)
-    if mark_best and np.isfinite(np.asarray(times_s)).any():
-        arr = np.asarray(times_s, dtype=float)
-        i, j = np.unravel_index(np.nanargmin(np.where(np.isinf(arr), np.nan, arr)), arr.shape)
-        (star,) = ax.plot(k[i], theta_deg[j], ls="none", marker="*", color="white", ms=9,
-                          mec="black", mew=0.6,
-                          label=f"best: k = {k[i]:.3f}, θ = {theta_deg[j]:.0f}°, "
-                                f"{arr[i, j]:.2f} s")
-        handles = [star, *handles]
+    ts = tie_set(k, theta_deg, times_s,
+                 rel_tol=QUANTUM_REL if tie_rel_tol is None else tie_rel_tol) \
+        if mark_best else None
+    if ts is not None:
+        (mark,) = ax.plot(ts.k, ts.theta_deg, ls="none", marker="*" if ts.count == 1 else "o",
+                          color="white", ms=9 if ts.count == 1 else 3.5, mec="black", mew=0.6,
+                          label=_tie_label(ts))
+        handles = [mark, *handles]
     if handles:
         legend_outside(ax, where="below", handles=handles, ncols=1)
     ax.set_xlabel("frequency ratio k")
@@ -68,6 +73,13 @@ def plot_kt_map(k, theta_deg, times_s, *, t_max_s: float, ax, title: str = "",
     ax.grid(False)
     _title(ax, title)
     return ax
+
+
+def _tie_label(ts) -> str:
+    (k0, k1), (t0, t1) = ts.k_range, ts.theta_range_deg
+    n = f"{ts.count} tied points" if ts.count > 1 else "1 point"
+    return (f"best: {n} at {ts.time_s:.2f} s\n"
+            f"k {k0:.3f}–{k1:.3f}, θ {t0:g}–{t1:g}°")
 
 
 def plot_ratio_map(k, ratios, times_s, *, t_max_s: float, ax, title: str = ""):

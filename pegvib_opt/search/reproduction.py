@@ -21,12 +21,14 @@ from ..claims import ClaimsTable
 from ..geometry import PegHole
 from .analysis import (
     RobustKStudy,
-    best_by_side,
+    TieSet,
     best_point,
     best_theta_at_best_k,
     mirror_symmetry,
     near_optimal_k,
     nearest_repeat,
+    tie_set,
+    tie_sets_by_side,
 )
 from .vibration import frequency_limits
 
@@ -132,81 +134,106 @@ def _fig3_8_rows(t: ClaimsTable, m: KThetaMap) -> None:
                   reason="θ → 180° − θ is the time-reversed, mirrored path, so only "
                          "approximate symmetry is expected; k → 2 − k has no exact symmetry "
                          "either")
-    b = best_point(m.k, m.theta_deg, m.times)
-    if b is not None:
-        t.restated("Fig 3.8 best point of the wide map", kind="reference",
+    ts = tie_set(m.k, m.theta_deg, m.times)
+    if ts is not None:
+        t.restated("Fig 3.8 best points of the wide map (tie set)", kind="reference",
                    paper="(not stated)",
-                   ours=f"k = {b.k:.3f}, θ = {b.theta_deg:g}°, {b.time_s:.2f} s",
-                   our_value=b.time_s, unit="s", reason="the paper states no number for this")
+                   ours=f"{ts.describe()}; the paper's choice k = 1.1, θ = 0° "
+                        f"{'is' if ts.contains(1.1, 0.0) else 'is not'} among them",
+                   our_value=ts.time_s, unit="s",
+                   reason="the paper states no number for this; every point at the "
+                          "minimum is listed, since the criterion's times are quantised")
 
 
 _RANGES = {"lt": (0.805, 0.82), "gt": (1.18, 1.195)}
+_TIE_WORDS = ("judged on the tie set (every grid point at the minimum), not on one "
+              "arbitrary best")
 
 
-def _best_k_rows(t: ClaimsTable, maps: Mapping[str, KThetaMap]) -> None:
+def _range_verdict(sides: Mapping[str, TieSet], keys) -> tuple[str, list[str]]:
+    """holds: every tied best of every side lies in the paper's range for that side;
+    partly: some side's tie set meets its range; contradicted: none does."""
+    parts, inside, meet = [], 0, 0
+    for key in keys:
+        ts = sides[key]
+        lo, hi = _RANGES[key]
+        share = ts.share_in_k_range(lo, hi)
+        inside += share == 1.0
+        meet += share > 0.0
+        parts.append(f"k {'<' if key == 'lt' else '>'} 1: {ts.describe()}; "
+                     f"{share:.0%} of them in {lo:g}–{hi:g}")
+    verdict = ("holds" if inside == len(keys) else "partly" if meet else "contradicted")
+    return verdict, parts
+
+
+def _best_k_rows(t: ClaimsTable, maps: Mapping[str, KThetaMap], cov_rel_tol: float) -> None:
     for name, paper_range in (("fig3_9", "0.805–0.82 or 1.18–1.195"),
                               ("fig3_10", "1.18–1.195")):
         m = maps.get(name)
         if m is None or best_point(m.k, m.theta_deg, m.times) is None:
             continue
-        sides = best_by_side(m.k, m.theta_deg, m.times)
-        parts, ok = [], True
-        for key in ("lt", "gt"):
-            if key in sides:
-                s = sides[key]
-                parts.append(f"k {'<' if key == 'lt' else '>'} 1: k = {s.k:.3f}, "
-                             f"θ = {s.theta_deg:g}°, {s.time_s:.2f} s")
-                lo, hi = _RANGES[key]
-                ok &= lo - 1e-9 <= s.k <= hi + 1e-9
+        sides = tie_sets_by_side(m.k, m.theta_deg, m.times)
+        keys = [key for key in ("lt", "gt") if key in sides]
+        verdict, parts = _range_verdict(sides, keys)
         lo_k, hi_k = near_optimal_k(m.k, m.times)
         t.qualitative(f"Fig {name[3:].replace('_', '.')}: best k", paper=paper_range,
                       ours="; ".join(parts) + f"; k within 2 % of best: {lo_k:.3f}–{hi_k:.3f}",
-                      verdict=_holds(ok), our_value=sides["gt"].k if "gt" in sides else None,
-                      reason="best over the map's (k, θ) grid with the paper criterion")
+                      verdict=verdict,
+                      our_value=float(sides["gt"].k[0]) if "gt" in sides else None,
+                      reason="best over the map's (k, θ) grid with the paper criterion, "
+                             + _TIE_WORDS)
     m = maps.get("fig3_10")
-    if m is not None and best_point(m.k, m.theta_deg, m.times) is not None:
-        b, at0 = best_theta_at_best_k(m.k, m.theta_deg, m.times)
+    ts = None if m is None else tie_set(m.k, m.theta_deg, m.times)
+    if ts is not None:
+        th0 = float(m.theta_deg[0])
+        at0 = np.abs(ts.theta_deg - th0) <= 1e-9
+        k0 = ts.k[at0]
+        first, _ = best_theta_at_best_k(m.k, m.theta_deg, m.times)
+        ours = (f"{ts.describe()}; {int(at0.sum())} of them at θ = {th0:g}°"
+                + (f" (k {k0.min():.3f}–{k0.max():.3f})" if at0.any() else "")
+                + f"; the first in grid order, k = {first.k:.3f}, has θ = {first.theta_deg:g}°")
         t.qualitative("Fig 3.10: θ = 0 gives the smallest sweep time at the best k",
-                      paper="θ = 0",
-                      ours=f"at k = {b.k:.3f}: best θ = {b.theta_deg:g}° ({b.time_s:.2f} s), "
-                           f"θ = 0: {_fmt(at0, 's', 2)}",
-                      verdict=_holds(at0 <= b.time_s * 1.001), paper_value=0.0,
-                      our_value=b.theta_deg, unit="deg", reason="same map")
+                      paper="θ = 0", ours=ours, verdict=_holds(bool(at0.any())),
+                      paper_value=0.0, our_value=float(k0.min()) if at0.any() else None,
+                      unit="", reason="same map; " + _TIE_WORDS + ": θ = 0 holds when some "
+                                      "tied best has θ = 0 (our_value: its smallest k)")
     m = maps.get("fig3_10_coverage")
-    b = None if m is None else best_point(m.k, m.theta_deg, m.times)
-    if b is not None:
+    ts = None if m is None else tie_set(m.k, m.theta_deg, m.times, rel_tol=cov_rel_tol)
+    if ts is not None:
         lo_k, hi_k = near_optimal_k(m.k, m.times)
+        verdict, parts = _range_verdict({"gt": ts}, ["gt"])
         t.qualitative(
             "Fig 3.10 region under the exact criterion (99.9 % of U covered): best k",
             paper="1.18–1.195",
-            ours=f"k = {b.k:.3f}, θ = {b.theta_deg:g}°, {b.time_s:.2f} s; k within 2 % of "
-                 f"best: {lo_k:.3f}–{hi_k:.3f}",
-            verdict=_holds(1.18 - 1e-9 <= b.k <= 1.195 + 1e-9), our_value=b.k,
+            ours=parts[0].split(": ", 1)[1] + f"; k within 2 % of best: {lo_k:.3f}–{hi_k:.3f}",
+            verdict=verdict, our_value=float(ts.k[0]),
             reason="same k range as Fig 3.10 with our exact coverage criterion instead of "
-                   "Section 3.5's")
+                   f"Section 3.5's; its map values are estimates, so ties are taken within "
+                   f"{cov_rel_tol:g} of the minimum; " + _TIE_WORDS)
 
 
 def _example2_row(t: ClaimsTable, maps: Mapping[str, KThetaMap]) -> None:
     m = maps.get("fig3_11")
     if m is None or best_point(m.k, m.theta_deg, m.times) is None:
         return
-    sides = best_by_side(m.k, m.theta_deg, m.times)
-    parts = [f"k = {sides[key].k:.3f} (θ = {sides[key].theta_deg:g}°, {sides[key].time_s:.2f} s)"
+    sides = tie_sets_by_side(m.k, m.theta_deg, m.times)
+    parts = [f"k {'<' if key == 'lt' else '>'} 1: {sides[key].describe()}"
              for key in ("lt", "gt") if key in sides]
     w2 = near_optimal_k(m.k, m.times)
     m1 = maps.get("fig3_9")
     w1 = near_optimal_k(m1.k, m1.times) if m1 is not None else (math.nan, math.nan)
     wider = (w2[1] - w2[0]) > (w1[1] - w1[0])
-    near = any(abs(sides[key].k - v) <= 0.01 for key, v in (("lt", 0.81), ("gt", 1.19))
-               if key in sides)
+    near = any(bool(np.any(np.abs(sides[key].k - v) <= 0.01))
+               for key, v in (("lt", 0.81), ("gt", 1.19)) if key in sides)
     t.qualitative(
         "Example 2 (U = 4.59 mm): optimum k about 0.810 and 1.19, wider best range",
         paper="0.810 and 1.19; range wider than Example 1",
         ours="; ".join(parts) + f"; 2 % range {w2[0]:.3f}–{w2[1]:.3f} vs Example 1 "
              f"{w1[0]:.3f}–{w1[1]:.3f}",
         verdict=_holds(wider and near), paper_value=1.19,
-        our_value=sides["gt"].k if "gt" in sides else None,
-        reason="same k range and grid as the Fig 3.9 analogue")
+        our_value=float(sides["gt"].k[0]) if "gt" in sides else None,
+        reason="same k range and grid as the Fig 3.9 analogue; 'about' = some tied best "
+               "within 0.01 of 0.810 or 1.19; " + _TIE_WORDS)
 
 
 def _robust_row(t: ClaimsTable, robust: RobustKStudy) -> None:
@@ -253,6 +280,7 @@ def reproduction_table(
     maps: Mapping[str, KThetaMap],
     robust: RobustKStudy | None = None,
     paths: pd.DataFrame | None = None,
+    coverage_tie_rel_tol: float = 0.01,
 ) -> pd.DataFrame:
     """The reproduction table (:data:`pegvib_opt.claims.COLUMNS`).
 
@@ -261,13 +289,17 @@ def reproduction_table(
     (``fig3_8`` … ``fig3_11``, ``fig3_10_coverage``; absent ones skip their rows);
     ``robust``: the Fig 3.12 robust-k study; ``paths``: the Fig 3.13 table (k,
     repeat_time_s, covered). ``reading_label`` names the default reading of Section 3.5.
+    Rows about a best k or θ judge the paper's claim on the tie set of the map (every
+    grid point at its minimum: exact ties of the quantised paper criterion; within
+    ``coverage_tie_rel_tol`` of the minimum for the coverage map, whose values are
+    estimates).
     """
     t = ClaimsTable()
     _inputs_rows(t, parts, examples)
     _example1_row(t, examples, reading_label)
     if "fig3_8" in maps:
         _fig3_8_rows(t, maps["fig3_8"])
-    _best_k_rows(t, maps)
+    _best_k_rows(t, maps, coverage_tie_rel_tol)
     _example2_row(t, maps)
     if robust is not None:
         _robust_row(t, robust)

@@ -75,12 +75,16 @@ def _section_maps(s: Settings, memory) -> dict[str, KThetaMap]:
         title = (f"{_MAP_TITLES.get(name, name)}\nU = ±{spec['half_mm']:g} mm, "
                  f"ω = {s.omega:g} rad/s, {crit}")
 
-        def draw(k=k, th=th, times=times, title=title):
+        # ties: exact under the paper criterion, within the precision for coverage estimates
+        tie_tol = s.rtol if prob.criterion == "coverage" else None
+
+        def draw(k=k, th=th, times=times, title=title, tie_tol=tie_tol):
             fig, ax = new_figure(width="one", aspect=1.15)
-            plot_kt_map(k, th, times, t_max_s=s.t_max, ax=ax, title=title)
+            plot_kt_map(k, th, times, t_max_s=s.t_max, ax=ax, title=title,
+                        tie_rel_tol=tie_tol)
             return fig
 
-        draw_figure(s.out, name, (k, th, times, prob, spec), draw)
+        draw_figure(s.out, name, (k, th, times, prob, spec, tie_tol), draw)
         maps[name] = KThetaMap(k, th, times)
     return maps
 
@@ -215,9 +219,10 @@ def _section_engagement(s: Settings, maps: Mapping[str, KThetaMap]) -> pd.DataFr
     cases = [("k = 1.1, θ = 0° (the paper's choice)", 1.1, 0.0)]
     m = maps.get("fig3_10")
     best = None if m is None else an.best_point(m.k, m.theta_deg, m.times)
+    ties = None if m is None else an.tie_set(m.k, m.theta_deg, m.times)
     if best is not None:
-        cases.append((f"k = {best.k:.3f}, θ = {best.theta_deg:g}° (best of Fig 3.10)", best.k,
-                      best.theta_deg))
+        cases.append((f"k = {best.k:.3f}, θ = {best.theta_deg:g}° (first of the "
+                       f"{ties.count} tied best of Fig 3.10)", best.k, best.theta_deg))
     rows, curves = [], []
     for label, k, th_deg in cases:
         path = prob.path(float(k), math.radians(th_deg))
@@ -285,7 +290,8 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
         if background is not None:
             background.cancel()
     repro = reproduction_table(parts=s.parts, reading_label=s.reading.label, examples=examples,
-                               maps=maps, robust=robust, paths=paths)
+                               maps=maps, robust=robust, paths=paths,
+                               coverage_tie_rel_tol=s.rtol)
     write_csv(repro, out, "reproduction", markdown=True)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("frequency_ratio", s.cfg, seeds=seeds,

@@ -120,3 +120,56 @@ def test_optuna_vs_grid_compares_with_the_grid_best():
     assert row["trials_to_within_1pct"] == 3 and row["grid_evaluations"] == 6
     none = optuna_vs_grid(opt, k, th, np.full((3, 2), np.inf), [5.0])
     assert none["grid_time_s"] == np.inf and none["trials_to_within_1pct"] is None
+
+
+def test_tie_set_lists_every_point_at_the_minimum():
+    from pegvib_opt.search.analysis import tie_set, tie_sets_by_side
+
+    k = np.array([0.8, 0.9, 1.1, 1.2])
+    th = np.array([0.0, 10.0, 20.0])
+    t = np.array([[6.0, 5.0, 5.0], [INF, 7.0, 7.0], [5.0, 9.0, 5.0 + 1e-12], [5.05, 8.0, 8.0]])
+    ts = tie_set(k, th, t)
+    assert ts.count == 4 and ts.time_s == 5.0
+    assert ts.k_range == (0.8, 1.1) and ts.theta_range_deg == (0.0, 20.0)
+    assert ts.contains(1.1, 0.0) and not ts.contains(0.9) and ts.contains(theta_deg=10.0)
+    assert ts.share_in_k_range(1.0, 1.5) == pytest.approx(2 / 4)
+    # a stated tolerance widens it: 5.05 is within 1 % of 5
+    assert tie_set(k, th, t, rel_tol=0.01).count == 5
+    assert tie_set(k, th, t, abs_tol_s=0.1).contains(1.2, 0.0)
+    assert tie_set(k, th, np.full((4, 3), INF)) is None
+    sides = tie_sets_by_side(k, th, t)
+    assert sides["lt"].count == 2 and sides["gt"].count == 2
+    assert "4 grid points tied at 5.00 s" in ts.describe()
+
+
+def test_best_k_rows_judge_on_the_tie_set():
+    """θ = 0 ties at the minimum only at the second-best-in-grid-order k: the claim holds
+    (one arbitrary best, the first in C order, would have said contradicted)."""
+    import pandas as pd
+
+    from pegvib_opt.claims import ClaimsTable
+    from pegvib_opt.search.reproduction import KThetaMap, _best_k_rows
+
+    k = np.array([1.10, 1.12, 1.13, 1.185, 1.19])
+    th = np.array([0.0, 9.0])
+    t = np.array([[7.0, 6.0], [5.9, 5.11], [5.11, 5.11], [6.0, 6.0], [6.0, 6.0]])
+    tab = ClaimsTable()
+    _best_k_rows(tab, {"fig3_10": KThetaMap(k, th, t)}, 0.01)
+    df = pd.DataFrame(tab.rows).set_index("claim")
+    row = df.loc["Fig 3.10: θ = 0 gives the smallest sweep time at the best k"]
+    assert row.verdict == "holds" and "tie set" in row.reason
+    assert row.our_value == 1.13
+    assert df.loc["Fig 3.10: best k"].verdict == "contradicted"  # no tie in 1.18-1.195
+    t2 = t.copy()
+    t2[3, 1] = 5.11  # one tie inside the paper's range, two outside: partly
+    tab = ClaimsTable()
+    _best_k_rows(tab, {"fig3_10": KThetaMap(k, th, t2)}, 0.01)
+    assert pd.DataFrame(tab.rows).set_index("claim").loc["Fig 3.10: best k"].verdict == "partly"
+    t3 = np.full_like(t, 9.0)
+    t3[3, 0] = t3[4, 1] = 5.0
+    tab = ClaimsTable()
+    _best_k_rows(tab, {"fig3_10": KThetaMap(k, th, t3)}, 0.01)
+    rows = pd.DataFrame(tab.rows).set_index("claim")
+    assert rows.loc["Fig 3.10: best k"].verdict == "holds"
+    assert rows.loc["Fig 3.10: θ = 0 gives the smallest sweep time at the best k"].verdict \
+        == "holds"
