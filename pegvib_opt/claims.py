@@ -3,7 +3,7 @@
 A row compares one statement of the paper with what this project finds. Every
 table has the same columns, in this order:
 
-``claim, paper, ours, verdict, rule, reason, paper_value, our_value, unit``
+``claim, paper, ours, verdict, rule, reason, paper_value, our_value, unit, sensitivity``
 
 - ``paper`` / ``ours``: the two sides as text, as a reader would quote them;
 - ``verdict``: one word of :data:`VERDICTS`;
@@ -14,6 +14,13 @@ table has the same columns, in this order:
   number (empty otherwise), so a script can compute with the table instead of
   parsing ``paper``/``ours``. An uncovered or undefined value is an empty cell;
   ``ours`` says why.
+- ``sensitivity``: for a row that rests on a numerical setting nobody chose on purpose
+  (grid step, cell resolution, trials, time step), the setting and our value there, and
+  the value and verdict at the next finer setting (half the step, or the next finer
+  resolution); :func:`with_sensitivity` fills it from the same table built at the finer
+  setting. A verdict that differs between the two is replaced by ``unstable`` (the two
+  verdicts in ``reason``): it is neither reproduced nor contradicted until the setting
+  stops mattering. Rows with no such setting (inputs, closed forms) say so.
 
 Rules (named, so a reader can check each verdict):
 
@@ -43,6 +50,8 @@ import pandas as pd
 
 __all__ = [
     "COLUMNS",
+    "NO_SETTING",
+    "with_sensitivity",
     "VERDICTS",
     "Rule",
     "ClaimsTable",
@@ -51,10 +60,13 @@ __all__ = [
 ]
 
 COLUMNS = ("claim", "paper", "ours", "verdict", "rule", "reason",
-           "paper_value", "our_value", "unit")
+           "paper_value", "our_value", "unit", "sensitivity")
 
 VERDICTS = ("reproduced", "close", "differs", "holds", "partly", "contradicted",
-            "input", "model", "calibrated", "reference", "n/a")
+            "input", "model", "calibrated", "reference", "n/a", "unstable")
+
+#: the sensitivity of a row that rests on no numerical setting
+NO_SETTING = "no numerical setting"
 
 
 class Rule(str, Enum):
@@ -105,23 +117,28 @@ class ClaimsTable:
             self.rows = []
 
     def _add(self, claim: str, paper: str, ours: str, verdict: str, rule: str, reason: str,
-             paper_value: float | None, our_value: float | None, unit: str | None) -> str:
+             paper_value: float | None, our_value: float | None, unit: str | None,
+             setting: str = "") -> str:
         if verdict.split(" ")[0].rstrip(",") not in VERDICTS:
             raise ValueError(f"verdict must be one of {VERDICTS} (got {verdict!r})")
         self.rows.append({"claim": claim, "paper": str(paper), "ours": str(ours),
                           "verdict": verdict, "rule": rule, "reason": reason,
                           "paper_value": _num(paper_value), "our_value": _num(our_value),
-                          "unit": unit or ""})
+                          "unit": unit or "",
+                          "sensitivity": (f"at {setting}; finer setting not computed"
+                                          if setting else NO_SETTING),
+                          "_setting": setting})
         return verdict
 
     def number(self, claim: str, *, paper_value: float, our_value: float, unit: str,
                decimals: int | None = None, tol: float | None = None, reason: str = "",
                paper: str | None = None, ours: str | None = None,
-               our_decimals: int = 4) -> str:
+               our_decimals: int = 4, setting: str = "") -> str:
         """A numeric claim judged by ``paper_precision`` (give ``decimals``, the
         paper's quoted precision) or ``relative(tol)`` (give ``tol``); returns the
         verdict. ``paper``/``ours`` default to the numbers with the unit; an
-        infinite ``our_value`` reads "not covered"."""
+        infinite ``our_value`` reads "not covered". ``setting``: the numerical setting
+        the value rests on, in words (see :func:`with_sensitivity`)."""
         if (decimals is None) == (tol is None):
             raise ValueError("give exactly one of decimals (paper_precision) or tol (relative)")
         if decimals is not None:
@@ -136,11 +153,13 @@ class ClaimsTable:
         if ours is None:
             ours = (f"{our_value:.{our_decimals}f}{u}" if math.isfinite(our_value)
                     else "not covered" if math.isinf(our_value) else "undefined")
-        return self._add(claim, paper, ours, verdict, rule, reason, paper_value, our_value, unit)
+        return self._add(claim, paper, ours, verdict, rule, reason, paper_value, our_value, unit,
+                         setting)
 
     def qualitative(self, claim: str, *, verdict: str, reason: str, paper: str = "",
                     ours: str = "", paper_value: float | None = None,
-                    our_value: float | None = None, unit: str | None = None) -> str:
+                    our_value: float | None = None, unit: str | None = None,
+                    setting: str = "") -> str:
         """A statement judged by evidence: the verdict is holds / partly / contradicted,
         or a phrase starting with one of them ("holds at the nominal point, not in
         general"), so the first word is always a :data:`VERDICTS` word."""
@@ -148,11 +167,11 @@ class ClaimsTable:
             raise ValueError(f"qualitative verdict must be holds/partly/contradicted "
                              f"(got {verdict!r})")
         return self._add(claim, paper, ours, verdict, Rule.QUALITATIVE.value, reason,
-                         paper_value, our_value, unit)
+                         paper_value, our_value, unit, setting)
 
     def restated(self, claim: str, *, kind: str, reason: str, paper: str = "", ours: str = "",
                  paper_value: float | None = None, our_value: float | None = None,
-                 unit: str | None = None) -> str:
+                 unit: str | None = None, setting: str = "") -> str:
         """A row that restates an input (``kind="input"``), a modelling choice
         (``"model"``) or a calibration to the paper (``"calibrated"``), or gives our
         number where the paper has none (``"reference"``): it cannot confirm the
@@ -161,8 +180,56 @@ class ClaimsTable:
                         Rule.REFERENCE.value):
             raise ValueError(f"kind must be 'input', 'model', 'calibrated' or 'reference' "
                              f"(got {kind!r})")
-        return self._add(claim, paper, ours, kind, kind, reason, paper_value, our_value, unit)
+        return self._add(claim, paper, ours, kind, kind, reason, paper_value, our_value, unit,
+                         setting)
 
-    def frame(self) -> pd.DataFrame:
-        """The table, columns in :data:`COLUMNS` order."""
-        return pd.DataFrame(self.rows, columns=list(COLUMNS))
+    def frame(self, *, with_settings: bool = False) -> pd.DataFrame:
+        """The table, columns in :data:`COLUMNS` order (``with_settings``: plus the
+        private ``_setting`` column :func:`with_sensitivity` reads)."""
+        cols = list(COLUMNS) + (["_setting"] if with_settings else [])
+        return pd.DataFrame(self.rows, columns=cols)
+
+
+def _value_words(row) -> str:
+    v = row["our_value"]
+    if v is not None and not (isinstance(v, float) and math.isnan(v)):
+        return f"{float(v):.6g}{(' ' + row['unit']) if row['unit'] else ''}"
+    return "no value"
+
+
+def _word(verdict: str) -> str:
+    return str(verdict).split(" ")[0].rstrip(",")
+
+
+def with_sensitivity(table: pd.DataFrame, finer: pd.DataFrame) -> pd.DataFrame:
+    """The stability of each verdict: ``table`` and ``finer`` are the same claims table
+    (:meth:`ClaimsTable.frame` with ``with_settings=True``) built at the study's
+    numerical settings and at the next finer ones (half the grid step, the next finer
+    resolution, …). For every row of ``table`` that names a setting, the
+    ``sensitivity`` column records the setting and our value there and, from the row of
+    ``finer`` with the same claim, the finer setting, its value and its verdict; if the
+    verdict's word differs between the two the row's verdict becomes ``unstable`` and
+    ``reason`` keeps both. Rows without a setting keep :data:`NO_SETTING`; a row the
+    finer table lacks says so. Returns the table with :data:`COLUMNS`."""
+    if "_setting" not in table.columns or "_setting" not in finer.columns:
+        raise ValueError("both tables must come from ClaimsTable.frame(with_settings=True)")
+    by_claim = {r["claim"]: r for _, r in finer.iterrows()}
+    out = table.copy()
+    for i, row in table.iterrows():
+        setting = row["_setting"]
+        if not setting:
+            continue
+        other = by_claim.get(row["claim"])
+        if other is None:
+            out.at[i, "sensitivity"] = (f"at {setting}: {_value_words(row)}; the finer "
+                                        f"setting gives no such row")
+            continue
+        out.at[i, "sensitivity"] = (
+            f"at {setting}: {_value_words(row)} ({_word(row['verdict'])}); at "
+            f"{other['_setting'] or 'the finer setting'}: {_value_words(other)} "
+            f"({_word(other['verdict'])})")
+        if _word(row["verdict"]) != _word(other["verdict"]):
+            out.at[i, "verdict"] = "unstable"
+            out.at[i, "reason"] = (f"{row['reason']}; unstable: {row['verdict']} at "
+                                   f"{setting}, {other['verdict']} at {other['_setting']}")
+    return out[list(COLUMNS)]

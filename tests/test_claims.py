@@ -44,3 +44,32 @@ def test_bad_uses_are_errors():
         t.qualitative("x", verdict="reproduced", reason="")
     with pytest.raises(ValueError):
         t.restated("x", kind="reproduced", reason="")
+
+
+def test_with_sensitivity_marks_a_verdict_that_moves_with_the_setting_unstable():
+    from pegvib_opt.claims import NO_SETTING, with_sensitivity
+
+    def table(step, best_k):
+        t = ClaimsTable()
+        t.number("T2 side", paper_value=3.18, our_value=3.182, unit="mm", decimals=2)
+        t.qualitative("best k in 1.18-1.195", verdict="holds" if 1.18 <= best_k <= 1.195
+                      else "contradicted", our_value=best_k, reason="grid",
+                      setting=f"grid Δk = {step:g}")
+        t.number("sweep time", paper_value=4.71, our_value=4.712, unit="s", decimals=2,
+                 setting=f"grid Δk = {step:g}")
+        return t.frame(with_settings=True)
+
+    out = with_sensitivity(table(0.005, 1.185), table(0.0025, 1.1725))
+    assert tuple(out.columns) == COLUMNS
+    assert out.sensitivity[0] == NO_SETTING and out.verdict[0] == "reproduced"
+    assert out.verdict[1] == "unstable"
+    assert "holds at grid Δk = 0.005, contradicted at grid Δk = 0.0025" in out.reason[1]
+    assert "1.185" in out.sensitivity[1] and "1.1725" in out.sensitivity[1]
+    assert out.verdict[2] == "reproduced"  # same verdict at both: stays
+    assert out.sensitivity[2].startswith("at grid Δk = 0.005: 4.712 s (reproduced); at grid")
+    with pytest.raises(ValueError):
+        with_sensitivity(table(0.005, 1.185)[list(COLUMNS)], table(0.0025, 1.18))
+    # without a finer table the setting is still recorded, and said not computed
+    plain = ClaimsTable()
+    plain.number("x", paper_value=1.0, our_value=1.0, unit="", decimals=0, setting="dt 1 ms")
+    assert plain.frame().sensitivity[0] == "at dt 1 ms; finer setting not computed"

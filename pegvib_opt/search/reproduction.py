@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from ..claims import ClaimsTable
+from ..claims import ClaimsTable, verdict_paper_precision, with_sensitivity
 from ..geometry import PegHole
 from .analysis import (
     RobustKStudy,
@@ -71,6 +71,16 @@ def _fmt(x: float, unit: str = "", nd: int = 3) -> str:
     return f"{x:.{nd}f}{(' ' + unit) if unit else ''}"
 
 
+def _step(a) -> float:
+    a = np.asarray(a, dtype=float)
+    return float(f"{a[1] - a[0]:.6g}") if a.size > 1 else math.nan
+
+
+def _grid(label: str, m: KThetaMap) -> str:
+    """The numerical setting a map's rows rest on: its grid steps, in words."""
+    return f"{label} grid Δk = {_step(m.k):g}, Δθ = {_step(m.theta_deg):g}°"
+
+
 def _holds(ok: bool) -> str:
     return "holds" if ok else "contradicted"
 
@@ -118,11 +128,13 @@ def _example1_row(t: ClaimsTable, examples: pd.DataFrame, reading_label: str) ->
 
 
 def _fig3_8_rows(t: ClaimsTable, m: KThetaMap) -> None:
+    setting = _grid("Fig 3.8", m)
     unc = float(np.mean(np.isinf(m.times)))
     t.qualitative("Fig 3.8: 60 s plateau means 'not covered in 60 s'", paper="plateau at 60 s",
                   ours=f"{unc:.1%} of the map not covered within t_max (reported as such, "
                        "not as 60 s)",
-                  verdict=_holds(True), our_value=unc, unit="fraction of cells",
+                  verdict=_holds(unc > 0), our_value=unc, unit="fraction of cells",
+                  setting=setting,
                   reason="uncovered cells exist (k = 1 among them); kept distinct from times")
     sk, st = mirror_symmetry(m.k, m.theta_deg, m.times)
     t.qualitative("Fig 3.8 map about symmetric in k about 1 and in θ about 90°",
@@ -130,7 +142,7 @@ def _fig3_8_rows(t: ClaimsTable, m: KThetaMap) -> None:
                   ours=f"mirror agreement within 10 %: k→2−k {sk:.0%}, θ→180°−θ {st:.0%} "
                        "of cells",
                   verdict="partly" if min(sk, st) < 0.8 else "holds",
-                  our_value=min(sk, st), unit="fraction of cells",
+                  our_value=min(sk, st), unit="fraction of cells", setting=setting,
                   reason="θ → 180° − θ is the time-reversed, mirrored path, so only "
                          "approximate symmetry is expected; k → 2 − k has no exact symmetry "
                          "either")
@@ -140,7 +152,7 @@ def _fig3_8_rows(t: ClaimsTable, m: KThetaMap) -> None:
                    paper="(not stated)",
                    ours=f"{ts.describe()}; the paper's choice k = 1.1, θ = 0° "
                         f"{'is' if ts.contains(1.1, 0.0) else 'is not'} among them",
-                   our_value=ts.time_s, unit="s",
+                   our_value=ts.time_s, unit="s", setting=setting,
                    reason="the paper states no number for this; every point at the "
                           "minimum is listed, since the criterion's times are quantised")
 
@@ -180,6 +192,7 @@ def _best_k_rows(t: ClaimsTable, maps: Mapping[str, KThetaMap], cov_rel_tol: flo
                       ours="; ".join(parts) + f"; k within 2 % of best: {lo_k:.3f}–{hi_k:.3f}",
                       verdict=verdict,
                       our_value=float(sides["gt"].k[0]) if "gt" in sides else None,
+                      setting=_grid(f"Fig {name[3:].replace('_', '.')}", m),
                       reason="best over the map's (k, θ) grid with the paper criterion, "
                              + _TIE_WORDS)
     m = maps.get("fig3_10")
@@ -195,7 +208,7 @@ def _best_k_rows(t: ClaimsTable, maps: Mapping[str, KThetaMap], cov_rel_tol: flo
         t.qualitative("Fig 3.10: θ = 0 gives the smallest sweep time at the best k",
                       paper="θ = 0", ours=ours, verdict=_holds(bool(at0.any())),
                       paper_value=0.0, our_value=float(k0.min()) if at0.any() else None,
-                      unit="", reason="same map; " + _TIE_WORDS + ": θ = 0 holds when some "
+                      unit="", setting=_grid("Fig 3.10", m), reason="same map; " + _TIE_WORDS + ": θ = 0 holds when some "
                                       "tied best has θ = 0 (our_value: its smallest k)")
     m = maps.get("fig3_10_coverage")
     ts = None if m is None else tie_set(m.k, m.theta_deg, m.times, rel_tol=cov_rel_tol)
@@ -207,6 +220,7 @@ def _best_k_rows(t: ClaimsTable, maps: Mapping[str, KThetaMap], cov_rel_tol: flo
             paper="1.18–1.195",
             ours=parts[0].split(": ", 1)[1] + f"; k within 2 % of best: {lo_k:.3f}–{hi_k:.3f}",
             verdict=verdict, our_value=float(ts.k[0]),
+            setting=_grid("Fig 3.10 coverage", m),
             reason="same k range as Fig 3.10 with our exact coverage criterion instead of "
                    f"Section 3.5's; its map values are estimates, so ties are taken within "
                    f"{cov_rel_tol:g} of the minimum; " + _TIE_WORDS)
@@ -232,17 +246,24 @@ def _example2_row(t: ClaimsTable, maps: Mapping[str, KThetaMap]) -> None:
              f"{w1[0]:.3f}–{w1[1]:.3f}",
         verdict=_holds(wider and near), paper_value=1.19,
         our_value=float(sides["gt"].k[0]) if "gt" in sides else None,
+        setting=_grid("Fig 3.11", m) + (f"; {_grid('Fig 3.9', m1)}" if m1 is not None else ""),
         reason="same k range and grid as the Fig 3.9 analogue; 'about' = some tied best "
                "within 0.01 of 0.810 or 1.19; " + _TIE_WORDS)
 
 
 def _robust_row(t: ClaimsTable, robust: RobustKStudy) -> None:
     rk = robust.in_range
+    tied = rk.k_values[rk.regret <= rk.worst_regret_minimax * (1 + 1e-9)]
+    verdicts = {verdict_paper_precision(1.1, 1, float(x)) for x in tied}
     t.number("Fig 3.12: robust k when the ratio is unknown", paper="≈ 1.1", paper_value=1.1,
              our_value=rk.k_minimax, unit="", decimals=1,
              ours=f"minimax regret k = {rk.k_minimax:.3f} (worst regret "
-                  f"{rk.worst_regret_minimax:.2f}); mean regret k = {rk.k_mean:.3f}; "
+                  f"{rk.worst_regret_minimax:.2f}; {tied.size} k tied at it, "
+                  f"{tied.min():.3f}–{tied.max():.3f}"
+                  + ("" if len(verdicts) == 1 else ", not all judged alike")
+                  + f"); mean regret k = {rk.k_mean:.3f}; "
                   f"regret at k = 1.1: {robust.regret_at(1.1):.2f}",
+             setting=f"ratio-study k grid Δk = {_step(robust.overall.k_values):g}",
              reason="criterion: minimise over k the worst ratio t(k, ρ)/t*(ρ) over the "
                     "configured ratios, θ = 0, k in robust_k_range")
 
@@ -281,6 +302,8 @@ def reproduction_table(
     robust: RobustKStudy | None = None,
     paths: pd.DataFrame | None = None,
     coverage_tie_rel_tol: float = 0.01,
+    finer_maps: Mapping[str, KThetaMap] | None = None,
+    finer_robust: RobustKStudy | None = None,
 ) -> pd.DataFrame:
     """The reproduction table (:data:`pegvib_opt.claims.COLUMNS`).
 
@@ -293,16 +316,33 @@ def reproduction_table(
     grid point at its minimum: exact ties of the quantised paper criterion; within
     ``coverage_tie_rel_tol`` of the minimum for the coverage map, whose values are
     estimates).
+
+    ``finer_maps`` / ``finer_robust``: the same maps and robust-k study at the next finer
+    grid (half the steps); with them the ``sensitivity`` column of every row that rests on
+    a grid holds both values and a verdict that changes reads ``unstable``
+    (:func:`pegvib_opt.claims.with_sensitivity`).
     """
+    table = _table(parts=parts, reading_label=reading_label, examples=examples, maps=maps,
+                   robust=robust, paths=paths, cov_rel_tol=coverage_tie_rel_tol)
+    if finer_maps is None and finer_robust is None:
+        return table[[c for c in table.columns if c != "_setting"]]
+    finer = _table(parts=parts, reading_label=reading_label, examples=examples,
+                   maps={**maps, **(finer_maps or {})}, robust=finer_robust or robust,
+                   paths=paths, cov_rel_tol=coverage_tie_rel_tol)
+    return with_sensitivity(table, finer)
+
+
+def _table(*, parts, reading_label, examples, maps, robust, paths,
+           cov_rel_tol) -> pd.DataFrame:
     t = ClaimsTable()
     _inputs_rows(t, parts, examples)
     _example1_row(t, examples, reading_label)
     if "fig3_8" in maps:
         _fig3_8_rows(t, maps["fig3_8"])
-    _best_k_rows(t, maps, coverage_tie_rel_tol)
+    _best_k_rows(t, maps, cov_rel_tol)
     _example2_row(t, maps)
     if robust is not None:
         _robust_row(t, robust)
     if paths is not None:
         _paths_rows(t, paths)
-    return t.frame()
+    return t.frame(with_settings=True)

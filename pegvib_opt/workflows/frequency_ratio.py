@@ -54,8 +54,21 @@ _MAP_TITLES = {"fig3_8": "Sweep time over k and θ (Fig 3.8)",
                "fig3_10_coverage": "Fig 3.10 with the exact coverage criterion"}
 
 
-def _section_maps(s: Settings, memory) -> dict[str, KThetaMap]:
+def _halved(spec) -> list[float]:
+    """An axis [start, stop, step] at half the step (the next finer grid); a single value
+    stays as it is."""
+    if not isinstance(spec, (list, tuple)) or len(spec) != 3:
+        return spec
+    lo, hi, step = spec
+    return [lo, hi, step / 2.0]
+
+
+def _section_maps(s: Settings, memory) -> tuple[dict[str, KThetaMap], dict[str, KThetaMap]]:
+    """The k-θ maps, and each again at the next finer grid (half the k and θ steps; half
+    the k step only for the coverage map, whose cells cost ~1000× more) for the
+    reproduction table's sensitivity column; the finer maps are not drawn."""
     maps: dict[str, KThetaMap] = {}
+    finer: dict[str, KThetaMap] = {}
     specs = {name: (spec, None) for name, spec in s.cfg["maps"].items()}
     cov = s.cfg["coverage_map"]
     if cov["enabled"]:
@@ -86,7 +99,18 @@ def _section_maps(s: Settings, memory) -> dict[str, KThetaMap]:
 
         draw_figure(s.out, name, (k, th, times, prob, spec, tie_tol), draw)
         maps[name] = KThetaMap(k, th, times)
-    return maps
+        k2 = axis(f"maps.{name}.k", _halved(spec["k"]))
+        th2 = th if criterion == "coverage" else axis(f"maps.{name}.theta_deg",
+                                                      _halved(spec["theta_deg"]))
+        t2 = grid_sweep_times(prob, k2, np.radians(th2), n_jobs=s.n_jobs,
+                              progress=s.progress, memory=memory, desc=f"{name} (finer grid)")
+        K2, TH2 = np.meshgrid(k2, th2, indexing="ij")
+        df2 = pd.DataFrame({"figure": name, **s.columns(prob), "k": K2.ravel(),
+                            "theta_deg": TH2.ravel(), "sweep_time_s": t2.ravel()})
+        write_csv(blank_non_finite(df2, "sweep_time_s", "covered"), s.out,
+                  f"{name}_map_finer")
+        finer[name] = KThetaMap(k2, th2, t2)
+    return maps, finer
 
 
 def _section_examples(s: Settings) -> pd.DataFrame:
@@ -106,21 +130,24 @@ def _section_examples(s: Settings) -> pd.DataFrame:
     return df
 
 
-def _section_ratio(s: Settings, memory) -> an.RobustKStudy:
+def _ratio_times(problems, ratios, k, th, memory) -> np.ndarray:
+    """Sweep times (k, ratio) at θ = ``th`` (rad)."""
+    return np.stack([grid_sweep_times(prob, k, np.array([th]), n_jobs=1, memory=memory,
+                                      desc=f"ratio {rho:g}")[:, 0]
+                     for rho, prob in zip(ratios, problems, strict=True)], axis=1)
+
+
+def _section_ratio(s: Settings, memory) -> tuple[an.RobustKStudy, an.RobustKStudy]:
+    """The Fig 3.12 map and robust-k study, and the study again at half the k step (for
+    the sensitivity column; not drawn)."""
     rc = s.cfg["ratio"]
     k = axis("ratio.k", rc["k"])
     th = math.radians(rc["theta_deg"])
     dense = axis("ratio.ratios", [min(rc["ratios"]), max(rc["ratios"]), rc["ratio_step"]])
     ratios = np.unique(np.concatenate((dense, rc["ratios"])))
     problems = [s.problem(1.0).with_ratio(float(rho)) for rho in ratios]
-    times = np.stack([grid_sweep_times(prob, k, np.array([th]), n_jobs=1, memory=memory,
-                                       desc=f"ratio {rho:g}")[:, 0]
-                      for rho, prob in zip(ratios, problems, strict=True)], axis=1)  # (k, ratio)
-    df = pd.concat([pd.DataFrame({"figure": "fig3_12", **s.columns(prob), "ratio_u_over_t": rho,
-                                  "k": k, "theta_deg": math.degrees(th),
-                                  "sweep_time_s": times[:, j]})
-                    for j, (rho, prob) in enumerate(zip(ratios, problems, strict=True))],
-                   ignore_index=True)
+    times = _ratio_times(problems, ratios, k, th, memory)
+    df = _ratio_frame(s, problems, ratios, k, th, times)
     write_csv(blank_non_finite(df, "sweep_time_s", "covered"), s.out, "fig3_12_ratio_map")
 
     def draw_ratio_map():
@@ -147,7 +174,20 @@ def _section_ratio(s: Settings, memory) -> an.RobustKStudy:
         return fig
 
     draw_figure(s.out, "robust_k", (k, st, rc, th), draw_regret)
-    return st
+    k2 = axis("ratio.k", _halved(rc["k"]))
+    times2 = _ratio_times(problems, ratios, k2, th, memory)
+    write_csv(blank_non_finite(_ratio_frame(s, problems, ratios, k2, th, times2),
+                               "sweep_time_s", "covered"), s.out, "fig3_12_ratio_map_finer")
+    st2 = an.robust_k_study(times2, k2, ratios, rc["ratios"], k_range=(lo, hi), theta_rad=th)
+    return st, st2
+
+
+def _ratio_frame(s: Settings, problems, ratios, k, th, times) -> pd.DataFrame:
+    return pd.concat([pd.DataFrame({"figure": "fig3_12", **s.columns(prob),
+                                    "ratio_u_over_t": rho, "k": k,
+                                    "theta_deg": math.degrees(th), "sweep_time_s": times[:, j]})
+                      for j, (rho, prob) in enumerate(zip(ratios, problems, strict=True))],
+                     ignore_index=True)
 
 
 def _section_optuna(s: Settings, memory, seeds: dict[str, int], plan: OptunaPlan,
@@ -281,8 +321,10 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
         if plan and s.n_jobs >= 2 else None
     try:
         examples = _section_examples(s)
-        maps = _section_maps(replace(s, n_jobs=s.n_jobs - 1) if background else s, memory)
-        robust = _section_ratio(s, memory) if s.cfg["ratio"]["enabled"] else None
+        maps, finer = _section_maps(replace(s, n_jobs=s.n_jobs - 1) if background else s,
+                                    memory)
+        robust, robust_finer = (_section_ratio(s, memory) if s.cfg["ratio"]["enabled"]
+                                else (None, None))
         paths = _section_paths(s) if s.cfg["paths"]["enabled"] else None
         eng = _section_engagement(s, maps)
         opt = _section_optuna(s, memory, seeds, plan, background) if plan else None
@@ -291,7 +333,8 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
             background.cancel()
     repro = reproduction_table(parts=s.parts, reading_label=s.reading.label, examples=examples,
                                maps=maps, robust=robust, paths=paths,
-                               coverage_tie_rel_tol=s.rtol)
+                               coverage_tie_rel_tol=s.rtol, finer_maps=finer,
+                               finer_robust=robust_finer)
     write_csv(repro, out, "reproduction", markdown=True)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("frequency_ratio", s.cfg, seeds=seeds,

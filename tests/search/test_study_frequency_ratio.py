@@ -68,10 +68,18 @@ def test_reproduction_table_covers_chapter_3_numbers(study):
                    "Example 2", "Fig 3.12", "Fig 3.13(a)", "2.92", "1.58", "Eq 3.7", "Eq 3.9"):
         assert needle in text, needle
     assert set(rep.verdict) <= {"reproduced", "close", "differs", "holds", "partly",
-                                "contradicted", "reference"}
+                                "contradicted", "reference", "unstable"}
     numeric = rep[rep.rule == "paper_precision"]
     assert len(numeric) >= 8 and (numeric.unit.isin(["mm", "rad/s", "s", ""])).all()
     assert (out / "reproduction.md").read_text().startswith("| claim")
+    # every row resting on a grid records the value at the next finer grid (issue 21)
+    gridded = rep[rep.claim.str.contains("Fig 3.8|Fig 3.9|Fig 3.10|Example 2|Fig 3.12")]
+    assert len(gridded) >= 9
+    for s in gridded.sensitivity:
+        assert s.startswith("at ") and s.count("; at ") == 1 and "grid" in s, s
+    assert (rep[~rep.index.isin(gridded.index)].sensitivity == "no numerical setting").all()
+    theta0 = rep[rep.claim.str.contains("θ = 0 gives")].iloc[0]
+    assert "tie set" in theta0.reason
     # the paper's 4.71 s is reported beside ours, not replaced by it
     row = rep[rep.claim.str.contains("Example 1 sweep time")].iloc[0]
     assert row.paper == "4.71 s"
@@ -154,25 +162,32 @@ def test_reproduction_table_rebuilds_from_the_written_tables(study):
     from pegvib_opt.search.reproduction import KThetaMap, read_table, reproduction_table
 
     out, res = study
-    maps = {}
-    for name in ("fig3_8", "fig3_9", "fig3_10", "fig3_11", "fig3_10_coverage"):
-        df = read_table(out / f"{name}_map.csv")
-        k, th = np.unique(df.k), np.unique(df.theta_deg)
-        maps[name] = KThetaMap(k, th, df.sweep_time_s.to_numpy().reshape(k.size, th.size))
     cfg = reduced_config()
-    r = read_table(out / "fig3_12_ratio_map.csv")
-    ratios, k = np.unique(r.ratio_u_over_t), np.unique(r.k)
-    times = r.pivot(index="k", columns="ratio_u_over_t", values="sweep_time_s").to_numpy()
-    robust = robust_k_study(times, k, ratios, cfg["ratio"]["ratios"],
-                            k_range=tuple(cfg["ratio"]["robust_k_range"]))
+
+    def maps_and_robust(suffix):
+        maps = {}
+        for name in ("fig3_8", "fig3_9", "fig3_10", "fig3_11", "fig3_10_coverage"):
+            df = read_table(out / f"{name}_map{suffix}.csv")
+            k, th = np.unique(df.k), np.unique(df.theta_deg)
+            maps[name] = KThetaMap(k, th, df.sweep_time_s.to_numpy().reshape(k.size, th.size))
+        r = read_table(out / f"fig3_12_ratio_map{suffix}.csv")
+        ratios, k = np.unique(r.ratio_u_over_t), np.unique(r.k)
+        times = r.pivot(index="k", columns="ratio_u_over_t", values="sweep_time_s").to_numpy()
+        return maps, robust_k_study(times, k, ratios, cfg["ratio"]["ratios"],
+                                    k_range=tuple(cfg["ratio"]["robust_k_range"]))
+
+    maps, robust = maps_and_robust("")
+    finer_maps, finer_robust = maps_and_robust("_finer")
     rebuilt = reproduction_table(
         parts=PegHole.from_mm(**cfg["parts"]), reading_label="centered/uncertainty",
         examples=read_table(out / "examples.csv"), maps=maps, robust=robust,
-        paths=read_table(out / "fig3_13_paths.csv"))
+        paths=read_table(out / "fig3_13_paths.csv"), finer_maps=finer_maps,
+        finer_robust=finer_robust)
     written = res["reproduction"]
     assert list(rebuilt.claim) == list(written.claim)
     assert list(rebuilt.verdict) == list(written.verdict)
     assert list(rebuilt.ours) == list(written.ours)
+    assert list(rebuilt.sensitivity) == list(written.sensitivity)
 
 
 def test_csvs_have_no_sentinels_lists_or_infinities(study):
