@@ -29,6 +29,10 @@ def sensitivity_note(sens: pd.DataFrame, col: str, fmt: str) -> str:
     return "; ".join(parts)
 
 
+def _trials(summ) -> str:
+    return f"Monte Carlo n = {int(summ['n_trials'])} trials"
+
+
 def _band(bands: pd.DataFrame | None, col: str) -> tuple[float, float, str]:
     """(lo, hi, text) of a prediction over the one-at-a-time bands."""
     if bands is None or not len(bands):
@@ -44,10 +48,14 @@ def reproduction_table(*, a_m: float, limits, omega_rad_s: float, predicted: dic
                        reading_label: str, bench_params, strategy, comp: dict[str, Any],
                        press: dict[str, Any] | None = None, cf: pd.DataFrame,
                        pts: pd.DataFrame, abl: pd.DataFrame, summ: dict[str, Any], fzs: float,
-                       sens: pd.DataFrame, bands: pd.DataFrame | None = None) -> pd.DataFrame:
+                       sens: pd.DataFrame, bands: pd.DataFrame | None = None,
+                       with_settings: bool = False) -> pd.DataFrame:
     """Every chapter-4 claim of PAPER-GUIDE.md against the study's results (explicit
     arguments: the setup's numbers and the experiments' tables). (Long: one
-    statement per row, in the table's order.)"""
+    statement per row, in the table's order.) The Monte Carlo rows name their trial
+    count as their numerical setting; ``with_settings`` keeps the private column
+    :func:`pegvib_opt.claims.with_sensitivity` reads (the workflow compares the table
+    with the same one from the first half of the trials)."""
     t = ClaimsTable()
     a_mm = a_m / _MM
     t.number("amplitude A = B = (11.18 - 3.18)/2 mm", paper_value=4.0, our_value=a_mm,
@@ -128,7 +136,7 @@ def reproduction_table(*, a_m: float, limits, omega_rad_s: float, predicted: dic
                     "(stop delay carries the peg out of the mouth) add search time")
     _strategy_rows(t, abl, summ, sens)
     _compliance_rows(t, strategy, comp, press, pts, abl, fzs)
-    return t.frame()
+    return t.frame(with_settings=with_settings)
 
 
 def _strategy_rows(t: ClaimsTable, abl: pd.DataFrame, summ: dict, sens: pd.DataFrame) -> None:
@@ -177,12 +185,13 @@ def _strategy_rows(t: ClaimsTable, abl: pd.DataFrame, summ: dict, sens: pd.DataF
         f"{summ['timeout']:.3f} (overshoots per trial {summ['overshoots_per_trial']:.2f}, "
         f"zero-force stops outside the mouth {summ['lost_contact_outside_per_trial']:.2f}); "
         f"success rate by setting: "
-        + sensitivity_note(sens, "success_rate", ".3f"))
+        + sensitivity_note(sens, "success_rate", ".3f"),
+        setting=_trials(summ))
     pk = summ["peak_force_n_max"]
     t.qualitative(
         "vertical force stays below 280 N during the search (ch. 5)",
         verdict="holds" if pk <= 280.0 else "contradicted", paper="280 N", ours=f"{pk:.1f} N",
-        paper_value=280.0, our_value=pk, unit="N",
+        paper_value=280.0, our_value=pk, unit="N", setting=_trials(summ),
         reason="largest true contact force over all Monte Carlo trials (search and "
                "insertion); largest force by setting: " + sensitivity_note(sens, "peak_force_n_max", ".0f"))
 

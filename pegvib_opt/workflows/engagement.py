@@ -44,6 +44,7 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
+from ..claims import with_sensitivity
 from ..engagement import experiments as ex
 from ..engagement import plots
 from ..engagement.experiments import PAPER, eight_points, monte_carlo, summarise, wilson_interval
@@ -109,6 +110,15 @@ def _write_points(s: Setup, pts_df: pd.DataFrame, pts_res: list, out: Path) -> N
                       title=f"The 8 start points (cf. Fig 4.6) and 10 periods of\nthe "
                             f"sweep path, A = B = {s.a_m / _MM:.2f} mm, k = {s.path.k:g}")
     save_figure(fig, out, "points")
+
+
+def _summary(mcdf: pd.DataFrame, pred: float) -> dict[str, Any]:
+    """The Monte Carlo summary with the share of searches below the predicted time."""
+    summ = summarise(mcdf, "full")
+    summ["predicted_sweep_time_s"] = pred
+    summ["fraction_search_below_predicted"] = float(
+        (mcdf["success"] & (mcdf["search_time_s"] <= pred)).mean())
+    return summ
 
 
 def _write_monte_carlo(s: Setup, mcdf: pd.DataFrame, pred: float, out: Path) -> None:
@@ -191,10 +201,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     mcdf = monte_carlo(s.bench_params, s.path, strategy, n_trials=mc["n_trials"], seed=s.seed,
                        desc="monte carlo", **mca)
     write_csv(mcdf, out, "monte_carlo_trials")
-    summ = summarise(mcdf, "full")
-    summ["predicted_sweep_time_s"] = pred
-    summ["fraction_search_below_predicted"] = float(
-        (mcdf["success"] & (mcdf["search_time_s"] <= pred)).mean())
+    summ = _summary(mcdf, pred)
     write_csv(pd.DataFrame([summ]), out, "monte_carlo_summary", markdown=True)
     _write_monte_carlo(s, mcdf, pred, out)
 
@@ -204,11 +211,16 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
         omega_scale=sc["omega_scale"], **mca)
     write_csv(sens, out, "sensitivity", markdown=True)
 
-    rep = reproduction_table(
-        a_m=s.a_m, limits=s.limits, omega_rad_s=s.path.omega_rad_s, predicted=predicted,
-        reading_label=PaperReading().label, bench_params=s.bench_params, strategy=strategy,
-        comp=comp, press=press, cf=cf, pts=pts_df, abl=abl, summ=summ, fzs=fzs, sens=sens,
-        bands=bands)
+    def table(summ):
+        return reproduction_table(
+            a_m=s.a_m, limits=s.limits, omega_rad_s=s.path.omega_rad_s, predicted=predicted,
+            reading_label=PaperReading().label, bench_params=s.bench_params,
+            strategy=strategy, comp=comp, press=press, cf=cf, pts=pts_df, abl=abl, summ=summ,
+            fzs=fzs, sens=sens, bands=bands, with_settings=True)
+
+    # the Monte Carlo rows' stability: the same table from the first half of the trials
+    rep = with_sensitivity(table(summ), table(_summary(mcdf.iloc[: max(1, len(mcdf) // 2)],
+                                                       pred)))
     write_csv(rep, out, "reproduction", markdown=True)
     wall = time.perf_counter() - t0
     params = {sec: dict(v) for sec, v in cfg.items()}

@@ -53,7 +53,10 @@ def test_small_end_to_end_run_writes_the_tables(tmp_path):
     for key in ("point 3", "point 8", "independent of omega", "Problem 1", "Problem 2"):
         assert rep["claim"].str.contains(key, regex=False).any(), key
     assert set(rep["verdict"]) <= {"reproduced", "close", "differs", "holds", "contradicted",
-                                   "input", "model"}
+                                   "input", "model", "unstable"}
+    # the Monte Carlo rows record their trial count and the value from half the trials
+    mc = rep[rep["sensitivity"].str.startswith("at Monte Carlo n =")]
+    assert len(mc) == 2 and mc["sensitivity"].str.count("Monte Carlo n =").eq(2).all()
     pts = pd.read_csv(tmp_path / "eight_points.csv")
     assert list(pts["point"]) == list(range(1, 9))
     for i in range(1, 9):
