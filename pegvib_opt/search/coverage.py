@@ -50,12 +50,13 @@ import numpy as np
 from .. import _validate as _v
 from ..errors import ParameterError
 from ..geometry import ToleranceBox, Uncertainty
-from ..path import LissajousPath, SampledPath
+from ..paths.trajectories import LissajousPath, SampledPath
 from . import _kernels
 
 __all__ = [
     "CoverageResult",
     "EngagementTimeStats",
+    "bracket_precise",
     "coverage_time",
     "engagement_time_stats",
     "engagement_times",
@@ -483,10 +484,15 @@ def _wquantile(values, weights, total, q) -> float:
     return SortedWeights(values, weights, total).quantile(q)
 
 
-def _precise(lo, hi, rtol, atol) -> bool:
+def bracket_precise(lo: float, hi: float, rtol: float, atol_s: float = 0.0) -> bool:
+    """Whether a bracket [lo, hi] (s) meets the precision the refinement aims at: equal
+    ends (both ``inf`` included) or a finite width ≤ max(atol_s, rtol × midpoint)."""
     from ._partition import precise
 
-    return precise(lo, hi, rtol, atol)
+    return precise(lo, hi, rtol, atol_s)
+
+
+_precise = bracket_precise
 
 
 def _corner_times(path, tolerance, uncertainty, grid, t_max) -> np.ndarray:

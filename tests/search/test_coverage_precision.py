@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from pegvib_opt.geometry import PegHole, ToleranceBox, Uncertainty
-from pegvib_opt.path import LissajousPath, SampledPath
+from pegvib_opt.paths.trajectories import LissajousPath, SampledPath
 from pegvib_opt.search.coverage import _first_hit_points, coverage_time
 from pegvib_opt.search.vibration import amplitudes
 

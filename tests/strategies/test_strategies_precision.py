@@ -6,7 +6,7 @@ import math
 from pegvib_opt.geometry import PegHole, Uncertainty
 from pegvib_opt.paths import LissajousDesign, RobotLimits, Scene
 from pegvib_opt.search.coverage import coverage_time
-from pegvib_opt.search.strategies import evaluate_path
+from pegvib_opt.strategies.evaluate import evaluate_path
 
 PH = PegHole()
 T = PH.tolerance_box()

@@ -41,15 +41,15 @@ import numpy as np
 
 from .. import _validate as _v
 from ..errors import ParameterError
-from ..path import SampledPath
 from ..paths.base import Scene
 from ..paths.families import FAMILIES, design
 from ..paths.lissajous import LissajousTrajectory
-from .coverage import first_hit_times
-from .optuna_storage import recover_interrupted
-from .strategy_bound import LowerBound, lower_bound
-from .strategy_field import polyline_first_hit
-from .strategy_offsets import OffsetModel
+from ..paths.trajectories import SampledPath
+from ..runs.optuna_storage import recover_interrupted
+from ..search.coverage import bracket_precise, first_hit_times
+from .bound import LowerBound, lower_bound
+from .field import polyline_first_hit
+from .offsets import OffsetModel
 
 __all__ = ["Bracket", "StrategyFigures", "evaluate_path", "first_hit_field", "OffsetModel",
            "LowerBound", "lower_bound", "StrategyObjective", "StrategyOptimum",
@@ -195,8 +195,6 @@ def evaluate_path(path, scene: Scene, *, offsets: OffsetModel | None = None,
     where it stopped). The refinement here is uniform; the adaptive one is
     :func:`~pegvib_opt.search.coverage.coverage_time`'s."""
     if rtol is not None and bracket:
-        from ._partition import precise
-
         rt, at = _v.nonnegative("rtol", rtol), _v.nonnegative("atol_s", atol_s)
         res = resolution_m if resolution_m is not None else min(
             scene.tolerance.tx_m, scene.tolerance.ty_m) / 40.0
@@ -204,7 +202,7 @@ def evaluate_path(path, scene: Scene, *, offsets: OffsetModel | None = None,
                   dt_s=dt_s, bound=bound, keep_field=keep_field)
         while True:
             fig = _evaluate_once(path, scene, resolution_m=res, bracket=True, **kw)
-            if all(precise(b.lower, b.upper, rt, at)
+            if all(bracket_precise(b.lower, b.upper, rt, at)
                    for b in (fig.median, fig.p95, fig.coverage)):
                 return fig
             cells = scene.uncertainty.width_m * scene.uncertainty.height_m / (res / 2) ** 2
