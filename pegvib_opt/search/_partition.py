@@ -14,7 +14,8 @@ evaluated). A cell can move a bracket [lo, hi] only if its interval straddles it
 (lower < hi and upper > lo); those cells, and only those, are split in four (children
 have lower ≥ the parent's, upper ≤ the parent's, so the bracket only tightens) until
 every bracket meets ``max(atol, rtol × midpoint)`` in width, or the work budget (cells
-evaluated) or the finest level ends it; the stop is reported in words.
+evaluated, plus for a polyline the scan of each distinct column) or the finest level
+ends it; the stop is reported in words.
 
 Horizon: a cell split while every pending bracket has a finite upper end hi only needs its
 times up to hi (a time beyond it can move no quantile that is ≤ hi, and refining never
@@ -96,8 +97,11 @@ class Partition:
     ``horizon`` (s, ``inf`` beyond)."""
 
     def __init__(self, field: Callable, bounds: tuple[float, float, float, float], n0x: int,
-                 n0y: int, t_max: float) -> None:
+                 n0y: int, t_max: float, column_cost: float = 0.0) -> None:
         self.field = field
+        #: work (in cells) of each distinct column evaluated, beyond its cells (a polyline
+        #: is scanned once per column: its segments / 32 cells' worth)
+        self.column_cost = column_cost
         self.t_max = t_max
         self.x0, self.x1, self.y0, self.y1 = bounds
         self.n0x, self.n0y = n0x, n0y
@@ -141,7 +145,7 @@ class Partition:
             f = np.empty(i.size)
             f[order] = self.field(cols, ptr, rows, grow, horizon)
             out.append(f)
-        self.work += int(i.size)
+        self.work += int(i.size) + int(round(self.column_cost * ucol.size))
         lo, up, ce = out
         # F of a centre is a lower bound of sup_U F; beyond the horizon, the horizon is
         fin = ce[np.isfinite(ce)]

@@ -74,7 +74,8 @@ _EDGE_SLACK = 1e-12
 #: every value in the bracket is within 1 % of the true time
 DEFAULT_RTOL = 0.01
 #: default work budget of the adaptive refinement, in cells evaluated (each cell: three
-#: exact first-hit times); at most about 0.5 s for a Lissajous path at t_max = 60 s (Example 1 needs 3e4)
+#: exact first-hit times; a polyline's column scan counts as its samples / 32 cells);
+#: at most about 0.5 s for a Lissajous path at t_max = 60 s (Example 1 needs 3e4)
 DEFAULT_MAX_WORK = 500_000
 
 
@@ -383,7 +384,9 @@ def _partition(path, tolerance, uncertainty, t_max, res):
     def field(cols, ptr, rows, grow, horizon):
         return _first_hit_points(path, tolerance, cols, ptr, rows, horizon, grow)
 
-    part = Partition(field, uncertainty.bounds_m, grid.xs.size, grid.ys.size, t_max)
+    # a polyline is scanned once per column (about 32 segments cost one cell's three times)
+    col_cost = path.t_s.size / 32.0 if isinstance(path, SampledPath) else 0.0
+    part = Partition(field, uncertainty.bounds_m, grid.xs.size, grid.ys.size, t_max, col_cost)
     return part, _corner_times(path, tolerance, uncertainty, grid, t_max)
 
 
