@@ -168,3 +168,30 @@ def test_precision_bad_input(kw):
     with pytest.raises(ParameterError):
         coverage_time(LissajousPath(4e-3, 4e-3, 4.0, 1.1), T, Uncertainty.symmetric_mm(5.59),
                       target_fraction=0.99, **kw)
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_engagement_stats_brackets_contain_the_monte_carlo_truth(seed):
+    from pegvib_opt.search.coverage import engagement_time_stats
+
+    rng = np.random.default_rng(300 + seed)
+    for _ in range(4):
+        path, tol, unc, t_max = _random_lissajous(rng)
+        s = engagement_time_stats(path, tol, unc, t_max_s=t_max, rtol=0.01)
+        f = _mc_field(path, tol, unc, t_max, rng)
+        for q, lo, hi in ((0.5, s.median_lower_s, s.median_upper_s),
+                          (0.95, s.p95_lower_s, s.p95_upper_s)):
+            assert lo <= hi
+            if math.isfinite(lo):
+                c, se = _frac(f, lo * (1 - 1e-9) - 1e-12)
+                assert c <= q + 5 * se + 1e-6
+            if math.isfinite(hi):
+                c, se = _frac(f, hi)
+                assert c >= q - 5 * se - 1e-6
+            if s.precision_met:
+                assert lo == hi or hi - lo <= 0.01 * 0.5 * (lo + hi) + 1e-12
+        assert s.precision_met or s.stop_reason.startswith("precision not met")
+        # the worst case: a bracket of sup F over U (every MC offset is engaged by then)
+        if math.isfinite(s.worst_upper_s):
+            assert _frac(f, s.worst_upper_s)[0] == 1.0
+        assert s.worst_lower_s <= s.worst_upper_s
