@@ -339,6 +339,7 @@ def optuna_vs_grid(opt, k, theta_deg, grid, values: Sequence[float]) -> dict:
     return {
         "n_trials": opt.n_trials, "optuna_k": opt.k,
         "optuna_theta_deg": math.degrees(opt.theta_rad), "optuna_time_s": opt.time_s,
+        "optuna_tie_count": len(opt.tied_trials()),
         "grid_k": gb.k if gb else math.nan, "grid_theta_deg": gb.theta_deg if gb else math.nan,
         "grid_time_s": g_best, "grid_evaluations": int(np.size(grid)),
         "grid_tie_count": ties.count if ties else 0,

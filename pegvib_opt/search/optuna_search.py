@@ -70,6 +70,15 @@ class KThetaOptimum:
         """Objective values (s) of the COMPLETE trials, in trial order."""
         return tuple(v for (_, _, _, v, state) in self.trials if state == "COMPLETE")
 
+    def tied_trials(self, rel_tol: float = 1e-9) -> tuple[tuple, ...]:
+        """The COMPLETE trials whose value ties the best within ``rel_tol`` (the paper
+        criterion's times are quantised, so an Optuna best, like a grid's, is a set; the
+        reported (k, θ) is the first of them in trial order)."""
+        if not math.isfinite(self.time_s):
+            return ()
+        return tuple(t for t in self.trials if t[4] == "COMPLETE"
+                     and t[3] <= self.time_s * (1 + rel_tol))
+
 
 class SweepTimeObjective:
     """Optuna objective: the sweep time of ``problem`` at the trial's (k, θ).

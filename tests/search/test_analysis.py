@@ -113,8 +113,11 @@ def test_optuna_vs_grid_compares_with_the_grid_best():
     k = np.array([1.0, 1.1, 1.2])
     th = np.array([0.0, 90.0])
     grid = np.array([[9.0, 8.0], [4.0, np.inf], [6.0, 7.0]])  # best 4 s at k 1.1, θ 0
-    opt = KThetaOptimum(1.12, 0.1, 4.2, 3, "s", 60.0)
+    opt = KThetaOptimum(1.12, 0.1, 4.2, 3, "s", 60.0,
+                        ((0, 1.0, 0.0, 7.0, "COMPLETE"), (1, 1.12, 0.1, 4.2, "COMPLETE"),
+                         (2, 1.13, 0.0, 4.2, "COMPLETE"), (3, 1.1, 0.0, 4.0, "FAIL")))
     row = optuna_vs_grid(opt, k, th, grid, [7.0, 4.2, 4.03])
+    assert row["optuna_tie_count"] == 2 and row["grid_tie_count"] == 1
     assert (row["grid_k"], row["grid_theta_deg"], row["grid_time_s"]) == (1.1, 0.0, 4.0)
     assert row["optuna_minus_grid_rel"] == pytest.approx(0.05)
     assert row["trials_to_within_1pct"] == 3 and row["grid_evaluations"] == 6
