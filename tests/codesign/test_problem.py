@@ -45,7 +45,8 @@ def test_paper_design_matches_chapter_entry_points():
     U = Uncertainty.symmetric_mm(5.59)
     amp = amplitudes(U, tol)
     s = engagement_time_stats(LissajousPath(amp.a_m, amp.b_m, 4.0, 1.1, 0.0), tol, U,
-                              t_max_s=60.0, resolution_m=tol.tx_m / 40)
+                              t_max_s=60.0, resolution_m=tol.tx_m / 40,
+                              rtol=None)  # the co-design's uniform field, not refined
     assert r.search == s
     lim = frequency_limits(a_m=amp.a_m, b_m=amp.b_m, k=1.1, delay_s=0.19,
                            insertion_speed_m_s=0.05, chamfer_angle_rad=45 * DEG, peg_hole=ph)

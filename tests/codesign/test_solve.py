@@ -42,7 +42,8 @@ def test_front_reevaluated_from_scratch_equals_table(run):
         assert r.omega_rad_s == pytest.approx(min(lim.omega_rad_s, 20.0), rel=1e-14)
         s = engagement_time_stats(LissajousPath(amp.a_m, amp.b_m, r.omega_rad_s, r.k,
                                                 r.theta_deg * DEG), tol, p.uncertainty,
-                                  t_max_s=60.0, resolution_m=tol.tx_m / 40)
+                                  t_max_s=60.0, resolution_m=tol.tx_m / 40,
+                                  rtol=None)  # the co-design's uniform field
         assert r.p95_engagement_time_s == pytest.approx(s.p95_s, rel=1e-12)
         Pn, g = [], []
         for phi in p.phis:
