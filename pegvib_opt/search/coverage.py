@@ -38,6 +38,17 @@ is a guaranteed bracket t_lower ≤ t_q ≤ t_upper:
   rounding on some.
 ``time_s`` is t_upper (conservative); ``time_lower_s`` is t_lower; their gap is
 the accuracy, and it shrinks with ``resolution_m`` (tested).
+
+Precision as an input
+---------------------
+``coverage_time`` and ``engagement_time_stats`` take ``rtol``/``atol_s`` and a work
+budget ``max_work`` (cells evaluated): starting from the grid of ``resolution_m``, only
+the cells whose interval [grown-box F, shrunk-box F] straddles a bracket are split in
+four (:mod:`._partition`), until each bracket is ≤ max(atol_s, rtol × midpoint) wide or
+the budget ends; the result says which (``precision_met``, ``stop_reason``). "Not
+covered" (``covered=False``) is reported only when it is proven: the upper bound of the
+covered fraction at t_max is below q (for q = 1: a point of U is never reached);
+otherwise an open bracket is ``covered=None`` with the reason.
 """
 
 from __future__ import annotations
