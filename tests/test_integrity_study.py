@@ -104,12 +104,14 @@ def test_one_parameter_changed_recomputes_exactly_that(reference, tmp_path):
     assert _run(cfg, out, tmp_path) == 0
     after = _outputs(out)
     new_chunks = _chunks(out) - chunks0
-    # exactly the chunks of the changed map are new (one chunk: the map is small)
-    assert len(new_chunks) == 1
+    # exactly the chunks of the changed map are new (one chunk each for the map and its
+    # finer grid, from which the reproduction table's sensitivity column is computed)
+    assert len(new_chunks) == 2
     assert _studies(out) == studies0  # the Optuna study does not depend on that map
     changed = {n for n in after if after[n] != before.get(n)}
-    assert {"fig3_10_map.csv", "fig3_10.png", "fig3_10.pdf"} <= changed
-    assert changed <= {"fig3_10_map.csv", "fig3_10.png", "fig3_10.pdf", "reproduction.csv",
+    assert {"fig3_10_map.csv", "fig3_10_map_finer.csv", "fig3_10.png", "fig3_10.pdf"} <= changed
+    assert changed <= {"fig3_10_map.csv", "fig3_10_map_finer.csv", "fig3_10.png", "fig3_10.pdf",
+                       "reproduction.csv",
                        "reproduction.md", "engagement_time.csv", "engagement_time_cdf.png",
                        "engagement_time_cdf.pdf", "provenance.json", "manifest.json",
                        "effective_config.toml"}
