@@ -112,8 +112,7 @@ class CoverageResult:
     ``resolution_m`` is the initial cell side, ``finest_resolution_m`` the smallest cell
     side refined to; ``work_cells`` the cells evaluated. Without a bracket
     (``bracket=False``) ``time_s`` and ``time_lower_s`` are copies of ``estimate_s`` and
-    ``fraction_at_t_max`` is the cell centres' fraction by the horizon the estimate
-    needed (≥ q when covered; at t_max otherwise).
+    ``fraction_at_t_max`` is the cell centres' covered fraction at t_max.
     """
 
     time_s: float
@@ -435,20 +434,9 @@ def coverage_time(
     rt, at, mw = _precision(rtol, atol_s, max_work)
     if not bracket:
         grid = _grid(uncertainty, res)
-        # the quantile is the same from any horizon at or above it (later times only read
-        # inf), so a Lissajous field is first computed over a few periods and the horizon
-        # doubled until the quantile is reached or t_max is
-        h = t_max
-        if isinstance(path, LissajousPath):
-            h = min(t_max, 8.0 * _TWO_PI / path.omega_rad_s)
-        while True:
-            f_full = _first_hit(path, tolerance, grid, h)
-            estimate = _quantile_time(f_full, q)
-            if math.isfinite(estimate) or h >= t_max:
-                break
-            h = min(t_max, 2.0 * h)
-        # the centres' covered fraction by the horizon reached (at t_max when h = t_max)
-        frac = float(np.mean(f_full <= h))
+        f_full = _first_hit(path, tolerance, grid, t_max)
+        estimate = _quantile_time(f_full, q)
+        frac = float(np.mean(f_full <= t_max))
         return CoverageResult(estimate, estimate, estimate, math.isfinite(estimate), q, frac,
                               t_max, res, "estimate" if q >= 1.0 else f"estimate {q:.4g}",
                               fraction_at_t_max_upper=frac, stop_reason="no bracket",
