@@ -64,6 +64,24 @@ def _halved(spec) -> list[float]:
     return [lo, hi, step / 2.0]
 
 
+def _finer_times(s: Settings, memory, prob, name, coarse, k2, th2) -> np.ndarray:
+    """The map on the finer grid k2 × th2; when θ is unchanged (the coverage map) the
+    coarse map's columns are reused (same k, same θ, same numbers) and only the new k
+    are computed."""
+    k, th, times = coarse
+    shared = np.isin(k2, k)
+    if not (np.array_equal(th2, th) and shared.any()):
+        return grid_sweep_times(prob, k2, np.radians(th2), n_jobs=s.n_jobs,
+                                progress=s.progress, memory=memory, desc=f"{name} (finer grid)")
+    t2 = np.empty((k2.size, th2.size))
+    t2[shared] = times[np.searchsorted(k, k2[shared])]
+    if (~shared).any():
+        t2[~shared] = grid_sweep_times(prob, k2[~shared], np.radians(th2), n_jobs=s.n_jobs,
+                                       progress=s.progress, memory=memory,
+                                       desc=f"{name} (finer grid)")
+    return t2
+
+
 def _section_maps(s: Settings, memory) -> tuple[dict[str, KThetaMap], dict[str, KThetaMap]]:
     """The k-θ maps, and each again at the next finer grid (half the k and θ steps; half
     the k step only for the coverage map, whose cells cost ~1000× more) for the
@@ -103,8 +121,7 @@ def _section_maps(s: Settings, memory) -> tuple[dict[str, KThetaMap], dict[str, 
         k2 = axis(f"maps.{name}.k", _halved(spec["k"]))
         th2 = th if criterion == "coverage" else axis(f"maps.{name}.theta_deg",
                                                       _halved(spec["theta_deg"]))
-        t2 = grid_sweep_times(prob, k2, np.radians(th2), n_jobs=s.n_jobs,
-                              progress=s.progress, memory=memory, desc=f"{name} (finer grid)")
+        t2 = _finer_times(s, memory, prob, name, (k, th, times), k2, th2)
         K2, TH2 = np.meshgrid(k2, th2, indexing="ij")
         df2 = pd.DataFrame({"figure": name, **s.columns(prob), "k": K2.ravel(),
                             "theta_deg": TH2.ravel(), "sweep_time_s": t2.ravel()})
