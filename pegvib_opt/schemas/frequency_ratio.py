@@ -102,6 +102,7 @@ class Sweep(Section):
     boundary: Literal["uncertainty", "path"] = choice("uncertainty", ("uncertainty", "path"))
     target_fraction: StrictFloat = num(0.999, gt=0, le=1)
     resolution_div: StrictInt = integer(40, ge=2, le=1000)
+    rtol: StrictFloat = num(0.01, gt=0, le=0.5)
     safety_factor: StrictFloat = num(1.0, ge=1, le=10)
 
 
@@ -268,6 +269,7 @@ class Settings:
     res: float
     safety: float
     n_jobs: int
+    rtol: float = 0.01
 
     @property
     def tol(self):
@@ -333,4 +335,4 @@ def settings(raw: Mapping[str, Any], out: Path, progress: bool) -> Settings:
         reading=PaperReading(sw["layout"], sw["boundary"]), q=sw["target_fraction"],
         res=parts.tolerance_box().tx_m / _v.positive("sweep.resolution_div",
                                                      sw["resolution_div"]),
-        safety=sw["safety_factor"], n_jobs=int(cfg["run"]["n_jobs"]))
+        safety=sw["safety_factor"], n_jobs=int(cfg["run"]["n_jobs"]), rtol=sw["rtol"])

@@ -33,7 +33,7 @@ from ..runs.provenance import Provenance, write_provenance
 from ..schemas._base import grid_axis as axis
 from ..schemas.frequency_ratio import OptunaPlan, Settings, settings
 from ..search import analysis as an
-from ..search.coverage import engagement_times
+from ..search.coverage import engagement_time_stats, engagement_times
 from ..search.frequency_search import grid_sweep_times
 from ..search.optuna_search import optimise_k_theta_many, start_k_theta_studies, trial_values
 from ..search.plots import (
@@ -55,8 +55,39 @@ _MAP_TITLES = {"fig3_8": "Sweep time over k and θ (Fig 3.8)",
                "fig3_10_coverage": "Fig 3.10 with the exact coverage criterion"}
 
 
-def _section_maps(s: Settings, memory) -> dict[str, KThetaMap]:
+def _halved(spec) -> list[float]:
+    """An axis [start, stop, step] at half the step (the next finer grid); a single value
+    stays as it is."""
+    if not isinstance(spec, (list, tuple)) or len(spec) != 3:
+        return spec
+    lo, hi, step = spec
+    return [lo, hi, step / 2.0]
+
+
+def _finer_times(s: Settings, memory, prob, name, coarse, k2, th2) -> np.ndarray:
+    """The map on the finer grid k2 × th2; when θ is unchanged (the coverage map) the
+    coarse map's columns are reused (same k, same θ, same numbers) and only the new k
+    are computed."""
+    k, th, times = coarse
+    shared = np.isin(k2, k)
+    if not (np.array_equal(th2, th) and shared.any()):
+        return grid_sweep_times(prob, k2, np.radians(th2), n_jobs=s.n_jobs,
+                                progress=s.progress, memory=memory, desc=f"{name} (finer grid)")
+    t2 = np.empty((k2.size, th2.size))
+    t2[shared] = times[np.searchsorted(k, k2[shared])]
+    if (~shared).any():
+        t2[~shared] = grid_sweep_times(prob, k2[~shared], np.radians(th2), n_jobs=s.n_jobs,
+                                       progress=s.progress, memory=memory,
+                                       desc=f"{name} (finer grid)")
+    return t2
+
+
+def _section_maps(s: Settings, memory) -> tuple[dict[str, KThetaMap], dict[str, KThetaMap]]:
+    """The k-θ maps, and each again at the next finer grid (half the k and θ steps; half
+    the k step only for the coverage map, whose cells cost ~1000× more) for the
+    reproduction table's sensitivity column; the finer maps are not drawn."""
     maps: dict[str, KThetaMap] = {}
+    finer: dict[str, KThetaMap] = {}
     specs = {name: (spec, None) for name, spec in s.cfg["maps"].items()}
     cov = s.cfg["coverage_map"]
     if cov["enabled"]:
@@ -76,14 +107,28 @@ def _section_maps(s: Settings, memory) -> dict[str, KThetaMap]:
         title = (f"{_MAP_TITLES.get(name, name)}\nU = ±{spec['half_mm']:g} mm, "
                  f"ω = {s.omega:g} rad/s, {crit}")
 
-        def draw(k=k, th=th, times=times, title=title):
+        # ties: exact under the paper criterion, within the precision for coverage estimates
+        tie_tol = s.rtol if prob.criterion == "coverage" else None
+
+        def draw(k=k, th=th, times=times, title=title, tie_tol=tie_tol):
             fig, ax = new_figure(width="one", aspect=1.15)
-            plot_kt_map(k, th, times, t_max_s=s.t_max, ax=ax, title=title)
+            plot_kt_map(k, th, times, t_max_s=s.t_max, ax=ax, title=title,
+                        tie_rel_tol=tie_tol)
             return fig
 
-        draw_figure(s.out, name, (k, th, times, prob, spec), draw)
+        draw_figure(s.out, name, (k, th, times, prob, spec, tie_tol), draw)
         maps[name] = KThetaMap(k, th, times)
-    return maps
+        k2 = axis(f"maps.{name}.k", _halved(spec["k"]))
+        th2 = th if criterion == "coverage" else axis(f"maps.{name}.theta_deg",
+                                                      _halved(spec["theta_deg"]))
+        t2 = _finer_times(s, memory, prob, name, (k, th, times), k2, th2)
+        K2, TH2 = np.meshgrid(k2, th2, indexing="ij")
+        df2 = pd.DataFrame({"figure": name, **s.columns(prob), "k": K2.ravel(),
+                            "theta_deg": TH2.ravel(), "sweep_time_s": t2.ravel()})
+        write_csv(blank_non_finite(df2, "sweep_time_s", "covered"), s.out,
+                  f"{name}_map_finer")
+        finer[name] = KThetaMap(k2, th2, t2)
+    return maps, finer
 
 
 def _section_examples(s: Settings) -> pd.DataFrame:
@@ -95,7 +140,7 @@ def _section_examples(s: Settings) -> pd.DataFrame:
         base = {"example": label, **s.columns(prob), "k": k, "theta_deg": math.degrees(th)}
         rows += [{**base, **r} for r in an.example_readings(
             prob, s.tol, k, th, t_max_s=s.t_max, resolution_m=s.res,
-            exact_safety_factor=ex["exact_safety_factor"])]
+            exact_safety_factor=ex["exact_safety_factor"], rtol=s.rtol)]
     df = pd.DataFrame(rows)
     csv = blank_non_finite(df, "sweep_time_s", "covered")
     csv = blank_non_finite(csv, "time_lower_s", "time_lower_covered")
@@ -103,21 +148,24 @@ def _section_examples(s: Settings) -> pd.DataFrame:
     return df
 
 
-def _section_ratio(s: Settings, memory) -> an.RobustKStudy:
+def _ratio_times(problems, ratios, k, th, memory) -> np.ndarray:
+    """Sweep times (k, ratio) at θ = ``th`` (rad)."""
+    return np.stack([grid_sweep_times(prob, k, np.array([th]), n_jobs=1, memory=memory,
+                                      desc=f"ratio {rho:g}")[:, 0]
+                     for rho, prob in zip(ratios, problems, strict=True)], axis=1)
+
+
+def _section_ratio(s: Settings, memory) -> tuple[an.RobustKStudy, an.RobustKStudy]:
+    """The Fig 3.12 map and robust-k study, and the study again at half the k step (for
+    the sensitivity column; not drawn)."""
     rc = s.cfg["ratio"]
     k = axis("ratio.k", rc["k"])
     th = math.radians(rc["theta_deg"])
     dense = axis("ratio.ratios", [min(rc["ratios"]), max(rc["ratios"]), rc["ratio_step"]])
     ratios = np.unique(np.concatenate((dense, rc["ratios"])))
     problems = [s.problem(1.0).with_ratio(float(rho)) for rho in ratios]
-    times = np.stack([grid_sweep_times(prob, k, np.array([th]), n_jobs=1, memory=memory,
-                                       desc=f"ratio {rho:g}")[:, 0]
-                      for rho, prob in zip(ratios, problems, strict=True)], axis=1)  # (k, ratio)
-    df = pd.concat([pd.DataFrame({"figure": "fig3_12", **s.columns(prob), "ratio_u_over_t": rho,
-                                  "k": k, "theta_deg": math.degrees(th),
-                                  "sweep_time_s": times[:, j]})
-                    for j, (rho, prob) in enumerate(zip(ratios, problems, strict=True))],
-                   ignore_index=True)
+    times = _ratio_times(problems, ratios, k, th, memory)
+    df = _ratio_frame(s, problems, ratios, k, th, times)
     write_csv(blank_non_finite(df, "sweep_time_s", "covered"), s.out, "fig3_12_ratio_map")
 
     def draw_ratio_map():
@@ -144,7 +192,20 @@ def _section_ratio(s: Settings, memory) -> an.RobustKStudy:
         return fig
 
     draw_figure(s.out, "robust_k", (k, st, rc, th), draw_regret)
-    return st
+    k2 = axis("ratio.k", _halved(rc["k"]))
+    times2 = _ratio_times(problems, ratios, k2, th, memory)
+    write_csv(blank_non_finite(_ratio_frame(s, problems, ratios, k2, th, times2),
+                               "sweep_time_s", "covered"), s.out, "fig3_12_ratio_map_finer")
+    st2 = an.robust_k_study(times2, k2, ratios, rc["ratios"], k_range=(lo, hi), theta_rad=th)
+    return st, st2
+
+
+def _ratio_frame(s: Settings, problems, ratios, k, th, times) -> pd.DataFrame:
+    return pd.concat([pd.DataFrame({"figure": "fig3_12", **s.columns(prob),
+                                    "ratio_u_over_t": rho, "k": k,
+                                    "theta_deg": math.degrees(th), "sweep_time_s": times[:, j]})
+                      for j, (rho, prob) in enumerate(zip(ratios, problems, strict=True))],
+                     ignore_index=True)
 
 
 def _section_optuna(s: Settings, memory, seeds: dict[str, int], plan: OptunaPlan,
@@ -216,21 +277,30 @@ def _section_engagement(s: Settings, maps: Mapping[str, KThetaMap]) -> pd.DataFr
     cases = [("k = 1.1, θ = 0° (the paper's choice)", 1.1, 0.0)]
     m = maps.get("fig3_10")
     best = None if m is None else an.best_point(m.k, m.theta_deg, m.times)
+    ties = None if m is None else an.tie_set(m.k, m.theta_deg, m.times)
     if best is not None:
-        cases.append((f"k = {best.k:.3f}, θ = {best.theta_deg:g}° (best of Fig 3.10)", best.k,
-                      best.theta_deg))
+        cases.append((f"k = {best.k:.3f}, θ = {best.theta_deg:g}° (first of the "
+                       f"{ties.count} tied best of Fig 3.10)", best.k, best.theta_deg))
     rows, curves = [], []
     for label, k, th_deg in cases:
         path = prob.path(float(k), math.radians(th_deg))
-        f, st = engagement_times(path, s.tol, prob.uncertainty, t_max_s=s.t_max,
-                                 resolution_m=s.res)
+        f, _ = engagement_times(path, s.tol, prob.uncertainty, t_max_s=s.t_max,
+                                resolution_m=s.res)  # the uniform field, for the CDF
+        # the statistics with their brackets refined to the precision
+        st = engagement_time_stats(path, s.tol, prob.uncertainty, t_max_s=s.t_max,
+                                   resolution_m=s.res, rtol=s.rtol)
         curves.append((f, label))
         rows.append({**s.columns(prob), "case": label, "k": k, "theta_deg": th_deg,
-                         "criterion": "first hit", "reading": "uniform offset over U",
-                         "mean_s": st.mean_s, "median_s": st.median_s, "p95_s": st.p95_s,
-                         "worst_lower_s": st.worst_lower_s, "worst_upper_s": st.worst_upper_s,
-                         "worst_reason": st.worst_reason,
-                         "fraction_engaged": st.fraction_engaged, "n_points": st.n_points})
+                     "criterion": "first hit", "reading": "uniform offset over U",
+                     "mean_s": st.mean_s, "mean_engaged_s": st.mean_engaged_s,
+                     "median_s": st.median_s, "median_lower_s": st.median_lower_s,
+                     "median_upper_s": st.median_upper_s, "p95_s": st.p95_s,
+                     "p95_lower_s": st.p95_lower_s, "p95_upper_s": st.p95_upper_s,
+                     "worst_lower_s": st.worst_lower_s, "worst_upper_s": st.worst_upper_s,
+                     "worst_reason": st.worst_reason,
+                     "fraction_engaged": st.fraction_engaged, "n_points": st.n_points,
+                     "rtol": s.rtol, "precision_met": st.precision_met,
+                     "stop_reason": st.stop_reason})
 
     def draw():
         fig, ax = new_figure(width="one", aspect=0.95)
@@ -244,7 +314,8 @@ def _section_engagement(s: Settings, maps: Mapping[str, KThetaMap]) -> pd.DataFr
     draw_figure(s.out, "engagement_time_cdf", (cases, prob, s.res, s.t_max), draw)
     df = pd.DataFrame(rows)
     csv = df
-    for q in ("mean", "median", "p95", "worst_lower", "worst_upper"):
+    for q in ("mean", "mean_engaged", "median", "median_lower", "median_upper", "p95",
+              "p95_lower", "p95_upper", "worst_lower", "worst_upper"):
         csv = blank_non_finite(csv, f"{q}_s", f"{q}_covered")
     write_csv(csv, s.out, "engagement_time")
     return df
@@ -268,8 +339,10 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
         if plan and s.n_jobs >= 2 else None
     try:
         examples = _section_examples(s)
-        maps = _section_maps(replace(s, n_jobs=s.n_jobs - 1) if background else s, memory)
-        robust = _section_ratio(s, memory) if s.cfg["ratio"]["enabled"] else None
+        maps, finer = _section_maps(replace(s, n_jobs=s.n_jobs - 1) if background else s,
+                                    memory)
+        robust, robust_finer = (_section_ratio(s, memory) if s.cfg["ratio"]["enabled"]
+                                else (None, None))
         paths = _section_paths(s) if s.cfg["paths"]["enabled"] else None
         eng = _section_engagement(s, maps)
         opt = _section_optuna(s, memory, seeds, plan, background) if plan else None
@@ -277,7 +350,9 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
         if background is not None:
             background.cancel()
     repro = reproduction_table(parts=s.parts, reading_label=s.reading.label, examples=examples,
-                               maps=maps, robust=robust, paths=paths)
+                               maps=maps, robust=robust, paths=paths,
+                               coverage_tie_rel_tol=s.rtol, finer_maps=finer,
+                               finer_robust=robust_finer)
     write_csv(repro, out, "reproduction", markdown=True)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("frequency_ratio", s.cfg, seeds=seeds,
