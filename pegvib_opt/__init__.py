@@ -31,7 +31,7 @@ __getattr__, __dir__, _all = _lazy.attach(
         "engagement.compliance": ["ComplianceEstimate", "identify_compliance", "scaled_error"],
         "engagement.strategy": ["ForceStrategy", "StrategyParams", "move_up_h1", "verification_depth_h2"],
         "errors": ["ModelError", "ParameterError"],
-        "geometry": ["PegHole", "ToleranceBox", "Uncertainty"],
+        "geometry": ["Chamfer", "PegHole", "ToleranceBox", "Uncertainty"],
         "impact.manipulator": ["DHJoint", "LinkInertia", "SerialManipulator", "SymbolicManipulator", "dh_matrix", "pseudo_inertia"],
         "impact.configuration": ["objective_value"],
         "impact.energy": ["EnergyGainSurvey", "energy_gain_survey"],
@@ -59,6 +59,7 @@ __all__ = [
     "load_study_config",
     "study_defaults",
     # chapter 3: geometry, vibration parameters, paths, sweep criteria, search
+    "Chamfer",
     "PegHole",
     "ToleranceBox",
     "Uncertainty",

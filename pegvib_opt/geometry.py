@@ -7,14 +7,71 @@ chapter-3/4 dimensions in millimetres.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from . import _validate as _v
 from .errors import ParameterError
 from .units import MM as _MM
 
-__all__ = ["PegHole", "ToleranceBox", "Uncertainty"]
+__all__ = ["Chamfer", "PegHole", "ToleranceBox", "Uncertainty"]
 
+
+@dataclass(frozen=True)
+class Chamfer:
+    """A hole's conical chamfer, the one type every chapter takes (SI).
+
+    ``width_m`` w is its radial width, ``height_m`` h its depth along the hole axis.
+    The stored angle is :attr:`angle_from_face_rad` α = atan(h/w), measured from the
+    part's top face (the plane normal to the hole axis): this is the α of Eq 2.9
+    (the contact normal makes α with the hole axis), of Eq 3.8/3.9
+    (v_t = v_i sin α − v_l cos α, so the lateral speed limit is v_i tan α) and of the
+    co-design (h = w tan α). The angle from the hole axis, π/2 − α = atan(w/h), is only
+    a named derived property (:attr:`angle_from_axis_rad`); no bare angle float
+    crosses a module boundary.
+    """
+
+    width_m: float
+    height_m: float
+    angle_from_face_rad: float = field(init=False)
+
+    def __post_init__(self) -> None:
+        w = _v.positive("chamfer width_m", self.width_m)
+        h = _v.positive("chamfer height_m", self.height_m)
+        object.__setattr__(self, "width_m", w)
+        object.__setattr__(self, "height_m", h)
+        object.__setattr__(self, "angle_from_face_rad", math.atan2(h, w))
+
+    @classmethod
+    def from_mm(cls, width_mm: float, height_mm: float) -> Chamfer:
+        return cls(_v.positive("chamfer width_mm", width_mm) * _MM,
+                   _v.positive("chamfer height_mm", height_mm) * _MM)
+
+    @classmethod
+    def from_angle(cls, angle_from_face_rad: float, width_m: float = 2.2 * _MM) -> Chamfer:
+        """The chamfer of width ``width_m`` whose surface makes ``angle_from_face_rad``
+        (0 < α < π/2) with the part face: h = w tan α."""
+        a = _v.in_range("chamfer angle_from_face_rad", angle_from_face_rad, 0.0, math.pi / 2,
+                        lo_open=True, hi_open=True, unit="rad")
+        w = _v.positive("chamfer width_m", width_m)
+        return cls(w, w * math.tan(a))
+
+    @property
+    def angle_from_axis_rad(self) -> float:
+        """π/2 − α = atan(w/h): the same surface's angle from the hole axis (derived)."""
+        return math.atan2(self.width_m, self.height_m)
+
+    @property
+    def angle_from_face_deg(self) -> float:
+        return math.degrees(self.angle_from_face_rad)
+
+    def escape_speed_limit_m_s(self, insertion_speed_m_s: float) -> float:
+        """Eq 3.9 for a path's lateral speed: v_l ≤ v_i tan α (α from the face)."""
+        return _v.positive("insertion_speed_m_s", insertion_speed_m_s) \
+            * math.tan(self.angle_from_face_rad)
+
+    def to_dict(self) -> dict[str, float]:
+        return {"chamfer_width_mm": self.width_m / _MM, "chamfer_height_mm": self.height_m / _MM,
+                "chamfer_angle_from_face_deg": self.angle_from_face_deg}
 
 
 @dataclass(frozen=True)
@@ -129,9 +186,10 @@ class PegHole:
         return self.clearance_m / self.hole_radius_m
 
     @property
-    def chamfer_angle_rad(self) -> float:
-        """Chamfer angle α from the chamfer's width and height, atan(w/h) (45° for Table 3.1)."""
-        return math.atan2(self.chamfer_width_m, self.chamfer_height_m)
+    def chamfer(self) -> Chamfer:
+        """The hole's :class:`Chamfer` (w, h; its angle from the part face atan(h/w),
+        45° for Table 3.1)."""
+        return Chamfer(self.chamfer_width_m, self.chamfer_height_m)
 
     @property
     def tolerance_circle_diameter_m(self) -> float:

@@ -16,6 +16,7 @@ import numpy as np
 
 from pegvib_opt.engagement.bench import SimulatedBench
 from pegvib_opt.engagement.strategy import ForceStrategy
+from pegvib_opt.geometry import Chamfer
 from pegvib_opt.path import LissajousPath
 from pegvib_opt.search.vibration import frequency_limits
 
@@ -32,7 +33,7 @@ def _time(fn, repeat: int) -> tuple[float, float]:
 def main() -> int:
     a = 3.999e-3
     lim = frequency_limits(a_m=a, b_m=a, k=1.1, delay_s=0.19, insertion_speed_m_s=0.05,
-                           chamfer_angle_rad=np.pi / 4)
+                           chamfer=Chamfer.from_angle(np.pi / 4))
     path = LissajousPath(a, a, lim.omega_rad_s, 1.1, 0.0)
     bench = SimulatedBench()
     for label, pt, rep in (("point 5 (A, B)", (a, a), 20), ("point 3 (A, -B)", (a, -a), 10),

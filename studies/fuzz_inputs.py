@@ -214,7 +214,7 @@ def _api_cases():
     """(name, thunk) pairs of public calls with one bad argument each."""
     from pegvib_opt.engagement.bench import BenchParams
     from pegvib_opt.engagement.strategy import StrategyParams
-    from pegvib_opt.geometry import PegHole, ToleranceBox, Uncertainty
+    from pegvib_opt.geometry import Chamfer, PegHole, ToleranceBox, Uncertainty
     from pegvib_opt.path import LissajousPath
     from pegvib_opt.search.coverage import coverage_time, engagement_time_stats
     from pegvib_opt.search.sweep import paper_sweep_time
@@ -235,10 +235,10 @@ def _api_cases():
             (f"amplitudes(safety_factor={v!r})", lambda v=v: amplitudes(unc, tol, safety_factor=v)),
             (f"frequency_limits(delay_s={v!r})", lambda v=v: frequency_limits(
                 a_m=amp.a_m, b_m=amp.b_m, k=1.1, delay_s=v, insertion_speed_m_s=0.05,
-                chamfer_angle_rad=0.78)),
+                chamfer=Chamfer.from_angle(0.78))),
             (f"frequency_limits(k={v!r})", lambda v=v: frequency_limits(
                 a_m=amp.a_m, b_m=amp.b_m, k=v, delay_s=0.19, insertion_speed_m_s=0.05,
-                chamfer_angle_rad=0.78)),
+                chamfer=Chamfer.from_angle(0.78))),
             (f"LissajousPath(omega_rad_s={v!r})", lambda v=v: LissajousPath(amp.a_m, amp.b_m, v, 1.1)),
             (f"LissajousPath(k={v!r})", lambda v=v: LissajousPath(amp.a_m, amp.b_m, 4.0, v)),
             (f"paper_sweep_time(t_max_s={v!r})", lambda v=v: paper_sweep_time(path, tol, t_max_s=v)),

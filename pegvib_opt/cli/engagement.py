@@ -37,7 +37,7 @@ def _cmd_engage(args) -> int:
     if args.omega_rad_s is None:
         omega = frequency_limits(a_m=amp.a_m, b_m=amp.b_m, k=args.k, delay_s=args.delay_s,
                                  insertion_speed_m_s=0.05,
-                                 chamfer_angle_rad=ph.chamfer_angle_rad).omega_rad_s
+                                 chamfer=ph.chamfer).omega_rad_s
     else:
         omega = args.omega_rad_s
     path = LissajousPath(amp.a_m, amp.b_m, omega, args.k, math.radians(args.theta_deg))

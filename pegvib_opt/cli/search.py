@@ -52,12 +52,13 @@ _NO_AMPLITUDE = ("no bound: U fits inside T along {axis} (amplitude 0), so no vi
 
 
 def _cmd_params(args) -> int:
+    from ..geometry import Chamfer
     from ..search.vibration import frequency_limits
 
     tol, unc, amp = _setup(args)
     lim = frequency_limits(a_m=amp.a_m, b_m=amp.b_m, k=args.k, delay_s=args.delay_s,
                            insertion_speed_m_s=args.insertion_speed_mm_s * 1e-3,
-                           chamfer_angle_rad=math.radians(args.chamfer_deg),
+                           chamfer=Chamfer.from_angle(math.radians(args.chamfer_deg)),
                            natural_frequency_rad_s=args.natural_frequency_rad_s)
     axis = "x and y" if amp.a_m == 0 and amp.b_m == 0 else "x" if amp.a_m == 0 else "y"
     no_amp = _NO_AMPLITUDE.format(axis=axis)

@@ -283,7 +283,7 @@ def omega_limits(problem: CoDesignProblem, alpha_rad: float, chamfer_width_m: fl
     amp = amplitudes(problem.uncertainty, ph.tolerance_box(), safety_factor=problem.safety_factor)
     lim = frequency_limits(a_m=amp.a_m, b_m=amp.b_m, k=k, delay_s=problem.delay_s,
                            insertion_speed_m_s=problem.cond.insertion_speed_m_s,
-                           chamfer_angle_rad=alpha_rad, peg_hole=ph,
+                           chamfer=ph.chamfer, peg_hole=ph,
                            natural_frequency_rad_s=problem.natural_frequency_rad_s)
     lo, hi = problem.omega_range_rad_s
     upper, binding = (lim.omega_rad_s, lim.binding) if lim.omega_rad_s < hi else (hi, "robot maximum")

@@ -21,7 +21,8 @@ v_peak ≤ ω √(A² + (kB)²) (Eq 3.5), which gives back Eq 3.7. The check use
 windowed arc length (3.7') of the path's actual speed, and reports
 ``delay_speed_limit_m_s`` = D / t_d, the constant-speed form.
 
-``insertion_speed_m_s`` v_i and ``chamfer_angle_rad`` α — **Eq 3.9 generalised.**
+``insertion_speed_m_s`` v_i and ``chamfer`` (a :class:`~pegvib_opt.geometry.Chamfer`;
+α = its angle from the part face, atan(h/w)) — **Eq 3.9 generalised.**
 The peg must not escape up the chamfer: v_t = v_i sin α − v_l cos α ≥ 0 with v_l
 the lateral speed (Eq 3.8 as corrected in PAPER-GUIDE.md), i.e. |ċ(t)| ≤ v_i tan α
 at every t. For the Lissajous path |ċ| ≤ ω √(A² + (kB)²) gives back Eq 3.9; here
@@ -51,13 +52,13 @@ its value, the path's value and the excess.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .. import _validate as _v
 from ..errors import ParameterError
-from ..geometry import PegHole
+from ..geometry import Chamfer, PegHole
 
 __all__ = ["RobotLimits", "LimitReport", "LimitViolation"]
 
@@ -84,7 +85,7 @@ class RobotLimits:
     sensor_rate_hz: float = 25.0
     capture_diameter_m: float = 4.5e-3
     insertion_speed_m_s: float = 0.05
-    chamfer_angle_rad: float = math.pi / 4
+    chamfer: Chamfer = field(default_factory=lambda: PegHole().chamfer)
     stop_rule: str = "paper"
     name: str = "paper bench"
 
@@ -95,9 +96,8 @@ class RobotLimits:
         if self.max_jerk_m_s3 is not None:
             object.__setattr__(self, "max_jerk_m_s3",
                                _v.positive("max_jerk_m_s3", self.max_jerk_m_s3))
-        object.__setattr__(self, "chamfer_angle_rad",
-                           _v.in_range("chamfer_angle_rad", self.chamfer_angle_rad, 0.0,
-                                       math.pi / 2, lo_open=True, hi_open=True, unit="rad"))
+        if not isinstance(self.chamfer, Chamfer):
+            raise ParameterError(f"chamfer must be a Chamfer (got {self.chamfer!r})")
         if self.stop_rule not in ("paper", "capture"):
             raise ParameterError(f"stop_rule must be 'paper' or 'capture' (got {self.stop_rule!r})")
         if not isinstance(self.name, str):
@@ -108,21 +108,24 @@ class RobotLimits:
         """Limits with the capture circle and chamfer angle of ``peg_hole`` (Table 3.1)."""
         ph = peg_hole or PegHole()
         kw.setdefault("capture_diameter_m", ph.tolerance_circle_diameter_m)
-        kw.setdefault("chamfer_angle_rad", ph.chamfer_angle_rad)
+        kw.setdefault("chamfer", ph.chamfer)
         return cls(**kw)
 
     @classmethod
     def from_mm(cls, **kw) -> RobotLimits:
         """Build from mm-based keys (``max_speed_mm_s``, ``max_accel_mm_s2``,
         ``max_jerk_mm_s3``, ``capture_diameter_mm``, ``insertion_speed_mm_s``,
-        ``chamfer_angle_deg``); other keys pass through."""
+        ``chamfer_width_mm`` with ``chamfer_height_mm``); other keys pass through."""
         conv = {"max_speed_mm_s": ("max_speed_m_s", 1e-3),
                 "max_accel_mm_s2": ("max_accel_m_s2", 1e-3),
                 "max_jerk_mm_s3": ("max_jerk_m_s3", 1e-3),
                 "capture_diameter_mm": ("capture_diameter_m", 1e-3),
-                "insertion_speed_mm_s": ("insertion_speed_m_s", 1e-3),
-                "chamfer_angle_deg": ("chamfer_angle_rad", math.pi / 180.0)}
+                "insertion_speed_mm_s": ("insertion_speed_m_s", 1e-3)}
         out = {}
+        if "chamfer_width_mm" in kw or "chamfer_height_mm" in kw:
+            kw = dict(kw)
+            out["chamfer"] = Chamfer.from_mm(kw.pop("chamfer_width_mm", 2.2),
+                                             kw.pop("chamfer_height_mm", 2.2))
         for k, v in kw.items():
             if k in conv:
                 name, f = conv[k]
@@ -159,8 +162,8 @@ class RobotLimits:
 
     @property
     def chamfer_speed_limit_m_s(self) -> float:
-        """v_i tan α: Eq 3.9 for the path's actual lateral speed."""
-        return self.insertion_speed_m_s * math.tan(self.chamfer_angle_rad)
+        """v_i tan α (α from the part face): Eq 3.9 for the path's actual lateral speed."""
+        return self.chamfer.escape_speed_limit_m_s(self.insertion_speed_m_s)
 
     @property
     def sensor_speed_limit_m_s(self) -> float:
@@ -204,7 +207,7 @@ class RobotLimits:
                 "stop_delay_s": self.stop_delay_s, "sensor_rate_hz": self.sensor_rate_hz,
                 "capture_diameter_mm": self.capture_diameter_m * 1e3,
                 "insertion_speed_mm_s": self.insertion_speed_m_s * 1e3,
-                "chamfer_angle_deg": math.degrees(self.chamfer_angle_rad),
+                **self.chamfer.to_dict(),
                 "stop_rule": self.stop_rule,
                 "design_speed_mm_s": self.design_speed_m_s * 1e3,
                 "binding_speed_limit": self.binding_speed_limit}

@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from ..claims import ClaimsTable
-from ..geometry import PegHole
+from ..geometry import Chamfer, PegHole
 from .analysis import (
     RobustKStudy,
     best_by_side,
@@ -86,7 +86,7 @@ def _inputs_rows(t: ClaimsTable, parts: PegHole, examples: pd.DataFrame) -> None
              our_value=float(ex1.a_mm), unit="mm", decimals=0,
              reason="5.59 − 3.182/2; the paper rounds Tx to 3.18 first")
     lim = frequency_limits(a_m=4e-3, b_m=4e-3, k=1.1, delay_s=0.19, insertion_speed_m_s=0.05,
-                           chamfer_angle_rad=math.radians(45), peg_hole=parts)
+                           chamfer=Chamfer.from_angle(math.radians(45)), peg_hole=parts)
     t.number("Eq 3.7 delay limit (t_d 0.19 s, A = B = 4 mm, k 1.1)", paper="≈ 4 rad/s",
              paper_value=4.0, our_value=lim.delay_rad_s, unit="rad/s", decimals=0,
              our_decimals=3, reason="closed form")

@@ -34,7 +34,7 @@ def strategy_claims(parts: PegHole, limit_names: Iterable[str], comparison: pd.D
     norm = math.hypot(4e-3, 1.1 * 4e-3)
     ref = frequency_limits(a_m=4e-3, b_m=4e-3, k=1.1, delay_s=lim.stop_delay_s,
                            insertion_speed_m_s=lim.insertion_speed_m_s,
-                           chamfer_angle_rad=lim.chamfer_angle_rad, peg_hole=parts)
+                           chamfer=lim.chamfer, peg_hole=parts)
     ct.number("Eq 3.7 delay limit from the generalised D/t_d (A = B = 4 mm, k 1.1)",
               paper_value=4.0, our_value=lim.delay_speed_limit_m_s / norm, unit="rad/s",
               decimals=0, reason=f"D/t_d = {lim.delay_speed_limit_m_s * 1e3:.2f} mm/s over "

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 from .. import _validate as _v
 from ..errors import ParameterError
-from ..geometry import PegHole, ToleranceBox, Uncertainty
+from ..geometry import Chamfer, PegHole, ToleranceBox, Uncertainty
 
 __all__ = ["Amplitudes", "FrequencyLimits", "amplitudes", "frequency_limits", "max_lateral_speed"]
 
@@ -77,7 +77,7 @@ def frequency_limits(
     k: float,
     delay_s: float,
     insertion_speed_m_s: float,
-    chamfer_angle_rad: float,
+    chamfer: Chamfer | None = None,
     peg_hole: PegHole | None = None,
     natural_frequency_rad_s: float | None = None,
 ) -> FrequencyLimits:
@@ -87,6 +87,10 @@ def frequency_limits(
     Eq 3.9: ω < v_i tan α / √(A² + (kB)²) (from v_t = v_i sin α − v_l cos α ≥ 0,
     Eq 3.8 as corrected in PAPER-GUIDE.md).
     Eq 3.10: ω < ω_n / 2.
+
+    ``chamfer`` (default: ``peg_hole``'s) gives α, its angle from the part face
+    (:attr:`~pegvib_opt.geometry.Chamfer.angle_from_face_rad`); the capture diameter
+    2(w + cR) uses ``peg_hole``'s chamfer width and clearance.
     """
     ph = peg_hole or PegHole()
     a = _v.nonnegative("a_m", a_m)
@@ -94,19 +98,21 @@ def frequency_limits(
     kk = _v.positive("k", k)
     td = _v.positive("delay_s", delay_s)
     vi = _v.positive("insertion_speed_m_s", insertion_speed_m_s)
-    alpha = _v.in_range("chamfer_angle_rad", chamfer_angle_rad, 0.0, math.pi / 2,
-                        lo_open=True, hi_open=True, unit="rad")
+    if chamfer is None:
+        chamfer = ph.chamfer
+    if not isinstance(chamfer, Chamfer):
+        raise ParameterError(f"chamfer must be a Chamfer (got {chamfer!r})")
     if natural_frequency_rad_s is None:
         res = math.inf
     else:
         res = _v.positive("natural_frequency_rad_s", natural_frequency_rad_s) / 2.0
     norm = math.hypot(a, kk * b)
     if norm == 0.0:
-        delay = chamfer = math.inf
+        delay = chamfer_w = math.inf
     else:
         delay = 2.0 * (ph.chamfer_width_m + ph.clearance_m) / (td * norm)
-        chamfer = vi * math.tan(alpha) / norm
-    limits = {"delay (Eq 3.7)": delay, "chamfer escape (Eq 3.9)": chamfer,
+        chamfer_w = chamfer.escape_speed_limit_m_s(vi) / norm
+    limits = {"delay (Eq 3.7)": delay, "chamfer escape (Eq 3.9)": chamfer_w,
               "resonance (Eq 3.10)": res}
     binding = min(limits, key=limits.get)
-    return FrequencyLimits(delay, chamfer, res, limits[binding], binding)
+    return FrequencyLimits(delay, chamfer_w, res, limits[binding], binding)

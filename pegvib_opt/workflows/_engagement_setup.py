@@ -52,7 +52,7 @@ class Setup:
                                                                  bc["stop_delay_s"]),
             insertion_speed_m_s=_v.positive("insertion_speed_mm_s",
                                             sw["insertion_speed_mm_s"]) * _MM,
-            chamfer_angle_rad=self.peg_hole.chamfer_angle_rad, peg_hole=self.peg_hole)
+            chamfer=self.peg_hole.chamfer, peg_hole=self.peg_hole)
         om = sw["omega_rad_s"]
         omega = self.limits.omega_rad_s if om == "eq3.11" else _v.positive("omega_rad_s", om)
         self.path = LissajousPath(self.a_m, self.b_m, omega, k, theta)

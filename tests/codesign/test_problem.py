@@ -48,7 +48,7 @@ def test_paper_design_matches_chapter_entry_points():
                               t_max_s=60.0, resolution_m=tol.tx_m / 40)
     assert r.search == s
     lim = frequency_limits(a_m=amp.a_m, b_m=amp.b_m, k=1.1, delay_s=0.19,
-                           insertion_speed_m_s=0.05, chamfer_angle_rad=45 * DEG, peg_hole=ph)
+                           insertion_speed_m_s=0.05, chamfer=ph.chamfer, peg_hole=ph)
     assert r.limits.delay_rad_s == pytest.approx(lim.delay_rad_s, rel=1e-14)
     assert r.limits.chamfer_rad_s == pytest.approx(lim.chamfer_rad_s, rel=1e-14)
     # chapter 2: nominal point of Table 2.2 (θ2 = 90°, φ = 45°) and the worst case over φ

@@ -38,7 +38,7 @@ def test_front_reevaluated_from_scratch_equals_table(run):
         tol = ph.tolerance_box()
         amp = amplitudes(p.uncertainty, tol)
         lim = frequency_limits(a_m=amp.a_m, b_m=amp.b_m, k=r.k, delay_s=0.19,
-                               insertion_speed_m_s=0.05, chamfer_angle_rad=a, peg_hole=ph)
+                               insertion_speed_m_s=0.05, chamfer=ph.chamfer, peg_hole=ph)
         assert r.omega_rad_s == pytest.approx(min(lim.omega_rad_s, 20.0), rel=1e-14)
         s = engagement_time_stats(LissajousPath(amp.a_m, amp.b_m, r.omega_rad_s, r.k,
                                                 r.theta_deg * DEG), tol, p.uncertainty,

@@ -40,7 +40,7 @@ def test_generalised_eqs_reduce_to_paper_for_lissajous():
     a = b = 4e-3
     k = 1.1
     ref = frequency_limits(a_m=a, b_m=b, k=k, delay_s=0.19, insertion_speed_m_s=0.05,
-                           chamfer_angle_rad=math.radians(45), peg_hole=PH)
+                           chamfer=PH.chamfer, peg_hole=PH)
     norm = math.hypot(a, k * b)
     assert LIM.delay_speed_limit_m_s / norm == pytest.approx(ref.delay_rad_s, rel=1e-12)
     assert LIM.chamfer_speed_limit_m_s / norm == pytest.approx(ref.chamfer_rad_s, rel=1e-12)
@@ -171,3 +171,16 @@ def test_capture_rule_is_stricter_and_checked():
         cap.check(p)
     with pytest.raises(ParameterError, match="stop_rule must be"):
         RobotLimits(stop_rule="x")
+
+
+def test_robot_limits_from_a_shallow_chamfer_use_the_angle_from_the_face():
+    # issue 22: a 2.2 mm × 0.8 mm chamfer gets v_i tan α = 50·0.8/2.2 = 18.18 mm/s
+    # (α from the part face), not 50·2.2/0.8 = 137.5 mm/s (α from the hole axis)
+    ph = PegHole.from_mm(12.7, 12.65, 2.2, 0.8)
+    lim = RobotLimits.from_peg_hole(ph)
+    assert lim.chamfer_speed_limit_m_s == pytest.approx(0.05 * 0.8 / 2.2, rel=1e-12)
+    assert lim.chamfer == ph.chamfer
+    assert lim.capture_diameter_m == pytest.approx(2 * (2.2e-3 + 0.05e-3), rel=1e-12)
+    assert RobotLimits.from_mm(chamfer_width_mm=2.2, chamfer_height_mm=0.8).chamfer == ph.chamfer
+    assert lim.to_dict()["chamfer_angle_from_face_deg"] == pytest.approx(
+        math.degrees(math.atan(0.8 / 2.2)))
