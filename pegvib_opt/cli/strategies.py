@@ -3,36 +3,32 @@ under the robot limits (engagement-time figures with brackets, ratio to the lowe
 bound, the limit report), and ``pegvib-opt study-strategies``.
 
 Options in mm, mm/s, degrees; the library works in SI. ``--json`` prints strict
-JSON (no NaN/inf: a figure that is not reached is ``null`` and ``reasons`` says why).
+JSON (no NaN/inf: a figure that is not reached is ``null`` with ``<key>_reason`` beside
+it, the layout of every other command).
 Work is bounded: t_max ≤ 600 s, at most 250,000 cells and the paths' sample budget
 (:data:`pegvib_opt.paths.SAMPLE_BUDGET`); larger requests are refused up front.
 """
 
 from __future__ import annotations
 
-import json
 import math
 from typing import Any
 
-from ._common import add_study_command
+from ._common import add_study_command, emit
 
 _MAX_T_S = 600.0
 _MAX_CELLS = 250_000
 
 
-def _strict(out: dict[str, Any]) -> dict[str, Any]:
-    """inf/NaN → None with a reason per key."""
-    reasons: dict[str, str] = {}
-    clean: dict[str, Any] = {}
+def _reasons(out: dict[str, Any]) -> dict[str, str]:
+    """Why a figure is missing: ``inf`` = not reached within t_max_s (a path that ends
+    has no finite duration only if it is periodic)."""
+    r: dict[str, str] = {}
     for k, v in out.items():
-        if isinstance(v, float) and not math.isfinite(v):
-            reasons[k] = ("not reached within t_max_s" if v == math.inf else
-                          "unbounded" if v == -math.inf else "undefined")
-            clean[k] = None
-        else:
-            clean[k] = v
-    clean["reasons"] = reasons
-    return clean
+        if isinstance(v, float) and v == math.inf:
+            r[k] = ("periodic path: it never ends" if k == "duration_s"
+                    else "not reached within t_max_s")
+    return r
 
 
 def _design(args):
@@ -89,10 +85,10 @@ def _cmd_search_time(args) -> int:
         stop_delay_s=_v.positive("--stop-delay-s", args.stop_delay_s),
         sensor_rate_hz=_v.positive("--sensor-rate-hz", args.sensor_rate_hz),
         insertion_speed_m_s=_v.positive("--insertion-speed-mm-s", args.insertion_speed_mm_s) * 1e-3,
-        name="cli")
-    scene = Scene(unc, tol, limits)
+        stop_rule=args.stop_rule, name="cli")
+    scene = Scene(unc, tol, limits, trial_s=t_max)
     path = _design(args).build(scene)
-    rep = limits.check(path)
+    rep = limits.check(path, t_end_s=t_max)
     offsets = (OffsetModel.gaussian_mm(args.gaussian_sigma_mm)
                if args.gaussian_sigma_mm is not None else OffsetModel())
     fig = evaluate_path(path, scene, offsets=offsets, t_max_s=t_max,
@@ -106,13 +102,9 @@ def _cmd_search_time(args) -> int:
     out.update(fig.to_dict())
     out["resolution_mm"] = fig.resolution_m * 1e3
     out["chord_error_um"] = fig.chord_error_m * 1e6
-    if args.json:
-        print(json.dumps(_strict(out), indent=2, allow_nan=False, default=str))
-    else:
-        width = max(len(k) for k in out)
-        for k, v in out.items():
-            v = f"{v:.6g}" if isinstance(v, float) else v
-            print(f"{k:<{width}}  {v}")
+    out = {k: (v if isinstance(v, (int, float, str, bool)) or v is None else str(v))
+           for k, v in out.items()}
+    emit(out, args.json, _reasons(out))
     return 0
 
 
@@ -154,6 +146,10 @@ def register(sub) -> None:
     lg.add_argument("--stop-delay-s", type=float, default=0.19, help="t_d (s)")
     lg.add_argument("--sensor-rate-hz", type=float, default=25.0)
     lg.add_argument("--insertion-speed-mm-s", type=float, default=50.0, help="v_i (mm/s)")
+    lg.add_argument("--stop-rule", choices=["paper", "capture"], default="paper",
+                    help="stop-delay rule: 'paper' (travel in t_d <= D, Eq 3.7') or 'capture' "
+                    "(the peg stops inside T1 for every hit, whatever the motion's "
+                    "direction: see RobotLimits)")
     og = p.add_argument_group("objective")
     og.add_argument("--t-max-s", type=float, default=30.0, help=f"give up after (s, <= {_MAX_T_S:g})")
     og.add_argument("--coverage", type=float, default=0.999, help="fraction q of U to cover")

@@ -20,6 +20,9 @@ import numpy as np
 from ..errors import ParameterError
 from .base import TabulatedPath, check_budget
 
+#: Nodes closer than this (s) are merged (see :func:`_move`).
+_MIN_NODE_GAP_S = 1e-9
+
 
 @lru_cache(maxsize=256)
 def _move(length_m: float, v_max: float, a_max: float, j_max: float, dt_node: float):
@@ -49,6 +52,15 @@ def _move(length_m: float, v_max: float, a_max: float, j_max: float, dt_node: fl
         acc = np.cumsum(prof.t)
         bounds.extend(float(x) for x in acc)
     t = np.unique(np.clip(np.concatenate((np.linspace(0.0, dur, n), bounds)), 0.0, dur))
+    # a section boundary within 1e-9 s of a grid node (or of another boundary) is the
+    # same node: two nodes that close collapse to one time once the move is offset by
+    # the path's clock, which made ~3 % of random designs fail ("t_s must be a strictly
+    # increasing array"); the end node is kept
+    keep = np.append(np.diff(t) > _MIN_NODE_GAP_S, True)
+    keep[0] = True
+    t = t[keep]
+    if t.size >= 2 and t[-1] - t[-2] <= _MIN_NODE_GAP_S:
+        t = np.delete(t, -2)
     s = np.empty(t.size)
     v = np.empty(t.size)
     a = np.empty(t.size)
@@ -100,6 +112,11 @@ def polyline_path(family: str, params: dict, points: np.ndarray, limits, *,
         jys.append(j[first:] * u[1])
         t_off += float(t[-1])
     cat = np.concatenate
-    return TabulatedPath(family, params, cat(ts), cat(xs), cat(ys), cat(vxs), cat(vys),
+    tt = cat(ts)
+    bad = np.diff(tt) <= _MIN_NODE_GAP_S * 0.5  # offset rounding; never expected
+    if bad.any():
+        raise ParameterError(f"the {family} path's moves are too short to be timed "
+                             f"(two nodes {np.diff(tt)[bad][0]:.3g} s apart)")
+    return TabulatedPath(family, params, tt, cat(xs), cat(ys), cat(vxs), cat(vys),
                          cat(axs), cat(ays), jerk=(cat(jxs), cat(jys)),
                          accel_bound_m_s2=a_max)

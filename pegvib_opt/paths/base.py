@@ -22,7 +22,7 @@ from .. import _validate as _v
 from ..errors import ParameterError
 from ..geometry import ToleranceBox, Uncertainty
 from ..path import SampledPath
-from .limits import RobotLimits
+from .limits import DEFAULT_TRIAL_S, RobotLimits
 
 __all__ = ["Path", "ParamSpec", "Scene", "TabulatedPath", "SAMPLE_BUDGET", "check_budget"]
 
@@ -79,14 +79,18 @@ class ParamSpec:
 @dataclass(frozen=True)
 class Scene:
     """What a path is designed for: the uncertainty box U, the tolerance box T, the
-    robot limits. ``eroded_bounds_m`` is the box of path centres that puts T's
+    robot limits, and ``trial_s`` the length of the trial (s) over which a path must
+    meet them (a periodic path is checked, and designed, over [0, trial_s]).
+    ``eroded_bounds_m`` is the box of path centres that puts T's
     edges on U's (U shrunk by T/2 each side; a side where T ⊇ U collapses to 0)."""
 
     uncertainty: Uncertainty
     tolerance: ToleranceBox
     limits: RobotLimits = field(default_factory=RobotLimits)
+    trial_s: float = DEFAULT_TRIAL_S
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "trial_s", _v.positive("trial_s", self.trial_s))
         if not isinstance(self.uncertainty, Uncertainty):
             raise ParameterError("uncertainty must be an Uncertainty")
         if not isinstance(self.tolerance, ToleranceBox):
@@ -112,7 +116,9 @@ class TabulatedPath:
     """A trajectory given on a dense, strictly increasing time grid with position,
     velocity, acceleration (and optionally jerk) at each node; between nodes the
     position is the cubic Hermite interpolant of (x, v), velocity and acceleration
-    are linear. After ``duration_s`` the path runs back along itself (t ↦ 2T − t,
+    are linear, and the jerk is the derivative of that acceleration (constant on each
+    interval; a ``jerk`` argument is ignored in its favour, so every limit is
+    measured on the path itself). After ``duration_s`` the path runs back along itself (t ↦ 2T − t,
     a time reflection: continuous position, velocity and acceleration when the path
     ends at rest, as every built family does), so a search continues until t_max.
     """
@@ -133,8 +139,10 @@ class TabulatedPath:
         self._vy = np.asarray(vy, float)
         self._ax = np.asarray(ax, float)
         self._ay = np.asarray(ay, float)
-        self._jerk = None if jerk is None else (np.asarray(jerk[0], float),
-                                                np.asarray(jerk[1], float))
+        dt = np.diff(t)
+        jx = np.append(np.diff(self._ax) / dt, 0.0)  # on each node's following interval
+        jy = np.append(np.diff(self._ay) / dt, 0.0)
+        self._jerk = (jx, jy)
         self.duration_s = float(t[-1])
         acc = float(np.max(np.hypot(self._ax, self._ay)))
         self._acc_bound = acc if accel_bound_m_s2 is None else max(acc, accel_bound_m_s2)
@@ -182,15 +190,30 @@ class TabulatedPath:
     def acceleration(self, t_s):
         return self._lin(self._ax, self._ay, t_s, odd=False)
 
-    @property
-    def has_jerk(self) -> bool:
-        """Whether :meth:`jerk` is defined (the ruckig-timed families)."""
-        return self._jerk is not None
+    has_jerk = True
 
     def jerk(self, t_s):
-        if self._jerk is None:
-            raise ParameterError(f"the {self.family} path does not define jerk")
-        return self._lin(self._jerk[0], self._jerk[1], t_s, odd=True)
+        """d/dt of :meth:`acceleration`: piecewise constant (the following interval's
+        value at a node; odd under the time reflection)."""
+        tau, sign = self._fold(t_s)
+        i, _, _ = self._locate(tau)
+        # on a backward pass the interval that follows t is the one before tau
+        back = sign < 0
+        i = np.where(back & (tau == self._t[np.minimum(i, self._t.size - 1)]) & (i > 0),
+                     i - 1, i)
+        return self._jerk[0][i] * sign, self._jerk[1][i] * sign
+
+    def breakpoints(self, t_end_s: float) -> np.ndarray:
+        """Every node time in [0, t_end_s] of the path run back and forth (where its
+        velocity, acceleration and jerk change law): the exact maxima of the piecewise
+        linear speed and acceleration vectors' norms lie among them."""
+        T = self.duration_s
+        n_pass = int(math.ceil(t_end_s / T))
+        check_budget(n_pass * self._t.size, "the path's breakpoints")
+        parts = [k * T + (self._t if k % 2 == 0 else T - self._t[::-1])
+                 for k in range(n_pass)]
+        out = np.concatenate(parts) if parts else np.zeros(1)
+        return out[out <= t_end_s]
 
     # --------------------------------------------------------------------- sampling
     def default_dt_s(self) -> float:

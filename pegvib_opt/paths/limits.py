@@ -214,31 +214,46 @@ class RobotLimits:
 
     # ------------------------------------------------------------------------ checks
     def report(self, path, *, t_end_s: float | None = None, dt_s: float | None = None) -> LimitReport:
-        """Measure ``path`` (any object with velocity(t) and acceleration(t)) against
-        every limit over [0, t_end_s] (default: its duration, or 4 periods/20 s)."""
-        t_end = _horizon(path, t_end_s)
+        """Measure ``path`` (velocity(t), acceleration(t) and jerk(t)) against every limit
+        over the whole trial [0, ``t_end_s``] (default: :data:`DEFAULT_TRIAL_S`, or the
+        duration plus one stop window for a path that ends).
+
+        The same rule for every family: speed |ċ|, acceleration |c̈|, jerk |c⃛| and the
+        windowed travel ∫_t^{t+W}|ċ| (Eq 3.7'/3.7'') on a grid of step ``dt_s``
+        (default min(1 ms, t_d/50)) joined with the path's own breakpoints
+        (``path.breakpoints``: a tabulated path's nodes, where its piecewise-linear
+        velocity and acceleration — whose norms are convex between nodes — peak, and
+        where its piecewise-constant jerk changes); then the largest local maxima are
+        refined on a grid 40× finer (analytic paths) and the windows by 256-point
+        Gauss–Legendre quadrature. Each peak is reported with the time it occurs."""
+        t_end = _horizon(path, t_end_s, self.stop_window_s)
         dt = dt_s if dt_s is not None else min(1e-3, self.stop_delay_s / 50.0)
+        dt = _v.positive("dt_s", dt)
         n = int(math.ceil(t_end / dt)) + 1
         if n > 4_000_000:
             raise ParameterError(f"limit check over {t_end:g} s at dt {dt:g} s needs {n} "
                                  "samples; must need <= 4e6")
         t = np.linspace(0.0, t_end, n)
-        vx, vy = path.velocity(t)
-        speed = np.hypot(vx, vy)
-        ax, ay = path.acceleration(t)
-        acc = np.hypot(ax, ay)
-        # windowed arc length over t_d (Eq 3.7'): cumulative trapezoid, difference at lag
-        s = np.concatenate(([0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t))))
-        lag = max(1, int(round(self.stop_window_s / (t[1] - t[0]))))
-        if lag < s.size:
-            window = float(np.max(s[lag:] - s[:-lag]))
+        bp = getattr(path, "breakpoints", None)
+        if bp is not None:
+            t = np.union1d(t, bp(t_end))
+        speed_f = lambda tt: np.hypot(*path.velocity(tt))  # noqa: E731
+        acc_f = lambda tt: np.hypot(*path.acceleration(tt))  # noqa: E731
+        speed = speed_f(t)
+        peaks = {"speed": _refine(speed_f, t, speed, dt, t_end, bp is None),
+                 "accel": _refine(acc_f, t, acc_f(t), dt, t_end, bp is None)}
+        if self.max_jerk_m_s3 is not None or getattr(path, "has_jerk", False):
+            if not getattr(path, "has_jerk", False):
+                raise ParameterError(f"the {getattr(path, 'family', type(path).__name__)} "
+                                     "path does not define jerk, so the jerk limit cannot "
+                                     "be checked")
+            jerk_f = lambda tt: np.hypot(*path.jerk(tt))  # noqa: E731
+            peaks["jerk"] = _refine(jerk_f, t, jerk_f(t), dt, t_end, bp is None)
         else:
-            window = float(s[-1])
-        jerk = None
-        if getattr(path, "has_jerk", False):
-            jx, jy = path.jerk(t)
-            jerk = float(np.max(np.hypot(jx, jy)))
-        return LimitReport(self, float(speed.max()), float(acc.max()), window, jerk, t_end)
+            peaks["jerk"] = (None, None)
+        peaks["window"] = _window(speed_f, t, speed, self.stop_window_s, t_end)
+        return LimitReport(self, peaks["speed"][0], peaks["accel"][0], peaks["window"][0],
+                           peaks["jerk"][0], t_end, times={k: v[1] for k, v in peaks.items()})
 
     def check(self, path, **kw) -> LimitReport:
         """:meth:`report`, raising :class:`LimitViolation` if any limit is exceeded."""
@@ -250,16 +265,79 @@ class RobotLimits:
         return rep
 
 
-def _horizon(path, t_end_s) -> float:
+#: Trial length (s) a limit check covers when none is given and the path does not end.
+DEFAULT_TRIAL_S = 60.0
+
+
+def _horizon(path, t_end_s, window_s: float) -> float:
     if t_end_s is not None:
         return _v.positive("t_end_s", t_end_s)
     d = getattr(path, "duration_s", math.inf)
     if math.isfinite(d):
-        return float(d)
-    period = getattr(path, "period_s", None)
-    if period is not None and math.isfinite(period):
-        return float(min(4.0 * period, 60.0))
-    return 20.0
+        return float(d) + window_s  # the turn-round at the end is inside the trial too
+    return DEFAULT_TRIAL_S
+
+
+def _top_maxima(vals: np.ndarray, k: int) -> np.ndarray:
+    """Indices of the ``k`` largest local maxima of ``vals`` (ends included)."""
+    if vals.size < 3:
+        return np.array([int(np.argmax(vals))])
+    inner = (vals[1:-1] >= vals[:-2]) & (vals[1:-1] >= vals[2:])
+    idx = np.concatenate(([0], np.nonzero(inner)[0] + 1, [vals.size - 1]))
+    order = np.argsort(vals[idx])[::-1][:k]
+    return idx[order]
+
+
+def _refine(f, t, vals, dt, t_end, refine: bool, k: int = 12) -> tuple[float, float]:
+    """(peak, time) of f over [0, t_end]: the grid's maximum, and for an analytic path
+    each of the ``k`` largest local maxima re-evaluated on a 40× finer local grid."""
+    i = int(np.argmax(vals))
+    best, at = float(vals[i]), float(t[i])
+    if refine:
+        for j in _top_maxima(vals, k):
+            tt = np.clip(np.linspace(t[j] - dt, t[j] + dt, 81), 0.0, t_end)
+            v = f(tt)
+            m = int(np.argmax(v))
+            if v[m] > best:
+                best, at = float(v[m]), float(tt[m])
+    return best, at
+
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(256)
+
+
+def _window(speed_f, t, speed, w, t_end, k: int = 12) -> tuple[float, float]:
+    """(largest ∫_t^{t+w} |ċ|, its start t) over t ∈ [0, t_end − w] (the whole trial if
+    shorter than w): trapezoidal arc length on the grid, the ``k`` best windows (and
+    their neighbours) recomputed by Gauss–Legendre quadrature."""
+    s = np.concatenate(([0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t))))
+    if t_end <= w:
+        return float(s[-1]), 0.0
+    starts = t[t <= t_end - w]
+    vals = np.interp(starts + w, t, s) - s[: starts.size]
+
+    def exact(t0):
+        x = t0 + 0.5 * w * (_GL_X + 1.0)
+        return float(0.5 * w * np.dot(_GL_W, speed_f(x)))
+
+    best, at = -math.inf, 0.0
+    hi_start = t_end - w
+    for j in _top_maxima(vals, k):
+        lo = float(starts[max(j - 1, 0)])
+        hi = float(starts[min(j + 1, starts.size - 1)])
+        for _ in range(3):  # zoom: 11 points, then ±1 step around the best, twice
+            cand = np.clip(np.linspace(lo, hi, 11), 0.0, hi_start)
+            vv = [exact(float(c)) for c in cand]
+            m = int(np.argmax(vv))
+            if vv[m] > best:
+                best, at = vv[m], float(cand[m])
+            step = (hi - lo) / 10.0
+            lo, hi = float(cand[m]) - step, float(cand[m]) + step
+    # the grid's own trapezoid can only over-estimate a convex piece; keep the larger
+    i = int(np.argmax(vals))
+    if vals[i] > best and not np.isclose(vals[i], best, rtol=1e-9):
+        best, at = max(best, exact(float(starts[i]))), float(starts[i])
+    return best, at
 
 
 @dataclass(frozen=True)
@@ -274,6 +352,7 @@ class LimitReport:
     stop_travel_m: float
     peak_jerk_m_s3: float | None
     horizon_s: float
+    times: dict = field(default_factory=dict, compare=False)
 
     def margins(self) -> dict[str, tuple[float, float, str]]:
         """name → (path value, limit, unit)."""
@@ -289,12 +368,21 @@ class LimitReport:
             out["max_jerk_m_s3"] = (self.peak_jerk_m_s3, lim.max_jerk_m_s3, "m/s^3")
         return out
 
+    _TIME_KEY = {"max_speed_m_s": "speed", "chamfer escape (Eq 3.9')": "speed",
+                 "sensor rate": "speed", "max_accel_m_s2": "accel", "max_jerk_m_s3": "jerk"}
+
     def violations(self) -> list[str]:
+        """One message per exceeded limit: its name, the path's value, the limit, the
+        excess and the time it occurs (a window: the time it starts)."""
         msgs = []
         for name, (val, lim, unit) in self.margins().items():
             if val > lim * (1.0 + _REL_TOL):
+                key = self._TIME_KEY.get(name, "window")
+                at = self.times.get(key)
+                when = "" if at is None else (f" at t = {at:.4g} s" if key != "window" else
+                                              f" in the window starting at t = {at:.4g} s")
                 msgs.append(f"{name}: {val:.6g} {unit} exceeds the limit {lim:.6g} {unit} "
-                            f"by {val - lim:.3g} {unit} ({(val / lim - 1.0):.1%})")
+                            f"by {val - lim:.3g} {unit} ({(val / lim - 1.0):.1%}){when}")
         return msgs
 
     @property

@@ -3,12 +3,13 @@
 the sampled form and the Optuna space.
 
 Amplitudes follow Eq 3.3 (times ``safety_factor``); ω defaults to the largest the
-limits allow. For the Lissajous path the generalised limits of
-:mod:`.limits` reduce to the paper's: |ċ| ≤ ω√(A² + (kB)²) (Eq 3.5), so Eq 3.7'
-and 3.9' hold whenever Eqs 3.7 and 3.9 do; the design ω here is
-v_design / √(A² + (kB)²), with v_design the smallest speed limit, and the
-acceleration limit adds ω ≤ √(a_max / √(A² + k⁴B²)). Like the paper's path it
-starts at full speed at t = 0 (``starts_from_rest = False``).
+limits allow over the trial. For the Lissajous path the generalised limits of
+:mod:`.limits` are implied by the paper's: |ċ| ≤ ω√(A² + (kB)²) (Eq 3.5), so Eq 3.7'
+and 3.9' hold whenever Eqs 3.7 and 3.9 do — but that bound is reached only when both
+cosines peak together, so the design ω is found by the same check every family
+meets (speed, acceleration, jerk and windowed travel of the actual path over
+[0, trial]), starting from the analytic ω. Like the paper's path it starts at full
+speed at t = 0 (``starts_from_rest = False``).
 """
 
 from __future__ import annotations
@@ -91,7 +92,8 @@ class LissajousTrajectory:
 @dataclass(frozen=True)
 class LissajousDesign:
     """``k``, ``theta_rad`` (Eq 3.1), ``omega_rad_s`` (default: the largest the limits
-    allow), ``safety_factor`` on the Eq 3.3 amplitudes."""
+    allow over the scene's trial, :meth:`max_omega_rad_s`), ``safety_factor`` on the
+    Eq 3.3 amplitudes."""
 
     k: float = 1.1
     theta_rad: float = 0.0
@@ -113,14 +115,55 @@ class LissajousDesign:
         return [ParamSpec("k", 0.5, 1.5), ParamSpec("theta_rad", 0.0, math.pi),
                 ParamSpec("safety_factor", 1.0, 1.2)]
 
-    def max_omega_rad_s(self, scene: Scene) -> float:
+    def analytic_omega_rad_s(self, scene: Scene) -> float:
+        """The paper's rule: ω from the Eq 3.5-type bounds |ċ| ≤ ω√(A²+(kB)²),
+        |c̈| ≤ ω²√(A²+k⁴B²), |c⃛| ≤ ω³√(A²+k⁶B²) (sufficient, often not reached)."""
         amp = amplitudes(scene.uncertainty, scene.tolerance, safety_factor=self.safety_factor)
         speed_norm = math.hypot(amp.a_m, self.k * amp.b_m)
-        acc_norm = math.hypot(amp.a_m, self.k ** 2 * amp.b_m)
         if speed_norm == 0.0:
             return 1.0
-        return min(scene.limits.design_speed_m_s / speed_norm,
-                   math.sqrt(scene.limits.max_accel_m_s2 / acc_norm))
+        lim = scene.limits
+        out = min(lim.design_speed_m_s / speed_norm,
+                  math.sqrt(lim.max_accel_m_s2 / math.hypot(amp.a_m, self.k ** 2 * amp.b_m)))
+        if lim.max_jerk_m_s3 is not None:
+            out = min(out, (lim.max_jerk_m_s3 / math.hypot(amp.a_m, self.k ** 3 * amp.b_m))
+                      ** (1.0 / 3.0))
+        return out
+
+    def max_omega_rad_s(self, scene: Scene) -> float:
+        """The largest ω whose path meets every limit over the trial [0, scene.trial_s]
+        by the same check as every other family (:meth:`RobotLimits.report`), not by the
+        Eq 3.5 bound: from the analytic ω (which passes), fixed-point steps
+        ω ← ω·min_limit (limit/value)^(1/p) (p = 1 speed and travel, 2 acceleration,
+        3 jerk), keeping the largest ω that passes."""
+        w0 = self.analytic_omega_rad_s(scene)
+        amp = amplitudes(scene.uncertainty, scene.tolerance, safety_factor=self.safety_factor)
+        if math.hypot(amp.a_m, amp.b_m) == 0.0:
+            return w0
+        lim = scene.limits
+        best, w = w0, w0
+        for _ in range(12):
+            rep = self._report(amp, w, scene)
+            ratios = [lim.max_speed_m_s / rep.peak_speed_m_s,
+                      lim.chamfer_speed_limit_m_s / rep.peak_speed_m_s,
+                      lim.sensor_speed_limit_m_s / rep.peak_speed_m_s,
+                      lim.stop_travel_limit_m / rep.stop_travel_m,
+                      math.sqrt(lim.max_accel_m_s2 / rep.peak_accel_m_s2)]
+            if lim.max_jerk_m_s3 is not None:
+                ratios.append((lim.max_jerk_m_s3 / rep.peak_jerk_m_s3) ** (1.0 / 3.0))
+            r = min(ratios)
+            if rep.ok and w > best:
+                best = w
+            if abs(r - 1.0) < 1e-7 and rep.ok:
+                break
+            w = w * (r * (1.0 - 2e-7) if r < 1.0 else r)
+        return best
+
+    def _report(self, amp, w, scene: Scene):
+        path = LissajousTrajectory(LissajousPath(amp.a_m, amp.b_m, w, self.k, self.theta_rad))
+        # a grid of ≥ 200 steps per fastest period (peaks and windows are then refined)
+        dt = min(scene.limits.stop_delay_s / 50.0, 2.0 * math.pi / (w * max(1.0, self.k)) / 200)
+        return scene.limits.report(path, t_end_s=scene.trial_s, dt_s=dt)
 
     def build(self, scene: Scene) -> LissajousTrajectory:
         amp = amplitudes(scene.uncertainty, scene.tolerance, safety_factor=self.safety_factor)

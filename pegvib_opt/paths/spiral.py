@@ -20,7 +20,10 @@ pass of time-optimal path parameterisation): v_{j+1}² ≤ v_j² + 2 a_t Δs for
 from rest, the same backward to rest, a_t = 0.6 a_max, so the total acceleration
 √(a_t² + (v²κ)²) ≤ a_max. Between nodes the tangential acceleration is constant,
 so Δt = 2Δs/(v_j + v_{j+1}) is exact. (ruckig and toppra bound each axis, not
-the planar magnitude, so they do not fit this path.) Jerk is not limited here.
+the planar magnitude, so they do not fit this path.) The jerk limit is then met
+exactly by a sliding mean of the whole trajectory over τ = 2 max|c̈| / j_max
+(:func:`jerk_filter`), which cannot raise the speed, the acceleration or the
+windowed travel.
 """
 
 from __future__ import annotations
@@ -133,9 +136,69 @@ class SpiralDesign:
         params = {"pitch_mm": self.pitch_m * 1e3, "speed_mm_s": v * 1e3, "mode": self.mode,
                   "overshoot": self.overshoot, "start_angle_deg": math.degrees(rot),
                   "end_radius_mm": r_end * 1e3}
-        return TabulatedPath("spiral", params, t, x, y, vel * tx, vel * ty,
-                             at * tx + an * nx, at * ty + an * ny,
+        vx, vy = vel * tx, vel * ty
+        if lim.max_jerk_m_s3 is None:
+            return TabulatedPath("spiral", params, t, x, y, vx, vy,
+                                 at * tx + an * nx, at * ty + an * ny,
+                                 accel_bound_m_s2=lim.max_accel_m_s2)
+        tau, (tf, xf, yf, vxf, vyf, axf, ayf) = jerk_filter(t, x, y, vx, vy,
+                                                            lim.max_jerk_m_s3)
+        params["jerk_filter_s"] = tau
+        return TabulatedPath("spiral", params, tf, xf, yf, vxf, vyf, axf, ayf,
                              accel_bound_m_s2=lim.max_accel_m_s2)
+
+
+def jerk_filter(t, x, y, vx, vy, j_max: float, *, dt_s: float | None = None):
+    """The path (t, x, y, vx, vy) — velocity linear between nodes, at rest at both ends —
+    averaged over a sliding window of τ: p(t) = (1/τ)∫_{t−τ}^t c(u) du (c held at
+    its ends outside [0, T]). Then ṗ = (c(t) − c(t−τ))/τ, p̈ = (ċ(t) − ċ(t−τ))/τ and
+    p⃛ = (c̈(t) − c̈(t−τ))/τ, so |ṗ| ≤ max|ċ|, |p̈| ≤ max|c̈| (a mean of the path's own
+    velocity and acceleration: no speed, acceleration or windowed-travel limit can get
+    worse) and |p⃛| ≤ 2 max|c̈|/τ = j_max with τ = 2 max|c̈|/j_max (c̈ the derivative of
+    the linear velocity, exact). The path is τ longer; it still starts at c(0) and ends
+    at rest at c(T). Returns (τ, node arrays on a uniform grid of τ/m)."""
+    t = np.asarray(t, float)
+    dv = np.hypot(np.diff(vx), np.diff(vy)) / np.diff(t)
+    a_peak = float(dv.max()) if dv.size else 0.0
+    tau = 2.0 * a_peak / _v.positive("max_jerk_m_s3", j_max)
+    T = float(t[-1])
+    if tau <= 0.0:
+        tau = 1e-3
+    step = dt_s if dt_s is not None else min(1e-3, tau / 10.0)
+    m = max(1, int(math.ceil(tau / step)))
+    h = tau / m
+    n = check_budget(int(math.ceil((T + tau) / h)) + 1 + m, "the jerk-filtered path")
+    u = -tau + h * np.arange(n)  # u_0 = −τ ... ≥ T + τ: the input grid, τ before the output
+    uc = np.clip(u, 0.0, T)
+    # c between nodes: the cubic Hermite of TabulatedPath is used for the integral
+    cx, cy = _hermite(uc, t, x, vx), _hermite(uc, t, y, vy)
+    inside = (u >= 0.0) & (u <= T)
+    wx = np.where(inside, np.interp(uc, t, vx), 0.0)
+    wy = np.where(inside, np.interp(uc, t, vy), 0.0)
+    # ∫ c du by Simpson-exact trapezoid of the Hermite cubic: trapezoid + end-slope term
+    ix = np.concatenate(([0.0], np.cumsum(0.5 * h * (cx[1:] + cx[:-1])
+                                          + h * h / 12.0 * (wx[:-1] - wx[1:]))))
+    iy = np.concatenate(([0.0], np.cumsum(0.5 * h * (cy[1:] + cy[:-1])
+                                          + h * h / 12.0 * (wy[:-1] - wy[1:]))))
+    k = np.arange(m, n)
+    k = k[u[k] <= T + tau + 1e-12]
+    tf = u[k]
+    tf = tf - tf[0]
+    out = (tf, (ix[k] - ix[k - m]) / tau, (iy[k] - iy[k - m]) / tau,
+           (cx[k] - cx[k - m]) / tau, (cy[k] - cy[k - m]) / tau,
+           (wx[k] - wx[k - m]) / tau, (wy[k] - wy[k - m]) / tau)
+    return tau, out
+
+
+def _hermite(tq, t, x, v):
+    i = np.clip(np.searchsorted(t, tq, side="right") - 1, 0, t.size - 2)
+    hh = t[i + 1] - t[i]
+    s = (tq - t[i]) / hh
+    h00 = (1 + 2 * s) * (1 - s) ** 2
+    h10 = s * (1 - s) ** 2
+    h01 = s * s * (3 - 2 * s)
+    h11 = s * s * (s - 1)
+    return h00 * x[i] + h10 * hh * v[i] + h01 * x[i + 1] + h11 * hh * v[i + 1]
 
 
 def _two_pass(cap: np.ndarray, ds: np.ndarray, a_t: float) -> np.ndarray:

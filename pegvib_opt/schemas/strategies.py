@@ -30,8 +30,9 @@ class Study(Section):
                                              min_length=1, max_length=50,
                                              description="numbers in (0, 100]")
     main_ratio: StrictFloat = num(3.516, gt=0, le=100)
-    objective: Literal["mean", "median", "p95", "coverage"] = choice(
-        "p95", ("mean", "median", "p95", "coverage"))
+    objective: Literal["p95", "mean", "median", "coverage", "p95_partial",
+                       "median_partial"] = choice(
+        "p95", ("p95", "mean", "median", "coverage", "p95_partial", "median_partial"))
     target_fraction: StrictFloat = num(0.999, gt=0, le=1)
     t_max_s: StrictFloat = num(30.0, gt=0, le=600, unit="s")
     resolution_div: StrictInt = integer(40, ge=4, le=400)

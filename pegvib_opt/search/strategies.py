@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -55,7 +55,13 @@ __all__ = ["Bracket", "StrategyFigures", "evaluate_path", "first_hit_field", "Of
            "LowerBound", "lower_bound", "StrategyObjective", "StrategyOptimum",
            "optimise_strategy", "OBJECTIVES"]
 
-OBJECTIVES = ("mean", "median", "p95", "coverage")
+#: Figures a study may minimise. The plain names are *given complete coverage*: a path
+#: that leaves part of U unsearched within t_max (``fraction_searched`` < 1) is
+#: infeasible for them. The ``*_partial`` ones are the conditional figures of the
+#: field as it is (unsearched offsets count as never engaged, so a P95 is finite while
+#: up to 5 % of U is never searched), named as such.
+OBJECTIVES = ("p95", "mean", "median", "coverage", "p95_partial", "median_partial")
+FIGURES = ("mean", "median", "p95", "coverage")
 
 
 @dataclass(frozen=True)
@@ -84,9 +90,26 @@ class StrategyFigures:
     bound: LowerBound | None = None
     field: tuple = field(default=(), repr=False, compare=False)
 
+    @property
+    def fraction_searched(self) -> float:
+        """Fraction of U (by offset weight) the path ever searches within t_max_s."""
+        return self.fraction_engaged
+
+    @property
+    def complete(self) -> bool:
+        """Whether every cell of U is searched within t_max_s."""
+        return self.fraction_engaged >= 1.0 - 1e-9
+
     def get(self, name: str) -> Bracket:
+        """The figure ``name`` (one of :data:`OBJECTIVES`): a plain figure is ``inf`` (all
+        three ends) unless the search is complete; ``<figure>_partial`` is the
+        conditional figure of the field as it is."""
         if name not in OBJECTIVES:
             raise ParameterError(f"objective must be one of {OBJECTIVES} (got {name!r})")
+        if name.endswith("_partial"):
+            return getattr(self, name[: -len("_partial")])
+        if not self.complete:
+            return Bracket(math.inf, math.inf, math.inf)
         return getattr(self, name)
 
     def ratio(self, name: str) -> float:
@@ -94,20 +117,26 @@ class StrategyFigures:
         if self.bound is None:
             return math.nan
         lb = {"mean": self.bound.mean_s, "median": self.bound.median_s,
-              "p95": self.bound.p95_s, "coverage": self.bound.coverage_s}[name]
+              "p95": self.bound.p95_s, "coverage": self.bound.coverage_s}[
+                  name.removesuffix("_partial")]
         est = self.get(name).estimate
         return est / lb if lb > 0 else math.inf
 
     def to_dict(self) -> dict[str, float]:
+        """Every figure given complete coverage (``inf`` if U is not all searched) with
+        its bracket and ratio to the bound, the conditional P95 (``p95_partial_s``),
+        and ``fraction_searched``."""
         out: dict[str, float] = {}
-        for name in OBJECTIVES:
+        for name in FIGURES:
             b = self.get(name)
             out[f"{name}_s"] = b.estimate
             out[f"{name}_lower_s"] = b.lower
             out[f"{name}_upper_s"] = b.upper
             out[f"{name}_over_bound"] = self.ratio(name)
+        out["p95_partial_s"] = self.p95.estimate
         out["target_fraction"] = self.target_fraction
         out["fraction_engaged"] = self.fraction_engaged
+        out["fraction_searched"] = self.fraction_searched
         if self.bound is not None:
             out.update(self.bound.to_dict())
         return out
@@ -237,11 +266,14 @@ def evaluate_path(path, scene: Scene, *, offsets: OffsetModel | None = None,
 
 # ----------------------------------------------------------------------------- Optuna
 class StrategyObjective:
-    """Optuna objective: a family's figure (``objective`` in :data:`OBJECTIVES`) at the
-    trial's parameters; with ``second`` ("mean" or "peak_speed") a two-objective
-    study. A design the limits refuse, or a figure not reached by ``t_max_s``,
-    scores ``t_max_s·(2 − fraction_engaged)`` (user attribute ``feasible``/``covered``
-    False) so the sampler keeps a finite landscape."""
+    """Optuna objective: a family's figure (``objective`` in :data:`OBJECTIVES`; default
+    P95 given complete coverage) at the trial's parameters; with ``second`` ("mean" or
+    "peak_speed") a two-objective study. A design the limits refuse over the whole
+    trial [0, t_max_s] scores 2·t_max_s (``feasible`` False, ``reason`` the refusal);
+    a search that leaves part of U unsearched (a plain objective) or whose figure is
+    not reached by ``t_max_s`` scores ``t_max_s·(2 − fraction_searched)``
+    (``covered`` False), so the sampler keeps a finite landscape and such a design never
+    wins over a complete one."""
 
     def __init__(self, family: str, scene: Scene, *, objective: str = "p95",
                  second: str | None = None, offsets: OffsetModel | None = None,
@@ -255,11 +287,13 @@ class StrategyObjective:
         if second not in (None, "mean", "peak_speed"):
             raise ParameterError(f"second must be None, 'mean' or 'peak_speed' (got {second!r})")
         self.family = family
+        self.t_max_s = _v.positive("t_max_s", t_max_s)
+        if scene.trial_s != self.t_max_s:  # paths are designed and checked for this trial
+            scene = replace(scene, trial_s=self.t_max_s)
         self.scene = scene
         self.objective = objective
         self.second = second
         self.offsets = offsets or OffsetModel()
-        self.t_max_s = _v.positive("t_max_s", t_max_s)
         self.q = target_fraction
         self.resolution_m = resolution_m
         self.fixed = dict(fixed or {})
@@ -274,7 +308,7 @@ class StrategyObjective:
         """(path, figures) at ``params`` (merged over ``fixed``); raises ParameterError if
         the limits refuse it."""
         path = design(self.family, {**self.fixed, **params}).build(self.scene)
-        self.scene.limits.check(path)
+        self.scene.limits.check(path, t_end_s=self.t_max_s)
         rest = bool(getattr(path, "starts_from_rest", True))
         if rest not in self._bounds:
             self._bounds[rest] = lower_bound(self.scene, offsets=self.offsets,
@@ -297,14 +331,15 @@ class StrategyObjective:
         value = fig.get(self.objective).estimate
         covered = math.isfinite(value)
         trial.set_user_attr("covered", covered)
+        trial.set_user_attr("fraction_searched", fig.fraction_searched)
         if not covered:
-            value = self.t_max_s * (2.0 - fig.fraction_engaged)
+            value = self.t_max_s * (2.0 - fig.fraction_searched)
         if self.second is None:
             return value
         if self.second == "mean":
             m = fig.mean.estimate
             return value, m if math.isfinite(m) else self.t_max_s * (2.0 - fig.fraction_engaged)
-        rep = self.scene.limits.report(path)
+        rep = self.scene.limits.report(path, t_end_s=self.t_max_s)
         return value, rep.peak_speed_m_s
 
 

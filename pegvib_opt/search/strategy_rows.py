@@ -36,7 +36,7 @@ def figure_columns(path, scene: Scene, figures: StrategyFigures, *,
     """The columns of ``path`` in ``scene``: ``figures`` (its uniform-offset figures),
     the limits' report, duration, and with ``gauss`` the mean / median / P95 brackets
     and their ratios to the bound under that offset model (``gauss_*``)."""
-    rep = scene.limits.report(path)
+    rep = scene.limits.report(path, t_end_s=t_max_s)
     cols = {**figures.to_dict(), **rep.to_dict(),
             "duration_s": getattr(path, "duration_s", math.inf),
             "starts_from_rest": bool(getattr(path, "starts_from_rest", True)),

@@ -102,7 +102,8 @@ class Ctx:
         self.seed = int(oc["seed"])
 
     def scene(self, ratio: float, limits: str) -> Scene:
-        return Scene(uncertainty_for_ratio(ratio, self.tol), self.tol, self.limits[limits])
+        return Scene(uncertainty_for_ratio(ratio, self.tol), self.tol, self.limits[limits],
+                     trial_s=self.t_max)
 
     def waypoints(self, ratio: float) -> np.ndarray:
         wc = self.cfg["waypoints"]

@@ -28,7 +28,12 @@ def limits_caption(ctx, name: str) -> str:
             f"{lim.sensor_rate_hz:g} Hz, ≤ {lim.design_speed_m_s * 1e3:.3g} mm/s)")
 
 
-_OBJ_WORDS = {"mean": "mean", "median": "median", "p95": "P95", "coverage": "coverage time"}
+_OBJ_WORDS = {"mean": "mean given complete coverage",
+              "median": "median given complete coverage",
+              "p95": "P95 given complete coverage",
+              "coverage": "coverage time given complete coverage",
+              "p95_partial": "P95, partial coverage allowed (conditional)",
+              "median_partial": "median, partial coverage allowed (conditional)"}
 
 
 def objective_words(ctx) -> str:

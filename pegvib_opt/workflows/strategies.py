@@ -98,7 +98,7 @@ def _paper_case(ctx: Ctx) -> dict:
     d = LissajousDesign(k=pc["k"], theta_rad=math.radians(pc["theta_deg"]),
                         omega_rad_s=pc["omega_rad_s"])
     path = d.build(scene)
-    rep = scene.limits.report(path)
+    rep = scene.limits.report(path, t_end_s=ctx.t_max)
     row = _base(ctx, limits, ctx.main_ratio, "lissajous", "paper choice")
     row |= {"params": json.dumps({"k": pc["k"], "theta_deg": pc["theta_deg"],
                                   "omega_rad_s": pc["omega_rad_s"]}),

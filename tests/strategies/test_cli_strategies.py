@@ -34,8 +34,23 @@ def test_not_reached_is_null_with_a_reason(capsys):
                       "--t-max-s", "1", "--json", "--no-bracket")
     assert rc == 0
     d = _no_nan(out)
-    assert d["p95_s"] is None and "p95_s" in d["reasons"]
+    assert d["p95_s"] is None and d["p95_s_reason"] == "not reached within t_max_s"
     assert d["fraction_engaged"] < 1.0
+
+
+def test_stop_rule_option_changes_the_design_speed(capsys):
+    # the capture rule: (D/√2)/(t_d + 1/f_s) = 3.182/0.23 = 13.83 mm/s; the paper's D/t_d
+    # = 4.5/0.19 = 23.68 mm/s (Table 3.1, t_d 0.19 s, 25 Hz)
+    speeds = {}
+    for rule in ("paper", "capture"):
+        rc, out, _ = _run(capsys, "--path", "spiral", "--pitch-mm", "3", "--stop-rule", rule,
+                          "--json", "--no-bracket", "--t-max-s", "20")
+        assert rc == 0
+        d = _no_nan(out)
+        assert d["stop_rule"] == rule
+        speeds[rule] = d["design_speed_mm_s"]
+    assert speeds["paper"] == pytest.approx(4.5 / 0.19 * 1e3 / 1e3, rel=1e-9)
+    assert speeds["capture"] < speeds["paper"]
 
 
 @pytest.mark.parametrize("argv,needle", [

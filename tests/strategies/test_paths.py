@@ -86,10 +86,13 @@ def test_built_families_respect_limits_and_derivatives(i):
 
 
 def test_spiral_length_is_the_closed_form():
+    # without a jerk limit the spiral is the curve itself (the jerk filter, which cuts
+    # its tight centre a little, is tested below)
     d = SpiralDesign(3e-3)
-    p = d.build(SC)
+    sc = Scene(U, T, RobotLimits.from_peg_hole(PH, max_jerk_m_s3=None))
+    p = d.build(sc)
     b = 3e-3 / (2 * math.pi)
-    phi_end = d.end_radius_m(SC) / b
+    phi_end = d.end_radius_m(sc) / b
     t = np.linspace(0.0, p.duration_s, 200001)
     x, y = p.position(t)
     poly = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
