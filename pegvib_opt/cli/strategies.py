@@ -146,10 +146,12 @@ def register(sub) -> None:
     lg.add_argument("--stop-delay-s", type=float, default=0.19, help="t_d (s)")
     lg.add_argument("--sensor-rate-hz", type=float, default=25.0)
     lg.add_argument("--insertion-speed-mm-s", type=float, default=50.0, help="v_i (mm/s)")
-    lg.add_argument("--stop-rule", choices=["paper", "capture"], default="paper",
-                    help="stop-delay rule: 'paper' (travel in t_d <= D, Eq 3.7') or 'capture' "
-                    "(the peg stops inside T1 for every hit, whatever the motion's "
-                    "direction: see RobotLimits)")
+    lg.add_argument("--stop-rule", choices=["paper", "capture", "capture_strict"],
+                    default="paper",
+                    help="stop-delay rule: 'paper' (travel in t_d <= D, Eq 3.7'), 'capture' "
+                    "(travel in t_d + 1/f_s <= D/sqrt2; capture_fraction says how many hits "
+                    "really stop inside T1) or 'capture_strict' (every hit stops inside T1 "
+                    "whatever the direction of motion)")
     og = p.add_argument_group("objective")
     og.add_argument("--t-max-s", type=float, default=30.0, help=f"give up after (s, <= {_MAX_T_S:g})")
     og.add_argument("--coverage", type=float, default=0.999, help="fraction q of U to cover")

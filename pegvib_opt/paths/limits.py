@@ -31,13 +31,34 @@ the path's actual peak speed max_t |ċ(t)| is used.
 ``stop_rule = "capture"`` (ours, stricter; the paper's rule is ``"paper"``). Eq 3.7
 bounds the travel during the stop by the whole diameter D, which only keeps the peg
 in T1 if it entered at one edge and moves along a diameter: at v = D/t_d every
-detected entry overshoots (the bench shows it). The capture rule asks that the
-peg stop inside T1 for every offset the chapter-3 criterion counts as hit: such an
-offset lies within T/2 of the path (T = D/√2, the side of T2 inscribed in T1), where
-T1's chord is at least 2√(R² − T²/4) = T; detection comes up to one sample 1/f_s
-after entry and the stop t_d after that, so
+detected entry overshoots (the bench shows it). For *axis-aligned straight* motion
+every offset the chapter-3 criterion counts as hit lies within T/2 of the path
+(T = D/√2, the side of T2 inscribed in T1), where T1's chord is at least
+2√(R² − T²/4) = T; detection comes up to one sample 1/f_s after entry and the stop
+t_d after that, so
 
     max_t ∫_t^{t + t_d + 1/f_s} |ċ| dτ ≤ D/√2.                           (3.7'')
+
+That premise fails in every other direction (:mod:`.capture`): off the axes a pass
+can graze a box corner that lies on T1 and leave T1 at once, so the shortest chord
+ahead of a hit is 0 (Eq 3.7‴). So (3.7'') is kept as the
+"capture" rule's travel limit (a necessary condition, the constant-speed design
+rule), and every search figure carries the exact share of first hits whose stop
+lands in T1 (``capture_fraction``, :func:`~pegvib_opt.paths.capture.stop_inside`,
+the same rule as the bench's stop).
+
+``stop_rule = "capture_strict"``: every hit captured, whatever the direction, as a
+limit of the path alone (sufficient; Eq 3.7‴). A hit at t is an offset p whose box
+T2 the path is just entering, i.e. q = c(t) − p lies on a face of the box the
+velocity ċ(t) points into; the table stops at c(t + W), W = t_d + 1/f_s, so with
+Δ = c(t + W) − c(t) every such hit is captured iff
+
+    max_{k ∈ corners of the entering faces} |k + Δ| ≤ R = D/2            (3.7‴)
+
+(|q + Δ| is convex along a face, so its maximum is at a corner). For a straight move
+along ψ this is |Δ| ≤ L(ψ): only axis-aligned straight motion meets it. It counts every
+entering offset as a possible first hit, so it also refuses turns into
+already-searched ground: strict.
 
 ``sensor_rate_hz`` f_s (our rule, not the paper's): between two force samples the
 table moves at most a quarter of D, |ċ| ≤ f_s D / 4. A straight pass whose closest
@@ -63,6 +84,9 @@ from ..geometry import Chamfer, PegHole
 __all__ = ["RobotLimits", "LimitReport", "LimitViolation"]
 
 _REL_TOL = 1e-6
+
+#: The stop rules (see the module docstring).
+STOP_RULES = ("paper", "capture", "capture_strict")
 
 
 class LimitViolation(ParameterError):
@@ -98,8 +122,9 @@ class RobotLimits:
                                _v.positive("max_jerk_m_s3", self.max_jerk_m_s3))
         if not isinstance(self.chamfer, Chamfer):
             raise ParameterError(f"chamfer must be a Chamfer (got {self.chamfer!r})")
-        if self.stop_rule not in ("paper", "capture"):
-            raise ParameterError(f"stop_rule must be 'paper' or 'capture' (got {self.stop_rule!r})")
+        if self.stop_rule not in STOP_RULES:
+            raise ParameterError(f"stop_rule must be one of {STOP_RULES} "
+                                 f"(got {self.stop_rule!r})")
         if not isinstance(self.name, str):
             raise ParameterError(f"name must be a string (got {self.name!r})")
 
@@ -138,19 +163,21 @@ class RobotLimits:
     @property
     def stop_window_s(self) -> float:
         """The window of Eq 3.7': t_d (paper rule) or t_d + 1/f_s (capture rule)."""
-        if self.stop_rule == "capture":
+        if self.stop_rule != "paper":
             return self.stop_delay_s + 1.0 / self.sensor_rate_hz
         return self.stop_delay_s
 
     @property
     def stop_travel_limit_m(self) -> float:
         """Largest travel allowed in the window: D (paper rule) or D/√2 (capture rule)."""
-        if self.stop_rule == "capture":
+        if self.stop_rule != "paper":
             return self.capture_diameter_m / math.sqrt(2.0)
         return self.capture_diameter_m
 
     @property
     def stop_limit_name(self) -> str:
+        if self.stop_rule == "capture_strict":
+            return "stop delay, capture: every hit stops inside T1 (Eq 3.7‴)"
         return ("stop delay, capture (Eq 3.7'')" if self.stop_rule == "capture"
                 else "stop delay (Eq 3.7')")
 
@@ -252,8 +279,14 @@ class RobotLimits:
         else:
             peaks["jerk"] = (None, None)
         peaks["window"] = _window(speed_f, t, speed, self.stop_window_s, t_end)
+        stop = None
+        if self.stop_rule == "capture_strict":
+            peaks["capture"] = _capture(path, t, self.stop_window_s, t_end,
+                                        self.capture_diameter_m)
+            stop = peaks["capture"][0]
         return LimitReport(self, peaks["speed"][0], peaks["accel"][0], peaks["window"][0],
-                           peaks["jerk"][0], t_end, times={k: v[1] for k, v in peaks.items()})
+                           peaks["jerk"][0], t_end, times={k: v[1] for k, v in peaks.items()},
+                           stop_distance_m=stop)
 
     def check(self, path, **kw) -> LimitReport:
         """:meth:`report`, raising :class:`LimitViolation` if any limit is exceeded."""
@@ -306,6 +339,39 @@ def _refine(f, t, vals, dt, t_end, refine: bool, k: int = 12) -> tuple[float, fl
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(256)
 
 
+def _capture(path, t, w, t_end, diameter_m) -> tuple[float, float]:
+    """(worst distance from the hole of the stop after any box hit, the hit's time):
+    Eq 3.7‴ on the grid's window starts, the worst windows refined 40× finer."""
+    half = diameter_m / math.sqrt(2.0) / 2.0
+
+    def worst(tt):
+        x0, y0 = path.position(tt)
+        x1, y1 = path.position(tt + w)
+        dx, dy = np.asarray(x1) - x0, np.asarray(y1) - y0
+        vx, vy = path.velocity(tt)
+        vx, vy = np.asarray(vx, float), np.asarray(vy, float)
+        sp = np.hypot(vx, vy)
+        still = sp <= 1e-9 * max(float(np.max(sp)), 1e-300)
+        # at rest the motion's direction is that of the coming displacement
+        vx, vy = np.where(still, dx, vx), np.where(still, dy, vy)
+        norm = np.hypot(vx, vy)
+        sx = np.sign(np.where(np.abs(vx) > 1e-12 * norm, vx, 0.0))
+        sy = np.sign(np.where(np.abs(vy) > 1e-12 * norm, vy, 0.0))
+        best = np.zeros(np.shape(tt))
+        for kx, ky, use in ((-sx * half, half, sx != 0), (-sx * half, -half, sx != 0),
+                            (half, -sy * half, sy != 0), (-half, -sy * half, sy != 0)):
+            d = np.hypot(kx + dx, ky + dy)
+            best = np.where(use, np.maximum(best, d), best)
+        return best
+
+    starts = t[t <= max(t_end - w, 0.0)]
+    if starts.size == 0:
+        starts = t[:1]
+    vals = worst(starts)
+    dt = float(np.max(np.diff(starts))) if starts.size > 1 else 0.0
+    return _refine(worst, starts, vals, dt, float(starts[-1]), True)
+
+
 def _window(speed_f, t, speed, w, t_end, k: int = 12) -> tuple[float, float]:
     """(largest ∫_t^{t+w} |ċ|, its start t) over t ∈ [0, t_end − w] (the whole trial if
     shorter than w): trapezoidal arc length on the grid, the ``k`` best windows (and
@@ -353,6 +419,7 @@ class LimitReport:
     peak_jerk_m_s3: float | None
     horizon_s: float
     times: dict = field(default_factory=dict, compare=False)
+    stop_distance_m: float | None = None
 
     def margins(self) -> dict[str, tuple[float, float, str]]:
         """name → (path value, limit, unit)."""
@@ -361,7 +428,9 @@ class LimitReport:
             "max_speed_m_s": (self.peak_speed_m_s, lim.max_speed_m_s, "m/s"),
             "chamfer escape (Eq 3.9')": (self.peak_speed_m_s, lim.chamfer_speed_limit_m_s, "m/s"),
             "sensor rate": (self.peak_speed_m_s, lim.sensor_speed_limit_m_s, "m/s"),
-            lim.stop_limit_name: (self.stop_travel_m, lim.stop_travel_limit_m, "m"),
+            lim.stop_limit_name: ((self.stop_travel_m, lim.stop_travel_limit_m, "m")
+                                  if self.stop_distance_m is None else
+                                  (self.stop_distance_m, lim.capture_diameter_m / 2.0, "m")),
             "max_accel_m_s2": (self.peak_accel_m_s2, lim.max_accel_m_s2, "m/s^2"),
         }
         if lim.max_jerk_m_s3 is not None and self.peak_jerk_m_s3 is not None:
@@ -377,10 +446,13 @@ class LimitReport:
         msgs = []
         for name, (val, lim, unit) in self.margins().items():
             if val > lim * (1.0 + _REL_TOL):
-                key = self._TIME_KEY.get(name, "window")
+                key = self._TIME_KEY.get(name, "capture" if self.stop_distance_m is not None
+                                         else "window")
                 at = self.times.get(key)
-                when = "" if at is None else (f" at t = {at:.4g} s" if key != "window" else
-                                              f" in the window starting at t = {at:.4g} s")
+                when = "" if at is None else (
+                    f" at t = {at:.4g} s" if key not in ("window", "capture") else
+                    f" in the window starting at t = {at:.4g} s" if key == "window" else
+                    f" for a hit at t = {at:.4g} s (the stop lands outside T1)")
                 msgs.append(f"{name}: {val:.6g} {unit} exceeds the limit {lim:.6g} {unit} "
                             f"by {val - lim:.3g} {unit} ({(val / lim - 1.0):.1%}){when}")
         return msgs
@@ -394,4 +466,6 @@ class LimitReport:
                 "peak_accel_mm_s2": self.peak_accel_m_s2 * 1e3,
                 "stop_travel_mm": self.stop_travel_m * 1e3,
                 "peak_jerk_mm_s3": None if self.peak_jerk_m_s3 is None
-                else self.peak_jerk_m_s3 * 1e3}
+                else self.peak_jerk_m_s3 * 1e3,
+                "stop_distance_mm": None if self.stop_distance_m is None
+                else self.stop_distance_m * 1e3}

@@ -46,7 +46,8 @@ class Limits(Section):
     stop_delay_s: Opt[Real(gt=0, le=100)] = Field(None, description="a number in (0, 100] s")
     sensor_rate_hz: Opt[Real(gt=0, le=1e6)] = Field(None, description="a number in (0, 1e6] Hz")
     insertion_speed_mm_s: Opt[Real(gt=0, le=1e5)] = Field(None, description="a number in (0, 1e5]")
-    stop_rule: Opt[Literal["paper", "capture"]] = Field(None, description="'paper' or 'capture'")
+    stop_rule: Opt[Literal["paper", "capture", "capture_strict"]] = Field(
+        None, description="'paper', 'capture' or 'capture_strict'")
 
 
 class Optuna(Section):

@@ -43,6 +43,7 @@ from .. import _validate as _v
 from ..errors import ParameterError
 from ..path import SampledPath
 from ..paths.base import Scene
+from ..paths.capture import stop_inside
 from ..paths.families import FAMILIES, design
 from ..paths.lissajous import LissajousTrajectory
 from .coverage import first_hit_times
@@ -53,7 +54,7 @@ from .strategy_offsets import OffsetModel
 
 __all__ = ["Bracket", "StrategyFigures", "evaluate_path", "first_hit_field", "OffsetModel",
            "LowerBound", "lower_bound", "StrategyObjective", "StrategyOptimum",
-           "optimise_strategy", "OBJECTIVES"]
+           "optimise_strategy", "OBJECTIVES", "capture_fraction"]
 
 #: Figures a study may minimise. The plain names are *given complete coverage*: a path
 #: that leaves part of U unsearched within t_max (``fraction_searched`` < 1) is
@@ -89,6 +90,7 @@ class StrategyFigures:
     offsets: str
     bound: LowerBound | None = None
     field: tuple = field(default=(), repr=False, compare=False)
+    capture_fraction: float = math.nan
 
     @property
     def fraction_searched(self) -> float:
@@ -137,6 +139,7 @@ class StrategyFigures:
         out["target_fraction"] = self.target_fraction
         out["fraction_engaged"] = self.fraction_engaged
         out["fraction_searched"] = self.fraction_searched
+        out["capture_fraction"] = self.capture_fraction
         if self.bound is not None:
             out.update(self.bound.to_dict())
         return out
@@ -250,6 +253,7 @@ def evaluate_path(path, scene: Scene, *, offsets: OffsetModel | None = None,
             lo = max(lo, s_e.quantile(qq))
         return Bracket(s_e.quantile(qq), lo, s_up.quantile(qq))
 
+    capture = capture_fraction(path, scene, xs, ys, f, w)
     if bound is None:
         bound = lower_bound(scene, offsets=off, target_fraction=q,
                             from_rest=getattr(path, "starts_from_rest", True))
@@ -261,7 +265,26 @@ def evaluate_path(path, scene: Scene, *, offsets: OffsetModel | None = None,
         median=quant(0.5), p95=quant(0.95), coverage=quant(q), target_fraction=q,
         fraction_engaged=float(np.sum(w[np.isfinite(fe)])), t_max_s=t_max, resolution_m=res,
         chord_error_m=eps, offsets=off.label, bound=bound,
-        field=(xs, ys, f) if keep_field else ())
+        field=(xs, ys, f) if keep_field else (), capture_fraction=capture)
+
+
+def capture_fraction(path, scene: Scene, xs, ys, f, w=None) -> float:
+    """Share (by weight ``w``, default uniform) of the searched offsets — cell centres
+    (xs × ys) with a finite first hit F — whose stop lands inside T1: the table stopped
+    the limits' window W after the hit (t_d, or t_d + 1/f_s under a capture rule) is
+    within D/2 of the offset (:func:`~pegvib_opt.paths.capture.stop_inside`, the rule
+    of the bench's stop, for motion in any direction). ``nan`` if nothing is searched."""
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    ff = np.asarray(f, float).ravel()
+    ww = np.full(ff.size, 1.0) if w is None else np.asarray(w, float).ravel()
+    hit = np.isfinite(ff) & (ww > 0)
+    if not hit.any():
+        return math.nan
+    lim = scene.limits
+    src = path.path if isinstance(path, LissajousTrajectory) else path
+    inside = stop_inside(src, np.column_stack((X.ravel()[hit], Y.ravel()[hit])), ff[hit],
+                         lim.stop_window_s, lim.capture_diameter_m / 2.0)
+    return float(np.sum(ww[hit][inside]) / np.sum(ww[hit]))
 
 
 # ----------------------------------------------------------------------------- Optuna

@@ -187,3 +187,75 @@ def test_robot_limits_from_a_shallow_chamfer_use_the_angle_from_the_face():
     assert RobotLimits.from_mm(chamfer_width_mm=2.2, chamfer_height_mm=0.8).chamfer == ph.chamfer
     assert lim.to_dict()["chamfer_angle_from_face_deg"] == pytest.approx(
         math.degrees(math.atan(0.8 / 2.2)))
+
+
+# ------------------------------------------------------------ stop rule, any direction
+class _Line:
+    """A straight pass c(t) = c0 + v u t (the shape of every hit in the rule)."""
+
+    def __init__(self, c0, u, v):
+        self.c0, self.u, self.v = np.asarray(c0, float), np.asarray(u, float), float(v)
+
+    def position(self, t):
+        t = np.asarray(t, float)
+        return self.c0[0] + self.u[0] * self.v * t, self.c0[1] + self.u[1] * self.v * t
+
+
+def test_chord_rule_matches_simulated_stops_on_random_hits():
+    from pegvib_opt.paths.capture import chord_ahead_m, min_chord_m, stop_inside
+
+    rng = np.random.default_rng(7)
+    r = PH.tolerance_circle_diameter_m / 2.0
+    half = T.tx_m / 2.0
+    n = 4000
+    psi = rng.uniform(-math.pi, math.pi, n)
+    u = np.column_stack((np.cos(psi), np.sin(psi)))
+    nrm = np.column_stack((-u[:, 1], u[:, 0]))
+    # offsets p = 0, passes at a random lateral distance within the box's sweep, from afar
+    w = T.tx_m * np.abs(np.sin(psi)) + T.ty_m * np.abs(np.cos(psi))
+    lat = rng.uniform(-0.5, 0.5, n) * w
+    c0 = lat[:, None] * nrm - 0.02 * u
+    # first box hit: the slab entry of c0 + λu into [−T/2, T/2]² (λ = travel to the hit)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        l1 = (-half - c0) / u
+        l2 = (half - c0) / u
+    lam = np.max(np.where(np.isfinite(l1), np.minimum(l1, l2), -np.inf), axis=1)
+    q = c0 + lam[:, None] * u  # relative position at the hit (on the box's entering face)
+    assert np.all(np.max(np.abs(q), axis=1) <= half * (1 + 1e-9))
+    s = rng.uniform(0.0, 2.0 * T.tx_m, n)  # travel during the stop window
+    speed = 0.02
+    predicted = s <= chord_ahead_m(q, u, r)
+    simulated = np.array([stop_inside(_Line(c0[i], u[i], speed), np.zeros((1, 2)),
+                                      [lam[i] / speed], s[i] / speed, r)[0] for i in range(n)])
+    # exact agreement except within rounding of the boundary
+    close = np.abs(s - chord_ahead_m(q, u, r)) < 1e-12
+    assert np.array_equal(predicted[~close], simulated[~close])
+    # the shortest chord ahead of a hit: T along an axis (T2 inscribed in T1), 0 off them
+    chords = chord_ahead_m(q, u, r)
+    assert min_chord_m(0.0, T.tx_m, T.ty_m, r) == pytest.approx(T.tx_m, rel=1e-12)
+    assert min_chord_m(math.pi / 2, T.tx_m, T.ty_m, r) == pytest.approx(T.tx_m, rel=1e-12)
+    assert np.all(min_chord_m(psi, T.tx_m, T.ty_m, r) == 0.0)  # random ψ: never on an axis
+    # the random hits come arbitrarily close to it, and the old premise (chord >= T for
+    # every hit) fails for a large share of them
+    assert chords.min() < 0.02 * T.tx_m
+    assert np.mean(chords < T.tx_m - 1e-12) > 0.1
+
+
+def test_strict_capture_rule_refuses_diagonal_and_accepts_an_axis_pass():
+    from pegvib_opt.paths.capture import min_chord_m
+
+    lim = RobotLimits.from_peg_hole(PH, stop_rule="capture_strict", max_jerk_m_s3=None)
+    r = PH.tolerance_circle_diameter_m / 2.0
+    w = lim.stop_window_s
+    for psi in (0.0, math.pi / 2, -math.pi, 0.3, math.pi / 4, 2.0):
+        L = float(min_chord_m(psi, T.tx_m, T.ty_m, r))
+        for factor, ok in ((0.999, True), (1.01, False)):
+            v = L * factor / w if L > 0 else 1e-3 * factor
+            t = np.linspace(0.0, 2.0, 2001)
+            u = np.array([math.cos(psi), math.sin(psi)])
+            from pegvib_opt.paths import TabulatedPath
+            path = TabulatedPath("line", {}, t, u[0] * v * t, u[1] * v * t,
+                                 np.full_like(t, u[0] * v), np.full_like(t, u[1] * v),
+                                 np.zeros_like(t), np.zeros_like(t))
+            rep = lim.report(path, t_end_s=1.5)
+            assert rep.ok == (ok and L > 0), (psi, factor, rep.violations())
