@@ -21,6 +21,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from .._figures import house_style, legend_outside, new_figure, save_figure
@@ -181,6 +182,34 @@ def _section_multi(ctx: Ctx) -> pd.DataFrame | None:
     return df
 
 
+def _write_best_designs(ctx: Ctx, df: pd.DataFrame, bests: dict) -> None:
+    """``best_designs.json``: each cell's best design in SI (what ``pegvib-opt export-path
+    --from-study`` reads), with its scene and limits."""
+    from ..paths.export import _limits_si
+
+    out = []
+    for (limits, ratio, fam), r in bests.items():
+        if r.get("path") is None:
+            continue
+        scene = ctx.scene(ratio, limits)
+        u, t = scene.uncertainty, scene.tolerance
+        params = {k: (np.asarray(v).tolist() if k == "points_m" else v)
+                  for k, v in r["params"].items()}
+        row = r["row"]
+        out.append({"family": fam, "limits": limits, "ratio_u_over_t": ratio,
+                    "main_ratio": ratio == ctx.main_ratio, "params": params,
+                    "p95_s": _finite_or_none(row.get("p95_s")), "limits_si": _limits_si(scene.limits),
+                    "scene": {"ux1_m": u.ux1_m, "ux2_m": u.ux2_m, "uy1_m": u.uy1_m,
+                              "uy2_m": u.uy2_m, "tx_m": t.tx_m, "ty_m": t.ty_m,
+                              "trial_s": scene.trial_s}})
+    (ctx.out / "best_designs.json").write_text(
+        json.dumps(out, indent=1, allow_nan=False, default=float) + "\n")
+
+
+def _finite_or_none(v):
+    return float(v) if isinstance(v, (int, float)) and math.isfinite(v) else None
+
+
 def _claims(ctx: Ctx, df: pd.DataFrame, paper: dict) -> pd.DataFrame:
     out = strategy_claims(ctx.parts, list(ctx.limits), df, paper["row"],
                           paper["scene"].limits, paper["report"], main_ratio=ctx.main_ratio,
@@ -197,6 +226,7 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
     out.mkdir(parents=True, exist_ok=True)
     ctx = Ctx(merged, out)
     df, bests = _section_compare(ctx)
+    _write_best_designs(ctx, df, bests)
     paper = _paper_case(ctx)
     df = pd.concat([df, pd.DataFrame([paper["row"]])], ignore_index=True)
     bench = None
