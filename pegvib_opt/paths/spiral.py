@@ -110,6 +110,10 @@ class SpiralDesign:
         # ≈ uniform in s far out, and at most 0.02 rad apart near the tight centre
         phi = np.union1d(phi_end * np.sqrt(np.linspace(0.0, 1.0, n)),
                          np.linspace(0.0, phi_end, int(math.ceil(phi_end / 0.02)) + 1))
+        # nodes closer than 1e-12 of the end angle are one node (two that close collapse
+        # to one time: a zero-length step)
+        phi = phi[np.append(np.diff(phi) > 1e-12 * max(phi_end, 1.0), True)]
+        phi[-1] = phi_end
         n = check_budget(phi.size, "the spiral's node table")
         s = spiral_arc_length(phi, b)
         kappa = spiral_curvature(phi, b)
@@ -158,6 +162,8 @@ def jerk_filter(t, x, y, vx, vy, j_max: float, *, dt_s: float | None = None):
     the linear velocity, exact). The path is τ longer; it still starts at c(0) and ends
     at rest at c(T). Returns (τ, node arrays on a uniform grid of τ/m)."""
     t = np.asarray(t, float)
+    if t.size < 2 or np.any(np.diff(t) <= 0):
+        raise ParameterError("t must be strictly increasing with at least two nodes")
     dv = np.hypot(np.diff(vx), np.diff(vy)) / np.diff(t)
     a_peak = float(dv.max()) if dv.size else 0.0
     tau = 2.0 * a_peak / _v.positive("max_jerk_m_s3", j_max)
