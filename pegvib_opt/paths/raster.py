@@ -135,7 +135,9 @@ class RasterDesign:
     @staticmethod
     def space(scene: Scene) -> list[ParamSpec]:
         t_min = min(scene.tolerance.tx_m, scene.tolerance.ty_m)
-        return [ParamSpec("spacing_m", 0.3 * t_min, t_min),
+        # up to √2·T: the footprint W(ψ) reaches √2·T across diagonal lines (a spacing
+        # wider than W at the trial's ψ is refused by build)
+        return [ParamSpec("spacing_m", 0.3 * t_min, math.sqrt(2.0) * t_min),
                 ParamSpec("orientation_rad", 0.0, math.pi / 2),
                 ParamSpec("speed_m_s", 0.2 * scene.limits.design_speed_m_s,
                           scene.limits.design_speed_m_s),

@@ -36,6 +36,12 @@ _OBJ_WORDS = {"mean": "mean given complete coverage",
               "median_partial": "median, partial coverage allowed (conditional)"}
 
 
+def _searched(f) -> float:
+    """Share of the field's cells (uniform offsets) searched within t_max."""
+    f = np.asarray(f, float)
+    return float(np.isfinite(f).mean()) if f.size else math.nan
+
+
 def objective_words(ctx) -> str:
     return f"tuned for {_OBJ_WORDS.get(ctx.objective, ctx.objective)}"
 
@@ -50,8 +56,9 @@ def section_figures(ctx, df: pd.DataFrame, bests: dict, paper: dict) -> None:
         sub = df[(df.limits == limits) & (df.case == "optimised")]
         if len(sub) and "p95_s" in sub:
             plot_figure_vs_ratio(sub, ax=ax, figure="p95")
-        fig.suptitle(f"P95 engagement time of each family's best path ({objective_words(ctx)}) "
-                     "against U/T, offsets uniform over U;\nbars = guaranteed bracket; "
+        fig.suptitle(f"P95 engagement time given complete coverage of each family's best path "
+                     f"({objective_words(ctx)}) against U/T,\noffsets uniform over U (top edge: "
+                     "part of U never searched); bars = guaranteed bracket; "
                      f"{limits_caption(ctx, limits)}")
         save_figure(fig, ctx.out, f"p95_vs_ratio_{limits}")
 
@@ -65,12 +72,14 @@ def _figure_cdf(ctx, limits, fams, bests, paper) -> None:
     for fam in fams:
         path = bests[(limits, ctx.main_ratio, fam)]["path"]
         _, _, f, _ = first_hit_field(path, scene, t_max_s=ctx.t_max, resolution_m=ctx.res)
-        plot_time_cdf(f, ax=ax, label=f"{fam} (best)", color=family_color(fam))
+        plot_time_cdf(f, ax=ax, label=f"{fam} (best), searches {_searched(f):.1%} of U",
+                      color=family_color(fam))
         allf.append(f.ravel())
     if paper["row"]["limits"] == limits:
         _, _, f, _ = first_hit_field(paper["path"], scene, t_max_s=ctx.t_max,
                                      resolution_m=ctx.res)
-        plot_time_cdf(f, ax=ax, label="Lissajous k = 1.1\n(paper's choice)", ls="--", color="k")
+        plot_time_cdf(f, ax=ax, label="Lissajous k = 1.1 (paper's choice),\n"
+                      f"searches {_searched(f):.1%} of U", ls="--", color="k")
         allf.append(f.ravel())
     finish_log_time_axis(ax, np.concatenate(allf) if allf else [])
     fig.suptitle(f"Engagement-time CDF of each family's best path ({objective_words(ctx)}), "
@@ -83,24 +92,26 @@ def _figure_cdf(ctx, limits, fams, bests, paper) -> None:
 def _figure_paths(ctx, limits, fams, bests, paper) -> None:
     scene = ctx.scene(ctx.main_ratio, limits)
     cases = [(fam, bests[(limits, ctx.main_ratio, fam)]["path"],
-              bests[(limits, ctx.main_ratio, fam)]["row"].get("p95_s", math.nan))
+              bests[(limits, ctx.main_ratio, fam)]["row"].get("p95_s", math.nan),
+              bests[(limits, ctx.main_ratio, fam)]["row"].get("fraction_searched", math.nan))
              for fam in fams]
     own = paper["row"]["limits"]
     cases.append(("paper's k = 1.1" + ("" if own == limits else
                                        f" (under '{own.replace('_', ' ')}')"),
-                  paper["path"], paper["row"]["p95_s"]))
+                  paper["path"], paper["row"]["p95_s"],
+                  paper["row"].get("fraction_searched", math.nan)))
     ncols = 3
     nrows = math.ceil(len(cases) / ncols)
     fig, axes = new_figure(nrows, ncols, width="two", aspect=1.0, squeeze=False)
-    for i, (name, path, p95) in enumerate(cases):
+    for i, (name, path, p95, frac) in enumerate(cases):
         ax = axes[i // ncols][i % ncols]
         t_end = min(getattr(path, "duration_s", math.inf), ctx.t_max,
                     p95 if math.isfinite(p95) else ctx.t_max)
         if not math.isfinite(t_end):
             t_end = 10.0
-        p95_txt = f"{p95:.2f} s" if math.isfinite(p95) else "not covered"
+        p95_txt = f"{p95:.2f} s" if math.isfinite(p95) else "none (U not all searched)"
         plot_path_over_u(path, scene, ax=ax, t_end_s=t_end,
-                         title=f"{name}: P95 {p95_txt}")
+                         title=f"{name}: P95 {p95_txt},\nsearches {frac:.1%} of U")
     for j in range(len(cases), nrows * ncols):
         axes[j // ncols][j % ncols].set_axis_off()
     if nrows * ncols > len(cases):  # the legend in the free panel

@@ -34,6 +34,7 @@ from ..search.strategies import (
     StrategyObjective,
     evaluate_path,
     optimise_strategy,
+    verify_optimum,
 )
 from ..search.strategy_claims import strategy_claims
 from ..search.strategy_plots import family_color
@@ -79,8 +80,25 @@ def _cell(cfg: dict[str, Any], out: str, limits: str, ratio: float, family: str)
     if opt.figures is None:
         row["note"] = "no trial met the limits"
         return {"row": row, "path": None}
-    row |= _figure_columns(ctx, opt.path, scene, opt.figures)
-    return {"row": row, "path": opt.path, "params": opt.params}
+    params, path, figs = opt.params, opt.path, opt.figures
+    oc = cfg["optuna"]
+    if int(oc["verify_starts"]) + int(oc["verify_local"]) > 0:
+        ver = verify_optimum(obj, opt.params, opt.value, n_starts=int(oc["verify_starts"]),
+                             n_local=int(oc["verify_local"]), seed=ctx.seed)
+        if ver.found_by != "tuner":
+            params = ver.params
+            path, figs = obj.evaluate(params, bracket=True)
+        row |= {"params": params_text(params), "tuner_objective_s": _inf_none(opt.value, ctx),
+                "verified_objective_s": _inf_none(ver.value, ctx),
+                "gap_pct": ver.gap * 100.0, "best_found_by": ver.found_by,
+                "verify_evaluations": ver.n_evaluations}
+    row |= _figure_columns(ctx, path, scene, figs)
+    return {"row": row, "path": path, "params": params}
+
+
+def _inf_none(v: float, ctx: Ctx) -> float:
+    """An objective value as a time: a penalty score (>= t_max) is 'not reached' (inf)."""
+    return float(v) if v < ctx.t_max else math.inf
 
 
 def _base(ctx, limits, ratio, family, case) -> dict[str, Any]:
