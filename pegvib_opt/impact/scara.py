@@ -236,6 +236,17 @@ class ScaraImpact:
     dy_m: float = 0.0
     allow_energy_gain: bool = False
 
+    @classmethod
+    def from_chamfer(cls, chamfer, **kw) -> ScaraImpact:
+        """The impact on ``chamfer`` (a :class:`~pegvib_opt.geometry.Chamfer`): α is its
+        angle from the part face, the angle Eq 2.9 takes (the contact normal makes α
+        with the hole axis)."""
+        from ..geometry import Chamfer
+
+        if not isinstance(chamfer, Chamfer):
+            raise ParameterError(f"chamfer must be a Chamfer (got {chamfer!r})")
+        return cls(alpha_rad=chamfer.angle_from_face_rad, **kw)
+
     def evaluate(self) -> ImpactResult:
         """The impact (:meth:`ImpactModel.evaluate`; an energy gain is an error unless
         ``allow_energy_gain``)."""

@@ -14,6 +14,7 @@ import pandas as pd
 from .._figures import legend_outside, new_figure, save_figure
 from .._tables import write_csv
 from ..errors import ParameterError
+from ..paths.capture import stop_inside
 from ..search.strategies import OffsetModel
 from ..search.strategy_bench import bench_trials, predicted_times, summarise_bench
 from ..search.strategy_plots import family_color, finish_log_time_axis, plot_time_cdf
@@ -112,6 +113,11 @@ def section_bench(ctx, df: pd.DataFrame, bests: dict, paper: dict) -> tuple[pd.D
         tr.insert(3, "case", case)
         tr["predicted_box_s"] = tb
         tr["predicted_circle_s"] = tc
+        # the stop rule of the field (capture_fraction): stopped W after the first box
+        # hit, inside T1? (W = the limit set's window: t_d, or t_d + 1/f_s)
+        lim = ctx.limits[limits]
+        tr["predicted_stop_inside"] = stop_inside(
+            path, offsets, tb, lim.stop_window_s, lim.capture_diameter_m / 2.0)
         trial_frames.append(tr)
         s = summarise_bench(tr["success"].to_numpy(), tr["search_time_s"].to_numpy(), seed=seed)
         ok = tr["success"].to_numpy(bool)
@@ -129,6 +135,8 @@ def section_bench(ctx, df: pd.DataFrame, bests: dict, paper: dict) -> tuple[pd.D
                "pred_circle_median_s": float(np.median(tc[ok])) if ok.any() else math.nan,
                "pred_circle_p95_s": float(np.percentile(tc[ok], 95)) if ok.any() else math.nan,
                "bench_overshoots": int(tr["n_overshoots"].sum()),
+               "pred_first_stop_inside_rate": float(np.mean(tr["predicted_stop_inside"])),
+               "bench_no_overshoot_rate": float(np.mean(tr["n_overshoots"] == 0)),
                "bench_agree_10pct": agree,
                "bench_note": "agree within 10 % on median and P95" if agree
                else "differ: " + _why(pred_med, pred_p95, s, recs)}

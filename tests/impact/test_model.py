@@ -390,3 +390,24 @@ def test_energy_gain_is_an_error_unless_opted_in_and_then_marked():
     assert list(out["energy_gain"]) == list(K1 > K0 * (1 + 1e-9))
     with pytest.raises(ParameterError, match="allow_energy_gain"):
         m.evaluate(S.q, S.qd, allow_energy_gain="yes", **args)
+
+
+def test_eq_2_9_with_a_shallow_chamfer_takes_the_angle_from_the_face():
+    # issue 22: a 2.2 mm wide, 0.8 mm deep chamfer (α = atan(0.8/2.2) = 20° from the part
+    # face, 70° from the hole axis); Eq 2.9 takes the angle from the face
+    from pegvib_opt.geometry import Chamfer
+    from pegvib_opt.impact.scara import ScaraImpact
+
+    c = Chamfer.from_mm(2.2, 0.8)
+    imp = ScaraImpact.from_chamfer(c)
+    assert imp.alpha_rad == c.angle_from_face_rad
+    r = imp.evaluate()
+    p = ScaraParameters()
+    a = math.atan(0.8 / 2.2)
+    dd3 = r.qd_post[2] - imp.state.qd[2]
+    assert math.isclose(2 * p.m3_kg * dd3, -(math.cos(a) * r.Pn_Ns + math.sin(a) * r.Pt_Ns),
+                        rel_tol=1e-9, abs_tol=1e-13)
+    # the same relation with the angle from the axis does not hold
+    b = c.angle_from_axis_rad
+    assert not math.isclose(2 * p.m3_kg * dd3, -(math.cos(b) * r.Pn_Ns + math.sin(b) * r.Pt_Ns),
+                            rel_tol=1e-3)
