@@ -269,8 +269,11 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
 def _summary(res: Mapping[str, Any]) -> str:
     df = res["comparison"]
     cols = [c for c in ("limits", "ratio_u_over_t", "family", "case", "p95_s", "p95_over_bound",
-                        "coverage_s", "bench_success", "bench_p95_s") if c in df]
-    return df[cols].to_string(index=False, float_format=lambda x: f"{x:.3g}")
+                        "gap_pct", "fraction_searched", "capture_fraction", "p95_partial_s",
+                        "bench_success", "bench_p95_s") if c in df]
+    out = df[cols].sort_values(["limits", "ratio_u_over_t", "p95_s", "family"])
+    return ("families ranked by P95 given complete coverage (inf: part of U never searched)\n"
+            + out.to_string(index=False, float_format=lambda x: f"{x:.4g}"))
 
 
 def main(argv: list[str] | None = None) -> int:
