@@ -18,9 +18,10 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from .. import _io
-from ..config import check_output_dir, load_toml
+from ..config import load_toml
 from ..errors import ModelError, ParameterError
+from ..runs import _io
+from ..runs._io import check_output_dir
 
 RunFn = Callable[..., Mapping[str, Any]]
 LOCK_NAME = ".lock"
@@ -100,7 +101,7 @@ def study_main(
 ) -> int:
     """``default_config`` is ignored (kept for compatibility): the default is the study
     file shipped inside the package, so the command works from any folder."""
-    from ..cli._common import Parser, add_study_options
+    from .._args import Parser, add_study_options
 
     p = Parser(prog=name, description=description)
     add_study_options(p, default_out=default_out)
@@ -110,7 +111,7 @@ def study_main(
         if exc.code in (0, None):
             raise
         return exc.code if isinstance(exc.code, int) else 2
-    from ..parallel import use_dask
+    from ..runs.parallel import use_dask
 
     sets = list(args.overrides)
     if args.storage is not None:
