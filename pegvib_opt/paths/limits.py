@@ -253,7 +253,13 @@ class RobotLimits:
         where its piecewise-constant jerk changes); then the largest local maxima are
         refined on a grid 40× finer (analytic paths) and the windows by 256-point
         Gauss–Legendre quadrature. Each peak is reported with the time it occurs."""
-        t_end = _horizon(path, t_end_s, self.stop_window_s)
+        horizon = _horizon(path, t_end_s, self.stop_window_s)
+        t_end = horizon
+        d = getattr(path, "duration_s", math.inf)
+        if getattr(path, "breakpoints", None) is not None and math.isfinite(d):
+            # run back and forth, the path repeats with period 2d: every window of the
+            # trial is one that starts in [0, 2d]
+            t_end = min(horizon, 2.0 * d + self.stop_window_s)
         dt = dt_s if dt_s is not None else min(1e-3, self.stop_delay_s / 50.0)
         dt = _v.positive("dt_s", dt)
         n = int(math.ceil(t_end / dt)) + 1
@@ -285,7 +291,7 @@ class RobotLimits:
                                         self.capture_diameter_m)
             stop = peaks["capture"][0]
         return LimitReport(self, peaks["speed"][0], peaks["accel"][0], peaks["window"][0],
-                           peaks["jerk"][0], t_end, times={k: v[1] for k, v in peaks.items()},
+                           peaks["jerk"][0], horizon, times={k: v[1] for k, v in peaks.items()},
                            stop_distance_m=stop)
 
     def check(self, path, **kw) -> LimitReport:
@@ -382,27 +388,32 @@ def _window(speed_f, t, speed, w, t_end, k: int = 12) -> tuple[float, float]:
     starts = t[t <= t_end - w]
     vals = np.interp(starts + w, t, s) - s[: starts.size]
 
-    def exact(t0):
-        x = t0 + 0.5 * w * (_GL_X + 1.0)
-        return float(0.5 * w * np.dot(_GL_W, speed_f(x)))
+    def exact(t0: np.ndarray) -> np.ndarray:  # Gauss–Legendre, all starts in one call
+        x = t0[:, None] + 0.5 * w * (_GL_X[None, :] + 1.0)
+        return 0.5 * w * (speed_f(x.ravel()).reshape(x.shape) @ _GL_W)
 
-    best, at = -math.inf, 0.0
     hi_start = t_end - w
-    for j in _top_maxima(vals, k):
-        lo = float(starts[max(j - 1, 0)])
-        hi = float(starts[min(j + 1, starts.size - 1)])
-        for _ in range(3):  # zoom: 11 points, then ±1 step around the best, twice
-            cand = np.clip(np.linspace(lo, hi, 11), 0.0, hi_start)
-            vv = [exact(float(c)) for c in cand]
-            m = int(np.argmax(vv))
-            if vv[m] > best:
-                best, at = vv[m], float(cand[m])
-            step = (hi - lo) / 10.0
-            lo, hi = float(cand[m]) - step, float(cand[m]) + step
+    top = _top_maxima(vals, k)
+    lo = starts[np.maximum(top - 1, 0)].astype(float)
+    hi = starts[np.minimum(top + 1, starts.size - 1)].astype(float)
+    best, at = -math.inf, 0.0
+    for _ in range(3):  # zoom: 11 points per candidate, then ±1 step around its best, twice
+        cand = np.clip(np.linspace(lo, hi, 11, axis=1), 0.0, hi_start)  # (k, 11)
+        vv = exact(cand.ravel()).reshape(cand.shape)
+        m = np.argmax(vv, axis=1)
+        rows = np.arange(cand.shape[0])
+        j = int(np.argmax(vv[rows, m]))
+        if vv[j, m[j]] > best:
+            best, at = float(vv[j, m[j]]), float(cand[j, m[j]])
+        step = (hi - lo) / 10.0
+        c = cand[rows, m]
+        lo, hi = c - step, c + step
     # the grid's own trapezoid can only over-estimate a convex piece; keep the larger
     i = int(np.argmax(vals))
     if vals[i] > best and not np.isclose(vals[i], best, rtol=1e-9):
-        best, at = max(best, exact(float(starts[i]))), float(starts[i])
+        v = float(exact(np.array([float(starts[i])]))[0])
+        if v > best:
+            best, at = v, float(starts[i])
     return best, at
 
 

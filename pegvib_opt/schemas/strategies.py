@@ -68,8 +68,8 @@ class Optuna(Section):
                                                "Optuna storage URL")
     multi_objective: Literal["", "p95-mean", "p95-peak_speed"] = choice(
         "p95-peak_speed", ("", "p95-mean", "p95-peak_speed"))
-    verify_starts: StrictInt = integer(12, ge=0, le=10_000)
-    verify_local: StrictInt = integer(24, ge=0, le=10_000)
+    verify_starts: StrictInt = integer(8, ge=0, le=10_000)
+    verify_local: StrictInt = integer(16, ge=0, le=10_000)
 
 
 class Waypoints(Section):

@@ -439,7 +439,9 @@ class VerifiedOptimum:
     """A tuner's best checked by an independent search of the same family within the
     same limits: ``params``/``value`` the best of both, ``tuner_value`` the tuner's,
     ``search_value`` the independent search's own best, ``gap`` = tuner / best − 1
-    (≥ 0: what the tuner missed), ``n_evaluations`` the search's evaluations."""
+    (≥ 0: what the tuner missed), ``residual_gap`` what a last, finer pattern search
+    from the best gained (best before it / after it − 1: how far from a local optimum
+    the reported design still was), ``n_evaluations`` the search's evaluations."""
 
     params: dict
     value: float
@@ -448,6 +450,7 @@ class VerifiedOptimum:
     gap: float
     n_evaluations: int
     found_by: str
+    residual_gap: float = math.nan
 
 
 def verify_optimum(objective: StrategyObjective, tuner_params: Mapping[str, Any],
@@ -484,10 +487,10 @@ def verify_optimum(objective: StrategyObjective, tuner_params: Mapping[str, Any]
 
     n_eval = 0
 
-    def compass(start, v0, budget):
+    def compass(start, v0, budget, frac=0.2):
         nonlocal n_eval
         best, bv = dict(start), v0
-        step = {s.name: 0.2 * (s.high - s.low) for s in specs if not s.choices}
+        step = {s.name: frac * (s.high - s.low) for s in specs if not s.choices}
         used = 0
         while used < budget and any(st > 1e-4 * (s.high - s.low)
                                     for s in specs if not s.choices for st in [step[s.name]]):
@@ -528,6 +531,14 @@ def verify_optimum(objective: StrategyObjective, tuner_params: Mapping[str, Any]
              (s_val, {**objective.fixed, **s_par}, "multi-start search"),
              (t_val, {**objective.fixed, **t_par}, "pattern search from the tuner's best")]
     val, par, who = min(cands, key=lambda c: c[0])
+    residual = math.nan
+    if 0 < val < objective.t_max_s and n_local > 0:
+        r_par, r_val = compass({k: v for k, v in par.items() if k in free}, val,
+                               max(4, n_local // 2), frac=0.05)
+        residual = val / r_val - 1.0
+        if r_val < val:
+            val, par, who = r_val, {**objective.fixed, **r_par}, who + ", refined"
     # a penalty score (>= t_max: refused or incomplete) has no gap to speak of
     gap = (float(tuner_value) / val - 1.0 if 0 < val < objective.t_max_s else math.nan)
-    return VerifiedOptimum(par, val, float(tuner_value), min(s_val, t_val), gap, n_eval, who)
+    return VerifiedOptimum(par, val, float(tuner_value), min(s_val, t_val), gap, n_eval, who,
+                           residual)

@@ -89,14 +89,18 @@ def _cell(cfg: dict[str, Any], out: str, limits: str, ratio: float, family: str)
     if int(oc["verify_starts"]) + int(oc["verify_local"]) > 0:
         ver = verify_optimum(obj, opt.params, opt.value, n_starts=int(oc["verify_starts"]),
                              n_local=int(oc["verify_local"]), seed=ctx.seed)
-        if ver.found_by != "tuner":
+        if ver.params != opt.params:
             params = ver.params
             path, figs = obj.evaluate(params, bracket=True)
         row |= {"params": params_text(params), "tuner_objective_s": _inf_none(opt.value, ctx),
                 "verified_objective_s": _inf_none(ver.value, ctx),
-                "gap_pct": ver.gap * 100.0, "best_found_by": ver.found_by,
+                "gap_pct": ver.gap * 100.0, "residual_gap_pct": ver.residual_gap * 100.0,
+                "best_found_by": ver.found_by,
                 "verify_evaluations": ver.n_evaluations}
     row |= _figure_columns(ctx, path, scene, figs)
+    if not figs.complete:
+        row["note"] = (f"no design searched all of U within t_max (the best searches "
+                       f"{figs.fraction_searched:.1%}): no complete-coverage figure")
     return {"row": row, "path": path, "params": params}
 
 
