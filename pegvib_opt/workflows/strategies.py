@@ -98,10 +98,23 @@ def _cell(cfg: dict[str, Any], out: str, limits: str, ratio: float, family: str)
                 "best_found_by": ver.found_by,
                 "verify_evaluations": ver.n_evaluations}
     row |= _figure_columns(ctx, path, scene, figs)
+    row |= _export_recheck(path, scene, ctx)
     if not figs.complete:
         row["note"] = (f"no design searched all of U within t_max (the best searches "
                        f"{figs.fraction_searched:.1%}): no complete-coverage figure")
     return {"row": row, "path": path, "params": params}
+
+
+def _export_recheck(path, scene: Scene, ctx: Ctx) -> dict[str, Any]:
+    """The design as ``export-path`` writes it (500 Hz samples over one pass, or over the
+    trial for a periodic path) re-checked against every limit on those samples."""
+    from ..paths.export import check_samples, sample_path
+
+    periodic = not math.isfinite(getattr(path, "duration_s", math.inf))
+    rep = check_samples(sample_path(path, rate_hz=500.0,
+                                    t_end_s=ctx.t_max if periodic else None), scene.limits)
+    return {"export_limits_ok": rep.ok,
+            "export_violations": "; ".join(rep.violations())}
 
 
 def _inf_none(v: float, ctx: Ctx) -> float:

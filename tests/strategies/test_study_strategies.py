@@ -52,6 +52,16 @@ def test_tiny_study_writes_every_output(tmp_path):
     repro = res["reproduction"]
     assert list(repro.columns)[:4] == ["claim", "paper", "ours", "verdict"]
     assert json.loads((tmp_path / "provenance.json").read_text())["study"] == "strategies"
+    # issue 22: every tuned design re-checked from its exported samples, verified by an
+    # independent search (gap >= 0: the best of both is reported), coverage stated
+    opt = df[df.case == "optimised"]
+    assert opt.export_limits_ok.astype(bool).all()
+    assert (opt.gap_pct.dropna() >= -1e-9).all() and opt.gap_pct.notna().any()
+    assert opt.fraction_searched.between(0, 1).all()
+    done = opt[opt.p95_covered.fillna(False).astype(bool)]
+    assert (done.fraction_searched == 1.0).all()
+    designs = json.loads((tmp_path / "best_designs.json").read_text())
+    assert {d["family"] for d in designs} == {"spiral", "raster"}
     assert_outputs_publishable(tmp_path)
 
 
