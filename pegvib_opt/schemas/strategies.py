@@ -41,8 +41,9 @@ class Study(Section):
                                              min_length=1, max_length=50,
                                              description="numbers in (0, 100]")
     main_ratio: StrictFloat = num(3.516, gt=0, le=100)
-    objective: Literal["mean", "median", "p95", "coverage"] = choice(
-        "p95", ("mean", "median", "p95", "coverage"))
+    objective: Literal["p95", "mean", "median", "coverage", "p95_partial",
+                       "median_partial"] = choice(
+        "p95", ("p95", "mean", "median", "coverage", "p95_partial", "median_partial"))
     target_fraction: StrictFloat = num(0.999, gt=0, le=1)
     t_max_s: StrictFloat = num(30.0, gt=0, le=600, unit="s")
     resolution_div: StrictInt = integer(40, ge=4, le=400)
@@ -56,7 +57,8 @@ class Limits(Section):
     stop_delay_s: Opt[Real(gt=0, le=100)] = Field(None, description="a number in (0, 100] s")
     sensor_rate_hz: Opt[Real(gt=0, le=1e6)] = Field(None, description="a number in (0, 1e6] Hz")
     insertion_speed_mm_s: Opt[Real(gt=0, le=1e5)] = Field(None, description="a number in (0, 1e5]")
-    stop_rule: Opt[Literal["paper", "capture"]] = Field(None, description="'paper' or 'capture'")
+    stop_rule: Opt[Literal["paper", "capture", "capture_strict"]] = Field(
+        None, description="'paper', 'capture' or 'capture_strict'")
 
 
 class Optuna(Section):
@@ -66,6 +68,8 @@ class Optuna(Section):
                                                "Optuna storage URL")
     multi_objective: Literal["", "p95-mean", "p95-peak_speed"] = choice(
         "p95-peak_speed", ("", "p95-mean", "p95-peak_speed"))
+    verify_starts: StrictInt = integer(8, ge=0, le=10_000)
+    verify_local: StrictInt = integer(16, ge=0, le=10_000)
 
 
 class Waypoints(Section):
@@ -197,7 +201,8 @@ class Ctx:
         from ..paths import Scene
         from ..search.frequency_search import uncertainty_for_ratio
 
-        return Scene(uncertainty_for_ratio(ratio, self.tol), self.tol, self.limits[limits])
+        return Scene(uncertainty_for_ratio(ratio, self.tol), self.tol, self.limits[limits],
+                     trial_s=self.t_max)
 
     def waypoints(self, ratio: float) -> "np.ndarray":
         from .. import _validate as _v

@@ -21,6 +21,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from .._figures import house_style, legend_outside, new_figure, save_figure
@@ -36,6 +37,7 @@ from ..strategies.evaluate import (
     StrategyObjective,
     evaluate_path,
     optimise_strategy,
+    verify_optimum,
 )
 from ..strategies.figure_section import limits_caption, section_figures
 from ..strategies.plots import family_color
@@ -82,8 +84,42 @@ def _cell(cfg: dict[str, Any], out: str, limits: str, ratio: float, family: str)
     if opt.figures is None:
         row["note"] = "no trial met the limits"
         return {"row": row, "path": None}
-    row |= _figure_columns(ctx, opt.path, scene, opt.figures)
-    return {"row": row, "path": opt.path, "params": opt.params}
+    params, path, figs = opt.params, opt.path, opt.figures
+    oc = cfg["optuna"]
+    if int(oc["verify_starts"]) + int(oc["verify_local"]) > 0:
+        ver = verify_optimum(obj, opt.params, opt.value, n_starts=int(oc["verify_starts"]),
+                             n_local=int(oc["verify_local"]), seed=ctx.seed)
+        if ver.params != opt.params:
+            params = ver.params
+            path, figs = obj.evaluate(params, bracket=True)
+        row |= {"params": params_text(params), "tuner_objective_s": _inf_none(opt.value, ctx),
+                "verified_objective_s": _inf_none(ver.value, ctx),
+                "gap_pct": ver.gap * 100.0, "residual_gap_pct": ver.residual_gap * 100.0,
+                "best_found_by": ver.found_by,
+                "verify_evaluations": ver.n_evaluations}
+    row |= _figure_columns(ctx, path, scene, figs)
+    row |= _export_recheck(path, scene, ctx)
+    if not figs.complete:
+        row["note"] = (f"no design searched all of U within t_max (the best searches "
+                       f"{figs.fraction_searched:.1%}): no complete-coverage figure")
+    return {"row": row, "path": path, "params": params}
+
+
+def _export_recheck(path, scene: Scene, ctx: Ctx) -> dict[str, Any]:
+    """The design as ``export-path`` writes it (500 Hz samples over one pass, or over the
+    trial for a periodic path) re-checked against every limit on those samples."""
+    from ..paths.export import check_samples, sample_path
+
+    periodic = not math.isfinite(getattr(path, "duration_s", math.inf))
+    rep = check_samples(sample_path(path, rate_hz=500.0,
+                                    t_end_s=ctx.t_max if periodic else None), scene.limits)
+    return {"export_limits_ok": rep.ok,
+            "export_violations": "; ".join(rep.violations())}
+
+
+def _inf_none(v: float, ctx: Ctx) -> float:
+    """An objective value as a time: a penalty score (>= t_max) is 'not reached' (inf)."""
+    return float(v) if v < ctx.t_max else math.inf
 
 
 def _base(ctx, limits, ratio, family, case) -> dict[str, Any]:
@@ -102,7 +138,7 @@ def _paper_case(ctx: Ctx) -> dict:
     d = LissajousDesign(k=pc["k"], theta_rad=math.radians(pc["theta_deg"]),
                         omega_rad_s=pc["omega_rad_s"])
     path = d.build(scene)
-    rep = scene.limits.report(path)
+    rep = scene.limits.report(path, t_end_s=ctx.t_max)
     row = _base(ctx, limits, ctx.main_ratio, "lissajous", "paper choice")
     row |= {"params": json.dumps({"k": pc["k"], "theta_deg": pc["theta_deg"],
                                   "omega_rad_s": pc["omega_rad_s"]}),
@@ -185,6 +221,34 @@ def _section_multi(ctx: Ctx) -> pd.DataFrame | None:
     return df
 
 
+def _write_best_designs(ctx: Ctx, df: pd.DataFrame, bests: dict) -> None:
+    """``best_designs.json``: each cell's best design in SI (what ``pegvib-opt export-path
+    --from-study`` reads), with its scene and limits."""
+    from ..paths.export import _limits_si
+
+    out = []
+    for (limits, ratio, fam), r in bests.items():
+        if r.get("path") is None:
+            continue
+        scene = ctx.scene(ratio, limits)
+        u, t = scene.uncertainty, scene.tolerance
+        params = {k: (np.asarray(v).tolist() if k == "points_m" else v)
+                  for k, v in r["params"].items()}
+        row = r["row"]
+        out.append({"family": fam, "limits": limits, "ratio_u_over_t": ratio,
+                    "main_ratio": ratio == ctx.main_ratio, "params": params,
+                    "p95_s": _finite_or_none(row.get("p95_s")), "limits_si": _limits_si(scene.limits),
+                    "scene": {"ux1_m": u.ux1_m, "ux2_m": u.ux2_m, "uy1_m": u.uy1_m,
+                              "uy2_m": u.uy2_m, "tx_m": t.tx_m, "ty_m": t.ty_m,
+                              "trial_s": scene.trial_s}})
+    (ctx.out / "best_designs.json").write_text(
+        json.dumps(out, indent=1, allow_nan=False, default=float) + "\n")
+
+
+def _finite_or_none(v):
+    return float(v) if isinstance(v, (int, float)) and math.isfinite(v) else None
+
+
 def _claims(ctx: Ctx, df: pd.DataFrame, paper: dict) -> pd.DataFrame:
     out = strategy_claims(ctx.parts, list(ctx.limits), df, paper["row"],
                           paper["scene"].limits, paper["report"], main_ratio=ctx.main_ratio,
@@ -201,6 +265,7 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
     out.mkdir(parents=True, exist_ok=True)
     ctx = Ctx(merged, out)
     df, bests = _section_compare(ctx)
+    _write_best_designs(ctx, df, bests)
     paper = _paper_case(ctx)
     df = pd.concat([df, pd.DataFrame([paper["row"]])], ignore_index=True)
     bench = None
@@ -225,8 +290,11 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
 def _summary(res: Mapping[str, Any]) -> str:
     df = res["comparison"]
     cols = [c for c in ("limits", "ratio_u_over_t", "family", "case", "p95_s", "p95_over_bound",
-                        "coverage_s", "bench_success", "bench_p95_s") if c in df]
-    return df[cols].to_string(index=False, float_format=lambda x: f"{x:.3g}")
+                        "gap_pct", "fraction_searched", "capture_fraction", "p95_partial_s",
+                        "bench_success", "bench_p95_s") if c in df]
+    out = df[cols].sort_values(["limits", "ratio_u_over_t", "p95_s", "family"])
+    return ("families ranked by P95 given complete coverage (inf: part of U never searched)\n"
+            + out.to_string(index=False, float_format=lambda x: f"{x:.4g}"))
 
 
 def main(argv: list[str] | None = None) -> int:
