@@ -166,6 +166,9 @@ class ImpactModel:
         self.function = ca.Function("impact", self._sx_in, outs, list(_INPUTS), list(self.output_names))
         self._system = ca.Function("impact_system", self._sx_in, [ex["A"], ex["b"], ex["x"]],
                                    list(_INPUTS), ["A", "b", "x"])
+        self._jacobian = ca.Function("contact_jacobian", self._sx_in, [ex["Jc"]], list(_INPUTS),
+                                     ["Jc"])
+        self._jacobian_maps: dict[int, ca.Function] = {}
         self._maps: dict[int, ca.Function] = {}
         self._grads: dict = {}
         self._compiled: ca.Function | None = None
@@ -296,16 +299,26 @@ class ImpactModel:
 
     def evaluate(self, q, qd, *, alpha_rad: float, phi_rad: float = 0.0, e: float = 0.3,
                  mu: float = 0.2, mu_prime: float | None = None, dx_m: float = 0.0,
-                 dy_m: float = 0.0, params=None, allow_energy_gain: bool = False) -> ImpactResult:
+                 dy_m: float = 0.0, params=None, allow_energy_gain: bool = False,
+                 hole_velocity_m_s=None) -> ImpactResult:
         """One impact. ``mu_prime`` defaults to ``mu`` (as the paper). ``params`` overrides
-        geometry parameters by name (mapping) or as a full vector. Raises
+        geometry parameters by name (mapping) or as a full vector. ``hole_velocity_m_s``
+        (3 values, base frame, m/s; None = at rest) is the velocity of the part with the
+        hole at contact (e.g. the x–y table's path velocity): see :meth:`relative_qd`. Raises
         :class:`ParameterError` for bad input and :class:`ModelError` at a kinematic
         singularity, when the contact does not approach the chamfer, when the system is
         singular, when the numbers overflow, and — unless ``allow_energy_gain`` (the
         paper's friction law taken as printed) — when the impact would add kinetic
         energy (see :meth:`status`)."""
         args = self._point(q, qd, alpha_rad, phi_rad, e, mu, mu_prime, dx_m, dy_m, params)
+        shift = None
+        if hole_velocity_m_s is not None:
+            rel = self._relative_qd(args, hole_velocity_m_s)
+            shift = args[1] - rel[0]
+            args[1] = rel[0]
         out = self._evaluate_point(args, _flag("allow_energy_gain", allow_energy_gain))
+        if shift is not None:
+            out["qd_post"] = out["qd_post"] + shift
         return ImpactResult(
             out["Pn"], out["Pt"], out["Ptp"], tuple(float(x) for x in out["qd_post"]),
             out["vn_pre"], out["vt_pre"], out["vtp_pre"], out["vn_post"], out["vt_post"],
@@ -365,7 +378,8 @@ class ImpactModel:
 
     def evaluate_batch(self, q, qd, *, alpha_rad, phi_rad=0.0, e=0.3, mu=0.2, mu_prime=None,
                        dx_m=0.0, dy_m=0.0, params=None, on_invalid: str = "raise",
-                       chunk: int = 4096, allow_energy_gain: bool = False) -> dict[str, np.ndarray]:
+                       chunk: int = 4096, allow_energy_gain: bool = False,
+                       hole_velocity_m_s=None) -> dict[str, np.ndarray]:
         """Vectorised :meth:`evaluate` over N points (CasADi ``map``). ``q``/``qd`` are N×n
         (or n, broadcast); scalars broadcast; ``params`` is a mapping of name → scalar or
         N-array. Returns a dict of arrays (``qd_post`` N×n) plus ``status`` (the codes of
@@ -373,7 +387,8 @@ class ImpactModel:
         4 numerically out of range, 5 kinetic-energy gain unless ``allow_energy_gain``) and
         ``energy_gain`` (bool: K' > K beyond rounding). ``on_invalid="raise"`` raises
         :class:`ModelError` naming the first bad point; ``"mask"`` sets its outputs to NaN
-        and keeps the status."""
+        and keeps the status. ``hole_velocity_m_s`` (3 or N×3, base frame, m/s; None = at
+        rest) as in :meth:`evaluate`."""
         if on_invalid not in ("raise", "mask"):
             raise ParameterError(f"on_invalid must be 'raise' or 'mask' (got {on_invalid!r})")
         allow_energy_gain = _flag("allow_energy_gain", allow_energy_gain)
@@ -417,6 +432,11 @@ class ImpactModel:
             np.broadcast_to(arrs[k], N).reshape(1, N) for k in ("alpha", "phi", "dx", "dy", "e", "mu", "mu_prime")
         ] + [P]
         chunk = min(_v.positive_int("chunk", chunk), N)
+        shift = None
+        if hole_velocity_m_s is not None:
+            qd_rel = self._relative_qd(cols, hole_velocity_m_s, chunk=chunk)
+            shift = cols[1].T - qd_rel
+            cols[1] = np.ascontiguousarray(qd_rel.T)
         F = self.mapped(chunk)
         pieces = []
         for s in range(0, N, chunk):
@@ -430,6 +450,8 @@ class ImpactModel:
         for i, name in enumerate(self.output_names):
             arr = np.hstack([pc[i] for pc in pieces])
             out[name] = arr.T if name == "qd_post" else arr.reshape(-1)
+        if shift is not None:
+            out["qd_post"] = out["qd_post"] + shift
         status = self.status(out, allow_energy_gain=allow_energy_gain)
         out["status"] = status
         out["energy_gain"] = self.energy_gain(out) & (status == 0)
@@ -443,6 +465,63 @@ class ImpactModel:
                 out[k] = out[k].astype(float)
                 out[k][bad] = np.nan
         return out
+
+    # ------------------------------------------------------------------ moving hole
+    def _relative_qd(self, cols, hole_velocity_m_s, *, chunk: int | None = None) -> np.ndarray:
+        """Joint velocities (N×n) whose contact-point velocity is the peg's minus the
+        hole's, from the argument columns ``cols`` of :attr:`function` (each n_i × N, or
+        the argument list of one point)."""
+        single = not isinstance(cols[0], np.ndarray) or cols[0].ndim == 1
+        if single:
+            cols = [np.asarray(c, float).reshape(-1, 1) for c in cols]
+        N = cols[0].shape[1]
+        vh = _v.finite_array("hole_velocity_m_s", hole_velocity_m_s)
+        vh = vh.reshape(-1, 3) if vh.ndim > 1 else vh.reshape(1, -1)
+        if vh.shape[1] != 3 or vh.shape[0] not in (1, N):
+            raise ParameterError(f"hole_velocity_m_s must have 3 entries or shape ({N}, 3) "
+                                 f"(got shape {np.shape(hole_velocity_m_s)})")
+        vh = np.broadcast_to(vh, (N, 3))
+        chunk = min(chunk or N, N)
+        if chunk not in self._jacobian_maps:
+            self._jacobian_maps[chunk] = self._jacobian.map(chunk)
+        F = self._jacobian_maps[chunk]
+        J = np.empty((N, 3, self.n))
+        for s in range(0, N, chunk):
+            sl = [c[:, s:s + chunk] for c in cols]
+            m = sl[0].shape[1]
+            if m < chunk:
+                sl = [np.hstack([c, np.repeat(c[:, -1:], chunk - m, axis=1)]) for c in sl]
+            Jm = np.array(F(*[np.ascontiguousarray(c) for c in sl]))  # 3 × (n·chunk)
+            J[s:s + m] = Jm.reshape(3, chunk, self.n).transpose(1, 0, 2)[:m]
+        dq = np.stack([np.linalg.lstsq(J[i], vh[i], rcond=None)[0] for i in range(N)]) \
+            if N <= 8 else np.einsum("nij,nj->ni", np.linalg.pinv(J), vh)
+        resid = np.linalg.norm(np.einsum("nij,nj->ni", J, dq) - vh, axis=1)
+        scale = np.linalg.norm(vh, axis=1)
+        bad = resid > 1e-9 * np.maximum(scale, 1e-300)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise ParameterError(
+                f"hole_velocity_m_s must lie in the span of the contact-point Jacobian (no "
+                f"joint motion reproduces it at point {i}: residual {resid[i]:.3g} m/s)")
+        qd = cols[1].T
+        return qd - dq
+
+    def relative_qd(self, q, qd, hole_velocity_m_s, *, alpha_rad, phi_rad=0.0, dx_m=0.0,
+                    dy_m=0.0, params=None) -> np.ndarray:
+        """The joint velocities of the motion *relative to the hole*: ``q̇ − J_c⁺ v_h``,
+        whose contact-point velocity is the peg's minus the hole's ``v_h`` (3 values, base
+        frame, m/s). The hole's part moves with the x–y table, a rigid translation
+        unaffected by the impact (its drive holds the velocity), so in its frame — an
+        inertial frame during the impact — the impact is the one at rest with this
+        relative velocity: Pn, Pt, Ptp, the n-t-t' velocities, γ and the kinetic
+        energies (hence the energy-gain test: the energy the contact dissipates) are
+        those of :meth:`evaluate` at ``relative_qd`` with the hole at rest, and the
+        robot's own post-impact joint velocities are ``qd_post + J_c⁺ v_h``. Any joint
+        velocity with that contact velocity gives the same impulse and γ (they depend on
+        q̇ only through J_c q̇); the minimum-norm one is returned. A ``v_h`` no joint motion
+        reproduces (outside the span of J_c, e.g. a planar arm) is a ParameterError."""
+        args = self._point(q, qd, alpha_rad, phi_rad, 0.3, 0.2, None, dx_m, dy_m, params)
+        return self._relative_qd(args, hole_velocity_m_s)[0]
 
     # ------------------------------------------------------------------ derivatives
     def derivative_function(self, output: str) -> ca.Function:
