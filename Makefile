@@ -55,7 +55,7 @@ optimise-placement: $(STAMP) ## chapter 2: IPOPT configuration/chamfer/placement
 study-engagement: $(STAMP) ## chapter 4: simulated bench, force-based strategy -> results/engagement/
 	$(PY) studies/engagement.py --out results/engagement
 
-study-codesign: $(STAMP) ## chamfer + vibration + placement co-design: Pareto front, grid check, claims -> results/codesign/
+study-codesign: $(STAMP) ## chamfer + vibration + placement co-design: Pareto front, verification, bench, claims -> results/codesign/
 	$(PY) studies/codesign.py --config studies/codesign.toml --out results/codesign
 
 study-strategies: $(STAMP) ## search strategies under robot limits: families x ratios, Optuna, bench -> results/strategies/

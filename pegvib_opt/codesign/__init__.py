@@ -1,5 +1,6 @@
-"""Co-design of chamfer, vibration and hole placement (issue 11): the design problem,
-one-design evaluation, the Optuna + IPOPT solver, the exhaustive grid check."""
+"""Co-design of chamfer, vibration and hole placement (issues 11, 23): the design problem
+(impact with the table's velocity at first contact), one-design evaluation, the Optuna +
+IPOPT + Nelder-Mead solver, the verification search, the chapter-4 bench of a design."""
 
 from .problem import (
     FEASIBILITY_TOL,

@@ -1,12 +1,21 @@
-"""Per-α polish of the engagement time (see :mod:`.solve` for why it is sound).
+"""Polish of the front: each front point pushed towards the true front (issue 23).
 
-At one α the placement — hence Pn and γ — is fixed, so the front can hold one design of
-that α only: the fastest feasible (w, k, θ). :func:`polish_alpha` minimises that time by
-``polish_restarts`` seeded TPE studies (in memory; the first one also starts from
-NSGA-II's best at that α and from the widest chamfer with the paper's k = 1.1 and its
-Fig 3.9–3.10 best k = 1.19, θ = 0), then a Nelder–Mead refinement of (k, θ) at the best
-width (SciPy, at most ``polish_nm_evals`` evaluations). It is a pure function of its
-arguments, so the workflow caches each α on disk (resume) and runs them in parallel.
+With the hole moving, Pn and γ depend on the whole search (the table's velocities at
+first contact), not on α alone, so the front is a surface and every one of its points
+needs its own refinement. :func:`polish_point` starts at a front point f and minimises,
+by Nelder–Mead over (α, w, k, θ, u) scaled to the unit box, the augmented achievement
+function
+
+    s(x) = max_i (F_i(x) − f_i) / f_i + ρ Σ_i (F_i(x) − f_i) / f_i ,  ρ = 0.05,
+
+(infeasible points: 1 + the largest constraint value) — negative exactly where a
+design dominates f, so a converged s ≥ 0 says no nearby design dominates it, and the
+ρ term keeps improving an objective that can move while the others are tied.
+:func:`polish_all` repeats it for
+``polish_restarts`` rounds on the current front (at most ``polish_trials`` points per
+round, spread along the front), in parallel and cached per point. Every evaluated
+point is a row; the front is taken again from all rows, so the polish can only move
+the front towards the true one.
 """
 
 from __future__ import annotations
@@ -15,107 +24,126 @@ import math
 
 import numpy as np
 
-from ..errors import ParameterError
 from ..units import DEG, MM
-from .problem import FEASIBILITY_TOL, CoDesignProblem, evaluate_design
+from .problem import CoDesignProblem
 
-__all__ = ["polish_alpha", "polish_all", "polish_widths"]
+__all__ = ["polish_point", "polish_all", "polish_widths"]
 
-_PRIOR_K = (1.1, 1.19)
-
-
-def polish_widths(problem: CoDesignProblem, settings, alpha_deg: float) -> np.ndarray:
-    """The lattice widths (mm) whose height h = w tan α fits the part limit."""
-    from .solve import _lattice
-
-    wl, wh = (round(w / MM, 9) for w in problem.chamfer_width_range_m)
-    ws = _lattice("width_step_mm", wl, wh, settings.width_step_mm)
-    h = ws * MM * np.tan(alpha_deg * DEG)
-    return ws[(h - problem.chamfer_height_max_m) / MM <= FEASIBILITY_TOL]
+_RHO = 0.05
 
 
-def _evaluator(problem, placement, alpha_deg, rows, stage):
-    from .solve import design_from_search
-
-    def f(w, k, th):
-        d = design_from_search(problem, placement, alpha_deg=alpha_deg, chamfer_width_mm=w,
-                               k=k, theta_deg=th)
-        try:
-            r = evaluate_design(problem, d)
-        except ParameterError:
-            return 2 * problem.t_max_s
-        rows.append({"stage": stage[0], "trial": len(rows), **r.to_row()})
-        t = r.objectives[0]
-        return t if r.feasible and math.isfinite(t) else 2 * problem.t_max_s
-
-    return f
+def polish_widths(problem: CoDesignProblem, settings, alpha_deg: float
+                  ) -> tuple[float, float]:
+    """The width interval (mm) whose height h = w tan α fits the part limit at α."""
+    wl, wh = (w / MM for w in problem.chamfer_width_range_m)
+    wh = min(wh, problem.chamfer_height_max_m / MM / math.tan(alpha_deg * DEG))
+    return wl, wh
 
 
-def polish_alpha(problem: CoDesignProblem, placement, settings, alpha_deg: float,
-                 start: tuple[float, float, float] | None) -> list[dict]:
-    """Every evaluated row of the polish at one α (``start``: (w mm, k, θ deg) or None)."""
-    import optuna
+def _nearest_placement(placements, alpha_deg):
+    alphas = sorted(a for a, p in placements.items() if p is not None)
+    if not alphas:
+        return None
+    return placements[min(alphas, key=lambda a: abs(a - alpha_deg))]
+
+
+def polish_point(problem: CoDesignProblem, placements, settings,
+                 start: tuple[float, float, float, float, float],
+                 target: tuple[float, float, float]) -> list[dict]:
+    """Every evaluated row of the refinement of one front point: ``start`` = (α deg,
+    w mm, k, θ deg, u), ``target`` its objectives f. α is continuous here; the hole's
+    placement is the IPOPT placement of the nearest α of the table (a placement is a
+    decision variable like any other, so this stays inside the design space); w is
+    searched as a fraction of the widths whose height fits at that α. Pure (for joblib
+    and the cache)."""
     from scipy.optimize import minimize
 
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    ws = polish_widths(problem, settings, alpha_deg)
-    if placement is None or ws.size == 0:
-        return []
+    from .space import evaluate_point, point_row
+
+    al, ah = (a / DEG for a in problem.alpha_range_rad)
+    kl, kh = problem.k_range
+    tl, th = (t / DEG for t in problem.theta_range_rad)
+    lo = np.array([al, 0.0, kl, tl, 0.0])
+    span = np.array([ah - al, 1.0, kh - kl, th - tl, 1.0])
+    span[span <= 0] = 1.0
+    f = np.asarray(target, float)
     rows: list[dict] = []
-    stage = ["polish TPE"]
-    f = _evaluator(problem, placement, alpha_deg, rows, stage)
-    k_lo, k_hi = problem.k_range
-    t_lo, t_hi = (t / DEG for t in problem.theta_range_rad)
-    for r in range(settings.polish_restarts):
-        stage[0] = f"polish TPE {r}"
-        seed = int(settings.seed) * 7919 + 101 * r + int(round(alpha_deg * 10))
-        study = optuna.create_study(sampler=optuna.samplers.TPESampler(
-            seed=seed, multivariate=True, n_startup_trials=10))
-        if r == 0:
-            if start is not None:
-                w0 = float(min(ws, key=lambda w: abs(w - start[0])))
-                study.enqueue_trial({"chamfer_width_mm": w0, "k": start[1], "theta_deg": start[2]})
-            for k0 in _PRIOR_K:
-                if k_lo <= k0 <= k_hi:
-                    study.enqueue_trial({"chamfer_width_mm": float(ws[-1]), "k": k0,
-                                         "theta_deg": t_lo})
-        study.optimize(lambda tr: f(tr.suggest_float("chamfer_width_mm", float(ws[0]),
-                                                     float(ws[-1]), step=settings.width_step_mm),
-                                    tr.suggest_float("k", k_lo, k_hi),
-                                    tr.suggest_float("theta_deg", t_lo, t_hi)),
-                       n_trials=settings.polish_trials, gc_after_trial=False)
-    feas = [r for r in rows if r["feasible"]]
-    if settings.polish_nm_evals and feas:
-        b = min(feas, key=lambda r: r[problem.objective_columns[0]])
-        w = b["chamfer_width_mm"]
-        stage[0] = "polish Nelder-Mead"
-        minimize(lambda x: f(w, float(np.clip(x[0], k_lo, k_hi)), float(np.clip(x[1], t_lo, t_hi))),
-                 x0=[b["k"], b["theta_deg"]], method="Nelder-Mead",
-                 options={"maxfev": settings.polish_nm_evals, "xatol": 1e-4, "fatol": 1e-6,
-                          "initial_simplex": [[b["k"], b["theta_deg"]],
-                                              [b["k"] + 0.02, b["theta_deg"]],
-                                              [b["k"], b["theta_deg"] + 5.0]]})
+
+    def decode(z):
+        x = lo + np.clip(z, 0.0, 1.0) * span
+        wl, wh = polish_widths(problem, settings, x[0])
+        return x, wl + x[1] * max(wh - wl, 0.0)
+
+    def fun(z):
+        x, w = decode(z)
+        pl = _nearest_placement(placements, x[0])
+        r = evaluate_point(problem, pl, alpha_deg=float(x[0]), chamfer_width_mm=float(w),
+                           k=float(x[2]), theta_deg=float(x[3]), u=float(x[4]))
+        rows.append(point_row(problem, r, "polish Nelder-Mead"))
+        if r is None:
+            return 10.0
+        if not r.feasible:
+            return 1.0 + max(0.0, max(g for _, g in r.constraints))
+        rel = (np.asarray(r.objectives, float) - f) / np.abs(f)
+        if not np.all(np.isfinite(rel)):
+            return 10.0
+        return float(rel.max() + _RHO * rel.sum())
+
+    a0, w0, k0, t0, u0 = (float(v) for v in start)
+    wl, wh = polish_widths(problem, settings, a0)
+    s0 = (w0 - wl) / (wh - wl) if wh > wl else 0.0
+    z0 = np.clip((np.array([a0, s0, k0, t0, u0]) - lo) / span, 0.0, 1.0)
+    step = 0.06
+    simplex = [z0] + [z0 + d if z0[i] + step <= 1 else z0 - d
+                      for i, d in enumerate(step * np.eye(5))]
+    minimize(fun, z0, method="Nelder-Mead",
+             options={"maxfev": settings.polish_nm_evals, "xatol": 1e-4, "fatol": 1e-7,
+                      "initial_simplex": np.array(simplex)})
     return rows
+
+
+def _front_points(problem, rows, n_max):
+    """Up to ``n_max`` front points of ``rows`` spread along the front (every m-th in
+    order of the time objective)."""
+    import pandas as pd
+
+    from .solve import front_of
+
+    df = pd.DataFrame(rows)
+    if df.empty or "feasible" not in df:
+        return df.iloc[:0]
+    df["feasible"] = df["feasible"].fillna(False).astype(bool)
+    fr = front_of(df, problem.objective_columns)
+    if len(fr) > n_max:
+        fr = fr.iloc[np.unique(np.linspace(0, len(fr) - 1, n_max).round().astype(int))]
+    return fr
 
 
 def polish_all(problem: CoDesignProblem, placements, settings, rows, *, n_jobs: int = 1,
                memory=None) -> list[dict]:
-    """Polish every α of the placement table whose γ meets the escape limit (seen in any
-    NSGA-II row at that α), from NSGA-II's best feasible design there when it has one."""
+    """``polish_restarts`` rounds of :func:`polish_point` on up to ``polish_trials`` front
+    points of ``rows`` (and of the rows the earlier rounds added); returns the new rows."""
     from joblib import Parallel, delayed
 
-    col = problem.objective_columns[0]
-    jobs = []
-    for a, pl in placements.items():
-        here = [r for r in rows if np.isclose(r.get("alpha_deg", np.nan), a)]
-        # γ depends on α and the placement only: skip an α whose γ violates the escape limit
-        if pl is None or not any(r.get("g_gamma_over_escape_deg", 1.0) <= FEASIBILITY_TOL
-                                 for r in here):
-            continue
-        at = [r for r in here if r.get("feasible")]
-        b = min(at, key=lambda r: r[col]) if at else None
-        jobs.append((a, pl, None if b is None else (float(b["chamfer_width_mm"]), float(b["k"]),
-                                                   float(b["theta_deg"]))))
-    fn = memory.cache(polish_alpha) if memory is not None else polish_alpha
-    out = Parallel(n_jobs=n_jobs)(delayed(fn)(problem, pl, settings, a, st) for a, pl, st in jobs)
-    return [r for part in out for r in part]
+    cols = problem.objective_columns
+    fn = memory.cache(polish_point) if memory is not None else polish_point
+    done: set = set()
+    new: list[dict] = []
+    for _ in range(settings.polish_restarts):
+        fr = _front_points(problem, list(rows) + new, settings.polish_trials)
+        jobs = []
+        for _, r in fr.iterrows():
+            start = tuple(float(r[c]) for c in ("alpha_deg", "chamfer_width_mm", "k",
+                                                 "theta_deg"))
+            start += (float(r.get("omega_fraction_log", 1.0)),)
+            key = tuple(np.round(start, 9))
+            if key in done:
+                continue
+            done.add(key)
+            jobs.append((start, tuple(float(r[c]) for c in cols)))
+        if not jobs:
+            break
+        out = Parallel(n_jobs=n_jobs)(delayed(fn)(problem, placements, settings, st, f)
+                                      for st, f in jobs)
+        new += [row for part in out for row in part]
+    return new

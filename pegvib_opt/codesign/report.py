@@ -47,40 +47,45 @@ def _pct(x: float) -> str:
     return f"{100 * x:+.1f} %"
 
 
-def _alpha_rows(ct: ClaimsTable, problem: CoDesignProblem, trials: pd.DataFrame) -> None:
-    """Chapter-2 trends along α at the IPOPT placement (Pn and γ depend on α alone)."""
-    if "worst_Pn_Ns" not in trials or trials.worst_Pn_Ns.isna().all():
-        return
-    per = trials.dropna(subset=["worst_Pn_Ns"]).groupby("alpha_deg")[
-        ["worst_Pn_Ns", "worst_gamma_deg"]].first().sort_index()
-    a, pn, g = per.index.to_numpy(float), per.worst_Pn_Ns.to_numpy(), per.worst_gamma_deg.to_numpy()
-    falls = np.diff(pn) < 0
-    i = int(np.argmax(pn))
-    ct.qualitative("Smaller chamfer angle gives larger Pn (chapter 2), in the worst case over φ "
-                   "at the best placement", paper="smaller α, larger Pn (nominal point)",
-                   ours=f"worst-case Pn falls with α in {falls.mean():.0%} of the {falls.size} "
-                        f"α steps; it peaks at α = {a[i]:g}° ({pn[i]:.4f} N s) and is "
-                        f"{pn[0]:.4f} N s at {a[0]:g}°, {pn[-1]:.4f} N s at {a[-1]:g}°",
-                   verdict="holds" if falls.all() else "partly" if falls.any() else "contradicted",
-                   reason="the worst case over φ is not the nominal φ = 45°; holds above the peak")
-    esc = problem.gamma_escape_rad / DEG
-    ok = g <= esc
-    ct.qualitative(f"The peg stays on the chamfer (worst γ ≤ {esc:g}°) for every α in the part "
-                   "limits", ours=("every α" if ok.all() else
-                                   f"only α ≥ {a[ok].min():g}°" if ok.any() else "no α") +
-                   f"; worst γ from {g.max():.1f}° (α = {a[int(np.argmax(g))]:g}°) to "
-                   f"{g.min():.1f}° (α = {a[int(np.argmin(g))]:g}°)",
-                   verdict="holds" if ok.all() else "partly" if ok.any() else "contradicted",
-                   reason="escape criterion: Eq 3.8's v_t ≥ 0 applied to the post-impact "
-                          "velocity, i.e. γ ≤ 90° (derived in codesign/problem.py)")
+def sensitivity_rows(problem: CoDesignProblem, paper: DesignResult, knees: pd.DataFrame
+                     ) -> pd.DataFrame:
+    """Worst Pn and γ of the paper's and the knee design under each pairing of contact
+    side and hole velocity: at rest (as before issue 23), independent (every φ with every
+    first-contact velocity; the default), and contact side within ±45°, ±15°, 0° of the
+    direction the peg meets the chamfer from (see :func:`worst_case_impact`)."""
+    from .problem import Design, evaluate_design
+
+    designs = [("paper", paper.design)]
+    if not knees.empty:
+        k = knees[knees.role == "knee"].iloc[0]
+        designs.append(("knee", Design(k.alpha_deg * DEG, k.chamfer_width_mm * 1e-3,
+                                       float(k.omega_rad_s), float(k.k), k.theta_deg * DEG,
+                                       float(k.hole_x_m), float(k.hole_y_m), int(k.elbow),
+                                       k.theta4_deg * DEG)))
+    pairings = [("at rest", dict(moving_hole=False)),
+                ("independent (default)", dict(moving_hole=True, contact_spread_deg=180.0)),
+                ("contact side ±45°", dict(moving_hole=True, contact_spread_deg=45.0)),
+                ("contact side ±15°", dict(moving_hole=True, contact_spread_deg=15.0)),
+                ("contact side exact", dict(moving_hole=True, contact_spread_deg=0.0))]
+    rows = []
+    for label, d in designs:
+        for name, kw in pairings:
+            r = evaluate_design(problem.replace(**kw), d)
+            rows.append({"design": label, "pairing": name, "omega_rad_s": r.design.omega_rad_s,
+                         "worst_Pn_Ns": r.impact.worst_Pn_Ns,
+                         "worst_gamma_deg": r.impact.worst_gamma_rad / DEG,
+                         "hole_speed_max_mm_s": r.hole_speed_max_m_s * 1e3,
+                         "feasible": r.feasible, "violations": "; ".join(r.violations)})
+    return pd.DataFrame(rows)
 
 
 def claims_table(problem: CoDesignProblem, run, paper: DesignResult, knees: pd.DataFrame,
-                 check: pd.DataFrame, *, n_grid: int) -> pd.DataFrame:
-    """Where the paper's design sits, what each objective gains or loses against it,
-    and whether the grid check holds. Long because it is a flat list of claims, each
-    one ClaimsTable call with its own wording and reason; splitting it would only
-    scatter that list."""
+                 check: pd.DataFrame, *, hv: dict, bench: pd.DataFrame, sens: pd.DataFrame,
+                 n_verify: int) -> pd.DataFrame:
+    """Where the paper's design sits, what each objective gains or loses against it, the
+    moving-hole impact, the resonance cap, the escape criteria, the verification and the
+    bench. Long because it is a flat list of claims, each one ClaimsTable call with its
+    own wording and reason; splitting it would only scatter that list."""
     ct = ClaimsTable()
     cols = list(problem.objective_columns)
     pobj = paper.objectives
@@ -103,15 +108,72 @@ def claims_table(problem: CoDesignProblem, run, paper: DesignResult, knees: pd.D
     ct.number("Eq 3.9 chamfer-escape limit at the paper's design (v_i 50 mm/s, α 45°)",
               paper_value=8.4, our_value=lim.chamfer_rad_s, unit="rad/s", decimals=1,
               reason="sign of Eq 3.8 corrected (PAPER-GUIDE.md)")
+    wn = problem.omega_n_rad_s
+    src = ("given (search.natural_frequency_rad_s)" if problem.natural_frequency_rad_s
+           is not None else f"√(k/m) of the mount, k = {problem.mount_stiffness_n_m:g} N/m, "
+           f"m = {problem.mount_mass_kg:g} kg")
+    nres = int((run.front["omega_binding"] == "resonance (Eq 3.10)").sum()) \
+        if not run.front.empty else 0
+    ct.qualitative("The resonance limit of Eq 3.10 (ω < ω_n / 2) is applied",
+                   paper="ω < ω_n/2, ω_n not given",
+                   ours=f"applied by default: ω_n = {wn:.4g} rad/s ({src}), cap "
+                        f"{wn / 2:.4g} rad/s; it binds at {nres} of {len(run.front)} front "
+                        f"points (robot maximum {problem.omega_range_rad_s[1]:g} rad/s)",
+                   verdict="holds",
+                   reason="the mount parameters are choices of the study file (the paper "
+                          "gives no ω_n): the bench's lateral mount stiffness (40 N/mm) and "
+                          "the SCARA's link-3 mass (5 kg); omega_limit_resonance_eq3_10_rad_s "
+                          "in every row", our_value=wn / 2, unit="rad/s")
     over = dict(paper.constraints)["omega_over_limit_rel"]
     ct.qualitative("The paper's ω = 4 rad/s is within Eqs 3.7, 3.9, 3.10",
                    paper="ω = 4 rad/s ('Eq 3.7 gives about 4 rad/s')",
                    ours=f"upper limit {lim.upper_rad_s:.4f} rad/s ({lim.binding}); ω exceeds it "
                         f"by {_pct(over)}" if over > 0 else f"ω is {_pct(-over)} below it",
                    verdict="partly" if over > 0 else "holds",
-                   reason="the paper rounds Eq 3.7 to 4 rad/s; strictly the design is just "
-                          "infeasible, so the comparisons below use its objectives as they are",
+                   reason="the paper rounds Eq 3.7 to 4 rad/s",
                    paper_value=4.0, our_value=lim.upper_rad_s, unit="rad/s")
+    im = paper.impact
+    ct.qualitative("Moving hole: the paper's design's worst impact with the table's velocity "
+                   "at first contact",
+                   paper="hole at rest (chapter 2)",
+                   ours=f"worst Pn {im.worst_Pn_Ns:.4f} N s ({_pct(im.worst_Pn_Ns / im.worst_Pn_at_rest_Ns - 1)} "
+                        f"vs {im.worst_Pn_at_rest_Ns:.4f} at rest), worst γ "
+                        f"{im.worst_gamma_rad / DEG:.1f}° (at rest {im.worst_gamma_at_rest_rad / DEG:.1f}°), "
+                        f"table speed at first contact up to {paper.hole_speed_max_m_s * 1e3:.1f} mm/s",
+                   verdict="n/a",
+                   reason="relative velocity of the contact (ImpactModel hole_velocity_m_s); "
+                          "velocities: the path velocity at the first-hit time of every offset "
+                          "of U (uniform), pairing with φ " +
+                          ("independent (every φ with every velocity)" if
+                           problem.contact_spread_deg >= 180 else
+                           f"by contact side ±{problem.contact_spread_deg:g}°") +
+                          "; impact_sensitivity.csv for the other pairings")
+    g_ok = im.worst_gamma_rad <= problem.gamma_escape_rad
+    e39 = paper.design.omega_rad_s <= lim.chamfer_rad_s
+    nf = len(run.front)
+    if nf:
+        fr = run.front
+        n39 = int((fr["omega_binding"] == "chamfer escape (Eq 3.9)").sum())
+        ng = int((fr["worst_gamma_deg"] >= problem.gamma_escape_rad / DEG - 0.5).sum())
+        slack39 = float((fr["omega_rad_s"] / fr["omega_limit_chamfer_eq3_9_rad_s"]).max())
+    else:
+        n39 = ng = 0
+        slack39 = math.nan
+    ct.qualitative("Escape: Eq 3.9 and worst γ ≤ 90° (same relative velocity) agree",
+                   paper="Eq 3.9 (v_t ≥ 0 before the impact, largest lateral speed)",
+                   ours=f"paper's design: Eq 3.9 {'met' if e39 else 'violated'} (ω "
+                        f"{paper.design.omega_rad_s:.3g} vs {lim.chamfer_rad_s:.3g} rad/s), "
+                        f"worst γ {im.worst_gamma_rad / DEG:.1f}° "
+                        f"({'≤' if g_ok else '>'} {problem.gamma_escape_rad / DEG:g}°); on the "
+                        f"front Eq 3.9 binds ω at {n39} of {nf} points (largest ω / Eq 3.9 "
+                        f"limit {slack39:.3f}), γ is within 0.5° of the limit at {ng}",
+                   verdict="contradicted" if (e39 and not g_ok) else "holds",
+                   reason="they do not agree: γ ≤ 90° binds. Eq 3.9 asks the pre-impact "
+                          "along-slope relative velocity to be ≥ 0; γ ≤ 90° asks it of the "
+                          "post-impact one, which friction (P_t = μ P_n against the slope) "
+                          "and the hole's motion during the impact lower, so γ ≤ 90° is the "
+                          "stricter test and the one the co-design applies; Eq 3.9 stays as "
+                          "an ω limit")
     if run.empty:
         ct.qualitative("A feasible co-design exists within the part limits",
                        verdict="contradicted", paper="",
@@ -120,12 +182,17 @@ def claims_table(problem: CoDesignProblem, run, paper: DesignResult, knees: pd.D
                        reason="every trial violates a constraint; see trials.csv, column "
                               "violations")
         return ct.frame()
+    ct.qualitative("The paper's design is feasible under the moving-hole impact",
+                   paper="the chosen design", ours="feasible" if paper.feasible else
+                   "infeasible: " + "; ".join(paper.violations),
+                   verdict="holds" if paper.feasible else "contradicted",
+                   reason="same constraints as every design (problem.py)")
     pos = paper_position(run.front, cols, pobj)
     bi = pos["best_index"]
     best = run.front.iloc[bi]
-    ct.qualitative("The paper's design is Pareto-optimal for (engagement time, worst Pn, "
-                   "worst γ)", paper="α = 45°, w = h = 2.2 mm, ω = 4 rad/s, k = 1.1, θ = 0 "
-                   "(chosen, optimality not claimed)",
+    ct.qualitative("The paper's design is Pareto-optimal for (engagement time upper bracket, "
+                   "worst Pn, worst γ)", paper="α = 45°, w = h = 2.2 mm, ω = 4 rad/s, k = 1.1, "
+                   "θ = 0 (chosen, optimality not claimed)",
                    ours=(f"dominated by {pos['n_dominating']} of {len(run.front)} front points; "
                          f"the closest is better in every objective by at least "
                          f"{-100 * pos['eps_rel']:.1f} %" if pos["dominated"] else
@@ -144,19 +211,41 @@ def claims_table(problem: CoDesignProblem, run, paper: DesignResult, knees: pd.D
                        reason=describe_design(r, cols), paper_value=pobj[j], our_value=r[c],
                        unit=c.rsplit("_", 1)[-1])
     kn = knees[knees.role == "knee"].iloc[0]
-    ct.qualitative("Knee design against the paper's design",
+    ct.qualitative("Knee design against the paper's design (model)",
                    paper=", ".join(f"{c} {pobj[n]:.4g}" for n, c in enumerate(cols)),
                    ours=", ".join(f"{c} {kn[c]:.4g} ({_pct(kn[c] / pobj[n] - 1)})"
                                   for n, c in enumerate(cols)),
                    verdict="n/a", reason=describe_design(kn, cols))
-    _alpha_rows(ct, problem, run.trials)
-    bad = int(check["dominated_beyond_rtol"].sum()) if len(check) else 0
-    rtol = float(check["rtol"].iloc[0]) if len(check) else math.nan
-    ct.qualitative(f"No front point is dominated by a grid point beyond {100 * rtol:g} %",
-                   ours=f"{bad} of {len(check)} front points dominated; min ε-indicator "
-                        f"{check['eps_rel'].min():+.3f} over {n_grid} search points × the "
-                        "placement grid",
+    if len(bench) and "paper" in set(bench.design):
+        pb = bench[bench.design == "paper"].iloc[0]
+        for _, b in bench[bench.design != "paper"].iterrows():
+            ct.qualitative(f"Bench speed-up of the {b.design} design over the paper's "
+                           "(chapter-4 bench, search time P95)",
+                           paper=f"paper's design: P95 {pb.bench_search_time_p95_s:.3g} s, "
+                                 f"success {pb.bench_success_rate:.1%}",
+                           ours=f"P95 {b.bench_search_time_p95_s:.3g} s (×"
+                                f"{b.bench_search_time_p95_speedup_vs_paper:.2f} vs the paper's; "
+                                f"the model's upper-bracket P95 says ×"
+                                f"{b.model_p95_engagement_time_upper_speedup_vs_paper:.2f}), "
+                                f"median {b.bench_search_time_median_s:.3g} s, success "
+                                f"{b.bench_success_rate:.1%} of {int(b.bench_n_trials)} trials",
+                           verdict="n/a",
+                           reason="bench.csv: same offsets (seed), force strategy of Fig 4.4 "
+                                  "on the simulated bench with the design's chamfer and path",
+                           our_value=float(b.bench_search_time_p95_speedup_vs_paper),
+                           unit="1 (speed-up)")
+    bad = int(check["beyond_target"].sum()) if len(check) else 0
+    tgt = float(check["margin_target"].iloc[0]) if len(check) else math.nan
+    mx = float(check["margin_rel"].max()) if len(check) else math.nan
+    ct.qualitative(f"No front point is dominated by a verification design by more than "
+                   f"{100 * tgt:g} %",
+                   ours=f"{bad} of {len(check)} front points beyond it; largest margin "
+                        f"{100 * mx:.2f} %; {int((check['n_dominating'] > 0).sum())} dominated "
+                        f"at all; over {n_verify} verification designs. Hypervolume: front "
+                        f"{hv['hv_front']:.4f}, verification {hv['hv_verification']:.4f}, "
+                        f"union {hv['hv_union']:.4f}",
                    verdict="holds" if bad == 0 else "contradicted",
-                   reason="exhaustive over the product grid (grid_check.csv)",
+                   reason="verification.csv: dense grid + Sobol points + random placements, "
+                          "the same evaluation (codesign/verify.py)",
                    our_value=bad, unit="points")
     return ct.frame()

@@ -87,15 +87,16 @@ class Placement:
 class SolverSettings:
     """Optuna and inner-solver settings. ``n_trials`` completed trials in all (a resumed
     study runs only the rest); ``omega_mode`` ``"max_feasible"`` (closed form) or
-    ``"search"``; placement by IPOPT minimising ``placement_objective`` ("Pn", "gamma"
+    ``"search"`` or ``"range"`` (default: the fraction u of the feasible ω range, see
+    :mod:`.space`); ``width_step_mm`` 0 = continuous width; placement by IPOPT minimising ``placement_objective`` ("Pn", "gamma"
     or "weighted") over ``placement_n_phi`` φ samples, ``placement_n_starts`` per branch."""
 
     n_trials: int = 600
     population_size: int = 40
     seed: int = 0
     alpha_step_deg: float = 2.5
-    width_step_mm: float = 0.1
-    omega_mode: str = "max_feasible"
+    width_step_mm: float = 0.0
+    omega_mode: str = "range"
     placement_objective: str = "Pn"
     placement_n_phi: int = 24
     placement_n_starts: int = 2
@@ -112,9 +113,10 @@ class SolverSettings:
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
             raise ParameterError(f"seed must be an integer (got {self.seed!r})")
         _v.positive("alpha_step_deg", self.alpha_step_deg)
-        _v.positive("width_step_mm", self.width_step_mm)
-        if self.omega_mode not in ("max_feasible", "search"):
-            raise ParameterError(f"omega_mode must be 'max_feasible' or 'search' (got {self.omega_mode!r})")
+        _v.nonnegative("width_step_mm", self.width_step_mm)
+        if self.omega_mode not in ("range", "max_feasible", "search"):
+            raise ParameterError("omega_mode must be 'range', 'max_feasible' or 'search' "
+                                 f"(got {self.omega_mode!r})")
         if self.placement_objective not in ("Pn", "gamma", "weighted"):
             raise ParameterError("placement_objective must be 'Pn', 'gamma' or 'weighted' "
                                  f"(got {self.placement_objective!r})")
@@ -203,12 +205,24 @@ class CoDesignObjective:
         lo = round(problem.alpha_range_rad[0] / DEG, 9)
         self.alpha = (lo, float(alpha_lattice_deg(problem, settings)[-1]))
         wl, wh = (round(w / MM, 9) for w in problem.chamfer_width_range_m)
-        self.width = (wl, float(_lattice("width_step_mm", wl, wh, settings.width_step_mm)[-1]))
+        self.width = (wl, float(_lattice("width_step_mm", wl, wh, settings.width_step_mm)[-1])
+                      if settings.width_step_mm > 0 else wh)
 
     def __call__(self, trial) -> tuple[float, float, float]:
         p, s = self.problem, self.settings
         a = trial.suggest_float("alpha_deg", *self.alpha, step=s.alpha_step_deg)
-        w = trial.suggest_float("chamfer_width_mm", *self.width, step=s.width_step_mm)
+        if s.omega_mode == "range" and s.width_step_mm == 0:
+            # w as the fraction of the widths whose height h = w tan α fits at this α
+            # (continuous; the widest chamfer, a boundary, is s = 1)
+            from .polish import polish_widths
+
+            wl, wh = polish_widths(p, s, a)
+            sw = trial.suggest_float("width_fraction", 0.0, 1.0)
+            return self._range_point(trial, a, wl + sw * max(wh - wl, 0.0))
+        w = trial.suggest_float("chamfer_width_mm", *self.width,
+                                step=s.width_step_mm if s.width_step_mm > 0 else None)
+        if s.omega_mode == "range":
+            return self._range_point(trial, a, w)
         k = trial.suggest_float("k", *p.k_range)
         th = trial.suggest_float("theta_deg", *(t / DEG for t in p.theta_range_rad))
         om = trial.suggest_float("omega_rad_s", *p.omega_range_rad_s) \
@@ -233,6 +247,53 @@ class CoDesignObjective:
         return (min(t, p.t_max_s) if math.isfinite(t) else p.t_max_s,
                 pn if math.isfinite(pn) else _PENALTY["Pn"],
                 g if math.isfinite(g) else _PENALTY["gamma"])
+
+
+    def _range_point(self, trial, a, w):
+        from .space import evaluate_point, objective_values, point_row
+
+        p = self.problem
+        k = trial.suggest_float("k", *p.k_range)
+        th = trial.suggest_float("theta_deg", *(t / DEG for t in p.theta_range_rad))
+        u = trial.suggest_float("omega_u", 0.0, 1.0)
+        pl = self.placements.get(round(a, 9))
+        r = evaluate_point(p, pl, alpha_deg=a, chamfer_width_mm=w, k=k, theta_deg=th, u=u)
+        if r is None:
+            for name in CONSTRAINT_NAMES:
+                trial.set_constraint(name, 1.0)
+        else:
+            for name, g in r.constraints:
+                trial.set_constraint(name, float(g) - FEASIBILITY_TOL)
+        trial.set_user_attr("row", {k_: v for k_, v in point_row(p, r, "nsga2").items()
+                                    if k_ != "stage"})
+        return objective_values(p, r)
+
+
+def _seeds(problem: CoDesignProblem, settings: SolverSettings) -> list[dict]:
+    """The first trials: the paper's design and, with ``omega_mode = "range"`` and a
+    continuous width, prior knowledge for every α of the lattice — the widest chamfer
+    that fits (the time falls with w), θ = 0 and the paper's k = 1.1 and Fig 3.10's best
+    k = 1.19 (both inside ``k_range``), at ω fractions u = 0, 1/3, 2/3, 1."""
+    pa = {"alpha_deg": 45.0, "chamfer_width_mm": 2.2, "k": 1.1, "theta_deg": 0.0}
+    if settings.omega_mode == "search":
+        return [{**pa, "omega_rad_s": 4.0}]
+    if settings.omega_mode != "range":
+        return [pa]
+    if settings.width_step_mm > 0:
+        return [{**pa, "omega_u": 1.0}]
+    from .polish import polish_widths
+
+    wl, wh = polish_widths(problem, settings, 45.0)
+    out = [{"alpha_deg": 45.0, "width_fraction": (2.2 - wl) / (wh - wl), "k": 1.1,
+            "theta_deg": 0.0, "omega_u": 1.0}]
+    t0 = problem.theta_range_rad[0] / DEG
+    ks = [k for k in (1.1, 1.19) if problem.k_range[0] <= k <= problem.k_range[1]]
+    for a in alpha_lattice_deg(problem, settings):
+        for k in ks:
+            for u in (0.0, 1 / 3, 2 / 3, 1.0):
+                out.append({"alpha_deg": float(a), "width_fraction": 1.0, "k": k,
+                            "theta_deg": max(t0, 0.0), "omega_u": u})
+    return out
 
 
 def problem_digest(problem: CoDesignProblem, settings: SolverSettings) -> str:
@@ -289,10 +350,8 @@ def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Place
     recover_interrupted(probe)
     done = len(probe.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
     if done == 0 and settings.enqueue_paper and not probe.get_trials(deepcopy=False):
-        pa = {"alpha_deg": 45.0, "chamfer_width_mm": 2.2, "k": 1.1, "theta_deg": 0.0}
-        if settings.omega_mode == "search":
-            pa["omega_rad_s"] = 4.0
-        probe.enqueue_trial(pa)
+        for pa in _seeds(problem, settings):
+            probe.enqueue_trial(pa)
     sampler = optuna.samplers.NSGAIISampler(population_size=settings.population_size,
                                             seed=int(settings.seed) + done)
     study = optuna.load_study(study_name=name, storage=st, sampler=sampler)

@@ -13,8 +13,8 @@ from .impact import Robot
 
 Opt = Optional  # noqa: UP045 - evaluated at runtime on py3.10
 
-#: largest grid of the exhaustive check (search points α × w × k × θ)
-MAX_GRID_POINTS = 200_000
+#: largest sample of the verification search
+MAX_VERIFY_POINTS = 200_000
 
 
 class Parts(Section):
@@ -40,7 +40,10 @@ class Search(Section):
     omega_fraction: StrictFloat = num(1.0, gt=0, le=1)
     delay_s: StrictFloat = num(0.19, gt=0, le=100, unit="s")
     natural_frequency_rad_s: Opt[Real(gt=0, le=1e6)] = Field(
-        None, description="a number in (0, 1e6] rad/s (omit it: not limiting)")
+        None, description="a number in (0, 1e6] rad/s (omit it: sqrt(mount_stiffness_n_m / "
+        "mount_mass_kg))")
+    mount_stiffness_n_m: StrictFloat = num(40_000.0, gt=0, le=1e10, unit="N/m")
+    mount_mass_kg: StrictFloat = num(5.0, gt=0, le=1e5, unit="kg")
     t_max_s: StrictFloat = num(60.0, gt=0, le=3600, unit="s")
     resolution_div: StrictInt = integer(40, ge=4, le=400)
     safety_factor: StrictFloat = num(1.0, ge=1, le=10)
@@ -59,6 +62,10 @@ class Impact(Section):
     phi_nominal_deg: StrictFloat = num(45.0, ge=-360, le=360, unit="deg")
     n_phi: StrictInt = integer(72, ge=4, le=3600)
     gamma_escape_deg: StrictFloat = num(90.0, gt=0, le=180, unit="deg")
+    moving_hole: StrictBool = Field(
+        True, description="true or false: true (default) evaluates the impact with the "
+        "table's velocity at first contact (relative velocity); false with the hole at rest")
+    contact_spread_deg: StrictFloat = num(180.0, ge=0, le=180, unit="deg")
     allow_energy_gain: StrictBool = Field(
         False, description="true or false: false (default) counts a φ sample whose impact "
         "would add kinetic energy (possible with the paper's friction law as printed) as "
@@ -75,50 +82,42 @@ class Placement(Section):
 
 
 class Optuna(Section):
-    n_trials: StrictInt = integer(400, ge=1, le=1_000_000)
+    n_trials: StrictInt = integer(600, ge=1, le=1_000_000)
     population_size: StrictInt = integer(40, ge=2, le=10_000)
     seed: StrictInt = seed(0)
-    alpha_step_deg: StrictFloat = num(5.0, gt=0, le=90, unit="deg")
-    width_step_mm: StrictFloat = num(0.1, gt=0, le=100, unit="mm")
-    omega_mode: Literal["max_feasible", "search"] = choice("max_feasible",
-                                                           ("max_feasible", "search"))
-    polish_trials: StrictInt = integer(60, ge=0, le=100_000)
+    alpha_step_deg: StrictFloat = num(2.5, gt=0, le=90, unit="deg")
+    width_step_mm: StrictFloat = num(0.0, ge=0, le=100, unit="mm")
+    omega_mode: Literal["range", "max_feasible", "search"] = choice(
+        "range", ("range", "max_feasible", "search"))
+    polish_trials: StrictInt = integer(30, ge=0, le=100_000)
     polish_restarts: StrictInt = integer(3, ge=1, le=100)
-    polish_nm_evals: StrictInt = integer(60, ge=0, le=100_000)
+    polish_nm_evals: StrictInt = integer(30, ge=0, le=100_000)
     storage: str = Field("", description="a string: empty for <out>/optuna.journal, or an "
                                          "Optuna storage URL")
 
 
-class Grid(Section):
-    alpha_deg: list[Real(gt=0, lt=90)] = Field(
-        default_factory=lambda: [15.0, 75.0, 5.0], min_length=3, max_length=3,
-        description="[start, stop, step] in degrees")
-    chamfer_width_mm: list[Real(gt=0, le=100)] = Field(
-        default_factory=lambda: [0.5, 4.0, 0.5], min_length=3, max_length=3,
-        description="[start, stop, step] in mm")
-    k: list[Real(gt=0, le=10)] = Field(default_factory=lambda: [0.5, 1.5, 0.1], min_length=3,
-                                       max_length=3, description="[start, stop, step]")
-    theta_deg: list[Real(ge=-360, le=360)] = Field(
-        default_factory=lambda: [0.0, 180.0, 30.0], min_length=3, max_length=3,
-        description="[start, stop, step] in degrees")
-    n_xy: StrictInt = integer(21, ge=2, le=201)
-    n_theta4: StrictInt = integer(4, ge=1, le=360)
-    rtol: StrictFloat = num(0.02, ge=0, le=1)
-    tie_rtol: StrictFloat = num(0.005, ge=0, le=1)
+class Verify(Section):
+    grid_width_levels: StrictInt = integer(3, ge=1, le=50)
+    grid_k: list[Real(gt=0, le=10)] = Field(default_factory=lambda: [0.8, 1.15, 1.45],
+                                            min_length=1, max_length=50,
+                                            description="1 to 50 numbers in (0, 10]")
+    grid_theta_deg: list[Real(ge=-360, le=360)] = Field(
+        default_factory=lambda: [0.0], min_length=1, max_length=50,
+        description="1 to 50 numbers in [-360, 360] deg")
+    grid_u: list[Real(ge=0, le=1)] = Field(default_factory=lambda: [0.0, 0.5, 1.0],
+                                           min_length=1, max_length=50,
+                                           description="1 to 50 numbers in [0, 1]")
+    n_sobol: StrictInt = integer(512, ge=0, le=MAX_VERIFY_POINTS)
+    n_random_placement: StrictInt = integer(256, ge=0, le=MAX_VERIFY_POINTS)
+    seed: StrictInt = seed(1)
+    margin_target: StrictFloat = num(0.005, ge=0, le=1)
 
-    @model_validator(mode="after")
-    def _budget(self):
-        n = 1
-        for name in ("alpha_deg", "chamfer_width_mm", "k", "theta_deg"):
-            a, b, st = getattr(self, name)
-            if not (st > 0 and b >= a):
-                raise ValueError(f"grid.{name} = [start, stop, step]: start must be <= stop "
-                                 f"and step must be > 0 (got {[a, b, st]})")
-            n *= int((b - a) / st + 1e-9) + 1
-        if n > MAX_GRID_POINTS:
-            raise ValueError(f"the grid has {n} search points; the work budget is "
-                             f"{MAX_GRID_POINTS}")
-        return self
+
+class Bench(Section):
+    n_trials: StrictInt = integer(500, ge=0, le=100_000)
+    n_knees: StrictInt = integer(3, ge=0, le=10)
+    seed: StrictInt = seed(23)
+    batch: StrictInt = integer(25, ge=1, le=10_000)
 
 
 class Paper(Section):
@@ -146,7 +145,8 @@ class CodesignConfig(Section):
     robot: Robot = Field(default_factory=Robot, description="a table")
     placement: Placement = Field(default_factory=Placement, description="a table")
     optuna: Optuna = Field(default_factory=Optuna, description="a table")
-    grid: Grid = Field(default_factory=Grid, description="a table")
+    verify: Verify = Field(default_factory=Verify, description="a table")
+    bench: Bench = Field(default_factory=Bench, description="a table")
     paper: Paper = Field(default_factory=Paper, description="a table")
     run: Run = Field(default_factory=Run, description="a table")
 

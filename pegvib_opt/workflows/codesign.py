@@ -6,8 +6,12 @@ design problem (issue 11) -> ``results/codesign/``.
    in the output folder (rerun = resume);
 3. the Pareto front (``pareto_front.csv``), all trials (``trials.csv``), the knee
    designs spelled out (``knee_designs.csv``), the paper's design (``paper_design.csv``);
-4. the exhaustive check on a coarser grid (``grid_check.csv``, ``grid_front.csv``);
-5. figures (2-D and pairwise, paper's design marked) and the claims table.
+4. the verification: an independent search of the same space with the same evaluation
+   (``verification.csv``: every front point, the best verification design dominating
+   it and the margin; ``hypervolume.csv``; ``verification_front.csv``);
+5. the chapter-4 bench for the paper's design and the knee designs (``bench.csv``);
+6. figures (2-D and pairwise, paper's design marked), the impact's sensitivity to the
+   pairing of contact side and hole velocity (``impact_sensitivity.csv``) and the claims.
 An empty feasible set writes ``pareto_front.csv`` with no rows and says so in the claims.
 """
 
@@ -18,18 +22,29 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 
 from .. import _validate as _v
 from .._figures import save_figure
 from .._tables import blank_non_finite, write_csv
-from ..codesign.check import dominance_check, grid_front, impact_grid_chunk, search_grid_chunk
+from ..codesign.bench import bench_design
 from ..codesign.plots import plot_front_2d, plot_front_pairwise
-from ..codesign.problem import CoDesignProblem, Design, evaluate_design
-from ..codesign.report import claims_table, describe_design
-from ..codesign.solve import SolverSettings, knee_designs, optimise_codesign, placement_table
-from ..config import axis
+from ..codesign.problem import CoDesignProblem, Design, DesignResult, evaluate_design
+from ..codesign.report import claims_table, describe_design, sensitivity_rows
+from ..codesign.solve import (
+    SolverSettings,
+    front_of,
+    knee_designs,
+    optimise_codesign,
+    placement_table,
+)
+from ..codesign.verify import (
+    VerifySettings,
+    dominance_table,
+    evaluate_points,
+    hypervolumes,
+    verification_points,
+)
 from ..errors import ParameterError
 from ..geometry import Uncertainty
 from ..impact.placement import ImpactConditions
@@ -48,10 +63,6 @@ def _pair(name, v) -> tuple[float, float]:
     if not isinstance(v, (list, tuple)) or len(v) != 2:
         raise ParameterError(f"{name} must be [low, high] (got {v!r})")
     return float(_v.finite(f"{name}[0]", v[0])), float(_v.finite(f"{name}[1]", v[1]))
-
-
-def _axis(name, spec) -> np.ndarray:
-    return axis(name, spec, max_points=1000, allow_scalar=False, decimals=9)
 
 
 def _merge(cfg: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
@@ -83,7 +94,10 @@ def problem_from_config(cfg: Mapping[str, Any]) -> CoDesignProblem:
         theta_range_rad=tuple(x * DEG for x in _pair("search.theta_deg", se["theta_deg"])),
         omega_range_rad_s=_pair("search.omega_rad_s", se["omega_rad_s"]),
         omega_fraction=se["omega_fraction"], delay_s=se["delay_s"],
-        natural_frequency_rad_s=se["natural_frequency_rad_s"], t_max_s=se["t_max_s"],
+        natural_frequency_rad_s=se["natural_frequency_rad_s"],
+        mount_stiffness_n_m=se["mount_stiffness_n_m"], mount_mass_kg=se["mount_mass_kg"],
+        moving_hole=im["moving_hole"], contact_spread_deg=im["contact_spread_deg"],
+        t_max_s=se["t_max_s"],
         resolution_div=se["resolution_div"], safety_factor=se["safety_factor"],
         statistic=se["statistic"], cond=cond,
         phi_nominal_rad=_v.finite("impact.phi_nominal_deg", im["phi_nominal_deg"]) * DEG,
@@ -95,7 +109,8 @@ def problem_from_config(cfg: Mapping[str, Any]) -> CoDesignProblem:
 
 
 _TIME_COLUMNS = ("p95_engagement_time_s", "mean_engagement_time_s", "median_engagement_time_s",
-                 "worst_engagement_time_s")
+                 "worst_engagement_time_s") + tuple(
+    f"{s}_engagement_time_upper_s" for s in ("p95", "mean", "median", "worst"))
 
 
 def csv_form(df: pd.DataFrame) -> pd.DataFrame:
@@ -132,22 +147,55 @@ def paper_design_from_config(cfg: Mapping[str, Any]) -> Design:
     return Design.from_units(**p)
 
 
-def _grid(cfg, problem, out: Path, n_jobs: int, memory):
-    from joblib import Parallel, delayed
+def verify_settings_from_config(cfg: Mapping[str, Any]) -> VerifySettings:
+    v = _merge(cfg)["verify"]
+    return VerifySettings(grid_width_levels=v["grid_width_levels"], grid_k=tuple(v["grid_k"]),
+                          grid_theta_deg=tuple(v["grid_theta_deg"]), grid_u=tuple(v["grid_u"]),
+                          n_sobol=v["n_sobol"], n_random_placement=v["n_random_placement"],
+                          seed=v["seed"], margin_target=v["margin_target"])
 
-    g = cfg["grid"]
-    alphas = _axis("grid.alpha_deg", g["alpha_deg"])
-    widths = _axis("grid.chamfer_width_mm", g["chamfer_width_mm"])
-    ks = _axis("grid.k", g["k"])
-    ths = _axis("grid.theta_deg", g["theta_deg"])
-    sfn, ifn = memory.cache(search_grid_chunk), memory.cache(impact_grid_chunk)
-    search = pd.concat(Parallel(n_jobs=n_jobs)(delayed(sfn)(problem, float(w), alphas, ks, ths)
-                                               for w in widths), ignore_index=True)
-    impact = pd.concat(Parallel(n_jobs=n_jobs)(delayed(ifn)(problem, float(a), n_xy=g["n_xy"],
-                                                            n_theta4=g["n_theta4"])
-                                               for a in alphas), ignore_index=True)
-    return (search, impact, (float(g["rtol"]), float(g["tie_rtol"])),
-            int(len(alphas) * len(widths) * len(ks) * len(ths)))
+
+def _verification(problem, table, vs, n_jobs, memory):
+    pts = verification_points(problem, [a for a, p in table.items() if p is not None], vs)
+    return evaluate_points(problem, table, pts, n_jobs=n_jobs, memory=memory)
+
+
+_BENCH_COLUMNS = ("alpha_deg", "chamfer_width_mm", "chamfer_height_mm", "omega_rad_s", "k",
+                  "theta_deg")
+
+
+def _bench_designs(paper: DesignResult, knees: pd.DataFrame, n_knees: int, cols):
+    """(label, row) of the paper's design and up to ``n_knees`` knee designs: the knee and
+    the front points nearest to it in the scaled objectives, other than the knee."""
+    out = [("paper", paper.to_row())]
+    if knees.empty or n_knees == 0:
+        return out
+    out.append(("knee", knees[knees.role == "knee"].iloc[0].to_dict()))
+    for role in [r for r in knees.role if r != "knee"][: max(0, n_knees - 1)]:
+        out.append((role, knees[knees.role == role].iloc[0].to_dict()))
+    return out
+
+
+def _bench_table(problem, designs, b, n_jobs, cache) -> pd.DataFrame:
+    rows = []
+    for label, r in designs:
+        if not b["n_trials"]:
+            break
+        res = bench_design(problem, r, n_trials=b["n_trials"], seed=b["seed"],
+                           batch=b["batch"], n_jobs=n_jobs, cache_dir=cache)
+        rows.append({"design": label, **{c: r[c] for c in _BENCH_COLUMNS},
+                     "model_p95_engagement_time_s": r["p95_engagement_time_s"],
+                     "model_p95_engagement_time_upper_s": r["p95_engagement_time_upper_s"],
+                     "model_worst_Pn_Ns": r["worst_Pn_Ns"],
+                     "model_worst_gamma_deg": r["worst_gamma_deg"],
+                     "feasible": r["feasible"], **res})
+    df = pd.DataFrame(rows)
+    if len(df) and "paper" in set(df.design):
+        ref = df[df.design == "paper"].iloc[0]
+        for c in ("bench_search_time_p95_s", "bench_search_time_median_s",
+                  "model_p95_engagement_time_upper_s"):
+            df[c.replace("_s", "") + "_speedup_vs_paper"] = ref[c] / df[c]
+    return df
 
 
 def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
@@ -184,23 +232,35 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     pr = evaluate_design(problem, paper)
     paper_row = pd.DataFrame([{"design": "paper", **pr.to_row()}])
     write_csv(csv_form(paper_row), out, "paper_design", markdown=True)
-    search, impact, rtol, n_grid = _grid(cfg, problem, out, n_jobs, memory)
-    gfront = grid_front(search, impact, cols)
-    write_csv(gfront, out, "grid_front")
-    check = dominance_check(res.front, cols, search, impact, rtol=rtol[0], tie_rtol=rtol[1])
-    write_csv(check, out, "grid_check", markdown=True)
+    vs = verify_settings_from_config(cfg)
+    verif = _verification(problem, table, vs, n_jobs, memory)
+    vfront = front_of(verif, cols)
+    write_csv(csv_form(vfront), out, "verification_front")
+    check = dominance_table(res.front, verif, cols, margin_target=vs.margin_target)
+    write_csv(csv_form(check), out, "verification", markdown=True)
+    hv = hypervolumes(res.front, verif, cols)
+    write_csv(pd.DataFrame([{**hv, "n_verification_points": len(verif),
+                             "n_verification_feasible": int(verif.feasible.sum())}]),
+              out, "hypervolume", markdown=True)
     if not res.empty:
         for name, fn in (("front_2d", plot_front_2d), ("front_pairwise", plot_front_pairwise)):
-            fig = fn(res.front, cols, paper=pr.objectives, knees=knees, grid=gfront)
+            fig = fn(res.front, cols, paper=pr.objectives, knees=knees, grid=vfront)
             save_figure(fig, out, name)
-    claims = claims_table(problem, res, pr, knees, check, n_grid=n_grid)
+    bench = _bench_table(problem, _bench_designs(pr, knees, cfg["bench"]["n_knees"], cols),
+                         cfg["bench"], n_jobs, str(out / ".cache" / "bench"))
+    write_csv(bench, out, "bench", markdown=True)
+    sens = sensitivity_rows(problem, pr, knees)
+    write_csv(csv_form(sens), out, "impact_sensitivity", markdown=True)
+    claims = claims_table(problem, res, pr, knees, check, hv=hv, bench=bench, sens=sens,
+                          n_verify=len(verif))
     write_csv(claims, out, "claims", markdown=True)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("study-codesign", cfg | {
         "study_name": res.study_name, "n_trials_complete": len(res.trials)},
         seeds={"optuna": int(settings.seed), "placement": int(settings.seed)}, wall_time_s=wall))
     return {"front": res.front, "trials": res.trials, "knees": knees, "paper": pr,
-            "grid_check": check, "claims": claims, "empty": res.empty, "wall_time_s": wall}
+            "verification": check, "hypervolume": hv, "bench": bench, "claims": claims,
+            "empty": res.empty, "wall_time_s": wall}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -51,13 +51,18 @@ def test_paper_design_matches_chapter_entry_points():
                            insertion_speed_m_s=0.05, chamfer_angle_rad=45 * DEG, peg_hole=ph)
     assert r.limits.delay_rad_s == pytest.approx(lim.delay_rad_s, rel=1e-14)
     assert r.limits.chamfer_rad_s == pytest.approx(lim.chamfer_rad_s, rel=1e-14)
-    # chapter 2: nominal point of Table 2.2 (θ2 = 90°, φ = 45°) and the worst case over φ
+    # chapter 2 with the hole at rest: nominal point of Table 2.2 (θ2 = 90°, φ = 45°) and
+    # the worst case over φ (the moving hole's own oracle: tests/codesign/test_moving_hole.py)
+    r0 = evaluate_design(p.replace(moving_hole=False), paper_design())
     nom = ScaraImpact().evaluate()
-    assert r.impact.Pn_nominal_Ns == pytest.approx(nom.Pn_Ns, rel=1e-12)
-    assert r.impact.gamma_nominal_rad == pytest.approx(nom.gamma_rad, rel=1e-12)
+    assert r0.impact.Pn_nominal_Ns == pytest.approx(nom.Pn_Ns, rel=1e-12)
+    assert r0.impact.gamma_nominal_rad == pytest.approx(nom.gamma_rad, rel=1e-12)
     wP, wg = _chapter2_worst(p, 45 * DEG, r.theta1_rad, r.theta2_rad, 0.0)
-    assert r.impact.worst_Pn_Ns == pytest.approx(wP, rel=1e-12)
-    assert r.impact.worst_gamma_rad == pytest.approx(wg, rel=1e-12)
+    for im in (r0.impact.worst_Pn_Ns, r.impact.worst_Pn_at_rest_Ns):
+        assert im == pytest.approx(wP, rel=1e-12)
+    assert r0.impact.worst_gamma_rad == pytest.approx(wg, rel=1e-12)
+    assert r.impact.worst_gamma_at_rest_rad == pytest.approx(wg, rel=1e-12)
+    assert r.impact.worst_Pn_Ns > wP  # the table's motion at first contact adds to it
 
 
 @pytest.mark.skipif(not (BASE / "frequency_ratio" / "engagement_time.csv").is_file(),
@@ -97,7 +102,9 @@ def test_paper_design_omega_against_eq_3_7():
     assert r.limits.binding == "delay (Eq 3.7)"
     assert 0 < g["omega_over_limit_rel"] < 0.01
     assert not r.feasible and r.violations[0].startswith("omega_over_limit_rel")
-    r2 = evaluate_design(CoDesignProblem(), paper_design(omega_rad_s=None))
+    # at the largest feasible ω the ω constraint holds (with the hole at rest the design
+    # is then feasible; moving, its worst γ breaks the escape criterion, test_moving_hole)
+    r2 = evaluate_design(CoDesignProblem(moving_hole=False), paper_design(omega_rad_s=None))
     assert r2.feasible and r2.design.omega_rad_s == r.limits.upper_rad_s
 
 
@@ -154,9 +161,8 @@ def test_strict_json_of_cli(capsys):
                "--hole-x-m", "0.5", "--hole-y-m", "0.4", "--json"])
     assert rc == 0
     out = json.loads(capsys.readouterr().out, parse_constant=lambda c: pytest.fail(c))
-    assert out["omega_limit_resonance_eq3_10_rad_s"] is None
-    assert "reason" in out["omega_limit_resonance_eq3_10_rad_s_reason"] or \
-        out["omega_limit_resonance_eq3_10_rad_s_reason"]
+    # Eq 3.10 applies by default: ω_n = √(k/m) of the mount
+    assert out["omega_limit_resonance_eq3_10_rad_s"] == pytest.approx(math.sqrt(40_000 / 5) / 2)
     assert out["chamfer_height_mm"] == pytest.approx(3 * math.tan(30 * DEG))
     assert out["omega_binding"] == "chamfer escape (Eq 3.9)"
     assert main(["codesign-eval", "--alpha-deg", "95", "--json"]) == 2
@@ -236,7 +242,8 @@ def test_friction_law_decides_energy_gaining_phi_samples(alpha_deg):
     d = replace(paper_design(), alpha_rad=alpha_deg * DEG)
     res = {}
     for allow in (False, True):
-        p = CoDesignProblem(cond=ImpactConditions(e=1.0, mu=1.5, allow_energy_gain=allow))
+        p = CoDesignProblem(cond=ImpactConditions(e=1.0, mu=1.5, allow_energy_gain=allow),
+                            moving_hole=False)
         res[allow] = (p, evaluate_design(p, d))
     p, strict = res[False]
     v = _per_phi(p, d.alpha_rad, strict.theta1_rad, strict.theta2_rad, d.theta4_rad)
@@ -260,7 +267,8 @@ def test_csv_form_writes_not_covered_as_empty_cell_and_flag():
     df = csv_form(pd.DataFrame([row]))
     assert not df["worst_engagement_time_covered"].iloc[0]
     assert pd.isna(df["worst_engagement_time_s"].iloc[0])
-    assert not df["omega_limit_resonance_given"].iloc[0]  # Eq 3.10 not limiting: no number
+    assert df["omega_limit_resonance_given"].iloc[0]  # Eq 3.10 from the mount by default
+    assert not df["p95_engagement_time_upper_covered"].iloc[0]
     num = df.select_dtypes("number").to_numpy(float)
     assert not np.isinf(num).any()
     full = csv_form(pd.DataFrame([evaluate_design(CoDesignProblem(), paper_design()).to_row()]))

@@ -1,4 +1,5 @@
-"""The solver: front re-evaluated from scratch, empty feasible set, resume, grid check."""
+"""The solver: front re-evaluated from scratch, empty feasible set, resume, the (at-rest)
+grid check of issue 11."""
 
 import math
 
@@ -17,9 +18,10 @@ from pegvib_opt.search.coverage import engagement_time_stats
 from pegvib_opt.search.vibration import amplitudes, frequency_limits
 from pegvib_opt.units import DEG, MM
 
-# the paper's configuration as the placement of both α (no IPOPT: keeps the test fast)
-PROBLEM = CoDesignProblem(alpha_range_rad=(45 * DEG, 50 * DEG), n_phi=24)
-TABLE = {a: Placement(a * DEG, 0.5, 0.4, 1, 0.0, math.nan, 0.0) for a in (45.0, 50.0)}
+# the paper's configuration as the placement of both α (no IPOPT: keeps the test fast);
+# steep chamfers, where slow designs keep γ ≤ 90° with the hole moving
+PROBLEM = CoDesignProblem(alpha_range_rad=(70 * DEG, 75 * DEG), n_phi=24)
+TABLE = {a: Placement(a * DEG, 0.5, 0.4, 1, 0.0, math.nan, 0.0) for a in (70.0, 75.0)}
 SETTINGS = SolverSettings(n_trials=24, population_size=8, seed=1, alpha_step_deg=5.0,
                           polish_trials=4, polish_restarts=1, polish_nm_evals=6)
 
@@ -30,31 +32,42 @@ def run():
 
 
 def test_front_reevaluated_from_scratch_equals_table(run):
+    """Every front row re-evaluated from its design variables alone, and its pieces from
+    the chapters' own entry points (time estimate, limits, impact at rest)."""
+    from pegvib_opt.codesign import Design
+
     assert not run.empty and len(run.front) >= 1
     p = PROBLEM
+    cols = list(p.objective_columns)
     for r in run.front.itertuples():
         a, w = r.alpha_deg * DEG, r.chamfer_width_mm * MM
+        d = Design(a, w, r.omega_rad_s, r.k, r.theta_deg * DEG, r.hole_x_m, r.hole_y_m,
+                   int(r.elbow), r.theta4_deg * DEG)
+        again = evaluate_design(p, d)
+        assert again.feasible
+        assert again.objectives == pytest.approx(tuple(getattr(r, c) for c in cols), rel=1e-12)
         ph = PegHole(12.7 * MM, 12.65 * MM, w, w * math.tan(a))
         tol = ph.tolerance_box()
         amp = amplitudes(p.uncertainty, tol)
         lim = frequency_limits(a_m=amp.a_m, b_m=amp.b_m, k=r.k, delay_s=0.19,
-                               insertion_speed_m_s=0.05, chamfer_angle_rad=a, peg_hole=ph)
-        assert r.omega_rad_s == pytest.approx(min(lim.omega_rad_s, 20.0), rel=1e-14)
+                               insertion_speed_m_s=0.05, chamfer_angle_rad=a, peg_hole=ph,
+                               natural_frequency_rad_s=p.omega_n_rad_s)
+        assert p.omega_range_rad_s[0] * (1 - 1e-12) <= r.omega_rad_s \
+            <= min(lim.omega_rad_s, 20.0) * (1 + 1e-12)
         s = engagement_time_stats(LissajousPath(amp.a_m, amp.b_m, r.omega_rad_s, r.k,
                                                 r.theta_deg * DEG), tol, p.uncertainty,
                                   t_max_s=60.0, resolution_m=tol.tx_m / 40)
         assert r.p95_engagement_time_s == pytest.approx(s.p95_s, rel=1e-12)
-        Pn, g = [], []
+        assert r.p95_engagement_time_upper_s >= s.p95_s
+        Pn = []
         for phi in p.phis:
             im = ScaraImpact(state=ScaraState(theta1_rad=r.theta1_deg * DEG,
                                               theta2_rad=r.theta2_deg * DEG,
                                               theta4_rad=r.theta4_deg * DEG),
                              alpha_rad=a, phi_rad=phi).evaluate()
             Pn.append(im.Pn_Ns)
-            g.append(im.gamma_deg)
-        assert r.worst_Pn_Ns == pytest.approx(max(Pn), rel=1e-12)
-        assert r.worst_gamma_deg == pytest.approx(max(g), rel=1e-12)
-        assert r.feasible
+        assert r.worst_Pn_at_rest_Ns == pytest.approx(max(Pn), rel=1e-12)
+        assert r.worst_Pn_Ns >= r.worst_Pn_at_rest_Ns * (1 - 1e-12)
 
 
 def test_front_is_nondominated_and_feasible(run):
@@ -71,7 +84,8 @@ def test_empty_feasible_set_is_reported_not_a_front():
                                                    alpha_step_deg=5.0, polish_trials=2))
     assert r.empty and r.front.empty and r.n_feasible == 0
     pr = evaluate_design(p, paper_design())
-    c = claims_table(p, r, pr, pd.DataFrame(), pd.DataFrame(), n_grid=0)
+    c = claims_table(p, r, pr, pd.DataFrame(), pd.DataFrame(), hv={}, bench=pd.DataFrame(),
+                     sens=pd.DataFrame(), n_verify=0)
     row = c[c.claim.str.contains("feasible co-design")].iloc[0]
     assert row.verdict == "contradicted" and "empty" in row.ours
 

@@ -13,12 +13,14 @@ from pegvib_opt.workflows.codesign import problem_from_config, run
 from ..output_checks import assert_outputs_publishable
 
 CFG = {
-    "parts": {"alpha_deg": [40.0, 50.0]},
-    "optuna": {"n_trials": 24, "population_size": 8, "polish_trials": 6, "polish_restarts": 1,
-               "polish_nm_evals": 5, "seed": 3},
+    "parts": {"alpha_deg": [70.0, 75.0]},
+    "impact": {"n_phi": 24},
+    "optuna": {"n_trials": 24, "population_size": 8, "polish_trials": 3, "polish_restarts": 1,
+               "polish_nm_evals": 5, "seed": 3, "alpha_step_deg": 5.0},
     "placement": {"n_starts": 1},
-    "grid": {"alpha_deg": [40.0, 50.0, 5.0], "chamfer_width_mm": [1.0, 4.0, 1.5],
-             "k": [0.9, 1.3, 0.2], "theta_deg": [0.0, 90.0, 90.0], "n_xy": 9, "n_theta4": 2},
+    "verify": {"grid_width_levels": 2, "grid_k": [1.0], "grid_u": [0.0, 1.0], "n_sobol": 8,
+               "n_random_placement": 4},
+    "bench": {"n_trials": 4, "n_knees": 1, "batch": 2},
     "run": {"n_jobs": 1},
 }
 
@@ -26,8 +28,9 @@ CFG = {
 @pytest.mark.slow
 def test_study_outputs_resume_and_reevaluation(tmp_path):
     res = run(CFG, tmp_path, progress=False)
-    for stem in ("pareto_front", "trials", "knee_designs", "paper_design", "grid_check",
-                 "grid_front", "claims", "placements"):
+    for stem in ("pareto_front", "trials", "knee_designs", "paper_design", "verification",
+                 "verification_front", "hypervolume", "bench", "impact_sensitivity", "claims",
+                 "placements"):
         assert (tmp_path / f"{stem}.csv").is_file(), stem
     for fig in ("front_2d", "front_pairwise"):
         assert (tmp_path / f"{fig}.png").is_file() and (tmp_path / f"{fig}.pdf").is_file()
@@ -47,6 +50,10 @@ def test_study_outputs_resume_and_reevaluation(tmp_path):
     claims = pd.read_csv(tmp_path / "claims.csv", keep_default_na=False)  # "n/a" is a verdict
     assert list(claims.columns) == list(COLUMNS)
     assert claims.claim.str.contains("Pareto-optimal").any()
+    ver = pd.read_csv(tmp_path / "verification.csv")
+    assert len(ver) == len(front) and (ver.margin_rel >= 0).all()
+    bench = pd.read_csv(tmp_path / "bench.csv")
+    assert list(bench.design) == ["paper", "knee"] and (bench.bench_n_trials == 4).all()
     assert set(claims.verdict) <= set(VERDICTS)
     assert_outputs_publishable(tmp_path)
     prov = json.loads((tmp_path / "provenance.json").read_text())
