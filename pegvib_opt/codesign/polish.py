@@ -146,4 +146,48 @@ def polish_all(problem: CoDesignProblem, placements, settings, rows, *, n_jobs: 
         out = Parallel(n_jobs=n_jobs)(delayed(fn)(problem, placements, settings, st, f)
                                       for st, f in jobs)
         new += [row for part in out for row in part]
-    return new
+    fr = _front_points(problem, list(rows) + new, 10**9)
+    jobs = [j for j in (_snapped(problem, settings, r) for _, r in fr.iterrows()) if j]
+    sfn = memory.cache(_evaluate_snapped) if memory is not None else _evaluate_snapped
+    chunks = [jobs[i:i + 32] for i in range(0, len(jobs), 32)]
+    out = Parallel(n_jobs=n_jobs)(delayed(sfn)(problem, c) for c in chunks)
+    return new + [row for part in out for row in part]
+
+
+_SNAP = 0.1
+
+
+def _snapped(problem, settings, r) -> dict | None:
+    """The front point ``r`` with every bound it is near (width fraction, ω fraction
+    within 10 % of 0 or 1, θ within 10 % of its lower end) made active — the polish's
+    simplex rarely lands exactly on a bound, where the front often lies (the widest
+    chamfer, the slowest or fastest ω). None when nothing is near a bound."""
+    a = float(r["alpha_deg"])
+    wl, wh = polish_widths(problem, settings, a)
+    sw = (float(r["chamfer_width_mm"]) - wl) / (wh - wl) if wh > wl else 1.0
+    u = float(r.get("omega_fraction_log", 1.0))
+    tl, th = (t / DEG for t in problem.theta_range_rad)
+    t = float(r["theta_deg"])
+    sw2 = 1.0 if sw > 1 - _SNAP else 0.0 if sw < _SNAP else sw
+    u2 = 1.0 if u > 1 - _SNAP else 0.0 if u < _SNAP else u
+    t2 = tl if t - tl < _SNAP * (th - tl) else t
+    if (sw2, u2, t2) == (sw, u, t):
+        return None
+    return {"alpha_deg": a, "chamfer_width_mm": wl + sw2 * max(wh - wl, 0.0), "k": float(r["k"]),
+            "theta_deg": t2, "u": u2,
+            "placement": (float(r["hole_x_m"]), float(r["hole_y_m"]), int(r["elbow"]),
+                          float(r["theta4_deg"]) * DEG)}
+
+
+def _evaluate_snapped(problem, jobs) -> list[dict]:
+    from .space import evaluate_point, point_row
+    from .verify import RandomPlacement
+
+    rows = []
+    for j in jobs:
+        pl = RandomPlacement(*j["placement"])
+        r = evaluate_point(problem, pl, alpha_deg=j["alpha_deg"],
+                           chamfer_width_mm=j["chamfer_width_mm"], k=j["k"],
+                           theta_deg=j["theta_deg"], u=j["u"])
+        rows.append(point_row(problem, r, "polish bound snap"))
+    return rows

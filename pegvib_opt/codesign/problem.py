@@ -19,25 +19,35 @@ departure angle γ of chapter 2.
 
 Objectives (all minimised)
 --------------------------
-1. an engagement-time statistic (``statistic``: P95 by default, or mean/median/worst)
-   of a hole offset uniform over U, from the exact first-hit field of
-   :func:`~pegvib_opt.search.coverage.first_hit_times` (cell side = Tx / ``resolution_div``,
-   the chapter-3 study's choice);
-2. the worst case over the contact location φ of the normal impulse Pn (N s);
-3. the worst case over φ of the departure angle γ (deg).
-The worst case is the maximum over ``n_phi`` equally spaced φ in [0, 2π).
+1. the guaranteed upper bracket of an engagement-time statistic (``statistic``: P95 by
+   default, or mean/median/worst) of a hole offset uniform over U, from the exact
+   first-hit field of :func:`~pegvib_opt.search.coverage.first_hit_times` of the box
+   shrunk by half a cell (cell side = Tx / ``resolution_div``, the chapter-3 study's
+   choice); the estimate at the cell centres is reported beside it (:class:`SearchOutcome`);
+2. the worst case of the normal impulse Pn (N s) over the contact location φ and the
+   table's velocity at first contact (``moving_hole``; the impact model sees the
+   relative velocity, :meth:`~pegvib_opt.impact.model.ImpactModel.relative_qd`);
+3. the same worst case of the departure angle γ (deg).
+φ runs over ``n_phi`` equally spaced values in [0, 2π); the velocities are the path's
+velocity at the first-hit time of every offset of U (:class:`SearchOutcome`), paired with
+φ as ``contact_spread_deg`` says (:func:`worst_case_impact`; default: every φ with every
+velocity).
 
 Constraints (``g ≤ 0``; a design is feasible when every ``g ≤ FEASIBILITY_TOL``)
 -----------------------------------------------------------------------------
 * ω ≤ min(Eq 3.7, Eq 3.9, Eq 3.10, robot maximum) and ω ≥ the robot minimum. The strict
   "<" of Eqs 3.9–3.10 is taken as "≤" (the supremum); give ``omega_fraction < 1`` for a
-  margin;
+  margin. Eq 3.10 applies by default: ω_n = √(k/m) of the mount (``mount_stiffness_n_m``,
+  ``mount_mass_kg``; not in the paper) unless ``natural_frequency_rad_s`` is given;
 * part limits: α and w within their ranges, h = w tan α ≤ ``chamfer_height_max_m``;
 * the peg must not leave the chamfer: worst-case γ ≤ ``gamma_escape_rad``. Criterion
   (derived here): Eq 3.8 asks that the peg's velocity along the chamfer surface point
   down the slope (v_t ≥ 0); applied to the post-impact velocity, whose angle with the
   surface is γ = atan2(−v_n', v_t') (Eq 2.22), it reads v_t' ≥ 0, i.e. γ ≤ 90°. Above 90°
-  the peg rebounds up the slope, towards the chamfer's outer edge;
+  the peg rebounds up the slope, towards the chamfer's outer edge. With the hole moving
+  γ is the angle of the velocity relative to the chamfer, the same relative velocity as
+  the impact; it is stricter than Eq 3.9 (pre-impact v_t ≥ 0), since friction during
+  the impact takes along-slope velocity away, and is the test that binds;
 * enough offsets engaged within ``t_max_s`` for the statistic to be finite;
 * placement: reachable with |θ2| in [θ2_min, 180° − θ2_min], inside the table rectangle;
   every impact over φ valid (no singularity, the contact approaches the chamfer).

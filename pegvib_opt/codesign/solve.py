@@ -5,29 +5,25 @@ Why this split
 The design vector mixes pieces of very different character, and each gets the solver
 that fits it:
 
-* **(α, w, k, θ) — Optuna NSGA-II with constraints**, seeded, on a storage. The
+* **(α, w, k, θ, ω) — Optuna NSGA-II with constraints**, seeded, on a storage. The
   engagement time is a quantile of a first-hit field over U: piecewise smooth at best
   and, as a function of k, rugged (the maps of Figs 3.8–3.11 show narrow valleys), so
   gradients are useless there and a global, derivative-free multi-objective search is
-  the right tool. α and w are sampled on a lattice (``alpha_step_deg``,
-  ``width_step_mm``: machining tolerances), so the inner solves below are shared.
-* **ω — closed form.** No objective but the time depends on ω, and for the Lissajous
-  path the time scales exactly as 1/ω (the first-hit field is computed in phase units
-  and divided by ω). The best feasible ω is therefore the upper limit
-  min(Eq 3.7, Eq 3.9, Eq 3.10, robot) × ``omega_fraction``; searching it would only
-  waste trials. (``omega_mode="search"`` lets Optuna sample ω too, as a check.)
+  the right tool. α is sampled on the lattice of the placement table
+  (``alpha_step_deg``); w is continuous (``width_step_mm = 0``, sampled as the fraction
+  of the widths whose height fits at that α); ω is searched as the fraction u of its
+  feasible range (``omega_mode = "range"``, :mod:`.space`): with the hole moving, a
+  faster table shortens the search but raises the impact velocity, so ω is a real
+  trade-off and not fixed at its upper limit (``"max_feasible"``, the closed form of
+  issue 11, is kept as an option). The first trials are seeds (:func:`_seeds`).
 * **Placement (x, y, elbow, θ4) — CasADi/IPOPT**: Pn and γ are smooth functions of the
   configuration with exact CasADi gradients, and the worst case over φ is an epigraph
-  NLP; :func:`~pegvib_opt.impact.placement.optimise_placement` solves it. It depends
-  only on α (not on w, k, θ or ω), so it is solved once per α lattice value
-  (:func:`placement_table`) and every candidate with that α uses it.
-
-* **Polish — per α, TPE restarts then Nelder–Mead** (:mod:`.polish`). Once the placement
-  is fixed per α, Pn and γ depend on α alone, so at one α the only front point is the
-  fastest feasible (w, k, θ): a single-objective problem, rugged in k. After NSGA-II,
-  ``polish_restarts`` seeded TPE studies per α and a Nelder–Mead refinement of (k, θ)
-  at the best width minimise the time alone; they can only move front points towards
-  the front.
+  NLP; :func:`~pegvib_opt.impact.placement.optimise_placement` solves it with the hole
+  at rest, once per α of the lattice (:func:`placement_table`); every candidate uses
+  the placement of its α (the polish, α continuous: of the nearest α).
+* **Polish — Nelder–Mead per front point** (:mod:`.polish`): every front point is a
+  point of a surface, so each gets a local refinement of the achievement function
+  towards designs that dominate it, then the bounds it is near are made active.
 
 The front is the non-dominated set of the feasible trials of both stages; when no trial is feasible,
 :class:`CoDesignRun` says so (``empty``) and its front is empty — never a front of

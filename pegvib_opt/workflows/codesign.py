@@ -22,6 +22,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from .. import _validate as _v
@@ -164,15 +165,26 @@ _BENCH_COLUMNS = ("alpha_deg", "chamfer_width_mm", "chamfer_height_mm", "omega_r
                   "theta_deg")
 
 
-def _bench_designs(paper: DesignResult, knees: pd.DataFrame, n_knees: int, cols):
-    """(label, row) of the paper's design and up to ``n_knees`` knee designs: the knee and
-    the front points nearest to it in the scaled objectives, other than the knee."""
+def _bench_designs(paper: DesignResult, front: pd.DataFrame, n_knees: int, cols):
+    """(label, row) of the paper's design and up to ``n_knees`` knee designs of the front:
+    the knee of the three objectives and the knees of the two trade-offs with the time,
+    (time, worst Pn) and (time, worst γ) — each the front point nearest the ideal point
+    with the objectives scaled to [0, 1] over the front (duplicates dropped)."""
     out = [("paper", paper.to_row())]
-    if knees.empty or n_knees == 0:
+    if front.empty or n_knees == 0:
         return out
-    out.append(("knee", knees[knees.role == "knee"].iloc[0].to_dict()))
-    for role in [r for r in knees.role if r != "knee"][: max(0, n_knees - 1)]:
-        out.append((role, knees[knees.role == role].iloc[0].to_dict()))
+    F = front[list(cols)].to_numpy(float)
+    lo, hi = F.min(axis=0), F.max(axis=0)
+    Z = (F - lo) / np.where(hi > lo, hi - lo, 1.0)
+    seen = set()
+    for label, idx in (("knee", [0, 1, 2]), ("knee time-Pn", [0, 1]), ("knee time-gamma", [0, 2])):
+        i = int(np.argmin(np.sqrt((Z[:, idx] ** 2).sum(axis=1))))
+        if i in seen:
+            continue
+        seen.add(i)
+        out.append((label, front.iloc[i].to_dict()))
+        if len(out) > n_knees:
+            break
     return out
 
 
@@ -246,7 +258,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
         for name, fn in (("front_2d", plot_front_2d), ("front_pairwise", plot_front_pairwise)):
             fig = fn(res.front, cols, paper=pr.objectives, knees=knees, grid=vfront)
             save_figure(fig, out, name)
-    bench = _bench_table(problem, _bench_designs(pr, knees, cfg["bench"]["n_knees"], cols),
+    bench = _bench_table(problem, _bench_designs(pr, res.front, cfg["bench"]["n_knees"], cols),
                          cfg["bench"], n_jobs, str(out / ".cache" / "bench"))
     write_csv(bench, out, "bench", markdown=True)
     sens = sensitivity_rows(problem, pr, knees)
