@@ -107,7 +107,7 @@ def _front_points(problem, rows, n_max):
     order of the time objective)."""
     import pandas as pd
 
-    from .solve import front_of
+    from .pareto import front_of
 
     df = pd.DataFrame(rows)
     if df.empty or "feasible" not in df:
@@ -180,12 +180,11 @@ def _snapped(problem, settings, r) -> dict | None:
 
 
 def _evaluate_snapped(problem, jobs) -> list[dict]:
-    from .space import evaluate_point, point_row
-    from .verify import RandomPlacement
+    from .space import PlacementPoint, evaluate_point, point_row
 
     rows = []
     for j in jobs:
-        pl = RandomPlacement(*j["placement"])
+        pl = PlacementPoint(*j["placement"])
         r = evaluate_point(problem, pl, alpha_deg=j["alpha_deg"],
                            chamfer_width_mm=j["chamfer_width_mm"], k=j["k"],
                            theta_deg=j["theta_deg"], u=j["u"])

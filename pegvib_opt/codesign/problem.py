@@ -72,7 +72,7 @@ from ..geometry import PegHole, Uncertainty
 from ..impact.placement import ImpactConditions, inverse_kinematics
 from ..impact.scara import scara_impact_model
 from ..impact.validity import ENERGY_RTOL
-from ..path import LissajousPath
+from ..paths.trajectories import LissajousPath
 from ..search.coverage import (
     EngagementTimeStats,
     _check_inputs,

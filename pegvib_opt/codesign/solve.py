@@ -41,12 +41,19 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 import pandas as pd
 
-from .. import _validate as _v
 from ..errors import ModelError, ParameterError
 from ..impact.placement import PlacementProblem, optimise_placement
-from ..search.optuna_storage import recover_interrupted
+from ..runs.optuna_storage import recover_interrupted
 from ..units import DEG, MM
-from .problem import CONSTRAINT_NAMES, FEASIBILITY_TOL, CoDesignProblem, Design, evaluate_design
+from .pareto import front_of, pareto_mask
+from .problem import CONSTRAINT_NAMES, FEASIBILITY_TOL, CoDesignProblem, evaluate_design
+from .search_space import (  # noqa: F401  (re-exported: their home before issue 18)
+    Placement,
+    SolverSettings,
+    _lattice,
+    alpha_lattice_deg,
+    design_from_search,
+)
 
 __all__ = [
     "Placement",
@@ -63,82 +70,6 @@ __all__ = [
     "knee_designs",
     "problem_digest",
 ]
-
-
-@dataclass(frozen=True)
-class Placement:
-    """The IPOPT placement for one chamfer angle: hole position (m), elbow branch, θ4
-    (rad), the epigraph value over the placement's φ samples and the solve time (s)."""
-
-    alpha_rad: float
-    hole_x_m: float
-    hole_y_m: float
-    elbow: int
-    theta4_rad: float
-    worst_objective: float
-    solve_time_s: float
-
-
-@dataclass(frozen=True)
-class SolverSettings:
-    """Optuna and inner-solver settings. ``n_trials`` completed trials in all (a resumed
-    study runs only the rest); ``omega_mode`` ``"max_feasible"`` (closed form) or
-    ``"search"`` or ``"range"`` (default: the fraction u of the feasible ω range, see
-    :mod:`.space`); ``width_step_mm`` 0 = continuous width; placement by IPOPT minimising ``placement_objective`` ("Pn", "gamma"
-    or "weighted") over ``placement_n_phi`` φ samples, ``placement_n_starts`` per branch."""
-
-    n_trials: int = 600
-    population_size: int = 40
-    seed: int = 0
-    alpha_step_deg: float = 2.5
-    width_step_mm: float = 0.0
-    omega_mode: str = "range"
-    placement_objective: str = "Pn"
-    placement_n_phi: int = 24
-    placement_n_starts: int = 2
-    enqueue_paper: bool = True
-    polish_trials: int = 60
-    polish_restarts: int = 3
-    polish_nm_evals: int = 60
-
-    def __post_init__(self):
-        _v.positive_int("n_trials", self.n_trials)
-        p = _v.positive_int("population_size", self.population_size)
-        if p < 2:
-            raise ParameterError(f"population_size must be >= 2 (got {p})")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
-            raise ParameterError(f"seed must be an integer (got {self.seed!r})")
-        _v.positive("alpha_step_deg", self.alpha_step_deg)
-        _v.nonnegative("width_step_mm", self.width_step_mm)
-        if self.omega_mode not in ("range", "max_feasible", "search"):
-            raise ParameterError("omega_mode must be 'range', 'max_feasible' or 'search' "
-                                 f"(got {self.omega_mode!r})")
-        if self.placement_objective not in ("Pn", "gamma", "weighted"):
-            raise ParameterError("placement_objective must be 'Pn', 'gamma' or 'weighted' "
-                                 f"(got {self.placement_objective!r})")
-        if _v.positive_int("placement_n_phi", self.placement_n_phi) < 4:
-            raise ParameterError(f"placement_n_phi must be >= 4 (got {self.placement_n_phi})")
-        _v.positive_int("placement_n_starts", self.placement_n_starts)
-        if isinstance(self.polish_trials, bool) or not isinstance(self.polish_trials, int) \
-                or self.polish_trials < 0:
-            raise ParameterError(f"polish_trials must be an integer >= 0 (got {self.polish_trials!r})")
-        _v.positive_int("polish_restarts", self.polish_restarts)
-        if isinstance(self.polish_nm_evals, bool) or not isinstance(self.polish_nm_evals, int) \
-                or self.polish_nm_evals < 0:
-            raise ParameterError(f"polish_nm_evals must be an integer >= 0 (got {self.polish_nm_evals!r})")
-
-
-def _lattice(name, lo, hi, step) -> np.ndarray:
-    n = int(math.floor((hi - lo) / step + 1e-9))
-    if n > 10_000:
-        raise ParameterError(f"{name}: step gives {n + 1} values; must give <= 10001")
-    return np.round(lo + step * np.arange(n + 1), 9)
-
-
-def alpha_lattice_deg(problem: CoDesignProblem, settings: SolverSettings) -> np.ndarray:
-    """The α values (deg) Optuna may sample: low, low + step, … ≤ high."""
-    lo, hi = (round(a / DEG, 9) for a in problem.alpha_range_rad)
-    return _lattice("alpha_step_deg", lo, hi, settings.alpha_step_deg)
 
 
 def optimal_placement(problem: CoDesignProblem, alpha_rad: float,
@@ -175,15 +106,6 @@ def placement_table(problem: CoDesignProblem, settings: SolverSettings, *, n_job
     fn = memory.cache(_placement_or_none) if memory is not None else _placement_or_none
     out = Parallel(n_jobs=n_jobs)(delayed(fn)(problem, float(a), settings) for a in alphas)
     return {round(float(a), 9): p for a, p in zip(alphas, out, strict=True)}
-
-
-def design_from_search(problem: CoDesignProblem, placement: Placement, *, alpha_deg: float,
-                       chamfer_width_mm: float, k: float, theta_deg: float,
-                       omega_rad_s: float | None = None) -> Design:
-    """The full design of one outer candidate: its placement from the table and ω =
-    ``omega_rad_s`` or, when None, the largest feasible ω (resolved by evaluate_design)."""
-    return Design(alpha_deg * DEG, chamfer_width_mm * MM, omega_rad_s, k, theta_deg * DEG,
-                  placement.hole_x_m, placement.hole_y_m, placement.elbow, placement.theta4_rad)
 
 
 _PENALTY = {"Pn": 10.0, "gamma": 180.0}
@@ -279,16 +201,21 @@ def _seeds(problem: CoDesignProblem, settings: SolverSettings) -> list[dict]:
         return [{**pa, "omega_u": 1.0}]
     from .polish import polish_widths
 
+    out = []
+    alphas = alpha_lattice_deg(problem, settings)
     wl, wh = polish_widths(problem, settings, 45.0)
-    out = [{"alpha_deg": 45.0, "width_fraction": (2.2 - wl) / (wh - wl), "k": 1.1,
-            "theta_deg": 0.0, "omega_u": 1.0}]
-    t0 = problem.theta_range_rad[0] / DEG
+    if np.isclose(alphas, 45.0).any() and wh > wl and wl <= 2.2 <= wh \
+            and problem.k_range[0] <= 1.1 <= problem.k_range[1]:
+        out.append({"alpha_deg": 45.0, "width_fraction": (2.2 - wl) / (wh - wl), "k": 1.1,
+                    "theta_deg": 0.0, "omega_u": 1.0})
+    t0, t1 = (t / DEG for t in problem.theta_range_rad)
+    t0 = 0.0 if t0 <= 0.0 <= t1 else t0
     ks = [k for k in (1.1, 1.19) if problem.k_range[0] <= k <= problem.k_range[1]]
-    for a in alpha_lattice_deg(problem, settings):
+    for a in alphas:
         for k in ks:
             for u in (0.0, 1 / 3, 2 / 3, 1.0):
                 out.append({"alpha_deg": float(a), "width_fraction": 1.0, "k": k,
-                            "theta_deg": max(t0, 0.0), "omega_u": u})
+                            "theta_deg": t0, "omega_u": u})
     return out
 
 
@@ -369,35 +296,6 @@ def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Place
     front = front_of(trials, problem.objective_columns)
     n_feas = int(trials["feasible"].sum())
     return CoDesignRun(name, trials, front, n_feas, n_feas == 0)
-
-
-def pareto_mask(F: np.ndarray) -> np.ndarray:
-    """Rows of ``F`` (n × m, minimised) not dominated by any other row (≤ everywhere,
-    < somewhere); of identical rows only the first is kept."""
-    F = np.asarray(F, float)
-    n = F.shape[0]
-    keep = np.ones(n, bool)
-    for i in range(n):
-        le = np.all(F <= F[i], axis=1)
-        lt = np.any(F < F[i], axis=1)
-        dom = le & lt
-        same = np.all(F == F[i], axis=1)
-        same[i:] = False
-        keep[i] = not (dom.any() or same.any())
-    return keep
-
-
-def front_of(trials: pd.DataFrame, columns) -> pd.DataFrame:
-    """The non-dominated feasible rows of ``trials`` on ``columns``, sorted by the first
-    column; empty (same columns) when no row is feasible."""
-    cols = list(columns)
-    feas = trials[trials["feasible"]] if "feasible" in trials else trials.iloc[:0]
-    if feas.empty:
-        return feas.reset_index(drop=True)
-    F = feas[cols].to_numpy(float)
-    ok = np.all(np.isfinite(F), axis=1)
-    feas, F = feas[ok], F[ok]
-    return feas[pareto_mask(F)].sort_values(cols).reset_index(drop=True)
 
 
 def knee_designs(front: pd.DataFrame, columns) -> pd.DataFrame:

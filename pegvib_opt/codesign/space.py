@@ -13,11 +13,23 @@ the same evaluation everywhere.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from ..units import DEG, MM
 from .problem import CoDesignProblem, Design, DesignResult, evaluate_design, omega_limits
 
-__all__ = ["omega_from_fraction", "evaluate_point", "point_row", "PENALTY"]
+__all__ = ["omega_from_fraction", "evaluate_point", "point_row", "PENALTY", "PlacementPoint"]
+
+
+@dataclass(frozen=True)
+class PlacementPoint:
+    """A hole placement given directly (the verification's random placements, a front
+    row's own placement): position (m), elbow branch, θ4 (rad)."""
+
+    hole_x_m: float
+    hole_y_m: float
+    elbow: int
+    theta4_rad: float
 
 PENALTY = {"Pn": 10.0, "gamma": 180.0}
 """Objective values an infeasible or unevaluable point reports to a solver."""

@@ -32,8 +32,9 @@ import pandas as pd
 from .. import _validate as _v
 from ..errors import ParameterError
 from ..units import DEG
+from .pareto import front_of, pareto_mask
 from .problem import CoDesignProblem
-from .solve import front_of, pareto_mask
+from .space import PlacementPoint
 
 __all__ = ["VerifySettings", "RandomPlacement", "verification_points", "evaluate_points",
            "dominance_table", "hypervolumes"]
@@ -66,14 +67,8 @@ class VerifySettings:
         _v.in_range("margin_target", self.margin_target, 0.0, 1.0)
 
 
-@dataclass(frozen=True)
-class RandomPlacement:
-    """A placement drawn by the verification (same fields as the solver's Placement)."""
-
-    hole_x_m: float
-    hole_y_m: float
-    elbow: int
-    theta4_rad: float
+RandomPlacement = PlacementPoint
+"""A placement drawn by the verification."""
 
 
 def _width_of(problem, alpha_deg, s):

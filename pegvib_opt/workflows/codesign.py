@@ -28,7 +28,6 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import save_figure
 from .._tables import blank_non_finite, write_csv
-from ..codesign.bench import bench_design
 from ..codesign.plots import plot_front_2d, plot_front_pairwise
 from ..codesign.problem import CoDesignProblem, Design, DesignResult, evaluate_design
 from ..codesign.report import claims_table, describe_design, sensitivity_rows
@@ -50,9 +49,10 @@ from ..errors import ParameterError
 from ..geometry import Uncertainty
 from ..impact.placement import ImpactConditions
 from ..impact.scara import ScaraParameters, scara_impact_model
-from ..provenance import Provenance, write_provenance
+from ..runs.provenance import Provenance, write_provenance
 from ..schemas import load_study_config, study_defaults
 from ..units import DEG, MM
+from ._codesign_bench import bench_design
 
 __all__ = ["run", "main", "DEFAULT_CONFIG", "problem_from_config", "paper_design_from_config"]
 

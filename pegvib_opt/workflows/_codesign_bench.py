@@ -19,13 +19,13 @@ from dataclasses import replace
 
 import numpy as np
 
+from ..codesign.problem import CoDesignProblem
 from ..engagement.experiments import monte_carlo, wilson_interval
 from ..engagement.params import BenchParams
 from ..engagement.strategy import StrategyParams
-from ..path import LissajousPath
+from ..paths.trajectories import LissajousPath
 from ..search.vibration import amplitudes
 from ..units import DEG, MM
-from .problem import CoDesignProblem
 
 __all__ = ["bench_design"]
 
