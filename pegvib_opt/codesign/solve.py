@@ -104,7 +104,11 @@ def placement_table(problem: CoDesignProblem, settings: SolverSettings, *, n_job
 
     alphas = alpha_lattice_deg(problem, settings)
     fn = memory.cache(_placement_or_none) if memory is not None else _placement_or_none
-    out = Parallel(n_jobs=n_jobs)(delayed(fn)(problem, float(a), settings) for a in alphas)
+    # only what the placement depends on keys the cache (a new trial budget reuses it)
+    key = SolverSettings(seed=settings.seed, placement_objective=settings.placement_objective,
+                         placement_n_phi=settings.placement_n_phi,
+                         placement_n_starts=settings.placement_n_starts)
+    out = Parallel(n_jobs=n_jobs)(delayed(fn)(problem, float(a), key) for a in alphas)
     return {round(float(a), 9): p for a, p in zip(alphas, out, strict=True)}
 
 
