@@ -194,8 +194,9 @@ class CoDesignObjective:
 def _seeds(problem: CoDesignProblem, settings: SolverSettings) -> list[dict]:
     """The first trials: the paper's design and, with ``omega_mode = "range"`` and a
     continuous width, prior knowledge for every α of the lattice — the widest chamfer
-    that fits (the time falls with w), θ = 0 and the paper's k = 1.1 and Fig 3.10's best
-    k = 1.19 (both inside ``k_range``), at ω fractions u = 0, 1/3, 2/3, 1."""
+    that fits (the time falls with w), θ = 0 and the paper's k = 1.1 and the best k of
+    Figs 3.9–3.10, 0.81 and 1.19 (those inside ``k_range``), at ω fractions u = 0, 1/3,
+    2/3, 1."""
     pa = {"alpha_deg": 45.0, "chamfer_width_mm": 2.2, "k": 1.1, "theta_deg": 0.0}
     if settings.omega_mode == "search":
         return [{**pa, "omega_rad_s": 4.0}]
@@ -214,7 +215,7 @@ def _seeds(problem: CoDesignProblem, settings: SolverSettings) -> list[dict]:
                     "theta_deg": 0.0, "omega_u": 1.0})
     t0, t1 = (t / DEG for t in problem.theta_range_rad)
     t0 = 0.0 if t0 <= 0.0 <= t1 else t0
-    ks = [k for k in (1.1, 1.19) if problem.k_range[0] <= k <= problem.k_range[1]]
+    ks = [k for k in (0.81, 1.1, 1.19) if problem.k_range[0] <= k <= problem.k_range[1]]
     for a in alphas:
         for k in ks:
             for u in (0.0, 1 / 3, 2 / 3, 1.0):

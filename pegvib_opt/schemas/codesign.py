@@ -89,9 +89,9 @@ class Optuna(Section):
     width_step_mm: StrictFloat = num(0.0, ge=0, le=100, unit="mm")
     omega_mode: Literal["range", "max_feasible", "search"] = choice(
         "range", ("range", "max_feasible", "search"))
-    polish_trials: StrictInt = integer(40, ge=0, le=100_000)
+    polish_trials: StrictInt = integer(30, ge=0, le=100_000)
     polish_restarts: StrictInt = integer(3, ge=1, le=100)
-    polish_nm_evals: StrictInt = integer(40, ge=0, le=100_000)
+    polish_nm_evals: StrictInt = integer(30, ge=0, le=100_000)
     storage: str = Field("", description="a string: empty for <out>/optuna.journal, or an "
                                          "Optuna storage URL")
 

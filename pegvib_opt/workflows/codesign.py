@@ -206,7 +206,7 @@ def _bench_table(problem, designs, b, n_jobs, cache) -> pd.DataFrame:
         ref = df[df.design == "paper"].iloc[0]
         for c in ("bench_search_time_p95_s", "bench_search_time_median_s",
                   "model_p95_engagement_time_upper_s"):
-            df[c.replace("_s", "") + "_speedup_vs_paper"] = ref[c] / df[c]
+            df[c[:-2] + "_speedup_vs_paper"] = ref[c] / df[c]
     return df
 
 
