@@ -30,8 +30,8 @@ from ..paths.trajectories import LissajousPath
 from ..search.coverage import first_hit_times, summarise_engagement_times
 from ..search.vibration import amplitudes
 from ..units import DEG, MM
+from .pareto import pareto_mask
 from .problem import FEASIBILITY_TOL, STATISTICS, CoDesignProblem, omega_limits
-from .solve import pareto_mask
 
 __all__ = ["search_grid_chunk", "impact_grid_chunk", "phase_field", "dominance_check", "grid_front"]
 

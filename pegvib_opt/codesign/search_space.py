@@ -35,16 +35,17 @@ class Placement:
 @dataclass(frozen=True)
 class SolverSettings:
     """Optuna and inner-solver settings. ``n_trials`` completed trials in all (a resumed
-    study runs only the rest); ``omega_mode`` ``"max_feasible"`` (closed form) or
-    ``"search"``; placement by IPOPT minimising ``placement_objective`` ("Pn", "gamma"
+    study runs only the rest); ``omega_mode`` ``"range"`` (default: the fraction u of the
+    feasible ω range, see :mod:`.space`), ``"max_feasible"`` (closed form) or
+    ``"search"``; ``width_step_mm`` 0 = continuous width; placement by IPOPT minimising ``placement_objective`` ("Pn", "gamma"
     or "weighted") over ``placement_n_phi`` φ samples, ``placement_n_starts`` per branch."""
 
     n_trials: int = 600
     population_size: int = 40
     seed: int = 0
     alpha_step_deg: float = 2.5
-    width_step_mm: float = 0.1
-    omega_mode: str = "max_feasible"
+    width_step_mm: float = 0.0
+    omega_mode: str = "range"
     placement_objective: str = "Pn"
     placement_n_phi: int = 24
     placement_n_starts: int = 2
@@ -61,9 +62,10 @@ class SolverSettings:
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
             raise ParameterError(f"seed must be an integer (got {self.seed!r})")
         _v.positive("alpha_step_deg", self.alpha_step_deg)
-        _v.positive("width_step_mm", self.width_step_mm)
-        if self.omega_mode not in ("max_feasible", "search"):
-            raise ParameterError(f"omega_mode must be 'max_feasible' or 'search' (got {self.omega_mode!r})")
+        _v.nonnegative("width_step_mm", self.width_step_mm)
+        if self.omega_mode not in ("range", "max_feasible", "search"):
+            raise ParameterError("omega_mode must be 'range', 'max_feasible' or 'search' "
+                                 f"(got {self.omega_mode!r})")
         if self.placement_objective not in ("Pn", "gamma", "weighted"):
             raise ParameterError("placement_objective must be 'Pn', 'gamma' or 'weighted' "
                                  f"(got {self.placement_objective!r})")
