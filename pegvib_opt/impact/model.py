@@ -44,7 +44,9 @@ import numpy as np
 from .. import _validate as _v
 from ..errors import ParameterError
 from .frame import _contact, generalized_impulse, impact_frame, impact_frame_sx
+from .laws import check_isotropic, check_law, stronge_batch, stronge_gradient
 from .manipulator import SerialManipulator, SymbolicManipulator
+from .stronge import REGIMES
 from .validity import (
     ENERGY_RTOL,
     SCALAR_OUTPUTS,
@@ -98,6 +100,10 @@ class ImpactResult:
     """True when the post-impact kinetic energy exceeds the pre-impact one (beyond
     rounding): possible only with the paper's fixed-direction friction law, and returned
     only when the caller opted in with ``allow_energy_gain=True``."""
+    impact_law: str = "paper"
+    """``"paper"`` (Eqs 2.11-2.14) or ``"stronge"`` (:mod:`.stronge`)."""
+    regime: str = ""
+    """Stronge's law only: the stick-slip regime (:data:`~.stronge.REGIMES`)."""
 
     @property
     def gamma_deg(self) -> float:
@@ -158,6 +164,7 @@ class ImpactModel:
         alpha, phi, dx, dy = (ca.SX.sym(s) for s in ("alpha", "phi", "dx", "dy"))
         e, mu, mup = ca.SX.sym("e"), ca.SX.sym("mu"), ca.SX.sym("mu_prime")
         self._sx_in = [q, qd, alpha, phi, dx, dy, e, mu, mup, p]
+        self._input_names = _INPUTS
         ex = self._expressions(*self._sx_in[:-1])
         self._ex = ex
         outs = [ex[k] for k in ("Pn", "Pt", "Ptp", "qd_post")] + [ex[k] for k in SCALAR_OUTPUTS[3:]] \
@@ -218,6 +225,7 @@ class ImpactModel:
             "vtp_post": vtp2, "gamma": ca.atan2(e * vn, vt2),  # -v_n' = e v_n exactly (Eq 2.11)
             "K_pre": 0.5 * ca.dot(qd, M @ qd), "K_post": 0.5 * ca.dot(qd_post, M @ qd_post),
             "den": den, "den0": den0, "manip": manip, "A": A, "b": b, "x": x, "M": M, "Jc": Jc,
+            "H": Hmat,  # generalized impulses of unit n, t, t' impulses (Stronge's law, .laws)
         }
 
     # ------------------------------------------------------------------ input handling
@@ -283,11 +291,18 @@ class ImpactModel:
     def _raise(self, out: Mapping, code: int, where: str = "") -> None:
         raise_for_status(out, code, singularity_tol=self.singularity_tol, hint=self.singularity_hint, where=where)
 
-    def _evaluate_point(self, args, allow_energy_gain: bool) -> dict:
+    def _evaluate_point(self, args, allow_energy_gain: bool, impact_law: str = "paper") -> dict:
         """Raw outputs at one point (floats, ``qd_post`` an array) after the validity
         function :meth:`status`; raises :class:`ModelError` where it fails."""
-        res = self.function(*args)
-        out = {k: np.array(v).reshape(-1) for k, v in zip(self.output_names, res, strict=False)}
+        if impact_law == "stronge":
+            check_isotropic(args[7], args[8])
+            cols = [np.asarray(a, float).reshape(-1, 1) for a in args]
+            raw = stronge_batch(self, cols, 1)
+            out = {k: np.asarray(raw[k]).reshape(-1) for k in self.output_names}
+            out["regime"] = np.asarray(raw["regime"]).reshape(-1)
+        else:
+            res = self.function(*args)
+            out = {k: np.array(v).reshape(-1) for k, v in zip(self.output_names, res, strict=False)}
         out = {k: (float(v[0]) if k != "qd_post" else v) for k, v in out.items()}
         code = int(self.status(out, allow_energy_gain=allow_energy_gain)[0])
         if code:
@@ -296,20 +311,27 @@ class ImpactModel:
 
     def evaluate(self, q, qd, *, alpha_rad: float, phi_rad: float = 0.0, e: float = 0.3,
                  mu: float = 0.2, mu_prime: float | None = None, dx_m: float = 0.0,
-                 dy_m: float = 0.0, params=None, allow_energy_gain: bool = False) -> ImpactResult:
+                 dy_m: float = 0.0, params=None, allow_energy_gain: bool = False,
+                 impact_law: str = "paper") -> ImpactResult:
         """One impact. ``mu_prime`` defaults to ``mu`` (as the paper). ``params`` overrides
         geometry parameters by name (mapping) or as a full vector. Raises
         :class:`ParameterError` for bad input and :class:`ModelError` at a kinematic
         singularity, when the contact does not approach the chamfer, when the system is
         singular, when the numbers overflow, and — unless ``allow_energy_gain`` (the
         paper's friction law taken as printed) — when the impact would add kinetic
-        energy (see :meth:`status`)."""
+        energy (see :meth:`status`). ``impact_law``: ``"paper"`` or ``"stronge"``
+        (:mod:`.laws`; Stronge's needs ``mu_prime`` equal to ``mu`` or omitted)."""
+        law = check_law(impact_law)
         args = self._point(q, qd, alpha_rad, phi_rad, e, mu, mu_prime, dx_m, dy_m, params)
-        out = self._evaluate_point(args, _flag("allow_energy_gain", allow_energy_gain))
+        out = self._evaluate_point(args, _flag("allow_energy_gain", allow_energy_gain), law)
+        regime = REGIMES.get(int(out.pop("regime", -1)), "")
         return ImpactResult(
             out["Pn"], out["Pt"], out["Ptp"], tuple(float(x) for x in out["qd_post"]),
             out["vn_pre"], out["vt_pre"], out["vtp_pre"], out["vn_post"], out["vt_post"],
-            out["vtp_post"], out["gamma"], out["K_pre"], out["K_post"], bool(self.energy_gain(out)[0]))
+            out["vtp_post"], out["gamma"], out["K_pre"], out["K_post"], bool(self.energy_gain(out)[0]),
+            law, regime)
+
+
 
     def system(self, q, qd, *, alpha_rad, phi_rad=0.0, e=0.3, mu=0.2, mu_prime=None, dx_m=0.0,
                dy_m=0.0, params=None):
@@ -365,7 +387,8 @@ class ImpactModel:
 
     def evaluate_batch(self, q, qd, *, alpha_rad, phi_rad=0.0, e=0.3, mu=0.2, mu_prime=None,
                        dx_m=0.0, dy_m=0.0, params=None, on_invalid: str = "raise",
-                       chunk: int = 4096, allow_energy_gain: bool = False) -> dict[str, np.ndarray]:
+                       chunk: int = 4096, allow_energy_gain: bool = False,
+                       impact_law: str = "paper") -> dict[str, np.ndarray]:
         """Vectorised :meth:`evaluate` over N points (CasADi ``map``). ``q``/``qd`` are N×n
         (or n, broadcast); scalars broadcast; ``params`` is a mapping of name → scalar or
         N-array. Returns a dict of arrays (``qd_post`` N×n) plus ``status`` (the codes of
@@ -373,7 +396,12 @@ class ImpactModel:
         4 numerically out of range, 5 kinetic-energy gain unless ``allow_energy_gain``) and
         ``energy_gain`` (bool: K' > K beyond rounding). ``on_invalid="raise"`` raises
         :class:`ModelError` naming the first bad point; ``"mask"`` sets its outputs to NaN
-        and keeps the status."""
+        and keeps the status. ``impact_law="stronge"`` evaluates Stronge's energetic
+        stick-slip law (:mod:`.laws`) and adds ``regime`` (codes of
+        :data:`~.stronge.REGIMES`, −1 where invalid) and ``slip_stop_Pn`` (N s)."""
+        law = check_law(impact_law)
+        if law == "stronge":
+            check_isotropic(mu, mu_prime)
         if on_invalid not in ("raise", "mask"):
             raise ParameterError(f"on_invalid must be 'raise' or 'mask' (got {on_invalid!r})")
         allow_energy_gain = _flag("allow_energy_gain", allow_energy_gain)
@@ -417,6 +445,25 @@ class ImpactModel:
             np.broadcast_to(arrs[k], N).reshape(1, N) for k in ("alpha", "phi", "dx", "dy", "e", "mu", "mu_prime")
         ] + [P]
         chunk = min(_v.positive_int("chunk", chunk), N)
+        if law == "stronge":
+            out = stronge_batch(self, [np.ascontiguousarray(c, dtype=float) for c in cols], chunk)
+        else:
+            out = self._paper_batch(cols, N, chunk)
+        status = self.status(out, allow_energy_gain=allow_energy_gain)
+        out["status"] = status
+        out["energy_gain"] = self.energy_gain(out) & (status == 0)
+        bad = status != 0
+        if bad.any():
+            if on_invalid == "raise":
+                i = int(np.argmax(bad))
+                single = {k: out[k][i] for k in self.output_names}
+                self._raise(single, int(status[i]), where=f"at point {i} ({int(bad.sum())} of {N} points invalid)")
+            for k in self.output_names:
+                out[k] = out[k].astype(float)
+                out[k][bad] = np.nan
+        return out
+
+    def _paper_batch(self, cols, N: int, chunk: int) -> dict[str, np.ndarray]:
         F = self.mapped(chunk)
         pieces = []
         for s in range(0, N, chunk):
@@ -430,18 +477,6 @@ class ImpactModel:
         for i, name in enumerate(self.output_names):
             arr = np.hstack([pc[i] for pc in pieces])
             out[name] = arr.T if name == "qd_post" else arr.reshape(-1)
-        status = self.status(out, allow_energy_gain=allow_energy_gain)
-        out["status"] = status
-        out["energy_gain"] = self.energy_gain(out) & (status == 0)
-        bad = status != 0
-        if bad.any():
-            if on_invalid == "raise":
-                i = int(np.argmax(bad))
-                single = {k: out[k][i] for k in self.output_names}
-                self._raise(single, int(status[i]), where=f"at point {i} ({int(bad.sum())} of {N} points invalid)")
-            for k in self.output_names:
-                out[k] = out[k].astype(float)
-                out[k][bad] = np.nan
         return out
 
     # ------------------------------------------------------------------ derivatives
@@ -459,15 +494,23 @@ class ImpactModel:
 
     def gradient(self, output: str, q, qd, *, alpha_rad, phi_rad=0.0, e=0.3, mu=0.2,
                  mu_prime=None, dx_m=0.0, dy_m=0.0, params=None,
-                 allow_energy_gain: bool = False) -> dict[str, np.ndarray]:
+                 allow_energy_gain: bool = False, impact_law: str = "paper") -> dict[str, np.ndarray]:
         """Derivatives of one output at one point with respect to ``q, qd, alpha, phi, dx,
         dy, e, mu, mu_prime`` and the geometry parameters ``p`` (dict of arrays; when
         ``mu_prime`` is None the ``mu`` entry is the total derivative through both).
         Refuses exactly where :meth:`evaluate` refuses (same validity function,
-        :meth:`status`)."""
+        :meth:`status`). ``impact_law="stronge"``: the derivative inside the stick-slip
+        regime of the point (reported as ``regime``; :func:`~.laws.stronge_gradient`)."""
         if output not in self.output_names:
             raise ParameterError(f"output must be one of {list(self.output_names)} (got {output!r})")
+        law = check_law(impact_law)
         args = self._point(q, qd, alpha_rad, phi_rad, e, mu, mu_prime, dx_m, dy_m, params)
+        if law == "stronge":
+            self._evaluate_point(args, _flag("allow_energy_gain", allow_energy_gain), law)  # same refusals
+            out = stronge_gradient(self, output, args)
+            if mu_prime is None:
+                out["mu"] = out["mu"] + out["mu_prime"]
+            return out
         self._evaluate_point(args, _flag("allow_energy_gain", allow_energy_gain))
         res = self.derivative_function(output)(*args)
         out = {name: np.array(r).reshape(-1) if np.array(r).shape[0] == 1 else np.array(r)
