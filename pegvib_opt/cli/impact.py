@@ -56,6 +56,7 @@ def _cmd_impact(args) -> int:
               params=params.vector())
     model = scara_impact_model()
     kw["allow_energy_gain"] = bool(args.allow_energy_gain)
+    kw["impact_law"] = args.impact_law
     r = model.evaluate(q, qd, **kw)
     out = {"Pn_Ns": r.Pn_Ns, "Pt_Ns": r.Pt_Ns, "Ptp_Ns": r.Ptp_Ns, "gamma_deg": r.gamma_deg,
            "vn_pre_m_s": r.vn_pre_m_s, "vt_pre_m_s": r.vt_pre_m_s, "vn_post_m_s": r.vn_post_m_s,
@@ -63,7 +64,9 @@ def _cmd_impact(args) -> int:
            "theta1_dot_post_rad_s": r.qd_post[0], "theta2_dot_post_rad_s": r.qd_post[1],
            "d3_dot_post_m_s": r.qd_post[2], "theta4_dot_post_rad_s": r.qd_post[3],
            "kinetic_energy_pre_J": r.kinetic_energy_pre_J, "kinetic_energy_post_J": r.kinetic_energy_post_J,
-           "energy_gain": r.energy_gain}
+           "energy_gain": r.energy_gain, "impact_law": r.impact_law}
+    if r.impact_law == "stronge":
+        out["regime"] = r.regime
     if args.gradient:
         for name, key in (("Pn", "Pn_Ns"), ("gamma", "gamma_rad")):
             g = model.gradient(name, q, qd, **kw)
@@ -118,7 +121,12 @@ def register(sub) -> None:
     p.add_argument("--allow-energy-gain", action="store_true",
                    help="accept a result where the paper's friction law adds kinetic energy (marked "
                         "energy_gain: true); by default that is an error")
-    p.add_argument("--gradient", action="store_true", help="add derivatives of Pn and γ")
+    p.add_argument("--impact-law", choices=("paper", "stronge"), default="paper",
+                   help="paper: Eqs 2.11-2.14 as printed (default); stronge: Stronge's energetic "
+                        "law with Coulomb stick-slip, never adds kinetic energy (needs --mu-prime "
+                        "omitted or equal to --mu)")
+    p.add_argument("--gradient", action="store_true", help="add derivatives of Pn and γ (under "
+                   "stronge: inside the stick-slip regime reported as 'regime')")
     p.add_argument("--json", action="store_true", help="print strict JSON")
     p.set_defaults(func=_cmd_impact)
 

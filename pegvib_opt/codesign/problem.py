@@ -321,6 +321,11 @@ class ImpactWorstCase:
     n_invalid: int
     n_energy_gain: int = 0
     allow_energy_gain: bool = False
+    impact_law: str = "paper"
+
+
+STRONGE_LAW = "Stronge's energetic law with Coulomb stick-slip (never adds kinetic energy)"
+"""The ``friction_law`` column under ``impact_law = "stronge"``."""
 
 
 def worst_case_impact(problem: CoDesignProblem, alpha_rad: float, q) -> ImpactWorstCase:
@@ -341,7 +346,8 @@ def _worst_case_impact(problem: CoDesignProblem, alpha_rad: float, q: tuple) -> 
     out = m.evaluate_batch(np.asarray(q, float), c.qd, alpha_rad=alpha_rad, phi_rad=phis, e=c.e,
                            mu=c.mu, mu_prime=c.mup, dx_m=c.dx_m, dy_m=c.dy_m,
                            params=dict(zip(m.param_names, c.params.vector(), strict=True)),
-                           on_invalid="mask", allow_energy_gain=c.allow_energy_gain)
+                           on_invalid="mask", allow_energy_gain=c.allow_energy_gain,
+                           impact_law=c.impact_law)
     ok = out["status"] == 0
     Pn, g = out["Pn"], out["gamma"]
     samp = slice(0, problem.n_phi)
@@ -349,7 +355,7 @@ def _worst_case_impact(problem: CoDesignProblem, alpha_rad: float, q: tuple) -> 
     # status 5 = energy gain refused (strict law); energy_gain = gain kept (allowed)
     gain = np.asarray(out["energy_gain"], bool) | (out["status"] == 5)
     law = {"n_energy_gain": int(gain[samp].sum()),
-           "allow_energy_gain": c.allow_energy_gain}
+           "allow_energy_gain": c.allow_energy_gain, "impact_law": c.impact_law}
     if not okk.any():
         return ImpactWorstCase(math.nan, math.nan, math.nan, math.nan, math.nan, math.nan,
                                problem.n_phi, **law)
@@ -422,7 +428,8 @@ class DesignResult:
             "Pn_at_phi_nominal_Ns": im.Pn_nominal_Ns,
             "gamma_at_phi_nominal_deg": im.gamma_nominal_rad / DEG,
             "n_phi_invalid": im.n_invalid, "n_phi_energy_gain": im.n_energy_gain,
-            "friction_law": FRICTION_LAW[im.allow_energy_gain],
+            "friction_law": (FRICTION_LAW[im.allow_energy_gain] if im.impact_law == "paper"
+                             else STRONGE_LAW),
         }
         row.update({f"g_{k}": v for k, v in self.constraints})
         row["feasible"] = self.feasible

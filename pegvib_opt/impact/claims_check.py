@@ -126,6 +126,7 @@ def _invariance_claim(t: ClaimsTable, s: SweepSetting, grids: Mapping[str, pd.Da
     params = dict(zip(PARAMETER_NAMES, s.robot.vector(), strict=True))
     common = {k: kw[k] for k in ("alpha_rad", "phi_rad", "e", "mu", "mu_prime")}
     common["allow_energy_gain"] = s.allow_energy_gain
+    common["impact_law"] = s.impact_law
     o = model.evaluate_batch(kw["q"], qd4, dx_m=kw["dx_m"], dy_m=kw["dy_m"], params=params, **common)
     v4 = max(relative_variation(o["Pn"]), float(np.ptp(o["gamma"] / DEG)))
     o2 = model.evaluate_batch(kw["q"], qd4, dx_m=off, dy_m=0.0, params=params, **common)
@@ -270,7 +271,8 @@ def energy_balance(s: SweepSetting, q, qd, kw: Mapping, mu: float) -> tuple[floa
     gains are measured, not refused (``allow_energy_gain=True``)."""
     params = dict(zip(PARAMETER_NAMES, s.robot.vector(), strict=True))
     o = scara_impact_model().evaluate_batch(q, qd, mu=mu, mu_prime=mu, on_invalid="mask",
-                                            params=params, allow_energy_gain=True, **kw)
+                                            params=params, allow_energy_gain=True,
+                                            impact_law=s.impact_law, **kw)
     ok = o["status"] == 0
     rel = (o["K_post"][ok] - o["K_pre"][ok]) / o["K_pre"][ok]
     return float(np.mean(rel > 1e-12)), float(rel.max()), float(np.mean(o["vt_post"][ok] < 0))

@@ -27,6 +27,7 @@ import pandas as pd
 from .. import _validate as _v
 from ..errors import ModelError, ParameterError
 from ..units import DEG
+from .laws import check_isotropic, check_law
 from .model import ENERGY_RTOL
 from .nominal import D3_NOMINAL_M
 from .scara import ScaraParameters, scara_impact_model
@@ -79,7 +80,10 @@ class ImpactConditions:
     ``allow_energy_gain``: False (default) keeps every optimisation and grid to points
     where the impact does not add kinetic energy (an NLP constraint ``K' ≤ K``, grid
     points with a gain dropped); True takes the paper's friction law as printed and
-    marks such points ``energy_gain``."""
+    marks such points ``energy_gain``. ``impact_law``: ``"paper"`` (Eqs 2.11-2.14) or
+    ``"stronge"`` (Stronge's energetic stick-slip law, :mod:`.stronge`; never adds energy,
+    ``mu_prime`` must be None or equal ``mu``; the IPOPT optimisers need the paper's
+    smooth law, grids and worst cases work under both)."""
 
     e: float = 0.3
     mu: float = 0.2
@@ -91,8 +95,12 @@ class ImpactConditions:
     alpha_rad: float = 45 * DEG
     params: ScaraParameters = field(default_factory=ScaraParameters)
     allow_energy_gain: bool = False
+    impact_law: str = "paper"
 
     def __post_init__(self):
+        check_law(self.impact_law)
+        if self.impact_law == "stronge":
+            check_isotropic(self.mu, self.mu_prime)
         if not isinstance(self.allow_energy_gain, bool):
             raise ParameterError(f"allow_energy_gain must be true or false (got {self.allow_energy_gain!r})")
         if not isinstance(self.params, ScaraParameters):
@@ -164,7 +172,17 @@ class ConfigurationOptimum:
                 "solve_time_s": self.solve_time_s, "n_starts": self.n_starts, "energy_gain": self.energy_gain}
 
 
+def require_smooth_law(cond: ImpactConditions, what: str) -> None:
+    """IPOPT needs the paper's smooth CasADi graph; Stronge's law is piecewise and
+    numerical (evaluate it on grids, :func:`configuration_grid`, :func:`~.placement.placement_grid`)."""
+    if cond.impact_law != "paper":
+        raise ParameterError(f"{what} (IPOPT) needs impact_law='paper' (got {cond.impact_law!r}); "
+                             "under Stronge's law use the grid functions (configuration_grid, "
+                             "placement_grid, worst_over_phi)")
+
+
 def _sym_outputs(q, alpha, phi, cond: ImpactConditions):
+    require_smooth_law(cond, "the configuration/placement optimisation")
     m = scara_impact_model()
     res = m.function(q, cond.qd, alpha, phi, cond.dx_m, cond.dy_m, cond.e, cond.mu, cond.mup,
                      cond.params.vector())
@@ -177,7 +195,7 @@ def _eval(q_rows, alpha, phi, cond: ImpactConditions):
     return m.evaluate_batch(q_rows, cond.qd, alpha_rad=alpha, phi_rad=phi, e=cond.e, mu=cond.mu,
                             mu_prime=cond.mup, dx_m=cond.dx_m, dy_m=cond.dy_m,
                             params=dict(zip(m.param_names, cond.params.vector(), strict=False)), on_invalid="mask",
-                            allow_energy_gain=cond.allow_energy_gain)
+                            allow_energy_gain=cond.allow_energy_gain, impact_law=cond.impact_law)
 
 
 def configuration_grid(cond: ImpactConditions = ImpactConditions(), bounds: ConfigurationBounds = ConfigurationBounds(),

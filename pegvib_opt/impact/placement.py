@@ -38,6 +38,7 @@ from .configuration import (  # noqa: F401  (re-exported)
     objective_value,
     optimise_configuration,
     pareto_front,
+    require_smooth_law,
 )
 from .model import ENERGY_RTOL
 from .nominal import D3_NOMINAL_M
@@ -244,6 +245,7 @@ def _placement_solver(problem: PlacementProblem, branch: int, n_slots: int):
     first one (a repeated constraint changes nothing), so the exchange method re-solves
     without rebuilding the NLP and its derivatives."""
     cond, prm = problem.cond, problem.cond.params
+    require_smooth_law(cond, "optimise_placement")
     a1, a2 = prm.a1_m, prm.a2_m
     cmax = math.cos(problem.theta2_min_deg * DEG)
     z = ca.SX.sym("z", 4)  # x, y, θ4, s

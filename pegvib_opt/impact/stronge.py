@@ -254,9 +254,9 @@ def _locate(K: _Kernel, gidx, x0, y0, h, comp, Wc, e):
         g, new, gp = newton(hs)
         pos = g.real > 0
         lo, hi = np.where(pos, hs.real, lo), np.where(pos, hi, hs.real)
-        bad = ~((new.real > lo) & (new.real < hi)) | (gp.real == 0)
+        bad = ~((new.real >= lo) & (new.real <= hi)) | (gp.real == 0)
         new = np.where(bad, 0.5 * (lo + hi) + 0 * hs, new)
-        conv = np.abs((new - hs).real) <= 1e-15 * np.abs(hs.real) + 1e-300
+        conv = np.abs((new - hs).real) <= 1e-10 * np.abs(hs.real) + 1e-300
         hs = new
         if conv.all():
             break

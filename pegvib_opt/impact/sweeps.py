@@ -56,12 +56,14 @@ class SweepSetting:
     (``{range key: (lo, hi)}``, range keys as in the study file's ``[ranges]``).
     ``allow_energy_gain``: accept points where the paper's friction law adds kinetic
     energy (the sweeps mark them in an ``energy_gain`` column); by default such a point
-    is a :class:`~pegvib_opt.errors.ModelError`."""
+    is a :class:`~pegvib_opt.errors.ModelError`. ``impact_law``: ``"paper"`` or
+    ``"stronge"`` (:mod:`.laws`)."""
 
     nominal: Mapping[str, Any] = field(default_factory=lambda: dict(NOMINAL_POINT))
     robot: ScaraParameters = field(default_factory=ScaraParameters)
     ranges: Mapping[str, Any] = field(default_factory=dict)
     allow_energy_gain: bool = False
+    impact_law: str = "paper"
 
     def range(self, var: str) -> tuple[float, float]:
         key = _RANGE_KEY.get(var, var)
@@ -130,7 +132,7 @@ def _apply(var: str, vals: np.ndarray, kw: dict, params: dict, base: ScaraParame
 def _evaluate(setting: SweepSetting, kw: dict, params: dict, **extra) -> dict[str, np.ndarray]:
     q, qd = kw.pop("q"), kw.pop("qd")
     return scara_impact_model().evaluate_batch(q, qd, params=params, allow_energy_gain=setting.allow_energy_gain,
-                                               **kw, **extra)
+                                               impact_law=setting.impact_law, **kw, **extra)
 
 
 def sweep_grid(setting: SweepSetting, xvar: str, yvar: str, n: int) -> pd.DataFrame:

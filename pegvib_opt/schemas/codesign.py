@@ -63,6 +63,9 @@ class Impact(Section):
         False, description="true or false: false (default) counts a φ sample whose impact "
         "would add kinetic energy (possible with the paper's friction law as printed) as "
         "invalid, so the design is infeasible; true keeps it in the worst case")
+    impact_law: Literal["paper", "stronge"] = Field(
+        "paper", description="one of 'paper' (Eqs 2.11-2.14 as printed) or 'stronge' (Stronge's "
+        "energetic law with Coulomb stick-slip; mu_prime must be omitted or equal mu)")
 
 
 class Placement(Section):

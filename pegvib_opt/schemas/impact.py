@@ -4,7 +4,7 @@ placement schema shares (robot overrides, impact conditions).
 Angles in degrees; SI otherwise.
 """
 
-from typing import Optional
+from typing import Literal, Optional
 
 from pydantic import Field, StrictBool, StrictFloat, StrictInt, model_validator
 
@@ -106,9 +106,25 @@ class Claims(Section):
 class Model(Section):
     """Which friction law: ``allow_energy_gain = true`` takes the paper's Eqs 2.12-2.13 as
     printed (they can add kinetic energy; such points are marked ``energy_gain``),
-    ``false`` makes the first such point an error."""
+    ``false`` makes the first such point an error. ``impact_law``: the law of the main
+    figures and claims (``"paper"`` or ``"stronge"``); ``compare_laws``: also run the
+    other law (figures and claims in ``<out>/<law>/``) and write ``law_comparison.csv``."""
 
     allow_energy_gain: StrictBool = flag(True)
+    impact_law: Literal["paper", "stronge"] = Field(
+        "paper", description="one of 'paper' (Eqs 2.11-2.14 as printed) or 'stronge' (Stronge's "
+        "energetic law with Coulomb stick-slip; mu_prime must be omitted or equal mu)")
+    compare_laws: StrictBool = flag(True)
+
+
+class Comparison(Section):
+    """The placement optimum under both laws (contact on the joint-4 axis, where only the
+    hole's distance from the base axis matters): a radius scan with ``n_radius`` points per
+    elbow branch, the worst case over ``n_phi`` φ samples, then a bounded 1-D refinement."""
+
+    n_radius: StrictInt = integer(41, ge=5, le=2001)
+    n_phi: StrictInt = integer(36, ge=4, le=3600)
+    theta2_min_deg: StrictFloat = num(15.0, gt=0, lt=90, unit="deg")
 
 
 class ImpactConfig(Section):
@@ -120,6 +136,7 @@ class ImpactConfig(Section):
     ranges: Ranges = Field(default_factory=Ranges, description="a table")
     claims: Claims = Field(default_factory=Claims, description="a table")
     model: Model = Field(default_factory=Model, description="a table")
+    comparison: Comparison = Field(default_factory=Comparison, description="a table")
 
     def to_config(self) -> dict:
         out = self.model_dump()

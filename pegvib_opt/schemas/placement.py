@@ -32,6 +32,9 @@ class Conditions(Section):
     allow_energy_gain: StrictBool = Field(True, description="true (the paper's friction law as "
                                           "printed, energy gains marked) or false (optimise over "
                                           "energy-conserving impacts only)")
+    impact_law: Literal["paper", "stronge"] = Field(
+        "paper", description="one of 'paper' (Eqs 2.11-2.14; the IPOPT optimisers need it) or "
+        "'stronge' (Stronge's energetic stick-slip law; grids and worst cases only)")
 
 
 class Scenario(Section):

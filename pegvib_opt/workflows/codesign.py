@@ -71,7 +71,7 @@ def problem_from_config(cfg: Mapping[str, Any]) -> CoDesignProblem:
     cond = ImpactConditions(e=im["e"], mu=im["mu"], mu_prime=im["mu_prime"], dx_m=im["dx_m"],
                             dy_m=im["dy_m"], insertion_speed_m_s=im["insertion_speed_m_s"],
                             params=ScaraParameters().replace(**c["robot"]),
-                            allow_energy_gain=im["allow_energy_gain"])
+                            allow_energy_gain=im["allow_energy_gain"], impact_law=im["impact_law"])
     return CoDesignProblem(
         hole_radius_m=_v.positive("parts.hole_radius_mm", pa["hole_radius_mm"]) * MM,
         peg_radius_m=_v.positive("parts.peg_radius_mm", pa["peg_radius_mm"]) * MM,

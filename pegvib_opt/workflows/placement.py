@@ -63,7 +63,7 @@ def _conditions(c: Mapping[str, Any], robot: Mapping[str, Any]) -> ImpactConditi
                             alpha_rad=_v.in_range("conditions.alpha_deg", c["alpha_deg"], 0, 90,
                                                   lo_open=True, hi_open=True) * DEG,
                             params=ScaraParameters().replace(**robot),
-                            allow_energy_gain=c["allow_energy_gain"])
+                            allow_energy_gain=c["allow_energy_gain"], impact_law=c["impact_law"])
 
 
 def configuration_study(cfg, cond, out: Path, progress: bool):
