@@ -280,11 +280,15 @@ def _linear_finish(K: _Kernel, x, y, comp, Wc, dT):
     d = np.concatenate([np.ones_like(x)[:, None], dT], axis=1)
     k = (K.W[:, 0, :] * d).sum(1)
     wa = y[:, 2]
-    Wc = np.where(comp, wa + ua[:, 0] ** 2 / (2 * k), Wc)
-    wt = (1 - K.e ** 2) * Wc
-    disc = ua[:, 0] ** 2 + 2 * k * (wa - wt)
-    disc = np.where(disc.real < 0, 0 * disc, disc)  # rounding at e = 1 / at the end point
-    s = (ua[:, 0] + np.sqrt(disc)) / k
+    # still compressing: to u_n = 0 (s_c = u_na/k), then σ = e sqrt(2 W_c/k) of restitution
+    # (written so that no rounding is amplified by a square root near zero)
+    Wc_new = wa + ua[:, 0] ** 2 / (2 * k)
+    s_comp = ua[:, 0] / k + K.e * np.sqrt(2 * Wc_new / k)
+    # already restituting: w_a + u_na s − k s²/2 = (1 − e²) W_c, the root s >= 0 (u_na < 0)
+    disc = ua[:, 0] ** 2 + 2 * k * (wa - (1 - K.e ** 2) * Wc)
+    disc = np.where(disc.real < 0, 0 * disc, disc)
+    s_rest = (ua[:, 0] + np.sqrt(disc)) / k
+    s = np.where(comp, s_comp, s_rest)
     return p + s[:, None] * d
 
 
@@ -475,6 +479,7 @@ def stronge_reference(W, u0, mu, e, *, rtol: float = 1e-12) -> np.ndarray:
     una = (u0 - W @ pa)[0]
     k = W[0] @ d
     if comp:
-        Wc = y[2] + una ** 2 / (2 * k)
-    s = (una + np.sqrt(max(una ** 2 + 2 * k * (y[2] - (1 - e * e) * Wc), 0.0))) / k
+        s = una / k + e * np.sqrt(2 * (y[2] + una ** 2 / (2 * k)) / k)
+    else:
+        s = (una + np.sqrt(max(una ** 2 + 2 * k * (y[2] - (1 - e * e) * Wc), 0.0))) / k
     return pa + s * d
