@@ -159,9 +159,12 @@ def _friction_claim(t: ClaimsTable, s: SweepSetting, grids, rng, n_rand: int) ->
                f"({100 * rvP:.1f}% of its mean), γ from {g.min():.2f} to {g.max():.2f} deg ({dg:.2f} deg); for "
                f"μ <= 0.3 alone: Pn {100 * relative_variation(P[small]):.1f}%, γ {np.ptp(g[small]):.2f} deg. Over "
                f"{n_rand} random configurations Pn increases with μ at {100 * fP:.0f}%, γ at {100 * fg:.0f}%. "
-               f"Reason: the fixed-direction friction of Eqs 2.12-2.13 (P_t = μ P_n, P_t' = μ' P_n) turns the "
-               f"tangential velocity; at {100 * rev:.0f}% of the (μ, α) grid it even reverses the sliding "
-               "(v_t' < 0, γ > 90°), which Coulomb friction (sticking) would not do")
+               + (f"Reason: the fixed-direction friction of Eqs 2.12-2.13 (P_t = μ P_n, P_t' = μ' P_n) turns the "
+                  f"tangential velocity; at {100 * rev:.0f}% of the (μ, α) grid it even reverses the sliding "
+                  "(v_t' < 0, γ > 90°), which Coulomb friction (sticking) would not do"
+                  if s.impact_law == "paper" else
+                  f"Stronge's stick-slip law: friction opposes the current slip and stops at sticking; "
+                  f"v_t' < 0 (the tip leaving up the slope) at {100 * rev:.0f}% of the (μ, α) grid"))
 
 
 def _restitution_chamfer_claims(t: ClaimsTable, s: SweepSetting, grids, rng, n_rand: int) -> None:
@@ -293,9 +296,12 @@ def _energy_claim(t: ClaimsTable, s: SweepSetting, rng, n_rand: int) -> None:
         our_value=100 * g1[1], unit="% (largest relative gain of kinetic energy)",
         reason=f"{N} random configurations (θ2, θ4, φ, α, e): with μ = 0 the energy rises at {100 * g0[0]:.1f}% "
                f"(largest relative change {g0[1]:+.1e}); with μ = μ' = {nom['mu']:g} it rises at "
-               f"{100 * g1[0]:.1f}% (largest gain {100 * g1[1]:+.1f}%). The fixed-direction friction of Eqs "
-               f"2.12-2.13 can do positive work: along t' there is no sliding to oppose, and along t it "
-               f"reverses the sliding at {100 * g1[2]:.0f}% of the points")
+               f"{100 * g1[0]:.1f}% (largest relative change {100 * g1[1]:+.3g}%). "
+               + ("The fixed-direction friction of Eqs "
+                  f"2.12-2.13 can do positive work: along t' there is no sliding to oppose, and along t it "
+                  f"reverses the sliding at {100 * g1[2]:.0f}% of the points" if s.impact_law == "paper" else
+                  "Stronge's law: friction opposes the current slip and the normal impulse returns only "
+                  "e² of its compression work, so no configuration can gain energy"))
 
 
 def impact_claims(setting: SweepSetting, grids: Mapping[str, pd.DataFrame], *, seed: int,

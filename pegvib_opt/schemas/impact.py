@@ -125,6 +125,7 @@ class Comparison(Section):
     n_radius: StrictInt = integer(41, ge=5, le=2001)
     n_phi: StrictInt = integer(36, ge=4, le=3600)
     theta2_min_deg: StrictFloat = num(15.0, gt=0, lt=90, unit="deg")
+    n_check: StrictInt = integer(360, ge=8, le=36_000)
 
 
 class ImpactConfig(Section):

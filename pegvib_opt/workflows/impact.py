@@ -9,6 +9,13 @@ listed in PAPER-GUIDE.md, and ``provenance.json``. With ``[model] allow_energy_g
 true`` (the default of this study: the paper's friction law as printed) the sweep tables
 mark the points where the impact adds kinetic energy (column ``energy_gain``); with
 ``false`` the first such point stops the study with a ModelError.
+
+Two impact laws (issue 26): ``[model] impact_law`` (``"paper"`` by default, the
+reproduction rows) gives the figures and claims at the top of the output folder; with
+``compare_laws = true`` (default) the other law's figures, sweep tables and claims go to
+``<out>/<law>/`` and ``law_comparison.csv`` / ``.md`` says which claims flip, how the
+nominal impact changes and where the min–max hole placement moves
+(:mod:`pegvib_opt.impact.law_comparison`; the comparison runs Stronge's law with μ' = μ).
 """
 
 from __future__ import annotations
@@ -25,6 +32,10 @@ from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
 from ..impact.claims_check import impact_claims
+from ..impact.configuration import ImpactConditions
+from ..impact.law_comparison import law_comparison_table, placement_radius_optimum
+from ..impact.phi_worst import verified_worst
+from ..impact.placement import PlacementProblem
 from ..impact.plots import plot_map
 from ..impact.scara import ScaraParameters, scara_impact_model
 from ..impact.sweeps import (
@@ -36,6 +47,7 @@ from ..impact.sweeps import (
 )
 from ..provenance import Provenance, write_provenance
 from ..schemas import load_study_config, study_defaults
+from ..units import DEG
 
 __all__ = ["run", "main", "DEFAULT_CONFIG", "nominal_point", "setting", "FIGURES"]
 
@@ -69,10 +81,18 @@ def _merge(cfg: Mapping[str, Any]) -> dict[str, Any]:
     return load_study_config("impact", cfg)
 
 
-def setting(cfg: Mapping[str, Any]) -> SweepSetting:
-    """The :class:`SweepSetting` of a merged study configuration."""
-    return SweepSetting(nominal=dict(cfg["nominal"]), robot=ScaraParameters().replace(**cfg["robot"]),
-                        ranges=dict(cfg["ranges"]), allow_energy_gain=cfg["model"]["allow_energy_gain"])
+def setting(cfg: Mapping[str, Any], impact_law: str | None = None) -> SweepSetting:
+    """The :class:`SweepSetting` of a merged study configuration (``impact_law`` defaults
+    to ``[model] impact_law``; Stronge's law as the *other* law of a comparison runs with
+    μ' = μ, its friction being isotropic)."""
+    main = cfg["model"]["impact_law"]
+    law = main if impact_law is None else impact_law
+    nominal = dict(cfg["nominal"])
+    if law == "stronge" and law != main:
+        nominal["mu_prime"] = None
+    return SweepSetting(nominal=nominal, robot=ScaraParameters().replace(**cfg["robot"]),
+                        ranges=dict(cfg["ranges"]), allow_energy_gain=cfg["model"]["allow_energy_gain"],
+                        impact_law=law)
 
 
 def nominal_point(cfg: Mapping[str, Any]) -> dict[str, Any]:
@@ -123,18 +143,13 @@ def _figures(df: pd.DataFrame, stem: str, xv: str, yv: str, out: Path,
 
 
 # ---------------------------------------------------------------------------- run
-def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
-    """Run the whole study; returns ``{"claims": DataFrame, "grids": {...}, "wall_time_s": s}``."""
+def _one_law(cfg, law: str, out: Path, progress: bool):
+    """Sweeps, figures and claims of one impact law into ``out``."""
     from tqdm.auto import tqdm
 
-    t0 = time.perf_counter()
-    cfg = _merge(config)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    backend = "c" if scara_impact_model().compile() else "sx"  # generated C when a compiler works
-    st = setting(cfg)
+    st = setting(cfg, law)
     grids: dict[str, pd.DataFrame] = {}
-    for stem, (xv, yv) in tqdm(FIGURES.items(), desc="impact sweeps", disable=not progress):
+    for stem, (xv, yv) in tqdm(FIGURES.items(), desc=f"impact sweeps ({law})", disable=not progress):
         grids[stem] = df = sweep_grid(st, xv, yv, cfg["grid"]["n"])
         write_csv(df, out, stem)
         _figures(df, stem, xv, yv, out, cfg["nominal"])
@@ -143,10 +158,66 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
                            n_random=_v.positive_int("claims.n_random", c["n_random"]),
                            offset_m=float(c["offset_m"]), theta1_dot_rad_s=float(c["theta1_dot_rad_s"])).frame()
     write_csv(claims, out, "claims", markdown=True)
+    return grids, claims, st
+
+
+def _nominal_impact(st: SweepSetting) -> dict[str, Any]:
+    kw = nominal_kwargs(st.nominal)
+    q, qd = kw.pop("q"), kw.pop("qd")
+    if st.impact_law == "stronge":
+        kw["mu_prime"] = None
+    r = scara_impact_model().evaluate(q, qd, params=st.robot.vector(), allow_energy_gain=True,
+                                      impact_law=st.impact_law, **kw)
+    return {"Pn_Ns": r.Pn_Ns, "Pt_Ns": r.Pt_Ns, "Ptp_Ns": r.Ptp_Ns, "gamma_deg": r.gamma_deg,
+            "energy_ratio": r.kinetic_energy_post_J / r.kinetic_energy_pre_J, "regime": r.regime}
+
+
+def compare_laws(cfg, settings: Mapping[str, SweepSetting], claims: Mapping[str, pd.DataFrame]):
+    """The ``law_comparison`` table (:func:`~pegvib_opt.impact.law_comparison.law_comparison_table`)."""
+    n, cmp_ = cfg["nominal"], cfg["comparison"]
+    placement: dict[str, dict] = {}
+    for obj in ("Pn", "gamma"):
+        placement[obj] = {}
+        for law in ("paper", "stronge"):
+            cond = ImpactConditions(e=n["e"], mu=n["mu"], mu_prime=None if law == "stronge" else n["mu_prime"],
+                                    alpha_rad=n["alpha_deg"] * DEG, insertion_speed_m_s=n["insertion_speed_m_s"],
+                                    params=settings[law].robot, allow_energy_gain=True, impact_law=law)
+            placement[obj][law] = placement_radius_optimum(
+                cond, objective=obj, n_radius=cmp_["n_radius"], n_phi=cmp_["n_phi"],
+                theta2_min_deg=cmp_["theta2_min_deg"], n_check=cmp_["n_check"])
+        # the paper's optimum judged by Stronge's law
+        p = placement[obj]["paper"]
+        cond = ImpactConditions(e=n["e"], mu=n["mu"], alpha_rad=n["alpha_deg"] * DEG,
+                                insertion_speed_m_s=n["insertion_speed_m_s"], params=settings["stronge"].robot,
+                                impact_law="stronge")
+        prob = PlacementProblem(cond=cond, theta2_min_deg=cmp_["theta2_min_deg"], n_phi=cmp_["n_phi"], objective=obj)
+        placement[obj]["paper_at_stronge"] = verified_worst(prob, p.theta2_rad, 0.0, n_check=cmp_["n_check"]).objective
+    nominal = {law: _nominal_impact(settings[law]) for law in ("paper", "stronge")}
+    return law_comparison_table(dict(claims), nominal, placement), placement
+
+
+def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
+    """Run the whole study; returns ``{"claims": DataFrame, "grids": {...}, "wall_time_s": s}``
+    (plus ``"laws"``: law → its claims, and ``"law_comparison"`` when both laws ran)."""
+    t0 = time.perf_counter()
+    cfg = _merge(config)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    backend = "c" if scara_impact_model().compile() else "sx"  # generated C when a compiler works
+    main_law = cfg["model"]["impact_law"]
+    grids, claims, st = _one_law(cfg, main_law, out, progress)
+    laws, settings = {main_law: claims}, {main_law: st}
+    comparison = None
+    if cfg["model"]["compare_laws"]:
+        other = "stronge" if main_law == "paper" else "paper"
+        _, laws[other], settings[other] = _one_law(cfg, other, out / other, progress)
+        comparison, _ = compare_laws(cfg, settings, laws)
+        write_csv(comparison, out, "law_comparison", markdown=True)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("study-impact", cfg | {"backend": backend},
                                            seeds={"claims": int(cfg["claims"]["seed"])}, wall_time_s=wall))
-    return {"claims": claims, "grids": grids, "wall_time_s": wall, "backend": backend}
+    return {"claims": claims, "grids": grids, "wall_time_s": wall, "backend": backend, "laws": laws,
+            "law_comparison": comparison}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -240,7 +240,7 @@ def test_energy_never_rises_on_random_robots():
 
 @pytest.mark.slow
 def test_energy_never_rises_on_ten_thousand_random_robots_and_states():
-    n_valid, worst, regimes = _energy_on_random_robots(40, 550, seed=8)
+    n_valid, worst, regimes = _energy_on_random_robots(50, 600, seed=8)
     assert n_valid >= 10_000
     assert worst <= 1e-9
     assert {"slide", "slide-stick", "slide-reslide"} <= regimes
