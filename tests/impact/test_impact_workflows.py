@@ -17,7 +17,8 @@ from ..output_checks import assert_outputs_publishable
 
 @pytest.mark.slow
 def test_impact_study_small_run(tmp_path):
-    res = wi.run({"grid": {"n": 5}, "claims": {"n_random": 20}}, tmp_path, progress=False)
+    res = wi.run({"grid": {"n": 5}, "claims": {"n_random": 20}, "model": {"compare_laws": False}}, tmp_path,
+                 progress=False)
     for stem in wi.FIGURES:
         assert (tmp_path / f"{stem}.csv").is_file()
     for num in range(9, 27):
@@ -87,3 +88,25 @@ def test_cli_impact_energy_gain_needs_the_opt_in(capsys):
     assert out["energy_gain"] is True and out["kinetic_energy_post_J"] > out["kinetic_energy_pre_J"]
     assert cli_main(["impact", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["energy_gain"] is False
+
+
+@pytest.mark.slow
+def test_impact_study_writes_both_laws_and_the_comparison(tmp_path):
+    res = wi.run({"grid": {"n": 5}, "claims": {"n_random": 20},
+                  "comparison": {"n_radius": 9, "n_phi": 8, "n_check": 16}}, tmp_path, progress=False)
+    for sub in (tmp_path, tmp_path / "stronge"):
+        for stem in wi.FIGURES:
+            assert (sub / f"{stem}.csv").is_file()
+        assert (sub / "fig2_09_Pn.png").is_file() and (sub / "claims.csv").is_file()
+    # Stronge's law never adds energy: no marked point anywhere in its sweeps
+    for stem in wi.FIGURES:
+        assert not pd.read_csv(tmp_path / "stronge" / f"{stem}.csv").energy_gain.any()
+    cmp_ = pd.read_csv(tmp_path / "law_comparison.csv")
+    assert set(cmp_.kind) == {"claim", "nominal", "placement"}
+    claims = cmp_[cmp_.kind == "claim"]
+    assert len(claims) == 15
+    energy = claims[claims["item"].str.startswith("(model check")].iloc[0]
+    assert energy.stronge == "holds" and energy.paper != "holds"
+    assert (tmp_path / "law_comparison.md").is_file()
+    assert res["law_comparison"] is not None
+    assert_outputs_publishable(tmp_path)

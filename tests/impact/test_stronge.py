@@ -19,6 +19,8 @@ import pytest
 from pegvib_opt.cli import main as cli_main
 from pegvib_opt.errors import ParameterError
 from pegvib_opt.impact.configuration import ImpactConditions, optimise_configuration
+from pegvib_opt.impact.law_comparison import claims_comparison, placement_radius_optimum
+from pegvib_opt.impact.placement import PlacementProblem, worst_over_phi
 from pegvib_opt.impact.model import ImpactModel, impact_frame
 from pegvib_opt.impact.scara import ScaraState, scara_impact_model
 from pegvib_opt.impact.stronge import REGIMES, stronge_impulse, stronge_reference
@@ -309,3 +311,30 @@ def test_cli_impact_law_stronge_json(capsys):
     p = json.loads(capsys.readouterr().out)
     assert p["impact_law"] == "paper" and "regime" not in p
     assert d["Pn_Ns"] != p["Pn_Ns"]
+
+
+def test_placement_radius_optimum_is_no_worse_than_a_denser_scan():
+    """The 1-D min-max placement (contact on the joint-4 axis) under each law: the
+    refined optimum is no worse than any point of a denser radius scan (same φ samples),
+    and its verified worst case over the continuous φ is at least the sampled one."""
+    for law in ("paper", "stronge"):
+        cond = ImpactConditions(impact_law=law, allow_energy_gain=True, mu_prime=None)
+        o = placement_radius_optimum(cond, n_radius=9, n_phi=8, n_check=16)
+        prob = PlacementProblem(cond=cond, n_phi=8)
+        a1, a2 = cond.params.a1_m, cond.params.a2_m
+        r = np.linspace(o.radius_m - 0.05, o.radius_m + 0.05, 21)
+        t2 = o.branch * np.arccos(np.clip((r * r - a1 * a1 - a2 * a2) / (2 * a1 * a2), -1, 1))
+        dense = worst_over_phi(prob, t2, np.zeros_like(t2))[0]
+        at = worst_over_phi(prob, np.array([o.theta2_rad]), np.zeros(1))[0][0]
+        assert at <= np.nanmin(dense) * (1 + 1e-6)
+        assert o.worst_objective >= at * (1 - 1e-12)
+
+
+def test_claims_comparison_marks_flips():
+    import pandas as pd
+
+    a = pd.DataFrame({"claim": ["x", "y"], "verdict": ["holds", "partly"], "ours": ["1", "2"], "our_value": [1, 2]})
+    b = pd.DataFrame({"claim": ["x", "y"], "verdict": ["holds", "contradicted"], "ours": ["1", "3"],
+                      "our_value": [1, 3]})
+    c = claims_comparison({"paper": a, "stronge": b})
+    assert list(c.flips) == [False, True]
