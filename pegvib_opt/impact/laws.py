@@ -24,7 +24,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ParameterError
-from .stronge import REGIMES, THETA_NAMES, stronge_impulse
+from .stronge import REGIMES, stronge_impulse
 
 __all__ = ["IMPACT_LAWS", "check_law", "stronge_functions", "stronge_batch", "stronge_gradient"]
 
@@ -173,5 +173,3 @@ def stronge_gradient(model, output: str, args) -> dict[str, np.ndarray]:
     out["regime"] = REGIMES[int(k["regime"][0])]
     return out
 
-
-assert len(THETA_NAMES) == 11

@@ -134,11 +134,14 @@ class _Kernel:
 
     def __init__(self, W, u0, mu, e):
         self.W, self.u0, self.mu, self.e = W, u0, mu, e
-        N = W.shape[0]
-        self.N = N
+        self._idx = slice(None)
         self.vscale = np.sqrt((u0.real ** 2).sum(1))
         self.pscale = u0[:, 0].real / W[:, 0, 0].real
         self.wscale = self.vscale * self.pscale
+
+    def _set(self, idx):
+        """Work on the points ``idx`` (the active subset of a sliding phase)."""
+        self._idx = idx
 
     def u(self, x, y):
         p = np.concatenate([x[:, None], y[:, :2]], axis=1)
@@ -164,7 +167,7 @@ class _Kernel:
 def _slide(K: _Kernel, idx):
     """Integrate the sliding phase for the points ``idx`` (all slide at x = 0). Returns
     x, y = (p_t, p_tp, w), compressing flag, W_c, done (impact ended while sliding)."""
-    K._idx = idx
+    K._set(idx)
     dt = K.W.dtype
     n = idx.size
     x = np.zeros(n, dtype=dt)
@@ -183,7 +186,7 @@ def _slide(K: _Kernel, idx):
         if not act.any():
             break
         a = np.nonzero(act)[0]
-        K._idx = idx[a]
+        K._set(idx[a])
         xa, ya, ha = x[a], y[a], h[a]
         u = K.u(xa, ya)
         r = np.sqrt(u[:, 1] ** 2 + u[:, 2] ** 2)
@@ -263,13 +266,6 @@ def _locate(K: _Kernel, gidx, x0, y0, h, comp, Wc, e):
     for _ in range(3):
         hs = newton(hs)[1]
     return hs
-
-
-def _set(self, idx):
-    self._idx = idx
-
-
-_Kernel._set = _set
 
 
 def _linear_finish(K: _Kernel, x, y, comp, Wc, dT):

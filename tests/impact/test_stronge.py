@@ -20,8 +20,8 @@ from pegvib_opt.cli import main as cli_main
 from pegvib_opt.errors import ParameterError
 from pegvib_opt.impact.configuration import ImpactConditions, optimise_configuration
 from pegvib_opt.impact.law_comparison import claims_comparison, placement_radius_optimum
-from pegvib_opt.impact.placement import PlacementProblem, worst_over_phi
 from pegvib_opt.impact.model import ImpactModel, impact_frame
+from pegvib_opt.impact.placement import PlacementProblem, worst_over_phi
 from pegvib_opt.impact.scara import ScaraState, scara_impact_model
 from pegvib_opt.impact.stronge import REGIMES, stronge_impulse, stronge_reference
 
@@ -271,7 +271,7 @@ def test_in_regime_gradient_matches_central_differences():
         g = m.gradient(out, S.q, S.qd, **base)
         reg = g["regime"]
 
-        def f(q=S.q, qd=S.qd, **k):
+        def f(q=S.q, qd=S.qd, reg=reg, attr=attr, **k):
             r = m.evaluate(q, qd, **{**base, **k})
             assert r.regime == reg  # the differences stay inside the regime
             return getattr(r, attr)
