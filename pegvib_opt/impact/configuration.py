@@ -82,8 +82,9 @@ class ImpactConditions:
     points with a gain dropped); True takes the paper's friction law as printed and
     marks such points ``energy_gain``. ``impact_law``: ``"paper"`` (Eqs 2.11-2.14) or
     ``"stronge"`` (Stronge's energetic stick-slip law, :mod:`.stronge`; never adds energy,
-    ``mu_prime`` must be None or equal ``mu``; the IPOPT optimisers need the paper's
-    smooth law, grids and worst cases work under both)."""
+    ``mu_prime`` must be None or equal ``mu``; :func:`optimise_configuration` runs IPOPT on
+    it through a Callback with the in-regime Jacobian, the min-max placement NLP needs
+    the paper's law; grids and worst cases work under both)."""
 
     e: float = 0.3
     mu: float = 0.2
@@ -173,16 +174,27 @@ class ConfigurationOptimum:
 
 
 def require_smooth_law(cond: ImpactConditions, what: str) -> None:
-    """IPOPT needs the paper's smooth CasADi graph; Stronge's law is piecewise and
-    numerical (evaluate it on grids, :func:`configuration_grid`, :func:`~.placement.placement_grid`)."""
+    """The min-max placement NLP needs the paper's smooth CasADi graph (its φ samples
+    are one mapped SX function); under Stronge's law use the grids
+    (:func:`~.placement.placement_grid`) or :func:`~.law_comparison.placement_radius_optimum`.
+    :func:`optimise_configuration` works under both (a Callback under Stronge's)."""
     if cond.impact_law != "paper":
         raise ParameterError(f"{what} (IPOPT) needs impact_law='paper' (got {cond.impact_law!r}); "
-                             "under Stronge's law use the grid functions (configuration_grid, "
-                             "placement_grid, worst_over_phi)")
+                             "under Stronge's law use placement_grid / worst_over_phi or "
+                             "law_comparison.placement_radius_optimum")
+
+
+_CALLBACKS: dict = {}
 
 
 def _sym_outputs(q, alpha, phi, cond: ImpactConditions):
-    require_smooth_law(cond, "the configuration/placement optimisation")
+    if cond.impact_law == "stronge":  # numerical law: a Callback with its in-regime Jacobian (MX graph)
+        from .stronge_nlp import StrongeImpactCallback
+
+        if cond not in _CALLBACKS:
+            _CALLBACKS[cond] = StrongeImpactCallback(f"stronge_impact_{len(_CALLBACKS)}", cond)
+        Pn, gam, den, gain = _CALLBACKS[cond](q, alpha, phi)
+        return Pn, gam, den, gain
     m = scara_impact_model()
     res = m.function(q, cond.qd, alpha, phi, cond.dx_m, cond.dy_m, cond.e, cond.mu, cond.mup,
                      cond.params.vector())
@@ -232,7 +244,13 @@ def optimise_configuration(cond: ImpactConditions = ImpactConditions(),
     _v.positive("gamma_ref_rad", gamma_ref_rad)
     if gamma_max_rad is not None:
         _v.in_range("gamma_max_rad", gamma_max_rad, 0.0, math.pi, lo_open=True)
-    x = ca.SX.sym("x", 3)  # |θ2|, θ4, α
+    stronge = cond.impact_law == "stronge"
+    x = (ca.MX if stronge else ca.SX).sym("x", 3)  # |θ2|, θ4, α
+    opts = _IPOPT
+    if stronge:
+        from .stronge_nlp import IPOPT_OPTIONS
+
+        opts = {**_IPOPT, **IPOPT_OPTIONS}
     rng = np.random.default_rng(seed)
     best, t0 = None, time.perf_counter()
     lbx = [bounds.theta2_deg[0] * DEG, bounds.theta4_deg[0] * DEG, bounds.alpha_deg[0] * DEG]
@@ -252,7 +270,7 @@ def optimise_configuration(cond: ImpactConditions = ImpactConditions(),
             g.append(gam)
             lbg.append(-ca.inf)
             ubg.append(gamma_max_rad)
-        solver = ca.nlpsol("cfg", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g)}, _IPOPT)
+        solver = ca.nlpsol("cfg", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g)}, opts)
         for s in starts:
             r = solver(x0=s, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
             ok = solver.stats()["success"]

@@ -18,10 +18,14 @@ import pytest
 
 from pegvib_opt.cli import main as cli_main
 from pegvib_opt.errors import ParameterError
-from pegvib_opt.impact.configuration import ImpactConditions, optimise_configuration
+from pegvib_opt.impact.configuration import (
+    ImpactConditions,
+    configuration_grid,
+    optimise_configuration,
+)
 from pegvib_opt.impact.law_comparison import claims_comparison, placement_radius_optimum
 from pegvib_opt.impact.model import ImpactModel, impact_frame
-from pegvib_opt.impact.placement import PlacementProblem, worst_over_phi
+from pegvib_opt.impact.placement import PlacementProblem, optimise_placement, worst_over_phi
 from pegvib_opt.impact.scara import ScaraState, scara_impact_model
 from pegvib_opt.impact.stronge import REGIMES, stronge_impulse, stronge_reference
 
@@ -299,7 +303,19 @@ def test_switch_errors_and_refusals():
     with pytest.raises(ParameterError, match="mu_prime must equal mu"):
         ImpactConditions(mu=0.2, mu_prime=0.1, impact_law="stronge")
     with pytest.raises(ParameterError, match="needs impact_law='paper'"):
-        optimise_configuration(ImpactConditions(impact_law="stronge"), n_starts=1)
+        optimise_placement(PlacementProblem(cond=ImpactConditions(impact_law="stronge")), n_starts=1)
+
+
+@pytest.mark.slow
+def test_configuration_optimum_under_stronge_no_worse_than_its_grid():
+    """IPOPT through the Callback (in-regime Jacobian, limited-memory Hessian) finds a
+    configuration no worse than the best point of a grid under the same law, and the
+    optimum is a valid impact without an energy gain."""
+    cond = ImpactConditions(impact_law="stronge")
+    o = optimise_configuration(cond, n_starts=1)
+    g = configuration_grid(cond, n=9)
+    assert o.Pn_Ns <= g.Pn_Ns.min() * (1 + 1e-9)
+    assert not o.energy_gain
 
 
 def test_cli_impact_law_stronge_json(capsys):
