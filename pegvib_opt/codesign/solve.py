@@ -147,15 +147,28 @@ def optimal_placement(problem: CoDesignProblem, alpha_rad: float,
                       settings: SolverSettings = SolverSettings()) -> Placement:
     """Min–max hole placement for chamfer angle α by IPOPT
     (:func:`~pegvib_opt.impact.placement.optimise_placement`) within the problem's table
-    rectangle and θ2 margin. Raises :class:`ModelError` when IPOPT converges from no start."""
+    rectangle and θ2 margin. Raises :class:`ModelError` when IPOPT converges from no start.
+
+    Under ``impact_law = "stronge"`` the placement NLP (smooth CasADi graph) is solved
+    with the paper's law at μ' = μ and the worst case of that placement re-verified
+    under Stronge's law (its ``worst_objective``): on the joint-4 axis the two laws' min-max
+    placements differ by 0.4 mm and Stronge's worst Pn at the paper's optimum is within
+    1e-7 N s of its own optimum (``law_comparison.csv`` of ``study-impact``)."""
     cond = replace(problem.cond, alpha_rad=alpha_rad)
-    prob = PlacementProblem(cond=cond, x_range_m=problem.x_range_m, y_range_m=problem.y_range_m,
-                            theta2_min_deg=problem.theta2_min_deg, n_phi=settings.placement_n_phi,
-                            objective=settings.placement_objective, Pn_ref_Ns=0.6,
-                            gamma_ref_rad=45 * DEG)
-    opt = optimise_placement(prob, n_starts=settings.placement_n_starts, seed=settings.seed)
+    law = cond.impact_law
+    kw = dict(x_range_m=problem.x_range_m, y_range_m=problem.y_range_m,
+              theta2_min_deg=problem.theta2_min_deg, n_phi=settings.placement_n_phi,
+              objective=settings.placement_objective, Pn_ref_Ns=0.6, gamma_ref_rad=45 * DEG)
+    smooth = cond if law == "paper" else replace(cond, impact_law="paper", mu_prime=None)
+    opt = optimise_placement(PlacementProblem(cond=smooth, **kw), n_starts=settings.placement_n_starts,
+                             seed=settings.seed)
+    worst = opt.worst_objective
+    if law != "paper":
+        from ..impact.phi_worst import verified_worst
+
+        worst = verified_worst(PlacementProblem(cond=cond, **kw), opt.theta2_rad, opt.theta4_rad).objective
     return Placement(float(alpha_rad), opt.x_m, opt.y_m, opt.branch, opt.theta4_rad,
-                     opt.worst_objective, opt.solve_time_s)
+                     worst, opt.solve_time_s)
 
 
 def _placement_or_none(problem, alpha_deg, settings):

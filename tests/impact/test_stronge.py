@@ -354,3 +354,20 @@ def test_claims_comparison_marks_flips():
                       "our_value": [1, 3]})
     c = claims_comparison({"paper": a, "stronge": b})
     assert list(c.flips) == [False, True]
+
+
+def test_codesign_worst_case_runs_under_either_law():
+    from pegvib_opt.codesign.problem import worst_case_impact
+    from pegvib_opt.workflows.codesign import problem_from_config
+
+    q = np.array([0.0, 1.4, 0.2, 0.3])
+    res = {}
+    for law in ("paper", "stronge"):
+        prob = problem_from_config({"impact": {"impact_law": law, "n_phi": 12}})
+        assert prob.cond.impact_law == law
+        res[law] = w = worst_case_impact(prob, 45 * DEG, q)
+        assert w.impact_law == law and w.n_invalid == 0 and np.isfinite(w.worst_Pn_Ns)
+    assert res["stronge"].n_energy_gain == 0
+    assert res["stronge"].worst_Pn_Ns != res["paper"].worst_Pn_Ns
+    with pytest.raises(ParameterError, match="mu_prime must equal mu"):
+        problem_from_config({"impact": {"impact_law": "stronge", "mu": 0.2, "mu_prime": 0.3}})
