@@ -6,11 +6,11 @@ evaluation, units in column names), figures (PNG + PDF), the reproduction table
 under ``results/frequency_ratio/``. Grid chunks are cached (keyed by problem and code) and the
 Optuna studies live in a storage, so an interrupted run loses nothing: run it again
 and it carries on. With ``[run] n_jobs`` >= 2 the Optuna studies start at once in a
-background process (:mod:`pegvib_opt.search.optuna_background`) while the maps and
+background process (:mod:`pegvib_opt.runs.optuna_background`) while the maps and
 figures are computed on the other n_jobs - 1; the Optuna section then reads them. Every
 setting has a default (the study's schema,
 :mod:`pegvib_opt.schemas.frequency_ratio`), and the config is read in one place
-(:func:`._frequency_ratio_config.settings`, at the top of :func:`run`).
+(:func:`pegvib_opt.schemas.frequency_ratio.settings`, at the top of :func:`run`).
 """
 
 from __future__ import annotations
@@ -28,12 +28,14 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import draw_figure, legend_outside, new_figure
 from .._tables import blank_non_finite, write_csv
-from ..provenance import Provenance, write_provenance
+from ..runs.optuna_background import Background
+from ..runs.provenance import Provenance, write_provenance
+from ..schemas._base import grid_axis as axis
+from ..schemas.frequency_ratio import OptunaPlan, Settings, settings
 from ..search import analysis as an
 from ..search.coverage import engagement_times
 from ..search.frequency_search import grid_sweep_times
-from ..search.optuna_background import Background, start_k_theta_studies
-from ..search.optuna_search import optimise_k_theta_many, trial_values
+from ..search.optuna_search import optimise_k_theta_many, start_k_theta_studies, trial_values
 from ..search.plots import (
     plot_engagement_cdf,
     plot_kt_map,
@@ -43,7 +45,6 @@ from ..search.plots import (
 )
 from ..search.reproduction import KThetaMap, reproduction_table
 from ..search.sweep import paper_sweep_time
-from ._frequency_ratio_config import OptunaPlan, Settings, axis, settings
 
 __all__ = ["run", "main", "axis"]
 
