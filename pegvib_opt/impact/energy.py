@@ -59,14 +59,15 @@ class EnergyGainSurvey:
                 **{f"argmax_{k}": v for k, v in zip(names, vals, strict=True)}}
 
 
-def _relative_gain(X: np.ndarray, mu: float, speed: float, params: dict) -> tuple[np.ndarray, np.ndarray]:
+def _relative_gain(X: np.ndarray, mu: float, speed: float, params: dict,
+                   impact_law: str = "paper") -> tuple[np.ndarray, np.ndarray]:
     """(K' − K)/K and validity at rows X = (θ2, θ4, φ, α, e, θ̇1, θ̇2, θ̇4)."""
     N = X.shape[0]
     q = np.column_stack([np.zeros(N), X[:, 0], np.full(N, D3_NOMINAL_M), X[:, 1]])
     qd = np.column_stack([X[:, 5], X[:, 6], np.full(N, speed), X[:, 7]])
     o = scara_impact_model().evaluate_batch(q, qd, alpha_rad=X[:, 3], phi_rad=X[:, 2], e=X[:, 4], mu=mu,
                                             mu_prime=mu, params=params, on_invalid="mask",
-                                            allow_energy_gain=True)
+                                            allow_energy_gain=True, impact_law=impact_law)
     ok = o["status"] == 0
     return np.where(ok, (o["K_post"] - o["K_pre"]) / o["K_pre"], -np.inf), ok
 
@@ -81,14 +82,16 @@ def _box(alpha_deg, theta2_deg, joints_moving):
 def energy_gain_survey(*, mu: float = 0.2, alpha_deg: tuple[float, float] = (5.0, 85.0),
                        theta2_deg: tuple[float, float] = (10.0, 170.0), joints_moving: bool = False, n_samples: int = 20000, seed: int = 0,
                        insertion_speed_m_s: float = 0.05, n_refine: int = 5,
-                       params: ScaraParameters | None = None) -> EnergyGainSurvey:
+                       params: ScaraParameters | None = None, impact_law: str = "paper") -> EnergyGainSurvey:
     """Survey the energy gain of the paper's friction law on ``n_samples`` random SCARA
     configurations: |θ2| uniform in ``theta2_deg`` (both branches; (90, 90) for the
     nominal arm), θ4, φ uniform, α uniform in
     ``alpha_deg``, e ∈ [0, 1], the peg moving down at ``insertion_speed_m_s``; with
     ``joints_moving`` also θ̇1, θ̇2 ∈ [−0.5, 0.5] rad/s and θ̇4 ∈ [−2, 2] rad/s. Contact
     on the joint-4 axis, μ = μ' = ``mu``. The largest gain is refined from the best
-    ``n_refine`` samples by Nelder–Mead inside the box (at most 400 evaluations each)."""
+    ``n_refine`` samples by Nelder–Mead inside the box (at most 400 evaluations each).
+    ``impact_law="stronge"`` surveys Stronge's energetic law instead (never a gain: the
+    "largest gain" is then the least loss, ≤ 0)."""
     from scipy.optimize import minimize
 
     mu = _v.nonnegative("mu", mu)
@@ -106,7 +109,7 @@ def energy_gain_survey(*, mu: float = 0.2, alpha_deg: tuple[float, float] = (5.0
     rng = np.random.default_rng(seed)
     X = rng.uniform(lo, hi, size=(n_samples, lo.size))
     X[:, 0] *= rng.choice([-1.0, 1.0], n_samples)
-    rel, ok = _relative_gain(X, mu, speed, pmap)
+    rel, ok = _relative_gain(X, mu, speed, pmap, impact_law)
     share = float(np.mean(rel[ok] > ENERGY_RTOL)) if ok.any() else math.nan
     k0 = int(np.argmax(rel))
     best_x, best = X[k0].copy(), float(rel[k0])
@@ -119,7 +122,7 @@ def energy_gain_survey(*, mu: float = 0.2, alpha_deg: tuple[float, float] = (5.0
             x = X[k].copy()
             x[free] = np.clip(z, lo[free], hi[free])
             x[0] = sign * abs(x[0])
-            r, _ = _relative_gain(x.reshape(1, -1), mu, speed, pmap)
+            r, _ = _relative_gain(x.reshape(1, -1), mu, speed, pmap, impact_law)
             return -float(r[0]) if np.isfinite(r[0]) else 1e3
 
         z0 = X[k].copy()

@@ -114,7 +114,9 @@ def law_comparison_table(claims: dict[str, pd.DataFrame], nominal: dict[str, dic
     """One tidy table (``kind`` = ``claim``, ``nominal`` or ``placement``): per row the
     item, its value under each law, the change and whether a verdict flips. ``nominal``:
     law → ImpactResult-like dict (Pn_Ns, Pt_Ns, Ptp_Ns, gamma_deg, energy ratio);
-    ``placement``: objective → law → :class:`RadiusOptimum`."""
+    ``placement``: objective → law → :class:`RadiusOptimum`. The two elbow branches are
+    mirror images (same worst case over the full φ circle), so the branch is reported,
+    never counted as a flip."""
     rows = []
     for _, r in claims_comparison(claims).iterrows():
         rows.append({"kind": "claim", "item": r.claim, "unit": "", "paper": r.verdict_paper,
@@ -131,7 +133,7 @@ def law_comparison_table(claims: dict[str, pd.DataFrame], nominal: dict[str, dic
         scale, unit = (1.0, "N s") if obj == "Pn" else (1 / DEG, "deg")
         rows.append({"kind": "placement", "item": f"min-max {obj}: optimal hole distance from the base axis",
                      "unit": "m", "paper": p.radius_m, "stronge": s.radius_m, "change": s.radius_m - p.radius_m,
-                     "flips": bool(p.branch != s.branch),
+                     "flips": False,  # the elbow branches are mirror images: equal worst cases, a tie
                      "detail_paper": f"elbow {p.branch:+d}, theta2 {p.theta2_rad / DEG:.2f} deg, scan step "
                                      f"{1000 * p.scan_step_m:.1f} mm",
                      "detail_stronge": f"elbow {s.branch:+d}, theta2 {s.theta2_rad / DEG:.2f} deg"})
