@@ -33,8 +33,8 @@ class Conditions(Section):
                                           "printed, energy gains marked) or false (optimise over "
                                           "energy-conserving impacts only)")
     impact_law: Literal["paper", "stronge"] = Field(
-        "paper", description="one of 'paper' (Eqs 2.11-2.14; the IPOPT optimisers need it) or "
-        "'stronge' (Stronge's energetic stick-slip law; grids and worst cases only)")
+        "paper", description="one of 'paper' (Eqs 2.11-2.14) or 'stronge' (Stronge's energetic "
+        "stick-slip law: the study refuses it before any work, see study-impact's law_comparison)")
 
 
 class Scenario(Section):

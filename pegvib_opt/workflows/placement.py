@@ -177,6 +177,14 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     """Run the optimisation study; returns the optima tables and the wall time."""
     t0 = time.perf_counter()
     cfg = _merge(config)
+    if cfg["conditions"]["impact_law"] != "paper":
+        # before any work: the min-max placement NLP and its workspace maps (millions of
+        # impacts) need the paper's smooth, closed-form law
+        raise ParameterError(
+            "conditions.impact_law = 'stronge' is not available in optimise-placement (its min-max "
+            "placement NLP needs the paper's smooth law and its maps ~10^6 impacts); the placement under "
+            "both laws is in study-impact's law_comparison.csv, and optimise_configuration and the "
+            "co-design run under either law")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     cond = _conditions(cfg["conditions"], cfg["robot"])

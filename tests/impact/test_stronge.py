@@ -371,3 +371,11 @@ def test_codesign_worst_case_runs_under_either_law():
     assert res["stronge"].worst_Pn_Ns != res["paper"].worst_Pn_Ns
     with pytest.raises(ParameterError, match="mu_prime must equal mu"):
         problem_from_config({"impact": {"impact_law": "stronge", "mu": 0.2, "mu_prime": 0.3}})
+
+
+def test_placement_study_refuses_stronge_before_any_work(tmp_path):
+    from pegvib_opt.workflows import placement as wp
+
+    with pytest.raises(ParameterError, match="not available in optimise-placement"):
+        wp.run({"conditions": {"impact_law": "stronge"}}, tmp_path / "out", progress=False)
+    assert not (tmp_path / "out").exists()
