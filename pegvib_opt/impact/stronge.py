@@ -25,7 +25,8 @@ slip direction (``u_T = (u_t, u_t')``):
   3-D the slip direction evolves (``du_T/dx = −(W_Tn + μ W_TT s)``), integrated by an
   embedded Runge-Kutta 5(4) (Dormand-Prince) with per-point steps, vectorised over points;
 * **slip stops** (``|u_T| → 0``, the step is limited so that ``|u_T|`` at most halves per
-  step, then the last 1e-10 of the slip speed is removed by the tangential impulse
+  step, then the last 1e-9 of the slip speed — at most 1e-6 where the slip creeps to
+  zero at the stick/re-slide border — is removed by the tangential impulse
   ``W_TT⁻¹ u_T``, which only dissipates): the contact **sticks** if the impulse ratio
   that keeps ``u_T = 0``, ``d = −W_TT⁻¹ W_Tn``, lies in the friction cone (``|d| ≤ μ``),
   and then stays stuck (``W`` is constant); otherwise it **re-slides** in the one
@@ -90,6 +91,7 @@ _E = _B - np.array([5179 / 57600, 0, 7571 / 16695, 393 / 640, -92097 / 339200, 1
 _TOL = 1e-11         # local error per step, relative to the impulse / work scales
 _TOL_U = 1e-12       # local error of the slip velocity per step, relative to |u0|
 _STOP = 1e-9         # slip stops when |u_T| < _STOP |u0| (>> _TOL_U: the slip speed is resolved)
+_CREEP = 1e-6        # ... or when it creeps below _CREEP |u0| with negligible steps (see _slide)
 _MAX_STEPS = 20000
 
 
@@ -224,13 +226,26 @@ def _slide(K: _Kernel, idx):
             j = np.nonzero(nev)[0]
             x[a[j]] = xa[j] + ht[j]
             y[a[j]] = ynew[j]
-            stopped[a[j]] = (rnew[j].real < _STOP * K.vscale[idx[a[j]]])
+            vs, ps = K.vscale[idx[a[j]]], K.pscale[idx[a[j]]]
+            # stopped: the slip speed is below _STOP |u0|, or below _CREEP |u0| while it
+            # creeps to zero exponentially (the slip direction at the stick/re-slide border,
+            # dr/dx ∝ r: the distance to the stop r/|dr/dx| no longer shrinks, > 1e-4 of the
+            # impulse scale); what is left is removed by the dissipative tangential impulse
+            # W_TT⁻¹ u_T
+            creep = (rnew[j].real < _CREEP * vs) & (2 * lim[j] > 1e-4 * ps)
+            stopped[a[j]] = (rnew[j].real < _STOP * vs) | creep
         fac = np.where(crossed, 0.25, np.clip(0.9 * np.maximum(en, 1e-10) ** -0.2, 0.2, 5.0))
         # the next step grows from the step just taken; never below 1e-14 of the impulse scale
         h[a] = np.maximum(np.where(ok, ht * fac, ht * np.minimum(fac, 0.5)), 1e-14 * K.pscale[idx[a]])
     else:
-        raise ModelError("Stronge impact law: the sliding phase did not finish in "
-                         f"{_MAX_STEPS} steps (contact-space inverse inertia ill-conditioned?)")
+        left = ~(done | stopped)
+        K._set(idx)
+        u = K.u(x, y)
+        r = np.sqrt(u[:, 1] ** 2 + u[:, 2] ** 2).real
+        if np.any(left & (r >= _CREEP * K.vscale[idx])):
+            raise ModelError("Stronge impact law: the sliding phase did not finish in "
+                             f"{_MAX_STEPS} steps (contact-space inverse inertia ill-conditioned?)")
+        stopped |= left
     return x, y, comp, Wc, done
 
 
