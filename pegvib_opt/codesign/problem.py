@@ -493,6 +493,11 @@ class ImpactWorstCase:
     hole_velocity_at_worst_Pn_m_s: tuple[float, float] = (0.0, 0.0)
     worst_Pn_at_rest_Ns: float = math.nan
     worst_gamma_at_rest_rad: float = math.nan
+    impact_law: str = "paper"
+
+
+STRONGE_LAW = "Stronge's energetic law with Coulomb stick-slip (never adds kinetic energy)"
+"""The ``friction_law`` column under ``impact_law = "stronge"``."""
 
 
 _RESPONSE_OUTPUTS = ("Pn", "vn_pre", "vt_pre", "vtp_pre", "vt_post")
@@ -564,6 +569,10 @@ def impact_over_velocities(problem: CoDesignProblem, alpha_rad: float, q,
         raise ParameterError(f"q must have 4 entries (got {len(qa)})")
     r = _impact_response(problem, float(alpha_rad), qa)
     V = np.asarray(velocities_m_s, float).reshape(-1, 2)
+    # ∂v_t/∂v_h = −t: its horizontal part points from the hole's axis to the contact
+    side = np.arctan2(r.slope["vt_pre"][:, 1], r.slope["vt_pre"][:, 0])
+    if problem.cond.impact_law != "paper":
+        return _impact_direct(problem, float(alpha_rad), qa, V, side)
     X = {k: r.base[k][:, None] + r.slope[k] @ V.T for k in _RESPONSE_OUTPUTS}
     c = problem.cond
     mup = c.mu if c.mup is None else c.mup
@@ -576,9 +585,36 @@ def impact_over_velocities(problem: CoDesignProblem, alpha_rad: float, q,
     if not c.allow_energy_gain:
         valid &= ~gain
     energy_gain = gain & r.static_ok[:, None] & (X["vn_pre"] > 0)
-    # ∂v_t/∂v_h = −t: its horizontal part points from the hole's axis to the contact
-    side = np.arctan2(r.slope["vt_pre"][:, 1], r.slope["vt_pre"][:, 0])
     return {"Pn": X["Pn"], "gamma": gamma, "valid": valid, "energy_gain": energy_gain,
+            "vn_pre": X["vn_pre"], "vt_post": X["vt_post"], "contact_side_rad": side}
+
+
+def _impact_direct(problem: CoDesignProblem, alpha_rad: float, qa: tuple, V: np.ndarray,
+                   side: np.ndarray) -> dict:
+    """:func:`impact_over_velocities` under a law that is not affine in the hole's
+    velocity (Stronge's: the stick-slip regime depends on it): every (φ sample, velocity)
+    pair evaluated by the model itself, φ-major. ``side`` (the contact side of each φ) is
+    geometry, the same under every law."""
+    m = scara_impact_model()
+    c = problem.cond
+    phis = np.append(problem.phis, problem.phi_nominal_rad)
+    n1, H = phis.size, V.shape[0]
+    vh = np.zeros((n1 * H, 3))
+    vh[:, :2] = np.tile(V, (n1, 1))
+    out = m.evaluate_batch(np.asarray(qa, float), c.qd, alpha_rad=alpha_rad,
+                           phi_rad=np.repeat(phis, H), e=c.e, mu=c.mu, mu_prime=c.mup,
+                           dx_m=c.dx_m, dy_m=c.dy_m,
+                           params=dict(zip(m.param_names, c.params.vector(), strict=True)),
+                           on_invalid="mask", allow_energy_gain=True, hole_velocity_m_s=vh,
+                           impact_law=c.impact_law)
+    st = out["status"].reshape(n1, H)
+    X = {k: np.asarray(out[k], float).reshape(n1, H) for k in ("Pn", "gamma", "vn_pre", "vt_post")}
+    gain = np.asarray(out["energy_gain"], bool).reshape(n1, H)
+    with np.errstate(invalid="ignore"):
+        valid = (st == 0) & (X["Pn"] > 0)
+    if not c.allow_energy_gain:
+        valid &= ~gain
+    return {"Pn": X["Pn"], "gamma": X["gamma"], "valid": valid, "energy_gain": gain & (st == 0),
             "vn_pre": X["vn_pre"], "vt_post": X["vt_post"], "contact_side_rad": side}
 
 
@@ -614,7 +650,8 @@ def worst_case_impact(problem: CoDesignProblem, alpha_rad: float, q,
     bad_phi = reached & ~ok.all(axis=1)
     ok = ok & pair[:n]
     gain_phi = o["energy_gain"][:n].any(axis=1)
-    law = {"n_energy_gain": int(gain_phi.sum()), "allow_energy_gain": problem.cond.allow_energy_gain}
+    law = {"n_energy_gain": int(gain_phi.sum()), "allow_energy_gain": problem.cond.allow_energy_gain,
+           "impact_law": problem.cond.impact_law}
     phis = problem.phis
     rok = rest["valid"][:n, 0]
     at_rest = {"worst_Pn_at_rest_Ns": float(rest["Pn"][:n, 0][rok].max()) if rok.any() else math.nan,
@@ -719,7 +756,8 @@ class DesignResult:
             "worst_Pn_at_rest_Ns": im.worst_Pn_at_rest_Ns,
             "worst_gamma_at_rest_deg": im.worst_gamma_at_rest_rad / DEG,
             "omega_n_eq3_10_rad_s": lim.resonance_rad_s * 2.0,
-            "friction_law": FRICTION_LAW[im.allow_energy_gain],
+            "friction_law": (FRICTION_LAW[im.allow_energy_gain] if im.impact_law == "paper"
+                             else STRONGE_LAW),
         }
         row.update({f"g_{k}": v for k, v in self.constraints})
         row["feasible"] = self.feasible

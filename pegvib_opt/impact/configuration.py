@@ -27,6 +27,7 @@ import pandas as pd
 from .. import _validate as _v
 from ..errors import ModelError, ParameterError
 from ..units import DEG
+from .laws import check_isotropic, check_law
 from .model import ENERGY_RTOL
 from .nominal import D3_NOMINAL_M
 from .scara import ScaraParameters, scara_impact_model
@@ -79,7 +80,11 @@ class ImpactConditions:
     ``allow_energy_gain``: False (default) keeps every optimisation and grid to points
     where the impact does not add kinetic energy (an NLP constraint ``K' ≤ K``, grid
     points with a gain dropped); True takes the paper's friction law as printed and
-    marks such points ``energy_gain``."""
+    marks such points ``energy_gain``. ``impact_law``: ``"paper"`` (Eqs 2.11-2.14) or
+    ``"stronge"`` (Stronge's energetic stick-slip law, :mod:`.stronge`; never adds energy,
+    ``mu_prime`` must be None or equal ``mu``; :func:`optimise_configuration` runs IPOPT on
+    it through a Callback with the in-regime Jacobian, the min-max placement NLP needs
+    the paper's law; grids and worst cases work under both)."""
 
     e: float = 0.3
     mu: float = 0.2
@@ -91,8 +96,12 @@ class ImpactConditions:
     alpha_rad: float = 45 * DEG
     params: ScaraParameters = field(default_factory=ScaraParameters)
     allow_energy_gain: bool = False
+    impact_law: str = "paper"
 
     def __post_init__(self):
+        check_law(self.impact_law)
+        if self.impact_law == "stronge":
+            check_isotropic(self.mu, self.mu_prime)
         if not isinstance(self.allow_energy_gain, bool):
             raise ParameterError(f"allow_energy_gain must be true or false (got {self.allow_energy_gain!r})")
         if not isinstance(self.params, ScaraParameters):
@@ -164,7 +173,28 @@ class ConfigurationOptimum:
                 "solve_time_s": self.solve_time_s, "n_starts": self.n_starts, "energy_gain": self.energy_gain}
 
 
+def require_smooth_law(cond: ImpactConditions, what: str) -> None:
+    """The min-max placement NLP needs the paper's smooth CasADi graph (its φ samples
+    are one mapped SX function); under Stronge's law use the grids
+    (:func:`~.placement.placement_grid`) or :func:`~.law_comparison.placement_radius_optimum`.
+    :func:`optimise_configuration` works under both (a Callback under Stronge's)."""
+    if cond.impact_law != "paper":
+        raise ParameterError(f"{what} (IPOPT) needs impact_law='paper' (got {cond.impact_law!r}); "
+                             "under Stronge's law use placement_grid / worst_over_phi or "
+                             "law_comparison.placement_radius_optimum")
+
+
+_CALLBACKS: dict = {}
+
+
 def _sym_outputs(q, alpha, phi, cond: ImpactConditions):
+    if cond.impact_law == "stronge":  # numerical law: a Callback with its in-regime Jacobian (MX graph)
+        from .stronge_nlp import StrongeImpactCallback
+
+        if cond not in _CALLBACKS:
+            _CALLBACKS[cond] = StrongeImpactCallback(f"stronge_impact_{len(_CALLBACKS)}", cond)
+        Pn, gam, den, gain = _CALLBACKS[cond](q, alpha, phi)
+        return Pn, gam, den, gain
     m = scara_impact_model()
     res = m.function(q, cond.qd, alpha, phi, cond.dx_m, cond.dy_m, cond.e, cond.mu, cond.mup,
                      cond.params.vector())
@@ -177,7 +207,7 @@ def _eval(q_rows, alpha, phi, cond: ImpactConditions):
     return m.evaluate_batch(q_rows, cond.qd, alpha_rad=alpha, phi_rad=phi, e=cond.e, mu=cond.mu,
                             mu_prime=cond.mup, dx_m=cond.dx_m, dy_m=cond.dy_m,
                             params=dict(zip(m.param_names, cond.params.vector(), strict=False)), on_invalid="mask",
-                            allow_energy_gain=cond.allow_energy_gain)
+                            allow_energy_gain=cond.allow_energy_gain, impact_law=cond.impact_law)
 
 
 def configuration_grid(cond: ImpactConditions = ImpactConditions(), bounds: ConfigurationBounds = ConfigurationBounds(),
@@ -214,7 +244,13 @@ def optimise_configuration(cond: ImpactConditions = ImpactConditions(),
     _v.positive("gamma_ref_rad", gamma_ref_rad)
     if gamma_max_rad is not None:
         _v.in_range("gamma_max_rad", gamma_max_rad, 0.0, math.pi, lo_open=True)
-    x = ca.SX.sym("x", 3)  # |θ2|, θ4, α
+    stronge = cond.impact_law == "stronge"
+    x = (ca.MX if stronge else ca.SX).sym("x", 3)  # |θ2|, θ4, α
+    opts = _IPOPT
+    if stronge:
+        from .stronge_nlp import IPOPT_OPTIONS
+
+        opts = {**_IPOPT, **IPOPT_OPTIONS}
     rng = np.random.default_rng(seed)
     best, t0 = None, time.perf_counter()
     lbx = [bounds.theta2_deg[0] * DEG, bounds.theta4_deg[0] * DEG, bounds.alpha_deg[0] * DEG]
@@ -234,7 +270,7 @@ def optimise_configuration(cond: ImpactConditions = ImpactConditions(),
             g.append(gam)
             lbg.append(-ca.inf)
             ubg.append(gamma_max_rad)
-        solver = ca.nlpsol("cfg", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g)}, _IPOPT)
+        solver = ca.nlpsol("cfg", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g)}, opts)
         for s in starts:
             r = solver(x0=s, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
             ok = solver.stats()["success"]
