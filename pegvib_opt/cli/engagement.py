@@ -43,9 +43,11 @@ def _cmd_engage(args) -> int:
     path = LissajousPath(amp.a_m, amp.b_m, omega, args.k, math.radians(args.theta_deg))
     bench = SimulatedBench(BenchParams(
         friction_coefficient=args.mu, stop_delay_s=args.delay_s,
-        sample_rate_hz=args.sample_rate_hz, force_noise_n=args.noise_n))
+        sample_rate_hz=args.sample_rate_hz, force_noise_n=args.noise_n,
+        dt_max_s=args.max_step_ms * 1e-3, stop_rule=args.stop_rule))
     sp = StrategyParams(h_t_m=args.h_t_mm * 1e-3, f_zs_n=args.f_zs_n,
-                        safety_factor=args.safety_factor,
+                        safety_factor=args.safety_factor, zero_force_n=args.zero_force_n,
+                        step9_return=args.step9_return,
                         move_up=not args.no_move_up, verify_h2=not args.no_h2_check)
     res = bench.run_trial(ForceStrategy(sp), path, (args.x_mm * 1e-3, args.y_mm * 1e-3),
                           rng=np.random.default_rng(args.seed), t_max_s=args.t_max_s)
@@ -91,6 +93,16 @@ def register(sub) -> None:
                    default=42.0, help="safe value F_z,s (N)")
     p.add_argument("--safety-factor", type=real("safety-factor", 0, 1), default=0.2,
                    help="s of Eq 4.3")
+    p.add_argument("--zero-force-n", type=real("zero-force-n", 1e-6, 1000, unit="N"),
+                   default=5.0, help="'force equal to zero' threshold (N)")
+    p.add_argument("--step9-return", choices=("stop_height", "literal"), default="stop_height",
+                   help="reading of Step 9's 'going back to Step 3': from the stop height "
+                   "(default) or from the height after the h2 move-down (literal)")
+    p.add_argument("--max-step-ms", type=real("max-step-ms", 1e-3, 20, unit="ms"),
+                   default=20.0, help="physics step cap (ms, <= 20)")
+    p.add_argument("--stop-rule", choices=("both", "paper", "force_limit"), default="both",
+                   help="robot protection: the paper's 280 N for 5 s, an instant stop at "
+                   "500 N, or both (default)")
     p.add_argument("--no-move-up", action="store_true", help="ablation: skip Step 4")
     p.add_argument("--no-h2-check", action="store_true", help="ablation: skip Steps 8-9")
     p.add_argument("--t-max-s", type=real("t-max-s", 1e-3, 600, unit="s"),

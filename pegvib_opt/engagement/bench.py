@@ -252,6 +252,7 @@ class SimulatedBench:
         cache = PathCache(path, T / fine)
         noise = Noise(rng, p.force_noise_n, p.moment_noise_nm)
         t, d_rel, inside_at_stop, insert_pending = 0.0, np.zeros(6), None, False
+        e_prev, z_prev = off - np.column_stack(path.position(np.zeros(1)))[0], z0
         inserting, outcome = False, None
         while outcome is None:
             # ---- physics over one sample period (compiled: table, robot z, contact)
@@ -263,9 +264,24 @@ class SimulatedBench:
                 cache.upto(table.m + fine), off, d_rel, t, table.m, table.moving,
                 table.stop_at, robot.z, robot.target, robot.speed, nsub, fine // nsub, dt,
                 table.dt_fine, log.over_s, p.shutdown_force_n, p.shutdown_hold_s)
-            d_rel = drel[-1]
-            t = t + nsub * dt
             summ = summ.tolist()
+            if p.stop_rule == "paper":
+                summ[4] = nsub  # no instant protective stop under the paper's rule
+            elif summ[4] < nsub:
+                # the robot stops where the limit is crossed, inside that step
+                k = int(summ[4])
+                summ[1], zs[k] = self._limit_crossing(
+                    e[k - 1] if k else e_prev, e[k], zs[k - 1] if k else z_prev, zs[k],
+                    drel[k - 1] if k else d_rel, wrench[:k])
+                robot.z = robot.target = zs[k]
+            if p.stop_rule == "force_limit":
+                summ[8] = 0.0
+            if not inserting:
+                top = nsub if summ[4] >= nsub else int(summ[4]) + 1
+                log.peak_search_fz = max(log.peak_search_fz, float(wrench[:top, 2].max()))
+            d_rel = drel[-1]
+            e_prev, z_prev = e[-1], zs[-1]
+            t = t + nsub * dt
             log.track(summ)
             if keep_trace:
                 log.traces.append(np.column_stack([tt, idx * table.dt_fine, e + defl[:, :2],
@@ -298,6 +314,21 @@ class SimulatedBench:
                     log.n_outside += 1
             insert_pending = insert_pending or cmd.insert
         return self._result(log, outcome, off, table, t, keep_trace)
+
+    def _limit_crossing(self, e0, e1, z0, z1, d0, before) -> tuple[float, float]:
+        """The protective stop inside a physics step: the step from (e0, z0) with
+        relative deflection d0 to (e1, z1) re-solved at 64 sub-instants; returns the
+        peak force up to the first sub-instant above the force limit (the force the
+        robot stops at, including ``before``, the wrenches of the period's earlier
+        steps) and the robot height there."""
+        s = np.linspace(0.0, 1.0, 65)[1:]
+        ee = np.asarray(e0)[None, :] + s[:, None] * (np.asarray(e1) - np.asarray(e0))[None, :]
+        zz = z0 + s * (z1 - z0)
+        _, _, _, fm, summ = self._contact(np.ascontiguousarray(ee), zz, np.zeros((64, 2)),
+                                          np.asarray(d0, float))
+        j = min(int(summ[4]), 63)
+        prior = float(np.linalg.norm(before[:, :3], axis=1).max()) if len(before) else 0.0
+        return max(prior, float(fm[:j + 1].max())), float(zz[j])
 
     def _start_insertion(self, log: TrialLog, robot: RobotZ, t: float, eoff) -> bool:
         """Step 10: record the circle rule and move down by chamfer height + overtravel."""
@@ -388,7 +419,7 @@ class SimulatedBench:
             event_log=tuple(log.entries),
             engaged_by_circle_rule=log.circle, shutdown_cause=log.shutdown_cause,
             fz_after_lift_n=log.fz_after_lift, n_depth_limited=log.n_depth,
-            max_contact_residual_m=log.residual,
+            max_contact_residual_m=log.residual, peak_search_fz_n=log.peak_search_fz,
         )
 
     # ------------------------------------------------------------- identification

@@ -45,6 +45,8 @@ __all__ = [
     "compliance_identification",
     "effective_compliance",
     "prediction_bands",
+    "readings",
+    "convergence",
 ]
 
 #: The paper's chapter-4 numbers the study compares with (PAPER-GUIDE.md).
@@ -183,6 +185,8 @@ def summarise(df: pd.DataFrame, label: str) -> dict[str, Any]:
         wrong = df["n_lost_contact_outside"] + df["n_overshoots"]
         out["true_stops_rejected_per_trial"] = float(
             (df["n_false_detections"] - wrong).clip(lower=0).mean())
+    if "peak_search_fz_n" in df:
+        out["peak_search_fz_n_max"] = float(df["peak_search_fz_n"].max())
     out["peak_force_n_mean"] = float(df["peak_force_n"].mean())
     out["peak_force_n_max"] = float(df["peak_force_n"].max())
     out["max_lateral_deflection_mm_mean"] = float(df["max_lateral_deflection_mm"].mean())
@@ -458,3 +462,80 @@ def compliance_identification(bench: SimulatedBench, *, n_records: int, n_few: i
                     "min_eig_symmetric_only": b.min_eigenvalue})
     return {"table": pd.DataFrame(rows), "few": pd.DataFrame(few), "estimate": est,
             "error": scaled_error(est.compliance, truth), "c33_true": float(truth[2, 2])}
+
+
+# ----------------------------------------------------------------- readings, step
+def _headline(df: pd.DataFrame) -> dict[str, Any]:
+    """Success (Wilson 95 %), median and P95 search time of the successes, and the
+    largest true vertical force during the search."""
+    n, ok = len(df), df[df["success"]]
+    lo, hi = wilson_interval(len(ok), n)
+    st = ok["search_time_s"].to_numpy(float)
+    return {"n_trials": n, "success_rate": len(ok) / n, "success_ci95_lo": lo,
+            "success_ci95_hi": hi,
+            "search_time_s_median": float(np.median(st)) if len(st) else math.nan,
+            "search_time_s_p95": float(np.percentile(st, 95)) if len(st) else math.nan,
+            "peak_search_fz_n_max": float(df["peak_search_fz_n"].max()),
+            "peak_force_n_max": float(df["peak_force_n"].max()),
+            "shutdown": float((df["outcome"] == "shutdown").mean()),
+            "false_insert": float((df["outcome"] == "false_insert").mean()),
+            "timeout": float((df["outcome"] == "timeout").mean())}
+
+
+def readings(bench_params: BenchParams, path, strategy: StrategyParams, points_m: np.ndarray,
+             *, step9_returns: Sequence[str], zero_force_n: Sequence[float], n_trials: int,
+             seed: int, half_x_m: float, half_y_m: float, t_max_s: float,
+             predicted_s: float, batch: int = 25, n_jobs: int = 1, progress: bool = False,
+             cache_dir=None, force_limit_paper_n: float = 280.0) -> pd.DataFrame:
+    """Every reading of Fig 4.4 (``step9_return`` × "force equal to zero" threshold)
+    on the same seeds: the 8 start points and ``n_trials`` random starts each. A
+    reading *agrees with the paper* when all 8 points engage below the predicted
+    sweep time and the vertical force stays below 280 N during the search (ch. 5:
+    "engagement always succeeds within the calculated sweep time and ... the vertical
+    force does not exceed the maximum allowed during the search phase")."""
+    bench = SimulatedBench(bench_params)
+    rows = []
+    for ret in step9_returns:
+        for zf in zero_force_n:
+            sp = strategy.replace(step9_return=ret, zero_force_n=_v.positive("zero_force_n", zf))
+            pts, _ = run_points(bench, path, sp, points_m, seed=seed, t_max_s=t_max_s,
+                                predicted_s=predicted_s, label=ret)
+            df = monte_carlo(bench_params, path, sp, half_x_m=half_x_m, half_y_m=half_y_m,
+                             n_trials=n_trials, seed=seed, t_max_s=t_max_s, batch=batch,
+                             n_jobs=n_jobs, progress=progress, cache_dir=cache_dir,
+                             desc=f"reading {ret}, zero {zf:g} N")
+            h = _headline(df)
+            pk = max(h["peak_search_fz_n_max"], float(pts["peak_search_fz_n"].max()))
+            n_ok = int(pts["success"].sum())
+            n_fast = int(pts["below_predicted"].sum())
+            rows.append({"step9_return": ret, "zero_force_n": float(zf),
+                         "default": ret == strategy.step9_return
+                         and float(zf) == strategy.zero_force_n,
+                         "points_engaged": n_ok, "points_below_predicted": n_fast, **h,
+                         "points_peak_search_fz_n": float(pts["peak_search_fz_n"].max()),
+                         "agrees_with_paper": bool(n_fast == len(points_m)
+                                                   and pk <= force_limit_paper_n)})
+    return pd.DataFrame(rows)
+
+
+def convergence(bench_params: BenchParams, path, strategy: StrategyParams, *,
+                step_fractions: Sequence[float], n_trials: int, seed: int, half_x_m: float,
+                half_y_m: float, t_max_s: float, batch: int = 25, n_jobs: int = 1,
+                progress: bool = False, cache_dir=None) -> pd.DataFrame:
+    """The headline Monte Carlo at ``bench_params.dt_max_s`` × each fraction, on the
+    same seeds; ``d_success_pp`` the change of success (percentage points) from the
+    finest step."""
+    rows = []
+    for f in step_fractions:
+        f = _v.in_range("step_fractions", f, 0.0, 1.0, lo_open=True)
+        bp = bench_params.replace(dt_max_s=bench_params.dt_max_s * f)
+        df = monte_carlo(bp, path, strategy, half_x_m=half_x_m, half_y_m=half_y_m,
+                         n_trials=n_trials, seed=seed, t_max_s=t_max_s, batch=batch,
+                         n_jobs=n_jobs, progress=progress, cache_dir=cache_dir,
+                         desc=f"step x{f:g}")
+        rows.append({"step_fraction": f, "max_step_ms": bp.dt_max_s * 1e3,
+                     **_headline(df)})
+    out = pd.DataFrame(rows)
+    finest = out.loc[out["max_step_ms"].idxmin(), "success_rate"]
+    out["d_success_pp"] = 100.0 * (out["success_rate"] - finest)
+    return out

@@ -102,6 +102,7 @@ class TrialLog:
     shutdown_cause: str = ""
 
     peak_f: float = 0.0
+    peak_search_fz: float = 0.0
     max_lat: float = 0.0
     max_tilt: float = 0.0
 

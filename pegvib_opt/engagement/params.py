@@ -20,7 +20,10 @@ from .mount import (
 from .protocol import TrialEvent
 from .surface import Surface
 
-__all__ = ["BenchParams", "TrialResult", "ContactForceRecord"]
+__all__ = ["BenchParams", "TrialResult", "ContactForceRecord", "STOP_RULES"]
+
+#: Robot protections a trial can end on (see :class:`BenchParams`).
+STOP_RULES = ("both", "paper", "force_limit")
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,6 +49,20 @@ class BenchParams:
     the chamfer height plus this. ``local_compliance_m_per_n`` 1e-9 m/N: per-point
     contact compliance that makes several simultaneous contacts well-posed (2e-4 of
     the series compliance; 0.1 µm at 100 N).
+
+    ``stop_rule`` — which robot protection ends a trial (issue 19; both are checked at
+    every physics step, and the instant the force limit is crossed is located inside
+    the step, so the reported force is the limit, not where the step ended):
+
+    * ``"paper"``: the paper's rule only — "The Adept-One robot will shut down in a
+      few seconds (around 5 seconds) to protect the robot from damage if the force at
+      the end-effecter of the robot is greater than 280 Newtons" (Problem 1, 4.2):
+      shutdown once |f| has stayed above ``shutdown_force_n`` for ``shutdown_hold_s``.
+    * ``"force_limit"``: only an instant protective stop above ``force_limit_n``
+      (500 N). The paper gives no such limit; it is the bench's stand-in for a real
+      cell's hard force/current limit, without which a false insertion would press on
+      for 5 s at any force.
+    * ``"both"`` (default): whichever comes first.
     """
 
     peg_hole: PegHole = field(default_factory=PegHole)
@@ -68,6 +85,7 @@ class BenchParams:
     depth_limit_m: float = 1.0e-3
     insertion_overtravel_m: float = 1.0e-3
     local_compliance_m_per_n: float = 1e-9
+    stop_rule: str = "both"
 
     def __post_init__(self) -> None:
         if not isinstance(self.peg_hole, PegHole):
@@ -95,6 +113,9 @@ class BenchParams:
         object.__setattr__(self, "dt_max_s",
                            _v.in_range("dt_max_s", self.dt_max_s, 0.0, 0.02, lo_open=True,
                                        unit="s"))
+        if self.stop_rule not in STOP_RULES:
+            raise ParameterError(f"stop_rule must be one of {', '.join(STOP_RULES)} "
+                                 f"(got {self.stop_rule!r})")
         n = _v.positive_int("n_rim_points", self.n_rim_points)
         if n < 16:
             raise ParameterError(f"n_rim_points must be >= 16 (got {n})")
@@ -178,6 +199,7 @@ class TrialResult:
     fz_after_lift_n: float = math.nan
     n_depth_limited: int = 0
     max_contact_residual_m: float = 0.0
+    peak_search_fz_n: float = 0.0
 
     TRACE_COLUMNS = ("t_s", "tau_s", "ex_m", "ey_m", "z_m", "fx_n", "fy_n", "fz_n",
                      "mx_Nm", "my_Nm", "mz_Nm", "tilt_rad")
@@ -206,6 +228,7 @@ class TrialResult:
             "shutdown_cause": self.shutdown_cause,
             "fz_after_lift_n": self.fz_after_lift_n,
             "n_depth_limited": self.n_depth_limited,
+            "peak_search_fz_n": self.peak_search_fz_n,
         }
 
 

@@ -31,6 +31,7 @@ __all__ = [
     "VARIANT_LABELS",
     "plot_forces",
     "plot_moments",
+    "plot_convergence",
     "plot_contact_force",
     "plot_contact_force_grid",
     "plot_points",
@@ -267,4 +268,24 @@ def plot_offsets(trials, *, uncertainty_half_mm: float | None = None, title: str
     ax.set_ylabel("y (mm)")
     ax.set_title(title)
     _legend_below(ax)
+    return ax
+
+
+@_styled
+def plot_convergence(conv, *, title: str = "", ax=None):
+    """Success rate (95 % Wilson interval) against the physics step (ms, log axis);
+    columns of :func:`~.experiments.convergence`."""
+    ax = _ax(ax)
+    x = conv["max_step_ms"].to_numpy(float)
+    y = conv["success_rate"].to_numpy(float)
+    err = np.vstack([y - conv["success_ci95_lo"].to_numpy(float),
+                     conv["success_ci95_hi"].to_numpy(float) - y])
+    ax.errorbar(x, y, yerr=err, fmt="o-", capsize=3, label="success (95 % Wilson)")
+    ax.set_xscale("log")
+    ax.set_xticks(x, [f"{v:g}" for v in x])
+    ax.minorticks_off()
+    ax.set_xlabel("physics step (ms)")
+    ax.set_ylabel("fraction of trials engaged")
+    ax.set_title(title)
+    ax.legend(loc="lower right")
     return ax

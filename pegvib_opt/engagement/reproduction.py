@@ -44,7 +44,9 @@ def reproduction_table(*, a_m: float, limits, omega_rad_s: float, predicted: dic
                        reading_label: str, bench_params, strategy, comp: dict[str, Any],
                        press: dict[str, Any] | None = None, cf: pd.DataFrame,
                        pts: pd.DataFrame, abl: pd.DataFrame, summ: dict[str, Any], fzs: float,
-                       sens: pd.DataFrame, bands: pd.DataFrame | None = None) -> pd.DataFrame:
+                       sens: pd.DataFrame, bands: pd.DataFrame | None = None,
+                       readings: pd.DataFrame | None = None,
+                       conv: pd.DataFrame | None = None) -> pd.DataFrame:
     """Every chapter-4 claim of PAPER-GUIDE.md against the study's results (explicit
     arguments: the setup's numbers and the experiments' tables). (Long: one
     statement per row, in the table's order.)"""
@@ -125,13 +127,36 @@ def reproduction_table(*, a_m: float, limits, omega_rad_s: float, predicted: dic
              our_value=nb, unit="points", decimals=0, our_decimals=0,
              reason=f"{int(pts['success'].sum())}/8 engaged; {int(pts['below_predicted'].sum())}"
                     f"/8 below our predicted {predicted['at_omega']:.2f} s; false detections "
-                    "(stop delay carries the peg out of the mouth) add search time")
-    _strategy_rows(t, abl, summ, sens)
+                    "(stop delay carries the peg out of the mouth) add search time; "
+                    f"reading step9_return = {strategy.step9_return}"
+                    + _readings_note(readings, "points_engaged", "d"))
+    _strategy_rows(t, abl, summ, sens, readings, conv)
     _compliance_rows(t, strategy, comp, press, pts, abl, fzs)
     return t.frame()
 
 
-def _strategy_rows(t: ClaimsTable, abl: pd.DataFrame, summ: dict, sens: pd.DataFrame) -> None:
+def _readings_note(readings: pd.DataFrame | None, col: str, fmt: str) -> str:
+    if readings is None or not len(readings):
+        return ""
+    parts = [f"{r['step9_return']}/zero {r['zero_force_n']:g} N: {format(r[col], fmt)}"
+             for _, r in readings.iterrows()]
+    agree = [f"{r['step9_return']}/{r['zero_force_n']:g} N" for _, r in readings.iterrows()
+             if r["agrees_with_paper"]]
+    return ("; by reading (readings.csv): " + "; ".join(parts) + "; readings that agree "
+            "with the paper (8/8 below the predicted time, vertical force below 280 N): "
+            + (", ".join(agree) if agree else "none"))
+
+
+def _conv_note(conv: pd.DataFrame | None) -> str:
+    if conv is None or not len(conv):
+        return ""
+    return "; by physics step (convergence.csv): " + "; ".join(
+        f"{r['max_step_ms']:g} ms: {r['success_rate']:.3f}" for _, r in conv.iterrows())
+
+
+def _strategy_rows(t: ClaimsTable, abl: pd.DataFrame, summ: dict, sens: pd.DataFrame,
+                   readings: pd.DataFrame | None = None,
+                   conv: pd.DataFrame | None = None) -> None:
     full = abl[abl["variant"] == "full"].iloc[0]
     noh2 = abl[abl["variant"] == "no_h2_check"].iloc[0]
     nomu = abl[abl["variant"] == "no_move_up"].iloc[0]
@@ -177,14 +202,18 @@ def _strategy_rows(t: ClaimsTable, abl: pd.DataFrame, summ: dict, sens: pd.DataF
         f"{summ['timeout']:.3f} (overshoots per trial {summ['overshoots_per_trial']:.2f}, "
         f"zero-force stops outside the mouth {summ['lost_contact_outside_per_trial']:.2f}); "
         f"success rate by setting: "
-        + sensitivity_note(sens, "success_rate", ".3f"))
-    pk = summ["peak_force_n_max"]
+        + sensitivity_note(sens, "success_rate", ".3f")
+        + _readings_note(readings, "success_rate", ".3f") + _conv_note(conv))
+    pk = summ.get("peak_search_fz_n_max", summ["peak_force_n_max"])
     t.qualitative(
         "vertical force stays below 280 N during the search (ch. 5)",
         verdict="holds" if pk <= 280.0 else "contradicted", paper="280 N", ours=f"{pk:.1f} N",
         paper_value=280.0, our_value=pk, unit="N",
-        reason="largest true contact force over all Monte Carlo trials (search and "
-               "insertion); largest force by setting: " + sensitivity_note(sens, "peak_force_n_max", ".0f"))
+        reason="largest true vertical force f_z before Step 10 over all Monte Carlo "
+               f"trials (largest |f| including the insertion: "
+               f"{summ['peak_force_n_max']:.0f} N); largest |f| by setting: "
+               + sensitivity_note(sens, "peak_force_n_max", ".0f")
+               + _readings_note(readings, "peak_search_fz_n_max", ".0f"))
 
 
 def _compliance_rows(t: ClaimsTable, strategy, comp: dict, press: dict | None,

@@ -20,6 +20,23 @@ The ten steps, as implemented (one sensor sample at a time):
    otherwise the detection was false (Problem 1) → back to Step 3.
 10. Insert (commit).
 
+Readings (the text allows more than one; each is a named option, the study runs all):
+
+* ``step9_return`` — where Step 9's "Otherwise the search process continues by
+  going back to Step 3" (paper 4.4) resumes from. ``"literal"``: from the height
+  reached by the Step-8 move-down (the peg stays h2 lower; each false detection
+  lowers the search by h2 − h1, so it ratchets down to the robot's depth limit).
+  ``"stop_height"``: the peg first moves back up by h2 to the height at which the
+  table stopped (Step 7), then Step 3 — the h2 move-down is a probe, undone when it
+  fails. The default is ``"stop_height"``: it is the reading under which the bench
+  reproduces what the paper reports (every one of the 8 start points engages, "this
+  method assures that engagement always succeeds ... and that the vertical force does
+  not exceed the maximum allowed during the search phase", ch. 5); the literal
+  reading is reported beside it.
+* ``zero_force_n`` — "Once the sensor detects that the insertion force is equal to
+  zero" (Steps 2, 6, 9): a noisy sensor never reads exactly zero, so "zero" is f_z
+  below this threshold (default 5 N = 5σ of the 1 N sensor noise).
+
 Ablations: ``move_up=False`` skips Step 4 (the peg keeps the full Step-1 force
 during the search); ``verify_h2=False`` skips Steps 8–9 (every zero-force
 detection is trusted).
@@ -35,7 +52,11 @@ from ..errors import ParameterError
 from ..units import MM as _MM
 from .protocol import Command, Event, Observation
 
-__all__ = ["StrategyParams", "ForceStrategy", "move_up_h1", "verification_depth_h2"]
+__all__ = ["StrategyParams", "ForceStrategy", "move_up_h1", "verification_depth_h2",
+           "STEP9_RETURNS"]
+
+#: Readings of Step 9's "going back to Step 3" (see the module docstring).
+STEP9_RETURNS = ("literal", "stop_height")
 
 
 
@@ -78,6 +99,8 @@ class StrategyParams:
       and the top surface: surface tilt (≈ 0.43°) + peg misalignment (0.1°) + mount
       rotation under load (≲ 0.3°), with margin. h2 = 2 r sin 1° ≈ 0.44 mm.
     * ``zero_force_n`` 5 N: "force equal to zero" with 1 N sensor noise (5σ).
+    * ``step9_return`` "stop_height": the reading of Step 9's return to Step 3 (module
+      docstring; "literal" is the alternative).
     """
 
     h_t_m: float = 0.3e-3
@@ -89,6 +112,7 @@ class StrategyParams:
     zero_force_n: float = 5.0
     move_up: bool = True
     verify_h2: bool = True
+    step9_return: str = "stop_height"
 
     def __post_init__(self) -> None:
         h = _v.positive("h_t_m", self.h_t_m)
@@ -104,6 +128,9 @@ class StrategyParams:
                                        0.0, math.pi / 4, unit="rad"))
         object.__setattr__(self, "peg_radius_m", _v.positive("peg_radius_m", self.peg_radius_m))
         object.__setattr__(self, "zero_force_n", _v.positive("zero_force_n", self.zero_force_n))
+        if self.step9_return not in STEP9_RETURNS:
+            raise ParameterError(f"step9_return must be one of {', '.join(STEP9_RETURNS)} "
+                                 f"(got {self.step9_return!r})")
         for name in ("move_up", "verify_h2"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(f"{name} must be true or false")
@@ -198,8 +225,20 @@ class ForceStrategy:
                 self.state = "done"
                 return Command(insert=True, note="step 9: zero force -> step 10",
                                events=(Event.VERIFIED, Event.INSERT))
+            if p.step9_return == "stop_height":
+                self.state = "returning"
+                return Command(z_target_m=obs.z_m + p.h2_m,
+                               note=f"step 9: false detection (fz = {obs.wrench[2]:.1f} N); "
+                                    f"back up h2 to the stop height",
+                               events=(Event.FALSE_DETECTION,))
             cmd = self._step3(obs, obs.z_m)
             return Command(cmd.z_target_m, cmd.table, False,
                            f"step 9: false detection (fz = {obs.wrench[2]:.1f} N); " + cmd.note,
                            (Event.FALSE_DETECTION, *cmd.events))
+        if s == "returning":  # stop_height reading: at the stop height again -> Step 3
+            if not obs.z_done:
+                return None
+            cmd = self._step3(obs, obs.z_m)
+            return Command(cmd.z_target_m, cmd.table, False, "step 3 at the stop height; "
+                           + cmd.note, cmd.events)
         return None

@@ -53,6 +53,9 @@ class Bench(Section):
                                                   min_length=2, max_length=2)
     force_limit_n: StrictFloat = num(500.0, gt=0, le=100_000, unit="N")
     depth_limit_mm: StrictFloat = num(1.0, gt=0, le=100, unit="mm")
+    max_step_ms: StrictFloat = num(20.0, gt=0, le=20, unit="ms")
+    stop_rule: Literal["both", "paper", "force_limit"] = choice(
+        "both", ("both", "paper", "force_limit"))
 
 
 class Strategy(Section):
@@ -60,6 +63,8 @@ class Strategy(Section):
     safety_factor: StrictFloat = num(0.2, ge=0, le=1)
     angular_error_max_deg: StrictFloat = num(1.0, gt=0, le=10, unit="deg")
     zero_force_n: StrictFloat = num(5.0, gt=0, le=1000, unit="N")
+    step9_return: Literal["literal", "stop_height"] = choice(
+        "stop_height", ("literal", "stop_height"))
     f_zs_n: Literal["measured"] | Real(gt=0, le=10000) = Field(
         "measured", description="\"measured\" or a number in (0, 10000] N")
     c33: Literal["effective", "identified"] | Real(gt=0, le=1) = Field(
@@ -95,6 +100,22 @@ class MonteCarlo(Section):
     batch: StrictInt = integer(25, ge=1, le=100_000)
 
 
+class Readings(Section):
+    """Every reading of Fig 4.4 run side by side (8 points + a Monte Carlo each)."""
+
+    n_trials: StrictInt = integer(200, ge=1, le=100_000)
+    zero_force_n: list[Real(gt=0, le=1000)] = nums([3.0, 5.0, 10.0], gt=0, le=1000, unit="N",
+                                                   max_length=20)
+
+
+class Convergence(Section):
+    """The headline Monte Carlo at the default physics step and at finer steps."""
+
+    n_trials: StrictInt = integer(300, ge=1, le=100_000)
+    step_fractions: list[Real(gt=0, le=1)] = nums([1.0, 0.5, 0.25], gt=0, le=1,
+                                                  min_length=1, max_length=10)
+
+
 class Sensitivity(Section):
     n_trials: StrictInt = integer(100, ge=1, le=10_000)
     angular_error_max_deg: list[Real(gt=0, le=10)] = nums([0.5, 0.75, 1.0], gt=0, le=10,
@@ -123,6 +144,8 @@ class EngagementConfig(Section):
     contact_force: ContactForce = Field(default_factory=ContactForce, description="a table")
     monte_carlo: MonteCarlo = Field(default_factory=MonteCarlo, description="a table")
     sensitivity: Sensitivity = Field(default_factory=Sensitivity, description="a table")
+    readings: Readings = Field(default_factory=Readings, description="a table")
+    convergence: Convergence = Field(default_factory=Convergence, description="a table")
     bands: Bands = Field(default_factory=Bands, description="a table")
 
     @model_validator(mode="after")
@@ -153,8 +176,12 @@ class EngagementConfig(Section):
                       + len(s.omega_scale))
         b = self.bands
         n_bands = 1 + len(b.friction_coefficient) + len(b.center_height_mm) + len(b.slope_scale)
+        n_read = 2 * (1 + len(self.readings.zero_force_n))
+        conv = sum(1.0 / f for f in self.convergence.step_fractions)
         trials = (8 * 6 + n_bands + self.monte_carlo.n_trials
-                  + 5 * self.monte_carlo.n_ablation_trials + n_settings * s.n_trials)
+                  + 5 * self.monte_carlo.n_ablation_trials + n_settings * s.n_trials
+                  + n_read * (8 + self.readings.n_trials)
+                  + int(conv * self.convergence.n_trials))
         total = trials * per
         if total > MAX_STUDY_SAMPLES:
             raise ValueError(f"the study runs about {trials} trials of up to {per} samples "

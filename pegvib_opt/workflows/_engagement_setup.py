@@ -71,6 +71,9 @@ class Setup:
             peg_tilt_rad=tuple(math.radians(_v.finite("peg_tilt_deg", x)) for x in tilt),
             force_limit_n=bc["force_limit_n"],
             depth_limit_m=_v.positive("depth_limit_mm", bc["depth_limit_mm"]) * _MM,
+            dt_max_s=_v.in_range("max_step_ms", bc["max_step_ms"], 0.0, 20.0, lo_open=True)
+            * 1e-3,
+            stop_rule=bc["stop_rule"],
         )
         self.calibrated_slope = None
         if bc["recalibrate_slope"]:
@@ -88,6 +91,7 @@ class Setup:
             angular_error_max_rad=math.radians(_v.positive("angular_error_max_deg",
                                                            st["angular_error_max_deg"])),
             zero_force_n=st["zero_force_n"], peg_radius_m=self.peg_hole.peg_radius_m,
+            step9_return=st["step9_return"],
         )
         self.seed = int(cfg["run"]["seed"])
         self.n_jobs = _v.positive_int("n_jobs", cfg["run"]["n_jobs"])

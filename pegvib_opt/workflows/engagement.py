@@ -23,6 +23,10 @@ Steps (each writes tidy CSV with units in column names, figures as PNG + PDF):
 6. Monte Carlo of the full strategy (offsets uniform in U, sensor noise, joblib) →
    ``monte_carlo_trials.csv``, ``monte_carlo_summary.csv``/``.md``,
    ``monte_carlo_search_time.png``, ``monte_carlo_offsets.png``.
+6b. Every reading of Fig 4.4 (Step 9's return point x the zero-force threshold) on
+   the 8 points and a Monte Carlo, same seeds → ``readings.csv``/``.md``; the
+   headline Monte Carlo at fractions of the physics step → ``convergence.csv``/``.md``,
+   ``convergence.png``.
 7. Sensitivity of the full strategy to the unstated choices (γ_max behind h2, the
    safety factor s) and to ω below the Eq 3.11 value → ``sensitivity.csv``/``.md``.
 8. ``reproduction.csv``/``.md`` and ``provenance.json``.
@@ -198,6 +202,24 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     write_csv(pd.DataFrame([summ]), out, "monte_carlo_summary", markdown=True)
     _write_monte_carlo(s, mcdf, pred, out)
 
+    rd = cfg["readings"]
+    from ..engagement.strategy import STEP9_RETURNS
+    read = ex.readings(s.bench_params, s.path, strategy, s.points_m(),
+                       step9_returns=STEP9_RETURNS, zero_force_n=rd["zero_force_n"],
+                       n_trials=rd["n_trials"], seed=s.seed, predicted_s=pred,
+                       force_limit_paper_n=s.bench_params.shutdown_force_n, **mca)
+    write_csv(read, out, "readings", markdown=True)
+    cv = cfg["convergence"]
+    conv = ex.convergence(s.bench_params, s.path, strategy,
+                          step_fractions=cv["step_fractions"], n_trials=cv["n_trials"],
+                          seed=s.seed, **mca)
+    write_csv(conv, out, "convergence", markdown=True)
+    fig, ax = new_figure()
+    plots.plot_convergence(conv, ax=ax, title=f"Success of {cv['n_trials']} random starts "
+                           f"against the physics step\n(same seeds; reading "
+                           f"{strategy.step9_return})")
+    save_figure(fig, out, "convergence")
+
     sens = ex.sensitivity_grid(
         s.bench_params, s.path, strategy, n_trials=sc["n_trials"], seed=s.seed + 200,
         angular_error_max_deg=sc["angular_error_max_deg"], safety_factor=sc["safety_factor"],
@@ -208,7 +230,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
         a_m=s.a_m, limits=s.limits, omega_rad_s=s.path.omega_rad_s, predicted=predicted,
         reading_label=PaperReading().label, bench_params=s.bench_params, strategy=strategy,
         comp=comp, press=press, cf=cf, pts=pts_df, abl=abl, summ=summ, fzs=fzs, sens=sens,
-        bands=bands)
+        bands=bands, readings=read, conv=conv)
     write_csv(rep, out, "reproduction", markdown=True)
     wall = time.perf_counter() - t0
     params = {sec: dict(v) for sec, v in cfg.items()}
@@ -220,7 +242,8 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     write_provenance(out, Provenance.stamp("engagement", params,
                                            seeds={"seed": s.seed}, wall_time_s=wall))
     return {"reproduction": rep, "eight_points": pts_df, "ablation": abl,
-            "monte_carlo": summ, "contact_force": cf, "wall_time_s": wall}
+            "monte_carlo": summ, "contact_force": cf, "readings": read,
+            "convergence": conv, "wall_time_s": wall}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -269,3 +269,23 @@ def test_table_follows_any_path_object():
     assert res.table_time_s == pytest.approx(1.0 + 0.19 - 0.04, abs=2e-3)
     rec = b.contact_force_sweep(_LinePath(), duration_s=2.0)  # no a_m: sampled extent
     assert not rec.lost_contact
+
+
+def test_protective_stop_is_located_inside_the_step_and_rules_are_options():
+    """The force limit is checked at every physics step and its crossing located
+    inside the step: a move to ~840 N stops at the 500 N limit, not where the step
+    or sample period ended. ``stop_rule`` "paper" keeps only the paper's rule (shut
+    down after ~5 s above 280 N), "force_limit" only the instant stop."""
+    surf = Surface(slope_y=0.02, waviness_amplitude_m=0.0)
+    for rule, deep, t_max, outcome, cause, peak in (
+            ("both", 2.0e-3, 1.0, "shutdown", "force_limit", 500.0),
+            ("paper", 0.8e-3, 6.0, "shutdown", "force_hold", 336.0),
+            ("force_limit", 0.8e-3, 6.0, "timeout", "", 336.0)):
+        b = SimulatedBench(_quiet(surface=surf, stop_rule=rule))
+        z0 = b.contact_height(FAR)
+        ctl = Scripted([(lambda o: True, Command(z_target_m=z0 - deep))])
+        res = b.run_trial(ctl, PATH, FAR, t_max_s=t_max)
+        assert (res.outcome, res.shutdown_cause) == (outcome, cause), rule
+        assert res.peak_force_n == pytest.approx(peak, rel=0.02), rule
+    with pytest.raises(ParameterError, match="stop_rule must be one of"):
+        BenchParams(stop_rule="never")

@@ -22,6 +22,8 @@ SMALL = {
     "monte_carlo": {"n_trials": 6, "n_ablation_trials": 3, "batch": 3},
     "sensitivity": {"n_trials": 2, "angular_error_max_deg": [0.75], "safety_factor": [0.2],
                     "omega_scale": [0.5]},
+    "readings": {"n_trials": 2, "zero_force_n": [5.0]},
+    "convergence": {"n_trials": 3, "step_fractions": [1.0, 0.5]},
 }
 
 
@@ -52,7 +54,8 @@ def test_small_end_to_end_run_writes_the_tables(tmp_path):
         assert num in paper, num
     for key in ("point 3", "point 8", "independent of omega", "Problem 1", "Problem 2"):
         assert rep["claim"].str.contains(key, regex=False).any(), key
-    assert set(rep["verdict"]) <= {"reproduced", "close", "differs", "holds", "contradicted",
+    assert set(rep["verdict"]) <= {"reproduced", "close", "differs", "holds", "partly",
+                                   "contradicted",
                                    "input", "model"}
     pts = pd.read_csv(tmp_path / "eight_points.csv")
     assert list(pts["point"]) == list(range(1, 9))
@@ -91,6 +94,16 @@ def test_small_end_to_end_run_writes_the_tables(tmp_path):
     assert prov["parameters"]["derived"]["f_zs_n"] == pytest.approx(
         cf.loc[cf["amplitude_mm"] == 4.0, "ptv_fz_n"].max())
     assert res["monte_carlo"]["n_trials"] == 6
+    # every reading of Step 9 side by side, the default one marked
+    rd = pd.read_csv(tmp_path / "readings.csv")
+    assert set(rd["step9_return"]) == {"literal", "stop_height"}
+    assert rd.loc[rd["default"], "step9_return"].tolist() == ["stop_height"]
+    assert rd["points_engaged"].between(0, 8).all() and "agrees_with_paper" in rd
+    # the headline at the default step and at half of it, same seeds
+    cv = pd.read_csv(tmp_path / "convergence.csv")
+    assert cv["max_step_ms"].tolist() == [20.0, 10.0]
+    assert cv.loc[1, "d_success_pp"] == 0.0
+    assert (tmp_path / "convergence.png").is_file()
 
 
 def _check_units_and_cells(out):

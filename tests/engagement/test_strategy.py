@@ -120,16 +120,21 @@ def test_full_strategy_engages_most_points_and_ablation_shows_problem_1():
             assert r.n_search_movements == r.n_false_detections + 1
 
 
-def test_no_move_up_keeps_the_force_high_problem_2():
+@pytest.mark.parametrize("reading", ["literal", "stop_height"])
+def test_no_move_up_keeps_the_force_high_problem_2(reading):
     bench = SimulatedBench()
     p = POINTS[2]
-    full = bench.run_trial(ForceStrategy(), PATH, p, rng=np.random.default_rng(3))
-    nomu = bench.run_trial(ForceStrategy(StrategyParams(move_up=False)), PATH, p,
+    sp = StrategyParams(step9_return=reading)
+    full = bench.run_trial(ForceStrategy(sp), PATH, p, rng=np.random.default_rng(3))
+    nomu = bench.run_trial(ForceStrategy(sp.replace(move_up=False)), PATH, p,
                            rng=np.random.default_rng(3))
-    # search-phase force and friction deflection: without Step 4 the peg keeps the
-    # Step-1 force (~140 N) instead of ~(1-s)Fzs, so friction deflects the tip more
-    assert nomu.max_lateral_deflection_m > 1.5 * full.max_lateral_deflection_m
-    assert nomu.peak_force_n > full.peak_force_n
+    # search-phase vertical force: without Step 4 the peg keeps the Step-1 force
+    # (~140 N) instead of ~(1-s)Fzs
+    assert nomu.peak_search_fz_n > 1.5 * full.peak_search_fz_n
+    if reading == "literal":
+        # ... so friction deflects the tip more (under "stop_height" the trial's largest
+        # deflection is the Step-10 insertion on the chamfer, not the search)
+        assert nomu.max_lateral_deflection_m > 1.5 * full.max_lateral_deflection_m
 
 
 def test_strategy_imports_only_the_protocol():
@@ -162,3 +167,31 @@ def test_bench_counts_events_not_notes():
     res = SimulatedBench().run_trial(Ctl(), PATH, (1e-3, 0.0))
     assert res.n_false_detections == 1
     assert res.event_log[0].events == (Event.FALSE_DETECTION,)
+
+
+@pytest.mark.parametrize("reading", ["literal", "stop_height"])
+def test_step9_readings_resume_from_their_heights(reading):
+    """Step 9's "going back to Step 3" (paper 4.4): "literal" resumes from the height
+    after the h2 move-down, "stop_height" first moves back up h2 to the stop height."""
+    p = StrategyParams(h_t_m=0.3e-3, f_zs_n=42.0, safety_factor=0.2, c33_m_per_n=2e-6,
+                       step9_return=reading)
+    c = ForceStrategy(p)
+    c.on_sample(obs(0.00, 0.0, z=5e-4))
+    c.on_sample(obs(0.04, 30.0, z=-0.3e-3))
+    assert c.on_sample(obs(0.08, 30.0, z=-0.3e-3)).table == "start"
+    assert c.on_sample(obs(0.12, 1.0, moving=True)).table == "stop"
+    z_stop = -0.3e-3
+    cmd = c.on_sample(obs(0.40, 0.5, z=z_stop, moving=False))
+    assert cmd.z_target_m == pytest.approx(z_stop - p.h2_m)
+    c.on_sample(obs(0.44, 80.0, z=z_stop - p.h2_m))
+    cmd = c.on_sample(obs(0.48, 80.0, z=z_stop - p.h2_m))  # force: false detection
+    assert "false detection" in cmd.note
+    if reading == "stop_height":
+        assert cmd.z_target_m == pytest.approx(z_stop) and cmd.table is None
+        cmd = c.on_sample(obs(0.52, 30.0, z=z_stop))  # back at the stop height: Step 3
+        assert cmd.table == "start"
+    else:  # Step 3 at once, from the lower height: Step 4 lifts by h1 only
+        h1 = 2e-6 * (80.0 - 0.8 * 42.0)
+        assert cmd.z_target_m == pytest.approx(z_stop - p.h2_m + h1)
+    with pytest.raises(ParameterError, match="step9_return must be one of"):
+        StrategyParams(step9_return="back")
