@@ -44,7 +44,8 @@ def _cmd_engage(args) -> int:
     bench = SimulatedBench(BenchParams(
         friction_coefficient=args.mu, stop_delay_s=args.delay_s,
         sample_rate_hz=args.sample_rate_hz, force_noise_n=args.noise_n,
-        dt_max_s=args.max_step_ms * 1e-3, stop_rule=args.stop_rule))
+        dt_max_s=args.max_step_ms * 1e-3, stop_rule=args.stop_rule,
+        contact_model=args.contact_model))
     sp = StrategyParams(h_t_m=args.h_t_mm * 1e-3, f_zs_n=args.f_zs_n,
                         safety_factor=args.safety_factor, zero_force_n=args.zero_force_n,
                         step9_return=args.step9_return,
@@ -103,6 +104,10 @@ def register(sub) -> None:
     p.add_argument("--stop-rule", choices=("both", "paper", "force_limit"), default="both",
                    help="robot protection: the paper's 280 N for 5 s, an instant stop at "
                    "500 N, or both (default)")
+    p.add_argument("--contact-model", choices=("sampled", "converged"), default="sampled",
+                   help="contact model: sampled rim points (fast, default) or the converged "
+                   "model (analytic contact points, stick-slip friction, event-bisected "
+                   "steps)")
     p.add_argument("--no-move-up", action="store_true", help="ablation: skip Step 4")
     p.add_argument("--no-h2-check", action="store_true", help="ablation: skip Steps 8-9")
     p.add_argument("--t-max-s", type=real("t-max-s", 1e-3, 600, unit="s"),

@@ -76,6 +76,7 @@ import numpy as np
 from .. import _validate as _v
 from ..errors import ParameterError
 from ..units import MM as _MM
+from . import contact_step as cstep
 from .contact import (
     face_points,
     face_trig,
@@ -120,31 +121,78 @@ class SimulatedBench:
     """The bench: geometry, contact mechanics, table, robot z, sensor, robot limits."""
 
     def __init__(self, params: BenchParams | None = None) -> None:
-        self.p = params or BenchParams()
-        self._q = face_points(self.p.peg_hole.peg_radius_m, self.p.n_rim_points)
-        self._geo = geometry_vector(self.p)
-        self._trig = face_trig(self._q, self._geo)
-        self._crel = relative_compliance(self.p)
-        self._c = np.asarray(self.p.compliance)
-        self._tilt0 = np.asarray(self.p.peg_tilt_rad)
-        ph = self.p.peg_hole
+        self.p = p = params or BenchParams()
+        self._tilt0 = np.asarray(p.peg_tilt_rad)
+        ph, sf = p.peg_hole, p.surface
         #: height of the chamfer's lower edge at the hole (m), entry 0.1 mm below it
-        self._entry_z = float(self.p.surface.height(np.zeros(1), np.zeros(1))[0]) \
+        self._entry_z = float(sf.height(np.zeros(1), np.zeros(1))[0]) \
             - ph.chamfer_height_m - 0.1e-3
-        p = self.p
-        self._cfg = np.array([p.friction_smoothing_m_s, p.friction_coefficient,
-                              p.local_compliance_m_per_n, 1e-13, 60, 2e-5, p.force_limit_n,
-                              self._entry_z])
+        self._geo = cstep.geometry(sf.slope_x, sf.slope_y, sf.waviness_amplitude_m,
+                                   sf.waviness_wavelength_m, sf.waviness_phase_x_rad,
+                                   sf.waviness_phase_y_rad, ph.hole_radius_m,
+                                   ph.chamfer_width_m, ph.chamfer_height_m,
+                                   p.peg_tilt_rad[0], p.peg_tilt_rad[1], p.edge_radius_m,
+                                   ph.peg_radius_m)
+        n = p.n_rim_points
+        # 0 mu, 1 c_loc, 2 tol, 3 max iterations, 4 d_max, 5 min fraction, 6 force limit,
+        # 7 entry height, 8 min fraction at the force limit, 9 n_rim, 10 n_arc,
+        # 11 gap cutoff, 12 window
+        self._cfg = np.array([p.friction_coefficient, p.local_compliance_m_per_n,
+                              p.contact_tol_m, 30, p.max_step_move_m, 1.0 / 64,
+                              p.force_limit_n, self._entry_z, 1.0 / 4096, n, 8, 2e-3, 5e-5])
+        self._nslot = cstep.N_SLOT_FACTOR * n
         self._c = np.ascontiguousarray(p.compliance, dtype=float)
-        self._zero6 = np.zeros(6)
+        self._crel = relative_compliance(p)
+        self._stop_on_limit = p.stop_rule != "paper"
+        self._converged = p.contact_model == "converged"
+        # the sampled model (contact_model = "sampled", :mod:`.contact_kernel`)
+        self._q = face_points(ph.peg_radius_m, p.n_rim_points_sampled)
+        self._geo_s = geometry_vector(p)
+        self._trig = face_trig(self._q, self._geo_s)
+        self._cfg_s = np.array([p.friction_smoothing_m_s, p.friction_coefficient,
+                                p.local_compliance_m_per_n, 1e-13, 60, 2e-5, p.force_limit_n,
+                                self._entry_z])
+        #: solves attempted and geometry iterations over this bench's trials (cost)
+        self.stats = [0, 0]
 
-    def _contact(self, e_xy: np.ndarray, z: np.ndarray, v_table: np.ndarray,
-                 d_rel0: np.ndarray | None = None):
-        """Wrench (n, 6), mount deflection (n, 6), relative deflection (n, 6), |f| (n,)
-        and a summary for a sequence of instants (see :func:`.contact.solve_contact`)."""
-        d0 = self._zero6 if d_rel0 is None else d_rel0
-        return contact_batch(self._q, self._trig, self._geo, self._cfg, self._c, self._crel,
-                             e_xy, z, v_table, d0)
+    def _sequence(self, e_xy: np.ndarray, z: np.ndarray, e0, z0: float, v_table=None,
+                  d0=None):
+        """Contact along a sequence of instants from the state at (e0, z0) with no
+        load: wrench (n, 6), mount deflection (n, 6), |f| (n,) and the summary. The
+        converged model steps from (e0, z0) (:func:`.contact_step.run_steps`, friction
+        on the actual slip); the sampled one solves each instant about the previous
+        one's deflection (``d0`` the first's), friction along ``v_table``."""
+        if not self._converged:
+            v = np.zeros((len(z), 2)) if v_table is None else v_table
+            wr, dm, _, fm, summ = contact_batch(
+                self._q, self._trig, self._geo_s, self._cfg_s, self._c, self._crel,
+                np.ascontiguousarray(e_xy, dtype=float), np.ascontiguousarray(z, dtype=float),
+                np.ascontiguousarray(v, dtype=float), np.zeros(6) if d0 is None else d0)
+            return wr, dm, fm, summ
+        ex = np.concatenate([[e0[0]], e_xy[:, 0]])
+        ey = np.concatenate([[e0[1]], e_xy[:, 1]])
+        zz = np.concatenate([[z0], z])
+        wr, dm, _, fm, summ = cstep.run_steps(
+            self._geo, self._cfg, self._crel, self._c, np.ascontiguousarray(ex),
+            np.ascontiguousarray(ey), np.ascontiguousarray(zz, dtype=float), np.zeros(6),
+            np.zeros((self._nslot, 3)), False)
+        return wr, dm, fm, summ
+
+    def static_wrench(self, e_xy: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """The wrench (n, 6) on the peg held still at each tip offset ``e_xy`` (n, 2)
+        and robot height ``z`` (n,), each reached by a vertical move from above the
+        piece (table still): the ground truth of a static press."""
+        e_xy = np.atleast_2d(np.asarray(e_xy, float))
+        z = np.atleast_1d(np.asarray(z, float))
+        if not self._converged:
+            return self._sequence(e_xy, z, e_xy[0], float(z[0]))[0]
+        out = np.zeros((len(z), 6))
+        for i in range(len(z)):
+            e = np.vstack([e_xy[i], e_xy[i]])
+            top = self.contact_height(tuple(e_xy[i]))
+            top = z[i] + 0.1e-3 if not math.isfinite(top) else max(top, z[i]) + 0.05e-3
+            out[i] = self._sequence(e, np.array([0.5 * (top + z[i]), z[i]]), e[0], top)[0][-1]
+        return out
 
     def _tilt_of(self, defl: np.ndarray) -> np.ndarray:
         return np.hypot(self._tilt0[0] + defl[:, 3], self._tilt0[1] + defl[:, 4])
@@ -154,10 +202,14 @@ class SimulatedBench:
         peg first touches the piece (top surface or chamfer) at hole-frame offset
         ``offset_m``; −inf when the whole face is over the bore."""
         e = np.asarray(offset_m, float)
-        q = self._q
-        zs = support_height(self._geo, e[0] + q[:, 0], e[1] + q[:, 1])
-        rel = self._tilt0[0] * q[:, 1] - self._tilt0[1] * q[:, 0]
-        return float(np.max(zs - rel))
+        if not self._converged:
+            q = self._q
+            zs = support_height(self._geo_s, e[0] + q[:, 0], e[1] + q[:, 1])
+            rel = self._tilt0[0] * q[:, 1] - self._tilt0[1] * q[:, 0]
+            return float(np.max(zs - rel))
+        g = cstep.min_vertical_gap(self._geo, self._cfg, float(e[0]), float(e[1]), 0.0,
+                                   np.zeros(6))
+        return -math.inf if not math.isfinite(g) else float(-g)
 
     # -------------------------------------------------------------- open-loop sweep
     def contact_force_sweep(
@@ -180,10 +232,25 @@ class SimulatedBench:
         ts = np.arange(0.0, dur + 1e-12, self.p.sample_period_s)
         c0 = np.column_stack(path.position(0.0 * ts[:1]))[0]
         z0 = self.contact_height(tuple(off - c0)) - depth
-        cx, cy = path.position(ts)
-        vx, vy = path.velocity(ts)
-        e = off[None, :] - np.column_stack([cx, cy])
-        wrench = self._contact(e, np.full(len(ts), z0), np.column_stack([vx, vy]))[0]
+        if not self._converged:
+            cx, cy = path.position(ts)
+            vx, vy = path.velocity(ts)
+            e = off[None, :] - np.column_stack([cx, cy])
+            wrench = self._sequence(e, np.full(len(ts), z0), e[0], z0,
+                                    v_table=np.column_stack([vx, vy]))[0]
+            return self._sweep_record(ts, wrench, rng)
+        # physics steps of at most dt_max_s between samples (a settling press first)
+        sub = max(1, int(math.ceil(self.p.sample_period_s / self.p.dt_max_s - 1e-9)))
+        tf = np.arange(0, (len(ts) - 1) * sub + 1) * (self.p.sample_period_s / sub)
+        cx, cy = path.position(tf)
+        e = off[None, :] - np.column_stack([np.broadcast_to(cx, tf.shape),
+                                            np.broadcast_to(cy, tf.shape)])
+        e = np.vstack([e[:1], e])
+        zz = np.full(len(e), z0)
+        wrench = self._sequence(e, zz, e[0], z0 + depth + 0.2e-3)[0][1::sub]
+        return self._sweep_record(ts, wrench, rng)
+
+    def _sweep_record(self, ts, wrench, rng) -> ContactForceRecord:
         samples = np.column_stack([ts, wrench + self._noise(rng, len(ts))])
         fz = samples[:, 3]
         return ContactForceRecord(
@@ -201,9 +268,16 @@ class SimulatedBench:
         d = np.asarray([_v.in_range("depths_m", x, 0.0, 2e-3, unit="m") for x in depths_m])
         rng = rng if rng is not None else np.random.default_rng(0)
         z0 = self.contact_height(offset_m)
-        e = np.broadcast_to(np.asarray(offset_m, float), (len(d), 2)).copy()
-        w = self._contact(e, z0 - d, np.zeros((len(d), 2)))[0]
-        return w[:, 2] + self._noise(rng, len(d))[:, 2]
+        if not self._converged:
+            e = np.broadcast_to(np.asarray(offset_m, float), (len(d), 2)).copy()
+            w = self._sequence(e, z0 - d, e[0], z0)[0]
+            return w[:, 2] + self._noise(rng, len(d))[:, 2]
+        out = np.empty(len(d))
+        for i, di in enumerate(d):  # each depth pressed from above the surface
+            e = np.broadcast_to(np.asarray(offset_m, float), (2, 2)).copy()
+            w = self._sequence(e, np.array([z0 - 0.5 * di, z0 - di]), e[0], z0 + 0.1e-3)[0]
+            out[i] = w[-1, 2]
+        return out + self._noise(rng, len(d))[:, 2]
 
     def _noise(self, rng: np.random.Generator, n: int) -> np.ndarray:
         sig = np.array([self.p.force_noise_n] * 3 + [self.p.moment_noise_nm] * 3)
@@ -252,41 +326,54 @@ class SimulatedBench:
         cache = PathCache(path, T / fine)
         noise = Noise(rng, p.force_noise_n, p.moment_noise_nm)
         t, d_rel, inside_at_stop, insert_pending = 0.0, np.zeros(6), None, False
-        e_prev, z_prev = off - np.column_stack(path.position(np.zeros(1)))[0], z0
+        lt = np.zeros((self._nslot, 3))
+        e_prev = off - np.column_stack(path.position(np.zeros(1)))[0]
         inserting, outcome = False, None
         while outcome is None:
             # ---- physics over one sample period (compiled: table, robot z, contact)
             nsub = base if robot.done else z_substeps(robot, T, base, fine)
             dt = T / nsub
-            (tt, idx, e, zs, wrench, defl, drel, summ, table.m, table.moving, table.stop_at,
-             robot.z, log.over_s) = advance_period(
-                self._q, self._trig, self._geo, self._cfg, self._c, self._crel,
-                cache.upto(table.m + fine), off, d_rel, t, table.m, table.moving,
-                table.stop_at, robot.z, robot.target, robot.speed, nsub, fine // nsub, dt,
-                table.dt_fine, log.over_s, p.shutdown_force_n, p.shutdown_hold_s)
-            summ = summ.tolist()
-            if p.stop_rule == "paper":
-                summ[4] = nsub  # no instant protective stop under the paper's rule
-            elif summ[4] < nsub:
-                # the robot stops where the limit is crossed, inside that step
-                k = int(summ[4])
-                summ[1], zs[k] = self._limit_crossing(
-                    e[k - 1] if k else e_prev, e[k], zs[k - 1] if k else z_prev, zs[k],
-                    drel[k - 1] if k else d_rel, wrench[:k])
-                robot.z = robot.target = zs[k]
+            if self._converged:
+                (tt, idx, e, zs, wrench, defl, drel, summ, table.m, table.moving,
+                 table.stop_at, robot.z, log.over_s) = cstep.advance_period(
+                    self._geo, self._cfg, self._crel, self._c, cache.upto(table.m + fine),
+                    off, d_rel, lt, t, table.m, table.moving, table.stop_at, robot.z,
+                    robot.target, robot.speed, nsub, fine // nsub, dt, table.dt_fine,
+                    log.over_s, p.shutdown_force_n, p.shutdown_hold_s, e_prev,
+                    self._stop_on_limit)
+                summ = summ.tolist()
+            else:
+                z_start = robot.z
+                (tt, idx, e, zs, wrench, defl, drel, summ, table.m, table.moving,
+                 table.stop_at, robot.z, log.over_s) = advance_period(
+                    self._q, self._trig, self._geo_s, self._cfg_s, self._c, self._crel,
+                    cache.upto(table.m + fine), off, d_rel, t, table.m, table.moving,
+                    table.stop_at, robot.z, robot.target, robot.speed, nsub, fine // nsub,
+                    dt, table.dt_fine, log.over_s, p.shutdown_force_n, p.shutdown_hold_s)
+                summ = self._sampled_summary(summ.tolist(), nsub, e, zs, drel, wrench,
+                                             e_prev, z_start, d_rel, robot)
+            if summ[4] < nsub:  # the robot stopped at the force limit
+                robot.target = robot.z
             if p.stop_rule == "force_limit":
-                summ[8] = 0.0
+                summ[cstep.SUMMARY_LEN + 2] = 0.0
             if not inserting:
                 top = nsub if summ[4] >= nsub else int(summ[4]) + 1
                 log.peak_search_fz = max(log.peak_search_fz, float(wrench[:top, 2].max()))
             d_rel = drel[-1]
-            e_prev, z_prev = e[-1], zs[-1]
+            e_prev = e[-1]
             t = t + nsub * dt
             log.track(summ)
+            self.stats[0] += summ[12]
+            self.stats[1] += summ[13]
+            if summ[8] > 0:
+                log.event(t, (Event.CONTACT_UNCONVERGED,),
+                          f"contact solve not converged in {int(summ[8])} step(s) of this "
+                          f"period (residual {summ[0]:.2e} m > tolerance "
+                          f"{p.contact_tol_m:.0e} m)")
             if keep_trace:
                 log.traces.append(np.column_stack([tt, idx * table.dt_fine, e + defl[:, :2],
                                                    zs, wrench, self._tilt_of(defl)]))
-            eoff = summ[6:8]
+            eoff = summ[cstep.SUMMARY_LEN:cstep.SUMMARY_LEN + 2]
             if inside_at_stop is not None and not table.moving:
                 if inside_at_stop and math.hypot(eoff[0], eoff[1]) > p.capture_radius_m:
                     log.n_over += 1
@@ -315,17 +402,32 @@ class SimulatedBench:
             insert_pending = insert_pending or cmd.insert
         return self._result(log, outcome, off, table, t, keep_trace)
 
+    def _sampled_summary(self, summ, nsub, e, zs, drel, wrench, e_prev, z_prev, d_rel,
+                         robot) -> list:
+        """The sampled model's period summary in the converged model's layout, with the
+        force-limit crossing located inside its step (the robot stops there)."""
+        out = [0.0] * (cstep.SUMMARY_LEN + 3)
+        out[:6] = summ[:6]
+        out[cstep.SUMMARY_LEN:] = summ[6:9]
+        out[9] = nsub
+        if not self._stop_on_limit:
+            out[4] = nsub
+        elif out[4] < nsub:
+            k = int(out[4])
+            out[1], zs[k] = self._limit_crossing(
+                e[k - 1] if k else e_prev, e[k], zs[k - 1] if k else z_prev, zs[k],
+                drel[k - 1] if k else d_rel, wrench[:k])
+            robot.z = zs[k]
+        return out
+
     def _limit_crossing(self, e0, e1, z0, z1, d0, before) -> tuple[float, float]:
-        """The protective stop inside a physics step: the step from (e0, z0) with
-        relative deflection d0 to (e1, z1) re-solved at 64 sub-instants; returns the
-        peak force up to the first sub-instant above the force limit (the force the
-        robot stops at, including ``before``, the wrenches of the period's earlier
-        steps) and the robot height there."""
+        """The protective stop inside a physics step (sampled model): the step re-solved
+        at 64 sub-instants; returns the peak force up to the first sub-instant above the
+        force limit (with ``before``, the period's earlier wrenches) and the height."""
         s = np.linspace(0.0, 1.0, 65)[1:]
         ee = np.asarray(e0)[None, :] + s[:, None] * (np.asarray(e1) - np.asarray(e0))[None, :]
         zz = z0 + s * (z1 - z0)
-        _, _, _, fm, summ = self._contact(np.ascontiguousarray(ee), zz, np.zeros((64, 2)),
-                                          np.asarray(d0, float))
+        fm, summ = self._sequence(ee, zz, ee[0], z0, d0=np.asarray(d0, float))[2:]
         j = min(int(summ[4]), 63)
         prior = float(np.linalg.norm(before[:, :3], axis=1).max()) if len(before) else 0.0
         return max(prior, float(fm[:j + 1].max())), float(zz[j])
@@ -357,7 +459,7 @@ class SimulatedBench:
             log.shutdown_cause = "force_limit"
             log.event(t, (Event.SHUTDOWN,), "robot protective stop: force above the limit")
             return "shutdown"
-        if summ[8]:  # above the shutdown force for the hold time
+        if summ[cstep.SUMMARY_LEN + 2]:  # above the shutdown force for the hold time
             log.shutdown_cause = "force_hold"
             log.event(t, (Event.SHUTDOWN,),
                       "robot shutdown: force above limit for the hold time")
@@ -420,6 +522,8 @@ class SimulatedBench:
             engaged_by_circle_rule=log.circle, shutdown_cause=log.shutdown_cause,
             fz_after_lift_n=log.fz_after_lift, n_depth_limited=log.n_depth,
             max_contact_residual_m=log.residual, peak_search_fz_n=log.peak_search_fz,
+            friction_work_j=log.friction_work, max_step_friction_work_j=log.max_step_work,
+            n_unconverged_steps=log.n_unconverged, n_physics_steps=log.n_substeps,
         )
 
     # ------------------------------------------------------------- identification

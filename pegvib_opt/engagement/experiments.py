@@ -533,8 +533,9 @@ def convergence(bench_params: BenchParams, path, strategy: StrategyParams, *,
                          n_trials=n_trials, seed=seed, t_max_s=t_max_s, batch=batch,
                          n_jobs=n_jobs, progress=progress, cache_dir=cache_dir,
                          desc=f"step x{f:g}")
-        rows.append({"step_fraction": f, "max_step_ms": bp.dt_max_s * 1e3,
-                     **_headline(df)})
+        rows.append({"contact_model": bp.contact_model, "step_fraction": f,
+                     "max_step_ms": bp.dt_max_s * 1e3, **_headline(df),
+                     "unconverged_steps_per_trial": float(df["n_unconverged_steps"].mean())})
     out = pd.DataFrame(rows)
     finest = out.loc[out["max_step_ms"].idxmin(), "success_rate"]
     out["d_success_pp"] = 100.0 * (out["success_rate"] - finest)

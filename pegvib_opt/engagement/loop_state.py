@@ -103,15 +103,25 @@ class TrialLog:
 
     peak_f: float = 0.0
     peak_search_fz: float = 0.0
+    friction_work: float = 0.0
+    max_step_work: float = -math.inf
+    n_unconverged: int = 0
+    n_substeps: int = 0
     max_lat: float = 0.0
     max_tilt: float = 0.0
 
-    def track(self, summ: np.ndarray) -> None:
-        """Running maxima of the contact residual, force, lateral deflection, tilt."""
+    def track(self, summ) -> None:
+        """Running maxima of the contact residual, force, lateral deflection, tilt; the
+        friction work and the steps whose contact solve did not converge (summary of
+        :func:`.contact_step.run_steps`)."""
         self.residual = max(self.residual, summ[0])
         self.peak_f = max(self.peak_f, summ[1])
         self.max_lat = max(self.max_lat, summ[2])
         self.max_tilt = max(self.max_tilt, summ[3])
+        self.friction_work += summ[6]
+        self.max_step_work = max(self.max_step_work, summ[7])
+        self.n_unconverged += int(summ[8])
+        self.n_substeps += int(summ[9])
 
     def event(self, t: float, events: tuple[Event, ...], note: str) -> None:
         self.entries.append(TrialEvent(t, tuple(events), note))

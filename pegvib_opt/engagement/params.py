@@ -20,8 +20,10 @@ from .mount import (
 from .protocol import TrialEvent
 from .surface import Surface
 
-__all__ = ["BenchParams", "TrialResult", "ContactForceRecord", "STOP_RULES"]
+__all__ = ["BenchParams", "TrialResult", "ContactForceRecord", "STOP_RULES", "CONTACT_MODELS"]
 
+#: Contact models of the bench (see :class:`BenchParams`).
+CONTACT_MODELS = ("sampled", "converged")
 #: Robot protections a trial can end on (see :class:`BenchParams`).
 STOP_RULES = ("both", "paper", "force_limit")
 
@@ -49,6 +51,25 @@ class BenchParams:
     the chamfer height plus this. ``local_compliance_m_per_n`` 1e-9 m/N: per-point
     contact compliance that makes several simultaneous contacts well-posed (2e-4 of
     the series compliance; 0.1 µm at 100 N).
+
+    ``contact_model``: ``"sampled"`` (default, :mod:`.contact_kernel`): the face's rim
+    sampled at ``n_rim_points_sampled`` (64) points, each instant an exact LCP
+    linearised about the previous one, friction along the table velocity; fast.
+    ``"converged"`` (:mod:`.contact_step`): analytic contact points, the solve iterated
+    to a tolerance, Coulomb friction with stick–slip on the actual slip (also during
+    vertical moves), steps bisected at contact events; it is the reference the sampled
+    model is checked against (``convergence.csv``), and 50–100× slower.
+
+    Contact of the converged model (issue 19): ``edge_radius_m`` 0.1 mm, the fillet
+    where the top surface meets the chamfer (a machined edge is never sharp; it makes
+    the contact normal continuous across the lip); ``n_rim_points`` 16 coarse rim
+    angles that bracket the rim's gap minima (the minima themselves are located to
+    1e-7 rad, so results do not depend on this count; the coarse points also carry
+    the load when the face sits flat); ``contact_tol_m`` 1e-8 m, the contact solve's
+    tolerance (face-point motion between iterations and friction fixed point);
+    ``max_step_move_m`` 20 µm: a physics step whose solution moves a face point more
+    than this is bisected (down to 1/64 of the step), so contact events (lip
+    crossing, change of surface, loss of contact) are followed at any ``dt_max_s``.
 
     ``stop_rule`` — which robot protection ends a trial (issue 19; both are checked at
     every physics step, and the instant the force limit is crossed is located inside
@@ -80,12 +101,17 @@ class BenchParams:
     z_speed_m_s: float = 0.05
     dt_max_s: float = 2e-2
     friction_smoothing_m_s: float = 1e-3
-    n_rim_points: int = 64
+    n_rim_points: int = 16
+    contact_model: str = "sampled"
+    n_rim_points_sampled: int = 64
     force_limit_n: float = 500.0
     depth_limit_m: float = 1.0e-3
     insertion_overtravel_m: float = 1.0e-3
     local_compliance_m_per_n: float = 1e-9
     stop_rule: str = "both"
+    edge_radius_m: float = 0.1e-3
+    contact_tol_m: float = 1e-8
+    max_step_move_m: float = 2e-5
 
     def __post_init__(self) -> None:
         if not isinstance(self.peg_hole, PegHole):
@@ -113,12 +139,24 @@ class BenchParams:
         object.__setattr__(self, "dt_max_s",
                            _v.in_range("dt_max_s", self.dt_max_s, 0.0, 0.02, lo_open=True,
                                        unit="s"))
+        if self.contact_model not in CONTACT_MODELS:
+            raise ParameterError(f"contact_model must be one of {', '.join(CONTACT_MODELS)} "
+                                 f"(got {self.contact_model!r})")
+        if _v.positive_int("n_rim_points_sampled", self.n_rim_points_sampled) < 16:
+            raise ParameterError(f"n_rim_points_sampled must be >= 16 (got "
+                                 f"{self.n_rim_points_sampled})")
         if self.stop_rule not in STOP_RULES:
             raise ParameterError(f"stop_rule must be one of {', '.join(STOP_RULES)} "
                                  f"(got {self.stop_rule!r})")
         n = _v.positive_int("n_rim_points", self.n_rim_points)
-        if n < 16:
-            raise ParameterError(f"n_rim_points must be >= 16 (got {n})")
+        if n < 8:
+            raise ParameterError(f"n_rim_points must be >= 8 (got {n})")
+        object.__setattr__(self, "edge_radius_m", _v.in_range(
+            "edge_radius_m", self.edge_radius_m, 0.0, 0.5e-3, unit="m"))
+        object.__setattr__(self, "contact_tol_m", _v.in_range(
+            "contact_tol_m", self.contact_tol_m, 0.0, 1e-6, lo_open=True, unit="m"))
+        object.__setattr__(self, "max_step_move_m", _v.in_range(
+            "max_step_move_m", self.max_step_move_m, 0.0, 1e-3, lo_open=True, unit="m"))
 
     @property
     def sample_period_s(self) -> float:
@@ -200,6 +238,10 @@ class TrialResult:
     n_depth_limited: int = 0
     max_contact_residual_m: float = 0.0
     peak_search_fz_n: float = 0.0
+    friction_work_j: float = 0.0
+    max_step_friction_work_j: float = 0.0
+    n_unconverged_steps: int = 0
+    n_physics_steps: int = 0
 
     TRACE_COLUMNS = ("t_s", "tau_s", "ex_m", "ey_m", "z_m", "fx_n", "fy_n", "fz_n",
                      "mx_Nm", "my_Nm", "mz_Nm", "tilt_rad")
@@ -229,6 +271,9 @@ class TrialResult:
             "fz_after_lift_n": self.fz_after_lift_n,
             "n_depth_limited": self.n_depth_limited,
             "peak_search_fz_n": self.peak_search_fz_n,
+            "friction_work_j": self.friction_work_j,
+            "max_step_friction_work_j": self.max_step_friction_work_j,
+            "n_unconverged_steps": self.n_unconverged_steps,
         }
 
 

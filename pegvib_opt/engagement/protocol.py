@@ -38,6 +38,7 @@ class Event(str, Enum):
     SHUTDOWN = "shutdown"                # robot force limit held too long
     DEPTH_LIMIT = "depth_limit"          # robot refuses to go deeper than its limit
     TIMEOUT = "timeout"
+    CONTACT_UNCONVERGED = "contact_unconverged"  # a physics step's solve missed its tolerance
 
 
 @dataclass(frozen=True)

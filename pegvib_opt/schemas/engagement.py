@@ -56,6 +56,8 @@ class Bench(Section):
     max_step_ms: StrictFloat = num(20.0, gt=0, le=20, unit="ms")
     stop_rule: Literal["both", "paper", "force_limit"] = choice(
         "both", ("both", "paper", "force_limit"))
+    contact_model: Literal["sampled", "converged"] = choice(
+        "sampled", ("sampled", "converged"))
 
 
 class Strategy(Section):
@@ -114,6 +116,7 @@ class Convergence(Section):
     n_trials: StrictInt = integer(300, ge=1, le=100_000)
     step_fractions: list[Real(gt=0, le=1)] = nums([1.0, 0.5, 0.25], gt=0, le=1,
                                                   min_length=1, max_length=10)
+    converged_n_trials: StrictInt = integer(0, ge=0, le=100_000)
 
 
 class Sensitivity(Section):
@@ -178,10 +181,12 @@ class EngagementConfig(Section):
         n_bands = 1 + len(b.friction_coefficient) + len(b.center_height_mm) + len(b.slope_scale)
         n_read = 2 * (1 + len(self.readings.zero_force_n))
         conv = sum(1.0 / f for f in self.convergence.step_fractions)
+        # the converged contact model costs about 50 sampled trials per trial
+        conv_c = 50 * self.convergence.converged_n_trials * conv
         trials = (8 * 6 + n_bands + self.monte_carlo.n_trials
                   + 5 * self.monte_carlo.n_ablation_trials + n_settings * s.n_trials
                   + n_read * (8 + self.readings.n_trials)
-                  + int(conv * self.convergence.n_trials))
+                  + int(conv * self.convergence.n_trials) + int(conv_c))
         total = trials * per
         if total > MAX_STUDY_SAMPLES:
             raise ValueError(f"the study runs about {trials} trials of up to {per} samples "

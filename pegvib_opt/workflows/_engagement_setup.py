@@ -73,7 +73,7 @@ class Setup:
             depth_limit_m=_v.positive("depth_limit_mm", bc["depth_limit_mm"]) * _MM,
             dt_max_s=_v.in_range("max_step_ms", bc["max_step_ms"], 0.0, 20.0, lo_open=True)
             * 1e-3,
-            stop_rule=bc["stop_rule"],
+            stop_rule=bc["stop_rule"], contact_model=bc["contact_model"],
         )
         self.calibrated_slope = None
         if bc["recalibrate_slope"]:

@@ -213,9 +213,15 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     conv = ex.convergence(s.bench_params, s.path, strategy,
                           step_fractions=cv["step_fractions"], n_trials=cv["n_trials"],
                           seed=s.seed, **mca)
+    if cv["converged_n_trials"] > 0 and s.bench_params.contact_model != "converged":
+        conv = pd.concat([conv, ex.convergence(
+            s.bench_params.replace(contact_model="converged"), s.path, strategy,
+            step_fractions=cv["step_fractions"], n_trials=cv["converged_n_trials"],
+            seed=s.seed, **mca)], ignore_index=True)
     write_csv(conv, out, "convergence", markdown=True)
     fig, ax = new_figure()
-    plots.plot_convergence(conv, ax=ax, title=f"Success of {cv['n_trials']} random starts "
+    plots.plot_convergence(conv[conv["contact_model"] == s.bench_params.contact_model],
+                           ax=ax, title=f"Success of {cv['n_trials']} random starts "
                            f"against the physics step\n(same seeds; reading "
                            f"{strategy.step9_return})")
     save_figure(fig, out, "convergence")

@@ -61,12 +61,13 @@ def test_mount_compliance_matches_rigid_lever_oracle():
     assert np.linalg.eigvalsh(c).min() > 0
 
 
-def test_rim_contact_gives_42_n_per_0p1_mm():
+@pytest.mark.parametrize("model", ["sampled", "converged"])
+def test_rim_contact_gives_42_n_per_0p1_mm(model):
     # on a tilted surface the level peg touches at its uphill rim point; pressing
     # 0.1 mm further is resisted by contact spring + c33 + r^2 c44 in series
-    b = SimulatedBench(_quiet())
+    b = SimulatedBench(_quiet(contact_model=model))
     z0 = b.contact_height(FAR)
-    w = b._contact(np.array([FAR]), np.array([z0 - 0.1e-3]), np.zeros((1, 2)))[0]
+    w = b.static_wrench(np.array([FAR]), np.array([z0 - 0.1e-3]))
     k = b.p.rim_stiffness_n_m
     assert k == pytest.approx(42.0 / 0.1e-3, rel=1e-9)
     assert w[0, 2] == pytest.approx(42.0, rel=0.01)
@@ -74,11 +75,13 @@ def test_rim_contact_gives_42_n_per_0p1_mm():
     assert w[0, 3] == pytest.approx(R_PEG * w[0, 2], rel=0.02)
 
 
-def test_contact_force_sweep_ptv_is_stiffness_times_height_span():
+@pytest.mark.parametrize("model", ["sampled", "converged"])
+def test_contact_force_sweep_ptv_is_stiffness_times_height_span(model):
     # frictionless, planar surface: fz follows the height of the uphill rim point,
     # which the sweep moves over 2B in y -> ptv = k * slope * 2B, so 8 mm doubles it
     slope = 0.005
-    b = SimulatedBench(_quiet(surface=Surface(slope_y=slope, waviness_amplitude_m=0.0)))
+    b = SimulatedBench(_quiet(surface=Surface(slope_y=slope, waviness_amplitude_m=0.0),
+                              contact_model=model))
     k = b.p.rim_stiffness_n_m
     got = {}
     for a in (4e-3, 8e-3):
@@ -125,22 +128,25 @@ def test_controller_sees_only_the_observation():
     assert np.allclose(dts, 1 / 25.0)
 
 
-def test_peg_over_the_bore_has_no_force():
-    b = SimulatedBench(_quiet())
+@pytest.mark.parametrize("model", ["sampled", "converged"])
+def test_peg_over_the_bore_has_no_force(model):
+    b = SimulatedBench(_quiet(contact_model=model))
     # |e| < c: the whole face is over the bore, whatever the height
-    w = b._contact(np.array([[0.03e-3, 0.0]]), np.array([-1.0e-3]), np.zeros((1, 2)))[0]
+    w = b.static_wrench(np.array([[0.03e-3, 0.0]]), np.array([-1.0e-3]))
     assert np.all(w == 0.0)
 
 
+@pytest.mark.parametrize("model", ["sampled", "converged"])
 @pytest.mark.parametrize("d_mm", [0.8, 1.5, 2.1])
-def test_slow_straight_approach_onto_the_chamfer_matches_the_cone(d_mm):
+def test_slow_straight_approach_onto_the_chamfer_matches_the_cone(d_mm, model):
     """Closed form: a level, frictionless peg at offset d (c < d < w + c) first touches
     the 45° cone with its rim point at ρ0 = d + r, height −tan α (R + w − ρ0). Pressed
     Δ further, the force is along the cone normal n = (−sin α, 0, cos α) (towards the
     axis and up) with magnitude Δ cos α / (aᵀ C_rel a + c_loc), a = (n, q × n),
     q = (r, 0, 0), C_rel the mount plus the piece's vertical spring."""
     p = _quiet(z_speed_m_s=2e-3, surface=Surface(slope_y=0.0, waviness_amplitude_m=0.0),
-               depth_limit_m=5e-3)
+               depth_limit_m=5e-3, contact_model=model)
+    rtol = 1e-6 if model == "sampled" else 1e-4  # the converged solve's tolerance 1e-8 m
     b = SimulatedBench(p)
     ph = p.peg_hole
     r, R, w = ph.peg_radius_m, ph.hole_radius_m, ph.chamfer_width_m
@@ -164,9 +170,9 @@ def test_slow_straight_approach_onto_the_chamfer_matches_the_cone(d_mm):
     pressed = depth > 0.02e-3
     assert pressed.sum() > 20  # a slow approach: many steps in contact
     np.testing.assert_allclose(np.linalg.norm(f[pressed], axis=1), k * depth[pressed],
-                               rtol=1e-6)
+                               rtol=rtol)
     unit = f[pressed] / np.linalg.norm(f[pressed], axis=1)[:, None]
-    np.testing.assert_allclose(unit, np.broadcast_to(n, unit.shape), atol=1e-9)
+    np.testing.assert_allclose(unit, np.broadcast_to(n, unit.shape), atol=100 * rtol)
     assert np.all(np.linalg.norm(f[depth < -1e-9], axis=1) == 0.0)  # no force before
 
 
@@ -271,7 +277,8 @@ def test_table_follows_any_path_object():
     assert not rec.lost_contact
 
 
-def test_protective_stop_is_located_inside_the_step_and_rules_are_options():
+@pytest.mark.parametrize("model", ["sampled", "converged"])
+def test_protective_stop_is_located_inside_the_step_and_rules_are_options(model):
     """The force limit is checked at every physics step and its crossing located
     inside the step: a move to ~840 N stops at the 500 N limit, not where the step
     or sample period ended. ``stop_rule`` "paper" keeps only the paper's rule (shut
@@ -281,7 +288,7 @@ def test_protective_stop_is_located_inside_the_step_and_rules_are_options():
             ("both", 2.0e-3, 1.0, "shutdown", "force_limit", 500.0),
             ("paper", 0.8e-3, 6.0, "shutdown", "force_hold", 336.0),
             ("force_limit", 0.8e-3, 6.0, "timeout", "", 336.0)):
-        b = SimulatedBench(_quiet(surface=surf, stop_rule=rule))
+        b = SimulatedBench(_quiet(surface=surf, stop_rule=rule, contact_model=model))
         z0 = b.contact_height(FAR)
         ctl = Scripted([(lambda o: True, Command(z_target_m=z0 - deep))])
         res = b.run_trial(ctl, PATH, FAR, t_max_s=t_max)

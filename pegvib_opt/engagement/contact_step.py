@@ -1,0 +1,812 @@
+"""Converged quasi-static contact dynamics of the peg's bottom face (compiled, numba):
+the bench's physics step (issue 19). It replaces the fixed rim sampling and the
+fixed number of re-linearisations of :mod:`.contact_kernel` (kept there as the
+static LCP checked against scipy).
+
+Geometry (analytic surfaces, hole frame, m)
+-------------------------------------------
+* top plane (with its µm waviness) for ρ ≥ R_m + b;
+* a torus fillet of radius r_f (``edge_radius_m``) where the plane meets the
+  chamfer, for R_m − a ≤ ρ < R_m + b, b = r_f tan(α/2), a = r_f (sin α − tan(α/2)),
+  tangent to both (the support is C¹, so the contact normal turns continuously
+  when the rim crosses the mouth edge and the solve below converges; r_f = 0 is the
+  sharp edge);
+* the 45° chamfer cone for R ≤ ρ < R_m − a; nothing over the bore (ρ < R).
+R_m = R + w is the mouth radius, α the chamfer angle.
+
+Contact candidates (no sampling resolution)
+--------------------------------------------
+The face is a rigid disk of radius r. The points of it that can touch are
+(1) the local minima of the vertical gap along the rim, located by golden-section
+search to 1e-7 rad from a bracket of ``n_rim`` coarse angles; (2) the local minima
+along the arc of the mouth circle ρ = R_m + b that lies under the face (the face
+resting on the lip edge, which the rim alone cannot see); (3) the ``n_rim`` coarse
+rim points themselves, which carry the load only when the face sits flat (then the
+centre of pressure may be anywhere in their polygon). The minima are located on the
+surface without its µm waviness (their position moves by less than the waviness
+slope times the rim radius); every gap and normal is then evaluated on the full
+surface.
+
+Step (from the state at the start of a step to its end)
+-------------------------------------------------------
+Unknowns: normal force λ_n ≥ 0 and tangential force λ_t (a 3-vector in the
+tangent plane) per candidate; the relative deflection δ = C_rel Σ G_iᵀ λ_i (mount
+in series with the piece's vertical spring). Conditions at the end of the step:
+
+* gap g_i(δ) + c_loc λ_n ≥ 0 ⟂ λ_n ≥ 0 (exact active-set LCP, :func:`.contact_kernel._lcp`);
+* Coulomb friction with stick–slip on the *actual* slip of the peg's material point
+  over the step, s_i = P_t (ΔP_imposed + J(q_i)(δ − δ_old)) + c_loc Δλ_t (the table
+  move, the robot's z move and the mount's own deflection change): stick (s = 0)
+  while |λ_t| ≤ μ λ_n, otherwise λ_t = −μ λ_n s/|s|. At given normal forces this is
+  the convex problem min ½ λ_tᵀ D λ_t + s_0ᵀ λ_t over the friction disks (maximum
+  dissipation; its gradient is the slip), solved by an accelerated projected
+  gradient (:func:`_disk_qp`); normal and tangential solves alternate to the
+  tolerance;
+* geometry re-linearised about δ until a face point moves by less than ``tol_m``
+  between passes and the friction fixed point is met to ``tol_m``; a step that
+  does not converge in ``max_pass`` passes reports ``converged = False`` (the bench
+  bisects it and logs what remains).
+
+At a converged step the friction work Σ λ_t · s is ≤ 0 (stick: s = 0; slip: λ_t
+anti-parallel to s). The stepper (:func:`run_steps`) bisects any step whose
+solution moves a face point more than ``d_max_m`` or does not converge, and locates
+the instant the force crosses the robot's force limit, so neither depends on the
+step the user chose.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .contact_kernel import _lcp, _mv6
+
+# geo vector: 0..10 as in contact_kernel (slopes, waviness, R, R_m, tan α, tilt0),
+# 11 r_f (fillet radius), 12 b, 13 a, 14 peg radius r
+# cfg vector: 0 μ, 1 c_loc, 2 tol_m, 3 max_pass, 4 d_max_m, 5 min_frac,
+# 6 force_limit, 7 entry_z, 8 min_frac_force, 9 n_rim, 10 n_arc, 11 gap cutoff (m),
+# 12 window (m): candidates within it of the smallest gap enter a pass's solve
+
+#: length of :func:`run_steps`' summary; :func:`advance_period` appends 3 entries
+SUMMARY_LEN = 14
+N_SLOT_FACTOR = 3  # candidate slots: n_rim fixed + n_rim refined rim minima + n_rim arc bins
+
+
+def geometry(slope_x, slope_y, wav_amp, wav_len, phx, phy, hole_r, chamfer_w, chamfer_h,
+             tilt_x, tilt_y, edge_r, peg_r) -> np.ndarray:
+    """The geometry vector (see the layout above)."""
+    tan_a = chamfer_h / chamfer_w
+    alpha = math.atan(tan_a)
+    b = edge_r * math.tan(alpha / 2.0)
+    a = edge_r * (math.sin(alpha) - math.tan(alpha / 2.0))
+    return np.array([slope_x, slope_y, wav_amp, 2.0 * math.pi / wav_len, phx, phy, hole_r,
+                     hole_r + chamfer_w, tan_a, tilt_x, tilt_y, edge_r, b, a, peg_r], float)
+
+
+@njit(cache=True)
+def support(geo, x, y, wavy, out):
+    """Height and gradient of the support under (x, y): out = (h, ∂h/∂x, ∂h/∂y);
+    returns the region (0 top, 1 fillet, 2 cone, 3 none: over the bore)."""
+    h = geo[0] * x + geo[1] * y
+    gx = geo[0]
+    gy = geo[1]
+    if wavy and geo[2] > 0.0:
+        kw = geo[3]
+        sx = math.sin(kw * x + geo[4])
+        cx = math.cos(kw * x + geo[4])
+        sy = math.sin(kw * y + geo[5])
+        cy = math.cos(kw * y + geo[5])
+        h += geo[2] * sx * sy
+        gx += geo[2] * kw * cx * sy
+        gy += geo[2] * kw * sx * cy
+    rho = math.sqrt(x * x + y * y)
+    reg = 0
+    if rho < geo[6]:
+        reg = 3
+    elif rho < geo[7] + geo[12]:
+        if rho >= geo[7] - geo[13] and geo[11] > 0.0:
+            u = rho - geo[7] - geo[12]
+            s = math.sqrt(max(geo[11] * geo[11] - u * u, 1e-30))
+            h += -geo[11] + s
+            dr = -u / s
+            reg = 1
+        else:
+            h -= geo[8] * (geo[7] - rho)
+            dr = geo[8]
+            reg = 2
+        gx += dr * x / rho
+        gy += dr * y / rho
+    out[0] = h
+    out[1] = gx
+    out[2] = gy
+    return reg
+
+
+@njit(cache=True)
+def _face_xyz(geo, ex, ey, z, d, qx, qy, out):
+    """World (hole-frame) position of face point q under relative deflection d."""
+    out[0] = ex + qx + d[0] - d[5] * qy
+    out[1] = ey + qy + d[1] + d[5] * qx
+    out[2] = z + d[2] + (geo[9] + d[3]) * qy - (geo[10] + d[4]) * qx
+
+
+@njit(cache=True)
+def _vgap(geo, ex, ey, z, d, qx, qy, tmp, pos):
+    """Vertical gap of face point q over the waviness-free support (+inf over the bore)."""
+    _face_xyz(geo, ex, ey, z, d, qx, qy, pos)
+    if support(geo, pos[0], pos[1], False, tmp) == 3:
+        return np.inf
+    return pos[2] - tmp[0]
+
+
+@njit(cache=True)
+def _rim_gap(geo, ex, ey, z, d, phi, tmp, pos):
+    r = geo[14]
+    return _vgap(geo, ex, ey, z, d, r * math.cos(phi), r * math.sin(phi), tmp, pos)
+
+
+@njit(cache=True)
+def _arc_q(geo, ex, ey, d, psi, rb, q):
+    """Face point (tip frame) above the mouth-circle point at angle psi (first-order
+    inverse of the face's small twist)."""
+    px = rb * math.cos(psi) - ex - d[0]
+    py = rb * math.sin(psi) - ey - d[1]
+    q[0] = px + d[5] * py
+    q[1] = py - d[5] * px
+
+
+@njit(cache=True)
+def _arc_gap(geo, ex, ey, z, d, psi, rb, tmp, pos, q):
+    _arc_q(geo, ex, ey, d, psi, rb, q)
+    if q[0] * q[0] + q[1] * q[1] >= geo[14] * geo[14]:
+        return np.inf
+    return _vgap(geo, ex, ey, z, d, q[0], q[1], tmp, pos)
+
+
+_GR = 0.6180339887498949
+
+
+@njit(cache=True)
+def _golden_rim(geo, ex, ey, z, d, lo, hi, tmp, pos, tol):
+    c = hi - _GR * (hi - lo)
+    e = lo + _GR * (hi - lo)
+    fc = _rim_gap(geo, ex, ey, z, d, c, tmp, pos)
+    fe = _rim_gap(geo, ex, ey, z, d, e, tmp, pos)
+    while hi - lo > tol:
+        if fc <= fe:
+            hi = e
+            e = c
+            fe = fc
+            c = hi - _GR * (hi - lo)
+            fc = _rim_gap(geo, ex, ey, z, d, c, tmp, pos)
+        else:
+            lo = c
+            c = e
+            fc = fe
+            e = lo + _GR * (hi - lo)
+            fe = _rim_gap(geo, ex, ey, z, d, e, tmp, pos)
+    return c if fc <= fe else e
+
+
+@njit(cache=True)
+def _golden_arc(geo, ex, ey, z, d, lo, hi, rb, tmp, pos, q, tol):
+    c = hi - _GR * (hi - lo)
+    e = lo + _GR * (hi - lo)
+    fc = _arc_gap(geo, ex, ey, z, d, c, rb, tmp, pos, q)
+    fe = _arc_gap(geo, ex, ey, z, d, e, rb, tmp, pos, q)
+    while hi - lo > tol:
+        if fc <= fe:
+            hi = e
+            e = c
+            fe = fc
+            c = hi - _GR * (hi - lo)
+            fc = _arc_gap(geo, ex, ey, z, d, c, rb, tmp, pos, q)
+        else:
+            lo = c
+            c = e
+            fc = fe
+            e = lo + _GR * (hi - lo)
+            fe = _arc_gap(geo, ex, ey, z, d, e, rb, tmp, pos, q)
+    return c if fc <= fe else e
+
+
+@njit(cache=True)
+def _add(cq, cslot, n, qx, qy, slot, sep):
+    """Append candidate (qx, qy) unless one within ``sep`` is already there."""
+    for k in range(n):
+        if (cq[k, 0] - qx) ** 2 + (cq[k, 1] - qy) ** 2 < sep * sep:
+            return n
+    cq[n, 0] = qx
+    cq[n, 1] = qy
+    cslot[n] = slot
+    return n + 1
+
+
+@njit(cache=True)
+def candidates(geo, cfg, ex, ey, z, d, cq, cslot, cw, lt):
+    """Contact candidates of the face at (ex, ey, z) under deflection d: points q
+    (tip frame) into ``cq`` with their slot numbers; returns how many. Order: the
+    refined rim minima, the minima along the mouth arc, then the coarse rim points;
+    a candidate closer than half the coarse spacing to an earlier one is left out
+    (two contacts at one place would make the stick/slip split arbitrary). Only
+    points within the window ``cfg[12]`` (plus the waviness amplitude) of the smallest
+    gap, or loaded in ``lt``, are returned: no other can carry load after this
+    iteration's solve."""
+    nrim = int(cfg[9])
+    narc = int(cfg[10])
+    cut = cfg[11]
+    r = geo[14]
+    tmp, pos, q, g, ga = cw
+    win = cfg[12] + 2.0 * geo[2]
+    n = 0
+    dphi = 2.0 * math.pi / nrim
+    sep = 0.5 * r * dphi
+    gbest = np.inf
+    for i in range(nrim):
+        g[i] = _rim_gap(geo, ex, ey, z, d, i * dphi, tmp, pos)
+        gbest = min(gbest, g[i])
+    for i in range(nrim):
+        gp = g[i - 1] if i > 0 else g[nrim - 1]
+        gn = g[i + 1] if i < nrim - 1 else g[0]
+        if g[i] < cut and g[i] <= gp and g[i] < gn:
+            phi = _golden_rim(geo, ex, ey, z, d, (i - 1) * dphi, (i + 1) * dphi, tmp, pos,
+                              1e-6)
+            gm = _rim_gap(geo, ex, ey, z, d, phi, tmp, pos)
+            gbest = min(gbest, gm)
+            if gm < gbest + win or _loaded(lt, nrim + i):
+                n = _add(cq, cslot, n, r * math.cos(phi), r * math.sin(phi), nrim + i, 1e-9)
+    # the mouth circle's arc under the face
+    rb = geo[7] + geo[12]
+    cx = ex + d[0]
+    cy = ey + d[1]
+    cm = math.sqrt(cx * cx + cy * cy)
+    if cm > 1e-12 and abs(rb - r) < cm < rb + r:
+        cb = (rb * rb + cm * cm - r * r) / (2.0 * rb * cm)
+        beta = math.acos(min(1.0, max(-1.0, cb)))
+        psic = math.atan2(cy, cx)
+        lo = psic - beta
+        step = 2.0 * beta / narc
+        for j in range(narc):
+            ga[j] = _arc_gap(geo, ex, ey, z, d, lo + (j + 0.5) * step, rb, tmp, pos, q)
+        for j in range(narc):
+            left = ga[j - 1] if j > 0 else np.inf
+            right = ga[j + 1] if j < narc - 1 else np.inf
+            if ga[j] < cut and ga[j] <= left and ga[j] < right:
+                a0 = lo + max(j - 0.5, 0.0) * step
+                a1 = lo + min(j + 1.5, narc) * step
+                psi = _golden_arc(geo, ex, ey, z, d, a0, a1, rb, tmp, pos, q, 1e-6)
+                gm = _arc_gap(geo, ex, ey, z, d, psi, rb, tmp, pos, q)
+                b = int(((psi % (2 * math.pi)) / (2 * math.pi)) * nrim) % nrim
+                if not (gm < gbest + win or _loaded(lt, 2 * nrim + b)):
+                    continue
+                gbest = min(gbest, gm)
+                _arc_q(geo, ex, ey, d, psi, rb, q)
+                # an arc minimum at the rim is the rim's own minimum (found above)
+                if q[0] * q[0] + q[1] * q[1] < (r - 1e-5) ** 2:
+                    n = _add(cq, cslot, n, q[0], q[1], 2 * nrim + b, 1e-9)
+    for i in range(nrim):
+        if g[i] < gbest + win or _loaded(lt, i):
+            n = _add(cq, cslot, n, r * math.cos(i * dphi), r * math.sin(i * dphi), i, sep)
+    return n
+
+
+@njit(cache=True)
+def _loaded(lt, s):
+    return lt[s, 0] != 0.0 or lt[s, 1] != 0.0 or lt[s, 2] != 0.0
+
+
+@njit(cache=True)
+def _rows(geo, ex, ey, z, d, qx, qy, a, t1, t2, k, tmp, pos):
+    """Normal row a_k, tangent rows t1_k, t2_k (6-vectors (v, q × v)) of candidate k at
+    linearisation point d; returns the normal gap (inf over the bore)."""
+    _face_xyz(geo, ex, ey, z, d, qx, qy, pos)
+    if support(geo, pos[0], pos[1], True, tmp) == 3:
+        return np.inf
+    gx = tmp[1]
+    gy = tmp[2]
+    nn = math.sqrt(gx * gx + gy * gy + 1.0)
+    nx, ny, nz = -gx / nn, -gy / nn, 1.0 / nn
+    # tangent basis: t1 along x projected on the plane, t2 = n × t1
+    ux, uy, uz = 1.0 - nx * nx, -nx * ny, -nx * nz
+    un = math.sqrt(ux * ux + uy * uy + uz * uz)
+    ux, uy, uz = ux / un, uy / un, uz / un
+    vx, vy, vz = ny * uz - nz * uy, nz * ux - nx * uz, nx * uy - ny * ux
+    _set_row(a, k, qx, qy, nx, ny, nz)
+    _set_row(t1, k, qx, qy, ux, uy, uz)
+    _set_row(t2, k, qx, qy, vx, vy, vz)
+    return (pos[2] - tmp[0]) * nz
+
+
+@njit(cache=True)
+def _set_row(row, k, qx, qy, px, py, pz):
+    row[k, 0] = px
+    row[k, 1] = py
+    row[k, 2] = pz
+    row[k, 3] = qy * pz
+    row[k, 4] = -qx * pz
+    row[k, 5] = qx * py - qy * px
+
+
+@njit(cache=True)
+def _dot6(a, k, v):
+    s = 0.0
+    for j in range(6):
+        s += a[k, j] * v[j]
+    return s
+
+
+@njit(cache=True)
+def _face_move(geo, a, b):
+    r = geo[14]
+    return abs(a[0] - b[0]) + abs(a[1] - b[1]) + abs(a[2] - b[2]) + r * (
+        abs(a[3] - b[3]) + abs(a[4] - b[4]) + abs(a[5] - b[5]))
+
+
+@njit(cache=True)
+def _tdot(t, k, v):
+    return t[k, 0] * v[0] + t[k, 1] * v[1] + t[k, 2] * v[2]
+
+
+@njit(cache=True)
+def workspace(nrim, narc, nslot):
+    """Scratch arrays of :func:`solve_step` (made once per :func:`run_steps` call)."""
+    mcap = 2 * nrim + narc
+    cw = (np.empty(3), np.empty(3), np.empty(2), np.empty(nrim), np.empty(narc))
+    return (np.empty((mcap, 2)), np.empty(mcap, np.int64), np.zeros((mcap, 6)),
+            np.zeros((mcap, 6)), np.zeros((mcap, 6)), np.zeros(mcap),
+            np.zeros(mcap, np.bool_), np.zeros(mcap), np.zeros(mcap),
+            np.zeros(mcap, np.bool_), np.zeros((mcap, 6)), np.empty(mcap, np.int64),
+            np.zeros(6), np.zeros(6), np.empty((mcap, mcap)), np.empty(mcap),
+            np.empty(mcap), np.empty(3), np.empty(3), np.zeros(6), np.zeros(6),
+            np.zeros(6), np.zeros(6), np.empty(mcap, np.int64),
+            np.empty((2 * mcap, 2 * mcap)), np.empty(2 * mcap), np.empty(2 * mcap),
+            np.empty((2 * mcap, 6)), np.empty(mcap), np.empty(2 * mcap), np.empty(2 * mcap),
+            np.empty(2 * mcap), np.zeros(nslot, np.bool_), cw)
+
+
+@njit(cache=True)
+def _slip(t1, t2, k, imp, d, dold, c_loc, f1, f2, p1, p2):
+    """Slip (tangent-plane components) of candidate k's material point over the step."""
+    s1 = _tdot(t1, k, imp) + _dot6(t1, k, d) - _dot6(t1, k, dold) + c_loc * (f1 - p1)
+    s2 = _tdot(t2, k, imp) + _dot6(t2, k, d) - _dot6(t2, k, dold) + c_loc * (f2 - p2)
+    return s1, s2
+
+
+@njit(cache=True)
+def _disk_proj(x, rad, n2):
+    for u in range(n2 // 2):
+        m = math.sqrt(x[2 * u] ** 2 + x[2 * u + 1] ** 2)
+        if m > rad[u]:
+            sc = rad[u] / m if m > 0.0 else 0.0
+            x[2 * u] *= sc
+            x[2 * u + 1] *= sc
+
+
+@njit(cache=True)
+def _disk_qp(D, s0, rad, x, n2, tol, y, xn, g):
+    """min ½xᵀDx + s0ᵀx subject to |(x_2u, x_2u+1)| ≤ rad_u (D symmetric positive
+    definite): accelerated projected gradient (FISTA with gradient restart), step 1/L
+    with L a bound on D's largest eigenvalue (the largest row sum). Starts from x
+    (projected); stops when a step moves the slip by less than ``tol`` (m). At the
+    optimum the gradient (the slip) is zero inside a disk and anti-parallel to x on
+    its boundary. Returns the last step's slip change (m)."""
+    if n2 == 0:
+        return 0.0
+    L = 0.0
+    for r in range(n2):
+        t = 0.0
+        for c in range(n2):
+            t += abs(D[r, c])
+        L = max(L, t)
+    _disk_proj(x, rad, n2)
+    for r in range(n2):
+        y[r] = x[r]
+    tk = 1.0
+    step = np.inf
+    for _k in range(200):
+        for r in range(n2):
+            t = s0[r]
+            for c in range(n2):
+                t += D[r, c] * y[c]
+            g[r] = t
+        for r in range(n2):
+            xn[r] = y[r] - g[r] / L
+        _disk_proj(xn, rad, n2)
+        step = 0.0
+        rs = 0.0
+        for r in range(n2):
+            step = max(step, abs(xn[r] - x[r]) * L)
+            rs += (y[r] - xn[r]) * (xn[r] - x[r])
+        tn = 0.5 * (1.0 + math.sqrt(1.0 + 4.0 * tk * tk))
+        if rs > 0.0:  # restart: momentum against the descent
+            tn = 1.0
+            for r in range(n2):
+                y[r] = xn[r]
+        else:
+            for r in range(n2):
+                y[r] = xn[r] + ((tk - 1.0) / tn) * (xn[r] - x[r])
+        tk = tn
+        for r in range(n2):
+            x[r] = xn[r]
+        if step < tol:
+            break
+    return step
+
+
+@njit(cache=True)
+def solve_step(geo, cfg, crel, e0x, e0y, z0, e1x, e1y, z1, dold, lt, lt_prev, W, dnew, ws):
+    """One step from inputs (e0, z0) with relative deflection ``dold`` to (e1, z1).
+
+    ``lt`` (slots, 3): tangential force per candidate slot (world frame), warm start
+    in, solution out; ``lt_prev``: the same at the start of the step. Each iteration
+    re-linearises the geometry about the current deflection (relaxed when it stops
+    contracting), then alternates the normal LCP (exact active set, tangential forces
+    as loads) and the tangential problem at those normal forces (:func:`_disk_qp`).
+    Iterates until a face point moves less than ``tol_m`` per iteration and the
+    friction problem is met to ``tol_m`` (in metres of slip). Fills ``W`` and
+    ``dnew``; ``ws`` the scratch arrays of :func:`workspace`. Returns (converged,
+    residual (m), friction work (J), iterations, contacts)."""
+    mu = cfg[0]
+    c_loc = cfg[1]
+    tol = cfg[2]
+    max_it = int(cfg[3])
+    (cq, cslot, a, t1, t2, gap, ok, qv, lam, act, cb, idx, Wn, dl, mm, rhs, sol, tmp, pos,
+     Wt, dt, ct1, ct2, lk, mt, rt, xt, ctt, rad, yq, xq, gq, used, cw) = ws
+    d = dold.copy()
+    dlin = dold.copy()
+    dprev = dold.copy()
+    imp = np.array([e1x - e0x, e1y - e0y, z1 - z0])
+    resid = np.inf
+    nit = 0
+    nc = 0
+    converged = False
+    omega = 1.0
+    last_move = np.inf
+    for _it in range(max_it):
+        nit += 1
+        nc = candidates(geo, cfg, e1x, e1y, z1, dlin, cq, cslot, cw, lt)
+        gmin = np.inf
+        for k in range(nc):
+            gap[k] = _rows(geo, e1x, e1y, z1, dlin, cq[k, 0], cq[k, 1], a, t1, t2, k, tmp, pos)
+            gmin = min(gmin, gap[k])
+        for k in range(nc):
+            sl = cslot[k]
+            ok[k] = gap[k] < gmin + cfg[12] or (gap[k] < np.inf and (
+                lt[sl, 0] != 0.0 or lt[sl, 1] != 0.0 or lt[sl, 2] != 0.0))
+        # tangential loads from the slot forces, in this iteration's tangent planes
+        for j in range(6):
+            Wt[j] = 0.0
+        for k in range(nc):
+            if ok[k]:
+                sl = cslot[k]
+                f1 = _tdot(t1, k, lt[sl])
+                f2 = _tdot(t2, k, lt[sl])
+                for j in range(6):
+                    Wt[j] += t1[k, j] * f1 + t2[k, j] * f2
+        _mv6(crel, Wt, dt)
+        fres = np.inf
+        for _inner in range(15):
+            for k in range(nc):
+                qv[k] = gap[k] - _dot6(a, k, dlin) + _dot6(a, k, dt) if ok[k] else 0.0
+            _lcp(qv[:nc], a[:nc], a[:nc], ok[:nc], crel, c_loc, 1e-13, 200, lam[:nc],
+                 act[:nc], cb[:nc], idx[:nc], Wn, dl, mm, rhs, sol)
+            # the tangential problem at these normal forces: min ½xᵀDx + s0ᵀx over the
+            # friction disks |x_i| ≤ μ λ_n,i (its gradient is the slip), exactly convex
+            nl = 0
+            for k in range(nc):
+                sl = cslot[k]
+                if ok[k] and (lam[k] > 0.0 or lt[sl, 0] != 0.0 or lt[sl, 1] != 0.0
+                              or lt[sl, 2] != 0.0):
+                    lk[nl] = k
+                    nl += 1
+            for u in range(nl):
+                k = lk[u]
+                sl = cslot[k]
+                _mv6(crel, t1[k], ctt[2 * u])
+                _mv6(crel, t2[k], ctt[2 * u + 1])
+                xt[2 * u] = _tdot(t1, k, lt[sl])
+                xt[2 * u + 1] = _tdot(t2, k, lt[sl])
+                rad[u] = mu * lam[k]
+                p1 = _tdot(t1, k, lt_prev[sl])
+                p2 = _tdot(t2, k, lt_prev[sl])
+                rt[2 * u] = _tdot(t1, k, imp) + _dot6(t1, k, dl) - _dot6(t1, k, dold) \
+                    - c_loc * p1
+                rt[2 * u + 1] = _tdot(t2, k, imp) + _dot6(t2, k, dl) - _dot6(t2, k, dold) \
+                    - c_loc * p2
+            for u in range(nl):
+                ku = lk[u]
+                for v in range(nl):
+                    for m in range(2):
+                        cv = ctt[2 * v + m]
+                        mt[2 * u, 2 * v + m] = _dot6(t1, ku, cv)
+                        mt[2 * u + 1, 2 * v + m] = _dot6(t2, ku, cv)
+                mt[2 * u, 2 * u] += c_loc
+                mt[2 * u + 1, 2 * u + 1] += c_loc
+            n2 = 2 * nl
+            fres = _disk_qp(mt, rt, rad, xt, n2, 0.01 * tol, yq, xq, gq)
+            # back to slot forces, the tangential wrench and the deflection
+            for j in range(6):
+                Wt[j] = 0.0
+            for u in range(nl):
+                k = lk[u]
+                sl = cslot[k]
+                for j in range(3):
+                    lt[sl, j] = t1[k, j] * xt[2 * u] + t2[k, j] * xt[2 * u + 1]
+                for j in range(6):
+                    Wt[j] += t1[k, j] * xt[2 * u] + t2[k, j] * xt[2 * u + 1]
+            for j in range(6):
+                dprev[j] = d[j]
+            _mv6(crel, Wt, dt)
+            for j in range(6):
+                d[j] = dl[j] + dt[j]
+            if _face_move(geo, d, dprev) < 0.1 * tol:
+                break
+        for k in range(nc):
+            if not ok[k]:
+                sl = cslot[k]
+                lt[sl, 0] = 0.0
+                lt[sl, 1] = 0.0
+                lt[sl, 2] = 0.0
+        move = _face_move(geo, d, dlin)
+        resid = max(move, fres)
+        if move < tol and fres < tol:
+            for j in range(6):
+                dlin[j] = d[j]
+            converged = True
+            break
+        # relax the re-linearisation when it stops contracting (a contact at the
+        # edge of its support alternating on and off between passes)
+        if _it >= 2 and move > 0.7 * last_move:
+            omega = max(0.125, 0.5 * omega)
+        last_move = move
+        for j in range(6):
+            dlin[j] = dlin[j] + omega * (d[j] - dlin[j])
+    # slots no candidate uses now carry nothing
+    nslot = lt.shape[0]
+    used[:] = False
+    for k in range(nc):
+        if ok[k]:
+            used[cslot[k]] = True
+    for s in range(nslot):
+        if not used[s]:
+            lt[s, 0] = 0.0
+            lt[s, 1] = 0.0
+            lt[s, 2] = 0.0
+    # the result: the wrench of the final multipliers and the deflection it gives
+    for j in range(6):
+        Wt[j] = 0.0
+    for k in range(nc):
+        if ok[k]:
+            sl = cslot[k]
+            f1 = _tdot(t1, k, lt[sl])
+            f2 = _tdot(t2, k, lt[sl])
+            for j in range(6):
+                Wt[j] += t1[k, j] * f1 + t2[k, j] * f2
+    for j in range(6):
+        W[j] = Wn[j] + Wt[j]
+    _mv6(crel, W, dnew)
+    work = 0.0
+    ncont = 0
+    for k in range(nc):
+        if not ok[k]:
+            continue
+        sl = cslot[k]
+        if lam[k] > 0.0:
+            ncont += 1
+        f1 = _tdot(t1, k, lt[sl])
+        f2 = _tdot(t2, k, lt[sl])
+        if f1 == 0.0 and f2 == 0.0:
+            continue
+        p1 = _tdot(t1, k, lt_prev[sl])
+        p2 = _tdot(t2, k, lt_prev[sl])
+        s1, s2 = _slip(t1, t2, k, imp, dnew, dold, c_loc, f1, f2, p1, p2)
+        work += f1 * s1 + f2 * s2
+    return converged, resid, work, nit, ncont
+
+
+@njit(cache=True)
+def min_vertical_gap(geo, cfg, ex, ey, z, d):
+    """Smallest vertical gap (m) between the face and the piece over all candidates
+    (full surface; +inf with the face over the bore)."""
+    nrim = int(cfg[9])
+    mcap = 2 * nrim + int(cfg[10])
+    cq = np.empty((mcap, 2))
+    cslot = np.empty(mcap, np.int64)
+    cw = (np.empty(3), np.empty(3), np.empty(2), np.empty(nrim), np.empty(int(cfg[10])))
+    nc = candidates(geo, cfg, ex, ey, z, d, cq, cslot, cw, np.zeros((3 * nrim, 3)))
+    tmp = np.empty(3)
+    pos = np.empty(3)
+    best = np.inf
+    for k in range(nc):
+        _face_xyz(geo, ex, ey, z, d, cq[k, 0], cq[k, 1], pos)
+        if support(geo, pos[0], pos[1], True, tmp) != 3:
+            best = min(best, pos[2] - tmp[0])
+    return best
+
+
+@njit(cache=True)
+def run_steps(geo, cfg, crel, cmount, ex, ey, z, d0, lt, stop_on_limit):
+    """Steps through the inputs ``ex, ey, z`` (n + 1 instants; instant 0 is the state
+    ``d0``; ``lt`` the slots' tangential forces, see :func:`solve_step`, updated in
+    place), each step bisected until it moves a face point by at most
+    ``d_max_m`` (down to ``min_frac`` of the step) and, if its solve does not converge,
+    twice (then accepted and counted), and, with ``stop_on_limit``, the
+    first crossing of the force limit located to ``min_frac_force`` of a step.
+
+    Returns per instant 1..n: wrench (n, 6), mount deflection (n, 6), relative
+    deflection (n, 6), |f| (n,), and a summary: (max residual (m), max |f|,
+    max lateral mount deflection, max face tilt, index of the step where the force
+    limit was crossed (n if none; the outputs end there), index of the first step
+    with the face's highest point below the entry height (n if none), friction
+    work (J), largest work of one step (J), unconverged steps, substeps taken,
+    max vertical force, fraction of the stop step at which the limit was crossed,
+    solves attempted, geometry iterations)."""
+    d_max = cfg[4]
+    min_frac = cfg[5]
+    flimit = cfg[6]
+    min_frac_f = cfg[8]
+    n = ex.shape[0] - 1
+    wr = np.zeros((n, 6))
+    dm = np.zeros((n, 6))
+    dr = np.zeros((n, 6))
+    fmag = np.zeros(n)
+    summ = np.zeros(SUMMARY_LEN)
+    summ[4] = n
+    summ[5] = n
+    rq = geo[14]
+    d = d0.copy()
+    W = np.zeros(6)
+    dn = np.zeros(6)
+    lt_save = lt.copy()
+    Wl = np.zeros(6)
+    ws = workspace(int(cfg[9]), int(cfg[10]), lt.shape[0])
+    f_prev = 0.0
+    for i in range(n):
+        same = ex[i + 1] == ex[i] and ey[i + 1] == ey[i] and z[i + 1] == z[i]
+        if same and i > 0:
+            wr[i] = wr[i - 1]
+            dm[i] = dm[i - 1]
+            dr[i] = dr[i - 1]
+            fmag[i] = fmag[i - 1]
+            continue
+        frac = 0.0
+        h = 1.0
+        unconv = False
+        while frac < 1.0 - 1e-12:
+            h = min(h, 1.0 - frac)
+            f1 = frac + h
+            ax = ex[i] + frac * (ex[i + 1] - ex[i])
+            ay = ey[i] + frac * (ey[i + 1] - ey[i])
+            az = z[i] + frac * (z[i + 1] - z[i])
+            bx = ex[i] + f1 * (ex[i + 1] - ex[i])
+            by = ey[i] + f1 * (ey[i + 1] - ey[i])
+            bz = z[i] + f1 * (z[i + 1] - z[i])
+            lt_save[:, :] = lt
+            conv, res, work, npass, _nc = solve_step(geo, cfg, crel, ax, ay, az, bx, by, bz,
+                                                     d, lt, lt_save, W, dn, ws)
+            summ[12] += 1
+            summ[13] += npass
+            fm = math.sqrt(W[0] * W[0] + W[1] * W[1] + W[2] * W[2])
+            big = _face_move(geo, dn, d) > d_max
+            over = stop_on_limit and fm > flimit and f_prev <= flimit
+            # bisect a step that moves the face too far (down to min_frac) or does not
+            # converge (twice at most: a nearer start rarely helps more, and each
+            # failed solve costs its full iteration budget)
+            if (big and h > min_frac) or (not conv and h > 0.25 and h > min_frac):
+                lt[:, :] = lt_save
+                h *= 0.5
+                continue
+            if over and h > min_frac_f:
+                lt[:, :] = lt_save
+                h *= 0.5
+                continue
+            # accept
+            summ[9] += 1
+            if not conv:
+                unconv = True
+            summ[0] = max(summ[0], res)
+            summ[6] += work
+            summ[7] = max(summ[7], work)
+            for j in range(6):
+                d[j] = dn[j]
+                Wl[j] = W[j]
+            f_prev = fm
+            frac = f1
+            if over:
+                break
+            h = min(1.0, 2.0 * h)
+        if unconv:
+            summ[8] += 1
+        for j in range(6):
+            wr[i, j] = Wl[j]
+            dr[i, j] = d[j]
+        _mv6(cmount, Wl, dm[i])
+        fmag[i] = f_prev
+        summ[1] = max(summ[1], f_prev)
+        summ[10] = max(summ[10], Wl[2])
+        tilt = math.sqrt((geo[9] + dm[i, 3]) ** 2 + (geo[10] + dm[i, 4]) ** 2)
+        lat = math.sqrt(dm[i, 0] ** 2 + dm[i, 1] ** 2)
+        summ[2] = max(summ[2], lat)
+        summ[3] = max(summ[3], tilt)
+        top = z[i + 1] + d[2] + rq * math.sqrt((geo[9] + d[3]) ** 2 + (geo[10] + d[4]) ** 2)
+        if top < cfg[7] and summ[5] == n:
+            summ[5] = i
+        if stop_on_limit and f_prev > flimit:
+            summ[4] = i
+            summ[11] = frac
+            # the instant the limit was crossed: the rest of the period does not happen
+            for k in range(i + 1, n):
+                wr[k] = wr[i]
+                dm[k] = dm[i]
+                dr[k] = dr[i]
+                fmag[k] = fmag[i]
+            break
+    return wr, dm, dr, fmag, summ
+
+
+@njit(cache=True)
+def advance_period(geo, cfg, crel, cmount, xyv, off, d0, lt, t0, m0, moving0, stop_at0, z0,
+                   target, speed, nsub, stride, dt, dt_fine, over_s0, hold_force, hold_s,
+                   e_start, stop_on_limit):
+    """One sensor period of the bench in ``nsub`` physics steps of ``dt`` (the table and
+    robot as in :func:`.contact_kernel.advance_period`), each step solved by
+    :func:`run_steps` from the period's start state (``e_start`` the tip offset, ``d0``
+    the relative deflection, ``lt`` the contact slots' tangential forces, updated in
+    place). Returns the step times, path indices, offsets e (n, 2), heights, wrench,
+    mount deflection, relative deflection, the summary of :func:`run_steps` extended
+    by (tip offset x, y incl. deflection at the period's end, 1 if the hold time was
+    reached), and the new (m, moving, stop_at, z, over_s)."""
+    tt = np.empty(nsub)
+    idx = np.empty(nsub, np.int64)
+    ex = np.empty(nsub + 1)
+    ey = np.empty(nsub + 1)
+    zs = np.empty(nsub + 1)
+    ex[0] = e_start[0]
+    ey[0] = e_start[1]
+    zs[0] = z0
+    m = m0
+    moving = moving0
+    stop_at = stop_at0
+    for i in range(nsub):
+        ti = t0 + (i + 1) * dt
+        tt[i] = ti
+        if moving:
+            if ti <= stop_at + 1e-12:
+                m += stride
+            else:
+                part = int(math.floor((stop_at - (t0 + i * dt)) / dt_fine + 1e-9))
+                m += min(max(part, 0), stride)
+                moving = False
+                stop_at = np.inf
+        idx[i] = m
+        step = speed * dt * (i + 1)
+        zs[i + 1] = min(z0 + step, target) if target >= z0 else max(z0 - step, target)
+        ex[i + 1] = off[0] - xyv[m, 0]
+        ey[i + 1] = off[1] - xyv[m, 1]
+    wr, dm, dr, fmag, summ = run_steps(geo, cfg, crel, cmount, ex, ey, zs, d0, lt,
+                                       stop_on_limit)
+    over_s = over_s0
+    held = 0.0
+    for i in range(nsub):
+        over_s = over_s + dt if fmag[i] > hold_force else 0.0
+        if over_s >= hold_s:
+            held = 1.0
+            break
+    e = np.empty((nsub, 2))
+    for i in range(nsub):
+        e[i, 0] = ex[i + 1]
+        e[i, 1] = ey[i + 1]
+    ext = np.empty(summ.shape[0] + 3)
+    ext[:summ.shape[0]] = summ
+    ext[summ.shape[0]] = e[nsub - 1, 0] + dm[nsub - 1, 0]
+    ext[summ.shape[0] + 1] = e[nsub - 1, 1] + dm[nsub - 1, 1]
+    ext[summ.shape[0] + 2] = held
+    zend = zs[nsub]
+    if summ[4] < nsub:  # stopped at the force limit: the robot stays where it stopped
+        k = int(summ[4])
+        zend = zs[k] + summ[11] * (zs[k + 1] - zs[k])
+        for i in range(k, nsub):
+            zs[i + 1] = zend
+    return tt, idx, e, zs[1:], wr, dm, dr, ext, m, moving, stop_at, zend, over_s
