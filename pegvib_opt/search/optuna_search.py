@@ -38,12 +38,14 @@ import numpy as np
 
 from .. import _validate as _v
 from ..errors import ParameterError
-from . import optuna_storage as _storage
+from ..runs import optuna_storage as _storage
+from ..runs.optuna_background import Background, start_background
+from ..runs.optuna_storage import check_storage, make_storage
 from .frequency_search import SweepProblem
-from .optuna_storage import check_storage, make_storage
 
 __all__ = ["SweepTimeObjective", "KThetaOptimum", "optimise_k_theta", "optimise_k_theta_many",
-           "finished_k_theta", "trial_values", "make_storage", "study_definition", "check_storage"]
+           "finished_k_theta", "trial_values", "make_storage", "study_definition", "check_storage",
+           "start_k_theta_studies", "Background"]
 
 _DEF_ATTR = "definition"
 
@@ -171,7 +173,7 @@ def _make_sampler(seed: int, n_startup_trials: int):
 def study_definition(problem: SweepProblem, *, k_range, theta_range_rad, seed: int,
                      n_startup_trials: int) -> dict[str, Any]:
     """Everything that determines a study's trials (recorded in its user attributes)."""
-    from ..identity import canonical, code_hash
+    from ..runs.identity import canonical, code_hash
 
     return canonical({
         "problem_type": f"{type(problem).__module__}.{type(problem).__qualname__}",
@@ -205,7 +207,7 @@ class _SlotGuard:
 def _open_study(storage_obj, name: str, definition: dict, where: str):
     import optuna
 
-    from ..identity import flat_diff
+    from ..runs.identity import flat_diff
 
     study = optuna.create_study(study_name=name, storage=storage_obj, direction="minimize",
                                 load_if_exists=True)
@@ -264,7 +266,7 @@ def _prepare(problem: SweepProblem, *, n_trials, seed, study_name, k_range, thet
              n_startup_trials):
     """Checked inputs of one study: (objective, definition, full name, n_trials,
     n_startup_trials)."""
-    from ..identity import digest
+    from ..runs.identity import digest
 
     n = _v.positive_int("n_trials", n_trials)
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
@@ -419,7 +421,7 @@ def _write_done(paths: tuple[str, str] | None, res: KThetaOptimum) -> None:
     import dataclasses
     import json
 
-    from .._io import atomic_write, unrecord
+    from ..runs._io import atomic_write, unrecord
 
     if paths is None:
         return
@@ -428,3 +430,21 @@ def _write_done(paths: tuple[str, str] | None, res: KThetaOptimum) -> None:
     os.makedirs(os.path.dirname(paths[1]), exist_ok=True)
     atomic_write(paths[1], lambda tmp: tmp.write_text(json.dumps(rec)))
     unrecord(paths[1])
+
+
+def start_k_theta_studies(problems: Sequence[SweepProblem], study_names: Sequence[str], *,
+                          n_trials: int, seed: int, storage: Any, k_range,
+                          theta_range_rad) -> Background:
+    """Start the unfinished studies of :func:`optimise_k_theta_many` (same arguments) in
+    one background process (:func:`pegvib_opt.runs.optuna_background.start_background`)
+    and return at once. ``storage`` must be a journal file path or an RDB URL (a string
+    or path)."""
+    if not isinstance(storage, (str, os.PathLike)):
+        raise ParameterError("storage must be a journal file path or an RDB URL shared by "
+                             f"processes (got {storage!r})")
+    kw = dict(n_trials=n_trials, seed=seed, storage=os.fspath(storage), k_range=tuple(k_range),
+              theta_range_rad=tuple(theta_range_rad))
+    todo = [(p, n) for p, n in zip(problems, study_names, strict=True)
+            if finished_k_theta(p, study_name=n, **kw) is None]
+    calls = [(optimise_k_theta, (p,), dict(study_name=n, **kw)) for p, n in todo]
+    return start_background(calls, total_trials=len(todo) * int(n_trials))
