@@ -25,7 +25,7 @@ What is modelled (quasi-static, SI units inside)
   projected on that surface (regularised below ``friction_smoothing_m_s``);
   friction vanishes when the table stands still (static friction not modelled).
   Several contact points carry load when the face settles flat (high forces).
-* **Table**: executes the sweep path c(τ) (a :class:`~pegvib_opt.path.LissajousPath`)
+* **Table**: executes the sweep path c(τ) (a :class:`~pegvib_opt.paths.trajectories.LissajousPath`)
   on its own clock τ, which advances only while it moves. The peg's position error
   ``p`` is measured from the sweep centre, so the tip's offset from the hole centre
   is e(τ) = p − c(τ) + (δx, δy). A stop command takes effect ``stop_delay_s``
@@ -301,7 +301,7 @@ class SimulatedBench:
 
         ``path`` any object with ``position(t) -> (x, y)`` and ``velocity(t) ->
         (vx, vy)`` (arrays, m and m/s, t in s), e.g. a
-        :class:`~pegvib_opt.path.LissajousPath`; ``offset_m`` the position error p
+        :class:`~pegvib_opt.paths.trajectories.LissajousPath`; ``offset_m`` the position error p
         of the peg from the sweep centre (hole frame, m); ``start_height_m`` the
         robot's initial tip height above the nominal surface.
 

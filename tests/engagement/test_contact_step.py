@@ -10,7 +10,7 @@ from pegvib_opt.engagement.bench import BenchParams, SimulatedBench, Surface
 from pegvib_opt.engagement.experiments import eight_points
 from pegvib_opt.engagement.protocol import Command, Event
 from pegvib_opt.engagement.strategy import ForceStrategy
-from pegvib_opt.path import LissajousPath
+from pegvib_opt.paths.trajectories import LissajousPath
 
 A = 3.999e-3
 PATH = LissajousPath(A, A, 3.984, 1.1, 0.0)
