@@ -5,7 +5,10 @@ of 60 s trials of the default strategy that time out (the U corner, which the
 sweep never brings within the capture circle, and point 2), measured as wall time
 and as process CPU time (the machine may be shared; CPU time is the bench's own
 cost), plus single trials at point 5 and point 3 and one contact-force sweep.
-Target (issue 14): ≥ 1000× real time for a 60 s trial.
+Target (issue 14): ≥ 1000× real time for a 60 s trial, at the default physics step
+(20 ms, which ``convergence.csv`` shows is converged for the default reading).
+The converged contact model's rate is printed beside it (issue 19; the MuJoCo
+engine the issue asks for is not built).
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ import time
 
 import numpy as np
 
-from pegvib_opt.engagement.bench import SimulatedBench
+from pegvib_opt.engagement.bench import BenchParams, SimulatedBench
 from pegvib_opt.engagement.strategy import ForceStrategy
 from pegvib_opt.paths.trajectories import LissajousPath
 from pegvib_opt.search.vibration import frequency_limits
@@ -46,6 +49,17 @@ def main() -> int:
               f"({res.outcome}, table time {res.table_time_s:.2f} s, "
               f"{res.n_search_movements} search movements); real-time ratio "
               f"{res.table_time_s / wall:.0f}x wall, {res.table_time_s / cpu:.0f}x CPU")
+    conv = SimulatedBench(BenchParams(contact_model="converged"))
+    for label, pt in (("U corner (5.59, 5.59) mm", (5.59e-3, 5.59e-3)),):
+        res = conv.run_trial(ForceStrategy(), path, pt, rng=np.random.default_rng(0),
+                             keep_trace=False)
+        wall, cpu = _time(lambda pt=pt: conv.run_trial(
+            ForceStrategy(), path, pt, rng=np.random.default_rng(0), keep_trace=False), 1)
+        print(f"converged contact model, one trial, {label}: {wall * 1e3:.0f} ms wall, "
+              f"{cpu * 1e3:.0f} ms CPU ({res.outcome}, table time {res.table_time_s:.2f} s, "
+              f"{res.n_physics_steps} physics steps, {res.n_unconverged_steps} unconverged); "
+              f"real-time ratio {res.table_time_s / wall:.0f}x wall, "
+              f"{res.table_time_s / cpu:.0f}x CPU")
     wall, cpu = _time(lambda: bench.contact_force_sweep(LissajousPath(4e-3, 4e-3, 4.0, 1.1, 0.0)),
                       5)
     print(f"contact-force sweep (10 s, 251 samples): {wall * 1e3:.1f} ms wall, "

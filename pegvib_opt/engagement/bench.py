@@ -38,8 +38,14 @@ What is modelled (quasi-static, SI units inside)
   ``moment_noise_nm``; each sample is the instantaneous value at the sample time.
 * **Robot limits**: a protective stop once the contact force exceeds
   ``force_limit_n`` (500 N), and the shutdown of the paper once it has stayed above
-  ``shutdown_force_n`` (280 N) for ``shutdown_hold_s`` (5 s); search targets deeper
-  than ``depth_limit_m`` below the nominal surface are clamped.
+  ``shutdown_force_n`` (280 N) for ``shutdown_hold_s`` (5 s), both checked at every
+  physics step, the 500 N crossing located inside its step (``stop_rule`` keeps
+  either or both, see :class:`~.params.BenchParams`); search targets deeper than
+  ``depth_limit_m`` below the nominal surface are clamped.
+* **Contact models** (``contact_model``): the sampled rim-point LCP described above
+  (default, fast) or the converged model of :mod:`.contact_step` (analytic contact
+  points, iterated solve, stick–slip friction on the actual slip, steps bisected at
+  contact events), the reference the study checks the sampled one against.
 
 Engagement rule (how the bench decides)
 ---------------------------------------
@@ -133,7 +139,7 @@ class SimulatedBench:
                                    ph.chamfer_width_m, ph.chamfer_height_m,
                                    p.peg_tilt_rad[0], p.peg_tilt_rad[1], p.edge_radius_m,
                                    ph.peg_radius_m)
-        n = p.n_rim_points
+        n = p.n_rim_brackets
         # 0 mu, 1 c_loc, 2 tol, 3 max iterations, 4 d_max, 5 min fraction, 6 force limit,
         # 7 entry height, 8 min fraction at the force limit, 9 n_rim, 10 n_arc,
         # 11 gap cutoff, 12 window
@@ -146,7 +152,7 @@ class SimulatedBench:
         self._stop_on_limit = p.stop_rule != "paper"
         self._converged = p.contact_model == "converged"
         # the sampled model (contact_model = "sampled", :mod:`.contact_kernel`)
-        self._q = face_points(ph.peg_radius_m, p.n_rim_points_sampled)
+        self._q = face_points(ph.peg_radius_m, p.n_rim_points)
         self._geo_s = geometry_vector(p)
         self._trig = face_trig(self._q, self._geo_s)
         self._cfg_s = np.array([p.friction_smoothing_m_s, p.friction_coefficient,

@@ -18,7 +18,7 @@ Contact candidates (no sampling resolution)
 --------------------------------------------
 The face is a rigid disk of radius r. The points of it that can touch are
 (1) the local minima of the vertical gap along the rim, located by golden-section
-search to 1e-7 rad from a bracket of ``n_rim`` coarse angles; (2) the local minima
+search to 1e-6 rad from a bracket of ``n_rim`` coarse angles; (2) the local minima
 along the arc of the mouth circle ρ = R_m + b that lies under the face (the face
 resting on the lip edge, which the rim alone cannot see); (3) the ``n_rim`` coarse
 rim points themselves, which carry the load only when the face sits flat (then the

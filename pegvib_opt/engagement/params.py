@@ -53,7 +53,7 @@ class BenchParams:
     the series compliance; 0.1 µm at 100 N).
 
     ``contact_model``: ``"sampled"`` (default, :mod:`.contact_kernel`): the face's rim
-    sampled at ``n_rim_points_sampled`` (64) points, each instant an exact LCP
+    sampled at ``n_rim_points`` (64) points, each instant an exact LCP
     linearised about the previous one, friction along the table velocity; fast.
     ``"converged"`` (:mod:`.contact_step`): analytic contact points, the solve iterated
     to a tolerance, Coulomb friction with stick–slip on the actual slip (also during
@@ -62,9 +62,9 @@ class BenchParams:
 
     Contact of the converged model (issue 19): ``edge_radius_m`` 0.1 mm, the fillet
     where the top surface meets the chamfer (a machined edge is never sharp; it makes
-    the contact normal continuous across the lip); ``n_rim_points`` 16 coarse rim
+    the contact normal continuous across the lip); ``n_rim_brackets`` 16 coarse rim
     angles that bracket the rim's gap minima (the minima themselves are located to
-    1e-7 rad, so results do not depend on this count; the coarse points also carry
+    1e-6 rad, so results do not depend on this count; the coarse points also carry
     the load when the face sits flat); ``contact_tol_m`` 1e-8 m, the contact solve's
     tolerance (face-point motion between iterations and friction fixed point);
     ``max_step_move_m`` 20 µm: a physics step whose solution moves a face point more
@@ -101,9 +101,9 @@ class BenchParams:
     z_speed_m_s: float = 0.05
     dt_max_s: float = 2e-2
     friction_smoothing_m_s: float = 1e-3
-    n_rim_points: int = 16
+    n_rim_points: int = 64
     contact_model: str = "sampled"
-    n_rim_points_sampled: int = 64
+    n_rim_brackets: int = 16
     force_limit_n: float = 500.0
     depth_limit_m: float = 1.0e-3
     insertion_overtravel_m: float = 1.0e-3
@@ -142,15 +142,14 @@ class BenchParams:
         if self.contact_model not in CONTACT_MODELS:
             raise ParameterError(f"contact_model must be one of {', '.join(CONTACT_MODELS)} "
                                  f"(got {self.contact_model!r})")
-        if _v.positive_int("n_rim_points_sampled", self.n_rim_points_sampled) < 16:
-            raise ParameterError(f"n_rim_points_sampled must be >= 16 (got "
-                                 f"{self.n_rim_points_sampled})")
+        if _v.positive_int("n_rim_brackets", self.n_rim_brackets) < 8:
+            raise ParameterError(f"n_rim_brackets must be >= 8 (got {self.n_rim_brackets})")
         if self.stop_rule not in STOP_RULES:
             raise ParameterError(f"stop_rule must be one of {', '.join(STOP_RULES)} "
                                  f"(got {self.stop_rule!r})")
         n = _v.positive_int("n_rim_points", self.n_rim_points)
-        if n < 8:
-            raise ParameterError(f"n_rim_points must be >= 8 (got {n})")
+        if n < 16:
+            raise ParameterError(f"n_rim_points must be >= 16 (got {n})")
         object.__setattr__(self, "edge_radius_m", _v.in_range(
             "edge_radius_m", self.edge_radius_m, 0.0, 0.5e-3, unit="m"))
         object.__setattr__(self, "contact_tol_m", _v.in_range(

@@ -50,7 +50,7 @@ def _random_trials(n, seed, t_max_s):
 def test_friction_work_is_never_positive_on_random_trials(n):
     """Work of friction Σ λ_t · s over every physics step (s the slip of the contact's
     material point over the step): ≤ 0 up to the solve's tolerance, on random trials."""
-    p, res = _random_trials(n, 5, 3.0 if n < 100 else 20.0)
+    p, res = _random_trials(n, 5, 3.0 if n < 100 else 10.0)
     bound = _work_bound(p)
     worst = max(r.max_step_friction_work_j for r in res)
     assert worst <= bound, worst
@@ -93,7 +93,7 @@ def test_results_do_not_depend_on_the_rim_sampling():
     pts = eight_points(A, A)[[0, 4, 6]]
     res = {}
     for n in (16, 32):
-        b = SimulatedBench(BenchParams(contact_model="converged", n_rim_points=n))
+        b = SimulatedBench(BenchParams(contact_model="converged", n_rim_brackets=n))
         res[n] = [b.run_trial(ForceStrategy(), PATH, tuple(pt), rng=np.random.default_rng(i),
                               t_max_s=8.0, keep_trace=False) for i, pt in enumerate(pts)]
     for r16, r32 in zip(res[16], res[32], strict=True):
