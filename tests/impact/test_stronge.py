@@ -72,8 +72,9 @@ def test_mu_zero_equals_paper_and_pinocchio(seed, kinds):
         assert np.abs(np.array(b.qd_post) - a.qd_post).max() <= 1e-12 * scale
         assert abs(b.Pn_Ns - a.Pn_Ns) <= 1e-12 * a.Pn_Ns
         # Pinocchio: its own M and Jacobian; the difference is the rounding of two codes
-        assert np.abs(np.array(b.qd_post) - vplus).max() <= 1e-9 * scale
-        assert math.isclose(b.Pn_Ns, -data.impulse_c[0], rel_tol=1e-9)
+        # (at most 6e-14 here)
+        assert np.abs(np.array(b.qd_post) - vplus).max() <= 1e-12 * scale
+        assert math.isclose(b.Pn_Ns, -data.impulse_c[0], rel_tol=1e-12)
 
 
 def _skew(r):
