@@ -115,13 +115,13 @@ _SAVE_KW = {"png": {}, "pdf": {"metadata": {"CreationDate": None}}}
 
 def _paths(out: str | Path, stem: str) -> list[Path]:
     """``<stem>.png`` and ``<stem>.pdf`` in ``out``, named through the one path layer."""
-    from . import _io
+    from .runs import _io
 
     return [_io.output_path(out, stem, f".{ext}") for ext in _EXTS]
 
 
 def _key_path(out: Path, stem: str) -> Path:
-    from . import _io
+    from .runs import _io
 
     return _io.output_path(Path(out) / ".figures", stem, ".json")
 
