@@ -186,6 +186,9 @@ def test_a_real_run_writes_nothing_outside_out_and_refuses_planted_links(tmp_pat
     cfg["maps"] = {"-x_Y-1": cfg["maps"]["fig3_8"]}
     cfg["optuna"].update({"ratios": [3.0], "n_trials": 4})
     cfg["ratio"]["enabled"] = False
+    cfg["paths"]["enabled"] = False
+    m = cfg["maps"]["-x_Y-1"]
+    m["k"], m["theta_deg"] = [1.0, 1.2, 0.1], [0.0, 90.0, 45.0]
     path = tmp_path / "study.toml"
     path.write_text(to_toml(cfg))
     before = _snapshot(root)

@@ -162,6 +162,21 @@ def postgres_url():
         shutil.rmtree(base, ignore_errors=True)
 
 
+def test_the_readme_url_form_opens_on_the_real_server(postgres_url):
+    """``postgresql://user@host/db`` (the README's form: no driver named) works with the
+    project's extras on the suite's own PostgreSQL server."""
+    import optuna
+
+    from pegvib_opt.runs.optuna_storage import make_storage, normalise_url
+
+    readme_form = postgres_url.replace("postgresql+psycopg2://", "postgresql://")
+    assert normalise_url(readme_form).startswith("postgresql+psycopg2://")
+    st = make_storage(readme_form)
+    optuna.create_study(study_name="readme-form", storage=st).optimize(
+        lambda t: t.suggest_float("x", 0, 1), n_trials=2)
+    assert optuna.get_all_study_names(make_storage(readme_form)) == ["readme-form"]
+
+
 def test_three_workers_on_a_real_postgresql_server(postgres_url, tmp_path):
     from pegvib_opt.search.optuna_search import make_storage
 
@@ -225,25 +240,54 @@ def _worker(path: Path, storage: str, *extra: str) -> subprocess.CompletedProces
                           env=_env(), capture_output=True, text=True, timeout=300)
 
 
-def test_a_worker_with_another_definition_is_refused_naming_the_fields(tmp_path):
-    journal = str(tmp_path / "shared.journal")
-    first = _tiny_path(tmp_path)
-    assert _worker(first, journal).returncode == 0
-    assert _worker(first, journal).returncode == 0  # the same definition joins (nothing left)
-    changed = _tiny_path(tmp_path, "changed.toml", t_max_s=50.0)
-    r = _worker(changed, journal)
-    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
-    assert "different definition" in r.stderr and "t_max_s" in r.stderr, r.stderr
+def test_a_worker_with_another_definition_is_refused_naming_the_fields(tmp_path, capsys):
     import optuna
 
-    from pegvib_opt.search.optuna_search import make_storage
+    from pegvib_opt.cli import main as cli_main
+    from pegvib_opt.runs.optuna_storage import make_storage
 
+    journal = str(tmp_path / "shared.journal")
+
+    def worker(path, *extra):
+        rc = cli_main(["search-worker", "--config", str(path), "--storage", journal,
+                       "--no-progress", *extra])
+        return rc, capsys.readouterr().err
+
+    first = _tiny_path(tmp_path)
+    assert worker(first)[0] == 0
+    assert worker(first)[0] == 0  # the same definition joins (nothing left to do)
+    changed = _tiny_path(tmp_path, "changed.toml", t_max_s=50.0)
+    rc, err = worker(changed)
+    assert rc == 2 and "Traceback" not in err, err
+    assert "different definition" in err and "t_max_s" in err, err
     assert len(optuna.get_all_study_names(make_storage(journal))) == 1  # nothing created
-    r = _worker(changed, journal, "--new-study")
-    assert r.returncode == 0, r.stderr
+    assert worker(changed, "--new-study")[0] == 0
     assert len(optuna.get_all_study_names(make_storage(journal))) == 2
 
 
+def test_passwords_are_redacted_in_every_file_a_run_writes(tmp_path):
+    import json
+
+    from pegvib_opt.runs import _io
+    from pegvib_opt.runs.optuna_storage import redact
+    from pegvib_opt.runs.provenance import Provenance, write_provenance
+    from pegvib_opt.workflows._entry import prepare
+
+    secret = "s3cr3t-Pa55"
+    url = f"postgresql://user:{secret}@db.example/optuna"
+    assert redact(url) == "postgresql://user:***@db.example/optuna"
+    assert redact(f"x {url!r} y") == "x 'postgresql://user:***@db.example/optuna' y"
+    out = tmp_path / "out"
+    cfg, _ = prepare("study-frequency-ratio", None, [f"optuna.storage={json.dumps(url)}"], out)
+    write_provenance(out, Provenance.stamp("frequency_ratio", cfg))
+    _io.write_manifest(out, files=list(out.iterdir()))
+    texts = {p.name: p.read_text() for p in out.iterdir() if p.is_file()}
+    assert set(texts) >= {"effective_config.toml", "provenance.json", "manifest.json"}
+    assert all(secret not in t for t in texts.values())
+    assert all("user:***@db.example" in t for t in texts.values())
+
+
+@pytest.mark.slow
 def test_the_readme_url_form_works_and_passwords_are_never_written(postgres_url, tmp_path):
     """``postgresql://user@host/db`` (the README's form, no driver named) opens with the
     project's extras; a password in --storage appears as *** in every file and message."""
