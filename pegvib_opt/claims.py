@@ -16,9 +16,9 @@ table has the same columns, in this order:
   ``ours`` says why.
 - ``sensitivity``: for a row that rests on a numerical setting nobody chose on purpose
   (grid step, cell resolution, trials, time step), the setting and our value there, and
-  the value and verdict at the next finer setting (half the step, or the next finer
-  resolution); :func:`with_sensitivity` fills it from the same table built at the finer
-  setting. A verdict that differs between the two is replaced by ``unstable`` (the two
+  the value and verdict at the next finer setting (half the step, the next finer
+  resolution) or, for a count of random trials, at half the count;
+  :func:`with_sensitivity` fills it from the same table built at that other setting. A verdict that differs between the two is replaced by ``unstable`` (the two
   verdicts in ``reason``): it is neither reproduced nor contradicted until the setting
   stops mattering. Rows with no such setting (inputs, closed forms) say so.
 
@@ -183,6 +183,13 @@ class ClaimsTable:
         return self._add(claim, paper, ours, kind, kind, reason, paper_value, our_value, unit,
                          setting)
 
+    def rest_on(self, setting: str, start: int = 0, stop: int | None = None) -> None:
+        """Record ``setting`` as the numerical setting of the rows ``start:stop`` (added
+        by code that does not name it row by row)."""
+        for r in self.rows[start:stop]:
+            r["_setting"] = setting
+            r["sensitivity"] = f"at {setting}; finer setting not computed"
+
     def frame(self, *, with_settings: bool = False) -> pd.DataFrame:
         """The table, columns in :data:`COLUMNS` order (``with_settings``: plus the
         private ``_setting`` column :func:`with_sensitivity` reads)."""
@@ -197,18 +204,15 @@ def _value_words(row) -> str:
     return "no value"
 
 
-def _word(verdict: str) -> str:
-    return str(verdict).split(" ")[0].rstrip(",")
-
-
 def with_sensitivity(table: pd.DataFrame, finer: pd.DataFrame) -> pd.DataFrame:
     """The stability of each verdict: ``table`` and ``finer`` are the same claims table
     (:meth:`ClaimsTable.frame` with ``with_settings=True``) built at the study's
     numerical settings and at the next finer ones (half the grid step, the next finer
-    resolution, …). For every row of ``table`` that names a setting, the
+    resolution, …; for random trials, half their number). For every row of ``table`` that names a setting, the
     ``sensitivity`` column records the setting and our value there and, from the row of
     ``finer`` with the same claim, the finer setting, its value and its verdict; if the
-    verdict's word differs between the two the row's verdict becomes ``unstable`` and
+    verdict differs between the two (qualifiers included: "holds" is not "holds at the
+    nominal point, not in general") the row's verdict becomes ``unstable`` and
     ``reason`` keeps both. Rows without a setting keep :data:`NO_SETTING`; a row the
     finer table lacks says so. Returns the table with :data:`COLUMNS`."""
     if "_setting" not in table.columns or "_setting" not in finer.columns:
@@ -225,10 +229,10 @@ def with_sensitivity(table: pd.DataFrame, finer: pd.DataFrame) -> pd.DataFrame:
                                         f"setting gives no such row")
             continue
         out.at[i, "sensitivity"] = (
-            f"at {setting}: {_value_words(row)} ({_word(row['verdict'])}); at "
+            f"at {setting}: {_value_words(row)} ({row['verdict']}); at "
             f"{other['_setting'] or 'the finer setting'}: {_value_words(other)} "
-            f"({_word(other['verdict'])})")
-        if _word(row["verdict"]) != _word(other["verdict"]):
+            f"({other['verdict']})")
+        if str(row["verdict"]) != str(other["verdict"]):
             out.at[i, "verdict"] = "unstable"
             out.at[i, "reason"] = (f"{row['reason']}; unstable: {row['verdict']} at "
                                    f"{setting}, {other['verdict']} at {other['_setting']}")

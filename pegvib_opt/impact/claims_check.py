@@ -312,11 +312,13 @@ def impact_claims(setting: SweepSetting, grids: Mapping[str, pd.DataFrame], *, s
     t = ClaimsTable()
     _linear_claims(t, setting, float(theta1_dot_rad_s))
     _invariance_claim(t, setting, grids, float(offset_m))
+    start = len(t.rows)  # the rows below rest on the random configurations
     _friction_claim(t, setting, grids, rng, n_random)
     _restitution_chamfer_claims(t, setting, grids, rng, n_random)
     for link in (1, 2):
         _link_claims(t, setting, grids, rng, n_random, link)
     _link3_claims(t, setting, rng, n_random)
     _energy_claim(t, setting, rng, n_random)
+    t.rest_on(f"{n_random} random configurations (seed {int(seed)})", start)
     return t
 

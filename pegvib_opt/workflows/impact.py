@@ -24,6 +24,7 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
+from ..claims import with_sensitivity
 from ..impact.claims_check import impact_claims
 from ..impact.plots import plot_map
 from ..impact.scara import ScaraParameters, scara_impact_model
@@ -139,9 +140,16 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
         write_csv(df, out, stem)
         _figures(df, stem, xv, yv, out, cfg["nominal"])
     c = cfg["claims"]
-    claims = impact_claims(st, grids, seed=int(c["seed"]),
-                           n_random=_v.positive_int("claims.n_random", c["n_random"]),
-                           offset_m=float(c["offset_m"]), theta1_dot_rad_s=float(c["theta1_dot_rad_s"])).frame()
+    n_random = _v.positive_int("claims.n_random", c["n_random"])
+
+    def claims_at(n: int) -> pd.DataFrame:
+        return impact_claims(st, grids, seed=int(c["seed"]), n_random=n,
+                             offset_m=float(c["offset_m"]),
+                             theta1_dot_rad_s=float(c["theta1_dot_rad_s"])
+                             ).frame(with_settings=True)
+
+    # each verdict's stability: the same claims from half the random configurations
+    claims = with_sensitivity(claims_at(n_random), claims_at(max(1, n_random // 2)))
     write_csv(claims, out, "claims", markdown=True)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("study-impact", cfg | {"backend": backend},
