@@ -33,6 +33,10 @@ def test_impact_study_small_run(tmp_path):
     assert v["Pn is linear in the insertion speed"] == "holds"
     assert v["θ1, d3 and θ̇4 affect neither Pn nor γ"] == "holds"
     assert all(any(ch.isdigit() for ch in ev) for ev in claims.reason)
+    # rows resting on the random configurations: the verdict at 20 and at 10 of them
+    rnd = claims[claims.sensitivity.str.startswith("at 20 random configurations")]
+    assert len(rnd) >= 9 and rnd.sensitivity.str.contains("at 10 random configurations").all()
+    assert (claims.sensitivity[:4] == "no numerical setting").all()
     df = res["grids"]["fig2_09_10"]
     e1 = df[(df.e == 1.0)].sort_values("alpha_deg").Pn_Ns.to_numpy()
     e0 = df[(df.e == 0.0)].sort_values("alpha_deg").Pn_Ns.to_numpy()
