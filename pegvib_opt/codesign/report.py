@@ -198,8 +198,12 @@ def claims_table(problem: CoDesignProblem, run, paper: DesignResult, knees: pd.D
                          f"{-100 * pos['eps_rel']:.1f} %" if pos["dominated"] else
                          f"not dominated by any of {len(run.front)} front points "
                          f"(ε-indicator {100 * pos['eps_rel']:+.1f} %)"),
-                   verdict="contradicted" if pos["dominated"] else "holds",
-                   reason=f"front point {bi}: " + describe_design(best, cols),
+                   verdict="contradicted" if pos["dominated"] else
+                   "holds" if paper.feasible else "n/a",
+                   reason=("" if paper.feasible or pos["dominated"] else
+                           "n/a: the paper's design is infeasible here, so no feasible "
+                           "design need dominate it; ") +
+                          f"closest front point {bi}: " + describe_design(best, cols),
                    our_value=pos["eps_rel"], unit="1 (ε-indicator)")
     for j, c in enumerate(cols):
         k = int(run.front[c].to_numpy(float).argmin())
