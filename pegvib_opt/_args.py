@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-__all__ = ["SEED_LIMIT", "Parser", "add_set_option", "add_study_options"]
+__all__ = ["SEED_LIMIT", "Parser", "add_set_option", "add_study_options", "add_log_options"]
 
 SEED_LIMIT = 2**32
 
@@ -66,13 +66,14 @@ def add_set_option(p: argparse.ArgumentParser) -> None:
 def add_study_options(p: argparse.ArgumentParser, *, default_out: str) -> None:
     """The options every study command takes, the same on ``pegvib-opt study-*`` and on
     ``python studies/<name>.py``: ``--config``, ``--out``, ``--set``,
-    ``--no-progress``, ``--storage``, ``--dask-scheduler``."""
+    ``--no-progress``, ``--quiet``/``--verbose``, ``--storage``, ``--dask-scheduler``."""
     p.add_argument("--config", default=None,
                    help="study TOML file (default: the packaged file; `pegvib-opt init-config` "
                         "writes an editable copy)")
     p.add_argument("--out", default=default_out, help="output folder")
     add_set_option(p)
-    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    add_log_options(p)
     p.add_argument("--storage", default=None,
                    help="Optuna storage shared with `pegvib-opt search-worker`: an RDB URL "
                         "(sqlite:///f.db, postgresql://...) or a path ending in .journal "
@@ -80,3 +81,14 @@ def add_study_options(p: argparse.ArgumentParser, *, default_out: str) -> None:
     p.add_argument("--dask-scheduler", default=None, metavar="ADDRESS",
                    help="run grid chunks on this existing Dask cluster, e.g. "
                         "tcp://host:8786 (overrides [run] dask_scheduler)")
+
+
+def add_log_options(p: argparse.ArgumentParser) -> None:
+    """``--quiet`` / ``--verbose`` (exclusive): how much of the ``pegvib_opt`` log reaches
+    stderr (see :func:`pegvib_opt.runs.log.configure_logging`)."""
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("-q", "--quiet", action="store_true",
+                   help="warnings and errors only on stderr (no progress bar, no section lines)")
+    g.add_argument("-v", "--verbose", action="store_true",
+                   help="also a line when each section starts and for each piece of work "
+                        "inside it (grid chunks, Optuna studies) with its time")

@@ -13,7 +13,8 @@ PKG = Path(__file__).resolve().parents[1] / "pegvib_opt"
 SCIENCE = {"impact", "search", "engagement", "paths", "strategies", "codesign"}
 # what each room may import (besides the shared top-level modules: errors, units,
 # _validate, geometry, claims, _figures, _tables, config and the package itself)
-RUNS_FOR_SCIENCE = {"runs", "runs._io", "runs.identity", "runs.parallel", "runs.optuna_storage"}
+RUNS_FOR_SCIENCE = {"runs", "runs._io", "runs.identity", "runs.parallel", "runs.optuna_storage",
+                    "runs.log"}
 ALLOWED = {
     "paths": set(),
     "search": {"paths"} | RUNS_FOR_SCIENCE,

@@ -154,9 +154,10 @@ def add_study_command(sub, name: str, *, help: str, main: str, default_config: s
                       default_out: str) -> None:
     """Register ``pegvib-opt <name>`` running a study's ``main(argv)`` (given as
     ``"module:function"``, imported only when the command runs) with
-    ``--config``/``--out``/``--set``/``--no-progress``. The default ``--config`` is
-    the study file shipped inside the package (``default_config`` is ignored and kept
-    for compatibility), so the command works from any folder."""
+    ``--config``/``--out``/``--set``/``--no-progress``/``--quiet``/``--verbose``. The
+    default ``--config`` is the study file shipped inside the package
+    (``default_config`` is ignored and kept for compatibility), so the command works
+    from any folder."""
     p = sub.add_parser(name, help=help, description=help)
     add_study_options(p, default_out=default_out)
 
@@ -172,7 +173,9 @@ def add_study_command(sub, name: str, *, help: str, main: str, default_config: s
         for opt in ("storage", "dask_scheduler"):
             if getattr(args, opt, None) is not None:
                 argv += [f"--{opt.replace('_', '-')}", getattr(args, opt)]
-        return getattr(importlib.import_module(mod), func)(
-            argv + (["--no-progress"] if args.no_progress else []))
+        for flag in ("no_progress", "quiet", "verbose"):
+            if getattr(args, flag, False):
+                argv.append(f"--{flag.replace('_', '-')}")
+        return getattr(importlib.import_module(mod), func)(argv)
 
     p.set_defaults(func=_run)

@@ -220,9 +220,13 @@ def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Place
                                             seed=int(settings.seed) + done)
     study = optuna.load_study(study_name=name, storage=st, sampler=sampler)
     if settings.n_trials > done:
-        study.optimize(CoDesignObjective(problem, placements, settings),
-                       n_trials=settings.n_trials - done, show_progress_bar=progress,
-                       gc_after_trial=False)
+        from ..runs.log import task
+
+        # counted in the study's one display (a readable name, not the stored one)
+        with task(settings.n_trials, "optuna NSGA-II", show=progress, initial=done) as bar:
+            study.optimize(CoDesignObjective(problem, placements, settings),
+                           n_trials=settings.n_trials - done, gc_after_trial=False,
+                           callbacks=[lambda _s, _t: bar.update(1)])
     complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
     rows = [{"stage": "nsga2", "trial": t.number, **t.user_attrs.get("row", {})}
             for t in complete]

@@ -48,14 +48,13 @@ class Background:
         """Block until the process has ended; its exit code (``None``: none was started)."""
         if self._process is None:
             return None
-        from tqdm.auto import tqdm
+        from .log import task
 
         fd = self._process.stdout.fileno()
-        with tqdm(total=self.total, desc=desc, disable=not progress, leave=False) as bar:
+        with task(self.total, desc, show=progress) as bar:
             while chunk := os.read(fd, 4096):
                 self.completed += len(chunk)
-                bar.n = min(self.completed, self.total)
-                bar.refresh()
+                bar.set_done(min(self.completed, self.total))
         self._process.stdout.close()
         return self._process.wait()
 

@@ -136,7 +136,8 @@ def run_chunks(
     and the cache are the same either way.
     """
     from joblib import Parallel, delayed
-    from tqdm.auto import tqdm
+
+    from .log import task
 
     if n_jobs != -1 and (not isinstance(n_jobs, int) or isinstance(n_jobs, bool) or n_jobs < 1):
         raise ParameterError(f"n_jobs must be a positive integer or -1 (got {n_jobs!r})")
@@ -155,8 +156,8 @@ def run_chunks(
                 results[i] = val
             else:
                 todo.append(i)
-    bar = tqdm(total=len(args_list), initial=len(args_list) - len(todo), desc=desc,
-               disable=not progress, leave=False)
+    # inside a study: counts in the study's one display; else a bar when `progress`
+    bar = task(len(args_list), desc, show=progress, initial=len(args_list) - len(todo))
     try:
         small = chunk_cost_s is not None and len(todo) * chunk_cost_s < MIN_PARALLEL_S
         if todo and _SCHEDULER is None and (n_jobs == 1 or len(todo) == 1 or small):

@@ -222,26 +222,28 @@ def _open_study(storage_obj, name: str, definition: dict, where: str):
     return study
 
 
-def _run_until_complete(study, objective, n: int, callbacks, progress: bool) -> None:
+def _run_until_complete(study, objective, n: int, callbacks, progress: bool,
+                        label: str | None = None) -> None:
     """Run trials until exactly ``n`` are COMPLETE (other workers may help). Trials that
     were running when this worker started are waited for (finished by their worker or
     failed as stale by heartbeat and retried), never failed here."""
     import optuna
     from optuna.exceptions import UpdateFinishedTrialError
     from optuna.trial import TrialState
-    from tqdm.auto import tqdm
+
+    from ..runs.log import task
 
     guard = _SlotGuard(objective, n)
     initial = {t.number for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))}
     poll = min(1.0, _storage.HEARTBEAT_INTERVAL_S / 2)
-    bar = tqdm(total=n, desc=study.study_name, disable=not progress, leave=False)
+    # the readable name given by the caller, not the 47-character stored one (with hash)
+    bar = task(n, f"optuna {label or study.study_name}", show=progress)
     try:
         while True:
             trials = study.get_trials(deepcopy=False)
             states = [t.state for t in trials]
             done = states.count(TrialState.COMPLETE)
-            bar.n = min(done, n)
-            bar.refresh()
+            bar.set_done(min(done, n))
             if done >= n:
                 return
             running = [t for t in trials if t.state == TrialState.RUNNING]
@@ -331,7 +333,7 @@ def optimise_k_theta(
         if isinstance(storage, (str, os.PathLike)) else type(storage).__name__
     study = _open_study(storage_obj, name, definition, where)
     study.sampler = _make_sampler(int(seed), n_start)
-    _run_until_complete(study, objective, n, callbacks, progress)
+    _run_until_complete(study, objective, n, callbacks, progress, label=study_name)
     trials = sorted(study.get_trials(deepcopy=False), key=lambda t: t.number)
     complete = [t for t in trials if t.state == TrialState.COMPLETE]
     best = min(complete, key=lambda t: (t.value, t.number))

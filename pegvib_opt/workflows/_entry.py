@@ -1,8 +1,9 @@
 """The one command-line entry shared by every study (private).
 
-``studies/<name>.py`` and ``pegvib-opt study-<name>`` both end here: parse
-``--config``/``--out``/``--set``/``--no-progress`` (and ``--storage``,
-``--dask-scheduler``); validate the whole study file through its schema (with the
+``studies/<name>.py`` and ``pegvib-opt study-<name>`` both end here (and
+:func:`pegvib_opt.run_study`, through :func:`execute`): parse
+``--config``/``--out``/``--set``/``--no-progress``/``--quiet``/``--verbose`` (and
+``--storage``, ``--dask-scheduler``); validate the whole study file through its schema (with the
 overrides) and check that the output folder can be written, both before any work;
 lock the folder (one run at a time: a second one is a one-line error, exit status 2,
 and the first is untouched); write ``effective_config.toml`` beside the results;
@@ -89,6 +90,36 @@ def prepare(name: str, config: str | None, overrides: Sequence[str], out: str | 
     return cfg, out_dir
 
 
+def execute(name: str, run: RunFn, *, config: str | Path | None = None,
+            overrides: Sequence[str] = (), out: str | Path, progress: bool = True,
+            dask_scheduler: str | None = None) -> Mapping[str, Any]:
+    """One study run as the command line makes it, raising instead of exiting: validate
+    the study file with its overrides, the Dask address and the output folder (before
+    any work); take the folder's lock; write ``effective_config.toml``; run inside the
+    study's one progress display (:func:`pegvib_opt.runs.log.study_progress`); write
+    ``manifest.json`` last. Bad input is a ParameterError (or ModelError)."""
+    from ..runs.log import study_progress
+    from ..runs.parallel import use_dask
+    from ..schemas import apply_overrides, packaged_config, study_name
+
+    sets = list(overrides)
+    config = None if config is None else str(config)
+    study = study_name(name)  # validate everything before taking the folder
+    path = Path(config) if config is not None else packaged_config(study)
+    _take_dask(apply_overrides(study, load_toml(path), sets, source=str(path)))
+    out = check_output_dir(out)
+
+    def body():
+        cfg, _ = prepare(name, config, sets, out)
+        dask = dask_scheduler or _take_dask(cfg)
+        with use_dask(dask), study_progress(name, show=progress):
+            return run(cfg, out, progress=progress)
+
+    with use_dask(dask_scheduler):  # checks the address before any work
+        pass
+    return locked_run(out, body)
+
+
 def study_main(
     argv: Sequence[str] | None,
     *,
@@ -102,6 +133,7 @@ def study_main(
     """``default_config`` is ignored (kept for compatibility): the default is the study
     file shipped inside the package, so the command works from any folder."""
     from .._args import Parser, add_study_options
+    from ..runs.log import configure_logging
 
     p = Parser(prog=name, description=description)
     add_study_options(p, default_out=default_out)
@@ -111,28 +143,14 @@ def study_main(
         if exc.code in (0, None):
             raise
         return exc.code if isinstance(exc.code, int) else 2
-    from ..runs.parallel import use_dask
-
+    configure_logging(quiet=args.quiet, verbose=args.verbose)
     sets = list(args.overrides)
     if args.storage is not None:
         sets.append(f"optuna.storage={json.dumps(args.storage)}")
     try:
-        from ..schemas import apply_overrides, packaged_config, study_name
-
-        study = study_name(name)  # validate everything before taking the folder
-        path = Path(args.config) if args.config is not None else packaged_config(study)
-        _take_dask(apply_overrides(study, load_toml(path), sets, source=str(path)))
-        out = check_output_dir(args.out)
-
-        def body():
-            cfg, _ = prepare(name, args.config, sets, out)
-            dask = args.dask_scheduler or _take_dask(cfg)
-            with use_dask(dask):
-                return run(cfg, out, progress=not args.no_progress)
-
-        with use_dask(args.dask_scheduler):  # checks the address before any work
-            pass
-        res = locked_run(out, body)
+        res = execute(name, run, config=args.config, overrides=sets, out=args.out,
+                      progress=not (args.no_progress or args.quiet),
+                      dask_scheduler=args.dask_scheduler)
     except (ParameterError, ModelError) as exc:
         print(f"{name}: error: {exc}", file=sys.stderr)
         return 2

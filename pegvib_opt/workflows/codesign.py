@@ -155,6 +155,8 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     reuses the cached placements and grid chunks."""
     from joblib import Memory
 
+    from ..runs import log
+
     t0 = time.perf_counter()
     cfg = _merge(config)
     problem = problem_from_config(cfg)
@@ -164,6 +166,8 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     out.mkdir(parents=True, exist_ok=True)
     n_jobs = _v.positive_int("run.n_jobs", cfg["run"]["n_jobs"])
     memory = Memory(location=str(out / ".cache"), verbose=0)
+    log.plan(["placements", "optuna", "paper design", "grid check", "claims"])
+    log.stage("placements")
     scara_impact_model().compile()
     cols = list(problem.objective_columns)
     table = placement_table(problem, settings, n_jobs=n_jobs, memory=memory)
@@ -172,6 +176,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
         "theta4_deg": p.theta4_rad / DEG, "ipopt_worst_objective": p.worst_objective,
         "solve_time_s": p.solve_time_s}), "found": p is not None} for a, p in table.items()]),
         out, "placements")
+    log.stage("optuna")
     storage = cfg["optuna"]["storage"] or str((out / "optuna.journal").resolve())
     res = optimise_codesign(problem, table, settings, storage=storage, progress=progress,
                             n_jobs=n_jobs, memory=memory)
@@ -181,9 +186,11 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     if not knees.empty:
         knees.insert(1, "description", [describe_design(r, cols) for _, r in knees.iterrows()])
     write_csv(csv_form(knees), out, "knee_designs", markdown=True)
+    log.stage("paper design")
     pr = evaluate_design(problem, paper)
     paper_row = pd.DataFrame([{"design": "paper", **pr.to_row()}])
     write_csv(csv_form(paper_row), out, "paper_design", markdown=True)
+    log.stage("grid check")
     search, impact, rtol, n_grid = _grid(cfg, problem, out, n_jobs, memory)
     gfront = grid_front(search, impact, cols)
     write_csv(gfront, out, "grid_front")
@@ -193,6 +200,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
         for name, fn in (("front_2d", plot_front_2d), ("front_pairwise", plot_front_pairwise)):
             fig = fn(res.front, cols, paper=pr.objectives, knees=knees, grid=gfront)
             save_figure(fig, out, name)
+    log.stage("claims")
     claims = claims_table(problem, res, pr, knees, check, n_grid=n_grid)
     write_csv(claims, out, "claims", markdown=True)
     wall = time.perf_counter() - t0

@@ -131,7 +131,10 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
         progress: bool | None = None) -> dict[str, Any]:
     """Run the whole study; return the main tables and the wall time.
     ``progress`` (when given) overrides ``[run] progress``. (About 100 lines: the
-    study's steps in order, each a library call followed by its tables/figures.)"""
+    study's steps in order, each a library call followed by its tables/figures; each
+    step a section of the study's progress display and log.)"""
+    from ..runs import log
+
     t0 = time.perf_counter()
     cfg = merge(config)
     if progress is not None:
@@ -139,6 +142,9 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     s = Setup(cfg)
+    log.plan(["compliance", "press test", "contact force", "eight points", "prediction bands",
+              "ablation", "monte carlo", "sensitivity", "reproduction"])
+    log.stage("compliance")
     predicted = ex.predicted_sweep_times(s.path, s.tolerance, s.uncertainty)
     pred = predicted["at_omega"]
     cc, cfc, mc, sc = cfg["compliance"], cfg["contact_force"], cfg["monte_carlo"], cfg["sensitivity"]
@@ -148,11 +154,13 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     write_csv(comp["table"], out, "compliance")
     write_csv(comp["few"], out, "compliance_few_data")
     c33_id = comp["estimate"].c33_m_per_n
+    log.stage("press test")
     pt = cfg["press_test"]
     press = ex.effective_compliance(
         s.bench, offset_m=tuple(_v.finite("offset_mm", x) * _MM for x in pt["offset_mm"]),
         depths_m=[_v.positive("depths_mm", x) * _MM for x in pt["depths_mm"]], seed=s.seed)
     write_csv(press["table"], out, "press_test")
+    log.stage("contact force")
     cf, recs = ex.contact_force_experiment(
         s.bench, cfc["amplitudes_mm"], cfc["omegas_rad_s"], k=s.path.k,
         theta_rad=s.path.theta_rad, depth_mm=cfc["depth_mm"], duration_s=cfc["duration_s"],
@@ -162,9 +170,11 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     write_csv(ex.setup_table(s.a_m, s.b_m, s.limits, s.path, predicted, s.bench_params,
                              strategy), out, "setup", markdown=True)
 
+    log.stage("eight points")
     pts_df, pts_res = ex.run_points(s.bench, s.path, strategy, s.points_m(), seed=s.seed,
                                     t_max_s=s.t_max_s, predicted_s=pred, label="full")
     _write_points(s, pts_df, pts_res, out)
+    log.stage("prediction bands")
     bd = cfg["bands"]
     bands = ex.prediction_bands(
         s.bench_params, s.path, strategy, tuple(s.points_m()[4]), amplitude_m=8.0 * _MM,
@@ -176,6 +186,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     write_csv(bands, out, "prediction_bands", markdown=True)
 
     mca = {**s.mc_args(), "cache_dir": Path(out) / ".cache"}  # chunks survive a kill
+    log.stage("ablation")
     n_abl = _v.positive_int("n_ablation_trials", mc["n_ablation_trials"])
     alt = c33_id if cfg["strategy"]["c33"] == "effective" else None
     abl, abl_pts = ex.ablations(s.bench_params, s.path, strategy, s.points_m(), seed=s.seed,
@@ -188,6 +199,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
                         f"strategy variant (both Eq 4.3 compliances on the same starts)")
     save_figure(fig, out, "ablation")
 
+    log.stage("monte carlo")
     mcdf = monte_carlo(s.bench_params, s.path, strategy, n_trials=mc["n_trials"], seed=s.seed,
                        desc="monte carlo", **mca)
     write_csv(mcdf, out, "monte_carlo_trials")
@@ -198,12 +210,14 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     write_csv(pd.DataFrame([summ]), out, "monte_carlo_summary", markdown=True)
     _write_monte_carlo(s, mcdf, pred, out)
 
+    log.stage("sensitivity")
     sens = ex.sensitivity_grid(
         s.bench_params, s.path, strategy, n_trials=sc["n_trials"], seed=s.seed + 200,
         angular_error_max_deg=sc["angular_error_max_deg"], safety_factor=sc["safety_factor"],
         omega_scale=sc["omega_scale"], **mca)
     write_csv(sens, out, "sensitivity", markdown=True)
 
+    log.stage("reproduction")
     rep = reproduction_table(
         a_m=s.a_m, limits=s.limits, omega_rad_s=s.path.omega_rad_s, predicted=predicted,
         reading_label=PaperReading().label, bench_params=s.bench_params, strategy=strategy,

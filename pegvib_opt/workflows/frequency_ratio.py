@@ -255,6 +255,8 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
     the schema's defaults) into ``out_dir``."""
     from joblib import Memory
 
+    from ..runs import log
+
     t0 = time.perf_counter()
     out = Path(out_dir)
     s = settings(cfg, out, progress)  # every setting is read here, before any work
@@ -266,16 +268,22 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
     # and figures run meanwhile, on one process fewer); the section then only reads them
     background = start_k_theta_studies(plan.problems, plan.names, **plan.options) \
         if plan and s.n_jobs >= 2 else None
+    log.plan(["examples", "k-theta maps"] + ["ratio"] * s.cfg["ratio"]["enabled"]
+             + ["paths"] * s.cfg["paths"]["enabled"] + ["engagement times"]
+             + ["optuna"] * bool(plan) + ["reproduction"])
     try:
-        examples = _section_examples(s)
-        maps = _section_maps(replace(s, n_jobs=s.n_jobs - 1) if background else s, memory)
-        robust = _section_ratio(s, memory) if s.cfg["ratio"]["enabled"] else None
-        paths = _section_paths(s) if s.cfg["paths"]["enabled"] else None
-        eng = _section_engagement(s, maps)
-        opt = _section_optuna(s, memory, seeds, plan, background) if plan else None
+        examples = log.staged("examples", _section_examples, s)
+        maps = log.staged("k-theta maps", _section_maps,
+                          replace(s, n_jobs=s.n_jobs - 1) if background else s, memory)
+        robust = log.staged("ratio", _section_ratio, s, memory) if s.cfg["ratio"]["enabled"] else None
+        paths = log.staged("paths", _section_paths, s) if s.cfg["paths"]["enabled"] else None
+        eng = log.staged("engagement times", _section_engagement, s, maps)
+        opt = log.staged("optuna", _section_optuna, s, memory, seeds, plan, background) \
+            if plan else None
     finally:
         if background is not None:
             background.cancel()
+    log.stage("reproduction")
     repro = reproduction_table(parts=s.parts, reading_label=s.reading.label, examples=examples,
                                maps=maps, robust=robust, paths=paths)
     write_csv(repro, out, "reproduction", markdown=True)

@@ -124,8 +124,9 @@ def _figures(df: pd.DataFrame, stem: str, xv: str, yv: str, out: Path,
 
 # ---------------------------------------------------------------------------- run
 def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
-    """Run the whole study; returns ``{"claims": DataFrame, "grids": {...}, "wall_time_s": s}``."""
-    from tqdm.auto import tqdm
+    """Run the whole study; returns ``{"claims": DataFrame, "grids": {...}, "wall_time_s": s}``.
+    Sections (one progress display, a log line each): the sweeps, the claims."""
+    from ..runs.log import advance, plan, stage
 
     t0 = time.perf_counter()
     cfg = _merge(config)
@@ -134,10 +135,14 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     backend = "c" if scara_impact_model().compile() else "sx"  # generated C when a compiler works
     st = setting(cfg)
     grids: dict[str, pd.DataFrame] = {}
-    for stem, (xv, yv) in tqdm(FIGURES.items(), desc="impact sweeps", disable=not progress):
+    plan(["sweeps and figures", "claims"])
+    stage("sweeps and figures", total=len(FIGURES))
+    for stem, (xv, yv) in FIGURES.items():
         grids[stem] = df = sweep_grid(st, xv, yv, cfg["grid"]["n"])
         write_csv(df, out, stem)
         _figures(df, stem, xv, yv, out, cfg["nominal"])
+        advance()
+    stage("claims")
     c = cfg["claims"]
     claims = impact_claims(st, grids, seed=int(c["seed"]),
                            n_random=_v.positive_int("claims.n_random", c["n_random"]),

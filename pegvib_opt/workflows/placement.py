@@ -67,14 +67,14 @@ def _conditions(c: Mapping[str, Any], robot: Mapping[str, Any]) -> ImpactConditi
 
 
 def configuration_study(cfg, cond, out: Path, progress: bool):
-    from tqdm.auto import tqdm
+    from ..runs.log import track
 
     c = cfg["configuration"]
     bounds = ConfigurationBounds(tuple(c["theta2_deg"]), tuple(c["theta4_deg"]), tuple(c["alpha_deg"]))
     grid = configuration_grid(cond, bounds, n=_v.positive_int("grid_n", c["grid_n"]))
     gref = c["gamma_ref_deg"] * DEG
     rows = []
-    for obj in tqdm(c["objectives"], desc="configuration NLPs", disable=not progress):
+    for obj in track(c["objectives"], "configuration NLPs", show=progress):
         o = optimise_configuration(cond, bounds, objective=obj, weight=c["weight"], n_starts=c["n_starts"],
                                    seed=c["seed"], Pn_ref_Ns=c["Pn_ref_Ns"], gamma_ref_rad=gref)
         gb = grid_best(grid, obj, weight=c["weight"], Pn_ref_Ns=c["Pn_ref_Ns"], gamma_ref_rad=gref)
@@ -121,11 +121,11 @@ def _map_title(obj: str, cond: ImpactConditions) -> str:
 
 
 def placement_study(cfg, base_cond, out: Path, progress: bool):
-    from tqdm.auto import tqdm
+    from ..runs.log import track
 
     p = cfg["placement"]
     rows, starts = [], []
-    for scen, over in tqdm(cfg["scenarios"].items(), desc="placement scenarios", disable=not progress):
+    for scen, over in track(cfg["scenarios"].items(), "placement scenarios", show=progress):
         cc = dict(cfg["conditions"])
         cc.update(over)
         cond = _conditions(cc, cfg["robot"])
@@ -181,7 +181,12 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     out.mkdir(parents=True, exist_ok=True)
     cond = _conditions(cfg["conditions"], cfg["robot"])
     backend = "c" if scara_impact_model().compile() else "sx"  # grids; the NLPs use the SX graph
+    from ..runs.log import plan, stage
+
+    plan(["configuration", "placement"])
+    stage("configuration")
     conf, fronts = configuration_study(cfg, cond, out, progress)
+    stage("placement")
     place = placement_study(cfg, cond, out, progress)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("optimise-placement", cfg | {"backend": backend},

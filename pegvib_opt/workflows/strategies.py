@@ -200,6 +200,10 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     ctx = Ctx(merged, out)
+    from ..runs import log
+
+    log.plan(["families"] + ["bench"] * merged["bench"]["enabled"] + ["figures", "claims"])
+    log.stage("families")
     df, bests = _section_compare(ctx)
     paper = _paper_case(ctx)
     df = pd.concat([df, pd.DataFrame([paper["row"]])], ignore_index=True)
@@ -208,10 +212,13 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
         if merged["bench"]["enabled"]:
             from ..strategies.bench_section import section_bench
 
+            log.stage("bench")
             df, bench = section_bench(ctx, df, bests, paper)
+        log.stage("figures")
         write_csv(csv_ready(df), out, "comparison", markdown=False)
         pareto = _section_multi(ctx)
         section_figures(ctx, df, bests, paper)
+    log.stage("claims")
     repro = _claims(ctx, df, paper)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("strategies", merged,
