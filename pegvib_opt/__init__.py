@@ -53,6 +53,9 @@ _lazy_getattr, __dir__, _all = _lazy.attach(
         "paths": ["LissajousDesign", "RasterDesign", "RobotLimits", "Scene", "SpiralDesign", "WaypointDesign", "LimitViolation"],
         "strategies.evaluate": ["OffsetModel", "StrategyFigures", "StrategyObjective", "evaluate_path", "lower_bound", "optimise_strategy"],
         "schemas": ["load_study_config", "study_defaults"],
+        "workflows._entry": ["run_study"],
+        "runs.results": ["StudyResults", "load_results"],
+        "runs.log": ["configure_logging"],
         "search.coverage": ["CoverageResult", "EngagementTimeStats", "coverage_time", "engagement_time_stats", "engagement_times", "first_hit_times", "summarise_engagement_times"],
         "search.frequency_search": ["RobustK", "SweepProblem", "grid_sweep_times", "robust_k", "uncertainty_for_ratio"],
         "search.optuna_search": ["KThetaOptimum", "SweepTimeObjective", "optimise_k_theta"],
@@ -82,6 +85,11 @@ __all__ = [
     # study files: the validated, complete configuration of a study and its defaults
     "load_study_config",
     "study_defaults",
+    # running a study from Python and reading any results folder back
+    "run_study",
+    "load_results",
+    "StudyResults",
+    "configure_logging",
     # chapter 3: geometry, vibration parameters, paths, sweep criteria, search
     "PegHole",
     "ToleranceBox",

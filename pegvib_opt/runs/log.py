@@ -174,10 +174,10 @@ class _Study:
         self.section = None
 
     def close(self, how: str = "finished") -> None:
-        self.end("done" if how == "finished" else how)
-        if self.bar is not None:
+        if self.bar is not None:  # the bar goes first: the last lines stay plain
             self.bar.close()
             self.bar = None
+        self.end("done" if how == "finished" else how)
         log.info("%s: %s in %.1f s (%d section%s)", self.name, how,
                  time.perf_counter() - self.t0, self.index, "" if self.index == 1 else "s")
 
@@ -274,7 +274,8 @@ class _Task:
             self.study.tasks.remove(self)
             log.debug("%s: %s: %s in %.1f s", self.study.name, self.study.section or "-",
                       self.desc, time.perf_counter() - self.t0)
-            self.study._redraw()
+            if self.study.tasks:  # else the bar keeps this task's last counts
+                self.study._redraw()
 
     def __enter__(self) -> _Task:
         return self

@@ -166,3 +166,73 @@ def study_main(
     wall = res.get("wall_time_s")
     print(f"wrote {args.out}" + (f" in {wall:.1f} s" if wall is not None else ""))
     return 0
+
+
+#: study -> (command name, workflow module, default output folder)
+COMMANDS = {
+    "impact": ("study-impact", "impact", "results/impact"),
+    "placement": ("optimise-placement", "placement", "results/placement"),
+    "frequency_ratio": ("study-frequency-ratio", "frequency_ratio", "results/frequency_ratio"),
+    "engagement": ("study-engagement", "engagement", "results/engagement"),
+    "strategies": ("study-strategies", "strategies", "results/strategies"),
+    "codesign": ("study-codesign", "codesign", "results/codesign"),
+}
+
+
+def _override_text(key: Any, value: Any) -> str:
+    """``section.key=value`` with ``value`` written as TOML (a string too: ``"name"``)."""
+    import tomli_w
+
+    try:
+        text = tomli_w.dumps({"v": value}).strip()
+    except (TypeError, ValueError):
+        raise ParameterError(f"override {key} must be a TOML value: a number, string, "
+                             f"boolean or list of them (got {value!r})") from None
+    if not text.startswith("v = "):  # a table: not one value
+        raise ParameterError(f"override {key} must be one value, not a table (got {value!r})")
+    return f"{key}={text[4:]}"
+
+
+def run_study(name: str, config: str | Path | None = None,
+              overrides: Mapping[str, Any] | Sequence[str] = (), out: str | Path | None = None,
+              *, progress: bool = False, dask_scheduler: str | None = None):
+    """Run the study ``name`` as ``pegvib-opt <its command>`` would and return its
+    folder read back (:func:`pegvib_opt.load_results`).
+
+    ``name``: ``"impact"``, ``"placement"``, ``"frequency-ratio"``, ``"engagement"``,
+    ``"strategies"`` or ``"codesign"`` (the command names are accepted too).
+    ``config``: a study TOML file (default: the packaged one). ``overrides``: like
+    ``--set``, either strings ``"section.key=value"`` or a mapping ``{"section.key":
+    value}`` with Python values (written as TOML). ``out``: the output folder
+    (default: ``results/<study>`` below the current folder, as on the command line).
+    The same checks before any work, the same lock, ``effective_config.toml`` and
+    ``manifest.json`` as the command line; bad input is a ParameterError (a model
+    that cannot be evaluated a ModelError), never an exit. ``progress``: the one
+    progress display when stderr is a terminal; the section lines go to the
+    ``"pegvib_opt"`` logger (shown once :func:`pegvib_opt.configure_logging` is
+    called)."""
+    import importlib
+
+    from ..runs.results import load_results
+    from ..schemas import study_name
+
+    if not isinstance(name, str):
+        raise ParameterError(f"study must be a study name such as 'impact' (got {name!r})")
+    study = study_name(name)
+    command, module, default_out = COMMANDS[study]
+    if isinstance(overrides, Mapping):
+        sets = [_override_text(k, v) for k, v in overrides.items()]
+    elif isinstance(overrides, str):
+        raise ParameterError(f"overrides must be a list of 'section.key=value' strings or a "
+                             f"mapping (got the string {overrides!r})")
+    else:
+        sets = list(overrides)
+        for v in sets:
+            if not isinstance(v, str):
+                raise ParameterError(f"each override must be a 'section.key=value' string "
+                                     f"(got {v!r})")
+    target = Path(default_out if out is None else out)
+    run = importlib.import_module(f"{__package__}.{module}").run
+    execute(command, run, config=config, overrides=sets, out=target, progress=bool(progress),
+            dask_scheduler=dask_scheduler)
+    return load_results(target)
