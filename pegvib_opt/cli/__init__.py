@@ -48,6 +48,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
+    from ..runs.log import configure_logging
+
+    # the "pegvib_opt" log on stderr for every command (e.g. a kernel compiled once);
+    # a study command sets it again from its --quiet/--verbose
+    configure_logging(quiet=getattr(args, "quiet", False), verbose=getattr(args, "verbose", False))
     try:
         return int(args.func(args) or 0)
     except (ParameterError, ModelError) as exc:

@@ -54,10 +54,14 @@ class _TqdmAwareHandler(logging.StreamHandler):
     """Writes each record on its own line without breaking a live progress bar
     (``tqdm.write`` clears the bar, prints, redraws it)."""
 
+    def __init__(self, stream: Any = None) -> None:
+        super().__init__(stream)
+        self._follow = stream is None  # stderr as it is when each line is written
+
     def emit(self, record: logging.LogRecord) -> None:
         try:
             msg = self.format(record)
-            stream = self.stream
+            stream = sys.stderr if self._follow else self.stream
             if _ACTIVE is not None and _ACTIVE.bar is not None:
                 from tqdm.auto import tqdm
 
@@ -84,7 +88,7 @@ def configure_logging(quiet: bool = False, verbose: bool = False, *, stream: Any
     for h in list(logger.handlers):
         if h.get_name() == _HANDLER_NAME:
             logger.removeHandler(h)
-    handler = _TqdmAwareHandler(stream if stream is not None else sys.stderr)
+    handler = _TqdmAwareHandler(stream)
     handler.set_name(_HANDLER_NAME)
     fmt = logging.Formatter("%(asctime)s %(levelname)s %(message)s",
                             datefmt="%Y-%m-%dT%H:%M:%SZ")
