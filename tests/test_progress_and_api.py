@@ -142,6 +142,8 @@ def test_run_study_is_the_command_line_from_python(cli_run):
     with pytest.raises(ParameterError, match="string"):
         run_study("frequency_ratio", config=cfg, overrides=[("optuna.n_trials", 3)],
                   out=d / "x")
+    with pytest.raises(ParameterError, match="config must be the path"):
+        run_study("frequency_ratio", config={"optuna": {"n_trials": 3}}, out=d / "x")
     assert not (d / "x").exists()  # nothing written before the input is valid
 
 
@@ -206,13 +208,14 @@ def test_sections_tasks_and_levels_in_the_log():
         with pytest.raises(ParameterError):
             rlog.configure_logging(quiet=True, verbose=True)
         logger = rlog.configure_logging(stream=buf)
-        assert len(logger.handlers) == 1  # configuring again replaces its handler
+        ours = [h for h in logger.handlers if isinstance(h, rlog._TqdmAwareHandler)]
+        assert len(ours) == 1  # configuring again replaces its handler
     finally:
         logger = rlog.get_logger()
         for h in list(logger.handlers):
-            logger.removeHandler(h)
+            if isinstance(h, rlog._TqdmAwareHandler):
+                logger.removeHandler(h)
         logger.setLevel(logging.NOTSET)
-        logger.propagate = True
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="pseudo-terminal")

@@ -78,8 +78,9 @@ def configure_logging(quiet: bool = False, verbose: bool = False, *, stream: Any
     """Send the ``"pegvib_opt"`` log to ``stream`` (default: stderr) as plain lines
     ``<UTC time> <LEVEL> <message>``: INFO and above by default, WARNING and above
     with ``quiet``, DEBUG and above with ``verbose`` (both: a ParameterError).
-    Calling it again replaces the handler it installed (never another one); the
-    lines do not also go to the root logger. Returns the logger."""
+    Calling it again replaces the handler it installed (never another one). The
+    records still reach the root logger's handlers too (none unless the program set
+    some: then it sees them twice, or skip this call). Returns the logger."""
     if quiet and verbose:
         from ..errors import ParameterError
 
@@ -96,7 +97,6 @@ def configure_logging(quiet: bool = False, verbose: bool = False, *, stream: Any
     handler.setFormatter(fmt)
     logger.addHandler(handler)
     logger.setLevel(logging.WARNING if quiet else logging.DEBUG if verbose else logging.INFO)
-    logger.propagate = False
     return logger
 
 

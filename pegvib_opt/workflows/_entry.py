@@ -14,6 +14,7 @@ and exit status 2, Ctrl-C exit status 130.
 from __future__ import annotations
 
 import json
+import os
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -220,6 +221,10 @@ def run_study(name: str, config: str | Path | None = None,
         raise ParameterError(f"study must be a study name such as 'impact' (got {name!r})")
     study = study_name(name)
     command, module, default_out = COMMANDS[study]
+    if config is not None and not isinstance(config, (str, os.PathLike)):
+        raise ParameterError(f"config must be the path of a study TOML file, or None for the "
+                             f"packaged one (got {type(config).__name__}); give single keys "
+                             f"as overrides")
     if isinstance(overrides, Mapping):
         sets = [_override_text(k, v) for k, v in overrides.items()]
     elif isinstance(overrides, str):
