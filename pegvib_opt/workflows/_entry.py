@@ -1,8 +1,9 @@
 """The one command-line entry shared by every study (private).
 
-``studies/<name>.py`` and ``pegvib-opt study-<name>`` both end here: parse
-``--config``/``--out``/``--set``/``--no-progress`` (and ``--storage``,
-``--dask-scheduler``); validate the whole study file through its schema (with the
+``studies/<name>.py`` and ``pegvib-opt study-<name>`` both end here (and
+:func:`pegvib_opt.run_study`, through :func:`execute`): parse
+``--config``/``--out``/``--set``/``--no-progress``/``--quiet``/``--verbose`` (and
+``--storage``, ``--dask-scheduler``); validate the whole study file through its schema (with the
 overrides) and check that the output folder can be written, both before any work;
 lock the folder (one run at a time: a second one is a one-line error, exit status 2,
 and the first is untouched); write ``effective_config.toml`` beside the results;
@@ -13,6 +14,7 @@ and exit status 2, Ctrl-C exit status 130.
 from __future__ import annotations
 
 import json
+import os
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -135,6 +137,38 @@ def prepare(name: str, config: str | None, overrides: Sequence[str], out: str | 
     return cfg, out_dir
 
 
+def execute(name: str, run: RunFn, *, config: str | Path | None = None,
+            overrides: Sequence[str] = (), out: str | Path, progress: bool = True,
+            dask_scheduler: str | None = None) -> Mapping[str, Any]:
+    """One study run as the command line makes it, raising instead of exiting: validate
+    the study file with its overrides, the Dask address and the output folder (before
+    any work); take the folder's lock; write ``effective_config.toml``; run inside the
+    study's one progress display (:func:`pegvib_opt.runs.log.study_progress`); write
+    ``manifest.json`` last. Bad input is a ParameterError (or ModelError)."""
+    from ..runs.log import study_progress
+    from ..runs.parallel import use_dask
+    from ..schemas import apply_overrides, packaged_config, study_name
+
+    sets = list(overrides)
+    config = None if config is None else str(config)
+    study = study_name(name)  # validate everything before taking the folder
+    path = Path(config) if config is not None else packaged_config(study)
+    cfg0 = apply_overrides(study, load_toml(path), sets, source=str(path))
+    preflight(study, cfg0, dask=dask_scheduler,  # what check-config checks too
+              check=study_check(sys.modules.get(getattr(run, "__module__", ""))))
+    out = check_output_dir(out)
+
+    def body():
+        cfg, _ = prepare(name, config, sets, out)
+        dask = dask_scheduler or _take_dask(cfg)
+        with use_dask(dask), study_progress(name, show=progress):
+            return run(cfg, out, progress=progress)
+
+    with use_dask(dask_scheduler):  # checks the address before any work
+        pass
+    return locked_run(out, body)
+
+
 def study_main(
     argv: Sequence[str] | None,
     *,
@@ -148,6 +182,7 @@ def study_main(
     """``default_config`` is ignored (kept for compatibility): the default is the study
     file shipped inside the package, so the command works from any folder."""
     from .._args import Parser, add_study_options
+    from ..runs.log import configure_logging
 
     p = Parser(prog=name, description=description)
     add_study_options(p, default_out=default_out)
@@ -157,31 +192,17 @@ def study_main(
         if exc.code in (0, None):
             raise
         return exc.code if isinstance(exc.code, int) else 2
-    from ..runs.parallel import guard_workers, use_dask
+    from ..runs.parallel import guard_workers
 
     guard_workers()  # a SIGKILL of this process takes its worker processes with it
+    configure_logging(quiet=args.quiet, verbose=args.verbose)
     sets = list(args.overrides)
     if args.storage is not None:
         sets.append(f"optuna.storage={json.dumps(args.storage)}")
     try:
-        from ..schemas import apply_overrides, packaged_config, study_name
-
-        study = study_name(name)  # validate everything before taking the folder
-        path = Path(args.config) if args.config is not None else packaged_config(study)
-        cfg0 = apply_overrides(study, load_toml(path), sets, source=str(path))
-        preflight(study, cfg0, dask=args.dask_scheduler,  # what check-config checks too
-                  check=study_check(sys.modules.get(getattr(run, "__module__", ""))))
-        out = check_output_dir(args.out)
-
-        def body():
-            cfg, _ = prepare(name, args.config, sets, out)
-            dask = args.dask_scheduler or _take_dask(cfg)
-            with use_dask(dask):
-                return run(cfg, out, progress=not args.no_progress)
-
-        with use_dask(args.dask_scheduler):  # checks the address before any work
-            pass
-        res = locked_run(out, body)
+        res = execute(name, run, config=args.config, overrides=sets, out=args.out,
+                      progress=not (args.no_progress or args.quiet),
+                      dask_scheduler=args.dask_scheduler)
     except (ParameterError, ModelError) as exc:
         from ..runs.optuna_storage import redact
 
@@ -199,3 +220,77 @@ def study_main(
     wall = res.get("wall_time_s")
     print(f"wrote {args.out}" + (f" in {wall:.1f} s" if wall is not None else ""))
     return 0
+
+
+#: study -> (command name, workflow module, default output folder)
+COMMANDS = {
+    "impact": ("study-impact", "impact", "results/impact"),
+    "placement": ("optimise-placement", "placement", "results/placement"),
+    "frequency_ratio": ("study-frequency-ratio", "frequency_ratio", "results/frequency_ratio"),
+    "engagement": ("study-engagement", "engagement", "results/engagement"),
+    "strategies": ("study-strategies", "strategies", "results/strategies"),
+    "codesign": ("study-codesign", "codesign", "results/codesign"),
+}
+
+
+def _override_text(key: Any, value: Any) -> str:
+    """``section.key=value`` with ``value`` written as TOML (a string too: ``"name"``)."""
+    import tomli_w
+
+    try:
+        text = tomli_w.dumps({"v": value}).strip()
+    except (TypeError, ValueError):
+        raise ParameterError(f"override {key} must be a TOML value: a number, string, "
+                             f"boolean or list of them (got {value!r})") from None
+    if not text.startswith("v = "):  # a table: not one value
+        raise ParameterError(f"override {key} must be one value, not a table (got {value!r})")
+    return f"{key}={text[4:]}"
+
+
+def run_study(name: str, config: str | Path | None = None,
+              overrides: Mapping[str, Any] | Sequence[str] = (), out: str | Path | None = None,
+              *, progress: bool = False, dask_scheduler: str | None = None):
+    """Run the study ``name`` as ``pegvib-opt <its command>`` would and return its
+    folder read back (:func:`pegvib_opt.load_results`).
+
+    ``name``: ``"impact"``, ``"placement"``, ``"frequency-ratio"``, ``"engagement"``,
+    ``"strategies"`` or ``"codesign"`` (the command names are accepted too).
+    ``config``: a study TOML file (default: the packaged one). ``overrides``: like
+    ``--set``, either strings ``"section.key=value"`` or a mapping ``{"section.key":
+    value}`` with Python values (written as TOML). ``out``: the output folder
+    (default: ``results/<study>`` below the current folder, as on the command line).
+    The same checks before any work, the same lock, ``effective_config.toml`` and
+    ``manifest.json`` as the command line; bad input is a ParameterError (a model
+    that cannot be evaluated a ModelError), never an exit. ``progress``: the one
+    progress display when stderr is a terminal; the section lines go to the
+    ``"pegvib_opt"`` logger (shown once :func:`pegvib_opt.configure_logging` is
+    called)."""
+    import importlib
+
+    from ..runs.results import load_results
+    from ..schemas import study_name
+
+    if not isinstance(name, str):
+        raise ParameterError(f"study must be a study name such as 'impact' (got {name!r})")
+    study = study_name(name)
+    command, module, default_out = COMMANDS[study]
+    if config is not None and not isinstance(config, (str, os.PathLike)):
+        raise ParameterError(f"config must be the path of a study TOML file, or None for the "
+                             f"packaged one (got {type(config).__name__}); give single keys "
+                             f"as overrides")
+    if isinstance(overrides, Mapping):
+        sets = [_override_text(k, v) for k, v in overrides.items()]
+    elif isinstance(overrides, str):
+        raise ParameterError(f"overrides must be a list of 'section.key=value' strings or a "
+                             f"mapping (got the string {overrides!r})")
+    else:
+        sets = list(overrides)
+        for v in sets:
+            if not isinstance(v, str):
+                raise ParameterError(f"each override must be a 'section.key=value' string "
+                                     f"(got {v!r})")
+    target = Path(default_out if out is None else out)
+    run = importlib.import_module(f"{__package__}.{module}").run
+    execute(command, run, config=config, overrides=sets, out=target, progress=bool(progress),
+            dask_scheduler=dask_scheduler)
+    return load_results(target)

@@ -213,6 +213,7 @@ def _bench_table(problem, designs, b, n_jobs, cache) -> pd.DataFrame:
 def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
     """Run the co-design study into ``out_dir``; rerunning resumes the Optuna study and
     reuses the cached placements and grid chunks."""
+    from ..runs import log
     from ..runs.parallel import DataCache
 
     t0 = time.perf_counter()
@@ -224,6 +225,8 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     out.mkdir(parents=True, exist_ok=True)
     n_jobs = _v.positive_int("run.n_jobs", cfg["run"]["n_jobs"])
     memory = DataCache(out / ".cache")  # data only (.npz, no pickle), keyed by code + inputs
+    log.plan(["placements", "optuna", "paper design", "verification", "bench", "claims"])
+    log.stage("placements")
     scara_impact_model().compile()
     cols = list(problem.objective_columns)
     table = placement_table(problem, settings, n_jobs=n_jobs, memory=memory)
@@ -232,6 +235,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
         "theta4_deg": p.theta4_rad / DEG, "ipopt_worst_objective": p.worst_objective,
         "solve_time_s": p.solve_time_s}), "found": p is not None} for a, p in table.items()]),
         out, "placements")
+    log.stage("optuna")
     storage = cfg["optuna"]["storage"] or str((out / "optuna.journal").resolve())
     res = optimise_codesign(problem, table, settings, storage=storage, progress=progress,
                             n_jobs=n_jobs, memory=memory)
@@ -241,9 +245,11 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     if not knees.empty:
         knees.insert(1, "description", [describe_design(r, cols) for _, r in knees.iterrows()])
     write_csv(csv_form(knees), out, "knee_designs", markdown=True)
+    log.stage("paper design")
     pr = evaluate_design(problem, paper)
     paper_row = pd.DataFrame([{"design": "paper", **pr.to_row()}])
     write_csv(csv_form(paper_row), out, "paper_design", markdown=True)
+    log.stage("verification")
     vs = verify_settings_from_config(cfg)
     verif = _verification(problem, table, vs, n_jobs, memory)
     vfront = front_of(verif, cols)
@@ -258,11 +264,13 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
         for name, fn in (("front_2d", plot_front_2d), ("front_pairwise", plot_front_pairwise)):
             fig = fn(res.front, cols, paper=pr.objectives, knees=knees, grid=vfront)
             save_figure(fig, out, name)
+    log.stage("bench")
     bench = _bench_table(problem, _bench_designs(pr, res.front, cfg["bench"]["n_knees"], cols),
                          cfg["bench"], n_jobs, str(out / ".cache" / "bench"))
     write_csv(bench, out, "bench", markdown=True)
     sens = sensitivity_rows(problem, pr, knees)
     write_csv(csv_form(sens), out, "impact_sensitivity", markdown=True)
+    log.stage("claims")
     claims = claims_table(problem, res, pr, knees, check, hv=hv, bench=bench, sens=sens,
                           n_verify=len(verif))
     write_csv(claims, out, "claims", markdown=True)

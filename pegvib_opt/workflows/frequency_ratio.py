@@ -324,6 +324,7 @@ def _section_engagement(s: Settings, maps: Mapping[str, KThetaMap]) -> pd.DataFr
 def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
     """Run the study described by ``cfg`` (the parsed TOML; missing keys take
     the schema's defaults) into ``out_dir``."""
+    from ..runs import log
     from ..runs.parallel import DataCache
 
     t0 = time.perf_counter()
@@ -337,18 +338,23 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
     # and figures run meanwhile, on one process fewer); the section then only reads them
     background = start_k_theta_studies(plan.problems, plan.names, **plan.options) \
         if plan and s.n_jobs >= 2 else None
+    log.plan(["examples", "k-theta maps"] + ["ratio"] * s.cfg["ratio"]["enabled"]
+             + ["paths"] * s.cfg["paths"]["enabled"] + ["engagement times"]
+             + ["optuna"] * bool(plan) + ["reproduction"])
     try:
-        examples = _section_examples(s)
-        maps, finer = _section_maps(replace(s, n_jobs=s.n_jobs - 1) if background else s,
-                                    memory)
-        robust, robust_finer = (_section_ratio(s, memory) if s.cfg["ratio"]["enabled"]
-                                else (None, None))
-        paths = _section_paths(s) if s.cfg["paths"]["enabled"] else None
-        eng = _section_engagement(s, maps)
-        opt = _section_optuna(s, memory, seeds, plan, background) if plan else None
+        examples = log.staged("examples", _section_examples, s)
+        maps, finer = log.staged("k-theta maps", _section_maps,
+                                 replace(s, n_jobs=s.n_jobs - 1) if background else s, memory)
+        robust, robust_finer = (log.staged("ratio", _section_ratio, s, memory)
+                                if s.cfg["ratio"]["enabled"] else (None, None))
+        paths = log.staged("paths", _section_paths, s) if s.cfg["paths"]["enabled"] else None
+        eng = log.staged("engagement times", _section_engagement, s, maps)
+        opt = log.staged("optuna", _section_optuna, s, memory, seeds, plan, background) \
+            if plan else None
     finally:
         if background is not None:
             background.cancel()
+    log.stage("reproduction")
     repro = reproduction_table(parts=s.parts, reading_label=s.reading.label, examples=examples,
                                maps=maps, robust=robust, paths=paths,
                                coverage_tie_rel_tol=s.rtol, finer_maps=finer,

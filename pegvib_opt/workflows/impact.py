@@ -146,14 +146,17 @@ def _figures(df: pd.DataFrame, stem: str, xv: str, yv: str, out: Path,
 # ---------------------------------------------------------------------------- run
 def _one_law(cfg, law: str, out: Path, progress: bool):
     """Sweeps, figures and claims of one impact law into ``out``."""
-    from tqdm.auto import tqdm
+    from ..runs.log import advance, stage
 
     st = setting(cfg, law)
     grids: dict[str, pd.DataFrame] = {}
-    for stem, (xv, yv) in tqdm(FIGURES.items(), desc=f"impact sweeps ({law})", disable=not progress):
+    stage(f"sweeps and figures ({law})", total=len(FIGURES))
+    for stem, (xv, yv) in FIGURES.items():
         grids[stem] = df = sweep_grid(st, xv, yv, cfg["grid"]["n"])
         write_csv(df, out, stem)
         _figures(df, stem, xv, yv, out, cfg["nominal"])
+        advance()
+    stage(f"claims ({law})")
     c = cfg["claims"]
     n_random = _v.positive_int("claims.n_random", c["n_random"])
 
@@ -212,13 +215,19 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     backend = "c" if scara_impact_model().compile() else "sx"  # generated C when a compiler works
+    from ..runs.log import plan, stage
+
     main_law = cfg["model"]["impact_law"]
+    other = "stronge" if main_law == "paper" else "paper"
+    laws_run = [main_law] + ([other] if cfg["model"]["compare_laws"] else [])
+    plan([f"{what} ({law})" for law in laws_run for what in ("sweeps and figures", "claims")]
+         + (["law comparison"] if len(laws_run) > 1 else []))
     grids, claims, st = _one_law(cfg, main_law, out, progress)
     laws, settings = {main_law: claims}, {main_law: st}
     comparison = None
     if cfg["model"]["compare_laws"]:
-        other = "stronge" if main_law == "paper" else "paper"
         _, laws[other], settings[other] = _one_law(cfg, other, out / other, progress)
+        stage("law comparison")
         comparison, _ = compare_laws(cfg, settings, laws)
         write_csv(comparison, out, "law_comparison", markdown=True)
     wall = time.perf_counter() - t0

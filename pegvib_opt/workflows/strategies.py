@@ -264,6 +264,10 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     ctx = Ctx(merged, out)
+    from ..runs import log
+
+    log.plan(["families"] + ["bench"] * merged["bench"]["enabled"] + ["figures", "claims"])
+    log.stage("families")
     df, bests = _section_compare(ctx)
     _write_best_designs(ctx, df, bests)
     paper = _paper_case(ctx)
@@ -273,10 +277,13 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
         if merged["bench"]["enabled"]:
             from ..strategies.bench_section import section_bench
 
+            log.stage("bench")
             df, bench = section_bench(ctx, df, bests, paper)
+        log.stage("figures")
         write_csv(csv_ready(df), out, "comparison", markdown=False)
         pareto = _section_multi(ctx)
         section_figures(ctx, df, bests, paper)
+    log.stage("claims")
     repro = _claims(ctx, df, paper)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("strategies", merged,
