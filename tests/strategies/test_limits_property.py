@@ -123,6 +123,7 @@ def test_random_designs_are_refused_with_a_reason_or_within_every_limit(family):
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(3600)  # 1-5 min per family on a free core
 @pytest.mark.parametrize("family", FAMILIES)
 def test_a_thousand_random_designs_per_family(family):
     _run(family, 1000, seed=2022)
