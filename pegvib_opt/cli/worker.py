@@ -11,7 +11,6 @@ def optuna_searches(cfg, storage: str) -> list[dict]:
     """The Optuna searches a frequency-ratio study file asks for, as keyword arguments of
     :func:`~pegvib_opt.search.optuna_search.optimise_k_theta` (``problem`` included),
     built exactly as the study builds them, so worker and study meet in one storage."""
-    import math
     import tempfile
     from pathlib import Path
 
@@ -20,18 +19,13 @@ def optuna_searches(cfg, storage: str) -> list[dict]:
 
     cfg = load_study_config("frequency_ratio", cfg)  # complete, validated
     with tempfile.TemporaryDirectory() as tmp:
-        s = settings(cfg, Path(tmp), False)  # the study's own settings, from its schema
-        oc, problem = s.cfg["optuna"], s.problem
-    seed = int(oc.get("seed", 0))
-    k_range = tuple(oc.get("k_range", [0.5, 1.5]))
-    th_range = tuple(math.radians(x) for x in oc.get("theta_deg_range", [0.0, 180.0]))
-    out = []
-    for rho in oc.get("ratios", []):
-        prob = problem(1.0).with_ratio(float(rho))
-        out.append({"problem": prob, "n_trials": int(oc.get("n_trials", 300)), "seed": seed,
-                    "storage": storage, "k_range": k_range, "theta_range_rad": th_range,
-                    "study_name": f"k-theta-ratio-{rho:g}-{prob.criterion}-seed{seed}"})
-    return out
+        # the study's own plan (problems, names, sampler and patch options), from its schema
+        plan = settings(cfg, Path(tmp), False).optuna_plan()
+    if plan is None:
+        return []
+    kw = dict(plan.options, storage=storage)
+    return [{"problem": prob, "study_name": name, **kw}
+            for prob, name in zip(plan.problems, plan.names, strict=True)]
 
 
 def _cmd_worker(args) -> int:

@@ -167,7 +167,11 @@ class Ratio(Section):
 class Optuna(Section):
     ratios: list[Real(gt=0, le=100)] = nums([2.0, 3.0, 3.516, 4.0, 5.0], gt=0, le=100,
                                            min_length=0, max_length=100)
-    n_trials: StrictInt = integer(300, ge=1, le=100_000)
+    n_trials: StrictInt = integer(60, ge=1, le=100_000)
+    n_startup_trials: StrictInt = integer(15, ge=1, le=100_000)
+    patch_k: StrictFloat = num(0.04, ge=0, le=10)
+    patch_theta_deg: StrictFloat = num(8.0, ge=0, le=360, unit="deg")
+    patch_points: StrictInt = integer(15, ge=1, le=101)
     seed: StrictInt = seed(20261213)
     storage: StrictStr = Field("", description="a string: empty (journal file "
                                                 "<out>/optuna.journal), a path ending in "
@@ -291,7 +295,11 @@ class Settings:
         kw = dict(n_trials=int(oc["n_trials"]), seed=seed,
                   storage=oc["storage"] or str(self.out / "optuna.journal"),
                   k_range=tuple(oc["k_range"]),
-                  theta_range_rad=tuple(math.radians(x) for x in oc["theta_deg_range"]))
+                  theta_range_rad=tuple(math.radians(x) for x in oc["theta_deg_range"]),
+                  n_startup_trials=int(oc["n_startup_trials"]), local_patch=None)
+        if oc["patch_points"] > 1 and oc["patch_k"] > 0 and oc["patch_theta_deg"] > 0:
+            kw["local_patch"] = (float(oc["patch_k"]), math.radians(oc["patch_theta_deg"]),
+                                 int(oc["patch_points"]))
         return OptunaPlan(probs, names, kw)
 
     def columns(self, prob: "SweepProblem") -> dict[str, Any]:

@@ -76,6 +76,14 @@ class SweepTimeObjective:
 
     An uncovered trial scores ``t_max_s`` (the paper's "60 s" plateau) and gets the
     user attribute ``covered = False``, so the sampler keeps a finite landscape.
+
+    ``local_patch = (dk, dθ_rad, n)``: the trial evaluates, in one vectorised call, the
+    n × n points of the box (k ± dk, θ ± dθ) (clipped to the ranges) and scores the
+    best of them; that point is the trial's result (user attributes ``k`` and
+    ``theta_rad``; the value is the sweep time *at* that point). The paper criterion
+    costs about a microsecond per point, a TPE trial milliseconds: a patch lets a few
+    dozen trials do the work of hundreds (each sees a min-filtered landscape, whose
+    narrow basins are n·dk wide). ``None`` (or n = 1): the trial's own point only.
     """
 
     def __init__(
@@ -84,6 +92,7 @@ class SweepTimeObjective:
         *,
         k_range: tuple[float, float] = (0.5, 1.5),
         theta_range_rad: tuple[float, float] = (0.0, math.pi),
+        local_patch: tuple[float, float, int] | None = None,
     ) -> None:
         k_lo = _v.positive("k_range[0]", k_range[0])
         k_hi = _v.positive("k_range[1]", k_range[1])
@@ -94,14 +103,51 @@ class SweepTimeObjective:
         self.problem = problem
         self.k_range = (k_lo, k_hi)
         self.theta_range_rad = (t_lo, t_hi)
+        self.local_patch = _check_patch(local_patch)
+        self._offsets = None
+        if self.local_patch is not None:
+            dk, dth, n = self.local_patch
+            u = np.linspace(-1.0, 1.0, n)
+            du, dv = np.meshgrid(u * dk, u * dth, indexing="ij")
+            self._offsets = (du.ravel(), dv.ravel())
 
     def __call__(self, trial) -> float:
         k = trial.suggest_float("k", *self.k_range)
         theta = trial.suggest_float("theta_rad", *self.theta_range_rad)
-        t = self.problem.sweep_time(k, theta)
+        if self._offsets is None:
+            t = self.problem.sweep_time(k, theta)
+        else:
+            kk = np.clip(k + self._offsets[0], *self.k_range)
+            tt = np.clip(theta + self._offsets[1], *self.theta_range_rad)
+            times = self.problem.sweep_times(kk, tt)
+            i = int(np.argmin(times))  # the first best in patch order
+            k, theta, t = float(kk[i]), float(tt[i]), float(times[i])
+            trial.set_user_attr("k", k)
+            trial.set_user_attr("theta_rad", theta)
         covered = math.isfinite(t)
         trial.set_user_attr("covered", covered)
         return t if covered else self.problem.t_max_s
+
+
+def _check_patch(patch) -> tuple[float, float, int] | None:
+    if patch is None:
+        return None
+    try:
+        dk, dth, n = patch
+    except (TypeError, ValueError):
+        raise ParameterError(f"local_patch must be (dk, dtheta_rad, n) or None (got {patch!r})") \
+            from None
+    n = _v.positive_int("local_patch n", n)
+    if n == 1:
+        return None
+    return (_v.positive("local_patch dk", dk), _v.positive("local_patch dtheta_rad", dth), n)
+
+
+def _point(t) -> tuple[float, float]:
+    """(k, θ) of a trial's result: the patch's best point, else the trial's own."""
+    ua = t.user_attrs
+    return (float(ua.get("k", t.params.get("k", math.nan))),
+            float(ua.get("theta_rad", t.params.get("theta_rad", math.nan))))
 
 
 # ---------------------------------------------------------------- sampler and identity
@@ -171,11 +217,13 @@ def _make_sampler(seed: int, n_startup_trials: int):
 
 
 def study_definition(problem: SweepProblem, *, k_range, theta_range_rad, seed: int,
-                     n_startup_trials: int) -> dict[str, Any]:
+                     n_startup_trials: int, local_patch=None) -> dict[str, Any]:
     """Everything that determines a study's trials (recorded in its user attributes)."""
     from ..runs.identity import canonical, code_hash
 
-    return canonical({
+    patch = _check_patch(local_patch)
+    extra = {} if patch is None else {"local_patch": list(patch)}
+    return canonical({**extra,
         "problem_type": f"{type(problem).__module__}.{type(problem).__qualname__}",
         "problem": problem, "k_range": list(k_range), "theta_range_rad": list(theta_range_rad),
         "seed": int(seed),
@@ -263,7 +311,7 @@ def _run_until_complete(study, objective, n: int, callbacks, progress: bool) -> 
 
 
 def _prepare(problem: SweepProblem, *, n_trials, seed, study_name, k_range, theta_range_rad,
-             n_startup_trials):
+             n_startup_trials, local_patch=None):
     """Checked inputs of one study: (objective, definition, full name, n_trials,
     n_startup_trials)."""
     from ..runs.identity import digest
@@ -272,10 +320,11 @@ def _prepare(problem: SweepProblem, *, n_trials, seed, study_name, k_range, thet
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
         raise ParameterError(f"seed must be an integer (got {seed!r})")
     n_start = _v.positive_int("n_startup_trials", n_startup_trials)
-    objective = SweepTimeObjective(problem, k_range=k_range, theta_range_rad=theta_range_rad)
+    objective = SweepTimeObjective(problem, k_range=k_range, theta_range_rad=theta_range_rad,
+                                   local_patch=local_patch)
     definition = study_definition(problem, k_range=objective.k_range,
                                   theta_range_rad=objective.theta_range_rad, seed=int(seed),
-                                  n_startup_trials=n_start)
+                                  n_startup_trials=n_start, local_patch=objective.local_patch)
     return objective, definition, f"{study_name}-{digest(definition)[:12]}", n, n_start
 
 
@@ -283,13 +332,14 @@ def finished_k_theta(problem: SweepProblem, *, n_trials: int = 300, seed: int = 
                      storage: Any = None, study_name: str = "k-theta",
                      k_range: tuple[float, float] = (0.5, 1.5),
                      theta_range_rad: tuple[float, float] = (0.0, math.pi),
-                     n_startup_trials: int = 30) -> KThetaOptimum | None:
+                     n_startup_trials: int = 30,
+                     local_patch: tuple[float, float, int] | None = None) -> KThetaOptimum | None:
     """The result of :func:`optimise_k_theta` with these arguments when the study is
     already finished in a journal file (read from its record, no storage opened), else
     ``None``."""
     *_, name, n, _ = _prepare(problem, n_trials=n_trials, seed=seed, study_name=study_name,
                               k_range=k_range, theta_range_rad=theta_range_rad,
-                              n_startup_trials=n_startup_trials)
+                              n_startup_trials=n_startup_trials, local_patch=local_patch)
     return _read_done(_done_path(storage, name, n))
 
 
@@ -303,6 +353,7 @@ def optimise_k_theta(
     k_range: tuple[float, float] = (0.5, 1.5),
     theta_range_rad: tuple[float, float] = (0.0, math.pi),
     n_startup_trials: int = 30,
+    local_patch: tuple[float, float, int] | None = None,
     progress: bool = False,
     callbacks: Sequence = (),
 ) -> KThetaOptimum:
@@ -313,14 +364,16 @@ def optimise_k_theta(
     ``<study_name>-<definition hash>`` is created or loaded and run until it holds
     exactly ``n_trials`` COMPLETE trials, with any number of workers calling this
     function (or ``pegvib-opt search-worker``) on the same storage; rerunning after a
-    kill resumes it, and a finished study is only read.
+    kill resumes it, and a finished study is only read. ``local_patch``: see
+    :class:`SweepTimeObjective` (the result's k, θ are then the best patch point's).
     """
     import optuna
     from optuna.trial import TrialState
 
     objective, definition, name, n, n_start = _prepare(
         problem, n_trials=n_trials, seed=seed, study_name=study_name, k_range=k_range,
-        theta_range_rad=theta_range_rad, n_startup_trials=n_startup_trials)
+        theta_range_rad=theta_range_rad, n_startup_trials=n_startup_trials,
+        local_patch=local_patch)
     optuna.logging.set_verbosity(optuna.logging.ERROR)
     done_path = _done_path(storage, name, n)
     cached = _read_done(done_path)
@@ -336,11 +389,10 @@ def optimise_k_theta(
     complete = [t for t in trials if t.state == TrialState.COMPLETE]
     best = min(complete, key=lambda t: (t.value, t.number))
     t_best = best.value if best.user_attrs.get("covered", True) else math.inf
-    history = tuple((t.number, float(t.params.get("k", math.nan)),
-                     float(t.params.get("theta_rad", math.nan)),
+    history = tuple((t.number, *_point(t),
                      float(t.value) if t.value is not None else math.nan, t.state.name)
                     for t in trials)
-    res = KThetaOptimum(best.params["k"], best.params["theta_rad"], float(t_best),
+    res = KThetaOptimum(*_point(best), float(t_best),
                         len(complete), name, problem.t_max_s, history)
     _write_done(done_path, res)
     return res
@@ -348,7 +400,8 @@ def optimise_k_theta(
 
 def optimise_k_theta_many(problems: Sequence[SweepProblem], study_names: Sequence[str], *,
                           n_trials: int, seed: int, storage: Any, k_range,
-                          theta_range_rad, n_jobs: int = 1,
+                          theta_range_rad, n_jobs: int = 1, n_startup_trials: int = 30,
+                          local_patch: tuple[float, float, int] | None = None,
                           progress: bool = False) -> list[KThetaOptimum]:
     """One :func:`optimise_k_theta` study per problem (``study_names[i]`` for
     ``problems[i]``), ``n_jobs`` at a time in local processes. The studies are
@@ -357,7 +410,8 @@ def optimise_k_theta_many(problems: Sequence[SweepProblem], study_names: Sequenc
     from joblib import Parallel, delayed
 
     kw = dict(n_trials=n_trials, seed=seed, storage=storage, k_range=k_range,
-              theta_range_rad=theta_range_rad)
+              theta_range_rad=theta_range_rad, n_startup_trials=n_startup_trials,
+              local_patch=local_patch)
     pairs = list(zip(problems, study_names, strict=True))
     # finished studies are only read, here (no worker process started for them)
     out = [finished_k_theta(p, study_name=n, **kw) for p, n in pairs]
@@ -434,7 +488,8 @@ def _write_done(paths: tuple[str, str] | None, res: KThetaOptimum) -> None:
 
 def start_k_theta_studies(problems: Sequence[SweepProblem], study_names: Sequence[str], *,
                           n_trials: int, seed: int, storage: Any, k_range,
-                          theta_range_rad) -> Background:
+                          theta_range_rad, n_startup_trials: int = 30,
+                          local_patch: tuple[float, float, int] | None = None) -> Background:
     """Start the unfinished studies of :func:`optimise_k_theta_many` (same arguments) in
     one background process (:func:`pegvib_opt.runs.optuna_background.start_background`)
     and return at once. ``storage`` must be a journal file path or an RDB URL (a string
@@ -443,7 +498,8 @@ def start_k_theta_studies(problems: Sequence[SweepProblem], study_names: Sequenc
         raise ParameterError("storage must be a journal file path or an RDB URL shared by "
                              f"processes (got {storage!r})")
     kw = dict(n_trials=n_trials, seed=seed, storage=os.fspath(storage), k_range=tuple(k_range),
-              theta_range_rad=tuple(theta_range_rad))
+              theta_range_rad=tuple(theta_range_rad), n_startup_trials=n_startup_trials,
+              local_patch=local_patch)
     todo = [(p, n) for p, n in zip(problems, study_names, strict=True)
             if finished_k_theta(p, study_name=n, **kw) is None]
     calls = [(optimise_k_theta, (p,), dict(study_name=n, **kw)) for p, n in todo]

@@ -164,8 +164,10 @@ def _section_optuna(s: Settings, memory, seeds: dict[str, int], plan: OptunaPlan
     # the studies are independent (own names, trial-seeded samplers): run what is left
     # side by side; each gives the same trials in a worker process as in this one
     opts = optimise_k_theta_many(probs, names, n_jobs=s.n_jobs, progress=s.progress, **kw)
+    per_trial = 1 if kw["local_patch"] is None else kw["local_patch"][2] ** 2
     rows = [{**s.columns(prob), "ratio_u_over_t": rho, "study_name": name, "seed": kw["seed"],
-             **an.optuna_vs_grid(opt, kg, thg, grid, trial_values(opt, kw["storage"], name))}
+             **an.optuna_vs_grid(opt, kg, thg, grid, trial_values(opt, kw["storage"], name)),
+             "optuna_evaluations": opt.n_trials * per_trial}
             for rho, prob, grid, name, opt in zip(oc["ratios"], probs, grids, names, opts,
                                                   strict=True)]
     df = pd.DataFrame(rows)

@@ -53,6 +53,40 @@ def test_optuna_is_seeded_and_reaches_the_grid_best():
     assert a.time_s < np.median(grid[np.isfinite(grid)])
 
 
+def test_local_patch_trials_score_a_real_point_inside_their_patch():
+    patch = (0.03, math.radians(6.0), 5)
+    res = optimise_k_theta(PROB, n_trials=12, seed=5, n_startup_trials=4, local_patch=patch)
+    assert res.n_trials == 12
+    for _, k, th, value, state in res.trials:
+        assert state == "COMPLETE"
+        assert 0.5 <= k <= 1.5 and 0.0 <= th <= math.pi
+        t = PROB.sweep_time(k, th)  # the value is the sweep time at the reported point
+        assert value == (t if math.isfinite(t) else PROB.t_max_s)
+    assert res.time_s == PROB.sweep_time(res.k, res.theta_rad)
+    assert res.time_s == min(v for *_, v, _ in res.trials)
+    # a patch is part of the study's identity (another patch: another study)
+    plain = optimise_k_theta(PROB, n_trials=12, seed=5, n_startup_trials=4)
+    assert plain.study_name != res.study_name
+
+
+def test_local_patch_scores_the_best_of_its_points():
+    from pegvib_opt.search.optuna_search import SweepTimeObjective
+
+    obj = SweepTimeObjective(PROB, local_patch=(0.05, 0.2, 7))
+    study = optuna.create_study()
+    study.enqueue_trial({"k": 1.1, "theta_rad": 0.3})
+    study.optimize(obj, n_trials=1)
+    t = study.trials[0]
+    u = np.linspace(-1, 1, 7)
+    K, TH = np.meshgrid(1.1 + 0.05 * u, np.clip(0.3 + 0.2 * u, 0, math.pi), indexing="ij")
+    brute = PROB.sweep_times(K, TH)
+    assert t.value == brute.min()
+    assert PROB.sweep_time(t.user_attrs["k"], t.user_attrs["theta_rad"]) == t.value
+    for bad in ((0.05, 0.2), (-0.1, 0.2, 5), (0.1, 0.2, 0)):
+        with pytest.raises(ParameterError):
+            SweepTimeObjective(PROB, local_patch=bad)
+
+
 def test_interrupted_study_resumes_without_losing_or_repeating_trials(tmp_path):
     storage = f"sqlite:///{tmp_path / 'study.db'}"
     name = "resume-test"
