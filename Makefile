@@ -12,7 +12,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 PYTEST_ARGS ?= -n 2
 
-.PHONY: help venv test test-all lint bench study-frequency-ratio study-impact \
+.PHONY: help venv warmup test test-all lint bench study-frequency-ratio study-impact \
         optimise-placement study-engagement study-strategies study-codesign studies report clean
 
 help: ## list the targets
@@ -23,9 +23,13 @@ $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[dev,distributed]'
+	$(PY) -m pegvib_opt.cli warmup  # compile and cache the numba kernels once, now
 	touch $(STAMP)
 
-venv: $(STAMP) ## create .venv and install the package with its dev extra
+venv: $(STAMP) ## create .venv, install the package with its dev extra, compile its kernels
+
+warmup: $(STAMP) ## compile and cache every numba kernel (done after install; again after editing a kernel)
+	$(PY) -m pegvib_opt.cli warmup
 
 test: $(STAMP) ## fast test suite (slow tests excluded)
 	$(PY) -m pytest $(PYTEST_ARGS) -q

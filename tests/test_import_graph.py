@@ -27,7 +27,7 @@ ALLOWED = {
     "cli": SCIENCE | {"runs", "schemas", "workflows"},
 }
 TOP_SHARED = {"errors", "units", "_validate", "geometry", "claims", "_figures", "_tables",
-              "config", "_args", "_compat", ""}
+              "config", "_args", "_compat", "_jit", ""}
 
 
 def module_name(path: Path) -> str:

@@ -23,7 +23,7 @@ __all__ = ["main", "build_parser", "emit", "add_study_command"]
 
 def build_parser() -> argparse.ArgumentParser:
     from .. import __version__
-    from . import codesign, configs, engagement, impact, report, search, strategies, worker
+    from . import codesign, configs, engagement, impact, report, search, strategies, warmup, worker
 
     parser = Parser(
         prog="pegvib-opt",
@@ -32,12 +32,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"pegvib-opt {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
-    for mod in (search, impact, engagement, report, configs, codesign, strategies, worker):
+    for mod in (search, impact, engagement, report, configs, codesign, strategies, worker,
+                warmup):
         mod.register(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from .._jit import log_to_stderr
+
+    log_to_stderr()  # one line per kernel compiled on first use (a fresh clone)
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

@@ -27,7 +27,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from .._jit import njit
 
 # surface/geometry parameter vector layout (float64 array ``geo``)
 # 0 slope_x, 1 slope_y, 2 waviness amplitude, 3 wave number 2π/λ, 4 phase x,

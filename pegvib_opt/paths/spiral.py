@@ -29,9 +29,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from .. import _validate as _v
+from .._jit import njit
 from ..errors import ParameterError
 from .base import ParamSpec, Scene, TabulatedPath, check_budget
 

@@ -8,7 +8,8 @@ units beyond "length" and "time".
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from .._jit import njit
 
 # the paper criterion's kernel lives in its own module (length); its names stay here
 from ._paper_kernel import SINCOS_ERR as SINCOS_ERR

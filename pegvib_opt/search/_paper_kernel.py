@@ -7,7 +7,8 @@ Works in the phase variable tau = omega * t (see :mod:`._kernels`).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from .._jit import njit
 
 _INF = np.inf
 

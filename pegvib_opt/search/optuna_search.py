@@ -503,4 +503,7 @@ def start_k_theta_studies(problems: Sequence[SweepProblem], study_names: Sequenc
     todo = [(p, n) for p, n in zip(problems, study_names, strict=True)
             if finished_k_theta(p, study_name=n, **kw) is None]
     calls = [(optimise_k_theta, (p,), dict(study_name=n, **kw)) for p, n in todo]
+    if todo:  # compile (or load) the criterion's kernel here first: the background process
+        # then loads it from the cache instead of compiling it too, beside this one
+        todo[0][0].sweep_time(sum(kw["k_range"]) / 2, sum(kw["theta_range_rad"]) / 2)
     return start_background(calls, total_trials=len(todo) * int(n_trials))

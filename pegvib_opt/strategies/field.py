@@ -21,8 +21,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from .._jit import njit
 from ..errors import ParameterError
 from ..geometry import ToleranceBox, Uncertainty
 from ..paths.trajectories import SampledPath

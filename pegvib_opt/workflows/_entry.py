@@ -102,7 +102,9 @@ def study_main(
     """``default_config`` is ignored (kept for compatibility): the default is the study
     file shipped inside the package, so the command works from any folder."""
     from .._args import Parser, add_study_options
+    from .._jit import log_to_stderr
 
+    log_to_stderr()  # one line per kernel compiled on first use (a fresh clone)
     p = Parser(prog=name, description=description)
     add_study_options(p, default_out=default_out)
     try:
