@@ -11,7 +11,6 @@ import math
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from .. import _validate as _v
 from .._args import SEED_LIMIT, Parser, add_set_option, add_study_options
 from ..errors import ParameterError
 
@@ -42,6 +41,8 @@ def _number(name: str, text: str) -> float:
         x = float(text)
     except ValueError:
         raise ParameterError(f"{name} must be a real number (got {text!r})") from None
+    from .. import _validate as _v  # numpy: imported when an option is given, not for --help
+
     return _v.finite(name, x)
 
 
@@ -53,6 +54,8 @@ def real(name: str, lo: float | None = None, hi: float | None = None, *,
         x = _number(name, text)
         if lo is None and hi is None:
             return x
+        from .. import _validate as _v
+
         return _v.in_range(name, x, -math.inf if lo is None else lo,
                            math.inf if hi is None else hi, lo_open=lo_open, hi_open=hi_open,
                            unit=unit)

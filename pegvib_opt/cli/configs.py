@@ -7,10 +7,12 @@ import shutil
 from pathlib import Path
 
 from ..errors import ParameterError
-from ..schemas import STUDIES as _REGISTERED
 
-#: every study with a schema (pegvib_opt/schemas/STUDIES), as command-line names
-_STUDIES = tuple(s.replace("_", "-") for s in _REGISTERED)
+#: every study with a schema, as command-line names: one default file per study in
+#: pegvib_opt/configs/ (read from the folder, so the help needs no schema library;
+#: tests/test_cli_imports.py checks that these are pegvib_opt.schemas.STUDIES)
+_STUDIES = tuple(sorted(p.stem.replace("_", "-")
+                        for p in (Path(__file__).resolve().parents[1] / "configs").glob("*.toml")))
 
 
 def _cmd_check(args) -> int:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 
-from ..schemas.engagement import MAX_SAMPLES_PER_TRIAL, trial_samples
+from ..engagement.budget import MAX_SAMPLES_PER_TRIAL, trial_samples
 from ._common import add_study_command, emit, real, refuse_budget, seed
 
 _NOT_REACHED = {

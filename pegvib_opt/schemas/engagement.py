@@ -9,18 +9,12 @@ from typing import Literal
 
 from pydantic import Field, StrictBool, StrictFloat, StrictInt, model_validator
 
+from ..engagement.budget import MAX_SAMPLES_PER_TRIAL as MAX_SAMPLES_PER_TRIAL
+from ..engagement.budget import trial_samples as trial_samples
 from ._base import Real, Section, choice, flag, integer, num, nums, seed
 
-#: sensor samples one trial may take: (t_max_s + 30 s of bench margin) × sample_rate_hz
-MAX_SAMPLES_PER_TRIAL = 200_000
 #: sensor samples the whole study may take (all trials of every experiment)
 MAX_STUDY_SAMPLES = 1_000_000_000
-
-
-def trial_samples(t_max_s: float, sample_rate_hz: float) -> int:
-    """Upper estimate of the sensor samples of one trial (the bench's own margin is
-    200 sample periods + 30 s past ``t_max_s``)."""
-    return int((t_max_s + 30.0) * sample_rate_hz) + 200
 
 
 class RunSection(Section):
