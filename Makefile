@@ -46,6 +46,7 @@ bench: $(STAMP) ## speed benchmarks, printed as ratios measured in one run
 	$(PY) studies/bench_engagement.py
 	$(PY) studies/bench_strategies.py
 	$(PY) studies/bench_integrity.py
+	$(PY) studies/bench_cold.py
 
 study-frequency-ratio: $(STAMP) ## chapter 3: k-theta maps, Optuna search, reproduction table -> results/frequency_ratio/
 	$(PY) studies/frequency_ratio.py --out results/frequency_ratio
