@@ -148,8 +148,8 @@ def main() -> int:
         run(tree, ["-m", "pegvib_opt.cli", "engage", "--json"])
         run(tree, ["-m", "pegvib_opt.cli", "sweep-time", "--json"])
 
-    print("1-2. command line (best of %d; targets: --help <= 0.3 s, engage <= 0.4 s CPU)"
-          % a.repeat)
+    print(f"1-2. command line (best of {a.repeat}; targets: --help <= 0.3 s, engage <= 0.4 s "
+          "CPU)")
     h = [best(t, ["-m", "pegvib_opt.cli", "engage", "--help"], a.repeat) for t in (new, old)]
     line("pegvib-opt engage --help", h[0][0], h[1][0])
     e = [best(t, ["-m", "pegvib_opt.cli", "engage", "--json"], a.repeat) for t in (new, old)]
