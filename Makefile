@@ -69,7 +69,7 @@ study-strategies: $(STAMP) ## search strategies under robot limits: families x r
 studies: study-frequency-ratio study-impact optimise-placement study-engagement study-strategies study-codesign ## every study
 
 report: $(STAMP) ## one self-contained page of every study's results -> results/report.html
-	$(PY) -m pegvib_opt.cli report --results results
+	$(PY) -m pegvib_opt.cli report results
 
 clean: ## remove generated results and caches (keeps .venv)
 	find results -mindepth 1 -not -name README.md -exec rm -rf {} +
