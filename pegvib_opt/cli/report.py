@@ -34,8 +34,6 @@ def _run(args) -> int:
 
     dirs = list(args.dirs or [])
     if args.results:
-        print("pegvib-opt report: --results is deprecated; give the folders as arguments "
-              "(pegvib-opt report DIR...)", file=sys.stderr)
         dirs += args.results
     dirs = dirs or ["results"]
     for d in dirs:
@@ -55,4 +53,7 @@ def _run(args) -> int:
         if s.status != "ok" and s.info.command:
             print(f"{'':<16} rebuild: {s.rebuild}")
     print(f"wrote {path}")
+    if args.results:  # after the work: an error stays one line
+        print("pegvib-opt report: --results is deprecated; give the folders as arguments "
+              "(pegvib-opt report DIR...)", file=sys.stderr)
     return 0

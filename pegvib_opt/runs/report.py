@@ -155,8 +155,9 @@ def is_study_folder(folder: str | Path) -> bool:
 
 def find_studies(dirs: Sequence[str | Path]) -> list[Path]:
     """Every study folder at or below ``dirs`` (in the order found, each once). No
-    symbolic link is followed, hidden folders are skipped and a study folder's own
-    sub-folders are not searched (they belong to it)."""
+    symbolic link is followed (a link to a folder is listed, to be reported as such),
+    hidden folders are skipped and a study folder's own sub-folders are not searched
+    (they belong to it)."""
     found: list[Path] = []
     seen: set[tuple[int, int]] = set()
     n = 0
@@ -165,6 +166,9 @@ def find_studies(dirs: Sequence[str | Path]) -> list[Path]:
         while stack:
             d, depth = stack.pop()
             st = _lstat(d)
+            if st is not None and depth == 0 and stat.S_ISLNK(st.st_mode) and d.is_dir():
+                found.append(d)  # given as a link: reported (never followed)
+                continue
             if st is None or not stat.S_ISDIR(st.st_mode) or (st.st_dev, st.st_ino) in seen:
                 continue
             seen.add((st.st_dev, st.st_ino))
@@ -175,9 +179,12 @@ def find_studies(dirs: Sequence[str | Path]) -> list[Path]:
             if depth >= _MAX_DEPTH or n > _MAX_FOLDERS:
                 continue
             try:
-                subs = sorted((e for e in os.scandir(d)
-                               if not e.name.startswith(".") and e.is_dir(follow_symlinks=False)),
+                entries = [e for e in os.scandir(d) if not e.name.startswith(".")]
+                subs = sorted((e for e in entries if e.is_dir(follow_symlinks=False)),
                               key=lambda e: e.name, reverse=True)
+                # a link to a folder is listed (as incomplete: never followed), not searched
+                found += sorted(d / e.name for e in entries
+                                if e.is_symlink() and e.is_dir(follow_symlinks=True))
             except OSError:
                 continue
             stack += [(d / e.name, depth + 1) for e in subs]
@@ -242,11 +249,12 @@ def _identify(folder: Path, prov: Mapping | None, config_name: str | None,
     names = [prov.get("study") if prov else None, config_name]
     if manifest and isinstance(manifest.get("provenance"), Mapping):
         names.insert(1, manifest["provenance"].get("study"))
-    for n in (*names, folder.resolve().name):
+    own = folder.name if folder.name not in ("", ".", "..") else folder.resolve().name
+    for n in (*names, own):
         info = _info_for(n)
         if info is not None:
             return info
-    label = next((n for n in names if isinstance(n, str) and n), folder.resolve().name)
+    label = next((n for n in names if isinstance(n, str) and n), own)
     return StudyInfo(str(label)[:80], f"Study {str(label)[:80]}", "", "", ())
 
 
