@@ -12,7 +12,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 PYTEST_ARGS ?= -n 2
 
-.PHONY: help venv warmup test test-all lint bench study-frequency-ratio study-impact \
+.PHONY: help venv warmup os-tools test test-all lint bench study-frequency-ratio study-impact \
         optimise-placement study-engagement study-strategies study-codesign studies report clean
 
 help: ## list the targets
@@ -31,10 +31,19 @@ venv: $(STAMP) ## create .venv, install the package with its dev extra, compile 
 warmup: $(STAMP) ## compile and cache every numba kernel (done after install; again after editing a kernel)
 	$(PY) -m pegvib_opt.cli warmup
 
-test: $(STAMP) ## fast test suite (slow tests excluded)
+test: $(STAMP) os-tools ## fast test suite (slow tests excluded)
 	$(PY) -m pytest $(PYTEST_ARGS) -q
 
-test-all: $(STAMP) ## every test, slow ones included
+# Chromium (the report's browser test) and poppler-utils (pdffonts, the figure tests):
+# installed from the OS packages when missing and running as root; else those tests skip.
+os-tools:
+	@command -v chromium >/dev/null && command -v pdffonts >/dev/null || \
+	  { [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null && \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+	    chromium poppler-utils >/dev/null; } || \
+	  echo "note: chromium/pdffonts missing (not root or no apt-get): their tests skip"
+
+test-all: $(STAMP) os-tools ## every test, slow ones included
 	$(PY) -m pytest $(PYTEST_ARGS) -q -m ''
 
 lint: $(STAMP) ## ruff
