@@ -524,7 +524,7 @@ pre{background:#f5f5f5;padding:.4em .6em;overflow-x:auto;white-space:pre}
 {background:#fde8e8} .verdict-input,.verdict-model,.verdict-calibrated,.verdict-reference
 {background:#eef2f6}
 @media (max-width:600px){body{margin:.5em auto;padding:0 .6em} h1{font-size:1.3em}
-table{font-size:.78em} td,th{min-width:6.5em} td:last-child{min-width:14em}}
+table{font-size:.78em} table.summary{min-width:40em} table.claims{min-width:46em}}
 """
 
 
@@ -555,7 +555,7 @@ def _table_html(df: pd.DataFrame) -> str:
     head = "".join(f"<th>{html.escape(str(c))}</th>" for c in cols)
     more = (f"<p>… {len(df) - _MAX_TABLE_ROWS} more rows in the CSV.</p>"
             if len(df) > _MAX_TABLE_ROWS else "")
-    return (f'<div class="scroll"><table><thead><tr>{head}</tr></thead>'
+    return (f'<div class="scroll"><table class="claims"><thead><tr>{head}</tr></thead>'
             f"<tbody>{''.join(rows)}</tbody></table></div>{more}")
 
 
@@ -654,7 +654,7 @@ Current code: version {html.escape(rep.current_version)}, commit
 <code>{html.escape(rep.current_commit[:12])}</code>. Studies:
 {html.escape(", ".join(f"{counts[k]} {k}" for k in sorted(counts, key=lambda k: order.get(k, 9))))}.
 Click a figure to open it at full size.</p>
-<div class="scroll"><table><thead><tr><th>study</th><th>folder</th><th>status</th>
+<div class="scroll"><table class="summary"><thead><tr><th>study</th><th>folder</th><th>status</th>
 <th>verdicts</th><th>rebuild</th></tr></thead>
 <tbody>{summary_rows}</tbody></table></div>
 <p>Verdict rules: <i>reproduced</i> / <i>close</i> / <i>differs</i> compare a number with the
