@@ -359,7 +359,8 @@ def definition_conflict(problem: SweepProblem, *, n_trials: int = 300, seed: int
                         storage: Any = None, study_name: str = "k-theta",
                         k_range: tuple[float, float] = (0.5, 1.5),
                         theta_range_rad: tuple[float, float] = (0.0, math.pi),
-                        n_startup_trials: int = 30) -> str | None:
+                        n_startup_trials: int = 30,
+                        local_patch: tuple[float, float, int] | None = None) -> str | None:
     """What differs when ``storage`` holds studies of ``study_name`` but none with this
     definition (another problem, budget-independent settings or code): the dotted fields
     with stored and requested values; ``None`` when the storage holds this very study or
@@ -370,7 +371,8 @@ def definition_conflict(problem: SweepProblem, *, n_trials: int = 300, seed: int
 
     _, definition, name, _, _ = _prepare(
         problem, n_trials=n_trials, seed=seed, study_name=study_name, k_range=k_range,
-        theta_range_rad=theta_range_rad, n_startup_trials=n_startup_trials)
+        theta_range_rad=theta_range_rad, n_startup_trials=n_startup_trials,
+        local_patch=local_patch)
     st = make_storage(storage)
     names = optuna.get_all_study_names(storage=st)
     if name in names:

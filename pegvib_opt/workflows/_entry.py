@@ -233,18 +233,26 @@ COMMANDS = {
 }
 
 
-def _override_text(key: Any, value: Any) -> str:
-    """``section.key=value`` with ``value`` written as TOML (a string too: ``"name"``)."""
+def _toml_inline(key: Any, value: Any) -> str:
+    """``value`` as one inline TOML value (lists on one line; tomli_w writes arrays over
+    several lines, which ``--set`` refuses)."""
     import tomli_w
 
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_inline(key, v) for v in value) + "]"
+    if isinstance(value, dict):
+        raise ParameterError(f"override {key} must be one value, not a table (got {value!r})")
     try:
         text = tomli_w.dumps({"v": value}).strip()
     except (TypeError, ValueError):
         raise ParameterError(f"override {key} must be a TOML value: a number, string, "
                              f"boolean or list of them (got {value!r})") from None
-    if not text.startswith("v = "):  # a table: not one value
-        raise ParameterError(f"override {key} must be one value, not a table (got {value!r})")
-    return f"{key}={text[4:]}"
+    return text[4:]
+
+
+def _override_text(key: Any, value: Any) -> str:
+    """``section.key=value`` with ``value`` written as TOML (a string too: ``"name"``)."""
+    return f"{key}={_toml_inline(key, value)}"
 
 
 def run_study(name: str, config: str | Path | None = None,
