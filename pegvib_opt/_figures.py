@@ -32,6 +32,68 @@ NOT_COVERED_COLOR = "#d62728"
 NOT_COVERED_LABEL = "not covered"
 STYLE = str(STYLE_FILE)
 
+OKABE_ITO = {"blue": "#0072B2", "vermilion": "#D55E00", "green": "#009E73",
+             "orange": "#E69F00", "sky_blue": "#56B4E9", "reddish_purple": "#CC79A7",
+             "yellow": "#F0E442", "black": "#000000"}
+"""Okabe & Ito's colour-blind-safe palette (Okabe and Ito, *Color Universal Design*, 2008)."""
+PALETTE = tuple(OKABE_ITO.values())
+"""Colours of categorical series, in order (also the style file's ``axes.prop_cycle``):
+any two stay at least 10 CIEDE2000 units apart for normal, deuteranopic, protanopic and
+tritanopic vision (Machado et al. 2009 simulation; ``tests/test_figure_palette.py``)."""
+LINESTYLES = ("-", "--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1)), (0, (1, 1)),
+              (0, (5, 2, 1, 2)))
+"""Line styles paired with :data:`PALETTE` (the style file cycles both together), so
+series differ in more than colour."""
+MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
+"""Markers paired with :data:`PALETTE` for series drawn with markers."""
+
+
+def series_style(i: int, *, marker: bool = True) -> dict[str, Any]:
+    """Colour, line style and (``marker=True``) marker of the ``i``-th categorical
+    series: ``ax.plot(x, y, **series_style(i))``. Series are told apart by all three."""
+    n = len(PALETTE)
+    st: dict[str, Any] = {"color": PALETTE[i % n], "ls": LINESTYLES[i % n]}
+    if marker:
+        st["marker"] = MARKERS[i % n]
+    return st
+
+
+def clipped_texts(fig) -> list:
+    """The visible, non-empty texts of ``fig`` that are cut when it is drawn: partly
+    outside the figure, or partly outside the box they are clipped to (their axes).
+    Draws the figure on an Agg canvas to lay it out."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.text import Text
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    fig_box = fig.bbox
+    hidden = set()  # labels of ticks outside the view interval are not drawn
+    for a in fig.axes:
+        for axis in (a.xaxis, a.yaxis):
+            lo, hi = sorted(axis.get_view_interval())
+            tol = 1e-9 * max(1.0, abs(hi - lo))
+            for tick in axis.get_major_ticks() + axis.get_minor_ticks():
+                if not lo - tol <= tick.get_loc() <= hi + tol:
+                    hidden.update((id(tick.label1), id(tick.label2)))
+    cut = []
+    for t in fig.findobj(Text):
+        if (not t.get_visible() or not t.get_text().strip() or t.figure is None
+                or id(t) in hidden):
+            continue
+        bb = t.get_window_extent(renderer)
+        if bb.width == 0 or bb.height == 0:
+            continue
+        boxes = [fig_box]
+        if t.get_clip_on() and t.get_clip_box() is not None:
+            boxes.append(t.get_clip_box())
+        tol = 0.5  # pixels
+        if any(bb.x0 < b.x0 - tol or bb.y0 < b.y0 - tol or bb.x1 > b.x1 + tol
+               or bb.y1 > b.y1 + tol for b in boxes):
+            cut.append(t)
+    return cut
+
 
 def house_style():
     """The house style as a context manager and decorator (``with house_style():`` or

@@ -20,7 +20,7 @@ import numpy as np
 from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator
 
-from .._figures import STYLE, legend_outside, new_figure
+from .._figures import OKABE_ITO, STYLE, legend_outside, new_figure
 from .protocol import Event
 
 __all__ = [
@@ -40,19 +40,20 @@ __all__ = [
 ]
 
 #: x, y, z channel colours (forces and moments alike).
-CHANNEL_COLORS = ("tab:blue", "tab:orange", "tab:green")
+CHANNEL_COLORS = (OKABE_ITO["blue"], OKABE_ITO["vermilion"], OKABE_ITO["green"])
 
 #: Line style and legend label of each event drawn on a trial's time history.
 EVENT_STYLES = {
     Event.START_TABLE: {"color": "0.45", "ls": "--", "label": "table start/resume (Step 5)"},
-    Event.STOP_TABLE: {"color": "tab:purple", "ls": ":", "label": "table stop command (Step 7)"},
+    Event.STOP_TABLE: {"color": OKABE_ITO["reddish_purple"], "ls": ":", "label": "table stop command (Step 7)"},
     Event.OUTCOME: {"color": "k", "ls": "-.", "label": "insertion (Step 10)"},
 }
 
 OUTCOME_LABELS = {"engaged": "engaged", "false_insert": "false insertion",
                   "shutdown": "shutdown", "timeout": "timeout"}
-OUTCOME_COLORS = {"engaged": "tab:green", "false_insert": "tab:orange", "shutdown": "tab:red",
-                  "timeout": "0.6"}
+OUTCOME_COLORS = {"engaged": OKABE_ITO["green"], "false_insert": OKABE_ITO["orange"],
+                  "shutdown": OKABE_ITO["vermilion"], "timeout": "0.6"}
+"""Okabe-Ito colours of the outcomes (colour-blind safe; timeout grey)."""
 
 #: Words for the ablation variants (keys of ``experiments.ablation_variants``).
 VARIANT_LABELS = {
@@ -183,9 +184,9 @@ def plot_points(points_mm: np.ndarray, *, path_xy_mm: np.ndarray | None = None,
     if path_xy_mm is not None:
         ax.plot(path_xy_mm[:, 0], path_xy_mm[:, 1], color="0.7", lw=0.4, label="sweep path")
     th = np.linspace(0, 2 * np.pi, 100)
-    ax.plot(capture_radius_mm * np.cos(th), capture_radius_mm * np.sin(th), color="tab:blue",
+    ax.plot(capture_radius_mm * np.cos(th), capture_radius_mm * np.sin(th), color=OKABE_ITO["blue"],
             ls="--", lw=0.8, label="capture circle w + cR (T1)")
-    ax.plot(points_mm[:, 0], points_mm[:, 1], "o", color="tab:red", ms=4, label="start points")
+    ax.plot(points_mm[:, 0], points_mm[:, 1], "o", color=OKABE_ITO["vermilion"], ms=4, label="start points")
     for i, (x, y) in enumerate(points_mm, 1):
         ax.annotate(str(i), (x, y), textcoords="offset points", xytext=(3, 3))
     ax.set_aspect("equal")
@@ -234,12 +235,12 @@ def plot_search_times(times_s: np.ndarray, *, predicted_s: float | None = None,
     ax = _ax(ax)
     t = np.asarray(times_s, float)
     t = t[np.isfinite(t)]
-    ax.hist(t, bins=min(60, max(10, len(t) // 10)), color="tab:blue", alpha=0.8,
+    ax.hist(t, bins=min(60, max(10, len(t) // 10)), color=OKABE_ITO["blue"], alpha=0.8,
             label="successful trials")
     if predicted_s is not None and np.isfinite(predicted_s):
         ax.axvline(predicted_s, color="k", ls="--", label=f"our prediction {predicted_s:.2f} s")
     if paper_s is not None:
-        ax.axvline(paper_s, color="tab:purple", ls=":", label=f"paper's prediction {paper_s:.2f} s")
+        ax.axvline(paper_s, color=OKABE_ITO["reddish_purple"], ls=":", label=f"paper's prediction {paper_s:.2f} s")
     ax.yaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("search time (s)")
     ax.set_ylabel("trials")

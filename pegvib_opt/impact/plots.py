@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._figures import house_style, legend_outside, new_figure
+from .._figures import OKABE_ITO, house_style, legend_outside, new_figure
 
 _styled = house_style()
 """Plot functions here run under the house style (see :func:`.._figures.house_style`)."""
@@ -35,8 +35,6 @@ def plot_map(x, y, z, *, ax=None, xlabel="", ylabel="", zlabel="", title="", lev
     ax = _ax(ax)
     x, y, z = np.asarray(x), np.asarray(y), np.asarray(z)
     cs = ax.contourf(x, y, z, levels=levels, cmap="viridis")
-    cl = ax.contour(x, y, z, levels=6, colors="k", linewidths=0.5)
-    ax.clabel(cl, fontsize=8, fmt="%.3g")
     ax.figure.colorbar(cs, ax=ax, label=zlabel)
     if energy_gain is not None and np.asarray(energy_gain, bool).any():
         from matplotlib.patches import Patch
@@ -50,7 +48,39 @@ def plot_map(x, y, z, *, ax=None, xlabel="", ylabel="", zlabel="", title="", lev
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
+    _labelled_contours(ax, x, y, z)
     return ax
+
+
+def _labelled_contours(ax, x, y, z, *, levels: int = 6, margin_px: float = 3.0,
+                       max_rounds: int = 4):
+    """Black contour lines with inline value labels, none cut by the axes edge.
+
+    Matplotlib places a contour label where the line is long enough, not where the label
+    fits inside the axes. So the labels are placed on a laid-out figure, those not lying
+    wholly inside the axes (``margin_px`` from the edge) are dropped, and the contours are
+    drawn again with labels only at the kept places — repeated (at most ``max_rounds``
+    times) until every label drawn fits."""
+    fig = ax.figure
+    manual = None
+    for _ in range(max_rounds):
+        cl = ax.contour(x, y, z, levels=levels, colors="k", linewidths=0.5)
+        if manual is not None and not manual:
+            return cl
+        texts = ax.clabel(cl, fontsize=8, fmt="%.3g",
+                          manual=False if manual is None else manual)
+        fig.draw_without_rendering()
+        box = ax.get_window_extent().padded(-margin_px)
+        inside = [box.contains(*t.get_window_extent().p0)
+                  and box.contains(*t.get_window_extent().p1) for t in texts]
+        if all(inside):
+            return cl
+        # the label anchors in data coordinates (labelXYs are display coordinates)
+        xy = ax.transData.inverted().transform(np.asarray(cl.labelXYs, float).reshape(-1, 2))
+        manual = [tuple(p) for p, ok in zip(xy, inside, strict=True) if ok]
+        cl.remove()
+    cl = ax.contour(x, y, z, levels=levels, colors="k", linewidths=0.5)
+    return cl  # no label fits after max_rounds: the lines without labels
 
 
 @_styled
@@ -62,7 +92,7 @@ def plot_pareto(pn, gamma_deg, *, ax=None, grid_pn=None, grid_gamma_deg=None, ti
     if grid_pn is not None:
         ax.scatter(grid_gamma_deg, grid_pn, s=3, c="0.75", label=grid_label, rasterized=True)
     order = np.argsort(gamma_deg)
-    ax.plot(np.asarray(gamma_deg)[order], np.asarray(pn)[order], "o-", c="C3", ms=3, label="IPOPT ε-constraint")
+    ax.plot(np.asarray(gamma_deg)[order], np.asarray(pn)[order], "o-", c=OKABE_ITO["vermilion"], ms=3, label="IPOPT ε-constraint")
     ax.set_xlabel("departure angle γ (deg)")
     ax.set_ylabel("normal impulse Pn (N s)")
     ax.set_title(title)

@@ -9,7 +9,7 @@ import numpy as np
 from matplotlib import colors
 from matplotlib.patches import Rectangle
 
-from .._figures import colormap, legend_outside, not_covered_handle, plain_log_ticks
+from .._figures import OKABE_ITO, colormap, legend_outside, not_covered_handle, plain_log_ticks
 from ..geometry import ToleranceBox, Uncertainty
 from ..path import LissajousPath
 
@@ -91,7 +91,7 @@ def plot_regret(k, worst_regret, *, ax, k_best: float | None = None, title: str 
                 label="worst regret (gaps: a ratio never covered)")
     plain_log_ticks(ax.yaxis)
     if k_best is not None:
-        ax.axvline(k_best, color="tab:red", ls="--", lw=1, label=f"robust k = {k_best:.3f}")
+        ax.axvline(k_best, color=OKABE_ITO["vermilion"], ls="--", lw=1, label=f"robust k = {k_best:.3f}")
         legend_outside(ax, where="below", ncols=1)
     ax.set_xlabel("frequency ratio k")
     ax.set_ylabel("worst regret max$_ρ$ t(k, ρ) / t*(ρ)")
@@ -106,14 +106,14 @@ def plot_sweep_path(path: LissajousPath, tolerance: ToleranceBox, uncertainty: U
     labelled "T"). The artists carry legend labels for a figure-level legend."""
     t = np.linspace(0.0, t_end_s, n)
     x, y = path.position(t)
-    ax.plot(x * 1e3, y * 1e3, lw=0.6, color="tab:blue", label="path of the peg centre")
+    ax.plot(x * 1e3, y * 1e3, lw=0.6, color=OKABE_ITO["blue"], label="path of the peg centre")
     x0, x1, y0, y1 = uncertainty.bounds_m
     ax.add_patch(Rectangle((x0 * 1e3, y0 * 1e3), (x1 - x0) * 1e3, (y1 - y0) * 1e3, fill=False,
                            ec="k", lw=1.0, label="U: uncertainty region of the hole"))
     ax.text(x0 * 1e3, y1 * 1e3, " U", ha="left", va="bottom", fontsize=8)
     tx0, ty0 = (x[0] - tolerance.tx_m / 2) * 1e3, (y[0] - tolerance.ty_m / 2) * 1e3
     ax.add_patch(Rectangle((tx0, ty0), tolerance.tx_m * 1e3, tolerance.ty_m * 1e3, fill=True,
-                           alpha=0.35, fc="tab:orange", ec="tab:orange",
+                           alpha=0.35, fc=OKABE_ITO["orange"], ec=OKABE_ITO["orange"],
                            label="T: tolerance square at t = 0"))
     ax.text(x[0] * 1e3, y[0] * 1e3, "T", ha="center", va="center", fontsize=8,
             color="saddlebrown", fontweight="bold")

@@ -9,18 +9,43 @@ import math
 import numpy as np
 from matplotlib.patches import Rectangle
 
-from .._figures import NOT_COVERED_COLOR, legend_outside, not_covered_handle, plain_log_ticks
+from .._figures import (
+    NOT_COVERED_COLOR,
+    OKABE_ITO,
+    legend_outside,
+    not_covered_handle,
+    plain_log_ticks,
+)
 from ..paths.base import Scene
 
-FAMILY_COLORS = {"lissajous": "C0", "spiral": "C1", "raster": "C2", "waypoints": "C4"}
-"""One colour per family in every figure; never C3, the not-covered red."""
+FAMILY_STYLES = {
+    "lissajous": {"color": OKABE_ITO["blue"], "ls": "-", "marker": "o"},
+    "spiral": {"color": OKABE_ITO["orange"], "ls": "--", "marker": "s"},
+    "raster": {"color": OKABE_ITO["green"], "ls": "-.", "marker": "^"},
+    "waypoints": {"color": OKABE_ITO["reddish_purple"], "ls": ":", "marker": "D"},
+}
+"""One colour, line style and marker per family in every figure (Okabe-Ito colours,
+colour-blind safe; never the not-covered red), so families differ in more than colour."""
+_OTHER_STYLE = {"color": OKABE_ITO["sky_blue"], "ls": (0, (5, 1)), "marker": "v"}
+FAMILY_COLORS = {f: st["color"] for f, st in FAMILY_STYLES.items()}
+"""The colour of each family (:data:`FAMILY_STYLES`)."""
 
-__all__ = ["FAMILY_COLORS", "family_color", "plot_path_over_u", "plot_time_cdf", "plot_figure_vs_ratio", "plot_bench_vs_field",
+__all__ = ["FAMILY_COLORS", "FAMILY_STYLES", "family_color", "family_style", "plot_path_over_u", "plot_time_cdf", "plot_figure_vs_ratio", "plot_bench_vs_field",
            "finish_log_time_axis"]
 
 
 def family_color(family: str) -> str:
-    return FAMILY_COLORS.get(family, "C5")
+    """The colour of ``family`` in every figure."""
+    return family_style(family)["color"]
+
+
+def family_style(family: str, *, marker: bool = True) -> dict:
+    """Colour, line style and (``marker=True``) marker of ``family``:
+    ``ax.plot(x, y, **family_style("spiral"))``."""
+    st = dict(FAMILY_STYLES.get(family, _OTHER_STYLE))
+    if not marker:
+        st.pop("marker")
+    return st
 
 
 def plot_path_over_u(path, scene: Scene, *, ax, t_end_s: float | None = None, title: str = "",
@@ -81,15 +106,14 @@ def plot_figure_vs_ratio(df, *, ax, figure: str = "p95", title: str = ""):
     with the comparison table's columns."""
     uncovered = []
     for fam, g in df.groupby("family", sort=False):
-        c = family_color(fam)
         g = g.sort_values("ratio_u_over_t")
         est = g[f"{figure}_s"].to_numpy(float)
         lo = g[f"{figure}_lower_s"].to_numpy(float)
         hi = g[f"{figure}_upper_s"].to_numpy(float)
         finite = np.isfinite(est)
         err = np.vstack([est - lo, np.where(np.isfinite(hi), hi - est, 0.0)])
-        ax.errorbar(g["ratio_u_over_t"][finite], est[finite], yerr=err[:, finite], marker="o",
-                    ms=3, capsize=2, label=fam, color=c)
+        ax.errorbar(g["ratio_u_over_t"][finite], est[finite], yerr=err[:, finite], ms=3,
+                    capsize=2, label=fam, **family_style(fam))
         uncovered += [(r, fam) for r in g["ratio_u_over_t"][~finite]]
     lb = df.groupby("ratio_u_over_t")[f"lb_{figure}_s"].min()
     ax.plot(lb.index, lb.values, "k--", lw=1, label="lower bound (any path)")

@@ -11,7 +11,7 @@ import pandas as pd
 
 from .._figures import legend_outside, new_figure, save_figure
 from ..search.strategy_plots import (
-    family_color,
+    family_style,
     finish_log_time_axis,
     plot_figure_vs_ratio,
     plot_path_over_u,
@@ -60,7 +60,7 @@ def _figure_cdf(ctx, limits, fams, bests, paper) -> None:
     for fam in fams:
         path = bests[(limits, ctx.main_ratio, fam)]["path"]
         _, _, f, _ = first_hit_field(path, scene, t_max_s=ctx.t_max, resolution_m=ctx.res)
-        plot_time_cdf(f, ax=ax, label=f"{fam} (best)", color=family_color(fam))
+        plot_time_cdf(f, ax=ax, label=f"{fam} (best)", **family_style(fam, marker=False))
         allf.append(f.ravel())
     if paper["row"]["limits"] == limits:
         _, _, f, _ = first_hit_field(paper["path"], scene, t_max_s=ctx.t_max,

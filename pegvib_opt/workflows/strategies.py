@@ -35,7 +35,7 @@ from ..search.strategies import (
     optimise_strategy,
 )
 from ..search.strategy_claims import strategy_claims
-from ..search.strategy_plots import family_color
+from ..search.strategy_plots import family_style
 from ..search.strategy_rows import figure_columns, params_text
 from ._strategies_config import DEFAULTS, Ctx, merge
 from ._strategies_figures import limits_caption, section_figures
@@ -168,7 +168,7 @@ def _section_multi(ctx: Ctx) -> pd.DataFrame | None:
         col = "mean_s" if second == "mean" else "peak_speed_mm_s"
         for fam, g in df.groupby("family"):
             g = g.sort_values("p95_s")
-            ax.plot(g["p95_s"], g[col], "o-", ms=3, label=fam, color=family_color(fam))
+            ax.plot(g["p95_s"], g[col], ms=3, label=fam, **family_style(fam))
         ax.set_xlabel("P95 engagement time (s)")
         ax.set_ylabel("mean engagement time (s)" if second == "mean"
                       else "peak lateral speed (mm/s)")
