@@ -25,7 +25,7 @@ from matplotlib.colors import to_rgb  # noqa: E402
 
 from pegvib_opt import _figures  # noqa: E402
 from pegvib_opt.engagement.plots import CHANNEL_COLORS, OUTCOME_COLORS  # noqa: E402
-from pegvib_opt.search.strategy_plots import FAMILY_STYLES, family_style  # noqa: E402
+from pegvib_opt.strategies.plots import FAMILY_STYLES, family_style  # noqa: E402
 
 MIN_DELTA_E = 10.0
 VISIONS = ("normal", "Deuteranomaly", "Protanomaly", "Tritanomaly")
