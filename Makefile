@@ -1,5 +1,7 @@
-# pegvib_opt — every target that runs code first makes .venv and installs the
-# package with its dev extra, so each works as the first command on a fresh clone.
+# pegvib_opt — every target that runs code first makes .venv and installs what it
+# needs, so each works as the first command on a fresh clone: the study targets the
+# package alone (runtime dependencies), test/lint/bench/docs also its dev, distributed
+# and docs extras.
 # The study targets use the default study files shipped in pegvib_opt/configs/
 # (studies/*.toml are copies to read; override one key with
 # `pegvib-opt study-... --set section.key=value`).
@@ -10,22 +12,27 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
+RUN_STAMP := $(VENV)/.runtime-stamp
 PYTEST_ARGS ?= -n 2
 
-.PHONY: help venv test test-all lint bench study-frequency-ratio study-impact \
+.PHONY: help venv test test-all lint docs bench study-frequency-ratio study-impact \
         optimise-placement study-engagement study-strategies study-codesign studies report clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
 	  awk 'BEGIN {FS = ":.*?## "}; {printf "  make %-24s %s\n", $$1, $$2}'
 
-$(STAMP): pyproject.toml
+$(RUN_STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev,distributed]'
+	$(PY) -m pip install --quiet -e .
+	touch $(RUN_STAMP)
+
+$(STAMP): $(RUN_STAMP) pyproject.toml
+	$(PY) -m pip install --quiet -e '.[dev,distributed,docs]'
 	touch $(STAMP)
 
-venv: $(STAMP) ## create .venv and install the package with its dev extra
+venv: $(STAMP) ## create .venv and install the package with its dev, distributed and docs extras
 
 test: $(STAMP) ## fast test suite (slow tests excluded)
 	$(PY) -m pytest $(PYTEST_ARGS) -q
@@ -36,6 +43,9 @@ test-all: $(STAMP) ## every test, slow ones included
 lint: $(STAMP) ## ruff
 	$(PY) -m ruff check pegvib_opt studies tests
 
+docs: $(STAMP) ## the documentation site (mkdocs, warnings are errors) -> site/
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --site-dir site
+
 bench: $(STAMP) ## speed benchmarks, printed as ratios measured in one run
 	$(PY) studies/bench_vibration.py
 	$(PY) studies/bench_impact.py
@@ -43,27 +53,27 @@ bench: $(STAMP) ## speed benchmarks, printed as ratios measured in one run
 	$(PY) studies/bench_strategies.py
 	$(PY) studies/bench_integrity.py
 
-study-frequency-ratio: $(STAMP) ## chapter 3: k-theta maps, Optuna search, reproduction table -> results/frequency_ratio/
+study-frequency-ratio: $(RUN_STAMP) ## chapter 3: k-theta maps, Optuna search, reproduction table -> results/frequency_ratio/
 	$(PY) studies/frequency_ratio.py --out results/frequency_ratio
 
-study-impact: $(STAMP) ## chapter 2: impulse and departure-angle studies, claims table -> results/impact/
+study-impact: $(RUN_STAMP) ## chapter 2: impulse and departure-angle studies, claims table -> results/impact/
 	$(PY) studies/impact.py --out results/impact
 
-optimise-placement: $(STAMP) ## chapter 2: IPOPT configuration/chamfer/placement optimisation -> results/placement/
+optimise-placement: $(RUN_STAMP) ## chapter 2: IPOPT configuration/chamfer/placement optimisation -> results/placement/
 	$(PY) studies/placement.py --out results/placement
 
-study-engagement: $(STAMP) ## chapter 4: simulated bench, force-based strategy -> results/engagement/
+study-engagement: $(RUN_STAMP) ## chapter 4: simulated bench, force-based strategy -> results/engagement/
 	$(PY) studies/engagement.py --out results/engagement
 
-study-codesign: $(STAMP) ## chamfer + vibration + placement co-design: Pareto front, grid check, claims -> results/codesign/
+study-codesign: $(RUN_STAMP) ## chamfer + vibration + placement co-design: Pareto front, grid check, claims -> results/codesign/
 	$(PY) studies/codesign.py --config studies/codesign.toml --out results/codesign
 
-study-strategies: $(STAMP) ## search strategies under robot limits: families x ratios, Optuna, bench -> results/strategies/
+study-strategies: $(RUN_STAMP) ## search strategies under robot limits: families x ratios, Optuna, bench -> results/strategies/
 	$(PY) studies/strategies.py --config studies/strategies.toml --out results/strategies
 
 studies: study-frequency-ratio study-impact optimise-placement study-engagement study-strategies study-codesign ## every study
 
-report: $(STAMP) ## one self-contained page of every study's results -> results/report.html
+report: $(RUN_STAMP) ## one self-contained page of every study's results -> results/report.html
 	$(PY) -m pegvib_opt.cli report --results results
 
 clean: ## remove generated results and caches (keeps .venv)

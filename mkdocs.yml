@@ -43,3 +43,9 @@ validation:
   absolute_links: warn
   unrecognized_links: warn
   anchors: warn
+hooks:
+  - docs/_hooks.py
+nav:
+  - Home: index.md
+  - Architecture: architecture.md
+  - Python API: api.md
