@@ -15,7 +15,7 @@ STAMP  := $(VENV)/.installed-stamp
 RUN_STAMP := $(VENV)/.runtime-stamp
 PYTEST_ARGS ?= -n 2
 
-.PHONY: help venv test test-all lint docs bench study-frequency-ratio study-impact \
+.PHONY: help venv warmup test test-all lint docs bench study-frequency-ratio study-impact \
         optimise-placement study-engagement study-strategies study-codesign studies report clean
 
 help: ## list the targets
@@ -26,13 +26,17 @@ $(RUN_STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e .
+	$(PY) -m pegvib_opt.cli warmup  # compile and cache the numba kernels once, now
 	touch $(RUN_STAMP)
 
 $(STAMP): $(RUN_STAMP) pyproject.toml
 	$(PY) -m pip install --quiet -e '.[dev,distributed,docs]'
 	touch $(STAMP)
 
-venv: $(STAMP) ## create .venv and install the package with its dev, distributed and docs extras
+venv: $(STAMP) ## create .venv, install the package with its dev, distributed and docs extras, compile its kernels
+
+warmup: $(RUN_STAMP) ## compile and cache every numba kernel (done after install; again after editing a kernel)
+	$(PY) -m pegvib_opt.cli warmup
 
 test: $(STAMP) ## fast test suite (slow tests excluded)
 	$(PY) -m pytest $(PYTEST_ARGS) -q
@@ -52,6 +56,7 @@ bench: $(STAMP) ## speed benchmarks, printed as ratios measured in one run
 	$(PY) studies/bench_engagement.py
 	$(PY) studies/bench_strategies.py
 	$(PY) studies/bench_integrity.py
+	$(PY) studies/bench_cold.py
 
 study-frequency-ratio: $(RUN_STAMP) ## chapter 3: k-theta maps, Optuna search, reproduction table -> results/frequency_ratio/
 	$(PY) studies/frequency_ratio.py --out results/frequency_ratio
@@ -65,7 +70,7 @@ optimise-placement: $(RUN_STAMP) ## chapter 2: IPOPT configuration/chamfer/place
 study-engagement: $(RUN_STAMP) ## chapter 4: simulated bench, force-based strategy -> results/engagement/
 	$(PY) studies/engagement.py --out results/engagement
 
-study-codesign: $(RUN_STAMP) ## chamfer + vibration + placement co-design: Pareto front, grid check, claims -> results/codesign/
+study-codesign: $(RUN_STAMP) ## chamfer + vibration + placement co-design: Pareto front, verification, bench, claims -> results/codesign/
 	$(PY) studies/codesign.py --config studies/codesign.toml --out results/codesign
 
 study-strategies: $(RUN_STAMP) ## search strategies under robot limits: families x ratios, Optuna, bench -> results/strategies/

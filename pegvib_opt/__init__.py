@@ -41,11 +41,12 @@ _lazy_getattr, __dir__, _all = _lazy.attach(
         "engagement.compliance": ["ComplianceEstimate", "identify_compliance", "scaled_error"],
         "engagement.strategy": ["ForceStrategy", "StrategyParams", "move_up_h1", "verification_depth_h2"],
         "errors": ["ModelError", "ParameterError"],
-        "geometry": ["PegHole", "ToleranceBox", "Uncertainty"],
+        "geometry": ["Chamfer", "PegHole", "ToleranceBox", "Uncertainty"],
         "impact.manipulator": ["DHJoint", "LinkInertia", "SerialManipulator", "SymbolicManipulator", "dh_matrix", "pseudo_inertia"],
         "impact.configuration": ["objective_value"],
         "impact.energy": ["EnergyGainSurvey", "energy_gain_survey"],
         "impact.model": ["ImpactModel", "ImpactResult", "impact_frame"],
+        "impact.stronge": ["stronge_impulse"],
         "impact.phi_worst": ["PhiWorstCase", "verified_worst"],
         "impact.placement": ["ConfigurationBounds", "ConfigurationOptimum", "ImpactConditions", "PlacementOptimum", "PlacementProblem", "configuration_grid", "inverse_kinematics", "optimise_configuration", "optimise_placement", "pareto_front", "placement_grid", "refine_placement"],
         "impact.scara": ["ScaraImpact", "ScaraParameters", "ScaraState", "scara_impact_model", "scara_manipulator"],
@@ -53,6 +54,9 @@ _lazy_getattr, __dir__, _all = _lazy.attach(
         "paths": ["LissajousDesign", "RasterDesign", "RobotLimits", "Scene", "SpiralDesign", "WaypointDesign", "LimitViolation"],
         "strategies.evaluate": ["OffsetModel", "StrategyFigures", "StrategyObjective", "evaluate_path", "lower_bound", "optimise_strategy"],
         "schemas": ["load_study_config", "study_defaults"],
+        "workflows._entry": ["run_study"],
+        "runs.results": ["StudyResults", "load_results"],
+        "runs.log": ["configure_logging"],
         "search.coverage": ["CoverageResult", "EngagementTimeStats", "coverage_time", "engagement_time_stats", "engagement_times", "first_hit_times", "summarise_engagement_times"],
         "search.frequency_search": ["RobustK", "SweepProblem", "grid_sweep_times", "robust_k", "uncertainty_for_ratio"],
         "search.optuna_search": ["KThetaOptimum", "SweepTimeObjective", "optimise_k_theta"],
@@ -82,7 +86,13 @@ __all__ = [
     # study files: the validated, complete configuration of a study and its defaults
     "load_study_config",
     "study_defaults",
+    # running a study from Python and reading any results folder back
+    "run_study",
+    "load_results",
+    "StudyResults",
+    "configure_logging",
     # chapter 3: geometry, vibration parameters, paths, sweep criteria, search
+    "Chamfer",
     "PegHole",
     "ToleranceBox",
     "Uncertainty",
@@ -138,6 +148,7 @@ __all__ = [
     "ImpactModel",
     "ImpactResult",
     "impact_frame",
+    "stronge_impulse",
     "ScaraParameters",
     "ScaraState",
     "ScaraImpact",
@@ -188,3 +199,15 @@ __all__ = [
     "optimise_codesign",
     "placement_table",
 ]
+
+
+def _guard() -> None:  # worker processes of a study command exit when it is killed
+    import os
+
+    if os.environ.get("PEGVIB_OPT_STUDY_PID"):
+        from .runs.parallel import _watch_parent
+
+        _watch_parent()
+
+
+_guard()

@@ -159,7 +159,7 @@ def test_engagement_monte_carlo_cached_and_same_on_dask(tmp_path):
     kw = dict(half_x_m=5.59e-3, half_y_m=5.59e-3, n_trials=6, seed=11, t_max_s=10.0, batch=2)
     bp, sp = BenchParams(), StrategyParams()
     local = ex.monte_carlo(bp, path, sp, n_jobs=1, cache_dir=tmp_path / "c", **kw)
-    assert len(list((tmp_path / "c").rglob("*.pkl"))) == 3
+    assert len(list((tmp_path / "c").rglob("*.npz"))) == 3
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=":0") as cluster:
         with parallel.use_dask(cluster.scheduler_address):
@@ -170,11 +170,63 @@ def test_engagement_monte_carlo_cached_and_same_on_dask(tmp_path):
     on_dask.to_csv(b, index=False)
     assert a.read_bytes() == b.read_bytes()
     stored = []
-    orig = parallel._store
+    orig = parallel.store_value
     try:
-        parallel._store = lambda p, v: stored.append(p) or orig(p, v)
+        parallel.store_value = lambda p, k, v: stored.append(p) or orig(p, k, v)
         again = ex.monte_carlo(bp, path, sp, n_jobs=1, cache_dir=tmp_path / "c", **kw)
     finally:
-        parallel._store = orig
+        parallel.store_value = orig
     pd.testing.assert_frame_equal(again, local)
     assert stored == []  # every chunk came from the cache
+
+
+_CHILD = """
+import sys
+from pegvib_opt.runs import parallel
+from tests.test_integrity_parallel import _sleepy
+parallel.guard_workers()
+parallel.run_chunks(_sleepy, [(i, sys.argv[1]) for i in range(4)], n_jobs=2)
+"""
+
+
+def _sleepy(i, marks):
+    import os
+    import time
+
+    Path(marks, str(os.getpid())).touch()  # this worker has imported pegvib_opt
+    time.sleep(60)
+    return i
+
+
+def test_a_killed_study_leaves_no_worker_processes(tmp_path):
+    """SIGKILL (which cannot be caught) of a process running chunks on loky workers: its
+    workers notice they are orphaned and exit within seconds (they lived on before)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    psutil = pytest.importorskip("psutil")
+    root = Path(__file__).resolve().parents[1]
+    env = dict(os.environ, PYTHONPATH=str(root))
+    marks = tmp_path / "marks"
+    marks.mkdir()
+    p = subprocess.Popen([sys.executable, "-c", _CHILD, str(marks)], env=env, cwd=root)
+    try:
+        deadline = time.monotonic() + 60
+        workers: list = []
+        while time.monotonic() < deadline:
+            kids = psutil.Process(p.pid).children(recursive=True)
+            workers = [k for k in kids if "loky" in " ".join(k.cmdline())]
+            if len(list(marks.iterdir())) >= 2:
+                break
+            time.sleep(0.5)
+        assert len(workers) >= 2, "no loky workers started"
+        p.send_signal(signal.SIGKILL)
+        p.wait(timeout=10)
+        gone, alive = psutil.wait_procs(workers, timeout=15)
+        assert alive == [], [w.pid for w in alive]
+    finally:
+        if p.poll() is None:
+            p.kill()

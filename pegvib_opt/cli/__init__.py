@@ -23,7 +23,18 @@ __all__ = ["main", "build_parser", "emit", "add_study_command"]
 
 def build_parser() -> argparse.ArgumentParser:
     from .. import __version__
-    from . import codesign, configs, engagement, impact, report, search, strategies, worker
+    from . import (
+        codesign,
+        configs,
+        engagement,
+        export,
+        impact,
+        report,
+        search,
+        strategies,
+        warmup,
+        worker,
+    )
 
     parser = Parser(
         prog="pegvib-opt",
@@ -32,7 +43,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"pegvib-opt {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
-    for mod in (search, impact, engagement, report, configs, codesign, strategies, worker):
+    for mod in (search, impact, engagement, report, configs, codesign, strategies, export,
+                worker, warmup):
         mod.register(sub)
     return parser
 
@@ -48,10 +60,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
+    from ..runs.log import configure_logging
+
+    # the "pegvib_opt" log on stderr for every command (e.g. a kernel compiled once);
+    # a study command sets it again from its --quiet/--verbose
+    configure_logging(quiet=getattr(args, "quiet", False), verbose=getattr(args, "verbose", False))
     try:
         return int(args.func(args) or 0)
     except (ParameterError, ModelError) as exc:
-        print(f"pegvib-opt {args.command}: error: {exc}", file=sys.stderr)
+        from ..runs.optuna_storage import redact
+
+        print(f"pegvib-opt {args.command}: error: {redact(str(exc))}", file=sys.stderr)
         return 2
     except OSError as exc:  # a path given on the command line cannot be read or written
         if isinstance(exc, BrokenPipeError):  # output piped into e.g. `head`

@@ -11,7 +11,6 @@ import math
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from .. import _validate as _v
 from .._args import SEED_LIMIT, Parser, add_set_option, add_study_options
 from ..errors import ParameterError
 
@@ -42,6 +41,8 @@ def _number(name: str, text: str) -> float:
         x = float(text)
     except ValueError:
         raise ParameterError(f"{name} must be a real number (got {text!r})") from None
+    from .. import _validate as _v  # numpy: imported when an option is given, not for --help
+
     return _v.finite(name, x)
 
 
@@ -53,6 +54,8 @@ def real(name: str, lo: float | None = None, hi: float | None = None, *,
         x = _number(name, text)
         if lo is None and hi is None:
             return x
+        from .. import _validate as _v
+
         return _v.in_range(name, x, -math.inf if lo is None else lo,
                            math.inf if hi is None else hi, lo_open=lo_open, hi_open=hi_open,
                            unit=unit)
@@ -154,9 +157,10 @@ def add_study_command(sub, name: str, *, help: str, main: str, default_config: s
                       default_out: str) -> None:
     """Register ``pegvib-opt <name>`` running a study's ``main(argv)`` (given as
     ``"module:function"``, imported only when the command runs) with
-    ``--config``/``--out``/``--set``/``--no-progress``. The default ``--config`` is
-    the study file shipped inside the package (``default_config`` is ignored and kept
-    for compatibility), so the command works from any folder."""
+    ``--config``/``--out``/``--set``/``--no-progress``/``--quiet``/``--verbose``. The
+    default ``--config`` is the study file shipped inside the package
+    (``default_config`` is ignored and kept for compatibility), so the command works
+    from any folder."""
     p = sub.add_parser(name, help=help, description=help)
     add_study_options(p, default_out=default_out)
 
@@ -172,7 +176,9 @@ def add_study_command(sub, name: str, *, help: str, main: str, default_config: s
         for opt in ("storage", "dask_scheduler"):
             if getattr(args, opt, None) is not None:
                 argv += [f"--{opt.replace('_', '-')}", getattr(args, opt)]
-        return getattr(importlib.import_module(mod), func)(
-            argv + (["--no-progress"] if args.no_progress else []))
+        for flag in ("no_progress", "quiet", "verbose"):
+            if getattr(args, flag, False):
+                argv.append(f"--{flag.replace('_', '-')}")
+        return getattr(importlib.import_module(mod), func)(argv)
 
     p.set_defaults(func=_run)

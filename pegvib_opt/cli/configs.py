@@ -7,10 +7,12 @@ import shutil
 from pathlib import Path
 
 from ..errors import ParameterError
-from ..schemas import STUDIES as _REGISTERED
 
-#: every study with a schema (pegvib_opt/schemas/STUDIES), as command-line names
-_STUDIES = tuple(s.replace("_", "-") for s in _REGISTERED)
+#: every study with a schema, as command-line names: one default file per study in
+#: pegvib_opt/configs/ (read from the folder, so the help needs no schema library;
+#: tests/test_cli_imports.py checks that these are pegvib_opt.schemas.STUDIES)
+_STUDIES = tuple(sorted(p.stem.replace("_", "-")
+                        for p in (Path(__file__).resolve().parents[1] / "configs").glob("*.toml")))
 
 
 def _cmd_check(args) -> int:
@@ -19,7 +21,13 @@ def _cmd_check(args) -> int:
 
     table = load_toml(args.file)
     study = study_name(args.study) if args.study else infer_study(args.file, table)
-    apply_overrides(study, table, args.overrides, source=args.file)
+    cfg = apply_overrides(study, table, args.overrides, source=args.file)
+    import importlib
+
+    from ..workflows._entry import preflight, study_check
+
+    module = importlib.import_module(f"pegvib_opt.workflows.{study}")
+    preflight(study, cfg, check=study_check(module))  # every check the run makes first
     print(f"{args.file}: valid {study.replace('_', '-')} study file")
     return 0
 
@@ -49,7 +57,10 @@ def register(sub) -> None:
 
     p = sub.add_parser("check-config", help="validate a study file without running it",
                        description="Validate a study TOML file (every section, every key, "
-                                   "types, ranges, work budgets) without running the study.")
+                                   "types, ranges, work budgets, the storage, the Dask "
+                                   "scheduler's address and reachability, files it names) "
+                                   "without running the study: the checks the run makes "
+                                   "before its work.")
     p.add_argument("file", metavar="FILE", help="study TOML file")
     p.add_argument("--study", choices=_STUDIES + ("frequency_ratio",), default=None,
                    help="which study the file is for (default: from the file name, else "

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 
-from ..schemas.engagement import MAX_SAMPLES_PER_TRIAL, trial_samples
+from ..engagement.budget import MAX_SAMPLES_PER_TRIAL, trial_samples
 from ._common import add_study_command, emit, real, refuse_budget, seed
 
 _NOT_REACHED = {
@@ -37,15 +37,18 @@ def _cmd_engage(args) -> int:
     if args.omega_rad_s is None:
         omega = frequency_limits(a_m=amp.a_m, b_m=amp.b_m, k=args.k, delay_s=args.delay_s,
                                  insertion_speed_m_s=0.05,
-                                 chamfer_angle_rad=ph.chamfer_angle_rad).omega_rad_s
+                                 chamfer=ph.chamfer).omega_rad_s
     else:
         omega = args.omega_rad_s
     path = LissajousPath(amp.a_m, amp.b_m, omega, args.k, math.radians(args.theta_deg))
     bench = SimulatedBench(BenchParams(
         friction_coefficient=args.mu, stop_delay_s=args.delay_s,
-        sample_rate_hz=args.sample_rate_hz, force_noise_n=args.noise_n))
+        sample_rate_hz=args.sample_rate_hz, force_noise_n=args.noise_n,
+        dt_max_s=args.max_step_ms * 1e-3, stop_rule=args.stop_rule,
+        contact_model=args.contact_model))
     sp = StrategyParams(h_t_m=args.h_t_mm * 1e-3, f_zs_n=args.f_zs_n,
-                        safety_factor=args.safety_factor,
+                        safety_factor=args.safety_factor, zero_force_n=args.zero_force_n,
+                        step9_return=args.step9_return,
                         move_up=not args.no_move_up, verify_h2=not args.no_h2_check)
     res = bench.run_trial(ForceStrategy(sp), path, (args.x_mm * 1e-3, args.y_mm * 1e-3),
                           rng=np.random.default_rng(args.seed), t_max_s=args.t_max_s)
@@ -91,6 +94,20 @@ def register(sub) -> None:
                    default=42.0, help="safe value F_z,s (N)")
     p.add_argument("--safety-factor", type=real("safety-factor", 0, 1), default=0.2,
                    help="s of Eq 4.3")
+    p.add_argument("--zero-force-n", type=real("zero-force-n", 1e-6, 1000, unit="N"),
+                   default=5.0, help="'force equal to zero' threshold (N)")
+    p.add_argument("--step9-return", choices=("stop_height", "literal"), default="stop_height",
+                   help="reading of Step 9's 'going back to Step 3': from the stop height "
+                   "(default) or from the height after the h2 move-down (literal)")
+    p.add_argument("--max-step-ms", type=real("max-step-ms", 1e-3, 20, unit="ms"),
+                   default=20.0, help="physics step cap (ms, <= 20)")
+    p.add_argument("--stop-rule", choices=("both", "paper", "force_limit"), default="both",
+                   help="robot protection: the paper's 280 N for 5 s, an instant stop at "
+                   "500 N, or both (default)")
+    p.add_argument("--contact-model", choices=("sampled", "converged"), default="sampled",
+                   help="contact model: sampled rim points (fast, default) or the converged "
+                   "model (analytic contact points, stick-slip friction, event-bisected "
+                   "steps)")
     p.add_argument("--no-move-up", action="store_true", help="ablation: skip Step 4")
     p.add_argument("--no-h2-check", action="store_true", help="ablation: skip Steps 8-9")
     p.add_argument("--t-max-s", type=real("t-max-s", 1e-3, 600, unit="s"),

@@ -52,12 +52,13 @@ _NO_AMPLITUDE = ("no bound: U fits inside T along {axis} (amplitude 0), so no vi
 
 
 def _cmd_params(args) -> int:
+    from ..geometry import Chamfer
     from ..search.vibration import frequency_limits
 
     tol, unc, amp = _setup(args)
     lim = frequency_limits(a_m=amp.a_m, b_m=amp.b_m, k=args.k, delay_s=args.delay_s,
                            insertion_speed_m_s=args.insertion_speed_mm_s * 1e-3,
-                           chamfer_angle_rad=math.radians(args.chamfer_deg),
+                           chamfer=Chamfer.from_angle(math.radians(args.chamfer_deg)),
                            natural_frequency_rad_s=args.natural_frequency_rad_s)
     axis = "x and y" if amp.a_m == 0 and amp.b_m == 0 else "x" if amp.a_m == 0 else "y"
     no_amp = _NO_AMPLITUDE.format(axis=axis)
@@ -129,7 +130,11 @@ def _cmd_sweep(args) -> int:
     out.update({"coverage_target": c.target_fraction, "coverage_time_s": c.estimate_s,
                 "coverage_time_lower_s": c.time_lower_s, "coverage_time_upper_s": c.time_s,
                 "coverage_fraction_at_t_max": c.fraction_at_t_max,
-                "resolution_mm": c.resolution_m * 1e3})
+                "coverage_status": c.status, "coverage_precision_met": c.precision_met,
+                "coverage_rtol": c.rtol, "resolution_mm": c.resolution_m * 1e3})
+    if c.covered is not True:  # not covered, or undecided within the work budget
+        for key in ("coverage_time_s", "coverage_time_upper_s"):
+            reasons[key] = c.reason
     s = engagement_time_stats(path, tol, unc, t_max_s=args.t_max_s, resolution_m=res)
     reasons["engagement_worst_s"] = s.worst_reason  # worst_s: guaranteed upper bound
     out.update({"engagement_mean_s": s.mean_s, "engagement_median_s": s.median_s,

@@ -11,7 +11,6 @@ def optuna_searches(cfg, storage: str) -> list[dict]:
     """The Optuna searches a frequency-ratio study file asks for, as keyword arguments of
     :func:`~pegvib_opt.search.optuna_search.optimise_k_theta` (``problem`` included),
     built exactly as the study builds them, so worker and study meet in one storage."""
-    import math
     import tempfile
     from pathlib import Path
 
@@ -20,18 +19,13 @@ def optuna_searches(cfg, storage: str) -> list[dict]:
 
     cfg = load_study_config("frequency_ratio", cfg)  # complete, validated
     with tempfile.TemporaryDirectory() as tmp:
-        s = settings(cfg, Path(tmp), False)  # the study's own settings, from its schema
-        oc, problem = s.cfg["optuna"], s.problem
-    seed = int(oc.get("seed", 0))
-    k_range = tuple(oc.get("k_range", [0.5, 1.5]))
-    th_range = tuple(math.radians(x) for x in oc.get("theta_deg_range", [0.0, 180.0]))
-    out = []
-    for rho in oc.get("ratios", []):
-        prob = problem(1.0).with_ratio(float(rho))
-        out.append({"problem": prob, "n_trials": int(oc.get("n_trials", 300)), "seed": seed,
-                    "storage": storage, "k_range": k_range, "theta_range_rad": th_range,
-                    "study_name": f"k-theta-ratio-{rho:g}-{prob.criterion}-seed{seed}"})
-    return out
+        # the study's own plan (problems, names, sampler and patch options), from its schema
+        plan = settings(cfg, Path(tmp), False).optuna_plan()
+    if plan is None:
+        return []
+    kw = dict(plan.options, storage=storage)
+    return [{"problem": prob, "study_name": name, **kw}
+            for prob, name in zip(plan.problems, plan.names, strict=True)]
 
 
 def _cmd_worker(args) -> int:
@@ -47,6 +41,18 @@ def _cmd_worker(args) -> int:
         print("search-worker: the study file has no Optuna searches ([optuna] ratios)",
               file=sys.stderr)
         return 0
+    if not args.new_study:  # never start a second search beside a different one
+        from ..runs.optuna_storage import redact
+        from ..search.optuna_search import definition_conflict
+
+        for job in jobs:
+            diff = definition_conflict(**job)
+            if diff:
+                raise ParameterError(
+                    f"storage {redact(str(args.storage))!r} holds the search "
+                    f"{job['study_name']!r} with a different definition: {diff}. Use the "
+                    f"study file (and code) the other workers use, or --new-study to start "
+                    f"a new search beside it")
     for job in jobs:
         res = optimise_k_theta(**job, progress=not args.no_progress)
         print(f"{res.study_name}: {res.n_trials} trials complete, best {res.time_s:.4g} s "
@@ -67,8 +73,6 @@ def _cmd_verify(args) -> int:
                 print(f"  {line}")
         else:
             print(f"{d}: complete")
-        for name in _io.extras(d):
-            print(f"  note: {name} is not part of this run (left by an earlier one?)")
     return status
 
 
@@ -84,11 +88,18 @@ def register(sub) -> None:
     p.add_argument("--storage", required=True,
                    help="shared Optuna storage: an RDB URL (postgresql://user@host/db, "
                         "sqlite:///f.db) or a path ending in .journal")
+    p.add_argument("--new-study", action="store_true",
+                   help="start new searches when the storage holds searches of the same name "
+                        "with a different definition (default: refuse, naming the fields)")
     p.add_argument("--no-progress", action="store_true", help="hide progress bars")
     p.set_defaults(func=_cmd_worker)
 
     p = sub.add_parser("verify-results", help="check that study output folders are complete "
                        "runs (manifest.json present and every file matches it)",
-                       description="Exit status 0 when every folder is complete, 1 otherwise.")
+                       description="A folder is complete when its manifest.json says complete, "
+                       "is well formed (signed, when PEGVIB_OPT_MANIFEST_KEY is set) and lists "
+                       "exactly the visible files present, each with its size and SHA-256; "
+                       "symbolic links are never followed and nothing outside the folder is "
+                       "read. Exit status 0 when every folder is complete, 1 otherwise.")
     p.add_argument("dirs", nargs="+", metavar="DIR", help="study output folder")
     p.set_defaults(func=_cmd_verify)

@@ -5,29 +5,25 @@ Why this split
 The design vector mixes pieces of very different character, and each gets the solver
 that fits it:
 
-* **(α, w, k, θ) — Optuna NSGA-II with constraints**, seeded, on a storage. The
+* **(α, w, k, θ, ω) — Optuna NSGA-II with constraints**, seeded, on a storage. The
   engagement time is a quantile of a first-hit field over U: piecewise smooth at best
   and, as a function of k, rugged (the maps of Figs 3.8–3.11 show narrow valleys), so
   gradients are useless there and a global, derivative-free multi-objective search is
-  the right tool. α and w are sampled on a lattice (``alpha_step_deg``,
-  ``width_step_mm``: machining tolerances), so the inner solves below are shared.
-* **ω — closed form.** No objective but the time depends on ω, and for the Lissajous
-  path the time scales exactly as 1/ω (the first-hit field is computed in phase units
-  and divided by ω). The best feasible ω is therefore the upper limit
-  min(Eq 3.7, Eq 3.9, Eq 3.10, robot) × ``omega_fraction``; searching it would only
-  waste trials. (``omega_mode="search"`` lets Optuna sample ω too, as a check.)
+  the right tool. α is sampled on the lattice of the placement table
+  (``alpha_step_deg``); w is continuous (``width_step_mm = 0``, sampled as the fraction
+  of the widths whose height fits at that α); ω is searched as the fraction u of its
+  feasible range (``omega_mode = "range"``, :mod:`.space`): with the hole moving, a
+  faster table shortens the search but raises the impact velocity, so ω is a real
+  trade-off and not fixed at its upper limit (``"max_feasible"``, the closed form of
+  issue 11, is kept as an option). The first trials are seeds (:func:`_seeds`).
 * **Placement (x, y, elbow, θ4) — CasADi/IPOPT**: Pn and γ are smooth functions of the
   configuration with exact CasADi gradients, and the worst case over φ is an epigraph
-  NLP; :func:`~pegvib_opt.impact.placement.optimise_placement` solves it. It depends
-  only on α (not on w, k, θ or ω), so it is solved once per α lattice value
-  (:func:`placement_table`) and every candidate with that α uses it.
-
-* **Polish — per α, TPE restarts then Nelder–Mead** (:mod:`.polish`). Once the placement
-  is fixed per α, Pn and γ depend on α alone, so at one α the only front point is the
-  fastest feasible (w, k, θ): a single-objective problem, rugged in k. After NSGA-II,
-  ``polish_restarts`` seeded TPE studies per α and a Nelder–Mead refinement of (k, θ)
-  at the best width minimise the time alone; they can only move front points towards
-  the front.
+  NLP; :func:`~pegvib_opt.impact.placement.optimise_placement` solves it with the hole
+  at rest, once per α of the lattice (:func:`placement_table`); every candidate uses
+  the placement of its α (the polish, α continuous: of the nearest α).
+* **Polish — Nelder–Mead per front point** (:mod:`.polish`): every front point is a
+  point of a surface, so each gets a local refinement of the achievement function
+  towards designs that dominate it, then the bounds it is near are made active.
 
 The front is the non-dominated set of the feasible trials of both stages; when no trial is feasible,
 :class:`CoDesignRun` says so (``empty``) and its front is empty — never a front of
@@ -49,6 +45,7 @@ from ..errors import ModelError, ParameterError
 from ..impact.placement import PlacementProblem, optimise_placement
 from ..runs.optuna_storage import recover_interrupted
 from ..units import DEG, MM
+from .pareto import front_of, pareto_mask
 from .problem import CONSTRAINT_NAMES, FEASIBILITY_TOL, CoDesignProblem, evaluate_design
 from .search_space import (  # noqa: F401  (re-exported: their home before issue 18)
     Placement,
@@ -79,15 +76,28 @@ def optimal_placement(problem: CoDesignProblem, alpha_rad: float,
                       settings: SolverSettings = SolverSettings()) -> Placement:
     """Min–max hole placement for chamfer angle α by IPOPT
     (:func:`~pegvib_opt.impact.placement.optimise_placement`) within the problem's table
-    rectangle and θ2 margin. Raises :class:`ModelError` when IPOPT converges from no start."""
+    rectangle and θ2 margin. Raises :class:`ModelError` when IPOPT converges from no start.
+
+    Under ``impact_law = "stronge"`` the placement NLP (smooth CasADi graph) is solved
+    with the paper's law at μ' = μ and the worst case of that placement re-verified
+    under Stronge's law (its ``worst_objective``): on the joint-4 axis the two laws' min-max
+    placements differ by 0.4 mm and Stronge's worst Pn at the paper's optimum is within
+    1e-7 N s of its own optimum (``law_comparison.csv`` of ``study-impact``)."""
     cond = replace(problem.cond, alpha_rad=alpha_rad)
-    prob = PlacementProblem(cond=cond, x_range_m=problem.x_range_m, y_range_m=problem.y_range_m,
-                            theta2_min_deg=problem.theta2_min_deg, n_phi=settings.placement_n_phi,
-                            objective=settings.placement_objective, Pn_ref_Ns=0.6,
-                            gamma_ref_rad=45 * DEG)
-    opt = optimise_placement(prob, n_starts=settings.placement_n_starts, seed=settings.seed)
+    law = cond.impact_law
+    kw = dict(x_range_m=problem.x_range_m, y_range_m=problem.y_range_m,
+              theta2_min_deg=problem.theta2_min_deg, n_phi=settings.placement_n_phi,
+              objective=settings.placement_objective, Pn_ref_Ns=0.6, gamma_ref_rad=45 * DEG)
+    smooth = cond if law == "paper" else replace(cond, impact_law="paper", mu_prime=None)
+    opt = optimise_placement(PlacementProblem(cond=smooth, **kw), n_starts=settings.placement_n_starts,
+                             seed=settings.seed)
+    worst = opt.worst_objective
+    if law != "paper":
+        from ..impact.phi_worst import verified_worst
+
+        worst = verified_worst(PlacementProblem(cond=cond, **kw), opt.theta2_rad, opt.theta4_rad).objective
     return Placement(float(alpha_rad), opt.x_m, opt.y_m, opt.branch, opt.theta4_rad,
-                     opt.worst_objective, opt.solve_time_s)
+                     worst, opt.solve_time_s)
 
 
 def _placement_or_none(problem, alpha_deg, settings):
@@ -102,12 +112,18 @@ def _placement_or_none(problem, alpha_deg, settings):
 def placement_table(problem: CoDesignProblem, settings: SolverSettings, *, n_jobs: int = 1,
                     memory=None) -> dict[float, Placement | None]:
     """The IPOPT placement of every α of the lattice, keyed by α in degrees (rounded to
-    1e-9), on ``n_jobs`` processes (joblib), cached on disk with a ``joblib.Memory``."""
+    1e-9), on ``n_jobs`` processes (joblib), cached on disk in ``memory`` (a
+    :class:`pegvib_opt.runs.parallel.DataCache`: data only, keyed by every argument and the
+    code hash)."""
     from joblib import Parallel, delayed
 
     alphas = alpha_lattice_deg(problem, settings)
     fn = memory.cache(_placement_or_none) if memory is not None else _placement_or_none
-    out = Parallel(n_jobs=n_jobs)(delayed(fn)(problem, float(a), settings) for a in alphas)
+    # only what the placement depends on keys the cache (a new trial budget reuses it)
+    key = SolverSettings(seed=settings.seed, placement_objective=settings.placement_objective,
+                         placement_n_phi=settings.placement_n_phi,
+                         placement_n_starts=settings.placement_n_starts)
+    out = Parallel(n_jobs=n_jobs)(delayed(fn)(problem, float(a), key) for a in alphas)
     return {round(float(a), 9): p for a, p in zip(alphas, out, strict=True)}
 
 
@@ -126,12 +142,24 @@ class CoDesignObjective:
         lo = round(problem.alpha_range_rad[0] / DEG, 9)
         self.alpha = (lo, float(alpha_lattice_deg(problem, settings)[-1]))
         wl, wh = (round(w / MM, 9) for w in problem.chamfer_width_range_m)
-        self.width = (wl, float(_lattice("width_step_mm", wl, wh, settings.width_step_mm)[-1]))
+        self.width = (wl, float(_lattice("width_step_mm", wl, wh, settings.width_step_mm)[-1])
+                      if settings.width_step_mm > 0 else wh)
 
     def __call__(self, trial) -> tuple[float, float, float]:
         p, s = self.problem, self.settings
         a = trial.suggest_float("alpha_deg", *self.alpha, step=s.alpha_step_deg)
-        w = trial.suggest_float("chamfer_width_mm", *self.width, step=s.width_step_mm)
+        if s.omega_mode == "range" and s.width_step_mm == 0:
+            # w as the fraction of the widths whose height h = w tan α fits at this α
+            # (continuous; the widest chamfer, a boundary, is s = 1)
+            from .polish import polish_widths
+
+            wl, wh = polish_widths(p, s, a)
+            sw = trial.suggest_float("width_fraction", 0.0, 1.0)
+            return self._range_point(trial, a, wl + sw * max(wh - wl, 0.0))
+        w = trial.suggest_float("chamfer_width_mm", *self.width,
+                                step=s.width_step_mm if s.width_step_mm > 0 else None)
+        if s.omega_mode == "range":
+            return self._range_point(trial, a, w)
         k = trial.suggest_float("k", *p.k_range)
         th = trial.suggest_float("theta_deg", *(t / DEG for t in p.theta_range_rad))
         om = trial.suggest_float("omega_rad_s", *p.omega_range_rad_s) \
@@ -158,11 +186,68 @@ class CoDesignObjective:
                 g if math.isfinite(g) else _PENALTY["gamma"])
 
 
+    def _range_point(self, trial, a, w):
+        from .space import evaluate_point, objective_values, point_row
+
+        p = self.problem
+        k = trial.suggest_float("k", *p.k_range)
+        th = trial.suggest_float("theta_deg", *(t / DEG for t in p.theta_range_rad))
+        u = trial.suggest_float("omega_u", 0.0, 1.0)
+        pl = self.placements.get(round(a, 9))
+        r = evaluate_point(p, pl, alpha_deg=a, chamfer_width_mm=w, k=k, theta_deg=th, u=u)
+        if r is None:
+            for name in CONSTRAINT_NAMES:
+                trial.set_constraint(name, 1.0)
+        else:
+            for name, g in r.constraints:
+                trial.set_constraint(name, float(g) - FEASIBILITY_TOL)
+        trial.set_user_attr("row", {k_: v for k_, v in point_row(p, r, "nsga2").items()
+                                    if k_ != "stage"})
+        return objective_values(p, r)
+
+
+def _seeds(problem: CoDesignProblem, settings: SolverSettings) -> list[dict]:
+    """The first trials: the paper's design and, with ``omega_mode = "range"`` and a
+    continuous width, prior knowledge for every α of the lattice — the widest chamfer
+    that fits (the time falls with w), θ = 0 and the paper's k = 1.1 and the best k of
+    Figs 3.9–3.10, 0.81 and 1.19 (those inside ``k_range``), at ω fractions u = 0, 1/3,
+    2/3, 1."""
+    pa = {"alpha_deg": 45.0, "chamfer_width_mm": 2.2, "k": 1.1, "theta_deg": 0.0}
+    if settings.omega_mode == "search":
+        return [{**pa, "omega_rad_s": 4.0}]
+    if settings.omega_mode != "range":
+        return [pa]
+    if settings.width_step_mm > 0:
+        return [{**pa, "omega_u": 1.0}]
+    from .polish import polish_widths
+
+    out = []
+    alphas = alpha_lattice_deg(problem, settings)
+    wl, wh = polish_widths(problem, settings, 45.0)
+    if np.isclose(alphas, 45.0).any() and wh > wl and wl <= 2.2 <= wh \
+            and problem.k_range[0] <= 1.1 <= problem.k_range[1]:
+        out.append({"alpha_deg": 45.0, "width_fraction": (2.2 - wl) / (wh - wl), "k": 1.1,
+                    "theta_deg": 0.0, "omega_u": 1.0})
+    t0, t1 = (t / DEG for t in problem.theta_range_rad)
+    t0 = 0.0 if t0 <= 0.0 <= t1 else t0
+    ks = [k for k in (0.81, 1.1, 1.19) if problem.k_range[0] <= k <= problem.k_range[1]]
+    for a in alphas:
+        for k in ks:
+            for u in (0.0, 1 / 3, 2 / 3, 1.0):
+                out.append({"alpha_deg": float(a), "width_fraction": 1.0, "k": k,
+                            "theta_deg": t0, "omega_u": u})
+    return out
+
+
 def problem_digest(problem: CoDesignProblem, settings: SolverSettings) -> str:
-    """A short hash of everything that defines the trials (not the trial budgets), so a
-    study in a storage is never resumed with a different problem."""
+    """A short hash of everything that defines the trials (not the trial budgets) and of
+    the package's code (:func:`pegvib_opt.identity.code_hash`), so a study in a storage is
+    never resumed with a different problem or after a code edit."""
+    from ..runs.identity import code_hash
+
     d = {"problem": asdict(problem), "settings": {k: v for k, v in asdict(settings).items()
-                                                  if not k.startswith("polish") and k != "n_trials"}}
+                                                  if not k.startswith("polish") and k != "n_trials"},
+         "code": code_hash()}
     return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:12]
 
 
@@ -200,7 +285,7 @@ def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Place
     until it holds ``settings.n_trials`` completed trials, so rerunning resumes it. The
     sampler seed is ``seed`` + completed trials, so a resumed run is reproducible too.
     Then the per-α polish (:mod:`.polish`) on ``n_jobs`` processes, each α's result cached
-    in ``memory`` (a ``joblib.Memory``), so it resumes too."""
+    in ``memory`` (a :class:`pegvib_opt.runs.parallel.DataCache`), so it resumes too."""
     import optuna
     from optuna.trial import TrialState
 
@@ -212,17 +297,19 @@ def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Place
     recover_interrupted(probe)
     done = len(probe.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
     if done == 0 and settings.enqueue_paper and not probe.get_trials(deepcopy=False):
-        pa = {"alpha_deg": 45.0, "chamfer_width_mm": 2.2, "k": 1.1, "theta_deg": 0.0}
-        if settings.omega_mode == "search":
-            pa["omega_rad_s"] = 4.0
-        probe.enqueue_trial(pa)
+        for pa in _seeds(problem, settings):
+            probe.enqueue_trial(pa)
     sampler = optuna.samplers.NSGAIISampler(population_size=settings.population_size,
                                             seed=int(settings.seed) + done)
     study = optuna.load_study(study_name=name, storage=st, sampler=sampler)
     if settings.n_trials > done:
-        study.optimize(CoDesignObjective(problem, placements, settings),
-                       n_trials=settings.n_trials - done, show_progress_bar=progress,
-                       gc_after_trial=False)
+        from ..runs.log import task
+
+        # counted in the study's one display (a readable name, not the stored one)
+        with task(settings.n_trials, "optuna NSGA-II", show=progress, initial=done) as bar:
+            study.optimize(CoDesignObjective(problem, placements, settings),
+                           n_trials=settings.n_trials - done, gc_after_trial=False,
+                           callbacks=[lambda _s, _t: bar.update(1)])
     complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
     rows = [{"stage": "nsga2", "trial": t.number, **t.user_attrs.get("row", {})}
             for t in complete]
@@ -237,35 +324,6 @@ def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Place
     front = front_of(trials, problem.objective_columns)
     n_feas = int(trials["feasible"].sum())
     return CoDesignRun(name, trials, front, n_feas, n_feas == 0)
-
-
-def pareto_mask(F: np.ndarray) -> np.ndarray:
-    """Rows of ``F`` (n × m, minimised) not dominated by any other row (≤ everywhere,
-    < somewhere); of identical rows only the first is kept."""
-    F = np.asarray(F, float)
-    n = F.shape[0]
-    keep = np.ones(n, bool)
-    for i in range(n):
-        le = np.all(F <= F[i], axis=1)
-        lt = np.any(F < F[i], axis=1)
-        dom = le & lt
-        same = np.all(F == F[i], axis=1)
-        same[i:] = False
-        keep[i] = not (dom.any() or same.any())
-    return keep
-
-
-def front_of(trials: pd.DataFrame, columns) -> pd.DataFrame:
-    """The non-dominated feasible rows of ``trials`` on ``columns``, sorted by the first
-    column; empty (same columns) when no row is feasible."""
-    cols = list(columns)
-    feas = trials[trials["feasible"]] if "feasible" in trials else trials.iloc[:0]
-    if feas.empty:
-        return feas.reset_index(drop=True)
-    F = feas[cols].to_numpy(float)
-    ok = np.all(np.isfinite(F), axis=1)
-    feas, F = feas[ok], F[ok]
-    return feas[pareto_mask(F)].sort_values(cols).reset_index(drop=True)
 
 
 def knee_designs(front: pd.DataFrame, columns) -> pd.DataFrame:

@@ -14,16 +14,31 @@ import math
 import typing
 from typing import Annotated, Any
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StrictFloat, StrictInt
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StrictFloat, StrictInt, StrictStr
 from pydantic import ValidationError as _VE
 
 from ..errors import ParameterError
 
 SEED_LIMIT = 2**32
 
-__all__ = ["Section", "num", "integer", "flag", "choice", "Real", "Int", "nums", "pair",
+__all__ = ["Name", "Section", "num", "integer", "flag", "choice", "Real", "Int", "nums", "pair",
            "PairOf", "IntChoice", "seed", "format_validation_error", "raise_parameter_error", "SEED_LIMIT",
            "grid_axis"]
+
+
+def _check_name(v: str) -> str:
+    from .._validate import NAME_RULE, check_name
+
+    try:
+        return check_name("a table name", v)
+    except ValueError:
+        raise ValueError(f"table name {_short(v)} must match {NAME_RULE} (it becomes part of "
+                         f"file names)") from None
+
+
+Name = Annotated[StrictStr, AfterValidator(_check_name)]
+"""The key of a named table (``[maps.<name>]``, ``[scenarios.<name>]``, ``[limits.<name>]``):
+it becomes part of output file names, so it must match :data:`pegvib_opt._validate.NAME_RULE`."""
 
 
 class Section(BaseModel):
@@ -158,8 +173,10 @@ def _walk(model: type[BaseModel], loc: tuple) -> tuple[str, str | None, list[str
     for p in loc:
         if isinstance(p, int):
             parts.append(f"[{p}]")
-        elif want_key:
-            parts.append(f".{p}")
+        elif want_key:  # a table name from the file: quoted unless it is a plain name
+            plain = isinstance(p, str) and p.replace("_", "a").replace("-", "a").isalnum() \
+                and p.isascii()
+            parts.append(f".{p}" if plain else f"[{_short(p)}]")
             want_key = False
         elif cls is not None and p in cls.model_fields:
             allowed = sorted(cls.model_fields)
@@ -232,7 +249,7 @@ def grid_axis(name: str, spec: Any, *, max_points: int = 100_000, allow_scalar: 
     _v.positive(f"{name} step", step)
     if stop < start:
         raise ParameterError(f"{name}: stop must be >= start (got {spec!r})")
-    n = int(math.floor((stop - start) / step + 1e-9)) + 1
+    n = _v.grid_points(start, stop, step)
     if n > max_points:
         raise ParameterError(f"{name} has {n} points; must have <= {max_points}")
     return np.round(start + step * np.arange(n), decimals)

@@ -26,7 +26,7 @@ from pydantic import (
     model_validator,
 )
 
-from ._base import Int, PairOf, Real, Section, choice, flag, integer, num, nums, pair, seed
+from ._base import Int, Name, PairOf, Real, Section, choice, flag, integer, num, nums, pair, seed
 
 if TYPE_CHECKING:
     from ..geometry import PegHole
@@ -44,8 +44,10 @@ def axis_len(spec: float | list[float]) -> int:
     """Number of points of an axis ``[start, stop, step]`` (1 for a scalar)."""
     if not isinstance(spec, list):
         return 1
+    from .._validate import grid_points
+
     start, stop, step = spec
-    return int(math.floor((stop - start) / step + 1e-9)) + 1
+    return grid_points(start, stop, step)
 
 
 def _check_axis(v: list[float]) -> list[float]:
@@ -100,6 +102,7 @@ class Sweep(Section):
     boundary: Literal["uncertainty", "path"] = choice("uncertainty", ("uncertainty", "path"))
     target_fraction: StrictFloat = num(0.999, gt=0, le=1)
     resolution_div: StrictInt = integer(40, ge=2, le=1000)
+    rtol: StrictFloat = num(0.01, gt=0, le=0.5)
     safety_factor: StrictFloat = num(1.0, ge=1, le=10)
 
 
@@ -156,7 +159,9 @@ class Ratio(Section):
     @model_validator(mode="after")
     def _budget(self):
         lo, hi = min(self.ratios), max(self.ratios)
-        n_r = int(math.floor((hi - lo) / self.ratio_step + 1e-9)) + 1 + len(self.ratios)
+        from .._validate import grid_points
+
+        n_r = grid_points(lo, hi, self.ratio_step) + len(self.ratios)
         n = axis_len(self.k) * n_r
         if n > MAX_MAP_CELLS:
             raise ValueError(f"the (k, ratio) grid has about {n} cells; the work budget is "
@@ -167,7 +172,11 @@ class Ratio(Section):
 class Optuna(Section):
     ratios: list[Real(gt=0, le=100)] = nums([2.0, 3.0, 3.516, 4.0, 5.0], gt=0, le=100,
                                            min_length=0, max_length=100)
-    n_trials: StrictInt = integer(300, ge=1, le=100_000)
+    n_trials: StrictInt = integer(60, ge=1, le=100_000)
+    n_startup_trials: StrictInt = integer(15, ge=1, le=100_000)
+    patch_k: StrictFloat = num(0.04, ge=0, le=10)
+    patch_theta_deg: StrictFloat = num(8.0, ge=0, le=360, unit="deg")
+    patch_points: StrictInt = integer(15, ge=1, le=101)
     seed: StrictInt = seed(20261213)
     storage: StrictStr = Field("", description="a string: empty (journal file "
                                                 "<out>/optuna.journal), a path ending in "
@@ -212,7 +221,7 @@ class FrequencyRatioConfig(Section):
     parts: Parts = Field(default_factory=Parts, description="a table")
     sweep: Sweep = Field(default_factory=Sweep, description="a table")
     examples: Examples = Field(default_factory=Examples, description="a table")
-    maps: dict[str, MapSpec] = Field(default_factory=_default_maps,
+    maps: dict[Name, MapSpec] = Field(default_factory=_default_maps,
                                      description="a table of named maps")
     coverage_map: CoverageMap = Field(default_factory=CoverageMap, description="a table")
     ratio: Ratio = Field(default_factory=Ratio, description="a table")
@@ -264,6 +273,7 @@ class Settings:
     res: float
     safety: float
     n_jobs: int
+    rtol: float = 0.01
 
     @property
     def tol(self):
@@ -291,7 +301,11 @@ class Settings:
         kw = dict(n_trials=int(oc["n_trials"]), seed=seed,
                   storage=oc["storage"] or str(self.out / "optuna.journal"),
                   k_range=tuple(oc["k_range"]),
-                  theta_range_rad=tuple(math.radians(x) for x in oc["theta_deg_range"]))
+                  theta_range_rad=tuple(math.radians(x) for x in oc["theta_deg_range"]),
+                  n_startup_trials=int(oc["n_startup_trials"]), local_patch=None)
+        if oc["patch_points"] > 1 and oc["patch_k"] > 0 and oc["patch_theta_deg"] > 0:
+            kw["local_patch"] = (float(oc["patch_k"]), math.radians(oc["patch_theta_deg"]),
+                                 int(oc["patch_points"]))
         return OptunaPlan(probs, names, kw)
 
     def columns(self, prob: "SweepProblem") -> dict[str, Any]:
@@ -329,4 +343,4 @@ def settings(raw: Mapping[str, Any], out: Path, progress: bool) -> Settings:
         reading=PaperReading(sw["layout"], sw["boundary"]), q=sw["target_fraction"],
         res=parts.tolerance_box().tx_m / _v.positive("sweep.resolution_div",
                                                      sw["resolution_div"]),
-        safety=sw["safety_factor"], n_jobs=int(cfg["run"]["n_jobs"]))
+        safety=sw["safety_factor"], n_jobs=int(cfg["run"]["n_jobs"]), rtol=sw["rtol"])

@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -42,20 +42,28 @@ import numpy as np
 from .. import _validate as _v
 from ..errors import ParameterError
 from ..paths.base import Scene
+from ..paths.capture import stop_inside
 from ..paths.families import FAMILIES, design
 from ..paths.lissajous import LissajousTrajectory
 from ..paths.trajectories import SampledPath
 from ..runs.optuna_storage import recover_interrupted
-from ..search.coverage import first_hit_times
+from ..search.coverage import bracket_precise, first_hit_times
 from .bound import LowerBound, lower_bound
 from .field import polyline_first_hit
 from .offsets import OffsetModel
 
 __all__ = ["Bracket", "StrategyFigures", "evaluate_path", "first_hit_field", "OffsetModel",
            "LowerBound", "lower_bound", "StrategyObjective", "StrategyOptimum",
-           "optimise_strategy", "OBJECTIVES"]
+           "optimise_strategy", "OBJECTIVES", "capture_fraction", "VerifiedOptimum",
+           "verify_optimum"]
 
-OBJECTIVES = ("mean", "median", "p95", "coverage")
+#: Figures a study may minimise. The plain names are *given complete coverage*: a path
+#: that leaves part of U unsearched within t_max (``fraction_searched`` < 1) is
+#: infeasible for them. The ``*_partial`` ones are the conditional figures of the
+#: field as it is (unsearched offsets count as never engaged, so a P95 is finite while
+#: up to 5 % of U is never searched), named as such.
+OBJECTIVES = ("p95", "mean", "median", "coverage", "p95_partial", "median_partial")
+FIGURES = ("mean", "median", "p95", "coverage")
 
 
 @dataclass(frozen=True)
@@ -83,10 +91,28 @@ class StrategyFigures:
     offsets: str
     bound: LowerBound | None = None
     field: tuple = field(default=(), repr=False, compare=False)
+    capture_fraction: float = math.nan
+
+    @property
+    def fraction_searched(self) -> float:
+        """Fraction of U (by offset weight) the path ever searches within t_max_s."""
+        return self.fraction_engaged
+
+    @property
+    def complete(self) -> bool:
+        """Whether every cell of U is searched within t_max_s."""
+        return self.fraction_engaged >= 1.0 - 1e-9
 
     def get(self, name: str) -> Bracket:
+        """The figure ``name`` (one of :data:`OBJECTIVES`): a plain figure is ``inf`` (all
+        three ends) unless the search is complete; ``<figure>_partial`` is the
+        conditional figure of the field as it is."""
         if name not in OBJECTIVES:
             raise ParameterError(f"objective must be one of {OBJECTIVES} (got {name!r})")
+        if name.endswith("_partial"):
+            return getattr(self, name[: -len("_partial")])
+        if not self.complete:
+            return Bracket(math.inf, math.inf, math.inf)
         return getattr(self, name)
 
     def ratio(self, name: str) -> float:
@@ -94,20 +120,27 @@ class StrategyFigures:
         if self.bound is None:
             return math.nan
         lb = {"mean": self.bound.mean_s, "median": self.bound.median_s,
-              "p95": self.bound.p95_s, "coverage": self.bound.coverage_s}[name]
+              "p95": self.bound.p95_s, "coverage": self.bound.coverage_s}[
+                  name.removesuffix("_partial")]
         est = self.get(name).estimate
         return est / lb if lb > 0 else math.inf
 
     def to_dict(self) -> dict[str, float]:
+        """Every figure given complete coverage (``inf`` if U is not all searched) with
+        its bracket and ratio to the bound, the conditional P95 (``p95_partial_s``),
+        and ``fraction_searched``."""
         out: dict[str, float] = {}
-        for name in OBJECTIVES:
+        for name in FIGURES:
             b = self.get(name)
             out[f"{name}_s"] = b.estimate
             out[f"{name}_lower_s"] = b.lower
             out[f"{name}_upper_s"] = b.upper
             out[f"{name}_over_bound"] = self.ratio(name)
+        out["p95_partial_s"] = self.p95.estimate
         out["target_fraction"] = self.target_fraction
         out["fraction_engaged"] = self.fraction_engaged
+        out["fraction_searched"] = self.fraction_searched
+        out["capture_fraction"] = self.capture_fraction
         if self.bound is not None:
             out.update(self.bound.to_dict())
         return out
@@ -183,10 +216,39 @@ def evaluate_path(path, scene: Scene, *, offsets: OffsetModel | None = None,
                   t_max_s: float = 60.0, target_fraction: float = 0.999,
                   resolution_m: float | None = None, dt_s: float | None = None,
                   bracket: bool = True, bound: LowerBound | None = None,
-                  keep_field: bool = False) -> StrategyFigures:
+                  keep_field: bool = False, rtol: float | None = None, atol_s: float = 0.0,
+                  max_cells: int = 4_000_000) -> StrategyFigures:
     """Mean, median, P95 and time to cover ``target_fraction`` of the engagement time
     (see the module docstring), each with its bracket (``bracket=False``: the
-    estimate in all three places, a third of the work)."""
+    estimate in all three places, a third of the work).
+
+    With ``rtol`` (and ``atol_s``) and a bracket, the cell side is halved until the
+    median, P95 and coverage brackets are each within max(atol_s, rtol × midpoint) or
+    the next grid would pass ``max_cells`` cells (the figures' ``resolution_m`` says
+    where it stopped). The refinement here is uniform; the adaptive one is
+    :func:`~pegvib_opt.search.coverage.coverage_time`'s."""
+    if rtol is not None and bracket:
+        rt, at = _v.nonnegative("rtol", rtol), _v.nonnegative("atol_s", atol_s)
+        res = resolution_m if resolution_m is not None else min(
+            scene.tolerance.tx_m, scene.tolerance.ty_m) / 40.0
+        kw = dict(offsets=offsets, t_max_s=t_max_s, target_fraction=target_fraction,
+                  dt_s=dt_s, bound=bound, keep_field=keep_field)
+        while True:
+            fig = _evaluate_once(path, scene, resolution_m=res, bracket=True, **kw)
+            if all(bracket_precise(b.lower, b.upper, rt, at)
+                   for b in (fig.median, fig.p95, fig.coverage)):
+                return fig
+            cells = scene.uncertainty.width_m * scene.uncertainty.height_m / (res / 2) ** 2
+            if cells > max_cells:
+                return fig
+            res /= 2.0
+    return _evaluate_once(path, scene, offsets=offsets, t_max_s=t_max_s,
+                          target_fraction=target_fraction, resolution_m=resolution_m,
+                          dt_s=dt_s, bracket=bracket, bound=bound, keep_field=keep_field)
+
+
+def _evaluate_once(path, scene: Scene, *, offsets, t_max_s, target_fraction, resolution_m,
+                   dt_s, bracket, bound, keep_field) -> StrategyFigures:
     off = offsets or OffsetModel()
     q = _v.in_range("target_fraction", target_fraction, 0.0, 1.0, lo_open=True)
     t_max = _v.positive("t_max_s", t_max_s)
@@ -221,6 +283,7 @@ def evaluate_path(path, scene: Scene, *, offsets: OffsetModel | None = None,
             lo = max(lo, s_e.quantile(qq))
         return Bracket(s_e.quantile(qq), lo, s_up.quantile(qq))
 
+    capture = capture_fraction(path, scene, xs, ys, f, w)
     if bound is None:
         bound = lower_bound(scene, offsets=off, target_fraction=q,
                             from_rest=getattr(path, "starts_from_rest", True))
@@ -232,22 +295,44 @@ def evaluate_path(path, scene: Scene, *, offsets: OffsetModel | None = None,
         median=quant(0.5), p95=quant(0.95), coverage=quant(q), target_fraction=q,
         fraction_engaged=float(np.sum(w[np.isfinite(fe)])), t_max_s=t_max, resolution_m=res,
         chord_error_m=eps, offsets=off.label, bound=bound,
-        field=(xs, ys, f) if keep_field else ())
+        field=(xs, ys, f) if keep_field else (), capture_fraction=capture)
+
+
+def capture_fraction(path, scene: Scene, xs, ys, f, w=None) -> float:
+    """Share (by weight ``w``, default uniform) of the searched offsets — cell centres
+    (xs × ys) with a finite first hit F — whose stop lands inside T1: the table stopped
+    the limits' window W after the hit (t_d, or t_d + 1/f_s under a capture rule) is
+    within D/2 of the offset (:func:`~pegvib_opt.paths.capture.stop_inside`, the rule
+    of the bench's stop, for motion in any direction). ``nan`` if nothing is searched."""
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    ff = np.asarray(f, float).ravel()
+    ww = np.full(ff.size, 1.0) if w is None else np.asarray(w, float).ravel()
+    hit = np.isfinite(ff) & (ww > 0)
+    if not hit.any():
+        return math.nan
+    lim = scene.limits
+    src = path.path if isinstance(path, LissajousTrajectory) else path
+    inside = stop_inside(src, np.column_stack((X.ravel()[hit], Y.ravel()[hit])), ff[hit],
+                         lim.stop_window_s, lim.capture_diameter_m / 2.0)
+    return float(np.sum(ww[hit][inside]) / np.sum(ww[hit]))
 
 
 # ----------------------------------------------------------------------------- Optuna
 class StrategyObjective:
-    """Optuna objective: a family's figure (``objective`` in :data:`OBJECTIVES`) at the
-    trial's parameters; with ``second`` ("mean" or "peak_speed") a two-objective
-    study. A design the limits refuse, or a figure not reached by ``t_max_s``,
-    scores ``t_max_s·(2 − fraction_engaged)`` (user attribute ``feasible``/``covered``
-    False) so the sampler keeps a finite landscape."""
+    """Optuna objective: a family's figure (``objective`` in :data:`OBJECTIVES`; default
+    P95 given complete coverage) at the trial's parameters; with ``second`` ("mean" or
+    "peak_speed") a two-objective study. A design the limits refuse over the whole
+    trial [0, t_max_s] scores 2·t_max_s (``feasible`` False, ``reason`` the refusal);
+    a search that leaves part of U unsearched (a plain objective) or whose figure is
+    not reached by ``t_max_s`` scores ``t_max_s·(2 − fraction_searched)``
+    (``covered`` False), so the sampler keeps a finite landscape and such a design never
+    wins over a complete one."""
 
     def __init__(self, family: str, scene: Scene, *, objective: str = "p95",
                  second: str | None = None, offsets: OffsetModel | None = None,
                  t_max_s: float = 60.0, target_fraction: float = 0.999,
                  resolution_m: float | None = None, fixed: Mapping[str, Any] | None = None,
-                 space=None) -> None:
+                 space=None, rtol: float | None = None, atol_s: float = 0.0) -> None:
         if family not in FAMILIES:
             raise ParameterError(f"family must be one of {sorted(FAMILIES)} (got {family!r})")
         if objective not in OBJECTIVES:
@@ -255,13 +340,16 @@ class StrategyObjective:
         if second not in (None, "mean", "peak_speed"):
             raise ParameterError(f"second must be None, 'mean' or 'peak_speed' (got {second!r})")
         self.family = family
+        self.t_max_s = _v.positive("t_max_s", t_max_s)
+        if scene.trial_s != self.t_max_s:  # paths are designed and checked for this trial
+            scene = replace(scene, trial_s=self.t_max_s)
         self.scene = scene
         self.objective = objective
         self.second = second
         self.offsets = offsets or OffsetModel()
-        self.t_max_s = _v.positive("t_max_s", t_max_s)
         self.q = target_fraction
         self.resolution_m = resolution_m
+        self.rtol, self.atol_s = rtol, atol_s  # precision of the bracketed evaluations
         self.fixed = dict(fixed or {})
         specs = space if space is not None else FAMILIES[family].space(scene)
         self.space = [s for s in specs if s.name not in self.fixed]
@@ -274,14 +362,15 @@ class StrategyObjective:
         """(path, figures) at ``params`` (merged over ``fixed``); raises ParameterError if
         the limits refuse it."""
         path = design(self.family, {**self.fixed, **params}).build(self.scene)
-        self.scene.limits.check(path)
+        self.scene.limits.check(path, t_end_s=self.t_max_s)
         rest = bool(getattr(path, "starts_from_rest", True))
         if rest not in self._bounds:
             self._bounds[rest] = lower_bound(self.scene, offsets=self.offsets,
                                              target_fraction=self.q, from_rest=rest)
         fig = evaluate_path(path, self.scene, offsets=self.offsets, t_max_s=self.t_max_s,
                             target_fraction=self.q, resolution_m=self.resolution_m,
-                            bracket=bracket, bound=self._bounds[rest])
+                            bracket=bracket, bound=self._bounds[rest], rtol=self.rtol,
+                            atol_s=self.atol_s)
         return path, fig
 
     def __call__(self, trial):
@@ -297,14 +386,15 @@ class StrategyObjective:
         value = fig.get(self.objective).estimate
         covered = math.isfinite(value)
         trial.set_user_attr("covered", covered)
+        trial.set_user_attr("fraction_searched", fig.fraction_searched)
         if not covered:
-            value = self.t_max_s * (2.0 - fig.fraction_engaged)
+            value = self.t_max_s * (2.0 - fig.fraction_searched)
         if self.second is None:
             return value
         if self.second == "mean":
             m = fig.mean.estimate
             return value, m if math.isfinite(m) else self.t_max_s * (2.0 - fig.fraction_engaged)
-        rep = self.scene.limits.report(path)
+        rep = self.scene.limits.report(path, t_end_s=self.t_max_s)
         return value, rep.peak_speed_m_s
 
 
@@ -323,6 +413,15 @@ class StrategyOptimum:
     path: Any = field(default=None, repr=False, compare=False)
 
 
+def _definition_key(objective: StrategyObjective, seed, n_startup_trials, enqueue) -> str:
+    """Key of everything that determines a strategy study's trials, with the code hash."""
+    from ..runs.identity import key
+
+    state = {k: v for k, v in vars(objective).items() if not k.startswith("_")}
+    return key("strategy-study", sorted(state.items()), int(seed), int(n_startup_trials),
+               [sorted(dict(p).items()) for p in enqueue])
+
+
 def optimise_strategy(objective: StrategyObjective, *, n_trials: int = 60, seed: int = 0,
                       storage=None, study_name: str | None = None, n_startup_trials: int = 15,
                       enqueue: Sequence[Mapping[str, Any]] = ()) -> StrategyOptimum:
@@ -337,7 +436,11 @@ def optimise_strategy(objective: StrategyObjective, *, n_trials: int = 60, seed:
     n = _v.positive_int("n_trials", n_trials)
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
         raise ParameterError(f"seed must be an integer (got {seed!r})")
-    name = study_name or f"strategy-{objective.family}-{objective.objective}-seed{seed}"
+    base = study_name or f"strategy-{objective.family}-{objective.objective}-seed{seed}"
+    # the study is named by its whole definition and the package's code hash: a rerun after
+    # any change (limits, ranges, a code edit) starts a new study instead of returning trials
+    # of the old one
+    name = f"{base}-{_definition_key(objective, seed, n_startup_trials, enqueue)[:12]}"
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     st = optuna.storages.get_storage(storage)
     dirs = ["minimize"] if objective.second is None else ["minimize", "minimize"]
@@ -372,3 +475,114 @@ def optimise_strategy(objective: StrategyObjective, *, n_trials: int = 60, seed:
         path, figs = objective.evaluate(params, bracket=True)
     return StrategyOptimum(objective.family, params, float(val), figs, len(complete), name,
                            pareto, path)
+
+
+# ------------------------------------------------------------------- verification
+@dataclass(frozen=True)
+class VerifiedOptimum:
+    """A tuner's best checked by an independent search of the same family within the
+    same limits: ``params``/``value`` the best of both, ``tuner_value`` the tuner's,
+    ``search_value`` the independent search's own best, ``gap`` = tuner / best − 1
+    (≥ 0: what the tuner missed), ``residual_gap`` what a last, finer pattern search
+    from the best gained (best before it / after it − 1: how far from a local optimum
+    the reported design still was), ``n_evaluations`` the search's evaluations."""
+
+    params: dict
+    value: float
+    tuner_value: float
+    search_value: float
+    gap: float
+    n_evaluations: int
+    found_by: str
+    residual_gap: float = math.nan
+
+
+def verify_optimum(objective: StrategyObjective, tuner_params: Mapping[str, Any],
+                   tuner_value: float, *, n_starts: int = 12, n_local: int = 24,
+                   seed: int = 0) -> VerifiedOptimum:
+    """Multi-start pattern search of ``objective``'s family: ``n_starts`` seeded uniform
+    (log-uniform where the spec says) designs of its space, then a compass search from
+    the best of them *and* from the tuner's best (each continuous parameter stepped
+    ±20 % of its range, the step halved when no move improves, categorical ones tried
+    in turn), ``n_local`` evaluations each. Scores are the objective's own (refused or
+    incomplete designs get its penalty)."""
+    rng = np.random.default_rng(int(seed))
+    specs = objective.space
+    penalty = 2.0 * objective.t_max_s
+
+    def score(p):
+        try:
+            _, fig = objective.evaluate(p)
+        except ParameterError:
+            return penalty
+        v = fig.get(objective.objective).estimate
+        return v if math.isfinite(v) else objective.t_max_s * (2.0 - fig.fraction_searched)
+
+    def draw():
+        out = {}
+        for s in specs:
+            if s.choices:
+                out[s.name] = s.choices[int(rng.integers(len(s.choices)))]
+            elif s.log:
+                out[s.name] = float(math.exp(rng.uniform(math.log(s.low), math.log(s.high))))
+            else:
+                out[s.name] = float(rng.uniform(s.low, s.high))
+        return out
+
+    n_eval = 0
+
+    def compass(start, v0, budget, frac=0.2):
+        nonlocal n_eval
+        best, bv = dict(start), v0
+        step = {s.name: frac * (s.high - s.low) for s in specs if not s.choices}
+        used = 0
+        while used < budget and any(st > 1e-4 * (s.high - s.low)
+                                    for s in specs if not s.choices for st in [step[s.name]]):
+            improved = False
+            for s in specs:
+                if used >= budget:
+                    break
+                if s.choices:
+                    cands = [c for c in s.choices if c != best[s.name]]
+                else:
+                    cands = [min(s.high, best[s.name] + step[s.name]),
+                             max(s.low, best[s.name] - step[s.name])]
+                for c in cands:
+                    if used >= budget or c == best[s.name]:
+                        continue
+                    trial = {**best, s.name: c}
+                    v = score(trial)
+                    used += 1
+                    n_eval += 1
+                    if v < bv * (1.0 - 1e-9):
+                        best, bv, improved = trial, v, True
+            if not improved:
+                step = {k: st / 2.0 for k, st in step.items()}
+        return best, bv
+
+    starts = []
+    for _ in range(int(n_starts)):
+        p = draw()
+        starts.append((score(p), p))
+        n_eval += 1
+    starts.sort(key=lambda x: x[0])
+    s_val, s_par = (starts[0] if starts else (math.inf, dict(tuner_params)))
+    free = {s.name for s in specs}
+    s_par, s_val = compass(s_par, s_val, n_local)
+    t_start = {k: v for k, v in tuner_params.items() if k in free}
+    t_par, t_val = compass(t_start, float(tuner_value), n_local)
+    cands = [(float(tuner_value), dict(tuner_params), "tuner"),
+             (s_val, {**objective.fixed, **s_par}, "multi-start search"),
+             (t_val, {**objective.fixed, **t_par}, "pattern search from the tuner's best")]
+    val, par, who = min(cands, key=lambda c: c[0])
+    residual = math.nan
+    if 0 < val < objective.t_max_s and n_local > 0:
+        r_par, r_val = compass({k: v for k, v in par.items() if k in free}, val,
+                               max(4, n_local // 2), frac=0.05)
+        residual = val / r_val - 1.0
+        if r_val < val:
+            val, par, who = r_val, {**objective.fixed, **r_par}, who + ", refined"
+    # a penalty score (>= t_max: refused or incomplete) has no gap to speak of
+    gap = (float(tuner_value) / val - 1.0 if 0 < val < objective.t_max_s else math.nan)
+    return VerifiedOptimum(par, val, float(tuner_value), min(s_val, t_val), gap, n_eval, who,
+                           residual)

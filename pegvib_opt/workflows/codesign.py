@@ -6,8 +6,12 @@ design problem (issue 11) -> ``results/codesign/``.
    in the output folder (rerun = resume);
 3. the Pareto front (``pareto_front.csv``), all trials (``trials.csv``), the knee
    designs spelled out (``knee_designs.csv``), the paper's design (``paper_design.csv``);
-4. the exhaustive check on a coarser grid (``grid_check.csv``, ``grid_front.csv``);
-5. figures (2-D and pairwise, paper's design marked) and the claims table.
+4. the verification: an independent search of the same space with the same evaluation
+   (``verification.csv``: every front point, the best verification design dominating
+   it and the margin; ``hypervolume.csv``; ``verification_front.csv``);
+5. the chapter-4 bench for the paper's design and the knee designs (``bench.csv``);
+6. figures (2-D and pairwise, paper's design marked), the impact's sensitivity to the
+   pairing of contact side and hole velocity (``impact_sensitivity.csv``) and the claims.
 An empty feasible set writes ``pareto_front.csv`` with no rows and says so in the claims.
 """
 
@@ -24,19 +28,31 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import save_figure
 from .._tables import blank_non_finite, write_csv
-from ..codesign.check import dominance_check, grid_front, impact_grid_chunk, search_grid_chunk
 from ..codesign.plots import plot_front_2d, plot_front_pairwise
-from ..codesign.problem import CoDesignProblem, Design, evaluate_design
-from ..codesign.report import claims_table, describe_design
-from ..codesign.solve import SolverSettings, knee_designs, optimise_codesign, placement_table
+from ..codesign.problem import CoDesignProblem, Design, DesignResult, evaluate_design
+from ..codesign.report import claims_table, describe_design, sensitivity_rows
+from ..codesign.solve import (
+    SolverSettings,
+    front_of,
+    knee_designs,
+    optimise_codesign,
+    placement_table,
+)
+from ..codesign.verify import (
+    VerifySettings,
+    dominance_table,
+    evaluate_points,
+    hypervolumes,
+    verification_points,
+)
 from ..errors import ParameterError
 from ..geometry import Uncertainty
 from ..impact.placement import ImpactConditions
 from ..impact.scara import ScaraParameters, scara_impact_model
 from ..runs.provenance import Provenance, write_provenance
 from ..schemas import load_study_config, study_defaults
-from ..schemas._base import grid_axis as axis
 from ..units import DEG, MM
+from ._codesign_bench import bench_design
 
 __all__ = ["run", "main", "DEFAULT_CONFIG", "problem_from_config", "paper_design_from_config"]
 
@@ -48,10 +64,6 @@ def _pair(name, v) -> tuple[float, float]:
     if not isinstance(v, (list, tuple)) or len(v) != 2:
         raise ParameterError(f"{name} must be [low, high] (got {v!r})")
     return float(_v.finite(f"{name}[0]", v[0])), float(_v.finite(f"{name}[1]", v[1]))
-
-
-def _axis(name, spec) -> np.ndarray:
-    return axis(name, spec, max_points=1000, allow_scalar=False, decimals=9)
 
 
 def _merge(cfg: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
@@ -71,7 +83,7 @@ def problem_from_config(cfg: Mapping[str, Any]) -> CoDesignProblem:
     cond = ImpactConditions(e=im["e"], mu=im["mu"], mu_prime=im["mu_prime"], dx_m=im["dx_m"],
                             dy_m=im["dy_m"], insertion_speed_m_s=im["insertion_speed_m_s"],
                             params=ScaraParameters().replace(**c["robot"]),
-                            allow_energy_gain=im["allow_energy_gain"])
+                            allow_energy_gain=im["allow_energy_gain"], impact_law=im["impact_law"])
     return CoDesignProblem(
         hole_radius_m=_v.positive("parts.hole_radius_mm", pa["hole_radius_mm"]) * MM,
         peg_radius_m=_v.positive("parts.peg_radius_mm", pa["peg_radius_mm"]) * MM,
@@ -83,7 +95,10 @@ def problem_from_config(cfg: Mapping[str, Any]) -> CoDesignProblem:
         theta_range_rad=tuple(x * DEG for x in _pair("search.theta_deg", se["theta_deg"])),
         omega_range_rad_s=_pair("search.omega_rad_s", se["omega_rad_s"]),
         omega_fraction=se["omega_fraction"], delay_s=se["delay_s"],
-        natural_frequency_rad_s=se["natural_frequency_rad_s"], t_max_s=se["t_max_s"],
+        natural_frequency_rad_s=se["natural_frequency_rad_s"],
+        mount_stiffness_n_m=se["mount_stiffness_n_m"], mount_mass_kg=se["mount_mass_kg"],
+        moving_hole=im["moving_hole"], contact_spread_deg=im["contact_spread_deg"],
+        t_max_s=se["t_max_s"],
         resolution_div=se["resolution_div"], safety_factor=se["safety_factor"],
         statistic=se["statistic"], cond=cond,
         phi_nominal_rad=_v.finite("impact.phi_nominal_deg", im["phi_nominal_deg"]) * DEG,
@@ -95,7 +110,8 @@ def problem_from_config(cfg: Mapping[str, Any]) -> CoDesignProblem:
 
 
 _TIME_COLUMNS = ("p95_engagement_time_s", "mean_engagement_time_s", "median_engagement_time_s",
-                 "worst_engagement_time_s")
+                 "worst_engagement_time_s") + tuple(
+    f"{s}_engagement_time_upper_s" for s in ("p95", "mean", "median", "worst"))
 
 
 def csv_form(df: pd.DataFrame) -> pd.DataFrame:
@@ -132,28 +148,73 @@ def paper_design_from_config(cfg: Mapping[str, Any]) -> Design:
     return Design.from_units(**p)
 
 
-def _grid(cfg, problem, out: Path, n_jobs: int, memory):
-    from joblib import Parallel, delayed
+def verify_settings_from_config(cfg: Mapping[str, Any]) -> VerifySettings:
+    v = _merge(cfg)["verify"]
+    return VerifySettings(grid_width_levels=v["grid_width_levels"], grid_k=tuple(v["grid_k"]),
+                          grid_theta_deg=tuple(v["grid_theta_deg"]), grid_u=tuple(v["grid_u"]),
+                          n_sobol=v["n_sobol"], n_random_placement=v["n_random_placement"],
+                          seed=v["seed"], margin_target=v["margin_target"])
 
-    g = cfg["grid"]
-    alphas = _axis("grid.alpha_deg", g["alpha_deg"])
-    widths = _axis("grid.chamfer_width_mm", g["chamfer_width_mm"])
-    ks = _axis("grid.k", g["k"])
-    ths = _axis("grid.theta_deg", g["theta_deg"])
-    sfn, ifn = memory.cache(search_grid_chunk), memory.cache(impact_grid_chunk)
-    search = pd.concat(Parallel(n_jobs=n_jobs)(delayed(sfn)(problem, float(w), alphas, ks, ths)
-                                               for w in widths), ignore_index=True)
-    impact = pd.concat(Parallel(n_jobs=n_jobs)(delayed(ifn)(problem, float(a), n_xy=g["n_xy"],
-                                                            n_theta4=g["n_theta4"])
-                                               for a in alphas), ignore_index=True)
-    return (search, impact, (float(g["rtol"]), float(g["tie_rtol"])),
-            int(len(alphas) * len(widths) * len(ks) * len(ths)))
+
+def _verification(problem, table, vs, n_jobs, memory):
+    pts = verification_points(problem, [a for a, p in table.items() if p is not None], vs)
+    return evaluate_points(problem, table, pts, n_jobs=n_jobs, memory=memory)
+
+
+_BENCH_COLUMNS = ("alpha_deg", "chamfer_width_mm", "chamfer_height_mm", "omega_rad_s", "k",
+                  "theta_deg")
+
+
+def _bench_designs(paper: DesignResult, front: pd.DataFrame, n_knees: int, cols):
+    """(label, row) of the paper's design and up to ``n_knees`` knee designs of the front:
+    the knee of the three objectives and the knees of the two trade-offs with the time,
+    (time, worst Pn) and (time, worst γ) — each the front point nearest the ideal point
+    with the objectives scaled to [0, 1] over the front (duplicates dropped)."""
+    out = [("paper", paper.to_row())]
+    if front.empty or n_knees == 0:
+        return out
+    F = front[list(cols)].to_numpy(float)
+    lo, hi = F.min(axis=0), F.max(axis=0)
+    Z = (F - lo) / np.where(hi > lo, hi - lo, 1.0)
+    seen = set()
+    for label, idx in (("knee", [0, 1, 2]), ("knee time-Pn", [0, 1]), ("knee time-gamma", [0, 2])):
+        i = int(np.argmin(np.sqrt((Z[:, idx] ** 2).sum(axis=1))))
+        if i in seen:
+            continue
+        seen.add(i)
+        out.append((label, front.iloc[i].to_dict()))
+        if len(out) > n_knees:
+            break
+    return out
+
+
+def _bench_table(problem, designs, b, n_jobs, cache) -> pd.DataFrame:
+    rows = []
+    for label, r in designs:
+        if not b["n_trials"]:
+            break
+        res = bench_design(problem, r, n_trials=b["n_trials"], seed=b["seed"],
+                           batch=b["batch"], n_jobs=n_jobs, cache_dir=cache)
+        rows.append({"design": label, **{c: r[c] for c in _BENCH_COLUMNS},
+                     "model_p95_engagement_time_s": r["p95_engagement_time_s"],
+                     "model_p95_engagement_time_upper_s": r["p95_engagement_time_upper_s"],
+                     "model_worst_Pn_Ns": r["worst_Pn_Ns"],
+                     "model_worst_gamma_deg": r["worst_gamma_deg"],
+                     "feasible": r["feasible"], **res})
+    df = pd.DataFrame(rows)
+    if len(df) and "paper" in set(df.design):
+        ref = df[df.design == "paper"].iloc[0]
+        for c in ("bench_search_time_p95_s", "bench_search_time_median_s",
+                  "model_p95_engagement_time_upper_s"):
+            df[c[:-2] + "_speedup_vs_paper"] = ref[c] / df[c]
+    return df
 
 
 def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
     """Run the co-design study into ``out_dir``; rerunning resumes the Optuna study and
     reuses the cached placements and grid chunks."""
-    from joblib import Memory
+    from ..runs import log
+    from ..runs.parallel import DataCache
 
     t0 = time.perf_counter()
     cfg = _merge(config)
@@ -163,7 +224,9 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     n_jobs = _v.positive_int("run.n_jobs", cfg["run"]["n_jobs"])
-    memory = Memory(location=str(out / ".cache"), verbose=0)
+    memory = DataCache(out / ".cache")  # data only (.npz, no pickle), keyed by code + inputs
+    log.plan(["placements", "optuna", "paper design", "verification", "bench", "claims"])
+    log.stage("placements")
     scara_impact_model().compile()
     cols = list(problem.objective_columns)
     table = placement_table(problem, settings, n_jobs=n_jobs, memory=memory)
@@ -172,6 +235,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
         "theta4_deg": p.theta4_rad / DEG, "ipopt_worst_objective": p.worst_objective,
         "solve_time_s": p.solve_time_s}), "found": p is not None} for a, p in table.items()]),
         out, "placements")
+    log.stage("optuna")
     storage = cfg["optuna"]["storage"] or str((out / "optuna.journal").resolve())
     res = optimise_codesign(problem, table, settings, storage=storage, progress=progress,
                             n_jobs=n_jobs, memory=memory)
@@ -181,26 +245,49 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     if not knees.empty:
         knees.insert(1, "description", [describe_design(r, cols) for _, r in knees.iterrows()])
     write_csv(csv_form(knees), out, "knee_designs", markdown=True)
+    log.stage("paper design")
     pr = evaluate_design(problem, paper)
     paper_row = pd.DataFrame([{"design": "paper", **pr.to_row()}])
     write_csv(csv_form(paper_row), out, "paper_design", markdown=True)
-    search, impact, rtol, n_grid = _grid(cfg, problem, out, n_jobs, memory)
-    gfront = grid_front(search, impact, cols)
-    write_csv(gfront, out, "grid_front")
-    check = dominance_check(res.front, cols, search, impact, rtol=rtol[0], tie_rtol=rtol[1])
-    write_csv(check, out, "grid_check", markdown=True)
+    log.stage("verification")
+    vs = verify_settings_from_config(cfg)
+    verif = _verification(problem, table, vs, n_jobs, memory)
+    vfront = front_of(verif, cols)
+    write_csv(csv_form(vfront), out, "verification_front")
+    check = dominance_table(res.front, verif, cols, margin_target=vs.margin_target)
+    write_csv(csv_form(check), out, "verification", markdown=True)
+    hv = hypervolumes(res.front, verif, cols)
+    write_csv(pd.DataFrame([{**hv, "n_verification_points": len(verif),
+                             "n_verification_feasible": int(verif.feasible.sum())}]),
+              out, "hypervolume", markdown=True)
     if not res.empty:
         for name, fn in (("front_2d", plot_front_2d), ("front_pairwise", plot_front_pairwise)):
-            fig = fn(res.front, cols, paper=pr.objectives, knees=knees, grid=gfront)
+            fig = fn(res.front, cols, paper=pr.objectives, knees=knees, grid=vfront)
             save_figure(fig, out, name)
-    claims = claims_table(problem, res, pr, knees, check, n_grid=n_grid)
+    log.stage("bench")
+    bench = _bench_table(problem, _bench_designs(pr, res.front, cfg["bench"]["n_knees"], cols),
+                         cfg["bench"], n_jobs, str(out / ".cache" / "bench"))
+    write_csv(bench, out, "bench", markdown=True)
+    sens = sensitivity_rows(problem, pr, knees)
+    write_csv(csv_form(sens), out, "impact_sensitivity", markdown=True)
+    log.stage("claims")
+    claims = claims_table(problem, res, pr, knees, check, hv=hv, bench=bench, sens=sens,
+                          n_verify=len(verif))
     write_csv(claims, out, "claims", markdown=True)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("study-codesign", cfg | {
         "study_name": res.study_name, "n_trials_complete": len(res.trials)},
         seeds={"optuna": int(settings.seed), "placement": int(settings.seed)}, wall_time_s=wall))
     return {"front": res.front, "trials": res.trials, "knees": knees, "paper": pr,
-            "grid_check": check, "claims": claims, "empty": res.empty, "wall_time_s": wall}
+            "verification": check, "hypervolume": hv, "bench": bench, "claims": claims,
+            "empty": res.empty, "wall_time_s": wall}
+
+
+def check_config(cfg: Mapping[str, Any]) -> None:
+    """Every check :func:`run` makes before its work (for ``check-config``)."""
+    problem_from_config(cfg)
+    settings_from_config(cfg)
+    paper_design_from_config(cfg)
 
 
 def main(argv: list[str] | None = None) -> int:

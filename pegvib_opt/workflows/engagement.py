@@ -23,6 +23,10 @@ Steps (each writes tidy CSV with units in column names, figures as PNG + PDF):
 6. Monte Carlo of the full strategy (offsets uniform in U, sensor noise, joblib) →
    ``monte_carlo_trials.csv``, ``monte_carlo_summary.csv``/``.md``,
    ``monte_carlo_search_time.png``, ``monte_carlo_offsets.png``.
+6b. Every reading of Fig 4.4 (Step 9's return point x the zero-force threshold) on
+   the 8 points and a Monte Carlo, same seeds → ``readings.csv``/``.md``; the
+   headline Monte Carlo at fractions of the physics step → ``convergence.csv``/``.md``,
+   ``convergence.png``.
 7. Sensitivity of the full strategy to the unstated choices (γ_max behind h2, the
    safety factor s) and to ω below the Eq 3.11 value → ``sensitivity.csv``/``.md``.
 8. ``reproduction.csv``/``.md`` and ``provenance.json``.
@@ -44,6 +48,7 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
+from ..claims import with_sensitivity
 from ..engagement import experiments as ex
 from ..engagement import plots
 from ..engagement.experiments import PAPER, eight_points, monte_carlo, summarise, wilson_interval
@@ -111,6 +116,15 @@ def _write_points(s: Setup, pts_df: pd.DataFrame, pts_res: list, out: Path) -> N
     save_figure(fig, out, "points")
 
 
+def _summary(mcdf: pd.DataFrame, pred: float) -> dict[str, Any]:
+    """The Monte Carlo summary with the share of searches below the predicted time."""
+    summ = summarise(mcdf, "full")
+    summ["predicted_sweep_time_s"] = pred
+    summ["fraction_search_below_predicted"] = float(
+        (mcdf["success"] & (mcdf["search_time_s"] <= pred)).mean())
+    return summ
+
+
 def _write_monte_carlo(s: Setup, mcdf: pd.DataFrame, pred: float, out: Path) -> None:
     n, ok = len(mcdf), mcdf["success"]
     fig, ax = new_figure()
@@ -131,7 +145,10 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
         progress: bool | None = None) -> dict[str, Any]:
     """Run the whole study; return the main tables and the wall time.
     ``progress`` (when given) overrides ``[run] progress``. (About 100 lines: the
-    study's steps in order, each a library call followed by its tables/figures.)"""
+    study's steps in order, each a library call followed by its tables/figures; each
+    step a section of the study's progress display and log.)"""
+    from ..runs import log
+
     t0 = time.perf_counter()
     cfg = merge(config)
     if progress is not None:
@@ -139,6 +156,10 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     s = Setup(cfg)
+    log.plan(["compliance", "press test", "contact force", "eight points", "prediction bands",
+              "ablation", "monte carlo", "readings", "convergence", "sensitivity",
+              "reproduction"])
+    log.stage("compliance")
     predicted = ex.predicted_sweep_times(s.path, s.tolerance, s.uncertainty)
     pred = predicted["at_omega"]
     cc, cfc, mc, sc = cfg["compliance"], cfg["contact_force"], cfg["monte_carlo"], cfg["sensitivity"]
@@ -148,11 +169,13 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     write_csv(comp["table"], out, "compliance")
     write_csv(comp["few"], out, "compliance_few_data")
     c33_id = comp["estimate"].c33_m_per_n
+    log.stage("press test")
     pt = cfg["press_test"]
     press = ex.effective_compliance(
         s.bench, offset_m=tuple(_v.finite("offset_mm", x) * _MM for x in pt["offset_mm"]),
         depths_m=[_v.positive("depths_mm", x) * _MM for x in pt["depths_mm"]], seed=s.seed)
     write_csv(press["table"], out, "press_test")
+    log.stage("contact force")
     cf, recs = ex.contact_force_experiment(
         s.bench, cfc["amplitudes_mm"], cfc["omegas_rad_s"], k=s.path.k,
         theta_rad=s.path.theta_rad, depth_mm=cfc["depth_mm"], duration_s=cfc["duration_s"],
@@ -162,9 +185,11 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     write_csv(ex.setup_table(s.a_m, s.b_m, s.limits, s.path, predicted, s.bench_params,
                              strategy), out, "setup", markdown=True)
 
+    log.stage("eight points")
     pts_df, pts_res = ex.run_points(s.bench, s.path, strategy, s.points_m(), seed=s.seed,
                                     t_max_s=s.t_max_s, predicted_s=pred, label="full")
     _write_points(s, pts_df, pts_res, out)
+    log.stage("prediction bands")
     bd = cfg["bands"]
     bands = ex.prediction_bands(
         s.bench_params, s.path, strategy, tuple(s.points_m()[4]), amplitude_m=8.0 * _MM,
@@ -176,6 +201,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     write_csv(bands, out, "prediction_bands", markdown=True)
 
     mca = {**s.mc_args(), "cache_dir": Path(out) / ".cache"}  # chunks survive a kill
+    log.stage("ablation")
     n_abl = _v.positive_int("n_ablation_trials", mc["n_ablation_trials"])
     alt = c33_id if cfg["strategy"]["c33"] == "effective" else None
     abl, abl_pts = ex.ablations(s.bench_params, s.path, strategy, s.points_m(), seed=s.seed,
@@ -188,27 +214,58 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
                         f"strategy variant (both Eq 4.3 compliances on the same starts)")
     save_figure(fig, out, "ablation")
 
+    log.stage("monte carlo")
     mcdf = monte_carlo(s.bench_params, s.path, strategy, n_trials=mc["n_trials"], seed=s.seed,
                        desc="monte carlo", **mca)
     write_csv(mcdf, out, "monte_carlo_trials")
-    summ = summarise(mcdf, "full")
-    summ["predicted_sweep_time_s"] = pred
-    summ["fraction_search_below_predicted"] = float(
-        (mcdf["success"] & (mcdf["search_time_s"] <= pred)).mean())
+    summ = _summary(mcdf, pred)
     write_csv(pd.DataFrame([summ]), out, "monte_carlo_summary", markdown=True)
     _write_monte_carlo(s, mcdf, pred, out)
 
+    log.stage("readings")
+    rd = cfg["readings"]
+    from ..engagement.strategy import STEP9_RETURNS
+    read = ex.readings(s.bench_params, s.path, strategy, s.points_m(),
+                       step9_returns=STEP9_RETURNS, zero_force_n=rd["zero_force_n"],
+                       n_trials=rd["n_trials"], seed=s.seed, predicted_s=pred,
+                       force_limit_paper_n=s.bench_params.shutdown_force_n, **mca)
+    write_csv(read, out, "readings", markdown=True)
+    log.stage("convergence")
+    cv = cfg["convergence"]
+    conv = ex.convergence(s.bench_params, s.path, strategy,
+                          step_fractions=cv["step_fractions"], n_trials=cv["n_trials"],
+                          seed=s.seed, **mca)
+    if cv["converged_n_trials"] > 0 and s.bench_params.contact_model != "converged":
+        conv = pd.concat([conv, ex.convergence(
+            s.bench_params.replace(contact_model="converged"), s.path, strategy,
+            step_fractions=cv["step_fractions"], n_trials=cv["converged_n_trials"],
+            seed=s.seed, **mca)], ignore_index=True)
+    write_csv(conv, out, "convergence", markdown=True)
+    fig, ax = new_figure()
+    plots.plot_convergence(conv[conv["contact_model"] == s.bench_params.contact_model],
+                           ax=ax, title=f"Success of {cv['n_trials']} random starts "
+                           f"against the physics step\n(same seeds; reading "
+                           f"{strategy.step9_return})")
+    save_figure(fig, out, "convergence")
+
+    log.stage("sensitivity")
     sens = ex.sensitivity_grid(
         s.bench_params, s.path, strategy, n_trials=sc["n_trials"], seed=s.seed + 200,
         angular_error_max_deg=sc["angular_error_max_deg"], safety_factor=sc["safety_factor"],
         omega_scale=sc["omega_scale"], **mca)
     write_csv(sens, out, "sensitivity", markdown=True)
 
-    rep = reproduction_table(
-        a_m=s.a_m, limits=s.limits, omega_rad_s=s.path.omega_rad_s, predicted=predicted,
-        reading_label=PaperReading().label, bench_params=s.bench_params, strategy=strategy,
-        comp=comp, press=press, cf=cf, pts=pts_df, abl=abl, summ=summ, fzs=fzs, sens=sens,
-        bands=bands)
+    log.stage("reproduction")
+    def table(summ):
+        return reproduction_table(
+            a_m=s.a_m, limits=s.limits, omega_rad_s=s.path.omega_rad_s, predicted=predicted,
+            reading_label=PaperReading().label, bench_params=s.bench_params,
+            strategy=strategy, comp=comp, press=press, cf=cf, pts=pts_df, abl=abl, summ=summ,
+            fzs=fzs, sens=sens, bands=bands, readings=read, conv=conv, with_settings=True)
+
+    # the Monte Carlo rows' stability: the same table from the first half of the trials
+    rep = with_sensitivity(table(summ), table(_summary(mcdf.iloc[: max(1, len(mcdf) // 2)],
+                                                       pred)))
     write_csv(rep, out, "reproduction", markdown=True)
     wall = time.perf_counter() - t0
     params = {sec: dict(v) for sec, v in cfg.items()}
@@ -220,7 +277,8 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     write_provenance(out, Provenance.stamp("engagement", params,
                                            seeds={"seed": s.seed}, wall_time_s=wall))
     return {"reproduction": rep, "eight_points": pts_df, "ablation": abl,
-            "monte_carlo": summ, "contact_force": cf, "wall_time_s": wall}
+            "monte_carlo": summ, "contact_force": cf, "readings": read,
+            "convergence": conv, "wall_time_s": wall}
 
 
 def main(argv: list[str] | None = None) -> int:
