@@ -47,5 +47,13 @@ hooks:
   - docs/_hooks.py
 nav:
   - Home: index.md
+  - Chapter 2 — impact: chapter2.md
+  - Chapter 3 — search: chapter3.md
+  - Chapter 4 — engagement: chapter4.md
+  - Search strategies: strategies.md
+  - Co-design: codesign.md
+  - Study files: study-files.md
+  - Results you can trust: trust.md
+  - Figures, tables, report: figures.md
   - Architecture: architecture.md
   - Python API: api.md
