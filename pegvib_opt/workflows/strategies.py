@@ -40,7 +40,7 @@ from ..strategies.evaluate import (
     verify_optimum,
 )
 from ..strategies.figure_section import limits_caption, section_figures
-from ..strategies.plots import family_color
+from ..strategies.plots import family_style
 from ..strategies.rows import figure_columns, params_text
 from ..strategies.tables import csv_ready
 
@@ -208,7 +208,7 @@ def _section_multi(ctx: Ctx) -> pd.DataFrame | None:
         col = "mean_s" if second == "mean" else "peak_speed_mm_s"
         for fam, g in df.groupby("family"):
             g = g.sort_values("p95_s")
-            ax.plot(g["p95_s"], g[col], "o-", ms=3, label=fam, color=family_color(fam))
+            ax.plot(g["p95_s"], g[col], ms=3, label=fam, **family_style(fam))
         ax.set_xlabel("P95 engagement time (s)")
         ax.set_ylabel("mean engagement time (s)" if second == "mean"
                       else "peak lateral speed (mm/s)")
