@@ -191,7 +191,7 @@ def paper_on_demand_bench(T) -> None:
 
 _SAMPLED_CODE = """
 from pegvib_opt.geometry import PegHole, Uncertainty
-from pegvib_opt.path import LissajousPath, SampledPath
+from pegvib_opt.paths.trajectories import LissajousPath, SampledPath
 from pegvib_opt.search.coverage import coverage_time
 T = PegHole().tolerance_box()
 U = Uncertainty.symmetric_mm(5.59)

@@ -15,7 +15,8 @@ import time
 from dataclasses import dataclass
 
 from pegvib_opt.geometry import PegHole, Uncertainty
-from pegvib_opt.search import optuna_search, optuna_storage
+from pegvib_opt.runs import optuna_storage
+from pegvib_opt.search import optuna_search
 from pegvib_opt.search.frequency_search import SweepProblem
 
 optuna_storage.HEARTBEAT_INTERVAL_S = 1
