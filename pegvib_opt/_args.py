@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import argparse
 
-__all__ = ["SEED_LIMIT", "Parser", "add_set_option", "add_study_options", "add_log_options"]
+__all__ = ["SEED_LIMIT", "DASK_COMMANDS", "STORAGE_COMMANDS", "Parser", "add_set_option",
+           "add_study_options", "add_log_options"]
 
 SEED_LIMIT = 2**32
 
@@ -65,10 +66,21 @@ def add_set_option(p: argparse.ArgumentParser) -> None:
                         "at most once)")
 
 
-def add_study_options(p: argparse.ArgumentParser, *, default_out: str) -> None:
+STORAGE_COMMANDS = frozenset({"study-frequency-ratio", "study-strategies", "study-codesign"})
+"""The study commands with an Optuna storage (``[optuna] storage``): only they offer
+``--storage``."""
+DASK_COMMANDS = frozenset({"study-frequency-ratio", "study-engagement", "study-codesign"})
+"""The study commands whose grids or Monte Carlo chunks can run on a Dask cluster: only
+they offer ``--dask-scheduler``."""
+
+
+def add_study_options(p: argparse.ArgumentParser, *, default_out: str,
+                      command: str | None = None) -> None:
     """The options every study command takes, the same on ``pegvib-opt study-*`` and on
     ``python studies/<name>.py``: ``--config``, ``--out``, ``--set``,
-    ``--no-progress``, ``--quiet``/``--verbose``, ``--storage``, ``--dask-scheduler``."""
+    ``--no-progress``, ``--quiet``/``--verbose``; ``--storage`` and
+    ``--dask-scheduler`` only where the study ``command`` can use them
+    (:data:`STORAGE_COMMANDS`, :data:`DASK_COMMANDS`; ``command=None``: both)."""
     p.add_argument("--config", default=None,
                    help="study TOML file (default: the packaged file; `pegvib-opt init-config` "
                         "writes an editable copy)")
@@ -76,13 +88,15 @@ def add_study_options(p: argparse.ArgumentParser, *, default_out: str) -> None:
     add_set_option(p)
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     add_log_options(p)
-    p.add_argument("--storage", default=None,
-                   help="Optuna storage shared with `pegvib-opt search-worker`: an RDB URL "
-                        "(sqlite:///f.db, postgresql://...) or a path ending in .journal "
-                        "(same as --set optuna.storage=...)")
-    p.add_argument("--dask-scheduler", default=None, metavar="ADDRESS",
-                   help="run grid chunks on this existing Dask cluster, e.g. "
-                        "tcp://host:8786 (overrides [run] dask_scheduler)")
+    if command is None or command in STORAGE_COMMANDS:
+        p.add_argument("--storage", default=None,
+                       help="Optuna storage shared with `pegvib-opt search-worker`: an RDB URL "
+                            "(sqlite:///f.db, postgresql://...) or a path ending in .journal "
+                            "(same as --set optuna.storage=...)")
+    if command is None or command in DASK_COMMANDS:
+        p.add_argument("--dask-scheduler", default=None, metavar="ADDRESS",
+                       help="run grid chunks on this existing Dask cluster, e.g. "
+                            "tcp://host:8786 (overrides [run] dask_scheduler)")
 
 
 def add_log_options(p: argparse.ArgumentParser) -> None:

@@ -162,7 +162,7 @@ def add_study_command(sub, name: str, *, help: str, main: str, default_config: s
     (``default_config`` is ignored and kept for compatibility), so the command works
     from any folder."""
     p = sub.add_parser(name, help=help, description=help)
-    add_study_options(p, default_out=default_out)
+    add_study_options(p, default_out=default_out, command=name)
 
     def _run(args) -> int:
         import importlib

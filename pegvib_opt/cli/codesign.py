@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 
@@ -37,9 +38,15 @@ def _cmd_eval(args) -> int:
     problem = problem_from_config(cfg)
     if args.statistic:
         problem = problem.replace(statistic=args.statistic)
-    hx, hy = args.hole_x_m, args.hole_y_m
+    for mm, m in (("hole_x_mm", "hole_x_m"), ("hole_y_mm", "hole_y_m")):
+        if getattr(args, mm) is not None and getattr(args, m) is not None:
+            raise ParameterError(f"give --{mm.replace('_', '-')} or --{m.replace('_', '-')}, "
+                                 "not both")
+    hx = args.hole_x_m if args.hole_x_mm is None else args.hole_x_mm * 1e-3
+    hy = args.hole_y_m if args.hole_y_mm is None else args.hole_y_mm * 1e-3
     if (hx is None) != (hy is None):
-        raise ParameterError("give both --hole-x-m and --hole-y-m, or neither (then IPOPT places the hole)")
+        raise ParameterError("give both --hole-x-mm and --hole-y-mm, or neither (then IPOPT "
+                             "places the hole)")
     d = Design.from_units(alpha_deg=args.alpha_deg, chamfer_width_mm=args.chamfer_width_mm,
                           omega_rad_s=args.omega_rad_s, k=args.k, theta_deg=args.theta_deg,
                           hole_x_m=0.5 if hx is None else hx, hole_y_m=0.4 if hy is None else hy,
@@ -59,6 +66,17 @@ def _cmd_eval(args) -> int:
         raise ParameterError("design violates " + "; ".join(r.violations))
     row = {**r.to_row(), "placement": placed,
            "objective_columns": ", ".join(problem.objective_columns)}
+    # inputs echoed as given (30, not 29.999999999999996 back from radians), lengths in mm
+    row.update({"alpha_deg": args.alpha_deg, "chamfer_width_mm": args.chamfer_width_mm,
+                "k": args.k, "theta_deg": args.theta_deg})
+    if args.theta4_deg is not None and hx is not None:
+        row["theta4_deg"] = args.theta4_deg
+    row = {("hole_x_mm" if key == "hole_x_m" else "hole_y_mm" if key == "hole_y_m" else key):
+           (v * 1e3 if key in ("hole_x_m", "hole_y_m") else v) for key, v in row.items()}
+    if hx is not None:
+        row["hole_x_mm"], row["hole_y_mm"] = hx * 1e3, hy * 1e3
+        if args.hole_x_mm is not None:
+            row["hole_x_mm"], row["hole_y_mm"] = args.hole_x_mm, args.hole_y_mm
     if args.json:
         print(json.dumps(_strict(row), indent=2, allow_nan=False))
     else:
@@ -77,9 +95,15 @@ def register(sub) -> None:
                    help="x frequency ω (rad/s); default: the largest feasible")
     p.add_argument("--k", type=real("--k", 0, 100, lo_open=True), default=1.1, help="frequency ratio k > 0")
     p.add_argument("--theta-deg", type=real("--theta-deg", -360, 360, unit="deg"), default=0.0, help="phase θ (deg)")
+    p.add_argument("--hole-x-mm", type=real("--hole-x-mm", -5000, 5000, unit="mm"), default=None,
+                   help="hole position x in the robot's base frame (mm); default: IPOPT placement")
+    p.add_argument("--hole-y-mm", type=real("--hole-y-mm", -5000, 5000, unit="mm"), default=None,
+                   help="hole position y (mm)")
+    # the metre spellings of earlier releases, still accepted (not shown)
     p.add_argument("--hole-x-m", type=real("--hole-x-m", -5, 5, unit="m"), default=None,
-                   help="hole position x in the base frame (m); default: IPOPT placement")
-    p.add_argument("--hole-y-m", type=real("--hole-y-m", -5, 5, unit="m"), default=None, help="hole position y (m)")
+                   help=argparse.SUPPRESS)
+    p.add_argument("--hole-y-m", type=real("--hole-y-m", -5, 5, unit="m"), default=None,
+                   help=argparse.SUPPRESS)
     p.add_argument("--elbow", type=int, default=1, choices=(1, -1), help="elbow branch")
     p.add_argument("--theta4-deg", type=real("--theta4-deg", -360, 360, unit="deg"), default=0.0, help="joint-4 angle (deg)")
     p.add_argument("--statistic", choices=("p95", "mean", "median", "worst"), default=None,

@@ -53,9 +53,15 @@ def _cmd_engage(args) -> int:
     res = bench.run_trial(ForceStrategy(sp), path, (args.x_mm * 1e-3, args.y_mm * 1e-3),
                           rng=np.random.default_rng(args.seed), t_max_s=args.t_max_s)
     out = {"omega_rad_s": omega, **res.summary()}
-    if args.events:
-        out["events"] = [f"{t:.3f} s: {note}" for t, note in res.events]
+    if args.events and args.json:  # strict JSON: the events as a list of {t_s, event}
+        out["events"] = [{"t_s": round(float(t), 6), "event": note} for t, note in res.events]
     emit(out, args.json, _NOT_REACHED)
+    if args.events and not args.json:  # one JSON line per event after the summary
+        import json
+
+        print("events:")
+        for t, note in res.events:
+            print(json.dumps({"t_s": round(float(t), 6), "event": note}, ensure_ascii=False))
     return 0
 
 
@@ -114,7 +120,8 @@ def register(sub) -> None:
                    default=60.0, help="timeout on the table clock (s)")
     p.add_argument("--seed", type=seed("seed"), default=0,
                    help="sensor-noise seed (an integer)")
-    p.add_argument("--events", action="store_true", help="include the event log")
+    p.add_argument("--events", action="store_true", help="include the event log: one JSON "
+                   "line {t_s, event} per event (with --json, a list under \"events\")")
     p.add_argument("--json", action="store_true", help="print strict JSON")
     p.set_defaults(func=_cmd_engage)
 

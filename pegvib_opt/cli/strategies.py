@@ -31,6 +31,31 @@ def _reasons(out: dict[str, Any]) -> dict[str, str]:
     return r
 
 
+_OPTION_OF = {"pitch_m": "--pitch-mm", "spacing_m": "--spacing-mm", "speed_m_s": "--speed-mm-s",
+              "extend_m": "--extend-mm"}
+"""The SI parameter of a path family behind each mm option of ``search-time``."""
+
+
+def in_option_units(exc: Exception) -> str:
+    """A path family's error message (SI: m, m/s) in the units of the command line's
+    options (mm, mm/s): ``pitch_m must be <= 0.00318 m (got 0.05)`` becomes
+    ``--pitch-mm must be <= 3.18 mm (got 50)``."""
+    import re
+
+    msg = str(exc)
+    for name, opt in _OPTION_OF.items():
+        if msg.startswith(name + " "):
+            msg = opt + msg[len(name):]
+            msg = re.sub(r"(?<![\w.])(-?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?) m(/s)?\b",
+                         lambda m: f"{float(m.group(1)) * 1e3:.6g} mm{m.group(2) or ''}", msg)
+            msg = re.sub(r"(?<![\w.])(-?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?) rad\b",
+                         lambda m: f"{math.degrees(float(m.group(1))):.6g} deg", msg)
+            msg = re.sub(r"\(got (-?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?)\)",
+                         lambda m: f"(got {float(m.group(1)) * 1e3:.6g})", msg)
+            break
+    return msg
+
+
 def _design(args):
     from ..errors import ParameterError
     from ..paths import LissajousDesign, RasterDesign, SpiralDesign, WaypointDesign
@@ -88,7 +113,10 @@ def _cmd_search_time(args) -> int:
         insertion_speed_m_s=_v.positive("--insertion-speed-mm-s", args.insertion_speed_mm_s) * 1e-3,
         stop_rule=args.stop_rule, name="cli")
     scene = Scene(unc, tol, limits, trial_s=t_max)
-    path = _design(args).build(scene)
+    try:
+        path = _design(args).build(scene)
+    except ParameterError as exc:
+        raise ParameterError(in_option_units(exc)) from None
     rep = limits.check(path, t_end_s=t_max)
     offsets = (OffsetModel.gaussian_mm(args.gaussian_sigma_mm)
                if args.gaussian_sigma_mm is not None else OffsetModel())

@@ -36,7 +36,12 @@ def _cmd_worker(args) -> int:
     if not args.storage:
         raise ParameterError("--storage is required: the RDB URL or .journal path the study "
                              "command uses (e.g. --storage results/frequency_ratio/optuna.journal)")
-    jobs = optuna_searches(load_toml(args.config), args.storage)
+    from ..schemas import apply_overrides, packaged_config
+
+    path = args.config if args.config is not None else packaged_config("frequency_ratio")
+    cfg = apply_overrides("frequency_ratio", load_toml(path), list(args.overrides),
+                          source=str(path))
+    jobs = optuna_searches(cfg, args.storage)
     if not jobs:
         print("search-worker: the study file has no Optuna searches ([optuna] ratios)",
               file=sys.stderr)
@@ -78,13 +83,18 @@ def _cmd_verify(args) -> int:
 
 def register(sub) -> None:
     """Add ``search-worker`` and ``verify-results`` to the ``pegvib-opt`` parser."""
+    from .._args import add_set_option
+
     p = sub.add_parser(
         "search-worker", help="one more worker on every Optuna search of a frequency-ratio "
         "study file (start it on N processes or machines)",
         description="Run trials of every Optuna search of the study file on a shared storage "
         "until each has its n_trials COMPLETE trials; `pegvib-opt study-frequency-ratio "
         "--storage S` with the same file and storage then collects the results.")
-    p.add_argument("--config", default="studies/frequency_ratio.toml", help="study TOML file")
+    p.add_argument("--config", default=None,
+                   help="study TOML file (default: the packaged frequency-ratio file, as the "
+                        "study command uses)")
+    add_set_option(p)
     p.add_argument("--storage", required=True,
                    help="shared Optuna storage: an RDB URL (postgresql://user@host/db, "
                         "sqlite:///f.db) or a path ending in .journal")

@@ -185,7 +185,7 @@ def study_main(
     from ..runs.log import configure_logging
 
     p = Parser(prog=name, description=description)
-    add_study_options(p, default_out=default_out)
+    add_study_options(p, default_out=default_out, command=name)
     try:
         args = p.parse_args(argv)
     except SystemExit as exc:  # a one-line usage error returns 2; --help/--version exit
@@ -197,12 +197,12 @@ def study_main(
     guard_workers()  # a SIGKILL of this process takes its worker processes with it
     configure_logging(quiet=args.quiet, verbose=args.verbose)
     sets = list(args.overrides)
-    if args.storage is not None:
+    if getattr(args, "storage", None) is not None:
         sets.append(f"optuna.storage={json.dumps(args.storage)}")
     try:
         res = execute(name, run, config=args.config, overrides=sets, out=args.out,
                       progress=not (args.no_progress or args.quiet),
-                      dask_scheduler=args.dask_scheduler)
+                      dask_scheduler=getattr(args, "dask_scheduler", None))
     except (ParameterError, ModelError) as exc:
         from ..runs.optuna_storage import redact
 

@@ -76,9 +76,8 @@ def test_hull_reduction_is_exact_for_the_worst_case():
     d = replace(paper_design(), chamfer_width_m=3.0 * MM)
     pr = P.replace(resolution_div=16)
     so = search_outcome(pr, d.alpha_rad, d.chamfer_width_m, 4.0, d.k, d.theta_rad)
-    from pegvib_opt.paths.trajectories import LissajousPath
-
     from pegvib_opt.codesign import problem as mod
+    from pegvib_opt.paths.trajectories import LissajousPath
     from pegvib_opt.search.vibration import amplitudes
 
     ph = pr.peg_hole(d.alpha_rad, d.chamfer_width_m)

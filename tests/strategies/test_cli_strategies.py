@@ -55,7 +55,7 @@ def test_stop_rule_option_changes_the_design_speed(capsys):
 
 @pytest.mark.parametrize("argv,needle", [
     (["--path", "spiral", "--pitch-mm", "0"], "--pitch-mm: must be in (0, 500] mm"),
-    (["--path", "raster", "--spacing-mm", "5"], "spacing_m must be <= the footprint width"),
+    (["--path", "raster", "--spacing-mm", "5"], "--spacing-mm must be <= the footprint width"),
     (["--path", "raster", "--spacing-mm", "3", "--max-speed-mm-s", "0"], "--max-speed-mm-s: must be in (0, 10000] mm/s"),
     (["--path", "spiral", "--pitch-mm", "3", "--stop-delay-s", "-1"], "--stop-delay-s: must be in (0, 10] s"),
     (["--path", "spiral"], "--pitch-mm is required"),
