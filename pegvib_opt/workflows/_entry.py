@@ -185,7 +185,7 @@ def study_main(
     from ..runs.log import configure_logging
 
     p = Parser(prog=name, description=description)
-    add_study_options(p, default_out=default_out)
+    add_study_options(p, default_out=default_out, command=name)
     try:
         args = p.parse_args(argv)
     except SystemExit as exc:  # a one-line usage error returns 2; --help/--version exit
@@ -197,12 +197,12 @@ def study_main(
     guard_workers()  # a SIGKILL of this process takes its worker processes with it
     configure_logging(quiet=args.quiet, verbose=args.verbose)
     sets = list(args.overrides)
-    if args.storage is not None:
+    if getattr(args, "storage", None) is not None:
         sets.append(f"optuna.storage={json.dumps(args.storage)}")
     try:
         res = execute(name, run, config=args.config, overrides=sets, out=args.out,
                       progress=not (args.no_progress or args.quiet),
-                      dask_scheduler=args.dask_scheduler)
+                      dask_scheduler=getattr(args, "dask_scheduler", None))
     except (ParameterError, ModelError) as exc:
         from ..runs.optuna_storage import redact
 
@@ -233,18 +233,26 @@ COMMANDS = {
 }
 
 
-def _override_text(key: Any, value: Any) -> str:
-    """``section.key=value`` with ``value`` written as TOML (a string too: ``"name"``)."""
+def _toml_inline(key: Any, value: Any) -> str:
+    """``value`` as one inline TOML value (lists on one line; tomli_w writes arrays over
+    several lines, which ``--set`` refuses)."""
     import tomli_w
 
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_inline(key, v) for v in value) + "]"
+    if isinstance(value, dict):
+        raise ParameterError(f"override {key} must be one value, not a table (got {value!r})")
     try:
         text = tomli_w.dumps({"v": value}).strip()
     except (TypeError, ValueError):
         raise ParameterError(f"override {key} must be a TOML value: a number, string, "
                              f"boolean or list of them (got {value!r})") from None
-    if not text.startswith("v = "):  # a table: not one value
-        raise ParameterError(f"override {key} must be one value, not a table (got {value!r})")
-    return f"{key}={text[4:]}"
+    return text[4:]
+
+
+def _override_text(key: Any, value: Any) -> str:
+    """``section.key=value`` with ``value`` written as TOML (a string too: ``"name"``)."""
+    return f"{key}={_toml_inline(key, value)}"
 
 
 def run_study(name: str, config: str | Path | None = None,
