@@ -16,18 +16,31 @@ __all__ = ["params_text", "figure_columns"]
 
 
 def params_text(params: Mapping[str, Any]) -> str:
-    """``params`` (SI) as a JSON object in mm (``*_m`` -> ``*_mm``, ``*_m_s`` ->
-    ``*_mm_s``, rounded), waypoints given by their number."""
+    """``params`` (SI) as a JSON object at the user-facing units: lengths in mm
+    (``*_m`` -> ``*_mm``, ``*_m_s`` -> ``*_mm_s``), angles in degrees (``*_rad`` ->
+    ``*_deg``), rounded; waypoints given by their number."""
+    import math
+
+    def name(k):
+        if k == "points_m":
+            return "n_waypoints"
+        for si, edge in (("_m_s", "_mm_s"), ("_m", "_mm"), ("_rad", "_deg")):
+            if k.endswith(si):
+                return k[: -len(si)] + edge
+        return k
+
     def conv(k, v):
         if k == "points_m":
             return len(v)
         if isinstance(v, float):
-            return round(v * 1e3, 4) if k.endswith("_m") or k.endswith("_m_s") else round(v, 5)
+            if k.endswith("_m") or k.endswith("_m_s"):
+                return round(v * 1e3, 4)
+            if k.endswith("_rad"):
+                return round(math.degrees(v), 4)
+            return round(v, 5)
         return v
 
-    ren = {k: ("n_waypoints" if k == "points_m" else k[:-2] + "_mm" if k.endswith("_m") else k[:-4] + "_mm_s" if k.endswith("_m_s")
-               else k) for k in params}
-    return json.dumps({ren[k]: conv(k, v) for k, v in params.items()}, allow_nan=False)
+    return json.dumps({name(k): conv(k, v) for k, v in params.items()}, allow_nan=False)
 
 
 def figure_columns(path, scene: Scene, figures: StrategyFigures, *,
