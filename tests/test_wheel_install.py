@@ -25,10 +25,19 @@ ROOT = Path(__file__).resolve().parent.parent
 
 @pytest.fixture(scope="module")
 def wheel_env(tmp_path_factory):
+    import shutil
+
     base = tmp_path_factory.mktemp("wheel")
     dist = base / "dist"
+    # build from a copy of what the wheel is made of: two test processes building in the
+    # checkout itself would share its build/ folder (and leave it behind)
+    src = base / "src"
+    shutil.copytree(ROOT / "pegvib_opt", src / "pegvib_opt",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi", "*.nbc"))
+    for f in ("pyproject.toml", "README.md", "LICENSE"):
+        shutil.copy2(ROOT / f, src / f)
     r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
-                        "-q", "-w", str(dist), str(ROOT)], capture_output=True, text=True,
+                        "-q", "-w", str(dist), str(src)], capture_output=True, text=True,
                        timeout=600)
     if r.returncode != 0 and "No module named" in r.stderr:  # no setuptools/wheel here
         pytest.skip(f"cannot build a wheel without isolation: {r.stderr[-300:]}")
