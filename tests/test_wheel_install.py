@@ -105,9 +105,11 @@ def _readme_quick_start() -> list[str]:
 
 
 @pytest.mark.slow
-def test_the_readme_quick_start_runs_as_written_from_the_wheel(wheel_env):
+def test_the_readme_quick_start_runs_as_written_from_the_wheel(wheel_env, tmp_path):
     lines = _readme_quick_start()
     assert any("study-frequency-ratio" in ln for ln in lines)
+    w = {**wheel_env, "cwd": tmp_path}  # an empty folder of its own
     for ln in lines:
-        r = _run(wheel_env, "bash", "-c", ln, timeout=1800)
+        r = _run(w, "bash", "-c", ln, timeout=1800)
         assert r.returncode == 0, (ln, (r.stderr or r.stdout)[-3000:])
+    assert (tmp_path / "out" / "manifest.json").is_file() and (tmp_path / "out.html").is_file()
