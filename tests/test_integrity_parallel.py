@@ -119,7 +119,7 @@ def _complete(journal: Path) -> list[tuple]:
     st = make_storage(str(journal))
     (s,) = optuna.get_all_study_summaries(st)
     study = optuna.load_study(study_name=s.study_name, storage=st)
-    return [(t.params["k"], t.params["theta_rad"], t.value)
+    return [(t.params["k"], t.params["theta_deg"], t.value)
             for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]
 
 

@@ -122,8 +122,10 @@ class SweepTimeObjective:
             self._offsets = (du.ravel(), dv.ravel())
 
     def __call__(self, trial) -> float:
+        # the study's parameters at the user's edge: θ in degrees (the objective is SI)
         k = trial.suggest_float("k", *self.k_range)
-        theta = trial.suggest_float("theta_rad", *self.theta_range_rad)
+        theta_deg = trial.suggest_float("theta_deg", *(math.degrees(t) for t in self.theta_range_rad))
+        theta = min(max(math.radians(theta_deg), self.theta_range_rad[0]), self.theta_range_rad[1])
         if self._offsets is None:
             t = self.problem.sweep_time(k, theta)
         else:
@@ -156,8 +158,10 @@ def _check_patch(patch) -> tuple[float, float, int] | None:
 def _point(t) -> tuple[float, float]:
     """(k, θ) of a trial's result: the patch's best point, else the trial's own."""
     ua = t.user_attrs
-    return (float(ua.get("k", t.params.get("k", math.nan))),
-            float(ua.get("theta_rad", t.params.get("theta_rad", math.nan))))
+    theta = ua.get("theta_rad")
+    if theta is None:
+        theta = math.radians(t.params["theta_deg"]) if "theta_deg" in t.params else math.nan
+    return (float(ua.get("k", t.params.get("k", math.nan))), float(theta))
 
 
 # ---------------------------------------------------------------- sampler and identity

@@ -74,11 +74,13 @@ def test_local_patch_scores_the_best_of_its_points():
 
     obj = SweepTimeObjective(PROB, local_patch=(0.05, 0.2, 7))
     study = optuna.create_study()
-    study.enqueue_trial({"k": 1.1, "theta_rad": 0.3})
+    study.enqueue_trial({"k": 1.1, "theta_deg": math.degrees(0.3)})  # θ in degrees at the edge
     study.optimize(obj, n_trials=1)
     t = study.trials[0]
+    th0 = math.radians(t.params["theta_deg"])
+    assert th0 == pytest.approx(0.3, rel=1e-15)
     u = np.linspace(-1, 1, 7)
-    K, TH = np.meshgrid(1.1 + 0.05 * u, np.clip(0.3 + 0.2 * u, 0, math.pi), indexing="ij")
+    K, TH = np.meshgrid(1.1 + 0.05 * u, np.clip(th0 + 0.2 * u, 0, math.pi), indexing="ij")
     brute = PROB.sweep_times(K, TH)
     assert t.value == brute.min()
     assert PROB.sweep_time(t.user_attrs["k"], t.user_attrs["theta_rad"]) == t.value
@@ -103,7 +105,7 @@ def test_interrupted_study_resumes_without_losing_or_repeating_trials(tmp_path):
     first = [(t.number, t.params, t.value) for t in study.trials if t.state == TrialState.COMPLETE]
     assert len(first) == 4
     # a process killed mid-evaluation leaves a RUNNING trial behind
-    stale = study.ask({"k": FloatDistribution(0.5, 1.5), "theta_rad": FloatDistribution(0, math.pi)})
+    stale = study.ask({"k": FloatDistribution(0.5, 1.5), "theta_deg": FloatDistribution(0, 180)})
     stale_params = dict(stale.params)
     res = optimise_k_theta(PROB, n_trials=10, seed=1, storage=storage, study_name=name)
     assert res.n_trials == 10 and res.study_name == full

@@ -43,7 +43,7 @@ def _states(journal: Path) -> list[tuple]:
     out = []
     for s in optuna.get_all_study_summaries(st):
         study = optuna.load_study(study_name=s.study_name, storage=st)
-        out += [(t.number, t.state.name, t.params.get("k"), t.params.get("theta_rad"), t.value)
+        out += [(t.number, t.state.name, t.params.get("k"), t.params.get("theta_deg"), t.value)
                 for t in study.get_trials(deepcopy=False)]
     return out
 
