@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-__all__ = ["SEED_LIMIT", "DASK_COMMANDS", "STORAGE_COMMANDS", "Parser", "add_set_option",
+__all__ = ["SEED_LIMIT", "DASK_COMMANDS", "PATH_FAMILIES", "STORAGE_COMMANDS", "Parser", "add_set_option",
            "add_study_options", "add_log_options"]
 
 SEED_LIMIT = 2**32
@@ -66,6 +66,10 @@ def add_set_option(p: argparse.ArgumentParser) -> None:
                         "at most once)")
 
 
+PATH_FAMILIES = ("lissajous", "spiral", "raster", "waypoints")
+"""The search-path families the command line offers (the keys of
+:data:`pegvib_opt.paths.FAMILIES`, kept here so building the parser imports no numpy;
+``tests/test_cli_edges.py`` checks the two agree)."""
 STORAGE_COMMANDS = frozenset({"study-frequency-ratio", "study-strategies", "study-codesign"})
 """The study commands with an Optuna storage (``[optuna] storage``): only they offer
 ``--storage``."""

@@ -65,3 +65,14 @@ def test_search_time_errors_are_in_the_options_units(capsys, argv, option, unit)
 def test_search_worker_defaults_to_the_packaged_file_and_takes_set():
     h = _help("search-worker")
     assert "--set" in h and "studies/frequency_ratio.toml" not in h
+
+
+def test_the_cli_offers_exactly_the_library_path_families():
+    from pegvib_opt._args import PATH_FAMILIES
+    from pegvib_opt.paths import FAMILIES
+    from pegvib_opt.schemas.strategies import _FAMILIES
+
+    assert PATH_FAMILIES == tuple(FAMILIES) == _FAMILIES
+    for cmd in ("search-time", "export-path"):
+        for fam in PATH_FAMILIES:
+            assert fam in _help(cmd)

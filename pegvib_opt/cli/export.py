@@ -18,6 +18,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+from .._args import PATH_FAMILIES
 from ._common import emit
 
 _MAX_STUDY_JSON = 20_000_000
@@ -168,7 +169,7 @@ def register(sub) -> None:
                        description="Export a search path of any family, sampled at a "
                        "controller rate and re-checked against every limit on the samples.")
     p.add_argument("--family", required=True,
-                   choices=["lissajous", "spiral", "raster", "waypoints"])
+                   choices=list(PATH_FAMILIES))
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="a design parameter in SI (the family's constructor keyword), "
                    "e.g. pitch_m=0.003, mode=angular; repeatable")

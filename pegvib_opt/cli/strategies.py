@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from .._args import PATH_FAMILIES
 from ._common import add_study_command, emit, real
 
 _MAX_T_S = 600.0
@@ -143,7 +144,7 @@ def register(sub) -> None:
                        "(lissajous, spiral, raster, waypoints) under robot limits",
                        description="One evaluation of a search path: mean/median/P95/coverage "
                        "times with brackets, ratios to the lower bound, limit report.")
-    p.add_argument("--path", choices=["lissajous", "spiral", "raster", "waypoints"],
+    p.add_argument("--path", choices=list(PATH_FAMILIES),
                    required=True, help="path family")
     p.add_argument("--uncertainty-mm", type=real("--uncertainty-mm", 0, 500, lo_open=True, unit="mm"), default=5.59,
                    help="half-width of U each side of the centre (mm)")

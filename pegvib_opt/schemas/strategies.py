@@ -173,7 +173,7 @@ class Ctx:
         st = cfg["study"]
         self.families = list(st["families"])
         for fam in self.families:
-            if fam not in ("lissajous", "spiral", "raster", "waypoints"):
+            if fam not in _FAMILIES:
                 raise ParameterError(f"study.families: unknown family {fam!r}")
         self.ratios = [float(_v.positive("study.ratios", r)) for r in st["ratios"]]
         self.main_ratio = _v.positive("study.main_ratio", st["main_ratio"])
