@@ -54,7 +54,10 @@ def _check(path, tol, unc, t_max, q, rng, rtol=0.01):
     if c_max > q + 5 * se_max + 1e-6:
         assert r.covered is not False, (r, c_max)
     if r.covered is False:
-        assert math.isinf(lo) and r.fraction_at_t_max_upper < q or q == 1.0
+        assert math.isinf(lo), r  # not covered: no finite time at all
+        # q < 1: the covered fraction at t_max is certainly below q; q = 1: some point of
+        # U is never reached, which the fraction (a measure) cannot show
+        assert r.fraction_at_t_max_upper < q or q == 1.0, r
     # the precision is met, or the result says why not
     if r.precision_met:
         assert lo == hi or hi - lo <= rtol * 0.5 * (lo + hi) + 1e-12
