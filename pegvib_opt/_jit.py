@@ -6,7 +6,7 @@ Every kernel module imports :func:`njit` from here instead of from numba. It is
 numba's compile event, which fires only on a real compilation (a cache miss), never
 when a kernel is loaded from its cache. The first compilation of each kernel then
 logs one INFO line on the logger ``"pegvib_opt"`` (stderr when run from
-``pegvib-opt`` or a study, see :func:`log_to_stderr`): compiling takes seconds, once;
+``pegvib-opt`` or a study, see :func:`pegvib_opt.runs.log.configure_logging`): compiling takes seconds, once;
 later runs load the machine code from the cache (``cache=True``: the ``__pycache__``
 folder beside each kernel module, or ``NUMBA_CACHE_DIR``). A fresh clone, a new
 virtual environment or an edited kernel module has no valid cache:
@@ -17,10 +17,9 @@ from __future__ import annotations
 
 import logging
 import os
-import sys
 import threading
 
-__all__ = ["njit", "log_to_stderr", "compiled_here"]
+__all__ = ["njit", "compiled_here"]
 
 logger = logging.getLogger("pegvib_opt")
 
@@ -83,14 +82,3 @@ def njit(*args, **kwargs):
     return numba.njit(*args, **kwargs)
 
 
-def log_to_stderr() -> None:
-    """Show the package's INFO messages (one line each) on stderr, unless logging of the
-    ``"pegvib_opt"`` logger (or the root logger) is configured already. For entry
-    points (``pegvib-opt``, the studies), not for library use."""
-    if logger.handlers or logging.getLogger().handlers:
-        return
-    h = logging.StreamHandler(sys.stderr)
-    h.setFormatter(logging.Formatter("pegvib-opt: %(message)s"))
-    logger.addHandler(h)
-    if logger.level == logging.NOTSET:
-        logger.setLevel(logging.INFO)

@@ -22,8 +22,8 @@ def twice(x):
 '''
 
 RUN = '''
-from pegvib_opt._jit import log_to_stderr
-log_to_stderr()
+from pegvib_opt.runs.log import configure_logging
+configure_logging()  # what pegvib-opt and the studies do
 import pegvib_opt.fake_kernels as m
 print(m.twice(1.0), m.twice(2.0), m.twice(3.0))
 '''
@@ -44,7 +44,7 @@ def test_first_compile_logs_one_line_and_a_cached_kernel_none(tmp_path):
     lines = [x for x in first.stderr.splitlines() if "compiling the numba kernel" in x]
     # the outer kernel once; the helper compiles inside it and is not announced again
     assert len(lines) == 1, first.stderr
-    assert "pegvib_opt.fake_kernels.twice" in lines[0] and lines[0].startswith("pegvib-opt: ")
+    assert "pegvib_opt.fake_kernels.twice" in lines[0] and " INFO " in lines[0]
     again = _run_with_path(tmp_path, pegvib_opt)
     assert again.returncode == 0, again.stderr
     assert "compiling" not in again.stderr  # loaded from the cache: silent

@@ -144,7 +144,7 @@ def _figures(df: pd.DataFrame, stem: str, xv: str, yv: str, out: Path,
 
 
 # ---------------------------------------------------------------------------- run
-def _one_law(cfg, law: str, out: Path, progress: bool):
+def _one_law(cfg, law: str, out: Path):
     """Sweeps, figures and claims of one impact law into ``out``."""
     from ..runs.log import advance, stage
 
@@ -222,11 +222,11 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     laws_run = [main_law] + ([other] if cfg["model"]["compare_laws"] else [])
     plan([f"{what} ({law})" for law in laws_run for what in ("sweeps and figures", "claims")]
          + (["law comparison"] if len(laws_run) > 1 else []))
-    grids, claims, st = _one_law(cfg, main_law, out, progress)
+    grids, claims, st = _one_law(cfg, main_law, out)
     laws, settings = {main_law: claims}, {main_law: st}
     comparison = None
     if cfg["model"]["compare_laws"]:
-        _, laws[other], settings[other] = _one_law(cfg, other, out / other, progress)
+        _, laws[other], settings[other] = _one_law(cfg, other, out / other)
         stage("law comparison")
         comparison, _ = compare_laws(cfg, settings, laws)
         write_csv(comparison, out, "law_comparison", markdown=True)
