@@ -43,9 +43,12 @@ import numpy as np
 
 from .. import _validate as _v
 from ..errors import ParameterError
+from . import batch as _batch
+from .batch import flag as _flag
 from .frame import _contact, generalized_impulse, impact_frame, impact_frame_sx
 from .laws import check_isotropic, check_law, stronge_batch, stronge_gradient
 from .manipulator import SerialManipulator, SymbolicManipulator
+from .moving_hole import relative_qd_columns
 from .stronge import REGIMES
 from .validity import (
     ENERGY_RTOL,
@@ -69,12 +72,6 @@ __all__ = [
 _DIAG_OUTPUTS = ("den", "den0", "manip")
 _INPUTS = ("q", "qd", "alpha", "phi", "dx", "dy", "e", "mu", "mu_prime", "p")
 _PARAM_KINDS = ("positive", "nonnegative", "finite")
-
-
-def _flag(name: str, value) -> bool:
-    if not isinstance(value, (bool, np.bool_)):
-        raise ParameterError(f"{name} must be True or False (got {value!r})")
-    return bool(value)
 
 
 @dataclass(frozen=True)
@@ -412,132 +409,21 @@ class ImpactModel:
         rest) as in :meth:`evaluate`. ``impact_law="stronge"`` evaluates Stronge's energetic
         stick-slip law (:mod:`.laws`) and adds ``regime`` (codes of
         :data:`~.stronge.REGIMES`, −1 where invalid) and ``slip_stop_Pn`` (N s)."""
-        law = check_law(impact_law)
-        if law == "stronge":
-            check_isotropic(mu, mu_prime)
-        if on_invalid not in ("raise", "mask"):
-            raise ParameterError(f"on_invalid must be 'raise' or 'mask' (got {on_invalid!r})")
-        allow_energy_gain = _flag("allow_energy_gain", allow_energy_gain)
-        n = self.n
-        qa = _v.finite_array("q", q)
-        qda = _v.finite_array("qd", qd)
-        qa = qa.reshape(-1, n) if qa.ndim > 1 else qa.reshape(1, n)
-        qda = qda.reshape(-1, n) if qda.ndim > 1 else qda.reshape(1, n)
-        scal = {"alpha": alpha_rad, "phi": phi_rad, "dx": dx_m, "dy": dy_m, "e": e, "mu": mu,
-                "mu_prime": mu if mu_prime is None else mu_prime}
-        arrs = {k: np.atleast_1d(_v.finite_array(k, val)).astype(float) for k, val in scal.items()}
-        P = np.tile(self.param_values, (1, 1))
-        pmap = {}
-        if params is not None:
-            if not isinstance(params, Mapping):
-                raise ParameterError("params must be a mapping name -> value(s) in evaluate_batch")
-            self._params({k: float(np.ravel(val)[0]) for k, val in params.items()})  # name check
-            pmap = {k: np.atleast_1d(_v.finite_array(k, val)) for k, val in params.items()}
-            for k, val in pmap.items():
-                self._check_param(k, val)
-        N = max([qa.shape[0], qda.shape[0]] + [a.size for a in arrs.values()]
-                + [a.size for a in pmap.values()])
-        for name, arr in list(arrs.items()) + list(pmap.items()):
-            if arr.size not in (1, N):
-                raise ParameterError(f"{name} must be a scalar or have {N} entries (got {arr.size})")
-        if qa.shape[0] not in (1, N) or qda.shape[0] not in (1, N):
-            raise ParameterError(f"q and qd must have 1 or {N} rows")
-        a = arrs["alpha"]
-        if np.any(a <= 0) or np.any(a >= math.pi / 2):
-            raise ParameterError(f"alpha_rad (chamfer angle) must be in (0, 1.5708) rad (got {a[(a <= 0) | (a >= math.pi / 2)][0]:g})")
-        ev = arrs["e"]
-        if np.any(ev < 0) or np.any(ev > 1):
-            raise ParameterError(f"e (coefficient of restitution) must be in [0, 1] (got {ev[(ev < 0) | (ev > 1)][0]:g})")
-        for k in ("mu", "mu_prime"):
-            if np.any(arrs[k] < 0):
-                raise ParameterError(f"{k} (friction coefficient) must be >= 0 (got {arrs[k][arrs[k] < 0][0]:g})")
-        P = np.tile(self.param_values.reshape(-1, 1), (1, N)).copy()
-        for k, val in pmap.items():
-            P[self.param_names.index(k)] = np.broadcast_to(val, N)
-        cols = [np.broadcast_to(qa, (N, n)).T, np.broadcast_to(qda, (N, n)).T] + [
-            np.broadcast_to(arrs[k], N).reshape(1, N) for k in ("alpha", "phi", "dx", "dy", "e", "mu", "mu_prime")
-        ] + [P]
-        chunk = min(_v.positive_int("chunk", chunk), N)
-        shift = None
-        if hole_velocity_m_s is not None:
-            qd_rel = self._relative_qd(cols, hole_velocity_m_s, chunk=chunk)
-            shift = cols[1].T - qd_rel
-            cols[1] = np.ascontiguousarray(qd_rel.T)
-        if law == "stronge":
-            out = stronge_batch(self, [np.ascontiguousarray(c, dtype=float) for c in cols], chunk)
-        else:
-            out = self._paper_batch(cols, N, chunk)
-        if shift is not None:
-            out["qd_post"] = out["qd_post"] + shift
-        status = self.status(out, allow_energy_gain=allow_energy_gain)
-        out["status"] = status
-        out["energy_gain"] = self.energy_gain(out) & (status == 0)
-        bad = status != 0
-        if bad.any():
-            if on_invalid == "raise":
-                i = int(np.argmax(bad))
-                single = {k: out[k][i] for k in self.output_names}
-                self._raise(single, int(status[i]), where=f"at point {i} ({int(bad.sum())} of {N} points invalid)")
-            for k in self.output_names:
-                out[k] = out[k].astype(float)
-                out[k][bad] = np.nan
-        return out
+        return _batch.evaluate_batch(
+            self, q, qd, alpha_rad=alpha_rad, phi_rad=phi_rad, e=e, mu=mu, mu_prime=mu_prime,
+            dx_m=dx_m, dy_m=dy_m, params=params, on_invalid=on_invalid, chunk=chunk,
+            allow_energy_gain=allow_energy_gain, hole_velocity_m_s=hole_velocity_m_s,
+            impact_law=impact_law)
 
     def _paper_batch(self, cols, N: int, chunk: int) -> dict[str, np.ndarray]:
-        F = self.mapped(chunk)
-        pieces = []
-        for s in range(0, N, chunk):
-            sl = [c[:, s:s + chunk] for c in cols]
-            m = sl[0].shape[1]
-            if m < chunk:  # pad the last block
-                sl = [np.hstack([c, np.repeat(c[:, -1:], chunk - m, axis=1)]) for c in sl]
-            res = F(*[np.ascontiguousarray(c) for c in sl])
-            pieces.append([np.array(r)[:, :m] for r in res])
-        out = {}
-        for i, name in enumerate(self.output_names):
-            arr = np.hstack([pc[i] for pc in pieces])
-            out[name] = arr.T if name == "qd_post" else arr.reshape(-1)
-        return out
+        return _batch.paper_batch(self, cols, N, chunk)
 
     # ------------------------------------------------------------------ moving hole
     def _relative_qd(self, cols, hole_velocity_m_s, *, chunk: int | None = None) -> np.ndarray:
         """Joint velocities (N×n) whose contact-point velocity is the peg's minus the
-        hole's, from the argument columns ``cols`` of :attr:`function` (each n_i × N, or
-        the argument list of one point)."""
-        single = not isinstance(cols[0], np.ndarray) or cols[0].ndim == 1
-        if single:
-            cols = [np.asarray(c, float).reshape(-1, 1) for c in cols]
-        N = cols[0].shape[1]
-        vh = _v.finite_array("hole_velocity_m_s", hole_velocity_m_s)
-        vh = vh.reshape(-1, 3) if vh.ndim > 1 else vh.reshape(1, -1)
-        if vh.shape[1] != 3 or vh.shape[0] not in (1, N):
-            raise ParameterError(f"hole_velocity_m_s must have 3 entries or shape ({N}, 3) "
-                                 f"(got shape {np.shape(hole_velocity_m_s)})")
-        vh = np.broadcast_to(vh, (N, 3))
-        chunk = min(chunk or N, N)
-        if chunk not in self._jacobian_maps:
-            self._jacobian_maps[chunk] = self._jacobian.map(chunk)
-        F = self._jacobian_maps[chunk]
-        J = np.empty((N, 3, self.n))
-        for s in range(0, N, chunk):
-            sl = [c[:, s:s + chunk] for c in cols]
-            m = sl[0].shape[1]
-            if m < chunk:
-                sl = [np.hstack([c, np.repeat(c[:, -1:], chunk - m, axis=1)]) for c in sl]
-            Jm = np.array(F(*[np.ascontiguousarray(c) for c in sl]))  # 3 × (n·chunk)
-            J[s:s + m] = Jm.reshape(3, chunk, self.n).transpose(1, 0, 2)[:m]
-        dq = np.stack([np.linalg.lstsq(J[i], vh[i], rcond=None)[0] for i in range(N)]) \
-            if N <= 8 else np.einsum("nij,nj->ni", np.linalg.pinv(J), vh)
-        resid = np.linalg.norm(np.einsum("nij,nj->ni", J, dq) - vh, axis=1)
-        scale = np.linalg.norm(vh, axis=1)
-        bad = resid > 1e-9 * np.maximum(scale, 1e-300)
-        if bad.any():
-            i = int(np.argmax(bad))
-            raise ParameterError(
-                f"hole_velocity_m_s must lie in the span of the contact-point Jacobian (no "
-                f"joint motion reproduces it at point {i}: residual {resid[i]:.3g} m/s)")
-        qd = cols[1].T
-        return qd - dq
+        hole's (:func:`~.moving_hole.relative_qd_columns`)."""
+        return relative_qd_columns(self, cols, hole_velocity_m_s, chunk=chunk)
+
 
     def relative_qd(self, q, qd, hole_velocity_m_s, *, alpha_rad, phi_rad=0.0, dx_m=0.0,
                     dy_m=0.0, params=None) -> np.ndarray:
