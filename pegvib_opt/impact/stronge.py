@@ -166,17 +166,20 @@ class _Kernel:
         return ynew, err, ks[0]
 
 
+def _start_state(n: int, dt):
+    """The state of ``n`` points at the start of the impact: x = p_n = 0, y = (p_t, p_tp,
+    w) = 0, compressing, W_c = 0, not done."""
+    return (np.zeros(n, dtype=dt), np.zeros((n, 3), dtype=dt), np.ones(n, bool),
+            np.zeros(n, dtype=dt), np.zeros(n, bool))
+
+
 def _slide(K: _Kernel, idx):
     """Integrate the sliding phase for the points ``idx`` (all slide at x = 0). Returns
     x, y = (p_t, p_tp, w), compressing flag, W_c, done (impact ended while sliding)."""
     K._set(idx)
     dt = K.W.dtype
     n = idx.size
-    x = np.zeros(n, dtype=dt)
-    y = np.zeros((n, 3), dtype=dt)
-    comp = np.ones(n, bool)
-    Wc = np.zeros(n, dtype=dt)
-    done = np.zeros(n, bool)
+    x, y, comp, Wc, done = _start_state(n, dt)
     stopped = np.zeros(n, bool)
     h = 0.02 * K.pscale[idx]
     scale = np.stack([K.pscale[idx], K.pscale[idx], K.wscale[idx]], axis=1)
@@ -309,11 +312,7 @@ def _run(W, u0, mu, e):
     N = W.shape[0]
     K = _Kernel(W, u0, mu, e)
     dt = W.dtype
-    x = np.zeros(N, dtype=dt)
-    y = np.zeros((N, 3), dtype=dt)
-    comp = np.ones(N, bool)
-    Wc = np.zeros(N, dtype=dt)
-    done = np.zeros(N, bool)
+    x, y, comp, Wc, done = _start_state(N, dt)
     regime = np.zeros(N, int)
     x_stop = np.full(N, np.nan)
     r0 = np.sqrt((u0[:, 1:].real ** 2).sum(1))
