@@ -16,25 +16,12 @@ from pegvib_opt.impact.scara import (
     scara_manipulator,
 )
 
-from .test_manipulator import random_robot
+from ._robots import pin_contact as _pin_contact
+from ._robots import random_robot
 
 pin = pytest.importorskip("pinocchio")
 
 DEG = math.pi / 180
-
-
-def _pin_contact(robot, q, eTp):
-    """Contact Jacobian (world-aligned, linear), normal and M from Pinocchio alone."""
-    model, fid = robot.to_pinocchio()
-    f = model.frames[fid]
-    cid = model.addFrame(pin.Frame("contact", f.parentJoint, fid,
-                                   f.placement * pin.SE3(eTp[:3, :3], eTp[:3, 3]), pin.FrameType.OP_FRAME))
-    data = model.createData()
-    pin.computeJointJacobians(model, data, q)
-    pin.framesForwardKinematics(model, data, q)
-    Jc = pin.getFrameJacobian(model, data, cid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
-    R0p = data.oMf[cid].rotation
-    return model, data, Jc, R0p
 
 
 @pytest.mark.parametrize("seed,kinds", [(11, "RRPR"), (12, "RPRRP"), (13, "PRRR"), (14, "RRRRRR"), (15, "RPR")])

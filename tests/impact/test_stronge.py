@@ -29,7 +29,7 @@ from pegvib_opt.impact.placement import PlacementProblem, optimise_placement, wo
 from pegvib_opt.impact.scara import ScaraState, scara_impact_model
 from pegvib_opt.impact.stronge import REGIMES, stronge_impulse, stronge_reference
 
-from .test_manipulator import random_robot
+from ._robots import pin_contact, random_robot
 
 pin = pytest.importorskip("pinocchio")
 
@@ -38,17 +38,10 @@ DEG = math.pi / 180
 
 def _pin_contact(robot, q, eTp):
     """Pinocchio's M, contact Jacobian (world-aligned, linear) and contact rotation."""
-    model, fid = robot.to_pinocchio()
-    f = model.frames[fid]
-    cid = model.addFrame(pin.Frame("contact", f.parentJoint, fid,
-                                   f.placement * pin.SE3(eTp[:3, :3], eTp[:3, 3]), pin.FrameType.OP_FRAME))
-    data = model.createData()
-    pin.computeJointJacobians(model, data, q)
-    pin.framesForwardKinematics(model, data, q)
-    Jc = pin.getFrameJacobian(model, data, cid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+    model, data, Jc, R0p = pin_contact(robot, q, eTp)
     M = pin.crba(model, data, q)
     M = np.triu(M) + np.triu(M, 1).T
-    return model, data, Jc, data.oMf[cid].rotation, M
+    return model, data, Jc, R0p, M
 
 
 @pytest.mark.parametrize("seed,kinds", [(31, "RRPR"), (32, "RPRRP"), (33, "PRRR"), (34, "RRRRRR")])
