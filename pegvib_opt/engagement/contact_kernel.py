@@ -29,6 +29,7 @@ import math
 import numpy as np
 
 from .._jit import njit
+from .period_clock import clock_step, hold_time, z_toward
 
 # surface/geometry parameter vector layout (float64 array ``geo``)
 # 0 slope_x, 1 slope_y, 2 waviness amplitude, 3 wave number 2π/λ, 4 phase x,
@@ -425,29 +426,17 @@ def advance_period(q, trig, geo, cfg, cmount, crel, xyv, off, d0, t0, m0, moving
     for i in range(nsub):
         ti = t0 + (i + 1) * dt
         tt[i] = ti
-        if moving:
-            if ti <= stop_at + 1e-12:
-                m += stride
-                v[i, 0] = xyv[m, 2]
-                v[i, 1] = xyv[m, 3]
-            else:
-                part = int(math.floor((stop_at - (t0 + i * dt)) / dt_fine + 1e-9))
-                m += min(max(part, 0), stride)
-                moving = False
-                stop_at = np.inf
+        m, moving, stop_at, full = clock_step(ti, t0 + i * dt, dt_fine, stride, m, moving,
+                                              stop_at)
+        if full:
+            v[i, 0] = xyv[m, 2]
+            v[i, 1] = xyv[m, 3]
         idx[i] = m
-        step = speed * dt * (i + 1)
-        zs[i] = min(z0 + step, target) if target >= z0 else max(z0 - step, target)
+        zs[i] = z_toward(z0, target, speed, dt, i)
         e[i, 0] = off[0] - xyv[m, 0]
         e[i, 1] = off[1] - xyv[m, 1]
     wr, dm, dr, fmag, summ = contact_batch(q, trig, geo, cfg, cmount, crel, e, zs, v, d0)
-    over_s = over_s0
-    held = 0.0
-    for i in range(nsub):
-        over_s = over_s + dt if fmag[i] > hold_force else 0.0
-        if over_s >= hold_s:
-            held = 1.0
-            break
+    over_s, held = hold_time(fmag, nsub, dt, over_s0, hold_force, hold_s)
     ext = np.empty(9)
     ext[:6] = summ
     ext[6] = e[nsub - 1, 0] + dm[nsub - 1, 0]

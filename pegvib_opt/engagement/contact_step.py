@@ -53,7 +53,6 @@ solution moves a face point more than ``d_max_m`` or does not converge, and loca
 the instant the force crosses the robot's force limit, so neither depends on the
 step the user chose.
 """
-
 from __future__ import annotations
 
 import math
@@ -61,7 +60,35 @@ import math
 import numpy as np
 from numba import njit
 
+from .contact_friction import (  # noqa: F401  (re-exported)
+    _disk_proj,
+    _disk_qp,
+    _dot6,
+    _face_move,
+    _rows,
+    _set_row,
+    _slip,
+    _slot_wrench,
+    _tdot,
+)
+from .contact_geometry import (  # noqa: F401  (re-exported)
+    _GR,
+    _add,
+    _arc_gap,
+    _arc_q,
+    _face_xyz,
+    _golden_arc,
+    _golden_rim,
+    _loaded,
+    _rim_gap,
+    _vgap,
+    candidates,
+    geometry,
+    min_vertical_gap,
+    support,
+)
 from .contact_kernel import _lcp, _mv6
+from .period_clock import clock_step, hold_time, z_toward
 
 # geo vector: 0..10 as in contact_kernel (slopes, waviness, R, R_m, tan α, tilt0),
 # 11 r_f (fillet radius), 12 b, 13 a, 14 peg radius r
@@ -72,281 +99,6 @@ from .contact_kernel import _lcp, _mv6
 #: length of :func:`run_steps`' summary; :func:`advance_period` appends 3 entries
 SUMMARY_LEN = 14
 N_SLOT_FACTOR = 3  # candidate slots: n_rim fixed + n_rim refined rim minima + n_rim arc bins
-
-
-def geometry(slope_x, slope_y, wav_amp, wav_len, phx, phy, hole_r, chamfer_w, chamfer_h,
-             tilt_x, tilt_y, edge_r, peg_r) -> np.ndarray:
-    """The geometry vector (see the layout above)."""
-    tan_a = chamfer_h / chamfer_w
-    alpha = math.atan(tan_a)
-    b = edge_r * math.tan(alpha / 2.0)
-    a = edge_r * (math.sin(alpha) - math.tan(alpha / 2.0))
-    return np.array([slope_x, slope_y, wav_amp, 2.0 * math.pi / wav_len, phx, phy, hole_r,
-                     hole_r + chamfer_w, tan_a, tilt_x, tilt_y, edge_r, b, a, peg_r], float)
-
-
-@njit(cache=True)
-def support(geo, x, y, wavy, out):
-    """Height and gradient of the support under (x, y): out = (h, ∂h/∂x, ∂h/∂y);
-    returns the region (0 top, 1 fillet, 2 cone, 3 none: over the bore)."""
-    h = geo[0] * x + geo[1] * y
-    gx = geo[0]
-    gy = geo[1]
-    if wavy and geo[2] > 0.0:
-        kw = geo[3]
-        sx = math.sin(kw * x + geo[4])
-        cx = math.cos(kw * x + geo[4])
-        sy = math.sin(kw * y + geo[5])
-        cy = math.cos(kw * y + geo[5])
-        h += geo[2] * sx * sy
-        gx += geo[2] * kw * cx * sy
-        gy += geo[2] * kw * sx * cy
-    rho = math.sqrt(x * x + y * y)
-    reg = 0
-    if rho < geo[6]:
-        reg = 3
-    elif rho < geo[7] + geo[12]:
-        if rho >= geo[7] - geo[13] and geo[11] > 0.0:
-            u = rho - geo[7] - geo[12]
-            s = math.sqrt(max(geo[11] * geo[11] - u * u, 1e-30))
-            h += -geo[11] + s
-            dr = -u / s
-            reg = 1
-        else:
-            h -= geo[8] * (geo[7] - rho)
-            dr = geo[8]
-            reg = 2
-        gx += dr * x / rho
-        gy += dr * y / rho
-    out[0] = h
-    out[1] = gx
-    out[2] = gy
-    return reg
-
-
-@njit(cache=True)
-def _face_xyz(geo, ex, ey, z, d, qx, qy, out):
-    """World (hole-frame) position of face point q under relative deflection d."""
-    out[0] = ex + qx + d[0] - d[5] * qy
-    out[1] = ey + qy + d[1] + d[5] * qx
-    out[2] = z + d[2] + (geo[9] + d[3]) * qy - (geo[10] + d[4]) * qx
-
-
-@njit(cache=True)
-def _vgap(geo, ex, ey, z, d, qx, qy, tmp, pos):
-    """Vertical gap of face point q over the waviness-free support (+inf over the bore)."""
-    _face_xyz(geo, ex, ey, z, d, qx, qy, pos)
-    if support(geo, pos[0], pos[1], False, tmp) == 3:
-        return np.inf
-    return pos[2] - tmp[0]
-
-
-@njit(cache=True)
-def _rim_gap(geo, ex, ey, z, d, phi, tmp, pos):
-    r = geo[14]
-    return _vgap(geo, ex, ey, z, d, r * math.cos(phi), r * math.sin(phi), tmp, pos)
-
-
-@njit(cache=True)
-def _arc_q(geo, ex, ey, d, psi, rb, q):
-    """Face point (tip frame) above the mouth-circle point at angle psi (first-order
-    inverse of the face's small twist)."""
-    px = rb * math.cos(psi) - ex - d[0]
-    py = rb * math.sin(psi) - ey - d[1]
-    q[0] = px + d[5] * py
-    q[1] = py - d[5] * px
-
-
-@njit(cache=True)
-def _arc_gap(geo, ex, ey, z, d, psi, rb, tmp, pos, q):
-    _arc_q(geo, ex, ey, d, psi, rb, q)
-    if q[0] * q[0] + q[1] * q[1] >= geo[14] * geo[14]:
-        return np.inf
-    return _vgap(geo, ex, ey, z, d, q[0], q[1], tmp, pos)
-
-
-_GR = 0.6180339887498949
-
-
-@njit(cache=True)
-def _golden_rim(geo, ex, ey, z, d, lo, hi, tmp, pos, tol):
-    c = hi - _GR * (hi - lo)
-    e = lo + _GR * (hi - lo)
-    fc = _rim_gap(geo, ex, ey, z, d, c, tmp, pos)
-    fe = _rim_gap(geo, ex, ey, z, d, e, tmp, pos)
-    while hi - lo > tol:
-        if fc <= fe:
-            hi = e
-            e = c
-            fe = fc
-            c = hi - _GR * (hi - lo)
-            fc = _rim_gap(geo, ex, ey, z, d, c, tmp, pos)
-        else:
-            lo = c
-            c = e
-            fc = fe
-            e = lo + _GR * (hi - lo)
-            fe = _rim_gap(geo, ex, ey, z, d, e, tmp, pos)
-    return c if fc <= fe else e
-
-
-@njit(cache=True)
-def _golden_arc(geo, ex, ey, z, d, lo, hi, rb, tmp, pos, q, tol):
-    c = hi - _GR * (hi - lo)
-    e = lo + _GR * (hi - lo)
-    fc = _arc_gap(geo, ex, ey, z, d, c, rb, tmp, pos, q)
-    fe = _arc_gap(geo, ex, ey, z, d, e, rb, tmp, pos, q)
-    while hi - lo > tol:
-        if fc <= fe:
-            hi = e
-            e = c
-            fe = fc
-            c = hi - _GR * (hi - lo)
-            fc = _arc_gap(geo, ex, ey, z, d, c, rb, tmp, pos, q)
-        else:
-            lo = c
-            c = e
-            fc = fe
-            e = lo + _GR * (hi - lo)
-            fe = _arc_gap(geo, ex, ey, z, d, e, rb, tmp, pos, q)
-    return c if fc <= fe else e
-
-
-@njit(cache=True)
-def _add(cq, cslot, n, qx, qy, slot, sep):
-    """Append candidate (qx, qy) unless one within ``sep`` is already there."""
-    for k in range(n):
-        if (cq[k, 0] - qx) ** 2 + (cq[k, 1] - qy) ** 2 < sep * sep:
-            return n
-    cq[n, 0] = qx
-    cq[n, 1] = qy
-    cslot[n] = slot
-    return n + 1
-
-
-@njit(cache=True)
-def candidates(geo, cfg, ex, ey, z, d, cq, cslot, cw, lt):
-    """Contact candidates of the face at (ex, ey, z) under deflection d: points q
-    (tip frame) into ``cq`` with their slot numbers; returns how many. Order: the
-    refined rim minima, the minima along the mouth arc, then the coarse rim points;
-    a candidate closer than half the coarse spacing to an earlier one is left out
-    (two contacts at one place would make the stick/slip split arbitrary). Only
-    points within the window ``cfg[12]`` (plus the waviness amplitude) of the smallest
-    gap, or loaded in ``lt``, are returned: no other can carry load after this
-    iteration's solve."""
-    nrim = int(cfg[9])
-    narc = int(cfg[10])
-    cut = cfg[11]
-    r = geo[14]
-    tmp, pos, q, g, ga = cw
-    win = cfg[12] + 2.0 * geo[2]
-    n = 0
-    dphi = 2.0 * math.pi / nrim
-    sep = 0.5 * r * dphi
-    gbest = np.inf
-    for i in range(nrim):
-        g[i] = _rim_gap(geo, ex, ey, z, d, i * dphi, tmp, pos)
-        gbest = min(gbest, g[i])
-    for i in range(nrim):
-        gp = g[i - 1] if i > 0 else g[nrim - 1]
-        gn = g[i + 1] if i < nrim - 1 else g[0]
-        if g[i] < cut and g[i] <= gp and g[i] < gn:
-            phi = _golden_rim(geo, ex, ey, z, d, (i - 1) * dphi, (i + 1) * dphi, tmp, pos,
-                              1e-6)
-            gm = _rim_gap(geo, ex, ey, z, d, phi, tmp, pos)
-            gbest = min(gbest, gm)
-            if gm < gbest + win or _loaded(lt, nrim + i):
-                n = _add(cq, cslot, n, r * math.cos(phi), r * math.sin(phi), nrim + i, 1e-9)
-    # the mouth circle's arc under the face
-    rb = geo[7] + geo[12]
-    cx = ex + d[0]
-    cy = ey + d[1]
-    cm = math.sqrt(cx * cx + cy * cy)
-    if cm > 1e-12 and abs(rb - r) < cm < rb + r:
-        cb = (rb * rb + cm * cm - r * r) / (2.0 * rb * cm)
-        beta = math.acos(min(1.0, max(-1.0, cb)))
-        psic = math.atan2(cy, cx)
-        lo = psic - beta
-        step = 2.0 * beta / narc
-        for j in range(narc):
-            ga[j] = _arc_gap(geo, ex, ey, z, d, lo + (j + 0.5) * step, rb, tmp, pos, q)
-        for j in range(narc):
-            left = ga[j - 1] if j > 0 else np.inf
-            right = ga[j + 1] if j < narc - 1 else np.inf
-            if ga[j] < cut and ga[j] <= left and ga[j] < right:
-                a0 = lo + max(j - 0.5, 0.0) * step
-                a1 = lo + min(j + 1.5, narc) * step
-                psi = _golden_arc(geo, ex, ey, z, d, a0, a1, rb, tmp, pos, q, 1e-6)
-                gm = _arc_gap(geo, ex, ey, z, d, psi, rb, tmp, pos, q)
-                b = int(((psi % (2 * math.pi)) / (2 * math.pi)) * nrim) % nrim
-                if not (gm < gbest + win or _loaded(lt, 2 * nrim + b)):
-                    continue
-                gbest = min(gbest, gm)
-                _arc_q(geo, ex, ey, d, psi, rb, q)
-                # an arc minimum at the rim is the rim's own minimum (found above)
-                if q[0] * q[0] + q[1] * q[1] < (r - 1e-5) ** 2:
-                    n = _add(cq, cslot, n, q[0], q[1], 2 * nrim + b, 1e-9)
-    for i in range(nrim):
-        if g[i] < gbest + win or _loaded(lt, i):
-            n = _add(cq, cslot, n, r * math.cos(i * dphi), r * math.sin(i * dphi), i, sep)
-    return n
-
-
-@njit(cache=True)
-def _loaded(lt, s):
-    return lt[s, 0] != 0.0 or lt[s, 1] != 0.0 or lt[s, 2] != 0.0
-
-
-@njit(cache=True)
-def _rows(geo, ex, ey, z, d, qx, qy, a, t1, t2, k, tmp, pos):
-    """Normal row a_k, tangent rows t1_k, t2_k (6-vectors (v, q × v)) of candidate k at
-    linearisation point d; returns the normal gap (inf over the bore)."""
-    _face_xyz(geo, ex, ey, z, d, qx, qy, pos)
-    if support(geo, pos[0], pos[1], True, tmp) == 3:
-        return np.inf
-    gx = tmp[1]
-    gy = tmp[2]
-    nn = math.sqrt(gx * gx + gy * gy + 1.0)
-    nx, ny, nz = -gx / nn, -gy / nn, 1.0 / nn
-    # tangent basis: t1 along x projected on the plane, t2 = n × t1
-    ux, uy, uz = 1.0 - nx * nx, -nx * ny, -nx * nz
-    un = math.sqrt(ux * ux + uy * uy + uz * uz)
-    ux, uy, uz = ux / un, uy / un, uz / un
-    vx, vy, vz = ny * uz - nz * uy, nz * ux - nx * uz, nx * uy - ny * ux
-    _set_row(a, k, qx, qy, nx, ny, nz)
-    _set_row(t1, k, qx, qy, ux, uy, uz)
-    _set_row(t2, k, qx, qy, vx, vy, vz)
-    return (pos[2] - tmp[0]) * nz
-
-
-@njit(cache=True)
-def _set_row(row, k, qx, qy, px, py, pz):
-    row[k, 0] = px
-    row[k, 1] = py
-    row[k, 2] = pz
-    row[k, 3] = qy * pz
-    row[k, 4] = -qx * pz
-    row[k, 5] = qx * py - qy * px
-
-
-@njit(cache=True)
-def _dot6(a, k, v):
-    s = 0.0
-    for j in range(6):
-        s += a[k, j] * v[j]
-    return s
-
-
-@njit(cache=True)
-def _face_move(geo, a, b):
-    r = geo[14]
-    return abs(a[0] - b[0]) + abs(a[1] - b[1]) + abs(a[2] - b[2]) + r * (
-        abs(a[3] - b[3]) + abs(a[4] - b[4]) + abs(a[5] - b[5]))
-
-
-@njit(cache=True)
-def _tdot(t, k, v):
-    return t[k, 0] * v[0] + t[k, 1] * v[1] + t[k, 2] * v[2]
 
 
 @njit(cache=True)
@@ -365,74 +117,6 @@ def workspace(nrim, narc, nslot):
             np.empty((2 * mcap, 6)), np.empty(mcap), np.empty(2 * mcap), np.empty(2 * mcap),
             np.empty(2 * mcap), np.zeros(nslot, np.bool_), cw)
 
-
-@njit(cache=True)
-def _slip(t1, t2, k, imp, d, dold, c_loc, f1, f2, p1, p2):
-    """Slip (tangent-plane components) of candidate k's material point over the step."""
-    s1 = _tdot(t1, k, imp) + _dot6(t1, k, d) - _dot6(t1, k, dold) + c_loc * (f1 - p1)
-    s2 = _tdot(t2, k, imp) + _dot6(t2, k, d) - _dot6(t2, k, dold) + c_loc * (f2 - p2)
-    return s1, s2
-
-
-@njit(cache=True)
-def _disk_proj(x, rad, n2):
-    for u in range(n2 // 2):
-        m = math.sqrt(x[2 * u] ** 2 + x[2 * u + 1] ** 2)
-        if m > rad[u]:
-            sc = rad[u] / m if m > 0.0 else 0.0
-            x[2 * u] *= sc
-            x[2 * u + 1] *= sc
-
-
-@njit(cache=True)
-def _disk_qp(D, s0, rad, x, n2, tol, y, xn, g):
-    """min ½xᵀDx + s0ᵀx subject to |(x_2u, x_2u+1)| ≤ rad_u (D symmetric positive
-    definite): accelerated projected gradient (FISTA with gradient restart), step 1/L
-    with L a bound on D's largest eigenvalue (the largest row sum). Starts from x
-    (projected); stops when a step moves the slip by less than ``tol`` (m). At the
-    optimum the gradient (the slip) is zero inside a disk and anti-parallel to x on
-    its boundary. Returns the last step's slip change (m)."""
-    if n2 == 0:
-        return 0.0
-    L = 0.0
-    for r in range(n2):
-        t = 0.0
-        for c in range(n2):
-            t += abs(D[r, c])
-        L = max(L, t)
-    _disk_proj(x, rad, n2)
-    for r in range(n2):
-        y[r] = x[r]
-    tk = 1.0
-    step = np.inf
-    for _k in range(200):
-        for r in range(n2):
-            t = s0[r]
-            for c in range(n2):
-                t += D[r, c] * y[c]
-            g[r] = t
-        for r in range(n2):
-            xn[r] = y[r] - g[r] / L
-        _disk_proj(xn, rad, n2)
-        step = 0.0
-        rs = 0.0
-        for r in range(n2):
-            step = max(step, abs(xn[r] - x[r]) * L)
-            rs += (y[r] - xn[r]) * (xn[r] - x[r])
-        tn = 0.5 * (1.0 + math.sqrt(1.0 + 4.0 * tk * tk))
-        if rs > 0.0:  # restart: momentum against the descent
-            tn = 1.0
-            for r in range(n2):
-                y[r] = xn[r]
-        else:
-            for r in range(n2):
-                y[r] = xn[r] + ((tk - 1.0) / tn) * (xn[r] - x[r])
-        tk = tn
-        for r in range(n2):
-            x[r] = xn[r]
-        if step < tol:
-            break
-    return step
 
 
 @njit(cache=True)
@@ -476,15 +160,7 @@ def solve_step(geo, cfg, crel, e0x, e0y, z0, e1x, e1y, z1, dold, lt, lt_prev, W,
             ok[k] = gap[k] < gmin + cfg[12] or (gap[k] < np.inf and (
                 lt[sl, 0] != 0.0 or lt[sl, 1] != 0.0 or lt[sl, 2] != 0.0))
         # tangential loads from the slot forces, in this iteration's tangent planes
-        for j in range(6):
-            Wt[j] = 0.0
-        for k in range(nc):
-            if ok[k]:
-                sl = cslot[k]
-                f1 = _tdot(t1, k, lt[sl])
-                f2 = _tdot(t2, k, lt[sl])
-                for j in range(6):
-                    Wt[j] += t1[k, j] * f1 + t2[k, j] * f2
+        _slot_wrench(t1, t2, lt, cslot, ok, nc, Wt)
         _mv6(crel, Wt, dt)
         fres = np.inf
         for _inner in range(15):
@@ -575,15 +251,7 @@ def solve_step(geo, cfg, crel, e0x, e0y, z0, e1x, e1y, z1, dold, lt, lt_prev, W,
             lt[s, 1] = 0.0
             lt[s, 2] = 0.0
     # the result: the wrench of the final multipliers and the deflection it gives
-    for j in range(6):
-        Wt[j] = 0.0
-    for k in range(nc):
-        if ok[k]:
-            sl = cslot[k]
-            f1 = _tdot(t1, k, lt[sl])
-            f2 = _tdot(t2, k, lt[sl])
-            for j in range(6):
-                Wt[j] += t1[k, j] * f1 + t2[k, j] * f2
+    _slot_wrench(t1, t2, lt, cslot, ok, nc, Wt)
     for j in range(6):
         W[j] = Wn[j] + Wt[j]
     _mv6(crel, W, dnew)
@@ -605,25 +273,6 @@ def solve_step(geo, cfg, crel, e0x, e0y, z0, e1x, e1y, z1, dold, lt, lt_prev, W,
         work += f1 * s1 + f2 * s2
     return converged, resid, work, nit, ncont
 
-
-@njit(cache=True)
-def min_vertical_gap(geo, cfg, ex, ey, z, d):
-    """Smallest vertical gap (m) between the face and the piece over all candidates
-    (full surface; +inf with the face over the bore)."""
-    nrim = int(cfg[9])
-    mcap = 2 * nrim + int(cfg[10])
-    cq = np.empty((mcap, 2))
-    cslot = np.empty(mcap, np.int64)
-    cw = (np.empty(3), np.empty(3), np.empty(2), np.empty(nrim), np.empty(int(cfg[10])))
-    nc = candidates(geo, cfg, ex, ey, z, d, cq, cslot, cw, np.zeros((3 * nrim, 3)))
-    tmp = np.empty(3)
-    pos = np.empty(3)
-    best = np.inf
-    for k in range(nc):
-        _face_xyz(geo, ex, ey, z, d, cq[k, 0], cq[k, 1], pos)
-        if support(geo, pos[0], pos[1], True, tmp) != 3:
-            best = min(best, pos[2] - tmp[0])
-    return best
 
 
 @njit(cache=True)
@@ -772,28 +421,15 @@ def advance_period(geo, cfg, crel, cmount, xyv, off, d0, lt, t0, m0, moving0, st
     for i in range(nsub):
         ti = t0 + (i + 1) * dt
         tt[i] = ti
-        if moving:
-            if ti <= stop_at + 1e-12:
-                m += stride
-            else:
-                part = int(math.floor((stop_at - (t0 + i * dt)) / dt_fine + 1e-9))
-                m += min(max(part, 0), stride)
-                moving = False
-                stop_at = np.inf
+        m, moving, stop_at, _full = clock_step(ti, t0 + i * dt, dt_fine, stride, m, moving,
+                                               stop_at)
         idx[i] = m
-        step = speed * dt * (i + 1)
-        zs[i + 1] = min(z0 + step, target) if target >= z0 else max(z0 - step, target)
+        zs[i + 1] = z_toward(z0, target, speed, dt, i)
         ex[i + 1] = off[0] - xyv[m, 0]
         ey[i + 1] = off[1] - xyv[m, 1]
     wr, dm, dr, fmag, summ = run_steps(geo, cfg, crel, cmount, ex, ey, zs, d0, lt,
                                        stop_on_limit)
-    over_s = over_s0
-    held = 0.0
-    for i in range(nsub):
-        over_s = over_s + dt if fmag[i] > hold_force else 0.0
-        if over_s >= hold_s:
-            held = 1.0
-            break
+    over_s, held = hold_time(fmag, nsub, dt, over_s0, hold_force, hold_s)
     e = np.empty((nsub, 2))
     for i in range(nsub):
         e[i, 0] = ex[i + 1]
