@@ -33,9 +33,9 @@ from ..runs.provenance import Provenance, write_provenance
 from ..schemas._base import grid_axis as axis
 from ..schemas.frequency_ratio import OptunaPlan, Settings, settings
 from ..search import analysis as an
-from ..search.coverage import engagement_time_stats, engagement_times
+from ..search import study_tables as tb
 from ..search.frequency_search import grid_sweep_times
-from ..search.optuna_search import optimise_k_theta_many, start_k_theta_studies, trial_values
+from ..search.optuna_search import optimise_k_theta_many, start_k_theta_studies
 from ..search.plots import (
     plot_engagement_cdf,
     plot_kt_map,
@@ -44,7 +44,6 @@ from ..search.plots import (
     plot_sweep_path,
 )
 from ..search.reproduction import KThetaMap, reproduction_table
-from ..search.sweep import paper_sweep_time
 
 __all__ = ["run", "main", "axis"]
 
@@ -53,33 +52,6 @@ _MAP_TITLES = {"fig3_8": "Sweep time over k and θ (Fig 3.8)",
                "fig3_10": "Sweep time near the best k (Fig 3.10)",
                "fig3_11": "Sweep time over k and θ, Example 2 (Fig 3.11)",
                "fig3_10_coverage": "Fig 3.10 with the exact coverage criterion"}
-
-
-def _halved(spec) -> list[float]:
-    """An axis [start, stop, step] at half the step (the next finer grid); a single value
-    stays as it is."""
-    if not isinstance(spec, (list, tuple)) or len(spec) != 3:
-        return spec
-    lo, hi, step = spec
-    return [lo, hi, step / 2.0]
-
-
-def _finer_times(s: Settings, memory, prob, name, coarse, k2, th2) -> np.ndarray:
-    """The map on the finer grid k2 × th2; when θ is unchanged (the coverage map) the
-    coarse map's columns are reused (same k, same θ, same numbers) and only the new k
-    are computed."""
-    k, th, times = coarse
-    shared = np.isin(k2, k)
-    if not (np.array_equal(th2, th) and shared.any()):
-        return grid_sweep_times(prob, k2, np.radians(th2), n_jobs=s.n_jobs,
-                                progress=s.progress, memory=memory, desc=f"{name} (finer grid)")
-    t2 = np.empty((k2.size, th2.size))
-    t2[shared] = times[np.searchsorted(k, k2[shared])]
-    if (~shared).any():
-        t2[~shared] = grid_sweep_times(prob, k2[~shared], np.radians(th2), n_jobs=s.n_jobs,
-                                       progress=s.progress, memory=memory,
-                                       desc=f"{name} (finer grid)")
-    return t2
 
 
 def _section_maps(s: Settings, memory) -> tuple[dict[str, KThetaMap], dict[str, KThetaMap]]:
@@ -98,10 +70,7 @@ def _section_maps(s: Settings, memory) -> tuple[dict[str, KThetaMap], dict[str, 
         th = axis(f"maps.{name}.theta_deg", spec["theta_deg"])
         times = grid_sweep_times(prob, k, np.radians(th), n_jobs=s.n_jobs,
                                  progress=s.progress, memory=memory, desc=name)
-        K, TH = np.meshgrid(k, th, indexing="ij")
-        df = pd.DataFrame({"figure": name, **s.columns(prob), "k": K.ravel(),
-                           "theta_deg": TH.ravel(), "sweep_time_s": times.ravel()})
-        write_csv(blank_non_finite(df, "sweep_time_s", "covered"), s.out, f"{name}_map")
+        write_csv(tb.kt_map_frame(name, s.columns(prob), k, th, times), s.out, f"{name}_map")
         crit = ("paper's criterion" if prob.criterion == "paper"
                 else f"{100 * s.q:g} % of U covered")
         title = (f"{_MAP_TITLES.get(name, name)}\nU = ±{spec['half_mm']:g} mm, "
@@ -118,14 +87,12 @@ def _section_maps(s: Settings, memory) -> tuple[dict[str, KThetaMap], dict[str, 
 
         draw_figure(s.out, name, (k, th, times, prob, spec, tie_tol), draw)
         maps[name] = KThetaMap(k, th, times)
-        k2 = axis(f"maps.{name}.k", _halved(spec["k"]))
+        k2 = axis(f"maps.{name}.k", tb.halved(spec["k"]))
         th2 = th if criterion == "coverage" else axis(f"maps.{name}.theta_deg",
-                                                      _halved(spec["theta_deg"]))
-        t2 = _finer_times(s, memory, prob, name, (k, th, times), k2, th2)
-        K2, TH2 = np.meshgrid(k2, th2, indexing="ij")
-        df2 = pd.DataFrame({"figure": name, **s.columns(prob), "k": K2.ravel(),
-                            "theta_deg": TH2.ravel(), "sweep_time_s": t2.ravel()})
-        write_csv(blank_non_finite(df2, "sweep_time_s", "covered"), s.out,
+                                                      tb.halved(spec["theta_deg"]))
+        t2 = tb.finer_times(prob, (k, th, times), k2, th2, n_jobs=s.n_jobs,
+                            progress=s.progress, memory=memory, desc=f"{name} (finer grid)")
+        write_csv(tb.kt_map_frame(name, s.columns(prob), k2, th2, t2), s.out,
                   f"{name}_map_finer")
         finer[name] = KThetaMap(k2, th2, t2)
     return maps, finer
@@ -134,25 +101,11 @@ def _section_maps(s: Settings, memory) -> tuple[dict[str, KThetaMap], dict[str, 
 def _section_examples(s: Settings) -> pd.DataFrame:
     ex = s.cfg["examples"]
     k, th = ex["k"], math.radians(ex["theta_deg"])
-    rows = []
-    for label, half in (("example1", ex["example1_half_mm"]), ("example2", ex["example2_half_mm"])):
-        prob = s.problem(half)
-        base = {"example": label, **s.columns(prob), "k": k, "theta_deg": math.degrees(th)}
-        rows += [{**base, **r} for r in an.example_readings(
-            prob, s.tol, k, th, t_max_s=s.t_max, resolution_m=s.res,
-            exact_safety_factor=ex["exact_safety_factor"], rtol=s.rtol)]
-    df = pd.DataFrame(rows)
-    csv = blank_non_finite(df, "sweep_time_s", "covered")
-    csv = blank_non_finite(csv, "time_lower_s", "time_lower_covered")
-    write_csv(blank_non_finite(csv, "time_upper_s", "time_upper_covered"), s.out, "examples")
+    cases = [(label, s.problem(ex[f"{label}_half_mm"])) for label in ("example1", "example2")]
+    df = tb.example_table(cases, s.columns, s.tol, k, th, t_max_s=s.t_max, resolution_m=s.res,
+                          exact_safety_factor=ex["exact_safety_factor"], rtol=s.rtol)
+    write_csv(tb.examples_csv(df), s.out, "examples")
     return df
-
-
-def _ratio_times(problems, ratios, k, th, memory) -> np.ndarray:
-    """Sweep times (k, ratio) at θ = ``th`` (rad)."""
-    return np.stack([grid_sweep_times(prob, k, np.array([th]), n_jobs=1, memory=memory,
-                                      desc=f"ratio {rho:g}")[:, 0]
-                     for rho, prob in zip(ratios, problems, strict=True)], axis=1)
 
 
 def _section_ratio(s: Settings, memory) -> tuple[an.RobustKStudy, an.RobustKStudy]:
@@ -164,8 +117,8 @@ def _section_ratio(s: Settings, memory) -> tuple[an.RobustKStudy, an.RobustKStud
     dense = axis("ratio.ratios", [min(rc["ratios"]), max(rc["ratios"]), rc["ratio_step"]])
     ratios = np.unique(np.concatenate((dense, rc["ratios"])))
     problems = [s.problem(1.0).with_ratio(float(rho)) for rho in ratios]
-    times = _ratio_times(problems, ratios, k, th, memory)
-    df = _ratio_frame(s, problems, ratios, k, th, times)
+    times = tb.ratio_times(problems, ratios, k, th, memory)
+    df = tb.ratio_frame(s.columns, problems, ratios, k, th, times)
     write_csv(blank_non_finite(df, "sweep_time_s", "covered"), s.out, "fig3_12_ratio_map")
 
     def draw_ratio_map():
@@ -192,20 +145,12 @@ def _section_ratio(s: Settings, memory) -> tuple[an.RobustKStudy, an.RobustKStud
         return fig
 
     draw_figure(s.out, "robust_k", (k, st, rc, th), draw_regret)
-    k2 = axis("ratio.k", _halved(rc["k"]))
-    times2 = _ratio_times(problems, ratios, k2, th, memory)
-    write_csv(blank_non_finite(_ratio_frame(s, problems, ratios, k2, th, times2),
+    k2 = axis("ratio.k", tb.halved(rc["k"]))
+    times2 = tb.ratio_times(problems, ratios, k2, th, memory)
+    write_csv(blank_non_finite(tb.ratio_frame(s.columns, problems, ratios, k2, th, times2),
                                "sweep_time_s", "covered"), s.out, "fig3_12_ratio_map_finer")
     st2 = an.robust_k_study(times2, k2, ratios, rc["ratios"], k_range=(lo, hi), theta_rad=th)
     return st, st2
-
-
-def _ratio_frame(s: Settings, problems, ratios, k, th, times) -> pd.DataFrame:
-    return pd.concat([pd.DataFrame({"figure": "fig3_12", **s.columns(prob),
-                                    "ratio_u_over_t": rho, "k": k,
-                                    "theta_deg": math.degrees(th), "sweep_time_s": times[:, j]})
-                      for j, (rho, prob) in enumerate(zip(ratios, problems, strict=True))],
-                     ignore_index=True)
 
 
 def _section_optuna(s: Settings, memory, seeds: dict[str, int], plan: OptunaPlan,
@@ -225,18 +170,10 @@ def _section_optuna(s: Settings, memory, seeds: dict[str, int], plan: OptunaPlan
     # the studies are independent (own names, trial-seeded samplers): run what is left
     # side by side; each gives the same trials in a worker process as in this one
     opts = optimise_k_theta_many(probs, names, n_jobs=s.n_jobs, progress=s.progress, **kw)
-    per_trial = 1 if kw["local_patch"] is None else kw["local_patch"][2] ** 2
-    rows = [{**s.columns(prob), "ratio_u_over_t": rho, "study_name": name, "seed": kw["seed"],
-             **an.optuna_vs_grid(opt, kg, thg, grid, trial_values(opt, kw["storage"], name)),
-             "optuna_evaluations": opt.n_trials * per_trial}
-            for rho, prob, grid, name, opt in zip(oc["ratios"], probs, grids, names, opts,
-                                                  strict=True)]
-    df = pd.DataFrame(rows)
-    csv = blank_non_finite(df, "optuna_time_s", "optuna_covered")
-    csv = blank_non_finite(csv, "grid_time_s", "grid_covered")
-    csv["within_1pct"] = csv["trials_to_within_1pct"].notna()  # None = never
-    csv["trials_to_within_1pct"] = csv["trials_to_within_1pct"].astype("Int64")
-    write_csv(csv, s.out, "optuna")
+    df = pd.DataFrame(tb.optuna_rows(s.columns, oc["ratios"], probs, grids, names, opts, kg, thg,
+                                     seed=kw["seed"], storage=kw["storage"],
+                                     local_patch=kw["local_patch"]))
+    write_csv(tb.optuna_csv(df), s.out, "optuna")
     return df
 
 
@@ -247,12 +184,8 @@ def _section_paths(s: Settings) -> pd.DataFrame:
     t_end = _v.positive("paths.t_end_s", pc["t_end_s"])
     ncols = 3
     nrows = int(math.ceil(len(ks) / ncols))
-    rows = []
-    for k in ks:
-        r = paper_sweep_time(prob.path(float(k), 0.0), s.tol, t_max_s=s.t_max, reading=s.reading)
-        rows.append({**s.columns(prob), "k": k, "theta_deg": 0.0,
-                     "repeat_time_s": an.closure_time(float(k), s.omega),
-                     "sweep_time_s": r.time_s, "covered": r.covered})
+    rows = tb.path_rows(prob, ks, s.columns, s.tol, t_max_s=s.t_max, reading=s.reading,
+                        omega=s.omega)
 
     def draw():
         fig, axes = new_figure(nrows, ncols, width="two", aspect=1.12, squeeze=False)
@@ -276,33 +209,9 @@ def _section_paths(s: Settings) -> pd.DataFrame:
 
 def _section_engagement(s: Settings, maps: Mapping[str, KThetaMap]) -> pd.DataFrame:
     prob = s.problem(s.cfg["examples"]["example1_half_mm"])
-    cases = [("k = 1.1, θ = 0° (the paper's choice)", 1.1, 0.0)]
-    m = maps.get("fig3_10")
-    best = None if m is None else an.best_point(m.k, m.theta_deg, m.times)
-    ties = None if m is None else an.tie_set(m.k, m.theta_deg, m.times)
-    if best is not None:
-        cases.append((f"k = {best.k:.3f}, θ = {best.theta_deg:g}° (first of the "
-                       f"{ties.count} tied best of Fig 3.10)", best.k, best.theta_deg))
-    rows, curves = [], []
-    for label, k, th_deg in cases:
-        path = prob.path(float(k), math.radians(th_deg))
-        f, _ = engagement_times(path, s.tol, prob.uncertainty, t_max_s=s.t_max,
-                                resolution_m=s.res)  # the uniform field, for the CDF
-        # the statistics with their brackets refined to the precision
-        st = engagement_time_stats(path, s.tol, prob.uncertainty, t_max_s=s.t_max,
-                                   resolution_m=s.res, rtol=s.rtol)
-        curves.append((f, label))
-        rows.append({**s.columns(prob), "case": label, "k": k, "theta_deg": th_deg,
-                     "criterion": "first hit", "reading": "uniform offset over U",
-                     "mean_s": st.mean_s, "mean_engaged_s": st.mean_engaged_s,
-                     "median_s": st.median_s, "median_lower_s": st.median_lower_s,
-                     "median_upper_s": st.median_upper_s, "p95_s": st.p95_s,
-                     "p95_lower_s": st.p95_lower_s, "p95_upper_s": st.p95_upper_s,
-                     "worst_lower_s": st.worst_lower_s, "worst_upper_s": st.worst_upper_s,
-                     "worst_reason": st.worst_reason,
-                     "fraction_engaged": st.fraction_engaged, "n_points": st.n_points,
-                     "rtol": s.rtol, "precision_met": st.precision_met,
-                     "stop_reason": st.stop_reason})
+    cases = tb.engagement_cases(maps.get("fig3_10"))
+    rows, curves = tb.engagement_rows(prob, cases, s.columns, s.tol, t_max_s=s.t_max,
+                                      resolution_m=s.res, rtol=s.rtol)
 
     def draw():
         fig, ax = new_figure(width="one", aspect=0.95)
@@ -315,11 +224,7 @@ def _section_engagement(s: Settings, maps: Mapping[str, KThetaMap]) -> pd.DataFr
 
     draw_figure(s.out, "engagement_time_cdf", (cases, prob, s.res, s.t_max), draw)
     df = pd.DataFrame(rows)
-    csv = df
-    for q in ("mean", "mean_engaged", "median", "median_lower", "median_upper", "p95",
-              "p95_lower", "p95_upper", "worst_lower", "worst_upper"):
-        csv = blank_non_finite(csv, f"{q}_s", f"{q}_covered")
-    write_csv(csv, s.out, "engagement_time")
+    write_csv(tb.engagement_csv(df), s.out, "engagement_time")
     return df
 
 
