@@ -96,6 +96,27 @@ def lissajous_first_hit_csr(t0, t1, counts, b, k, theta, y0, ptr, rows, tol_y, e
     return out
 
 
+@njit(cache=True, inline="always")
+def row_reach_fraction(y0, y1, py, tol_y):
+    """Fraction in [0, 1] along a piece from y0 to y1 at which it first comes within
+    ``tol_y`` of the row ``py`` (0 if it starts there or does not move in y). Shared by
+    both polyline kernels (this module's and :mod:`pegvib_opt.strategies.field`'s);
+    scalars only, inlined into their loops."""
+    if y0 < py - tol_y:
+        target = py - tol_y
+    elif y0 > py + tol_y:
+        target = py + tol_y
+    else:
+        target = y0
+    d = y1 - y0
+    frac = (target - y0) / d if d != 0.0 else 0.0
+    if frac < 0.0:
+        frac = 0.0
+    elif frac > 1.0:
+        frac = 1.0
+    return frac
+
+
 @njit(cache=True)
 def _next_free(nxt, r):
     """Smallest unassigned row >= r (union-find with path compression; nxt[n] = n)."""
@@ -184,19 +205,7 @@ def polyline_first_hit_csr(t, x, y, cols, ptr, rows, half_tx, tol_y, eps_x, eps_
             yhi = max(y0, y1) + tol_y
             r = _next_free(nxt, np.searchsorted(crow, ylo - eps_y))
             while r < nrow and crow[r] <= yhi + eps_y:
-                py = crow[r]
-                if y0 < py - tol_y:
-                    target = py - tol_y
-                elif y0 > py + tol_y:
-                    target = py + tol_y
-                else:
-                    target = y0
-                d = y1 - y0
-                frac = (target - y0) / d if d != 0.0 else 0.0
-                if frac < 0.0:
-                    frac = 0.0
-                elif frac > 1.0:
-                    frac = 1.0
+                frac = row_reach_fraction(y0, y1, crow[r], tol_y)
                 out[base + r] = t0 + frac * (t1 - t0)
                 nxt[r] = r + 1
                 remaining -= 1

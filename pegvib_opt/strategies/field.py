@@ -27,6 +27,7 @@ from ..errors import ParameterError
 from ..geometry import ToleranceBox, Uncertainty
 from ..paths.trajectories import SampledPath
 from ..search import coverage as _coverage
+from ..search._kernels import row_reach_fraction
 
 __all__ = ["grid_centres", "polyline_first_hit"]
 
@@ -124,18 +125,7 @@ def _field(t, x, y, xs, hx, ys, hy, half_x, half_y):
                 if yr < lo or yr > hi:
                     r = _find(nxt, c, r + 1)
                     continue
-                if y1 < yr - half_y:
-                    target = yr - half_y
-                elif y1 > yr + half_y:
-                    target = yr + half_y
-                else:
-                    target = y1
-                if y2 != y1:
-                    frac = (target - y1) / (y2 - y1)
-                    frac = min(max(frac, 0.0), 1.0)
-                else:
-                    frac = 0.0
-                u = ua + frac * (ub - ua)
+                u = ua + row_reach_fraction(y1, y2, yr, half_y) * (ub - ua)
                 f[c, r] = t[k] + u * (t[k + 1] - t[k])
                 nxt[c, r] = r + 1
                 left -= 1
