@@ -14,7 +14,8 @@ import pandas as pd
 from .._figures import legend_outside, new_figure, save_figure
 from .._tables import write_csv
 from ..errors import ParameterError
-from ..paths.capture import stop_inside
+from ..paths.capture import CaptureRule, capture_times
+from ..paths.lissajous import LissajousTrajectory
 from .bench import bench_trials, predicted_times, summarise_bench
 from .evaluate import OffsetModel
 from .plots import family_color, finish_log_time_axis, plot_time_cdf
@@ -113,11 +114,15 @@ def section_bench(ctx, df: pd.DataFrame, bests: dict, paper: dict) -> tuple[pd.D
         tr.insert(3, "case", case)
         tr["predicted_box_s"] = tb
         tr["predicted_circle_s"] = tc
-        # the stop rule of the field (capture_fraction): stopped W after the first box
-        # hit, inside T1? (W = the limit set's window: t_d, or t_d + 1/f_s)
+        # the one stop rule of the bench and the field (paths.capture.CaptureRule:
+        # detection on T1 at the sensor samples, stop t_d later, captured iff in T1,
+        # search resumed after a failed stop), per trial offset
         lim = ctx.limits[limits]
-        tr["predicted_stop_inside"] = stop_inside(
-            path, offsets, tb, lim.stop_window_s, lim.capture_diameter_m / 2.0)
+        src = path.path if isinstance(path, LissajousTrajectory) else path
+        ct = capture_times(src, offsets, CaptureRule.from_limits(lim), t_max_s=t_max)
+        tr["predicted_capture_s"] = ct.search_time_s
+        tr["predicted_overshoots"] = ct.n_overshoots
+        tr["predicted_stop_inside"] = ct.first_stop_inside
         trial_frames.append(tr)
         s = summarise_bench(tr["success"].to_numpy(), tr["search_time_s"].to_numpy(), seed=seed)
         ok = tr["success"].to_numpy(bool)
@@ -137,6 +142,7 @@ def section_bench(ctx, df: pd.DataFrame, bests: dict, paper: dict) -> tuple[pd.D
                "bench_overshoots": int(tr["n_overshoots"].sum()),
                "pred_first_stop_inside_rate": float(np.mean(tr["predicted_stop_inside"])),
                "bench_no_overshoot_rate": float(np.mean(tr["n_overshoots"] == 0)),
+               **_rule_agreement(tr, ok, 1.0 / lim.sensor_rate_hz),
                "bench_agree_10pct": agree,
                "bench_note": "agree within 10 % on median and P95" if agree
                else "differ: " + _why(pred_med, pred_p95, s, recs)}
@@ -153,7 +159,56 @@ def section_bench(ctx, df: pd.DataFrame, bests: dict, paper: dict) -> tuple[pd.D
                       suffixes=("", "_b"))
         df = df[[c for c in df.columns if not c.endswith("_b")]]
         assert all(c in df for c in cols)
+        write_csv(csv_ready(_agreement_table(df)), ctx.out, "bench_field_agreement",
+                  markdown=True)
     return df, summary
+
+
+#: stated tolerances of the bench-vs-field agreement (capture fraction absolute, P95
+#: relative): the bench's mount deflection, noise and false detections, and the field's
+#: cell grid (min(T)/resolution_div) against the bench's Monte Carlo (Wilson half-width
+#: ≈ 0.03 at 1,000 trials)
+AGREE_FRACTION = 0.05
+AGREE_P95 = 0.10
+
+
+def _agreement_table(df: pd.DataFrame) -> pd.DataFrame:
+    """Per bench row: the capture fraction and the P95 of the search time on the bench, by
+    the rule on the bench's own offsets, and by the rule on the field's grid over U (the
+    figures every strategy row carries), with whether bench and field agree within
+    :data:`AGREE_FRACTION` / :data:`AGREE_P95`."""
+    rows = []
+    for _, r in df[df["bench_n_trials"].notna()].iterrows() if "bench_n_trials" in df else []:
+        bf, ff = r["bench_no_overshoot_rate"], r.get("capture_fraction", math.nan)
+        bp, fp = r["bench_p95_s"], r.get("capture_p95_s", math.nan)
+        rows.append({"limits": r["limits"], "family": r["family"], "case": r["case"],
+                     "bench_capture_fraction": bf,
+                     "rule_capture_fraction_bench_offsets": r["pred_first_stop_inside_rate"],
+                     "field_capture_fraction": ff,
+                     "bench_p95_s": bp, "rule_p95_bench_offsets_s": r["rule_capture_p95_s"],
+                     "field_capture_p95_s": fp,
+                     "rule_trials_agree": r["rule_trials_agree"],
+                     "fraction_agree": bool(abs(bf - ff) <= AGREE_FRACTION),
+                     "p95_agree": bool(math.isfinite(fp) and
+                                       math.isclose(bp, fp, rel_tol=AGREE_P95))})
+    return pd.DataFrame(rows)
+
+
+def _rule_agreement(tr: pd.DataFrame, ok: np.ndarray, period_s: float) -> dict[str, Any]:
+    """The bench against the one capture rule on the same offsets: capture fraction (no
+    overshoot before the capture), P95 and median of the search time over the engaged
+    trials, and the share of trials whose search time agrees within two sensor periods
+    with the same overshoot count (what the rule leaves out: the mount's deflection, noise
+    and the false detections that move the sampling phase)."""
+    pc = tr["predicted_capture_s"].to_numpy(float)
+    bt = tr["search_time_s"].to_numpy(float)
+    both = ok & np.isfinite(pc)
+    same = both & (np.abs(bt - pc) <= 2.0 * period_s + 1e-9) \
+        & (tr["n_overshoots"].to_numpy() == tr["predicted_overshoots"].to_numpy())
+    return {"rule_capture_p95_s": float(np.percentile(pc[ok], 95)) if ok.any() else math.nan,
+            "rule_capture_median_s": float(np.median(pc[ok])) if ok.any() else math.nan,
+            "rule_capture_p95_all_s": float(np.percentile(pc, 95)),
+            "rule_trials_agree": float(np.mean(same[ok])) if ok.any() else math.nan}
 
 
 def _plots(ctx, trials: pd.DataFrame) -> None:

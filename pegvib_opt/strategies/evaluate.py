@@ -42,7 +42,7 @@ import numpy as np
 from .. import _validate as _v
 from ..errors import ParameterError
 from ..paths.base import Scene
-from ..paths.capture import stop_inside
+from ..paths.capture import CaptureRule, capture_times
 from ..paths.families import FAMILIES, design
 from ..paths.lissajous import LissajousTrajectory
 from ..paths.trajectories import SampledPath
@@ -93,6 +93,9 @@ class StrategyFigures:
     bound: LowerBound | None = None
     field: tuple = field(default=(), repr=False, compare=False)
     capture_fraction: float = math.nan
+    captured_fraction: float = math.nan
+    capture_median_s: float = math.nan
+    capture_p95_s: float = math.nan
 
     @property
     def fraction_searched(self) -> float:
@@ -142,6 +145,9 @@ class StrategyFigures:
         out["fraction_engaged"] = self.fraction_engaged
         out["fraction_searched"] = self.fraction_searched
         out["capture_fraction"] = self.capture_fraction
+        out["captured_fraction"] = self.captured_fraction
+        out["capture_median_s"] = self.capture_median_s
+        out["capture_p95_s"] = self.capture_p95_s
         if self.bound is not None:
             out.update(self.bound.to_dict())
         return out
@@ -218,10 +224,11 @@ def evaluate_path(path, scene: Scene, *, offsets: OffsetModel | None = None,
                   resolution_m: float | None = None, dt_s: float | None = None,
                   bracket: bool = True, bound: LowerBound | None = None,
                   keep_field: bool = False, rtol: float | None = None, atol_s: float = 0.0,
-                  max_cells: int = 4_000_000) -> StrategyFigures:
+                  max_cells: int = 4_000_000, capture: bool | None = None) -> StrategyFigures:
     """Mean, median, P95 and time to cover ``target_fraction`` of the engagement time
     (see the module docstring), each with its bracket (``bracket=False``: the
-    estimate in all three places, a third of the work).
+    estimate in all three places, a third of the work). ``capture`` (default: with the
+    bracket) adds the figures of the bench's stop rule (:func:`capture_figures`).
 
     With ``rtol`` (and ``atol_s``) and a bracket, the cell side is halved until the
     median, P95 and coverage brackets are each within max(atol_s, rtol × midpoint) or
@@ -233,7 +240,7 @@ def evaluate_path(path, scene: Scene, *, offsets: OffsetModel | None = None,
         res = resolution_m if resolution_m is not None else min(
             scene.tolerance.tx_m, scene.tolerance.ty_m) / 40.0
         kw = dict(offsets=offsets, t_max_s=t_max_s, target_fraction=target_fraction,
-                  dt_s=dt_s, bound=bound, keep_field=keep_field)
+                  dt_s=dt_s, bound=bound, keep_field=keep_field, capture=capture)
         while True:
             fig = _evaluate_once(path, scene, resolution_m=res, bracket=True, **kw)
             if all(bracket_precise(b.lower, b.upper, rt, at)
@@ -245,11 +252,13 @@ def evaluate_path(path, scene: Scene, *, offsets: OffsetModel | None = None,
             res /= 2.0
     return _evaluate_once(path, scene, offsets=offsets, t_max_s=t_max_s,
                           target_fraction=target_fraction, resolution_m=resolution_m,
-                          dt_s=dt_s, bracket=bracket, bound=bound, keep_field=keep_field)
+                          dt_s=dt_s, bracket=bracket, bound=bound, keep_field=keep_field,
+                          capture=capture)
 
 
 def _evaluate_once(path, scene: Scene, *, offsets, t_max_s, target_fraction, resolution_m,
-                   dt_s, bracket, bound, keep_field) -> StrategyFigures:
+                   dt_s, bracket, bound, keep_field, capture=None) -> StrategyFigures:
+    capture = bracket if capture is None else bool(capture)
     off = offsets or OffsetModel()
     q = _v.in_range("target_fraction", target_fraction, 0.0, 1.0, lo_open=True)
     t_max = _v.positive("t_max_s", t_max_s)
@@ -284,7 +293,8 @@ def _evaluate_once(path, scene: Scene, *, offsets, t_max_s, target_fraction, res
             lo = max(lo, s_e.quantile(qq))
         return Bracket(s_e.quantile(qq), lo, s_up.quantile(qq))
 
-    capture = capture_fraction(path, scene, xs, ys, f, w)
+    capture = capture_figures(path, scene, xs, ys, w, t_max_s=t_max) if capture \
+        else (math.nan,) * 4
     if bound is None:
         bound = lower_bound(scene, offsets=off, target_fraction=q,
                             from_rest=getattr(path, "starts_from_rest", True))
@@ -296,26 +306,44 @@ def _evaluate_once(path, scene: Scene, *, offsets, t_max_s, target_fraction, res
         median=quant(0.5), p95=quant(0.95), coverage=quant(q), target_fraction=q,
         fraction_engaged=float(np.sum(w[np.isfinite(fe)])), t_max_s=t_max, resolution_m=res,
         chord_error_m=eps, offsets=off.label, bound=bound,
-        field=(xs, ys, f) if keep_field else (), capture_fraction=capture)
+        field=(xs, ys, f) if keep_field else (), capture_fraction=capture[0],
+        captured_fraction=capture[1], capture_median_s=capture[2], capture_p95_s=capture[3])
 
 
-def capture_fraction(path, scene: Scene, xs, ys, f, w=None) -> float:
-    """Share (by weight ``w``, default uniform) of the searched offsets — cell centres
-    (xs × ys) with a finite first hit F — whose stop lands inside T1: the table stopped
-    the limits' window W after the hit (t_d, or t_d + 1/f_s under a capture rule) is
-    within D/2 of the offset (:func:`~pegvib_opt.paths.capture.stop_inside`, the rule
-    of the bench's stop, for motion in any direction). ``nan`` if nothing is searched."""
+def capture_figures(path, scene: Scene, xs, ys, w=None, *, t_max_s: float
+                    ) -> tuple[float, float, float, float]:
+    """The bench's stop rule on the field's cell centres (xs × ys, weights ``w``,
+    default uniform): :func:`~pegvib_opt.paths.capture.capture_times` under the
+    limits' :class:`~pegvib_opt.paths.capture.CaptureRule` (detection on T1 at the
+    sensor samples, stop t_d later, captured iff the stop is in T1, search resumed after
+    a failed stop). Returns (``capture_fraction``: share of the detected offsets whose
+    first stop lands in T1, ``nan`` if none is detected; ``captured_fraction``: share
+    captured by ``t_max_s``; the median and P95 of the capture search time, ``inf`` where
+    not reached). Estimates on the centres, no bracket: the capture time is not monotone
+    in the offset."""
     X, Y = np.meshgrid(xs, ys, indexing="ij")
-    ff = np.asarray(f, float).ravel()
-    ww = np.full(ff.size, 1.0) if w is None else np.asarray(w, float).ravel()
-    hit = np.isfinite(ff) & (ww > 0)
-    if not hit.any():
-        return math.nan
-    lim = scene.limits
+    ww = np.full(X.size, 1.0 / X.size) if w is None else np.asarray(w, float).ravel()
     src = path.path if isinstance(path, LissajousTrajectory) else path
-    inside = stop_inside(src, np.column_stack((X.ravel()[hit], Y.ravel()[hit])), ff[hit],
-                         lim.stop_window_s, lim.capture_diameter_m / 2.0)
-    return float(np.sum(ww[hit][inside]) / np.sum(ww[hit]))
+    if not isinstance(src, SampledPath) and not isinstance(path, LissajousTrajectory):
+        horizon = t_max_s + scene.limits.stop_delay_s + 1.0 / scene.limits.sensor_rate_hz
+        src = path.sampled(horizon, path.default_dt_s())
+    ct = capture_times(src, np.column_stack((X.ravel(), Y.ravel())),
+                       CaptureRule.from_limits(scene.limits), t_max_s=t_max_s)
+    det = np.isfinite(ct.first_detection_s) & (ww > 0)
+    frac = float(np.sum(ww[det & ct.first_stop_inside]) / np.sum(ww[det])) if det.any() \
+        else math.nan
+    total = float(np.sum(ww))
+    captured = float(np.sum(ww[np.isfinite(ct.search_time_s)]) / total)
+    s_c = _Sorted(ct.search_time_s, ww / total, w is None)
+    return frac, captured, s_c.quantile(0.5), s_c.quantile(0.95)
+
+
+def capture_fraction(path, scene: Scene, xs, ys, f=None, w=None, *, t_max_s: float = 60.0
+                     ) -> float:
+    """Share (by weight ``w``) of the detected offsets (cell centres xs × ys) whose first
+    stop lands inside T1 under the bench's stop rule (:func:`capture_figures`; ``f`` is
+    accepted for the old signature and ignored: the rule has its own hit set, T1)."""
+    return capture_figures(path, scene, xs, ys, w, t_max_s=t_max_s)[0]
 
 
 # ----------------------------------------------------------------------------- Optuna

@@ -57,7 +57,7 @@ def figure_columns(path, scene: Scene, figures: StrategyFigures, *,
     if gauss is not None:
         g = evaluate_path(path, scene, offsets=gauss, t_max_s=t_max_s,
                           target_fraction=target_fraction, resolution_m=resolution_m,
-                          bound=None)
+                          bound=None, capture=False)
         for name in ("mean", "median", "p95"):
             b = g.get(name)
             cols[f"gauss_{name}_s"] = b.estimate
