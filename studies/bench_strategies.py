@@ -5,7 +5,10 @@ For each family: one objective evaluation = the exact first-hit field at the def
 resolution (cells min(T)/40) plus the engagement-time statistics, for the family's
 default path sampled into 10,000 segments (Lissajous: its analytic field, and the same
 path as a 10,000-segment polyline). Rates are wall-clock and per CPU second of this
-process (the machine is shared, so both are shown); target >= 100/s.
+process (the machine is shared, so both are shown); target >= 1,000/s (issue 25), and
+the ratio to the old objective (the segment-by-segment field kernel ``_field`` and a
+full sort for the quantiles, :func:`_old_objective`) measured in the same run on the same
+path; the two fields are compared bit for bit.
 """
 
 from __future__ import annotations
@@ -30,6 +33,23 @@ from pegvib_opt.strategies.evaluate import StrategyObjective, evaluate_path, low
 from pegvib_opt.strategies.field import polyline_first_hit
 
 N_SEG = 10_000
+
+
+def _old_objective(sp: SampledPath, scene, t_end: float) -> float:
+    """The objective as it was before issue 25's speed-up, for the ratio: the reference
+    field kernel, a full sort and a masked mean (returns the P95)."""
+    from pegvib_opt.strategies.offsets import OffsetModel
+
+    xs, ys, f = polyline_first_hit(sp, scene.tolerance, scene.uncertainty, t_max_s=t_end,
+                                   engine="reference")
+    w = OffsetModel().cell_weights(xs, ys, xs[1] - xs[0], ys[1] - ys[0]).ravel()
+    fe = f.ravel()
+    fs = np.sort(fe)
+    pos = w > 0
+    _ = float(np.sum(fe[pos] * w[pos])) if np.all(np.isfinite(fe[pos])) else np.inf
+    n = fs.size
+    return float(fs[min(max(0, int(np.ceil(0.95 * n - 1e-9)) - 1), n - 1)]), \
+        float(fs[n // 2]), float(np.sum(w[np.isfinite(fe)]))
 
 
 def _rate(fn, n):
@@ -83,11 +103,21 @@ def _family(fam, d, scene, sq) -> None:
     poly = _Fixed(SampledPath(t, np.asarray(x, float), np.asarray(y, float)))
     lb = lower_bound(scene)  # computed once per study, as StrategyObjective does
     w, c = _rate(lambda p=poly: evaluate_path(p, scene, t_max_s=t_end, bracket=False,
-                                              bound=lb), 40)
-    wb, cb = _rate(lambda p=poly: evaluate_path(p, scene, t_max_s=t_end, bound=lb), 15)
+                                              bound=lb), 200)
+    wo, co = _rate(lambda s=poly.sp: _old_objective(s, scene, t_end), 60)
+    wb, cb = _rate(lambda p=poly: evaluate_path(p, scene, t_max_s=t_end, bound=lb,
+                                                capture=False), 40)
+    new = polyline_first_hit(poly.sp, tol, unc, t_max_s=t_end)[2]
+    old = polyline_first_hit(poly.sp, tol, unc, t_max_s=t_end, engine="reference")[2]
+    same = "bit-identical" if np.array_equal(new, old) else "FIELDS DIFFER"
     print(f"[{fam:9s}] {N_SEG}-segment path, objective (field + statistics): "
-          f"{w:6.0f}/s wall, {c:6.0f}/s per CPU-s; with bracket (3 fields) {wb:5.0f}/s wall, "
-          f"{cb:5.0f}/s per CPU-s  (target >= 100/s)")
+          f"{w:6.0f}/s wall, {c:6.0f}/s per CPU-s (target >= 1000/s); old objective "
+          f"{co:5.0f}/s per CPU-s: {c / co:.2f}x, fields {same}; with bracket (3 fields) "
+          f"{wb:5.0f}/s wall, {cb:5.0f}/s per CPU-s")
+    wc, cc = _rate(lambda p=poly: evaluate_path(p, scene, t_max_s=t_end, bracket=False,
+                                                bound=lb, capture=True), 20)
+    print(f"            the bench's capture rule on the field's cells (capture figures) "
+          f"added: {cc:5.0f}/s per CPU-s")
     if fam == "lissajous":
         wa, ca = _rate(lambda p=path: evaluate_path(p, scene, t_max_s=t_end, bracket=False,
                                                     bound=lb), 20)

@@ -154,28 +154,39 @@ class StrategyFigures:
 
 
 class _Sorted:
-    """A field sorted once, for any number of weighted quantiles."""
+    """A field sorted once, for any number of weighted quantiles; for uniform weights
+    and known quantiles ``qs`` only partitioned at their ranks (the same values, O(N))."""
 
-    def __init__(self, f: np.ndarray, w: np.ndarray, uniform: bool) -> None:
+    def __init__(self, f: np.ndarray, w: np.ndarray, uniform: bool, qs=None) -> None:
         if uniform:
-            self.fs = np.sort(f)
+            if qs is not None:
+                ranks = sorted({self._rank(q, f.size) for q in qs})
+                self.fs = np.partition(f, ranks)
+            else:
+                self.fs = np.sort(f)
             self.cw = None
         else:
             order = np.argsort(f, kind="stable")
             self.fs = f[order]
             self.cw = np.cumsum(w[order])
 
+    @staticmethod
+    def _rank(q: float, n: int) -> int:
+        return min(max(0, math.ceil(q * n - 1e-9) - 1), n - 1)
+
     def quantile(self, q: float) -> float:
         """Smallest t with weight(F <= t) >= q (uniform: the ceil(qN)-th smallest)."""
         n = self.fs.size
         if self.cw is None:
-            i = max(0, math.ceil(q * n - 1e-9) - 1)
+            i = self._rank(q, n)
         else:
             i = int(np.searchsorted(self.cw, q - 1e-12, side="left"))
         return float(self.fs[min(i, n - 1)])
 
 
-def _mean(f: np.ndarray, w: np.ndarray) -> float:
+def _mean(f: np.ndarray, w: np.ndarray, all_positive: bool = False) -> float:
+    if all_positive:  # the same sum without the mask (inf · w > 0 stays inf)
+        return float(np.sum(f * w))
     pos = w > 0
     if np.any(~np.isfinite(f[pos])):
         return math.inf
@@ -283,9 +294,11 @@ def _evaluate_once(path, scene: Scene, *, offsets, t_max_s, target_fraction, res
         f_lo = f_up = fe
 
     uni = off.kind == "uniform"
-    s_e = _Sorted(fe, w, uni)
-    s_lo = _Sorted(f_lo, w, uni) if bracket else s_e
-    s_up = _Sorted(f_up, w, uni) if bracket else s_e
+    qs = (0.5, 0.95, q)
+    s_e = _Sorted(fe, w, uni, qs)
+    s_lo = _Sorted(f_lo, w, uni, qs) if bracket else s_e
+    s_up = _Sorted(f_up, w, uni, qs) if bracket else s_e
+    wpos = uni or bool(np.all(w > 0))
 
     def quant(qq):
         lo = s_lo.quantile(qq)
@@ -301,8 +314,8 @@ def _evaluate_once(path, scene: Scene, *, offsets, t_max_s, target_fraction, res
     res = resolution_m if resolution_m is not None else min(scene.tolerance.tx_m,
                                                            scene.tolerance.ty_m) / 40.0
     return StrategyFigures(
-        mean=Bracket(_mean(fe, w), *((_mean(f_lo, w), _mean(f_up, w)) if bracket
-                                     else (_mean(fe, w),) * 2)),
+        mean=Bracket(m_e := _mean(fe, w, wpos), *((_mean(f_lo, w, wpos), _mean(f_up, w, wpos))
+                                                  if bracket else (m_e,) * 2)),
         median=quant(0.5), p95=quant(0.95), coverage=quant(q), target_fraction=q,
         fraction_engaged=float(np.sum(w[np.isfinite(fe)])), t_max_s=t_max, resolution_m=res,
         chord_error_m=eps, offsets=off.label, bound=bound,
