@@ -165,6 +165,12 @@ class TabulatedPath:
         return i, h, (tau - self._t[i]) / h
 
     def position(self, t_s):
+        t = np.asarray(t_s, dtype=float)
+        if t.ndim == 1 and t.size > 64:  # compiled, the same arithmetic (tested equal)
+            from ._tab_kernel import hermite_eval
+
+            return hermite_eval(self._t, self._x, self._y, self._vx, self._vy,
+                                self.duration_s, np.ascontiguousarray(t))
         tau, _ = self._fold(t_s)
         i, h, u = self._locate(tau)
         h00 = (1 + 2 * u) * (1 - u) ** 2
@@ -176,6 +182,11 @@ class TabulatedPath:
         return x, y
 
     def _lin(self, a, b, t_s, odd: bool):
+        t = np.asarray(t_s, dtype=float)
+        if t.ndim == 1 and t.size > 64:  # compiled, the same arithmetic (tested equal)
+            from ._tab_kernel import lin_eval
+
+            return lin_eval(self._t, a, b, self.duration_s, np.ascontiguousarray(t), odd)
         tau, sign = self._fold(t_s)
         i, _, u = self._locate(tau)
         va = a[i] + u * (a[i + 1] - a[i])

@@ -161,7 +161,21 @@ def _storage(url: str):
     import optuna
 
     if url.startswith("sqlite:"):
-        return optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 120}})
+        from sqlalchemy import event
+
+        st = optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 120}})
+
+        # write-ahead log, synced at checkpoints: a trial's commit no longer waits for an
+        # fsync (most of the study's storage time), and the file stays consistent
+        def _pragmas(conn, _record):
+            cur = conn.cursor()
+            cur.execute("PRAGMA journal_mode=WAL")
+            cur.execute("PRAGMA synchronous=NORMAL")
+            cur.close()
+
+        event.listen(st.engine, "connect", _pragmas)
+        st.engine.dispose()  # connections made before the listener get the pragmas too
+        return st
     return url
 
 
