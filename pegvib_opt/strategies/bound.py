@@ -31,8 +31,34 @@ Every quantile of F (median, P95, the time to cover a fraction q) is then at lea
 G⁻¹(q), and E[F] = ∫₀^∞ P(F > t) dt ≥ ∫₀^∞ (1 − G(t)) dt (evaluated by a right
 Riemann sum, which is below the integral because 1 − G decreases).
 
-What it ignores (and so why it is a bound, not a design): overlap of the swept
-area with itself and with the outside of U, the turns, and detection.
+Tightening (issue 22). Two further constraints every legal path meets:
+
+* *Start-up inside the windows.* Cut [0, t] into [0, r], [r, r + t_d'], …, [t − t_d', t]
+  (t_d' the stop window, r = t − n t_d'): the travel in each piece is at most D (it lies
+  in one window) and at most the start-up's own ∫ min(v̂, a τ) dτ over the piece, so
+
+      L(t) ≤ min(D, S_a(r)) + Σ_k min(D, S_a(r + (k+1) t_d') − S_a(r + k t_d')),
+
+  never above the bound before (it is ≤ S_a(t) and ≤ n D + min(D, v̂ r)).
+* *The corners of U must be reached.* For a side s, let Q_k (k = 1…4) be the s × s
+  squares in the corners of U and Z_k = Q_k ⊕ T the box centres from which T touches
+  Q_k (closed rectangles). An offset in Q_k can only be hit once c(t) has entered Z_k,
+  so at time t every Q_k whose Z_k the path has not yet entered is still all unhit.
+  Entering a set V of the Z_k in some order from the start c(0) takes an arc length of
+  at least dist(c(0), Z_π1) + Σ dist(Z_πi, Z_πi+1) (each leg joins a point of one
+  rectangle to a point of the next; with an unknown start the first term is dropped),
+  so with ℓ_V the least such sum over the orders,
+
+      P(F ≤ t) ≤ 1 − min_{V : ℓ_V ≤ L(t)} Σ_{k ∉ V} P(Q_k),
+
+  for every s; the bound takes the smallest over a grid of s (squares disjoint, s ≤
+  half the side of U). It bites for the high quantiles (a 99.9 % coverage must reach
+  all four corners); the P95 is bound by the swept area alone.
+
+G(t) is the smaller of the area bound and the corner bound. What it still ignores
+(and so why it is a bound, not a design): overlap of the swept area with itself and
+with the outside of U, the turns (at the limits' acceleration a turn of radius ≥ v̂²/a
+keeps the full swath rate), and detection.
 """
 
 from __future__ import annotations
@@ -81,31 +107,118 @@ def _arc_length_bound(t: np.ndarray, scene: Scene, from_rest: bool) -> np.ndarra
     n = np.floor(t / td)
     r = t - n * td
     window = n * d + np.minimum(d, v * r)
-    return np.minimum(start, window)
+    out = np.minimum(start, window)
+    if not from_rest:
+        return out
+
+    def s_a(tt):
+        return np.where(tt <= ramp, 0.5 * a * tt * tt, v * tt - v * v / (2.0 * a))
+
+    # the start-up inside the windows: the pieces that begin before the ramp ends are
+    # counted one by one, every later one is a whole window at min(D, v̂ t_d')
+    m = int(math.ceil(ramp / td)) + 1
+    part = np.minimum(d, s_a(r))
+    k = np.arange(m)[:, None]
+    lo, hi = r[None, :] + k * td, r[None, :] + (k + 1) * td
+    early = (k < n[None, :]) * np.minimum(d, s_a(hi) - s_a(lo))
+    rest = np.maximum(n - m, 0.0) * min(d, v * td)
+    return np.minimum(out, part + early.sum(axis=0) + rest)
 
 
-def _cdf_bound(t: np.ndarray, scene: Scene, offsets: OffsetModel, from_rest: bool) -> np.ndarray:
+def _rect_gap(a, b) -> float:
+    """Euclidean distance between closed rectangles (x0, x1, y0, y1)."""
+    dx = max(a[0] - b[1], b[0] - a[1], 0.0)
+    dy = max(a[2] - b[3], b[2] - a[3], 0.0)
+    return math.hypot(dx, dy)
+
+
+def _corner_bound(lengths: np.ndarray, scene: Scene, offsets: OffsetModel,
+                  start_m) -> np.ndarray:
+    """The corner bound of the module docstring at arc lengths ``lengths``: 1 − the
+    least mass of the corner squares a path of that length cannot all have touched."""
+    key = (scene.uncertainty.bounds_m, scene.tolerance.tx_m, scene.tolerance.ty_m,
+           offsets, None if start_m is None else tuple(start_m))
+    table = _CORNER_TABLES.get(key)
+    if table is None:
+        table = _CORNER_TABLES[key] = _corner_table(scene, offsets, start_m)
+    lengths = np.asarray(lengths, float)
+    out = np.ones(lengths.shape)
+    for ells, vals in table:
+        out = np.minimum(out, vals[np.searchsorted(ells, lengths, side="right") - 1])
+    return out
+
+
+_CORNER_TABLES: dict = {}
+
+
+def _corner_table(scene: Scene, offsets: OffsetModel, start_m, n_sides: int = 48):
+    """Per side s: the step function length ↦ largest 1 − (mass of the corners not
+    visited) over the sets V of corners a path of that length can have visited, as
+    (sorted lengths ℓ_V, running maximum of the values)."""
+    from itertools import permutations
+
+    u, tol = scene.uncertainty, scene.tolerance
+    x0, x1, y0, y1 = u.bounds_m
+    hx, hy = tol.tx_m / 2.0, tol.ty_m / 2.0
+    side = min(x1 - x0, y1 - y0) / 2.0
+    out = []
+    for s in np.linspace(side, 0.0, n_sides, endpoint=False):
+        quads = [(x0, x0 + s, y0, y0 + s), (x1 - s, x1, y0, y0 + s),
+                 (x1 - s, x1, y1 - s, y1), (x0, x0 + s, y1 - s, y1)]
+        mass = np.array([_rect_mass(offsets, u, q) for q in quads])
+        zs = [(q[0] - hx, q[1] + hx, q[2] - hy, q[3] + hy) for q in quads]
+        ells, vals = [], []
+        for sub in range(16):  # V: the corners visited
+            vis = [k for k in range(4) if sub >> k & 1]
+            ell = 0.0
+            if vis:
+                ell = min(
+                    (0.0 if start_m is None else
+                     _rect_gap((start_m[0], start_m[0], start_m[1], start_m[1]), zs[o[0]]))
+                    + sum(_rect_gap(zs[o[i]], zs[o[i + 1]]) for i in range(len(o) - 1))
+                    for o in permutations(vis))
+            ells.append(ell)
+            vals.append(1.0 - float(mass[[k for k in range(4) if k not in vis]].sum()))
+        order = np.argsort(ells, kind="stable")
+        out.append((np.asarray(ells)[order], np.maximum.accumulate(np.asarray(vals)[order])))
+    return out
+
+
+def _rect_mass(offsets: OffsetModel, u, rect) -> float:
+    """Probability of the rectangle (inside U) under the offset model on U."""
+    x0, x1, y0, y1 = rect
+    if offsets.kind == "uniform":
+        return (x1 - x0) * (y1 - y0) / (u.width_m * u.height_m)
+    sx, sy = offsets.sigma_m
+    px = offsets._axis_cdf(x1, sx) - offsets._axis_cdf(x0, sx)
+    py = offsets._axis_cdf(y1, sy) - offsets._axis_cdf(y0, sy)
+    return float(px * py) / offsets.mass_in(u)
+
+
+def _cdf_bound(t: np.ndarray, scene: Scene, offsets: OffsetModel, from_rest: bool,
+               start_m=None) -> np.ndarray:
     tol = scene.tolerance
     w_star = math.hypot(tol.tx_m, tol.ty_m)
-    area = tol.tx_m * tol.ty_m + w_star * _arc_length_bound(t, scene, from_rest)
+    length = _arc_length_bound(t, scene, from_rest)
+    area = tol.tx_m * tol.ty_m + w_star * length
     u = scene.uncertainty
     if offsets.kind == "uniform":
         g = area / (u.width_m * u.height_m)
     else:
         sx, sy = offsets.sigma_m
         g = (1.0 - np.exp(-area / (2.0 * math.pi * sx * sy))) / offsets.mass_in(u)
-    return np.minimum(g, 1.0)
+    return np.minimum(np.minimum(g, 1.0), _corner_bound(length, scene, offsets, start_m))
 
 
-def _quantile(q: float, scene, offsets, from_rest) -> float:
+def _quantile(q: float, scene, offsets, from_rest, start_m=None) -> float:
     lo, hi = 0.0, 1.0
-    while _cdf_bound(np.array([hi]), scene, offsets, from_rest)[0] < q:
+    while _cdf_bound(np.array([hi]), scene, offsets, from_rest, start_m)[0] < q:
         hi *= 2.0
         if hi > 1e7:
             return math.inf
     for _ in range(80):
         mid = 0.5 * (lo + hi)
-        if _cdf_bound(np.array([mid]), scene, offsets, from_rest)[0] >= q:
+        if _cdf_bound(np.array([mid]), scene, offsets, from_rest, start_m)[0] >= q:
             hi = mid
         else:
             lo = mid
@@ -113,17 +226,21 @@ def _quantile(q: float, scene, offsets, from_rest) -> float:
 
 
 def lower_bound(scene: Scene, *, offsets: OffsetModel | None = None, target_fraction: float = 0.999,
-                from_rest: bool = True, n_steps: int = 20000) -> LowerBound:
-    """Lower bounds on mean, median, P95 and the time to cover ``target_fraction``."""
+                from_rest: bool = True, n_steps: int = 20000, start_m=None) -> LowerBound:
+    """Lower bounds on mean, median, P95 and the time to cover ``target_fraction`` of
+    every legal path starting at ``start_m`` ((x, y), m; ``None``: anywhere)."""
     off = offsets or OffsetModel()
     q = _v.in_range("target_fraction", target_fraction, 0.0, 1.0, lo_open=True)
-    t_full = _quantile(1.0, scene, off, from_rest)
+    if start_m is not None:
+        start_m = (_v.finite("start_m", start_m[0]), _v.finite("start_m", start_m[1]))
+    t_full = _quantile(1.0, scene, off, from_rest, start_m)
     grid = np.linspace(0.0, t_full, n_steps + 1)
-    tail = 1.0 - _cdf_bound(grid[1:], scene, off, from_rest)
+    tail = 1.0 - _cdf_bound(grid[1:], scene, off, from_rest, start_m)
     mean = float(np.sum(tail) * (grid[1] - grid[0]))
     lim = scene.limits
     v = min(lim.max_speed_m_s, lim.chamfer_speed_limit_m_s, lim.sensor_speed_limit_m_s)
-    return LowerBound(mean_s=mean, median_s=_quantile(0.5, scene, off, from_rest),
-                      p95_s=_quantile(0.95, scene, off, from_rest),
-                      coverage_s=_quantile(q, scene, off, from_rest), target_fraction=q,
+    return LowerBound(mean_s=mean, median_s=_quantile(0.5, scene, off, from_rest, start_m),
+                      p95_s=_quantile(0.95, scene, off, from_rest, start_m),
+                      coverage_s=_quantile(q, scene, off, from_rest, start_m),
+                      target_fraction=q,
                       from_rest=from_rest, speed_bound_m_s=v, offsets=off.label)

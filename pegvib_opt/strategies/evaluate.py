@@ -309,8 +309,9 @@ def _evaluate_once(path, scene: Scene, *, offsets, t_max_s, target_fraction, res
     capture = capture_figures(path, scene, xs, ys, w, t_max_s=t_max) if capture \
         else (math.nan,) * 4
     if bound is None:
-        bound = lower_bound(scene, offsets=off, target_fraction=q,
-                            from_rest=getattr(path, "starts_from_rest", True))
+        rest, start = bound_key(path)
+        bound = lower_bound(scene, offsets=off, target_fraction=q, from_rest=rest,
+                            start_m=start)
     res = resolution_m if resolution_m is not None else min(scene.tolerance.tx_m,
                                                            scene.tolerance.ty_m) / 40.0
     return StrategyFigures(
@@ -321,6 +322,19 @@ def _evaluate_once(path, scene: Scene, *, offsets, t_max_s, target_fraction, res
         chord_error_m=eps, offsets=off.label, bound=bound,
         field=(xs, ys, f) if keep_field else (), capture_fraction=capture[0],
         captured_fraction=capture[1], capture_median_s=capture[2], capture_p95_s=capture[3])
+
+
+def bound_key(path) -> tuple[bool, tuple[float, float] | None]:
+    """(from_rest, start) of the lower bound a path is compared with: a path that starts
+    from rest at the centre of U (every built family but the Lissajous sweep) gets the
+    bound for that start (the corner term counts the way out from it), any other the
+    bound for an unknown start."""
+    rest = bool(getattr(path, "starts_from_rest", True))
+    if rest and hasattr(path, "position"):
+        x, y = path.position(0.0)
+        if abs(float(x)) <= 1e-12 and abs(float(y)) <= 1e-12:
+            return rest, (0.0, 0.0)
+    return rest, None
 
 
 def capture_figures(path, scene: Scene, xs, ys, w=None, *, t_max_s: float
@@ -405,13 +419,14 @@ class StrategyObjective:
         the limits refuse it."""
         path = design(self.family, {**self.fixed, **params}).build(self.scene)
         self.scene.limits.check(path, t_end_s=self.t_max_s)
-        rest = bool(getattr(path, "starts_from_rest", True))
-        if rest not in self._bounds:
-            self._bounds[rest] = lower_bound(self.scene, offsets=self.offsets,
-                                             target_fraction=self.q, from_rest=rest)
+        key = bound_key(path)
+        if key not in self._bounds:
+            self._bounds[key] = lower_bound(self.scene, offsets=self.offsets,
+                                            target_fraction=self.q, from_rest=key[0],
+                                            start_m=key[1])
         fig = evaluate_path(path, self.scene, offsets=self.offsets, t_max_s=self.t_max_s,
                             target_fraction=self.q, resolution_m=self.resolution_m,
-                            bracket=bracket, bound=self._bounds[rest], rtol=self.rtol,
+                            bracket=bracket, bound=self._bounds[key], rtol=self.rtol,
                             atol_s=self.atol_s)
         return path, fig
 
