@@ -18,7 +18,7 @@ from pegvib_opt.search.frequency_search import uncertainty_for_ratio
 from pegvib_opt.strategies.bound import lower_bound
 from pegvib_opt.strategies.evaluate import bound_key, evaluate_path
 
-from .test_limits_property import _draw, FAMILIES, PH, T
+from .test_limits_property import FAMILIES, PH, T, _draw
 
 LIMITS = [RobotLimits.from_peg_hole(PH, name="paper"),
           RobotLimits.from_peg_hole(PH, stop_rule="capture", name="capture"),
