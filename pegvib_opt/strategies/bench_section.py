@@ -202,12 +202,17 @@ def _rule_agreement(tr: pd.DataFrame, ok: np.ndarray, period_s: float) -> dict[s
     and the false detections that move the sampling phase)."""
     pc = tr["predicted_capture_s"].to_numpy(float)
     bt = tr["search_time_s"].to_numpy(float)
-    both = ok & np.isfinite(pc)
-    same = both & (np.abs(bt - pc) <= 2.0 * period_s + 1e-9) \
+    both = ok & np.isfinite(pc) & np.isfinite(bt)
+    gap = np.full(pc.shape, np.inf)
+    gap[both] = np.abs(bt[both] - pc[both])
+    same = both & (gap <= 2.0 * period_s + 1e-9) \
         & (tr["n_overshoots"].to_numpy() == tr["predicted_overshoots"].to_numpy())
-    return {"rule_capture_p95_s": float(np.percentile(pc[ok], 95)) if ok.any() else math.nan,
-            "rule_capture_median_s": float(np.median(pc[ok])) if ok.any() else math.nan,
-            "rule_capture_p95_all_s": float(np.percentile(pc, 95)),
+
+    def q(a, p):  # no interpolation: a time that was not reached stays inf
+        return float(np.percentile(a, p, method="inverted_cdf")) if a.size else math.nan
+
+    return {"rule_capture_p95_s": q(pc[ok], 95), "rule_capture_median_s": q(pc[ok], 50),
+            "rule_capture_p95_all_s": q(pc, 95),
             "rule_trials_agree": float(np.mean(same[ok])) if ok.any() else math.nan}
 
 
