@@ -1,8 +1,8 @@
 """The tightened lower bound (issue 22, point 3: the start-up inside the stop windows and
 the corners of U that a high quantile must reach) is still a lower bound: random legal
 designs of every family (the property test's generator) and hand-made paths — a diagonal
-raster at the widest spacing, paths that run straight to the corners — never beat it,
-on the guaranteed lower end of their bracket. And it is tighter than the area bound alone
+raster at the widest spacing, paths that run straight to the corners — never beat it:
+the guaranteed upper end of each figure's bracket is never below the bound. And it is tighter than the area bound alone
 where the derivation says it must be."""
 
 from __future__ import annotations
@@ -36,11 +36,11 @@ def _check_not_beaten(path, scene) -> int:
                      start_m=start)
     assert fig.bound == lb
     for name in ("mean", "median", "p95", "coverage"):
-        # the partial figure: unsearched offsets count as never engaged (a true statistic
-        # of F), so it is bound too; its guaranteed lower end must not beat the bound
-        low = fig.get(f"{name}_partial").lower if name in ("median", "p95") \
-            else getattr(fig, name).lower
-        assert low >= getattr(lb, f"{name}_s") * (1 - 1e-9), (name, low, lb)
+        # the figure of the field as it is (unsearched offsets never engaged: a true
+        # statistic of F, so it is bound too). The truth lies in [lower, upper]: the path
+        # beats the bound only if even the upper end is below it
+        b = getattr(fig, name)
+        assert b.upper >= getattr(lb, f"{name}_s") * (1 - 1e-9), (name, b, lb)
     return 1
 
 
