@@ -504,15 +504,24 @@ def optimise_strategy(objective: StrategyObjective, *, n_trials: int = 60, seed:
     probe = optuna.create_study(study_name=name, storage=st, directions=dirs, load_if_exists=True)
     recover_interrupted(probe)
     done = len(probe.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
-    if done == 0 and not probe.get_trials(deepcopy=False):
-        for p in enqueue:
-            probe.enqueue_trial({k: v for k, v in p.items()
-                                 if k in {s.name for s in objective.space}})
+    fresh = done == 0 and not probe.get_trials(deepcopy=False)
     sampler = optuna.samplers.TPESampler(seed=int(seed) + done, n_startup_trials=n_startup_trials,
                                          multivariate=True)
-    study = optuna.load_study(study_name=name, storage=st, sampler=sampler)
+    callbacks = []
+    if fresh and not isinstance(st, optuna.storages.InMemoryStorage):
+        # a new study on a database runs in memory and writes each finished trial through
+        # to the database (the same trials, the sampler reads no database in its loop; an
+        # interrupted run leaves its finished trials there, and a rerun resumes from them)
+        study = optuna.create_study(study_name=name, directions=dirs, sampler=sampler)
+        callbacks.append(lambda _study, frozen: probe.add_trial(frozen))
+    else:
+        study = optuna.load_study(study_name=name, storage=st, sampler=sampler)
+    if fresh:
+        for p in enqueue:
+            study.enqueue_trial({k: v for k, v in p.items()
+                                 if k in {s.name for s in objective.space}})
     if n - done > 0:
-        study.optimize(objective, n_trials=n - done, gc_after_trial=False)
+        study.optimize(objective, n_trials=n - done, gc_after_trial=False, callbacks=callbacks)
     complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
     feasible = [t for t in complete if t.user_attrs.get("feasible", True)]
     pool = feasible or complete
