@@ -124,7 +124,7 @@ def _cmd_search_time(args) -> int:
     fig = evaluate_path(path, scene, offsets=offsets, t_max_s=t_max,
                         target_fraction=_v.in_range("--coverage", args.coverage, 0.0, 1.0,
                                                     lo_open=True),
-                        resolution_m=res, bracket=not args.no_bracket)
+                        resolution_m=res, bracket=not args.no_bracket, capture=True)
     out: dict[str, Any] = {"path": args.path, "offsets": fig.offsets, "t_max_s": t_max}
     out.update({k: v for k, v in path.describe().items() if k != "family"})
     out.update(rep.to_dict())
