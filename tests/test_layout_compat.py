@@ -11,6 +11,7 @@ import pytest
 
 import pegvib_opt
 from pegvib_opt._compat import MOVED
+from pegvib_opt.errors import ParameterError
 
 
 def test_every_old_module_path_is_the_new_module_with_a_warning():
@@ -57,12 +58,23 @@ def test_public_api_resolves_and_did_not_shrink():
     assert pegvib_opt.OffsetModel.__module__ == "pegvib_opt.strategies.offsets"
 
 
-def test_config_keeps_only_toml_loading_and_forwards_moved_names():
+def test_config_keeps_only_toml_loading_and_set_and_forwards_moved_names():
     import pegvib_opt.config as config
+    from pegvib_opt import schemas
     from pegvib_opt.runs._io import check_output_dir
     from pegvib_opt.schemas._base import grid_axis
 
-    assert config.__all__ == ["load_toml"]
+    assert config.__all__ == ["load_toml", "parse_value", "apply_sets"]
+    # --set is parsed and applied in config; the schema only types the result
+    assert schemas._parse_value is config.parse_value
+    raw = {"sweep": {"t_max_s": 60.0}}
+    assert config.apply_sets(raw, ["sweep.t_max_s=30", "maps.a.k=[1, 2]"]) == {
+        "sweep": {"t_max_s": 30}, "maps": {"a": {"k": [1, 2]}}}
+    assert raw == {"sweep": {"t_max_s": 60.0}}  # not changed
+    with pytest.raises(ParameterError, match="given twice"):
+        config.apply_sets({}, ["a.b=1", "a.b=2"])
+    with pytest.raises(ParameterError, match="is not a table"):
+        config.apply_sets({"a": 1}, ["a.b=1"])
     with pytest.warns(DeprecationWarning, match="schemas._base.grid_axis"):
         assert config.axis is grid_axis
     with pytest.warns(DeprecationWarning, match="runs._io.check_output_dir"):

@@ -13,7 +13,6 @@ package (``pegvib_opt/configs/<study>.toml``, see :func:`packaged_config`).
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Mapping, Sequence
 from importlib import resources
 from pathlib import Path
@@ -21,13 +20,9 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
+from .. import config as _config
 from ..errors import ParameterError
 from ._base import format_validation_error
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 __all__ = ["STUDIES", "study_name", "schema", "load_study_config", "study_defaults",
            "packaged_config", "apply_overrides", "effective_config_toml", "infer_study"]
@@ -72,9 +67,7 @@ def _dump(model: BaseModel) -> dict[str, Any]:
 
 
 def _read(path: str | Path) -> dict[str, Any]:
-    from ..config import load_toml
-
-    return load_toml(path)
+    return _config.load_toml(path)
 
 
 def load_study_config(study: str, config: Mapping[str, Any] | str | Path | None = None, *,
@@ -125,61 +118,20 @@ def infer_study(path: str | Path, table: Mapping[str, Any]) -> str:
                          f"(candidates: {', '.join(cands) or 'none'}); give --study")
 
 
-def _parse_value(text: str, key: str = "value") -> Any:
-    """Exactly one TOML value (``4``, ``4.0``, ``true``, ``[1, 2]``, ``"x"``); a bare word
-    (letters, digits, ``_ - . / : @ +``) is a string. Anything else — a newline or other
-    control character, a second key after the value, a value TOML cannot read — is refused
-    (a value after a newline used to be dropped without a word)."""
-    import re
-
-    if any(ord(c) < 32 or ord(c) == 127 for c in text):
-        raise ParameterError(f"--set {key}: the value must be one TOML value on one line "
-                             f"(it contains a newline or control character)")
-    if len(text) > 10_000:
-        raise ParameterError(f"--set {key}: the value is longer than 10000 characters")
-    try:
-        doc = tomllib.loads(f"v = {text}")
-    except tomllib.TOMLDecodeError:
-        if re.fullmatch(r"[A-Za-z0-9_./:@+\-]+", text):
-            return text
-        raise ParameterError(f"--set {key}: {text[:60]!r} is not one TOML value (quote a "
-                             f"string: {key}=\"...\")") from None
-    except RecursionError:
-        raise ParameterError(f"--set {key}: the value is nested too deeply") from None
-    if set(doc) != {"v"}:
-        raise ParameterError(f"--set {key}: {text[:60]!r} is more than one TOML value")
-    return doc["v"]
+#: ``--set`` parsing lives in :mod:`pegvib_opt.config` (issue 18); the old private name
+_parse_value = _config.parse_value
 
 
 def apply_overrides(study: str, config: Mapping[str, Any], sets: Sequence[str], *,
                     source: str = "config") -> dict[str, Any]:
     """Apply ``--set section.key=value`` overrides and validate the result.
 
-    The value is read as a TOML value and typed through the schema (``--set
-    sweep.omega_rad_s=abc`` is refused); a key given twice is an error.
+    The overrides are parsed and applied by :func:`pegvib_opt.config.apply_sets`; the
+    value is then typed through the schema (``--set sweep.omega_rad_s=abc`` is
+    refused); a key given twice is an error.
     """
     cfg = load_study_config(study, config, source=source)
-    seen: set[str] = set()
-    for item in sets:
-        key, eq, text = item.partition("=")
-        key = key.strip()
-        if not eq or not key:
-            raise ParameterError(f"--set expects section.key=value (got {item!r})")
-        if key in seen:
-            raise ParameterError(f"--set {key} given twice")
-        seen.add(key)
-        parts = key.split(".")
-        if len(parts) < 2 or not all(parts):
-            raise ParameterError(f"--set expects section.key=value (got {item!r})")
-        node: Any = cfg
-        for p in parts[:-1]:
-            if not isinstance(node, dict):
-                raise ParameterError(f"--set {key}: {p!r} is not a table")
-            node = node.setdefault(p, {})
-        if not isinstance(node, dict):
-            raise ParameterError(f"--set {key}: {parts[-2]!r} is not a table")
-        node[parts[-1]] = _parse_value(text.strip(), key)
-    return load_study_config(study, cfg, source=f"{source} with --set")
+    return load_study_config(study, _config.apply_sets(cfg, sets), source=f"{source} with --set")
 
 
 def _drop_none(d: Any) -> Any:
