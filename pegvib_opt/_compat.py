@@ -41,6 +41,7 @@ MOVED: dict[str, str] = {
     "pegvib_opt.path": "pegvib_opt.paths.trajectories",
     # what a study file means: one place per study, its schema module
     "pegvib_opt.workflows._frequency_ratio_config": "pegvib_opt.schemas.frequency_ratio",
+    "pegvib_opt.workflows._engagement_setup": "pegvib_opt.schemas.engagement",
 }
 """Old module name -> its new home."""
 

@@ -1,17 +1,36 @@
-"""Schema of the chapter-4 engagement study file (``configs/engagement.toml``).
+"""Schema of the chapter-4 engagement study file (``configs/engagement.toml``), and
+what the workflow sees of it: :func:`settings` validates and completes the file
+against the schema (the single source of every default) and parses it once into
+:class:`EngagementSettings` (frozen): the objects every experiment shares — the
+Lissajous path, the bench, the strategy — and :meth:`EngagementSettings.strategy_for`,
+the strategy with its measured F_z,s and Eq 4.3 compliance.
 
 Units: mm, N, s, rad/s, degrees (the library is SI inside). The work budget of a
 trial (sensor samples) and of the whole study is checked here, before any
-computation, and the error gives the estimate.
+computation, and the error gives the estimate. (The science modules the settings
+need are imported only when :func:`settings` runs, so validating a file stays light.)
 """
 
-from typing import Literal
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Literal
 
 from pydantic import Field, StrictBool, StrictFloat, StrictInt, model_validator
 
 from ..engagement.budget import MAX_SAMPLES_PER_TRIAL as MAX_SAMPLES_PER_TRIAL
 from ..engagement.budget import trial_samples as trial_samples
 from ._base import Real, Section, choice, flag, integer, num, nums, seed
+
+if TYPE_CHECKING:
+    import numpy as np
+    import pandas as pd
+
+    from ..engagement.bench import BenchParams, SimulatedBench
+    from ..engagement.strategy import StrategyParams
+    from ..geometry import PegHole, ToleranceBox, Uncertainty
+    from ..paths.trajectories import LissajousPath
+    from ..search.vibration import FrequencyLimits
 
 #: sensor samples the whole study may take (all trials of every experiment)
 MAX_STUDY_SAMPLES = 1_000_000_000
@@ -189,4 +208,146 @@ class EngagementConfig(Section):
         return self
 
 
-__all__ = ["EngagementConfig", "trial_samples", "MAX_SAMPLES_PER_TRIAL", "choice"]
+# ---------------------------------------------------------------- the parsed settings
+@dataclass(frozen=True)
+class EngagementSettings:
+    """Everything the experiments share, built once from the completed study file
+    (:func:`settings`; lengths in m, angles in rad inside)."""
+
+    cfg: dict[str, dict[str, Any]]
+    peg_hole: "PegHole"
+    tolerance: "ToleranceBox"
+    uncertainty: "Uncertainty"
+    a_m: float
+    b_m: float
+    limits: "FrequencyLimits"
+    path: "LissajousPath"
+    t_max_s: float
+    bench_params: "BenchParams"
+    calibrated_slope: float | None
+    bench: "SimulatedBench"
+    strategy: "StrategyParams"
+    seed: int
+    n_jobs: int
+    progress: bool
+
+    @classmethod
+    def from_config(cls, cfg: dict[str, dict[str, Any]]) -> "EngagementSettings":
+        """The settings of a completed (validated) study configuration."""
+        from .. import _validate as _v
+        from ..engagement.bench import BenchParams, SimulatedBench, Surface, calibrate_slope
+        from ..engagement.strategy import StrategyParams
+        from ..errors import ParameterError
+        from ..geometry import PegHole, Uncertainty
+        from ..paths.trajectories import LissajousPath
+        from ..search.vibration import amplitudes, frequency_limits
+        from ..units import MM as _MM
+
+        sw, bc, st = cfg["sweep"], cfg["bench"], cfg["strategy"]
+        peg_hole = PegHole()
+        tolerance = peg_hole.tolerance_box()
+        half = _v.positive("uncertainty_side_mm", sw["uncertainty_side_mm"]) / 2.0
+        uncertainty = Uncertainty.symmetric_mm(half)
+        amp = amplitudes(uncertainty, tolerance)
+        a_m, b_m = amp.a_m, amp.b_m
+        k = _v.positive("k", sw["k"])
+        theta = math.radians(_v.finite("theta_deg", sw["theta_deg"]))
+        limits = frequency_limits(
+            a_m=a_m, b_m=b_m, k=k, delay_s=_v.positive("stop_delay_s", bc["stop_delay_s"]),
+            insertion_speed_m_s=_v.positive("insertion_speed_mm_s",
+                                            sw["insertion_speed_mm_s"]) * _MM,
+            chamfer=peg_hole.chamfer, peg_hole=peg_hole)
+        om = sw["omega_rad_s"]
+        omega = limits.omega_rad_s if om == "eq3.11" else _v.positive("omega_rad_s", om)
+        path = LissajousPath(a_m, b_m, omega, k, theta)
+        t_max_s = _v.positive("t_max_s", sw["t_max_s"])
+        tilt = bc["peg_tilt_deg"]
+        if not isinstance(tilt, (list, tuple)) or len(tilt) != 2:
+            raise ParameterError("peg_tilt_deg must be [about x, about y]")
+        surface = Surface(slope_y=_v.in_range("surface_slope_y", bc["surface_slope_y"], -0.2, 0.2),
+                          waviness_amplitude_m=_v.nonnegative(
+                              "waviness_amplitude_mm", bc["waviness_amplitude_mm"]) * _MM)
+        bench_params = BenchParams(
+            peg_hole=peg_hole, surface=surface,
+            friction_coefficient=bc["friction_coefficient"], stop_delay_s=bc["stop_delay_s"],
+            sample_rate_hz=bc["sample_rate_hz"], force_noise_n=bc["force_noise_n"],
+            moment_noise_nm=bc["moment_noise_nm"],
+            peg_tilt_rad=tuple(math.radians(_v.finite("peg_tilt_deg", x)) for x in tilt),
+            force_limit_n=bc["force_limit_n"],
+            depth_limit_m=_v.positive("depth_limit_mm", bc["depth_limit_mm"]) * _MM,
+            dt_max_s=_v.in_range("max_step_ms", bc["max_step_ms"], 0.0, 20.0, lo_open=True)
+            * 1e-3,
+            stop_rule=bc["stop_rule"], contact_model=bc["contact_model"],
+        )
+        calibrated_slope = None
+        if bc["recalibrate_slope"]:
+            calibrated_slope = calibrate_slope(
+                bench_params, LissajousPath(a_m, b_m, 4.0, k, 0.0),
+                target_ptv_n=_v.positive("target_ptv_n", bc["target_ptv_n"]),
+                depth_m=cfg["contact_force"]["depth_mm"] * _MM,
+                duration_s=cfg["contact_force"]["duration_s"])
+            bench_params = bench_params.replace(
+                surface=surface.with_slope(0.0, calibrated_slope))
+        strategy = StrategyParams(
+            h_t_m=_v.positive("h_t_mm", st["h_t_mm"]) * _MM,
+            safety_factor=st["safety_factor"],
+            angular_error_max_rad=math.radians(_v.positive("angular_error_max_deg",
+                                                           st["angular_error_max_deg"])),
+            zero_force_n=st["zero_force_n"], peg_radius_m=peg_hole.peg_radius_m,
+            step9_return=st["step9_return"],
+        )
+        return cls(cfg=cfg, peg_hole=peg_hole, tolerance=tolerance, uncertainty=uncertainty,
+                   a_m=a_m, b_m=b_m, limits=limits, path=path, t_max_s=t_max_s,
+                   bench_params=bench_params, calibrated_slope=calibrated_slope,
+                   bench=SimulatedBench(bench_params), strategy=strategy,
+                   seed=int(cfg["run"]["seed"]),
+                   n_jobs=_v.positive_int("n_jobs", cfg["run"]["n_jobs"]),
+                   progress=bool(cfg["run"]["progress"]))
+
+    def points_m(self) -> "np.ndarray":
+        """The 8 initial contact points (see :func:`~pegvib_opt.engagement.experiments.eight_points`)."""
+        from ..engagement.experiments import eight_points
+
+        return eight_points(self.a_m, self.b_m)
+
+    def mc_args(self) -> dict[str, Any]:
+        """Monte Carlo arguments shared by every experiment of the study."""
+        u = self.uncertainty
+        return dict(half_x_m=u.ux2_m, half_y_m=u.uy2_m, t_max_s=self.t_max_s,
+                    batch=self.cfg["monte_carlo"]["batch"], n_jobs=self.n_jobs,
+                    progress=self.progress)
+
+    def strategy_for(self, cf: "pd.DataFrame", c_eff: float,
+                     c33_id: float) -> "tuple[StrategyParams, float]":
+        """The strategy with F_z,s ("measured" or given) and the Eq 4.3 compliance
+        ("effective" from the press test, "identified" mount c33, or given in m/N)."""
+        from .. import _validate as _v
+        from ..engagement import experiments as ex
+        from ..errors import ParameterError
+        from ..units import MM as _MM
+
+        st = self.cfg["strategy"]
+        fzs_measured = ex.measured_f_zs(cf, self.a_m / _MM)
+        if st["f_zs_n"] == "measured" and not math.isfinite(fzs_measured):
+            raise ParameterError(f"[contact_force] amplitudes_mm must include the study "
+                                 f"amplitude {self.a_m / _MM:.3f} mm (within 0.05 mm) when "
+                                 f"[strategy] f_zs_n = 'measured'; or give f_zs_n in N")
+        fzs = fzs_measured if st["f_zs_n"] == "measured" else _v.positive("f_zs_n", st["f_zs_n"])
+        c33 = {"effective": c_eff, "identified": c33_id}.get(st["c33"])
+        c33 = c33 if c33 is not None else _v.positive("c33", st["c33"])
+        return self.strategy.replace(f_zs_n=fzs, c33_m_per_n=c33), fzs
+
+
+def settings(raw: Mapping[str, Any], *, progress: bool | None = None) -> EngagementSettings:
+    """Validate ``raw`` (the parsed TOML) against the schema, fill every default, parse.
+    ``progress`` (when given) overrides ``[run] progress``."""
+    from . import load_study_config
+
+    cfg = load_study_config("engagement", raw)
+    if progress is not None:
+        cfg["run"]["progress"] = bool(progress)
+    return EngagementSettings.from_config(cfg)
+
+
+__all__ = ["EngagementConfig", "EngagementSettings", "settings", "trial_samples",
+           "MAX_SAMPLES_PER_TRIAL", "choice"]

@@ -71,9 +71,9 @@ def preflight(study: str, cfg: Mapping[str, Any], *, dask: str | None = None,
 
         settings(cfg, out, False).optuna_plan()
     elif study == "engagement":
-        from ._engagement_setup import build_setup
+        from ..schemas.engagement import settings as engagement_settings
 
-        build_setup(cfg)
+        engagement_settings(cfg)
     elif study == "strategies":
         from ..schemas.strategies import settings as strategies_settings
 

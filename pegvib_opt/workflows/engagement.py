@@ -55,9 +55,12 @@ from ..engagement.experiments import PAPER, eight_points, monte_carlo, summarise
 from ..engagement.reproduction import reproduction_table
 from ..runs.provenance import Provenance, write_provenance
 from ..schemas import study_defaults
+from ..schemas.engagement import EngagementSettings, settings
 from ..search.sweep import PaperReading
 from ..units import MM as _MM
-from ._engagement_setup import Setup, build_setup, merge, strategy_for
+
+#: the settings object's old name (``workflows/_engagement_setup.Setup`` before issue 18)
+Setup = EngagementSettings
 
 __all__ = [
     "run",
@@ -150,12 +153,10 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     from ..runs import log
 
     t0 = time.perf_counter()
-    cfg = merge(config)
-    if progress is not None:
-        cfg["run"]["progress"] = bool(progress)
+    s = settings(config, progress=progress)  # the schema's typed settings (frozen)
+    cfg = s.cfg
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    s = Setup(cfg)
     log.plan(["compliance", "press test", "contact force", "eight points", "prediction bands",
               "ablation", "monte carlo", "readings", "convergence", "sensitivity",
               "reproduction"])
@@ -181,7 +182,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
         theta_rad=s.path.theta_rad, depth_mm=cfc["depth_mm"], duration_s=cfc["duration_s"],
         seed=s.seed)
     _write_contact_force(cf, recs, cfc["depth_mm"], out)
-    strategy, fzs = strategy_for(s, cf, press["compliance_m_per_n"], c33_id)
+    strategy, fzs = s.strategy_for(cf, press["compliance_m_per_n"], c33_id)
     write_csv(ex.setup_table(s.a_m, s.b_m, s.limits, s.path, predicted, s.bench_params,
                              strategy), out, "setup", markdown=True)
 
@@ -279,6 +280,11 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     return {"reproduction": rep, "eight_points": pts_df, "ablation": abl,
             "monte_carlo": summ, "contact_force": cf, "readings": read,
             "convergence": conv, "wall_time_s": wall}
+
+
+def build_setup(cfg: Mapping[str, Any]) -> EngagementSettings:
+    """The settings of a study file (:func:`pegvib_opt.schemas.engagement.settings`)."""
+    return settings(cfg)
 
 
 def main(argv: list[str] | None = None) -> int:
