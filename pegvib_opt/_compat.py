@@ -42,6 +42,7 @@ MOVED: dict[str, str] = {
     # what a study file means: one place per study, its schema module
     "pegvib_opt.workflows._frequency_ratio_config": "pegvib_opt.schemas.frequency_ratio",
     "pegvib_opt.workflows._engagement_setup": "pegvib_opt.schemas.engagement",
+    "pegvib_opt.workflows._codesign_bench": "pegvib_opt.codesign.bench",
 }
 """Old module name -> its new home."""
 

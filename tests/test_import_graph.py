@@ -21,7 +21,7 @@ ALLOWED = {
     "impact": RUNS_FOR_SCIENCE,
     "engagement": {"paths", "search"} | RUNS_FOR_SCIENCE,
     "strategies": {"paths", "search", "engagement"} | RUNS_FOR_SCIENCE,
-    "codesign": {"impact", "search", "paths"} | RUNS_FOR_SCIENCE,
+    "codesign": {"impact", "search", "paths", "engagement"} | RUNS_FOR_SCIENCE,
     "runs": set(),
     "schemas": SCIENCE,
     "workflows": SCIENCE | {"runs", "schemas"},

@@ -1,15 +1,28 @@
-"""Schema of the co-design study file (``configs/codesign.toml``, issue 11).
+"""Schema of the co-design study file (``configs/codesign.toml``, issue 11), and what
+the workflow sees of it: :func:`settings` validates and completes the file against the
+schema (the single source of every default) and parses it once into
+:class:`CodesignSettings` (frozen): the design problem, the solver's and the
+verification's settings and the paper's design (each also on its own:
+:func:`problem`, :func:`solver_settings`, :func:`verify_settings`, :func:`paper_design`).
 
 Lengths in mm and angles in degrees where the paper uses them; SI otherwise. The
-library re-checks every value when it builds the design problem.
+library re-checks every value when it builds the design problem. (The science modules
+are imported only when a builder runs, so validating a file stays light.)
 """
 
-from typing import Literal, Optional
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Literal, Optional
 
 from pydantic import Field, StrictBool, StrictFloat, StrictInt, model_validator
 
 from ._base import IntChoice, PairOf, Real, Section, choice, integer, num, pair, seed
 from .impact import Robot
+
+if TYPE_CHECKING:
+    from ..codesign.problem import CoDesignProblem, Design
+    from ..codesign.solve import SolverSettings
+    from ..codesign.verify import VerifySettings
 
 Opt = Optional  # noqa: UP045 - evaluated at runtime on py3.10
 
@@ -159,4 +172,121 @@ class CodesignConfig(Section):
         return out
 
 
-__all__ = ["CodesignConfig"]
+# ---------------------------------------------------------------- the parsed settings
+def complete(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    """The whole file validated through the schema, every default filled in; robot
+    overrides checked against ScaraParameters."""
+    from ..impact.scara import ScaraParameters
+    from . import load_study_config
+
+    out = load_study_config("codesign", raw)
+    ScaraParameters().replace(**out["robot"])
+    return out
+
+
+def _pair(name, v) -> tuple[float, float]:
+    from .. import _validate as _v
+    from ..errors import ParameterError
+
+    if not isinstance(v, (list, tuple)) or len(v) != 2:
+        raise ParameterError(f"{name} must be [low, high] (got {v!r})")
+    return float(_v.finite(f"{name}[0]", v[0])), float(_v.finite(f"{name}[1]", v[1]))
+
+
+def problem(c: Mapping[str, Any]) -> "CoDesignProblem":
+    """The design problem of a completed study configuration (:func:`complete`)."""
+    from .. import _validate as _v
+    from ..codesign.problem import CoDesignProblem
+    from ..geometry import Uncertainty
+    from ..impact.placement import ImpactConditions
+    from ..impact.scara import ScaraParameters
+    from ..units import DEG, MM
+
+    pa, se, im, pl = c["parts"], c["search"], c["impact"], c["placement"]
+    a = _pair("parts.alpha_deg", pa["alpha_deg"])
+    w = _pair("parts.chamfer_width_mm", pa["chamfer_width_mm"])
+    cond = ImpactConditions(e=im["e"], mu=im["mu"], mu_prime=im["mu_prime"], dx_m=im["dx_m"],
+                            dy_m=im["dy_m"], insertion_speed_m_s=im["insertion_speed_m_s"],
+                            params=ScaraParameters().replace(**c["robot"]),
+                            allow_energy_gain=im["allow_energy_gain"], impact_law=im["impact_law"])
+    return CoDesignProblem(
+        hole_radius_m=_v.positive("parts.hole_radius_mm", pa["hole_radius_mm"]) * MM,
+        peg_radius_m=_v.positive("parts.peg_radius_mm", pa["peg_radius_mm"]) * MM,
+        alpha_range_rad=(a[0] * DEG, a[1] * DEG), chamfer_width_range_m=(w[0] * MM, w[1] * MM),
+        chamfer_height_max_m=_v.positive("parts.chamfer_height_max_mm",
+                                         pa["chamfer_height_max_mm"]) * MM,
+        uncertainty=Uncertainty.symmetric_mm(se["uncertainty_half_mm"]),
+        k_range=_pair("search.k", se["k"]),
+        theta_range_rad=tuple(x * DEG for x in _pair("search.theta_deg", se["theta_deg"])),
+        omega_range_rad_s=_pair("search.omega_rad_s", se["omega_rad_s"]),
+        omega_fraction=se["omega_fraction"], delay_s=se["delay_s"],
+        natural_frequency_rad_s=se["natural_frequency_rad_s"],
+        mount_stiffness_n_m=se["mount_stiffness_n_m"], mount_mass_kg=se["mount_mass_kg"],
+        moving_hole=im["moving_hole"], contact_spread_deg=im["contact_spread_deg"],
+        t_max_s=se["t_max_s"],
+        resolution_div=se["resolution_div"], safety_factor=se["safety_factor"],
+        statistic=se["statistic"], cond=cond,
+        phi_nominal_rad=_v.finite("impact.phi_nominal_deg", im["phi_nominal_deg"]) * DEG,
+        n_phi=im["n_phi"], gamma_escape_rad=_v.finite("impact.gamma_escape_deg",
+                                                      im["gamma_escape_deg"]) * DEG,
+        x_range_m=_pair("placement.x_range_m", pl["x_range_m"]),
+        y_range_m=_pair("placement.y_range_m", pl["y_range_m"]),
+        theta2_min_deg=pl["theta2_min_deg"])
+
+
+def solver_settings(c: Mapping[str, Any]) -> "SolverSettings":
+    """The outer search's settings of a completed study configuration."""
+    from ..codesign.solve import SolverSettings
+
+    o, pl = c["optuna"], c["placement"]
+    return SolverSettings(n_trials=o["n_trials"], population_size=o["population_size"],
+                          seed=o["seed"], alpha_step_deg=o["alpha_step_deg"],
+                          width_step_mm=o["width_step_mm"], omega_mode=o["omega_mode"],
+                          placement_objective=pl["objective"], placement_n_phi=pl["n_phi"],
+                          placement_n_starts=pl["n_starts"], polish_trials=o["polish_trials"],
+                          polish_restarts=o["polish_restarts"], polish_nm_evals=o["polish_nm_evals"])
+
+
+def paper_design(c: Mapping[str, Any]) -> "Design":
+    """The paper's design (``[paper]``) of a completed study configuration."""
+    from ..codesign.problem import Design
+
+    return Design.from_units(**c["paper"])
+
+
+def verify_settings(c: Mapping[str, Any]) -> "VerifySettings":
+    """The verification search's settings of a completed study configuration."""
+    from ..codesign.verify import VerifySettings
+
+    v = c["verify"]
+    return VerifySettings(grid_width_levels=v["grid_width_levels"], grid_k=tuple(v["grid_k"]),
+                          grid_theta_deg=tuple(v["grid_theta_deg"]), grid_u=tuple(v["grid_u"]),
+                          n_sobol=v["n_sobol"], n_random_placement=v["n_random_placement"],
+                          seed=v["seed"], margin_target=v["margin_target"])
+
+
+@dataclass(frozen=True)
+class CodesignSettings:
+    """The study, parsed once: the design problem, the solver's and the verification's
+    settings, the paper's design and the worker count."""
+
+    cfg: dict[str, dict[str, Any]]
+    problem: "CoDesignProblem"
+    solver: "SolverSettings"
+    paper: "Design"
+    verify: "VerifySettings"
+    n_jobs: int
+
+
+def settings(raw: Mapping[str, Any]) -> CodesignSettings:
+    """Validate ``raw`` (the parsed TOML) against the schema, fill every default, parse."""
+    from .. import _validate as _v
+
+    c = complete(raw)
+    return CodesignSettings(cfg=c, problem=problem(c), solver=solver_settings(c),
+                            paper=paper_design(c), verify=verify_settings(c),
+                            n_jobs=_v.positive_int("run.n_jobs", c["run"]["n_jobs"]))
+
+
+__all__ = ["CodesignConfig", "CodesignSettings", "settings", "complete", "problem",
+           "solver_settings", "paper_design", "verify_settings"]

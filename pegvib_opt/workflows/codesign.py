@@ -25,9 +25,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .. import _validate as _v
 from .._figures import save_figure
 from .._tables import blank_non_finite, write_csv
+from ..codesign.bench import bench_design
 from ..codesign.plots import plot_front_2d, plot_front_pairwise
 from ..codesign.problem import CoDesignProblem, Design, DesignResult, evaluate_design
 from ..codesign.report import claims_table, describe_design, sensitivity_rows
@@ -45,14 +45,11 @@ from ..codesign.verify import (
     hypervolumes,
     verification_points,
 )
-from ..errors import ParameterError
-from ..geometry import Uncertainty
-from ..impact.placement import ImpactConditions
-from ..impact.scara import ScaraParameters, scara_impact_model
+from ..impact.scara import scara_impact_model
 from ..runs.provenance import Provenance, write_provenance
-from ..schemas import load_study_config, study_defaults
-from ..units import DEG, MM
-from ._codesign_bench import bench_design
+from ..schemas import codesign as _schema
+from ..schemas import study_defaults
+from ..units import DEG
 
 __all__ = ["run", "main", "DEFAULT_CONFIG", "problem_from_config", "paper_design_from_config"]
 
@@ -60,53 +57,13 @@ DEFAULT_CONFIG: dict[str, Any] = study_defaults("codesign")
 """Every default (from the schema, the single source)."""
 
 
-def _pair(name, v) -> tuple[float, float]:
-    if not isinstance(v, (list, tuple)) or len(v) != 2:
-        raise ParameterError(f"{name} must be [low, high] (got {v!r})")
-    return float(_v.finite(f"{name}[0]", v[0])), float(_v.finite(f"{name}[1]", v[1]))
-
-
 def _merge(cfg: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
-    """The whole file validated through its schema (pegvib_opt/schemas/codesign.py), every
-    default filled in; robot overrides checked against ScaraParameters."""
-    out = load_study_config("codesign", cfg)
-    ScaraParameters().replace(**out["robot"])
-    return out
+    return _schema.complete(cfg)
 
 
 def problem_from_config(cfg: Mapping[str, Any]) -> CoDesignProblem:
     """The design problem of a (merged or partial) study file."""
-    c = _merge(cfg)
-    pa, se, im, pl = c["parts"], c["search"], c["impact"], c["placement"]
-    a = _pair("parts.alpha_deg", pa["alpha_deg"])
-    w = _pair("parts.chamfer_width_mm", pa["chamfer_width_mm"])
-    cond = ImpactConditions(e=im["e"], mu=im["mu"], mu_prime=im["mu_prime"], dx_m=im["dx_m"],
-                            dy_m=im["dy_m"], insertion_speed_m_s=im["insertion_speed_m_s"],
-                            params=ScaraParameters().replace(**c["robot"]),
-                            allow_energy_gain=im["allow_energy_gain"], impact_law=im["impact_law"])
-    return CoDesignProblem(
-        hole_radius_m=_v.positive("parts.hole_radius_mm", pa["hole_radius_mm"]) * MM,
-        peg_radius_m=_v.positive("parts.peg_radius_mm", pa["peg_radius_mm"]) * MM,
-        alpha_range_rad=(a[0] * DEG, a[1] * DEG), chamfer_width_range_m=(w[0] * MM, w[1] * MM),
-        chamfer_height_max_m=_v.positive("parts.chamfer_height_max_mm",
-                                         pa["chamfer_height_max_mm"]) * MM,
-        uncertainty=Uncertainty.symmetric_mm(se["uncertainty_half_mm"]),
-        k_range=_pair("search.k", se["k"]),
-        theta_range_rad=tuple(x * DEG for x in _pair("search.theta_deg", se["theta_deg"])),
-        omega_range_rad_s=_pair("search.omega_rad_s", se["omega_rad_s"]),
-        omega_fraction=se["omega_fraction"], delay_s=se["delay_s"],
-        natural_frequency_rad_s=se["natural_frequency_rad_s"],
-        mount_stiffness_n_m=se["mount_stiffness_n_m"], mount_mass_kg=se["mount_mass_kg"],
-        moving_hole=im["moving_hole"], contact_spread_deg=im["contact_spread_deg"],
-        t_max_s=se["t_max_s"],
-        resolution_div=se["resolution_div"], safety_factor=se["safety_factor"],
-        statistic=se["statistic"], cond=cond,
-        phi_nominal_rad=_v.finite("impact.phi_nominal_deg", im["phi_nominal_deg"]) * DEG,
-        n_phi=im["n_phi"], gamma_escape_rad=_v.finite("impact.gamma_escape_deg",
-                                                      im["gamma_escape_deg"]) * DEG,
-        x_range_m=_pair("placement.x_range_m", pl["x_range_m"]),
-        y_range_m=_pair("placement.y_range_m", pl["y_range_m"]),
-        theta2_min_deg=pl["theta2_min_deg"])
+    return _schema.problem(_merge(cfg))
 
 
 _TIME_COLUMNS = ("p95_engagement_time_s", "mean_engagement_time_s", "median_engagement_time_s",
@@ -133,27 +90,15 @@ def csv_form(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def settings_from_config(cfg: Mapping[str, Any]) -> SolverSettings:
-    c = _merge(cfg)
-    o, pl = c["optuna"], c["placement"]
-    return SolverSettings(n_trials=o["n_trials"], population_size=o["population_size"],
-                          seed=o["seed"], alpha_step_deg=o["alpha_step_deg"],
-                          width_step_mm=o["width_step_mm"], omega_mode=o["omega_mode"],
-                          placement_objective=pl["objective"], placement_n_phi=pl["n_phi"],
-                          placement_n_starts=pl["n_starts"], polish_trials=o["polish_trials"],
-                          polish_restarts=o["polish_restarts"], polish_nm_evals=o["polish_nm_evals"])
+    return _schema.solver_settings(_merge(cfg))
 
 
 def paper_design_from_config(cfg: Mapping[str, Any]) -> Design:
-    p = _merge(cfg)["paper"]
-    return Design.from_units(**p)
+    return _schema.paper_design(_merge(cfg))
 
 
 def verify_settings_from_config(cfg: Mapping[str, Any]) -> VerifySettings:
-    v = _merge(cfg)["verify"]
-    return VerifySettings(grid_width_levels=v["grid_width_levels"], grid_k=tuple(v["grid_k"]),
-                          grid_theta_deg=tuple(v["grid_theta_deg"]), grid_u=tuple(v["grid_u"]),
-                          n_sobol=v["n_sobol"], n_random_placement=v["n_random_placement"],
-                          seed=v["seed"], margin_target=v["margin_target"])
+    return _schema.verify_settings(_merge(cfg))
 
 
 def _verification(problem, table, vs, n_jobs, memory):
@@ -217,13 +162,10 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     from ..runs.parallel import DataCache
 
     t0 = time.perf_counter()
-    cfg = _merge(config)
-    problem = problem_from_config(cfg)
-    settings = settings_from_config(cfg)
-    paper = paper_design_from_config(cfg)
+    st = _schema.settings(config)  # the schema's typed settings (frozen)
+    cfg, problem, settings, paper, n_jobs = st.cfg, st.problem, st.solver, st.paper, st.n_jobs
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    n_jobs = _v.positive_int("run.n_jobs", cfg["run"]["n_jobs"])
     memory = DataCache(out / ".cache")  # data only (.npz, no pickle), keyed by code + inputs
     log.plan(["placements", "optuna", "paper design", "verification", "bench", "claims"])
     log.stage("placements")
@@ -250,7 +192,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     paper_row = pd.DataFrame([{"design": "paper", **pr.to_row()}])
     write_csv(csv_form(paper_row), out, "paper_design", markdown=True)
     log.stage("verification")
-    vs = verify_settings_from_config(cfg)
+    vs = st.verify
     verif = _verification(problem, table, vs, n_jobs, memory)
     vfront = front_of(verif, cols)
     write_csv(csv_form(vfront), out, "verification_front")
@@ -285,9 +227,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
 
 def check_config(cfg: Mapping[str, Any]) -> None:
     """Every check :func:`run` makes before its work (for ``check-config``)."""
-    problem_from_config(cfg)
-    settings_from_config(cfg)
-    paper_design_from_config(cfg)
+    _schema.settings(cfg)
 
 
 def main(argv: list[str] | None = None) -> int:

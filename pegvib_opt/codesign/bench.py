@@ -1,5 +1,5 @@
-"""A co-design on the chapter-4 bench (issue 23): the model's engagement time is a first
-hit of a tolerance box; the bench runs the force strategy of Fig 4.4 with the design's
+"""A co-design on the chapter-4 bench (issue 23; ``workflows/_codesign_bench.py`` before
+issue 18): the model's engagement time is a first hit of a tolerance box; the bench runs the force strategy of Fig 4.4 with the design's
 chamfer and Lissajous path, sensor noise, the compliant mount and the stop delay.
 
 :func:`bench_design` runs ``n_trials`` Monte Carlo trials (offsets uniform over U,
