@@ -1,15 +1,25 @@
 """Schema of the chapter-2 impact study file (``configs/impact.toml``) and the pieces the
-placement schema shares (robot overrides, impact conditions).
+placement schema shares (robot overrides, impact conditions), and what the workflow
+sees of it: :func:`settings` validates and completes the file against the schema (the
+single source of every default) and parses it into :class:`ImpactSettings` (frozen):
+the robot, the sweep setting of either impact law and the nominal point.
 
-Angles in degrees; SI otherwise.
+Angles in degrees; SI otherwise. (The science modules the settings need are imported
+only when :func:`settings` runs, so validating a file stays light.)
 """
 
-from typing import Literal, Optional
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Literal, Optional
 
 from pydantic import Field, StrictBool, StrictFloat, StrictInt, model_validator
 
 from ..impact.nominal import NOMINAL_POINT as _N
 from ._base import PairOf, Real, Section, flag, integer, num, pair, seed
+
+if TYPE_CHECKING:
+    from ..impact.scara import ScaraParameters
+    from ..impact.sweeps import SweepSetting
 
 Opt = Optional  # noqa: UP045 - pydantic evaluates these annotations at runtime on py3.10
 
@@ -145,4 +155,49 @@ class ImpactConfig(Section):
         return out
 
 
-__all__ = ["ImpactConfig", "Robot", "Nominal"]
+# ---------------------------------------------------------------- the parsed settings
+@dataclass(frozen=True)
+class ImpactSettings:
+    """The study, parsed once: the completed configuration and the robot (Table 2.2 with
+    the file's overrides)."""
+
+    cfg: dict[str, Any]
+    robot: "ScaraParameters"
+
+    @classmethod
+    def from_config(cls, cfg: dict[str, Any]) -> "ImpactSettings":
+        """The settings of a completed (validated) study configuration."""
+        from ..impact.scara import ScaraParameters
+
+        return cls(cfg=cfg, robot=ScaraParameters().replace(**cfg["robot"]))
+
+    def setting(self, impact_law: str | None = None) -> "SweepSetting":
+        """The :class:`~pegvib_opt.impact.sweeps.SweepSetting` of one law (``impact_law``
+        defaults to ``[model] impact_law``; Stronge's law as the *other* law of a
+        comparison runs with μ' = μ, its friction being isotropic)."""
+        from ..impact.sweeps import SweepSetting
+
+        cfg = self.cfg
+        main = cfg["model"]["impact_law"]
+        law = main if impact_law is None else impact_law
+        nominal = dict(cfg["nominal"])
+        if law == "stronge" and law != main:
+            nominal["mu_prime"] = None
+        return SweepSetting(nominal=nominal, robot=self.robot, ranges=dict(cfg["ranges"]),
+                            allow_energy_gain=cfg["model"]["allow_energy_gain"], impact_law=law)
+
+    def nominal_point(self) -> dict[str, Any]:
+        """Keyword arguments of :meth:`ImpactModel.evaluate_batch` for the nominal point."""
+        from ..impact.sweeps import nominal_kwargs
+
+        return nominal_kwargs(self.cfg["nominal"])
+
+
+def settings(raw: Mapping[str, Any]) -> ImpactSettings:
+    """Validate ``raw`` (the parsed TOML) against the schema, fill every default, parse."""
+    from . import load_study_config
+
+    return ImpactSettings.from_config(load_study_config("impact", raw))
+
+
+__all__ = ["ImpactConfig", "ImpactSettings", "settings", "Robot", "Nominal"]

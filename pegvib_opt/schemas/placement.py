@@ -1,15 +1,26 @@
-"""Schema of the chapter-2 placement-optimisation file (``configs/placement.toml``).
+"""Schema of the chapter-2 placement-optimisation file (``configs/placement.toml``), and
+what the workflow sees of it: :func:`settings` validates and completes the file against
+the schema (the single source of every default) and parses it into
+:class:`PlacementSettings` (frozen): the impact conditions of ``[conditions]`` and of
+each scenario.
 
 Angles in degrees; SI otherwise. ``[scenarios]`` is a set of named overrides of
-``[conditions]``: when a file gives it, it replaces the default set as a whole.
+``[conditions]``: when a file gives it, it replaces the default set as a whole. (The
+science modules are imported only when :func:`settings` runs, so validating a file
+stays light.)
 """
 
-from typing import Literal, Optional
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Literal, Optional
 
 from pydantic import Field, StrictBool, StrictFloat, StrictInt, model_validator
 
 from ._base import Int, Name, PairOf, Real, Section, integer, num, nums, pair, seed
 from .impact import Robot
+
+if TYPE_CHECKING:
+    from ..impact.configuration import ImpactConditions
 
 Opt = Optional  # noqa: UP045 - evaluated at runtime on py3.10
 
@@ -112,4 +123,52 @@ class PlacementConfig(Section):
         return out
 
 
-__all__ = ["PlacementConfig", "Int"]
+# ---------------------------------------------------------------- the parsed settings
+def conditions(c: Mapping[str, Any], robot: Mapping[str, Any]) -> "ImpactConditions":
+    """The impact conditions of a ``[conditions]`` table (or a scenario merged into it)."""
+    from .. import _validate as _v
+    from ..impact.configuration import ImpactConditions
+    from ..impact.scara import ScaraParameters
+    from ..units import DEG
+
+    return ImpactConditions(e=c["e"], mu=c["mu"], mu_prime=c["mu_prime"], phi_rad=c["phi_deg"] * DEG,
+                            dx_m=c["dx_m"], dy_m=c["dy_m"], insertion_speed_m_s=c["insertion_speed_m_s"],
+                            alpha_rad=_v.in_range("conditions.alpha_deg", c["alpha_deg"], 0, 90,
+                                                  lo_open=True, hi_open=True) * DEG,
+                            params=ScaraParameters().replace(**robot),
+                            allow_energy_gain=c["allow_energy_gain"], impact_law=c["impact_law"])
+
+
+@dataclass(frozen=True)
+class PlacementSettings:
+    """The study, parsed once: the completed configuration and the impact conditions of
+    ``[conditions]`` (the configuration study's)."""
+
+    cfg: dict[str, Any]
+    cond: "ImpactConditions"
+
+    def scenario(self, overrides: Mapping[str, Any]) -> "ImpactConditions":
+        """The conditions of one scenario: ``[conditions]`` with its overrides."""
+        cc = dict(self.cfg["conditions"])
+        cc.update(overrides)
+        return conditions(cc, self.cfg["robot"])
+
+
+def settings(raw: Mapping[str, Any]) -> PlacementSettings:
+    """Validate ``raw`` (the parsed TOML) against the schema, fill every default, parse.
+    Stronge's law is refused here, before any work: the min-max placement NLP and its
+    workspace maps (millions of impacts) need the paper's smooth, closed-form law."""
+    from ..errors import ParameterError
+    from . import load_study_config
+
+    cfg = load_study_config("placement", raw)
+    if cfg["conditions"]["impact_law"] != "paper":
+        raise ParameterError(
+            "conditions.impact_law = 'stronge' is not available in optimise-placement (its min-max "
+            "placement NLP needs the paper's smooth law and its maps ~10^6 impacts); the placement under "
+            "both laws is in study-impact's law_comparison.csv, and optimise_configuration and the "
+            "co-design run under either law")
+    return PlacementSettings(cfg=cfg, cond=conditions(cfg["conditions"], cfg["robot"]))
+
+
+__all__ = ["PlacementConfig", "PlacementSettings", "settings", "conditions", "Int"]

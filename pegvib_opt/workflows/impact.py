@@ -38,7 +38,7 @@ from ..impact.law_comparison import law_comparison_table, placement_radius_optim
 from ..impact.phi_worst import verified_worst
 from ..impact.placement import PlacementProblem
 from ..impact.plots import plot_map
-from ..impact.scara import ScaraParameters, scara_impact_model
+from ..impact.scara import scara_impact_model
 from ..impact.sweeps import (
     SweepSetting,
     axis_column,
@@ -47,7 +47,8 @@ from ..impact.sweeps import (
     sweep_grid,
 )
 from ..runs.provenance import Provenance, write_provenance
-from ..schemas import load_study_config, study_defaults
+from ..schemas import study_defaults
+from ..schemas.impact import ImpactSettings, settings
 from ..units import DEG
 
 __all__ = ["run", "main", "DEFAULT_CONFIG", "nominal_point", "setting", "FIGURES"]
@@ -78,22 +79,10 @@ _LABELS = {
 }
 
 
-def _merge(cfg: Mapping[str, Any]) -> dict[str, Any]:
-    return load_study_config("impact", cfg)
-
-
 def setting(cfg: Mapping[str, Any], impact_law: str | None = None) -> SweepSetting:
-    """The :class:`SweepSetting` of a merged study configuration (``impact_law`` defaults
-    to ``[model] impact_law``; Stronge's law as the *other* law of a comparison runs with
-    μ' = μ, its friction being isotropic)."""
-    main = cfg["model"]["impact_law"]
-    law = main if impact_law is None else impact_law
-    nominal = dict(cfg["nominal"])
-    if law == "stronge" and law != main:
-        nominal["mu_prime"] = None
-    return SweepSetting(nominal=nominal, robot=ScaraParameters().replace(**cfg["robot"]),
-                        ranges=dict(cfg["ranges"]), allow_energy_gain=cfg["model"]["allow_energy_gain"],
-                        impact_law=law)
+    """The :class:`SweepSetting` of a merged study configuration
+    (:meth:`pegvib_opt.schemas.impact.ImpactSettings.setting`)."""
+    return ImpactSettings.from_config(dict(cfg)).setting(impact_law)
 
 
 def nominal_point(cfg: Mapping[str, Any]) -> dict[str, Any]:
@@ -144,11 +133,12 @@ def _figures(df: pd.DataFrame, stem: str, xv: str, yv: str, out: Path,
 
 
 # ---------------------------------------------------------------------------- run
-def _one_law(cfg, law: str, out: Path):
+def _one_law(s: ImpactSettings, law: str, out: Path):
     """Sweeps, figures and claims of one impact law into ``out``."""
     from ..runs.log import advance, stage
 
-    st = setting(cfg, law)
+    cfg = s.cfg
+    st = s.setting(law)
     grids: dict[str, pd.DataFrame] = {}
     stage(f"sweeps and figures ({law})", total=len(FIGURES))
     for stem, (xv, yv) in FIGURES.items():
@@ -211,7 +201,8 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     """Run the whole study; returns ``{"claims": DataFrame, "grids": {...}, "wall_time_s": s}``
     (plus ``"laws"``: law → its claims, and ``"law_comparison"`` when both laws ran)."""
     t0 = time.perf_counter()
-    cfg = _merge(config)
+    s = settings(config)  # the schema's typed settings (frozen)
+    cfg = s.cfg
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     backend = "c" if scara_impact_model().compile() else "sx"  # generated C when a compiler works
@@ -222,13 +213,13 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     laws_run = [main_law] + ([other] if cfg["model"]["compare_laws"] else [])
     plan([f"{what} ({law})" for law in laws_run for what in ("sweeps and figures", "claims")]
          + (["law comparison"] if len(laws_run) > 1 else []))
-    grids, claims, st = _one_law(cfg, main_law, out)
-    laws, settings = {main_law: claims}, {main_law: st}
+    grids, claims, st = _one_law(s, main_law, out)
+    laws, by_law = {main_law: claims}, {main_law: st}
     comparison = None
     if cfg["model"]["compare_laws"]:
-        _, laws[other], settings[other] = _one_law(cfg, other, out / other)
+        _, laws[other], by_law[other] = _one_law(s, other, out / other)
         stage("law comparison")
-        comparison, _ = compare_laws(cfg, settings, laws)
+        comparison, _ = compare_laws(cfg, by_law, laws)
         write_csv(comparison, out, "law_comparison", markdown=True)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("study-impact", cfg | {"backend": backend},
@@ -239,8 +230,9 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
 
 def check_config(cfg: Mapping[str, Any]) -> None:
     """Every check :func:`run` makes before its work (for ``check-config``)."""
-    setting(cfg)
-    nominal_point(cfg)
+    s = settings(cfg)
+    s.setting()
+    s.nominal_point()
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -41,9 +41,10 @@ from ..impact.placement import (
     placement_map,
 )
 from ..impact.plots import plot_pareto, plot_workspace_map
-from ..impact.scara import ScaraParameters, scara_impact_model
+from ..impact.scara import scara_impact_model
 from ..runs.provenance import Provenance, write_provenance
-from ..schemas import load_study_config, study_defaults
+from ..schemas import study_defaults
+from ..schemas.placement import PlacementSettings, settings
 from ..units import DEG
 
 __all__ = ["run", "main", "DEFAULT_CONFIG"]
@@ -51,19 +52,6 @@ __all__ = ["run", "main", "DEFAULT_CONFIG"]
 
 #: Every key of the study file with its default (from the schema, pegvib_opt/schemas/).
 DEFAULT_CONFIG: dict[str, Any] = study_defaults("placement")
-
-
-def _merge(cfg: Mapping[str, Any]) -> dict[str, Any]:
-    return load_study_config("placement", cfg)
-
-
-def _conditions(c: Mapping[str, Any], robot: Mapping[str, Any]) -> ImpactConditions:
-    return ImpactConditions(e=c["e"], mu=c["mu"], mu_prime=c["mu_prime"], phi_rad=c["phi_deg"] * DEG,
-                            dx_m=c["dx_m"], dy_m=c["dy_m"], insertion_speed_m_s=c["insertion_speed_m_s"],
-                            alpha_rad=_v.in_range("conditions.alpha_deg", c["alpha_deg"], 0, 90,
-                                                  lo_open=True, hi_open=True) * DEG,
-                            params=ScaraParameters().replace(**robot),
-                            allow_energy_gain=c["allow_energy_gain"], impact_law=c["impact_law"])
 
 
 def configuration_study(cfg, cond, out: Path, progress: bool):
@@ -120,15 +108,14 @@ def _map_title(obj: str, cond: ImpactConditions) -> str:
             f"α = {cond.alpha_rad / DEG:g}°,\n{where})")
 
 
-def placement_study(cfg, base_cond, out: Path, progress: bool):
+def placement_study(s: PlacementSettings, out: Path, progress: bool):
     from ..runs.log import track
 
+    cfg = s.cfg
     p = cfg["placement"]
     rows, starts = [], []
     for scen, over in track(cfg["scenarios"].items(), "placement scenarios", show=progress):
-        cc = dict(cfg["conditions"])
-        cc.update(over)
-        cond = _conditions(cc, cfg["robot"])
+        cond = s.scenario(over)
         base = PlacementProblem(cond=cond, x_range_m=tuple(p["x_range_m"]), y_range_m=tuple(p["y_range_m"]),
                                 theta2_min_deg=p["theta2_min_deg"], n_phi=p["n_phi"])
         grid = placement_grid(base, n_xy=p["map_n_xy"], n_theta4=p["map_n_theta4"])
@@ -176,18 +163,10 @@ def placement_study(cfg, base_cond, out: Path, progress: bool):
 def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
     """Run the optimisation study; returns the optima tables and the wall time."""
     t0 = time.perf_counter()
-    cfg = _merge(config)
-    if cfg["conditions"]["impact_law"] != "paper":
-        # before any work: the min-max placement NLP and its workspace maps (millions of
-        # impacts) need the paper's smooth, closed-form law
-        raise ParameterError(
-            "conditions.impact_law = 'stronge' is not available in optimise-placement (its min-max "
-            "placement NLP needs the paper's smooth law and its maps ~10^6 impacts); the placement under "
-            "both laws is in study-impact's law_comparison.csv, and optimise_configuration and the "
-            "co-design run under either law")
+    s = settings(config)  # the schema's typed settings (frozen); refuses Stronge's law
+    cfg, cond = s.cfg, s.cond
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    cond = _conditions(cfg["conditions"], cfg["robot"])
     backend = "c" if scara_impact_model().compile() else "sx"  # grids; the NLPs use the SX graph
     from ..runs.log import plan, stage
 
@@ -195,7 +174,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     stage("configuration")
     conf, fronts = configuration_study(cfg, cond, out, progress)
     stage("placement")
-    place = placement_study(cfg, cond, out, progress)
+    place = placement_study(s, out, progress)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("optimise-placement", cfg | {"backend": backend},
                                            seeds={"configuration": int(cfg["configuration"]["seed"]),
@@ -206,8 +185,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
 
 def check_config(cfg: Mapping[str, Any]) -> None:
     """Every check :func:`run` makes before its work (for ``check-config``)."""
-    merged = _merge(cfg)
-    _conditions(merged["conditions"], merged["robot"])
+    settings(cfg)
 
 
 def main(argv: list[str] | None = None) -> int:
