@@ -1,10 +1,17 @@
-"""One pydantic schema per study file: the single source of every default.
+"""One pydantic schema per study file: the single source of every default, and the one
+place that says what the file means.
 
-Each workflow gets its configuration through :func:`load_study_config`, which
-validates the whole file (every section, the Optuna one included) before any
-computation and returns the complete nested dict, defaults filled in::
+:func:`load_study_config` validates the whole file (every section, the Optuna one
+included) before any computation and returns the complete nested dict, defaults
+filled in::
 
     cfg = load_study_config("engagement", config)
+
+Each schema module also parses that dict once into the typed, frozen settings object
+its workflow reads (``schemas.<study>.settings(raw, ...)``; all of them through
+:func:`study_settings`)::
+
+    s = study_settings("engagement", config)   # an EngagementSettings
 
 A bad file is one :class:`~pegvib_opt.errors.ParameterError` line naming the file,
 the key path, the value and the valid range. The default files ship inside the
@@ -25,7 +32,8 @@ from ..errors import ParameterError
 from ._base import format_validation_error
 
 __all__ = ["STUDIES", "study_name", "schema", "load_study_config", "study_defaults",
-           "packaged_config", "apply_overrides", "effective_config_toml", "infer_study"]
+           "packaged_config", "apply_overrides", "effective_config_toml", "infer_study",
+           "study_settings"]
 
 #: study name -> "module:class" of its schema
 STUDIES = {
@@ -93,6 +101,28 @@ def load_study_config(study: str, config: Mapping[str, Any] | str | Path | None 
     except ParameterError as exc:  # raised by a library check inside a validator
         raise ParameterError(f"{source or 'config'}: {exc}") from None
     return _dump(model)
+
+
+def study_settings(study: str, config: Mapping[str, Any] | None = None, *,
+                   out: str | Path | None = None, progress: bool = False) -> Any:
+    """The typed, frozen settings object the study's workflow reads, built by its schema
+    module's ``settings`` from ``config`` (the parsed TOML; ``None``: the defaults).
+    ``out`` is the output folder for the studies whose settings name files in it
+    (frequency-ratio, strategies; default: a folder that is never written)."""
+    import importlib
+    import tempfile
+
+    name = study_name(study)
+    mod = importlib.import_module(f".{STUDIES[name].split(':')[0]}", __name__)
+    raw = {} if config is None else config
+    folder = Path(out) if out is not None else Path(tempfile.gettempdir()) / "pegvib-opt-preflight"
+    if name == "frequency_ratio":
+        return mod.settings(raw, folder, progress)
+    if name == "strategies":
+        return mod.settings(raw, folder)
+    if name == "engagement":
+        return mod.settings(raw, progress=progress)
+    return mod.settings(raw)
 
 
 def study_defaults(study: str) -> dict[str, Any]:

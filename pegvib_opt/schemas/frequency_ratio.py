@@ -257,9 +257,10 @@ class OptunaPlan(NamedTuple):
     names: list[str]
     options: dict[str, Any]
 
-@dataclass
+@dataclass(frozen=True)
 class Settings:
-    """The study's configuration, validated and completed by its schema, parsed once."""
+    """The study's configuration, validated and completed by its schema, parsed once
+    (frozen: a variant is ``dataclasses.replace(s, ...)``)."""
 
     cfg: dict[str, dict[str, Any]]
     out: Path

@@ -157,7 +157,13 @@ def settings(raw: Mapping[str, Any], out: Path) -> "Ctx":
 
 class Ctx:
     """The parsed study: parts, tolerance, families, ratios, limit sets, offsets and
-    Optuna settings, every value checked (a ParameterError names the bad key)."""
+    Optuna settings, every value checked (a ParameterError names the bad key). Frozen
+    once built (setting an attribute afterwards is an AttributeError)."""
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if getattr(self, "_Ctx__frozen", False):
+            raise AttributeError(f"the strategies settings are frozen ({name!r} cannot be set)")
+        object.__setattr__(self, name, value)
 
     def __init__(self, cfg: dict[str, Any], out: Path):
         from .. import _validate as _v
@@ -196,6 +202,7 @@ class Ctx:
         oc = cfg["optuna"]
         self.storage = oc["storage"] or f"sqlite:///{(out / 'optuna.db').resolve()}"
         self.seed = int(oc["seed"])
+        self.__frozen = True
 
     def scene(self, ratio: float, limits: str) -> "Scene":
         from ..paths import Scene
@@ -217,6 +224,10 @@ class Ctx:
         if wc["scale_with_ratio"]:
             pts = pts * ratio / _v.positive("waypoints.reference_ratio", wc["reference_ratio"])
         return pts
+
+
+#: the settings object under the name every study's schema uses
+StrategiesSettings = Ctx
 
 
 def _limit_si(name: str, kw: Mapping[str, Any]) -> dict[str, Any]:

@@ -55,31 +55,19 @@ def preflight(study: str, cfg: Mapping[str, Any], *, dask: str | None = None,
     schema module, or ``check`` — the workflow module's ``check_config`` (see
     :func:`study_check`). ``check-config`` and the study commands both call it, so they
     never disagree."""
-    import tempfile
-
     from ..runs.parallel import check_scheduler
-    from ..schemas import study_name
+    from ..schemas import study_name, study_settings
 
     study = study_name(study)
     cfg = {k: (dict(v) if isinstance(v, Mapping) else v) for k, v in cfg.items()}
     address = dask or _take_dask(cfg)
     if address:
         check_scheduler(address)
-    out = Path(tempfile.gettempdir()) / "pegvib-opt-preflight"  # never written
+    s = study_settings(study, cfg)  # the typed settings its workflow reads (no work, no files)
     if study == "frequency_ratio":
-        from ..schemas.frequency_ratio import settings
-
-        settings(cfg, out, False).optuna_plan()
-    elif study == "engagement":
-        from ..schemas.engagement import settings as engagement_settings
-
-        engagement_settings(cfg)
-    elif study == "strategies":
-        from ..schemas.strategies import settings as strategies_settings
-
-        ctx = strategies_settings(cfg, out)
-        if "waypoints" in ctx.families:
-            ctx.waypoints(ctx.main_ratio)
+        s.optuna_plan()
+    elif study == "strategies" and "waypoints" in s.families:
+        s.waypoints(s.main_ratio)
     if check is not None:
         check(cfg)
 
