@@ -18,7 +18,7 @@ from typing import Any
 from ..errors import ParameterError
 
 __all__ = ["make_storage", "check_storage", "normalise_url", "redact", "recover_interrupted", "HEARTBEAT_INTERVAL_S", "GRACE_PERIOD_S",
-           "MAX_RETRY"]
+           "MAX_RETRY", "shared_storage"]
 
 #: seconds between heartbeats of a running trial (an integer, as Optuna's RDB wants)
 HEARTBEAT_INTERVAL_S = 2
@@ -328,3 +328,14 @@ def make_storage(storage: Any, *, heartbeat_interval_s: int | None = None,
             st = _JOURNALS[k] = _journal_storage(path, interval, grace)
         return st
     raise AssertionError("unreachable")  # pragma: no cover
+
+
+def shared_storage(url: str):
+    """An Optuna storage for ``url`` that several worker processes write their own studies
+    into: SQLite with a long lock timeout (120 s); any other URL as it is (Optuna opens
+    it). (Was ``workflows/strategies._storage`` before issue 18.)"""
+    import optuna
+
+    if url.startswith("sqlite:"):
+        return optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 120}})
+    return url

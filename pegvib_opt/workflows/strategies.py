@@ -24,10 +24,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .._figures import house_style, legend_outside, new_figure, save_figure
+from .._figures import house_style
 from .._tables import write_csv
 from ..errors import ParameterError
 from ..paths import LissajousDesign, Scene
+from ..runs.optuna_storage import shared_storage as _storage
 from ..runs.provenance import Provenance, write_provenance
 from ..schemas import load_study_config, study_defaults
 from ..schemas.strategies import Ctx
@@ -39,8 +40,8 @@ from ..strategies.evaluate import (
     optimise_strategy,
     verify_optimum,
 )
-from ..strategies.figure_section import limits_caption, section_figures
-from ..strategies.plots import family_style
+from ..strategies.figure_section import section_figures
+from ..strategies.pareto_section import section_multi
 from ..strategies.rows import figure_columns, params_text
 from ..strategies.tables import csv_ready
 
@@ -155,16 +156,6 @@ def _figure_columns(ctx: Ctx, path, scene: Scene, fig) -> dict[str, Any]:
 
 
 # --------------------------------------------------------------------------- sections
-def _storage(url: str):
-    """An Optuna storage for ``url``; SQLite with a long lock timeout, since two workers
-    write their own studies into the same file."""
-    import optuna
-
-    if url.startswith("sqlite:"):
-        return optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 120}})
-    return url
-
-
 def _section_compare(ctx: Ctx) -> tuple[pd.DataFrame, dict]:
     from joblib import Parallel, delayed
 
@@ -176,49 +167,6 @@ def _section_compare(ctx: Ctx) -> tuple[pd.DataFrame, dict]:
     rows = [r["row"] for r in res]
     bests = {cell: r for cell, r in zip(cells, res, strict=True)}
     return pd.DataFrame(rows), bests
-
-
-def _section_multi(ctx: Ctx) -> pd.DataFrame | None:
-    spec = ctx.cfg["optuna"]["multi_objective"]
-    if not spec:
-        return None
-    if spec not in ("p95-mean", "p95-peak_speed"):
-        raise ParameterError(f"optuna.multi_objective must be '', 'p95-mean' or "
-                             f"'p95-peak_speed' (got {spec!r})")
-    second = spec.split("-", 1)[1]
-    limits = next(iter(ctx.limits))
-    scene = ctx.scene(ctx.main_ratio, limits)
-    rows = []
-    for fam in [f for f in ctx.families if f in ("spiral", "raster")]:
-        obj = StrategyObjective(fam, scene, objective="p95", second=second, t_max_s=ctx.t_max,
-                                target_fraction=ctx.q, resolution_m=ctx.res)
-        name = f"{fam}-{limits}-ratio{ctx.main_ratio:g}-{spec}-seed{ctx.seed}"
-        opt = optimise_strategy(obj, n_trials=int(ctx.cfg["optuna"]["n_trials"]),
-                                seed=ctx.seed, storage=_storage(ctx.storage), study_name=name)
-        for params, vals in opt.pareto:
-            rows.append({"family": fam, "limits": limits, "ratio_u_over_t": ctx.main_ratio,
-                         "study_name": name, "params": params_text(params),
-                         "p95_s": vals[0],
-                         ("mean_s" if second == "mean" else "peak_speed_mm_s"):
-                             vals[1] if second == "mean" else vals[1] * 1e3})
-    df = pd.DataFrame(rows)
-    write_csv(csv_ready(df), ctx.out, "pareto")
-    if len(df):
-        fig, ax = new_figure(width="two", aspect=0.4)
-        col = "mean_s" if second == "mean" else "peak_speed_mm_s"
-        for fam, g in df.groupby("family"):
-            g = g.sort_values("p95_s")
-            ax.plot(g["p95_s"], g[col], ms=3, label=fam, **family_style(fam))
-        ax.set_xlabel("P95 engagement time (s)")
-        ax.set_ylabel("mean engagement time (s)" if second == "mean"
-                      else "peak lateral speed (mm/s)")
-        fig.suptitle(f"Pareto front of P95 against "
-                     f"{'mean time' if second == 'mean' else 'peak lateral speed'}, U/T = "
-                     f"{ctx.main_ratio:g}, offsets uniform over U;\n"
-                     f"{limits_caption(ctx, limits)}")
-        legend_outside(ax)
-        save_figure(fig, ctx.out, "pareto")
-    return df
 
 
 def _write_best_designs(ctx: Ctx, df: pd.DataFrame, bests: dict) -> None:
@@ -281,7 +229,7 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
             df, bench = section_bench(ctx, df, bests, paper)
         log.stage("figures")
         write_csv(csv_ready(df), out, "comparison", markdown=False)
-        pareto = _section_multi(ctx)
+        pareto = section_multi(ctx)
         section_figures(ctx, df, bests, paper)
     log.stage("claims")
     repro = _claims(ctx, df, paper)
