@@ -22,6 +22,7 @@ from typing import Any
 
 from .._validate import NAME_RULE, check_name  # the one name rule (re-exported)
 from ..errors import ParameterError
+from .output_dir import check_output_dir  # re-exported: its home before issue 18
 
 __all__ = ["NAME_RULE", "check_name", "output_path", "check_writable_target", "atomic_write",
            "record", "start_recording", "stop_recording", "recorded", "sha256", "write_manifest",
@@ -473,40 +474,3 @@ def extras(out_dir: str | Path) -> list[str]:
 
 
 write_text_atomic = write_text  # the name workflows/_entry.py looks for
-
-
-def check_output_dir(path: str | Path) -> Path:
-    """Make sure ``path`` is (or can become) a writable folder, before any work.
-
-    Creates it (with parents) and writes and removes a probe file, so a parent that
-    is a file, a read-only file system or a folder without write permission is one
-    :class:`ParameterError` line naming the folder and the cause.
-    """
-    import errno
-    import os
-    import tempfile
-
-    if str(path).strip() == "":
-        raise ParameterError("output folder must not be empty (got ''); give a folder, "
-                             "e.g. --out results/run1")
-    p = Path(path)
-    for anc in (p, *p.parents):
-        if anc.exists():
-            if not anc.is_dir():
-                what = "is" if anc == p else f"is inside {str(anc)!r}, which is"
-                raise ParameterError(f"output folder {str(p)!r} {what} a file, not a folder")
-            break
-    try:
-        p.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=".write-probe-", dir=p)
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        cause = {errno.EROFS: "is on a read-only file system",
-                 errno.EACCES: "is not writable (permission denied)",
-                 errno.EPERM: "is not writable (operation not permitted)",
-                 errno.ENOSPC: "is on a full file system",
-                 errno.ENOTDIR: "has a file where a folder should be"}.get(
-                     exc.errno, f"cannot be written ({exc.strerror})")
-        raise ParameterError(f"output folder {str(p)!r} {cause}") from None
-    return p
