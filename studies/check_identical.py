@@ -45,7 +45,7 @@ SHRINK: dict[str, list[str]] = {
 }
 
 #: columns that hold a wall-clock time (they differ between any two runs)
-WALL_CLOCK = {"solve_time_s", "wall_time_s", "wall_s", "elapsed_s", "time_s_wall",
+WALL_CLOCK = {"solve_time_s", "mean_solve_time_s", "wall_time_s", "wall_s", "elapsed_s", "time_s_wall",
               "datetime_start", "datetime_complete", "duration"}
 
 
