@@ -108,14 +108,14 @@ def _map_title(obj: str, cond: ImpactConditions) -> str:
             f"α = {cond.alpha_rad / DEG:g}°,\n{where})")
 
 
-def placement_study(s: PlacementSettings, out: Path, progress: bool):
+def placement_study(ps: PlacementSettings, out: Path, progress: bool):
     from ..runs.log import track
 
-    cfg = s.cfg
+    cfg = ps.cfg
     p = cfg["placement"]
     rows, starts = [], []
     for scen, over in track(cfg["scenarios"].items(), "placement scenarios", show=progress):
-        cond = s.scenario(over)
+        cond = ps.scenario(over)
         base = PlacementProblem(cond=cond, x_range_m=tuple(p["x_range_m"]), y_range_m=tuple(p["y_range_m"]),
                                 theta2_min_deg=p["theta2_min_deg"], n_phi=p["n_phi"])
         grid = placement_grid(base, n_xy=p["map_n_xy"], n_theta4=p["map_n_theta4"])
