@@ -5,7 +5,8 @@
 - :mod:`.surface`, :mod:`.mount`, :mod:`.contact`: the hole piece, the compliant
   mount (Eq 4.1) and the contact solve;
 - :mod:`.params`, :mod:`.bench`: the simulated bench and its results;
-- :mod:`.compliance`: identification of C (cvxpy);
+- :mod:`.compliance`: identification of C (cvxpy); :mod:`.calibration`: the calibration
+  record and the press tests (Eq 4.3's effective compliance) as experiments;
 - :mod:`.experiments`: the chapter's experiments as library functions;
 - :mod:`.plots`: figures (``ax=`` in, ``ax`` out).
 """

@@ -3,8 +3,8 @@ any path family with guaranteed brackets (:mod:`.evaluate`, the exact polyline f
 :mod:`.field`), the physical lower bound (:mod:`.bound`), offset models
 (:mod:`.offsets`), the chapter-4 bench of the best paths (:mod:`.bench`), the claims
 (:mod:`.claims`), table rows and CSV form (:mod:`.rows`, :mod:`.tables`), plots
-(:mod:`.plots`), and the study's figure and bench sections (:mod:`.figure_section`,
-:mod:`.bench_section`; their settings object, :class:`pegvib_opt.schemas.strategies.Ctx`,
+(:mod:`.plots`), and the study's figure, bench and Pareto sections (:mod:`.figure_section`,
+:mod:`.bench_section`, :mod:`.pareto_section`; their settings object, :class:`pegvib_opt.schemas.strategies.Ctx`,
 comes from the study file's schema).
 """
 
