@@ -11,7 +11,10 @@
   ``limits.check(path, t_end_s=trial)`` refuses a path that violates any of them
   anywhere in the trial, naming the limit, the amount and the time;
 * :mod:`.capture` — the stop rule for motion in any direction (the chord of T1 ahead
-  of a hit, and whether a stop lands inside T1);
+  of a hit, and whether a stop lands inside T1) and the one capture rule of the bench
+  and the field (:class:`~.capture.CaptureRule`, :func:`~.capture.capture_times`;
+  its loop in ``_capture_kernel``; a tabulated path's compiled evaluation in
+  ``_tab_kernel``);
 * :mod:`.export` — a path as a robot trajectory (CSV, JSON, URScript), checked on
   its own samples (``pegvib-opt export-path``).
 """

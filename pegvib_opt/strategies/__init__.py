@@ -1,6 +1,7 @@
 """Search strategies under robot limits (chapters 3 and 4): engagement-time figures of
 any path family with guaranteed brackets (:mod:`.evaluate`, the exact polyline field in
-:mod:`.field`), the physical lower bound (:mod:`.bound`), offset models
+:mod:`.field`, the bench's capture rule on the field's grid in :mod:`.capture_stats`),
+the physical lower bound (:mod:`.bound`), offset models
 (:mod:`.offsets`), the chapter-4 bench of the best paths (:mod:`.bench`), the claims
 (:mod:`.claims`), table rows and CSV form (:mod:`.rows`, :mod:`.tables`), plots
 (:mod:`.plots`), and the study's figure, bench and Pareto sections (:mod:`.figure_section`,

@@ -72,7 +72,7 @@ from .. import _validate as _v
 from ..paths.base import Scene
 from .offsets import OffsetModel
 
-__all__ = ["LowerBound", "lower_bound"]
+__all__ = ["LowerBound", "lower_bound", "bound_key"]
 
 
 @dataclass(frozen=True)
@@ -244,3 +244,16 @@ def lower_bound(scene: Scene, *, offsets: OffsetModel | None = None, target_frac
                       coverage_s=_quantile(q, scene, off, from_rest, start_m),
                       target_fraction=q,
                       from_rest=from_rest, speed_bound_m_s=v, offsets=off.label)
+
+
+def bound_key(path) -> tuple[bool, tuple[float, float] | None]:
+    """(from_rest, start) of the lower bound a path is compared with: a path that starts
+    from rest at the centre of U (every built family but the Lissajous sweep) gets the
+    bound for that start (the corner term counts the way out from it), any other the
+    bound for an unknown start."""
+    rest = bool(getattr(path, "starts_from_rest", True))
+    if rest and hasattr(path, "position"):
+        x, y = path.position(0.0)
+        if abs(float(x)) <= 1e-12 and abs(float(y)) <= 1e-12:
+            return rest, (0.0, 0.0)
+    return rest, None

@@ -42,13 +42,13 @@ import numpy as np
 from .. import _validate as _v
 from ..errors import ParameterError
 from ..paths.base import Scene
-from ..paths.capture import CaptureRule, capture_times
 from ..paths.families import FAMILIES, design
 from ..paths.lissajous import LissajousTrajectory
 from ..paths.trajectories import SampledPath
 from ..runs.optuna_storage import recover_interrupted
 from ..search.coverage import bracket_precise, first_hit_times
-from .bound import LowerBound, lower_bound
+from .bound import LowerBound, bound_key, lower_bound
+from .capture_stats import capture_figures, capture_fraction
 from .field import polyline_first_hit
 from .offsets import OffsetModel
 from .verify import VerifiedOptimum, verify_optimum
@@ -322,55 +322,6 @@ def _evaluate_once(path, scene: Scene, *, offsets, t_max_s, target_fraction, res
         chord_error_m=eps, offsets=off.label, bound=bound,
         field=(xs, ys, f) if keep_field else (), capture_fraction=capture[0],
         captured_fraction=capture[1], capture_median_s=capture[2], capture_p95_s=capture[3])
-
-
-def bound_key(path) -> tuple[bool, tuple[float, float] | None]:
-    """(from_rest, start) of the lower bound a path is compared with: a path that starts
-    from rest at the centre of U (every built family but the Lissajous sweep) gets the
-    bound for that start (the corner term counts the way out from it), any other the
-    bound for an unknown start."""
-    rest = bool(getattr(path, "starts_from_rest", True))
-    if rest and hasattr(path, "position"):
-        x, y = path.position(0.0)
-        if abs(float(x)) <= 1e-12 and abs(float(y)) <= 1e-12:
-            return rest, (0.0, 0.0)
-    return rest, None
-
-
-def capture_figures(path, scene: Scene, xs, ys, w=None, *, t_max_s: float
-                    ) -> tuple[float, float, float, float]:
-    """The bench's stop rule on the field's cell centres (xs × ys, weights ``w``,
-    default uniform): :func:`~pegvib_opt.paths.capture.capture_times` under the
-    limits' :class:`~pegvib_opt.paths.capture.CaptureRule` (detection on T1 at the
-    sensor samples, stop t_d later, captured iff the stop is in T1, search resumed after
-    a failed stop). Returns (``capture_fraction``: share of the detected offsets whose
-    first stop lands in T1, ``nan`` if none is detected; ``captured_fraction``: share
-    captured by ``t_max_s``; the median and P95 of the capture search time, ``inf`` where
-    not reached). Estimates on the centres, no bracket: the capture time is not monotone
-    in the offset."""
-    X, Y = np.meshgrid(xs, ys, indexing="ij")
-    ww = np.full(X.size, 1.0 / X.size) if w is None else np.asarray(w, float).ravel()
-    src = path.path if isinstance(path, LissajousTrajectory) else path
-    if not isinstance(src, SampledPath) and not isinstance(path, LissajousTrajectory):
-        horizon = t_max_s + scene.limits.stop_delay_s + 1.0 / scene.limits.sensor_rate_hz
-        src = path.sampled(horizon, path.default_dt_s())
-    ct = capture_times(src, np.column_stack((X.ravel(), Y.ravel())),
-                       CaptureRule.from_limits(scene.limits), t_max_s=t_max_s)
-    det = np.isfinite(ct.first_detection_s) & (ww > 0)
-    frac = float(np.sum(ww[det & ct.first_stop_inside]) / np.sum(ww[det])) if det.any() \
-        else math.nan
-    total = float(np.sum(ww))
-    captured = float(np.sum(ww[np.isfinite(ct.search_time_s)]) / total)
-    s_c = _Sorted(ct.search_time_s, ww / total, w is None)
-    return frac, captured, s_c.quantile(0.5), s_c.quantile(0.95)
-
-
-def capture_fraction(path, scene: Scene, xs, ys, f=None, w=None, *, t_max_s: float = 60.0
-                     ) -> float:
-    """Share (by weight ``w``) of the detected offsets (cell centres xs × ys) whose first
-    stop lands inside T1 under the bench's stop rule (:func:`capture_figures`; ``f`` is
-    accepted for the old signature and ignored: the rule has its own hit set, T1)."""
-    return capture_figures(path, scene, xs, ys, w, t_max_s=t_max_s)[0]
 
 
 # ----------------------------------------------------------------------------- Optuna
