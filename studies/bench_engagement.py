@@ -7,8 +7,8 @@ and as process CPU time (the machine may be shared; CPU time is the bench's own
 cost), plus single trials at point 5 and point 3 and one contact-force sweep.
 Target (issue 14): ≥ 1000× real time for a 60 s trial, at the default physics step
 (20 ms, which ``convergence.csv`` shows is converged for the default reading).
-The converged contact model's rate is printed beside it (issue 19; the MuJoCo
-engine the issue asks for is not built).
+The converged contact model's rate and the MuJoCo engine's (issue 19.4: the same
+bench on MuJoCo, :mod:`pegvib_opt.engagement.mujoco_engine`) are printed beside it.
 """
 
 from __future__ import annotations
@@ -61,6 +61,21 @@ def main() -> int:
               f"{res.n_physics_steps} physics steps, {res.n_unconverged_steps} unconverged); "
               f"real-time ratio {res.table_time_s / wall:.0f}x wall, "
               f"{res.table_time_s / cpu:.0f}x CPU")
+    # the MuJoCo engine (issue 19.4), the same controller and trial rules: a 10 s trial
+    # at the U corner (a timeout, table moving throughout)
+    from pegvib_opt.engagement.mujoco_engine import MujocoBench
+
+    mj = MujocoBench()
+    pt = (5.59e-3, 5.59e-3)
+    w0, c0 = time.perf_counter(), time.process_time()
+    res = mj.run_trial(ForceStrategy(), path, pt, rng=np.random.default_rng(0),
+                       keep_trace=False, t_max_s=10.0)
+    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+    print(f"MuJoCo engine, one trial, U corner (5.59, 5.59) mm, t_max 10 s: "
+          f"{wall * 1e3:.0f} ms wall, {cpu * 1e3:.0f} ms CPU ({res.outcome}, table time "
+          f"{res.table_time_s:.2f} s, {res.n_physics_steps} MuJoCo steps of "
+          f"{mj.dt * 1e3:.3f} ms); real-time ratio {res.table_time_s / wall:.1f}x wall, "
+          f"{res.table_time_s / cpu:.1f}x CPU")
     wall, cpu = _time(lambda: bench.contact_force_sweep(LissajousPath(4e-3, 4e-3, 4.0, 1.1, 0.0)),
                       5)
     print(f"contact-force sweep (10 s, 251 samples): {wall * 1e3:.1f} ms wall, "

@@ -23,7 +23,7 @@ _NOT_REACHED = {
 def _cmd_engage(args) -> int:
     import numpy as np
 
-    from ..engagement.bench import BenchParams, SimulatedBench
+    from ..engagement.bench import BenchParams
     from ..engagement.strategy import ForceStrategy, StrategyParams
     from ..geometry import PegHole, Uncertainty
     from ..paths.trajectories import LissajousPath
@@ -41,18 +41,20 @@ def _cmd_engage(args) -> int:
     else:
         omega = args.omega_rad_s
     path = LissajousPath(amp.a_m, amp.b_m, omega, args.k, math.radians(args.theta_deg))
-    bench = SimulatedBench(BenchParams(
+    from ..engagement.mujoco_engine import make_bench
+
+    bench = make_bench(BenchParams(
         friction_coefficient=args.mu, stop_delay_s=args.delay_s,
         sample_rate_hz=args.sample_rate_hz, force_noise_n=args.noise_n,
         dt_max_s=args.max_step_ms * 1e-3, stop_rule=args.stop_rule,
-        contact_model=args.contact_model))
+        contact_model=args.contact_model), args.engine)
     sp = StrategyParams(h_t_m=args.h_t_mm * 1e-3, f_zs_n=args.f_zs_n,
                         safety_factor=args.safety_factor, zero_force_n=args.zero_force_n,
                         step9_return=args.step9_return,
                         move_up=not args.no_move_up, verify_h2=not args.no_h2_check)
     res = bench.run_trial(ForceStrategy(sp), path, (args.x_mm * 1e-3, args.y_mm * 1e-3),
                           rng=np.random.default_rng(args.seed), t_max_s=args.t_max_s)
-    out = {"omega_rad_s": omega, **res.summary()}
+    out = {"omega_rad_s": omega, "engine": args.engine, **res.summary()}
     if args.events and args.json:  # strict JSON: the events as a list of {t_s, event}
         out["events"] = [{"t_s": round(float(t), 6), "event": note} for t, note in res.events]
     emit(out, args.json, _NOT_REACHED)
@@ -114,6 +116,10 @@ def register(sub) -> None:
                    help="contact model: sampled rim points (fast, default) or the converged "
                    "model (analytic contact points, stick-slip friction, event-bisected "
                    "steps)")
+    p.add_argument("--engine", choices=("ours", "mujoco"), default="ours",
+                   help="physics engine of the bench: ours (quasi-static, default) or "
+                   "mujoco (the same bench and controller on MuJoCo, issue 19; "
+                   "--contact-model and --max-step-ms apply to ours only)")
     p.add_argument("--no-move-up", action="store_true", help="ablation: skip Step 4")
     p.add_argument("--no-h2-check", action="store_true", help="ablation: skip Steps 8-9")
     p.add_argument("--t-max-s", type=real("t-max-s", 1e-3, 600, unit="s"),

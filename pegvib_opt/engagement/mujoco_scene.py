@@ -65,26 +65,33 @@ JOINTS = ("dx", "dy", "dz", "rx", "ry", "rz")
 class MujocoOptions:
     """Numerical and modelling choices of the MuJoCo bench (SI).
 
-    ``timestep_s`` 1 ms (rounded down so a sensor period is a whole number of steps);
-    ``peg_mass_kg`` 0.2 (peg and the moving half of the compliant device; the
+    ``timestep_s`` 0.125 ms (rounded down so a sensor period is a whole number of
+    steps): the step at which a static press settles to the quasi-static equilibrium
+    (f_z within 0.1 % of the quasi-static bench without friction, for either peg
+    mass); at 0.25 ms and above the face keeps rocking on MuJoCo's soft contacts in a
+    limit cycle (measured: 0.5 ms gives 19–43 N instead of 42 N at 0.1 mm).
+    ``peg_mass_kg`` 0.5 (peg and the moving half of the compliant device; the
     quasi-static bench has none); ``damping_ratio`` 1 on the axial mode;
     ``n_sectors`` 128 lip and chamfer boxes; ``n_rim_capsules`` 96,
-    ``rim_capsule_radius_m`` 20 µm; ``impratio`` 10; ``block_steps`` 10: steps per
-    MuJoCo call while the robot's z is still (while it moves: one step per call, so
-    the force limit and the bore entry are checked at every step);
-    ``settle_s`` 0.2 s of settling before a static reading."""
+    ``rim_capsule_radius_m`` 20 µm; ``impratio`` 10; ``solimp`` 0.999 and
+    ``solref_steps`` 2 (the contact time constant in steps: MuJoCo's stiffest stable);
+    ``block_steps`` 40: steps per MuJoCo call while the robot's z is still (while it
+    moves: one step per call, so the force limit and the bore entry are checked at
+    every step); ``settle_s`` 0.2 s of settling before a static reading; the joint
+    ``*_armature`` 0 (armature is joint-space inertia: under the carriage's
+    accelerations it throws the peg against the piece; kept only as an option)."""
 
-    timestep_s: float = 5e-4
+    timestep_s: float = 1.25e-4
     peg_mass_kg: float = 0.5
     damping_ratio: float = 1.0
     n_sectors: int = 128
     n_rim_capsules: int = 96
     rim_capsule_radius_m: float = 2e-5
     impratio: float = 10.0
-    block_steps: int = 10
+    block_steps: int = 40
     settle_s: float = 0.2
     solimp: float = 0.999
-    solref_steps: float = 4.0
+    solref_steps: float = 2.0
     slide_armature_kg: float = 0.0
     hinge_armature_kgm2: float = 0.0
 
@@ -149,8 +156,8 @@ def _piece(p: BenchParams, o: MujocoOptions) -> list[str]:
     g = np.array([sf.slope_x, sf.slope_y])
     n = o.n_sectors
     half_ang = math.pi / n
-    out_r = 40e-3        # lip boxes reach past the plate boxes' inner square
-    sq = 25e-3           # plate boxes outside the square |x|, |y| <= sq
+    sq = r_m + 0.3e-3    # plate boxes outside the square |x|, |y| <= sq
+    out_r = sq * math.sqrt(2.0) + 0.5e-3  # lip boxes reach past the square's corners
     far = 120e-3
     thick = 6e-3
     geoms = []

@@ -113,6 +113,19 @@ class Convergence(Section):
     converged_n_trials: StrictInt = integer(0, ge=0, le=100_000)
 
 
+class Engines(Section):
+    """The bench on both engines (ours, MuJoCo) on scripted scenarios → engines.csv."""
+
+    run: StrictBool = flag(True)
+    n_trials: StrictInt = integer(10, ge=1, le=100_000)
+    n_points: StrictInt = integer(8, ge=1, le=8)
+    sweep_amplitudes_mm: list[Real(gt=0, le=100)] = nums([4.0], gt=0, le=100, unit="mm",
+                                                         min_length=1, max_length=10)
+    sweep_duration_s: StrictFloat = num(5.0, gt=0, le=600, unit="s")
+    approach_offsets_mm: list[Real(gt=0, le=5)] = nums([0.5, 1.0, 1.5], gt=0, le=5,
+                                                       unit="mm", max_length=10)
+
+
 class Sensitivity(Section):
     n_trials: StrictInt = integer(100, ge=1, le=10_000)
     angular_error_max_deg: list[Real(gt=0, le=10)] = nums([0.5, 0.75, 1.0], gt=0, le=10,
@@ -144,6 +157,7 @@ class EngagementConfig(Section):
     readings: Readings = Field(default_factory=Readings, description="a table")
     convergence: Convergence = Field(default_factory=Convergence, description="a table")
     bands: Bands = Field(default_factory=Bands, description="a table")
+    engines: Engines = Field(default_factory=Engines, description="a table")
 
     @model_validator(mode="after")
     def _measured_fzs_needs_the_study_amplitude(self):
@@ -177,7 +191,9 @@ class EngagementConfig(Section):
         conv = sum(1.0 / f for f in self.convergence.step_fractions)
         # the converged contact model costs about 50 sampled trials per trial
         conv_c = 50 * self.convergence.converged_n_trials * conv
-        trials = (8 * 6 + n_bands + self.monte_carlo.n_trials
+        # a MuJoCo trial costs about 100 quasi-static ones
+        eng = 101 * (self.engines.n_points + self.engines.n_trials) if self.engines.run else 0
+        trials = (8 * 6 + n_bands + eng + self.monte_carlo.n_trials
                   + 5 * self.monte_carlo.n_ablation_trials + n_settings * s.n_trials
                   + n_read * (8 + self.readings.n_trials)
                   + int(conv * self.convergence.n_trials) + int(conv_c))

@@ -29,6 +29,9 @@ Steps (each writes tidy CSV with units in column names, figures as PNG + PDF):
    ``convergence.png``.
 7. Sensitivity of the full strategy to the unstated choices (γ_max behind h2, the
    safety factor s) and to ω below the Eq 3.11 value → ``sensitivity.csv``/``.md``.
+7b. The bench on both engines, ours and MuJoCo (``[engines]``, issue 19.4): press test,
+   approach onto the chamfer, contact-force sweep, the 8 points and a Monte Carlo on
+   the same seeds → ``engines.csv``/``.md``, ``engines.png``.
 8. ``reproduction.csv``/``.md`` and ``provenance.json``.
 
 Units in the TOML file: mm, N, s, rad/s, degrees (converted to SI here).
@@ -158,7 +161,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     s = Setup(cfg)
     log.plan(["compliance", "press test", "contact force", "eight points", "prediction bands",
               "ablation", "monte carlo", "readings", "convergence", "sensitivity",
-              "reproduction"])
+              "engines", "reproduction"])
     log.stage("compliance")
     predicted = ex.predicted_sweep_times(s.path, s.tolerance, s.uncertainty)
     pred = predicted["at_omega"]
@@ -255,6 +258,10 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
         omega_scale=sc["omega_scale"], **mca)
     write_csv(sens, out, "sensitivity", markdown=True)
 
+    log.stage("engines")
+    from ._engagement_engines import run_engines
+    engines = run_engines(s, strategy, out)
+
     log.stage("reproduction")
     def table(summ):
         return reproduction_table(
@@ -278,7 +285,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
                                            seeds={"seed": s.seed}, wall_time_s=wall))
     return {"reproduction": rep, "eight_points": pts_df, "ablation": abl,
             "monte_carlo": summ, "contact_force": cf, "readings": read,
-            "convergence": conv, "wall_time_s": wall}
+            "convergence": conv, "engines": engines, "wall_time_s": wall}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -24,6 +24,8 @@ SMALL = {
                     "omega_scale": [0.5]},
     "readings": {"n_trials": 2, "zero_force_n": [5.0]},
     "convergence": {"n_trials": 3, "step_fractions": [1.0, 0.5]},
+    "engines": {"n_trials": 1, "n_points": 1, "sweep_duration_s": 0.5,
+                "approach_offsets_mm": [1.0]},
 }
 
 
@@ -45,6 +47,9 @@ def test_config_rejects_unknown_keys_and_bad_values():
 
 def test_small_end_to_end_run_writes_the_tables(tmp_path):
     res = run(SMALL, tmp_path)
+    eng = pd.read_csv(tmp_path / "engines.csv")  # issue 19.4: both engines, one row each
+    assert list(eng.columns[:6]) == ["scenario", "quantity", "unit", "ours", "mujoco",
+                                     "rel_diff"] and (tmp_path / "engines.png").is_file()
     rep = pd.read_csv(tmp_path / "reproduction.csv")
     assert tuple(rep.columns) == COLUMNS
     assert (tmp_path / "reproduction.md").is_file()
