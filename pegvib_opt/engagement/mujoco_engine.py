@@ -173,8 +173,17 @@ class MujocoBench(TrialSteps):
             mj.mj_collision(m, d)
             return any(d.contact[i].dist < 0.0 for i in range(d.ncon))
 
-        lo, hi = self._entry_z - 0.5e-3, 3e-3
-        if not touching(lo):
+        # scan down in 50 µm steps (below the bore edge the chamfer boxes undercut the
+        # bore, so "touching" is not monotonic in z there), then bisect
+        hi, lo = 3e-3, None
+        z = hi
+        while z > self._entry_z:
+            z -= 50e-6
+            if touching(z):
+                lo = z
+                break
+            hi = z
+        if lo is None:
             return -math.inf
         while hi - lo > 1e-9:
             mid = 0.5 * (lo + hi)
@@ -186,8 +195,8 @@ class MujocoBench(TrialSteps):
         """The wrench (n, 6) after moving, in order, to each tip offset ``e_xy`` (n, 2)
         and robot height ``z`` (n,) from above the first (a vertical move at
         ``speed_m_s``, default the robot's z speed), each followed by ``settle_s``."""
-        e_xy = np.atleast_2d(np.asarray(e_xy, float))
-        z = np.atleast_1d(np.asarray(z, float))
+        e_xy = _v.finite_array("e_xy", e_xy).reshape(-1, 2)
+        z = _v.finite_array("z", z).reshape(-1)
         v = self.p.z_speed_m_s if speed_m_s is None else _v.positive("speed_m_s", speed_m_s)
         top = self.contact_height(tuple(e_xy[0]))
         z_now = (float(z[0]) if not math.isfinite(top) else max(top, float(z[0]))) + 0.1e-3
