@@ -73,6 +73,11 @@ def test_press_test_agrees(engines):
     fo = ours.press_test((-30e-3, 0.0), d)
     fm = mj.press_test((-30e-3, 0.0), d)
     assert np.all(fo > 30) and np.all(np.abs(fm - fo) / fo < 0.05), (fo, fm)
+    # at rest MuJoCo's force/torque sensor between mount and peg reads the contact
+    # wrench the controller is given (the sensor also carries the peg's inertial
+    # forces, which is why the controller reads the contact wrench)
+    w, ws = mj.wrench(), mj.sensor_wrench()
+    assert w[2] > 50 and np.allclose(ws, w, rtol=1e-3, atol=1e-3 * w[2]), (w, ws)
 
 
 def test_approach_onto_the_chamfer_pushes_the_peg_to_the_axis(engines):
