@@ -9,7 +9,9 @@ contact model too (``ours_converged``: friction during vertical moves, which the
 default sampled model leaves out). Scenarios: the press test (series stiffness), a slow approach onto
 the chamfer at three offsets (f_z, f_x below first contact), the open-loop
 contact-force sweep of Figs 4.13–4.18 (peak-to-valley f_z), the 8 start points and a
-Monte Carlo with the given strategy (reading).
+Monte Carlo with the given strategy (reading). The agreement rows ``same_outcome``
+(points) and ``same_outcome_fraction`` (Monte Carlo) put the count (1.0) in ``ours``
+and the trials that end the same way on both engines in ``mujoco``.
 """
 
 from __future__ import annotations
