@@ -134,7 +134,7 @@ def test_engine_comparison_table():
     """The fuller comparison: every row finite where both engines give a number; the
     Monte Carlo rows on the same seeds."""
     from pegvib_opt.engagement.engines import COLUMNS, engine_comparison
-    from pegvib_opt.workflows._engagement_setup import build_setup
+    from pegvib_opt.workflows.engagement import build_setup
 
     s = build_setup({})
     sp = s.strategy.replace(f_zs_n=42.0, c33_m_per_n=1 / 4.2e5)
