@@ -23,6 +23,7 @@ WARMUP_COMMANDS: tuple[tuple[str, ...], ...] = (
     ("search-time", "--path", "spiral", "--pitch-mm", "2"),
     ("search-time", "--path", "raster", "--spacing-mm", "2"),
     ("search-time", "--path", "lissajous"),
+    ("impact", "--impact-law", "stronge"),
 )
 
 

@@ -383,7 +383,24 @@ def _check(W, u0, mu, e):
     return 0.5 * (W + np.swapaxes(W, 1, 2)), np.ascontiguousarray(u0), mu, e
 
 
-def stronge_impulse(W, u0, mu, e, *, derivatives: bool = False) -> dict[str, np.ndarray]:
+def _run_compiled(W, u0, mu, e):
+    """:func:`_run` by the compiled per-point kernel (:mod:`._stronge_kernel`)."""
+    from ._stronge_kernel import stronge_points
+
+    p, regime, x_stop, failed = stronge_points(np.ascontiguousarray(W, float), np.ascontiguousarray(u0, float),
+                                               np.ascontiguousarray(mu, float), np.ascontiguousarray(e, float))
+    if failed.any():
+        raise ModelError("Stronge impact law: the sliding phase did not finish in "
+                         f"{_MAX_STEPS} steps (contact-space inverse inertia ill-conditioned?)")
+    return p, regime, x_stop
+
+
+KERNELS = ("compiled", "vectorised")
+"""The two implementations of the real law in :func:`stronge_impulse` (``kernel``)."""
+
+
+def stronge_impulse(W, u0, mu, e, *, derivatives: bool = False,
+                    kernel: str = "compiled") -> dict[str, np.ndarray]:
     """Stronge's energetic frictional impact for N contacts (see the module notes).
 
     ``W``: N×3×3 contact-space inverse inertia (1/kg) in ``n, t, t'``; ``u0``: N×3
@@ -392,9 +409,15 @@ def stronge_impulse(W, u0, mu, e, *, derivatives: bool = False) -> dict[str, np.
     (N×3, = u0 − W p), ``regime`` (codes of :data:`REGIMES`), ``x_stop`` (normal
     impulse at which the slip stopped, NaN if it did not), ``energy_change_J`` (ΔK =
     −u0·p + ½pᵀWp ≤ 0) and, with ``derivatives``, ``dp_dtheta`` (N×3×11 over
-    :data:`THETA_NAMES`)."""
+    :data:`THETA_NAMES`). ``kernel``: ``"compiled"`` (default; numba, one point at a
+    time, :mod:`._stronge_kernel`) or ``"vectorised"`` (numpy over the batch; the one
+    that carries the complex step of the derivatives) — the same algorithm, equal to
+    ~1e-10 of the impulse scale."""
+    if kernel not in KERNELS:
+        raise ParameterError(f"kernel must be one of {KERNELS} (got {kernel!r})")
     W, u0, mu, e = _check(W, u0, mu, e)
-    p, regime, x_stop = _run(W.copy(), u0.copy(), mu.copy(), e.copy())
+    run = _run_compiled if kernel == "compiled" else _run
+    p, regime, x_stop = run(W.copy(), u0.copy(), mu.copy(), e.copy())
     out = {"p": p, "regime": regime, "x_stop": x_stop, "u_post": u0 - _mv(W, p),
            "energy_change_J": -(u0 * p).sum(1) + 0.5 * (p * _mv(W, p)).sum(1)}
     if derivatives:

@@ -6,7 +6,8 @@
 * sticking: equals the plastic (perfectly sticking) impulse, checked against Pinocchio's
   impulse dynamics with the full 3-D contact Jacobian;
 * energy never rises on random robots and states (μ up to 1, e in [0, 1]);
-* the vectorised kernel against the slow literal solve_ivp implementation; the
+* the compiled and the vectorised kernels against the slow literal solve_ivp
+  implementation and against each other; the
   in-regime derivative against central differences.
 """
 
@@ -246,7 +247,8 @@ def test_energy_never_rises_on_ten_thousand_random_robots_and_states():
     assert {"slide", "slide-stick", "slide-reslide"} <= regimes
 
 
-def test_kernel_matches_literal_solve_ivp_reference_in_3d():
+@pytest.mark.parametrize("kernel", ["compiled", "vectorised"])
+def test_kernel_matches_literal_solve_ivp_reference_in_3d(kernel):
     rng = np.random.default_rng(11)
     N = 25
     A = rng.normal(size=(N, 3, 3))
@@ -254,11 +256,35 @@ def test_kernel_matches_literal_solve_ivp_reference_in_3d():
     u0 = rng.normal(size=(N, 3))
     u0[:, 0] = np.abs(u0[:, 0]) + 0.05
     mu, e = rng.uniform(0, 1, N), rng.uniform(0, 1, N)
-    o = stronge_impulse(W, u0, mu, e)
+    o = stronge_impulse(W, u0, mu, e, kernel=kernel)
     assert np.all(o["energy_change_J"] <= 0)
     for i in range(N):
         ref = stronge_reference(W[i], u0[i], mu[i], e[i])
         assert np.abs(o["p"][i] - ref).max() <= 1e-8 * np.abs(ref).max()
+
+
+def test_compiled_kernel_equals_the_vectorised_one():
+    """The per-point numba kernel and the numpy kernel over the batch (same algorithm):
+    equal regimes and impulses to 1e-9 of the impulse scale on random 3-D contacts
+    (μ = 0, e = 0 and e = 1, no initial slip included; every regime occurs)."""
+    rng = np.random.default_rng(12)
+    N = 600
+    A = rng.normal(size=(N, 3, 3))
+    W = A @ A.transpose(0, 2, 1) + 0.05 * np.eye(3)
+    u0 = rng.normal(size=(N, 3))
+    u0[:, 0] = np.abs(u0[:, 0]) + 0.01
+    u0[:20, 1:] = 0.0  # no initial slip: stick or re-slide from rest
+    mu, e = rng.uniform(0, 1, N), rng.uniform(0, 1, N)
+    mu[20:60], e[60:100], e[100:140] = 0.0, 0.0, 1.0
+    a = stronge_impulse(W, u0, mu, e, kernel="compiled")
+    b = stronge_impulse(W, u0, mu, e, kernel="vectorised")
+    assert np.array_equal(a["regime"], b["regime"])
+    assert set(a["regime"]) == set(REGIMES)
+    scale = u0[:, 0] / W[:, 0, 0]
+    assert np.all(np.abs(a["p"] - b["p"]).max(axis=1) <= 1e-9 * scale)
+    assert np.array_equal(np.isnan(a["x_stop"]), np.isnan(b["x_stop"]))
+    with pytest.raises(ParameterError, match="kernel must be one of"):
+        stronge_impulse(W[0], u0[0], 0.2, 0.3, kernel="fast")
 
 
 def test_in_regime_gradient_matches_central_differences():
