@@ -80,10 +80,48 @@ def stronge_functions(model):
     return model._stronge_fns
 
 
+def _compiled_pair(model):
+    """(pre, post) as CasADi-generated C compiled to a shared library, once per model,
+    when the model itself was compiled (:meth:`~.model.ImpactModel.compile`: the same
+    compiler and flags); None when not compiled or when compiling fails (then the SX
+    virtual machine runs them, ~3-4x slower)."""
+    if getattr(model, "_compiled", None) is None:
+        return None
+    cached = getattr(model, "_stronge_compiled", False)
+    if cached is not False:
+        return cached
+    import os
+    import shutil
+    import subprocess
+    import tempfile
+
+    pre, post, _, _ = stronge_functions(model)
+    model._stronge_compiled = None
+    if shutil.which("gcc") is None:
+        return None
+    d = tempfile.mkdtemp(prefix="pegvib_stronge_")
+    name = f"pegvib_stronge_{id(model)}"
+    try:
+        cg = ca.CodeGenerator(f"{name}.c")
+        cg.add(pre)
+        cg.add(post)
+        cg.generate(d + os.sep)
+        lib = os.path.join(d, f"{name}.so")
+        subprocess.run(["gcc", "-O2", "-fPIC", "-shared", os.path.join(d, f"{name}.c"), "-o", lib],
+                       check=True, capture_output=True, timeout=600)
+        model._stronge_compiled = (ca.external("impact_pre", lib), ca.external("impact_post", lib))
+    except (OSError, subprocess.SubprocessError, RuntimeError):
+        model._stronge_compiled = None
+    return model._stronge_compiled
+
+
 def _mapped(model, which: int, n: int):
     key = (which, n)
     if key not in model._stronge_maps:
-        model._stronge_maps[key] = stronge_functions(model)[which].map(n)
+        stronge_functions(model)
+        pair = _compiled_pair(model)
+        f = stronge_functions(model)[which] if pair is None else pair[which]
+        model._stronge_maps[key] = f.map(n)
     return model._stronge_maps[key]
 
 
