@@ -135,5 +135,32 @@ def register(sub) -> None:
                       default_out="results/impact")
     add_study_command(sub, "optimise-placement", main="pegvib_opt.workflows.placement:main",
                       help="IPOPT: configuration, chamfer angle, Pareto front, min-max hole "
-                           "placement",
+                           "placement (under --impact-law stronge: a derivative-free search)",
                       default_out="results/placement")
+    p = sub.choices["optimise-placement"]
+    p.add_argument("--impact-law", choices=("paper", "stronge"), default=None,
+                   help="impact law of the study (same as --set conditions.impact_law=...): paper "
+                        "(Eqs 2.11-2.14, IPOPT) or stronge (Stronge's energetic stick-slip law, "
+                        "derivative-free placement search); the other law is compared beside it "
+                        "unless placement.compare_laws = false")
+    p.add_argument("--json", action="store_true", help="print the optima as strict JSON")
+
+    def _run_placement(args) -> int:
+        from ..workflows.placement import main
+
+        argv = ["--out", args.out] + (["--config", args.config] if args.config is not None else [])
+        for item in args.overrides:
+            argv += ["--set", item]
+        for opt in ("storage", "dask_scheduler"):
+            if getattr(args, opt, None) is not None:
+                argv += [f"--{opt.replace('_', '-')}", getattr(args, opt)]
+        for flag in ("no_progress", "quiet", "verbose"):
+            if getattr(args, flag, False):
+                argv.append(f"--{flag.replace('_', '-')}")
+        if args.impact_law:
+            argv += ["--impact-law", args.impact_law]
+        if args.json:
+            argv.append("--json")
+        return main(argv)
+
+    p.set_defaults(func=_run_placement)

@@ -18,6 +18,7 @@ __getattr__, __dir__, __all__ = _lazy.attach(
         "law_comparison": ["claims_comparison", "law_comparison_table", "placement_radius_optimum"],
         "configuration": ["ConfigurationBounds", "ConfigurationOptimum", "ImpactConditions", "configuration_grid", "grid_best", "objective_value", "optimise_configuration", "pareto_front"],
         "placement": ["PlacementOptimum", "PlacementProblem", "inverse_kinematics", "optimise_placement", "placement_grid", "placement_map", "refine_placement", "worst_over_phi"],
+        "placement_search": ["PlacementCheck", "search_placement", "verify_placement"],
         "nominal": ["D3_NOMINAL_M", "NOMINAL_POINT"],
         "scara": ["ScaraImpact", "ScaraParameters", "ScaraState", "scara_impact_model", "scara_manipulator"],
         "sweeps": ["SweepSetting", "line_sweep", "random_sensitivity", "sweep_grid"],

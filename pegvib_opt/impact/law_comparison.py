@@ -29,7 +29,8 @@ from .configuration import ImpactConditions
 from .phi_worst import verified_worst
 from .placement import PlacementProblem, worst_over_phi
 
-__all__ = ["RadiusOptimum", "placement_radius_optimum", "claims_comparison", "law_comparison_table"]
+__all__ = ["RadiusOptimum", "placement_radius_optimum", "claims_comparison", "law_comparison_table",
+           "placement_law_row"]
 
 
 @dataclass(frozen=True)
@@ -154,3 +155,37 @@ def law_comparison_table(claims: dict[str, pd.DataFrame], nominal: dict[str, dic
 def with_law(cond: ImpactConditions, impact_law: str) -> ImpactConditions:
     """A copy of ``cond`` under another impact law (μ' set to μ: Stronge's is isotropic)."""
     return replace(cond, impact_law=impact_law, mu_prime=None if impact_law == "stronge" else cond.mu_prime)
+
+
+def placement_law_row(scenario: str, objective: str, unit: str, problems: dict, optima: dict, checks: dict,
+                      cross: dict) -> dict:
+    """One row of ``placement_law_comparison``: the min-max placement of one scenario and
+    objective under both laws (``optima``: law -> :class:`~.placement.PlacementOptimum`,
+    ``checks``: law -> :class:`~.placement_search.PlacementCheck`, ``cross``: law -> the
+    *other* law's optimum judged by this law, verified over φ), and how far the optimum
+    moves. The worst case depends on the hole only through its distance ``r`` from the
+    base axis (θ1 is free: the reported x, y is one point of the rectangle at that
+    distance), and with the contact on the joint-4 axis not on θ4 either (then
+    ``delta_theta4_deg`` is blank); the elbow branches are mirror images. Values in the
+    objective's ``unit`` (γ in rad)."""
+    row = {"scenario": scenario, "objective": objective, "unit": unit}
+    for law in ("paper", "stronge"):
+        o, c = optima[law], checks[law]
+        row.update({f"{law}_method": "IPOPT epigraph NLP" if law == "paper" else "compass search",
+                    f"{law}_r_m": math.hypot(o.x_m, o.y_m), f"{law}_x_m": o.x_m, f"{law}_y_m": o.y_m,
+                    f"{law}_theta2_deg": o.theta2_rad / DEG, f"{law}_theta4_deg": o.theta4_rad / DEG,
+                    f"{law}_branch": o.branch, f"{law}_worst": o.worst_objective,
+                    f"{law}_worst_phi_deg": o.worst_phi_rad / DEG, f"{law}_converged": o.refine_converged,
+                    f"{law}_check_worst": c.other_objective, f"{law}_check_gap": c.gap,
+                    f"{law}_check_relative_gap": c.relative_gap})
+    on_axis = problems["paper"].cond.dx_m == 0 and problems["paper"].cond.dy_m == 0
+    d4 = (optima["stronge"].theta4_rad - optima["paper"].theta4_rad + math.pi) % (2 * math.pi) - math.pi
+    row.update({"delta_r_mm": 1000 * (row["stronge_r_m"] - row["paper_r_m"]),
+                "delta_theta2_deg": abs(row["stronge_theta2_deg"]) - abs(row["paper_theta2_deg"]),
+                "delta_theta4_deg": math.nan if on_axis else d4 / DEG,
+                "delta_worst": row["stronge_worst"] - row["paper_worst"],
+                "paper_optimum_under_stronge": cross["stronge"],
+                "loss_of_paper_optimum_under_stronge": cross["stronge"] - row["stronge_worst"],
+                "stronge_optimum_under_paper": cross["paper"],
+                "loss_of_stronge_optimum_under_paper": cross["paper"] - row["paper_worst"]})
+    return row

@@ -328,7 +328,11 @@ def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_star
                        seed: int = 0, refine: bool = True, n_check: int = 720,
                        max_refine: int = 10, max_draws: int = 200,
                        extra_starts: tuple = ()) -> PlacementOptimum:
-    """Min–max placement by IPOPT: variables (x, y, θ4, s), minimise s subject to
+    """Min–max placement. Under Stronge's law (``problem.cond.impact_law ==
+    "stronge"``) by the bounded derivative-free search of :mod:`.placement_search`
+    (``n_starts`` compass searches from the best points of a coarse grid; ``seed``,
+    ``refine`` and ``max_draws`` unused there: the exchange refinement always runs).
+    Under the paper's law by IPOPT: variables (x, y, θ4, s), minimise s subject to
     f(x, y, θ4; φ_k) ≤ s for every φ sample, |cos θ2| ≤ cos(θ2_min) (reachable, away from
     singularities) and the table rectangle; θ2 from IK on each elbow branch. ``n_starts``
     seeded random starts per branch, each drawn in the feasible region (at most
@@ -350,6 +354,13 @@ def optimise_placement(problem: PlacementProblem = PlacementProblem(), *, n_star
     if not isinstance(refine, bool):
         raise ParameterError(f"refine must be True or False (got {refine!r})")
     _feasible_region_check(problem)
+    if problem.cond.impact_law != "paper":
+        # Stronge's piecewise-smooth law has no smooth graph for the epigraph NLP: the
+        # bounded derivative-free search over (hole radius, θ4), same verified worst case
+        from .placement_search import search_placement
+
+        return search_placement(problem, n_starts=n_starts, n_check=n_check, max_refine=max_refine,
+                                extra_starts=extra_starts)
     prm = problem.cond.params
     a1, a2 = prm.a1_m, prm.a2_m
     cmax = math.cos(problem.theta2_min_deg * DEG)

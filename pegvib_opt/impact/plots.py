@@ -102,7 +102,7 @@ def plot_pareto(pn, gamma_deg, *, ax=None, grid_pn=None, grid_gamma_deg=None, ti
 
 @_styled
 def plot_workspace_map(x, y, z, *, optimum=None, ax=None, r_in=None, r_out=None, zlabel="",
-                       title=""):
+                       title="", optimum_label="optimum (IPOPT)"):
     """Worst case over φ on the reachable workspace (NaN outside), optimum marked."""
     ax = _ax(ax, aspect=1.0)
     cs = ax.pcolormesh(x, y, z, shading="auto", cmap="viridis")
@@ -116,7 +116,7 @@ def plot_workspace_map(x, y, z, *, optimum=None, ax=None, r_in=None, r_out=None,
     ax.plot([0], [0], "k+", ms=8, label="robot base (joint-1 axis)")
     if optimum is not None:
         ax.plot([optimum[0]], [optimum[1]], "*", c="w", ms=11, mec="k", mew=0.8,
-                label="optimum (IPOPT)")
+                label=optimum_label)
     legend_outside(ax, where="below", ncols=1)
     ax.set_aspect("equal")
     ax.set_xlabel("hole x (m)")

@@ -33,8 +33,8 @@ class Conditions(Section):
                                           "printed, energy gains marked) or false (optimise over "
                                           "energy-conserving impacts only)")
     impact_law: Literal["paper", "stronge"] = Field(
-        "paper", description="one of 'paper' (Eqs 2.11-2.14) or 'stronge' (Stronge's energetic "
-        "stick-slip law: the study refuses it before any work, see study-impact's law_comparison)")
+        "paper", description="one of 'paper' (Eqs 2.11-2.14; IPOPT) or 'stronge' (Stronge's "
+        "energetic stick-slip law, needs mu_prime omitted or = mu; bounded derivative-free search)")
 
 
 class Scenario(Section):
@@ -79,6 +79,8 @@ class Placement(Section):
     map_n_theta4: StrictInt = integer(24, ge=1, le=720)
     check_n_phi: StrictInt = integer(720, ge=8, le=36_000)
     refine: StrictBool = Field(True, description="true or false")
+    compare_laws: StrictBool = Field(True, description="true (also the placement under the other "
+                                     "impact law, placement_law_comparison.csv) or false")
 
     @model_validator(mode="after")
     def _budget(self):

@@ -216,7 +216,14 @@ def study_main(
         print(f"{name}: interrupted; finished parts are kept, rerun to resume", file=sys.stderr)
         return 130
     if summary is not None:
-        print(summary(res))
+        text = summary(res)
+        if isinstance(text, Mapping):  # a JSON summary: strict JSON alone on stdout
+            from ..cli._common import strict_json
+
+            print(json.dumps(strict_json(dict(text)), indent=2, allow_nan=False))
+            print(f"wrote {args.out}", file=sys.stderr)
+            return 0
+        print(text)
     wall = res.get("wall_time_s")
     print(f"wrote {args.out}" + (f" in {wall:.1f} s" if wall is not None else ""))
     return 0

@@ -33,12 +33,19 @@ from ..impact.configuration import (
     optimise_configuration,
     pareto_front,
 )
+from ..impact.law_comparison import placement_law_row
 from ..impact.phi_worst import verified_worst
 from ..impact.placement import (
     PlacementProblem,
     optimise_placement,
     placement_grid,
     placement_map,
+)
+from ..impact.placement_search import (
+    hole_at_radius,
+    radial_map,
+    radial_placement_grid,
+    verify_placement,
 )
 from ..impact.plots import plot_pareto, plot_workspace_map
 from ..impact.scara import ScaraParameters, scara_impact_model
@@ -120,19 +127,45 @@ def _map_title(obj: str, cond: ImpactConditions) -> str:
             f"α = {cond.alpha_rad / DEG:g}°,\n{where})")
 
 
-def placement_study(cfg, base_cond, out: Path, progress: bool):
+def _scenario_conditions(cfg, over, impact_law: str | None = None) -> ImpactConditions:
+    """The conditions of one scenario, under ``impact_law`` (default: the study's; Stronge's
+    law as the *other* law of a comparison runs with μ' = μ, its friction being isotropic)."""
+    cc = dict(cfg["conditions"])
+    cc.update(over)
+    if impact_law is not None and impact_law != cc["impact_law"]:
+        cc["impact_law"] = impact_law
+        if impact_law == "stronge":
+            cc["mu_prime"] = None
+    return _conditions(cc, cfg["robot"])
+
+
+def _problem(cfg, cond, obj: str | None = None) -> PlacementProblem:
+    p = cfg["placement"]
+    kw = {} if obj is None else {"objective": obj}
+    return PlacementProblem(cond=cond, x_range_m=tuple(p["x_range_m"]), y_range_m=tuple(p["y_range_m"]),
+                            theta2_min_deg=p["theta2_min_deg"], n_phi=p["n_phi"], **kw)
+
+
+def placement_study(cfg, base_cond, out: Path, progress: bool, keep: dict | None = None):
+    """Maps and min-max optima of every scenario under the study's law (``keep``, when
+    given, receives (scenario, objective) -> (problem, optimum)). Under Stronge's law the
+    maps come from the radial profile (:func:`~pegvib_opt.impact.placement_search.radial_placement_grid`,
+    2·map_n_xy − 1 radii: the worst case depends on the hole's distance from the base axis
+    only) and the optimum from the derivative-free search."""
     from ..runs.log import track
 
     p = cfg["placement"]
     rows, starts = [], []
     for scen, over in track(cfg["scenarios"].items(), "placement scenarios", show=progress):
-        cc = dict(cfg["conditions"])
-        cc.update(over)
-        cond = _conditions(cc, cfg["robot"])
-        base = PlacementProblem(cond=cond, x_range_m=tuple(p["x_range_m"]), y_range_m=tuple(p["y_range_m"]),
-                                theta2_min_deg=p["theta2_min_deg"], n_phi=p["n_phi"])
-        grid = placement_grid(base, n_xy=p["map_n_xy"], n_theta4=p["map_n_theta4"])
-        write_csv(grid, out, f"placement_grid_{scen}")
+        cond = _scenario_conditions(cfg, over)
+        base = _problem(cfg, cond)
+        radial = cond.impact_law == "stronge"
+        if radial:
+            grid = radial_placement_grid(base, n_radius=2 * p["map_n_xy"] - 1, n_theta4=p["map_n_theta4"])
+            write_csv(grid, out, f"placement_profile_{scen}")
+        else:
+            grid = placement_grid(base, n_xy=p["map_n_xy"], n_theta4=p["map_n_theta4"])
+            write_csv(grid, out, f"placement_grid_{scen}")
         prm = cond.params
         for obj in p["objectives"]:
             prob = PlacementProblem(cond=cond, x_range_m=base.x_range_m, y_range_m=base.y_range_m,
@@ -142,10 +175,14 @@ def placement_study(cfg, base_cond, out: Path, progress: bool):
             if col is None:
                 raise ParameterError(f"placement.objectives: only 'Pn' and 'gamma' have maps (got {obj!r})")
             scale = 1.0 if obj == "Pn" else DEG
-            gbest = grid.loc[grid[col].idxmin()]
+            gbest = grid.loc[grid[col].idxmin()].copy()
+            if radial:
+                gbest["x_m"], gbest["y_m"] = hole_at_radius(base, float(gbest.r_m))
             opt = optimise_placement(prob, n_starts=p["n_starts"], seed=p["seed"], refine=p["refine"],
                                      n_check=n_check, extra_starts=[(gbest.x_m, gbest.y_m, gbest.theta4_deg * DEG,
                                                                      int(gbest.branch))])
+            if keep is not None:
+                keep[(scen, obj)] = (prob, opt)
             # both sides verified over the continuous φ: the NLP optimum against the grid's best point
             gv = verified_worst(prob, gbest.theta2_deg * DEG, gbest.theta4_deg * DEG, n_check=n_check)
             rows.append({"scenario": scen, "objective": obj, "objective_unit": objective_unit(obj),
@@ -160,12 +197,13 @@ def placement_study(cfg, base_cond, out: Path, progress: bool):
             s.insert(0, "scenario", scen)
             starts.append(s)
             # map: best achievable (over θ4 and branch) worst case at each hole position
-            xs, ys, Z = placement_map(grid, col)
+            xs, ys, Z = radial_map(grid, base, p["map_n_xy"], col) if radial else placement_map(grid, col)
             fig, ax = new_figure(width="one", aspect=1.1)
             label = "worst-case Pn over φ (N s)" if obj == "Pn" else "worst-case γ over φ (deg)"
             plot_workspace_map(xs, ys, Z, optimum=(opt.x_m, opt.y_m), ax=ax, r_in=abs(prm.a1_m - prm.a2_m),
                                r_out=prm.a1_m + prm.a2_m, zlabel=label,
-                               title=_map_title(obj, cond))
+                               title=_map_title(obj, cond),
+                               optimum_label="optimum (IPOPT)" if not radial else "optimum (compass search)")
             save_figure(fig, out, f"placement_map_{scen}_{obj}")
     optima = pd.DataFrame(rows)
     write_csv(optima, out, "placement_optima", markdown=True)
@@ -177,44 +215,126 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     """Run the optimisation study; returns the optima tables and the wall time."""
     t0 = time.perf_counter()
     cfg = _merge(config)
-    if cfg["conditions"]["impact_law"] != "paper":
-        # before any work: the min-max placement NLP and its workspace maps (millions of
-        # impacts) need the paper's smooth, closed-form law
-        raise ParameterError(
-            "conditions.impact_law = 'stronge' is not available in optimise-placement (its min-max "
-            "placement NLP needs the paper's smooth law and its maps ~10^6 impacts); the placement under "
-            "both laws is in study-impact's law_comparison.csv, and optimise_configuration and the "
-            "co-design run under either law")
+    for over in cfg["scenarios"].values():  # before any work: Stronge's law needs mu_prime = mu
+        _scenario_conditions(cfg, over)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     cond = _conditions(cfg["conditions"], cfg["robot"])
     backend = "c" if scara_impact_model().compile() else "sx"  # grids; the NLPs use the SX graph
     from ..runs.log import plan, stage
 
-    plan(["configuration", "placement"])
+    compare = cfg["placement"]["compare_laws"]
+    plan(["configuration", "placement"] + (["placement under both laws"] if compare else []))
     stage("configuration")
     conf, fronts = configuration_study(cfg, cond, out, progress)
     stage("placement")
-    place = placement_study(cfg, cond, out, progress)
+    kept: dict = {}
+    place = placement_study(cfg, cond, out, progress, keep=kept)
+    laws = None
+    if compare:
+        stage("placement under both laws")
+        laws = placement_law_study(cfg, kept, out, progress)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("optimise-placement", cfg | {"backend": backend},
                                            seeds={"configuration": int(cfg["configuration"]["seed"]),
                                                   "placement": int(cfg["placement"]["seed"])},
                                            wall_time_s=wall))
-    return {"configuration": conf, "pareto": fronts, "placement": place, "wall_time_s": wall}
+    return {"configuration": conf, "pareto": fronts, "placement": place, "placement_laws": laws,
+            "impact_law": cfg["conditions"]["impact_law"], "wall_time_s": wall}
+
+
+def placement_law_study(cfg, kept: Mapping, out: Path, progress: bool) -> pd.DataFrame:
+    """The placement optimum of every scenario and objective under both impact laws
+    (the study's from ``kept``, the other law's solved here: IPOPT for the paper's,
+    the derivative-free search for Stronge's), each checked by a different, denser
+    search (:func:`~pegvib_opt.impact.placement_search.verify_placement`: the gap) and
+    judged by the other law; ``placement_law_comparison.csv`` / ``.md``."""
+    from ..runs.log import track
+
+    p = cfg["placement"]
+    main_law = cfg["conditions"]["impact_law"]
+    other = "stronge" if main_law == "paper" else "paper"
+    rows = []
+    for (scen, obj), (prob, opt) in track(list(kept.items()), "placement under both laws", show=progress):
+        over = cfg["scenarios"][scen]
+        probs = {main_law: prob, other: _problem(cfg, _scenario_conditions(cfg, over, other), obj)}
+        opts = {main_law: opt,
+                other: optimise_placement(probs[other], n_starts=p["n_starts"], seed=p["seed"], refine=p["refine"],
+                                          n_check=p["check_n_phi"])}
+        checks = {law: verify_placement(probs[law], opts[law], n_check=p["check_n_phi"]) for law in opts}
+        cross = {law: verified_worst(probs[law], opts[o].theta2_rad, opts[o].theta4_rad,
+                                     n_check=p["check_n_phi"]).objective
+                 for law, o in (("stronge", "paper"), ("paper", "stronge"))}
+        rows.append(placement_law_row(scen, obj, objective_unit(obj), probs, opts, checks, cross))
+    table = pd.DataFrame(rows)
+    write_csv(table, out, "placement_law_comparison", markdown=True)
+    return table
 
 
 def check_config(cfg: Mapping[str, Any]) -> None:
     """Every check :func:`run` makes before its work (for ``check-config``)."""
     merged = _merge(cfg)
     _conditions(merged["conditions"], merged["robot"])
+    for over in merged["scenarios"].values():
+        _scenario_conditions(merged, over)
+
+
+def _take_law_options(argv: list[str]) -> tuple[list[str], bool]:
+    """``--impact-law paper|stronge`` (= ``--set conditions.impact_law=...``) and
+    ``--json`` (the summary as strict JSON on stdout) taken out of ``argv``."""
+    out, as_json, i = [], False, 0
+    while i < len(argv):
+        a = argv[i]
+        if a == "--json":
+            as_json = True
+        elif a == "--impact-law" or a.startswith("--impact-law="):
+            if "=" in a:
+                law = a.split("=", 1)[1]
+            elif i + 1 < len(argv):
+                i += 1
+                law = argv[i]
+            else:
+                raise ParameterError("--impact-law needs a value: paper or stronge")
+            if law not in ("paper", "stronge"):
+                raise ParameterError(f"--impact-law must be one of paper, stronge (got {law!r})")
+            out += ["--set", f'conditions.impact_law="{law}"']
+        else:
+            out.append(a)
+        i += 1
+    return out, as_json
+
+
+def json_summary(res) -> dict:
+    """The placement optima (and both laws' comparison) as one JSON-able dict."""
+    def records(df):
+        return None if df is None else [{k: (v.item() if hasattr(v, "item") else v) for k, v in r.items()}
+                                        for r in df.to_dict(orient="records")]
+
+    keep = ["scenario", "objective", "objective_unit", "x_m", "y_m", "theta1_deg", "theta2_deg", "theta4_deg",
+            "branch", "worst_objective", "worst_phi_deg", "worst_Pn_Ns", "worst_gamma_deg", "refine_converged",
+            "grid_best", "nlp_no_worse_than_grid", "solve_time_s"]
+    place = res["placement"]
+    return {"impact_law": res.get("impact_law"), "placement": records(place[[c for c in keep if c in place]]),
+            "placement_law_comparison": records(res.get("placement_laws")),
+            "configuration": records(res["configuration"]), "wall_time_s": res["wall_time_s"]}
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``studies/placement.py`` and ``pegvib-opt optimise-placement``."""
+    """Entry point of ``studies/placement.py`` and ``pegvib-opt optimise-placement``
+    (also ``--impact-law paper|stronge`` and ``--json``)."""
+    import sys
+
     from ._entry import study_main
 
+    try:
+        argv, as_json = _take_law_options(list(sys.argv[1:] if argv is None else argv))
+    except ParameterError as exc:
+        print(f"optimise-placement: error: {exc}", file=sys.stderr)
+        return 2
+
     def summary(res) -> str:
+        if as_json:
+            return json_summary(res)
         with pd.option_context("display.width", 200, "display.max_columns", 30):
             conf = res["configuration"][["objective", "theta2_deg", "theta4_deg", "alpha_deg",
                                          "Pn_Ns", "gamma_deg", "grid_best",
@@ -222,11 +342,19 @@ def main(argv: list[str] | None = None) -> int:
             place = res["placement"][["scenario", "objective", "x_m", "y_m", "theta2_deg",
                                       "theta4_deg", "worst_objective", "grid_best",
                                       "nlp_no_worse_than_grid", "solve_time_s"]].to_string(index=False)
+            laws = res.get("placement_laws")
+            if laws is not None:
+                place += "\n" + laws[["scenario", "objective", "paper_r_m", "stronge_r_m", "delta_r_mm",
+                                      "delta_theta4_deg", "paper_worst", "stronge_worst", "paper_check_gap",
+                                      "stronge_check_gap", "loss_of_paper_optimum_under_stronge"]
+                                     ].to_string(index=False)
         return conf + "\n" + place
 
     return study_main(
         argv, name="optimise-placement",
-        description="Chapter-2 optimisation: configuration, chamfer, hole placement (IPOPT).",
+        description="Chapter-2 optimisation: configuration, chamfer, hole placement (IPOPT; under "
+                    "--impact-law stronge a derivative-free search); --impact-law paper|stronge sets "
+                    "conditions.impact_law, --json prints the optima as strict JSON.",
         default_config="studies/placement.toml", default_out="results/placement", run=run,
         summary=summary,
     )

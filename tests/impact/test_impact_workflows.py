@@ -62,8 +62,12 @@ def test_placement_study_small_run(tmp_path):
     assert res["configuration"].nlp_no_worse_than_grid.all()
     assert res["placement"].nlp_no_worse_than_grid.all()
     for f in ("configuration_optima.csv", "pareto_front.csv", "pareto_front.png", "placement_optima.csv",
-              "placement_map_on_axis_Pn.png", "placement_map_offset_30mm_gamma.pdf", "provenance.json"):
+              "placement_map_on_axis_Pn.png", "placement_map_offset_30mm_gamma.pdf", "provenance.json",
+              "placement_law_comparison.csv"):
         assert (tmp_path / f).is_file(), f
+    laws = res["placement_laws"]  # both laws side by side, each checked by a different search
+    assert len(laws) == 4 and (laws.stronge_check_gap <= 1e-6 * laws.stronge_worst).all()
+    assert (laws.stronge_worst <= laws.paper_optimum_under_stronge * (1 + 1e-9)).all()
     assert_outputs_publishable(tmp_path)
 
 

@@ -26,7 +26,7 @@ from pegvib_opt.impact.configuration import (
 )
 from pegvib_opt.impact.law_comparison import claims_comparison, placement_radius_optimum
 from pegvib_opt.impact.model import ImpactModel, impact_frame
-from pegvib_opt.impact.placement import PlacementProblem, optimise_placement, worst_over_phi
+from pegvib_opt.impact.placement import PlacementProblem, _placement_solver, worst_over_phi
 from pegvib_opt.impact.scara import ScaraState, scara_impact_model
 from pegvib_opt.impact.stronge import REGIMES, stronge_impulse, stronge_reference
 
@@ -322,8 +322,8 @@ def test_switch_errors_and_refusals():
         m.evaluate(S.q, S.qd, alpha_rad=0.7, mu=0.2, mu_prime=0.3, impact_law="stronge")
     with pytest.raises(ParameterError, match="mu_prime must equal mu"):
         ImpactConditions(mu=0.2, mu_prime=0.1, impact_law="stronge")
-    with pytest.raises(ParameterError, match="needs impact_law='paper'"):
-        optimise_placement(PlacementProblem(cond=ImpactConditions(impact_law="stronge")), n_starts=1)
+    with pytest.raises(ParameterError, match="needs impact_law='paper'"):  # the IPOPT epigraph NLP itself
+        _placement_solver(PlacementProblem(cond=ImpactConditions(impact_law="stronge")), 1, 8)
 
 
 @pytest.mark.slow
@@ -393,9 +393,9 @@ def test_codesign_worst_case_runs_under_either_law():
         problem_from_config({"impact": {"impact_law": "stronge", "mu": 0.2, "mu_prime": 0.3}})
 
 
-def test_placement_study_refuses_stronge_before_any_work(tmp_path):
+def test_placement_study_refuses_anisotropic_stronge_before_any_work(tmp_path):
     from pegvib_opt.workflows import placement as wp
 
-    with pytest.raises(ParameterError, match="not available in optimise-placement"):
-        wp.run({"conditions": {"impact_law": "stronge"}}, tmp_path / "out", progress=False)
+    with pytest.raises(ParameterError, match="mu_prime must equal mu"):
+        wp.run({"conditions": {"impact_law": "stronge", "mu_prime": 0.3}}, tmp_path / "out", progress=False)
     assert not (tmp_path / "out").exists()
