@@ -8,7 +8,9 @@ Prints evaluations per second (single thread) of
      the (n+3)x(n+3) system),
 the ratios between them, the agreement of their outputs, and the time of one placement
 solve (IPOPT, 24 phi samples). Targets of issue 3: >= 1e5 evals/s per core, >= 10x the
-Pinocchio loop, placement < 1 s.
+Pinocchio loop, placement < 1 s. Then Stronge's law (issue 26): the compiled per-point
+kernel against the vectorised one it replaced, on the same points, and the whole
+Stronge batch against the paper's.
 """
 
 from __future__ import annotations
@@ -78,6 +80,9 @@ def main(argv=None) -> int:
     ap.add_argument("--n", type=int, default=100_000, help="points of the batched evaluation")
     ap.add_argument("--n-loop", type=int, default=2000, help="points of the per-point loops")
     ap.add_argument("--no-codegen", action="store_true", help="skip the generated-C variant")
+    ap.add_argument("--n-stronge", type=int, default=20_000, help="points of the Stronge batch")
+    ap.add_argument("--n-stronge-old", type=int, default=1000,
+                    help="points of the old vectorised Stronge kernel (~1 ms each)")
     args = ap.parse_args(argv)
 
     os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -165,7 +170,49 @@ def main(argv=None) -> int:
     print("placement (IPOPT, min-max over 24 phi samples, 4 variables)")
     print(f"  one solve: median {np.median(solves):.3f} s, max {solves.max():.3f} s over {len(solves)} solves"
           f"   (target < 1 s); build + {len(solves)} solves {t_total:.2f} s")
+    _bench_stronge(args.n_stronge, args.n_stronge_old)
     return 0
+
+
+def _bench_stronge(n: int, n_old: int) -> None:
+    """Stronge's law (issue 26) on SCARA contacts of the study (peg moving straight down,
+    the other joints at rest, e = 0.3, mu = 0.2): the kernel alone, compiled (numba, per
+    point) against the vectorised numpy kernel it replaced in the batch, on the same
+    points; and the whole evaluate_batch (CasADi W, u0 and outputs in generated C plus
+    the compiled kernel) against the paper's law."""
+    from pegvib_opt.impact.laws import stronge_functions
+    from pegvib_opt.impact.stronge import stronge_impulse
+
+    m = scara_impact_model()
+    m.compile()
+    rng = np.random.default_rng(5)
+    q = np.column_stack([np.zeros(n), rng.uniform(0.3, 2.8, n), np.full(n, 0.2), rng.uniform(-3, 3, n)])
+    qd = np.column_stack([np.zeros(n), np.zeros(n), np.full(n, 0.05), np.zeros(n)])
+    al, ph = rng.uniform(0.3, 1.3, n), rng.uniform(0, 2 * math.pi, n)
+    pre = stronge_functions(m)[0].map(n)
+    Wf, u = pre(q.T, qd.T, al, ph, 0.0, 0.0, 0.3, 0.2, 0.2, np.tile(m.param_values.reshape(-1, 1), (1, n)))
+    W = np.array(Wf).T.reshape(n, 3, 3).transpose(0, 2, 1)
+    u0 = np.array(u).T
+    stronge_impulse(W[:4], u0[:4], 0.2, 0.3)  # compile / load the kernel
+    t_new = _timeit(lambda: stronge_impulse(W, u0, 0.2, 0.3), 1.0) / n
+    k = min(n_old, n)
+    t_old = _timeit(lambda: stronge_impulse(W[:k], u0[:k], 0.2, 0.3, kernel="vectorised"), 1.0) / k
+    a = stronge_impulse(W[:k], u0[:k], 0.2, 0.3)["p"]
+    b = stronge_impulse(W[:k], u0[:k], 0.2, 0.3, kernel="vectorised")["p"]
+    diff = float((np.abs(a - b).max(axis=1) / (u0[:k, 0] / W[:k, 0, 0])).max())
+    kw = dict(alpha_rad=al, phi_rad=ph, e=0.3, mu=0.2, on_invalid="mask", allow_energy_gain=True)
+    m.evaluate_batch(q[:8], qd[:8], **{**kw, "alpha_rad": al[:8], "phi_rad": ph[:8]}, impact_law="stronge")
+    t_bs = _timeit(lambda: m.evaluate_batch(q, qd, **kw, impact_law="stronge"), 1.0) / n
+    t_bp = _timeit(lambda: m.evaluate_batch(q, qd, **kw), 1.0) / n
+    print("Stronge's law (SCARA contacts, e = 0.3, mu = 0.2), single thread")
+    print(f"  kernel, compiled (numba, per point), {n} points : {1 / t_new:10.0f} impacts/s")
+    print(f"  kernel, vectorised (numpy, the old batch), {k} points: {1 / t_old:8.0f} impacts/s"
+          f"   (max diff {diff:.1e} of the impulse scale)")
+    print(f"  evaluate_batch(impact_law='stronge')            : {1 / t_bs:10.0f} impacts/s")
+    print(f"  evaluate_batch(impact_law='paper')              : {1 / t_bp:10.0f} impacts/s")
+    print("ratios")
+    print(f"  compiled / vectorised kernel  : {t_old / t_new:8.1f} x")
+    print(f"  paper / stronge batch         : {t_bs / t_bp:8.1f} x   (the price of the consistent law)")
 
 
 if __name__ == "__main__":
