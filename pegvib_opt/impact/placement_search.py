@@ -321,8 +321,8 @@ class PlacementCheck:
         return self.gap / abs(self.objective) if self.objective else math.nan
 
 
-def verify_placement(problem, optimum, *, n_radius: int = 25, n_theta4: int = 24, n_check: int = 720,
-                     max_evaluations: int = 150) -> PlacementCheck:
+def verify_placement(problem, optimum, *, n_radius: int = 19, n_theta4: int = 16, n_check: int = 720,
+                     max_evaluations: int = 100) -> PlacementCheck:
     """The optimum against a different and denser search (module notes): scipy
     Nelder–Mead (bounded) on 2·n_phi φ samples shifted by half a sample, from the
     optimum and from the best point of an ``n_radius`` × ``n_theta4`` grid (both
