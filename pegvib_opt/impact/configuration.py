@@ -83,8 +83,10 @@ class ImpactConditions:
     marks such points ``energy_gain``. ``impact_law``: ``"paper"`` (Eqs 2.11-2.14) or
     ``"stronge"`` (Stronge's energetic stick-slip law, :mod:`.stronge`; never adds energy,
     ``mu_prime`` must be None or equal ``mu``; :func:`optimise_configuration` runs IPOPT on
-    it through a Callback with the in-regime Jacobian, the min-max placement NLP needs
-    the paper's law; grids and worst cases work under both)."""
+    it through a Callback with the in-regime Jacobian; the min-max placement NLP needs
+    the paper's law, :func:`~.placement.optimise_placement` runs the derivative-free
+    search of :mod:`.placement_search` under Stronge's; grids and worst cases work
+    under both)."""
 
     e: float = 0.3
     mu: float = 0.2
@@ -175,8 +177,8 @@ class ConfigurationOptimum:
 
 def require_smooth_law(cond: ImpactConditions, what: str) -> None:
     """The min-max placement NLP needs the paper's smooth CasADi graph (its φ samples
-    are one mapped SX function); under Stronge's law use the grids
-    (:func:`~.placement.placement_grid`) or :func:`~.law_comparison.placement_radius_optimum`.
+    are one mapped SX function); under Stronge's law :func:`~.placement.optimise_placement`
+    runs :func:`~.placement_search.search_placement` instead.
     :func:`optimise_configuration` works under both (a Callback under Stronge's)."""
     if cond.impact_law != "paper":
         raise ParameterError(f"{what} (IPOPT) needs impact_law='paper' (got {cond.impact_law!r}); "

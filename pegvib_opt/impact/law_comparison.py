@@ -10,7 +10,8 @@ stick-slip law (:mod:`.stronge`).
   a scan of ``r`` over the feasible annulus on both elbow branches, the worst case over
   ``n_phi`` φ samples, a bounded 1-D refinement (Brent) around the best scan point, then
   the worst case verified over the continuous φ (:func:`~.phi_worst.verified_worst`).
-  The same method for both laws (the IPOPT placement needs the paper's smooth law);
+  The same method for both laws (the placement study's ``placement_law_comparison``
+  has the full (hole, θ4) placement under both, :func:`placement_law_row`);
 * :func:`law_comparison_table` — one tidy table: claims, the nominal impact and the
   placement optimum under both laws, with the differences.
 """
