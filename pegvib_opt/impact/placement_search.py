@@ -51,6 +51,13 @@ from .. import _validate as _v
 from ..errors import ModelError, ParameterError
 from ..units import DEG
 from .phi_worst import evaluate_phis, verified_worst
+from .placement_problem import (
+    PlacementOptimum,
+    _feasible_region_check,
+    _worst_full,
+    inverse_kinematics,
+    worst_over_phi,
+)
 
 __all__ = ["search_placement", "verify_placement", "PlacementCheck", "feasible_radii", "hole_at_radius",
            "radial_placement_grid", "radial_map"]
@@ -59,8 +66,6 @@ __all__ = ["search_placement", "verify_placement", "PlacementCheck", "feasible_r
 def feasible_radii(problem) -> tuple[float, float]:
     """The hole distances from the base axis (m) that the table rectangle and the θ2
     margin both allow, ``(r_min, r_max)``; ParameterError when there are none."""
-    from .placement import _feasible_region_check
-
     _feasible_region_check(problem)
     prm = problem.cond.params
     a1, a2 = prm.a1_m, prm.a2_m
@@ -111,8 +116,6 @@ class _Objective:
         self.n_impacts = 0
 
     def __call__(self, r, t4):
-        from .placement import worst_over_phi
-
         r, t4 = np.atleast_1d(np.asarray(r, float)), np.atleast_1d(np.asarray(t4, float))
         self.n_impacts += r.size * self.phis.size
         w = worst_over_phi(self.problem, _theta2(self.problem, r, self.branch), t4, self.phis)[0]
@@ -122,8 +125,6 @@ class _Objective:
 def _worst_mixed(problem, r, t4, branch, phis):
     """Sampled worst case over ``phis`` at arrays of (r, θ4, branch), one batch; +inf
     where some sample is not a valid impact."""
-    from .placement import worst_over_phi
-
     w = worst_over_phi(problem, _theta2(problem, r, 1) * branch, t4, phis)[0]
     return np.where(np.isfinite(w), w, np.inf)
 
@@ -213,8 +214,6 @@ def search_placement(problem, *, n_radius: int = 13, n_theta4: int = 12, n_start
     row per start with its sampled and verified worst case; ``starts.attrs["impacts"]``
     the impacts evaluated). ``extra_starts``: more starts ``(x_m, y_m, theta4_rad,
     branch)``."""
-    from .placement import PlacementOptimum, inverse_kinematics
-
     t0 = time.perf_counter()
     n_radius = _v.positive_int("n_radius", n_radius)
     n_theta4 = _v.positive_int("n_theta4", n_theta4)
@@ -388,8 +387,6 @@ def radial_placement_grid(problem, *, n_radius: int = 81, n_theta4: int = 24) ->
     :func:`~.placement.placement_grid` with ``r_m`` instead of x, y (the worst case does
     not depend on θ1, so this is the whole information of a workspace map at a
     fraction of its impacts)."""
-    from .placement import _worst_full
-
     lo, hi = feasible_radii(problem)
     one_d = problem.cond.dx_m == 0 and problem.cond.dy_m == 0
     radii = np.linspace(lo, hi, _v.positive_int("n_radius", n_radius))

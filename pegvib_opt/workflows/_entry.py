@@ -217,10 +217,8 @@ def study_main(
         return 130
     if summary is not None:
         text = summary(res)
-        if isinstance(text, Mapping):  # a JSON summary: strict JSON alone on stdout
-            from ..cli._common import strict_json
-
-            print(json.dumps(strict_json(dict(text)), indent=2, allow_nan=False))
+        if isinstance(text, Mapping):  # a JSON summary (strict values) alone on stdout
+            print(json.dumps(dict(text), indent=2, allow_nan=False))
             print(f"wrote {args.out}", file=sys.stderr)
             return 0
         print(text)

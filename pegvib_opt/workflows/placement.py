@@ -304,11 +304,17 @@ def _take_law_options(argv: list[str]) -> tuple[list[str], bool]:
     return out, as_json
 
 
+def _plain(v):
+    """A JSON value: numpy scalars made plain, NaN and ±inf as None (strict JSON)."""
+    v = v.item() if hasattr(v, "item") else v
+    return None if isinstance(v, float) and not math.isfinite(v) else v
+
+
 def json_summary(res) -> dict:
-    """The placement optima (and both laws' comparison) as one JSON-able dict."""
+    """The placement optima (and both laws' comparison) as one strict-JSON dict (a value
+    missing or not finite is null)."""
     def records(df):
-        return None if df is None else [{k: (v.item() if hasattr(v, "item") else v) for k, v in r.items()}
-                                        for r in df.to_dict(orient="records")]
+        return None if df is None else [{k: _plain(v) for k, v in r.items()} for r in df.to_dict(orient="records")]
 
     keep = ["scenario", "objective", "objective_unit", "x_m", "y_m", "theta1_deg", "theta2_deg", "theta4_deg",
             "branch", "worst_objective", "worst_phi_deg", "worst_Pn_Ns", "worst_gamma_deg", "refine_converged",
@@ -316,7 +322,7 @@ def json_summary(res) -> dict:
     place = res["placement"]
     return {"impact_law": res.get("impact_law"), "placement": records(place[[c for c in keep if c in place]]),
             "placement_law_comparison": records(res.get("placement_laws")),
-            "configuration": records(res["configuration"]), "wall_time_s": res["wall_time_s"]}
+            "configuration": records(res["configuration"]), "wall_time_s": _plain(res["wall_time_s"])}
 
 
 def main(argv: list[str] | None = None) -> int:
