@@ -31,7 +31,7 @@ from .phi_worst import verified_worst
 from .placement import PlacementProblem, worst_over_phi
 
 __all__ = ["RadiusOptimum", "placement_radius_optimum", "claims_comparison", "law_comparison_table",
-           "placement_law_row"]
+           "placement_law_row", "placement_under_both_laws"]
 
 
 @dataclass(frozen=True)
@@ -190,3 +190,25 @@ def placement_law_row(scenario: str, objective: str, unit: str, problems: dict, 
                 "stronge_optimum_under_paper": cross["paper"],
                 "loss_of_stronge_optimum_under_paper": cross["paper"] - row["paper_worst"]})
     return row
+
+
+def placement_under_both_laws(scenario: str, objective: str, problems: dict, main_law: str, main_optimum, *,
+                              n_starts: int = 6, seed: int = 0, refine: bool = True, n_check: int = 720) -> dict:
+    """:func:`placement_law_row` of one scenario and objective: ``problems`` (law ->
+    :class:`~.placement.PlacementProblem`, the same but for the law), ``main_optimum``
+    the optimum under ``main_law``; the other law's optimum is solved here
+    (:func:`~.placement.optimise_placement`: IPOPT for the paper's law, the
+    derivative-free search for Stronge's), both checked by
+    :func:`~.placement_search.verify_placement` and each judged by the other law."""
+    from .configuration import objective_unit
+    from .placement import optimise_placement
+    from .placement_search import verify_placement
+
+    other = "stronge" if main_law == "paper" else "paper"
+    opts = {main_law: main_optimum,
+            other: optimise_placement(problems[other], n_starts=n_starts, seed=seed, refine=refine,
+                                      n_check=n_check)}
+    checks = {law: verify_placement(problems[law], opts[law], n_check=n_check) for law in opts}
+    cross = {law: verified_worst(problems[law], opts[o].theta2_rad, opts[o].theta4_rad, n_check=n_check).objective
+             for law, o in (("stronge", "paper"), ("paper", "stronge"))}
+    return placement_law_row(scenario, objective, objective_unit(objective), problems, opts, checks, cross)

@@ -33,7 +33,7 @@ from ..impact.configuration import (
     optimise_configuration,
     pareto_front,
 )
-from ..impact.law_comparison import placement_law_row
+from ..impact.law_comparison import placement_under_both_laws
 from ..impact.phi_worst import verified_worst
 from ..impact.placement import (
     PlacementProblem,
@@ -41,16 +41,12 @@ from ..impact.placement import (
     placement_grid,
     placement_map,
 )
-from ..impact.placement_search import (
-    hole_at_radius,
-    radial_map,
-    radial_placement_grid,
-    verify_placement,
-)
+from ..impact.placement_search import hole_at_radius, radial_map, radial_placement_grid
 from ..impact.plots import plot_pareto, plot_workspace_map
-from ..impact.scara import ScaraParameters, scara_impact_model
+from ..impact.scara import scara_impact_model
 from ..runs.provenance import Provenance, write_provenance
-from ..schemas import load_study_config, study_defaults
+from ..schemas import study_defaults
+from ..schemas.placement import PlacementSettings, settings
 from ..units import DEG
 
 __all__ = ["run", "main", "DEFAULT_CONFIG"]
@@ -58,19 +54,6 @@ __all__ = ["run", "main", "DEFAULT_CONFIG"]
 
 #: Every key of the study file with its default (from the schema, pegvib_opt/schemas/).
 DEFAULT_CONFIG: dict[str, Any] = study_defaults("placement")
-
-
-def _merge(cfg: Mapping[str, Any]) -> dict[str, Any]:
-    return load_study_config("placement", cfg)
-
-
-def _conditions(c: Mapping[str, Any], robot: Mapping[str, Any]) -> ImpactConditions:
-    return ImpactConditions(e=c["e"], mu=c["mu"], mu_prime=c["mu_prime"], phi_rad=c["phi_deg"] * DEG,
-                            dx_m=c["dx_m"], dy_m=c["dy_m"], insertion_speed_m_s=c["insertion_speed_m_s"],
-                            alpha_rad=_v.in_range("conditions.alpha_deg", c["alpha_deg"], 0, 90,
-                                                  lo_open=True, hi_open=True) * DEG,
-                            params=ScaraParameters().replace(**robot),
-                            allow_energy_gain=c["allow_energy_gain"], impact_law=c["impact_law"])
 
 
 def configuration_study(cfg, cond, out: Path, progress: bool):
@@ -127,45 +110,32 @@ def _map_title(obj: str, cond: ImpactConditions) -> str:
             f"α = {cond.alpha_rad / DEG:g}°,\n{where})")
 
 
-def _scenario_conditions(cfg, over, impact_law: str | None = None) -> ImpactConditions:
-    """The conditions of one scenario, under ``impact_law`` (default: the study's; Stronge's
-    law as the *other* law of a comparison runs with μ' = μ, its friction being isotropic)."""
-    cc = dict(cfg["conditions"])
-    cc.update(over)
-    if impact_law is not None and impact_law != cc["impact_law"]:
-        cc["impact_law"] = impact_law
-        if impact_law == "stronge":
-            cc["mu_prime"] = None
-    return _conditions(cc, cfg["robot"])
-
-
-def _problem(cfg, cond, obj: str | None = None) -> PlacementProblem:
-    p = cfg["placement"]
-    kw = {} if obj is None else {"objective": obj}
+def _problem(ps: PlacementSettings, cond, obj: str = "Pn") -> PlacementProblem:
+    p = ps.cfg["placement"]
     return PlacementProblem(cond=cond, x_range_m=tuple(p["x_range_m"]), y_range_m=tuple(p["y_range_m"]),
-                            theta2_min_deg=p["theta2_min_deg"], n_phi=p["n_phi"], **kw)
+                            theta2_min_deg=p["theta2_min_deg"], n_phi=p["n_phi"], objective=obj)
 
 
-def placement_study(cfg, base_cond, out: Path, progress: bool, keep: dict | None = None):
+def placement_study(ps: PlacementSettings, out: Path, progress: bool, keep: dict | None = None):
     """Maps and min-max optima of every scenario under the study's law (``keep``, when
-    given, receives (scenario, objective) -> (problem, optimum)). Under Stronge's law the
-    maps come from the radial profile (:func:`~pegvib_opt.impact.placement_search.radial_placement_grid`,
-    2·map_n_xy − 1 radii: the worst case depends on the hole's distance from the base axis
-    only) and the optimum from the derivative-free search."""
+    given, receives (scenario, objective) -> (problem, optimum)). Under Stronge's law
+    the maps come from the radial profile (2·map_n_xy − 1 radii: the worst case depends
+    on the hole's distance from the base axis only) and the optimum from the
+    derivative-free search."""
     from ..runs.log import track
 
+    cfg = ps.cfg
     p = cfg["placement"]
     rows, starts = [], []
     for scen, over in track(cfg["scenarios"].items(), "placement scenarios", show=progress):
-        cond = _scenario_conditions(cfg, over)
-        base = _problem(cfg, cond)
+        cond = ps.scenario(over)
+        base = _problem(ps, cond)
         radial = cond.impact_law == "stronge"
         if radial:
             grid = radial_placement_grid(base, n_radius=2 * p["map_n_xy"] - 1, n_theta4=p["map_n_theta4"])
-            write_csv(grid, out, f"placement_profile_{scen}")
         else:
             grid = placement_grid(base, n_xy=p["map_n_xy"], n_theta4=p["map_n_theta4"])
-            write_csv(grid, out, f"placement_grid_{scen}")
+        write_csv(grid, out, f"placement_{'profile' if radial else 'grid'}_{scen}")
         prm = cond.params
         for obj in p["objectives"]:
             prob = PlacementProblem(cond=cond, x_range_m=base.x_range_m, y_range_m=base.y_range_m,
@@ -203,7 +173,7 @@ def placement_study(cfg, base_cond, out: Path, progress: bool, keep: dict | None
             plot_workspace_map(xs, ys, Z, optimum=(opt.x_m, opt.y_m), ax=ax, r_in=abs(prm.a1_m - prm.a2_m),
                                r_out=prm.a1_m + prm.a2_m, zlabel=label,
                                title=_map_title(obj, cond),
-                               optimum_label="optimum (IPOPT)" if not radial else "optimum (compass search)")
+                               optimum_label="optimum (compass search)" if radial else "optimum (IPOPT)")
             save_figure(fig, out, f"placement_map_{scen}_{obj}")
     optima = pd.DataFrame(rows)
     write_csv(optima, out, "placement_optima", markdown=True)
@@ -214,12 +184,10 @@ def placement_study(cfg, base_cond, out: Path, progress: bool, keep: dict | None
 def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
     """Run the optimisation study; returns the optima tables and the wall time."""
     t0 = time.perf_counter()
-    cfg = _merge(config)
-    for over in cfg["scenarios"].values():  # before any work: Stronge's law needs mu_prime = mu
-        _scenario_conditions(cfg, over)
+    s = settings(config)  # the schema's typed settings (frozen)
+    cfg, cond = s.cfg, s.cond
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    cond = _conditions(cfg["conditions"], cfg["robot"])
     backend = "c" if scara_impact_model().compile() else "sx"  # grids; the NLPs use the SX graph
     from ..runs.log import plan, stage
 
@@ -229,11 +197,11 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     conf, fronts = configuration_study(cfg, cond, out, progress)
     stage("placement")
     kept: dict = {}
-    place = placement_study(cfg, cond, out, progress, keep=kept)
+    place = placement_study(s, out, progress, keep=kept)
     laws = None
     if compare:
         stage("placement under both laws")
-        laws = placement_law_study(cfg, kept, out, progress)
+        laws = placement_law_study(s, kept, out, progress)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("optimise-placement", cfg | {"backend": backend},
                                            seeds={"configuration": int(cfg["configuration"]["seed"]),
@@ -243,29 +211,20 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
             "impact_law": cfg["conditions"]["impact_law"], "wall_time_s": wall}
 
 
-def placement_law_study(cfg, kept: Mapping, out: Path, progress: bool) -> pd.DataFrame:
-    """The placement optimum of every scenario and objective under both impact laws
-    (the study's from ``kept``, the other law's solved here: IPOPT for the paper's,
-    the derivative-free search for Stronge's), each checked by a different, denser
-    search (:func:`~pegvib_opt.impact.placement_search.verify_placement`: the gap) and
-    judged by the other law; ``placement_law_comparison.csv`` / ``.md``."""
+def placement_law_study(ps: PlacementSettings, kept: Mapping, out: Path, progress: bool) -> pd.DataFrame:
+    """Every scenario's and objective's placement under both laws, each checked by a
+    different, denser search and judged by the other law
+    (:func:`~pegvib_opt.impact.law_comparison.placement_under_both_laws`) ->
+    ``placement_law_comparison.csv`` / ``.md``."""
     from ..runs.log import track
 
-    p = cfg["placement"]
-    main_law = cfg["conditions"]["impact_law"]
-    other = "stronge" if main_law == "paper" else "paper"
+    p, law = ps.cfg["placement"], ps.cfg["conditions"]["impact_law"]
+    other = "stronge" if law == "paper" else "paper"
     rows = []
     for (scen, obj), (prob, opt) in track(list(kept.items()), "placement under both laws", show=progress):
-        over = cfg["scenarios"][scen]
-        probs = {main_law: prob, other: _problem(cfg, _scenario_conditions(cfg, over, other), obj)}
-        opts = {main_law: opt,
-                other: optimise_placement(probs[other], n_starts=p["n_starts"], seed=p["seed"], refine=p["refine"],
-                                          n_check=p["check_n_phi"])}
-        checks = {law: verify_placement(probs[law], opts[law], n_check=p["check_n_phi"]) for law in opts}
-        cross = {law: verified_worst(probs[law], opts[o].theta2_rad, opts[o].theta4_rad,
-                                     n_check=p["check_n_phi"]).objective
-                 for law, o in (("stronge", "paper"), ("paper", "stronge"))}
-        rows.append(placement_law_row(scen, obj, objective_unit(obj), probs, opts, checks, cross))
+        probs = {law: prob, other: _problem(ps, ps.scenario(ps.cfg["scenarios"][scen], other), obj)}
+        rows.append(placement_under_both_laws(scen, obj, probs, law, opt, n_starts=p["n_starts"], seed=p["seed"],
+                                              refine=p["refine"], n_check=p["check_n_phi"]))
     table = pd.DataFrame(rows)
     write_csv(table, out, "placement_law_comparison", markdown=True)
     return table
@@ -273,56 +232,7 @@ def placement_law_study(cfg, kept: Mapping, out: Path, progress: bool) -> pd.Dat
 
 def check_config(cfg: Mapping[str, Any]) -> None:
     """Every check :func:`run` makes before its work (for ``check-config``)."""
-    merged = _merge(cfg)
-    _conditions(merged["conditions"], merged["robot"])
-    for over in merged["scenarios"].values():
-        _scenario_conditions(merged, over)
-
-
-def _take_law_options(argv: list[str]) -> tuple[list[str], bool]:
-    """``--impact-law paper|stronge`` (= ``--set conditions.impact_law=...``) and
-    ``--json`` (the summary as strict JSON on stdout) taken out of ``argv``."""
-    out, as_json, i = [], False, 0
-    while i < len(argv):
-        a = argv[i]
-        if a == "--json":
-            as_json = True
-        elif a == "--impact-law" or a.startswith("--impact-law="):
-            if "=" in a:
-                law = a.split("=", 1)[1]
-            elif i + 1 < len(argv):
-                i += 1
-                law = argv[i]
-            else:
-                raise ParameterError("--impact-law needs a value: paper or stronge")
-            if law not in ("paper", "stronge"):
-                raise ParameterError(f"--impact-law must be one of paper, stronge (got {law!r})")
-            out += ["--set", f'conditions.impact_law="{law}"']
-        else:
-            out.append(a)
-        i += 1
-    return out, as_json
-
-
-def _plain(v):
-    """A JSON value: numpy scalars made plain, NaN and ±inf as None (strict JSON)."""
-    v = v.item() if hasattr(v, "item") else v
-    return None if isinstance(v, float) and not math.isfinite(v) else v
-
-
-def json_summary(res) -> dict:
-    """The placement optima (and both laws' comparison) as one strict-JSON dict (a value
-    missing or not finite is null)."""
-    def records(df):
-        return None if df is None else [{k: _plain(v) for k, v in r.items()} for r in df.to_dict(orient="records")]
-
-    keep = ["scenario", "objective", "objective_unit", "x_m", "y_m", "theta1_deg", "theta2_deg", "theta4_deg",
-            "branch", "worst_objective", "worst_phi_deg", "worst_Pn_Ns", "worst_gamma_deg", "refine_converged",
-            "grid_best", "nlp_no_worse_than_grid", "solve_time_s"]
-    place = res["placement"]
-    return {"impact_law": res.get("impact_law"), "placement": records(place[[c for c in keep if c in place]]),
-            "placement_law_comparison": records(res.get("placement_laws")),
-            "configuration": records(res["configuration"]), "wall_time_s": _plain(res["wall_time_s"])}
+    settings(cfg)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -331,14 +241,15 @@ def main(argv: list[str] | None = None) -> int:
     import sys
 
     from ._entry import study_main
+    from ._placement_cli import json_summary, take_law_options
 
     try:
-        argv, as_json = _take_law_options(list(sys.argv[1:] if argv is None else argv))
+        argv, as_json = take_law_options(list(sys.argv[1:] if argv is None else argv))
     except ParameterError as exc:
         print(f"optimise-placement: error: {exc}", file=sys.stderr)
         return 2
 
-    def summary(res) -> str:
+    def summary(res) -> str | dict:
         if as_json:
             return json_summary(res)
         with pd.option_context("display.width", 200, "display.max_columns", 30):
@@ -348,12 +259,10 @@ def main(argv: list[str] | None = None) -> int:
             place = res["placement"][["scenario", "objective", "x_m", "y_m", "theta2_deg",
                                       "theta4_deg", "worst_objective", "grid_best",
                                       "nlp_no_worse_than_grid", "solve_time_s"]].to_string(index=False)
-            laws = res.get("placement_laws")
-            if laws is not None:
-                place += "\n" + laws[["scenario", "objective", "paper_r_m", "stronge_r_m", "delta_r_mm",
-                                      "delta_theta4_deg", "paper_worst", "stronge_worst", "paper_check_gap",
-                                      "stronge_check_gap", "loss_of_paper_optimum_under_stronge"]
-                                     ].to_string(index=False)
+            if res.get("placement_laws") is not None:
+                place += "\n" + res["placement_laws"][
+                    ["scenario", "objective", "paper_r_m", "stronge_r_m", "delta_r_mm", "delta_theta4_deg",
+                     "paper_worst", "stronge_worst", "paper_check_gap", "stronge_check_gap"]].to_string(index=False)
         return conf + "\n" + place
 
     return study_main(
