@@ -36,7 +36,7 @@ def test_schema_builds_a_frozen_settings_object_from_the_completed_file(study, t
 
 @pytest.mark.parametrize(("study", "raw", "match"), [
     ("impact", {"robot": {"a1_m": 0.0}}, "a1_m"),
-    ("placement", {"conditions": {"impact_law": "stronge"}}, "not available in optimise-placement"),
+    ("placement", {"conditions": {"impact_law": "stronge", "mu": 0.2, "mu_prime": 0.3}}, "mu_prime must equal mu"),
     ("engagement", {"bench": {"max_step_ms": 0.0}}, "max_step_ms"),
     ("codesign", {"impact": {"impact_law": "stronge", "mu": 0.2, "mu_prime": 0.3}},
      "mu_prime must equal mu"),

@@ -61,6 +61,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ModelError, ParameterError
+from ._stronge_reference import stronge_reference  # noqa: F401  (re-exported: the slow oracle)
 
 __all__ = ["REGIMES", "THETA_NAMES", "stronge_impulse", "stronge_reference", "reslide_direction"]
 
@@ -383,7 +384,24 @@ def _check(W, u0, mu, e):
     return 0.5 * (W + np.swapaxes(W, 1, 2)), np.ascontiguousarray(u0), mu, e
 
 
-def stronge_impulse(W, u0, mu, e, *, derivatives: bool = False) -> dict[str, np.ndarray]:
+def _run_compiled(W, u0, mu, e):
+    """:func:`_run` by the compiled per-point kernel (:mod:`._stronge_kernel`)."""
+    from ._stronge_kernel import stronge_points
+
+    p, regime, x_stop, failed = stronge_points(np.ascontiguousarray(W, float), np.ascontiguousarray(u0, float),
+                                               np.ascontiguousarray(mu, float), np.ascontiguousarray(e, float))
+    if failed.any():
+        raise ModelError("Stronge impact law: the sliding phase did not finish in "
+                         f"{_MAX_STEPS} steps (contact-space inverse inertia ill-conditioned?)")
+    return p, regime, x_stop
+
+
+KERNELS = ("compiled", "vectorised")
+"""The two implementations of the real law in :func:`stronge_impulse` (``kernel``)."""
+
+
+def stronge_impulse(W, u0, mu, e, *, derivatives: bool = False,
+                    kernel: str = "compiled") -> dict[str, np.ndarray]:
     """Stronge's energetic frictional impact for N contacts (see the module notes).
 
     ``W``: N×3×3 contact-space inverse inertia (1/kg) in ``n, t, t'``; ``u0``: N×3
@@ -392,9 +410,15 @@ def stronge_impulse(W, u0, mu, e, *, derivatives: bool = False) -> dict[str, np.
     (N×3, = u0 − W p), ``regime`` (codes of :data:`REGIMES`), ``x_stop`` (normal
     impulse at which the slip stopped, NaN if it did not), ``energy_change_J`` (ΔK =
     −u0·p + ½pᵀWp ≤ 0) and, with ``derivatives``, ``dp_dtheta`` (N×3×11 over
-    :data:`THETA_NAMES`)."""
+    :data:`THETA_NAMES`). ``kernel``: ``"compiled"`` (default; numba, one point at a
+    time, :mod:`._stronge_kernel`) or ``"vectorised"`` (numpy over the batch; the one
+    that carries the complex step of the derivatives) — the same algorithm, equal to
+    ~1e-10 of the impulse scale."""
+    if kernel not in KERNELS:
+        raise ParameterError(f"kernel must be one of {KERNELS} (got {kernel!r})")
     W, u0, mu, e = _check(W, u0, mu, e)
-    p, regime, x_stop = _run(W.copy(), u0.copy(), mu.copy(), e.copy())
+    run = _run_compiled if kernel == "compiled" else _run
+    p, regime, x_stop = run(W.copy(), u0.copy(), mu.copy(), e.copy())
     out = {"p": p, "regime": regime, "x_stop": x_stop, "u_post": u0 - _mv(W, p),
            "energy_change_J": -(u0 * p).sum(1) + 0.5 * (p * _mv(W, p)).sum(1)}
     if derivatives:
@@ -426,70 +450,3 @@ def _complex_step(W, u0, mu, e, p_real):
     pc, _, _ = _run(Wc.reshape(K * N, 3, 3), uc.reshape(K * N, 3), mc.reshape(-1), ec.reshape(-1))
     d = (pc.imag / _H_CS).reshape(K, N, 3)
     return np.transpose(d, (1, 2, 0))
-
-
-def stronge_reference(W, u0, mu, e, *, rtol: float = 1e-12) -> np.ndarray:
-    """The same law for ONE point by ``scipy.integrate.solve_ivp`` (DOP853) with events —
-    slow and literal, kept as a test oracle: returns the compressive impulse (3,)."""
-    from scipy.integrate import solve_ivp
-
-    W, u0 = np.asarray(W, float), np.asarray(u0, float)
-    mu, e = float(mu), float(e)
-    vs = float(np.linalg.norm(u0))
-    ps = u0[0] / W[0, 0]
-
-    def u(x, y):
-        return u0 - W @ np.array([x, y[0], y[1]])
-
-    def f(x, y):
-        v = u(x, y)
-        r = np.hypot(v[1], v[2])
-        return [mu * v[1] / r, mu * v[2] / r, v[0]]
-
-    x, y, comp, Wc = 0.0, np.zeros(3), True, 0.0
-    sliding = mu > 0 and np.hypot(u0[1], u0[2]) > 1e-10 * vs
-    while sliding:
-        def ev_stop(x, y):
-            v = u(x, y)
-            return np.hypot(v[1], v[2]) - 1e-9 * vs
-        ev_stop.terminal = True
-
-        def ev_n(x, y, comp=comp, Wc=Wc):
-            return u(x, y)[0] if comp else y[2] - (1 - e * e) * Wc
-        ev_n.terminal, ev_n.direction = True, -1
-        sol = solve_ivp(f, (x, x + 50 * ps), y, method="DOP853", rtol=rtol, atol=1e-14 * ps,
-                        events=[ev_stop, ev_n])
-        x, y = float(sol.t[-1]), sol.y[:, -1]
-        if sol.t_events[1].size:
-            if comp:
-                comp, Wc = False, float(y[2])
-                if e == 0:
-                    return np.array([x, y[0], y[1]])
-                continue
-            return np.array([x, y[0], y[1]])
-        sliding = False
-    if mu > 0:
-        v = u(x, y)
-        y = y.copy()
-        y[:2] += np.linalg.solve(W[1:, 1:], v[1:])
-        dstick = -np.linalg.solve(W[1:, 1:], W[1:, 0])
-        if np.linalg.norm(dstick) <= mu * (1 + 1e-12):
-            dT = dstick
-        else:
-            from scipy.optimize import brentq
-
-            def g(c):
-                return np.linalg.norm(np.linalg.solve(c * np.eye(2) + mu * W[1:, 1:], W[1:, 0])) - 1
-            c = brentq(g, 0.0, 1e3 * np.abs(W).max() * (1 + mu))
-            dT = -mu * np.linalg.solve(c * np.eye(2) + mu * W[1:, 1:], W[1:, 0])
-    else:
-        dT = np.zeros(2)
-    d = np.array([1.0, dT[0], dT[1]])
-    pa = np.array([x, y[0], y[1]])
-    una = (u0 - W @ pa)[0]
-    k = W[0] @ d
-    if comp:
-        s = una / k + e * np.sqrt(2 * (y[2] + una ** 2 / (2 * k)) / k)
-    else:
-        s = (una + np.sqrt(max(una ** 2 + 2 * k * (y[2] - (1 - e * e) * Wc), 0.0))) / k
-    return pa + s * d

@@ -44,8 +44,8 @@ class Conditions(Section):
                                           "printed, energy gains marked) or false (optimise over "
                                           "energy-conserving impacts only)")
     impact_law: Literal["paper", "stronge"] = Field(
-        "paper", description="one of 'paper' (Eqs 2.11-2.14) or 'stronge' (Stronge's energetic "
-        "stick-slip law: the study refuses it before any work, see study-impact's law_comparison)")
+        "paper", description="one of 'paper' (Eqs 2.11-2.14; IPOPT) or 'stronge' (Stronge's "
+        "energetic stick-slip law, needs mu_prime omitted or = mu; bounded derivative-free search)")
 
 
 class Scenario(Section):
@@ -90,6 +90,8 @@ class Placement(Section):
     map_n_theta4: StrictInt = integer(24, ge=1, le=720)
     check_n_phi: StrictInt = integer(720, ge=8, le=36_000)
     refine: StrictBool = Field(True, description="true or false")
+    compare_laws: StrictBool = Field(True, description="true (also the placement under the other "
+                                     "impact law, placement_law_comparison.csv) or false")
 
     @model_validator(mode="after")
     def _budget(self):
@@ -147,28 +149,30 @@ class PlacementSettings:
     cfg: dict[str, Any]
     cond: "ImpactConditions"
 
-    def scenario(self, overrides: Mapping[str, Any]) -> "ImpactConditions":
-        """The conditions of one scenario: ``[conditions]`` with its overrides."""
+    def scenario(self, overrides: Mapping[str, Any], impact_law: str | None = None) -> "ImpactConditions":
+        """The conditions of one scenario: ``[conditions]`` with its overrides, under
+        ``impact_law`` (default the study's; Stronge's law as the *other* law of the
+        comparison runs with μ' = μ, its friction being isotropic)."""
         cc = dict(self.cfg["conditions"])
         cc.update(overrides)
+        if impact_law is not None and impact_law != cc["impact_law"]:
+            cc["impact_law"] = impact_law
+            if impact_law == "stronge":
+                cc["mu_prime"] = None
         return conditions(cc, self.cfg["robot"])
 
 
 def settings(raw: Mapping[str, Any]) -> PlacementSettings:
-    """Validate ``raw`` (the parsed TOML) against the schema, fill every default, parse.
-    Stronge's law is refused here, before any work: the min-max placement NLP and its
-    workspace maps (millions of impacts) need the paper's smooth, closed-form law."""
-    from ..errors import ParameterError
+    """Validate ``raw`` (the parsed TOML) against the schema, fill every default, parse;
+    every scenario's conditions are built here too, before any work (Stronge's law
+    needs ``mu_prime`` omitted or equal to ``mu``)."""
     from . import load_study_config
 
     cfg = load_study_config("placement", raw)
-    if cfg["conditions"]["impact_law"] != "paper":
-        raise ParameterError(
-            "conditions.impact_law = 'stronge' is not available in optimise-placement (its min-max "
-            "placement NLP needs the paper's smooth law and its maps ~10^6 impacts); the placement under "
-            "both laws is in study-impact's law_comparison.csv, and optimise_configuration and the "
-            "co-design run under either law")
-    return PlacementSettings(cfg=cfg, cond=conditions(cfg["conditions"], cfg["robot"]))
+    s = PlacementSettings(cfg=cfg, cond=conditions(cfg["conditions"], cfg["robot"]))
+    for over in cfg["scenarios"].values():
+        s.scenario(over)
+    return s
 
 
 __all__ = ["PlacementConfig", "PlacementSettings", "settings", "conditions", "Int"]

@@ -33,6 +33,7 @@ from ..impact.configuration import (
     optimise_configuration,
     pareto_front,
 )
+from ..impact.law_comparison import placement_under_both_laws
 from ..impact.phi_worst import verified_worst
 from ..impact.placement import (
     PlacementProblem,
@@ -40,6 +41,7 @@ from ..impact.placement import (
     placement_grid,
     placement_map,
 )
+from ..impact.placement_search import hole_at_radius, radial_map, radial_placement_grid
 from ..impact.plots import plot_pareto, plot_workspace_map
 from ..impact.scara import scara_impact_model
 from ..runs.provenance import Provenance, write_provenance
@@ -108,7 +110,18 @@ def _map_title(obj: str, cond: ImpactConditions) -> str:
             f"α = {cond.alpha_rad / DEG:g}°,\n{where})")
 
 
-def placement_study(ps: PlacementSettings, out: Path, progress: bool):
+def _problem(ps: PlacementSettings, cond, obj: str = "Pn") -> PlacementProblem:
+    p = ps.cfg["placement"]
+    return PlacementProblem(cond=cond, x_range_m=tuple(p["x_range_m"]), y_range_m=tuple(p["y_range_m"]),
+                            theta2_min_deg=p["theta2_min_deg"], n_phi=p["n_phi"], objective=obj)
+
+
+def placement_study(ps: PlacementSettings, out: Path, progress: bool, keep: dict | None = None):
+    """Maps and min-max optima of every scenario under the study's law (``keep``, when
+    given, receives (scenario, objective) -> (problem, optimum)). Under Stronge's law
+    the maps come from the radial profile (2·map_n_xy − 1 radii: the worst case depends
+    on the hole's distance from the base axis only) and the optimum from the
+    derivative-free search."""
     from ..runs.log import track
 
     cfg = ps.cfg
@@ -116,10 +129,13 @@ def placement_study(ps: PlacementSettings, out: Path, progress: bool):
     rows, starts = [], []
     for scen, over in track(cfg["scenarios"].items(), "placement scenarios", show=progress):
         cond = ps.scenario(over)
-        base = PlacementProblem(cond=cond, x_range_m=tuple(p["x_range_m"]), y_range_m=tuple(p["y_range_m"]),
-                                theta2_min_deg=p["theta2_min_deg"], n_phi=p["n_phi"])
-        grid = placement_grid(base, n_xy=p["map_n_xy"], n_theta4=p["map_n_theta4"])
-        write_csv(grid, out, f"placement_grid_{scen}")
+        base = _problem(ps, cond)
+        radial = cond.impact_law == "stronge"
+        if radial:
+            grid = radial_placement_grid(base, n_radius=2 * p["map_n_xy"] - 1, n_theta4=p["map_n_theta4"])
+        else:
+            grid = placement_grid(base, n_xy=p["map_n_xy"], n_theta4=p["map_n_theta4"])
+        write_csv(grid, out, f"placement_{'profile' if radial else 'grid'}_{scen}")
         prm = cond.params
         for obj in p["objectives"]:
             prob = PlacementProblem(cond=cond, x_range_m=base.x_range_m, y_range_m=base.y_range_m,
@@ -129,10 +145,14 @@ def placement_study(ps: PlacementSettings, out: Path, progress: bool):
             if col is None:
                 raise ParameterError(f"placement.objectives: only 'Pn' and 'gamma' have maps (got {obj!r})")
             scale = 1.0 if obj == "Pn" else DEG
-            gbest = grid.loc[grid[col].idxmin()]
+            gbest = grid.loc[grid[col].idxmin()].copy()
+            if radial:
+                gbest["x_m"], gbest["y_m"] = hole_at_radius(base, float(gbest.r_m))
             opt = optimise_placement(prob, n_starts=p["n_starts"], seed=p["seed"], refine=p["refine"],
                                      n_check=n_check, extra_starts=[(gbest.x_m, gbest.y_m, gbest.theta4_deg * DEG,
                                                                      int(gbest.branch))])
+            if keep is not None:
+                keep[(scen, obj)] = (prob, opt)
             # both sides verified over the continuous φ: the NLP optimum against the grid's best point
             gv = verified_worst(prob, gbest.theta2_deg * DEG, gbest.theta4_deg * DEG, n_check=n_check)
             rows.append({"scenario": scen, "objective": obj, "objective_unit": objective_unit(obj),
@@ -147,12 +167,13 @@ def placement_study(ps: PlacementSettings, out: Path, progress: bool):
             s.insert(0, "scenario", scen)
             starts.append(s)
             # map: best achievable (over θ4 and branch) worst case at each hole position
-            xs, ys, Z = placement_map(grid, col)
+            xs, ys, Z = radial_map(grid, base, p["map_n_xy"], col) if radial else placement_map(grid, col)
             fig, ax = new_figure(width="one", aspect=1.1)
             label = "worst-case Pn over φ (N s)" if obj == "Pn" else "worst-case γ over φ (deg)"
             plot_workspace_map(xs, ys, Z, optimum=(opt.x_m, opt.y_m), ax=ax, r_in=abs(prm.a1_m - prm.a2_m),
                                r_out=prm.a1_m + prm.a2_m, zlabel=label,
-                               title=_map_title(obj, cond))
+                               title=_map_title(obj, cond),
+                               optimum_label="optimum (compass search)" if radial else "optimum (IPOPT)")
             save_figure(fig, out, f"placement_map_{scen}_{obj}")
     optima = pd.DataFrame(rows)
     write_csv(optima, out, "placement_optima", markdown=True)
@@ -163,24 +184,50 @@ def placement_study(ps: PlacementSettings, out: Path, progress: bool):
 def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
     """Run the optimisation study; returns the optima tables and the wall time."""
     t0 = time.perf_counter()
-    s = settings(config)  # the schema's typed settings (frozen); refuses Stronge's law
+    s = settings(config)  # the schema's typed settings (frozen)
     cfg, cond = s.cfg, s.cond
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     backend = "c" if scara_impact_model().compile() else "sx"  # grids; the NLPs use the SX graph
     from ..runs.log import plan, stage
 
-    plan(["configuration", "placement"])
+    compare = cfg["placement"]["compare_laws"]
+    plan(["configuration", "placement"] + (["placement under both laws"] if compare else []))
     stage("configuration")
     conf, fronts = configuration_study(cfg, cond, out, progress)
     stage("placement")
-    place = placement_study(s, out, progress)
+    kept: dict = {}
+    place = placement_study(s, out, progress, keep=kept)
+    laws = None
+    if compare:
+        stage("placement under both laws")
+        laws = placement_law_study(s, kept, out, progress)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("optimise-placement", cfg | {"backend": backend},
                                            seeds={"configuration": int(cfg["configuration"]["seed"]),
                                                   "placement": int(cfg["placement"]["seed"])},
                                            wall_time_s=wall))
-    return {"configuration": conf, "pareto": fronts, "placement": place, "wall_time_s": wall}
+    return {"configuration": conf, "pareto": fronts, "placement": place, "placement_laws": laws,
+            "impact_law": cfg["conditions"]["impact_law"], "wall_time_s": wall}
+
+
+def placement_law_study(ps: PlacementSettings, kept: Mapping, out: Path, progress: bool) -> pd.DataFrame:
+    """Every scenario's and objective's placement under both laws, each checked by a
+    different, denser search and judged by the other law
+    (:func:`~pegvib_opt.impact.law_comparison.placement_under_both_laws`) ->
+    ``placement_law_comparison.csv`` / ``.md``."""
+    from ..runs.log import track
+
+    p, law = ps.cfg["placement"], ps.cfg["conditions"]["impact_law"]
+    other = "stronge" if law == "paper" else "paper"
+    rows = []
+    for (scen, obj), (prob, opt) in track(list(kept.items()), "placement under both laws", show=progress):
+        probs = {law: prob, other: _problem(ps, ps.scenario(ps.cfg["scenarios"][scen], other), obj)}
+        rows.append(placement_under_both_laws(scen, obj, probs, law, opt, n_starts=p["n_starts"], seed=p["seed"],
+                                              refine=p["refine"], n_check=p["check_n_phi"]))
+    table = pd.DataFrame(rows)
+    write_csv(table, out, "placement_law_comparison", markdown=True)
+    return table
 
 
 def check_config(cfg: Mapping[str, Any]) -> None:
@@ -189,10 +236,22 @@ def check_config(cfg: Mapping[str, Any]) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``studies/placement.py`` and ``pegvib-opt optimise-placement``."""
-    from ._entry import study_main
+    """Entry point of ``studies/placement.py`` and ``pegvib-opt optimise-placement``
+    (also ``--impact-law paper|stronge`` and ``--json``)."""
+    import sys
 
-    def summary(res) -> str:
+    from ._entry import study_main
+    from ._placement_cli import json_summary, take_law_options
+
+    try:
+        argv, as_json = take_law_options(list(sys.argv[1:] if argv is None else argv))
+    except ParameterError as exc:
+        print(f"optimise-placement: error: {exc}", file=sys.stderr)
+        return 2
+
+    def summary(res) -> str | dict:
+        if as_json:
+            return json_summary(res)
         with pd.option_context("display.width", 200, "display.max_columns", 30):
             conf = res["configuration"][["objective", "theta2_deg", "theta4_deg", "alpha_deg",
                                          "Pn_Ns", "gamma_deg", "grid_best",
@@ -200,11 +259,17 @@ def main(argv: list[str] | None = None) -> int:
             place = res["placement"][["scenario", "objective", "x_m", "y_m", "theta2_deg",
                                       "theta4_deg", "worst_objective", "grid_best",
                                       "nlp_no_worse_than_grid", "solve_time_s"]].to_string(index=False)
+            if res.get("placement_laws") is not None:
+                place += "\n" + res["placement_laws"][
+                    ["scenario", "objective", "paper_r_m", "stronge_r_m", "delta_r_mm", "delta_theta4_deg",
+                     "paper_worst", "stronge_worst", "paper_check_gap", "stronge_check_gap"]].to_string(index=False)
         return conf + "\n" + place
 
     return study_main(
         argv, name="optimise-placement",
-        description="Chapter-2 optimisation: configuration, chamfer, hole placement (IPOPT).",
+        description="Chapter-2 optimisation: configuration, chamfer, hole placement (IPOPT; under "
+                    "--impact-law stronge a derivative-free search); --impact-law paper|stronge sets "
+                    "conditions.impact_law, --json prints the optima as strict JSON.",
         default_config="studies/placement.toml", default_out="results/placement", run=run,
         summary=summary,
     )
