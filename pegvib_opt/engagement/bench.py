@@ -143,10 +143,11 @@ class SimulatedBench(TrialSteps):
         n = p.n_rim_brackets
         # 0 mu, 1 c_loc, 2 tol, 3 max iterations, 4 d_max, 5 min fraction, 6 force limit,
         # 7 entry height, 8 min fraction at the force limit, 9 n_rim, 10 n_arc,
-        # 11 gap cutoff, 12 window
+        # 11 gap cutoff, 12 window, 13 step control (0 move, 1 events_move, 2 events)
         self._cfg = np.array([p.friction_coefficient, p.local_compliance_m_per_n,
                               p.contact_tol_m, 30, p.max_step_move_m, 1.0 / 64,
-                              p.force_limit_n, self._entry_z, 1.0 / 4096, n, 8, 2e-3, 5e-5])
+                              p.force_limit_n, self._entry_z, 1.0 / 4096, n, 8, 2e-3, 5e-5,
+                              {"move": 0, "events_move": 1, "events": 2}[p.step_control], 1.0])
         self._nslot = cstep.N_SLOT_FACTOR * n
         self._c = np.ascontiguousarray(p.compliance, dtype=float)
         self._crel = relative_compliance(p)
@@ -182,7 +183,7 @@ class SimulatedBench(TrialSteps):
         wr, dm, _, fm, summ = cstep.run_steps(
             self._geo, self._cfg, self._crel, self._c, np.ascontiguousarray(ex),
             np.ascontiguousarray(ey), np.ascontiguousarray(zz, dtype=float), np.zeros(6),
-            np.zeros((self._nslot, 3)), False)
+            np.zeros((self._nslot, 3)), False, -1.0)
         return wr, dm, fm, summ
 
     def static_wrench(self, e_xy: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -334,6 +335,7 @@ class SimulatedBench(TrialSteps):
         noise = Noise(rng, p.force_noise_n, p.moment_noise_nm)
         t, d_rel, inside_at_stop, insert_pending = 0.0, np.zeros(6), None, False
         lt = np.zeros((self._nslot, 3))
+        sig = -1.0  # contact signature of the converged model's state (-1: unknown)
         e_prev = off - np.column_stack(path.position(np.zeros(1)))[0]
         inserting, outcome = False, None
         while outcome is None:
@@ -347,8 +349,9 @@ class SimulatedBench(TrialSteps):
                     off, d_rel, lt, t, table.m, table.moving, table.stop_at, robot.z,
                     robot.target, robot.speed, nsub, fine // nsub, dt, table.dt_fine,
                     log.over_s, p.shutdown_force_n, p.shutdown_hold_s, e_prev,
-                    self._stop_on_limit)
+                    self._stop_on_limit, sig)
                 summ = summ.tolist()
+                sig = summ[14]
             else:
                 z_start = robot.z
                 (tt, idx, e, zs, wrench, defl, drel, summ, table.m, table.moving,

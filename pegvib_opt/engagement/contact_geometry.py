@@ -15,7 +15,8 @@ from numba import njit
 # 11 r_f (fillet radius), 12 b, 13 a, 14 peg radius r
 # cfg vector: 0 μ, 1 c_loc, 2 tol_m, 3 max_pass, 4 d_max_m, 5 min_frac,
 # 6 force_limit, 7 entry_z, 8 min_frac_force, 9 n_rim, 10 n_arc, 11 gap cutoff (m),
-# 12 window (m): candidates within it of the smallest gap enter a pass's solve
+# 12 window (m): candidates within it of the smallest gap enter a pass's solve,
+# 13 step control (0 face move, 1 events + face move off the top, 2 events)
 
 
 def geometry(slope_x, slope_y, wav_amp, wav_len, phx, phy, hole_r, chamfer_w, chamfer_h,
@@ -156,6 +157,86 @@ def _golden_arc(geo, ex, ey, z, d, lo, hi, rb, tmp, pos, q, tol):
     return c if fc <= fe else e
 
 
+_CG = 0.3819660112501051  # 2 - golden ratio
+
+
+@njit(cache=True)
+def _gap1(arc, geo, ex, ey, z, d, x, rb, tmp, pos, q):
+    """The gap along the rim (``arc`` False, x the rim angle) or the mouth arc."""
+    if arc:
+        return _arc_gap(geo, ex, ey, z, d, x, rb, tmp, pos, q)
+    return _rim_gap(geo, ex, ey, z, d, x, tmp, pos)
+
+
+@njit(cache=True)
+def _brent_min(arc, geo, ex, ey, z, d, lo, hi, rb, tmp, pos, q, tol):
+    """Minimum of the gap on [lo, hi] to ``tol`` (absolute, rad): Brent's method
+    (parabolic steps through the three best points, golden-section steps when a
+    parabola is not trusted or a value is +inf). Same minimum as a golden-section
+    search to ``tol`` in a third of the evaluations on the smooth gaps here."""
+    a = lo
+    b = hi
+    x = w = v = a + _CG * (b - a)
+    fx = _gap1(arc, geo, ex, ey, z, d, x, rb, tmp, pos, q)
+    fw = fv = fx
+    dd = 0.0
+    e = 0.0
+    for _k in range(100):
+        xm = 0.5 * (a + b)
+        tol1 = tol
+        tol2 = 2.0 * tol1
+        if abs(x - xm) <= tol2 - 0.5 * (b - a):
+            break
+        golden = True
+        if abs(e) > tol1 and fx < np.inf and fw < np.inf and fv < np.inf:
+            r = (x - w) * (fx - fv)
+            qq = (x - v) * (fx - fw)
+            p = (x - v) * qq - (x - w) * r
+            qq = 2.0 * (qq - r)
+            if qq > 0.0:
+                p = -p
+            qq = abs(qq)
+            etemp = e
+            e = dd
+            if not (abs(p) >= abs(0.5 * qq * etemp) or p <= qq * (a - x)
+                    or p >= qq * (b - x)):
+                dd = p / qq
+                u = x + dd
+                if u - a < tol2 or b - u < tol2:
+                    dd = tol1 if xm >= x else -tol1
+                golden = False
+        if golden:
+            e = (a - x) if x >= xm else (b - x)
+            dd = _CG * e
+        u = x + dd if abs(dd) >= tol1 else x + (tol1 if dd >= 0.0 else -tol1)
+        fu = _gap1(arc, geo, ex, ey, z, d, u, rb, tmp, pos, q)
+        if fu <= fx:
+            if u >= x:
+                a = x
+            else:
+                b = x
+            v = w
+            fv = fw
+            w = x
+            fw = fx
+            x = u
+            fx = fu
+        else:
+            if u < x:
+                a = u
+            else:
+                b = u
+            if fu <= fw or w == x:
+                v = w
+                fv = fw
+                w = u
+                fw = fu
+            elif fu <= fv or v == x or v == w:
+                v = u
+                fv = fu
+    return x
+
+
 @njit(cache=True)
 def _add(cq, cslot, n, qx, qy, slot, sep):
     """Append candidate (qx, qy) unless one within ``sep`` is already there."""
@@ -195,8 +276,8 @@ def candidates(geo, cfg, ex, ey, z, d, cq, cslot, cw, lt):
         gp = g[i - 1] if i > 0 else g[nrim - 1]
         gn = g[i + 1] if i < nrim - 1 else g[0]
         if g[i] < cut and g[i] <= gp and g[i] < gn:
-            phi = _golden_rim(geo, ex, ey, z, d, (i - 1) * dphi, (i + 1) * dphi, tmp, pos,
-                              1e-6)
+            phi = _brent_min(False, geo, ex, ey, z, d, (i - 1) * dphi, (i + 1) * dphi, 0.0,
+                             tmp, pos, q, 5e-7)
             gm = _rim_gap(geo, ex, ey, z, d, phi, tmp, pos)
             gbest = min(gbest, gm)
             if gm < gbest + win or _loaded(lt, nrim + i):
@@ -220,7 +301,7 @@ def candidates(geo, cfg, ex, ey, z, d, cq, cslot, cw, lt):
             if ga[j] < cut and ga[j] <= left and ga[j] < right:
                 a0 = lo + max(j - 0.5, 0.0) * step
                 a1 = lo + min(j + 1.5, narc) * step
-                psi = _golden_arc(geo, ex, ey, z, d, a0, a1, rb, tmp, pos, q, 1e-6)
+                psi = _brent_min(True, geo, ex, ey, z, d, a0, a1, rb, tmp, pos, q, 5e-7)
                 gm = _arc_gap(geo, ex, ey, z, d, psi, rb, tmp, pos, q)
                 b = int(((psi % (2 * math.pi)) / (2 * math.pi)) * nrim) % nrim
                 if not (gm < gbest + win or _loaded(lt, 2 * nrim + b)):

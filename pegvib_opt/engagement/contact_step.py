@@ -94,10 +94,11 @@ from .period_clock import clock_step, hold_time, z_toward
 # 11 r_f (fillet radius), 12 b, 13 a, 14 peg radius r
 # cfg vector: 0 μ, 1 c_loc, 2 tol_m, 3 max_pass, 4 d_max_m, 5 min_frac,
 # 6 force_limit, 7 entry_z, 8 min_frac_force, 9 n_rim, 10 n_arc, 11 gap cutoff (m),
-# 12 window (m): candidates within it of the smallest gap enter a pass's solve
+# 12 window (m): candidates within it of the smallest gap enter a pass's solve,
+# 13 step control (0 face move, 1 events + face move off the top, 2 events)
 
 #: length of :func:`run_steps`' summary; :func:`advance_period` appends 3 entries
-SUMMARY_LEN = 14
+SUMMARY_LEN = 15
 N_SLOT_FACTOR = 3  # candidate slots: n_rim fixed + n_rim refined rim minima + n_rim arc bins
 
 
@@ -163,6 +164,14 @@ def solve_step(geo, cfg, crel, e0x, e0y, z0, e1x, e1y, z1, dold, lt, lt_prev, W,
         _slot_wrench(t1, t2, lt, cslot, ok, nc, Wt)
         _mv6(crel, Wt, dt)
         fres = np.inf
+        # inexact inner solves: while the geometry is still moving, the normal /
+        # tangential alternation (and the friction QP) is solved only to a fraction of
+        # the last pass's move; at the end both are solved to the tolerance
+        itol = max(0.1 * tol, 0.05 * last_move) if cfg[14] > 0.0 and _it < max_it - 3 \
+            else 0.1 * tol
+        exact = itol <= 0.1 * tol
+        ftol = 0.01 * tol if exact else min(0.1 * itol, 1e-3)
+        inner_chg = np.inf
         for _inner in range(15):
             for k in range(nc):
                 qv[k] = gap[k] - _dot6(a, k, dlin) + _dot6(a, k, dt) if ok[k] else 0.0
@@ -201,7 +210,7 @@ def solve_step(geo, cfg, crel, e0x, e0y, z0, e1x, e1y, z1, dold, lt, lt_prev, W,
                 mt[2 * u, 2 * u] += c_loc
                 mt[2 * u + 1, 2 * u + 1] += c_loc
             n2 = 2 * nl
-            fres = _disk_qp(mt, rt, rad, xt, n2, 0.01 * tol, yq, xq, gq)
+            fres = _disk_qp(mt, rt, rad, xt, n2, ftol, yq, xq, gq)
             # back to slot forces, the tangential wrench and the deflection
             for j in range(6):
                 Wt[j] = 0.0
@@ -217,7 +226,8 @@ def solve_step(geo, cfg, crel, e0x, e0y, z0, e1x, e1y, z1, dold, lt, lt_prev, W,
             _mv6(crel, Wt, dt)
             for j in range(6):
                 d[j] = dl[j] + dt[j]
-            if _face_move(geo, d, dprev) < 0.1 * tol:
+            inner_chg = _face_move(geo, d, dprev)
+            if inner_chg < itol:
                 break
         for k in range(nc):
             if not ok[k]:
@@ -226,8 +236,8 @@ def solve_step(geo, cfg, crel, e0x, e0y, z0, e1x, e1y, z1, dold, lt, lt_prev, W,
                 lt[sl, 1] = 0.0
                 lt[sl, 2] = 0.0
         move = _face_move(geo, d, dlin)
-        resid = max(move, fres)
-        if move < tol and fres < tol:
+        resid = max(move, fres, inner_chg)
+        if exact and move < tol and fres < tol and inner_chg < tol:
             for j in range(6):
                 dlin[j] = d[j]
             converged = True
@@ -257,12 +267,19 @@ def solve_step(geo, cfg, crel, e0x, e0y, z0, e1x, e1y, z1, dold, lt, lt_prev, W,
     _mv6(crel, W, dnew)
     work = 0.0
     ncont = 0
+    nrim = int(cfg[9])
+    mask = 0
+    nref = 0
     for k in range(nc):
         if not ok[k]:
             continue
         sl = cslot[k]
         if lam[k] > 0.0:
             ncont += 1
+            _face_xyz(geo, e1x, e1y, z1, dnew, cq[k, 0], cq[k, 1], pos)
+            mask |= 1 << support(geo, pos[0], pos[1], False, tmp)
+            if sl >= nrim:
+                nref += 1
         f1 = _tdot(t1, k, lt[sl])
         f2 = _tdot(t2, k, lt[sl])
         if f1 == 0.0 and f2 == 0.0:
@@ -271,12 +288,14 @@ def solve_step(geo, cfg, crel, e0x, e0y, z0, e1x, e1y, z1, dold, lt, lt_prev, W,
         p2 = _tdot(t2, k, lt_prev[sl])
         s1, s2 = _slip(t1, t2, k, imp, dnew, dold, c_loc, f1, f2, p1, p2)
         work += f1 * s1 + f2 * s2
-    return converged, resid, work, nit, ncont
+    # the contact signature: the support regions touched and the number of located
+    # (rim or arc) minima in contact; a change over a step is a contact event
+    return converged, resid, work, nit, mask + 16 * min(nref, 3)
 
 
 
 @njit(cache=True)
-def run_steps(geo, cfg, crel, cmount, ex, ey, z, d0, lt, stop_on_limit):
+def run_steps(geo, cfg, crel, cmount, ex, ey, z, d0, lt, stop_on_limit, sig0):
     """Steps through the inputs ``ex, ey, z`` (n + 1 instants; instant 0 is the state
     ``d0``; ``lt`` the slots' tangential forces, see :func:`solve_step`, updated in
     place), each step bisected until it moves a face point by at most
@@ -312,6 +331,12 @@ def run_steps(geo, cfg, crel, cmount, ex, ey, z, d0, lt, stop_on_limit):
     Wl = np.zeros(6)
     ws = workspace(int(cfg[9]), int(cfg[10]), lt.shape[0])
     f_prev = 0.0
+    # the substep carries over from step to step and is sized from the last solve's
+    # face move (a step controller), so a step that needs substeps does not first try
+    # the whole step each time
+    h_next = 1.0
+    sig = int(sig0)
+    mode = int(cfg[13])
     for i in range(n):
         same = ex[i + 1] == ex[i] and ey[i + 1] == ey[i] and z[i + 1] == z[i]
         if same and i > 0:
@@ -321,10 +346,10 @@ def run_steps(geo, cfg, crel, cmount, ex, ey, z, d0, lt, stop_on_limit):
             fmag[i] = fmag[i - 1]
             continue
         frac = 0.0
-        h = 1.0
+        hc = h_next  # the controller's substep (fraction of the step)
         unconv = False
         while frac < 1.0 - 1e-12:
-            h = min(h, 1.0 - frac)
+            h = min(hc, 1.0 - frac)
             f1 = frac + h
             ax = ex[i] + frac * (ex[i + 1] - ex[i])
             ay = ey[i] + frac * (ey[i + 1] - ey[i])
@@ -333,23 +358,36 @@ def run_steps(geo, cfg, crel, cmount, ex, ey, z, d0, lt, stop_on_limit):
             by = ey[i] + f1 * (ey[i + 1] - ey[i])
             bz = z[i] + f1 * (z[i + 1] - z[i])
             lt_save[:, :] = lt
-            conv, res, work, npass, _nc = solve_step(geo, cfg, crel, ax, ay, az, bx, by, bz,
-                                                     d, lt, lt_save, W, dn, ws)
+            conv, res, work, npass, sig1 = solve_step(geo, cfg, crel, ax, ay, az, bx, by, bz,
+                                                      d, lt, lt_save, W, dn, ws)
             summ[12] += 1
             summ[13] += npass
             fm = math.sqrt(W[0] * W[0] + W[1] * W[1] + W[2] * W[2])
-            big = _face_move(geo, dn, d) > d_max
+            mv = _face_move(geo, dn, d)
+            # a contact event (the signature changed: a surface entered or left, a
+            # contact made or lost) is located to min_frac of the step (modes 1, 2); the
+            # face-move bound applies everywhere (mode 0), off the flat top (mode 1) or
+            # never (mode 2)
+            bounded = mode == 0 or (mode == 1 and ((sig1 & 14) != 0 or (sig & 14) != 0))
+            if not bounded:
+                mv = 0.0
+            big = mv > d_max or (mode != 0 and sig1 != sig)
             over = stop_on_limit and fm > flimit and f_prev <= flimit
             # bisect a step that moves the face too far (down to min_frac) or does not
             # converge (twice at most: a nearer start rarely helps more, and each
             # failed solve costs its full iteration budget)
-            if (big and h > min_frac) or (not conv and h > 0.25 and h > min_frac):
+            if big and h > min_frac:
                 lt[:, :] = lt_save
-                h *= 0.5
+                hc = max(min_frac, h * (max(0.125, min(0.5, 0.8 * d_max / mv))
+                                        if mv > d_max else 0.5))
+                continue
+            if not conv and h > 0.25 and h > min_frac:
+                lt[:, :] = lt_save
+                hc = 0.5 * h
                 continue
             if over and h > min_frac_f:
                 lt[:, :] = lt_save
-                h *= 0.5
+                hc = 0.5 * h
                 continue
             # accept
             summ[9] += 1
@@ -363,9 +401,13 @@ def run_steps(geo, cfg, crel, cmount, ex, ey, z, d0, lt, stop_on_limit):
                 Wl[j] = W[j]
             f_prev = fm
             frac = f1
+            sig = sig1
             if over:
                 break
-            h = min(1.0, 2.0 * h)
+            grown = max(min_frac, h * (2.0 if mv < 0.4 * d_max
+                                       else max(0.125, 0.8 * d_max / mv)))
+            hc = min(1.0, max(grown, hc) if h < hc else grown)
+        h_next = max(hc, min_frac)
         if unconv:
             summ[8] += 1
         for j in range(6):
@@ -392,13 +434,14 @@ def run_steps(geo, cfg, crel, cmount, ex, ey, z, d0, lt, stop_on_limit):
                 dr[k] = dr[i]
                 fmag[k] = fmag[i]
             break
+    summ[14] = sig
     return wr, dm, dr, fmag, summ
 
 
 @njit(cache=True)
 def advance_period(geo, cfg, crel, cmount, xyv, off, d0, lt, t0, m0, moving0, stop_at0, z0,
                    target, speed, nsub, stride, dt, dt_fine, over_s0, hold_force, hold_s,
-                   e_start, stop_on_limit):
+                   e_start, stop_on_limit, sig0):
     """One sensor period of the bench in ``nsub`` physics steps of ``dt`` (the table and
     robot as in :func:`.contact_kernel.advance_period`), each step solved by
     :func:`run_steps` from the period's start state (``e_start`` the tip offset, ``d0``
@@ -428,7 +471,7 @@ def advance_period(geo, cfg, crel, cmount, xyv, off, d0, lt, t0, m0, moving0, st
         ex[i + 1] = off[0] - xyv[m, 0]
         ey[i + 1] = off[1] - xyv[m, 1]
     wr, dm, dr, fmag, summ = run_steps(geo, cfg, crel, cmount, ex, ey, zs, d0, lt,
-                                       stop_on_limit)
+                                       stop_on_limit, sig0)
     over_s, held = hold_time(fmag, nsub, dt, over_s0, hold_force, hold_s)
     e = np.empty((nsub, 2))
     for i in range(nsub):

@@ -524,8 +524,10 @@ def convergence(bench_params: BenchParams, path, strategy: StrategyParams, *,
                 progress: bool = False, cache_dir=None) -> pd.DataFrame:
     """The headline Monte Carlo at ``bench_params.dt_max_s`` × each fraction, on the
     same seeds; ``d_success_pp`` the change of success (percentage points) from the
-    finest step."""
-    rows = []
+    finest step; per trial against the finest step (same seed): ``flipped_engaged``
+    trials engaged at one step and not at the other, ``flipped_shutdown`` the same for
+    a shutdown, ``flipped_outcome`` any other outcome."""
+    rows, outcomes = [], []
     for f in step_fractions:
         f = _v.in_range("step_fractions", f, 0.0, 1.0, lo_open=True)
         bp = bench_params.replace(dt_max_s=bench_params.dt_max_s * f)
@@ -533,10 +535,17 @@ def convergence(bench_params: BenchParams, path, strategy: StrategyParams, *,
                          n_trials=n_trials, seed=seed, t_max_s=t_max_s, batch=batch,
                          n_jobs=n_jobs, progress=progress, cache_dir=cache_dir,
                          desc=f"step x{f:g}")
+        outcomes.append(df["outcome"].to_numpy())
         rows.append({"contact_model": bp.contact_model, "step_fraction": f,
                      "max_step_ms": bp.dt_max_s * 1e3, **_headline(df),
                      "unconverged_steps_per_trial": float(df["n_unconverged_steps"].mean())})
     out = pd.DataFrame(rows)
-    finest = out.loc[out["max_step_ms"].idxmin(), "success_rate"]
-    out["d_success_pp"] = 100.0 * (out["success_rate"] - finest)
+    i_fine = int(out["max_step_ms"].idxmin())
+    out["d_success_pp"] = 100.0 * (out["success_rate"] - out.loc[i_fine, "success_rate"])
+    ref = outcomes[i_fine]
+    out["flipped_engaged"] = [int(((o == "engaged") != (ref == "engaged")).sum())
+                              for o in outcomes]
+    out["flipped_shutdown"] = [int(((o == "shutdown") != (ref == "shutdown")).sum())
+                               for o in outcomes]
+    out["flipped_outcome"] = [int((o != ref).sum()) for o in outcomes]
     return out

@@ -20,10 +20,13 @@ from .mount import (
 from .protocol import TrialEvent
 from .surface import Surface
 
-__all__ = ["BenchParams", "TrialResult", "ContactForceRecord", "STOP_RULES", "CONTACT_MODELS"]
+__all__ = ["BenchParams", "TrialResult", "ContactForceRecord", "STOP_RULES", "CONTACT_MODELS",
+           "STEP_CONTROLS"]
 
 #: Contact models of the bench (see :class:`BenchParams`).
 CONTACT_MODELS = ("sampled", "converged")
+#: Substep rules of the converged contact model (see :class:`BenchParams`).
+STEP_CONTROLS = ("events", "events_move", "move")
 #: Robot protections a trial can end on (see :class:`BenchParams`).
 STOP_RULES = ("both", "paper", "force_limit")
 
@@ -67,9 +70,16 @@ class BenchParams:
     1e-6 rad, so results do not depend on this count; the coarse points also carry
     the load when the face sits flat); ``contact_tol_m`` 1e-8 m, the contact solve's
     tolerance (face-point motion between iterations and friction fixed point);
-    ``max_step_move_m`` 20 µm: a physics step whose solution moves a face point more
-    than this is bisected (down to 1/64 of the step), so contact events (lip
-    crossing, change of surface, loss of contact) are followed at any ``dt_max_s``.
+    ``step_control`` how the converged model subdivides a physics step (down to 1/64
+    of it): ``"events"`` (default) at contact events only — the contact signature (the
+    support surfaces touched: top, fillet, cone, none; and how many located rim/arc
+    minima carry load) differs between the start and the end of a step, i.e. a lip
+    crossing, a change of surface, a contact made or lost — located to 1/64 of the
+    step; ``"events_move"`` also bounds the face's move by ``max_step_move_m`` (20 µm)
+    off the flat top (fillet, cone); ``"move"`` (the rule before issue 19's speed-up)
+    bounds it everywhere, which subdivides every step of a stick phase on the plate
+    (the mount's deflection follows the table) for nothing. A controller carries the
+    substep from step to step and sizes it from the last solve's face move.
 
     ``stop_rule`` — which robot protection ends a trial (issue 19; both are checked at
     every physics step, and the instant the force limit is crossed is located inside
@@ -112,6 +122,7 @@ class BenchParams:
     edge_radius_m: float = 0.1e-3
     contact_tol_m: float = 1e-8
     max_step_move_m: float = 2e-5
+    step_control: str = "events"
 
     def __post_init__(self) -> None:
         if not isinstance(self.peg_hole, PegHole):
@@ -144,6 +155,9 @@ class BenchParams:
                                  f"(got {self.contact_model!r})")
         if _v.positive_int("n_rim_brackets", self.n_rim_brackets) < 8:
             raise ParameterError(f"n_rim_brackets must be >= 8 (got {self.n_rim_brackets})")
+        if self.step_control not in STEP_CONTROLS:
+            raise ParameterError(f"step_control must be one of {', '.join(STEP_CONTROLS)} "
+                                 f"(got {self.step_control!r})")
         if self.stop_rule not in STOP_RULES:
             raise ParameterError(f"stop_rule must be one of {', '.join(STOP_RULES)} "
                                  f"(got {self.stop_rule!r})")

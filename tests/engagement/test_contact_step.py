@@ -58,6 +58,42 @@ def test_friction_work_is_never_positive_on_random_trials(n):
     assert any(r.friction_work_j < -1e-3 for r in res)  # the trials did slide
 
 
+def test_friction_work_is_never_positive_on_1000_random_short_trials():
+    """The same check on 1,000 random short trials of the physics step alone (the fast
+    twin of the 1,000-trial test above): each presses the peg to a random depth at a
+    random offset (plate, lip, chamfer, over the bore) and drags it along a random walk
+    of table moves of up to 0.4 mm per step while the robot moves in z; the work of
+    friction of every accepted substep is <= 0 up to the solve's tolerance."""
+    from pegvib_opt.engagement import contact_step as cstep
+
+    p = BenchParams(contact_model="converged")
+    b = SimulatedBench(p)
+    rng = np.random.default_rng(11)
+    bound = _work_bound(p)
+    n_steps, worst, slid, touched = 12, -np.inf, 0, 0
+    for _ in range(1000):
+        r = rng.uniform(0.0, 8.0e-3)
+        ang = rng.uniform(0.0, 2.0 * np.pi)
+        e0 = np.array([r * np.cos(ang), r * np.sin(ang)])
+        top = b.contact_height(tuple(e0))
+        top = 0.0 if not np.isfinite(top) else top
+        depth = rng.uniform(0.0, 0.4e-3)
+        heading = rng.uniform(0.0, 2.0 * np.pi) + np.cumsum(rng.normal(0.0, 0.6, n_steps))
+        step = rng.uniform(0.0, 0.4e-3, n_steps)
+        e = np.vstack([e0, e0, e0 + np.cumsum(np.column_stack([step * np.cos(heading),
+                                                                step * np.sin(heading)]), 0)])
+        z = np.concatenate([[top + 0.05e-3, top - depth],
+                            top - depth + np.cumsum(rng.normal(0.0, 0.03e-3, n_steps))])
+        summ = cstep.run_steps(b._geo, b._cfg, b._crel, b._c, np.ascontiguousarray(e[:, 0]),
+                               np.ascontiguousarray(e[:, 1]), z, np.zeros(6),
+                               np.zeros((b._nslot, 3)), False, -1.0)[4]
+        worst = max(worst, summ[7])
+        slid += summ[6] < -1e-4
+        touched += summ[1] > 1.0
+    assert worst <= bound, worst
+    assert slid > 200 and touched > 500  # the trials did press and slide
+
+
 def test_stick_then_slip_at_mu_fn():
     """Pressed on the flat plate, the table moved sideways in small steps: the peg
     first sticks (tangential force grows linearly with the table travel through the
