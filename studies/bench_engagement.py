@@ -6,9 +6,11 @@ sweep never brings within the capture circle, and point 2), measured as wall tim
 and as process CPU time (the machine may be shared; CPU time is the bench's own
 cost), plus single trials at point 5 and point 3 and one contact-force sweep.
 Target (issue 14): ≥ 1000× real time for a 60 s trial, at the default physics step
-(20 ms, which ``convergence.csv`` shows is converged for the default reading).
-The converged contact model's rate is printed beside it (issue 19; the MuJoCo
-engine the issue asks for is not built).
+(20 ms). The converged contact model's rate (issue 19: contact events located in
+time, analytic surfaces, iterated solve, stick-slip friction) is printed beside it
+for the same 60 s trial and for point 2 (a 4 s search near the mouth, where its
+solve costs most), with its solves and geometry iterations per physics step; issue
+19 asks ≥ 1000× for it too, which it does not reach yet (see the README).
 """
 
 from __future__ import annotations
@@ -51,16 +53,20 @@ def main() -> int:
               f"{res.n_search_movements} search movements); real-time ratio "
               f"{res.table_time_s / wall:.0f}x wall, {res.table_time_s / cpu:.0f}x CPU")
     conv = SimulatedBench(BenchParams(contact_model="converged"))
-    for label, pt in (("U corner (5.59, 5.59) mm", (5.59e-3, 5.59e-3)),):
+    for label, pt in (("U corner (5.59, 5.59) mm", (5.59e-3, 5.59e-3)),
+                      ("point 2 (0, -B)", (0.0, -a))):
         res = conv.run_trial(ForceStrategy(), path, pt, rng=np.random.default_rng(0),
                              keep_trace=False)
+        conv.stats = [0, 0]
         wall, cpu = _time(lambda pt=pt: conv.run_trial(
             ForceStrategy(), path, pt, rng=np.random.default_rng(0), keep_trace=False), 1)
+        solves, iters = conv.stats[0] / 2, conv.stats[1] / 2  # the warm-up call counted too
         print(f"converged contact model, one trial, {label}: {wall * 1e3:.0f} ms wall, "
               f"{cpu * 1e3:.0f} ms CPU ({res.outcome}, table time {res.table_time_s:.2f} s, "
-              f"{res.n_physics_steps} physics steps, {res.n_unconverged_steps} unconverged); "
-              f"real-time ratio {res.table_time_s / wall:.0f}x wall, "
-              f"{res.table_time_s / cpu:.0f}x CPU")
+              f"{res.n_physics_steps} physics steps, {solves / res.n_physics_steps:.2f} "
+              f"solves and {iters / res.n_physics_steps:.1f} geometry iterations per step, "
+              f"{res.n_unconverged_steps} unconverged); real-time ratio "
+              f"{res.table_time_s / wall:.0f}x wall, {res.table_time_s / cpu:.0f}x CPU")
     wall, cpu = _time(lambda: bench.contact_force_sweep(LissajousPath(4e-3, 4e-3, 4.0, 1.1, 0.0)),
                       5)
     print(f"contact-force sweep (10 s, 251 samples): {wall * 1e3:.1f} ms wall, "

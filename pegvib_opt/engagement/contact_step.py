@@ -172,63 +172,71 @@ def solve_step(geo, cfg, crel, e0x, e0y, z0, e1x, e1y, z1, dold, lt, lt_prev, W,
         exact = itol <= 0.1 * tol
         ftol = 0.01 * tol if exact else min(0.1 * itol, 1e-3)
         inner_chg = np.inf
-        for _inner in range(15):
-            for k in range(nc):
-                qv[k] = gap[k] - _dot6(a, k, dlin) + _dot6(a, k, dt) if ok[k] else 0.0
-            _lcp(qv[:nc], a[:nc], a[:nc], ok[:nc], crel, c_loc, 1e-13, 200, lam[:nc],
-                 act[:nc], cb[:nc], idx[:nc], Wn, dl, mm, rhs, sol)
-            # the tangential problem at these normal forces: min ½xᵀDx + s0ᵀx over the
-            # friction disks |x_i| ≤ μ λ_n,i (its gradient is the slip), exactly convex
-            nl = 0
-            for k in range(nc):
-                sl = cslot[k]
-                if ok[k] and (lam[k] > 0.0 or lt[sl, 0] != 0.0 or lt[sl, 1] != 0.0
-                              or lt[sl, 2] != 0.0):
-                    lk[nl] = k
-                    nl += 1
-            for u in range(nl):
-                k = lk[u]
-                sl = cslot[k]
-                _mv6(crel, t1[k], ctt[2 * u])
-                _mv6(crel, t2[k], ctt[2 * u + 1])
-                xt[2 * u] = _tdot(t1, k, lt[sl])
-                xt[2 * u + 1] = _tdot(t2, k, lt[sl])
-                rad[u] = mu * lam[k]
-                p1 = _tdot(t1, k, lt_prev[sl])
-                p2 = _tdot(t2, k, lt_prev[sl])
-                rt[2 * u] = _tdot(t1, k, imp) + _dot6(t1, k, dl) - _dot6(t1, k, dold) \
-                    - c_loc * p1
-                rt[2 * u + 1] = _tdot(t2, k, imp) + _dot6(t2, k, dl) - _dot6(t2, k, dold) \
-                    - c_loc * p2
-            for u in range(nl):
-                ku = lk[u]
-                for v in range(nl):
-                    for m in range(2):
-                        cv = ctt[2 * v + m]
-                        mt[2 * u, 2 * v + m] = _dot6(t1, ku, cv)
-                        mt[2 * u + 1, 2 * v + m] = _dot6(t2, ku, cv)
-                mt[2 * u, 2 * u] += c_loc
-                mt[2 * u + 1, 2 * u + 1] += c_loc
-            n2 = 2 * nl
-            fres = _disk_qp(mt, rt, rad, xt, n2, ftol, yq, xq, gq)
-            # back to slot forces, the tangential wrench and the deflection
-            for j in range(6):
-                Wt[j] = 0.0
-            for u in range(nl):
-                k = lk[u]
-                sl = cslot[k]
-                for j in range(3):
-                    lt[sl, j] = t1[k, j] * xt[2 * u] + t2[k, j] * xt[2 * u + 1]
+        # (a pass whose inexact solve already meets the tolerance is finished
+        # exactly at the same linearisation before it may count as converged)
+        for _rep in range(2):
+            for _inner in range(15):
+                for k in range(nc):
+                    qv[k] = gap[k] - _dot6(a, k, dlin) + _dot6(a, k, dt) if ok[k] else 0.0
+                _lcp(qv[:nc], a[:nc], a[:nc], ok[:nc], crel, c_loc, 1e-13, 200, lam[:nc],
+                     act[:nc], cb[:nc], idx[:nc], Wn, dl, mm, rhs, sol)
+                # the tangential problem at these normal forces: min ½xᵀDx + s0ᵀx over the
+                # friction disks |x_i| ≤ μ λ_n,i (its gradient is the slip), exactly convex
+                nl = 0
+                for k in range(nc):
+                    sl = cslot[k]
+                    if ok[k] and (lam[k] > 0.0 or lt[sl, 0] != 0.0 or lt[sl, 1] != 0.0
+                                  or lt[sl, 2] != 0.0):
+                        lk[nl] = k
+                        nl += 1
+                for u in range(nl):
+                    k = lk[u]
+                    sl = cslot[k]
+                    _mv6(crel, t1[k], ctt[2 * u])
+                    _mv6(crel, t2[k], ctt[2 * u + 1])
+                    xt[2 * u] = _tdot(t1, k, lt[sl])
+                    xt[2 * u + 1] = _tdot(t2, k, lt[sl])
+                    rad[u] = mu * lam[k]
+                    p1 = _tdot(t1, k, lt_prev[sl])
+                    p2 = _tdot(t2, k, lt_prev[sl])
+                    rt[2 * u] = _tdot(t1, k, imp) + _dot6(t1, k, dl) - _dot6(t1, k, dold) \
+                        - c_loc * p1
+                    rt[2 * u + 1] = _tdot(t2, k, imp) + _dot6(t2, k, dl) - _dot6(t2, k, dold) \
+                        - c_loc * p2
+                for u in range(nl):
+                    ku = lk[u]
+                    for v in range(nl):
+                        for m in range(2):
+                            cv = ctt[2 * v + m]
+                            mt[2 * u, 2 * v + m] = _dot6(t1, ku, cv)
+                            mt[2 * u + 1, 2 * v + m] = _dot6(t2, ku, cv)
+                    mt[2 * u, 2 * u] += c_loc
+                    mt[2 * u + 1, 2 * u + 1] += c_loc
+                n2 = 2 * nl
+                fres = _disk_qp(mt, rt, rad, xt, n2, ftol, yq, xq, gq)
+                # back to slot forces, the tangential wrench and the deflection
                 for j in range(6):
-                    Wt[j] += t1[k, j] * xt[2 * u] + t2[k, j] * xt[2 * u + 1]
-            for j in range(6):
-                dprev[j] = d[j]
-            _mv6(crel, Wt, dt)
-            for j in range(6):
-                d[j] = dl[j] + dt[j]
-            inner_chg = _face_move(geo, d, dprev)
-            if inner_chg < itol:
+                    Wt[j] = 0.0
+                for u in range(nl):
+                    k = lk[u]
+                    sl = cslot[k]
+                    for j in range(3):
+                        lt[sl, j] = t1[k, j] * xt[2 * u] + t2[k, j] * xt[2 * u + 1]
+                    for j in range(6):
+                        Wt[j] += t1[k, j] * xt[2 * u] + t2[k, j] * xt[2 * u + 1]
+                for j in range(6):
+                    dprev[j] = d[j]
+                _mv6(crel, Wt, dt)
+                for j in range(6):
+                    d[j] = dl[j] + dt[j]
+                inner_chg = _face_move(geo, d, dprev)
+                if inner_chg < itol:
+                    break
+            if exact or _face_move(geo, d, dlin) >= tol:
                 break
+            exact = True
+            itol = 0.1 * tol
+            ftol = 0.01 * tol
         for k in range(nc):
             if not ok[k]:
                 sl = cslot[k]

@@ -60,8 +60,9 @@ class BenchParams:
     linearised about the previous one, friction along the table velocity; fast.
     ``"converged"`` (:mod:`.contact_step`): analytic contact points, the solve iterated
     to a tolerance, Coulomb friction with stick–slip on the actual slip (also during
-    vertical moves), steps bisected at contact events; it is the reference the sampled
-    model is checked against (``convergence.csv``), and 50–100× slower.
+    vertical moves), steps subdivided at contact events (``step_control``); it is the
+    reference the sampled model is checked against (``convergence.csv``), and still
+    10–25× slower per trial.
 
     Contact of the converged model (issue 19): ``edge_radius_m`` 0.1 mm, the fillet
     where the top surface meets the chamfer (a machined edge is never sharp; it makes

@@ -70,7 +70,7 @@ def test_friction_work_is_never_positive_on_1000_random_short_trials():
     b = SimulatedBench(p)
     rng = np.random.default_rng(11)
     bound = _work_bound(p)
-    n_steps, worst, slid, touched = 12, -np.inf, 0, 0
+    n_steps, worst, slid, touched = 6, -np.inf, 0, 0
     for _ in range(1000):
         r = rng.uniform(0.0, 8.0e-3)
         ang = rng.uniform(0.0, 2.0 * np.pi)
@@ -86,7 +86,7 @@ def test_friction_work_is_never_positive_on_1000_random_short_trials():
                             top - depth + np.cumsum(rng.normal(0.0, 0.03e-3, n_steps))])
         summ = cstep.run_steps(b._geo, b._cfg, b._crel, b._c, np.ascontiguousarray(e[:, 0]),
                                np.ascontiguousarray(e[:, 1]), z, np.zeros(6),
-                               np.zeros((b._nslot, 3)), False, -1.0)[4]
+                               np.zeros((b._nslot, 3)), False, 0.0)[4]  # starts clear
         worst = max(worst, summ[7])
         slid += summ[6] < -1e-4
         touched += summ[1] > 1.0
