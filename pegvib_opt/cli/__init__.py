@@ -60,6 +60,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
+    # the process's own command line (the console script, python -m pegvib_opt.cli), not
+    # a call from other code: a one-shot command may then pick its kernels' form
+    args.own_process = argv is None
     from ..runs.log import configure_logging
 
     # the "pegvib_opt" log on stderr for every command (e.g. a kernel compiled once);

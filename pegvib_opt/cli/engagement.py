@@ -21,6 +21,29 @@ _NOT_REACHED = {
 
 
 def _cmd_engage(args) -> int:
+    refuse_budget("sensor samples of the trial", trial_samples(args.t_max_s, args.sample_rate_hz),
+                  MAX_SAMPLES_PER_TRIAL, "reduce --sample-rate-hz or --t-max-s")
+    if getattr(args, "own_process", False):
+        # one short trial: plain-Python kernels unless it runs long (pegvib_opt._jit)
+        from .._jit import run_short
+
+        out, events = run_short(lambda: _engage(args))
+    else:
+        out, events = _engage(args)
+    if args.events and args.json:  # strict JSON: the events as a list of {t_s, event}
+        out["events"] = [{"t_s": round(float(t), 6), "event": note} for t, note in events]
+    emit(out, args.json, _NOT_REACHED)
+    if args.events and not args.json:  # one JSON line per event after the summary
+        import json
+
+        print("events:")
+        for t, note in events:
+            print(json.dumps({"t_s": round(float(t), 6), "event": note}, ensure_ascii=False))
+    return 0
+
+
+def _engage(args) -> tuple[dict, list]:
+    """The trial of ``engage``: (summary with omega, events); no output."""
     import numpy as np
 
     from ..engagement.bench import BenchParams, SimulatedBench
@@ -29,8 +52,6 @@ def _cmd_engage(args) -> int:
     from ..paths.trajectories import LissajousPath
     from ..search.vibration import amplitudes, frequency_limits
 
-    refuse_budget("sensor samples of the trial", trial_samples(args.t_max_s, args.sample_rate_hz),
-                  MAX_SAMPLES_PER_TRIAL, "reduce --sample-rate-hz or --t-max-s")
     ph = PegHole()
     tol = ph.tolerance_box()
     amp = amplitudes(Uncertainty.symmetric_mm(args.uncertainty_side_mm / 2.0), tol)
@@ -52,17 +73,7 @@ def _cmd_engage(args) -> int:
                         move_up=not args.no_move_up, verify_h2=not args.no_h2_check)
     res = bench.run_trial(ForceStrategy(sp), path, (args.x_mm * 1e-3, args.y_mm * 1e-3),
                           rng=np.random.default_rng(args.seed), t_max_s=args.t_max_s)
-    out = {"omega_rad_s": omega, **res.summary()}
-    if args.events and args.json:  # strict JSON: the events as a list of {t_s, event}
-        out["events"] = [{"t_s": round(float(t), 6), "event": note} for t, note in res.events]
-    emit(out, args.json, _NOT_REACHED)
-    if args.events and not args.json:  # one JSON line per event after the summary
-        import json
-
-        print("events:")
-        for t, note in res.events:
-            print(json.dumps({"t_s": round(float(t), 6), "event": note}, ensure_ascii=False))
-    return 0
+    return {"omega_rad_s": omega, **res.summary()}, list(res.events)
 
 
 def register(sub) -> None:

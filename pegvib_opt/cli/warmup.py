@@ -41,7 +41,8 @@ def _cmd_warmup(args) -> int:
             cmd = pending.pop(0)
             proc = subprocess.Popen([sys.executable, "-m", "pegvib_opt.cli", *cmd, "--json"],
                                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                                    env=dict(os.environ), text=True)
+                                    env={**os.environ, "PEGVIB_OPT_KERNELS": "numba"},
+                                    text=True)
             running.append((cmd, proc, time.perf_counter()))
         cmd, proc, start = running.pop(0)
         err = proc.communicate()[1]

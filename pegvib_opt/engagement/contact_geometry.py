@@ -9,7 +9,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from .._jit import njit
 
 # geo vector: 0..10 as in contact_kernel (slopes, waviness, R, R_m, tan α, tilt0),
 # 11 r_f (fillet radius), 12 b, 13 a, 14 peg radius r

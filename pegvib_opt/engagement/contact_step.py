@@ -58,8 +58,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from .._jit import njit
 from .contact_friction import (  # noqa: F401  (re-exported)
     _disk_proj,
     _disk_qp,

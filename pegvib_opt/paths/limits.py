@@ -72,6 +72,7 @@ its value, the path's value and the excess.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -342,7 +343,11 @@ def _refine(f, t, vals, dt, t_end, refine: bool, k: int = 12) -> tuple[float, fl
     return best, at
 
 
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(256)
+@functools.cache
+def _gauss_legendre() -> tuple[np.ndarray, np.ndarray]:
+    """The 256-point Gauss-Legendre rule, computed on first use (an eigenvalue problem:
+    not paid by importing this module)."""
+    return np.polynomial.legendre.leggauss(256)
 
 
 def _capture(path, t, w, t_end, diameter_m) -> tuple[float, float]:
@@ -389,8 +394,9 @@ def _window(speed_f, t, speed, w, t_end, k: int = 12) -> tuple[float, float]:
     vals = np.interp(starts + w, t, s) - s[: starts.size]
 
     def exact(t0: np.ndarray) -> np.ndarray:  # Gauss–Legendre, all starts in one call
-        x = t0[:, None] + 0.5 * w * (_GL_X[None, :] + 1.0)
-        return 0.5 * w * (speed_f(x.ravel()).reshape(x.shape) @ _GL_W)
+        gl_x, gl_w = _gauss_legendre()
+        x = t0[:, None] + 0.5 * w * (gl_x[None, :] + 1.0)
+        return 0.5 * w * (speed_f(x.ravel()).reshape(x.shape) @ gl_w)
 
     hi_start = t_end - w
     top = _top_maxima(vals, k)
