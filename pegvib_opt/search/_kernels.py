@@ -96,6 +96,102 @@ def lissajous_first_hit_csr(t0, t1, counts, b, k, theta, y0, ptr, rows, tol_y, e
     return out
 
 
+@njit(cache=True)
+def lissajous_first_hit_arcs(arcs, state, n_per, tau_max, b, k, theta, y0, ptr, rows, tol_y,
+                             eps_y):
+    """:func:`lissajous_first_hit_csr` with each column's events made here and the rows
+    found per event instead of the events scanned per row (the same answer bit for bit:
+    ``tests/search/test_coverage_kernels.py`` against the scan, kept as the oracle).
+
+    ``arcs[c]`` = (start, end) of the two arcs of one period [-pi/2, 3pi/2) in which
+    |x(tau) - cols[c]| <= half_tx (NaN where absent), ``state[c]`` 1 if the band holds
+    the whole x range (one event [0, tau_max]), -1 if it is never reached, else 0; the
+    events are the arcs shifted by 2 pi m, m = -1 .. n_per - 1, clipped to [0, tau_max]
+    (the events of :func:`pegvib_opt.search.coverage_field._lissajous_events`, in the
+    same order and arithmetic). Rows ascending within each column: per event the rows in
+    its y range grown by tol_y (and eps_y) are found by bisection, those not yet hit get
+    their first passage, a union-find "next unhit row" skips the others, and a column
+    stops at its last row hit, so the work is O(events x log rows + points)."""
+    ncol = ptr.shape[0] - 1
+    out = np.full(rows.shape[0], np.inf)
+    two_pi = 2.0 * np.pi
+    nmax = 2 * (n_per + 1)
+    es = np.empty(nmax)
+    ee = np.empty(nmax)
+    width = 0
+    for c in range(ncol):
+        width = max(width, ptr[c + 1] - ptr[c])
+    nxt = np.empty(width + 1, dtype=np.int64)
+    for c in range(ncol):
+        base = ptr[c]
+        nrow = ptr[c + 1] - base
+        if nrow == 0 or state[c] < 0:
+            continue
+        n = 0
+        if state[c] > 0:
+            es[0] = 0.0
+            ee[0] = tau_max
+            n = 1
+        else:
+            for m in range(-1, n_per):
+                shift = two_pi * m
+                for a in range(2):
+                    s0 = arcs[c, 2 * a] + shift
+                    s1 = arcs[c, 2 * a + 1] + shift
+                    if not (np.isfinite(s0) and np.isfinite(s1)):
+                        continue
+                    if s0 < 0.0:
+                        s0 = 0.0
+                    if s1 > tau_max:
+                        s1 = tau_max
+                    if s1 >= s0:
+                        es[n] = s0
+                        ee[n] = s1
+                        n += 1
+        crow = rows[base:base + nrow]
+        for r in range(nrow + 1):
+            nxt[r] = r
+        remaining = nrow
+        for j in range(n):
+            tau0 = es[j]
+            u0 = k * tau0 + theta
+            u1 = k * ee[j] + theta
+            s0 = np.sin(u0)
+            s1 = np.sin(u1)
+            smax = max(s0, s1)
+            smin = min(s0, s1)
+            if np.ceil((u0 - 0.5 * np.pi) / two_pi) <= np.floor((u1 - 0.5 * np.pi) / two_pi):
+                smax = 1.0
+            if np.ceil((u0 + 0.5 * np.pi) / two_pi) <= np.floor((u1 + 0.5 * np.pi) / two_pi):
+                smin = -1.0
+            lo = y0 + b * smin - tol_y
+            hi = y0 + b * smax + tol_y
+            r = _next_free(nxt, np.searchsorted(crow, lo - eps_y))
+            if r >= nrow or crow[r] > hi + eps_y:
+                continue
+            yv = y0 + b * s0
+            while r < nrow and crow[r] <= hi + eps_y:
+                py = crow[r]
+                if b == 0.0 or abs(yv - py) <= tol_y:
+                    out[base + r] = tau0
+                else:
+                    below = yv < py - tol_y
+                    level = (py - tol_y - y0) / b if below else (py + tol_y - y0) / b
+                    u = _first_passage(u0, level, below)
+                    tau = (u - theta) / k
+                    if tau < tau0:
+                        tau = tau0
+                    if tau > ee[j]:
+                        tau = ee[j]
+                    out[base + r] = tau
+                nxt[r] = r + 1
+                remaining -= 1
+                r = _next_free(nxt, r + 1)
+            if remaining == 0:
+                break
+    return out
+
+
 @njit(cache=True, inline="always")
 def row_reach_fraction(y0, y1, py, tol_y):
     """Fraction in [0, 1] along a piece from y0 to y1 at which it first comes within

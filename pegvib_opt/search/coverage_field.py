@@ -104,9 +104,47 @@ def _lissajous_events(path: LissajousPath, cols: np.ndarray, half_tx: float, tau
     return s_out, e_out, counts
 
 
+def _lissajous_arcs(path: LissajousPath, cols: np.ndarray, half_tx: float):
+    """Per column the two arcs of one period of :func:`_lissajous_events` ((ncol, 4):
+    start, end, start, end; NaN where absent) and a state: 1 the band holds the whole x
+    range, -1 it is never reached, 0 the arcs (same arithmetic as the event tables)."""
+    a = path.a_m
+    ncol = cols.size
+    if a == 0.0:
+        inside = np.abs(cols - path.x0_m) <= half_tx
+        return np.full((ncol, 4), np.nan), np.where(inside, 1, -1).astype(np.int64)
+    lo = (cols - half_tx - path.x0_m) / a
+    hi = (cols + half_tx - path.x0_m) / a
+    full = (lo <= -1.0) & (hi >= 1.0)
+    never = (lo > 1.0 + _EDGE_SLACK) | (hi < -1.0 - _EDGE_SLACK)
+    alo = np.arcsin(np.clip(lo, -1.0, 1.0))
+    ahi = np.arcsin(np.clip(hi, -1.0, 1.0))
+    nan = np.full(ncol, np.nan)
+    low_open = lo <= -1.0
+    high_open = hi >= 1.0
+    arcs = np.empty((ncol, 4))
+    arcs[:, 0] = np.where(low_open, nan, alo)
+    arcs[:, 1] = np.where(low_open, nan, np.where(high_open, math.pi - alo, ahi))
+    arcs[:, 2] = np.where(high_open, nan, math.pi - ahi)
+    arcs[:, 3] = np.where(high_open, nan, np.where(low_open, _TWO_PI + ahi, math.pi - alo))
+    state = np.where(full, 1, np.where(never, -1, 0)).astype(np.int64)
+    return arcs, state
+
+
 def _lissajous_first_hit(path, tol_x, tol_y, cols, ptr, rows, tau_max):
     """F (phase units) at the points (cols[c], rows[ptr[c]:ptr[c+1]]) for box half-widths
-    tol_x, tol_y (flat, in the order of ``rows``)."""
+    tol_x, tol_y (flat, in the order of ``rows``, ascending within each column). The
+    column events are those of :func:`_lissajous_events`, made inside the kernel."""
+    arcs, state = _lissajous_arcs(path, cols, tol_x)
+    n_per = int(math.ceil(tau_max / _TWO_PI)) + 2
+    return _kernels.lissajous_first_hit_arcs(
+        arcs, state, n_per, float(tau_max), path.b_m, path.k, path.theta_rad, path.y0_m, ptr,
+        rows, tol_y, _EDGE_SLACK * (path.b_m + tol_y))
+
+
+def _lissajous_first_hit_scan(path, tol_x, tol_y, cols, ptr, rows, tau_max):
+    """:func:`_lissajous_first_hit` by the event tables and the per-row scan (the
+    reference it is tested against)."""
     t0, t1, counts = _lissajous_events(path, cols, tol_x, tau_max)
     return _kernels.lissajous_first_hit_csr(
         np.ascontiguousarray(t0), np.ascontiguousarray(t1), counts, path.b_m, path.k,
