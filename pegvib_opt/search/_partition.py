@@ -56,6 +56,29 @@ class SortedWeights:
         return float(self.cw[i - 1]) if i > 0 else 0.0
 
 
+def weighted_quantile(values: np.ndarray, weights: np.ndarray, total: float, q: float,
+                      floor: float = -math.inf) -> float:
+    """``SortedWeights(values, weights, total).quantile(q)``, knowing it is ≥ ``floor``,
+    without sorting every value: the values below a floor (``floor`` itself, else the
+    largest of three pivots found by one partial sort that leaves weight < q × total
+    below it) are counted, not sorted; only the values above it are (the same reduction
+    as a known floor; all values are sorted when no pivot qualifies)."""
+    thr = q * total - 1e-9
+    n = values.size
+    floors = [floor] if math.isfinite(floor) else []
+    if n > 2048 and not floors:
+        ks = [n - m for m in (64, 512, 4096) if n - m > 0]
+        part = np.partition(values, ks)
+        floors = [float(part[k]) for k in ks]
+    for f in floors:
+        below = values < f
+        base = float(np.sum(weights[below]))
+        if base < thr and not below.all():
+            keep = ~below
+            return SortedWeights(values[keep], weights[keep], total).quantile(q - base / total)
+    return SortedWeights(values, weights, total).quantile(q)
+
+
 def _children_sorted(pi: np.ndarray, pj: np.ndarray, ny: int):
     """The four children (2i + a, 2j + b) of the cells (pi, pj) (``ny`` rows at their
     level), sorted by column then row: the parents are sorted (a sort of n keys, not 4n),
@@ -204,15 +227,7 @@ class Partition:
         """Weighted q-quantile of ``values``, knowing it is ≥ ``floor`` (the previous
         lower end: lower ends only rise and upper ends only fall as cells split), so only
         the values ≥ floor are sorted."""
-        w = self.weights
-        if math.isfinite(floor):
-            below = values < floor
-            base = float(np.sum(w[below]))
-            if base < q * self.total - 1e-9 and not below.all():
-                keep = ~below
-                return SortedWeights(values[keep], w[keep],
-                                     self.total).quantile(q - base / self.total)
-        return SortedWeights(values, w, self.total).quantile(q)
+        return weighted_quantile(values, self.weights, self.total, q, floor)
 
     def refine(self, qs: Sequence[float], *, rtol: float, atol: float, max_work: int,
                point_max: Callable[[], float], truncate: bool = True

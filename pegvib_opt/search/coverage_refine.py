@@ -197,9 +197,9 @@ def coverage_time(
 
 
 def _wquantile(values, weights, total, q) -> float:
-    from ._partition import SortedWeights
+    from ._partition import weighted_quantile
 
-    return SortedWeights(values, weights, total).quantile(q)
+    return weighted_quantile(values, weights, total, q)
 
 
 def bracket_precise(lo: float, hi: float, rtol: float, atol_s: float = 0.0) -> bool:

@@ -55,3 +55,17 @@ def test_rows_per_event_equal_the_row_scan_on_scattered_points():
         new = cf._lissajous_first_hit(path, hx, hy, cols, ptr, rows, tau)
         old = cf._lissajous_first_hit_scan(path, hx, hy, cols, ptr, rows, tau)
         assert np.array_equal(new, old), (path, hx, hy, tau)
+
+
+def test_weighted_quantile_sorts_less_and_equals_the_full_sort():
+    from pegvib_opt.search._partition import SortedWeights, weighted_quantile
+
+    rng = np.random.default_rng(3)
+    for it in range(400):
+        n = int(rng.integers(1, 20000))
+        v = rng.uniform(0, 60, n) if it % 2 else np.round(rng.uniform(0, 60, n), 1)  # ties
+        v[rng.random(n) < [0.0, 0.001, 0.3][it % 3]] = np.inf
+        w = np.ldexp(1.0, -2 * rng.choice([0, 1, 2, 5], size=n, p=[0.7, 0.1, 0.1, 0.1]))
+        total = float([w.sum(), float(n)][it % 2])
+        q = float([0.5, 0.95, 0.999, 1.0, rng.uniform(0, 1)][it % 5])
+        assert weighted_quantile(v, w, total, q) == SortedWeights(v, w, total).quantile(q)
