@@ -172,7 +172,9 @@ def legend_outside(ax, *, where: str = "right", **kw):
 
 
 _EXTS = ("png", "pdf")
-_SAVE_KW = {"png": {}, "pdf": {"metadata": {"CreationDate": None}}}
+# zlib level 3 instead of PIL's 6: the same pixels, ~6 % larger files, ~20 % less CPU per PNG
+_SAVE_KW = {"png": {"pil_kwargs": {"compress_level": 3}},
+            "pdf": {"metadata": {"CreationDate": None}}}
 
 
 def _paths(out: str | Path, stem: str) -> list[Path]:

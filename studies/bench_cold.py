@@ -12,6 +12,9 @@ wall times are printed beside them. Figures:
    memory): CPU of the sampler alone (TPE's methods, timed) and of the whole search,
    and each ratio's best against the study's dense grid (tie set: equal to the grid's
    minimum to 1e-9; within 1 %).
+3b. The chapter-3 kernels in evaluations per CPU second at the default resolution: the
+   first-hit field, ``coverage_time`` (estimate only, and with each tree's default
+   guaranteed bracket) and the paper kernel batched over a 100 x 100 (k, theta) grid.
 4. ``studies/frequency_ratio.py`` into a fresh folder with warm kernels (a cold study).
 5. The same on a fresh clone: an empty numba cache (``NUMBA_CACHE_DIR``), the study
    compiling its kernels; for this tree also ``pegvib-opt warmup`` then the study
@@ -85,6 +88,52 @@ print(json.dumps({"sampler_cpu_s": spent[0], "search_cpu_s": total, "n_trials": 
 """
 
 
+# evaluations per CPU second of the chapter-3 kernels in a tree, at the default
+# resolution (cells min(Tx, Ty)/40), on 200 random (k, theta); one JSON line
+_RATE_PROBE = r"""
+import json, math, time
+import numpy as np
+from pegvib_opt.geometry import PegHole, Uncertainty
+try:
+    from pegvib_opt.paths.trajectories import LissajousPath
+except ImportError:  # the baseline tree
+    from pegvib_opt.path import LissajousPath
+from pegvib_opt.search.coverage import coverage_time, first_hit_times
+from pegvib_opt.search.frequency_search import SweepProblem
+T, U = PegHole().tolerance_box(), Uncertainty.symmetric_mm(5.59)
+rng = np.random.default_rng(0)
+paths = [LissajousPath(4e-3, 4e-3, 4.0, k, th)
+         for k, th in zip(rng.uniform(0.5, 1.5, 200), rng.uniform(0, math.pi, 200))]
+first_hit_times(paths[0], T, U)
+coverage_time(paths[0], T, U, target_fraction=0.999)
+def rate(fn, n):
+    fn(0)
+    c = time.process_time()
+    for i in range(n):
+        fn(i)
+    return n / (time.process_time() - c)
+out = {
+  "field": rate(lambda i: first_hit_times(paths[i % 200], T, U, t_max_s=60.0), 300),
+  "estimate": rate(lambda i: coverage_time(paths[i % 200], T, U, t_max_s=60.0,
+                                           target_fraction=0.999, bracket=False), 300),
+  "bracket": rate(lambda i: coverage_time(paths[i % 200], T, U, t_max_s=60.0,
+                                          target_fraction=0.999), 60),
+  "bracket_grid": rate(lambda i: coverage_time(paths[i % 200], T, U, t_max_s=60.0,
+                                               target_fraction=0.999, rtol=None), 100)
+                  if "rtol" in coverage_time.__code__.co_varnames else None,
+}
+prob = SweepProblem(T, U, omega_rad_s=4.0, t_max_s=60.0)
+K, TH = np.meshgrid(np.linspace(0.5, 1.5, 100), np.radians(np.linspace(0, 180, 100)),
+                    indexing="ij")
+prob.sweep_times(K[:2, :2], TH[:2, :2])
+c = time.process_time()
+for _ in range(3):
+    prob.sweep_times(K, TH)
+out["paper"] = 3 * K.size / (time.process_time() - c)
+print(json.dumps(out))
+"""
+
+
 def _env(tree: Path, **extra: str) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     env["PYTHONPATH"] = str(tree)
@@ -130,7 +179,8 @@ def study(tree: Path, out: Path, **env) -> tuple[float, float]:
 
 
 def line(label: str, new: float, old: float, unit: str = "s CPU", extra: str = "") -> None:
-    print(f"  {label:48s} new {new:7.2f}  old {old:7.2f} {unit:6s} new/old {new / old:5.2f}"
+    f = ".2f" if max(abs(new), abs(old)) < 1000 else ".0f"
+    print(f"  {label:48s} new {new:7{f}}  old {old:7{f}} {unit:6s} new/old {new / old:5.2f}"
           f"{'  ' + extra if extra else ''}", flush=True)
 
 
@@ -172,6 +222,21 @@ def main() -> int:
         print(f"     {name}: gap to the grid's best per ratio "
               f"{', '.join(f'{100 * x:.1f} %' for x in rel)}; in the tie set {ties}/{len(rel)}, "
               f"within 1 % {within}/{len(rel)}", flush=True)
+
+    print("3b. chapter-3 kernels, evaluations per CPU second at the default resolution "
+          "(target: coverage field >= 5x)")
+    rates = {name: json.loads(run(tree, ["-c", _RATE_PROBE])[2].strip().splitlines()[-1])
+             for name, tree in (("new", new), ("old", old))}
+    for key, label in (("field", "first-hit field (first_hit_times)"),
+                       ("estimate", "coverage_time, estimate (bracket=False)"),
+                       ("bracket", "coverage_time, guaranteed bracket (default)"),
+                       ("paper", "paper kernel, batched (100 x 100 k-theta)")):
+        line(label, rates["new"][key], rates["old"][key], unit="eval/s")
+    if rates["new"].get("bracket_grid"):
+        print(f"     new: coverage_time with the grid's bracket only (rtol=None, as the old "
+              f"default): {rates['new']['bracket_grid']:.0f} eval/s = "
+              f"{rates['new']['bracket_grid'] / rates['old']['bracket']:.2f}x the old "
+              "default bracket (the new default refines it to 1 %)", flush=True)
 
     print("4. frequency-ratio study, fresh output folder, warm kernels (target <= 6 s)")
     with tempfile.TemporaryDirectory() as tmp:
