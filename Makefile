@@ -15,7 +15,7 @@ STAMP  := $(VENV)/.installed-stamp
 RUN_STAMP := $(VENV)/.runtime-stamp
 PYTEST_ARGS ?= -n 2
 
-.PHONY: help venv warmup os-tools test test-all lint docs bench study-frequency-ratio study-impact \
+.PHONY: help venv warmup os-tools test test-all lint docs bench bench-cold study-frequency-ratio study-impact \
         optimise-placement study-engagement study-strategies study-codesign studies report clean
 
 help: ## list the targets
@@ -58,6 +58,9 @@ lint: $(STAMP) ## ruff
 
 docs: $(STAMP) ## the documentation site (mkdocs, warnings are errors) -> site/
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --site-dir site
+
+bench-cold: $(STAMP) ## issue 25's figures only (cold study, CLI, kernels, sampler) as new/old ratios
+	$(PY) studies/bench_cold.py
 
 bench: $(STAMP) ## speed benchmarks, printed as ratios measured in one run
 	$(PY) studies/bench_vibration.py
