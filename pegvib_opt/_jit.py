@@ -176,7 +176,10 @@ def run_short(job: Callable[[], R], *, budget_s: float = 0.25) -> R:
         return job()
     if forced == "python":
         return job()
-    budget = float(os.environ.get(ENV + "_BUDGET_S", budget_s))
+    try:
+        budget = float(os.environ.get(ENV + "_BUDGET_S", budget_s))
+    except ValueError:
+        budget = budget_s
 
     armed = [True]
 
@@ -195,6 +198,14 @@ def run_short(job: Callable[[], R], *, budget_s: float = 0.25) -> R:
     except _OverBudget:
         logger.debug("plain-Python kernels: over %.2f s of CPU after %.2f s; running the "
                      "job again compiled", budget, time.process_time() - start)
+    except Exception as exc:  # noqa: BLE001 - decided below
+        from .errors import ModelError, ParameterError
+
+        if isinstance(exc, (ParameterError, ModelError)):
+            raise  # the job's own answer (bad input, a model limit), not the kernels' form
+        # plain Python checks what compiled code does not (an index past an array's
+        # end raises): the compiled kernels are the reference, so they answer
+        logger.debug("plain-Python kernels raised %r; running the job again compiled", exc)
     finally:
         armed[0] = False
         signal.setitimer(signal.ITIMER_VIRTUAL, 0.0)

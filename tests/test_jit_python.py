@@ -112,3 +112,25 @@ print(plain, o.outer(1.0))
                        timeout=300)
     assert p.returncode == 0, p.stderr
     assert p.stdout.split() == ["4.0", "4.0"]
+
+
+def test_an_error_in_plain_python_reruns_compiled_and_the_jobs_own_errors_propagate():
+    code = """
+from pegvib_opt import _jit
+from pegvib_opt.errors import ParameterError
+def job():
+    if _jit.kernel_mode() == "python":
+        raise IndexError("index 3 is out of bounds")  # what compiled code does not check
+    return "compiled"
+assert _jit.run_short(job) == "compiled"
+try:
+    _jit.run_short(lambda: (_ for _ in ()).throw(ParameterError("x must be > 0 (got -1)")))
+except ParameterError as exc:
+    print("propagated:", exc)
+"""
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PEGVIB_OPT_KERNELS")}
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])
+    p = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                       timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert "propagated: x must be > 0" in p.stdout
