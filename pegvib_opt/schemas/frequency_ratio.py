@@ -257,6 +257,18 @@ class OptunaPlan(NamedTuple):
     names: list[str]
     options: dict[str, Any]
 
+class MapAxes(NamedTuple):
+    """One k-θ map of the study file: its U (half-width, mm), criterion (``None``: the
+    study's), its axes and the same axes at the next finer grid."""
+
+    half_mm: float
+    criterion: str | None
+    k: Any  # np.ndarray
+    theta_deg: Any
+    k_finer: Any
+    theta_deg_finer: Any
+
+
 @dataclass(frozen=True)
 class Settings:
     """The study's configuration, validated and completed by its schema, parsed once
@@ -308,6 +320,127 @@ class Settings:
             kw["local_patch"] = (float(oc["patch_k"]), math.radians(oc["patch_theta_deg"]),
                                  int(oc["patch_points"]))
         return OptunaPlan(probs, names, kw)
+
+    # ---- what the sections read of the file (named, units in the names)
+    @property
+    def maps(self) -> dict[str, "MapAxes"]:
+        """Every k-θ map to draw (``[maps]``, then the coverage map when enabled), its
+        axes built from ``[start, stop, step]`` and at the next finer grid (half the k
+        and θ steps; half the k step only for the coverage map)."""
+        from ..search.study_tables import halved
+        from ._base import grid_axis
+
+        specs = {name: (spec, None) for name, spec in self.cfg["maps"].items()}
+        if self.cfg["coverage_map"]["enabled"]:
+            specs["fig3_10_coverage"] = (self.cfg["coverage_map"], "coverage")
+        out = {}
+        for name, (spec, criterion) in specs.items():
+            th = grid_axis(f"maps.{name}.theta_deg", spec["theta_deg"])
+            out[name] = MapAxes(
+                spec["half_mm"], criterion, grid_axis(f"maps.{name}.k", spec["k"]), th,
+                grid_axis(f"maps.{name}.k", halved(spec["k"])),
+                th if criterion == "coverage" else grid_axis(f"maps.{name}.theta_deg",
+                                                             halved(spec["theta_deg"])))
+        return out
+
+    @property
+    def example_k(self) -> float:
+        return self.cfg["examples"]["k"]
+
+    @property
+    def example_theta_rad(self) -> float:
+        return math.radians(self.cfg["examples"]["theta_deg"])
+
+    @property
+    def example1_half_mm(self) -> float:
+        return self.cfg["examples"]["example1_half_mm"]
+
+    @property
+    def example2_half_mm(self) -> float:
+        return self.cfg["examples"]["example2_half_mm"]
+
+    @property
+    def exact_safety_factor(self) -> float:
+        return self.cfg["examples"]["exact_safety_factor"]
+
+    @property
+    def ratio_enabled(self) -> bool:
+        return self.cfg["ratio"]["enabled"]
+
+    @property
+    def ratio_k(self):
+        """The Fig 3.12 k axis (``ratio.k`` as ``[start, stop, step]``)."""
+        from ._base import grid_axis
+
+        return grid_axis("ratio.k", self.cfg["ratio"]["k"])
+
+    @property
+    def ratio_k_finer(self):
+        """:attr:`ratio_k` at half the step (the sensitivity column)."""
+        from ..search.study_tables import halved
+        from ._base import grid_axis
+
+        return grid_axis("ratio.k", halved(self.cfg["ratio"]["k"]))
+
+    @property
+    def ratio_theta_rad(self) -> float:
+        return math.radians(self.cfg["ratio"]["theta_deg"])
+
+    @property
+    def ratio_values(self) -> list[float]:
+        """The ratios U/T of the robust-k study (``ratio.ratios``, as given)."""
+        return self.cfg["ratio"]["ratios"]
+
+    @property
+    def ratio_axis(self):
+        """The Fig 3.12 ratio axis: every ``ratio.ratio_step`` from the least to the
+        largest of :attr:`ratio_values`, with those values themselves, sorted, unique."""
+        import numpy as np
+
+        from ._base import grid_axis
+
+        rc = self.cfg["ratio"]
+        dense = grid_axis("ratio.ratios", [min(rc["ratios"]), max(rc["ratios"]),
+                                           rc["ratio_step"]])
+        return np.unique(np.concatenate((dense, rc["ratios"])))
+
+    @property
+    def robust_k_range(self) -> tuple[float, float]:
+        lo, hi = self.cfg["ratio"]["robust_k_range"]
+        return lo, hi
+
+    @property
+    def optuna_ratios(self) -> list[float]:
+        return self.cfg["optuna"]["ratios"]
+
+    def optuna_grid(self, kw: Mapping[str, Any]):
+        """The reference grid of the Optuna section: (k axis, θ axis in degrees) over the
+        plan's ranges ``kw`` at ``optuna.grid_k_step`` and ``grid_theta_step_deg``."""
+        from ._base import grid_axis
+
+        oc = self.cfg["optuna"]
+        k_range, th_range = kw["k_range"], kw["theta_range_rad"]
+        kg = grid_axis("optuna.grid_k", [k_range[0], k_range[1], oc["grid_k_step"]])
+        thg = grid_axis("optuna.grid_theta", [math.degrees(th_range[0]),
+                                              math.degrees(th_range[1]),
+                                              oc["grid_theta_step_deg"]])
+        return kg, thg
+
+    @property
+    def paths_enabled(self) -> bool:
+        return self.cfg["paths"]["enabled"]
+
+    @property
+    def path_ks(self) -> list[float]:
+        return list(self.cfg["paths"]["k"])
+
+    @property
+    def paths_half_mm(self) -> float:
+        return self.cfg["paths"]["half_mm"]
+
+    @property
+    def paths_t_end_s(self) -> float:
+        return self.cfg["paths"]["t_end_s"]
 
     def columns(self, prob: "SweepProblem") -> dict[str, Any]:
         """The input columns every table row repeats (units in the names)."""

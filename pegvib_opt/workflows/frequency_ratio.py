@@ -25,7 +25,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .. import _validate as _v
 from .._figures import draw_figure, legend_outside, new_figure
 from .._tables import blank_non_finite, write_csv
 from ..runs.optuna_background import Background
@@ -60,20 +59,15 @@ def _section_maps(s: Settings, memory) -> tuple[dict[str, KThetaMap], dict[str, 
     reproduction table's sensitivity column; the finer maps are not drawn."""
     maps: dict[str, KThetaMap] = {}
     finer: dict[str, KThetaMap] = {}
-    specs = {name: (spec, None) for name, spec in s.cfg["maps"].items()}
-    cov = s.cfg["coverage_map"]
-    if cov["enabled"]:
-        specs["fig3_10_coverage"] = (cov, "coverage")
-    for name, (spec, criterion) in specs.items():
-        prob = s.problem(spec["half_mm"], criterion)
-        k = axis(f"maps.{name}.k", spec["k"])
-        th = axis(f"maps.{name}.theta_deg", spec["theta_deg"])
+    for name, spec in s.maps.items():
+        prob = s.problem(spec.half_mm, spec.criterion)
+        k, th = spec.k, spec.theta_deg
         times = grid_sweep_times(prob, k, np.radians(th), n_jobs=s.n_jobs,
                                  progress=s.progress, memory=memory, desc=name)
         write_csv(tb.kt_map_frame(name, s.columns(prob), k, th, times), s.out, f"{name}_map")
         crit = ("paper's criterion" if prob.criterion == "paper"
                 else f"{100 * s.q:g} % of U covered")
-        title = (f"{_MAP_TITLES.get(name, name)}\nU = ±{spec['half_mm']:g} mm, "
+        title = (f"{_MAP_TITLES.get(name, name)}\nU = ±{spec.half_mm:g} mm, "
                  f"ω = {s.omega:g} rad/s, {crit}")
 
         # ties: exact under the paper criterion, within the precision for coverage estimates
@@ -85,11 +79,9 @@ def _section_maps(s: Settings, memory) -> tuple[dict[str, KThetaMap], dict[str, 
                         tie_rel_tol=tie_tol)
             return fig
 
-        draw_figure(s.out, name, (k, th, times, prob, spec, tie_tol), draw)
+        draw_figure(s.out, name, (k, th, times, prob, spec.half_mm, tie_tol), draw)
         maps[name] = KThetaMap(k, th, times)
-        k2 = axis(f"maps.{name}.k", tb.halved(spec["k"]))
-        th2 = th if criterion == "coverage" else axis(f"maps.{name}.theta_deg",
-                                                      tb.halved(spec["theta_deg"]))
+        k2, th2 = spec.k_finer, spec.theta_deg_finer
         t2 = tb.finer_times(prob, (k, th, times), k2, th2, n_jobs=s.n_jobs,
                             progress=s.progress, memory=memory, desc=f"{name} (finer grid)")
         write_csv(tb.kt_map_frame(name, s.columns(prob), k2, th2, t2), s.out,
@@ -99,11 +91,11 @@ def _section_maps(s: Settings, memory) -> tuple[dict[str, KThetaMap], dict[str, 
 
 
 def _section_examples(s: Settings) -> pd.DataFrame:
-    ex = s.cfg["examples"]
-    k, th = ex["k"], math.radians(ex["theta_deg"])
-    cases = [(label, s.problem(ex[f"{label}_half_mm"])) for label in ("example1", "example2")]
+    k, th = s.example_k, s.example_theta_rad
+    cases = [("example1", s.problem(s.example1_half_mm)),
+             ("example2", s.problem(s.example2_half_mm))]
     df = tb.example_table(cases, s.columns, s.tol, k, th, t_max_s=s.t_max, resolution_m=s.res,
-                          exact_safety_factor=ex["exact_safety_factor"], rtol=s.rtol)
+                          exact_safety_factor=s.exact_safety_factor, rtol=s.rtol)
     write_csv(tb.examples_csv(df), s.out, "examples")
     return df
 
@@ -111,11 +103,9 @@ def _section_examples(s: Settings) -> pd.DataFrame:
 def _section_ratio(s: Settings, memory) -> tuple[an.RobustKStudy, an.RobustKStudy]:
     """The Fig 3.12 map and robust-k study, and the study again at half the k step (for
     the sensitivity column; not drawn)."""
-    rc = s.cfg["ratio"]
-    k = axis("ratio.k", rc["k"])
-    th = math.radians(rc["theta_deg"])
-    dense = axis("ratio.ratios", [min(rc["ratios"]), max(rc["ratios"]), rc["ratio_step"]])
-    ratios = np.unique(np.concatenate((dense, rc["ratios"])))
+    k = s.ratio_k
+    th = s.ratio_theta_rad
+    ratios = s.ratio_axis
     problems = [s.problem(1.0).with_ratio(float(rho)) for rho in ratios]
     times = tb.ratio_times(problems, ratios, k, th, memory)
     df = tb.ratio_frame(s.columns, problems, ratios, k, th, times)
@@ -129,9 +119,9 @@ def _section_ratio(s: Settings, memory) -> tuple[an.RobustKStudy, an.RobustKStud
         return fig
 
     draw_figure(s.out, "fig3_12", (k, ratios, times, th, s.omega, s.t_max), draw_ratio_map)
-    lo, hi = rc["robust_k_range"]
-    st = an.robust_k_study(times, k, ratios, rc["ratios"], k_range=(lo, hi), theta_rad=th)
-    sel = np.asarray(rc["ratios"], dtype=float)
+    lo, hi = s.robust_k_range
+    st = an.robust_k_study(times, k, ratios, s.ratio_values, k_range=(lo, hi), theta_rad=th)
+    sel = np.asarray(s.ratio_values, dtype=float)
     rows = an.robust_k_rows(st, k, sel, k_range=(lo, hi), theta_rad=th)
     write_csv(blank_non_finite(pd.DataFrame(rows), "regret", "regret_finite"), s.out, "robust_k")
     write_csv(pd.DataFrame({"ratio_u_over_t": np.unique(sel)}), s.out, "robust_k_ratios")
@@ -144,33 +134,29 @@ def _section_ratio(s: Settings, memory) -> tuple[an.RobustKStudy, an.RobustKStud
                           f"sought in [{lo:g}, {hi:g}])")
         return fig
 
-    draw_figure(s.out, "robust_k", (k, st, rc, th), draw_regret)
-    k2 = axis("ratio.k", tb.halved(rc["k"]))
+    draw_figure(s.out, "robust_k", (k, st, s.ratio_values, (lo, hi), th), draw_regret)
+    k2 = s.ratio_k_finer
     times2 = tb.ratio_times(problems, ratios, k2, th, memory)
     write_csv(blank_non_finite(tb.ratio_frame(s.columns, problems, ratios, k2, th, times2),
                                "sweep_time_s", "covered"), s.out, "fig3_12_ratio_map_finer")
-    st2 = an.robust_k_study(times2, k2, ratios, rc["ratios"], k_range=(lo, hi), theta_rad=th)
+    st2 = an.robust_k_study(times2, k2, ratios, s.ratio_values, k_range=(lo, hi), theta_rad=th)
     return st, st2
 
 
 def _section_optuna(s: Settings, memory, seeds: dict[str, int], plan: OptunaPlan,
                     background: Background | None) -> pd.DataFrame:
-    oc = s.cfg["optuna"]
     probs, names, kw = plan
     seeds["optuna"] = kw["seed"]
-    k_range, th_range = kw["k_range"], kw["theta_range_rad"]
-    kg = axis("optuna.grid_k", [k_range[0], k_range[1], oc["grid_k_step"]])
-    thg = axis("optuna.grid_theta", [math.degrees(th_range[0]), math.degrees(th_range[1]),
-                                     oc["grid_theta_step_deg"]])
+    kg, thg = s.optuna_grid(kw)
     grids = [grid_sweep_times(prob, kg, np.radians(thg), n_jobs=s.n_jobs, memory=memory,
                               progress=s.progress, desc=f"grid ρ={rho:g}")
-             for rho, prob in zip(oc["ratios"], probs, strict=True)]
+             for rho, prob in zip(s.optuna_ratios, probs, strict=True)]
     if background is not None:
         background.wait(progress=s.progress, desc="optuna (background)")
     # the studies are independent (own names, trial-seeded samplers): run what is left
     # side by side; each gives the same trials in a worker process as in this one
     opts = optimise_k_theta_many(probs, names, n_jobs=s.n_jobs, progress=s.progress, **kw)
-    df = pd.DataFrame(tb.optuna_rows(s.columns, oc["ratios"], probs, grids, names, opts, kg, thg,
+    df = pd.DataFrame(tb.optuna_rows(s.columns, s.optuna_ratios, probs, grids, names, opts, kg, thg,
                                      seed=kw["seed"], storage=kw["storage"],
                                      local_patch=kw["local_patch"]))
     write_csv(tb.optuna_csv(df), s.out, "optuna")
@@ -178,10 +164,9 @@ def _section_optuna(s: Settings, memory, seeds: dict[str, int], plan: OptunaPlan
 
 
 def _section_paths(s: Settings) -> pd.DataFrame:
-    pc = s.cfg["paths"]
-    ks = list(pc["k"])
-    prob = s.problem(pc["half_mm"])
-    t_end = _v.positive("paths.t_end_s", pc["t_end_s"])
+    ks = s.path_ks
+    prob = s.problem(s.paths_half_mm)
+    t_end = s.paths_t_end_s
     ncols = 3
     nrows = int(math.ceil(len(ks) / ncols))
     rows = tb.path_rows(prob, ks, s.columns, s.tol, t_max_s=s.t_max, reading=s.reading,
@@ -197,7 +182,7 @@ def _section_paths(s: Settings) -> pd.DataFrame:
         handles, labels = axes[0][0].get_legend_handles_labels()
         fig.legend(handles, labels, loc="outside lower center", ncols=3)
         fig.suptitle(f"Paths of the peg centre over the first {t_end:g} s for six k (Fig 3.13); "
-                     f"θ = 0°, U = ±{pc['half_mm']:g} mm, ω = {s.omega:g} rad/s")
+                     f"θ = 0°, U = ±{s.paths_half_mm:g} mm, ω = {s.omega:g} rad/s")
         return fig
 
     draw_figure(s.out, "fig3_13_paths", (ks, prob, t_end, s.t_max), draw)
@@ -208,7 +193,7 @@ def _section_paths(s: Settings) -> pd.DataFrame:
 
 
 def _section_engagement(s: Settings, maps: Mapping[str, KThetaMap]) -> pd.DataFrame:
-    prob = s.problem(s.cfg["examples"]["example1_half_mm"])
+    prob = s.problem(s.example1_half_mm)
     cases = tb.engagement_cases(maps.get("fig3_10"))
     rows, curves = tb.engagement_rows(prob, cases, s.columns, s.tol, t_max_s=s.t_max,
                                       resolution_m=s.res, rtol=s.rtol)
@@ -219,7 +204,7 @@ def _section_engagement(s: Settings, maps: Mapping[str, KThetaMap]) -> pd.DataFr
             plot_engagement_cdf(f, ax=ax, label=label)
         legend_outside(ax, where="below", ncols=1)
         ax.set_title(f"Engagement time of a hole offset uniform over U\n(Example 1: U = "
-                     f"±{s.cfg['examples']['example1_half_mm']:g} mm, ω = {s.omega:g} rad/s)")
+                     f"±{s.example1_half_mm:g} mm, ω = {s.omega:g} rad/s)")
         return fig
 
     draw_figure(s.out, "engagement_time_cdf", (cases, prob, s.res, s.t_max), draw)
@@ -245,16 +230,16 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
     # and figures run meanwhile, on one process fewer); the section then only reads them
     background = start_k_theta_studies(plan.problems, plan.names, **plan.options) \
         if plan and s.n_jobs >= 2 else None
-    log.plan(["examples", "k-theta maps"] + ["ratio"] * s.cfg["ratio"]["enabled"]
-             + ["paths"] * s.cfg["paths"]["enabled"] + ["engagement times"]
+    log.plan(["examples", "k-theta maps"] + ["ratio"] * s.ratio_enabled
+             + ["paths"] * s.paths_enabled + ["engagement times"]
              + ["optuna"] * bool(plan) + ["reproduction"])
     try:
         examples = log.staged("examples", _section_examples, s)
         maps, finer = log.staged("k-theta maps", _section_maps,
                                  replace(s, n_jobs=s.n_jobs - 1) if background else s, memory)
         robust, robust_finer = (log.staged("ratio", _section_ratio, s, memory)
-                                if s.cfg["ratio"]["enabled"] else (None, None))
-        paths = log.staged("paths", _section_paths, s) if s.cfg["paths"]["enabled"] else None
+                                if s.ratio_enabled else (None, None))
+        paths = log.staged("paths", _section_paths, s) if s.paths_enabled else None
         eng = log.staged("engagement times", _section_engagement, s, maps)
         opt = log.staged("optuna", _section_optuna, s, memory, seeds, plan, background) \
             if plan else None
