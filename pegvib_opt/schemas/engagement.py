@@ -143,7 +143,7 @@ class Sensitivity(Section):
 class Bands(Section):
     friction_coefficient: list[Real(ge=0, le=2)] = nums([0.1, 0.3], ge=0, le=2,
                                                        max_length=100)
-    center_height_mm: list[Real(ge=0, le=1000)] = nums([30.0, 70.0], ge=0, le=1000,
+    center_height_mm: list[Real(gt=0, le=1000)] = nums([30.0, 70.0], gt=0, le=1000,
                                                       unit="mm", max_length=100)
     slope_scale: list[Real(ge=-10, le=10)] = nums([0.8, 1.2], ge=-10, le=10, max_length=100)
 
@@ -336,6 +336,119 @@ class EngagementSettings:
         c33 = {"effective": c_eff, "identified": c33_id}.get(st["c33"])
         c33 = c33 if c33 is not None else _v.positive("c33", st["c33"])
         return self.strategy.replace(f_zs_n=fzs, c33_m_per_n=c33), fzs
+
+    # ---- what the experiments read of the file (named, SI where a library call takes SI)
+    @property
+    def compliance_n_records(self) -> int:
+        return self.cfg["compliance"]["n_records"]
+
+    @property
+    def compliance_n_few(self) -> int:
+        return self.cfg["compliance"]["n_few"]
+
+    @property
+    def compliance_n_few_seeds(self) -> int:
+        return self.cfg["compliance"]["n_few_seeds"]
+
+    @property
+    def press_offset_m(self) -> tuple[float, ...]:
+        """``[press_test] offset_mm`` in m."""
+        from ..units import MM as _MM
+
+        return tuple(float(x) * _MM for x in self.cfg["press_test"]["offset_mm"])
+
+    @property
+    def press_depths_m(self) -> list[float]:
+        """``[press_test] depths_mm`` in m."""
+        from ..units import MM as _MM
+
+        return [float(x) * _MM for x in self.cfg["press_test"]["depths_mm"]]
+
+    @property
+    def contact_amplitudes_mm(self) -> list[float]:
+        return self.cfg["contact_force"]["amplitudes_mm"]
+
+    @property
+    def contact_omegas_rad_s(self) -> list[float]:
+        return self.cfg["contact_force"]["omegas_rad_s"]
+
+    @property
+    def contact_depth_mm(self) -> float:
+        return self.cfg["contact_force"]["depth_mm"]
+
+    @property
+    def contact_depth_m(self) -> float:
+        from ..units import MM as _MM
+
+        return self.cfg["contact_force"]["depth_mm"] * _MM
+
+    @property
+    def contact_duration_s(self) -> float:
+        return self.cfg["contact_force"]["duration_s"]
+
+    @property
+    def bands_friction_coefficients(self) -> list[float]:
+        return self.cfg["bands"]["friction_coefficient"]
+
+    @property
+    def bands_center_heights_m(self) -> list[float]:
+        """``[bands] center_height_mm`` in m."""
+        from ..units import MM as _MM
+
+        return [float(h) * _MM for h in self.cfg["bands"]["center_height_mm"]]
+
+    @property
+    def bands_slope_scales(self) -> list[float]:
+        return self.cfg["bands"]["slope_scale"]
+
+    @property
+    def mc_n_trials(self) -> int:
+        return self.cfg["monte_carlo"]["n_trials"]
+
+    @property
+    def n_ablation_trials(self) -> int:
+        return self.cfg["monte_carlo"]["n_ablation_trials"]
+
+    @property
+    def c33_is_effective(self) -> bool:
+        """``[strategy] c33 = "effective"`` (the ablation then also runs the mount c33)."""
+        return self.cfg["strategy"]["c33"] == "effective"
+
+    @property
+    def readings_zero_force_n(self) -> list[float]:
+        return self.cfg["readings"]["zero_force_n"]
+
+    @property
+    def readings_n_trials(self) -> int:
+        return self.cfg["readings"]["n_trials"]
+
+    @property
+    def convergence_step_fractions(self) -> list[float]:
+        return self.cfg["convergence"]["step_fractions"]
+
+    @property
+    def convergence_n_trials(self) -> int:
+        return self.cfg["convergence"]["n_trials"]
+
+    @property
+    def convergence_converged_n_trials(self) -> int:
+        return self.cfg["convergence"]["converged_n_trials"]
+
+    @property
+    def sensitivity_n_trials(self) -> int:
+        return self.cfg["sensitivity"]["n_trials"]
+
+    @property
+    def sensitivity_angular_error_max_deg(self) -> list[float]:
+        return self.cfg["sensitivity"]["angular_error_max_deg"]
+
+    @property
+    def sensitivity_safety_factors(self) -> list[float]:
+        return self.cfg["sensitivity"]["safety_factor"]
+
+    @property
+    def sensitivity_omega_scales(self) -> list[float]:
+        return self.cfg["sensitivity"]["omega_scale"]
 
 
 def settings(raw: Mapping[str, Any], *, progress: bool | None = None) -> EngagementSettings:

@@ -45,7 +45,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
 from ..claims import with_sensitivity
@@ -163,25 +162,23 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     log.stage("compliance")
     predicted = ex.predicted_sweep_times(s.path, s.tolerance, s.uncertainty)
     pred = predicted["at_omega"]
-    cc, cfc, mc, sc = cfg["compliance"], cfg["contact_force"], cfg["monte_carlo"], cfg["sensitivity"]
 
-    comp = ex.compliance_identification(s.bench, n_records=cc["n_records"], n_few=cc["n_few"],
-                                        n_few_seeds=cc["n_few_seeds"], seed=s.seed)
+    comp = ex.compliance_identification(s.bench, n_records=s.compliance_n_records, n_few=s.compliance_n_few,
+                                        n_few_seeds=s.compliance_n_few_seeds, seed=s.seed)
     write_csv(comp["table"], out, "compliance")
     write_csv(comp["few"], out, "compliance_few_data")
     c33_id = comp["estimate"].c33_m_per_n
     log.stage("press test")
-    pt = cfg["press_test"]
     press = ex.effective_compliance(
-        s.bench, offset_m=tuple(_v.finite("offset_mm", x) * _MM for x in pt["offset_mm"]),
-        depths_m=[_v.positive("depths_mm", x) * _MM for x in pt["depths_mm"]], seed=s.seed)
+        s.bench, offset_m=s.press_offset_m,
+        depths_m=s.press_depths_m, seed=s.seed)
     write_csv(press["table"], out, "press_test")
     log.stage("contact force")
     cf, recs = ex.contact_force_experiment(
-        s.bench, cfc["amplitudes_mm"], cfc["omegas_rad_s"], k=s.path.k,
-        theta_rad=s.path.theta_rad, depth_mm=cfc["depth_mm"], duration_s=cfc["duration_s"],
+        s.bench, s.contact_amplitudes_mm, s.contact_omegas_rad_s, k=s.path.k,
+        theta_rad=s.path.theta_rad, depth_mm=s.contact_depth_mm, duration_s=s.contact_duration_s,
         seed=s.seed)
-    _write_contact_force(cf, recs, cfc["depth_mm"], out)
+    _write_contact_force(cf, recs, s.contact_depth_mm, out)
     strategy, fzs = s.strategy_for(cf, press["compliance_m_per_n"], c33_id)
     write_csv(ex.setup_table(s.a_m, s.b_m, s.limits, s.path, predicted, s.bench_params,
                              strategy), out, "setup", markdown=True)
@@ -191,20 +188,18 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
                                     t_max_s=s.t_max_s, predicted_s=pred, label="full")
     _write_points(s, pts_df, pts_res, out)
     log.stage("prediction bands")
-    bd = cfg["bands"]
     bands = ex.prediction_bands(
         s.bench_params, s.path, strategy, tuple(s.points_m()[4]), amplitude_m=8.0 * _MM,
-        depth_m=cfc["depth_mm"] * _MM, duration_s=cfc["duration_s"], seed=s.seed,
-        friction_coefficient=bd["friction_coefficient"],
-        center_height_m=[_v.positive("center_height_mm", h) * _MM
-                         for h in bd["center_height_mm"]],
-        slope_scale=bd["slope_scale"])
+        depth_m=s.contact_depth_m, duration_s=s.contact_duration_s, seed=s.seed,
+        friction_coefficient=s.bands_friction_coefficients,
+        center_height_m=s.bands_center_heights_m,
+        slope_scale=s.bands_slope_scales)
     write_csv(bands, out, "prediction_bands", markdown=True)
 
     mca = {**s.mc_args(), "cache_dir": Path(out) / ".cache"}  # chunks survive a kill
     log.stage("ablation")
-    n_abl = _v.positive_int("n_ablation_trials", mc["n_ablation_trials"])
-    alt = c33_id if cfg["strategy"]["c33"] == "effective" else None
+    n_abl = s.n_ablation_trials
+    alt = c33_id if s.c33_is_effective else None
     abl, abl_pts = ex.ablations(s.bench_params, s.path, strategy, s.points_m(), seed=s.seed,
                                 n_trials=n_abl, predicted_s=pred, mount_c33_m_per_n=alt,
                                 **mca)
@@ -216,7 +211,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     save_figure(fig, out, "ablation")
 
     log.stage("monte carlo")
-    mcdf = monte_carlo(s.bench_params, s.path, strategy, n_trials=mc["n_trials"], seed=s.seed,
+    mcdf = monte_carlo(s.bench_params, s.path, strategy, n_trials=s.mc_n_trials, seed=s.seed,
                        desc="monte carlo", **mca)
     write_csv(mcdf, out, "monte_carlo_trials")
     summ = _summary(mcdf, pred)
@@ -224,36 +219,34 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     _write_monte_carlo(s, mcdf, pred, out)
 
     log.stage("readings")
-    rd = cfg["readings"]
     from ..engagement.strategy import STEP9_RETURNS
     read = ex.readings(s.bench_params, s.path, strategy, s.points_m(),
-                       step9_returns=STEP9_RETURNS, zero_force_n=rd["zero_force_n"],
-                       n_trials=rd["n_trials"], seed=s.seed, predicted_s=pred,
+                       step9_returns=STEP9_RETURNS, zero_force_n=s.readings_zero_force_n,
+                       n_trials=s.readings_n_trials, seed=s.seed, predicted_s=pred,
                        force_limit_paper_n=s.bench_params.shutdown_force_n, **mca)
     write_csv(read, out, "readings", markdown=True)
     log.stage("convergence")
-    cv = cfg["convergence"]
     conv = ex.convergence(s.bench_params, s.path, strategy,
-                          step_fractions=cv["step_fractions"], n_trials=cv["n_trials"],
+                          step_fractions=s.convergence_step_fractions, n_trials=s.convergence_n_trials,
                           seed=s.seed, **mca)
-    if cv["converged_n_trials"] > 0 and s.bench_params.contact_model != "converged":
+    if s.convergence_converged_n_trials > 0 and s.bench_params.contact_model != "converged":
         conv = pd.concat([conv, ex.convergence(
             s.bench_params.replace(contact_model="converged"), s.path, strategy,
-            step_fractions=cv["step_fractions"], n_trials=cv["converged_n_trials"],
+            step_fractions=s.convergence_step_fractions, n_trials=s.convergence_converged_n_trials,
             seed=s.seed, **mca)], ignore_index=True)
     write_csv(conv, out, "convergence", markdown=True)
     fig, ax = new_figure()
     plots.plot_convergence(conv[conv["contact_model"] == s.bench_params.contact_model],
-                           ax=ax, title=f"Success of {cv['n_trials']} random starts "
+                           ax=ax, title=f"Success of {s.convergence_n_trials} random starts "
                            f"against the physics step\n(same seeds; reading "
                            f"{strategy.step9_return})")
     save_figure(fig, out, "convergence")
 
     log.stage("sensitivity")
     sens = ex.sensitivity_grid(
-        s.bench_params, s.path, strategy, n_trials=sc["n_trials"], seed=s.seed + 200,
-        angular_error_max_deg=sc["angular_error_max_deg"], safety_factor=sc["safety_factor"],
-        omega_scale=sc["omega_scale"], **mca)
+        s.bench_params, s.path, strategy, n_trials=s.sensitivity_n_trials, seed=s.seed + 200,
+        angular_error_max_deg=s.sensitivity_angular_error_max_deg,
+        safety_factor=s.sensitivity_safety_factors, omega_scale=s.sensitivity_omega_scales, **mca)
     write_csv(sens, out, "sensitivity", markdown=True)
 
     log.stage("reproduction")
