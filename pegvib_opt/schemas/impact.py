@@ -18,6 +18,7 @@ from ..impact.nominal import NOMINAL_POINT as _N
 from ._base import PairOf, Real, Section, flag, integer, num, pair, seed
 
 if TYPE_CHECKING:
+    from ..impact.configuration import ImpactConditions
     from ..impact.scara import ScaraParameters
     from ..impact.sweeps import SweepSetting
 
@@ -191,6 +192,75 @@ class ImpactSettings:
         from ..impact.sweeps import nominal_kwargs
 
         return nominal_kwargs(self.cfg["nominal"])
+
+    # ---- what the workflow reads of the file (named, SI where a library call takes SI)
+    @property
+    def nominal(self) -> dict[str, Any]:
+        """``[nominal]`` as given (what a figure's title names as held fixed)."""
+        return self.cfg["nominal"]
+
+    @property
+    def grid_n(self) -> int:
+        return self.cfg["grid"]["n"]
+
+    @property
+    def claims_n_random(self) -> int:
+        return self.cfg["claims"]["n_random"]
+
+    @property
+    def claims_seed(self) -> int:
+        return int(self.cfg["claims"]["seed"])
+
+    @property
+    def claims_offset_m(self) -> float:
+        return float(self.cfg["claims"]["offset_m"])
+
+    @property
+    def claims_theta1_dot_rad_s(self) -> float:
+        return float(self.cfg["claims"]["theta1_dot_rad_s"])
+
+    @property
+    def impact_law(self) -> str:
+        return self.cfg["model"]["impact_law"]
+
+    @property
+    def compare_laws(self) -> bool:
+        return self.cfg["model"]["compare_laws"]
+
+    @property
+    def comparison_n_radius(self) -> int:
+        return self.cfg["comparison"]["n_radius"]
+
+    @property
+    def comparison_n_phi(self) -> int:
+        return self.cfg["comparison"]["n_phi"]
+
+    @property
+    def comparison_theta2_min_deg(self) -> float:
+        return self.cfg["comparison"]["theta2_min_deg"]
+
+    @property
+    def comparison_n_check(self) -> int:
+        return self.cfg["comparison"]["n_check"]
+
+    def comparison_conditions(self, law: str, robot: "ScaraParameters", *,
+                              judge: bool = False) -> "ImpactConditions":
+        """The nominal conditions of the law comparison's placement optimum under ``law``
+        (energy gain allowed; Stronge's law with μ' = μ); ``judge=True``: the conditions
+        Stronge's law judges the paper's optimum by (``law`` is then ``"stronge"``)."""
+        from ..impact.configuration import ImpactConditions
+        from ..units import DEG
+
+        n = self.cfg["nominal"]
+        if judge:
+            return ImpactConditions(e=n["e"], mu=n["mu"], alpha_rad=n["alpha_deg"] * DEG,
+                                    insertion_speed_m_s=n["insertion_speed_m_s"], params=robot,
+                                    impact_law=law)
+        return ImpactConditions(e=n["e"], mu=n["mu"],
+                                mu_prime=None if law == "stronge" else n["mu_prime"],
+                                alpha_rad=n["alpha_deg"] * DEG,
+                                insertion_speed_m_s=n["insertion_speed_m_s"],
+                                params=robot, allow_energy_gain=True, impact_law=law)
 
 
 def settings(raw: Mapping[str, Any]) -> ImpactSettings:

@@ -28,12 +28,10 @@ from typing import Any
 
 import pandas as pd
 
-from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
 from ..claims import with_sensitivity
 from ..impact.claims_check import impact_claims
-from ..impact.configuration import ImpactConditions
 from ..impact.law_comparison import law_comparison_table, placement_radius_optimum
 from ..impact.phi_worst import verified_worst
 from ..impact.placement import PlacementProblem
@@ -49,7 +47,6 @@ from ..impact.sweeps import (
 from ..runs.provenance import Provenance, write_provenance
 from ..schemas import study_defaults
 from ..schemas.impact import ImpactSettings, settings
-from ..units import DEG
 
 __all__ = ["run", "main", "DEFAULT_CONFIG", "nominal_point", "setting", "FIGURES"]
 
@@ -87,7 +84,7 @@ def setting(cfg: Mapping[str, Any], impact_law: str | None = None) -> SweepSetti
 
 def nominal_point(cfg: Mapping[str, Any]) -> dict[str, Any]:
     """Keyword arguments of :meth:`ImpactModel.evaluate_batch` for the nominal point."""
-    return nominal_kwargs(cfg["nominal"])
+    return ImpactSettings.from_config(dict(cfg)).nominal_point()
 
 
 # what a title names as held fixed: (sweep variable it stands for, nominal key, label, unit)
@@ -137,23 +134,21 @@ def _one_law(s: ImpactSettings, law: str, out: Path):
     """Sweeps, figures and claims of one impact law into ``out``."""
     from ..runs.log import advance, stage
 
-    cfg = s.cfg
     st = s.setting(law)
     grids: dict[str, pd.DataFrame] = {}
     stage(f"sweeps and figures ({law})", total=len(FIGURES))
     for stem, (xv, yv) in FIGURES.items():
-        grids[stem] = df = sweep_grid(st, xv, yv, cfg["grid"]["n"])
+        grids[stem] = df = sweep_grid(st, xv, yv, s.grid_n)
         write_csv(df, out, stem)
-        _figures(df, stem, xv, yv, out, cfg["nominal"])
+        _figures(df, stem, xv, yv, out, s.nominal)
         advance()
     stage(f"claims ({law})")
-    c = cfg["claims"]
-    n_random = _v.positive_int("claims.n_random", c["n_random"])
+    n_random = s.claims_n_random
 
     def claims_at(n: int) -> pd.DataFrame:
-        return impact_claims(st, grids, seed=int(c["seed"]), n_random=n,
-                             offset_m=float(c["offset_m"]),
-                             theta1_dot_rad_s=float(c["theta1_dot_rad_s"])
+        return impact_claims(st, grids, seed=s.claims_seed, n_random=n,
+                             offset_m=s.claims_offset_m,
+                             theta1_dot_rad_s=s.claims_theta1_dot_rad_s
                              ).frame(with_settings=True)
 
     # each verdict's stability: the same claims from half the random configurations
@@ -173,26 +168,23 @@ def _nominal_impact(st: SweepSetting) -> dict[str, Any]:
             "energy_ratio": r.kinetic_energy_post_J / r.kinetic_energy_pre_J, "regime": r.regime}
 
 
-def compare_laws(cfg, settings: Mapping[str, SweepSetting], claims: Mapping[str, pd.DataFrame]):
-    """The ``law_comparison`` table (:func:`~pegvib_opt.impact.law_comparison.law_comparison_table`)."""
-    n, cmp_ = cfg["nominal"], cfg["comparison"]
+def compare_laws(s, settings: Mapping[str, SweepSetting], claims: Mapping[str, pd.DataFrame]):
+    """The ``law_comparison`` table (:func:`~pegvib_opt.impact.law_comparison.law_comparison_table`);
+    ``s``: the study's :class:`ImpactSettings` (or a completed configuration)."""
+    s = s if isinstance(s, ImpactSettings) else ImpactSettings.from_config(dict(s))
     placement: dict[str, dict] = {}
     for obj in ("Pn", "gamma"):
         placement[obj] = {}
         for law in ("paper", "stronge"):
-            cond = ImpactConditions(e=n["e"], mu=n["mu"], mu_prime=None if law == "stronge" else n["mu_prime"],
-                                    alpha_rad=n["alpha_deg"] * DEG, insertion_speed_m_s=n["insertion_speed_m_s"],
-                                    params=settings[law].robot, allow_energy_gain=True, impact_law=law)
+            cond = s.comparison_conditions(law, settings[law].robot)
             placement[obj][law] = placement_radius_optimum(
-                cond, objective=obj, n_radius=cmp_["n_radius"], n_phi=cmp_["n_phi"],
-                theta2_min_deg=cmp_["theta2_min_deg"], n_check=cmp_["n_check"])
+                cond, objective=obj, n_radius=s.comparison_n_radius, n_phi=s.comparison_n_phi,
+                theta2_min_deg=s.comparison_theta2_min_deg, n_check=s.comparison_n_check)
         # the paper's optimum judged by Stronge's law
         p = placement[obj]["paper"]
-        cond = ImpactConditions(e=n["e"], mu=n["mu"], alpha_rad=n["alpha_deg"] * DEG,
-                                insertion_speed_m_s=n["insertion_speed_m_s"], params=settings["stronge"].robot,
-                                impact_law="stronge")
-        prob = PlacementProblem(cond=cond, theta2_min_deg=cmp_["theta2_min_deg"], n_phi=cmp_["n_phi"], objective=obj)
-        placement[obj]["paper_at_stronge"] = verified_worst(prob, p.theta2_rad, 0.0, n_check=cmp_["n_check"]).objective
+        cond = s.comparison_conditions("stronge", settings["stronge"].robot, judge=True)
+        prob = PlacementProblem(cond=cond, theta2_min_deg=s.comparison_theta2_min_deg, n_phi=s.comparison_n_phi, objective=obj)
+        placement[obj]["paper_at_stronge"] = verified_worst(prob, p.theta2_rad, 0.0, n_check=s.comparison_n_check).objective
     nominal = {law: _nominal_impact(settings[law]) for law in ("paper", "stronge")}
     return law_comparison_table(dict(claims), nominal, placement), placement
 
@@ -208,22 +200,22 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     backend = "c" if scara_impact_model().compile() else "sx"  # generated C when a compiler works
     from ..runs.log import plan, stage
 
-    main_law = cfg["model"]["impact_law"]
+    main_law = s.impact_law
     other = "stronge" if main_law == "paper" else "paper"
-    laws_run = [main_law] + ([other] if cfg["model"]["compare_laws"] else [])
+    laws_run = [main_law] + ([other] if s.compare_laws else [])
     plan([f"{what} ({law})" for law in laws_run for what in ("sweeps and figures", "claims")]
          + (["law comparison"] if len(laws_run) > 1 else []))
     grids, claims, st = _one_law(s, main_law, out)
     laws, by_law = {main_law: claims}, {main_law: st}
     comparison = None
-    if cfg["model"]["compare_laws"]:
+    if s.compare_laws:
         _, laws[other], by_law[other] = _one_law(s, other, out / other)
         stage("law comparison")
-        comparison, _ = compare_laws(cfg, by_law, laws)
+        comparison, _ = compare_laws(s, by_law, laws)
         write_csv(comparison, out, "law_comparison", markdown=True)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("study-impact", cfg | {"backend": backend},
-                                           seeds={"claims": int(cfg["claims"]["seed"])}, wall_time_s=wall))
+                                           seeds={"claims": s.claims_seed}, wall_time_s=wall))
     return {"claims": claims, "grids": grids, "wall_time_s": wall, "backend": backend, "laws": laws,
             "law_comparison": comparison}
 
