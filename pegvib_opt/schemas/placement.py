@@ -20,7 +20,7 @@ from ._base import Int, Name, PairOf, Real, Section, integer, num, nums, pair, s
 from .impact import Robot
 
 if TYPE_CHECKING:
-    from ..impact.configuration import ImpactConditions
+    from ..impact.configuration import ConfigurationBounds, ImpactConditions
 
 Opt = Optional  # noqa: UP045 - evaluated at runtime on py3.10
 
@@ -152,6 +152,104 @@ class PlacementSettings:
         cc = dict(self.cfg["conditions"])
         cc.update(overrides)
         return conditions(cc, self.cfg["robot"])
+
+    @property
+    def scenario_conditions(self) -> dict[str, "ImpactConditions"]:
+        """Every scenario of ``[scenarios]`` (in the file's order) and its conditions."""
+        return {name: self.scenario(over) for name, over in self.cfg["scenarios"].items()}
+
+    # ---- [configuration] (angles in rad where a library call takes rad)
+    @property
+    def configuration_bounds(self) -> "ConfigurationBounds":
+        """θ2, θ4 and α bounds of the configuration NLPs (deg, as the library takes)."""
+        from ..impact.configuration import ConfigurationBounds
+
+        c = self.cfg["configuration"]
+        return ConfigurationBounds(tuple(c["theta2_deg"]), tuple(c["theta4_deg"]),
+                                   tuple(c["alpha_deg"]))
+
+    @property
+    def configuration_grid_n(self) -> int:
+        return self.cfg["configuration"]["grid_n"]
+
+    @property
+    def configuration_gamma_ref_rad(self) -> float:
+        from ..units import DEG
+
+        return self.cfg["configuration"]["gamma_ref_deg"] * DEG
+
+    @property
+    def configuration_Pn_ref_Ns(self) -> float:
+        return self.cfg["configuration"]["Pn_ref_Ns"]
+
+    @property
+    def configuration_objectives(self) -> list[str]:
+        return self.cfg["configuration"]["objectives"]
+
+    @property
+    def configuration_weight(self) -> float:
+        return self.cfg["configuration"]["weight"]
+
+    @property
+    def configuration_n_starts(self) -> int:
+        return self.cfg["configuration"]["n_starts"]
+
+    @property
+    def configuration_seed(self) -> int:
+        return int(self.cfg["configuration"]["seed"])
+
+    @property
+    def pareto_points(self) -> int:
+        return self.cfg["configuration"]["pareto_points"]
+
+    @property
+    def pareto_fixed_alpha_deg(self) -> float | None:
+        return self.cfg["configuration"]["pareto_fixed_alpha_deg"]
+
+    # ---- [placement]
+    @property
+    def placement_x_range_m(self) -> tuple[float, float]:
+        return tuple(self.cfg["placement"]["x_range_m"])
+
+    @property
+    def placement_y_range_m(self) -> tuple[float, float]:
+        return tuple(self.cfg["placement"]["y_range_m"])
+
+    @property
+    def placement_theta2_min_deg(self) -> float:
+        return self.cfg["placement"]["theta2_min_deg"]
+
+    @property
+    def placement_n_phi(self) -> int:
+        return self.cfg["placement"]["n_phi"]
+
+    @property
+    def placement_map_n_xy(self) -> int:
+        return self.cfg["placement"]["map_n_xy"]
+
+    @property
+    def placement_map_n_theta4(self) -> int:
+        return self.cfg["placement"]["map_n_theta4"]
+
+    @property
+    def placement_objectives(self) -> list[str]:
+        return self.cfg["placement"]["objectives"]
+
+    @property
+    def placement_n_starts(self) -> int:
+        return self.cfg["placement"]["n_starts"]
+
+    @property
+    def placement_seed(self) -> int:
+        return int(self.cfg["placement"]["seed"])
+
+    @property
+    def placement_refine(self) -> bool:
+        return self.cfg["placement"]["refine"]
+
+    @property
+    def placement_check_n_phi(self) -> int:
+        return self.cfg["placement"]["check_n_phi"]
 
 
 def settings(raw: Mapping[str, Any]) -> PlacementSettings:

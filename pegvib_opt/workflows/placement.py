@@ -20,10 +20,8 @@ from typing import Any
 
 import pandas as pd
 
-from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
-from ..errors import ParameterError
 from ..impact.configuration import (
     ConfigurationBounds,
     ImpactConditions,
@@ -54,30 +52,29 @@ __all__ = ["run", "main", "DEFAULT_CONFIG"]
 DEFAULT_CONFIG: dict[str, Any] = study_defaults("placement")
 
 
-def configuration_study(cfg, cond, out: Path, progress: bool):
+def configuration_study(ps: PlacementSettings, cond, out: Path, progress: bool):
     from ..runs.log import track
 
-    c = cfg["configuration"]
-    bounds = ConfigurationBounds(tuple(c["theta2_deg"]), tuple(c["theta4_deg"]), tuple(c["alpha_deg"]))
-    grid = configuration_grid(cond, bounds, n=_v.positive_int("grid_n", c["grid_n"]))
-    gref = c["gamma_ref_deg"] * DEG
+    bounds = ps.configuration_bounds
+    grid = configuration_grid(cond, bounds, n=ps.configuration_grid_n)
+    gref = ps.configuration_gamma_ref_rad
     rows = []
-    for obj in track(c["objectives"], "configuration NLPs", show=progress):
-        o = optimise_configuration(cond, bounds, objective=obj, weight=c["weight"], n_starts=c["n_starts"],
-                                   seed=c["seed"], Pn_ref_Ns=c["Pn_ref_Ns"], gamma_ref_rad=gref)
-        gb = grid_best(grid, obj, weight=c["weight"], Pn_ref_Ns=c["Pn_ref_Ns"], gamma_ref_rad=gref)
+    for obj in track(ps.configuration_objectives, "configuration NLPs", show=progress):
+        o = optimise_configuration(cond, bounds, objective=obj, weight=ps.configuration_weight, n_starts=ps.configuration_n_starts,
+                                   seed=ps.configuration_seed, Pn_ref_Ns=ps.configuration_Pn_ref_Ns, gamma_ref_rad=gref)
+        gb = grid_best(grid, obj, weight=ps.configuration_weight, Pn_ref_Ns=ps.configuration_Pn_ref_Ns, gamma_ref_rad=gref)
         # objective_value and grid_best are in the objective's own unit
         rows.append({"objective": obj, "objective_unit": objective_unit(obj), **o.to_dict(), **gb,
                      "nlp_no_worse_than_grid": bool(o.objective_value <= gb["grid_best"] * (1 + 1e-9))})
     optima = pd.DataFrame(rows)
     write_csv(optima, out, "configuration_optima", markdown=True)
     fronts = []
-    fa = c["pareto_fixed_alpha_deg"]
+    fa = ps.pareto_fixed_alpha_deg
     specs = [("free_alpha", bounds)]
     if fa is not None:
         specs.append((f"alpha_{fa:g}deg", ConfigurationBounds(bounds.theta2_deg, bounds.theta4_deg, (fa - 1e-6, fa + 1e-6))))
     for name, b in specs:
-        f = pareto_front(cond, b, n_points=c["pareto_points"], n_starts=max(2, c["n_starts"] // 2), seed=c["seed"])
+        f = pareto_front(cond, b, n_points=ps.pareto_points, n_starts=max(2, ps.configuration_n_starts // 2), seed=ps.configuration_seed)
         f.insert(0, "front", name)
         fronts.append(f)
     fronts = pd.concat(fronts, ignore_index=True)
@@ -85,7 +82,7 @@ def configuration_study(cfg, cond, out: Path, progress: bool):
     fig, ax = new_figure(1, len(specs), width="one" if len(specs) == 1 else "two", aspect=1.1,
                          squeeze=False)
     for a, (name, b) in zip(ax[0], specs, strict=False):
-        g = configuration_grid(cond, b, n=c["grid_n"]) if name != "free_alpha" else grid
+        g = configuration_grid(cond, b, n=ps.configuration_grid_n) if name != "free_alpha" else grid
         f = fronts[fronts.front == name]
         what = ("arm and chamfer angle α free" if name == "free_alpha"
                 else f"chamfer angle fixed at α = {fa:g}°")
@@ -111,26 +108,21 @@ def _map_title(obj: str, cond: ImpactConditions) -> str:
 def placement_study(ps: PlacementSettings, out: Path, progress: bool):
     from ..runs.log import track
 
-    cfg = ps.cfg
-    p = cfg["placement"]
     rows, starts = [], []
-    for scen, over in track(cfg["scenarios"].items(), "placement scenarios", show=progress):
-        cond = ps.scenario(over)
-        base = PlacementProblem(cond=cond, x_range_m=tuple(p["x_range_m"]), y_range_m=tuple(p["y_range_m"]),
-                                theta2_min_deg=p["theta2_min_deg"], n_phi=p["n_phi"])
-        grid = placement_grid(base, n_xy=p["map_n_xy"], n_theta4=p["map_n_theta4"])
+    for scen, cond in track(ps.scenario_conditions.items(), "placement scenarios", show=progress):
+        base = PlacementProblem(cond=cond, x_range_m=ps.placement_x_range_m, y_range_m=ps.placement_y_range_m,
+                                theta2_min_deg=ps.placement_theta2_min_deg, n_phi=ps.placement_n_phi)
+        grid = placement_grid(base, n_xy=ps.placement_map_n_xy, n_theta4=ps.placement_map_n_theta4)
         write_csv(grid, out, f"placement_grid_{scen}")
         prm = cond.params
-        for obj in p["objectives"]:
+        for obj in ps.placement_objectives:
             prob = PlacementProblem(cond=cond, x_range_m=base.x_range_m, y_range_m=base.y_range_m,
                                     theta2_min_deg=base.theta2_min_deg, n_phi=base.n_phi, objective=obj)
-            n_check = _v.positive_int("placement.check_n_phi", p["check_n_phi"])
-            col = {"Pn": "worst_Pn_Ns", "gamma": "worst_gamma_deg"}.get(obj)
-            if col is None:
-                raise ParameterError(f"placement.objectives: only 'Pn' and 'gamma' have maps (got {obj!r})")
+            n_check = ps.placement_check_n_phi
+            col = {"Pn": "worst_Pn_Ns", "gamma": "worst_gamma_deg"}[obj]  # the schema allows only these
             scale = 1.0 if obj == "Pn" else DEG
             gbest = grid.loc[grid[col].idxmin()]
-            opt = optimise_placement(prob, n_starts=p["n_starts"], seed=p["seed"], refine=p["refine"],
+            opt = optimise_placement(prob, n_starts=ps.placement_n_starts, seed=ps.placement_seed, refine=ps.placement_refine,
                                      n_check=n_check, extra_starts=[(gbest.x_m, gbest.y_m, gbest.theta4_deg * DEG,
                                                                      int(gbest.branch))])
             # both sides verified over the continuous φ: the NLP optimum against the grid's best point
@@ -172,13 +164,13 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
 
     plan(["configuration", "placement"])
     stage("configuration")
-    conf, fronts = configuration_study(cfg, cond, out, progress)
+    conf, fronts = configuration_study(s, cond, out, progress)
     stage("placement")
     place = placement_study(s, out, progress)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("optimise-placement", cfg | {"backend": backend},
-                                           seeds={"configuration": int(cfg["configuration"]["seed"]),
-                                                  "placement": int(cfg["placement"]["seed"])},
+                                           seeds={"configuration": s.configuration_seed,
+                                                  "placement": s.placement_seed},
                                            wall_time_s=wall))
     return {"configuration": conf, "pareto": fronts, "placement": place, "wall_time_s": wall}
 
