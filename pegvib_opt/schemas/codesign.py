@@ -20,6 +20,8 @@ from ._base import IntChoice, PairOf, Real, Section, choice, integer, num, pair,
 from .impact import Robot
 
 if TYPE_CHECKING:
+    from pathlib import Path
+
     from ..codesign.problem import CoDesignProblem, Design
     from ..codesign.solve import SolverSettings
     from ..codesign.verify import VerifySettings
@@ -277,6 +279,28 @@ class CodesignSettings:
     verify: "VerifySettings"
     n_jobs: int
 
+    @property
+    def bench(self) -> "BenchPlan":
+        """``[bench]``: the chapter-4 bench runs of the paper's design and the knees."""
+        b = self.cfg["bench"]
+        return BenchPlan(n_trials=b["n_trials"], n_knees=b["n_knees"], seed=b["seed"],
+                         batch=b["batch"])
+
+    def optuna_storage(self, out: "Path") -> str:
+        """``[optuna] storage``, or (empty) the journal file ``optuna.journal`` in ``out``."""
+        return self.cfg["optuna"]["storage"] or str((out / "optuna.journal").resolve())
+
+
+@dataclass(frozen=True)
+class BenchPlan:
+    """The bench section: ``n_trials`` random starts per design (0: no bench), the paper's
+    design and up to ``n_knees`` knees, the Monte Carlo's ``seed`` and ``batch``."""
+
+    n_trials: int
+    n_knees: int
+    seed: int
+    batch: int
+
 
 def settings(raw: Mapping[str, Any]) -> CodesignSettings:
     """Validate ``raw`` (the parsed TOML) against the schema, fill every default, parse."""
@@ -288,5 +312,5 @@ def settings(raw: Mapping[str, Any]) -> CodesignSettings:
                             n_jobs=_v.positive_int("run.n_jobs", c["run"]["n_jobs"]))
 
 
-__all__ = ["CodesignConfig", "CodesignSettings", "settings", "complete", "problem",
+__all__ = ["CodesignConfig", "CodesignSettings", "BenchPlan", "settings", "complete", "problem",
            "solver_settings", "paper_design", "verify_settings"]

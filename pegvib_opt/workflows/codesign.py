@@ -136,10 +136,10 @@ def _bench_designs(paper: DesignResult, front: pd.DataFrame, n_knees: int, cols)
 def _bench_table(problem, designs, b, n_jobs, cache) -> pd.DataFrame:
     rows = []
     for label, r in designs:
-        if not b["n_trials"]:
+        if not b.n_trials:
             break
-        res = bench_design(problem, r, n_trials=b["n_trials"], seed=b["seed"],
-                           batch=b["batch"], n_jobs=n_jobs, cache_dir=cache)
+        res = bench_design(problem, r, n_trials=b.n_trials, seed=b.seed,
+                           batch=b.batch, n_jobs=n_jobs, cache_dir=cache)
         rows.append({"design": label, **{c: r[c] for c in _BENCH_COLUMNS},
                      "model_p95_engagement_time_s": r["p95_engagement_time_s"],
                      "model_p95_engagement_time_upper_s": r["p95_engagement_time_upper_s"],
@@ -178,7 +178,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
         "solve_time_s": p.solve_time_s}), "found": p is not None} for a, p in table.items()]),
         out, "placements")
     log.stage("optuna")
-    storage = cfg["optuna"]["storage"] or str((out / "optuna.journal").resolve())
+    storage = st.optuna_storage(out)
     res = optimise_codesign(problem, table, settings, storage=storage, progress=progress,
                             n_jobs=n_jobs, memory=memory)
     write_csv(csv_form(res.trials), out, "trials")
@@ -207,8 +207,8 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
             fig = fn(res.front, cols, paper=pr.objectives, knees=knees, grid=vfront)
             save_figure(fig, out, name)
     log.stage("bench")
-    bench = _bench_table(problem, _bench_designs(pr, res.front, cfg["bench"]["n_knees"], cols),
-                         cfg["bench"], n_jobs, str(out / ".cache" / "bench"))
+    bench = _bench_table(problem, _bench_designs(pr, res.front, st.bench.n_knees, cols),
+                         st.bench, n_jobs, str(out / ".cache" / "bench"))
     write_csv(bench, out, "bench", markdown=True)
     sens = sensitivity_rows(problem, pr, knees)
     write_csv(csv_form(sens), out, "impact_sensitivity", markdown=True)
