@@ -225,6 +225,54 @@ class Ctx:
             pts = pts * ratio / _v.positive("waypoints.reference_ratio", wc["reference_ratio"])
         return pts
 
+    # ---- what the workflow reads of the file (named, SI where a library call takes SI)
+    @property
+    def optuna_n_trials(self) -> int:
+        return int(self.cfg["optuna"]["n_trials"])
+
+    @property
+    def verify_starts(self) -> int:
+        """``[optuna] verify_starts``: fresh starts that re-check each tuned optimum."""
+        return int(self.cfg["optuna"]["verify_starts"])
+
+    @property
+    def verify_local(self) -> int:
+        """``[optuna] verify_local``: local searches that re-check each tuned optimum."""
+        return int(self.cfg["optuna"]["verify_local"])
+
+    @property
+    def bench_enabled(self) -> bool:
+        return self.cfg["bench"]["enabled"]
+
+    @property
+    def bench_seed(self) -> int:
+        return int(self.cfg["bench"]["seed"])
+
+    @property
+    def paper_limits(self) -> str:
+        """The limit set of the paper's choice: ``[paper] limits`` when it names one of
+        ``[limits]``, else the first limit set."""
+        name = self.cfg["paper"]["limits"]
+        return name if name in self.limits else next(iter(self.limits))
+
+    @property
+    def paper_k(self) -> float:
+        return self.cfg["paper"]["k"]
+
+    @property
+    def paper_theta_deg(self) -> float:
+        return self.cfg["paper"]["theta_deg"]
+
+    @property
+    def paper_theta_rad(self) -> float:
+        import math
+
+        return math.radians(self.cfg["paper"]["theta_deg"])
+
+    @property
+    def paper_omega_rad_s(self) -> float:
+        return self.cfg["paper"]["omega_rad_s"]
+
 
 #: the settings object under the name every study's schema uses
 StrategiesSettings = Ctx

@@ -73,7 +73,7 @@ def _cell(cfg: dict[str, Any], out: str, limits: str, ratio: float, family: str)
                             target_fraction=ctx.q, resolution_m=ctx.res, fixed=fixed)
     name = f"{family}-{limits}-ratio{ratio:g}-{ctx.objective}-seed{ctx.seed}"
     try:
-        opt = optimise_strategy(obj, n_trials=int(cfg["optuna"]["n_trials"]), seed=ctx.seed,
+        opt = optimise_strategy(obj, n_trials=ctx.optuna_n_trials, seed=ctx.seed,
                                 storage=_storage(ctx.storage), study_name=name,
                                 enqueue=enqueue)
     except ParameterError as exc:  # e.g. the user's waypoints leave U at this ratio
@@ -86,10 +86,9 @@ def _cell(cfg: dict[str, Any], out: str, limits: str, ratio: float, family: str)
         row["note"] = "no trial met the limits"
         return {"row": row, "path": None}
     params, path, figs = opt.params, opt.path, opt.figures
-    oc = cfg["optuna"]
-    if int(oc["verify_starts"]) + int(oc["verify_local"]) > 0:
-        ver = verify_optimum(obj, opt.params, opt.value, n_starts=int(oc["verify_starts"]),
-                             n_local=int(oc["verify_local"]), seed=ctx.seed)
+    if ctx.verify_starts + ctx.verify_local > 0:
+        ver = verify_optimum(obj, opt.params, opt.value, n_starts=ctx.verify_starts,
+                             n_local=ctx.verify_local, seed=ctx.seed)
         if ver.params != opt.params:
             params = ver.params
             path, figs = obj.evaluate(params, bracket=True)
@@ -133,16 +132,15 @@ def _base(ctx, limits, ratio, family, case) -> dict[str, Any]:
 
 
 def _paper_case(ctx: Ctx) -> dict:
-    pc = ctx.cfg["paper"]
-    limits = pc["limits"] if pc["limits"] in ctx.limits else next(iter(ctx.limits))
+    limits = ctx.paper_limits
     scene = ctx.scene(ctx.main_ratio, limits)
-    d = LissajousDesign(k=pc["k"], theta_rad=math.radians(pc["theta_deg"]),
-                        omega_rad_s=pc["omega_rad_s"])
+    d = LissajousDesign(k=ctx.paper_k, theta_rad=ctx.paper_theta_rad,
+                        omega_rad_s=ctx.paper_omega_rad_s)
     path = d.build(scene)
     rep = scene.limits.report(path, t_end_s=ctx.t_max)
     row = _base(ctx, limits, ctx.main_ratio, "lissajous", "paper choice")
-    row |= {"params": json.dumps({"k": pc["k"], "theta_deg": pc["theta_deg"],
-                                  "omega_rad_s": pc["omega_rad_s"]}),
+    row |= {"params": json.dumps({"k": ctx.paper_k, "theta_deg": ctx.paper_theta_deg,
+                                  "omega_rad_s": ctx.paper_omega_rad_s}),
             "note": "; ".join(rep.violations()) or "", "n_trials": 0, "study_name": ""}
     fig = evaluate_path(path, scene, t_max_s=ctx.t_max, target_fraction=ctx.q,
                         resolution_m=ctx.res)
@@ -214,7 +212,7 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
     ctx = Ctx(merged, out)
     from ..runs import log
 
-    log.plan(["families"] + ["bench"] * merged["bench"]["enabled"] + ["figures", "claims"])
+    log.plan(["families"] + ["bench"] * ctx.bench_enabled + ["figures", "claims"])
     log.stage("families")
     df, bests = _section_compare(ctx)
     _write_best_designs(ctx, df, bests)
@@ -222,7 +220,7 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
     df = pd.concat([df, pd.DataFrame([paper["row"]])], ignore_index=True)
     bench = None
     with house_style():  # every artist in the house style, not only the axes
-        if merged["bench"]["enabled"]:
+        if ctx.bench_enabled:
             from ..strategies.bench_section import section_bench
 
             log.stage("bench")
@@ -236,7 +234,7 @@ def run(cfg: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True) -
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("strategies", merged,
                                            seeds={"optuna": ctx.seed,
-                                                  "bench": int(merged["bench"]["seed"])},
+                                                  "bench": ctx.bench_seed},
                                            wall_time_s=wall))
     return {"comparison": df, "pareto": pareto, "reproduction": repro, "bench": bench,
             "wall_time_s": wall}
