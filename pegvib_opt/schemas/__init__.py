@@ -32,6 +32,7 @@ from ..errors import ParameterError
 from ._base import format_validation_error
 
 __all__ = ["STUDIES", "study_name", "schema", "load_study_config", "study_defaults",
+           "take_dask_scheduler",
            "packaged_config", "apply_overrides", "effective_config_toml", "infer_study",
            "study_settings"]
 
@@ -123,6 +124,24 @@ def study_settings(study: str, config: Mapping[str, Any] | None = None, *,
     if name == "engagement":
         return mod.settings(raw, progress=progress)
     return mod.settings(raw)
+
+
+def take_dask_scheduler(cfg: dict[str, Any]) -> str | None:
+    """Take ``[run] dask_scheduler`` out of the configuration ``cfg`` (in place; the
+    backend never changes a result, so the workflow does not see it) and return it
+    (``None``: local processes); check ``[optuna] storage`` when given."""
+    opt = cfg.get("optuna")
+    if isinstance(opt, Mapping) and opt.get("storage"):
+        from ..search.optuna_search import check_storage
+
+        check_storage(opt["storage"])
+    run_sec = cfg.get("run")
+    if isinstance(run_sec, Mapping) and "dask_scheduler" in run_sec:
+        run_sec = dict(run_sec)
+        address = run_sec.pop("dask_scheduler") or None
+        cfg["run"] = run_sec
+        return address
+    return None
 
 
 def study_defaults(study: str) -> dict[str, Any]:

@@ -30,20 +30,11 @@ LOCK_NAME = ".lock"
 
 
 def _take_dask(cfg: dict[str, Any]) -> str | None:
-    """Take ``[run] dask_scheduler`` out of the configuration (the backend never changes
-    a result, so the workflow does not see it); check ``[optuna] storage``."""
-    opt = cfg.get("optuna")
-    if isinstance(opt, Mapping) and opt.get("storage"):
-        from ..search.optuna_search import check_storage
+    """:func:`pegvib_opt.schemas.take_dask_scheduler` (the study file's meaning lives in
+    the schemas)."""
+    from ..schemas import take_dask_scheduler
 
-        check_storage(opt["storage"])
-    run_sec = cfg.get("run")
-    if isinstance(run_sec, Mapping) and "dask_scheduler" in run_sec:
-        run_sec = dict(run_sec)
-        address = run_sec.pop("dask_scheduler") or None
-        cfg["run"] = run_sec
-        return address
-    return None
+    return take_dask_scheduler(cfg)
 
 
 def preflight(study: str, cfg: Mapping[str, Any], *, dask: str | None = None,
