@@ -273,6 +273,41 @@ class Ctx:
     def paper_omega_rad_s(self) -> float:
         return self.cfg["paper"]["omega_rad_s"]
 
+    @property
+    def multi_objective(self) -> str:
+        """``[optuna] multi_objective``: ``""`` (no Pareto section), ``"p95-mean"`` or
+        ``"p95-peak_speed"``."""
+        return self.cfg["optuna"]["multi_objective"]
+
+    @property
+    def bench_runs(self) -> list[tuple[str, int]]:
+        """``[bench]``'s limit sets and random starts per best path: ``limits`` (one name
+        or a list) with ``n_trials`` (one count, or one per limit set)."""
+        from ..errors import ParameterError
+
+        bc = self.cfg["bench"]
+        names = bc["limits"] if isinstance(bc["limits"], list) else [bc["limits"]]
+        counts = (bc["n_trials"] if isinstance(bc["n_trials"], list)
+                  else [bc["n_trials"]] * len(names))
+        if len(counts) != len(names):
+            raise ParameterError("bench.n_trials must be one number or one per bench.limits entry")
+        for n in names:
+            if n not in self.limits:
+                raise ParameterError(f"bench.limits: {n!r} is not a limit set of [limits]")
+        return [(n, int(c)) for n, c in zip(names, counts, strict=True)]
+
+    @property
+    def bench_paper_n_trials(self) -> int:
+        return int(self.cfg["bench"]["paper_n_trials"])
+
+    @property
+    def bench_t_max_s(self) -> float:
+        return float(self.cfg["bench"]["t_max_s"])
+
+    @property
+    def bench_n_jobs(self) -> int:
+        return int(self.cfg["bench"]["n_jobs"])
+
 
 #: the settings object under the name every study's schema uses
 StrategiesSettings = Ctx

@@ -13,7 +13,6 @@ import pandas as pd
 
 from .._figures import legend_outside, new_figure, save_figure
 from .._tables import write_csv
-from ..errors import ParameterError
 from ..paths.capture import stop_inside
 from .bench import bench_trials, predicted_times, summarise_bench
 from .evaluate import OffsetModel
@@ -25,15 +24,7 @@ _AGREE = 0.10
 
 
 def _limit_list(ctx) -> list[tuple[str, int]]:
-    bc = ctx.cfg["bench"]
-    names = bc["limits"] if isinstance(bc["limits"], list) else [bc["limits"]]
-    counts = bc["n_trials"] if isinstance(bc["n_trials"], list) else [bc["n_trials"]] * len(names)
-    if len(counts) != len(names):
-        raise ParameterError("bench.n_trials must be one number or one per bench.limits entry")
-    for n in names:
-        if n not in ctx.limits:
-            raise ParameterError(f"bench.limits: {n!r} is not a limit set of [limits]")
-    return [(n, int(c)) for n, c in zip(names, counts, strict=True)]
+    return ctx.bench_runs  # the settings check the names and counts
 
 
 def _why(pred_med, pred_p95, s, recs) -> str:
@@ -68,9 +59,8 @@ def section_bench(ctx, df: pd.DataFrame, bests: dict, paper: dict) -> tuple[pd.D
     bookkeeping (``plan``, ``keys``); a split would have to pass it between pieces."""
     from joblib import Parallel, delayed
 
-    bc = ctx.cfg["bench"]
-    seed = int(bc["seed"])
-    t_max = float(bc["t_max_s"])
+    seed = ctx.bench_seed
+    t_max = ctx.bench_t_max_s
     unc = ctx.scene(ctx.main_ratio, next(iter(ctx.limits))).uncertainty
     jobs, keys = [], []
     plan = []
@@ -82,7 +72,7 @@ def section_bench(ctx, df: pd.DataFrame, bests: dict, paper: dict) -> tuple[pd.D
                  for fam in ctx.families]
         if paper["row"]["limits"] == limits:
             cases.append(("lissajous", "paper choice", paper["path"],
-                          int(bc["paper_n_trials"])))
+                          ctx.bench_paper_n_trials))
         for fam, case, path, m in cases:
             if path is None:
                 continue
@@ -95,7 +85,7 @@ def section_bench(ctx, df: pd.DataFrame, bests: dict, paper: dict) -> tuple[pd.D
                 jobs.append(delayed(bench_trials)(path, offsets[s:s + _CHUNK],
                                                   seeds[s:s + _CHUNK], bench_kw=bench_kw,
                                                   t_max_s=t_max))
-    res = Parallel(n_jobs=int(bc["n_jobs"]), backend="loky")(jobs)
+    res = Parallel(n_jobs=ctx.bench_n_jobs, backend="loky")(jobs)
     per_case: dict[int, list] = {}
     for k, chunk in zip(keys, res, strict=True):
         per_case.setdefault(k, []).extend(chunk)

@@ -8,7 +8,6 @@ import pandas as pd
 
 from .._figures import legend_outside, new_figure, save_figure
 from .._tables import write_csv
-from ..errors import ParameterError
 from ..runs.optuna_storage import shared_storage as _storage
 from .evaluate import StrategyObjective, optimise_strategy
 from .figure_section import limits_caption
@@ -24,12 +23,9 @@ def section_multi(ctx) -> pd.DataFrame | None:
     time or the peak lateral speed) of the spiral and raster families at the main ratio
     under the first limit set → ``pareto.csv`` and ``pareto.png`` (none when the key is
     empty)."""
-    spec = ctx.cfg["optuna"]["multi_objective"]
+    spec = ctx.multi_objective  # the schema allows only these three
     if not spec:
         return None
-    if spec not in ("p95-mean", "p95-peak_speed"):
-        raise ParameterError(f"optuna.multi_objective must be '', 'p95-mean' or "
-                             f"'p95-peak_speed' (got {spec!r})")
     second = spec.split("-", 1)[1]
     limits = next(iter(ctx.limits))
     scene = ctx.scene(ctx.main_ratio, limits)
@@ -38,7 +34,7 @@ def section_multi(ctx) -> pd.DataFrame | None:
         obj = StrategyObjective(fam, scene, objective="p95", second=second, t_max_s=ctx.t_max,
                                 target_fraction=ctx.q, resolution_m=ctx.res)
         name = f"{fam}-{limits}-ratio{ctx.main_ratio:g}-{spec}-seed{ctx.seed}"
-        opt = optimise_strategy(obj, n_trials=int(ctx.cfg["optuna"]["n_trials"]),
+        opt = optimise_strategy(obj, n_trials=ctx.optuna_n_trials,
                                 seed=ctx.seed, storage=_storage(ctx.storage), study_name=name)
         for params, vals in opt.pareto:
             rows.append({"family": fam, "limits": limits, "ratio_u_over_t": ctx.main_ratio,
