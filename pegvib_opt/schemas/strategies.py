@@ -225,6 +225,89 @@ class Ctx:
             pts = pts * ratio / _v.positive("waypoints.reference_ratio", wc["reference_ratio"])
         return pts
 
+    # ---- what the workflow reads of the file (named, SI where a library call takes SI)
+    @property
+    def optuna_n_trials(self) -> int:
+        return int(self.cfg["optuna"]["n_trials"])
+
+    @property
+    def verify_starts(self) -> int:
+        """``[optuna] verify_starts``: fresh starts that re-check each tuned optimum."""
+        return int(self.cfg["optuna"]["verify_starts"])
+
+    @property
+    def verify_local(self) -> int:
+        """``[optuna] verify_local``: local searches that re-check each tuned optimum."""
+        return int(self.cfg["optuna"]["verify_local"])
+
+    @property
+    def bench_enabled(self) -> bool:
+        return self.cfg["bench"]["enabled"]
+
+    @property
+    def bench_seed(self) -> int:
+        return int(self.cfg["bench"]["seed"])
+
+    @property
+    def paper_limits(self) -> str:
+        """The limit set of the paper's choice: ``[paper] limits`` when it names one of
+        ``[limits]``, else the first limit set."""
+        name = self.cfg["paper"]["limits"]
+        return name if name in self.limits else next(iter(self.limits))
+
+    @property
+    def paper_k(self) -> float:
+        return self.cfg["paper"]["k"]
+
+    @property
+    def paper_theta_deg(self) -> float:
+        return self.cfg["paper"]["theta_deg"]
+
+    @property
+    def paper_theta_rad(self) -> float:
+        import math
+
+        return math.radians(self.cfg["paper"]["theta_deg"])
+
+    @property
+    def paper_omega_rad_s(self) -> float:
+        return self.cfg["paper"]["omega_rad_s"]
+
+    @property
+    def multi_objective(self) -> str:
+        """``[optuna] multi_objective``: ``""`` (no Pareto section), ``"p95-mean"`` or
+        ``"p95-peak_speed"``."""
+        return self.cfg["optuna"]["multi_objective"]
+
+    @property
+    def bench_runs(self) -> list[tuple[str, int]]:
+        """``[bench]``'s limit sets and random starts per best path: ``limits`` (one name
+        or a list) with ``n_trials`` (one count, or one per limit set)."""
+        from ..errors import ParameterError
+
+        bc = self.cfg["bench"]
+        names = bc["limits"] if isinstance(bc["limits"], list) else [bc["limits"]]
+        counts = (bc["n_trials"] if isinstance(bc["n_trials"], list)
+                  else [bc["n_trials"]] * len(names))
+        if len(counts) != len(names):
+            raise ParameterError("bench.n_trials must be one number or one per bench.limits entry")
+        for n in names:
+            if n not in self.limits:
+                raise ParameterError(f"bench.limits: {n!r} is not a limit set of [limits]")
+        return [(n, int(c)) for n, c in zip(names, counts, strict=True)]
+
+    @property
+    def bench_paper_n_trials(self) -> int:
+        return int(self.cfg["bench"]["paper_n_trials"])
+
+    @property
+    def bench_t_max_s(self) -> float:
+        return float(self.cfg["bench"]["t_max_s"])
+
+    @property
+    def bench_n_jobs(self) -> int:
+        return int(self.cfg["bench"]["n_jobs"])
+
 
 #: the settings object under the name every study's schema uses
 StrategiesSettings = Ctx

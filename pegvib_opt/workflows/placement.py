@@ -20,7 +20,6 @@ from typing import Any
 
 import pandas as pd
 
-from .. import _validate as _v
 from .._figures import new_figure, save_figure
 from .._tables import write_csv
 from ..errors import ParameterError
@@ -56,30 +55,29 @@ __all__ = ["run", "main", "DEFAULT_CONFIG"]
 DEFAULT_CONFIG: dict[str, Any] = study_defaults("placement")
 
 
-def configuration_study(cfg, cond, out: Path, progress: bool):
+def configuration_study(ps: PlacementSettings, cond, out: Path, progress: bool):
     from ..runs.log import track
 
-    c = cfg["configuration"]
-    bounds = ConfigurationBounds(tuple(c["theta2_deg"]), tuple(c["theta4_deg"]), tuple(c["alpha_deg"]))
-    grid = configuration_grid(cond, bounds, n=_v.positive_int("grid_n", c["grid_n"]))
-    gref = c["gamma_ref_deg"] * DEG
+    bounds = ps.configuration_bounds
+    grid = configuration_grid(cond, bounds, n=ps.configuration_grid_n)
+    gref = ps.configuration_gamma_ref_rad
     rows = []
-    for obj in track(c["objectives"], "configuration NLPs", show=progress):
-        o = optimise_configuration(cond, bounds, objective=obj, weight=c["weight"], n_starts=c["n_starts"],
-                                   seed=c["seed"], Pn_ref_Ns=c["Pn_ref_Ns"], gamma_ref_rad=gref)
-        gb = grid_best(grid, obj, weight=c["weight"], Pn_ref_Ns=c["Pn_ref_Ns"], gamma_ref_rad=gref)
+    for obj in track(ps.configuration_objectives, "configuration NLPs", show=progress):
+        o = optimise_configuration(cond, bounds, objective=obj, weight=ps.configuration_weight, n_starts=ps.configuration_n_starts,
+                                   seed=ps.configuration_seed, Pn_ref_Ns=ps.configuration_Pn_ref_Ns, gamma_ref_rad=gref)
+        gb = grid_best(grid, obj, weight=ps.configuration_weight, Pn_ref_Ns=ps.configuration_Pn_ref_Ns, gamma_ref_rad=gref)
         # objective_value and grid_best are in the objective's own unit
         rows.append({"objective": obj, "objective_unit": objective_unit(obj), **o.to_dict(), **gb,
                      "nlp_no_worse_than_grid": bool(o.objective_value <= gb["grid_best"] * (1 + 1e-9))})
     optima = pd.DataFrame(rows)
     write_csv(optima, out, "configuration_optima", markdown=True)
     fronts = []
-    fa = c["pareto_fixed_alpha_deg"]
+    fa = ps.pareto_fixed_alpha_deg
     specs = [("free_alpha", bounds)]
     if fa is not None:
         specs.append((f"alpha_{fa:g}deg", ConfigurationBounds(bounds.theta2_deg, bounds.theta4_deg, (fa - 1e-6, fa + 1e-6))))
     for name, b in specs:
-        f = pareto_front(cond, b, n_points=c["pareto_points"], n_starts=max(2, c["n_starts"] // 2), seed=c["seed"])
+        f = pareto_front(cond, b, n_points=ps.pareto_points, n_starts=max(2, ps.configuration_n_starts // 2), seed=ps.configuration_seed)
         f.insert(0, "front", name)
         fronts.append(f)
     fronts = pd.concat(fronts, ignore_index=True)
@@ -87,7 +85,7 @@ def configuration_study(cfg, cond, out: Path, progress: bool):
     fig, ax = new_figure(1, len(specs), width="one" if len(specs) == 1 else "two", aspect=1.1,
                          squeeze=False)
     for a, (name, b) in zip(ax[0], specs, strict=False):
-        g = configuration_grid(cond, b, n=c["grid_n"]) if name != "free_alpha" else grid
+        g = configuration_grid(cond, b, n=ps.configuration_grid_n) if name != "free_alpha" else grid
         f = fronts[fronts.front == name]
         what = ("arm and chamfer angle α free" if name == "free_alpha"
                 else f"chamfer angle fixed at α = {fa:g}°")
@@ -111,9 +109,9 @@ def _map_title(obj: str, cond: ImpactConditions) -> str:
 
 
 def _problem(ps: PlacementSettings, cond, obj: str = "Pn") -> PlacementProblem:
-    p = ps.cfg["placement"]
-    return PlacementProblem(cond=cond, x_range_m=tuple(p["x_range_m"]), y_range_m=tuple(p["y_range_m"]),
-                            theta2_min_deg=p["theta2_min_deg"], n_phi=p["n_phi"], objective=obj)
+    return PlacementProblem(cond=cond, x_range_m=ps.placement_x_range_m, y_range_m=ps.placement_y_range_m,
+                            theta2_min_deg=ps.placement_theta2_min_deg, n_phi=ps.placement_n_phi,
+                            objective=obj)
 
 
 def placement_study(ps: PlacementSettings, out: Path, progress: bool, keep: dict | None = None):
@@ -124,31 +122,28 @@ def placement_study(ps: PlacementSettings, out: Path, progress: bool, keep: dict
     derivative-free search."""
     from ..runs.log import track
 
-    cfg = ps.cfg
-    p = cfg["placement"]
     rows, starts = [], []
-    for scen, over in track(cfg["scenarios"].items(), "placement scenarios", show=progress):
-        cond = ps.scenario(over)
+    for scen, cond in track(ps.scenario_conditions.items(), "placement scenarios", show=progress):
         base = _problem(ps, cond)
         radial = cond.impact_law == "stronge"
         if radial:
-            grid = radial_placement_grid(base, n_radius=2 * p["map_n_xy"] - 1, n_theta4=p["map_n_theta4"])
+            grid = radial_placement_grid(base, n_radius=2 * ps.placement_map_n_xy - 1,
+                                         n_theta4=ps.placement_map_n_theta4)
         else:
-            grid = placement_grid(base, n_xy=p["map_n_xy"], n_theta4=p["map_n_theta4"])
+            grid = placement_grid(base, n_xy=ps.placement_map_n_xy, n_theta4=ps.placement_map_n_theta4)
         write_csv(grid, out, f"placement_{'profile' if radial else 'grid'}_{scen}")
         prm = cond.params
-        for obj in p["objectives"]:
+        for obj in ps.placement_objectives:
             prob = PlacementProblem(cond=cond, x_range_m=base.x_range_m, y_range_m=base.y_range_m,
                                     theta2_min_deg=base.theta2_min_deg, n_phi=base.n_phi, objective=obj)
-            n_check = _v.positive_int("placement.check_n_phi", p["check_n_phi"])
-            col = {"Pn": "worst_Pn_Ns", "gamma": "worst_gamma_deg"}.get(obj)
-            if col is None:
-                raise ParameterError(f"placement.objectives: only 'Pn' and 'gamma' have maps (got {obj!r})")
+            n_check = ps.placement_check_n_phi
+            col = {"Pn": "worst_Pn_Ns", "gamma": "worst_gamma_deg"}[obj]  # the schema allows only these
             scale = 1.0 if obj == "Pn" else DEG
             gbest = grid.loc[grid[col].idxmin()].copy()
             if radial:
                 gbest["x_m"], gbest["y_m"] = hole_at_radius(base, float(gbest.r_m))
-            opt = optimise_placement(prob, n_starts=p["n_starts"], seed=p["seed"], refine=p["refine"],
+            opt = optimise_placement(prob, n_starts=ps.placement_n_starts, seed=ps.placement_seed,
+                                     refine=ps.placement_refine,
                                      n_check=n_check, extra_starts=[(gbest.x_m, gbest.y_m, gbest.theta4_deg * DEG,
                                                                      int(gbest.branch))])
             if keep is not None:
@@ -167,7 +162,7 @@ def placement_study(ps: PlacementSettings, out: Path, progress: bool, keep: dict
             s.insert(0, "scenario", scen)
             starts.append(s)
             # map: best achievable (over θ4 and branch) worst case at each hole position
-            xs, ys, Z = radial_map(grid, base, p["map_n_xy"], col) if radial else placement_map(grid, col)
+            xs, ys, Z = radial_map(grid, base, ps.placement_map_n_xy, col) if radial else placement_map(grid, col)
             fig, ax = new_figure(width="one", aspect=1.1)
             label = "worst-case Pn over φ (N s)" if obj == "Pn" else "worst-case γ over φ (deg)"
             plot_workspace_map(xs, ys, Z, optimum=(opt.x_m, opt.y_m), ax=ax, r_in=abs(prm.a1_m - prm.a2_m),
@@ -191,10 +186,10 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     backend = "c" if scara_impact_model().compile() else "sx"  # grids; the NLPs use the SX graph
     from ..runs.log import plan, stage
 
-    compare = cfg["placement"]["compare_laws"]
+    compare = s.placement_compare_laws
     plan(["configuration", "placement"] + (["placement under both laws"] if compare else []))
     stage("configuration")
-    conf, fronts = configuration_study(cfg, cond, out, progress)
+    conf, fronts = configuration_study(s, cond, out, progress)
     stage("placement")
     kept: dict = {}
     place = placement_study(s, out, progress, keep=kept)
@@ -204,11 +199,11 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
         laws = placement_law_study(s, kept, out, progress)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("optimise-placement", cfg | {"backend": backend},
-                                           seeds={"configuration": int(cfg["configuration"]["seed"]),
-                                                  "placement": int(cfg["placement"]["seed"])},
+                                           seeds={"configuration": s.configuration_seed,
+                                                  "placement": s.placement_seed},
                                            wall_time_s=wall))
     return {"configuration": conf, "pareto": fronts, "placement": place, "placement_laws": laws,
-            "impact_law": cfg["conditions"]["impact_law"], "wall_time_s": wall}
+            "impact_law": s.impact_law, "wall_time_s": wall}
 
 
 def placement_law_study(ps: PlacementSettings, kept: Mapping, out: Path, progress: bool) -> pd.DataFrame:
@@ -218,13 +213,14 @@ def placement_law_study(ps: PlacementSettings, kept: Mapping, out: Path, progres
     ``placement_law_comparison.csv`` / ``.md``."""
     from ..runs.log import track
 
-    p, law = ps.cfg["placement"], ps.cfg["conditions"]["impact_law"]
+    law = ps.impact_law
     other = "stronge" if law == "paper" else "paper"
     rows = []
     for (scen, obj), (prob, opt) in track(list(kept.items()), "placement under both laws", show=progress):
-        probs = {law: prob, other: _problem(ps, ps.scenario(ps.cfg["scenarios"][scen], other), obj)}
-        rows.append(placement_under_both_laws(scen, obj, probs, law, opt, n_starts=p["n_starts"], seed=p["seed"],
-                                              refine=p["refine"], n_check=p["check_n_phi"]))
+        probs = {law: prob, other: _problem(ps, ps.scenario_under(scen, other), obj)}
+        rows.append(placement_under_both_laws(scen, obj, probs, law, opt, n_starts=ps.placement_n_starts,
+                                              seed=ps.placement_seed, refine=ps.placement_refine,
+                                              n_check=ps.placement_check_n_phi))
     table = pd.DataFrame(rows)
     write_csv(table, out, "placement_law_comparison", markdown=True)
     return table
