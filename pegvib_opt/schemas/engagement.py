@@ -354,6 +354,31 @@ class EngagementSettings:
         return self.strategy.replace(f_zs_n=fzs, c33_m_per_n=c33), fzs
 
     # ---- what the experiments read of the file (named, SI where a library call takes SI)
+    # ---- [engines] (the MuJoCo comparison; offsets and amplitudes in mm, as the paper's figures)
+    @property
+    def engines_run(self) -> bool:
+        return self.cfg["engines"]["run"]
+
+    @property
+    def engines_n_trials(self) -> int:
+        return self.cfg["engines"]["n_trials"]
+
+    @property
+    def engines_n_points(self) -> int:
+        return self.cfg["engines"]["n_points"]
+
+    @property
+    def engines_approach_offsets_mm(self) -> list[float]:
+        return list(self.cfg["engines"]["approach_offsets_mm"])
+
+    @property
+    def engines_sweep_amplitudes_mm(self) -> list[float]:
+        return list(self.cfg["engines"]["sweep_amplitudes_mm"])
+
+    @property
+    def engines_sweep_duration_s(self) -> float:
+        return self.cfg["engines"]["sweep_duration_s"]
+
     @property
     def compliance_n_records(self) -> int:
         return self.cfg["compliance"]["n_records"]

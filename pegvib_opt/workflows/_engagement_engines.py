@@ -38,20 +38,19 @@ def run_engines(s, strategy, out: Path) -> pd.DataFrame | None:
     """Run the comparison when ``[engines] run`` and write its table and figure."""
     from ..engagement.engines import engine_comparison
 
-    ec = s.cfg["engines"]
-    if not ec["run"]:
+    if not s.engines_run:
         return None
     u = s.uncertainty
     table = engine_comparison(
         s.bench_params, s.path, strategy, uncertainty_half_m=(u.ux2_m, u.uy2_m), seed=s.seed,
-        n_trials=ec["n_trials"], t_max_s=s.t_max_s,
-        approach_offsets_mm=ec["approach_offsets_mm"],
-        sweep_amplitudes_mm=ec["sweep_amplitudes_mm"], sweep_duration_s=ec["sweep_duration_s"],
-        sweep_depth_mm=s.cfg["contact_force"]["depth_mm"], n_points=ec["n_points"],
+        n_trials=s.engines_n_trials, t_max_s=s.t_max_s,
+        approach_offsets_mm=s.engines_approach_offsets_mm,
+        sweep_amplitudes_mm=s.engines_sweep_amplitudes_mm, sweep_duration_s=s.engines_sweep_duration_s,
+        sweep_depth_mm=s.contact_depth_mm, n_points=s.engines_n_points,
         n_jobs=s.n_jobs)
     write_csv(table, out, "engines", markdown=True)
     fig, ax = new_figure(width="two", aspect=0.9)
     plot_engines(table, ax=ax, title="The bench on MuJoCo against the quasi-static bench "
-                 f"(same scenarios and seeds; {ec['n_trials']} Monte Carlo trials)")
+                 f"(same scenarios and seeds; {s.engines_n_trials} Monte Carlo trials)")
     save_figure(fig, out, "engines")
     return table
