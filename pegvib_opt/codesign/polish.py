@@ -52,7 +52,7 @@ def polish_point(problem: CoDesignProblem, placements, settings,
                  target: tuple[float, float, float]) -> list[dict]:
     """Every evaluated row of the refinement of one front point: ``start`` = (α deg,
     w mm, k, θ deg, u), ``target`` its objectives f. α is continuous here; the hole's
-    placement is the IPOPT placement of the nearest α of the table (a placement is a
+    placement is the rest placement of the nearest α of the table (a placement is a
     decision variable like any other, so this stays inside the design space); w is
     searched as a fraction of the widths whose height fits at that α. Pure (for joblib
     and the cache)."""
@@ -93,6 +93,20 @@ def polish_point(problem: CoDesignProblem, placements, settings,
     wl, wh = polish_widths(problem, settings, a0)
     s0 = (w0 - wl) / (wh - wl) if wh > wl else 0.0
     z0 = np.clip((np.array([a0, s0, k0, t0, u0]) - lo) / span, 0.0, 1.0)
+    # k multi-start: the engagement time is rugged in k (the narrow valleys of Figs
+    # 3.8-3.11), so a simplex started in one valley never reaches the next; the point is
+    # first evaluated at ``polish_k_scan`` values of k over its range (the other
+    # variables kept) and the simplex starts from the best of them and the point itself
+    n_scan = int(getattr(settings, "polish_k_scan", 0))
+    if n_scan > 0:
+        best_z, best_s = z0, 0.0
+        for zk in np.linspace(0.0, 1.0, n_scan):
+            z = z0.copy()
+            z[2] = zk
+            v = fun(z)
+            if v < best_s:
+                best_z, best_s = z, v
+        z0 = best_z
     step = 0.06
     simplex = [z0] + [z0 + d if z0[i] + step <= 1 else z0 - d
                       for i, d in enumerate(step * np.eye(5))]
@@ -150,7 +164,7 @@ def polish_all(problem: CoDesignProblem, placements, settings, rows, *, n_jobs: 
     jobs = [j for j in (_snapped(problem, settings, r) for _, r in fr.iterrows()) if j]
     sfn = memory.cache(_evaluate_snapped) if memory is not None else _evaluate_snapped
     chunks = [jobs[i:i + 32] for i in range(0, len(jobs), 32)]
-    out = Parallel(n_jobs=n_jobs)(delayed(sfn)(problem, c) for c in chunks)
+    out = Parallel(n_jobs=n_jobs)(delayed(sfn)(problem, placements, c) for c in chunks)
     return new + [row for part in out for row in part]
 
 
@@ -174,17 +188,15 @@ def _snapped(problem, settings, r) -> dict | None:
     if (sw2, u2, t2) == (sw, u, t):
         return None
     return {"alpha_deg": a, "chamfer_width_mm": wl + sw2 * max(wh - wl, 0.0), "k": float(r["k"]),
-            "theta_deg": t2, "u": u2,
-            "placement": (float(r["hole_x_m"]), float(r["hole_y_m"]), int(r["elbow"]),
-                          float(r["theta4_deg"]) * DEG)}
+            "theta_deg": t2, "u": u2}
 
 
-def _evaluate_snapped(problem, jobs) -> list[dict]:
-    from .space import PlacementPoint, evaluate_point, point_row
+def _evaluate_snapped(problem, placements, jobs) -> list[dict]:
+    from .space import evaluate_point, point_row
 
     rows = []
     for j in jobs:
-        pl = PlacementPoint(*j["placement"])
+        pl = _nearest_placement(placements, j["alpha_deg"])
         r = evaluate_point(problem, pl, alpha_deg=j["alpha_deg"],
                            chamfer_width_mm=j["chamfer_width_mm"], k=j["k"],
                            theta_deg=j["theta_deg"], u=j["u"])

@@ -238,11 +238,14 @@ def _constraints(problem, d, h, lim, frac_engaged, im, theta2, stat_q):
     )
 
 
-def evaluate_design(problem: CoDesignProblem, design: Design) -> DesignResult:
+def evaluate_design(problem: CoDesignProblem, design: Design, *,
+                    outcome: SearchOutcome | None = None) -> DesignResult:
     """Evaluate one design: chapter-3 limits and engagement times, chapter-2 worst case
     over φ, every constraint. ``design.omega_rad_s = None`` takes the largest feasible ω
     (``omega_fraction`` × the upper limit); when the ω range is empty that is a
-    :class:`ParameterError` naming the limits."""
+    :class:`ParameterError` naming the limits. ``outcome``: the design's
+    :func:`search_outcome` when the caller has it already (it does not depend on the
+    placement; ω must be resolved in ``design`` then)."""
     if not isinstance(problem, CoDesignProblem):
         raise ParameterError(f"problem must be a CoDesignProblem (got {type(problem).__name__})")
     if not isinstance(design, Design):
@@ -262,8 +265,9 @@ def evaluate_design(problem: CoDesignProblem, design: Design) -> DesignResult:
     ph = problem.peg_hole(design.alpha_rad, design.chamfer_width_m)
     tol = ph.tolerance_box()
     amp = amplitudes(problem.uncertainty, tol, safety_factor=problem.safety_factor)
-    so = search_outcome(problem, design.alpha_rad, design.chamfer_width_m, design.omega_rad_s,
-                        design.k, design.theta_rad)
+    so = outcome if outcome is not None else search_outcome(
+        problem, design.alpha_rad, design.chamfer_width_m, design.omega_rad_s, design.k,
+        design.theta_rad)
     im = worst_case_impact(problem, design.alpha_rad, [t1, t2, problem.d3_m, design.theta4_rad],
                            so.hole_velocities_m_s, so.contact_dirs_rad)
     cons = _constraints(problem, design, ph.chamfer_height_m, lim, so.fraction_engaged_upper,

@@ -12,7 +12,8 @@ from ..claims import ClaimsTable
 from ..units import DEG
 from .problem import FRICTION_LAW, CoDesignProblem, DesignResult
 
-__all__ = ["describe_design", "claims_table", "paper_position"]
+__all__ = ["describe_design", "claims_table", "paper_position", "moving_placement_rows",
+           "sensitivity_rows"]
 
 
 def describe_design(row, columns) -> str:
@@ -79,9 +80,44 @@ def sensitivity_rows(problem: CoDesignProblem, paper: DesignResult, knees: pd.Da
     return pd.DataFrame(rows)
 
 
+def moving_placement_rows(problem: CoDesignProblem, placements, knees: pd.DataFrame
+                          ) -> pd.DataFrame:
+    """The knee designs at the rest placement of their α (the table's position, as the
+    placement step gave it before issue 23's point 3) and at the position the design
+    uses (turned about the base axis for its own table velocities,
+    :func:`~.moving_placement.choose_rotation`): worst Pn and γ with the hole moving,
+    and the turn (deg)."""
+    from .polish import _nearest_placement
+    from .problem import Design, evaluate_design
+
+    rows = []
+    for _, k in knees.iterrows():
+        pl = _nearest_placement(placements, float(k.alpha_deg))
+        if pl is None:
+            continue
+        d = Design(k.alpha_deg * DEG, k.chamfer_width_mm * 1e-3, float(k.omega_rad_s),
+                   float(k.k), k.theta_deg * DEG, float(k.hole_x_m), float(k.hole_y_m),
+                   int(k.elbow), k.theta4_deg * DEG)
+        rest = evaluate_design(problem, Design(d.alpha_rad, d.chamfer_width_m, d.omega_rad_s,
+                                               d.k, d.theta_rad, pl.hole_x_m, pl.hole_y_m,
+                                               pl.elbow, pl.theta4_rad))
+        turn = (math.atan2(d.hole_y_m, d.hole_x_m) - math.atan2(pl.hole_y_m, pl.hole_x_m)) / DEG
+        rows.append({"design": k.role, "alpha_deg": k.alpha_deg,
+                     "rest_hole_x_m": pl.hole_x_m, "rest_hole_y_m": pl.hole_y_m,
+                     "rest_elbow": pl.elbow, "hole_x_m": d.hole_x_m, "hole_y_m": d.hole_y_m,
+                     "elbow": d.elbow, "turn_about_base_deg": (turn + 180) % 360 - 180,
+                     "worst_Pn_rest_placement_Ns": rest.impact.worst_Pn_Ns,
+                     "worst_Pn_Ns": float(k.worst_Pn_Ns),
+                     "worst_gamma_rest_placement_deg": rest.impact.worst_gamma_rad / DEG,
+                     "worst_gamma_deg": float(k.worst_gamma_deg),
+                     "feasible_rest_placement": rest.feasible, "feasible": bool(k.feasible)})
+    return pd.DataFrame(rows)
+
+
 def claims_table(problem: CoDesignProblem, run, paper: DesignResult, knees: pd.DataFrame,
                  check: pd.DataFrame, *, hv: dict, bench: pd.DataFrame, sens: pd.DataFrame,
-                 n_verify: int) -> pd.DataFrame:
+                 n_verify: int, law: dict | None = None,
+                 moving: pd.DataFrame | None = None) -> pd.DataFrame:
     """Where the paper's design sits, what each objective gains or loses against it, the
     moving-hole impact, the resonance cap, the escape criteria, the verification and the
     bench. Long because it is a flat list of claims, each one ClaimsTable call with its
@@ -238,6 +274,46 @@ def claims_table(problem: CoDesignProblem, run, paper: DesignResult, knees: pd.D
                                   "on the simulated bench with the design's chamfer and path",
                            our_value=float(b.bench_search_time_p95_speedup_vs_paper),
                            unit="1 (speed-up)")
+    if moving is not None and len(moving):
+        m = moving[moving.design == "knee"]
+        m = m.iloc[0] if len(m) else moving.iloc[0]
+        ct.qualitative("Placement with the hole moving (knee design)",
+                       paper="hole at rest (chapter 2)",
+                       ours=f"rest placement: θ2 from the rest min-max; the hole turned "
+                            f"{m.turn_about_base_deg:+.1f}° about the base axis for the "
+                            f"design's own table velocities: worst Pn {m.worst_Pn_Ns:.4f} N s "
+                            f"(at the rest position {m.worst_Pn_rest_placement_Ns:.4f}), worst "
+                            f"γ {m.worst_gamma_deg:.1f}° ({m.worst_gamma_rest_placement_deg:.1f}°)",
+                       verdict="n/a",
+                       reason="at rest the worst case over φ depends on θ2 only (θ1, θ4 "
+                              "free, checked per α); with the hole moving θ1 matters, chosen "
+                              "per design (moving_placement.py); placement_moving_hole.csv")
+    if law:
+        la, lb = problem.cond.impact_law, ("stronge" if problem.cond.impact_law == "paper"
+                                           else "paper")
+        ks = law.get("knee_shift")
+        kt = ("" if ks is None else
+              f"; the knee polished under {lb}: α {ks['knee_shift_alpha_deg']:+.1f}°, w "
+              f"{ks['knee_shift_chamfer_width_mm']:+.2f} mm, k {ks['knee_shift_k']:+.3f}, ω "
+              f"{ks['knee_shift_omega_rad_s']:+.2f} rad/s; time "
+              f"{_pct(ks['knee_shift_time_rel'])}, Pn {_pct(ks['knee_shift_worst_Pn_Ns_rel'])}, "
+              f"γ {_pct(ks['knee_shift_worst_gamma_deg_rel'])}")
+        ct.qualitative(f"The co-design's conclusions under {lb}'s law (re-evaluation)",
+                       paper="paper's friction law (Eqs 2.12-2.13)",
+                       ours=f"{law['n']} designs re-evaluated: feasible {law['n_feasible_a']} "
+                            f"({la}) vs {law['n_feasible_b']} ({lb}); "
+                            f"{law['n_lose_feasibility']} lose and {law['n_gain_feasibility']} "
+                            f"gain feasibility, {law['n_leave_front']} leave and "
+                            f"{law['n_join_front']} join the re-evaluated front; worst Pn "
+                            f"changes {_pct(law['worst_Pn_Ns_change_min'])} to "
+                            f"{_pct(law['worst_Pn_Ns_change_max'])}, worst γ "
+                            f"{_pct(law['worst_gamma_deg_change_min'])} to "
+                            f"{_pct(law['worst_gamma_deg_change_max'])}" + kt,
+                       verdict="n/a",
+                       reason="law_comparison.csv: front points spread along the front, the "
+                              "paper's and the bench designs, same design under both laws "
+                              "(the engagement time does not depend on the law); Stronge's "
+                              "law costs ~100x per evaluation, so no Stronge NSGA-II")
     bad = int(check["beyond_target"].sum()) if len(check) else 0
     tgt = float(check["margin_target"].iloc[0]) if len(check) else math.nan
     mx = float(check["margin_rel"].max()) if len(check) else math.nan

@@ -20,8 +20,11 @@ __all__ = ["Placement", "SolverSettings", "alpha_lattice_deg", "design_from_sear
 
 @dataclass(frozen=True)
 class Placement:
-    """The IPOPT placement for one chamfer angle: hole position (m), elbow branch, θ4
-    (rad), the epigraph value over the placement's φ samples and the solve time (s)."""
+    """The rest placement for one chamfer angle (:mod:`.placement`): hole position (m),
+    elbow branch, θ4 (rad), the verified worst case of the placement objective over φ
+    with the hole at rest and the solve time (s). ``objective`` (the placement
+    objective) is also what :func:`~.moving_placement.choose_rotation` minimises when a
+    design with the hole moving turns this placement about the base axis."""
 
     alpha_rad: float
     hole_x_m: float
@@ -30,6 +33,7 @@ class Placement:
     theta4_rad: float
     worst_objective: float
     solve_time_s: float
+    objective: str = "Pn"
 
 
 @dataclass(frozen=True)
@@ -53,6 +57,7 @@ class SolverSettings:
     polish_trials: int = 60
     polish_restarts: int = 3
     polish_nm_evals: int = 60
+    polish_k_scan: int = 16
 
     def __post_init__(self):
         _v.positive_int("n_trials", self.n_trials)
@@ -79,6 +84,9 @@ class SolverSettings:
         if isinstance(self.polish_nm_evals, bool) or not isinstance(self.polish_nm_evals, int) \
                 or self.polish_nm_evals < 0:
             raise ParameterError(f"polish_nm_evals must be an integer >= 0 (got {self.polish_nm_evals!r})")
+        if isinstance(self.polish_k_scan, bool) or not isinstance(self.polish_k_scan, int) \
+                or self.polish_k_scan < 0:
+            raise ParameterError(f"polish_k_scan must be an integer >= 0 (got {self.polish_k_scan!r})")
 
 
 def _lattice(name, lo, hi, step) -> np.ndarray:

@@ -111,20 +111,27 @@ def _placement_or_none(problem, alpha_deg, settings):
 
 def placement_table(problem: CoDesignProblem, settings: SolverSettings, *, n_jobs: int = 1,
                     memory=None) -> dict[float, Placement | None]:
-    """The IPOPT placement of every α of the lattice, keyed by α in degrees (rounded to
-    1e-9), on ``n_jobs`` processes (joblib), cached on disk in ``memory`` (a
-    :class:`pegvib_opt.runs.parallel.DataCache`: data only, keyed by every argument and the
-    code hash)."""
+    """The rest placement of every α of the lattice (:func:`.placement.rest_placement`:
+    a θ2 scan and Brent refinement, IPOPT only where the θ4 invariance fails), keyed by α
+    in degrees (rounded to 1e-9), the lattice in ``n_jobs`` chunks (joblib), each cached
+    on disk in ``memory`` (a :class:`pegvib_opt.runs.parallel.DataCache`: data only, keyed
+    by every argument and the code hash)."""
     from joblib import Parallel, delayed
 
-    alphas = alpha_lattice_deg(problem, settings)
-    fn = memory.cache(_placement_or_none) if memory is not None else _placement_or_none
+    from .placement import rest_placements
+
+    alphas = [float(a) for a in alpha_lattice_deg(problem, settings)]
+    fn = memory.cache(rest_placements) if memory is not None else rest_placements
     # only what the placement depends on keys the cache (a new trial budget reuses it)
     key = SolverSettings(seed=settings.seed, placement_objective=settings.placement_objective,
                          placement_n_phi=settings.placement_n_phi,
                          placement_n_starts=settings.placement_n_starts)
-    out = Parallel(n_jobs=n_jobs)(delayed(fn)(problem, float(a), key) for a in alphas)
-    return {round(float(a), 9): p for a, p in zip(alphas, out, strict=True)}
+    n = max(1, min(int(n_jobs), len(alphas)))
+    chunks = [tuple(alphas[i::n]) for i in range(n)]
+    parts = Parallel(n_jobs=n)(delayed(fn)(problem, key, c) for c in chunks)
+    out = {round(a, 9): p for c, part in zip(chunks, parts, strict=True)
+           for a, p in zip(c, part, strict=True)}
+    return {round(a, 9): out[round(a, 9)] for a in alphas}
 
 
 _PENALTY = {"Pn": 10.0, "gamma": 180.0}
@@ -187,23 +194,82 @@ class CoDesignObjective:
 
 
     def _range_point(self, trial, a, w):
-        from .space import evaluate_point, objective_values, point_row
+        k, th, u = self._range_params(trial)
+        return self.record(trial, _range_result(self.problem, self.placements.get(round(a, 9)),
+                                                (a, w, k, th, u)))
 
+    def _range_params(self, trial):
         p = self.problem
         k = trial.suggest_float("k", *p.k_range)
         th = trial.suggest_float("theta_deg", *(t / DEG for t in p.theta_range_rad))
         u = trial.suggest_float("omega_u", 0.0, 1.0)
-        pl = self.placements.get(round(a, 9))
-        r = evaluate_point(p, pl, alpha_deg=a, chamfer_width_mm=w, k=k, theta_deg=th, u=u)
-        if r is None:
-            for name in CONSTRAINT_NAMES:
-                trial.set_constraint(name, 1.0)
-        else:
-            for name, g in r.constraints:
-                trial.set_constraint(name, float(g) - FEASIBILITY_TOL)
-        trial.set_user_attr("row", {k_: v for k_, v in point_row(p, r, "nsga2").items()
-                                    if k_ != "stage"})
-        return objective_values(p, r)
+        return k, th, u
+
+    @property
+    def batched(self) -> bool:
+        """Whether the trials can be asked in batches and evaluated elsewhere
+        (:meth:`suggest` / :func:`_range_results` / :meth:`record`): the default space."""
+        return self.settings.omega_mode == "range" and self.settings.width_step_mm == 0
+
+    def suggest(self, trial) -> tuple[float, float, float, float, float]:
+        """The point (α deg, w mm, k, θ deg, u) of an asked trial (default space only)."""
+        from .polish import polish_widths
+
+        a = trial.suggest_float("alpha_deg", *self.alpha, step=self.settings.alpha_step_deg)
+        wl, wh = polish_widths(self.problem, self.settings, a)
+        sw = trial.suggest_float("width_fraction", 0.0, 1.0)
+        return (a, wl + sw * max(wh - wl, 0.0)) + self._range_params(trial)
+
+    def record(self, trial, res) -> tuple[float, float, float]:
+        """Constraints and row of an evaluated point (:func:`_range_result`) on the trial;
+        the objective values."""
+        cons, row, vals = res
+        for name, g in cons:
+            trial.set_constraint(name, g)
+        trial.set_user_attr("row", row)
+        return vals
+
+
+def _range_result(problem, placement, point):
+    """(constraints, row, objective values) of one point (α, w, k, θ, u) of the default
+    space — pure, small and picklable (for the batched NSGA-II)."""
+    from .space import evaluate_point, objective_values, point_row
+
+    a, w, k, th, u = point
+    r = evaluate_point(problem, placement, alpha_deg=a, chamfer_width_mm=w, k=k, theta_deg=th,
+                       u=u)
+    cons = ([(name, 1.0) for name in CONSTRAINT_NAMES] if r is None else
+            [(name, float(g) - FEASIBILITY_TOL) for name, g in r.constraints])
+    row = {k_: v for k_, v in point_row(problem, r, "nsga2").items() if k_ != "stage"}
+    return cons, row, objective_values(problem, r)
+
+
+def _range_results(problem, placements, points) -> list:
+    """:func:`_range_result` of a chunk of points (one joblib task)."""
+    return [_range_result(problem, placements.get(round(pt[0], 9)), pt) for pt in points]
+
+
+def _optimize_batched(study, objective: CoDesignObjective, n: int, n_jobs: int, bar) -> None:
+    """``n`` more trials, asked one generation (``population_size``) at a time, the
+    generation evaluated on ``n_jobs`` processes, then told in order — the same sampler
+    calls in the same order as one process, so the result does not depend on ``n_jobs``."""
+    from joblib import Parallel, delayed
+
+    pop = objective.settings.population_size
+    with Parallel(n_jobs=n_jobs) as par:
+        while n > 0:
+            trials = [study.ask() for _ in range(min(n, pop))]
+            pts = [objective.suggest(t) for t in trials]
+            need = {round(pt[0], 9) for pt in pts}
+            sub = {a: objective.placements.get(a) for a in need}
+            m = max(1, min(n_jobs, len(pts)))
+            size = -(-len(pts) // m)
+            parts = par(delayed(_range_results)(objective.problem, sub, pts[i:i + size])
+                        for i in range(0, len(pts), size))
+            for t, res in zip(trials, [r for part in parts for r in part], strict=True):
+                study.tell(t, objective.record(t, res))
+            bar.update(len(trials))
+            n -= len(trials)
 
 
 def _seeds(problem: CoDesignProblem, settings: SolverSettings) -> list[dict]:
@@ -306,10 +372,13 @@ def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Place
         from ..runs.log import task
 
         # counted in the study's one display (a readable name, not the stored one)
+        obj = CoDesignObjective(problem, placements, settings)
         with task(settings.n_trials, "optuna NSGA-II", show=progress, initial=done) as bar:
-            study.optimize(CoDesignObjective(problem, placements, settings),
-                           n_trials=settings.n_trials - done, gc_after_trial=False,
-                           callbacks=[lambda _s, _t: bar.update(1)])
+            if obj.batched:
+                _optimize_batched(study, obj, settings.n_trials - done, n_jobs, bar)
+            else:
+                study.optimize(obj, n_trials=settings.n_trials - done, gc_after_trial=False,
+                               callbacks=[lambda _s, _t: bar.update(1)])
     complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
     rows = [{"stage": "nsga2", "trial": t.number, **t.user_attrs.get("row", {})}
             for t in complete]

@@ -54,7 +54,13 @@ def evaluate_point(problem: CoDesignProblem, placement, *, alpha_deg: float,
     """The design result of one point with the given placement (anything with
     ``hole_x_m, hole_y_m, elbow, theta4_rad``): ω from ``u`` (or ``omega_rad_s`` when
     given, or the largest feasible when both are None). None when the ω range is empty
-    (the point has no feasible ω) or the placement is missing."""
+    (the point has no feasible ω) or the placement is missing. A rest placement of the
+    table (a :class:`~.search_space.Placement`, it has an ``objective``) is, with the
+    hole moving, turned about the base axis to the position of its circle with the least
+    moving-hole worst case for this design's velocities
+    (:func:`~.moving_placement.choose_rotation`); a placement given as a
+    :class:`PlacementPoint` (the verification's random ones, a front row's own) is used
+    as it is."""
     if placement is None:
         return None
     a, w = alpha_deg * DEG, chamfer_width_mm * MM
@@ -66,9 +72,24 @@ def evaluate_point(problem: CoDesignProblem, placement, *, alpha_deg: float,
         lim = omega_limits(problem, a, w, k)
         if lim.empty:
             return None
-    d = Design(a, w, omega_rad_s, k, theta_deg * DEG, placement.hole_x_m, placement.hole_y_m,
-               placement.elbow, placement.theta4_rad)
-    return evaluate_design(problem, d)
+    x, y, elbow = placement.hole_x_m, placement.hole_y_m, placement.elbow
+    objective = getattr(placement, "objective", None)
+    if objective is None or not problem.moving_hole:
+        d = Design(a, w, omega_rad_s, k, theta_deg * DEG, x, y, elbow, placement.theta4_rad)
+        return evaluate_design(problem, d)
+    # a rest placement of the table: turned about the base axis for this design's own
+    # table velocities (:mod:`.moving_placement`)
+    from .moving_placement import choose_rotation
+    from .search_field import search_outcome
+
+    if omega_rad_s is None:
+        omega_rad_s = problem.omega_fraction * omega_limits(problem, a, w, k).upper_rad_s
+    so = search_outcome(problem, a, w, omega_rad_s, k, theta_deg * DEG)
+    x, y, elbow = choose_rotation(problem, a, x, y, elbow, placement.theta4_rad,
+                                  so.hole_velocities_m_s, so.contact_dirs_rad,
+                                  objective=objective)
+    d = Design(a, w, omega_rad_s, k, theta_deg * DEG, x, y, elbow, placement.theta4_rad)
+    return evaluate_design(problem, d, outcome=so)
 
 
 def point_row(problem: CoDesignProblem, r: DesignResult | None, stage: str, **extra) -> dict:

@@ -95,6 +95,7 @@ class Optuna(Section):
     polish_trials: StrictInt = integer(30, ge=0, le=100_000)
     polish_restarts: StrictInt = integer(3, ge=1, le=100)
     polish_nm_evals: StrictInt = integer(30, ge=0, le=100_000)
+    polish_k_scan: StrictInt = integer(16, ge=0, le=10_000)
     storage: str = Field("", description="a string: empty for <out>/optuna.journal, or an "
                                          "Optuna storage URL")
 
@@ -121,6 +122,11 @@ class Bench(Section):
     n_knees: StrictInt = integer(3, ge=0, le=10)
     seed: StrictInt = seed(23)
     batch: StrictInt = integer(25, ge=1, le=10_000)
+
+
+class Law(Section):
+    n_points: StrictInt = integer(12, ge=0, le=10_000)
+    polish_nm_evals: StrictInt = integer(8, ge=0, le=10_000)
 
 
 class Paper(Section):
@@ -150,6 +156,7 @@ class CodesignConfig(Section):
     optuna: Optuna = Field(default_factory=Optuna, description="a table")
     verify: Verify = Field(default_factory=Verify, description="a table")
     bench: Bench = Field(default_factory=Bench, description="a table")
+    law: Law = Field(default_factory=Law, description="a table")
     paper: Paper = Field(default_factory=Paper, description="a table")
     run: Run = Field(default_factory=Run, description="a table")
 

@@ -28,9 +28,15 @@ import pandas as pd
 from .. import _validate as _v
 from .._figures import save_figure
 from .._tables import blank_non_finite, write_csv
+from ..codesign.law import law_comparison, law_summary, other_law
 from ..codesign.plots import plot_front_2d, plot_front_pairwise
 from ..codesign.problem import CoDesignProblem, Design, DesignResult, evaluate_design
-from ..codesign.report import claims_table, describe_design, sensitivity_rows
+from ..codesign.report import (
+    claims_table,
+    describe_design,
+    moving_placement_rows,
+    sensitivity_rows,
+)
 from ..codesign.solve import (
     SolverSettings,
     front_of,
@@ -140,7 +146,8 @@ def settings_from_config(cfg: Mapping[str, Any]) -> SolverSettings:
                           width_step_mm=o["width_step_mm"], omega_mode=o["omega_mode"],
                           placement_objective=pl["objective"], placement_n_phi=pl["n_phi"],
                           placement_n_starts=pl["n_starts"], polish_trials=o["polish_trials"],
-                          polish_restarts=o["polish_restarts"], polish_nm_evals=o["polish_nm_evals"])
+                          polish_restarts=o["polish_restarts"], polish_nm_evals=o["polish_nm_evals"],
+                          polish_k_scan=o["polish_k_scan"])
 
 
 def paper_design_from_config(cfg: Mapping[str, Any]) -> Design:
@@ -225,7 +232,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
     out.mkdir(parents=True, exist_ok=True)
     n_jobs = _v.positive_int("run.n_jobs", cfg["run"]["n_jobs"])
     memory = DataCache(out / ".cache")  # data only (.npz, no pickle), keyed by code + inputs
-    log.plan(["placements", "optuna", "paper design", "verification", "bench", "claims"])
+    log.plan(["placements", "optuna", "paper design", "verification", "bench", "law", "claims"])
     log.stage("placements")
     scara_impact_model().compile()
     cols = list(problem.objective_columns)
@@ -265,14 +272,24 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *, progress: bool = True
             fig = fn(res.front, cols, paper=pr.objectives, knees=knees, grid=vfront)
             save_figure(fig, out, name)
     log.stage("bench")
-    bench = _bench_table(problem, _bench_designs(pr, res.front, cfg["bench"]["n_knees"], cols),
-                         cfg["bench"], n_jobs, str(out / ".cache" / "bench"))
+    bdesigns = _bench_designs(pr, res.front, cfg["bench"]["n_knees"], cols)
+    bench = _bench_table(problem, bdesigns, cfg["bench"], n_jobs, str(out / ".cache" / "bench"))
     write_csv(bench, out, "bench", markdown=True)
     sens = sensitivity_rows(problem, pr, knees)
     write_csv(csv_form(sens), out, "impact_sensitivity", markdown=True)
+    moving = moving_placement_rows(problem, table, knees)
+    write_csv(moving, out, "placement_moving_hole", markdown=True)
+    log.stage("law")
+    law, law_sum = None, None
+    if cfg["law"]["n_points"] and not res.empty:
+        law = law_comparison(problem, res.front, bdesigns, n_points=cfg["law"]["n_points"],
+                             polish_nm_evals=cfg["law"]["polish_nm_evals"], n_jobs=n_jobs,
+                             memory=memory, placements=table, settings=settings)
+        write_csv(law, out, "law_comparison", markdown=True)
+        law_sum = law_summary(law, problem.cond.impact_law, other_law(problem).cond.impact_law)
     log.stage("claims")
     claims = claims_table(problem, res, pr, knees, check, hv=hv, bench=bench, sens=sens,
-                          n_verify=len(verif))
+                          n_verify=len(verif), law=law_sum, moving=moving)
     write_csv(claims, out, "claims", markdown=True)
     wall = time.perf_counter() - t0
     write_provenance(out, Provenance.stamp("study-codesign", cfg | {

@@ -141,3 +141,14 @@ def test_omega_search_mode_samples_omega_and_respects_the_limits():
     assert (ok.omega_rad_s <= ok.omega_upper_rad_s * (1 + 1e-9)).all()
     bad = r.trials[r.trials.omega_rad_s > r.trials.omega_upper_rad_s * (1 + 1e-6)]
     assert not bad.feasible.any()
+
+
+def test_batched_nsga2_does_not_depend_on_n_jobs():
+    """The default space asks one generation at a time and evaluates it on n_jobs
+    processes: the trials (parameters, objectives, constraints) are the same on 1 and 2."""
+    s = SolverSettings(n_trials=12, population_size=4, seed=5, alpha_step_deg=5.0,
+                       polish_trials=0)
+    one = optimise_codesign(PROBLEM, TABLE, s, n_jobs=1)
+    two = optimise_codesign(PROBLEM, TABLE, s, n_jobs=2)
+    pd.testing.assert_frame_equal(one.trials, two.trials)
+    assert len(one.trials) == 12
