@@ -45,7 +45,7 @@ def _cmd_eval(args) -> int:
     hx = args.hole_x_m if args.hole_x_mm is None else args.hole_x_mm * 1e-3
     hy = args.hole_y_m if args.hole_y_mm is None else args.hole_y_mm * 1e-3
     if (hx is None) != (hy is None):
-        raise ParameterError("give both --hole-x-mm and --hole-y-mm, or neither (then IPOPT "
+        raise ParameterError("give both --hole-x-mm and --hole-y-mm, or neither (then the study "
                              "places the hole)")
     d = Design.from_units(alpha_deg=args.alpha_deg, chamfer_width_mm=args.chamfer_width_mm,
                           omega_rad_s=args.omega_rad_s, k=args.k, theta_deg=args.theta_deg,
@@ -55,12 +55,22 @@ def _cmd_eval(args) -> int:
     if hx is None:
         from dataclasses import replace
 
-        from ..codesign.solve import SolverSettings, optimal_placement
+        from ..codesign.placement import rest_placement
+        from ..codesign.solve import SolverSettings
+        from ..codesign.space import evaluate_point
+        from ..errors import ModelError
 
-        pl = optimal_placement(problem, d.alpha_rad, SolverSettings())
-        d = replace(d, hole_x_m=pl.hole_x_m, hole_y_m=pl.hole_y_m, elbow=pl.elbow,
-                    theta4_rad=pl.theta4_rad)
-        placed = "IPOPT min-max placement"
+        pl = rest_placement(problem, SolverSettings(), args.alpha_deg)
+        if pl is None:
+            raise ModelError(f"no valid hole placement for alpha = {args.alpha_deg:g} deg")
+        # the study's placement: the rest min-max, turned for this design's table velocities
+        r0 = evaluate_point(problem, pl, alpha_deg=args.alpha_deg,
+                            chamfer_width_mm=args.chamfer_width_mm, k=args.k,
+                            theta_deg=args.theta_deg, omega_rad_s=d.omega_rad_s)
+        d = r0.design if r0 is not None else replace(
+            d, hole_x_m=pl.hole_x_m, hole_y_m=pl.hole_y_m, elbow=pl.elbow,
+            theta4_rad=pl.theta4_rad)
+        placed = "min-max placement (rest theta2, turned for the moving hole)"
     r = evaluate_design(problem, d)
     if args.strict and not r.feasible:
         raise ParameterError("design violates " + "; ".join(r.violations))

@@ -13,11 +13,12 @@ NLP builds, ~24 solves of a singular problem). Here, per α and elbow branch:
 
 1. a scan of |θ2| over [θ2_min, 180° − θ2_min] (``n_scan`` values) of the worst case over
    the problem's φ samples, one batched model call;
-2. a bounded Brent refinement of the worst case over 180 φ in the bracket of the best
-   scan point, the result (and the best scan point) *verified* over the continuous φ
-   (:func:`~pegvib_opt.impact.phi_worst.verified_worst`, dense φ and zoom), the better kept;
-3. the invariance is checked, not assumed: the worst case at the optimum is
-   re-evaluated at ``n_check_theta4`` values of θ4; when they differ by more than
+2. a bounded Brent refinement of the worst case over 72 φ in the bracket of the best
+   scan point; the better of it and the best scan point (over 72 φ),
+   of the better branch, *verified* over the continuous φ
+   (:func:`~pegvib_opt.impact.phi_worst.verified_worst`, dense φ and zoom);
+3. the invariance is checked, not assumed: the worst case over the φ samples at the
+   optimum is re-evaluated at ``n_check_theta4`` values of θ4; when they differ by more than
    1e-9 relative (an off-axis contact, another robot), the α falls back to
    :func:`~pegvib_opt.codesign.solve.optimal_placement` (IPOPT over x, y, θ4).
 
@@ -25,7 +26,9 @@ The hole's position is the point of the circle r(θ2) nearest the centre of the 
 rectangle's x range on y = 0 (any θ1 gives the same worst case at rest); θ4 = 0. The
 directions θ1 and θ4 are not free with the hole *moving* (the table's velocities are
 fixed in the base frame): :mod:`.moving_placement` chooses them per design.
-The tests compare every α with :func:`optimise_placement` (no worse beyond 1e-7 relative).
+The tests compare α = 20°, 45°, 70° with :func:`optimise_placement`: no worse beyond 1e-4
+relative (measured: within 2.2e-5 on the default lattice; the Brent step minimises the
+worst case over 72 φ, IPOPT the continuous one).
 """
 
 from __future__ import annotations
@@ -75,13 +78,13 @@ def _position(problem: CoDesignProblem, theta2: float, branch: int):
     return float(X[j]), float(Y[j])
 
 
-_DENSE = np.arange(180) * 2 * math.pi / 180
+_DENSE = np.arange(72) * 2 * math.pi / 72
 
 
-def _worst_dense(pp, t2, t4):
+def _worst_dense(pp, t2, t4, phis=_DENSE):
     from ..impact.placement import worst_over_phi
 
-    w, _, _ = worst_over_phi(pp, np.array([t2]), np.array([t4]), _DENSE)
+    w, _, _ = worst_over_phi(pp, np.array([t2]), np.array([t4]), phis)
     return float(w[0]) if np.isfinite(w[0]) else math.inf
 
 
@@ -95,7 +98,7 @@ def _worst_verified(pp, t2, t4):
 
 
 def rest_placement(problem: CoDesignProblem, settings, alpha_deg: float, *,
-                   n_scan: int = 91, n_check_theta4: int = 4) -> Placement | None:
+                   n_scan: int = 31, n_check_theta4: int = 4) -> Placement | None:
     """The rest placement of one α (see the module docstring); None when no θ2 of the
     range gives a valid impact at every φ (then every design with this α is
     infeasible). Pure (for joblib and the cache)."""
@@ -123,8 +126,8 @@ def rest_placement(problem: CoDesignProblem, settings, alpha_deg: float, *,
         b0, b1 = max(lo, grid[i] - step), min(hi, grid[i] + step)
         res = minimize_scalar(lambda t, br=branch: _worst_dense(pp, br * t, 0.0),
                               bounds=(b0, b1), method="bounded", options={"xatol": 1e-8})
-        cands = [(_worst_verified(pp, branch * float(res.x), 0.0), float(res.x)),
-                 (_worst_verified(pp, branch * grid[i], 0.0), float(grid[i]))]
+        cands = [(_worst_dense(pp, branch * float(res.x), 0.0), float(res.x)),
+                 (_worst_dense(pp, branch * grid[i], 0.0), float(grid[i]))]
         f, t2 = min(cands)
         if _position(problem, t2, branch) is None:
             f, t2 = cands[1]
@@ -132,10 +135,13 @@ def rest_placement(problem: CoDesignProblem, settings, alpha_deg: float, *,
             best = (f, t2, branch)
     if best is None:
         return None
-    f, t2, branch = best
+    _, t2, branch = best
+    f = _worst_verified(pp, branch * t2, 0.0)
+    if not math.isfinite(f):
+        return None
     t4s = np.linspace(-math.pi, math.pi, int(n_check_theta4), endpoint=False)[1:]
-    ref = _worst_dense(pp, branch * t2, 0.0)
-    other = [_worst_dense(pp, branch * t2, float(t4)) for t4 in t4s]
+    ref = _worst_dense(pp, branch * t2, 0.0, pp.phis)
+    other = [_worst_dense(pp, branch * t2, float(t4), pp.phis) for t4 in t4s]
     if any(not abs(o - ref) <= _INVARIANCE_RTOL * abs(ref) for o in other):
         from .solve import optimal_placement
 

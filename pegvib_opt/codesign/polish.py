@@ -2,9 +2,11 @@
 
 With the hole moving, Pn and γ depend on the whole search (the table's velocities at
 first contact), not on α alone, so the front is a surface and every one of its points
-needs its own refinement. :func:`polish_point` starts at a front point f and minimises,
-by Nelder–Mead over (α, w, k, θ, u) scaled to the unit box, the augmented achievement
-function
+needs its own refinement. :func:`polish_point` evaluates a front point f at
+``polish_k_scan`` values of k over its range (the other variables kept: a k multi-start,
+since the engagement time is rugged in k and a simplex started in one valley never
+reaches the next), starts at the best of them and f, and minimises, by Nelder–Mead over
+(α, w, k, θ, u) scaled to the unit box, the augmented achievement function
 
     s(x) = max_i (F_i(x) − f_i) / f_i + ρ Σ_i (F_i(x) − f_i) / f_i ,  ρ = 0.05,
 
@@ -13,7 +15,8 @@ design dominates f, so a converged s ≥ 0 says no nearby design dominates it, a
 ρ term keeps improving an objective that can move while the others are tied.
 :func:`polish_all` repeats it for
 ``polish_restarts`` rounds on the current front (at most ``polish_trials`` points per
-round, spread along the front), in parallel and cached per point. Every evaluated
+round, spread along the front, those not polished in an earlier round first), in
+parallel and cached per point. Every evaluated
 point is a row; the front is taken again from all rows, so the polish can only move
 the front towards the true one.
 """
@@ -116,9 +119,10 @@ def polish_point(problem: CoDesignProblem, placements, settings,
     return rows
 
 
-def _front_points(problem, rows, n_max):
+def _front_points(problem, rows, n_max, exclude=frozenset()):
     """Up to ``n_max`` front points of ``rows`` spread along the front (every m-th in
-    order of the time objective)."""
+    order of the time objective), those whose start is in ``exclude`` (polished in an
+    earlier round) left out first."""
     import pandas as pd
 
     from .pareto import front_of
@@ -128,6 +132,9 @@ def _front_points(problem, rows, n_max):
         return df.iloc[:0]
     df["feasible"] = df["feasible"].fillna(False).astype(bool)
     fr = front_of(df, problem.objective_columns)
+    if exclude and len(fr) > n_max:
+        keep = np.array([_start_key(r) not in exclude for _, r in fr.iterrows()], bool)
+        fr = fr[keep] if keep.sum() >= n_max else fr
     if len(fr) > n_max:
         fr = fr.iloc[np.unique(np.linspace(0, len(fr) - 1, n_max).round().astype(int))]
     return fr
@@ -144,13 +151,11 @@ def polish_all(problem: CoDesignProblem, placements, settings, rows, *, n_jobs: 
     done: set = set()
     new: list[dict] = []
     for _ in range(settings.polish_restarts):
-        fr = _front_points(problem, list(rows) + new, settings.polish_trials)
+        fr = _front_points(problem, list(rows) + new, settings.polish_trials, done)
         jobs = []
         for _, r in fr.iterrows():
-            start = tuple(float(r[c]) for c in ("alpha_deg", "chamfer_width_mm", "k",
-                                                 "theta_deg"))
-            start += (float(r.get("omega_fraction_log", 1.0)),)
-            key = tuple(np.round(start, 9))
+            start = _start(r)
+            key = _start_key(r)
             if key in done:
                 continue
             done.add(key)
@@ -166,6 +171,15 @@ def polish_all(problem: CoDesignProblem, placements, settings, rows, *, n_jobs: 
     chunks = [jobs[i:i + 32] for i in range(0, len(jobs), 32)]
     out = Parallel(n_jobs=n_jobs)(delayed(sfn)(problem, placements, c) for c in chunks)
     return new + [row for part in out for row in part]
+
+
+def _start(r) -> tuple:
+    return tuple(float(r[c]) for c in ("alpha_deg", "chamfer_width_mm", "k", "theta_deg")) + (
+        float(r.get("omega_fraction_log", 1.0)),)
+
+
+def _start_key(r) -> tuple:
+    return tuple(np.round(_start(r), 9))
 
 
 _SNAP = 0.1

@@ -41,8 +41,14 @@ class SolverSettings:
     """Optuna and inner-solver settings. ``n_trials`` completed trials in all (a resumed
     study runs only the rest); ``omega_mode`` ``"range"`` (default: the fraction u of the
     feasible ω range, see :mod:`.space`), ``"max_feasible"`` (closed form) or
-    ``"search"``; ``width_step_mm`` 0 = continuous width; placement by IPOPT minimising ``placement_objective`` ("Pn", "gamma"
-    or "weighted") over ``placement_n_phi`` φ samples, ``placement_n_starts`` per branch."""
+    ``"search"``; ``width_step_mm`` 0 = continuous width; the rest placement
+    (:mod:`.placement`) minimising ``placement_objective`` ("Pn", "gamma" or "weighted")
+    over ``placement_n_phi`` φ samples (IPOPT fallback: ``placement_n_starts`` per
+    branch); ``n_sample`` Sobol points of the space beside NSGA-II
+    (:func:`~.solve.sample_stage`; 0 here, 512 in the study file); the polish:
+    ``polish_trials`` front points per round, ``polish_restarts`` rounds,
+    ``polish_nm_evals`` Nelder–Mead evaluations each after ``polish_k_scan`` values of k
+    (the k multi-start, :func:`~.polish.polish_point`)."""
 
     n_trials: int = 600
     population_size: int = 40
@@ -58,6 +64,7 @@ class SolverSettings:
     polish_restarts: int = 3
     polish_nm_evals: int = 60
     polish_k_scan: int = 16
+    n_sample: int = 0
 
     def __post_init__(self):
         _v.positive_int("n_trials", self.n_trials)
@@ -84,6 +91,9 @@ class SolverSettings:
         if isinstance(self.polish_nm_evals, bool) or not isinstance(self.polish_nm_evals, int) \
                 or self.polish_nm_evals < 0:
             raise ParameterError(f"polish_nm_evals must be an integer >= 0 (got {self.polish_nm_evals!r})")
+        if isinstance(self.n_sample, bool) or not isinstance(self.n_sample, int) \
+                or self.n_sample < 0:
+            raise ParameterError(f"n_sample must be an integer >= 0 (got {self.n_sample!r})")
         if isinstance(self.polish_k_scan, bool) or not isinstance(self.polish_k_scan, int) \
                 or self.polish_k_scan < 0:
             raise ParameterError(f"polish_k_scan must be an integer >= 0 (got {self.polish_k_scan!r})")

@@ -382,6 +382,8 @@ def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Place
     complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
     rows = [{"stage": "nsga2", "trial": t.number, **t.user_attrs.get("row", {})}
             for t in complete]
+    if settings.n_sample and obj.batched:
+        rows += sample_stage(problem, placements, settings, n_jobs=n_jobs, memory=memory)
     if settings.polish_trials:
         from .polish import polish_all
 
@@ -393,6 +395,46 @@ def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Place
     front = front_of(trials, problem.objective_columns)
     n_feas = int(trials["feasible"].sum())
     return CoDesignRun(name, trials, front, n_feas, n_feas == 0)
+
+
+_SAMPLE_SEED_OFFSET = 7919  # the sample's Sobol seed: settings.seed + this (not the verification's)
+
+
+def sample_stage(problem: CoDesignProblem, placements, settings: SolverSettings, *,
+                 n_jobs: int = 1, memory=None) -> list[dict]:
+    """A space-filling stage of the optimiser beside NSGA-II: ``n_sample`` scrambled-Sobol
+    points of the default space (α on the lattice, width fraction, k, θ, u; seed
+    ``seed + 7919``, so never the verification's points), each evaluated with the rest
+    placement of its α (turned for its velocities). NSGA-II's population concentrates
+    where its first generations were good; the engagement time is rugged in k and u,
+    and basins it never visited (e.g. k ≈ 0.8 at steep chamfers) are reached here and
+    then refined by the polish. Rows with ``stage = "sample"``."""
+    from joblib import Parallel, delayed
+    from scipy.stats import qmc
+
+    from .polish import polish_widths
+
+    alphas = [float(a) for a in alpha_lattice_deg(problem, settings)]
+    kl, kh = problem.k_range
+    tl, th = (t / DEG for t in problem.theta_range_rad)
+    X = qmc.Sobol(5, seed=int(settings.seed) + _SAMPLE_SEED_OFFSET).random(int(settings.n_sample))
+    pts = []
+    for x in X:
+        a = alphas[min(int(x[0] * len(alphas)), len(alphas) - 1)]
+        wl, wh = polish_widths(problem, settings, a)
+        pts.append((a, wl + x[1] * max(wh - wl, 0.0), kl + x[2] * (kh - kl),
+                    tl + x[3] * (th - tl), float(x[4])))
+    fn = memory.cache(_sample_rows) if memory is not None else _sample_rows
+    chunk = 64
+    parts = Parallel(n_jobs=n_jobs)(
+        delayed(fn)(problem, {round(a, 9): placements.get(round(a, 9))
+                              for a in {p[0] for p in pts[i:i + chunk]}}, pts[i:i + chunk])
+        for i in range(0, len(pts), chunk))
+    return [r for part in parts for r in part]
+
+
+def _sample_rows(problem, placements, points) -> list[dict]:
+    return [{"stage": "sample", **row} for _, row, _ in _range_results(problem, placements, points)]
 
 
 def knee_designs(front: pd.DataFrame, columns) -> pd.DataFrame:

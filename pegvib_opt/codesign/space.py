@@ -83,7 +83,10 @@ def evaluate_point(problem: CoDesignProblem, placement, *, alpha_deg: float,
     from .search_field import search_outcome
 
     if omega_rad_s is None:
-        omega_rad_s = problem.omega_fraction * omega_limits(problem, a, w, k).upper_rad_s
+        lim = omega_limits(problem, a, w, k)
+        if lim.empty:
+            return None
+        omega_rad_s = problem.omega_fraction * lim.upper_rad_s
     so = search_outcome(problem, a, w, omega_rad_s, k, theta_deg * DEG)
     x, y, elbow = choose_rotation(problem, a, x, y, elbow, placement.theta4_rad,
                                   so.hole_velocities_m_s, so.contact_dirs_rad,

@@ -147,7 +147,7 @@ def settings_from_config(cfg: Mapping[str, Any]) -> SolverSettings:
                           placement_objective=pl["objective"], placement_n_phi=pl["n_phi"],
                           placement_n_starts=pl["n_starts"], polish_trials=o["polish_trials"],
                           polish_restarts=o["polish_restarts"], polish_nm_evals=o["polish_nm_evals"],
-                          polish_k_scan=o["polish_k_scan"])
+                          polish_k_scan=o["polish_k_scan"], n_sample=o["n_sample"])
 
 
 def paper_design_from_config(cfg: Mapping[str, Any]) -> Design:

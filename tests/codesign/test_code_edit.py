@@ -21,7 +21,8 @@ ROOT = Path(__file__).resolve().parents[2]
 CFG = {
     "parts": {"alpha_deg": [45.0, 50.0]},
     "optuna": {"n_trials": 8, "population_size": 4, "polish_trials": 2, "polish_restarts": 1,
-               "polish_nm_evals": 2, "seed": 3},
+               "polish_nm_evals": 2, "seed": 3, "n_sample": 4, "polish_k_scan": 2},
+    "law": {"n_points": 1, "polish_nm_evals": 0},
     "placement": {"n_starts": 1},
     "grid": {"alpha_deg": [45.0, 50.0, 5.0], "chamfer_width_mm": [1.0, 4.0, 3.0],
              "k": [0.9, 1.3, 0.4], "theta_deg": [0.0, 90.0, 90.0], "n_xy": 5, "n_theta4": 2},

@@ -16,11 +16,13 @@ CFG = {
     "parts": {"alpha_deg": [70.0, 75.0]},
     "impact": {"n_phi": 24},
     "optuna": {"n_trials": 24, "population_size": 8, "polish_trials": 3, "polish_restarts": 1,
-               "polish_nm_evals": 5, "seed": 3, "alpha_step_deg": 5.0},
+               "polish_nm_evals": 5, "seed": 3, "alpha_step_deg": 5.0, "n_sample": 8,
+               "polish_k_scan": 3},
     "placement": {"n_starts": 1},
     "verify": {"grid_width_levels": 2, "grid_k": [1.0], "grid_u": [0.0, 1.0], "n_sobol": 8,
                "n_random_placement": 4},
     "bench": {"n_trials": 4, "n_knees": 1, "batch": 2},
+    "law": {"n_points": 2, "polish_nm_evals": 2},
     "run": {"n_jobs": 1},
 }
 
@@ -30,7 +32,7 @@ def test_study_outputs_resume_and_reevaluation(tmp_path):
     res = run(CFG, tmp_path, progress=False)
     for stem in ("pareto_front", "trials", "knee_designs", "paper_design", "verification",
                  "verification_front", "hypervolume", "bench", "impact_sensitivity", "claims",
-                 "placements"):
+                 "placements", "law_comparison", "placement_moving_hole"):
         assert (tmp_path / f"{stem}.csv").is_file(), stem
     for fig in ("front_2d", "front_pairwise"):
         assert (tmp_path / f"{fig}.png").is_file() and (tmp_path / f"{fig}.pdf").is_file()
@@ -55,6 +57,10 @@ def test_study_outputs_resume_and_reevaluation(tmp_path):
     bench = pd.read_csv(tmp_path / "bench.csv")
     assert list(bench.design) == ["paper", "knee"] and (bench.bench_n_trials == 4).all()
     assert set(claims.verdict) <= set(VERDICTS)
+    law = pd.read_csv(tmp_path / "law_comparison.csv")
+    assert {"worst_Pn_Ns_paper", "worst_Pn_Ns_stronge", "feasible_stronge"} <= set(law.columns)
+    assert claims.claim.str.contains("under stronge's law").any()
+    assert "sample" in set(res["trials"].stage)
     assert_outputs_publishable(tmp_path)
     prov = json.loads((tmp_path / "provenance.json").read_text())
     n1 = prov["parameters"]["n_trials_complete"]
