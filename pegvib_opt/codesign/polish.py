@@ -43,6 +43,26 @@ def polish_widths(problem: CoDesignProblem, settings, alpha_deg: float
     return wl, wh
 
 
+def k_scan_fractions(k_lo: float, k_hi: float, n: int, q_max: int = 6) -> np.ndarray:
+    """The k of the polish's multi-start as fractions of [k_lo, k_hi]: ``n`` evenly
+    spaced values and every ratio p/q with q ≤ ``q_max`` inside the range — the Lissajous
+    path of a ratio with a small denominator closes after q x-periods, so the first-hit
+    field changes abruptly there and the valleys of the time over k sit at and between
+    them (a uniform scan alone steps over 4/5 with 16 values on [0.5, 1.5])."""
+    from fractions import Fraction
+
+    span = k_hi - k_lo
+    if n <= 0:
+        return np.zeros(0)
+    if span <= 0:
+        return np.zeros(1)
+    rat = {Fraction(p, q) for q in range(1, q_max + 1)
+           for p in range(int(np.floor(k_lo * q)), int(np.ceil(k_hi * q)) + 1)}
+    ks = sorted(float(r) for r in rat if k_lo <= float(r) <= k_hi)
+    return np.unique(np.round(np.concatenate([np.linspace(0.0, 1.0, n),
+                                              (np.array(ks) - k_lo) / span]), 12))
+
+
 def _nearest_placement(placements, alpha_deg):
     alphas = sorted(a for a, p in placements.items() if p is not None)
     if not alphas:
@@ -98,12 +118,12 @@ def polish_point(problem: CoDesignProblem, placements, settings,
     z0 = np.clip((np.array([a0, s0, k0, t0, u0]) - lo) / span, 0.0, 1.0)
     # k multi-start: the engagement time is rugged in k (the narrow valleys of Figs
     # 3.8-3.11), so a simplex started in one valley never reaches the next; the point is
-    # first evaluated at ``polish_k_scan`` values of k over its range (the other
-    # variables kept) and the simplex starts from the best of them and the point itself
+    # first evaluated at the k of :func:`k_scan_fractions` (the other variables kept) and
+    # the simplex starts from the best of them and the point itself
     n_scan = int(getattr(settings, "polish_k_scan", 0))
     if n_scan > 0:
         best_z, best_s = z0, 0.0
-        for zk in np.linspace(0.0, 1.0, n_scan):
+        for zk in k_scan_fractions(kl, kh, n_scan):
             z = z0.copy()
             z[2] = zk
             v = fun(z)

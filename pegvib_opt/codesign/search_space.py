@@ -63,7 +63,7 @@ class SolverSettings:
     polish_trials: int = 60
     polish_restarts: int = 3
     polish_nm_evals: int = 60
-    polish_k_scan: int = 16
+    polish_k_scan: int = 8
     n_sample: int = 0
 
     def __post_init__(self):

@@ -95,7 +95,7 @@ class Optuna(Section):
     polish_trials: StrictInt = integer(30, ge=0, le=100_000)
     polish_restarts: StrictInt = integer(3, ge=1, le=100)
     polish_nm_evals: StrictInt = integer(30, ge=0, le=100_000)
-    polish_k_scan: StrictInt = integer(16, ge=0, le=10_000)
+    polish_k_scan: StrictInt = integer(8, ge=0, le=10_000)
     n_sample: StrictInt = integer(512, ge=0, le=1_000_000)
     storage: str = Field("", description="a string: empty for <out>/optuna.journal, or an "
                                          "Optuna storage URL")

@@ -117,3 +117,18 @@ def test_rest_placement_matches_ipopt(alpha_deg):
     pl = rest_placement(P, SolverSettings(), alpha_deg)
     ip = optimal_placement(P, alpha_deg * DEG, SolverSettings())
     assert pl.worst_objective <= ip.worst_objective * (1 + 1e-4)
+
+
+def test_k_scan_holds_the_small_denominator_ratios_and_an_even_grid():
+    from fractions import Fraction
+
+    from pegvib_opt.codesign.polish import k_scan_fractions
+
+    f = k_scan_fractions(0.5, 1.5, 8)
+    k = 0.5 + f
+    assert (np.diff(f) > 0).all() and f[0] == 0.0 and f[-1] == 1.0
+    for r in (Fraction(4, 5), Fraction(2, 3), Fraction(5, 4), Fraction(7, 6)):
+        assert np.isclose(k, float(r), atol=1e-12).any(), r
+    assert np.isclose(k, 0.5 + np.linspace(0, 1, 8)[3], atol=1e-12).any()
+    assert not np.isclose(k, 0.55, atol=1e-6).any()  # 11/20: denominator > 6
+    assert k_scan_fractions(0.5, 1.5, 0).size == 0
