@@ -44,7 +44,7 @@ from ..units import DEG
 from .definition import CoDesignProblem
 from .search_space import Placement
 
-__all__ = ["rest_placement", "rest_placements"]
+__all__ = ["optimal_placement", "rest_placement", "rest_placements"]
 
 _INVARIANCE_RTOL = 1e-9
 
@@ -97,6 +97,38 @@ def _worst_verified(pp, t2, t4):
         return math.inf
 
 
+def optimal_placement(problem: CoDesignProblem, alpha_rad: float, settings=None) -> Placement:
+    """Min–max hole placement for chamfer angle α by IPOPT (``settings``: a
+    :class:`~.search_space.SolverSettings`, default one)
+    (:func:`~pegvib_opt.impact.placement.optimise_placement`) within the problem's table
+    rectangle and θ2 margin. Raises :class:`ModelError` when IPOPT converges from no start.
+
+    Under ``impact_law = "stronge"`` the placement NLP (smooth CasADi graph) is solved
+    with the paper's law at μ' = μ and the worst case of that placement re-verified
+    under Stronge's law (its ``worst_objective``): on the joint-4 axis the two laws' min-max
+    placements differ by 0.4 mm and Stronge's worst Pn at the paper's optimum is within
+    1e-7 N s of its own optimum (``law_comparison.csv`` of ``study-impact``)."""
+    from ..impact.placement import PlacementProblem, optimise_placement
+    from .search_space import SolverSettings
+
+    settings = SolverSettings() if settings is None else settings
+    cond = replace(problem.cond, alpha_rad=alpha_rad)
+    law = cond.impact_law
+    kw = dict(x_range_m=problem.x_range_m, y_range_m=problem.y_range_m,
+              theta2_min_deg=problem.theta2_min_deg, n_phi=settings.placement_n_phi,
+              objective=settings.placement_objective, Pn_ref_Ns=0.6, gamma_ref_rad=45 * DEG)
+    smooth = cond if law == "paper" else replace(cond, impact_law="paper", mu_prime=None)
+    opt = optimise_placement(PlacementProblem(cond=smooth, **kw), n_starts=settings.placement_n_starts,
+                             seed=settings.seed)
+    worst = opt.worst_objective
+    if law != "paper":
+        from ..impact.phi_worst import verified_worst
+
+        worst = verified_worst(PlacementProblem(cond=cond, **kw), opt.theta2_rad, opt.theta4_rad).objective
+    return Placement(float(alpha_rad), opt.x_m, opt.y_m, opt.branch, opt.theta4_rad,
+                     worst, opt.solve_time_s)
+
+
 def rest_placement(problem: CoDesignProblem, settings, alpha_deg: float, *,
                    n_scan: int = 31, n_check_theta4: int = 4) -> Placement | None:
     """The rest placement of one α (see the module docstring); None when no θ2 of the
@@ -143,8 +175,6 @@ def rest_placement(problem: CoDesignProblem, settings, alpha_deg: float, *,
     ref = _worst_dense(pp, branch * t2, 0.0, pp.phis)
     other = [_worst_dense(pp, branch * t2, float(t4), pp.phis) for t4 in t4s]
     if any(not abs(o - ref) <= _INVARIANCE_RTOL * abs(ref) for o in other):
-        from .solve import optimal_placement
-
         try:
             return replace(optimal_placement(problem, a, settings),
                            objective=settings.placement_objective)

@@ -16,11 +16,14 @@ that fits it:
   faster table shortens the search but raises the impact velocity, so ω is a real
   trade-off and not fixed at its upper limit (``"max_feasible"``, the closed form of
   issue 11, is kept as an option). The first trials are seeds (:func:`_seeds`).
-* **Placement (x, y, elbow, θ4) — CasADi/IPOPT**: Pn and γ are smooth functions of the
-  configuration with exact CasADi gradients, and the worst case over φ is an epigraph
-  NLP; :func:`~pegvib_opt.impact.placement.optimise_placement` solves it with the hole
-  at rest, once per α of the lattice (:func:`placement_table`); every candidate uses
-  the placement of its α (the polish, α continuous: of the nearest α).
+* **Placement (x, y, elbow, θ4)** — with the hole at rest the worst case over φ
+  depends on θ2 alone (θ1 turns the whole arm, θ4 the axisymmetric peg), so the rest
+  min–max of every α of the lattice is a θ2 scan + Brent (:mod:`.placement`,
+  :func:`placement_table`; IPOPT, :func:`optimal_placement`, where the θ4 invariance
+  fails); with the hole *moving* θ1 matters, and every design turns its α's rest
+  placement about the base axis for its own table velocities
+  (:mod:`.moving_placement`); the polish, α continuous, uses the nearest α's.
+* **Sample — Sobol points** of the same space beside NSGA-II (:func:`sample_stage`).
 * **Polish — Nelder–Mead per front point** (:mod:`.polish`): every front point is a
   point of a surface, so each gets a local refinement of the achievement function
   towards designs that dominate it, then the bounds it is near are made active.
@@ -42,10 +45,10 @@ import numpy as np
 import pandas as pd
 
 from ..errors import ModelError, ParameterError
-from ..impact.placement import PlacementProblem, optimise_placement
 from ..runs.optuna_storage import recover_interrupted
 from ..units import DEG, MM
 from .pareto import front_of, pareto_mask
+from .placement import optimal_placement
 from .problem import CONSTRAINT_NAMES, FEASIBILITY_TOL, CoDesignProblem, evaluate_design
 from .search_space import (  # noqa: F401  (re-exported: their home before issue 18)
     Placement,
@@ -70,34 +73,6 @@ __all__ = [
     "knee_designs",
     "problem_digest",
 ]
-
-
-def optimal_placement(problem: CoDesignProblem, alpha_rad: float,
-                      settings: SolverSettings = SolverSettings()) -> Placement:
-    """Min–max hole placement for chamfer angle α by IPOPT
-    (:func:`~pegvib_opt.impact.placement.optimise_placement`) within the problem's table
-    rectangle and θ2 margin. Raises :class:`ModelError` when IPOPT converges from no start.
-
-    Under ``impact_law = "stronge"`` the placement NLP (smooth CasADi graph) is solved
-    with the paper's law at μ' = μ and the worst case of that placement re-verified
-    under Stronge's law (its ``worst_objective``): on the joint-4 axis the two laws' min-max
-    placements differ by 0.4 mm and Stronge's worst Pn at the paper's optimum is within
-    1e-7 N s of its own optimum (``law_comparison.csv`` of ``study-impact``)."""
-    cond = replace(problem.cond, alpha_rad=alpha_rad)
-    law = cond.impact_law
-    kw = dict(x_range_m=problem.x_range_m, y_range_m=problem.y_range_m,
-              theta2_min_deg=problem.theta2_min_deg, n_phi=settings.placement_n_phi,
-              objective=settings.placement_objective, Pn_ref_Ns=0.6, gamma_ref_rad=45 * DEG)
-    smooth = cond if law == "paper" else replace(cond, impact_law="paper", mu_prime=None)
-    opt = optimise_placement(PlacementProblem(cond=smooth, **kw), n_starts=settings.placement_n_starts,
-                             seed=settings.seed)
-    worst = opt.worst_objective
-    if law != "paper":
-        from ..impact.phi_worst import verified_worst
-
-        worst = verified_worst(PlacementProblem(cond=cond, **kw), opt.theta2_rad, opt.theta4_rad).objective
-    return Placement(float(alpha_rad), opt.x_m, opt.y_m, opt.branch, opt.theta4_rad,
-                     worst, opt.solve_time_s)
 
 
 def _placement_or_none(problem, alpha_deg, settings):

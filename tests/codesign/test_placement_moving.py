@@ -99,8 +99,7 @@ def test_off_axis_contact_falls_back_to_ipopt(monkeypatch):
         from pegvib_opt.codesign.search_space import Placement
         return Placement(alpha_rad, 0.6, 0.1, 1, 0.5, 0.7, 0.0)
 
-    import pegvib_opt.codesign.solve as solve_mod
-    monkeypatch.setattr(solve_mod, "optimal_placement", fake)
+    monkeypatch.setattr(placement_mod, "optimal_placement", fake)
     pl = rest_placement(p, S, 45.0)
     assert called and pl.hole_x_m == 0.6 and pl.objective == S.placement_objective
 
