@@ -343,11 +343,11 @@ def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Place
     sampler = optuna.samplers.NSGAIISampler(population_size=settings.population_size,
                                             seed=int(settings.seed) + done)
     study = optuna.load_study(study_name=name, storage=st, sampler=sampler)
+    obj = CoDesignObjective(problem, placements, settings)
     if settings.n_trials > done:
         from ..runs.log import task
 
         # counted in the study's one display (a readable name, not the stored one)
-        obj = CoDesignObjective(problem, placements, settings)
         with task(settings.n_trials, "optuna NSGA-II", show=progress, initial=done) as bar:
             if obj.batched:
                 _optimize_batched(study, obj, settings.n_trials - done, n_jobs, bar)
