@@ -373,6 +373,7 @@ def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Place
 
 
 _SAMPLE_SEED_OFFSET = 7919  # the sample's Sobol seed: settings.seed + this (not the verification's)
+_SAMPLE_U = (0.15, 0.45, 0.8)
 
 
 def sample_stage(problem: CoDesignProblem, placements, settings: SolverSettings, *,
@@ -383,7 +384,10 @@ def sample_stage(problem: CoDesignProblem, placements, settings: SolverSettings,
     placement of its α (turned for its velocities). NSGA-II's population concentrates
     where its first generations were good; the engagement time is rugged in k and u,
     and basins it never visited (e.g. k ≈ 0.8 at steep chamfers) are reached here and
-    then refined by the polish. Rows with ``stage = "sample"``."""
+    then refined by the polish. Besides, a structured grid: at every α the widest
+    chamfer, θ at its lower end, every k of the polish's multi-start set
+    (:func:`~.polish.k_scan_fractions`) and ω fractions 0.15, 0.45, 0.8 (disjoint from the
+    verification grid's 0, 0.5, 1). Rows with ``stage = "sample"``."""
     from joblib import Parallel, delayed
     from scipy.stats import qmc
 
@@ -399,6 +403,17 @@ def sample_stage(problem: CoDesignProblem, placements, settings: SolverSettings,
         wl, wh = polish_widths(problem, settings, a)
         pts.append((a, wl + x[1] * max(wh - wl, 0.0), kl + x[2] * (kh - kl),
                     tl + x[3] * (th - tl), float(x[4])))
+    # the structured part: at every α the widest chamfer and θ at its lower end (bounds
+    # the front often sits on) × the polish's k multi-start set (an even grid and every
+    # p/q with q <= 6: the valleys of the time over k) × three ω fractions (0.15, 0.45,
+    # 0.8: never the verification grid's 0, 0.5, 1, so the two stay disjoint)
+    from .polish import k_scan_fractions
+
+    for a in alphas:
+        wl, wh = polish_widths(problem, settings, a)
+        for zk in k_scan_fractions(kl, kh, settings.polish_k_scan):
+            for u in _SAMPLE_U:
+                pts.append((a, wh if wh >= wl else wl, kl + zk * (kh - kl), tl, u))
     fn = memory.cache(_sample_rows) if memory is not None else _sample_rows
     chunk = 64
     parts = Parallel(n_jobs=n_jobs)(
