@@ -152,3 +152,26 @@ def test_batched_nsga2_does_not_depend_on_n_jobs():
     two = optimise_codesign(PROBLEM, TABLE, s, n_jobs=2)
     pd.testing.assert_frame_equal(one.trials, two.trials)
     assert len(one.trials) == 12
+
+
+def test_sample_stage_holds_the_bound_grid_disjoint_from_the_verification_grid(monkeypatch):
+    """The sample stage: n_sample Sobol points + at every α the widest chamfer, θ at its
+    lower end, the polish's k set (4/5 among them) and ω fractions that the
+    verification grid (0, 0.5, 1) never uses."""
+    import pegvib_opt.codesign.solve as solve_mod
+    from pegvib_opt.codesign.polish import polish_widths
+    from pegvib_opt.codesign.verify import VerifySettings
+
+    seen = []
+    monkeypatch.setattr(solve_mod, "_sample_rows",
+                        lambda problem, placements, points: seen.extend(points) or [])
+    s = SolverSettings(alpha_step_deg=5.0, n_sample=16, polish_k_scan=4)
+    solve_mod.sample_stage(PROBLEM, TABLE, s)
+    grid = [p for p in seen[16:]]
+    assert len(seen) == 16 + len(grid) and len(grid) > 0
+    us = {p[4] for p in grid}
+    assert us.isdisjoint(set(VerifySettings().grid_u))
+    for a in (70.0, 75.0):
+        wh = polish_widths(PROBLEM, s, a)[1]
+        assert any(p[0] == a and p[1] == pytest.approx(wh) and p[2] == pytest.approx(0.8)
+                   and p[3] == 0.0 for p in grid)
