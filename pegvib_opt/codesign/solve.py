@@ -16,11 +16,14 @@ that fits it:
   faster table shortens the search but raises the impact velocity, so ω is a real
   trade-off and not fixed at its upper limit (``"max_feasible"``, the closed form of
   issue 11, is kept as an option). The first trials are seeds (:func:`_seeds`).
-* **Placement (x, y, elbow, θ4) — CasADi/IPOPT**: Pn and γ are smooth functions of the
-  configuration with exact CasADi gradients, and the worst case over φ is an epigraph
-  NLP; :func:`~pegvib_opt.impact.placement.optimise_placement` solves it with the hole
-  at rest, once per α of the lattice (:func:`placement_table`); every candidate uses
-  the placement of its α (the polish, α continuous: of the nearest α).
+* **Placement (x, y, elbow, θ4)** — with the hole at rest the worst case over φ
+  depends on θ2 alone (θ1 turns the whole arm, θ4 the axisymmetric peg), so the rest
+  min–max of every α of the lattice is a θ2 scan + Brent (:mod:`.placement`,
+  :func:`placement_table`; IPOPT, :func:`optimal_placement`, where the θ4 invariance
+  fails); with the hole *moving* θ1 matters, and every design turns its α's rest
+  placement about the base axis for its own table velocities
+  (:mod:`.moving_placement`); the polish, α continuous, uses the nearest α's.
+* **Sample — Sobol points** of the same space beside NSGA-II (:func:`sample_stage`).
 * **Polish — Nelder–Mead per front point** (:mod:`.polish`): every front point is a
   point of a surface, so each gets a local refinement of the achievement function
   towards designs that dominate it, then the bounds it is near are made active.
@@ -42,10 +45,10 @@ import numpy as np
 import pandas as pd
 
 from ..errors import ModelError, ParameterError
-from ..impact.placement import PlacementProblem, optimise_placement
 from ..runs.optuna_storage import recover_interrupted
 from ..units import DEG, MM
 from .pareto import front_of, pareto_mask
+from .placement import optimal_placement
 from .problem import CONSTRAINT_NAMES, FEASIBILITY_TOL, CoDesignProblem, evaluate_design
 from .search_space import (  # noqa: F401  (re-exported: their home before issue 18)
     Placement,
@@ -72,34 +75,6 @@ __all__ = [
 ]
 
 
-def optimal_placement(problem: CoDesignProblem, alpha_rad: float,
-                      settings: SolverSettings = SolverSettings()) -> Placement:
-    """Min–max hole placement for chamfer angle α by IPOPT
-    (:func:`~pegvib_opt.impact.placement.optimise_placement`) within the problem's table
-    rectangle and θ2 margin. Raises :class:`ModelError` when IPOPT converges from no start.
-
-    Under ``impact_law = "stronge"`` the placement NLP (smooth CasADi graph) is solved
-    with the paper's law at μ' = μ and the worst case of that placement re-verified
-    under Stronge's law (its ``worst_objective``): on the joint-4 axis the two laws' min-max
-    placements differ by 0.4 mm and Stronge's worst Pn at the paper's optimum is within
-    1e-7 N s of its own optimum (``law_comparison.csv`` of ``study-impact``)."""
-    cond = replace(problem.cond, alpha_rad=alpha_rad)
-    law = cond.impact_law
-    kw = dict(x_range_m=problem.x_range_m, y_range_m=problem.y_range_m,
-              theta2_min_deg=problem.theta2_min_deg, n_phi=settings.placement_n_phi,
-              objective=settings.placement_objective, Pn_ref_Ns=0.6, gamma_ref_rad=45 * DEG)
-    smooth = cond if law == "paper" else replace(cond, impact_law="paper", mu_prime=None)
-    opt = optimise_placement(PlacementProblem(cond=smooth, **kw), n_starts=settings.placement_n_starts,
-                             seed=settings.seed)
-    worst = opt.worst_objective
-    if law != "paper":
-        from ..impact.phi_worst import verified_worst
-
-        worst = verified_worst(PlacementProblem(cond=cond, **kw), opt.theta2_rad, opt.theta4_rad).objective
-    return Placement(float(alpha_rad), opt.x_m, opt.y_m, opt.branch, opt.theta4_rad,
-                     worst, opt.solve_time_s)
-
-
 def _placement_or_none(problem, alpha_deg, settings):
     """A pure function of its arguments (for joblib): the placement, or None when IPOPT
     finds none (then every design with this α is infeasible)."""
@@ -111,20 +86,27 @@ def _placement_or_none(problem, alpha_deg, settings):
 
 def placement_table(problem: CoDesignProblem, settings: SolverSettings, *, n_jobs: int = 1,
                     memory=None) -> dict[float, Placement | None]:
-    """The IPOPT placement of every α of the lattice, keyed by α in degrees (rounded to
-    1e-9), on ``n_jobs`` processes (joblib), cached on disk in ``memory`` (a
-    :class:`pegvib_opt.runs.parallel.DataCache`: data only, keyed by every argument and the
-    code hash)."""
+    """The rest placement of every α of the lattice (:func:`.placement.rest_placement`:
+    a θ2 scan and Brent refinement, IPOPT only where the θ4 invariance fails), keyed by α
+    in degrees (rounded to 1e-9), the lattice in ``n_jobs`` chunks (joblib), each cached
+    on disk in ``memory`` (a :class:`pegvib_opt.runs.parallel.DataCache`: data only, keyed
+    by every argument and the code hash)."""
     from joblib import Parallel, delayed
 
-    alphas = alpha_lattice_deg(problem, settings)
-    fn = memory.cache(_placement_or_none) if memory is not None else _placement_or_none
+    from .placement import rest_placements
+
+    alphas = [float(a) for a in alpha_lattice_deg(problem, settings)]
+    fn = memory.cache(rest_placements) if memory is not None else rest_placements
     # only what the placement depends on keys the cache (a new trial budget reuses it)
     key = SolverSettings(seed=settings.seed, placement_objective=settings.placement_objective,
                          placement_n_phi=settings.placement_n_phi,
                          placement_n_starts=settings.placement_n_starts)
-    out = Parallel(n_jobs=n_jobs)(delayed(fn)(problem, float(a), key) for a in alphas)
-    return {round(float(a), 9): p for a, p in zip(alphas, out, strict=True)}
+    n = max(1, min(int(n_jobs), len(alphas)))
+    chunks = [tuple(alphas[i::n]) for i in range(n)]
+    parts = Parallel(n_jobs=n)(delayed(fn)(problem, key, c) for c in chunks)
+    out = {round(a, 9): p for c, part in zip(chunks, parts, strict=True)
+           for a, p in zip(c, part, strict=True)}
+    return {round(a, 9): out[round(a, 9)] for a in alphas}
 
 
 _PENALTY = {"Pn": 10.0, "gamma": 180.0}
@@ -187,23 +169,82 @@ class CoDesignObjective:
 
 
     def _range_point(self, trial, a, w):
-        from .space import evaluate_point, objective_values, point_row
+        k, th, u = self._range_params(trial)
+        return self.record(trial, _range_result(self.problem, self.placements.get(round(a, 9)),
+                                                (a, w, k, th, u)))
 
+    def _range_params(self, trial):
         p = self.problem
         k = trial.suggest_float("k", *p.k_range)
         th = trial.suggest_float("theta_deg", *(t / DEG for t in p.theta_range_rad))
         u = trial.suggest_float("omega_u", 0.0, 1.0)
-        pl = self.placements.get(round(a, 9))
-        r = evaluate_point(p, pl, alpha_deg=a, chamfer_width_mm=w, k=k, theta_deg=th, u=u)
-        if r is None:
-            for name in CONSTRAINT_NAMES:
-                trial.set_constraint(name, 1.0)
-        else:
-            for name, g in r.constraints:
-                trial.set_constraint(name, float(g) - FEASIBILITY_TOL)
-        trial.set_user_attr("row", {k_: v for k_, v in point_row(p, r, "nsga2").items()
-                                    if k_ != "stage"})
-        return objective_values(p, r)
+        return k, th, u
+
+    @property
+    def batched(self) -> bool:
+        """Whether the trials can be asked in batches and evaluated elsewhere
+        (:meth:`suggest` / :func:`_range_results` / :meth:`record`): the default space."""
+        return self.settings.omega_mode == "range" and self.settings.width_step_mm == 0
+
+    def suggest(self, trial) -> tuple[float, float, float, float, float]:
+        """The point (α deg, w mm, k, θ deg, u) of an asked trial (default space only)."""
+        from .polish import polish_widths
+
+        a = trial.suggest_float("alpha_deg", *self.alpha, step=self.settings.alpha_step_deg)
+        wl, wh = polish_widths(self.problem, self.settings, a)
+        sw = trial.suggest_float("width_fraction", 0.0, 1.0)
+        return (a, wl + sw * max(wh - wl, 0.0)) + self._range_params(trial)
+
+    def record(self, trial, res) -> tuple[float, float, float]:
+        """Constraints and row of an evaluated point (:func:`_range_result`) on the trial;
+        the objective values."""
+        cons, row, vals = res
+        for name, g in cons:
+            trial.set_constraint(name, g)
+        trial.set_user_attr("row", row)
+        return vals
+
+
+def _range_result(problem, placement, point):
+    """(constraints, row, objective values) of one point (α, w, k, θ, u) of the default
+    space — pure, small and picklable (for the batched NSGA-II)."""
+    from .space import evaluate_point, objective_values, point_row
+
+    a, w, k, th, u = point
+    r = evaluate_point(problem, placement, alpha_deg=a, chamfer_width_mm=w, k=k, theta_deg=th,
+                       u=u)
+    cons = ([(name, 1.0) for name in CONSTRAINT_NAMES] if r is None else
+            [(name, float(g) - FEASIBILITY_TOL) for name, g in r.constraints])
+    row = {k_: v for k_, v in point_row(problem, r, "nsga2").items() if k_ != "stage"}
+    return cons, row, objective_values(problem, r)
+
+
+def _range_results(problem, placements, points) -> list:
+    """:func:`_range_result` of a chunk of points (one joblib task)."""
+    return [_range_result(problem, placements.get(round(pt[0], 9)), pt) for pt in points]
+
+
+def _optimize_batched(study, objective: CoDesignObjective, n: int, n_jobs: int, bar) -> None:
+    """``n`` more trials, asked one generation (``population_size``) at a time, the
+    generation evaluated on ``n_jobs`` processes, then told in order — the same sampler
+    calls in the same order as one process, so the result does not depend on ``n_jobs``."""
+    from joblib import Parallel, delayed
+
+    pop = objective.settings.population_size
+    with Parallel(n_jobs=n_jobs) as par:
+        while n > 0:
+            trials = [study.ask() for _ in range(min(n, pop))]
+            pts = [objective.suggest(t) for t in trials]
+            need = {round(pt[0], 9) for pt in pts}
+            sub = {a: objective.placements.get(a) for a in need}
+            m = max(1, min(n_jobs, len(pts)))
+            size = -(-len(pts) // m)
+            parts = par(delayed(_range_results)(objective.problem, sub, pts[i:i + size])
+                        for i in range(0, len(pts), size))
+            for t, res in zip(trials, [r for part in parts for r in part], strict=True):
+                study.tell(t, objective.record(t, res))
+            bar.update(len(trials))
+            n -= len(trials)
 
 
 def _seeds(problem: CoDesignProblem, settings: SolverSettings) -> list[dict]:
@@ -302,17 +343,22 @@ def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Place
     sampler = optuna.samplers.NSGAIISampler(population_size=settings.population_size,
                                             seed=int(settings.seed) + done)
     study = optuna.load_study(study_name=name, storage=st, sampler=sampler)
+    obj = CoDesignObjective(problem, placements, settings)
     if settings.n_trials > done:
         from ..runs.log import task
 
         # counted in the study's one display (a readable name, not the stored one)
         with task(settings.n_trials, "optuna NSGA-II", show=progress, initial=done) as bar:
-            study.optimize(CoDesignObjective(problem, placements, settings),
-                           n_trials=settings.n_trials - done, gc_after_trial=False,
-                           callbacks=[lambda _s, _t: bar.update(1)])
+            if obj.batched:
+                _optimize_batched(study, obj, settings.n_trials - done, n_jobs, bar)
+            else:
+                study.optimize(obj, n_trials=settings.n_trials - done, gc_after_trial=False,
+                               callbacks=[lambda _s, _t: bar.update(1)])
     complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
     rows = [{"stage": "nsga2", "trial": t.number, **t.user_attrs.get("row", {})}
             for t in complete]
+    if settings.n_sample and obj.batched:
+        rows += sample_stage(problem, placements, settings, n_jobs=n_jobs, memory=memory)
     if settings.polish_trials:
         from .polish import polish_all
 
@@ -324,6 +370,61 @@ def optimise_codesign(problem: CoDesignProblem, placements: Mapping[float, Place
     front = front_of(trials, problem.objective_columns)
     n_feas = int(trials["feasible"].sum())
     return CoDesignRun(name, trials, front, n_feas, n_feas == 0)
+
+
+_SAMPLE_SEED_OFFSET = 7919  # the sample's Sobol seed: settings.seed + this (not the verification's)
+_SAMPLE_U = (0.15, 0.45, 0.8)
+
+
+def sample_stage(problem: CoDesignProblem, placements, settings: SolverSettings, *,
+                 n_jobs: int = 1, memory=None) -> list[dict]:
+    """A space-filling stage of the optimiser beside NSGA-II: ``n_sample`` scrambled-Sobol
+    points of the default space (α on the lattice, width fraction, k, θ, u; seed
+    ``seed + 7919``, so never the verification's points), each evaluated with the rest
+    placement of its α (turned for its velocities). NSGA-II's population concentrates
+    where its first generations were good; the engagement time is rugged in k and u,
+    and basins it never visited (e.g. k ≈ 0.8 at steep chamfers) are reached here and
+    then refined by the polish. Besides, a structured grid: at every α the widest
+    chamfer, θ at its lower end, every k of the polish's multi-start set
+    (:func:`~.polish.k_scan_fractions`) and ω fractions 0.15, 0.45, 0.8 (disjoint from the
+    verification grid's 0, 0.5, 1). Rows with ``stage = "sample"``."""
+    from joblib import Parallel, delayed
+    from scipy.stats import qmc
+
+    from .polish import polish_widths
+
+    alphas = [float(a) for a in alpha_lattice_deg(problem, settings)]
+    kl, kh = problem.k_range
+    tl, th = (t / DEG for t in problem.theta_range_rad)
+    X = qmc.Sobol(5, seed=int(settings.seed) + _SAMPLE_SEED_OFFSET).random(int(settings.n_sample))
+    pts = []
+    for x in X:
+        a = alphas[min(int(x[0] * len(alphas)), len(alphas) - 1)]
+        wl, wh = polish_widths(problem, settings, a)
+        pts.append((a, wl + x[1] * max(wh - wl, 0.0), kl + x[2] * (kh - kl),
+                    tl + x[3] * (th - tl), float(x[4])))
+    # the structured part: at every α the widest chamfer and θ at its lower end (bounds
+    # the front often sits on) × the polish's k multi-start set (an even grid and every
+    # p/q with q <= 6: the valleys of the time over k) × three ω fractions (0.15, 0.45,
+    # 0.8: never the verification grid's 0, 0.5, 1, so the two stay disjoint)
+    from .polish import k_scan_fractions
+
+    for a in alphas:
+        wl, wh = polish_widths(problem, settings, a)
+        for zk in k_scan_fractions(kl, kh, settings.polish_k_scan):
+            for u in _SAMPLE_U:
+                pts.append((a, wh if wh >= wl else wl, kl + zk * (kh - kl), tl, u))
+    fn = memory.cache(_sample_rows) if memory is not None else _sample_rows
+    chunk = 64
+    parts = Parallel(n_jobs=n_jobs)(
+        delayed(fn)(problem, {round(a, 9): placements.get(round(a, 9))
+                              for a in {p[0] for p in pts[i:i + chunk]}}, pts[i:i + chunk])
+        for i in range(0, len(pts), chunk))
+    return [r for part in parts for r in part]
+
+
+def _sample_rows(problem, placements, points) -> list[dict]:
+    return [{"stage": "sample", **row} for _, row, _ in _range_results(problem, placements, points)]
 
 
 def knee_designs(front: pd.DataFrame, columns) -> pd.DataFrame:

@@ -110,6 +110,8 @@ class Optuna(Section):
     polish_trials: StrictInt = integer(30, ge=0, le=100_000)
     polish_restarts: StrictInt = integer(3, ge=1, le=100)
     polish_nm_evals: StrictInt = integer(30, ge=0, le=100_000)
+    polish_k_scan: StrictInt = integer(8, ge=0, le=10_000)
+    n_sample: StrictInt = integer(512, ge=0, le=1_000_000)
     storage: str = Field("", description="a string: empty for <out>/optuna.journal, or an "
                                          "Optuna storage URL")
 
@@ -136,6 +138,11 @@ class Bench(Section):
     n_knees: StrictInt = integer(3, ge=0, le=10)
     seed: StrictInt = seed(23)
     batch: StrictInt = integer(25, ge=1, le=10_000)
+
+
+class Law(Section):
+    n_points: StrictInt = integer(12, ge=0, le=10_000)
+    polish_nm_evals: StrictInt = integer(8, ge=0, le=10_000)
 
 
 class Paper(Section):
@@ -165,6 +172,7 @@ class CodesignConfig(Section):
     optuna: Optuna = Field(default_factory=Optuna, description="a table")
     verify: Verify = Field(default_factory=Verify, description="a table")
     bench: Bench = Field(default_factory=Bench, description="a table")
+    law: Law = Field(default_factory=Law, description="a table")
     paper: Paper = Field(default_factory=Paper, description="a table")
     run: Run = Field(default_factory=Run, description="a table")
 
@@ -246,7 +254,8 @@ def solver_settings(c: Mapping[str, Any]) -> "SolverSettings":
                           width_step_mm=o["width_step_mm"], omega_mode=o["omega_mode"],
                           placement_objective=pl["objective"], placement_n_phi=pl["n_phi"],
                           placement_n_starts=pl["n_starts"], polish_trials=o["polish_trials"],
-                          polish_restarts=o["polish_restarts"], polish_nm_evals=o["polish_nm_evals"])
+                          polish_restarts=o["polish_restarts"], polish_nm_evals=o["polish_nm_evals"],
+                          polish_k_scan=o["polish_k_scan"], n_sample=o["n_sample"])
 
 
 def paper_design(c: Mapping[str, Any]) -> "Design":
@@ -285,6 +294,16 @@ class CodesignSettings:
         b = self.cfg["bench"]
         return BenchPlan(n_trials=b["n_trials"], n_knees=b["n_knees"], seed=b["seed"],
                          batch=b["batch"])
+
+    @property
+    def law_n_points(self) -> int:
+        """``[law] n_points``: front points re-evaluated under the other impact law (0: none)."""
+        return self.cfg["law"]["n_points"]
+
+    @property
+    def law_polish_nm_evals(self) -> int:
+        """``[law] polish_nm_evals``: Nelder–Mead evaluations of the knee's polish under it."""
+        return self.cfg["law"]["polish_nm_evals"]
 
     def optuna_storage(self, out: "Path") -> str:
         """``[optuna] storage``, or (empty) the journal file ``optuna.journal`` in ``out``."""
