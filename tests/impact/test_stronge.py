@@ -232,14 +232,8 @@ def _energy_on_random_robots(n_robots, n_states, seed):
     return n_valid, worst, regimes
 
 
-def test_energy_never_rises_on_random_robots():
-    n_valid, worst, regimes = _energy_on_random_robots(6, 200, seed=7)
-    assert n_valid >= 500
-    assert worst <= 1e-9
-    assert {"slide", "slide-stick"} <= regimes
-
-
-@pytest.mark.slow
+# ~7 s with the compiled kernel (it was slow-marked at ~1.5 ms per impact): in the fast suite,
+# as issue 26 asks (energy loss >= 0 on >= 10,000 random robots and states in `make test`)
 def test_energy_never_rises_on_ten_thousand_random_robots_and_states():
     n_valid, worst, regimes = _energy_on_random_robots(50, 600, seed=8)
     assert n_valid >= 10_000
