@@ -50,7 +50,7 @@ def run_engines(s, strategy, out: Path) -> pd.DataFrame | None:
         n_jobs=s.n_jobs)
     write_csv(table, out, "engines", markdown=True)
     fig, ax = new_figure(width="two", aspect=0.9)
-    plot_engines(table, ax=ax, title="The bench on MuJoCo against the quasi-static bench "
+    plot_engines(table, ax=ax, title="The bench on MuJoCo against the quasi-static bench\n"
                  f"(same scenarios and seeds; {s.engines.n_trials} Monte Carlo trials)")
     save_figure(fig, out, "engines")
     return table

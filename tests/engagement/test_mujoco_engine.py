@@ -147,3 +147,25 @@ def test_engine_comparison_table():
     assert abs(press.loc["stiffness_N_per_0p1mm", "rel_diff"]) < 0.10
     mc = tab[tab["scenario"].str.startswith("monte carlo")].set_index("quantity")
     assert 0.0 <= mc.loc["success_rate", "mujoco"] <= 1.0
+
+
+def test_engines_figure_cuts_no_text():
+    # the study's engines.png: every label and the title inside the figure, on a table of
+    # the study's shape (long scenario names, one bar far beyond ±10 %)
+    import pandas as pd
+
+    from pegvib_opt._figures import clipped_texts, new_figure
+    from pegvib_opt.workflows._engagement_engines import plot_engines
+
+    rows = [{"scenario": f"monte carlo (200 trials, step9_return = stop_height) {i}",
+             "quantity": "search_time_p95_s", "unit": "s", "ours": 1.0, "mujoco": 1.0 + d,
+             "rel_diff": d} for i, d in enumerate((-0.6, 0.02, 3.1))]
+    fig, ax = new_figure(width="two", aspect=0.9)
+    plot_engines(pd.DataFrame(rows), ax=ax, title="The bench on MuJoCo against the quasi-static "
+                 "bench\n(same scenarios and seeds; 200 Monte Carlo trials)")
+    assert clipped_texts(fig) == []
+    # and the check can fail: the same title on one line is cut
+    fig2, ax2 = new_figure(width="two", aspect=0.9)
+    plot_engines(pd.DataFrame(rows), ax=ax2, title="The bench on MuJoCo against the quasi-static "
+                 "bench (same scenarios and seeds; 200 Monte Carlo trials)")
+    assert clipped_texts(fig2)
