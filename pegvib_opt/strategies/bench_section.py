@@ -214,7 +214,8 @@ def _plots(ctx, trials: pd.DataFrame) -> None:
         for (fam, case), h in g.groupby(["family", "case"], sort=False):
             c = "k" if case != "optimised" else family_color(fam)
             lab = fam if case == "optimised" else f"{fam} ({case})"
-            plot_time_cdf(h["search_time_s"].to_numpy(), ax=ax, label=f"{lab}: bench", color=c)
+            plot_time_cdf(h["search_time_s"].to_numpy(), ax=ax, label=f"{lab}: bench", color=c,
+                          ls="-")  # solid, as the title says (the house cycle would vary it)
             plot_time_cdf(h["predicted_box_s"].to_numpy(), ax=ax, label=f"{lab}: chapter 3",
                           color=c, ls="--")
         finish_log_time_axis(ax, np.concatenate([g["search_time_s"].to_numpy(float),
