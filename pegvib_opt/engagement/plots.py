@@ -288,5 +288,5 @@ def plot_convergence(conv, *, title: str = "", ax=None):
     ax.set_xlabel("physics step (ms)")
     ax.set_ylabel("fraction of trials engaged")
     ax.set_title(title)
-    ax.legend(loc="lower right")
+    _legend_below(ax)  # outside the data: the error bars span the whole height
     return ax

@@ -240,7 +240,7 @@ def run(config: Mapping[str, Any], out_dir: str | Path, *,
     write_csv(conv, out, "convergence", markdown=True)
     fig, ax = new_figure()
     plots.plot_convergence(conv[conv["contact_model"] == s.bench_params.contact_model],
-                           ax=ax, title=f"Success of {s.convergence_n_trials} random starts "
+                           ax=ax, title=f"Success of {s.convergence_n_trials} random starts\n"
                            f"against the physics step\n(same seeds; reading "
                            f"{strategy.step9_return})")
     save_figure(fig, out, "convergence")
