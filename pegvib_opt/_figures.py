@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import os
 from pathlib import Path
 from typing import Any
 
@@ -290,6 +291,12 @@ def _write_figure(fig, out_dir: str | Path, stem: str, data_key: Any) -> list[Pa
     import matplotlib.style
 
     with matplotlib.style.context(STYLE), _lean_font_subsets():
+        if os.environ.get("PEGVIB_OPT_CHECK_FIGURES"):  # the test suite: no text may be cut
+            cut = clipped_texts(fig)
+            if cut:
+                _close(fig)
+                raise AssertionError(f"{stem}: text cut at the figure's or axes' edge: "
+                                     + "; ".join(repr(t.get_text()[:60]) for t in cut))
         for i, (ext, p) in enumerate(zip(_EXTS, paths, strict=True)):
             if i:  # the layout of the first file holds for the next (it is in inches)
                 _freeze_layout(fig)

@@ -3,6 +3,8 @@ import os
 import matplotlib
 
 matplotlib.use("Agg")
+# every figure a test draws through _figures.save_figure is checked for text cut at an edge
+os.environ.setdefault("PEGVIB_OPT_CHECK_FIGURES", "1")
 
 from hypothesis import settings  # noqa: E402
 
