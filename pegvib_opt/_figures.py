@@ -291,9 +291,15 @@ def _write_figure(fig, out_dir: str | Path, stem: str, data_key: Any) -> list[Pa
     import matplotlib.style
 
     with matplotlib.style.context(STYLE), _lean_font_subsets():
-        if os.environ.get("PEGVIB_OPT_CHECK_FIGURES"):  # the test suite: no text may be cut
+        # PEGVIB_OPT_CHECK_FIGURES (tests/conftest.py sets it): no text may be cut; "list"
+        # prints each cut figure to stderr instead of raising (to survey a whole study)
+        if os.environ.get("PEGVIB_OPT_CHECK_FIGURES"):
             cut = clipped_texts(fig)
-            if cut:
+            if cut and os.environ["PEGVIB_OPT_CHECK_FIGURES"] == "list":
+                import sys
+
+                print(f"CUT {stem}: " + " | ".join(repr(t.get_text()) for t in cut), file=sys.stderr)
+            elif cut:
                 _close(fig)
                 raise AssertionError(f"{stem}: text cut at the figure's or axes' edge: "
                                      + "; ".join(repr(t.get_text()[:60]) for t in cut))

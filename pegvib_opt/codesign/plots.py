@@ -18,6 +18,9 @@ _PAPER_COLOR = "#d62728"
 
 
 def _label(c: str) -> str:
+    if c.endswith("_engagement_time_upper_s"):  # the guaranteed upper bracket (issue 23)
+        q = c.split("_")[0]
+        return f"{q.upper() if q.startswith('p') else q} engagement time, upper bracket (s)"
     if c.endswith("_engagement_time_s"):
         return f"{c.split('_')[0].upper() if c.startswith('p') else c.split('_')[0]} engagement time (s)"
     return _LABELS.get(c, c)
@@ -40,9 +43,10 @@ def scatter_front(front, x: str, y: str, *, ax, color: str | None = None, paper=
     if paper_xy is not None:
         ax.scatter([paper_xy[0]], [paper_xy[1]], marker="*", s=110, c=_PAPER_COLOR,
                    edgecolors="k", linewidths=0.5, label="paper's design", zorder=4)
-        # below-left of the star: the paper's design is dominated, so it sits up and right
-        ax.annotate("paper", paper_xy, xytext=(-6, -7), textcoords="offset points",
-                    ha="right", va="top", color=_PAPER_COLOR, fontsize=8, zorder=5)
+        # right of the star: the paper's design can sit at the axes' left edge (under the
+        # moving-hole impact it is the fastest point and infeasible), so not left of it
+        ax.annotate("paper", paper_xy, xytext=(7, 0), textcoords="offset points",
+                    ha="left", va="center", color=_PAPER_COLOR, fontsize=8, zorder=5)
     ax.set_xlabel(_label(x))
     ax.set_ylabel(_label(y))
     return sc

@@ -56,9 +56,9 @@ def section_figures(ctx, df: pd.DataFrame, bests: dict, paper: dict) -> None:
         sub = df[(df.limits == limits) & (df.case == "optimised")]
         if len(sub) and "p95_s" in sub:
             plot_figure_vs_ratio(sub, ax=ax, figure="p95")
-        fig.suptitle(f"P95 engagement time given complete coverage of each family's best path "
-                     f"({objective_words(ctx)}) against U/T,\noffsets uniform over U (top edge: "
-                     "part of U never searched); bars = guaranteed bracket; "
+        fig.suptitle("P95 engagement time given complete coverage of each family's best path\n"
+                     f"({objective_words(ctx)}) against U/T, offsets uniform over U;\n"
+                     "bars = guaranteed bracket, top edge = part of U never searched;\n"
                      f"{limits_caption(ctx, limits)}")
         save_figure(fig, ctx.out, f"p95_vs_ratio_{limits}")
 
@@ -82,8 +82,8 @@ def _figure_cdf(ctx, limits, fams, bests, paper) -> None:
                       f"searches {_searched(f):.1%} of U", ls="--", color="k")
         allf.append(f.ravel())
     finish_log_time_axis(ax, np.concatenate(allf) if allf else [])
-    fig.suptitle(f"Engagement-time CDF of each family's best path ({objective_words(ctx)}), "
-                 f"exact first-hit field;\noffsets uniform over U, U/T = {ctx.main_ratio:g}, "
+    fig.suptitle(f"Engagement-time CDF of each family's best path ({objective_words(ctx)}),\n"
+                 f"exact first-hit field; offsets uniform over U, U/T = {ctx.main_ratio:g};\n"
                  f"{limits_caption(ctx, limits)}")
     legend_outside(ax)
     save_figure(fig, ctx.out, f"cdf_{limits}")
