@@ -153,6 +153,23 @@ def emit(result: dict[str, Any], as_json: bool, reasons: Mapping[str, str] | Non
 
 
 # ---------------------------------------------------------------------------- study commands
+def study_argv(args) -> list[str]:
+    """The study entry point's argv from a study subcommand's parsed options (those of
+    :func:`add_study_options`)."""
+    argv = ["--out", args.out]
+    if args.config is not None:
+        argv += ["--config", args.config]
+    for s in args.overrides:
+        argv += ["--set", s]
+    for opt in ("storage", "dask_scheduler"):
+        if getattr(args, opt, None) is not None:
+            argv += [f"--{opt.replace('_', '-')}", getattr(args, opt)]
+    for flag in ("no_progress", "quiet", "verbose"):
+        if getattr(args, flag, False):
+            argv.append(f"--{flag.replace('_', '-')}")
+    return argv
+
+
 def add_study_command(sub, name: str, *, help: str, main: str, default_config: str | None = None,
                       default_out: str) -> None:
     """Register ``pegvib-opt <name>`` running a study's ``main(argv)`` (given as
@@ -168,17 +185,6 @@ def add_study_command(sub, name: str, *, help: str, main: str, default_config: s
         import importlib
 
         mod, func = main.split(":")
-        argv = ["--out", args.out]
-        if args.config is not None:
-            argv += ["--config", args.config]
-        for s in args.overrides:
-            argv += ["--set", s]
-        for opt in ("storage", "dask_scheduler"):
-            if getattr(args, opt, None) is not None:
-                argv += [f"--{opt.replace('_', '-')}", getattr(args, opt)]
-        for flag in ("no_progress", "quiet", "verbose"):
-            if getattr(args, flag, False):
-                argv.append(f"--{flag.replace('_', '-')}")
-        return getattr(importlib.import_module(mod), func)(argv)
+        return getattr(importlib.import_module(mod), func)(study_argv(args))
 
     p.set_defaults(func=_run)

@@ -12,7 +12,7 @@ import math
 
 from ..errors import ParameterError
 from ..impact.nominal import D3_NOMINAL_M
-from ._common import add_study_command, emit, real
+from ._common import add_study_command, emit, real, study_argv
 
 
 def _robot_ranges(over: dict[str, float]) -> None:
@@ -148,15 +148,7 @@ def register(sub) -> None:
     def _run_placement(args) -> int:
         from ..workflows.placement import main
 
-        argv = ["--out", args.out] + (["--config", args.config] if args.config is not None else [])
-        for item in args.overrides:
-            argv += ["--set", item]
-        for opt in ("storage", "dask_scheduler"):
-            if getattr(args, opt, None) is not None:
-                argv += [f"--{opt.replace('_', '-')}", getattr(args, opt)]
-        for flag in ("no_progress", "quiet", "verbose"):
-            if getattr(args, flag, False):
-                argv.append(f"--{flag.replace('_', '-')}")
+        argv = study_argv(args)
         if args.impact_law:
             argv += ["--impact-law", args.impact_law]
         if args.json:
