@@ -26,10 +26,10 @@ from .. import _validate as _v
 from ..paths.trajectories import LissajousPath
 from ..units import MM as _MM
 from .bench import SimulatedBench
-from .experiments import effective_compliance, eight_points, run_points
+from .experiments import effective_compliance, eight_points, run_points, trial_rows
 from .mujoco_scene import MujocoOptions
 from .params import BenchParams
-from .strategy import ForceStrategy, StrategyParams
+from .strategy import StrategyParams
 
 __all__ = ["engine_comparison", "mujoco_chunk", "COLUMNS"]
 
@@ -50,15 +50,8 @@ def mujoco_chunk(bench_params: BenchParams, options: MujocoOptions | None, path,
     from the same seed sequences)."""
     from .mujoco_engine import MujocoBench
 
-    bench = MujocoBench(bench_params, options)
-    rows = []
-    for ss in seeds:
-        rng = np.random.default_rng(ss)
-        off = (rng.uniform(-half_x_m, half_x_m), rng.uniform(-half_y_m, half_y_m))
-        r = bench.run_trial(ForceStrategy(strategy), path, off, rng=rng, t_max_s=t_max_s,
-                            keep_trace=False)
-        rows.append(r.summary())
-    return rows
+    return trial_rows(MujocoBench(bench_params, options), path, strategy, half_x_m, half_y_m,
+                      seeds, t_max_s)
 
 
 def _monte_carlo(engine: str, bp, opts, path, strategy, *, n_trials, seed, half_x_m,

@@ -125,7 +125,14 @@ def run_chunk(bench_params: BenchParams, path, strategy: StrategyParams, half_x_
     """One chunk of Monte Carlo trials (pure): for each seed sequence, an offset
     uniform in [−half_x, half_x] × [−half_y, half_y] and a trial with that
     generator's sensor noise; returns the trials' summary records."""
-    bench = SimulatedBench(bench_params)
+    return trial_rows(SimulatedBench(bench_params), path, strategy, half_x_m, half_y_m, seeds,
+                      t_max_s)
+
+
+def trial_rows(bench, path, strategy: StrategyParams, half_x_m: float, half_y_m: float,
+               seeds: Sequence[np.random.SeedSequence], t_max_s: float) -> list[dict]:
+    """The trials of :func:`run_chunk` on any bench with ``run_trial`` (ours or MuJoCo's):
+    per seed sequence the offset, then the sensor noise, from one generator."""
     rows = []
     for ss in seeds:
         rng = np.random.default_rng(ss)
