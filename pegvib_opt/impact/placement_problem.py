@@ -154,9 +154,10 @@ def worst_over_phi(problem: PlacementProblem, t2, t4, phis=None):
 _worst = worst_over_phi
 
 
-def _feasible_region_check(problem: PlacementProblem) -> None:
-    """Fail fast when the table rectangle misses the feasible annulus
-    r² = a1² + a2² + 2 a1 a2 cos θ2, |θ2| ∈ [θ2_min, 180° − θ2_min]."""
+def annulus_and_rectangle(problem: PlacementProblem) -> tuple[float, float, float, float]:
+    """(r_lo, r_hi, d_min, d_max) in m: the radii of the feasible annulus
+    r² = a1² + a2² + 2 a1 a2 cos θ2, |θ2| ∈ [θ2_min, 180° − θ2_min], and the nearest and
+    farthest distances of the table rectangle from the base axis."""
     prm = problem.cond.params
     a1, a2 = prm.a1_m, prm.a2_m
     cmax = math.cos(problem.theta2_min_deg * DEG)
@@ -165,6 +166,13 @@ def _feasible_region_check(problem: PlacementProblem) -> None:
     (x0, x1), (y0, y1) = problem.x_range_m, problem.y_range_m
     d_min = math.hypot(max(x0, 0.0, -x1), max(y0, 0.0, -y1))
     d_max = max(math.hypot(x, y) for x in (x0, x1) for y in (y0, y1))
+    return r_lo, r_hi, d_min, d_max
+
+
+def _feasible_region_check(problem: PlacementProblem) -> None:
+    """Fail fast when the table rectangle misses the feasible annulus
+    r² = a1² + a2² + 2 a1 a2 cos θ2, |θ2| ∈ [θ2_min, 180° − θ2_min]."""
+    r_lo, r_hi, d_min, d_max = annulus_and_rectangle(problem)
     if d_min > r_hi or d_max < r_lo:
         raise ParameterError(
             f"placement region x_range_m={tuple(problem.x_range_m)}, y_range_m={tuple(problem.y_range_m)} "

@@ -55,6 +55,7 @@ from .placement_problem import (
     PlacementOptimum,
     _feasible_region_check,
     _worst_full,
+    annulus_and_rectangle,
     inverse_kinematics,
     worst_over_phi,
 )
@@ -67,14 +68,7 @@ def feasible_radii(problem) -> tuple[float, float]:
     """The hole distances from the base axis (m) that the table rectangle and the θ2
     margin both allow, ``(r_min, r_max)``; ParameterError when there are none."""
     _feasible_region_check(problem)
-    prm = problem.cond.params
-    a1, a2 = prm.a1_m, prm.a2_m
-    cmax = math.cos(problem.theta2_min_deg * DEG)
-    r_lo = math.sqrt(max(a1 * a1 + a2 * a2 - 2 * a1 * a2 * cmax, 0.0))
-    r_hi = math.sqrt(a1 * a1 + a2 * a2 + 2 * a1 * a2 * cmax)
-    (x0, x1), (y0, y1) = problem.x_range_m, problem.y_range_m
-    d_min = math.hypot(max(x0, 0.0, -x1), max(y0, 0.0, -y1))
-    d_max = max(math.hypot(x, y) for x in (x0, x1) for y in (y0, y1))
+    r_lo, r_hi, d_min, d_max = annulus_and_rectangle(problem)
     lo, hi = max(r_lo, d_min), min(r_hi, d_max)
     if not lo <= hi:
         raise ParameterError(f"placement region: no hole distance in [{r_lo:.4g}, {r_hi:.4g}] m is in the rectangle")
