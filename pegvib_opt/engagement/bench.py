@@ -102,7 +102,7 @@ from .mount import (
 from .params import BenchParams, ContactForceRecord, TrialResult
 from .protocol import Command, Controller, Event, Observation
 from .surface import Surface
-from .trial_steps import TrialSteps
+from .trial_steps import PeriodFlags, TrialSteps
 
 __all__ = [
     "Surface",
@@ -333,11 +333,11 @@ class SimulatedBench(TrialSteps):
         table, robot, log = Table(T / fine), RobotZ(z0, z0, p.z_speed_m_s), TrialLog()
         cache = PathCache(path, T / fine)
         noise = Noise(rng, p.force_noise_n, p.moment_noise_nm)
-        t, d_rel, inside_at_stop, insert_pending = 0.0, np.zeros(6), None, False
+        t, d_rel, flags = 0.0, np.zeros(6), PeriodFlags()
         lt = np.zeros((self._nslot, 3))
         sig = -1.0  # contact signature of the converged model's state (-1: unknown)
         e_prev = off - np.column_stack(path.position(np.zeros(1)))[0]
-        inserting, outcome = False, None
+        outcome = None
         while outcome is None:
             # ---- physics over one sample period (compiled: table, robot z, contact)
             nsub = base if robot.done else z_substeps(robot, T, base, fine)
@@ -366,7 +366,7 @@ class SimulatedBench(TrialSteps):
                 robot.target = robot.z
             if p.stop_rule == "force_limit":
                 summ[cstep.SUMMARY_LEN + 2] = 0.0
-            if not inserting:
+            if not flags.inserting:
                 top = nsub if summ[4] >= nsub else int(summ[4]) + 1
                 log.peak_search_fz = max(log.peak_search_fz, float(wrench[:top, 2].max()))
             d_rel = drel[-1]
@@ -384,32 +384,8 @@ class SimulatedBench(TrialSteps):
                 log.traces.append(np.column_stack([tt, idx * table.dt_fine, e + defl[:, :2],
                                                    zs, wrench, self._tilt_of(defl)]))
             eoff = summ[cstep.SUMMARY_LEN:cstep.SUMMARY_LEN + 2]
-            if inside_at_stop is not None and not table.moving:
-                if inside_at_stop and math.hypot(eoff[0], eoff[1]) > p.capture_radius_m:
-                    log.n_over += 1
-                inside_at_stop = None
-            outcome = self._judge(log, inserting, nsub, summ, robot, table, t, t_max,
-                                  bench_t_max)
-            if outcome is not None:
-                break
-            if insert_pending and not inserting and not table.moving:
-                inserting = self._start_insertion(log, robot, t, eoff)
-            # ---- sensor sample and controller (silent once the insertion runs)
-            meas = wrench[-1] + noise.next()
-            mz = float(meas[2])
-            log.samples.append((t, *meas.tolist()))
-            log.peak_sensor = max(log.peak_sensor, mz)
-            if inserting:
-                continue
-            cmd = controller.on_sample(Observation(t, meas.copy(), robot.target, robot.done,
-                                                   table.moving))
-            if cmd is None:
-                continue
-            if self._apply(cmd, t, mz, table, robot, log):  # a stop accepted
-                inside_at_stop = math.hypot(eoff[0], eoff[1]) <= p.capture_radius_m
-                if not inside_at_stop:
-                    log.n_outside += 1
-            insert_pending = insert_pending or cmd.insert
+            outcome = self._close_period(controller, flags, log, robot, table, noise,
+                                         wrench[-1], t, t_max, bench_t_max, nsub, summ, eoff)
         return self._result(log, outcome, off, table, t, keep_trace)
 
     # ------------------------------------------------------------- identification

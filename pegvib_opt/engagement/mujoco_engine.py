@@ -35,8 +35,8 @@ from .bench import SimulatedBench, _path_extent_x
 from .loop_state import Noise, RobotZ, Table, TrialLog
 from .mujoco_scene import MujocoOptions, build_mjcf
 from .params import BenchParams, ContactForceRecord, TrialResult
-from .protocol import Controller, Observation
-from .trial_steps import TrialSteps
+from .protocol import Controller
+from .trial_steps import PeriodFlags, TrialSteps
 
 __all__ = ["MujocoBench", "MujocoOptions", "ENGINES", "make_bench"]
 
@@ -274,7 +274,7 @@ class MujocoBench(TrialSteps):
         noise = Noise(rng, p.force_noise_n, p.moment_noise_nm)
         c0 = np.column_stack(path.position(np.zeros(1)))[0]
         self._reset(off - c0, z0)
-        t, k_glob, inserting, insert_pending, inside_at_stop = 0.0, 0, False, False, None
+        t, k_glob, flags = 0.0, 0, PeriodFlags()
         outcome = None
         while outcome is None:
             # ---- physics over one sample period
@@ -324,37 +324,14 @@ class MujocoBench(TrialSteps):
             tip = self._face()[0]
             summ[_S], summ[_S + 1] = float(tip[0]), float(tip[1])
             summ[_S + 2] = 0.0 if p.stop_rule == "force_limit" else held
-            if not inserting:
+            if not flags.inserting:
                 log.peak_search_fz = max(log.peak_search_fz, peak_fz)
             if keep_trace and rows:
                 log.traces.append(np.asarray(rows, float))
             eoff = summ[_S:_S + 2]
-            if inside_at_stop is not None and not table.moving:
-                if inside_at_stop and math.hypot(eoff[0], eoff[1]) > p.capture_radius_m:
-                    log.n_over += 1
-                inside_at_stop = None
-            outcome = self._judge(log, inserting, nsub, summ, robot, table, t, t_max,
-                                  bench_t_max)
-            if outcome is not None:
-                break
-            if insert_pending and not inserting and not table.moving:
-                inserting = self._start_insertion(log, robot, t, eoff)
-            # ---- sensor sample and controller
-            meas = self.wrench() + noise.next()
-            mz = float(meas[2])
-            log.samples.append((t, *meas.tolist()))
-            log.peak_sensor = max(log.peak_sensor, mz)
-            if inserting:
-                continue
-            cmd = controller.on_sample(Observation(t, meas.copy(), robot.target, robot.done,
-                                                   table.moving))
-            if cmd is None:
-                continue
-            if self._apply(cmd, t, mz, table, robot, log):
-                inside_at_stop = math.hypot(eoff[0], eoff[1]) <= p.capture_radius_m
-                if not inside_at_stop:
-                    log.n_outside += 1
-            insert_pending = insert_pending or cmd.insert
+            outcome = self._close_period(controller, flags, log, robot, table, noise,
+                                         self.wrench(), t, t_max, bench_t_max, nsub, summ,
+                                         eoff)
         log.friction_work = math.nan
         log.max_step_work = math.nan
         return self._result(log, outcome, off, table, t, keep_trace)

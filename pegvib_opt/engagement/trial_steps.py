@@ -6,6 +6,7 @@ the trial's result."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -14,7 +15,18 @@ from ..units import MM as _MM
 from . import contact_step as cstep
 from .loop_state import RobotZ, Table, TrialLog
 from .params import TrialResult
-from .protocol import Command, Event
+from .protocol import Command, Controller, Event, Observation
+
+
+@dataclass
+class PeriodFlags:
+    """What a trial carries from one sensor period to the next besides the table, the
+    robot and the log: the insertion running, an insertion asked for, and (after an
+    accepted stop, until the table is still) whether the stop began over T1."""
+
+    inserting: bool = False
+    insert_pending: bool = False
+    inside_at_stop: bool | None = None
 
 
 class TrialSteps:
@@ -50,6 +62,43 @@ class TrialSteps:
         j = min(int(summ[4]), 63)
         prior = float(np.linalg.norm(before[:, :3], axis=1).max()) if len(before) else 0.0
         return max(prior, float(fm[:j + 1].max())), float(zz[j])
+
+    def _close_period(self, controller: Controller, flags: PeriodFlags, log: TrialLog,
+                      robot: RobotZ, table: Table, noise, wrench_now, t: float, t_max: float,
+                      bench_t_max: float, nsub: int, summ, eoff):
+        """Everything after a sensor period's physics, the same on every engine: the
+        overshoot count of a finished stop, the verdict, the start of a pending insertion,
+        the sensor sample (``wrench_now``, the contact wrench at the period's end, plus
+        the next noise draw) and the controller's
+        command. Returns the trial's outcome, or None to go on."""
+        p = self.p
+        if flags.inside_at_stop is not None and not table.moving:
+            if flags.inside_at_stop and math.hypot(eoff[0], eoff[1]) > p.capture_radius_m:
+                log.n_over += 1
+            flags.inside_at_stop = None
+        outcome = self._judge(log, flags.inserting, nsub, summ, robot, table, t, t_max,
+                              bench_t_max)
+        if outcome is not None:
+            return outcome
+        if flags.insert_pending and not flags.inserting and not table.moving:
+            flags.inserting = self._start_insertion(log, robot, t, eoff)
+        # the sensor sample and the controller (silent once the insertion runs)
+        meas = wrench_now + noise.next()
+        mz = float(meas[2])
+        log.samples.append((t, *meas.tolist()))
+        log.peak_sensor = max(log.peak_sensor, mz)
+        if flags.inserting:
+            return None
+        cmd = controller.on_sample(Observation(t, meas.copy(), robot.target, robot.done,
+                                               table.moving))
+        if cmd is None:
+            return None
+        if self._apply(cmd, t, mz, table, robot, log):  # a stop accepted
+            flags.inside_at_stop = math.hypot(eoff[0], eoff[1]) <= p.capture_radius_m
+            if not flags.inside_at_stop:
+                log.n_outside += 1
+        flags.insert_pending = flags.insert_pending or cmd.insert
+        return None
 
     def _start_insertion(self, log: TrialLog, robot: RobotZ, t: float, eoff) -> bool:
         """Step 10: record the circle rule and move down by chamfer height + overtravel."""
